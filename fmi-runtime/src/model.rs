@@ -1,0 +1,216 @@
+//! What a unit author writes: a model type and its variable table.
+//!
+//! This is the only part of the runtime a unit declaration sees. It names no C type and holds no
+//! `unsafe`; the exported `fmi2*` functions (emitted by [`crate::export_fmu!`]) drive a
+//! [`CoSimModel`] through it. The same table generates modelDescription.xml, so what the tools
+//! read and what the unit does at run time cannot drift apart.
+
+use serde::{Serialize, de::DeserializeOwned};
+
+/// FMI 2.0 causality of a variable.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Causality {
+    Parameter,
+    CalculatedParameter,
+    Input,
+    Output,
+    Local,
+    Independent,
+}
+
+/// FMI 2.0 variability of a variable.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Variability {
+    Constant,
+    Fixed,
+    Tunable,
+    Discrete,
+    Continuous,
+}
+
+/// One item of an enumeration type: its FMI value and its name.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct EnumItem {
+    pub value: i32,
+    pub name: &'static str,
+    pub description: &'static str,
+}
+
+/// The type of a variable, with what the model description says about its values.
+#[derive(Clone, Debug, PartialEq)]
+pub enum VarType {
+    /// `declared_type` names one of [`CoSimModel::real_types`] (e.g. "Angle"); `unit` is the
+    /// variable's own unit when it has no declared type (e.g. "kg").
+    Real {
+        declared_type: Option<&'static str>,
+        unit: Option<&'static str>,
+        min: Option<f64>,
+        max: Option<f64>,
+    },
+    Integer {
+        min: Option<i32>,
+        max: Option<i32>,
+    },
+    Boolean,
+    String,
+    /// Stored and exchanged as an Integer (fmi2Get/SetInteger).
+    Enumeration {
+        declared_type: &'static str,
+    },
+}
+
+/// A value crossing the boundary, typed as FMI types it.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Value {
+    Real(f64),
+    Integer(i32),
+    Boolean(bool),
+    String(String),
+}
+
+/// Reads a variable; `index` is the [`Variable::index`] of the row, so one function serves a whole
+/// array of variables (`q[1]`, `q[2]`, `q[3]` share one getter).
+pub type Getter<M> = fn(&M, usize) -> Value;
+/// Writes a variable; an `Err` carries the reason shown to the user (name the allowed range).
+pub type Setter<M> = fn(&mut M, usize, Value) -> Result<(), String>;
+
+/// One row of a unit's variable table.
+///
+/// The value reference of a row is its position in the table returned by
+/// [`CoSimModel::variables`]; keep the order stable, since tools and SSP files store them.
+pub struct Variable<M> {
+    /// Structured name, e.g. `q[1]`, `c[2,5]`, `Gamma`.
+    pub name: String,
+    pub description: String,
+    pub causality: Causality,
+    pub variability: Variability,
+    pub var_type: VarType,
+    /// Passed to [`Variable::get`] and [`Variable::set`].
+    pub index: usize,
+    pub get: Getter<M>,
+    /// `None` for outputs and calculated values, which the master can only read.
+    pub set: Option<Setter<M>>,
+    /// For outputs: the names of the inputs this output depends on directly (the
+    /// ModelStructure dependencies; empty means it depends on no input).
+    pub depends_on: Vec<String>,
+}
+
+/// A declared type of Real variables (a TypeDefinitions entry), e.g. Angle in rad shown in deg.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RealType {
+    pub name: &'static str,
+    pub quantity: &'static str,
+    pub unit: &'static str,
+    pub display_unit: Option<&'static str>,
+}
+
+/// A declared enumeration type (a TypeDefinitions entry).
+#[derive(Clone, Debug, PartialEq)]
+pub struct EnumType {
+    pub name: &'static str,
+    pub description: &'static str,
+    pub items: &'static [EnumItem],
+}
+
+/// The DefaultExperiment of the model description.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DefaultExperiment {
+    pub start_time: f64,
+    pub stop_time: f64,
+    pub tolerance: Option<f64>,
+    pub step_size: f64,
+}
+
+impl Default for DefaultExperiment {
+    fn default() -> Self {
+        Self {
+            start_time: 0.0,
+            stop_time: 20.0,
+            tolerance: None,
+            step_size: 1e-3,
+        }
+    }
+}
+
+/// What a step produced.
+#[derive(Clone, Debug, PartialEq)]
+pub enum StepOutcome {
+    /// The step completed; the state advanced to `t + h`.
+    Ok,
+    /// The step could not be taken (e.g. the state would turn non-finite); the model has kept
+    /// its last good state. The string is logged.
+    Discard(String),
+}
+
+/// A co-simulation model, as the runtime sees it.
+///
+/// Life of an instance: [`CoSimModel::new`] sets every start value; the master sets parameters
+/// and inputs through the table; [`CoSimModel::exit_initialization`] validates the whole
+/// parameter set and prepares the run; then each communication step calls
+/// [`CoSimModel::do_step`]. Outputs are a pure function of state and current inputs: the
+/// runtime calls [`CoSimModel::calculate`] before reading outputs whenever an input or a
+/// parameter changed since the last calculation, so repeated get/set at one communication point
+/// always give the same answer.
+///
+/// `Clone` serves fmi2GetFMUstate/SetFMUstate; serde serves serialization (the runtime adds a
+/// versioned, checked envelope around the bytes).
+pub trait CoSimModel: Clone + Send + Serialize + DeserializeOwned + 'static {
+    /// The modelIdentifier (and the binary's name), e.g. "RobotArm3".
+    const MODEL_IDENTIFIER: &'static str;
+    /// One sentence for the model description's `description` attribute.
+    const DESCRIPTION: &'static str;
+
+    /// The variable table. Called once per process and cached by the runtime.
+    fn variables() -> Vec<Variable<Self>>;
+
+    /// Declared Real types the table refers to through `declared_type`.
+    fn real_types() -> Vec<RealType> {
+        Vec::new()
+    }
+
+    /// Declared enumeration types the table refers to.
+    fn enum_types() -> Vec<EnumType> {
+        Vec::new()
+    }
+
+    fn default_experiment() -> DefaultExperiment {
+        DefaultExperiment::default()
+    }
+
+    /// An HTML fragment for documentation/index.html: what the unit is and its equations.
+    /// The variable list is added by the generator from the table.
+    fn documentation_html() -> String {
+        String::new()
+    }
+
+    /// A model with every start value set. `resources` is the unit's resources/ folder when the
+    /// master gave one.
+    fn new(resources: Option<&std::path::Path>) -> Self;
+
+    /// Validates the parameters as a whole and prepares the run (fmi2ExitInitializationMode).
+    /// An `Err` is reported as fmi2Error with its message.
+    fn exit_initialization(&mut self, start_time: f64) -> Result<(), String>;
+
+    /// Recomputes outputs from the state and the current inputs.
+    fn calculate(&mut self) {}
+
+    /// Advances from `t` to `t + h`. On `Discard` or `Err` the model must keep its last good
+    /// state.
+    fn do_step(&mut self, t: f64, h: f64) -> Result<StepOutcome, String>;
+
+    /// d(output)/d(input) for the value references given, at the current point:
+    /// `dv_unknown[i] = sum_j d unknown_i / d known_j * dv_known[j]`.
+    ///
+    /// The default is a central finite difference through the table, which is right for any
+    /// model whose outputs are pure functions of state and inputs; override it with the exact
+    /// derivative where one is known.
+    fn directional_derivative(
+        &self,
+        unknowns: &[usize],
+        knowns: &[usize],
+        dv_known: &[f64],
+        dv_unknown: &mut [f64],
+    ) -> Result<(), String> {
+        crate::derivative::central_difference(self, unknowns, knowns, dv_known, dv_unknown)
+    }
+}

@@ -1,0 +1,1 @@
+//! The FuzzySmc FMU (in progress).

@@ -1,0 +1,1 @@
+//! The RbfSmc FMU (in progress).

@@ -1,0 +1,1 @@
+//! The RobotArm3 FMU (in progress).

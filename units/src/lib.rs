@@ -1,0 +1,1 @@
+//! Unit declarations (in progress).
