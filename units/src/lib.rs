@@ -1,1 +1,9 @@
-//! Unit declarations (in progress).
+//! The unit declarations: each binds a model of the `robotarm` crate to an FMI variable table
+//! (a [`fmi_runtime::CoSimModel`]). The cdylib crates beside this one (`units/<Id>/`) each add
+//! the one `export_fmu!` line that turns a declaration into an FMU binary; `fmu-build` reads the
+//! same declarations to write modelDescription.xml and the documentation.
+
+pub mod common;
+pub mod fuzzy_smc;
+pub mod rbf_smc;
+pub mod robot_arm3;
