@@ -1,0 +1,63 @@
+//! Builds the `.fmu` of every unit: binary, model description, documentation, resources.
+
+use crate::cargo_build::{build_cdylibs, workspace_root};
+use crate::package::Archive;
+use crate::timestamp::generation_date_and_time;
+use crate::units::{self, Unit};
+use anyhow::{Context, Result};
+use std::path::{Path, PathBuf};
+
+/// Builds every unit into `out/<id>.fmu` and returns the paths written.
+pub fn build_all(out: &Path, profile: &str) -> Result<Vec<PathBuf>> {
+    let units = units::all();
+    let packages: Vec<&str> = units.iter().map(|u| u.package).collect();
+    let lib_dir = build_cdylibs(&packages, profile)?;
+    std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
+    let date = generation_date_and_time();
+    units
+        .iter()
+        .map(|unit| {
+            let path = out.join(format!("{}.fmu", unit.id));
+            archive(unit, &lib_dir, &date)?.write(&path)?;
+            Ok(path)
+        })
+        .collect()
+}
+
+fn archive(unit: &Unit, lib_dir: &Path, date: &str) -> Result<Archive> {
+    let mut archive = Archive::default();
+    let xml = (unit.model_description)(date)
+        .with_context(|| format!("model description of {}", unit.id))?;
+    archive.add("modelDescription.xml", xml.into_bytes());
+    let so = lib_dir.join(format!("lib{}.so", unit.lib_name));
+    let binary = std::fs::read(&so).with_context(|| format!("cannot read {}", so.display()))?;
+    archive.add_executable(format!("binaries/linux64/{}.so", unit.id), binary);
+    archive.add("documentation/index.html", (unit.documentation)().into_bytes());
+    let resources = workspace_root().join("units").join(unit.id).join("resources");
+    for (name, bytes) in read_folder(&resources)? {
+        archive.add(format!("resources/{name}"), bytes);
+    }
+    Ok(archive)
+}
+
+/// Every file below `folder` as (path relative to it with '/' separators, bytes); an absent
+/// folder has none.
+fn read_folder(folder: &Path) -> Result<Vec<(String, Vec<u8>)>> {
+    let mut files = Vec::new();
+    if !folder.exists() {
+        return Ok(files);
+    }
+    let mut stack = vec![folder.to_path_buf()];
+    while let Some(dir) = stack.pop() {
+        for entry in std::fs::read_dir(&dir).with_context(|| format!("cannot list {}", dir.display()))? {
+            let path = entry?.path();
+            if path.is_dir() {
+                stack.push(path);
+            } else {
+                let rel = path.strip_prefix(folder)?.components().map(|c| c.as_os_str().to_string_lossy()).collect::<Vec<_>>().join("/");
+                files.push((rel, std::fs::read(&path)?));
+            }
+        }
+    }
+    Ok(files)
+}

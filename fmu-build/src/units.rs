@@ -1,0 +1,52 @@
+//! The registry of units this project ships: where each one's binary comes from and how its
+//! model description, documentation and resources are produced (all from its declaration).
+
+use fmi_runtime::CoSimModel;
+use fmi_runtime::describe;
+use fmu_units::{fuzzy_smc::FuzzySmc, rbf_smc::RbfSmc, robot_arm3::RobotArm3};
+
+/// One FMU of the project. Its resources/ are the files under `units/<id>/resources/`.
+pub struct Unit {
+    /// The modelIdentifier, also the file stem of `<id>.fmu` and `<id>.so`.
+    pub id: &'static str,
+    /// The cargo package of its cdylib.
+    pub package: &'static str,
+    /// The cdylib's crate name: cargo writes `lib<lib_name>.so`.
+    pub lib_name: &'static str,
+    /// modelDescription.xml for a generationDateAndTime.
+    pub model_description: fn(&str) -> anyhow::Result<String>,
+    /// documentation/index.html.
+    pub documentation: fn() -> String,
+}
+
+fn model_description<M: CoSimModel>(date: &str) -> anyhow::Result<String> {
+    Ok(describe::model_description::<M>(date).to_xml()?)
+}
+
+
+/// Every unit, in the order they are built.
+pub fn all() -> Vec<Unit> {
+    vec![
+        Unit {
+            id: RobotArm3::MODEL_IDENTIFIER,
+            package: "robotarm3-fmu",
+            lib_name: "robotarm3",
+            model_description: model_description::<RobotArm3>,
+            documentation: describe::documentation_html::<RobotArm3>,
+        },
+        Unit {
+            id: RbfSmc::MODEL_IDENTIFIER,
+            package: "rbfsmc-fmu",
+            lib_name: "rbfsmc",
+            model_description: model_description::<RbfSmc>,
+            documentation: describe::documentation_html::<RbfSmc>,
+        },
+        Unit {
+            id: FuzzySmc::MODEL_IDENTIFIER,
+            package: "fuzzysmc-fmu",
+            lib_name: "fuzzysmc",
+            model_description: model_description::<FuzzySmc>,
+            documentation: describe::documentation_html::<FuzzySmc>,
+        },
+    ]
+}

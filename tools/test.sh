@@ -1,0 +1,43 @@
+#!/usr/bin/env bash
+# Runs every test of the project. Works on a fresh machine of this image: it installs what the
+# tests need itself (Debian packages, a Python venv with fmpy under target/venv), builds the FMUs
+# once in release, and runs every Rust test in the same release profile so nothing is built twice.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+root=$PWD
+
+step() { printf '\n== %s\n' "$*"; }
+
+step "system packages"
+missing=()
+command -v xmllint >/dev/null || missing+=(libxml2-utils)     # XSD validation of our XML
+ls /usr/lib/llvm-*/lib/libclang.so >/dev/null 2>&1 || missing+=(libclang-dev)  # bindgen in the `fmi` crate
+command -v valgrind >/dev/null || missing+=(valgrind)
+if [ ${#missing[@]} -gt 0 ]; then
+  apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive apt-get install -y -qq "${missing[@]}" >/dev/null
+fi
+
+step "python venv with fmpy (target/venv)"
+venv=$root/target/venv
+if ! "$venv/bin/python" -c 'import fmpy, pytest' 2>/dev/null; then
+  python3 -m venv "$venv"
+  "$venv/bin/pip" install -q fmpy pytest
+fi
+export FMI2_XSD
+FMI2_XSD=$("$venv/bin/python" -c 'import fmpy, os; print(os.path.join(os.path.dirname(fmpy.__file__), "schema", "fmi2", "fmi2ModelDescription.xsd"))')
+export FMPY_PYTHON=$venv/bin/python
+
+step "format and lints"
+cargo fmt --all -- --check
+cargo clippy --release --workspace --all-targets -- -D warnings
+
+step "build the FMUs (release)"
+cargo run --release -p fmu-build -- build
+export FMU_DIR=$root/target/fmu
+
+step "Rust tests (release)"
+cargo test --release --workspace
+
+step "fmpy tests"
+"$venv/bin/python" -m pytest -q tests/fmpy
