@@ -1,1 +1,1282 @@
-//! FMI 2.0 model description (in progress).
+//! The FMI 2.0 `modelDescription.xml` as a serde data model.
+//!
+//! Written with quick-xml's serde serializer ([`ModelDescription::to_xml`]) and read back with its
+//! deserializer ([`ModelDescription::from_xml`]). The model covers what a Co-Simulation unit
+//! writes and what a master needs to read third-party descriptions: attributes and elements this
+//! crate does not model (vendor annotations, tool-specific attributes) are ignored on reading.
+//!
+//! Some attributes are read but never written, because strict importers reject them in
+//! Co-Simulation descriptions: `canHandleMultipleSetPerTimeInstant` and `<Annotations>` inside a
+//! `ScalarVariable`. The root carries no `xmlns:xsi`. Doubles are written as `xs:double` spells
+//! them (`INF`, `-INF`, `NaN`) and round-trip exactly.
+
+use serde::{Deserialize, Serialize};
+
+pub mod xsd;
+mod xsd_types;
+
+pub use xsd_types::{format_double, parse_double};
+
+/// Everything that can go wrong writing or reading a model description.
+#[derive(Debug, thiserror::Error)]
+pub enum Error {
+    #[error("cannot write modelDescription.xml: {0}")]
+    Serialize(#[from] quick_xml::SeError),
+    #[error("cannot read modelDescription.xml: {0}")]
+    Deserialize(#[from] quick_xml::DeError),
+    #[error("modelDescription.xml is not well-formed XML: {0}")]
+    Xml(#[from] quick_xml::Error),
+    #[error("the root element is <{0}>, not <fmiModelDescription>")]
+    WrongRoot(String),
+    #[error("fmiVersion is \"{0}\"; only FMI 2.0 is supported")]
+    UnsupportedVersion(String),
+    #[error("ModelStructure refers to variable index {index}, but there are {count} variables")]
+    BadIndex { index: u32, count: usize },
+    #[error("invalid model description: {0}")]
+    Invalid(String),
+    #[error("{0}")]
+    Io(#[from] std::io::Error),
+    #[error("XSD validation failed: {0}")]
+    Schema(String),
+}
+
+// ---------------------------------------------------------------------------------------------
+// Root
+// ---------------------------------------------------------------------------------------------
+
+/// `<fmiModelDescription>`.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(rename = "fmiModelDescription")]
+pub struct ModelDescription {
+    #[serde(rename = "@fmiVersion")]
+    pub fmi_version: String,
+    #[serde(rename = "@modelName")]
+    pub model_name: String,
+    #[serde(rename = "@guid")]
+    pub guid: String,
+    #[serde(
+        rename = "@description",
+        default,
+        skip_serializing_if = "Option::is_none"
+    )]
+    pub description: Option<String>,
+    #[serde(rename = "@author", default, skip_serializing_if = "Option::is_none")]
+    pub author: Option<String>,
+    #[serde(rename = "@version", default, skip_serializing_if = "Option::is_none")]
+    pub version: Option<String>,
+    #[serde(
+        rename = "@copyright",
+        default,
+        skip_serializing_if = "Option::is_none"
+    )]
+    pub copyright: Option<String>,
+    #[serde(rename = "@license", default, skip_serializing_if = "Option::is_none")]
+    pub license: Option<String>,
+    #[serde(
+        rename = "@generationTool",
+        default,
+        skip_serializing_if = "Option::is_none"
+    )]
+    pub generation_tool: Option<String>,
+    #[serde(
+        rename = "@generationDateAndTime",
+        default,
+        skip_serializing_if = "Option::is_none"
+    )]
+    pub generation_date_and_time: Option<String>,
+    #[serde(
+        rename = "@variableNamingConvention",
+        default,
+        skip_serializing_if = "Option::is_none"
+    )]
+    pub variable_naming_convention: Option<VariableNamingConvention>,
+    #[serde(
+        rename = "@numberOfEventIndicators",
+        default,
+        skip_serializing_if = "Option::is_none"
+    )]
+    pub number_of_event_indicators: Option<u32>,
+
+    #[serde(
+        rename = "ModelExchange",
+        default,
+        skip_serializing_if = "Option::is_none"
+    )]
+    pub model_exchange: Option<ModelExchange>,
+    #[serde(
+        rename = "CoSimulation",
+        default,
+        skip_serializing_if = "Option::is_none"
+    )]
+    pub co_simulation: Option<CoSimulation>,
+    /// Written only when not empty (the schema wants at least one `Unit`).
+    #[serde(
+        rename = "UnitDefinitions",
+        with = "unit_definitions",
+        default,
+        skip_serializing_if = "Vec::is_empty"
+    )]
+    pub unit_definitions: Vec<Unit>,
+    #[serde(
+        rename = "TypeDefinitions",
+        with = "type_definitions",
+        default,
+        skip_serializing_if = "Vec::is_empty"
+    )]
+    pub type_definitions: Vec<SimpleType>,
+    #[serde(
+        rename = "LogCategories",
+        with = "log_categories",
+        default,
+        skip_serializing_if = "Vec::is_empty"
+    )]
+    pub log_categories: Vec<Category>,
+    #[serde(
+        rename = "DefaultExperiment",
+        default,
+        skip_serializing_if = "Option::is_none"
+    )]
+    pub default_experiment: Option<DefaultExperiment>,
+    #[serde(rename = "ModelVariables", with = "model_variables", default)]
+    pub model_variables: Vec<ScalarVariable>,
+    #[serde(rename = "ModelStructure", default)]
+    pub model_structure: ModelStructure,
+}
+
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "camelCase")]
+pub enum VariableNamingConvention {
+    #[default]
+    Flat,
+    Structured,
+}
+
+/// Generates a module that (de)serializes a `Vec<T>` as a wrapper element holding repeated
+/// `<item>` elements, so the public model has plain vectors.
+macro_rules! wrapped_list {
+    ($module:ident, $item:tt, $ty:ty) => {
+        mod $module {
+            use super::*;
+
+            #[derive(Serialize)]
+            struct Out<'a> {
+                #[serde(rename = $item)]
+                items: &'a [$ty],
+            }
+
+            #[derive(Deserialize)]
+            struct In {
+                #[serde(rename = $item, default)]
+                items: Vec<$ty>,
+            }
+
+            pub fn serialize<S: serde::Serializer>(
+                items: &[$ty],
+                serializer: S,
+            ) -> Result<S::Ok, S::Error> {
+                Out { items }.serialize(serializer)
+            }
+
+            pub fn deserialize<'de, D: serde::Deserializer<'de>>(
+                deserializer: D,
+            ) -> Result<Vec<$ty>, D::Error> {
+                Ok(In::deserialize(deserializer)?.items)
+            }
+        }
+    };
+}
+
+wrapped_list!(unit_definitions, "Unit", Unit);
+wrapped_list!(type_definitions, "SimpleType", SimpleType);
+wrapped_list!(log_categories, "Category", Category);
+wrapped_list!(model_variables, "ScalarVariable", ScalarVariable);
+wrapped_list!(unknowns, "Unknown", Unknown);
+wrapped_list!(source_files, "File", SourceFile);
+
+fn is_false(b: &bool) -> bool {
+    !*b
+}
+
+fn is_zero_i32(v: &i32) -> bool {
+    *v == 0
+}
+
+fn is_zero_f64(v: &f64) -> bool {
+    *v == 0.0 && v.is_sign_positive()
+}
+
+fn is_one_f64(v: &f64) -> bool {
+    *v == 1.0
+}
+
+fn one() -> f64 {
+    1.0
+}
+
+// ---------------------------------------------------------------------------------------------
+// Interfaces
+// ---------------------------------------------------------------------------------------------
+
+/// `<CoSimulation>`: every capability flag is written, so a reader never depends on defaults.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct CoSimulation {
+    #[serde(rename = "@modelIdentifier")]
+    pub model_identifier: String,
+    #[serde(rename = "@needsExecutionTool", default)]
+    pub needs_execution_tool: bool,
+    #[serde(rename = "@canHandleVariableCommunicationStepSize", default)]
+    pub can_handle_variable_communication_step_size: bool,
+    #[serde(rename = "@canInterpolateInputs", default)]
+    pub can_interpolate_inputs: bool,
+    #[serde(rename = "@maxOutputDerivativeOrder", default)]
+    pub max_output_derivative_order: u32,
+    /// Spelled as in the FMI 2.0 schema (sic).
+    #[serde(rename = "@canRunAsynchronuously", default)]
+    pub can_run_asynchronuously: bool,
+    #[serde(rename = "@canBeInstantiatedOnlyOncePerProcess", default)]
+    pub can_be_instantiated_only_once_per_process: bool,
+    #[serde(rename = "@canNotUseMemoryManagementFunctions", default)]
+    pub can_not_use_memory_management_functions: bool,
+    #[serde(rename = "@canGetAndSetFMUstate", default)]
+    pub can_get_and_set_fmu_state: bool,
+    #[serde(rename = "@canSerializeFMUstate", default)]
+    pub can_serialize_fmu_state: bool,
+    #[serde(rename = "@providesDirectionalDerivative", default)]
+    pub provides_directional_derivative: bool,
+    #[serde(
+        rename = "SourceFiles",
+        with = "source_files",
+        default,
+        skip_serializing_if = "Vec::is_empty"
+    )]
+    pub source_files: Vec<SourceFile>,
+}
+
+/// `<ModelExchange>` (read from third-party descriptions; our units do not write it).
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct ModelExchange {
+    #[serde(rename = "@modelIdentifier")]
+    pub model_identifier: String,
+    #[serde(rename = "@needsExecutionTool", default)]
+    pub needs_execution_tool: bool,
+    #[serde(rename = "@completedIntegratorStepNotNeeded", default)]
+    pub completed_integrator_step_not_needed: bool,
+    #[serde(rename = "@canBeInstantiatedOnlyOncePerProcess", default)]
+    pub can_be_instantiated_only_once_per_process: bool,
+    #[serde(rename = "@canNotUseMemoryManagementFunctions", default)]
+    pub can_not_use_memory_management_functions: bool,
+    #[serde(rename = "@canGetAndSetFMUstate", default)]
+    pub can_get_and_set_fmu_state: bool,
+    #[serde(rename = "@canSerializeFMUstate", default)]
+    pub can_serialize_fmu_state: bool,
+    #[serde(rename = "@providesDirectionalDerivative", default)]
+    pub provides_directional_derivative: bool,
+    #[serde(
+        rename = "SourceFiles",
+        with = "source_files",
+        default,
+        skip_serializing_if = "Vec::is_empty"
+    )]
+    pub source_files: Vec<SourceFile>,
+}
+
+/// `<File name="..."/>` inside `<SourceFiles>`.
+#[derive(Clone, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct SourceFile {
+    #[serde(rename = "@name")]
+    pub name: String,
+}
+
+// ---------------------------------------------------------------------------------------------
+// Units, types, log categories, default experiment
+// ---------------------------------------------------------------------------------------------
+
+/// `<Unit>` of `<UnitDefinitions>`.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Unit {
+    #[serde(rename = "@name")]
+    pub name: String,
+    #[serde(rename = "BaseUnit", default, skip_serializing_if = "Option::is_none")]
+    pub base_unit: Option<BaseUnit>,
+    #[serde(rename = "DisplayUnit", default, skip_serializing_if = "Vec::is_empty")]
+    pub display_units: Vec<DisplayUnit>,
+}
+
+/// `<BaseUnit>`: value in SI = factor * value in unit + offset, with the SI exponents.
+/// Zero exponents, `factor = 1` and `offset = 0` are the schema defaults and are not written.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct BaseUnit {
+    #[serde(rename = "@kg", default, skip_serializing_if = "is_zero_i32")]
+    pub kg: i32,
+    #[serde(rename = "@m", default, skip_serializing_if = "is_zero_i32")]
+    pub m: i32,
+    #[serde(rename = "@s", default, skip_serializing_if = "is_zero_i32")]
+    pub s: i32,
+    #[serde(rename = "@A", default, skip_serializing_if = "is_zero_i32")]
+    pub a: i32,
+    #[serde(rename = "@K", default, skip_serializing_if = "is_zero_i32")]
+    pub k: i32,
+    #[serde(rename = "@mol", default, skip_serializing_if = "is_zero_i32")]
+    pub mol: i32,
+    #[serde(rename = "@cd", default, skip_serializing_if = "is_zero_i32")]
+    pub cd: i32,
+    #[serde(rename = "@rad", default, skip_serializing_if = "is_zero_i32")]
+    pub rad: i32,
+    #[serde(
+        rename = "@factor",
+        with = "xsd_types::double",
+        default = "one",
+        skip_serializing_if = "is_one_f64"
+    )]
+    pub factor: f64,
+    #[serde(
+        rename = "@offset",
+        with = "xsd_types::double",
+        default,
+        skip_serializing_if = "is_zero_f64"
+    )]
+    pub offset: f64,
+}
+
+impl Default for BaseUnit {
+    fn default() -> Self {
+        Self {
+            kg: 0,
+            m: 0,
+            s: 0,
+            a: 0,
+            k: 0,
+            mol: 0,
+            cd: 0,
+            rad: 0,
+            factor: 1.0,
+            offset: 0.0,
+        }
+    }
+}
+
+/// `<DisplayUnit>`: value in display unit = factor * value in unit + offset.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct DisplayUnit {
+    #[serde(rename = "@name")]
+    pub name: String,
+    #[serde(
+        rename = "@factor",
+        with = "xsd_types::double",
+        default = "one",
+        skip_serializing_if = "is_one_f64"
+    )]
+    pub factor: f64,
+    #[serde(
+        rename = "@offset",
+        with = "xsd_types::double",
+        default,
+        skip_serializing_if = "is_zero_f64"
+    )]
+    pub offset: f64,
+}
+
+/// `<SimpleType>` of `<TypeDefinitions>`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(try_from = "RawSimpleType", into = "RawSimpleType")]
+pub struct SimpleType {
+    pub name: String,
+    pub description: Option<String>,
+    pub kind: SimpleTypeKind,
+}
+
+/// The one child element of a `<SimpleType>`.
+#[derive(Clone, Debug, PartialEq)]
+pub enum SimpleTypeKind {
+    Real(RealTypeDef),
+    Integer(IntegerTypeDef),
+    Boolean,
+    String,
+    Enumeration(EnumerationTypeDef),
+}
+
+/// `<Real>` inside a `<SimpleType>`.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct RealTypeDef {
+    #[serde(rename = "@quantity", default, skip_serializing_if = "Option::is_none")]
+    pub quantity: Option<String>,
+    #[serde(rename = "@unit", default, skip_serializing_if = "Option::is_none")]
+    pub unit: Option<String>,
+    #[serde(
+        rename = "@displayUnit",
+        default,
+        skip_serializing_if = "Option::is_none"
+    )]
+    pub display_unit: Option<String>,
+    #[serde(
+        rename = "@relativeQuantity",
+        default,
+        skip_serializing_if = "is_false"
+    )]
+    pub relative_quantity: bool,
+    #[serde(
+        rename = "@min",
+        with = "xsd_types::opt_double",
+        default,
+        skip_serializing_if = "Option::is_none"
+    )]
+    pub min: Option<f64>,
+    #[serde(
+        rename = "@max",
+        with = "xsd_types::opt_double",
+        default,
+        skip_serializing_if = "Option::is_none"
+    )]
+    pub max: Option<f64>,
+    #[serde(
+        rename = "@nominal",
+        with = "xsd_types::opt_double",
+        default,
+        skip_serializing_if = "Option::is_none"
+    )]
+    pub nominal: Option<f64>,
+    #[serde(rename = "@unbounded", default, skip_serializing_if = "is_false")]
+    pub unbounded: bool,
+}
+
+/// `<Integer>` inside a `<SimpleType>`.
+#[derive(Clone, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct IntegerTypeDef {
+    #[serde(rename = "@quantity", default, skip_serializing_if = "Option::is_none")]
+    pub quantity: Option<String>,
+    #[serde(rename = "@min", default, skip_serializing_if = "Option::is_none")]
+    pub min: Option<i32>,
+    #[serde(rename = "@max", default, skip_serializing_if = "Option::is_none")]
+    pub max: Option<i32>,
+}
+
+/// `<Enumeration>` inside a `<SimpleType>`.
+#[derive(Clone, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct EnumerationTypeDef {
+    #[serde(rename = "@quantity", default, skip_serializing_if = "Option::is_none")]
+    pub quantity: Option<String>,
+    #[serde(rename = "Item", default)]
+    pub items: Vec<Item>,
+}
+
+/// `<Item>` of an enumeration type.
+#[derive(Clone, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Item {
+    #[serde(rename = "@name")]
+    pub name: String,
+    #[serde(rename = "@value")]
+    pub value: i32,
+    #[serde(
+        rename = "@description",
+        default,
+        skip_serializing_if = "Option::is_none"
+    )]
+    pub description: Option<String>,
+}
+
+/// An empty element (`<Boolean/>`, `<String/>`).
+#[derive(Clone, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+struct Empty {}
+
+#[derive(Clone, Serialize, Deserialize)]
+struct RawSimpleType {
+    #[serde(rename = "@name")]
+    name: String,
+    #[serde(
+        rename = "@description",
+        default,
+        skip_serializing_if = "Option::is_none"
+    )]
+    description: Option<String>,
+    #[serde(rename = "Real", default, skip_serializing_if = "Option::is_none")]
+    real: Option<RealTypeDef>,
+    #[serde(rename = "Integer", default, skip_serializing_if = "Option::is_none")]
+    integer: Option<IntegerTypeDef>,
+    #[serde(rename = "Boolean", default, skip_serializing_if = "Option::is_none")]
+    boolean: Option<Empty>,
+    #[serde(rename = "String", default, skip_serializing_if = "Option::is_none")]
+    string: Option<Empty>,
+    #[serde(
+        rename = "Enumeration",
+        default,
+        skip_serializing_if = "Option::is_none"
+    )]
+    enumeration: Option<EnumerationTypeDef>,
+}
+
+impl TryFrom<RawSimpleType> for SimpleType {
+    type Error = String;
+
+    fn try_from(raw: RawSimpleType) -> Result<Self, String> {
+        let mut kinds = Vec::new();
+        if let Some(r) = raw.real {
+            kinds.push(SimpleTypeKind::Real(r));
+        }
+        if let Some(i) = raw.integer {
+            kinds.push(SimpleTypeKind::Integer(i));
+        }
+        if raw.boolean.is_some() {
+            kinds.push(SimpleTypeKind::Boolean);
+        }
+        if raw.string.is_some() {
+            kinds.push(SimpleTypeKind::String);
+        }
+        if let Some(e) = raw.enumeration {
+            kinds.push(SimpleTypeKind::Enumeration(e));
+        }
+        let kind = exactly_one(kinds, "SimpleType", &raw.name)?;
+        Ok(SimpleType {
+            name: raw.name,
+            description: raw.description,
+            kind,
+        })
+    }
+}
+
+impl From<SimpleType> for RawSimpleType {
+    fn from(t: SimpleType) -> Self {
+        let mut raw = RawSimpleType {
+            name: t.name,
+            description: t.description,
+            real: None,
+            integer: None,
+            boolean: None,
+            string: None,
+            enumeration: None,
+        };
+        match t.kind {
+            SimpleTypeKind::Real(r) => raw.real = Some(r),
+            SimpleTypeKind::Integer(i) => raw.integer = Some(i),
+            SimpleTypeKind::Boolean => raw.boolean = Some(Empty {}),
+            SimpleTypeKind::String => raw.string = Some(Empty {}),
+            SimpleTypeKind::Enumeration(e) => raw.enumeration = Some(e),
+        }
+        raw
+    }
+}
+
+fn exactly_one<T>(mut kinds: Vec<T>, element: &str, name: &str) -> Result<T, String> {
+    match kinds.len() {
+        1 => Ok(kinds.remove(0)),
+        0 => Err(format!(
+            "{element} `{name}` has none of Real, Integer, Boolean, String, Enumeration"
+        )),
+        n => Err(format!(
+            "{element} `{name}` has {n} type elements; exactly one of Real, Integer, Boolean, \
+             String, Enumeration is allowed"
+        )),
+    }
+}
+
+/// `<Category>` of `<LogCategories>`.
+#[derive(Clone, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Category {
+    #[serde(rename = "@name")]
+    pub name: String,
+    #[serde(
+        rename = "@description",
+        default,
+        skip_serializing_if = "Option::is_none"
+    )]
+    pub description: Option<String>,
+}
+
+/// `<DefaultExperiment>`.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct DefaultExperiment {
+    #[serde(
+        rename = "@startTime",
+        with = "xsd_types::opt_double",
+        default,
+        skip_serializing_if = "Option::is_none"
+    )]
+    pub start_time: Option<f64>,
+    #[serde(
+        rename = "@stopTime",
+        with = "xsd_types::opt_double",
+        default,
+        skip_serializing_if = "Option::is_none"
+    )]
+    pub stop_time: Option<f64>,
+    #[serde(
+        rename = "@tolerance",
+        with = "xsd_types::opt_double",
+        default,
+        skip_serializing_if = "Option::is_none"
+    )]
+    pub tolerance: Option<f64>,
+    #[serde(
+        rename = "@stepSize",
+        with = "xsd_types::opt_double",
+        default,
+        skip_serializing_if = "Option::is_none"
+    )]
+    pub step_size: Option<f64>,
+}
+
+// ---------------------------------------------------------------------------------------------
+// Variables
+// ---------------------------------------------------------------------------------------------
+
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "camelCase")]
+pub enum Causality {
+    Parameter,
+    CalculatedParameter,
+    Input,
+    Output,
+    #[default]
+    Local,
+    Independent,
+}
+
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "camelCase")]
+pub enum Variability {
+    Constant,
+    Fixed,
+    Tunable,
+    Discrete,
+    #[default]
+    Continuous,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "camelCase")]
+pub enum Initial {
+    Exact,
+    Approx,
+    Calculated,
+}
+
+/// The base type that selects the fmi2Get/Set function and the value-reference space.
+/// Enumerations are exchanged as Integers and share the Integer value references.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum BaseType {
+    Real,
+    Integer,
+    Boolean,
+    String,
+}
+
+/// `<ScalarVariable>`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(try_from = "RawScalarVariable", into = "RawScalarVariable")]
+pub struct ScalarVariable {
+    pub name: String,
+    pub value_reference: u32,
+    pub description: Option<String>,
+    pub causality: Causality,
+    pub variability: Variability,
+    pub initial: Option<Initial>,
+    /// Read from Model-Exchange descriptions, never written (some importers reject it).
+    pub can_handle_multiple_set_per_time_instant: Option<bool>,
+    pub kind: VariableKind,
+}
+
+/// The one type element of a `<ScalarVariable>`.
+#[derive(Clone, Debug, PartialEq)]
+pub enum VariableKind {
+    Real(RealVariable),
+    Integer(IntegerVariable),
+    Boolean(BooleanVariable),
+    String(StringVariable),
+    Enumeration(EnumerationVariable),
+}
+
+/// `<Real>` inside a `<ScalarVariable>`.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct RealVariable {
+    #[serde(
+        rename = "@declaredType",
+        default,
+        skip_serializing_if = "Option::is_none"
+    )]
+    pub declared_type: Option<String>,
+    #[serde(rename = "@quantity", default, skip_serializing_if = "Option::is_none")]
+    pub quantity: Option<String>,
+    #[serde(rename = "@unit", default, skip_serializing_if = "Option::is_none")]
+    pub unit: Option<String>,
+    #[serde(
+        rename = "@displayUnit",
+        default,
+        skip_serializing_if = "Option::is_none"
+    )]
+    pub display_unit: Option<String>,
+    #[serde(
+        rename = "@relativeQuantity",
+        default,
+        skip_serializing_if = "Option::is_none"
+    )]
+    pub relative_quantity: Option<bool>,
+    #[serde(
+        rename = "@min",
+        with = "xsd_types::opt_double",
+        default,
+        skip_serializing_if = "Option::is_none"
+    )]
+    pub min: Option<f64>,
+    #[serde(
+        rename = "@max",
+        with = "xsd_types::opt_double",
+        default,
+        skip_serializing_if = "Option::is_none"
+    )]
+    pub max: Option<f64>,
+    #[serde(
+        rename = "@nominal",
+        with = "xsd_types::opt_double",
+        default,
+        skip_serializing_if = "Option::is_none"
+    )]
+    pub nominal: Option<f64>,
+    #[serde(
+        rename = "@unbounded",
+        default,
+        skip_serializing_if = "Option::is_none"
+    )]
+    pub unbounded: Option<bool>,
+    #[serde(
+        rename = "@start",
+        with = "xsd_types::opt_double",
+        default,
+        skip_serializing_if = "Option::is_none"
+    )]
+    pub start: Option<f64>,
+    /// 1-based index of the variable this one is the derivative of.
+    #[serde(
+        rename = "@derivative",
+        default,
+        skip_serializing_if = "Option::is_none"
+    )]
+    pub derivative: Option<u32>,
+    #[serde(rename = "@reinit", default, skip_serializing_if = "Option::is_none")]
+    pub reinit: Option<bool>,
+}
+
+/// `<Integer>` inside a `<ScalarVariable>`.
+#[derive(Clone, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct IntegerVariable {
+    #[serde(
+        rename = "@declaredType",
+        default,
+        skip_serializing_if = "Option::is_none"
+    )]
+    pub declared_type: Option<String>,
+    #[serde(rename = "@quantity", default, skip_serializing_if = "Option::is_none")]
+    pub quantity: Option<String>,
+    #[serde(rename = "@min", default, skip_serializing_if = "Option::is_none")]
+    pub min: Option<i32>,
+    #[serde(rename = "@max", default, skip_serializing_if = "Option::is_none")]
+    pub max: Option<i32>,
+    #[serde(rename = "@start", default, skip_serializing_if = "Option::is_none")]
+    pub start: Option<i32>,
+}
+
+/// `<Boolean>` inside a `<ScalarVariable>`.
+#[derive(Clone, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct BooleanVariable {
+    #[serde(
+        rename = "@declaredType",
+        default,
+        skip_serializing_if = "Option::is_none"
+    )]
+    pub declared_type: Option<String>,
+    #[serde(rename = "@start", default, skip_serializing_if = "Option::is_none")]
+    pub start: Option<bool>,
+}
+
+/// `<String>` inside a `<ScalarVariable>`.
+#[derive(Clone, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct StringVariable {
+    #[serde(
+        rename = "@declaredType",
+        default,
+        skip_serializing_if = "Option::is_none"
+    )]
+    pub declared_type: Option<String>,
+    #[serde(rename = "@start", default, skip_serializing_if = "Option::is_none")]
+    pub start: Option<String>,
+}
+
+/// `<Enumeration>` inside a `<ScalarVariable>`.
+#[derive(Clone, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct EnumerationVariable {
+    #[serde(rename = "@declaredType")]
+    pub declared_type: String,
+    #[serde(rename = "@quantity", default, skip_serializing_if = "Option::is_none")]
+    pub quantity: Option<String>,
+    #[serde(rename = "@min", default, skip_serializing_if = "Option::is_none")]
+    pub min: Option<i32>,
+    #[serde(rename = "@max", default, skip_serializing_if = "Option::is_none")]
+    pub max: Option<i32>,
+    #[serde(rename = "@start", default, skip_serializing_if = "Option::is_none")]
+    pub start: Option<i32>,
+}
+
+#[derive(Clone, Serialize, Deserialize)]
+struct RawScalarVariable {
+    #[serde(rename = "@name")]
+    name: String,
+    #[serde(rename = "@valueReference")]
+    value_reference: u32,
+    #[serde(
+        rename = "@description",
+        default,
+        skip_serializing_if = "Option::is_none"
+    )]
+    description: Option<String>,
+    #[serde(rename = "@causality", default)]
+    causality: Causality,
+    #[serde(rename = "@variability", default)]
+    variability: Variability,
+    #[serde(rename = "@initial", default, skip_serializing_if = "Option::is_none")]
+    initial: Option<Initial>,
+    #[serde(
+        rename = "@canHandleMultipleSetPerTimeInstant",
+        default,
+        skip_serializing
+    )]
+    can_handle_multiple_set_per_time_instant: Option<bool>,
+    #[serde(rename = "Real", default, skip_serializing_if = "Option::is_none")]
+    real: Option<RealVariable>,
+    #[serde(rename = "Integer", default, skip_serializing_if = "Option::is_none")]
+    integer: Option<IntegerVariable>,
+    #[serde(rename = "Boolean", default, skip_serializing_if = "Option::is_none")]
+    boolean: Option<BooleanVariable>,
+    #[serde(rename = "String", default, skip_serializing_if = "Option::is_none")]
+    string: Option<StringVariable>,
+    #[serde(
+        rename = "Enumeration",
+        default,
+        skip_serializing_if = "Option::is_none"
+    )]
+    enumeration: Option<EnumerationVariable>,
+    // <Annotations> and anything else are skipped by the deserializer and never written.
+}
+
+impl TryFrom<RawScalarVariable> for ScalarVariable {
+    type Error = String;
+
+    fn try_from(raw: RawScalarVariable) -> Result<Self, String> {
+        let mut kinds = Vec::new();
+        if let Some(v) = raw.real {
+            kinds.push(VariableKind::Real(v));
+        }
+        if let Some(v) = raw.integer {
+            kinds.push(VariableKind::Integer(v));
+        }
+        if let Some(v) = raw.boolean {
+            kinds.push(VariableKind::Boolean(v));
+        }
+        if let Some(v) = raw.string {
+            kinds.push(VariableKind::String(v));
+        }
+        if let Some(v) = raw.enumeration {
+            kinds.push(VariableKind::Enumeration(v));
+        }
+        let kind = exactly_one(kinds, "ScalarVariable", &raw.name)?;
+        Ok(ScalarVariable {
+            name: raw.name,
+            value_reference: raw.value_reference,
+            description: raw.description,
+            causality: raw.causality,
+            variability: raw.variability,
+            initial: raw.initial,
+            can_handle_multiple_set_per_time_instant: raw.can_handle_multiple_set_per_time_instant,
+            kind,
+        })
+    }
+}
+
+impl From<ScalarVariable> for RawScalarVariable {
+    fn from(v: ScalarVariable) -> Self {
+        let mut raw = RawScalarVariable {
+            name: v.name,
+            value_reference: v.value_reference,
+            description: v.description,
+            causality: v.causality,
+            variability: v.variability,
+            initial: v.initial,
+            can_handle_multiple_set_per_time_instant: v.can_handle_multiple_set_per_time_instant,
+            real: None,
+            integer: None,
+            boolean: None,
+            string: None,
+            enumeration: None,
+        };
+        match v.kind {
+            VariableKind::Real(t) => raw.real = Some(t),
+            VariableKind::Integer(t) => raw.integer = Some(t),
+            VariableKind::Boolean(t) => raw.boolean = Some(t),
+            VariableKind::String(t) => raw.string = Some(t),
+            VariableKind::Enumeration(t) => raw.enumeration = Some(t),
+        }
+        raw
+    }
+}
+
+impl ScalarVariable {
+    /// The base type whose fmi2Get/Set functions exchange this variable.
+    pub fn base_type(&self) -> BaseType {
+        match self.kind {
+            VariableKind::Real(_) => BaseType::Real,
+            VariableKind::Integer(_) | VariableKind::Enumeration(_) => BaseType::Integer,
+            VariableKind::Boolean(_) => BaseType::Boolean,
+            VariableKind::String(_) => BaseType::String,
+        }
+    }
+
+    /// The declared type named by the variable, if any.
+    pub fn declared_type(&self) -> Option<&str> {
+        match &self.kind {
+            VariableKind::Real(v) => v.declared_type.as_deref(),
+            VariableKind::Integer(v) => v.declared_type.as_deref(),
+            VariableKind::Boolean(v) => v.declared_type.as_deref(),
+            VariableKind::String(v) => v.declared_type.as_deref(),
+            VariableKind::Enumeration(v) => Some(&v.declared_type),
+        }
+    }
+
+    /// Whether the description gives a start value.
+    pub fn has_start(&self) -> bool {
+        match &self.kind {
+            VariableKind::Real(v) => v.start.is_some(),
+            VariableKind::Integer(v) => v.start.is_some(),
+            VariableKind::Boolean(v) => v.start.is_some(),
+            VariableKind::String(v) => v.start.is_some(),
+            VariableKind::Enumeration(v) => v.start.is_some(),
+        }
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Model structure
+// ---------------------------------------------------------------------------------------------
+
+/// `<ModelStructure>`; each list is written only when not empty.
+#[derive(Clone, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct ModelStructure {
+    #[serde(
+        rename = "Outputs",
+        with = "unknowns",
+        default,
+        skip_serializing_if = "Vec::is_empty"
+    )]
+    pub outputs: Vec<Unknown>,
+    #[serde(
+        rename = "Derivatives",
+        with = "unknowns",
+        default,
+        skip_serializing_if = "Vec::is_empty"
+    )]
+    pub derivatives: Vec<Unknown>,
+    #[serde(
+        rename = "InitialUnknowns",
+        with = "unknowns",
+        default,
+        skip_serializing_if = "Vec::is_empty"
+    )]
+    pub initial_unknowns: Vec<Unknown>,
+}
+
+/// `<Unknown>`: `index` and `dependencies` are 1-based positions in `ModelVariables`.
+///
+/// `dependencies: None` (attribute absent) means "may depend on every known";
+/// `Some(vec![])` (`dependencies=""`) means "depends on none".
+#[derive(Clone, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Unknown {
+    #[serde(rename = "@index")]
+    pub index: u32,
+    #[serde(
+        rename = "@dependencies",
+        with = "xsd_types::opt_list",
+        default,
+        skip_serializing_if = "Option::is_none"
+    )]
+    pub dependencies: Option<Vec<u32>>,
+    #[serde(
+        rename = "@dependenciesKind",
+        with = "xsd_types::opt_list",
+        default,
+        skip_serializing_if = "Option::is_none"
+    )]
+    pub dependencies_kind: Option<Vec<DependencyKind>>,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum DependencyKind {
+    Dependent,
+    Constant,
+    Fixed,
+    Tunable,
+    Discrete,
+}
+
+impl DependencyKind {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            DependencyKind::Dependent => "dependent",
+            DependencyKind::Constant => "constant",
+            DependencyKind::Fixed => "fixed",
+            DependencyKind::Tunable => "tunable",
+            DependencyKind::Discrete => "discrete",
+        }
+    }
+}
+
+impl std::fmt::Display for DependencyKind {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
+impl std::str::FromStr for DependencyKind {
+    type Err = String;
+
+    fn from_str(s: &str) -> Result<Self, String> {
+        Ok(match s {
+            "dependent" => DependencyKind::Dependent,
+            "constant" => DependencyKind::Constant,
+            "fixed" => DependencyKind::Fixed,
+            "tunable" => DependencyKind::Tunable,
+            "discrete" => DependencyKind::Discrete,
+            other => return Err(format!("unknown dependenciesKind `{other}`")),
+        })
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Reading, writing, lookups
+// ---------------------------------------------------------------------------------------------
+
+/// An output with the variables it depends on directly, resolved from `ModelStructure`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct OutputDependencies<'a> {
+    pub variable: &'a ScalarVariable,
+    /// `None`: the description does not say (may depend on every input); `Some(empty)`: depends
+    /// on no input.
+    pub depends_on: Option<Vec<&'a ScalarVariable>>,
+}
+
+impl OutputDependencies<'_> {
+    /// The names of the variables this output depends on (see [`Self::depends_on`]).
+    pub fn dependency_names(&self) -> Option<Vec<&str>> {
+        self.depends_on
+            .as_ref()
+            .map(|deps| deps.iter().map(|v| v.name.as_str()).collect())
+    }
+}
+
+impl ModelDescription {
+    /// Reads a model description. Unknown elements and attributes are ignored; the root must be
+    /// `<fmiModelDescription>` with an FMI 2.x `fmiVersion`.
+    pub fn from_xml(xml: &str) -> Result<Self, Error> {
+        check_root(xml)?;
+        let md: ModelDescription = quick_xml::de::from_str(xml)?;
+        if !(md.fmi_version == "2.0" || md.fmi_version.starts_with("2.0.")) {
+            return Err(Error::UnsupportedVersion(md.fmi_version));
+        }
+        Ok(md)
+    }
+
+    /// Reads `path` with [`Self::from_xml`].
+    pub fn from_file(path: &std::path::Path) -> Result<Self, Error> {
+        Self::from_xml(&std::fs::read_to_string(path)?)
+    }
+
+    /// Writes the description: an XML declaration, then the document indented by two spaces.
+    pub fn to_xml(&self) -> Result<String, Error> {
+        use quick_xml::Writer;
+        use quick_xml::events::{BytesDecl, Event};
+
+        let mut writer = Writer::new_with_indent(Vec::new(), b' ', 2);
+        writer.write_event(Event::Decl(BytesDecl::new("1.0", Some("UTF-8"), None)))?;
+        writer.write_serializable("fmiModelDescription", self)?;
+        let mut bytes = writer.into_inner();
+        bytes.push(b'\n');
+        String::from_utf8(bytes).map_err(|e| Error::Invalid(e.to_string()))
+    }
+
+    /// The Co-Simulation modelIdentifier, or the Model-Exchange one when there is no
+    /// `<CoSimulation>`.
+    pub fn model_identifier(&self) -> Option<&str> {
+        self.co_simulation
+            .as_ref()
+            .map(|cs| cs.model_identifier.as_str())
+            .or_else(|| {
+                self.model_exchange
+                    .as_ref()
+                    .map(|me| me.model_identifier.as_str())
+            })
+    }
+
+    /// The variable called `name`.
+    pub fn variable(&self, name: &str) -> Option<&ScalarVariable> {
+        self.model_variables.iter().find(|v| v.name == name)
+    }
+
+    /// The variable of base type `base_type` (Integer covers Enumeration) with value reference
+    /// `value_reference`. Several variables may alias one reference; the first is returned.
+    pub fn variable_by_reference(
+        &self,
+        base_type: BaseType,
+        value_reference: u32,
+    ) -> Option<&ScalarVariable> {
+        self.model_variables
+            .iter()
+            .find(|v| v.value_reference == value_reference && v.base_type() == base_type)
+    }
+
+    /// The variable at a 1-based ModelStructure index.
+    pub fn variable_by_index(&self, index: u32) -> Option<&ScalarVariable> {
+        let i = usize::try_from(index).ok()?.checked_sub(1)?;
+        self.model_variables.get(i)
+    }
+
+    /// The 1-based ModelStructure index of the variable called `name`.
+    pub fn index_of(&self, name: &str) -> Option<u32> {
+        self.model_variables
+            .iter()
+            .position(|v| v.name == name)
+            .and_then(|i| u32::try_from(i + 1).ok())
+    }
+
+    /// The declared type called `name`.
+    pub fn type_definition(&self, name: &str) -> Option<&SimpleType> {
+        self.type_definitions.iter().find(|t| t.name == name)
+    }
+
+    /// The unit definition called `name`.
+    pub fn unit(&self, name: &str) -> Option<&Unit> {
+        self.unit_definitions.iter().find(|u| u.name == name)
+    }
+
+    /// The unit of a Real variable: its own, else its declared type's.
+    pub fn unit_of<'a>(&'a self, variable: &'a ScalarVariable) -> Option<&'a str> {
+        let VariableKind::Real(real) = &variable.kind else {
+            return None;
+        };
+        real.unit.as_deref().or_else(|| {
+            let declared = self.type_definition(real.declared_type.as_deref()?)?;
+            match &declared.kind {
+                SimpleTypeKind::Real(t) => t.unit.as_deref(),
+                _ => None,
+            }
+        })
+    }
+
+    /// The outputs listed in `ModelStructure/Outputs`, with their direct dependencies.
+    pub fn outputs(&self) -> Result<Vec<OutputDependencies<'_>>, Error> {
+        let count = self.model_variables.len();
+        let lookup = |index: u32| {
+            self.variable_by_index(index)
+                .ok_or(Error::BadIndex { index, count })
+        };
+        self.model_structure
+            .outputs
+            .iter()
+            .map(|unknown| {
+                let variable = lookup(unknown.index)?;
+                let depends_on = match &unknown.dependencies {
+                    None => None,
+                    Some(indices) => Some(
+                        indices
+                            .iter()
+                            .map(|&i| lookup(i))
+                            .collect::<Result<Vec<_>, _>>()?,
+                    ),
+                };
+                Ok(OutputDependencies {
+                    variable,
+                    depends_on,
+                })
+            })
+            .collect()
+    }
+
+    /// Checks what the schema cannot: unique names, unique value references per base type,
+    /// ModelStructure indices in range, declared types and units that exist, and that
+    /// `Outputs` lists exactly the variables with causality output.
+    pub fn validate(&self) -> Result<(), Error> {
+        let invalid = |msg: String| Err(Error::Invalid(msg));
+        let mut names = std::collections::HashSet::new();
+        for v in &self.model_variables {
+            if !names.insert(v.name.as_str()) {
+                return invalid(format!("two variables are called `{}`", v.name));
+            }
+            if let Some(t) = v.declared_type()
+                && self.type_definition(t).is_none()
+            {
+                return invalid(format!("`{}` refers to undeclared type `{t}`", v.name));
+            }
+            if let VariableKind::Real(real) = &v.kind
+                && let Some(unit) = &real.unit
+                && !self.unit_definitions.is_empty()
+                && self.unit(unit).is_none()
+            {
+                return invalid(format!("`{}` has undefined unit `{unit}`", v.name));
+            }
+        }
+        let count = self.model_variables.len();
+        let structure = &self.model_structure;
+        for unknown in structure
+            .outputs
+            .iter()
+            .chain(&structure.derivatives)
+            .chain(&structure.initial_unknowns)
+        {
+            for &index in
+                std::iter::once(&unknown.index).chain(unknown.dependencies.iter().flatten())
+            {
+                if self.variable_by_index(index).is_none() {
+                    return Err(Error::BadIndex { index, count });
+                }
+            }
+            if let (Some(deps), Some(kinds)) = (&unknown.dependencies, &unknown.dependencies_kind)
+                && deps.len() != kinds.len()
+            {
+                return invalid(format!(
+                    "Unknown index {} has {} dependencies but {} dependenciesKind",
+                    unknown.index,
+                    deps.len(),
+                    kinds.len()
+                ));
+            }
+        }
+        let declared_outputs: Vec<u32> = (1..)
+            .zip(&self.model_variables)
+            .filter(|(_, v)| v.causality == Causality::Output)
+            .map(|(i, _)| i)
+            .collect();
+        let mut listed: Vec<u32> = structure.outputs.iter().map(|u| u.index).collect();
+        listed.sort_unstable();
+        if declared_outputs != listed {
+            return invalid(format!(
+                "ModelStructure/Outputs lists {listed:?}, but the outputs are {declared_outputs:?}"
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// Rejects documents whose root is not `<fmiModelDescription>` (quick-xml's deserializer does
+/// not look at the root's name).
+fn check_root(xml: &str) -> Result<(), Error> {
+    use quick_xml::events::Event;
+    let mut reader = quick_xml::Reader::from_str(xml);
+    loop {
+        match reader.read_event()? {
+            Event::Start(e) | Event::Empty(e) => {
+                let name = String::from_utf8_lossy(e.name().as_ref()).into_owned();
+                return if name == "fmiModelDescription" {
+                    Ok(())
+                } else {
+                    Err(Error::WrongRoot(name))
+                };
+            }
+            Event::Eof => return Err(Error::WrongRoot(String::new())),
+            _ => {}
+        }
+    }
+}

@@ -1,0 +1,164 @@
+//! Serde helpers for attribute values spelled the way the XML Schema types spell them.
+//!
+//! `xs:double` has `INF`, `-INF` and `NaN`, where Rust's `Display` gives `inf` and `NaN`; finite
+//! values are written with Rust's shortest representation that reads back to the same bits.
+//! `xs:list` attributes (`dependencies`, `dependenciesKind`) are whitespace-separated.
+
+use std::fmt::Display;
+use std::str::FromStr;
+
+use serde::de::Error as _;
+use serde::{Deserialize, Deserializer, Serializer};
+
+/// Formats a double as an `xs:double` literal that parses back to exactly the same value.
+pub fn format_double(value: f64) -> String {
+    if value.is_nan() {
+        "NaN".to_owned()
+    } else if value == f64::INFINITY {
+        "INF".to_owned()
+    } else if value == f64::NEG_INFINITY {
+        "-INF".to_owned()
+    } else {
+        let magnitude = value.abs();
+        // Both forms are shortest-round-trip; the exponent form keeps very large and very
+        // small values short (`1e300` rather than 301 digits).
+        if magnitude != 0.0 && !(1e-5..1e16).contains(&magnitude) {
+            format!("{value:e}")
+        } else {
+            format!("{value}")
+        }
+    }
+}
+
+/// Parses an `xs:double` literal (`INF`, `-INF`, `+INF`, `NaN`, decimal or exponent form).
+pub fn parse_double(text: &str) -> Result<f64, String> {
+    let text = text.trim();
+    match text {
+        "INF" | "+INF" => Ok(f64::INFINITY),
+        "-INF" => Ok(f64::NEG_INFINITY),
+        "NaN" => Ok(f64::NAN),
+        _ => {
+            // Rust also accepts "inf", "infinity" and "nan" in any case; xs:double does not, but
+            // a lenient reader is what a master wants for third-party files.
+            text.parse::<f64>()
+                .map_err(|e| format!("`{text}` is not an xs:double: {e}"))
+        }
+    }
+}
+
+pub mod double {
+    use super::*;
+
+    pub fn serialize<S: Serializer>(value: &f64, serializer: S) -> Result<S::Ok, S::Error> {
+        serializer.serialize_str(&format_double(*value))
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(deserializer: D) -> Result<f64, D::Error> {
+        let text = String::deserialize(deserializer)?;
+        parse_double(&text).map_err(D::Error::custom)
+    }
+}
+
+pub mod opt_double {
+    use super::*;
+
+    pub fn serialize<S: Serializer>(value: &Option<f64>, serializer: S) -> Result<S::Ok, S::Error> {
+        match value {
+            Some(v) => serializer.serialize_str(&format_double(*v)),
+            None => serializer.serialize_none(),
+        }
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(
+        deserializer: D,
+    ) -> Result<Option<f64>, D::Error> {
+        let text = String::deserialize(deserializer)?;
+        parse_double(&text).map(Some).map_err(D::Error::custom)
+    }
+}
+
+/// An optional `xs:list` attribute: `None` when absent, `Some(vec![])` for `attr=""`.
+pub mod opt_list {
+    use super::*;
+
+    pub fn serialize<S: Serializer, T: Display>(
+        value: &Option<Vec<T>>,
+        serializer: S,
+    ) -> Result<S::Ok, S::Error> {
+        match value {
+            Some(items) => {
+                let joined = items
+                    .iter()
+                    .map(ToString::to_string)
+                    .collect::<Vec<_>>()
+                    .join(" ");
+                serializer.serialize_str(&joined)
+            }
+            None => serializer.serialize_none(),
+        }
+    }
+
+    pub fn deserialize<'de, D, T>(deserializer: D) -> Result<Option<Vec<T>>, D::Error>
+    where
+        D: Deserializer<'de>,
+        T: FromStr,
+        T::Err: Display,
+    {
+        let text = String::deserialize(deserializer)?;
+        text.split_whitespace()
+            .map(|item| {
+                item.parse::<T>()
+                    .map_err(|e| D::Error::custom(format!("bad list item `{item}`: {e}")))
+            })
+            .collect::<Result<Vec<_>, _>>()
+            .map(Some)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn doubles_round_trip_bit_for_bit() {
+        let values = [
+            0.0,
+            -0.0,
+            1e-3,
+            0.1 + 0.2,
+            57.29577951308232,
+            std::f64::consts::PI,
+            1e300,
+            -2.5e-300,
+            f64::MIN_POSITIVE,
+            f64::MAX,
+            5e-324,
+            123456789.125,
+        ];
+        for v in values {
+            let text = format_double(v);
+            let back = parse_double(&text).unwrap();
+            assert_eq!(v.to_bits(), back.to_bits(), "{v} -> {text} -> {back}");
+            assert!(!text.contains("inf"), "{text}");
+        }
+    }
+
+    #[test]
+    fn infinities_use_the_xsd_spelling() {
+        assert_eq!(format_double(f64::INFINITY), "INF");
+        assert_eq!(format_double(f64::NEG_INFINITY), "-INF");
+        assert_eq!(format_double(f64::NAN), "NaN");
+        assert_eq!(parse_double("INF").unwrap(), f64::INFINITY);
+        assert_eq!(parse_double("-INF").unwrap(), f64::NEG_INFINITY);
+        assert!(parse_double("NaN").unwrap().is_nan());
+        assert!(parse_double("1.0.0").is_err());
+    }
+
+    #[test]
+    fn exponent_form_only_for_extreme_magnitudes() {
+        assert_eq!(format_double(1e300), "1e300");
+        assert_eq!(format_double(1e-7), "1e-7");
+        assert_eq!(format_double(0.001), "0.001");
+        assert_eq!(format_double(20.0), "20");
+    }
+}
