@@ -1,0 +1,754 @@
+//! The C binding to an FMU's shared library: the only module with `unsafe`.
+//!
+//! It loads `binaries/linux64/<modelIdentifier>.so`, resolves every FMI 2.0 co-simulation function
+//! with the signature of the 2.0 headers, and offers a safe surface ([`Library`], [`Component`],
+//! [`RawState`]) whose methods return the raw [`Status`]; turning statuses into errors is the job of
+//! [`crate::fmu`]. The soundness argument for every foreign call is the same: the FMU was loaded as
+//! trusted code that implements the FMI 2.0 C API, and the master passes exactly the pointers and
+//! lengths that API documents (arrays of `nvr` elements that outlive the call, a component the
+//! library itself returned and that has not been freed).
+
+use std::ffi::{CStr, CString, c_char, c_int, c_uint, c_void};
+use std::path::Path;
+use std::sync::{Arc, Mutex};
+
+use crate::error::Error;
+use crate::log::{LogMessage, LogSink};
+
+/// `fmi2Real`.
+pub type Real = f64;
+/// `fmi2Integer`.
+pub type Integer = c_int;
+/// `fmi2Boolean` (0 = false, 1 = true).
+pub type Boolean = c_int;
+/// `fmi2ValueReference`.
+pub type ValueReference = c_uint;
+
+type Component_ = *mut c_void;
+type StatePtr = *mut c_void;
+type RawStatus = c_int;
+
+/// `fmi2Status`, plus a catch-all for a value no FMI 2.0 library may return.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Status {
+    Ok,
+    Warning,
+    Discard,
+    Error,
+    Fatal,
+    Pending,
+    /// A value outside the `fmi2Status` enumeration.
+    Invalid(i32),
+}
+
+impl Status {
+    fn from_raw(raw: RawStatus) -> Self {
+        match raw {
+            0 => Self::Ok,
+            1 => Self::Warning,
+            2 => Self::Discard,
+            3 => Self::Error,
+            4 => Self::Fatal,
+            5 => Self::Pending,
+            other => Self::Invalid(other),
+        }
+    }
+}
+
+impl std::fmt::Display for Status {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Self::Ok => f.write_str("fmi2OK"),
+            Self::Warning => f.write_str("fmi2Warning"),
+            Self::Discard => f.write_str("fmi2Discard"),
+            Self::Error => f.write_str("fmi2Error"),
+            Self::Fatal => f.write_str("fmi2Fatal"),
+            Self::Pending => f.write_str("fmi2Pending"),
+            Self::Invalid(v) => write!(f, "invalid status {v}"),
+        }
+    }
+}
+
+/// `fmi2StatusKind`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[repr(i32)]
+pub enum StatusKind {
+    DoStepStatus = 0,
+    PendingStatus = 1,
+    LastSuccessfulTime = 2,
+    Terminated = 3,
+}
+
+type LoggerFn =
+    unsafe extern "C" fn(*mut c_void, *const c_char, RawStatus, *const c_char, *const c_char, ...);
+
+/// `fmi2CallbackFunctions`.
+#[repr(C)]
+struct CallbackFunctions {
+    logger: LoggerFn,
+    allocate_memory: unsafe extern "C" fn(usize, usize) -> *mut c_void,
+    free_memory: unsafe extern "C" fn(*mut c_void),
+    step_finished: Option<unsafe extern "C" fn(*mut c_void, RawStatus)>,
+    component_environment: *mut c_void,
+}
+
+/// What `componentEnvironment` points to; mirrors `fmi_master_log_environment` in `csrc/logger.c`.
+#[repr(C)]
+struct LogEnvironment {
+    forward: extern "C" fn(*mut c_void, *const c_char, c_int, *const c_char, *const c_char),
+    sink: *const Mutex<LogSink>,
+}
+
+unsafe extern "C" {
+    fn fmi_master_logger(
+        component_environment: *mut c_void,
+        instance_name: *const c_char,
+        status: RawStatus,
+        category: *const c_char,
+        message: *const c_char,
+        ...
+    );
+    fn fmi_master_allocate_memory(count: usize, size: usize) -> *mut c_void;
+    fn fmi_master_free_memory(pointer: *mut c_void);
+}
+
+/// Copies a C string the FMU owns; NULL becomes the empty string, invalid UTF-8 is replaced.
+fn lossy(text: *const c_char) -> String {
+    if text.is_null() {
+        return String::new();
+    }
+    // SAFETY: a non-NULL string handed over by the FMU (logger argument or fmi2Get* result) is
+    // NUL-terminated and valid until the callback / next call returns; we copy it at once.
+    unsafe { CStr::from_ptr(text) }
+        .to_string_lossy()
+        .into_owned()
+}
+
+/// Called by the C shim with the formatted message. Never unwinds into C.
+extern "C" fn forward_log(
+    sink: *mut c_void,
+    instance_name: *const c_char,
+    status: c_int,
+    category: *const c_char,
+    message: *const c_char,
+) {
+    if sink.is_null() {
+        return;
+    }
+    let message = LogMessage {
+        instance: lossy(instance_name),
+        status: Status::from_raw(status),
+        category: lossy(category),
+        text: lossy(message),
+    };
+    let sink = sink as *const Mutex<LogSink>;
+    let _ = std::panic::catch_unwind(|| {
+        // SAFETY: `sink` is the pointer stored in the `LogEnvironment` of a live `Component`,
+        // which keeps the `Arc<Mutex<LogSink>>` alive until after fmi2FreeInstance returns.
+        let sink = unsafe { &*sink };
+        match sink.lock() {
+            Ok(mut guard) => guard.record(message),
+            Err(poisoned) => poisoned.into_inner().record(message),
+        }
+    });
+}
+
+macro_rules! fmi2_functions {
+    ($( $field:ident : $symbol:literal => $ty:ty ),* $(,)?) => {
+        /// Every function of the FMI 2.0 co-simulation API, resolved from one library.
+        struct Functions {
+            $( $field: $ty, )*
+        }
+
+        /// The symbol names in the order they are resolved.
+        pub const FMI2_CS_FUNCTIONS: &[&str] = &[$( $symbol ),*];
+
+        impl Functions {
+            fn resolve(library: &libloading::Library, unit: &str, path: &Path) -> Result<Self, Error> {
+                Ok(Self {
+                    $( $field: {
+                        // SAFETY: the symbol is declared by the FMI 2.0 headers with exactly the
+                        // function-pointer type `$ty`; the copied pointer is only used while the
+                        // owning `Library` (kept in the same `Library` struct) is loaded.
+                        let symbol = unsafe { library.get::<$ty>(concat!($symbol, "\0").as_bytes()) }
+                            .map_err(|_| Error::MissingSymbol {
+                                unit: unit.to_owned(),
+                                path: path.to_owned(),
+                                symbol: $symbol,
+                            })?;
+                        *symbol
+                    }, )*
+                })
+            }
+        }
+    };
+}
+
+fmi2_functions! {
+    get_types_platform: "fmi2GetTypesPlatform" => unsafe extern "C" fn() -> *const c_char,
+    get_version: "fmi2GetVersion" => unsafe extern "C" fn() -> *const c_char,
+    set_debug_logging: "fmi2SetDebugLogging" =>
+        unsafe extern "C" fn(Component_, Boolean, usize, *const *const c_char) -> RawStatus,
+    instantiate: "fmi2Instantiate" => unsafe extern "C" fn(
+        *const c_char, c_int, *const c_char, *const c_char, *const CallbackFunctions, Boolean, Boolean,
+    ) -> Component_,
+    free_instance: "fmi2FreeInstance" => unsafe extern "C" fn(Component_),
+    setup_experiment: "fmi2SetupExperiment" =>
+        unsafe extern "C" fn(Component_, Boolean, Real, Real, Boolean, Real) -> RawStatus,
+    enter_initialization_mode: "fmi2EnterInitializationMode" => unsafe extern "C" fn(Component_) -> RawStatus,
+    exit_initialization_mode: "fmi2ExitInitializationMode" => unsafe extern "C" fn(Component_) -> RawStatus,
+    terminate: "fmi2Terminate" => unsafe extern "C" fn(Component_) -> RawStatus,
+    reset: "fmi2Reset" => unsafe extern "C" fn(Component_) -> RawStatus,
+    get_real: "fmi2GetReal" =>
+        unsafe extern "C" fn(Component_, *const ValueReference, usize, *mut Real) -> RawStatus,
+    get_integer: "fmi2GetInteger" =>
+        unsafe extern "C" fn(Component_, *const ValueReference, usize, *mut Integer) -> RawStatus,
+    get_boolean: "fmi2GetBoolean" =>
+        unsafe extern "C" fn(Component_, *const ValueReference, usize, *mut Boolean) -> RawStatus,
+    get_string: "fmi2GetString" =>
+        unsafe extern "C" fn(Component_, *const ValueReference, usize, *mut *const c_char) -> RawStatus,
+    set_real: "fmi2SetReal" =>
+        unsafe extern "C" fn(Component_, *const ValueReference, usize, *const Real) -> RawStatus,
+    set_integer: "fmi2SetInteger" =>
+        unsafe extern "C" fn(Component_, *const ValueReference, usize, *const Integer) -> RawStatus,
+    set_boolean: "fmi2SetBoolean" =>
+        unsafe extern "C" fn(Component_, *const ValueReference, usize, *const Boolean) -> RawStatus,
+    set_string: "fmi2SetString" =>
+        unsafe extern "C" fn(Component_, *const ValueReference, usize, *const *const c_char) -> RawStatus,
+    get_fmu_state: "fmi2GetFMUstate" => unsafe extern "C" fn(Component_, *mut StatePtr) -> RawStatus,
+    set_fmu_state: "fmi2SetFMUstate" => unsafe extern "C" fn(Component_, StatePtr) -> RawStatus,
+    free_fmu_state: "fmi2FreeFMUstate" => unsafe extern "C" fn(Component_, *mut StatePtr) -> RawStatus,
+    serialized_fmu_state_size: "fmi2SerializedFMUstateSize" =>
+        unsafe extern "C" fn(Component_, StatePtr, *mut usize) -> RawStatus,
+    serialize_fmu_state: "fmi2SerializeFMUstate" =>
+        unsafe extern "C" fn(Component_, StatePtr, *mut c_char, usize) -> RawStatus,
+    de_serialize_fmu_state: "fmi2DeSerializeFMUstate" =>
+        unsafe extern "C" fn(Component_, *const c_char, usize, *mut StatePtr) -> RawStatus,
+    get_directional_derivative: "fmi2GetDirectionalDerivative" => unsafe extern "C" fn(
+        Component_, *const ValueReference, usize, *const ValueReference, usize, *const Real, *mut Real,
+    ) -> RawStatus,
+    set_real_input_derivatives: "fmi2SetRealInputDerivatives" => unsafe extern "C" fn(
+        Component_, *const ValueReference, usize, *const Integer, *const Real,
+    ) -> RawStatus,
+    get_real_output_derivatives: "fmi2GetRealOutputDerivatives" => unsafe extern "C" fn(
+        Component_, *const ValueReference, usize, *const Integer, *mut Real,
+    ) -> RawStatus,
+    do_step: "fmi2DoStep" => unsafe extern "C" fn(Component_, Real, Real, Boolean) -> RawStatus,
+    cancel_step: "fmi2CancelStep" => unsafe extern "C" fn(Component_) -> RawStatus,
+    get_status: "fmi2GetStatus" => unsafe extern "C" fn(Component_, c_int, *mut RawStatus) -> RawStatus,
+    get_real_status: "fmi2GetRealStatus" => unsafe extern "C" fn(Component_, c_int, *mut Real) -> RawStatus,
+    get_integer_status: "fmi2GetIntegerStatus" =>
+        unsafe extern "C" fn(Component_, c_int, *mut Integer) -> RawStatus,
+    get_boolean_status: "fmi2GetBooleanStatus" =>
+        unsafe extern "C" fn(Component_, c_int, *mut Boolean) -> RawStatus,
+    get_string_status: "fmi2GetStringStatus" =>
+        unsafe extern "C" fn(Component_, c_int, *mut *const c_char) -> RawStatus,
+}
+
+/// A loaded FMU binary with every FMI 2.0 co-simulation function resolved.
+pub struct Library {
+    functions: Functions,
+    // Declared after `functions` so the pointers never outlive the mapping.
+    _library: libloading::Library,
+}
+
+impl std::fmt::Debug for Library {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Library").finish_non_exhaustive()
+    }
+}
+
+impl Library {
+    /// Loads the shared library at `path` (the binary of unit `unit`) and resolves every
+    /// FMI 2.0 co-simulation function; a missing one is an error naming it.
+    pub fn load(path: &Path, unit: &str) -> Result<Self, Error> {
+        // SAFETY: loading runs the library's initialisers. The master treats an FMU binary as
+        // trusted code, exactly as every FMI importer must; that is the contract of the format.
+        let library = unsafe { libloading::Library::new(path) }.map_err(|source| Error::Load {
+            unit: unit.to_owned(),
+            path: path.to_owned(),
+            source,
+        })?;
+        let functions = Functions::resolve(&library, unit, path)?;
+        Ok(Self {
+            functions,
+            _library: library,
+        })
+    }
+
+    /// `fmi2GetVersion`: the FMI version the library implements (expected "2.0").
+    pub fn version(&self) -> String {
+        // SAFETY: takes no argument; returns a static NUL-terminated string (or NULL, handled).
+        lossy(unsafe { (self.functions.get_version)() })
+    }
+
+    /// `fmi2GetTypesPlatform`: expected "default".
+    pub fn types_platform(&self) -> String {
+        // SAFETY: as for `version`.
+        lossy(unsafe { (self.functions.get_types_platform)() })
+    }
+}
+
+/// Arguments of `fmi2Instantiate` for a co-simulation instance.
+pub struct InstantiateArgs<'a> {
+    pub instance_name: &'a str,
+    pub guid: &'a str,
+    pub resource_location: &'a str,
+    pub visible: bool,
+    pub logging_on: bool,
+}
+
+/// One instantiated co-simulation component (`fmi2Component`), freed by [`Component::free`] or
+/// on drop. It is tied to its library by an `Arc`, and to its log sink.
+pub struct Component {
+    library: Arc<Library>,
+    raw: Component_,
+    // Heap addresses handed to the FMU: must stay put until fmi2FreeInstance returns.
+    _callbacks: Box<CallbackFunctions>,
+    _environment: Box<LogEnvironment>,
+    sink: Arc<Mutex<LogSink>>,
+    freed: bool,
+    /// Unique for the life of the process (an address could be reused by a later component).
+    id: u64,
+}
+
+static NEXT_COMPONENT_ID: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(1);
+
+// SAFETY: FMI 2.0 allows a component to be used from any thread as long as calls on it are not
+// concurrent; `Component` is not `Sync` and every call takes `&mut self` or `&self` of a non-Sync
+// value, so calls on one component are serialized. The log sink is behind a Mutex.
+unsafe impl Send for Component {}
+
+/// Converts a Rust string for the C side; an interior NUL is refused by the caller's error.
+fn c_string(text: &str) -> Option<CString> {
+    CString::new(text).ok()
+}
+
+impl Component {
+    /// `fmi2Instantiate` with `fmi2CoSimulation`. `None` when the FMU answered NULL (its
+    /// messages are in `sink`) or an argument holds a NUL byte.
+    pub fn instantiate(
+        library: Arc<Library>,
+        args: &InstantiateArgs<'_>,
+        sink: Arc<Mutex<LogSink>>,
+    ) -> Option<Self> {
+        let name = c_string(args.instance_name)?;
+        let guid = c_string(args.guid)?;
+        let resources = c_string(args.resource_location)?;
+        let environment = Box::new(LogEnvironment {
+            forward: forward_log,
+            sink: Arc::as_ptr(&sink),
+        });
+        let callbacks = Box::new(CallbackFunctions {
+            logger: fmi_master_logger,
+            allocate_memory: fmi_master_allocate_memory,
+            free_memory: fmi_master_free_memory,
+            step_finished: None,
+            component_environment: (&*environment as *const LogEnvironment).cast_mut().cast(),
+        });
+        const CO_SIMULATION: c_int = 1;
+        // SAFETY: every string is NUL-terminated and outlives the call; `callbacks` and the
+        // environment it points to are boxed and owned by the returned `Component`, so they stay
+        // valid as long as the FMU may call back (until fmi2FreeInstance returns).
+        let raw = unsafe {
+            (library.functions.instantiate)(
+                name.as_ptr(),
+                CO_SIMULATION,
+                guid.as_ptr(),
+                resources.as_ptr(),
+                &*callbacks,
+                Boolean::from(args.visible),
+                Boolean::from(args.logging_on),
+            )
+        };
+        if raw.is_null() {
+            return None;
+        }
+        Some(Self {
+            library,
+            raw,
+            _callbacks: callbacks,
+            _environment: environment,
+            sink,
+            freed: false,
+            id: NEXT_COMPONENT_ID.fetch_add(1, std::sync::atomic::Ordering::Relaxed),
+        })
+    }
+
+    /// The sink this component logs into.
+    pub fn sink(&self) -> &Arc<Mutex<LogSink>> {
+        &self.sink
+    }
+
+    fn f(&self) -> &Functions {
+        &self.library.functions
+    }
+
+    /// `fmi2SetDebugLogging`; empty `categories` means "all categories".
+    pub fn set_debug_logging(&mut self, on: bool, categories: &[&str]) -> Status {
+        let owned: Vec<CString> = categories.iter().filter_map(|c| c_string(c)).collect();
+        let pointers: Vec<*const c_char> = owned.iter().map(|c| c.as_ptr()).collect();
+        // SAFETY: live component; `pointers` holds `pointers.len()` NUL-terminated strings that
+        // outlive the call.
+        Status::from_raw(unsafe {
+            (self.f().set_debug_logging)(
+                self.raw,
+                Boolean::from(on),
+                pointers.len(),
+                pointers.as_ptr(),
+            )
+        })
+    }
+
+    /// `fmi2SetupExperiment`.
+    pub fn setup_experiment(
+        &mut self,
+        tolerance: Option<f64>,
+        start_time: f64,
+        stop_time: Option<f64>,
+    ) -> Status {
+        // SAFETY: live component, plain-value arguments.
+        Status::from_raw(unsafe {
+            (self.f().setup_experiment)(
+                self.raw,
+                Boolean::from(tolerance.is_some()),
+                tolerance.unwrap_or(0.0),
+                start_time,
+                Boolean::from(stop_time.is_some()),
+                stop_time.unwrap_or(0.0),
+            )
+        })
+    }
+
+    /// `fmi2EnterInitializationMode`.
+    pub fn enter_initialization_mode(&mut self) -> Status {
+        // SAFETY: live component.
+        Status::from_raw(unsafe { (self.f().enter_initialization_mode)(self.raw) })
+    }
+
+    /// `fmi2ExitInitializationMode`.
+    pub fn exit_initialization_mode(&mut self) -> Status {
+        // SAFETY: live component.
+        Status::from_raw(unsafe { (self.f().exit_initialization_mode)(self.raw) })
+    }
+
+    /// `fmi2Terminate`.
+    pub fn terminate(&mut self) -> Status {
+        // SAFETY: live component.
+        Status::from_raw(unsafe { (self.f().terminate)(self.raw) })
+    }
+
+    /// `fmi2Reset`.
+    pub fn reset(&mut self) -> Status {
+        // SAFETY: live component.
+        Status::from_raw(unsafe { (self.f().reset)(self.raw) })
+    }
+
+    /// `fmi2GetReal`; `values` receives one value per reference.
+    pub fn get_real(&mut self, vrs: &[ValueReference], values: &mut [Real]) -> Status {
+        assert_eq!(vrs.len(), values.len(), "one value per value reference");
+        // SAFETY: live component; both arrays have `vrs.len()` elements.
+        Status::from_raw(unsafe {
+            (self.f().get_real)(self.raw, vrs.as_ptr(), vrs.len(), values.as_mut_ptr())
+        })
+    }
+
+    /// `fmi2GetInteger`.
+    pub fn get_integer(&mut self, vrs: &[ValueReference], values: &mut [Integer]) -> Status {
+        assert_eq!(vrs.len(), values.len(), "one value per value reference");
+        // SAFETY: live component; both arrays have `vrs.len()` elements.
+        Status::from_raw(unsafe {
+            (self.f().get_integer)(self.raw, vrs.as_ptr(), vrs.len(), values.as_mut_ptr())
+        })
+    }
+
+    /// `fmi2GetBoolean`.
+    pub fn get_boolean(&mut self, vrs: &[ValueReference], values: &mut [bool]) -> Status {
+        assert_eq!(vrs.len(), values.len(), "one value per value reference");
+        let mut raw = vec![0 as Boolean; vrs.len()];
+        // SAFETY: live component; both arrays have `vrs.len()` elements.
+        let status = Status::from_raw(unsafe {
+            (self.f().get_boolean)(self.raw, vrs.as_ptr(), vrs.len(), raw.as_mut_ptr())
+        });
+        for (value, raw) in values.iter_mut().zip(raw) {
+            *value = raw != 0;
+        }
+        status
+    }
+
+    /// `fmi2GetString`; the strings are copied before returning.
+    pub fn get_string(&mut self, vrs: &[ValueReference]) -> (Status, Vec<String>) {
+        let mut raw: Vec<*const c_char> = vec![std::ptr::null(); vrs.len()];
+        // SAFETY: live component; both arrays have `vrs.len()` elements.
+        let status = Status::from_raw(unsafe {
+            (self.f().get_string)(self.raw, vrs.as_ptr(), vrs.len(), raw.as_mut_ptr())
+        });
+        let values = if matches!(status, Status::Ok | Status::Warning) {
+            raw.into_iter().map(lossy).collect()
+        } else {
+            vec![String::new(); vrs.len()]
+        };
+        (status, values)
+    }
+
+    /// `fmi2SetReal`.
+    pub fn set_real(&mut self, vrs: &[ValueReference], values: &[Real]) -> Status {
+        assert_eq!(vrs.len(), values.len(), "one value per value reference");
+        // SAFETY: live component; both arrays have `vrs.len()` elements.
+        Status::from_raw(unsafe {
+            (self.f().set_real)(self.raw, vrs.as_ptr(), vrs.len(), values.as_ptr())
+        })
+    }
+
+    /// `fmi2SetInteger`.
+    pub fn set_integer(&mut self, vrs: &[ValueReference], values: &[Integer]) -> Status {
+        assert_eq!(vrs.len(), values.len(), "one value per value reference");
+        // SAFETY: live component; both arrays have `vrs.len()` elements.
+        Status::from_raw(unsafe {
+            (self.f().set_integer)(self.raw, vrs.as_ptr(), vrs.len(), values.as_ptr())
+        })
+    }
+
+    /// `fmi2SetBoolean`.
+    pub fn set_boolean(&mut self, vrs: &[ValueReference], values: &[bool]) -> Status {
+        assert_eq!(vrs.len(), values.len(), "one value per value reference");
+        let raw: Vec<Boolean> = values.iter().map(|&v| Boolean::from(v)).collect();
+        // SAFETY: live component; both arrays have `vrs.len()` elements.
+        Status::from_raw(unsafe {
+            (self.f().set_boolean)(self.raw, vrs.as_ptr(), vrs.len(), raw.as_ptr())
+        })
+    }
+
+    /// `fmi2SetString`; `None` when a value holds a NUL byte (nothing is set then).
+    pub fn set_string(&mut self, vrs: &[ValueReference], values: &[&str]) -> Option<Status> {
+        assert_eq!(vrs.len(), values.len(), "one value per value reference");
+        let owned: Vec<CString> = values.iter().map(|v| c_string(v)).collect::<Option<_>>()?;
+        let pointers: Vec<*const c_char> = owned.iter().map(|c| c.as_ptr()).collect();
+        // SAFETY: live component; both arrays have `vrs.len()` elements, strings outlive the call.
+        Some(Status::from_raw(unsafe {
+            (self.f().set_string)(self.raw, vrs.as_ptr(), vrs.len(), pointers.as_ptr())
+        }))
+    }
+
+    /// `fmi2DoStep` from `current` over `step` seconds.
+    pub fn do_step(&mut self, current: f64, step: f64, no_set_prior: bool) -> Status {
+        // SAFETY: live component, plain-value arguments.
+        Status::from_raw(unsafe {
+            (self.f().do_step)(self.raw, current, step, Boolean::from(no_set_prior))
+        })
+    }
+
+    /// `fmi2CancelStep`.
+    pub fn cancel_step(&mut self) -> Status {
+        // SAFETY: live component.
+        Status::from_raw(unsafe { (self.f().cancel_step)(self.raw) })
+    }
+
+    /// `fmi2GetStatus`.
+    pub fn get_status(&mut self, kind: StatusKind) -> (Status, Status) {
+        let mut value: RawStatus = 0;
+        // SAFETY: live component; `value` is a valid out pointer.
+        let status = unsafe { (self.f().get_status)(self.raw, kind as c_int, &mut value) };
+        (Status::from_raw(status), Status::from_raw(value))
+    }
+
+    /// `fmi2GetRealStatus` (e.g. the last successful time).
+    pub fn get_real_status(&mut self, kind: StatusKind) -> (Status, Real) {
+        let mut value: Real = 0.0;
+        // SAFETY: live component; `value` is a valid out pointer.
+        let status = unsafe { (self.f().get_real_status)(self.raw, kind as c_int, &mut value) };
+        (Status::from_raw(status), value)
+    }
+
+    /// `fmi2GetIntegerStatus`.
+    pub fn get_integer_status(&mut self, kind: StatusKind) -> (Status, Integer) {
+        let mut value: Integer = 0;
+        // SAFETY: live component; `value` is a valid out pointer.
+        let status = unsafe { (self.f().get_integer_status)(self.raw, kind as c_int, &mut value) };
+        (Status::from_raw(status), value)
+    }
+
+    /// `fmi2GetBooleanStatus` (e.g. whether the slave terminated).
+    pub fn get_boolean_status(&mut self, kind: StatusKind) -> (Status, bool) {
+        let mut value: Boolean = 0;
+        // SAFETY: live component; `value` is a valid out pointer.
+        let status = unsafe { (self.f().get_boolean_status)(self.raw, kind as c_int, &mut value) };
+        (Status::from_raw(status), value != 0)
+    }
+
+    /// `fmi2GetStringStatus`.
+    pub fn get_string_status(&mut self, kind: StatusKind) -> (Status, String) {
+        let mut value: *const c_char = std::ptr::null();
+        // SAFETY: live component; `value` is a valid out pointer; the string is copied at once.
+        let status = unsafe { (self.f().get_string_status)(self.raw, kind as c_int, &mut value) };
+        (Status::from_raw(status), lossy(value))
+    }
+
+    /// `fmi2SetRealInputDerivatives`.
+    pub fn set_real_input_derivatives(
+        &mut self,
+        vrs: &[ValueReference],
+        orders: &[Integer],
+        values: &[Real],
+    ) -> Status {
+        assert!(vrs.len() == orders.len() && vrs.len() == values.len());
+        // SAFETY: live component; the three arrays have `vrs.len()` elements.
+        Status::from_raw(unsafe {
+            (self.f().set_real_input_derivatives)(
+                self.raw,
+                vrs.as_ptr(),
+                vrs.len(),
+                orders.as_ptr(),
+                values.as_ptr(),
+            )
+        })
+    }
+
+    /// `fmi2GetRealOutputDerivatives`.
+    pub fn get_real_output_derivatives(
+        &mut self,
+        vrs: &[ValueReference],
+        orders: &[Integer],
+        values: &mut [Real],
+    ) -> Status {
+        assert!(vrs.len() == orders.len() && vrs.len() == values.len());
+        // SAFETY: live component; the three arrays have `vrs.len()` elements.
+        Status::from_raw(unsafe {
+            (self.f().get_real_output_derivatives)(
+                self.raw,
+                vrs.as_ptr(),
+                vrs.len(),
+                orders.as_ptr(),
+                values.as_mut_ptr(),
+            )
+        })
+    }
+
+    /// `fmi2GetDirectionalDerivative`: `d_unknown = J * d_known`.
+    pub fn get_directional_derivative(
+        &mut self,
+        unknowns: &[ValueReference],
+        knowns: &[ValueReference],
+        d_known: &[Real],
+        d_unknown: &mut [Real],
+    ) -> Status {
+        assert!(knowns.len() == d_known.len() && unknowns.len() == d_unknown.len());
+        // SAFETY: live component; each array has the length passed beside it.
+        Status::from_raw(unsafe {
+            (self.f().get_directional_derivative)(
+                self.raw,
+                unknowns.as_ptr(),
+                unknowns.len(),
+                knowns.as_ptr(),
+                knowns.len(),
+                d_known.as_ptr(),
+                d_unknown.as_mut_ptr(),
+            )
+        })
+    }
+
+    /// `fmi2GetFMUstate` into a fresh state.
+    pub fn get_fmu_state(&mut self) -> (Status, Option<RawState>) {
+        let mut state: StatePtr = std::ptr::null_mut();
+        // SAFETY: live component; a NULL `state` asks the FMU to allocate a new one.
+        let status = Status::from_raw(unsafe { (self.f().get_fmu_state)(self.raw, &mut state) });
+        let state = (!state.is_null()).then_some(RawState {
+            ptr: state,
+            owner: self.id,
+        });
+        (status, state)
+    }
+
+    /// `fmi2GetFMUstate` into an existing state (overwriting it).
+    pub fn update_fmu_state(&mut self, state: &mut RawState) -> Status {
+        // SAFETY: live component; `state` was produced by this component (checked by the caller
+        // through `owns`).
+        Status::from_raw(unsafe { (self.f().get_fmu_state)(self.raw, &mut state.ptr) })
+    }
+
+    /// Whether `state` was produced by this component.
+    pub fn owns(&self, state: &RawState) -> bool {
+        state.owner == self.id
+    }
+
+    /// `fmi2SetFMUstate`.
+    pub fn set_fmu_state(&mut self, state: &RawState) -> Status {
+        // SAFETY: live component; `state` was produced by this component and not freed (the
+        // `RawState` is consumed by `free_fmu_state`).
+        Status::from_raw(unsafe { (self.f().set_fmu_state)(self.raw, state.ptr) })
+    }
+
+    /// `fmi2FreeFMUstate`.
+    pub fn free_fmu_state(&mut self, mut state: RawState) -> Status {
+        // SAFETY: live component; `state` was produced by it and is consumed here.
+        Status::from_raw(unsafe { (self.f().free_fmu_state)(self.raw, &mut state.ptr) })
+    }
+
+    /// `fmi2SerializedFMUstateSize` then `fmi2SerializeFMUstate`.
+    pub fn serialize_fmu_state(&mut self, state: &RawState) -> (Status, &'static str, Vec<u8>) {
+        let mut size = 0usize;
+        // SAFETY: live component; `state` is its own; `size` is a valid out pointer.
+        let status = Status::from_raw(unsafe {
+            (self.f().serialized_fmu_state_size)(self.raw, state.ptr, &mut size)
+        });
+        if status != Status::Ok {
+            return (status, "fmi2SerializedFMUstateSize", Vec::new());
+        }
+        let mut bytes = vec![0u8; size];
+        // SAFETY: live component; `bytes` has exactly the `size` the FMU asked for.
+        let status = Status::from_raw(unsafe {
+            (self.f().serialize_fmu_state)(self.raw, state.ptr, bytes.as_mut_ptr().cast(), size)
+        });
+        (status, "fmi2SerializeFMUstate", bytes)
+    }
+
+    /// `fmi2DeSerializeFMUstate` into a fresh state.
+    pub fn deserialize_fmu_state(&mut self, bytes: &[u8]) -> (Status, Option<RawState>) {
+        let mut state: StatePtr = std::ptr::null_mut();
+        // SAFETY: live component; `bytes` has `bytes.len()` readable bytes; NULL `state` asks for
+        // a new one.
+        let status = Status::from_raw(unsafe {
+            (self.f().de_serialize_fmu_state)(
+                self.raw,
+                bytes.as_ptr().cast(),
+                bytes.len(),
+                &mut state,
+            )
+        });
+        let state = (!state.is_null()).then_some(RawState {
+            ptr: state,
+            owner: self.id,
+        });
+        (status, state)
+    }
+
+    /// `fmi2FreeInstance`; later calls do nothing.
+    pub fn free(&mut self) {
+        if !self.freed {
+            self.freed = true;
+            // SAFETY: the component is live (not yet freed) and never used again afterwards
+            // (every other method is only reachable through `Instance`, which drops us).
+            unsafe { (self.f().free_instance)(self.raw) };
+        }
+    }
+
+    /// Forgets the component without `fmi2FreeInstance` (after fmi2Fatal, when the standard
+    /// allows no further call). The callbacks stay allocated with the component.
+    pub fn abandon(self) {
+        // Leaking keeps the library mapped and the callbacks valid should the FMU still call back.
+        std::mem::forget(self);
+    }
+}
+
+impl Drop for Component {
+    fn drop(&mut self) {
+        self.free();
+    }
+}
+
+/// An FMU state (`fmi2FMUstate`) owned by the component that produced it.
+#[derive(Debug)]
+pub struct RawState {
+    ptr: StatePtr,
+    owner: u64,
+}

@@ -1,0 +1,158 @@
+//! Every way the master can fail, each naming the file, unit, instance or variable involved.
+
+use std::fmt;
+use std::path::PathBuf;
+
+use crate::binding::Status;
+use crate::log::LogMessage;
+use crate::record::Recording;
+
+/// The unit's messages, appended to an error's text (one per line).
+pub struct Messages<'a>(pub &'a [LogMessage]);
+
+impl fmt::Display for Messages<'_> {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        if self.0.is_empty() {
+            return f.write_str(" (the unit logged nothing)");
+        }
+        f.write_str("; the unit logged:")?;
+        for message in self.0 {
+            write!(f, "\n  {message}")?;
+        }
+        Ok(())
+    }
+}
+
+/// Errors of the master.
+#[derive(Debug, thiserror::Error)]
+pub enum Error {
+    #[error("{path}: {source}")]
+    Io {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    #[error("{path}: not a readable zip archive: {source}")]
+    Zip {
+        path: PathBuf,
+        source: zip::result::ZipError,
+    },
+    #[error("{archive}: entry `{entry}` refused: {reason}")]
+    UnsafeEntry {
+        archive: PathBuf,
+        entry: String,
+        reason: &'static str,
+    },
+    #[error("{archive}: entry `{entry}` is larger than the limit of {limit} bytes")]
+    OversizedEntry {
+        archive: PathBuf,
+        entry: String,
+        limit: u64,
+    },
+    #[error("{archive}: unpacks to more than the limit of {limit} bytes")]
+    OversizedArchive { archive: PathBuf, limit: u64 },
+    #[error("{archive}: more than the limit of {limit} entries")]
+    TooManyEntries { archive: PathBuf, limit: usize },
+    #[error("{path}: no modelDescription.xml")]
+    MissingModelDescription { path: PathBuf },
+    #[error("{path}: malformed modelDescription.xml: {message}")]
+    ModelDescription { path: PathBuf, message: String },
+    #[error("{path}: unit `{unit}` declares no <CoSimulation> interface")]
+    NotCoSimulation { path: PathBuf, unit: String },
+    #[error("{unit}: binary {path} is missing from the FMU")]
+    MissingBinary { unit: String, path: PathBuf },
+    #[error("{unit}: cannot load {path}: {source}")]
+    Load {
+        unit: String,
+        path: PathBuf,
+        source: libloading::Error,
+    },
+    #[error("{unit}: {path} does not export `{symbol}`, required by FMI 2.0 co-simulation")]
+    MissingSymbol {
+        unit: String,
+        path: PathBuf,
+        symbol: &'static str,
+    },
+    #[error("{unit}: fmi2GetVersion answered `{version}`, not 2.0")]
+    WrongVersion { unit: String, version: String },
+    #[error(
+        "{unit}: fmi2Instantiate of `{instance}` returned NULL{}",
+        Messages(messages)
+    )]
+    Instantiate {
+        unit: String,
+        instance: String,
+        messages: Vec<LogMessage>,
+    },
+    #[error(
+        "{unit} ({instance}): {function} returned {status}{}",
+        Messages(messages)
+    )]
+    Call {
+        unit: String,
+        instance: String,
+        function: &'static str,
+        status: Status,
+        messages: Vec<LogMessage>,
+    },
+    #[error("{unit} ({instance}): {function} is not allowed after {after}")]
+    IllegalCall {
+        unit: String,
+        instance: String,
+        function: &'static str,
+        after: &'static str,
+    },
+    #[error("{unit}: no variable named `{name}`")]
+    UnknownVariable { unit: String, name: String },
+    #[error("{unit}: variable `{name}` is {actual}, not {expected}")]
+    WrongType {
+        unit: String,
+        name: String,
+        actual: &'static str,
+        expected: &'static str,
+    },
+    #[error("{unit}: cannot set `{name}` to `{value}`: {reason}")]
+    BadValue {
+        unit: String,
+        name: String,
+        value: String,
+        reason: String,
+    },
+    #[error("{unit}: string for `{name}` holds a NUL byte")]
+    NulInString { unit: String, name: String },
+    #[error("{unit} ({instance}): FMU state belongs to another instance")]
+    ForeignState { unit: String, instance: String },
+    #[error("system: no instance named `{0}`")]
+    UnknownInstance(String),
+    #[error("system: instance name `{0}` is used twice")]
+    DuplicateInstance(String),
+    #[error("system: `{0}` is not of the form instance.variable")]
+    BadEndpoint(String),
+    #[error("system: connection {from} -> {to}: {reason}")]
+    BadConnection {
+        from: String,
+        to: String,
+        reason: String,
+    },
+    #[error("system: input `{0}` is connected more than once")]
+    InputConnectedTwice(String),
+    #[error("system: algebraic loop through direct feedthrough: {}", .0.join(" -> "))]
+    AlgebraicLoop(Vec<String>),
+    #[error("system: {0}")]
+    BadExperiment(String),
+    #[error(
+        "run stopped at t = {time} s after {} recorded rows (results kept, marked partial): {cause}",
+        partial.len()
+    )]
+    RunStopped {
+        time: f64,
+        cause: Box<Error>,
+        partial: Box<Recording>,
+    },
+    #[error("{path}: cannot write CSV: {source}")]
+    Csv { path: PathBuf, source: csv::Error },
+    #[error("{path}: invalid SSP: {message}")]
+    Ssp { path: PathBuf, message: String },
+}
+
+/// Results of the master.
+pub type Result<T, E = Error> = std::result::Result<T, E>;

@@ -1,0 +1,689 @@
+//! A loaded unit ([`Fmu`]: its files, description and library) and a safe instance of it
+//! ([`Instance`]): every non-OK status becomes an [`Error::Call`] naming the function, the status
+//! and what the unit logged.
+
+use std::path::{Path, PathBuf};
+use std::sync::{Arc, Mutex};
+
+use crate::archive::{Limits, Unpacked};
+use crate::binding::{
+    Component, InstantiateArgs, Library, RawState, Status, StatusKind, ValueReference,
+};
+use crate::describe::{UnitInfo, VariableType};
+use crate::error::{Error, Result};
+use crate::log::{LogMessage, LogSink};
+
+/// How many earlier messages an error carries when the unit logged nothing during the failing
+/// call itself (an earlier warning often explains a later error).
+const CONTEXT_MESSAGES: usize = 10;
+
+struct Loaded {
+    info: UnitInfo,
+    description: model_description::ModelDescription,
+    library: Arc<Library>,
+    // Declared last: the files (resources) outlive the library and every instance.
+    files: Unpacked,
+}
+
+/// A unit loaded from an `.fmu` file (or an unpacked folder): description read, binary loaded
+/// with every FMI 2.0 co-simulation function resolved. Cheap to clone.
+#[derive(Clone)]
+pub struct Fmu {
+    loaded: Arc<Loaded>,
+}
+
+impl std::fmt::Debug for Fmu {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Fmu")
+            .field("model_identifier", &self.loaded.info.model_identifier)
+            .field("source", &self.loaded.files.source())
+            .finish()
+    }
+}
+
+impl Fmu {
+    /// Loads `path` (an `.fmu` or an unpacked folder) with default archive limits.
+    pub fn load(path: impl AsRef<Path>) -> Result<Self> {
+        Self::load_with(path.as_ref(), Limits::default())
+    }
+
+    /// Loads `path` with explicit archive limits.
+    pub fn load_with(path: &Path, limits: Limits) -> Result<Self> {
+        let files = Unpacked::open_with(path, limits)?;
+        let description_path = files.root().join("modelDescription.xml");
+        let xml = match std::fs::read_to_string(&description_path) {
+            Ok(xml) => xml,
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+                return Err(Error::MissingModelDescription {
+                    path: path.to_owned(),
+                });
+            }
+            Err(source) => {
+                return Err(Error::Io {
+                    path: description_path,
+                    source,
+                });
+            }
+        };
+        let (info, description) = crate::describe::from_xml(&xml, path)?;
+        let binary = files
+            .root()
+            .join("binaries")
+            .join("linux64")
+            .join(format!("{}.so", info.model_identifier));
+        if !binary.is_file() {
+            return Err(Error::MissingBinary {
+                unit: info.model_identifier.clone(),
+                path: binary,
+            });
+        }
+        let library = Library::load(&binary, &info.model_identifier)?;
+        let version = library.version();
+        if version != "2.0" {
+            return Err(Error::WrongVersion {
+                unit: info.model_identifier.clone(),
+                version,
+            });
+        }
+        Ok(Self {
+            loaded: Arc::new(Loaded {
+                info,
+                description,
+                library: Arc::new(library),
+                files,
+            }),
+        })
+    }
+
+    /// What the description declares.
+    pub fn info(&self) -> &UnitInfo {
+        &self.loaded.info
+    }
+
+    /// The full model description.
+    pub fn model_description(&self) -> &model_description::ModelDescription {
+        &self.loaded.description
+    }
+
+    /// The co-simulation model identifier.
+    pub fn model_identifier(&self) -> &str {
+        &self.loaded.info.model_identifier
+    }
+
+    /// The `.fmu` file (or folder) this was loaded from.
+    pub fn source(&self) -> &Path {
+        self.loaded.files.source()
+    }
+
+    /// The folder the unit's files are in.
+    pub fn root(&self) -> &Path {
+        self.loaded.files.root()
+    }
+
+    /// `fmi2GetTypesPlatform` of the binary.
+    pub fn types_platform(&self) -> String {
+        self.loaded.library.types_platform()
+    }
+
+    /// The `file:///...` URI of the unit's resources folder, percent-encoded.
+    pub fn resource_uri(&self) -> String {
+        file_uri(&self.loaded.files.resources())
+    }
+
+    /// Instantiates the unit as `instance_name` (`fmi2Instantiate`, co-simulation, not visible).
+    pub fn instantiate(&self, instance_name: &str, options: &InstanceOptions) -> Result<Instance> {
+        let unit = self.model_identifier().to_owned();
+        let sink = Arc::new(Mutex::new(LogSink::new(&unit, options.echo_log)));
+        let resources = self.resource_uri();
+        let args = InstantiateArgs {
+            instance_name,
+            guid: &self.loaded.info.guid,
+            resource_location: &resources,
+            visible: false,
+            logging_on: options.debug_logging,
+        };
+        match Component::instantiate(self.loaded.library.clone(), &args, sink.clone()) {
+            Some(component) => Ok(Instance {
+                fmu: self.clone(),
+                name: instance_name.to_owned(),
+                component: Some(component),
+                phase: Phase::Instantiated,
+            }),
+            None => Err(Error::Instantiate {
+                unit,
+                instance: instance_name.to_owned(),
+                messages: lock(&sink).messages(),
+            }),
+        }
+    }
+}
+
+/// Options of [`Fmu::instantiate`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct InstanceOptions {
+    /// `loggingOn` of `fmi2Instantiate`: debug logging in every category.
+    pub debug_logging: bool,
+    /// Print every message to stderr as it arrives (they are kept either way).
+    pub echo_log: bool,
+}
+
+impl Default for InstanceOptions {
+    fn default() -> Self {
+        Self {
+            debug_logging: false,
+            echo_log: true,
+        }
+    }
+}
+
+/// Percent-encodes an absolute path into a `file:///` URI (RFC 3986 unreserved characters and
+/// `/` are kept).
+pub fn file_uri(path: &Path) -> String {
+    let mut uri = String::from("file://");
+    let text = path.to_string_lossy();
+    if !text.starts_with('/') {
+        uri.push('/');
+    }
+    for byte in text.as_bytes() {
+        match byte {
+            b'A'..=b'Z' | b'a'..=b'z' | b'0'..=b'9' | b'-' | b'.' | b'_' | b'~' | b'/' => {
+                uri.push(*byte as char)
+            }
+            other => uri.push_str(&format!("%{other:02X}")),
+        }
+    }
+    uri
+}
+
+fn lock(sink: &Mutex<LogSink>) -> std::sync::MutexGuard<'_, LogSink> {
+    sink.lock().unwrap_or_else(|poisoned| poisoned.into_inner())
+}
+
+/// Where an instance is in the FMI 2.0 co-simulation life cycle, as far as the master knows.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Phase {
+    Instantiated,
+    InitializationMode,
+    StepComplete,
+    Terminated,
+    /// The unit answered fmi2Error (or fmi2Discard on a step).
+    Error,
+    /// The unit answered fmi2Fatal: no further call is allowed, not even fmi2FreeInstance.
+    Fatal,
+}
+
+/// A value of any FMI 2.0 base type.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Value {
+    Real(f64),
+    Integer(i32),
+    Boolean(bool),
+    String(String),
+}
+
+impl std::fmt::Display for Value {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Self::Real(v) => write!(f, "{v}"),
+            Self::Integer(v) => write!(f, "{v}"),
+            Self::Boolean(v) => write!(f, "{v}"),
+            Self::String(v) => f.write_str(v),
+        }
+    }
+}
+
+/// Parses `text` as a value of type `ty`: reals as decimal or `INF`/`NaN`, booleans as
+/// `true`/`false`/`1`/`0`, enumerations by item name or by item value.
+pub fn parse_value(ty: &VariableType, text: &str) -> std::result::Result<Value, String> {
+    let trimmed = text.trim();
+    match ty {
+        VariableType::Real => match trimmed {
+            "INF" | "+INF" => Ok(Value::Real(f64::INFINITY)),
+            "-INF" => Ok(Value::Real(f64::NEG_INFINITY)),
+            _ => trimmed
+                .parse::<f64>()
+                .map(Value::Real)
+                .map_err(|_| "not a real number".to_owned()),
+        },
+        VariableType::Integer => trimmed
+            .parse::<i32>()
+            .map(Value::Integer)
+            .map_err(|_| "not a 32-bit integer".to_owned()),
+        VariableType::Boolean => match trimmed {
+            "true" | "1" => Ok(Value::Boolean(true)),
+            "false" | "0" => Ok(Value::Boolean(false)),
+            _ => Err("not a boolean (true, false, 1 or 0)".to_owned()),
+        },
+        VariableType::String => Ok(Value::String(text.to_owned())),
+        VariableType::Enumeration(items) => {
+            if let Some((_, value)) = items.iter().find(|(name, _)| name == trimmed) {
+                return Ok(Value::Integer(*value));
+            }
+            match trimmed.parse::<i32>() {
+                Ok(number) if items.iter().any(|(_, v)| *v == number) => Ok(Value::Integer(number)),
+                _ => {
+                    let allowed: Vec<String> =
+                        items.iter().map(|(n, v)| format!("{n} ({v})")).collect();
+                    Err(format!(
+                        "not an item of the enumeration: {}",
+                        allowed.join(", ")
+                    ))
+                }
+            }
+        }
+    }
+}
+
+/// An FMU state taken with [`Instance::get_state`]; it can only be used with (and is freed by)
+/// the instance that produced it.
+#[derive(Debug)]
+pub struct FmuState {
+    raw: RawState,
+}
+
+/// One instance of a unit. Freed (after fmi2Terminate when it was stepping) on drop.
+pub struct Instance {
+    fmu: Fmu,
+    name: String,
+    // `Option` only so that Drop can hand it to `abandon` after fmi2Fatal.
+    component: Option<Component>,
+    phase: Phase,
+}
+
+impl std::fmt::Debug for Instance {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Instance")
+            .field("unit", &self.fmu.model_identifier())
+            .field("name", &self.name)
+            .field("phase", &self.phase)
+            .finish()
+    }
+}
+
+impl Instance {
+    /// The instance name.
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+
+    /// The unit.
+    pub fn fmu(&self) -> &Fmu {
+        &self.fmu
+    }
+
+    /// Where the instance is in its life cycle.
+    pub fn phase(&self) -> Phase {
+        self.phase
+    }
+
+    /// Every message the unit logged for this instance (the most recent ones).
+    pub fn messages(&self) -> Vec<LogMessage> {
+        lock(self.component().sink()).messages()
+    }
+
+    fn component(&self) -> &Component {
+        self.component
+            .as_ref()
+            .expect("the component lives until drop")
+    }
+
+    /// Runs one FMI call, turning a non-OK status into an error with the unit's messages.
+    fn call<T>(
+        &mut self,
+        function: &'static str,
+        run: impl FnOnce(&mut Component) -> (Status, T),
+    ) -> Result<T> {
+        if self.phase == Phase::Fatal {
+            return Err(Error::IllegalCall {
+                unit: self.fmu.model_identifier().to_owned(),
+                instance: self.name.clone(),
+                function,
+                after: "fmi2Fatal",
+            });
+        }
+        let component = self
+            .component
+            .as_mut()
+            .expect("the component lives until drop");
+        let mark = lock(component.sink()).mark();
+        let (status, value) = run(component);
+        if status == Status::Ok {
+            return Ok(value);
+        }
+        let sink = lock(component.sink());
+        let mut messages = sink.since(mark);
+        if messages.is_empty() {
+            let all = sink.messages();
+            messages = all[all.len().saturating_sub(CONTEXT_MESSAGES)..].to_vec();
+        }
+        drop(sink);
+        self.phase = match status {
+            Status::Fatal | Status::Invalid(_) => Phase::Fatal,
+            Status::Error | Status::Discard => Phase::Error,
+            _ => self.phase,
+        };
+        Err(Error::Call {
+            unit: self.fmu.model_identifier().to_owned(),
+            instance: self.name.clone(),
+            function,
+            status,
+            messages,
+        })
+    }
+
+    fn status_only(
+        &mut self,
+        function: &'static str,
+        run: impl FnOnce(&mut Component) -> Status,
+    ) -> Result<()> {
+        self.call(function, |c| (run(c), ()))
+    }
+
+    /// `fmi2SetDebugLogging`; empty `categories` means every category.
+    pub fn set_debug_logging(&mut self, on: bool, categories: &[&str]) -> Result<()> {
+        self.status_only("fmi2SetDebugLogging", |c| {
+            c.set_debug_logging(on, categories)
+        })
+    }
+
+    /// `fmi2SetupExperiment`: times in seconds.
+    pub fn setup_experiment(
+        &mut self,
+        tolerance: Option<f64>,
+        start_time: f64,
+        stop_time: Option<f64>,
+    ) -> Result<()> {
+        self.status_only("fmi2SetupExperiment", |c| {
+            c.setup_experiment(tolerance, start_time, stop_time)
+        })
+    }
+
+    /// `fmi2EnterInitializationMode`.
+    pub fn enter_initialization_mode(&mut self) -> Result<()> {
+        self.status_only("fmi2EnterInitializationMode", |c| {
+            c.enter_initialization_mode()
+        })?;
+        self.phase = Phase::InitializationMode;
+        Ok(())
+    }
+
+    /// `fmi2ExitInitializationMode`.
+    pub fn exit_initialization_mode(&mut self) -> Result<()> {
+        self.status_only("fmi2ExitInitializationMode", |c| {
+            c.exit_initialization_mode()
+        })?;
+        self.phase = Phase::StepComplete;
+        Ok(())
+    }
+
+    /// `fmi2DoStep` from `current_time` over `step` seconds.
+    pub fn do_step(&mut self, current_time: f64, step: f64) -> Result<()> {
+        self.status_only("fmi2DoStep", |c| c.do_step(current_time, step, true))
+    }
+
+    /// `fmi2Terminate`.
+    pub fn terminate(&mut self) -> Result<()> {
+        self.status_only("fmi2Terminate", |c| c.terminate())?;
+        self.phase = Phase::Terminated;
+        Ok(())
+    }
+
+    /// `fmi2Reset`: back to Instantiated with the start values.
+    pub fn reset(&mut self) -> Result<()> {
+        self.status_only("fmi2Reset", |c| c.reset())?;
+        self.phase = Phase::Instantiated;
+        Ok(())
+    }
+
+    /// `fmi2GetReal`.
+    pub fn get_real(&mut self, vrs: &[ValueReference]) -> Result<Vec<f64>> {
+        self.call("fmi2GetReal", |c| {
+            let mut values = vec![0.0; vrs.len()];
+            (c.get_real(vrs, &mut values), values)
+        })
+    }
+
+    /// `fmi2GetInteger`.
+    pub fn get_integer(&mut self, vrs: &[ValueReference]) -> Result<Vec<i32>> {
+        self.call("fmi2GetInteger", |c| {
+            let mut values = vec![0; vrs.len()];
+            (c.get_integer(vrs, &mut values), values)
+        })
+    }
+
+    /// `fmi2GetBoolean`.
+    pub fn get_boolean(&mut self, vrs: &[ValueReference]) -> Result<Vec<bool>> {
+        self.call("fmi2GetBoolean", |c| {
+            let mut values = vec![false; vrs.len()];
+            (c.get_boolean(vrs, &mut values), values)
+        })
+    }
+
+    /// `fmi2GetString`.
+    pub fn get_string(&mut self, vrs: &[ValueReference]) -> Result<Vec<String>> {
+        self.call("fmi2GetString", |c| c.get_string(vrs))
+    }
+
+    /// `fmi2SetReal`.
+    pub fn set_real(&mut self, vrs: &[ValueReference], values: &[f64]) -> Result<()> {
+        self.status_only("fmi2SetReal", |c| c.set_real(vrs, values))
+    }
+
+    /// `fmi2SetInteger`.
+    pub fn set_integer(&mut self, vrs: &[ValueReference], values: &[i32]) -> Result<()> {
+        self.status_only("fmi2SetInteger", |c| c.set_integer(vrs, values))
+    }
+
+    /// `fmi2SetBoolean`.
+    pub fn set_boolean(&mut self, vrs: &[ValueReference], values: &[bool]) -> Result<()> {
+        self.status_only("fmi2SetBoolean", |c| c.set_boolean(vrs, values))
+    }
+
+    /// `fmi2SetString`.
+    pub fn set_string(&mut self, vrs: &[ValueReference], values: &[&str]) -> Result<()> {
+        let unit = self.fmu.model_identifier().to_owned();
+        let mut nul = false;
+        let result = self.status_only("fmi2SetString", |c| {
+            c.set_string(vrs, values).unwrap_or_else(|| {
+                nul = true;
+                Status::Ok
+            })
+        });
+        if nul {
+            return Err(Error::NulInString {
+                unit,
+                name: format!("value reference(s) {vrs:?}"),
+            });
+        }
+        result
+    }
+
+    fn lookup(&self, name: &str) -> Result<(ValueReference, VariableType)> {
+        let info = self.fmu.info();
+        let variable = info.variable(name).ok_or_else(|| Error::UnknownVariable {
+            unit: info.model_identifier.clone(),
+            name: name.to_owned(),
+        })?;
+        Ok((variable.value_reference, variable.ty.clone()))
+    }
+
+    /// Sets the variable named `name` from text, parsed per its declared type (enumerations by
+    /// item name or number).
+    pub fn set_from_str(&mut self, name: &str, text: &str) -> Result<()> {
+        let (_, ty) = self.lookup(name)?;
+        let value = parse_value(&ty, text).map_err(|reason| Error::BadValue {
+            unit: self.fmu.model_identifier().to_owned(),
+            name: name.to_owned(),
+            value: text.to_owned(),
+            reason,
+        })?;
+        self.set_value(name, &value)
+    }
+
+    /// Sets the variable named `name`; the value's type must match the variable's (an integer
+    /// for an enumeration).
+    pub fn set_value(&mut self, name: &str, value: &Value) -> Result<()> {
+        let (vr, ty) = self.lookup(name)?;
+        let wrong = |expected| Error::WrongType {
+            unit: self.fmu.model_identifier().to_owned(),
+            name: name.to_owned(),
+            actual: ty.name(),
+            expected,
+        };
+        match (&ty, value) {
+            (VariableType::Real, Value::Real(v)) => self.set_real(&[vr], &[*v]),
+            (VariableType::Integer | VariableType::Enumeration(_), Value::Integer(v)) => {
+                self.set_integer(&[vr], &[*v])
+            }
+            (VariableType::Boolean, Value::Boolean(v)) => self.set_boolean(&[vr], &[*v]),
+            (VariableType::String, Value::String(v)) => self.set_string(&[vr], &[v]),
+            (_, Value::Real(_)) => Err(wrong("Real")),
+            (_, Value::Integer(_)) => Err(wrong("Integer")),
+            (_, Value::Boolean(_)) => Err(wrong("Boolean")),
+            (_, Value::String(_)) => Err(wrong("String")),
+        }
+    }
+
+    /// Reads the variable named `name`.
+    pub fn get_value(&mut self, name: &str) -> Result<Value> {
+        let (vr, ty) = self.lookup(name)?;
+        Ok(match ty {
+            VariableType::Real => Value::Real(self.get_real(&[vr])?[0]),
+            VariableType::Integer | VariableType::Enumeration(_) => {
+                Value::Integer(self.get_integer(&[vr])?[0])
+            }
+            VariableType::Boolean => Value::Boolean(self.get_boolean(&[vr])?[0]),
+            VariableType::String => Value::String(self.get_string(&[vr])?.remove(0)),
+        })
+    }
+
+    /// `fmi2GetBooleanStatus(fmi2Terminated)`: whether the unit wants the simulation to end.
+    pub fn terminated_status(&mut self) -> Result<bool> {
+        self.call("fmi2GetBooleanStatus", |c| {
+            c.get_boolean_status(StatusKind::Terminated)
+        })
+    }
+
+    /// `fmi2GetRealStatus(fmi2LastSuccessfulTime)`, seconds.
+    pub fn last_successful_time(&mut self) -> Result<f64> {
+        self.call("fmi2GetRealStatus", |c| {
+            c.get_real_status(StatusKind::LastSuccessfulTime)
+        })
+    }
+
+    /// `fmi2GetDirectionalDerivative`: the change of `unknowns` for a change `d_known` of
+    /// `knowns`.
+    pub fn directional_derivative(
+        &mut self,
+        unknowns: &[ValueReference],
+        knowns: &[ValueReference],
+        d_known: &[f64],
+    ) -> Result<Vec<f64>> {
+        self.call("fmi2GetDirectionalDerivative", |c| {
+            let mut out = vec![0.0; unknowns.len()];
+            (
+                c.get_directional_derivative(unknowns, knowns, d_known, &mut out),
+                out,
+            )
+        })
+    }
+
+    /// `fmi2GetFMUstate` into a new state.
+    pub fn get_state(&mut self) -> Result<FmuState> {
+        let raw = self.call("fmi2GetFMUstate", |c| c.get_fmu_state())?;
+        raw.map(|raw| FmuState { raw })
+            .ok_or_else(|| self.null_state("fmi2GetFMUstate"))
+    }
+
+    fn null_state(&self, function: &'static str) -> Error {
+        Error::Call {
+            unit: self.fmu.model_identifier().to_owned(),
+            instance: self.name.clone(),
+            function,
+            status: Status::Ok,
+            messages: vec![LogMessage {
+                instance: self.name.clone(),
+                status: Status::Error,
+                category: "master".into(),
+                text: "answered fmi2OK but returned a NULL FMU state".into(),
+            }],
+        }
+    }
+
+    fn check_owner(&self, state: &FmuState) -> Result<()> {
+        if self.component().owns(&state.raw) {
+            Ok(())
+        } else {
+            Err(Error::ForeignState {
+                unit: self.fmu.model_identifier().to_owned(),
+                instance: self.name.clone(),
+            })
+        }
+    }
+
+    /// `fmi2GetFMUstate` into an existing state.
+    pub fn update_state(&mut self, state: &mut FmuState) -> Result<()> {
+        self.check_owner(state)?;
+        self.status_only("fmi2GetFMUstate", |c| c.update_fmu_state(&mut state.raw))
+    }
+
+    /// `fmi2SetFMUstate`: restores the instance to `state`.
+    pub fn set_state(&mut self, state: &FmuState) -> Result<()> {
+        self.check_owner(state)?;
+        self.status_only("fmi2SetFMUstate", |c| c.set_fmu_state(&state.raw))
+    }
+
+    /// `fmi2FreeFMUstate`.
+    pub fn free_state(&mut self, state: FmuState) -> Result<()> {
+        self.check_owner(&state)?;
+        self.status_only("fmi2FreeFMUstate", |c| c.free_fmu_state(state.raw))
+    }
+
+    /// `fmi2SerializedFMUstateSize` + `fmi2SerializeFMUstate`.
+    pub fn serialize_state(&mut self, state: &FmuState) -> Result<Vec<u8>> {
+        self.check_owner(state)?;
+        let mut failed_in = "fmi2SerializeFMUstate";
+        let result = self.call("fmi2SerializeFMUstate", |c| {
+            let (status, function, bytes) = c.serialize_fmu_state(&state.raw);
+            failed_in = function;
+            (status, bytes)
+        });
+        result.map_err(|mut e| {
+            if let Error::Call { function, .. } = &mut e {
+                *function = failed_in;
+            }
+            e
+        })
+    }
+
+    /// `fmi2DeSerializeFMUstate` into a new state.
+    pub fn deserialize_state(&mut self, bytes: &[u8]) -> Result<FmuState> {
+        let raw = self.call("fmi2DeSerializeFMUstate", |c| {
+            c.deserialize_fmu_state(bytes)
+        })?;
+        raw.map(|raw| FmuState { raw })
+            .ok_or_else(|| self.null_state("fmi2DeSerializeFMUstate"))
+    }
+
+    /// The path of the unit's file, for messages.
+    pub fn source(&self) -> PathBuf {
+        self.fmu.source().to_owned()
+    }
+}
+
+impl Drop for Instance {
+    fn drop(&mut self) {
+        let Some(mut component) = self.component.take() else {
+            return;
+        };
+        match self.phase {
+            Phase::Fatal => component.abandon(),
+            Phase::StepComplete => {
+                // Terminate before freeing, as the life cycle wants; the status no longer matters.
+                let _ = component.terminate();
+                component.free();
+            }
+            _ => component.free(),
+        }
+    }
+}
