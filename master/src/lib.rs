@@ -14,6 +14,7 @@ mod error;
 pub mod fmu;
 pub mod log;
 pub mod record;
+pub mod system;
 
 pub use archive::{Limits, Unpacked};
 pub use binding::Status;
@@ -22,3 +23,4 @@ pub use error::{Error, Messages, Result};
 pub use fmu::{Fmu, FmuState, Instance, InstanceOptions, Phase, Value};
 pub use log::LogMessage;
 pub use record::Recording;
+pub use system::{Connection, Endpoint, Experiment, ParameterBinding, RunOptions, System};

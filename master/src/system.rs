@@ -1,0 +1,826 @@
+//! A co-simulation system: named instances of units, connections `instance.var -> instance.var`
+//! and parameter bindings `instance.var = value`, run with a fixed communication step.
+//!
+//! Ordering (Gauss–Seidel within a macro step): an output that depends directly on an input
+//! (direct feedthrough, from `ModelStructure/Outputs`) is read only after that input has been set
+//! from its producer's already-updated output. So at `t_k` every output is read, and every input
+//! set, in dependency order, then every unit steps from `t_k` to `t_k + h`: a controller's torque
+//! at `t_k` uses the plant's `q(t_k)` with no one-step delay. A cycle through feedthrough
+//! dependencies is an algebraic loop, which this master refuses.
+
+use std::collections::{BTreeSet, HashMap};
+use std::fmt;
+use std::path::PathBuf;
+use std::str::FromStr;
+
+use crate::describe::{Causality, UnitInfo, VariableType};
+use crate::error::{Error, Result};
+use crate::fmu::{Fmu, Instance, InstanceOptions, Value, parse_value};
+use crate::record::Recording;
+
+/// `instance.variable`; the instance name ends at the first dot (variable names may hold dots).
+#[derive(Debug, Clone, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct Endpoint {
+    pub instance: String,
+    pub variable: String,
+}
+
+impl Endpoint {
+    /// Builds an endpoint from its parts.
+    pub fn new(instance: &str, variable: &str) -> Self {
+        Self {
+            instance: instance.to_owned(),
+            variable: variable.to_owned(),
+        }
+    }
+}
+
+impl FromStr for Endpoint {
+    type Err = Error;
+
+    fn from_str(text: &str) -> Result<Self> {
+        match text.split_once('.') {
+            Some((instance, variable)) if !instance.is_empty() && !variable.is_empty() => {
+                Ok(Self::new(instance, variable))
+            }
+            _ => Err(Error::BadEndpoint(text.to_owned())),
+        }
+    }
+}
+
+impl fmt::Display for Endpoint {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}.{}", self.instance, self.variable)
+    }
+}
+
+/// A connection from an output to an input.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Connection {
+    pub from: Endpoint,
+    pub to: Endpoint,
+}
+
+/// A parameter binding: `target` gets `value` (text, parsed per the variable's type) before
+/// initialization.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct ParameterBinding {
+    pub target: Endpoint,
+    pub value: String,
+}
+
+/// The experiment: times in seconds.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Experiment {
+    pub start_time: f64,
+    pub stop_time: f64,
+    /// Fixed communication step, seconds.
+    pub step_size: f64,
+    /// Passed to fmi2SetupExperiment when given.
+    pub tolerance: Option<f64>,
+}
+
+impl Experiment {
+    fn check(&self) -> Result<usize> {
+        let Experiment {
+            start_time,
+            stop_time,
+            step_size,
+            ..
+        } = *self;
+        if !(start_time.is_finite() && stop_time.is_finite() && step_size.is_finite()) {
+            return Err(Error::BadExperiment("times must be finite".into()));
+        }
+        if step_size <= 0.0 {
+            return Err(Error::BadExperiment(format!(
+                "communication step {step_size} s must be positive"
+            )));
+        }
+        if stop_time < start_time {
+            return Err(Error::BadExperiment(format!(
+                "stop time {stop_time} s is before start time {start_time} s"
+            )));
+        }
+        // A last step shorter than 1e-9 of a step is rounding, not a step.
+        Ok(((stop_time - start_time) / step_size - 1e-9)
+            .ceil()
+            .max(0.0) as usize)
+    }
+}
+
+/// What to record and where.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct RunOptions {
+    /// Variables to record; `None` records every output of every instance.
+    pub record: Option<Vec<Endpoint>>,
+    /// Also write the recording (even a partial one) to this CSV file.
+    pub csv: Option<PathBuf>,
+    /// How instances are created (logging).
+    pub instance: InstanceOptions,
+}
+
+/// One step of the per-macro-step evaluation plan.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Action {
+    /// Read output `variable` (an index into the unit's variables) of `instance`.
+    Get { instance: usize, variable: usize },
+    /// Set the input at the end of connection `connection` from its source's last value.
+    Set { connection: usize },
+}
+
+/// A connection resolved to (instance, variable index) pairs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Link {
+    pub from: (usize, usize),
+    pub to: (usize, usize),
+}
+
+/// Orders outputs and inputs for one macro step (see the module documentation).
+/// `units[i]` is the description and name of instance `i`.
+pub fn plan(units: &[(&str, &UnitInfo)], links: &[Link]) -> Result<Vec<Action>> {
+    // Nodes: the distinct outputs that feed a connection.
+    let mut nodes: Vec<(usize, usize)> = links.iter().map(|l| l.from).collect();
+    nodes.sort_unstable();
+    nodes.dedup();
+    let node_of: HashMap<(usize, usize), usize> =
+        nodes.iter().enumerate().map(|(i, &n)| (n, i)).collect();
+    let into: HashMap<(usize, usize), usize> =
+        links.iter().enumerate().map(|(c, l)| (l.to, c)).collect();
+
+    // For each node, the connections whose inputs it depends on directly.
+    let feeding: Vec<Vec<usize>> = nodes
+        .iter()
+        .map(|&(instance, output)| {
+            units[instance]
+                .1
+                .feedthrough_inputs(output)
+                .into_iter()
+                .filter_map(|input| into.get(&(instance, input)).copied())
+                .collect()
+        })
+        .collect();
+    let mut predecessors: Vec<Vec<usize>> = vec![Vec::new(); nodes.len()];
+    let mut successors: Vec<Vec<usize>> = vec![Vec::new(); nodes.len()];
+    for (node, connections) in feeding.iter().enumerate() {
+        for &c in connections {
+            let source = node_of[&links[c].from];
+            predecessors[node].push(source);
+            successors[source].push(node);
+        }
+    }
+
+    // Kahn's algorithm; ready nodes taken in (instance, variable) order so one unit's calls group.
+    let mut missing: Vec<usize> = predecessors.iter().map(Vec::len).collect();
+    let mut ready: BTreeSet<(usize, usize)> = nodes
+        .iter()
+        .enumerate()
+        .filter(|(i, _)| missing[*i] == 0)
+        .map(|(_, &n)| n)
+        .collect();
+    let mut order = Vec::with_capacity(nodes.len());
+    while let Some(next) = ready.pop_first() {
+        let node = node_of[&next];
+        order.push(node);
+        for &s in &successors[node] {
+            missing[s] -= 1;
+            if missing[s] == 0 {
+                ready.insert(nodes[s]);
+            }
+        }
+    }
+    if order.len() < nodes.len() {
+        return Err(Error::AlgebraicLoop(describe_cycle(
+            units,
+            &nodes,
+            &predecessors,
+            &missing,
+        )));
+    }
+
+    let mut actions = Vec::new();
+    let mut set = vec![false; links.len()];
+    for node in order {
+        for &c in &feeding[node] {
+            if !set[c] {
+                set[c] = true;
+                actions.push(Action::Set { connection: c });
+            }
+        }
+        let (instance, variable) = nodes[node];
+        actions.push(Action::Get { instance, variable });
+    }
+    for (c, done) in set.iter().enumerate() {
+        if !done {
+            actions.push(Action::Set { connection: c });
+        }
+    }
+    Ok(actions)
+}
+
+/// Names the outputs around one cycle, starting and ending at the same one.
+fn describe_cycle(
+    units: &[(&str, &UnitInfo)],
+    nodes: &[(usize, usize)],
+    predecessors: &[Vec<usize>],
+    missing: &[usize],
+) -> Vec<String> {
+    let name = |node: usize| {
+        let (instance, variable) = nodes[node];
+        let (unit_name, info) = units[instance];
+        format!("{unit_name}.{}", info.variables[variable].name)
+    };
+    // Walk back through unresolved predecessors until a node repeats: that closes a cycle.
+    let Some(start) = (0..nodes.len()).find(|&n| missing[n] > 0) else {
+        return Vec::new();
+    };
+    let mut path = vec![start];
+    let mut seen = HashMap::from([(start, 0usize)]);
+    let mut current = start;
+    loop {
+        let next = predecessors[current]
+            .iter()
+            .copied()
+            .find(|&p| missing[p] > 0)
+            .expect("an unresolved node has an unresolved predecessor");
+        if let Some(&at) = seen.get(&next) {
+            let mut cycle: Vec<String> = path[at..].iter().rev().map(|&n| name(n)).collect();
+            cycle.insert(0, name(next));
+            return cycle;
+        }
+        seen.insert(next, path.len());
+        path.push(next);
+        current = next;
+    }
+}
+
+/// A system of named instances, connections and parameter bindings.
+#[derive(Debug, Clone, Default)]
+pub struct System {
+    pub name: String,
+    elements: Vec<(String, Fmu)>,
+    connections: Vec<Connection>,
+    parameters: Vec<ParameterBinding>,
+}
+
+impl System {
+    /// An empty system.
+    pub fn new(name: &str) -> Self {
+        Self {
+            name: name.to_owned(),
+            ..Self::default()
+        }
+    }
+
+    /// Adds instance `name` of `fmu`.
+    pub fn add_instance(&mut self, name: &str, fmu: Fmu) -> Result<()> {
+        if name.is_empty() || name.contains('.') {
+            return Err(Error::BadEndpoint(name.to_owned()));
+        }
+        if self.elements.iter().any(|(n, _)| n == name) {
+            return Err(Error::DuplicateInstance(name.to_owned()));
+        }
+        self.elements.push((name.to_owned(), fmu));
+        Ok(())
+    }
+
+    /// The instances, in the order they were added.
+    pub fn elements(&self) -> &[(String, Fmu)] {
+        &self.elements
+    }
+
+    /// The connections.
+    pub fn connections(&self) -> &[Connection] {
+        &self.connections
+    }
+
+    /// The parameter bindings.
+    pub fn parameters(&self) -> &[ParameterBinding] {
+        &self.parameters
+    }
+
+    fn instance_index(&self, name: &str) -> Result<usize> {
+        self.elements
+            .iter()
+            .position(|(n, _)| n == name)
+            .ok_or_else(|| Error::UnknownInstance(name.to_owned()))
+    }
+
+    fn resolve(&self, endpoint: &Endpoint) -> Result<(usize, usize)> {
+        let instance = self.instance_index(&endpoint.instance)?;
+        let info = self.elements[instance].1.info();
+        let variable = info
+            .index_of(&endpoint.variable)
+            .ok_or_else(|| Error::UnknownVariable {
+                unit: format!("{} ({})", info.model_identifier, endpoint.instance),
+                name: endpoint.variable.clone(),
+            })?;
+        Ok((instance, variable))
+    }
+
+    fn info(&self, instance: usize) -> &UnitInfo {
+        self.elements[instance].1.info()
+    }
+
+    /// Connects output `from` to input `to` (both `instance.variable`), checking causalities
+    /// and types.
+    pub fn connect(&mut self, from: &str, to: &str) -> Result<()> {
+        let connection = Connection {
+            from: from.parse()?,
+            to: to.parse()?,
+        };
+        self.check_connection(&connection)?;
+        self.connections.push(connection);
+        Ok(())
+    }
+
+    fn check_connection(&self, connection: &Connection) -> Result<Link> {
+        let bad = |reason: String| Error::BadConnection {
+            from: connection.from.to_string(),
+            to: connection.to.to_string(),
+            reason,
+        };
+        let from = self.resolve(&connection.from)?;
+        let to = self.resolve(&connection.to)?;
+        let source = &self.info(from.0).variables[from.1];
+        let target = &self.info(to.0).variables[to.1];
+        if source.causality != Causality::Output {
+            return Err(bad(format!(
+                "the source is {}, not output",
+                source.causality
+            )));
+        }
+        if target.causality != Causality::Input {
+            return Err(bad(format!(
+                "the target is {}, not input",
+                target.causality
+            )));
+        }
+        if !source.ty.connectable_to(&target.ty) {
+            return Err(bad(format!(
+                "a {} output cannot drive a {} input",
+                source.ty.name(),
+                target.ty.name()
+            )));
+        }
+        if self
+            .connections
+            .iter()
+            .any(|c| c.to == connection.to && c != connection)
+        {
+            return Err(Error::InputConnectedTwice(connection.to.to_string()));
+        }
+        if self.connections.contains(connection) {
+            return Err(Error::InputConnectedTwice(connection.to.to_string()));
+        }
+        Ok(Link { from, to })
+    }
+
+    /// Binds parameter (or any settable start value) `target` (`instance.variable`) to `value`,
+    /// text parsed per the variable's type.
+    pub fn set_parameter(&mut self, target: &str, value: &str) -> Result<()> {
+        let target: Endpoint = target.parse()?;
+        let (instance, variable) = self.resolve(&target)?;
+        let info = self.info(instance);
+        let var = &info.variables[variable];
+        if matches!(
+            var.causality,
+            Causality::CalculatedParameter | Causality::Output | Causality::Independent
+        ) || var.variability == "constant"
+        {
+            return Err(Error::BadValue {
+                unit: info.model_identifier.clone(),
+                name: var.name.clone(),
+                value: value.to_owned(),
+                reason: format!(
+                    "a {} {} variable cannot be set",
+                    var.variability, var.causality
+                ),
+            });
+        }
+        parse_value(&var.ty, value).map_err(|reason| Error::BadValue {
+            unit: info.model_identifier.clone(),
+            name: var.name.clone(),
+            value: value.to_owned(),
+            reason,
+        })?;
+        self.parameters.retain(|p| p.target != target);
+        self.parameters.push(ParameterBinding {
+            target,
+            value: value.to_owned(),
+        });
+        Ok(())
+    }
+
+    fn links(&self) -> Result<Vec<Link>> {
+        let mut links = Vec::with_capacity(self.connections.len());
+        for (i, c) in self.connections.iter().enumerate() {
+            if self.connections[..i]
+                .iter()
+                .any(|earlier| earlier.to == c.to)
+            {
+                return Err(Error::InputConnectedTwice(c.to.to_string()));
+            }
+            let from = self.resolve(&c.from)?;
+            let to = self.resolve(&c.to)?;
+            links.push(Link { from, to });
+        }
+        Ok(links)
+    }
+
+    /// The evaluation plan of one macro step (fails on an algebraic loop).
+    pub fn plan(&self) -> Result<Vec<Action>> {
+        let units: Vec<(&str, &UnitInfo)> = self
+            .elements
+            .iter()
+            .map(|(n, f)| (n.as_str(), f.info()))
+            .collect();
+        plan(&units, &self.links()?)
+    }
+
+    /// The instance names in the order their outputs are first read in a macro step (units
+    /// without connected outputs last).
+    pub fn evaluation_order(&self) -> Result<Vec<String>> {
+        let mut order: Vec<String> = Vec::new();
+        for action in self.plan()? {
+            if let Action::Get { instance, .. } = action {
+                let name = &self.elements[instance].0;
+                if !order.contains(name) {
+                    order.push(name.clone());
+                }
+            }
+        }
+        for (name, _) in &self.elements {
+            if !order.contains(name) {
+                order.push(name.clone());
+            }
+        }
+        Ok(order)
+    }
+
+    fn recorded(&self, options: &RunOptions) -> Result<Vec<(usize, usize)>> {
+        match &options.record {
+            Some(list) => list
+                .iter()
+                .map(|endpoint| {
+                    let (instance, variable) = self.resolve(endpoint)?;
+                    let var = &self.info(instance).variables[variable];
+                    if var.ty == VariableType::String {
+                        return Err(Error::WrongType {
+                            unit: self.info(instance).model_identifier.clone(),
+                            name: var.name.clone(),
+                            actual: "String",
+                            expected: "a number to record",
+                        });
+                    }
+                    Ok((instance, variable))
+                })
+                .collect(),
+            None => Ok((0..self.elements.len())
+                .flat_map(|i| {
+                    let info = self.info(i);
+                    info.output_indices()
+                        .into_iter()
+                        .filter(|&v| info.variables[v].ty != VariableType::String)
+                        .map(move |v| (i, v))
+                })
+                .collect()),
+        }
+    }
+
+    /// Runs the system from `start_time` to `stop_time` with a fixed step and records every
+    /// communication point (including the start and the stop). On any non-OK status the run
+    /// stops, every instance is freed, and the error is [`Error::RunStopped`] carrying the rows
+    /// recorded so far (marked partial) and the unit's messages; the CSV, if asked for, holds
+    /// those rows too.
+    pub fn run(&self, experiment: &Experiment, options: &RunOptions) -> Result<Recording> {
+        let steps = experiment.check()?;
+        let links = self.links()?;
+        let actions = self.plan()?;
+        let recorded = self.recorded(options)?;
+        let columns = recorded
+            .iter()
+            .map(|&(i, v)| format!("{}.{}", self.elements[i].0, self.info(i).variables[v].name))
+            .collect();
+        let mut recording = Recording::new(columns);
+        let mut time = experiment.start_time;
+        let outcome = self.simulate(
+            experiment,
+            steps,
+            options,
+            &links,
+            &actions,
+            &recorded,
+            &mut recording,
+            &mut time,
+        );
+        if let Err(cause) = outcome {
+            recording.partial = true;
+            if let Some(path) = &options.csv {
+                // The run's own error matters more than a failure to save what it produced.
+                let _ = recording.write_csv(path);
+            }
+            return Err(Error::RunStopped {
+                time,
+                cause: Box::new(cause),
+                partial: Box::new(recording),
+            });
+        }
+        if let Some(path) = &options.csv {
+            recording.write_csv(path)?;
+        }
+        Ok(recording)
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn simulate(
+        &self,
+        experiment: &Experiment,
+        steps: usize,
+        options: &RunOptions,
+        links: &[Link],
+        actions: &[Action],
+        recorded: &[(usize, usize)],
+        recording: &mut Recording,
+        time: &mut f64,
+    ) -> Result<()> {
+        // Dropped on every path out of here: each instance is terminated (if stepping) and freed.
+        let mut instances: Vec<Instance> = Vec::with_capacity(self.elements.len());
+        for (name, fmu) in &self.elements {
+            instances.push(fmu.instantiate(name, &options.instance)?);
+        }
+        for instance in &mut instances {
+            instance.setup_experiment(
+                experiment.tolerance,
+                experiment.start_time,
+                Some(experiment.stop_time),
+            )?;
+        }
+        for binding in &self.parameters {
+            let index = self.instance_index(&binding.target.instance)?;
+            instances[index].set_from_str(&binding.target.variable, &binding.value)?;
+        }
+        for instance in &mut instances {
+            instance.enter_initialization_mode()?;
+        }
+        for instance in &mut instances {
+            instance.exit_initialization_mode()?;
+        }
+
+        let mut latest: HashMap<(usize, usize), Value> = HashMap::new();
+        for k in 0..=steps {
+            *time = if k == steps {
+                experiment.stop_time
+            } else {
+                experiment.start_time + k as f64 * experiment.step_size
+            };
+            for action in actions {
+                match *action {
+                    Action::Get { instance, variable } => {
+                        let name = &self.info(instance).variables[variable].name;
+                        let value = instances[instance].get_value(name)?;
+                        latest.insert((instance, variable), value);
+                    }
+                    Action::Set { connection } => {
+                        let link = links[connection];
+                        let value = latest[&link.from].clone();
+                        let name = &self.info(link.to.0).variables[link.to.1].name;
+                        instances[link.to.0].set_value(name, &value)?;
+                    }
+                }
+            }
+            let mut row = Vec::with_capacity(recorded.len());
+            for &(instance, variable) in recorded {
+                let name = &self.info(instance).variables[variable].name;
+                row.push(match instances[instance].get_value(name)? {
+                    Value::Real(v) => v,
+                    Value::Integer(v) => f64::from(v),
+                    Value::Boolean(v) => f64::from(u8::from(v)),
+                    Value::String(_) => f64::NAN,
+                });
+            }
+            recording.push(*time, row);
+            if k < steps {
+                let next = if k + 1 == steps {
+                    experiment.stop_time
+                } else {
+                    experiment.start_time + (k + 1) as f64 * experiment.step_size
+                };
+                for instance in &mut instances {
+                    instance.do_step(*time, next - *time)?;
+                }
+            }
+        }
+        for instance in &mut instances {
+            instance.terminate()?;
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::describe::{DefaultExperiment, OutputDependencies, Variable};
+
+    fn var(name: &str, causality: Causality) -> Variable {
+        Variable {
+            name: name.into(),
+            value_reference: 0,
+            ty: VariableType::Real,
+            causality,
+            variability: "continuous".into(),
+            start: None,
+            description: None,
+        }
+    }
+
+    /// A unit with inputs `u`, outputs `y`, where `deps[j]` lists the inputs output `j`
+    /// depends on (by input number).
+    fn unit(inputs: usize, deps: &[&[usize]]) -> UnitInfo {
+        let mut variables: Vec<Variable> = (0..inputs)
+            .map(|i| var(&format!("u{i}"), Causality::Input))
+            .collect();
+        let mut outputs = Vec::new();
+        for (j, d) in deps.iter().enumerate() {
+            outputs.push(OutputDependencies {
+                output: variables.len(),
+                dependencies: Some(d.to_vec()),
+            });
+            variables.push(var(&format!("y{j}"), Causality::Output));
+        }
+        UnitInfo::new(
+            "m".into(),
+            "M".into(),
+            "{g}".into(),
+            variables,
+            outputs,
+            DefaultExperiment::default(),
+        )
+    }
+
+    #[test]
+    fn feedthrough_consumer_is_evaluated_after_its_producer() {
+        // plant: input 0 (tau), output q without feedthrough; controller: input 0 (q), output tau
+        // depends on it. Controller listed first to show the order is not the listing order.
+        let controller = unit(1, &[&[0]]);
+        let plant = unit(1, &[&[]]);
+        let units = [("ctrl", &controller), ("plant", &plant)];
+        let links = [
+            Link {
+                from: (1, 1),
+                to: (0, 0),
+            }, // plant.q -> ctrl.u
+            Link {
+                from: (0, 1),
+                to: (1, 0),
+            }, // ctrl.tau -> plant.u
+        ];
+        let actions = plan(&units, &links).unwrap();
+        assert_eq!(
+            actions,
+            [
+                Action::Get {
+                    instance: 1,
+                    variable: 1
+                },
+                Action::Set { connection: 0 },
+                Action::Get {
+                    instance: 0,
+                    variable: 1
+                },
+                Action::Set { connection: 1 },
+            ]
+        );
+    }
+
+    #[test]
+    fn cycle_through_feedthrough_is_an_algebraic_loop_naming_its_outputs() {
+        let a = unit(1, &[&[0]]);
+        let b = unit(1, &[&[0]]);
+        let units = [("a", &a), ("b", &b)];
+        let links = [
+            Link {
+                from: (0, 1),
+                to: (1, 0),
+            },
+            Link {
+                from: (1, 1),
+                to: (0, 0),
+            },
+        ];
+        match plan(&units, &links) {
+            Err(Error::AlgebraicLoop(cycle)) => {
+                assert_eq!(cycle.len(), 3, "{cycle:?}");
+                assert_eq!(cycle.first(), cycle.last());
+                assert!(cycle.contains(&"a.y0".to_owned()) && cycle.contains(&"b.y0".to_owned()));
+            }
+            other => panic!("expected an algebraic loop, got {other:?}"),
+        }
+    }
+
+    #[test]
+    fn unit_level_cycle_without_variable_level_loop_is_scheduled() {
+        // a: u0 -> y0 (feedthrough), y1 free; b: u0 -> y0 (feedthrough); c: input only.
+        // a.y1 -> b.u0, b.y0 -> a.u0, a.y0 -> c.u0: the units feed each other both ways, but
+        // no variable cycle exists, so the plan interleaves them.
+        let a = unit(1, &[&[0], &[]]);
+        let b = unit(1, &[&[0]]);
+        let c = unit(1, &[]);
+        let units = [("a", &a), ("b", &b), ("c", &c)];
+        let links = [
+            Link {
+                from: (0, 2),
+                to: (1, 0),
+            },
+            Link {
+                from: (1, 1),
+                to: (0, 0),
+            },
+            Link {
+                from: (0, 1),
+                to: (2, 0),
+            },
+        ];
+        let actions = plan(&units, &links).unwrap();
+        assert_eq!(
+            actions,
+            [
+                Action::Get {
+                    instance: 0,
+                    variable: 2
+                },
+                Action::Set { connection: 0 },
+                Action::Get {
+                    instance: 1,
+                    variable: 1
+                },
+                Action::Set { connection: 1 },
+                Action::Get {
+                    instance: 0,
+                    variable: 1
+                },
+                Action::Set { connection: 2 },
+            ]
+        );
+    }
+
+    #[test]
+    fn missing_dependencies_attribute_means_depends_on_every_input() {
+        let mut a = unit(2, &[&[]]);
+        a.outputs[0].dependencies = None;
+        assert_eq!(a.feedthrough_inputs(2), vec![0, 1]);
+        let b = unit(1, &[&[]]);
+        let units = [("a", &a), ("b", &b)];
+        let links = [
+            Link {
+                from: (0, 2),
+                to: (1, 0),
+            },
+            Link {
+                from: (1, 1),
+                to: (0, 0),
+            },
+        ];
+        // b.y0 has no feedthrough: no loop, and a.y0 waits for a.u0 to be set.
+        let actions = plan(&units, &links).unwrap();
+        assert_eq!(
+            actions,
+            [
+                Action::Get {
+                    instance: 1,
+                    variable: 1
+                },
+                Action::Set { connection: 1 },
+                Action::Get {
+                    instance: 0,
+                    variable: 2
+                },
+                Action::Set { connection: 0 },
+            ]
+        );
+    }
+
+    #[test]
+    fn endpoints_split_at_the_first_dot() {
+        let e: Endpoint = "ctrl.c[1,2].x".parse().unwrap();
+        assert_eq!(e, Endpoint::new("ctrl", "c[1,2].x"));
+        assert!("nodot".parse::<Endpoint>().is_err());
+        assert!(".x".parse::<Endpoint>().is_err());
+    }
+
+    #[test]
+    fn experiment_counts_steps_and_refuses_bad_times() {
+        let e = |start, stop, step| Experiment {
+            start_time: start,
+            stop_time: stop,
+            step_size: step,
+            tolerance: None,
+        };
+        assert_eq!(e(0.0, 20.0, 1e-3).check().unwrap(), 20_000);
+        assert_eq!(e(0.0, 1.0, 0.3).check().unwrap(), 4);
+        assert_eq!(e(0.0, 0.0, 0.1).check().unwrap(), 0);
+        assert!(e(0.0, 1.0, 0.0).check().is_err());
+        assert!(e(1.0, 0.0, 0.1).check().is_err());
+        assert!(e(0.0, f64::NAN, 0.1).check().is_err());
+    }
+}
