@@ -350,7 +350,9 @@ fn schema_check_rejects_an_invalid_description() {
         .to_xml()
         .unwrap()
         .replace("causality=\"input\"", "causality=\"sideways\"");
-    assert!(xsd::validate_xml(&xml).is_err());
+    xsd::locate_schema().expect("the schema must be present for this test");
+    let err = xsd::validate_xml(&xml).unwrap_err().to_string();
+    assert!(err.contains("sideways"), "{err}");
 }
 
 const THIRD_PARTY: &str = r#"<?xml version="1.0" encoding="UTF-8"?>

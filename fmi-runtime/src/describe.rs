@@ -1,0 +1,1351 @@
+//! The variable table -> modelDescription.xml, GUID and documentation/index.html.
+//!
+//! Everything here is derived from [`CoSimModel::variables`] and the other associated items, so
+//! the description the tools read and the table the runtime serves cannot disagree. The value
+//! reference of a row is its position in the table; its ModelStructure index is that plus one.
+
+use std::collections::{BTreeMap, HashMap};
+use std::fmt::Write as _;
+
+use model_description as md;
+
+use crate::model::{Causality, CoSimModel, EnumType, RealType, Value, VarType, Variability};
+
+/// The log categories every unit declares, with their descriptions. The runtime logs under
+/// exactly these names.
+pub const LOG_CATEGORIES: &[(&str, &str)] = &[
+    (
+        "logEvents",
+        "Log events: initialization, mode changes, rejected steps",
+    ),
+    ("logStatusWarning", "Log messages with status fmi2Warning"),
+    ("logStatusDiscard", "Log messages with status fmi2Discard"),
+    ("logStatusError", "Log messages with status fmi2Error"),
+    ("logStatusFatal", "Log messages with status fmi2Fatal"),
+    ("logStatusPending", "Log messages with status fmi2Pending"),
+    ("logAll", "Log everything"),
+    (
+        "logCalls",
+        "Log every call of an fmi2 function with its arguments",
+    ),
+];
+
+/// The `generationTool` attribute.
+pub const GENERATION_TOOL: &str = concat!("rust robotarm fmu-build ", env!("CARGO_PKG_VERSION"));
+
+/// A variable table that cannot be described as a legal FMI 2.0 model description.
+#[derive(Debug, thiserror::Error)]
+pub enum DescribeError {
+    #[error(
+        "variable `{name}`: causality {causality:?} with variability {variability:?} is not allowed by FMI 2.0"
+    )]
+    IllegalCombination {
+        name: String,
+        causality: Causality,
+        variability: Variability,
+    },
+    #[error("variable `{name}`: a {ty} variable cannot have variability continuous")]
+    ContinuousNonReal { name: String, ty: &'static str },
+    #[error("variable `{name}`: independent variables must be Real")]
+    IndependentNotReal { name: String },
+    #[error(
+        "variable `{name}`: the getter returned {got:?}, but the variable is declared {expected}"
+    )]
+    StartTypeMismatch {
+        name: String,
+        expected: &'static str,
+        got: Value,
+    },
+    #[error("variable `{name}`: declared type `{declared}` is not among the unit's {kind} types")]
+    UnknownDeclaredType {
+        name: String,
+        declared: String,
+        kind: &'static str,
+    },
+    #[error("variable `{name}`: start value {start} is not an item of enumeration `{declared}`")]
+    StartNotAnItem {
+        name: String,
+        declared: String,
+        start: i32,
+    },
+    #[error("unit `{0}` has no SI definition here; add it to describe::si_unit")]
+    UnknownUnit(String),
+    #[error(
+        "display unit `{display}` is not known for unit `{unit}`; add it to describe::display_unit"
+    )]
+    UnknownDisplayUnit { display: String, unit: String },
+    #[error("two variables are called `{0}`")]
+    DuplicateName(String),
+    #[error("two types are called `{0}`")]
+    DuplicateType(String),
+    #[error("output `{output}` depends on `{dependency}`: {reason}")]
+    BadDependency {
+        output: String,
+        dependency: String,
+        reason: &'static str,
+    },
+    #[error("variable `{name}` is not an output but lists dependencies")]
+    DependenciesOnNonOutput { name: String },
+    #[error(transparent)]
+    Xml(#[from] md::Error),
+}
+
+/// SI decomposition of the units the units use: `value_SI = factor * value + offset`.
+fn si_unit(name: &str) -> Option<md::BaseUnit> {
+    let b = |kg, m, s, rad| md::BaseUnit {
+        kg,
+        m,
+        s,
+        rad,
+        ..md::BaseUnit::default()
+    };
+    Some(match name {
+        "1" => md::BaseUnit::default(),
+        "rad" => b(0, 0, 0, 1),
+        "rad/s" => b(0, 0, -1, 1),
+        "rad/s2" => b(0, 0, -2, 1),
+        "deg" => md::BaseUnit {
+            factor: std::f64::consts::PI / 180.0,
+            ..b(0, 0, 0, 1)
+        },
+        "N" => b(1, 1, -2, 0),
+        "N.m" => b(1, 2, -2, 0),
+        "N.m/rad" => b(1, 2, -2, -1),
+        "N.m.s/rad" => b(1, 2, -1, -1),
+        "N.m.s2/rad" => b(1, 2, 0, -1),
+        "N.s/m" => b(1, 0, -1, 0),
+        "kg" => b(1, 0, 0, 0),
+        "m" => b(0, 1, 0, 0),
+        "m/s" => b(0, 1, -1, 0),
+        "m/s2" => b(0, 1, -2, 0),
+        "kg.m2" => b(1, 2, 0, 0),
+        "s" => b(0, 0, 1, 0),
+        "1/s" | "Hz" => b(0, 0, -1, 0),
+        "1/s2" => b(0, 0, -2, 0),
+        "W" => b(1, 2, -3, 0),
+        "J" => b(1, 2, -2, 0),
+        _ => return None,
+    })
+}
+
+/// Display units: (name, unit it displays, factor, offset), `display = factor * value + offset`.
+fn display_unit(name: &str, unit: &str) -> Option<md::DisplayUnit> {
+    let deg_per_rad = 180.0 / std::f64::consts::PI;
+    let factor = match (name, unit) {
+        ("deg", "rad") => deg_per_rad,
+        ("deg/s", "rad/s") => deg_per_rad,
+        ("deg/s2", "rad/s2") => deg_per_rad,
+        ("rpm", "rad/s") => 60.0 / (2.0 * std::f64::consts::PI),
+        ("mm", "m") => 1000.0,
+        ("g", "kg") => 1000.0,
+        ("ms", "s") => 1000.0,
+        ("kN.m", "N.m") => 1e-3,
+        _ => return None,
+    };
+    Some(md::DisplayUnit {
+        name: name.to_owned(),
+        factor,
+        offset: 0.0,
+    })
+}
+
+fn causality(c: Causality) -> md::Causality {
+    match c {
+        Causality::Parameter => md::Causality::Parameter,
+        Causality::CalculatedParameter => md::Causality::CalculatedParameter,
+        Causality::Input => md::Causality::Input,
+        Causality::Output => md::Causality::Output,
+        Causality::Local => md::Causality::Local,
+        Causality::Independent => md::Causality::Independent,
+    }
+}
+
+fn variability(v: Variability) -> md::Variability {
+    match v {
+        Variability::Constant => md::Variability::Constant,
+        Variability::Fixed => md::Variability::Fixed,
+        Variability::Tunable => md::Variability::Tunable,
+        Variability::Discrete => md::Variability::Discrete,
+        Variability::Continuous => md::Variability::Continuous,
+    }
+}
+
+/// The `initial` attribute for a legal causality/variability pair (FMI 2.0, section 2.2.7
+/// table), chosen so that every value the master may set before initialization has a start
+/// value and every computed one has none. `None` where the attribute must be absent.
+fn initial_for(
+    name: &str,
+    c: Causality,
+    v: Variability,
+) -> Result<Option<md::Initial>, DescribeError> {
+    use Causality as C;
+    use Variability as V;
+    let illegal = || DescribeError::IllegalCombination {
+        name: name.to_owned(),
+        causality: c,
+        variability: v,
+    };
+    Ok(match (c, v) {
+        (C::Parameter, V::Fixed | V::Tunable) => Some(md::Initial::Exact),
+        (C::Parameter, _) => return Err(illegal()),
+        (C::CalculatedParameter, V::Fixed | V::Tunable) => Some(md::Initial::Calculated),
+        (C::CalculatedParameter, _) => return Err(illegal()),
+        (C::Input, V::Discrete | V::Continuous) => None,
+        (C::Input, _) => return Err(illegal()),
+        (C::Output | C::Local, V::Constant) => Some(md::Initial::Exact),
+        (C::Output, V::Discrete | V::Continuous) => Some(md::Initial::Calculated),
+        (C::Output, _) => return Err(illegal()),
+        (C::Local, _) => Some(md::Initial::Calculated),
+        (C::Independent, V::Continuous) => None,
+        (C::Independent, _) => return Err(illegal()),
+    })
+}
+
+/// Whether a variable with this causality and `initial` carries a start value.
+fn has_start(c: Causality, initial: Option<md::Initial>) -> bool {
+    match c {
+        Causality::Input => true,
+        Causality::Independent => false,
+        _ => matches!(initial, Some(md::Initial::Exact | md::Initial::Approx)),
+    }
+}
+
+fn causality_name(c: Causality) -> &'static str {
+    match c {
+        Causality::Parameter => "parameter",
+        Causality::CalculatedParameter => "calculatedParameter",
+        Causality::Input => "input",
+        Causality::Output => "output",
+        Causality::Local => "local",
+        Causality::Independent => "independent",
+    }
+}
+
+fn variability_name(v: Variability) -> &'static str {
+    match v {
+        Variability::Constant => "constant",
+        Variability::Fixed => "fixed",
+        Variability::Tunable => "tunable",
+        Variability::Discrete => "discrete",
+        Variability::Continuous => "continuous",
+    }
+}
+
+fn type_name(t: &VarType) -> &'static str {
+    match t {
+        VarType::Real { .. } => "Real",
+        VarType::Integer { .. } => "Integer",
+        VarType::Boolean => "Boolean",
+        VarType::String => "String",
+        VarType::Enumeration { .. } => "Enumeration",
+    }
+}
+
+/// Everything the description needs about one row, checked.
+struct Row {
+    scalar: md::ScalarVariable,
+    depends_on: Vec<String>,
+}
+
+fn describe_rows<M: CoSimModel>() -> Result<Vec<Row>, DescribeError> {
+    let real_types = M::real_types();
+    let enum_types = M::enum_types();
+    let model = M::new(None);
+    let mut names = std::collections::HashSet::new();
+    let mut rows = Vec::new();
+    for (vr, var) in M::variables().into_iter().enumerate() {
+        let name = var.name.clone();
+        if !names.insert(name.clone()) {
+            return Err(DescribeError::DuplicateName(name));
+        }
+        let is_real = matches!(var.var_type, VarType::Real { .. });
+        if var.variability == Variability::Continuous && !is_real {
+            return Err(DescribeError::ContinuousNonReal {
+                name,
+                ty: type_name(&var.var_type),
+            });
+        }
+        if var.causality == Causality::Independent && !is_real {
+            return Err(DescribeError::IndependentNotReal { name });
+        }
+        if var.causality != Causality::Output && !var.depends_on.is_empty() {
+            return Err(DescribeError::DependenciesOnNonOutput { name });
+        }
+        let initial = initial_for(&name, var.causality, var.variability)?;
+        let with_start = has_start(var.causality, initial);
+        let value = (var.get)(&model, var.index);
+        let mismatch = |value: &Value| DescribeError::StartTypeMismatch {
+            name: name.clone(),
+            expected: type_name(&var.var_type),
+            got: value.clone(),
+        };
+        let kind = match (&var.var_type, &value) {
+            (
+                VarType::Real {
+                    declared_type,
+                    unit,
+                    min,
+                    max,
+                },
+                Value::Real(x),
+            ) => {
+                if let Some(t) = declared_type
+                    && !real_types.iter().any(|r| r.name == *t)
+                {
+                    return Err(DescribeError::UnknownDeclaredType {
+                        name,
+                        declared: (*t).to_owned(),
+                        kind: "Real",
+                    });
+                }
+                md::VariableKind::Real(md::RealVariable {
+                    declared_type: declared_type.map(str::to_owned),
+                    unit: unit.map(str::to_owned),
+                    min: *min,
+                    max: *max,
+                    start: with_start.then_some(*x),
+                    ..md::RealVariable::default()
+                })
+            }
+            (VarType::Integer { min, max }, Value::Integer(i)) => {
+                md::VariableKind::Integer(md::IntegerVariable {
+                    min: *min,
+                    max: *max,
+                    start: with_start.then_some(*i),
+                    ..md::IntegerVariable::default()
+                })
+            }
+            (VarType::Boolean, Value::Boolean(b)) => {
+                md::VariableKind::Boolean(md::BooleanVariable {
+                    declared_type: None,
+                    start: with_start.then_some(*b),
+                })
+            }
+            (VarType::String, Value::String(s)) => md::VariableKind::String(md::StringVariable {
+                declared_type: None,
+                start: with_start.then(|| s.clone()),
+            }),
+            (VarType::Enumeration { declared_type }, Value::Integer(i)) => {
+                let Some(t) = enum_types.iter().find(|e| e.name == *declared_type) else {
+                    return Err(DescribeError::UnknownDeclaredType {
+                        name,
+                        declared: (*declared_type).to_owned(),
+                        kind: "enumeration",
+                    });
+                };
+                if !t.items.iter().any(|item| item.value == *i) {
+                    return Err(DescribeError::StartNotAnItem {
+                        name,
+                        declared: (*declared_type).to_owned(),
+                        start: *i,
+                    });
+                }
+                md::VariableKind::Enumeration(md::EnumerationVariable {
+                    declared_type: (*declared_type).to_owned(),
+                    start: with_start.then_some(*i),
+                    ..md::EnumerationVariable::default()
+                })
+            }
+            (_, other) => return Err(mismatch(other)),
+        };
+        rows.push(Row {
+            scalar: md::ScalarVariable {
+                name,
+                value_reference: u32::try_from(vr).expect("fewer than 2^32 variables"),
+                description: Some(var.description.clone()),
+                causality: causality(var.causality),
+                variability: variability(var.variability),
+                initial,
+                can_handle_multiple_set_per_time_instant: None,
+                kind,
+            },
+            depends_on: var.depends_on,
+        });
+    }
+    Ok(rows)
+}
+
+/// Every unit used by a declared type or a variable, with its SI decomposition and the display
+/// units the declared types ask for; sorted by name for stable output.
+fn unit_definitions(real_types: &[RealType], rows: &[Row]) -> Result<Vec<md::Unit>, DescribeError> {
+    let mut units: BTreeMap<String, Vec<md::DisplayUnit>> = BTreeMap::new();
+    for t in real_types {
+        let displays = units.entry(t.unit.to_owned()).or_default();
+        if let Some(d) = t.display_unit {
+            let display =
+                display_unit(d, t.unit).ok_or_else(|| DescribeError::UnknownDisplayUnit {
+                    display: d.to_owned(),
+                    unit: t.unit.to_owned(),
+                })?;
+            if !displays.iter().any(|x| x.name == display.name) {
+                displays.push(display);
+            }
+        }
+    }
+    for row in rows {
+        if let md::VariableKind::Real(md::RealVariable {
+            unit: Some(unit), ..
+        }) = &row.scalar.kind
+        {
+            units.entry(unit.clone()).or_default();
+        }
+    }
+    units
+        .into_iter()
+        .map(|(name, display_units)| {
+            let base = si_unit(&name).ok_or_else(|| DescribeError::UnknownUnit(name.clone()))?;
+            Ok(md::Unit {
+                name,
+                base_unit: Some(base),
+                display_units,
+            })
+        })
+        .collect()
+}
+
+fn type_definitions(
+    real_types: &[RealType],
+    enum_types: &[EnumType],
+) -> Result<Vec<md::SimpleType>, DescribeError> {
+    let mut seen = std::collections::HashSet::new();
+    let mut out = Vec::new();
+    for t in real_types {
+        if !seen.insert(t.name) {
+            return Err(DescribeError::DuplicateType(t.name.to_owned()));
+        }
+        out.push(md::SimpleType {
+            name: t.name.to_owned(),
+            description: None,
+            kind: md::SimpleTypeKind::Real(md::RealTypeDef {
+                quantity: Some(t.quantity.to_owned()),
+                unit: Some(t.unit.to_owned()),
+                display_unit: t.display_unit.map(str::to_owned),
+                ..md::RealTypeDef::default()
+            }),
+        });
+    }
+    for t in enum_types {
+        if !seen.insert(t.name) {
+            return Err(DescribeError::DuplicateType(t.name.to_owned()));
+        }
+        out.push(md::SimpleType {
+            name: t.name.to_owned(),
+            description: (!t.description.is_empty()).then(|| t.description.to_owned()),
+            kind: md::SimpleTypeKind::Enumeration(md::EnumerationTypeDef {
+                quantity: None,
+                items: t
+                    .items
+                    .iter()
+                    .map(|item| md::Item {
+                        name: item.name.to_owned(),
+                        value: item.value,
+                        description: (!item.description.is_empty())
+                            .then(|| item.description.to_owned()),
+                    })
+                    .collect(),
+            }),
+        });
+    }
+    Ok(out)
+}
+
+/// Outputs (with their direct input dependencies) and InitialUnknowns.
+fn model_structure(rows: &[Row]) -> Result<md::ModelStructure, DescribeError> {
+    let index_of: HashMap<&str, usize> = rows
+        .iter()
+        .enumerate()
+        .map(|(i, r)| (r.scalar.name.as_str(), i))
+        .collect();
+    let one_based = |i: usize| u32::try_from(i + 1).expect("fewer than 2^32 variables");
+    let mut outputs = Vec::new();
+    let mut initial_unknowns = Vec::new();
+    for (i, row) in rows.iter().enumerate() {
+        let v = &row.scalar;
+        if v.causality == md::Causality::Output {
+            let mut deps = Vec::new();
+            for dep in &row.depends_on {
+                let bad = |reason| DescribeError::BadDependency {
+                    output: v.name.clone(),
+                    dependency: dep.clone(),
+                    reason,
+                };
+                let &j = index_of
+                    .get(dep.as_str())
+                    .ok_or_else(|| bad("no such variable"))?;
+                if !matches!(
+                    rows[j].scalar.causality,
+                    md::Causality::Input | md::Causality::Independent
+                ) {
+                    return Err(bad("outputs can depend directly only on inputs"));
+                }
+                deps.push(one_based(j));
+            }
+            deps.sort_unstable();
+            deps.dedup();
+            outputs.push(md::Unknown {
+                index: one_based(i),
+                dependencies: Some(deps),
+                dependencies_kind: None,
+            });
+        }
+        let computed_output = v.causality == md::Causality::Output
+            && matches!(
+                v.initial,
+                Some(md::Initial::Calculated | md::Initial::Approx)
+            );
+        if computed_output || v.causality == md::Causality::CalculatedParameter {
+            // No `dependencies`: an initial value may depend on any parameter or input, and
+            // the table does not say which.
+            initial_unknowns.push(md::Unknown {
+                index: one_based(i),
+                dependencies: None,
+                dependencies_kind: None,
+            });
+        }
+    }
+    Ok(md::ModelStructure {
+        outputs,
+        derivatives: Vec::new(),
+        initial_unknowns,
+    })
+}
+
+/// The description with an empty GUID and no generation date: the input of the GUID hash.
+fn content<M: CoSimModel>() -> Result<md::ModelDescription, DescribeError> {
+    let rows = describe_rows::<M>()?;
+    let real_types = M::real_types();
+    let enum_types = M::enum_types();
+    let experiment = M::default_experiment();
+    Ok(md::ModelDescription {
+        fmi_version: "2.0".to_owned(),
+        model_name: M::MODEL_IDENTIFIER.to_owned(),
+        guid: String::new(),
+        description: Some(M::DESCRIPTION.to_owned()),
+        author: None,
+        version: Some(env!("CARGO_PKG_VERSION").to_owned()),
+        copyright: None,
+        license: None,
+        generation_tool: Some(GENERATION_TOOL.to_owned()),
+        generation_date_and_time: None,
+        variable_naming_convention: Some(md::VariableNamingConvention::Structured),
+        number_of_event_indicators: None,
+        model_exchange: None,
+        co_simulation: Some(md::CoSimulation {
+            model_identifier: M::MODEL_IDENTIFIER.to_owned(),
+            needs_execution_tool: false,
+            can_handle_variable_communication_step_size: true,
+            can_interpolate_inputs: false,
+            max_output_derivative_order: 0,
+            can_run_asynchronuously: false,
+            can_be_instantiated_only_once_per_process: false,
+            can_not_use_memory_management_functions: true,
+            can_get_and_set_fmu_state: true,
+            can_serialize_fmu_state: true,
+            provides_directional_derivative: true,
+            source_files: Vec::new(),
+        }),
+        unit_definitions: unit_definitions(&real_types, &rows)?,
+        type_definitions: type_definitions(&real_types, &enum_types)?,
+        log_categories: LOG_CATEGORIES
+            .iter()
+            .map(|(name, description)| md::Category {
+                name: (*name).to_owned(),
+                description: Some((*description).to_owned()),
+            })
+            .collect(),
+        default_experiment: Some(md::DefaultExperiment {
+            start_time: Some(experiment.start_time),
+            stop_time: Some(experiment.stop_time),
+            tolerance: experiment.tolerance,
+            step_size: Some(experiment.step_size),
+        }),
+        model_structure: model_structure(&rows)?,
+        model_variables: rows.into_iter().map(|r| r.scalar).collect(),
+    })
+}
+
+fn guid_of(content: &md::ModelDescription) -> Result<String, DescribeError> {
+    let xml = content.to_xml()?;
+    let namespace = uuid::Uuid::new_v5(&uuid::Uuid::NAMESPACE_URL, b"urn:fmi-runtime:guid");
+    Ok(uuid::Uuid::new_v5(&namespace, xml.as_bytes())
+        .braced()
+        .to_string())
+}
+
+/// The model description of `M`, or why the table cannot be described.
+///
+/// `generation_date_and_time` is an `xs:dateTime` (e.g. from [`date_time_from_unix`]); an empty
+/// string leaves the attribute out. It does not enter the GUID.
+pub fn try_model_description<M: CoSimModel>(
+    generation_date_and_time: &str,
+) -> Result<md::ModelDescription, DescribeError> {
+    let mut description = content::<M>()?;
+    description.guid = guid_of(&description)?;
+    description.generation_date_and_time =
+        (!generation_date_and_time.is_empty()).then(|| generation_date_and_time.to_owned());
+    description.validate()?;
+    Ok(description)
+}
+
+/// The model description of `M`.
+///
+/// # Panics
+/// When the variable table is not a legal FMI 2.0 description (a unit declaration bug, found
+/// the first time the unit is built); [`try_model_description`] returns the reason instead.
+pub fn model_description<M: CoSimModel>(generation_date_and_time: &str) -> md::ModelDescription {
+    try_model_description::<M>(generation_date_and_time).unwrap_or_else(|e| {
+        panic!(
+            "{}: cannot describe the variable table: {e}",
+            M::MODEL_IDENTIFIER
+        )
+    })
+}
+
+/// The GUID of `M`: a name-based UUID of the description's content, in braces. Identical
+/// tables give identical GUIDs; any change of a variable, type, start value or flag changes it.
+///
+/// # Panics
+/// As [`model_description`].
+pub fn guid<M: CoSimModel>() -> String {
+    content::<M>()
+        .and_then(|c| guid_of(&c))
+        .unwrap_or_else(|e| panic!("{}: cannot compute the GUID: {e}", M::MODEL_IDENTIFIER))
+}
+
+/// Formats seconds since the Unix epoch as an `xs:dateTime` in UTC, e.g.
+/// `2024-01-01T00:00:00Z` (for `generationDateAndTime` from `SOURCE_DATE_EPOCH`).
+pub fn date_time_from_unix(seconds: i64) -> String {
+    let days = seconds.div_euclid(86_400);
+    let secs = seconds.rem_euclid(86_400);
+    // Civil date from days since 1970-01-01 (proleptic Gregorian calendar).
+    let z = days + 719_468;
+    let era = z.div_euclid(146_097);
+    let doe = z.rem_euclid(146_097);
+    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
+    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
+    let mp = (5 * doy + 2) / 153;
+    let day = doy - (153 * mp + 2) / 5 + 1;
+    let month = if mp < 10 { mp + 3 } else { mp - 9 };
+    let year = yoe + era * 400 + i64::from(month <= 2);
+    format!(
+        "{year:04}-{month:02}-{day:02}T{:02}:{:02}:{:02}Z",
+        secs / 3600,
+        secs % 3600 / 60,
+        secs % 60
+    )
+}
+
+/// `generationDateAndTime` from `SOURCE_DATE_EPOCH` when it is set and numeric.
+pub fn source_date_epoch() -> Option<String> {
+    let value = std::env::var("SOURCE_DATE_EPOCH").ok()?;
+    value.trim().parse::<i64>().ok().map(date_time_from_unix)
+}
+
+/// Escapes text for HTML element content and attribute values.
+fn escape_html(text: &str) -> String {
+    let mut out = String::with_capacity(text.len());
+    for c in text.chars() {
+        match c {
+            '&' => out.push_str("&amp;"),
+            '<' => out.push_str("&lt;"),
+            '>' => out.push_str("&gt;"),
+            '"' => out.push_str("&quot;"),
+            '\'' => out.push_str("&#39;"),
+            c => out.push(c),
+        }
+    }
+    out
+}
+
+fn show_value(value: &Value, var_type: &VarType, enum_types: &[EnumType]) -> String {
+    match (value, var_type) {
+        (Value::Integer(i), VarType::Enumeration { declared_type }) => enum_types
+            .iter()
+            .find(|t| t.name == *declared_type)
+            .and_then(|t| t.items.iter().find(|item| item.value == *i))
+            .map_or_else(|| i.to_string(), |item| format!("{} ({i})", item.name)),
+        (Value::Real(x), _) => md::format_double(*x),
+        (Value::Integer(i), _) => i.to_string(),
+        (Value::Boolean(b), _) => b.to_string(),
+        (Value::String(s), _) => format!("\"{s}\""),
+    }
+}
+
+fn show_range(var_type: &VarType) -> String {
+    fn range<T: ToString>(min: Option<T>, max: Option<T>) -> String {
+        match (min, max) {
+            (None, None) => String::new(),
+            (min, max) => format!(
+                "[{}, {}]",
+                min.map_or_else(|| "-∞".to_owned(), |v| v.to_string()),
+                max.map_or_else(|| "∞".to_owned(), |v| v.to_string())
+            ),
+        }
+    }
+    match var_type {
+        VarType::Real { min, max, .. } => {
+            range(min.map(md::format_double), max.map(md::format_double))
+        }
+        VarType::Integer { min, max } => range(*min, *max),
+        _ => String::new(),
+    }
+}
+
+/// documentation/index.html: the unit's own fragment ([`CoSimModel::documentation_html`], HTML
+/// as written), then every variable and every enumeration type from the table.
+pub fn documentation_html<M: CoSimModel>() -> String {
+    let real_types = M::real_types();
+    let enum_types = M::enum_types();
+    let model = M::new(None);
+    let id = escape_html(M::MODEL_IDENTIFIER);
+    let mut html = String::new();
+    let _ = write!(
+        html,
+        "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n\
+         <title>{id}</title>\n<style>\n\
+         body {{ font-family: sans-serif; max-width: 70em; margin: 2em auto; }}\n\
+         table {{ border-collapse: collapse; }}\n\
+         th, td {{ border: 1px solid #bbb; padding: 0.2em 0.5em; text-align: left; }}\n\
+         th {{ background: #eee; }}\n\
+         </style>\n</head>\n<body>\n<h1>{id}</h1>\n<p>{}</p>\n",
+        escape_html(M::DESCRIPTION)
+    );
+    html.push_str(&M::documentation_html());
+    html.push_str(
+        "\n<h2>Variables</h2>\n<table>\n<tr><th>name</th><th>causality</th><th>variability</th>\
+         <th>type</th><th>unit</th><th>start</th><th>range</th><th>description</th></tr>\n",
+    );
+    for var in M::variables() {
+        let (ty, unit) = match &var.var_type {
+            VarType::Real {
+                declared_type,
+                unit,
+                ..
+            } => {
+                let declared_unit = declared_type
+                    .and_then(|t| real_types.iter().find(|r| r.name == t))
+                    .map(|r| r.unit);
+                (
+                    declared_type.map_or_else(|| "Real".to_owned(), |t| format!("Real ({t})")),
+                    unit.or(declared_unit).unwrap_or("").to_owned(),
+                )
+            }
+            VarType::Enumeration { declared_type } => {
+                (format!("Enumeration ({declared_type})"), String::new())
+            }
+            other => (type_name(other).to_owned(), String::new()),
+        };
+        let initial = initial_for(&var.name, var.causality, var.variability)
+            .ok()
+            .flatten();
+        let start = if has_start(var.causality, initial) {
+            show_value(&(var.get)(&model, var.index), &var.var_type, &enum_types)
+        } else {
+            "(calculated)".to_owned()
+        };
+        let _ = writeln!(
+            html,
+            "<tr><td><code>{}</code></td><td>{}</td><td>{}</td><td>{}</td><td>{}</td>\
+             <td>{}</td><td>{}</td><td>{}</td></tr>",
+            escape_html(&var.name),
+            causality_name(var.causality),
+            variability_name(var.variability),
+            escape_html(&ty),
+            escape_html(&unit),
+            escape_html(&start),
+            escape_html(&show_range(&var.var_type)),
+            escape_html(&var.description),
+        );
+    }
+    html.push_str("</table>\n");
+    if !enum_types.is_empty() {
+        html.push_str("<h2>Enumerations</h2>\n");
+        for t in &enum_types {
+            let _ = write!(
+                html,
+                "<h3><code>{}</code></h3>\n<p>{}</p>\n<table>\n\
+                 <tr><th>value</th><th>name</th><th>description</th></tr>\n",
+                escape_html(t.name),
+                escape_html(t.description)
+            );
+            for item in t.items {
+                let _ = writeln!(
+                    html,
+                    "<tr><td>{}</td><td><code>{}</code></td><td>{}</td></tr>",
+                    item.value,
+                    escape_html(item.name),
+                    escape_html(item.description)
+                );
+            }
+            html.push_str("</table>\n");
+        }
+    }
+    html.push_str("</body>\n</html>\n");
+    html
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::{DefaultExperiment, EnumItem, StepOutcome, Variable};
+    use serde::{Deserialize, Serialize};
+
+    /// A gain block `y = k * u`, with one of each kind of variable. `V` selects a variant of the
+    /// table: 0 is the reference; 1..=3 change one thing; 10.. are illegal tables.
+    #[derive(Clone, Serialize, Deserialize)]
+    struct Gain<const V: u8> {
+        k: f64,
+        u: f64,
+        y: f64,
+        mode: i32,
+        n: i32,
+        on: bool,
+        label: String,
+    }
+
+    const MODES: &[EnumItem] = &[
+        EnumItem {
+            value: 1,
+            name: "plain",
+            description: "y = k u",
+        },
+        EnumItem {
+            value: 2,
+            name: "clipped",
+            description: "y = k u, clipped to <1>",
+        },
+    ];
+
+    fn real(v: &Gain<0>, i: usize) -> Value {
+        Value::Real([v.k, v.u, v.y, 2.0 * v.k][i])
+    }
+
+    impl<const V: u8> Gain<V> {
+        fn reference(&self) -> Gain<0> {
+            Gain {
+                k: self.k,
+                u: self.u,
+                y: self.y,
+                mode: self.mode,
+                n: self.n,
+                on: self.on,
+                label: self.label.clone(),
+            }
+        }
+    }
+
+    fn row<M>(
+        name: &str,
+        causality: Causality,
+        variability: Variability,
+        var_type: VarType,
+        index: usize,
+        get: fn(&M, usize) -> Value,
+    ) -> Variable<M> {
+        Variable {
+            name: name.to_owned(),
+            description: format!("the <{name}> & co"),
+            causality,
+            variability,
+            var_type,
+            index,
+            get,
+            set: None,
+            depends_on: Vec::new(),
+        }
+    }
+
+    impl<const V: u8> CoSimModel for Gain<V> {
+        const MODEL_IDENTIFIER: &'static str = "Gain";
+        const DESCRIPTION: &'static str = "A gain block & nothing more";
+
+        fn variables() -> Vec<Variable<Self>> {
+            use Causality as C;
+            use Variability as Va;
+            let r = |declared_type, unit, max| VarType::Real {
+                declared_type,
+                unit,
+                min: None,
+                max,
+            };
+            let get_real: fn(&Self, usize) -> Value = |m, i| real(&m.reference(), i);
+            let mut rows = vec![
+                row(
+                    "k",
+                    C::Parameter,
+                    Va::Tunable,
+                    r(None, Some("N.m/rad"), None),
+                    0,
+                    get_real,
+                ),
+                row(
+                    "u",
+                    C::Input,
+                    Va::Continuous,
+                    r(Some("Angle"), None, None),
+                    1,
+                    get_real,
+                ),
+                row(
+                    "y",
+                    C::Output,
+                    Va::Continuous,
+                    r(Some("Torque"), None, Some(f64::INFINITY)),
+                    2,
+                    get_real,
+                ),
+                row(
+                    "k2",
+                    C::CalculatedParameter,
+                    Va::Tunable,
+                    r(None, Some("N.m/rad"), None),
+                    3,
+                    get_real,
+                ),
+                row(
+                    "mode",
+                    C::Parameter,
+                    Va::Fixed,
+                    VarType::Enumeration {
+                        declared_type: "Mode",
+                    },
+                    0,
+                    |m, _| Value::Integer(m.mode),
+                ),
+                row(
+                    "n",
+                    C::Parameter,
+                    Va::Fixed,
+                    VarType::Integer {
+                        min: Some(1),
+                        max: Some(8),
+                    },
+                    0,
+                    |m, _| Value::Integer(m.n),
+                ),
+                row("on", C::Input, Va::Discrete, VarType::Boolean, 0, |m, _| {
+                    Value::Boolean(m.on)
+                }),
+                row(
+                    "label",
+                    C::Parameter,
+                    Va::Fixed,
+                    VarType::String,
+                    0,
+                    |m, _| Value::String(m.label.clone()),
+                ),
+                row(
+                    "count",
+                    C::Output,
+                    Va::Discrete,
+                    VarType::Integer {
+                        min: None,
+                        max: None,
+                    },
+                    0,
+                    |m, _| Value::Integer(m.n),
+                ),
+                row(
+                    "t",
+                    C::Local,
+                    Va::Continuous,
+                    r(Some("Time"), None, None),
+                    1,
+                    get_real,
+                ),
+            ];
+            rows[2].depends_on = vec!["u".to_owned()];
+            match V {
+                1 => rows[1].description.push('!'),
+                3 => rows[2].name = "y_out".to_owned(),
+                10 => rows[0].variability = Va::Continuous,
+                11 => rows[2].depends_on = vec!["k".to_owned()],
+                12 => rows[0].var_type = r(None, Some("furlong/fortnight"), None),
+                13 => rows[5].var_type = VarType::Boolean,
+                14 => rows[6].variability = Va::Continuous,
+                15 => rows[2].depends_on = vec!["nobody".to_owned()],
+                _ => {}
+            }
+            rows
+        }
+
+        fn real_types() -> Vec<RealType> {
+            vec![
+                RealType {
+                    name: "Angle",
+                    quantity: "Angle",
+                    unit: "rad",
+                    display_unit: Some("deg"),
+                },
+                RealType {
+                    name: "Torque",
+                    quantity: "Torque",
+                    unit: "N.m",
+                    display_unit: None,
+                },
+                RealType {
+                    name: "Time",
+                    quantity: "Time",
+                    unit: "s",
+                    display_unit: None,
+                },
+            ]
+        }
+
+        fn enum_types() -> Vec<EnumType> {
+            vec![EnumType {
+                name: "Mode",
+                description: "what the gain does",
+                items: MODES,
+            }]
+        }
+
+        fn default_experiment() -> DefaultExperiment {
+            DefaultExperiment {
+                stop_time: 5.0,
+                ..DefaultExperiment::default()
+            }
+        }
+
+        fn documentation_html() -> String {
+            "<p>y = k &middot; u</p>".to_owned()
+        }
+
+        fn new(_resources: Option<&std::path::Path>) -> Self {
+            Gain {
+                k: if V == 2 { 2.5 } else { 0.1 + 0.2 },
+                u: 0.0,
+                y: 0.0,
+                mode: 2,
+                n: 3,
+                on: true,
+                label: "a \"label\" <x>".to_owned(),
+            }
+        }
+
+        fn exit_initialization(&mut self, _start_time: f64) -> Result<(), String> {
+            Ok(())
+        }
+
+        fn calculate(&mut self) {
+            self.y = self.k * self.u;
+        }
+
+        fn do_step(&mut self, _t: f64, _h: f64) -> Result<StepOutcome, String> {
+            self.calculate();
+            Ok(StepOutcome::Ok)
+        }
+    }
+
+    fn xml_of<M: CoSimModel>() -> String {
+        model_description::<M>("2024-01-01T00:00:00Z")
+            .to_xml()
+            .unwrap()
+    }
+
+    #[test]
+    fn description_validates_against_the_fmi2_schema_and_reads_back() {
+        let description = model_description::<Gain<0>>("2024-01-01T00:00:00Z");
+        let xml = description.to_xml().unwrap();
+        if let Err(e) = md::xsd::validate_xml(&xml) {
+            panic!("{e}\n{xml}");
+        }
+        let back = md::ModelDescription::from_xml(&xml).unwrap();
+        assert_eq!(back, description);
+        assert_eq!(back.model_identifier(), Some("Gain"));
+        assert_eq!(
+            back.generation_date_and_time.as_deref(),
+            Some("2024-01-01T00:00:00Z")
+        );
+        assert_eq!(back.generation_tool.as_deref(), Some(GENERATION_TOOL));
+        assert_eq!(
+            back.variable_naming_convention,
+            Some(md::VariableNamingConvention::Structured)
+        );
+        for forbidden in [
+            "canHandleMultipleSetPerTimeInstant",
+            "Annotations",
+            "xmlns:xsi",
+        ] {
+            assert!(!xml.contains(forbidden), "{forbidden}");
+        }
+        let cs = back.co_simulation.unwrap();
+        assert!(cs.can_handle_variable_communication_step_size);
+        assert!(cs.can_get_and_set_fmu_state && cs.can_serialize_fmu_state);
+        assert!(cs.provides_directional_derivative && cs.can_not_use_memory_management_functions);
+        assert!(!cs.can_interpolate_inputs && !cs.needs_execution_tool);
+        assert!(!cs.can_be_instantiated_only_once_per_process && !cs.can_run_asynchronuously);
+        let names: Vec<_> = back
+            .log_categories
+            .iter()
+            .map(|c| c.name.as_str())
+            .collect();
+        let expected: Vec<_> = LOG_CATEGORIES.iter().map(|(n, _)| *n).collect();
+        assert_eq!(names, expected);
+        assert_eq!(back.default_experiment.unwrap().stop_time, Some(5.0));
+    }
+
+    #[test]
+    fn passes_fmpys_model_description_checks() {
+        let xml = xml_of::<Gain<0>>();
+        // FMPY_PYTHON names a Python with fmpy installed; else the workspace venv.
+        let python = std::env::var_os("FMPY_PYTHON")
+            .map(std::path::PathBuf::from)
+            .unwrap_or_else(|| {
+                std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../target/venv/bin/python")
+            });
+        assert!(
+            python.exists(),
+            "{} is missing: python3 -m venv target/venv && target/venv/bin/pip install fmpy",
+            python.display()
+        );
+        let path = std::env::temp_dir().join(format!("describe-fmpy-{}.xml", std::process::id()));
+        std::fs::write(&path, &xml).unwrap();
+        let script = "import sys\n\
+            from fmpy.model_description import read_model_description\n\
+            from fmpy.validation import validate_model_description\n\
+            md = read_model_description(sys.argv[1], validate=True)\n\
+            problems = validate_model_description(md, validate_variable_names=True)\n\
+            print('\\n'.join(problems))\n\
+            sys.exit(1 if problems else 0)\n";
+        let out = std::process::Command::new(&python)
+            .arg("-c")
+            .arg(script)
+            .arg(&path)
+            .output()
+            .unwrap();
+        let _ = std::fs::remove_file(&path);
+        assert!(
+            out.status.success(),
+            "fmpy: {}{}\n{xml}",
+            String::from_utf8_lossy(&out.stdout),
+            String::from_utf8_lossy(&out.stderr)
+        );
+    }
+
+    #[test]
+    fn guid_is_stable_and_follows_the_content() {
+        let g = guid::<Gain<0>>();
+        assert_eq!(g, guid::<Gain<0>>());
+        assert_eq!(g.len(), 38);
+        assert!(g.starts_with('{') && g.ends_with('}'), "{g}");
+        assert_eq!(model_description::<Gain<0>>("").guid, g);
+        // The date does not enter the GUID.
+        assert_eq!(model_description::<Gain<0>>("2030-05-05T05:05:05Z").guid, g);
+        let others = [guid::<Gain<1>>(), guid::<Gain<2>>(), guid::<Gain<3>>()];
+        for (i, other) in others.iter().enumerate() {
+            assert_ne!(*other, g, "variant {} kept the GUID", i + 1);
+        }
+        assert_ne!(others[0], others[1]);
+    }
+
+    #[test]
+    fn outputs_carry_their_true_dependencies() {
+        let d = model_description::<Gain<0>>("");
+        let outputs = d.outputs().unwrap();
+        let deps: Vec<_> = outputs
+            .iter()
+            .map(|o| (o.variable.name.as_str(), o.dependency_names()))
+            .collect();
+        assert_eq!(deps, vec![("y", Some(vec!["u"])), ("count", Some(vec![]))]);
+        let xml = d.to_xml().unwrap();
+        assert!(
+            xml.contains("<Unknown index=\"3\" dependencies=\"2\"/>"),
+            "{xml}"
+        );
+        assert!(
+            xml.contains("<Unknown index=\"9\" dependencies=\"\"/>"),
+            "{xml}"
+        );
+        // Initial unknowns: calculated outputs and calculated parameters, by index.
+        let initial: Vec<u32> = d
+            .model_structure
+            .initial_unknowns
+            .iter()
+            .map(|u| u.index)
+            .collect();
+        assert_eq!(initial, vec![3, 4, 9]);
+        assert!(d.model_structure.derivatives.is_empty());
+    }
+
+    #[test]
+    fn initial_and_start_follow_the_fmi_rules() {
+        let d = model_description::<Gain<0>>("");
+        let get = |name: &str| d.variable(name).unwrap();
+        let k = get("k");
+        assert_eq!(k.value_reference, 0);
+        assert_eq!(k.initial, Some(md::Initial::Exact));
+        match &k.kind {
+            md::VariableKind::Real(r) => assert_eq!(r.start, Some(0.1 + 0.2)),
+            other => panic!("{other:?}"),
+        }
+        let u = get("u");
+        assert_eq!((u.initial, u.has_start()), (None, true));
+        let y = get("y");
+        assert_eq!(
+            (y.initial, y.has_start()),
+            (Some(md::Initial::Calculated), false)
+        );
+        let k2 = get("k2");
+        assert_eq!(
+            (k2.initial, k2.has_start()),
+            (Some(md::Initial::Calculated), false)
+        );
+        let t = get("t");
+        assert_eq!(
+            (t.initial, t.has_start()),
+            (Some(md::Initial::Calculated), false)
+        );
+        match &get("mode").kind {
+            md::VariableKind::Enumeration(e) => {
+                assert_eq!((e.declared_type.as_str(), e.start), ("Mode", Some(2)));
+            }
+            other => panic!("{other:?}"),
+        }
+        match &get("on").kind {
+            md::VariableKind::Boolean(b) => assert_eq!(b.start, Some(true)),
+            other => panic!("{other:?}"),
+        }
+        match &get("label").kind {
+            md::VariableKind::String(s) => assert_eq!(s.start.as_deref(), Some("a \"label\" <x>")),
+            other => panic!("{other:?}"),
+        }
+        assert_eq!(get("t").value_reference, 9, "value reference = row index");
+        assert!(d.variables_have_descriptions());
+    }
+
+    trait Descriptions {
+        fn variables_have_descriptions(&self) -> bool;
+    }
+
+    impl Descriptions for md::ModelDescription {
+        fn variables_have_descriptions(&self) -> bool {
+            self.model_variables
+                .iter()
+                .all(|v| v.description.as_deref().is_some_and(|d| !d.is_empty()))
+        }
+    }
+
+    #[test]
+    fn infinite_max_is_written_as_inf() {
+        let xml = xml_of::<Gain<0>>();
+        assert!(xml.contains("max=\"INF\""), "{xml}");
+        assert!(!xml.contains("inf\""), "{xml}");
+    }
+
+    #[test]
+    fn units_and_types_are_declared_with_si_exponents() {
+        let d = model_description::<Gain<0>>("");
+        let names: Vec<_> = d.unit_definitions.iter().map(|u| u.name.as_str()).collect();
+        assert_eq!(names, vec!["N.m", "N.m/rad", "rad", "s"]);
+        let base = |n: &str| d.unit(n).unwrap().base_unit.clone().unwrap();
+        let nm = base("N.m");
+        assert_eq!((nm.kg, nm.m, nm.s, nm.rad), (1, 2, -2, 0));
+        let stiff = base("N.m/rad");
+        assert_eq!((stiff.kg, stiff.m, stiff.s, stiff.rad), (1, 2, -2, -1));
+        assert_eq!(base("rad").rad, 1);
+        assert_eq!(base("s").s, 1);
+        let rad = d.unit("rad").unwrap();
+        assert_eq!(rad.display_units.len(), 1);
+        assert_eq!(rad.display_units[0].name, "deg");
+        assert_eq!(rad.display_units[0].factor, 57.29577951308232);
+        match &d.type_definition("Angle").unwrap().kind {
+            md::SimpleTypeKind::Real(r) => {
+                assert_eq!(r.unit.as_deref(), Some("rad"));
+                assert_eq!(r.display_unit.as_deref(), Some("deg"));
+            }
+            other => panic!("{other:?}"),
+        }
+        match &d.type_definition("Mode").unwrap().kind {
+            md::SimpleTypeKind::Enumeration(e) => {
+                assert_eq!(e.items.len(), 2);
+                assert_eq!(e.items[1].name, "clipped");
+            }
+            other => panic!("{other:?}"),
+        }
+        assert_eq!(d.unit_of(d.variable("u").unwrap()), Some("rad"));
+    }
+
+    #[test]
+    fn every_used_unit_has_an_si_definition() {
+        for unit in [
+            "rad",
+            "rad/s",
+            "rad/s2",
+            "N.m",
+            "kg",
+            "m",
+            "kg.m2",
+            "s",
+            "m/s2",
+            "N.m.s/rad",
+        ] {
+            assert!(si_unit(unit).is_some(), "{unit}");
+        }
+        let damping = si_unit("N.m.s/rad").unwrap();
+        assert_eq!(
+            (damping.kg, damping.m, damping.s, damping.rad),
+            (1, 2, -1, -1)
+        );
+        let inertia = si_unit("kg.m2").unwrap();
+        assert_eq!((inertia.kg, inertia.m, inertia.s), (1, 2, 0));
+    }
+
+    #[test]
+    fn illegal_tables_are_refused_with_the_reason() {
+        let err = |e: DescribeError| e.to_string();
+        let e = err(try_model_description::<Gain<10>>("").unwrap_err());
+        assert!(e.contains("`k`") && e.contains("not allowed"), "{e}");
+        let e = err(try_model_description::<Gain<11>>("").unwrap_err());
+        assert!(e.contains("only on inputs"), "{e}");
+        let e = err(try_model_description::<Gain<12>>("").unwrap_err());
+        assert!(e.contains("furlong/fortnight"), "{e}");
+        let e = err(try_model_description::<Gain<13>>("").unwrap_err());
+        assert!(e.contains("`n`") && e.contains("Boolean"), "{e}");
+        let e = err(try_model_description::<Gain<14>>("").unwrap_err());
+        assert!(e.contains("`on`") && e.contains("continuous"), "{e}");
+        let e = err(try_model_description::<Gain<15>>("").unwrap_err());
+        assert!(e.contains("nobody"), "{e}");
+    }
+
+    #[test]
+    #[should_panic(expected = "cannot describe the variable table")]
+    fn model_description_panics_on_an_illegal_table() {
+        let _ = model_description::<Gain<10>>("");
+    }
+
+    #[test]
+    fn documentation_lists_every_variable_escaped() {
+        let html = documentation_html::<Gain<0>>();
+        assert!(html.starts_with("<!DOCTYPE html>"));
+        assert!(html.trim_end().ends_with("</html>"));
+        assert!(
+            html.contains("<p>y = k &middot; u</p>"),
+            "fragment kept as HTML"
+        );
+        assert!(html.contains("A gain block &amp; nothing more"));
+        assert!(html.contains("the &lt;k&gt; &amp; co"));
+        assert!(!html.contains("<k>"));
+        assert_eq!(html.matches("<tr><td><code>").count(), 10);
+        assert!(html.contains("<td>calculatedParameter</td>"));
+        assert!(html.contains("<td>Real (Angle)</td><td>rad</td>"));
+        assert!(html.contains("clipped (2)"));
+        assert!(
+            html.contains("&quot;a \\&quot;label\\&quot;")
+                || html.contains("&quot;a &quot;label&quot; &lt;x&gt;&quot;")
+        );
+        assert!(html.contains("[1, 8]"));
+        assert!(html.contains("y = k u, clipped to &lt;1&gt;"));
+    }
+
+    #[test]
+    fn dates_are_formatted_as_xsd_date_times() {
+        assert_eq!(date_time_from_unix(0), "1970-01-01T00:00:00Z");
+        assert_eq!(date_time_from_unix(1_704_067_200), "2024-01-01T00:00:00Z");
+        assert_eq!(
+            date_time_from_unix(951_782_400 + 3_661),
+            "2000-02-29T01:01:01Z"
+        );
+        assert_eq!(date_time_from_unix(-1), "1969-12-31T23:59:59Z");
+    }
+}
