@@ -31,7 +31,7 @@ pub const LOG_CATEGORIES: &[(&str, &str)] = &[
 ];
 
 /// The `generationTool` attribute.
-pub const GENERATION_TOOL: &str = concat!("rust robotarm fmu-build ", env!("CARGO_PKG_VERSION"));
+pub const GENERATION_TOOL: &str = concat!("fmi-runtime ", env!("CARGO_PKG_VERSION"), " (Rust)");
 
 /// A variable table that cannot be described as a legal FMI 2.0 model description.
 #[derive(Debug, thiserror::Error)]
