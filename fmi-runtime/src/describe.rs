@@ -574,7 +574,7 @@ fn guid_of(content: &md::ModelDescription) -> Result<String, DescribeError> {
 
 /// The model description of `M`, or why the table cannot be described.
 ///
-/// `generation_date_and_time` is an `xs:dateTime` (e.g. from [`date_time_from_unix`]); an empty
+/// `generation_date_and_time` is an `xs:dateTime` (fmu-build derives it from `SOURCE_DATE_EPOCH`); an empty
 /// string leaves the attribute out. It does not enter the GUID.
 pub fn try_model_description<M: CoSimModel>(
     generation_date_and_time: &str,
@@ -610,35 +610,6 @@ pub fn guid<M: CoSimModel>() -> String {
     content::<M>()
         .and_then(|c| guid_of(&c))
         .unwrap_or_else(|e| panic!("{}: cannot compute the GUID: {e}", M::MODEL_IDENTIFIER))
-}
-
-/// Formats seconds since the Unix epoch as an `xs:dateTime` in UTC, e.g.
-/// `2024-01-01T00:00:00Z` (for `generationDateAndTime` from `SOURCE_DATE_EPOCH`).
-pub fn date_time_from_unix(seconds: i64) -> String {
-    let days = seconds.div_euclid(86_400);
-    let secs = seconds.rem_euclid(86_400);
-    // Civil date from days since 1970-01-01 (proleptic Gregorian calendar).
-    let z = days + 719_468;
-    let era = z.div_euclid(146_097);
-    let doe = z.rem_euclid(146_097);
-    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
-    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
-    let mp = (5 * doy + 2) / 153;
-    let day = doy - (153 * mp + 2) / 5 + 1;
-    let month = if mp < 10 { mp + 3 } else { mp - 9 };
-    let year = yoe + era * 400 + i64::from(month <= 2);
-    format!(
-        "{year:04}-{month:02}-{day:02}T{:02}:{:02}:{:02}Z",
-        secs / 3600,
-        secs % 3600 / 60,
-        secs % 60
-    )
-}
-
-/// `generationDateAndTime` from `SOURCE_DATE_EPOCH` when it is set and numeric.
-pub fn source_date_epoch() -> Option<String> {
-    let value = std::env::var("SOURCE_DATE_EPOCH").ok()?;
-    value.trim().parse::<i64>().ok().map(date_time_from_unix)
 }
 
 /// Escapes text for HTML element content and attribute values.
@@ -1336,16 +1307,5 @@ mod tests {
         );
         assert!(html.contains("[1, 8]"));
         assert!(html.contains("y = k u, clipped to &lt;1&gt;"));
-    }
-
-    #[test]
-    fn dates_are_formatted_as_xsd_date_times() {
-        assert_eq!(date_time_from_unix(0), "1970-01-01T00:00:00Z");
-        assert_eq!(date_time_from_unix(1_704_067_200), "2024-01-01T00:00:00Z");
-        assert_eq!(
-            date_time_from_unix(951_782_400 + 3_661),
-            "2000-02-29T01:01:01Z"
-        );
-        assert_eq!(date_time_from_unix(-1), "1969-12-31T23:59:59Z");
     }
 }
