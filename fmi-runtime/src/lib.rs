@@ -1,4 +1,33 @@
-//! Generic FMI 2.0 co-simulation runtime (in progress).
+//! The one generic FMI 2.0 Co-Simulation runtime.
+//!
+//! A unit implements [`CoSimModel`] (module [`model`], no C and no `unsafe`); its cdylib is a
+//! single line, `fmi_runtime::export_fmu!(TheModel);`, which emits every `fmi2*` function as a
+//! forward to the generic implementation in [`ffi`].
+//!
+//! | module | what |
+//! |---|---|
+//! | [`model`] | the contract a unit implements (variable table, life cycle, stepping) |
+//! | [`c_types`] | the FMI 2.0 C types, as the headers spell them |
+//! | [`export`] | `export_fmu!` |
+//! | [`ffi`] | the generic bodies of the exported functions: pointers, panics, state checks |
+//! | [`instance`] | one instance and the logic of every call, safe Rust |
+//! | [`state`] | the state machine: states and where each function is allowed |
+//! | [`logging`] | logging through the master's callback, by category |
+//! | [`resources`] | fmuResourceLocation to a path |
+//! | [`envelope`] | the versioned, checked serialized FMU state |
+//! | [`table`] | the per-model table cache |
+//! | [`derivative`] | finite-difference directional derivatives |
+//! | [`describe`] | the table -> modelDescription.xml generator, GUID, log categories |
 pub mod model;
 pub use model::*;
+pub mod c_types;
 pub mod derivative;
+pub mod describe;
+pub mod envelope;
+pub mod export;
+pub mod ffi;
+pub mod instance;
+pub mod logging;
+pub mod resources;
+pub mod state;
+pub mod table;

@@ -1,0 +1,235 @@
+//! The versioned, checked envelope around a serialized FMU state.
+//!
+//! Layout (integers little-endian):
+//!
+//! | bytes | field |
+//! |---|---|
+//! | 8 | magic `FMI2RTST` |
+//! | 4 | format version ([`FORMAT_VERSION`]) |
+//! | 2 + n | model identifier (length, UTF-8) |
+//! | 2 + n | GUID (length, UTF-8) |
+//! | 8 | payload length |
+//! | payload | the state, serialized with postcard |
+//! | 4 | CRC-32 (IEEE) of every byte before it |
+//!
+//! [`open`] checks every length against the bytes actually there before using it, the checksum
+//! before looking at the payload, and the identifier and GUID against the receiving model.
+
+pub const MAGIC: [u8; 8] = *b"FMI2RTST";
+pub const FORMAT_VERSION: u32 = 1;
+/// Largest serialized state accepted (and produced): 1 GiB.
+pub const MAX_SIZE: usize = 1 << 30;
+
+const FIXED: usize = 8 + 4 + 2 + 2 + 8 + 4;
+
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum EnvelopeError {
+    TooLarge(usize),
+    Truncated { needed: usize, got: usize },
+    NotAState,
+    Version(u32),
+    LengthMismatch { declared: u64, present: usize },
+    Checksum { stored: u32, computed: u32 },
+    ForeignModel { identifier: String },
+    ForeignGuid { guid: String },
+    BadText,
+}
+
+impl std::fmt::Display for EnvelopeError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            EnvelopeError::TooLarge(n) => {
+                write!(
+                    f,
+                    "serialized state of {n} bytes exceeds the limit of {MAX_SIZE} bytes"
+                )
+            }
+            EnvelopeError::Truncated { needed, got } => write!(
+                f,
+                "serialized state truncated: at least {needed} bytes needed, {got} given"
+            ),
+            EnvelopeError::NotAState => {
+                write!(
+                    f,
+                    "bytes are not a serialized FMU state of this runtime (bad magic)"
+                )
+            }
+            EnvelopeError::Version(v) => write!(
+                f,
+                "serialized state has format version {v}; this FMU reads version {FORMAT_VERSION}"
+            ),
+            EnvelopeError::LengthMismatch { declared, present } => write!(
+                f,
+                "serialized state declares a payload of {declared} bytes but {present} are present"
+            ),
+            EnvelopeError::Checksum { stored, computed } => write!(
+                f,
+                "serialized state is corrupted: checksum {stored:08x} stored, {computed:08x} computed"
+            ),
+            EnvelopeError::ForeignModel { identifier } => write!(
+                f,
+                "serialized state belongs to model {identifier:?}, not to this FMU"
+            ),
+            EnvelopeError::ForeignGuid { guid } => write!(
+                f,
+                "serialized state was made by a different build of this FMU (GUID {guid})"
+            ),
+            EnvelopeError::BadText => write!(f, "serialized state header is not valid UTF-8"),
+        }
+    }
+}
+
+/// Wraps `payload`.
+pub fn seal(identifier: &str, guid: &str, payload: &[u8]) -> Result<Vec<u8>, EnvelopeError> {
+    let id_len = u16::try_from(identifier.len()).map_err(|_| EnvelopeError::BadText)?;
+    let guid_len = u16::try_from(guid.len()).map_err(|_| EnvelopeError::BadText)?;
+    let total = FIXED + identifier.len() + guid.len() + payload.len();
+    if total > MAX_SIZE {
+        return Err(EnvelopeError::TooLarge(total));
+    }
+    let mut out = Vec::with_capacity(total);
+    out.extend_from_slice(&MAGIC);
+    out.extend_from_slice(&FORMAT_VERSION.to_le_bytes());
+    out.extend_from_slice(&id_len.to_le_bytes());
+    out.extend_from_slice(identifier.as_bytes());
+    out.extend_from_slice(&guid_len.to_le_bytes());
+    out.extend_from_slice(guid.as_bytes());
+    out.extend_from_slice(&(payload.len() as u64).to_le_bytes());
+    out.extend_from_slice(payload);
+    let crc = crc32fast::hash(&out);
+    out.extend_from_slice(&crc.to_le_bytes());
+    debug_assert_eq!(out.len(), total);
+    Ok(out)
+}
+
+struct Reader<'a> {
+    bytes: &'a [u8],
+    pos: usize,
+}
+
+impl<'a> Reader<'a> {
+    fn take(&mut self, n: usize) -> Result<&'a [u8], EnvelopeError> {
+        let end = self.pos.checked_add(n).ok_or(EnvelopeError::Truncated {
+            needed: usize::MAX,
+            got: self.bytes.len(),
+        })?;
+        if end > self.bytes.len() {
+            return Err(EnvelopeError::Truncated {
+                needed: end,
+                got: self.bytes.len(),
+            });
+        }
+        let s = &self.bytes[self.pos..end];
+        self.pos = end;
+        Ok(s)
+    }
+
+    fn array<const N: usize>(&mut self) -> Result<[u8; N], EnvelopeError> {
+        let s = self.take(N)?;
+        let mut a = [0u8; N];
+        a.copy_from_slice(s);
+        Ok(a)
+    }
+
+    fn text(&mut self) -> Result<&'a str, EnvelopeError> {
+        let n = u16::from_le_bytes(self.array()?) as usize;
+        std::str::from_utf8(self.take(n)?).map_err(|_| EnvelopeError::BadText)
+    }
+}
+
+/// Checks `bytes` and returns the payload.
+pub fn open<'a>(bytes: &'a [u8], identifier: &str, guid: &str) -> Result<&'a [u8], EnvelopeError> {
+    if bytes.len() > MAX_SIZE {
+        return Err(EnvelopeError::TooLarge(bytes.len()));
+    }
+    let mut r = Reader { bytes, pos: 0 };
+    if r.take(MAGIC.len()).map_err(|_| EnvelopeError::NotAState)? != MAGIC {
+        return Err(EnvelopeError::NotAState);
+    }
+    let version = u32::from_le_bytes(r.array()?);
+    if version != FORMAT_VERSION {
+        return Err(EnvelopeError::Version(version));
+    }
+    let their_id = r.text();
+    let their_guid = r.text();
+    let declared = u64::from_le_bytes(r.array()?);
+    let present = bytes.len().saturating_sub(r.pos).saturating_sub(4);
+    if bytes.len() < r.pos + 4 || declared != present as u64 {
+        if declared > present as u64 {
+            return Err(EnvelopeError::Truncated {
+                needed: r.pos.saturating_add(4).saturating_add(declared as usize),
+                got: bytes.len(),
+            });
+        }
+        return Err(EnvelopeError::LengthMismatch { declared, present });
+    }
+    let payload = r.take(present)?;
+    let stored = u32::from_le_bytes(r.array()?);
+    let computed = crc32fast::hash(&bytes[..bytes.len() - 4]);
+    if stored != computed {
+        return Err(EnvelopeError::Checksum { stored, computed });
+    }
+    // Only now, with the bytes known intact, do the texts mean anything.
+    let their_id = their_id?;
+    let their_guid = their_guid?;
+    if their_id != identifier {
+        return Err(EnvelopeError::ForeignModel {
+            identifier: their_id.to_string(),
+        });
+    }
+    if their_guid != guid {
+        return Err(EnvelopeError::ForeignGuid {
+            guid: their_guid.to_string(),
+        });
+    }
+    Ok(payload)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn round_trip_and_every_corruption_refused() {
+        let sealed = seal("Toy", "{g}", b"payload bytes").unwrap();
+        assert_eq!(open(&sealed, "Toy", "{g}").unwrap(), b"payload bytes");
+        // Every truncation.
+        for n in 0..sealed.len() {
+            assert!(
+                open(&sealed[..n], "Toy", "{g}").is_err(),
+                "truncated to {n}"
+            );
+        }
+        // Every single-bit flip.
+        for i in 0..sealed.len() {
+            for bit in 0..8 {
+                let mut b = sealed.clone();
+                b[i] ^= 1 << bit;
+                assert!(open(&b, "Toy", "{g}").is_err(), "flip byte {i} bit {bit}");
+            }
+        }
+        // Trailing garbage.
+        let mut long = sealed.clone();
+        long.push(0);
+        assert!(matches!(
+            open(&long, "Toy", "{g}"),
+            Err(EnvelopeError::LengthMismatch { .. })
+        ));
+        assert!(matches!(
+            open(&sealed, "Other", "{g}"),
+            Err(EnvelopeError::ForeignModel { .. })
+        ));
+        assert!(matches!(
+            open(&sealed, "Toy", "{h}"),
+            Err(EnvelopeError::ForeignGuid { .. })
+        ));
+        let mut v2 = sealed.clone();
+        v2[8] = 2;
+        assert_eq!(open(&v2, "Toy", "{g}"), Err(EnvelopeError::Version(2)));
+        // A huge declared payload length is caught before any allocation or slicing.
+        let mut huge = sealed.clone();
+        let at = 8 + 4 + 2 + 3 + 2 + 3;
+        huge[at..at + 8].copy_from_slice(&u64::MAX.to_le_bytes());
+        assert!(open(&huge, "Toy", "{g}").is_err());
+    }
+}

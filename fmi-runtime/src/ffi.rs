@@ -1,0 +1,1023 @@
+//! The generic bodies of the exported `fmi2*` functions. [`crate::export_fmu!`] emits one
+//! `extern "C"` function per FMI function that forwards here with the model type filled in.
+//!
+//! Every function: turns the C pointers into references and slices (NULL with a non-zero count
+//! is an fmi2Error, a zero count needs no pointer), checks the state machine, runs the logic of
+//! [`Instance`] inside `catch_unwind` (a panic is logged under logStatusFatal and the instance
+//! answers fmi2Fatal from then on), and turns any fmi2Error into the Error state.
+//!
+//! # Safety (all functions)
+//!
+//! The caller upholds the FMI 2.0 contract of the function of the same name: `c` is NULL or a
+//! pointer returned by `fmi2Instantiate` of the same model and not yet freed; every array
+//! argument holds at least the number of elements its count says; strings are NUL-terminated;
+//! output pointers are writable; no two calls on one instance run at the same time.
+
+use crate::c_types::*;
+use crate::instance::{Fail, Instance, Kind, MAGIC, Res};
+use crate::logging::{self, Logger};
+use crate::model::{CoSimModel, Value};
+use crate::resources;
+use crate::state::{Func, State};
+use crate::table;
+use std::ffi::{CStr, c_char};
+use std::panic::{AssertUnwindSafe, catch_unwind};
+
+// ---- pointer helpers ----
+
+/// `n` elements at `p`; NULL is fine when `n == 0`.
+///
+/// # Safety
+/// When `n > 0` and `p` is not NULL, `p` points to `n` initialised elements that stay valid and
+/// unaliased by writes for `'a`.
+unsafe fn slice<'a, X>(p: *const X, n: usize, what: &str) -> Result<&'a [X], String> {
+    if n == 0 {
+        return Ok(&[]);
+    }
+    if p.is_null() {
+        return Err(format!("{what} is NULL but {n} element(s) were announced"));
+    }
+    if n > isize::MAX as usize / std::mem::size_of::<X>().max(1) {
+        return Err(format!("{what}: count {n} is impossibly large"));
+    }
+    // SAFETY: p is non-NULL, the size fits in isize, and the caller guarantees n elements.
+    Ok(unsafe { std::slice::from_raw_parts(p, n) })
+}
+
+/// # Safety
+/// As [`slice`], and the elements are writable and not otherwise referenced for `'a`.
+unsafe fn slice_mut<'a, X>(p: *mut X, n: usize, what: &str) -> Result<&'a mut [X], String> {
+    if n == 0 {
+        return Ok(&mut []);
+    }
+    if p.is_null() {
+        return Err(format!("{what} is NULL but {n} element(s) were announced"));
+    }
+    if n > isize::MAX as usize / std::mem::size_of::<X>().max(1) {
+        return Err(format!("{what}: count {n} is impossibly large"));
+    }
+    // SAFETY: p is non-NULL, the size fits in isize, and the caller guarantees n writable
+    // elements that nothing else references during the call.
+    Ok(unsafe { std::slice::from_raw_parts_mut(p, n) })
+}
+
+/// # Safety
+/// `p` is NULL or a NUL-terminated string valid for `'a`.
+unsafe fn c_str<'a>(p: *const c_char) -> Option<&'a CStr> {
+    if p.is_null() {
+        None
+    } else {
+        // SAFETY: non-NULL, and the caller guarantees NUL termination and validity.
+        Some(unsafe { CStr::from_ptr(p) })
+    }
+}
+
+/// # Safety
+/// `p` is NULL or valid for one write of `X`.
+unsafe fn write_out<X>(p: *mut X, v: X, what: &str) -> Result<(), String> {
+    if p.is_null() {
+        return Err(format!("{what} is NULL"));
+    }
+    // SAFETY: non-NULL and writable by the caller's guarantee.
+    unsafe { p.write(v) };
+    Ok(())
+}
+
+/// The instance behind `c`, if `c` is a live instance.
+///
+/// # Safety
+/// `c` is NULL or was returned by `instantiate::<T>` and not freed, and no other reference to
+/// the instance is live.
+unsafe fn instance<'a, T: CoSimModel>(c: fmi2Component) -> Option<&'a mut Instance<T>> {
+    if c.is_null() {
+        return None;
+    }
+    let p = c as *mut Instance<T>;
+    // SAFETY: `Instance` is repr(C) with the u64 magic first; the pointer came from a
+    // Box<Instance<T>>, so it is aligned and the field readable.
+    let magic = unsafe { std::ptr::addr_of!((*p).magic).read() };
+    if magic != MAGIC {
+        return None;
+    }
+    // SAFETY: a live instance (magic intact), exclusively ours for the duration of the call.
+    Some(unsafe { &mut *p })
+}
+
+fn panic_text(payload: &(dyn std::any::Any + Send)) -> String {
+    if let Some(s) = payload.downcast_ref::<&str>() {
+        (*s).to_string()
+    } else if let Some(s) = payload.downcast_ref::<String>() {
+        s.clone()
+    } else {
+        "panic with a non-text payload".to_string()
+    }
+}
+
+/// Runs `body` on the instance behind `c` with the state check, tracing, error and panic
+/// handling every function shares.
+///
+/// # Safety
+/// See [`instance`].
+unsafe fn with<T: CoSimModel>(
+    c: fmi2Component,
+    func: Func,
+    args: impl FnOnce() -> String,
+    body: impl FnOnce(&mut Instance<T>) -> Res,
+) -> fmi2Status {
+    // SAFETY: forwarded from the caller.
+    let Some(inst) = (unsafe { instance::<T>(c) }) else {
+        return fmi2Error;
+    };
+    let outer = catch_unwind(AssertUnwindSafe(|| {
+        let result = catch_unwind(AssertUnwindSafe(|| {
+            inst.trace(func, args);
+            inst.check_state(func)?;
+            body(inst)
+        }));
+        match result {
+            Ok(Ok(status)) => status,
+            Ok(Err(Fail::Error(msg))) => {
+                inst.fail(func, &msg);
+                fmi2Error
+            }
+            Ok(Err(Fail::Fatal)) => fmi2Fatal,
+            Err(payload) => {
+                inst.fatal(func, &panic_text(&*payload));
+                fmi2Fatal
+            }
+        }
+    }));
+    // A panic while reporting (e.g. inside a Drop of the model's leftovers) still never
+    // crosses the C boundary.
+    outer.unwrap_or(fmi2Fatal)
+}
+
+fn ok(r: Result<(), String>) -> Res {
+    r.map(|()| fmi2OK).map_err(Fail::Error)
+}
+
+// ---- diagnostics for tests and tools ----
+
+/// The message of the last fmi2Error or fmi2Fatal answer of the instance.
+///
+/// # Safety
+/// See the module documentation.
+pub unsafe fn last_error<T: CoSimModel>(c: fmi2Component) -> Option<String> {
+    // SAFETY: forwarded from the caller.
+    unsafe { instance::<T>(c) }.and_then(|i| i.last_error().map(str::to_string))
+}
+
+/// The state-machine state of the instance.
+///
+/// # Safety
+/// See the module documentation.
+pub unsafe fn state<T: CoSimModel>(c: fmi2Component) -> Option<State> {
+    // SAFETY: forwarded from the caller.
+    unsafe { instance::<T>(c) }.map(|i| i.state())
+}
+
+// ---- the FMI functions ----
+
+pub fn get_types_platform() -> *const c_char {
+    fmi2TypesPlatform.as_ptr()
+}
+
+pub fn get_version() -> *const c_char {
+    fmi2Version.as_ptr()
+}
+
+/// # Safety
+/// See the module documentation.
+pub unsafe fn set_debug_logging<T: CoSimModel>(
+    c: fmi2Component,
+    logging_on: fmi2Boolean,
+    n_categories: usize,
+    categories: *const fmi2String,
+) -> fmi2Status {
+    let body = |inst: &mut Instance<T>| -> Res {
+        // SAFETY: the master passes n_categories strings (FMI contract).
+        let ptrs = unsafe { slice(categories, n_categories, "categories") }?;
+        let mut names = Vec::with_capacity(ptrs.len());
+        for (i, p) in ptrs.iter().enumerate() {
+            // SAFETY: each element is NULL or a C string (FMI contract).
+            let s = unsafe { c_str(*p) }.ok_or_else(|| format!("categories[{i}] is NULL"))?;
+            names.push(
+                s.to_str()
+                    .map_err(|_| format!("categories[{i}] is not UTF-8"))?,
+            );
+        }
+        inst.set_debug_logging(logging_on != fmi2False, &names)
+    };
+    let args = || format!("loggingOn={logging_on}, nCategories={n_categories}");
+    // SAFETY: forwarded from the caller.
+    unsafe { with::<T>(c, Func::SetDebugLogging, args, body) }
+}
+
+/// # Safety
+/// See the module documentation.
+pub unsafe fn instantiate<T: CoSimModel>(
+    instance_name: fmi2String,
+    fmu_type: fmi2Type,
+    fmu_guid: fmi2String,
+    fmu_resource_location: fmi2String,
+    functions: *const fmi2CallbackFunctions,
+    _visible: fmi2Boolean,
+    logging_on: fmi2Boolean,
+) -> fmi2Component {
+    let r = catch_unwind(AssertUnwindSafe(|| -> fmi2Component {
+        if functions.is_null() {
+            return std::ptr::null_mut();
+        }
+        // SAFETY: non-NULL; the master passes a valid fmi2CallbackFunctions, copied here.
+        let callbacks = unsafe { *functions };
+        if callbacks.logger.is_none() {
+            return std::ptr::null_mut();
+        }
+        // SAFETY: NULL or a C string (FMI contract).
+        let name = unsafe { c_str(instance_name) }.map(|s| s.to_string_lossy().into_owned());
+        let logger = Logger::new(callbacks, name.as_deref().unwrap_or(""), logging_on != 0);
+        let refuse = |msg: String| -> fmi2Component {
+            logger.emit(
+                fmi2Error,
+                logging::LOG_STATUS_ERROR,
+                &format!("fmi2Instantiate: {msg}"),
+            );
+            std::ptr::null_mut()
+        };
+        let name = match name {
+            None => return refuse("instanceName is NULL".into()),
+            Some(n) if n.is_empty() => return refuse("instanceName is empty".into()),
+            Some(n) => n,
+        };
+        if fmu_type != fmi2CoSimulation {
+            return refuse(format!(
+                "fmuType {} requested, but {} supports Co-Simulation (fmi2CoSimulation = 1) only",
+                fmu_type.0,
+                T::MODEL_IDENTIFIER
+            ));
+        }
+        let table = table::table::<T>();
+        // SAFETY: NULL or a C string (FMI contract).
+        let guid = unsafe { c_str(fmu_guid) }.map(|s| s.to_string_lossy().into_owned());
+        match guid {
+            None => return refuse("fmuGUID is NULL".into()),
+            Some(g) if g != table.guid() => {
+                return refuse(format!(
+                    "fmuGUID {g:?} does not match this binary's GUID {:?} \
+                     (modelDescription.xml and binary of different builds?)",
+                    table.guid()
+                ));
+            }
+            Some(_) => {}
+        }
+        // SAFETY: NULL or a C string (FMI contract).
+        let location = unsafe { c_str(fmu_resource_location) };
+        let resources = match location.map(|l| l.to_str()) {
+            None => None,
+            Some(Err(_)) => {
+                logger.log(
+                    fmi2Warning,
+                    logging::LOG_STATUS_WARNING,
+                    "fmi2Instantiate: fmuResourceLocation is not UTF-8; no resources",
+                );
+                None
+            }
+            Some(Ok(l)) => match resources::parse_resource_location(l) {
+                Ok(p) => p,
+                Err(e) => {
+                    logger.log(
+                        fmi2Warning,
+                        logging::LOG_STATUS_WARNING,
+                        &format!("fmi2Instantiate: fmuResourceLocation ignored: {e}"),
+                    );
+                    None
+                }
+            },
+        };
+        let model = match catch_unwind(AssertUnwindSafe(|| T::new(resources.as_deref()))) {
+            Ok(m) => m,
+            Err(payload) => {
+                logger.emit(
+                    fmi2Fatal,
+                    logging::LOG_STATUS_FATAL,
+                    &format!(
+                        "fmi2Instantiate: internal error (panic) creating the model: {}",
+                        panic_text(&*payload)
+                    ),
+                );
+                return std::ptr::null_mut();
+            }
+        };
+        let inst = Instance::new(&name, logger, resources, model);
+        inst.trace(Func::Instantiate, || {
+            format!(
+                "instanceName={name:?}, fmuResourceLocation={:?}, loggingOn={logging_on}",
+                location.map(|l| l.to_string_lossy())
+            )
+        });
+        Box::into_raw(Box::new(inst)).cast()
+    }));
+    r.unwrap_or(std::ptr::null_mut())
+}
+
+/// # Safety
+/// See the module documentation; `c` is not used afterwards.
+pub unsafe fn free_instance<T: CoSimModel>(c: fmi2Component) {
+    // SAFETY: forwarded from the caller.
+    let Some(inst) = (unsafe { instance::<T>(c) }) else {
+        return;
+    };
+    let _ = catch_unwind(AssertUnwindSafe(|| {
+        inst.trace(Func::FreeInstance, String::new);
+        // FreeInstance is honoured in every state, Fatal included: refusing it would only
+        // leak the memory.
+        inst.magic = 0;
+    }));
+    // SAFETY: the pointer came from Box::into_raw in `instantiate` and the master frees an
+    // instance once; the reference above is no longer used.
+    let boxed = unsafe { Box::from_raw(c.cast::<Instance<T>>()) };
+    let _ = catch_unwind(AssertUnwindSafe(move || drop(boxed)));
+}
+
+/// # Safety
+/// See the module documentation.
+pub unsafe fn setup_experiment<T: CoSimModel>(
+    c: fmi2Component,
+    tolerance_defined: fmi2Boolean,
+    tolerance: fmi2Real,
+    start_time: fmi2Real,
+    stop_time_defined: fmi2Boolean,
+    stop_time: fmi2Real,
+) -> fmi2Status {
+    // SAFETY: forwarded from the caller.
+    unsafe {
+        with::<T>(
+            c,
+            Func::SetupExperiment,
+            || {
+                format!(
+                    "toleranceDefined={tolerance_defined}, tolerance={tolerance}, \
+                     startTime={start_time}, stopTimeDefined={stop_time_defined}, \
+                     stopTime={stop_time}"
+                )
+            },
+            |inst| {
+                inst.setup_experiment(
+                    (tolerance_defined != 0).then_some(tolerance),
+                    start_time,
+                    (stop_time_defined != 0).then_some(stop_time),
+                )
+            },
+        )
+    }
+}
+
+macro_rules! simple {
+    ($(#[$doc:meta])* $name:ident, $func:expr, $method:ident) => {
+        $(#[$doc])*
+        /// # Safety
+        /// See the module documentation.
+        pub unsafe fn $name<T: CoSimModel>(c: fmi2Component) -> fmi2Status {
+            // SAFETY: forwarded from the caller.
+            unsafe { with::<T>(c, $func, String::new, |inst| inst.$method()) }
+        }
+    };
+}
+
+simple!(
+    enter_initialization_mode,
+    Func::EnterInitializationMode,
+    enter_initialization_mode
+);
+simple!(
+    exit_initialization_mode,
+    Func::ExitInitializationMode,
+    exit_initialization_mode
+);
+simple!(terminate, Func::Terminate, terminate);
+simple!(reset, Func::Reset, reset);
+
+fn vr_list(vrs: &[fmi2ValueReference]) -> String {
+    const SHOWN: usize = 16;
+    let mut s: Vec<String> = vrs.iter().take(SHOWN).map(|v| v.to_string()).collect();
+    if vrs.len() > SHOWN {
+        s.push("...".into());
+    }
+    format!("vr=[{}], nvr={}", s.join(", "), vrs.len())
+}
+
+/// # Safety
+/// See the module documentation.
+unsafe fn get_any<T: CoSimModel, X>(
+    c: fmi2Component,
+    func: Func,
+    kind: Kind,
+    vr: *const fmi2ValueReference,
+    nvr: usize,
+    value: *mut X,
+    convert: impl Fn(Value, &mut Instance<T>) -> X,
+) -> fmi2Status {
+    // SAFETY: the master passes nvr value references (FMI contract).
+    let vrs = unsafe { slice(vr, nvr, "vr") };
+    let args = || vr_list(vrs.as_deref().unwrap_or(&[]));
+    let body = |inst: &mut Instance<T>| -> Res {
+        let vrs = vrs.clone()?;
+        // SAFETY: the master passes room for nvr values (FMI contract).
+        let out = unsafe { slice_mut(value, nvr, "value") }?;
+        if kind == Kind::String {
+            inst.strings.clear();
+        }
+        let mut values = Vec::with_capacity(nvr);
+        inst.get_values(vrs, kind, |_, v| values.push(v))?;
+        for (o, v) in out.iter_mut().zip(values) {
+            *o = convert(v, inst);
+        }
+        Ok(fmi2OK)
+    };
+    // SAFETY: forwarded from the caller.
+    unsafe { with::<T>(c, func, args, body) }
+}
+
+/// # Safety
+/// See the module documentation.
+pub unsafe fn get_real<T: CoSimModel>(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    nvr: usize,
+    value: *mut fmi2Real,
+) -> fmi2Status {
+    // SAFETY: forwarded from the caller.
+    unsafe {
+        get_any::<T, _>(
+            c,
+            Func::GetReal,
+            Kind::Real,
+            vr,
+            nvr,
+            value,
+            |v, _| match v {
+                Value::Real(x) => x,
+                _ => f64::NAN,
+            },
+        )
+    }
+}
+
+/// # Safety
+/// See the module documentation.
+pub unsafe fn get_integer<T: CoSimModel>(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    nvr: usize,
+    value: *mut fmi2Integer,
+) -> fmi2Status {
+    // SAFETY: forwarded from the caller.
+    unsafe {
+        get_any::<T, _>(
+            c,
+            Func::GetInteger,
+            Kind::Integer,
+            vr,
+            nvr,
+            value,
+            |v, _| match v {
+                Value::Integer(x) => x,
+                _ => 0,
+            },
+        )
+    }
+}
+
+/// # Safety
+/// See the module documentation.
+pub unsafe fn get_boolean<T: CoSimModel>(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    nvr: usize,
+    value: *mut fmi2Boolean,
+) -> fmi2Status {
+    // SAFETY: forwarded from the caller.
+    unsafe {
+        get_any::<T, _>(
+            c,
+            Func::GetBoolean,
+            Kind::Boolean,
+            vr,
+            nvr,
+            value,
+            |v, _| match v {
+                Value::Boolean(true) => fmi2True,
+                _ => fmi2False,
+            },
+        )
+    }
+}
+
+/// The returned strings stay valid until the next fmi2GetString on the instance (or its
+/// release).
+///
+/// # Safety
+/// See the module documentation.
+pub unsafe fn get_string<T: CoSimModel>(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    nvr: usize,
+    value: *mut fmi2String,
+) -> fmi2Status {
+    // SAFETY: forwarded from the caller.
+    unsafe {
+        get_any::<T, _>(
+            c,
+            Func::GetString,
+            Kind::String,
+            vr,
+            nvr,
+            value,
+            |v, inst| {
+                let s = match v {
+                    Value::String(s) => s,
+                    _ => String::new(),
+                };
+                // A string cannot carry NUL through C: cut at the first one.
+                let cut = s.split('\0').next().unwrap_or("").to_string();
+                let cs = logging::c_string(&cut);
+                // The CString's heap buffer does not move when the CString itself is moved into
+                // the vector, so the pointer stays valid while it is kept there.
+                let p = cs.as_ptr();
+                inst.strings.push(cs);
+                p
+            },
+        )
+    }
+}
+
+/// # Safety
+/// See the module documentation.
+unsafe fn set_any<T: CoSimModel, X: Copy>(
+    c: fmi2Component,
+    func: Func,
+    kind: Kind,
+    vr: *const fmi2ValueReference,
+    nvr: usize,
+    value: *const X,
+    convert: impl Fn(usize, X) -> Result<Value, String>,
+) -> fmi2Status {
+    // SAFETY: the master passes nvr value references (FMI contract).
+    let vrs = unsafe { slice(vr, nvr, "vr") };
+    let args = || vr_list(vrs.as_deref().unwrap_or(&[]));
+    let body = |inst: &mut Instance<T>| -> Res {
+        let vrs = vrs.clone()?;
+        // SAFETY: the master passes nvr values (FMI contract).
+        let raw = unsafe { slice(value, nvr, "value") }?;
+        let values = raw
+            .iter()
+            .enumerate()
+            .map(|(i, x)| convert(i, *x))
+            .collect::<Result<Vec<_>, _>>()?;
+        ok(inst.set_values(vrs, kind, values))
+    };
+    // SAFETY: forwarded from the caller.
+    unsafe { with::<T>(c, func, args, body) }
+}
+
+/// # Safety
+/// See the module documentation.
+pub unsafe fn set_real<T: CoSimModel>(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    nvr: usize,
+    value: *const fmi2Real,
+) -> fmi2Status {
+    // SAFETY: forwarded from the caller.
+    unsafe {
+        set_any::<T, _>(c, Func::SetReal, Kind::Real, vr, nvr, value, |_, x| {
+            Ok(Value::Real(x))
+        })
+    }
+}
+
+/// # Safety
+/// See the module documentation.
+pub unsafe fn set_integer<T: CoSimModel>(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    nvr: usize,
+    value: *const fmi2Integer,
+) -> fmi2Status {
+    // SAFETY: forwarded from the caller.
+    unsafe {
+        set_any::<T, _>(
+            c,
+            Func::SetInteger,
+            Kind::Integer,
+            vr,
+            nvr,
+            value,
+            |_, x| Ok(Value::Integer(x)),
+        )
+    }
+}
+
+/// # Safety
+/// See the module documentation.
+pub unsafe fn set_boolean<T: CoSimModel>(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    nvr: usize,
+    value: *const fmi2Boolean,
+) -> fmi2Status {
+    // SAFETY: forwarded from the caller.
+    unsafe {
+        set_any::<T, _>(
+            c,
+            Func::SetBoolean,
+            Kind::Boolean,
+            vr,
+            nvr,
+            value,
+            |_, x| Ok(Value::Boolean(x != fmi2False)),
+        )
+    }
+}
+
+/// # Safety
+/// See the module documentation.
+pub unsafe fn set_string<T: CoSimModel>(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    nvr: usize,
+    value: *const fmi2String,
+) -> fmi2Status {
+    let convert = |i: usize, p: fmi2String| {
+        // SAFETY: each element is NULL or a C string (FMI contract).
+        let s = unsafe { c_str(p) }.ok_or_else(|| format!("value[{i}] is NULL"))?;
+        let s = s
+            .to_str()
+            .map_err(|_| format!("value[{i}] is not valid UTF-8"))?;
+        Ok(Value::String(s.to_string()))
+    };
+    // SAFETY: forwarded from the caller.
+    unsafe { set_any::<T, _>(c, Func::SetString, Kind::String, vr, nvr, value, convert) }
+}
+
+// ---- FMU states ----
+
+/// # Safety
+/// See the module documentation; `fmu_state` points to NULL or to a state of this instance.
+pub unsafe fn get_fmu_state<T: CoSimModel>(
+    c: fmi2Component,
+    fmu_state: *mut fmi2FMUstate,
+) -> fmi2Status {
+    let body = |inst: &mut Instance<T>| -> Res {
+        if fmu_state.is_null() {
+            return Err("FMUstate is NULL".into());
+        }
+        // SAFETY: non-NULL and readable (FMI contract).
+        let existing = unsafe { fmu_state.read() };
+        let existing = (!existing.is_null()).then_some(existing as usize);
+        let p = inst.get_fmu_state(existing)?;
+        // SAFETY: non-NULL and writable (FMI contract).
+        unsafe { write_out(fmu_state, p as fmi2FMUstate, "FMUstate") }?;
+        Ok(fmi2OK)
+    };
+    // SAFETY: forwarded from the caller.
+    unsafe { with::<T>(c, Func::GetFMUstate, String::new, body) }
+}
+
+/// # Safety
+/// See the module documentation. The state is looked up among the instance's live states, so a
+/// foreign or freed pointer is refused, not dereferenced.
+pub unsafe fn set_fmu_state<T: CoSimModel>(
+    c: fmi2Component,
+    fmu_state: fmi2FMUstate,
+) -> fmi2Status {
+    let body = |inst: &mut Instance<T>| -> Res {
+        if fmu_state.is_null() {
+            return Err("FMUstate is NULL".into());
+        }
+        inst.set_fmu_state(fmu_state as usize)
+    };
+    // SAFETY: forwarded from the caller.
+    unsafe { with::<T>(c, Func::SetFMUstate, String::new, body) }
+}
+
+/// # Safety
+/// See the module documentation.
+pub unsafe fn free_fmu_state<T: CoSimModel>(
+    c: fmi2Component,
+    fmu_state: *mut fmi2FMUstate,
+) -> fmi2Status {
+    let body = |inst: &mut Instance<T>| -> Res {
+        if fmu_state.is_null() {
+            return Err("FMUstate is NULL".into());
+        }
+        // SAFETY: non-NULL and readable (FMI contract).
+        let p = unsafe { fmu_state.read() };
+        if p.is_null() {
+            return Ok(fmi2OK);
+        }
+        inst.free_fmu_state(p as usize)?;
+        // SAFETY: non-NULL and writable (FMI contract).
+        unsafe { write_out(fmu_state, std::ptr::null_mut(), "FMUstate") }?;
+        Ok(fmi2OK)
+    };
+    // SAFETY: forwarded from the caller.
+    unsafe { with::<T>(c, Func::FreeFMUstate, String::new, body) }
+}
+
+/// # Safety
+/// See the module documentation.
+pub unsafe fn serialized_fmu_state_size<T: CoSimModel>(
+    c: fmi2Component,
+    fmu_state: fmi2FMUstate,
+    size: *mut usize,
+) -> fmi2Status {
+    let body = |inst: &mut Instance<T>| -> Res {
+        let n = inst.serialized(fmu_state as usize)?.len();
+        // SAFETY: NULL (refused) or writable (FMI contract).
+        unsafe { write_out(size, n, "size") }?;
+        Ok(fmi2OK)
+    };
+    // SAFETY: forwarded from the caller.
+    unsafe { with::<T>(c, Func::SerializedFMUstateSize, String::new, body) }
+}
+
+/// # Safety
+/// See the module documentation; `serialized_state` has room for `size` bytes.
+pub unsafe fn serialize_fmu_state<T: CoSimModel>(
+    c: fmi2Component,
+    fmu_state: fmi2FMUstate,
+    serialized_state: *mut fmi2Byte,
+    size: usize,
+) -> fmi2Status {
+    let body = |inst: &mut Instance<T>| -> Res {
+        let bytes = inst.serialized(fmu_state as usize)?;
+        if size < bytes.len() {
+            return Err(format!(
+                "size {size} is too small: the state needs {} bytes \
+                 (see fmi2SerializedFMUstateSize)",
+                bytes.len()
+            )
+            .into());
+        }
+        // SAFETY: the master's buffer holds size >= bytes.len() bytes (FMI contract).
+        let out = unsafe {
+            slice_mut(
+                serialized_state.cast::<u8>(),
+                bytes.len(),
+                "serializedState",
+            )
+        }?;
+        out.copy_from_slice(bytes);
+        Ok(fmi2OK)
+    };
+    // SAFETY: forwarded from the caller.
+    unsafe { with::<T>(c, Func::SerializeFMUstate, || format!("size={size}"), body) }
+}
+
+/// # Safety
+/// See the module documentation; `serialized_state` holds `size` bytes.
+pub unsafe fn de_serialize_fmu_state<T: CoSimModel>(
+    c: fmi2Component,
+    serialized_state: *const fmi2Byte,
+    size: usize,
+    fmu_state: *mut fmi2FMUstate,
+) -> fmi2Status {
+    let body = |inst: &mut Instance<T>| -> Res {
+        if fmu_state.is_null() {
+            return Err("FMUstate is NULL".into());
+        }
+        if size > crate::envelope::MAX_SIZE {
+            return Err(format!(
+                "size {size} exceeds the limit of {} bytes",
+                crate::envelope::MAX_SIZE
+            )
+            .into());
+        }
+        // SAFETY: the master's buffer holds size bytes (FMI contract).
+        let bytes = unsafe { slice(serialized_state.cast::<u8>(), size, "serializedState") }?;
+        let p = inst.deserialize(bytes)?;
+        // SAFETY: non-NULL and writable (FMI contract).
+        unsafe { write_out(fmu_state, p as fmi2FMUstate, "FMUstate") }?;
+        Ok(fmi2OK)
+    };
+    // SAFETY: forwarded from the caller.
+    unsafe {
+        with::<T>(
+            c,
+            Func::DeSerializeFMUstate,
+            || format!("size={size}"),
+            body,
+        )
+    }
+}
+
+// ---- derivatives ----
+
+/// # Safety
+/// See the module documentation.
+pub unsafe fn get_directional_derivative<T: CoSimModel>(
+    c: fmi2Component,
+    v_unknown_ref: *const fmi2ValueReference,
+    n_unknown: usize,
+    v_known_ref: *const fmi2ValueReference,
+    n_known: usize,
+    dv_known: *const fmi2Real,
+    dv_unknown: *mut fmi2Real,
+) -> fmi2Status {
+    let body = |inst: &mut Instance<T>| -> Res {
+        // SAFETY (all four): the master passes arrays of n_unknown / n_known elements, the
+        // result array writable and distinct from the others (FMI contract).
+        let unknowns = unsafe { slice(v_unknown_ref, n_unknown, "vUnknown_ref") }?;
+        // SAFETY: as above.
+        let knowns = unsafe { slice(v_known_ref, n_known, "vKnown_ref") }?;
+        // SAFETY: as above.
+        let seeds = unsafe { slice(dv_known, n_known, "dvKnown") }?;
+        // SAFETY: as above.
+        let out = unsafe { slice_mut(dv_unknown, n_unknown, "dvUnknown") }?;
+        ok(inst.directional_derivative(unknowns, knowns, seeds, out))
+    };
+    let args = || format!("nUnknown={n_unknown}, nKnown={n_known}");
+    // SAFETY: forwarded from the caller.
+    unsafe { with::<T>(c, Func::GetDirectionalDerivative, args, body) }
+}
+
+/// canInterpolateInputs is false: the standard allows this call only with that capability, so
+/// it is refused with fmi2Error (after the state check).
+///
+/// # Safety
+/// See the module documentation.
+pub unsafe fn set_real_input_derivatives<T: CoSimModel>(
+    c: fmi2Component,
+    _vr: *const fmi2ValueReference,
+    nvr: usize,
+    _order: *const fmi2Integer,
+    _value: *const fmi2Real,
+) -> fmi2Status {
+    // SAFETY: forwarded from the caller.
+    unsafe {
+        with::<T>(
+            c,
+            Func::SetRealInputDerivatives,
+            || format!("nvr={nvr}"),
+            |_| Err("not supported (canInterpolateInputs=false)".into()),
+        )
+    }
+}
+
+/// maxOutputDerivativeOrder is 0: refused with fmi2Error (after the state check).
+///
+/// # Safety
+/// See the module documentation.
+pub unsafe fn get_real_output_derivatives<T: CoSimModel>(
+    c: fmi2Component,
+    _vr: *const fmi2ValueReference,
+    nvr: usize,
+    _order: *const fmi2Integer,
+    _value: *mut fmi2Real,
+) -> fmi2Status {
+    // SAFETY: forwarded from the caller.
+    unsafe {
+        with::<T>(
+            c,
+            Func::GetRealOutputDerivatives,
+            || format!("nvr={nvr}"),
+            |_| Err("not supported (maxOutputDerivativeOrder=0)".into()),
+        )
+    }
+}
+
+// ---- stepping ----
+
+/// # Safety
+/// See the module documentation.
+pub unsafe fn do_step<T: CoSimModel>(
+    c: fmi2Component,
+    current_communication_point: fmi2Real,
+    communication_step_size: fmi2Real,
+    no_set_fmu_state_prior_to_current_point: fmi2Boolean,
+) -> fmi2Status {
+    // SAFETY: forwarded from the caller.
+    unsafe {
+        with::<T>(
+            c,
+            Func::DoStep,
+            || {
+                format!(
+                    "currentCommunicationPoint={current_communication_point}, \
+                     communicationStepSize={communication_step_size}, \
+                     noSetFMUStatePriorToCurrentPoint={no_set_fmu_state_prior_to_current_point}"
+                )
+            },
+            |inst| inst.do_step(current_communication_point, communication_step_size),
+        )
+    }
+}
+
+/// Steps are synchronous, so the instance is never in StepInProgress and this call is always
+/// an illegal call sequence.
+///
+/// # Safety
+/// See the module documentation.
+pub unsafe fn cancel_step<T: CoSimModel>(c: fmi2Component) -> fmi2Status {
+    // SAFETY: forwarded from the caller.
+    unsafe {
+        with::<T>(c, Func::CancelStep, String::new, |_| {
+            Err("no asynchronous step is in progress".into())
+        })
+    }
+}
+
+/// Answers a status query: `query` gives the function status and, when it is fmi2OK, the
+/// value written to `value`.
+///
+/// # Safety
+/// See the module documentation.
+unsafe fn status_query<T: CoSimModel, X>(
+    c: fmi2Component,
+    func: Func,
+    s: fmi2StatusKind,
+    value: *mut X,
+    query: impl FnOnce(&Instance<T>) -> Result<(fmi2Status, Option<X>), Fail>,
+) -> fmi2Status {
+    let body = |inst: &mut Instance<T>| -> Res {
+        if value.is_null() {
+            return Err("value is NULL".into());
+        }
+        let (status, v) = query(inst)?;
+        if let (true, Some(v)) = (status == fmi2OK, v) {
+            // SAFETY: non-NULL and writable (FMI contract).
+            unsafe { write_out(value, v, "value") }?;
+        }
+        Ok(status)
+    };
+    // SAFETY: forwarded from the caller.
+    unsafe { with::<T>(c, func, || s.name().into(), body) }
+}
+
+/// # Safety
+/// See the module documentation.
+pub unsafe fn get_status<T: CoSimModel>(
+    c: fmi2Component,
+    s: fmi2StatusKind,
+    value: *mut fmi2Status,
+) -> fmi2Status {
+    let q = |inst: &Instance<T>| inst.get_status(s).map(|(st, v)| (st, Some(v)));
+    // SAFETY: forwarded from the caller.
+    unsafe { status_query(c, Func::GetStatus, s, value, q) }
+}
+
+/// # Safety
+/// See the module documentation.
+pub unsafe fn get_real_status<T: CoSimModel>(
+    c: fmi2Component,
+    s: fmi2StatusKind,
+    value: *mut fmi2Real,
+) -> fmi2Status {
+    let q = |inst: &Instance<T>| inst.get_real_status(s).map(|(st, v)| (st, Some(v)));
+    // SAFETY: forwarded from the caller.
+    unsafe { status_query(c, Func::GetRealStatus, s, value, q) }
+}
+
+/// No Integer status is defined by FMI 2.0: always fmi2Discard.
+///
+/// # Safety
+/// See the module documentation.
+pub unsafe fn get_integer_status<T: CoSimModel>(
+    c: fmi2Component,
+    s: fmi2StatusKind,
+    value: *mut fmi2Integer,
+) -> fmi2Status {
+    let q = |inst: &Instance<T>| inst.get_integer_status(s).map(|st| (st, None));
+    // SAFETY: forwarded from the caller.
+    unsafe { status_query(c, Func::GetIntegerStatus, s, value, q) }
+}
+
+/// # Safety
+/// See the module documentation.
+pub unsafe fn get_boolean_status<T: CoSimModel>(
+    c: fmi2Component,
+    s: fmi2StatusKind,
+    value: *mut fmi2Boolean,
+) -> fmi2Status {
+    let q = |inst: &Instance<T>| {
+        inst.get_boolean_status(s)
+            .map(|(st, v)| (st, Some(if v { fmi2True } else { fmi2False })))
+    };
+    // SAFETY: forwarded from the caller.
+    unsafe { status_query(c, Func::GetBooleanStatus, s, value, q) }
+}
+
+/// Only fmi2PendingStatus has a String status, and no step is ever pending: fmi2Discard.
+///
+/// # Safety
+/// See the module documentation.
+pub unsafe fn get_string_status<T: CoSimModel>(
+    c: fmi2Component,
+    s: fmi2StatusKind,
+    value: *mut fmi2String,
+) -> fmi2Status {
+    let q = |inst: &Instance<T>| inst.get_string_status(s).map(|st| (st, None));
+    // SAFETY: forwarded from the caller.
+    unsafe { status_query(c, Func::GetStringStatus, s, value, q) }
+}

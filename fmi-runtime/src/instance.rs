@@ -1,0 +1,784 @@
+//! One FMU instance and the logic of every call, in safe Rust over slices. The C boundary
+//! (pointers, panics) is [`crate::ffi`].
+
+use crate::c_types::*;
+use crate::envelope;
+use crate::logging::{self, Logger};
+use crate::model::{Causality, CoSimModel, StepOutcome, Value, VarType, Variability, Variable};
+use crate::state::{Func, State};
+use crate::table::{self, Table};
+use serde::{Deserialize, Serialize};
+use std::collections::HashMap;
+use std::ffi::CString;
+use std::path::PathBuf;
+
+/// Marks a live instance (first field of the `repr(C)` struct).
+pub(crate) const MAGIC: u64 = 0x464d_4932_5253_5431;
+
+/// Relative tolerance on the communication point: `|t - t_prev| <= TIME_TOLERANCE *
+/// max(1, |t_prev|)`.
+pub const TIME_TOLERANCE: f64 = 1e-9;
+
+/// Why a call failed: an fmi2Error with its message, or the instance is already Fatal (the
+/// message was logged already).
+#[derive(Debug)]
+pub(crate) enum Fail {
+    Error(String),
+    Fatal,
+}
+
+impl From<String> for Fail {
+    fn from(s: String) -> Self {
+        Fail::Error(s)
+    }
+}
+
+impl From<&str> for Fail {
+    fn from(s: &str) -> Self {
+        Fail::Error(s.to_string())
+    }
+}
+
+pub(crate) type Res = Result<fmi2Status, Fail>;
+
+/// The FMI type of a get/set call.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Kind {
+    Real,
+    Integer,
+    Boolean,
+    String,
+}
+
+impl Kind {
+    fn name(self) -> &'static str {
+        match self {
+            Kind::Real => "Real",
+            Kind::Integer => "Integer",
+            Kind::Boolean => "Boolean",
+            Kind::String => "String",
+        }
+    }
+
+    fn of(t: &VarType) -> Kind {
+        match t {
+            VarType::Real { .. } => Kind::Real,
+            VarType::Integer { .. } | VarType::Enumeration { .. } => Kind::Integer,
+            VarType::Boolean => Kind::Boolean,
+            VarType::String => Kind::String,
+        }
+    }
+
+    fn matches(self, v: &Value) -> bool {
+        matches!(
+            (self, v),
+            (Kind::Real, Value::Real(_))
+                | (Kind::Integer, Value::Integer(_))
+                | (Kind::Boolean, Value::Boolean(_))
+                | (Kind::String, Value::String(_))
+        )
+    }
+}
+
+fn type_name(t: &VarType) -> &'static str {
+    match t {
+        VarType::Real { .. } => "Real",
+        VarType::Integer { .. } => "Integer",
+        VarType::Boolean => "Boolean",
+        VarType::String => "String",
+        VarType::Enumeration { .. } => "Enumeration",
+    }
+}
+
+/// The run settings of fmi2SetupExperiment.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub(crate) struct Experiment {
+    pub start_time: f64,
+    pub stop_time: Option<f64>,
+    pub tolerance: Option<f64>,
+}
+
+impl Default for Experiment {
+    fn default() -> Self {
+        Self {
+            start_time: 0.0,
+            stop_time: None,
+            tolerance: None,
+        }
+    }
+}
+
+/// Everything an FMU state holds, and what a serialized state carries.
+#[derive(Clone, Serialize, Deserialize)]
+pub(crate) struct SnapshotData<T> {
+    pub model: T,
+    pub time: f64,
+    pub experiment: Experiment,
+    pub state: u8,
+    pub dirty: bool,
+    pub last_step_discarded: bool,
+}
+
+/// An FMU state handed to the master (as the address of the box).
+pub(crate) struct Snapshot<T> {
+    pub data: SnapshotData<T>,
+    /// The envelope, made on the first size/serialize request.
+    pub serialized: Option<Vec<u8>>,
+}
+
+#[repr(C)]
+pub struct Instance<T: CoSimModel> {
+    pub(crate) magic: u64,
+    pub(crate) table: &'static Table<T>,
+    pub(crate) model: T,
+    pub(crate) state: State,
+    pub(crate) name: String,
+    pub(crate) logger: Logger,
+    pub(crate) resources: Option<PathBuf>,
+    pub(crate) experiment: Experiment,
+    /// Current time = last successful communication point.
+    pub(crate) time: f64,
+    /// An input or parameter changed since the last `calculate`.
+    pub(crate) dirty: bool,
+    pub(crate) last_step_discarded: bool,
+    /// What fmi2GetString returned last; valid until the next fmi2GetString.
+    pub(crate) strings: Vec<CString>,
+    /// Live FMU states, by the address handed out.
+    pub(crate) snapshots: HashMap<usize, Box<Snapshot<T>>>,
+    pub(crate) last_error: Option<String>,
+}
+
+impl<T: CoSimModel> Instance<T> {
+    pub(crate) fn new(name: &str, logger: Logger, resources: Option<PathBuf>, model: T) -> Self {
+        Self {
+            magic: MAGIC,
+            table: table::table::<T>(),
+            model,
+            state: State::Instantiated,
+            name: name.to_string(),
+            logger,
+            resources,
+            experiment: Experiment::default(),
+            time: 0.0,
+            dirty: true,
+            last_step_discarded: false,
+            strings: Vec::new(),
+            snapshots: HashMap::new(),
+            last_error: None,
+        }
+    }
+
+    pub fn state(&self) -> State {
+        self.state
+    }
+
+    pub fn last_error(&self) -> Option<&str> {
+        self.last_error.as_deref()
+    }
+
+    pub fn model(&self) -> &T {
+        &self.model
+    }
+
+    pub fn time(&self) -> f64 {
+        self.time
+    }
+
+    // ---- logging and state checks ----
+
+    pub(crate) fn log(&self, status: fmi2Status, category: &str, msg: &str) {
+        self.logger.log(status, category, msg);
+    }
+
+    pub(crate) fn trace(&self, func: Func, args: impl FnOnce() -> String) {
+        if self.logger.is_enabled(logging::LOG_CALLS) {
+            self.logger.emit(
+                fmi2OK,
+                logging::LOG_CALLS,
+                &format!("{}({})", func.name(), args()),
+            );
+        }
+    }
+
+    pub(crate) fn check_state(&self, func: Func) -> Result<(), Fail> {
+        if self.state == State::Fatal {
+            self.logger.emit(
+                fmi2Fatal,
+                logging::LOG_STATUS_FATAL,
+                &format!(
+                    "{}: the instance is in state Fatal after an earlier fatal error; \
+                     only fmi2FreeInstance is possible",
+                    func.name()
+                ),
+            );
+            return Err(Fail::Fatal);
+        }
+        if !func.is_allowed_in(self.state) {
+            return Err(Fail::Error(format!(
+                "illegal call sequence (state {})",
+                self.state
+            )));
+        }
+        Ok(())
+    }
+
+    /// An fmi2Error answer: log, remember, move to Error.
+    pub(crate) fn fail(&mut self, func: Func, msg: &str) {
+        let full = format!("{}: {}", func.name(), msg);
+        self.logger
+            .emit(fmi2Error, logging::LOG_STATUS_ERROR, &full);
+        self.last_error = Some(full);
+        if self.state != State::Fatal {
+            self.state = State::Error;
+        }
+    }
+
+    /// A caught panic: log, remember, move to Fatal for good.
+    pub(crate) fn fatal(&mut self, func: Func, msg: &str) {
+        let full = format!("{}: internal error (panic): {}", func.name(), msg);
+        self.logger
+            .emit(fmi2Fatal, logging::LOG_STATUS_FATAL, &full);
+        self.last_error = Some(full);
+        self.state = State::Fatal;
+    }
+
+    fn discard(&self, func: Func, msg: &str) -> Res {
+        self.log(
+            fmi2Discard,
+            logging::LOG_STATUS_DISCARD,
+            &format!("{}: {}", func.name(), msg),
+        );
+        Ok(fmi2Discard)
+    }
+
+    fn event(&self, msg: impl FnOnce() -> String) {
+        if self.logger.is_enabled(logging::LOG_EVENTS) {
+            self.logger.emit(fmi2OK, logging::LOG_EVENTS, &msg());
+        }
+    }
+
+    // ---- life cycle ----
+
+    pub(crate) fn set_debug_logging(&mut self, on: bool, categories: &[&str]) -> Res {
+        self.logger.set_debug_logging(on, categories)?;
+        Ok(fmi2OK)
+    }
+
+    pub(crate) fn setup_experiment(
+        &mut self,
+        tolerance: Option<f64>,
+        start: f64,
+        stop: Option<f64>,
+    ) -> Res {
+        if !start.is_finite() {
+            return Err(format!("startTime {start} is not finite").into());
+        }
+        if let Some(stop) = stop
+            && (!(stop.is_finite() || stop == f64::INFINITY) || stop < start)
+        {
+            return Err(format!("stopTime {stop} is not a time after startTime {start}").into());
+        }
+        if let Some(tol) = tolerance
+            && !(tol.is_finite() && tol > 0.0)
+        {
+            return Err(format!("tolerance {tol} is not a positive number").into());
+        }
+        self.experiment = Experiment {
+            start_time: start,
+            stop_time: stop,
+            tolerance,
+        };
+        self.time = start;
+        Ok(fmi2OK)
+    }
+
+    pub(crate) fn enter_initialization_mode(&mut self) -> Res {
+        self.state = State::InitializationMode;
+        self.event(|| "entered initialization mode".into());
+        Ok(fmi2OK)
+    }
+
+    pub(crate) fn exit_initialization_mode(&mut self) -> Res {
+        let start = self.experiment.start_time;
+        self.model.exit_initialization(start)?;
+        self.time = start;
+        self.dirty = true;
+        self.calculate_if_dirty();
+        self.last_step_discarded = false;
+        self.state = State::StepComplete;
+        self.event(|| format!("initialized at t = {start}"));
+        Ok(fmi2OK)
+    }
+
+    pub(crate) fn terminate(&mut self) -> Res {
+        self.state = State::Terminated;
+        self.event(|| format!("terminated at t = {}", self.time));
+        Ok(fmi2OK)
+    }
+
+    pub(crate) fn reset(&mut self) -> Res {
+        self.model = T::new(self.resources.as_deref());
+        self.experiment = Experiment::default();
+        self.time = 0.0;
+        self.dirty = true;
+        self.last_step_discarded = false;
+        self.strings.clear();
+        self.state = State::Instantiated;
+        self.event(|| "reset to the start values".into());
+        Ok(fmi2OK)
+    }
+
+    pub(crate) fn calculate_if_dirty(&mut self) {
+        if self.dirty {
+            self.model.calculate();
+            self.dirty = false;
+        }
+    }
+
+    // ---- get / set ----
+
+    fn lookup(&self, vr: fmi2ValueReference, kind: Kind) -> Result<&'static Variable<T>, String> {
+        let table: &'static Table<T> = self.table;
+        let var = table.variable(vr as usize).ok_or_else(|| {
+            format!(
+                "unknown value reference {vr} (this FMU has value references 0..{})",
+                table.variables.len()
+            )
+        })?;
+        if Kind::of(&var.var_type) != kind {
+            return Err(format!(
+                "variable {} (vr {vr}) is of type {}, not {}",
+                var.name,
+                type_name(&var.var_type),
+                kind.name()
+            ));
+        }
+        Ok(var)
+    }
+
+    /// Reads the variables `vrs` as `kind`, handing each value to `put(position, value)`.
+    pub(crate) fn get_values(
+        &mut self,
+        vrs: &[fmi2ValueReference],
+        kind: Kind,
+        mut put: impl FnMut(usize, Value),
+    ) -> Result<(), String> {
+        let vars = vrs
+            .iter()
+            .map(|vr| self.lookup(*vr, kind))
+            .collect::<Result<Vec<_>, _>>()?;
+        self.calculate_if_dirty();
+        for (i, var) in vars.into_iter().enumerate() {
+            let v = (var.get)(&self.model, var.index);
+            if !kind.matches(&v) {
+                return Err(format!(
+                    "internal error: the getter of {} returned {v:?} for a {} variable",
+                    var.name,
+                    kind.name()
+                ));
+            }
+            put(i, v);
+        }
+        Ok(())
+    }
+
+    fn may_set(&self, vr: fmi2ValueReference, var: &Variable<T>) -> Result<(), String> {
+        let who = || format!("variable {} (vr {vr})", var.name);
+        if var.variability == Variability::Constant {
+            return Err(format!("{} is a constant and cannot be set", who()));
+        }
+        match var.causality {
+            Causality::Parameter | Causality::Input => {}
+            other => {
+                return Err(format!(
+                    "{} has causality {other:?} and cannot be set",
+                    who()
+                ));
+            }
+        }
+        if var.set.is_none() {
+            return Err(format!("{} cannot be set", who()));
+        }
+        match self.state {
+            State::Instantiated | State::InitializationMode => Ok(()),
+            State::StepComplete => {
+                if var.causality == Causality::Input || var.variability == Variability::Tunable {
+                    Ok(())
+                } else {
+                    Err(format!(
+                        "{} is a {:?} parameter and cannot be set after initialization \
+                         (state {}); only inputs and tunable parameters can",
+                        who(),
+                        var.variability,
+                        self.state
+                    ))
+                }
+            }
+            s => Err(format!("{} cannot be set in state {s}", who())),
+        }
+    }
+
+    fn check_value(
+        &self,
+        vr: fmi2ValueReference,
+        var: &Variable<T>,
+        v: &Value,
+    ) -> Result<(), String> {
+        let who = || format!("variable {} (vr {vr})", var.name);
+        match (&var.var_type, v) {
+            (VarType::Real { min, max, .. }, Value::Real(x)) => {
+                if !x.is_finite() {
+                    return Err(format!("{}: value {x} is not finite", who()));
+                }
+                if min.is_some_and(|m| *x < m) || max.is_some_and(|m| *x > m) {
+                    return Err(format!(
+                        "{}: value {x} is outside the allowed range {}",
+                        who(),
+                        range(min, max)
+                    ));
+                }
+            }
+            (VarType::Integer { min, max }, Value::Integer(x))
+                if min.is_some_and(|m| *x < m) || max.is_some_and(|m| *x > m) =>
+            {
+                return Err(format!(
+                    "{}: value {x} is outside the allowed range {}",
+                    who(),
+                    range(min, max)
+                ));
+            }
+            (VarType::Enumeration { declared_type }, Value::Integer(x)) => {
+                if let Some(e) = self.table.enum_type(var)
+                    && !e.items.iter().any(|it| it.value == *x)
+                {
+                    let allowed: Vec<String> = e
+                        .items
+                        .iter()
+                        .map(|it| format!("{} ({})", it.value, it.name))
+                        .collect();
+                    return Err(format!(
+                        "{}: {x} is not an item of {declared_type}; allowed: {}",
+                        who(),
+                        allowed.join(", ")
+                    ));
+                }
+            }
+            _ => {}
+        }
+        Ok(())
+    }
+
+    /// Writes `values` (already of `kind`) to `vrs`. Every reference, permission and value is
+    /// checked before the first write.
+    pub(crate) fn set_values(
+        &mut self,
+        vrs: &[fmi2ValueReference],
+        kind: Kind,
+        values: Vec<Value>,
+    ) -> Result<(), String> {
+        let mut vars = Vec::with_capacity(vrs.len());
+        for (vr, v) in vrs.iter().zip(&values) {
+            let var = self.lookup(*vr, kind)?;
+            self.may_set(*vr, var)?;
+            self.check_value(*vr, var, v)?;
+            vars.push(var);
+        }
+        for ((var, v), vr) in vars.into_iter().zip(values).zip(vrs) {
+            let Some(set) = var.set else {
+                return Err(format!("variable {} cannot be set", var.name));
+            };
+            self.dirty = true;
+            set(&mut self.model, var.index, v)
+                .map_err(|msg| format!("variable {} (vr {vr}): {msg}", var.name))?;
+        }
+        Ok(())
+    }
+
+    // ---- stepping ----
+
+    pub(crate) fn do_step(&mut self, t: f64, h: f64) -> Res {
+        if !t.is_finite() {
+            return Err(format!("currentCommunicationPoint {t} is not finite").into());
+        }
+        if !(h.is_finite() && h > 0.0) {
+            return Err(
+                format!("communicationStepSize {h} is not a positive finite number").into(),
+            );
+        }
+        let tol = TIME_TOLERANCE * self.time.abs().max(1.0);
+        if (t - self.time).abs() > tol {
+            return Err(format!(
+                "currentCommunicationPoint {t} is not the end of the previous step ({}); \
+                 the FMU is at t = {}",
+                self.time, self.time
+            )
+            .into());
+        }
+        if let Some(stop) = self.experiment.stop_time
+            && t + h > stop + TIME_TOLERANCE * stop.abs().max(1.0)
+        {
+            return Err(format!("a step from {t} by {h} ends after stopTime {stop}").into());
+        }
+        self.calculate_if_dirty();
+        match self.model.do_step(t, h)? {
+            StepOutcome::Ok => {
+                self.time = t + h;
+                self.dirty = true;
+                self.calculate_if_dirty();
+                self.last_step_discarded = false;
+                Ok(fmi2OK)
+            }
+            StepOutcome::Discard(msg) => {
+                self.state = State::StepFailed;
+                self.last_step_discarded = true;
+                self.discard(
+                    Func::DoStep,
+                    &format!(
+                        "step from {t} by {h} discarded, the FMU stays at t = {}: {msg}",
+                        self.time
+                    ),
+                )
+            }
+        }
+    }
+
+    // ---- status queries ----
+
+    #[allow(non_upper_case_globals)]
+    pub(crate) fn get_status(
+        &self,
+        kind: fmi2StatusKind,
+    ) -> Result<(fmi2Status, fmi2Status), Fail> {
+        match kind {
+            // The status of the last fmi2DoStep (steps are never asynchronous).
+            fmi2DoStepStatus => Ok((
+                fmi2OK,
+                if self.last_step_discarded {
+                    fmi2Discard
+                } else {
+                    fmi2OK
+                },
+            )),
+            fmi2PendingStatus => self
+                .discard(
+                    Func::GetStatus,
+                    "fmi2PendingStatus: no step is pending (this FMU never answers fmi2Pending)",
+                )
+                .map(|s| (s, fmi2OK)),
+            k => self
+                .discard(
+                    Func::GetStatus,
+                    &format!(
+                        "status kind {} is not available through fmi2GetStatus",
+                        k.name()
+                    ),
+                )
+                .map(|s| (s, fmi2OK)),
+        }
+    }
+
+    #[allow(non_upper_case_globals)]
+    pub(crate) fn get_real_status(&self, kind: fmi2StatusKind) -> Result<(fmi2Status, f64), Fail> {
+        match kind {
+            fmi2LastSuccessfulTime => Ok((fmi2OK, self.time)),
+            k => self
+                .discard(
+                    Func::GetRealStatus,
+                    &format!("status kind {} is not a Real status", k.name()),
+                )
+                .map(|s| (s, 0.0)),
+        }
+    }
+
+    pub(crate) fn get_integer_status(&self, kind: fmi2StatusKind) -> Res {
+        self.discard(
+            Func::GetIntegerStatus,
+            &format!("status kind {} is not an Integer status", kind.name()),
+        )
+    }
+
+    #[allow(non_upper_case_globals)]
+    pub(crate) fn get_boolean_status(
+        &self,
+        kind: fmi2StatusKind,
+    ) -> Result<(fmi2Status, bool), Fail> {
+        match kind {
+            // The slave never asks to end the simulation by itself: a discarded step can be
+            // retried with a smaller step. After fmi2Terminate the answer is true.
+            fmi2Terminated => Ok((fmi2OK, self.state == State::Terminated)),
+            k => self
+                .discard(
+                    Func::GetBooleanStatus,
+                    &format!("status kind {} is not a Boolean status", k.name()),
+                )
+                .map(|s| (s, false)),
+        }
+    }
+
+    pub(crate) fn get_string_status(&self, kind: fmi2StatusKind) -> Res {
+        self.discard(
+            Func::GetStringStatus,
+            &format!(
+                "status kind {} is not available (no step is ever pending)",
+                kind.name()
+            ),
+        )
+    }
+
+    // ---- directional derivatives ----
+
+    pub(crate) fn directional_derivative(
+        &mut self,
+        unknowns: &[fmi2ValueReference],
+        knowns: &[fmi2ValueReference],
+        dv_known: &[f64],
+        dv_unknown: &mut [f64],
+    ) -> Result<(), String> {
+        let mut u = Vec::with_capacity(unknowns.len());
+        for (i, vr) in unknowns.iter().enumerate() {
+            let var = self
+                .lookup(*vr, Kind::Real)
+                .map_err(|e| format!("vUnknown_ref[{i}]: {e}"))?;
+            if var.causality != Causality::Output {
+                return Err(format!(
+                    "vUnknown_ref[{i}] = {vr} ({}) is not an output",
+                    var.name
+                ));
+            }
+            u.push(*vr as usize);
+        }
+        let mut k = Vec::with_capacity(knowns.len());
+        for (j, vr) in knowns.iter().enumerate() {
+            let var = self
+                .lookup(*vr, Kind::Real)
+                .map_err(|e| format!("vKnown_ref[{j}]: {e}"))?;
+            if var.causality != Causality::Input {
+                return Err(format!(
+                    "vKnown_ref[{j}] = {vr} ({}) is not an input",
+                    var.name
+                ));
+            }
+            if !dv_known[j].is_finite() {
+                return Err(format!("dvKnown[{j}] = {} is not finite", dv_known[j]));
+            }
+            k.push(*vr as usize);
+        }
+        self.calculate_if_dirty();
+        self.model
+            .directional_derivative(&u, &k, dv_known, dv_unknown)
+    }
+
+    // ---- FMU states ----
+
+    fn capture(&self) -> SnapshotData<T> {
+        SnapshotData {
+            model: self.model.clone(),
+            time: self.time,
+            experiment: self.experiment,
+            state: self.state as u8,
+            dirty: self.dirty,
+            last_step_discarded: self.last_step_discarded,
+        }
+    }
+
+    /// fmi2GetFMUstate: a new state, or `existing` (one of ours) overwritten.
+    pub(crate) fn get_fmu_state(&mut self, existing: Option<usize>) -> Result<usize, String> {
+        let data = self.capture();
+        if let Some(p) = existing {
+            let snap = self.snapshots.get_mut(&p).ok_or_else(|| {
+                format!("*FMUstate = {p:#x} is not a live FMU state of this instance")
+            })?;
+            snap.data = data;
+            snap.serialized = None;
+            return Ok(p);
+        }
+        Ok(self.adopt(data))
+    }
+
+    fn adopt(&mut self, data: SnapshotData<T>) -> usize {
+        let b = Box::new(Snapshot {
+            data,
+            serialized: None,
+        });
+        let p = &*b as *const Snapshot<T> as usize;
+        self.snapshots.insert(p, b);
+        p
+    }
+
+    fn snapshot(&mut self, p: usize) -> Result<&mut Snapshot<T>, String> {
+        self.snapshots
+            .get_mut(&p)
+            .map(|b| &mut **b)
+            .ok_or_else(|| format!("FMUstate {p:#x} is not a live FMU state of this instance"))
+    }
+
+    pub(crate) fn set_fmu_state(&mut self, p: usize) -> Res {
+        let data = self.snapshot(p)?.data.clone();
+        let state = State::from_u8(data.state)
+            .ok_or_else(|| format!("FMU state holds an unknown state code {}", data.state))?;
+        self.model = data.model;
+        self.time = data.time;
+        self.experiment = data.experiment;
+        self.state = state;
+        self.dirty = data.dirty;
+        self.last_step_discarded = data.last_step_discarded;
+        Ok(fmi2OK)
+    }
+
+    pub(crate) fn free_fmu_state(&mut self, p: usize) -> Res {
+        self.snapshots.remove(&p).map(|_| fmi2OK).ok_or_else(|| {
+            format!("FMUstate {p:#x} is not a live FMU state of this instance").into()
+        })
+    }
+
+    /// The envelope of a state (made once per state).
+    pub(crate) fn serialized(&mut self, p: usize) -> Result<&[u8], String> {
+        let guid = self.table.guid().to_string();
+        let snap = self.snapshot(p)?;
+        if snap.serialized.is_none() {
+            let payload = postcard::to_allocvec(&snap.data)
+                .map_err(|e| format!("the model state cannot be serialized: {e}"))?;
+            let sealed =
+                envelope::seal(T::MODEL_IDENTIFIER, &guid, &payload).map_err(|e| e.to_string())?;
+            snap.serialized = Some(sealed);
+        }
+        match &snap.serialized {
+            Some(v) => Ok(v),
+            None => Err("internal error: serialization produced nothing".into()),
+        }
+    }
+
+    pub(crate) fn deserialize(&mut self, bytes: &[u8]) -> Result<usize, String> {
+        let payload = envelope::open(bytes, T::MODEL_IDENTIFIER, self.table.guid())
+            .map_err(|e| e.to_string())?;
+        let (data, rest): (SnapshotData<T>, &[u8]) = postcard::take_from_bytes(payload)
+            .map_err(|e| format!("serialized state payload cannot be read: {e}"))?;
+        if !rest.is_empty() {
+            return Err(format!(
+                "serialized state payload has {} unread trailing bytes",
+                rest.len()
+            ));
+        }
+        let state = State::from_u8(data.state);
+        let restorable = state.is_some_and(|s| Func::SetFMUstate.is_allowed_in(s));
+        if !restorable {
+            return Err(format!(
+                "serialized state holds state code {}, which cannot be restored",
+                data.state
+            ));
+        }
+        if !data.time.is_finite() {
+            return Err(format!(
+                "serialized state holds a non-finite time {}",
+                data.time
+            ));
+        }
+        Ok(self.adopt(data))
+    }
+}
+
+fn range<X: std::fmt::Display>(min: &Option<X>, max: &Option<X>) -> String {
+    let lo = min.as_ref().map_or("-inf".to_string(), |m| m.to_string());
+    let hi = max.as_ref().map_or("inf".to_string(), |m| m.to_string());
+    format!("[{lo}, {hi}]")
+}
