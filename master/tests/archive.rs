@@ -67,10 +67,7 @@ fn oversized_entry_is_refused() {
     };
     write_zip(
         &path,
-        &[
-            Entry::File("a.bin", &big),
-            Entry::File("b.bin", &big),
-        ],
+        &[Entry::File("a.bin", &big), Entry::File("b.bin", &big)],
     );
     let error = Unpacked::open_with(&path, limits).unwrap_err();
     assert!(matches!(error, Error::OversizedArchive { .. }), "{error}");
@@ -92,7 +89,10 @@ fn missing_model_description_is_reported() {
     let path = dir.path().join("empty.fmu");
     write_zip(&path, &[Entry::File("resources/a.txt", b"a")]);
     let error = Fmu::load(&path).unwrap_err();
-    assert!(matches!(error, Error::MissingModelDescription { .. }), "{error}");
+    assert!(
+        matches!(error, Error::MissingModelDescription { .. }),
+        "{error}"
+    );
 }
 
 #[test]
@@ -101,7 +101,10 @@ fn malformed_model_description_is_reported_with_the_file() {
     let path = dir.path().join("broken.fmu");
     write_zip(
         &path,
-        &[Entry::File("modelDescription.xml", b"<fmiModelDescription fmiVersion=\"2.0\"")],
+        &[Entry::File(
+            "modelDescription.xml",
+            b"<fmiModelDescription fmiVersion=\"2.0\"",
+        )],
     );
     let error = Fmu::load(&path).unwrap_err();
     assert!(
@@ -129,7 +132,13 @@ fn binary_missing_an_fmi2_function_is_refused_naming_it() {
     let fmu = build_fmu(dir.path(), "Gain", &["OMIT_LAST_SYMBOL"]);
     let error = Fmu::load(&fmu).unwrap_err();
     assert!(
-        matches!(&error, Error::MissingSymbol { symbol: "fmi2GetStringStatus", .. }),
+        matches!(
+            &error,
+            Error::MissingSymbol {
+                symbol: "fmi2GetStringStatus",
+                ..
+            }
+        ),
         "{error}"
     );
 }

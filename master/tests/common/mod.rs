@@ -19,7 +19,9 @@ pub fn compile(unit: &str, defines: &[&str], out: &Path) {
         command.arg(format!("-D{define}"));
     }
     command.arg("-lm");
-    let status = command.status().expect("a C compiler (cc) is needed for the fixture units");
+    let status = command
+        .status()
+        .expect("a C compiler (cc) is needed for the fixture units");
     assert!(status.success(), "compiling the {unit} fixture failed");
 }
 
