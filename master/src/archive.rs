@@ -97,7 +97,7 @@ impl Unpacked {
 
 /// Why an entry name is refused, if it is: it must be a relative path that stays inside the
 /// destination. Backslashes count as separators so a Windows-made `..\x` is caught too.
-fn unsafe_name(name: &str) -> Option<&'static str> {
+pub(crate) fn unsafe_name(name: &str) -> Option<&'static str> {
     if name.is_empty() {
         return Some("empty name");
     }

@@ -14,6 +14,7 @@ mod error;
 pub mod fmu;
 pub mod log;
 pub mod record;
+pub mod ssp;
 pub mod system;
 
 pub use archive::{Limits, Unpacked};

@@ -1,0 +1,610 @@
+//! SSP 1.0 system files (`.ssp`: a zip of `SystemStructure.ssd` and `resources/<unit>.fmu`).
+//!
+//! Written and read through serde + quick-xml. Each instance becomes an `ssd:Component` with
+//! connectors for its inputs, outputs and parameters, connections become `ssd:Connection`s, and
+//! parameter bindings that differ from the unit's start values become an inline
+//! `ssv:ParameterSet`. Element names are written with the conventional `ssd:`/`ssc:`/`ssv:`
+//! prefixes; on reading, prefixes are ignored (quick-xml matches local names).
+
+use std::io::Write;
+use std::path::Path;
+
+use serde::{Deserialize, Serialize};
+
+use crate::archive::{Unpacked, unsafe_name};
+use crate::describe::{Causality, VariableType};
+use crate::error::{Error, Result};
+use crate::fmu::{Fmu, Value, parse_value};
+use crate::system::System;
+
+const NS_SSD: &str = "http://ssp-standard.org/SSP1/SystemStructureDescription";
+const NS_SSC: &str = "http://ssp-standard.org/SSP1/SystemStructureCommon";
+const NS_SSV: &str = "http://ssp-standard.org/SSP1/SystemStructureParameterValues";
+const FMU_TYPE: &str = "application/x-fmu-sharedlibrary";
+const SSD_NAME: &str = "SystemStructure.ssd";
+
+#[derive(Debug, Serialize, Deserialize)]
+struct Ssd {
+    #[serde(rename = "@xmlns:ssd", default, skip_deserializing)]
+    xmlns_ssd: String,
+    #[serde(rename = "@xmlns:ssc", default, skip_deserializing)]
+    xmlns_ssc: String,
+    #[serde(rename = "@xmlns:ssv", default, skip_deserializing)]
+    xmlns_ssv: String,
+    #[serde(rename = "@version")]
+    version: String,
+    #[serde(rename = "@name")]
+    name: String,
+    #[serde(rename(serialize = "ssd:System", deserialize = "System"))]
+    system: SsdSystem,
+    #[serde(
+        rename(serialize = "ssd:DefaultExperiment", deserialize = "DefaultExperiment"),
+        default,
+        skip_serializing_if = "Option::is_none"
+    )]
+    default_experiment: Option<SsdDefaultExperiment>,
+}
+
+#[derive(Debug, Serialize, Deserialize)]
+struct SsdSystem {
+    #[serde(rename = "@name")]
+    name: String,
+    #[serde(
+        rename(serialize = "ssd:Elements", deserialize = "Elements"),
+        default,
+        skip_serializing_if = "Option::is_none"
+    )]
+    elements: Option<Elements>,
+    #[serde(
+        rename(serialize = "ssd:Connections", deserialize = "Connections"),
+        default,
+        skip_serializing_if = "Option::is_none"
+    )]
+    connections: Option<Connections>,
+}
+
+#[derive(Debug, Serialize, Deserialize)]
+struct Elements {
+    #[serde(
+        rename(serialize = "ssd:Component", deserialize = "Component"),
+        default
+    )]
+    components: Vec<SsdComponent>,
+}
+
+#[derive(Debug, Serialize, Deserialize)]
+struct SsdComponent {
+    #[serde(rename = "@name")]
+    name: String,
+    #[serde(rename = "@type", default, skip_serializing_if = "Option::is_none")]
+    kind: Option<String>,
+    #[serde(rename = "@source")]
+    source: String,
+    #[serde(
+        rename(serialize = "ssd:Connectors", deserialize = "Connectors"),
+        default,
+        skip_serializing_if = "Option::is_none"
+    )]
+    connectors: Option<Connectors>,
+    #[serde(
+        rename(serialize = "ssd:ParameterBindings", deserialize = "ParameterBindings"),
+        default,
+        skip_serializing_if = "Option::is_none"
+    )]
+    parameter_bindings: Option<ParameterBindings>,
+}
+
+#[derive(Debug, Serialize, Deserialize)]
+struct Connectors {
+    #[serde(
+        rename(serialize = "ssd:Connector", deserialize = "Connector"),
+        default
+    )]
+    connectors: Vec<SsdConnector>,
+}
+
+#[derive(Debug, Serialize, Deserialize)]
+struct SsdConnector {
+    #[serde(rename = "@name")]
+    name: String,
+    #[serde(rename = "@kind")]
+    kind: String,
+    #[serde(rename = "$value", default, skip_serializing_if = "Option::is_none")]
+    ty: Option<ConnectorType>,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+enum ConnectorType {
+    #[serde(rename(serialize = "ssc:Real", deserialize = "Real"))]
+    Real,
+    #[serde(rename(serialize = "ssc:Integer", deserialize = "Integer"))]
+    Integer,
+    #[serde(rename(serialize = "ssc:Boolean", deserialize = "Boolean"))]
+    Boolean,
+    #[serde(rename(serialize = "ssc:String", deserialize = "String"))]
+    String,
+}
+
+#[derive(Debug, Serialize, Deserialize)]
+struct Connections {
+    #[serde(
+        rename(serialize = "ssd:Connection", deserialize = "Connection"),
+        default
+    )]
+    connections: Vec<SsdConnection>,
+}
+
+#[derive(Debug, Serialize, Deserialize)]
+struct SsdConnection {
+    #[serde(
+        rename = "@startElement",
+        default,
+        skip_serializing_if = "Option::is_none"
+    )]
+    start_element: Option<String>,
+    #[serde(rename = "@startConnector")]
+    start_connector: String,
+    #[serde(
+        rename = "@endElement",
+        default,
+        skip_serializing_if = "Option::is_none"
+    )]
+    end_element: Option<String>,
+    #[serde(rename = "@endConnector")]
+    end_connector: String,
+}
+
+#[derive(Debug, Serialize, Deserialize)]
+struct ParameterBindings {
+    #[serde(
+        rename(serialize = "ssd:ParameterBinding", deserialize = "ParameterBinding"),
+        default
+    )]
+    bindings: Vec<SsdParameterBinding>,
+}
+
+#[derive(Debug, Serialize, Deserialize)]
+struct SsdParameterBinding {
+    #[serde(rename = "@source", default, skip_serializing_if = "Option::is_none")]
+    source: Option<String>,
+    #[serde(rename = "@prefix", default, skip_serializing_if = "Option::is_none")]
+    prefix: Option<String>,
+    #[serde(
+        rename(serialize = "ssd:ParameterValues", deserialize = "ParameterValues"),
+        default,
+        skip_serializing_if = "Option::is_none"
+    )]
+    values: Option<ParameterValues>,
+}
+
+#[derive(Debug, Serialize, Deserialize)]
+struct ParameterValues {
+    #[serde(rename(serialize = "ssv:ParameterSet", deserialize = "ParameterSet"))]
+    set: ParameterSet,
+}
+
+#[derive(Debug, Serialize, Deserialize)]
+struct ParameterSet {
+    #[serde(rename = "@version")]
+    version: String,
+    #[serde(rename = "@name")]
+    name: String,
+    #[serde(rename(serialize = "ssv:Parameters", deserialize = "Parameters"))]
+    parameters: Parameters,
+}
+
+#[derive(Debug, Serialize, Deserialize)]
+struct Parameters {
+    #[serde(
+        rename(serialize = "ssv:Parameter", deserialize = "Parameter"),
+        default
+    )]
+    parameters: Vec<SsvParameter>,
+}
+
+#[derive(Debug, Serialize, Deserialize)]
+struct SsvParameter {
+    #[serde(rename = "@name")]
+    name: String,
+    #[serde(rename = "$value")]
+    value: SsvValue,
+}
+
+#[derive(Debug, Serialize, Deserialize)]
+enum SsvValue {
+    #[serde(rename(serialize = "ssv:Real", deserialize = "Real"))]
+    Real {
+        #[serde(rename = "@value")]
+        value: String,
+    },
+    #[serde(rename(serialize = "ssv:Integer", deserialize = "Integer"))]
+    Integer {
+        #[serde(rename = "@value")]
+        value: String,
+    },
+    #[serde(rename(serialize = "ssv:Boolean", deserialize = "Boolean"))]
+    Boolean {
+        #[serde(rename = "@value")]
+        value: String,
+    },
+    #[serde(rename(serialize = "ssv:String", deserialize = "String"))]
+    String {
+        #[serde(rename = "@value")]
+        value: String,
+    },
+    #[serde(rename(serialize = "ssv:Enumeration", deserialize = "Enumeration"))]
+    Enumeration {
+        #[serde(rename = "@value")]
+        value: String,
+    },
+}
+
+#[derive(Debug, Serialize, Deserialize)]
+struct SsdDefaultExperiment {
+    #[serde(
+        rename = "@startTime",
+        default,
+        skip_serializing_if = "Option::is_none"
+    )]
+    start_time: Option<String>,
+    #[serde(rename = "@stopTime", default, skip_serializing_if = "Option::is_none")]
+    stop_time: Option<String>,
+}
+
+/// The default experiment of an SSP file (SSP 1.0 has no step size), seconds.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct SspExperiment {
+    pub start_time: Option<f64>,
+    pub stop_time: Option<f64>,
+}
+
+/// A system read from an `.ssp` file.
+#[derive(Debug)]
+pub struct SspSystem {
+    pub system: System,
+    pub experiment: SspExperiment,
+}
+
+fn ssp_error(path: &Path, message: impl Into<String>) -> Error {
+    Error::Ssp {
+        path: path.to_owned(),
+        message: message.into(),
+    }
+}
+
+/// The archive name each instance's unit is stored under (`resources/<file>.fmu`); several
+/// instances of one unit share one file, different units never collide.
+fn resource_names(system: &System) -> Result<Vec<String>> {
+    let mut sources: Vec<(std::path::PathBuf, String)> = Vec::new();
+    let mut names = Vec::new();
+    for (instance, fmu) in system.elements() {
+        let source = fmu.source().to_owned();
+        if !source.is_file() {
+            return Err(ssp_error(
+                &source,
+                format!(
+                    "instance `{instance}`: only a unit loaded from an .fmu file can be packaged"
+                ),
+            ));
+        }
+        if let Some((_, name)) = sources.iter().find(|(s, _)| *s == source) {
+            names.push(name.clone());
+            continue;
+        }
+        let stem = fmu.model_identifier();
+        let mut name = format!("resources/{stem}.fmu");
+        let mut n = 2;
+        while sources.iter().any(|(_, existing)| *existing == name) {
+            name = format!("resources/{stem}_{n}.fmu");
+            n += 1;
+        }
+        sources.push((source, name.clone()));
+        names.push(name);
+    }
+    Ok(names)
+}
+
+fn connector_type(ty: &VariableType) -> Option<ConnectorType> {
+    match ty {
+        VariableType::Real => Some(ConnectorType::Real),
+        VariableType::Integer => Some(ConnectorType::Integer),
+        VariableType::Boolean => Some(ConnectorType::Boolean),
+        VariableType::String => Some(ConnectorType::String),
+        // ssc:Enumeration needs an ssd:Enumerations entry; leaving the type out is allowed
+        // ("determined from the underlying variable").
+        VariableType::Enumeration(_) => None,
+    }
+}
+
+fn parameter_value(ty: &VariableType, value: &Value) -> SsvValue {
+    match (ty, value) {
+        (VariableType::Enumeration(items), Value::Integer(v)) => SsvValue::Enumeration {
+            value: items
+                .iter()
+                .find(|(_, item)| item == v)
+                .map(|(name, _)| name.clone())
+                .unwrap_or_else(|| v.to_string()),
+        },
+        (_, Value::Real(v)) => SsvValue::Real {
+            value: model_description::format_double(*v),
+        },
+        (_, Value::Integer(v)) => SsvValue::Integer {
+            value: v.to_string(),
+        },
+        (_, Value::Boolean(v)) => SsvValue::Boolean {
+            value: v.to_string(),
+        },
+        (_, Value::String(v)) => SsvValue::String { value: v.clone() },
+    }
+}
+
+fn component(system: &System, index: usize, source: String) -> Result<SsdComponent> {
+    let (instance, fmu) = &system.elements()[index];
+    let info = fmu.info();
+    let connectors = info
+        .variables
+        .iter()
+        .filter_map(|v| {
+            let kind = match v.causality {
+                Causality::Input => "input",
+                Causality::Output => "output",
+                Causality::Parameter => "parameter",
+                Causality::CalculatedParameter => "calculatedParameter",
+                _ => return None,
+            };
+            Some(SsdConnector {
+                name: v.name.clone(),
+                kind: kind.to_owned(),
+                ty: connector_type(&v.ty),
+            })
+        })
+        .collect::<Vec<_>>();
+    let mut parameters = Vec::new();
+    for binding in system
+        .parameters()
+        .iter()
+        .filter(|p| p.target.instance == *instance)
+    {
+        let variable =
+            info.variable(&binding.target.variable)
+                .ok_or_else(|| Error::UnknownVariable {
+                    unit: info.model_identifier.clone(),
+                    name: binding.target.variable.clone(),
+                })?;
+        let bad = |reason| Error::BadValue {
+            unit: info.model_identifier.clone(),
+            name: variable.name.clone(),
+            value: binding.value.clone(),
+            reason,
+        };
+        let value = parse_value(&variable.ty, &binding.value).map_err(bad)?;
+        let default = variable
+            .start
+            .as_deref()
+            .and_then(|s| parse_value(&variable.ty, s).ok());
+        if default.as_ref() == Some(&value) {
+            continue;
+        }
+        parameters.push(SsvParameter {
+            name: variable.name.clone(),
+            value: parameter_value(&variable.ty, &value),
+        });
+    }
+    let parameter_bindings = (!parameters.is_empty()).then(|| ParameterBindings {
+        bindings: vec![SsdParameterBinding {
+            source: None,
+            prefix: None,
+            values: Some(ParameterValues {
+                set: ParameterSet {
+                    version: "1.0".into(),
+                    name: format!("{instance}-parameters"),
+                    parameters: Parameters { parameters },
+                },
+            }),
+        }],
+    });
+    Ok(SsdComponent {
+        name: instance.clone(),
+        kind: Some(FMU_TYPE.into()),
+        source,
+        connectors: (!connectors.is_empty()).then_some(Connectors { connectors }),
+        parameter_bindings,
+    })
+}
+
+/// The `SystemStructure.ssd` text of `system`.
+pub fn system_structure(system: &System, experiment: SspExperiment) -> Result<String> {
+    let sources = resource_names(system)?;
+    let components = sources
+        .into_iter()
+        .enumerate()
+        .map(|(i, source)| component(system, i, source))
+        .collect::<Result<Vec<_>>>()?;
+    let connections: Vec<SsdConnection> = system
+        .connections()
+        .iter()
+        .map(|c| SsdConnection {
+            start_element: Some(c.from.instance.clone()),
+            start_connector: c.from.variable.clone(),
+            end_element: Some(c.to.instance.clone()),
+            end_connector: c.to.variable.clone(),
+        })
+        .collect();
+    let ssd = Ssd {
+        xmlns_ssd: NS_SSD.into(),
+        xmlns_ssc: NS_SSC.into(),
+        xmlns_ssv: NS_SSV.into(),
+        version: "1.0".into(),
+        name: system.name.clone(),
+        system: SsdSystem {
+            name: system.name.clone(),
+            elements: (!components.is_empty()).then_some(Elements { components }),
+            connections: (!connections.is_empty()).then_some(Connections { connections }),
+        },
+        default_experiment: (experiment.start_time.is_some() || experiment.stop_time.is_some())
+            .then(|| SsdDefaultExperiment {
+                start_time: experiment.start_time.map(model_description::format_double),
+                stop_time: experiment.stop_time.map(model_description::format_double),
+            }),
+    };
+    let mut body = String::new();
+    let mut serializer =
+        quick_xml::se::Serializer::with_root(&mut body, Some("ssd:SystemStructureDescription"))
+            .map_err(|e| ssp_error(Path::new(SSD_NAME), e.to_string()))?;
+    serializer.indent(' ', 2);
+    ssd.serialize(serializer)
+        .map_err(|e| ssp_error(Path::new(SSD_NAME), e.to_string()))?;
+    Ok(format!(
+        "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n{body}\n"
+    ))
+}
+
+/// Writes `system` as an `.ssp` file at `path`: `SystemStructure.ssd` and every unit's `.fmu`.
+pub fn write(system: &System, experiment: SspExperiment, path: &Path) -> Result<()> {
+    let ssd = system_structure(system, experiment)?;
+    let io = |source| Error::Io {
+        path: path.to_owned(),
+        source,
+    };
+    let zip_error = |source| Error::Zip {
+        path: path.to_owned(),
+        source,
+    };
+    let file = std::fs::File::create(path).map_err(io)?;
+    let mut zip = zip::ZipWriter::new(file);
+    let options = zip::write::SimpleFileOptions::default()
+        .compression_method(zip::CompressionMethod::Deflated);
+    zip.start_file(SSD_NAME, options).map_err(zip_error)?;
+    zip.write_all(ssd.as_bytes()).map_err(io)?;
+    let mut written: Vec<String> = Vec::new();
+    for (name, (_, fmu)) in resource_names(system)?.into_iter().zip(system.elements()) {
+        if written.contains(&name) {
+            continue;
+        }
+        let bytes = std::fs::read(fmu.source()).map_err(|source| Error::Io {
+            path: fmu.source().to_owned(),
+            source,
+        })?;
+        // Already compressed: store as is.
+        let stored = options.compression_method(zip::CompressionMethod::Stored);
+        zip.start_file(name.as_str(), stored).map_err(zip_error)?;
+        zip.write_all(&bytes).map_err(io)?;
+        written.push(name);
+    }
+    zip.finish().map_err(zip_error)?;
+    Ok(())
+}
+
+fn parse_time(path: &Path, text: Option<&str>) -> Result<Option<f64>> {
+    text.map(|t| {
+        model_description::parse_double(t)
+            .map_err(|e| ssp_error(path, format!("DefaultExperiment: {e}")))
+    })
+    .transpose()
+}
+
+/// Reads an `.ssp` file (or an unpacked folder): loads every component's unit, wires the
+/// connections and binds the inline parameter values.
+pub fn read(path: &Path) -> Result<SspSystem> {
+    let files = Unpacked::open(path)?;
+    let ssd_path = files.root().join(SSD_NAME);
+    let xml = std::fs::read_to_string(&ssd_path).map_err(|source| Error::Io {
+        path: ssd_path.clone(),
+        source,
+    })?;
+    let ssd: Ssd =
+        quick_xml::de::from_str(&xml).map_err(|e| ssp_error(path, format!("{SSD_NAME}: {e}")))?;
+    let mut system = System::new(&ssd.system.name);
+    let components = ssd
+        .system
+        .elements
+        .map(|e| e.components)
+        .unwrap_or_default();
+    for component in &components {
+        if let Some(kind) = &component.kind
+            && kind != FMU_TYPE
+        {
+            return Err(ssp_error(
+                path,
+                format!(
+                    "component `{}` has type `{kind}`, not {FMU_TYPE}",
+                    component.name
+                ),
+            ));
+        }
+        if let Some(reason) = unsafe_name(&component.source) {
+            return Err(ssp_error(
+                path,
+                format!(
+                    "component `{}`: source `{}` refused: {reason}",
+                    component.name, component.source
+                ),
+            ));
+        }
+        let fmu = Fmu::load(files.root().join(&component.source))?;
+        system.add_instance(&component.name, fmu)?;
+    }
+    for connection in ssd
+        .system
+        .connections
+        .map(|c| c.connections)
+        .unwrap_or_default()
+    {
+        let (Some(start), Some(end)) = (&connection.start_element, &connection.end_element) else {
+            return Err(ssp_error(
+                path,
+                format!(
+                    "connection {} -> {}: connectors of the system itself are not supported",
+                    connection.start_connector, connection.end_connector
+                ),
+            ));
+        };
+        system.connect(
+            &format!("{start}.{}", connection.start_connector),
+            &format!("{end}.{}", connection.end_connector),
+        )?;
+    }
+    for component in &components {
+        for binding in component
+            .parameter_bindings
+            .iter()
+            .flat_map(|b| &b.bindings)
+        {
+            if binding.source.is_some() {
+                return Err(ssp_error(
+                    path,
+                    format!(
+                        "component `{}`: parameter files (ssd:ParameterBinding source) are not supported",
+                        component.name
+                    ),
+                ));
+            }
+            let prefix = binding.prefix.as_deref().unwrap_or("");
+            for parameter in binding
+                .values
+                .iter()
+                .flat_map(|v| &v.set.parameters.parameters)
+            {
+                let Some(variable) = parameter.name.strip_prefix(prefix) else {
+                    continue;
+                };
+                let value = match &parameter.value {
+                    SsvValue::Real { value }
+                    | SsvValue::Integer { value }
+                    | SsvValue::Boolean { value }
+                    | SsvValue::String { value }
+                    | SsvValue::Enumeration { value } => value,
+                };
+                system.set_parameter(&format!("{}.{variable}", component.name), value)?;
+            }
+        }
+    }
+    let experiment = match &ssd.default_experiment {
+        Some(d) => SspExperiment {
+            start_time: parse_time(path, d.start_time.as_deref())?,
+            stop_time: parse_time(path, d.stop_time.as_deref())?,
+        },
+        None => SspExperiment::default(),
+    };
+    Ok(SspSystem { system, experiment })
+}
