@@ -1,0 +1,450 @@
+//! The toy model and the harness shared by the runtime's integration tests.
+//!
+//! The logger: Rust cannot define a C-variadic function, so the test logger is a plain
+//! `extern "C" fn(env, name, status, category, fmt, arg)` transmuted to the variadic
+//! `fmi2CallbackLogger` type. That is valid where variadic and fixed arguments of pointer and
+//! integer type are passed alike, in the same registers in the same order: the System V
+//! x86-64 ABI (the caller also sets %al, which a non-variadic callee ignores) and the Linux
+//! AArch64 ABI. The runtime always calls the logger with exactly one variadic argument (the
+//! `char*` for `"%s"`), which the sixth parameter receives. The tests are compiled only there.
+#![allow(dead_code)]
+
+use fmi_runtime::c_types::*;
+use fmi_runtime::{
+    Causality, CoSimModel, EnumItem, EnumType, StepOutcome, Value, VarType, Variability, Variable,
+};
+use serde::{Deserialize, Serialize};
+use std::ffi::{CStr, CString, c_char, c_void};
+use std::sync::Mutex;
+
+// ---- the toy: a discrete integrator x' = gain * u, output y = x + gain * u ----
+
+pub const X0: u32 = 0;
+pub const GAIN: u32 = 1;
+pub const U: u32 = 2;
+pub const Y: u32 = 3;
+pub const X: u32 = 4;
+pub const STEPS: u32 = 5;
+pub const MODE: u32 = 6;
+pub const ENABLED: u32 = 7;
+pub const LABEL: u32 = 8;
+pub const EXPLODE: u32 = 9;
+pub const DISCARD: u32 = 10;
+pub const LIMIT: u32 = 11;
+pub const RESOURCES: u32 = 12;
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Toy {
+    pub x0: f64,
+    pub gain: f64,
+    pub u: f64,
+    pub x: f64,
+    pub y: f64,
+    pub steps: i32,
+    pub mode: i32,
+    pub enabled: bool,
+    pub label: String,
+    pub explode: bool,
+    pub discard: bool,
+    pub limit: i32,
+    pub resources: String,
+}
+
+fn real(v: Value) -> f64 {
+    match v {
+        Value::Real(x) => x,
+        _ => unreachable!("the runtime checks types"),
+    }
+}
+
+static MODES: [EnumItem; 2] = [
+    EnumItem {
+        value: 1,
+        name: "slow",
+        description: "slow mode",
+    },
+    EnumItem {
+        value: 2,
+        name: "fast",
+        description: "fast mode",
+    },
+];
+
+fn var(
+    name: &str,
+    causality: Causality,
+    variability: Variability,
+    var_type: VarType,
+    get: fmi_runtime::Getter<Toy>,
+    set: Option<fmi_runtime::Setter<Toy>>,
+) -> Variable<Toy> {
+    Variable {
+        name: name.into(),
+        description: format!("toy variable {name}"),
+        causality,
+        variability,
+        var_type,
+        index: 0,
+        get,
+        set,
+        depends_on: if name == "y" {
+            vec!["u".into()]
+        } else {
+            vec![]
+        },
+    }
+}
+
+fn real_t() -> VarType {
+    VarType::Real {
+        declared_type: None,
+        unit: None,
+        min: None,
+        max: None,
+    }
+}
+
+impl CoSimModel for Toy {
+    const MODEL_IDENTIFIER: &'static str = "Toy";
+    const DESCRIPTION: &'static str = "A discrete integrator for the runtime's tests";
+
+    fn variables() -> Vec<Variable<Self>> {
+        use Causality as C;
+        use Variability as V;
+        vec![
+            var(
+                "x0",
+                C::Parameter,
+                V::Fixed,
+                real_t(),
+                |m, _| Value::Real(m.x0),
+                Some(|m, _, v| {
+                    m.x0 = real(v);
+                    Ok(())
+                }),
+            ),
+            var(
+                "gain",
+                C::Parameter,
+                V::Tunable,
+                real_t(),
+                |m, _| Value::Real(m.gain),
+                Some(|m, _, v| {
+                    let g = real(v);
+                    if g.abs() > 10.0 {
+                        return Err(format!("gain {g} is outside [-10, 10]"));
+                    }
+                    m.gain = g;
+                    Ok(())
+                }),
+            ),
+            var(
+                "u",
+                C::Input,
+                V::Continuous,
+                real_t(),
+                |m, _| Value::Real(m.u),
+                Some(|m, _, v| {
+                    m.u = real(v);
+                    Ok(())
+                }),
+            ),
+            var(
+                "y",
+                C::Output,
+                V::Continuous,
+                real_t(),
+                |m, _| Value::Real(m.y),
+                None,
+            ),
+            var(
+                "x",
+                C::Output,
+                V::Continuous,
+                real_t(),
+                |m, _| Value::Real(m.x),
+                None,
+            ),
+            var(
+                "steps",
+                C::Output,
+                V::Discrete,
+                VarType::Integer {
+                    min: None,
+                    max: None,
+                },
+                |m, _| Value::Integer(m.steps),
+                None,
+            ),
+            var(
+                "mode",
+                C::Parameter,
+                V::Fixed,
+                VarType::Enumeration {
+                    declared_type: "Mode",
+                },
+                |m, _| Value::Integer(m.mode),
+                Some(|m, _, v| match v {
+                    Value::Integer(i) => {
+                        m.mode = i;
+                        Ok(())
+                    }
+                    _ => Err("not an integer".into()),
+                }),
+            ),
+            var(
+                "enabled",
+                C::Parameter,
+                V::Tunable,
+                VarType::Boolean,
+                |m, _| Value::Boolean(m.enabled),
+                Some(|m, _, v| match v {
+                    Value::Boolean(b) => {
+                        m.enabled = b;
+                        Ok(())
+                    }
+                    _ => Err("not a boolean".into()),
+                }),
+            ),
+            var(
+                "label",
+                C::Parameter,
+                V::Fixed,
+                VarType::String,
+                |m, _| Value::String(m.label.clone()),
+                Some(|m, _, v| match v {
+                    Value::String(s) if s.contains("%n") => {
+                        Err(format!("label {s:?} refused: '%n' is not allowed"))
+                    }
+                    Value::String(s) => {
+                        m.label = s;
+                        Ok(())
+                    }
+                    _ => Err("not a string".into()),
+                }),
+            ),
+            var(
+                "explode",
+                C::Parameter,
+                V::Tunable,
+                VarType::Boolean,
+                |m, _| Value::Boolean(m.explode),
+                Some(|m, _, v| {
+                    m.explode = v == Value::Boolean(true);
+                    Ok(())
+                }),
+            ),
+            var(
+                "discard",
+                C::Parameter,
+                V::Tunable,
+                VarType::Boolean,
+                |m, _| Value::Boolean(m.discard),
+                Some(|m, _, v| {
+                    m.discard = v == Value::Boolean(true);
+                    Ok(())
+                }),
+            ),
+            var(
+                "limit",
+                C::Parameter,
+                V::Fixed,
+                VarType::Integer {
+                    min: Some(0),
+                    max: Some(100),
+                },
+                |m, _| Value::Integer(m.limit),
+                Some(|m, _, v| match v {
+                    Value::Integer(i) => {
+                        m.limit = i;
+                        Ok(())
+                    }
+                    _ => Err("not an integer".into()),
+                }),
+            ),
+            var(
+                "resources",
+                C::Output,
+                V::Discrete,
+                VarType::String,
+                |m, _| Value::String(m.resources.clone()),
+                None,
+            ),
+        ]
+    }
+
+    fn enum_types() -> Vec<EnumType> {
+        vec![EnumType {
+            name: "Mode",
+            description: "speed",
+            items: &MODES,
+        }]
+    }
+
+    fn new(resources: Option<&std::path::Path>) -> Self {
+        Toy {
+            x0: 1.0,
+            gain: 2.0,
+            u: 0.0,
+            x: 0.0,
+            y: 0.0,
+            steps: 0,
+            mode: 1,
+            enabled: true,
+            label: "toy".into(),
+            explode: false,
+            discard: false,
+            limit: 10,
+            resources: resources.map_or(String::new(), |p| p.display().to_string()),
+        }
+    }
+
+    fn exit_initialization(&mut self, _start_time: f64) -> Result<(), String> {
+        if self.label == "bad" {
+            return Err("label 'bad' is refused at initialization".into());
+        }
+        self.x = self.x0;
+        Ok(())
+    }
+
+    fn calculate(&mut self) {
+        self.y = self.x + self.gain * self.u;
+    }
+
+    fn do_step(&mut self, t: f64, h: f64) -> Result<StepOutcome, String> {
+        if self.explode {
+            panic!("toy exploded at t = {t}");
+        }
+        if self.discard {
+            return Ok(StepOutcome::Discard("the toy discards as asked".into()));
+        }
+        self.x += h * self.gain * self.u;
+        self.steps += 1;
+        Ok(StepOutcome::Ok)
+    }
+}
+
+// ---- the logger ----
+
+#[derive(Clone, Debug)]
+pub struct Entry {
+    pub instance: String,
+    pub status: fmi2Status,
+    pub category: String,
+    pub format: String,
+    pub message: String,
+}
+
+#[derive(Default)]
+pub struct Log(pub Mutex<Vec<Entry>>);
+
+fn text(p: *const c_char) -> String {
+    if p.is_null() {
+        return "<NULL>".into();
+    }
+    // SAFETY: the runtime passes NUL-terminated strings valid during the call.
+    unsafe { CStr::from_ptr(p) }.to_string_lossy().into_owned()
+}
+
+extern "C" fn fixed_logger(
+    env: fmi2ComponentEnvironment,
+    instance: fmi2String,
+    status: fmi2Status,
+    category: fmi2String,
+    format: fmi2String,
+    arg: *const c_char,
+) {
+    // SAFETY: env is the &Log the harness put in componentEnvironment; it outlives the instance.
+    let log = unsafe { &*(env as *const Log) };
+    let format = text(format);
+    // Only "%s" has a string argument to read; anything else would be a runtime bug, recorded.
+    let message = if format == "%s" {
+        text(arg)
+    } else {
+        String::new()
+    };
+    log.0.lock().unwrap().push(Entry {
+        instance: text(instance),
+        status,
+        category: text(category),
+        format,
+        message,
+    });
+}
+
+type FixedLogger = extern "C" fn(
+    fmi2ComponentEnvironment,
+    fmi2String,
+    fmi2Status,
+    fmi2String,
+    fmi2String,
+    *const c_char,
+);
+
+pub fn logger() -> fmi2CallbackLogger {
+    let f: FixedLogger = fixed_logger;
+    // SAFETY: both are function pointers of the same size; calling the variadic type with one
+    // `char*` variadic argument reaches `fixed_logger` correctly on the ABIs this file is
+    // compiled for (see the module documentation).
+    Some(unsafe {
+        std::mem::transmute::<
+            FixedLogger,
+            unsafe extern "C" fn(
+                fmi2ComponentEnvironment,
+                fmi2String,
+                fmi2Status,
+                fmi2String,
+                fmi2String,
+                ...
+            ),
+        >(f)
+    })
+}
+
+// ---- the harness ----
+
+/// The callbacks and the log of one instance, at stable addresses.
+pub struct Env {
+    pub log: Box<Log>,
+    pub callbacks: Box<fmi2CallbackFunctions>,
+}
+
+impl Env {
+    pub fn new() -> Self {
+        let log = Box::new(Log::default());
+        let callbacks = Box::new(fmi2CallbackFunctions {
+            logger: logger(),
+            allocateMemory: None,
+            freeMemory: None,
+            stepFinished: None,
+            componentEnvironment: &*log as *const Log as *mut c_void,
+        });
+        Env { log, callbacks }
+    }
+
+    pub fn entries(&self) -> Vec<Entry> {
+        self.log.0.lock().unwrap().clone()
+    }
+
+    pub fn last(&self) -> Option<Entry> {
+        self.log.0.lock().unwrap().last().cloned()
+    }
+
+    pub fn clear(&self) {
+        self.log.0.lock().unwrap().clear();
+    }
+}
+
+impl Default for Env {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+pub fn guid() -> CString {
+    CString::new(fmi_runtime::describe::guid::<Toy>()).unwrap()
+}
+
+pub fn cstring(s: &str) -> CString {
+    CString::new(s).unwrap()
+}
