@@ -545,7 +545,14 @@ impl ArmParams {
 
     /// Disturbance tau_d,i(t) = alpha_i sin(beta_i pi t).
     pub fn disturbance(&self, t: f64) -> Vector3<f64> {
-        Vector3::from_fn(|i, _| self.alpha[i] * (self.beta[i] * std::f64::consts::PI * t).sin())
+        let pi_t = std::f64::consts::PI * t;
+        let [b1, b2, b3] = self.beta;
+        if b1 == b2 && b2 == b3 {
+            // The usual case (every preset): one sine for the three joints.
+            Vector3::from(self.alpha) * (b1 * pi_t).sin()
+        } else {
+            Vector3::from_fn(|i, _| self.alpha[i] * (self.beta[i] * pi_t).sin())
+        }
     }
 
     /// ddq from `M ddq = tau_total - C dq - G - F - tau_d`, where `tau_total = tau + tau_ext`,
@@ -557,13 +564,25 @@ impl ArmParams {
         dq: &Vector3<f64>,
         tau_total: &Vector3<f64>,
     ) -> Result<Vector3<f64>, PlantError> {
+        self.acceleration_td(q, dq, tau_total, &self.disturbance(t))
+    }
+
+    /// [`ArmParams::acceleration`] with tau_d already evaluated.
+    #[inline]
+    fn acceleration_td(
+        &self,
+        q: &Vector3<f64>,
+        dq: &Vector3<f64>,
+        tau_total: &Vector3<f64>,
+        tau_d: &Vector3<f64>,
+    ) -> Result<Vector3<f64>, PlantError> {
         let trig = Trig::new(q);
         let m = self.mass_matrix_t(&trig);
         let rhs = tau_total
             - self.coriolis_t(&trig, dq) * dq
             - self.gravity_t(&trig)
             - self.friction(dq)
-            - self.disturbance(t);
+            - tau_d;
         cholesky_solve3(&m, &rhs).ok_or(PlantError::NotPositiveDefinite {
             model: self.model,
             q: [q[0], q[1], q[2]],
@@ -731,8 +750,8 @@ impl Arm {
         let dt = h / f64::from(n);
         // One RK4 stage; a non-finite stage state is reported as divergence, not as a
         // singular M.
-        let stage = |ts: f64, qs: &Vector3<f64>, dqs: &Vector3<f64>| {
-            p.acceleration(ts, qs, dqs, &u).map_err(|e| {
+        let stage = |td: &Vector3<f64>, qs: &Vector3<f64>, dqs: &Vector3<f64>| {
+            p.acceleration_td(qs, dqs, &u, td).map_err(|e| {
                 let x = [qs[0], qs[1], qs[2], dqs[0], dqs[1], dqs[2]];
                 if x.iter().all(|v| v.is_finite()) {
                     e
@@ -743,20 +762,24 @@ impl Arm {
         };
         let mut q = self.q();
         let mut dq = self.dq();
+        // tau_d at the start, middle and end of each substep; the end is the next start.
+        let mut td_start = p.disturbance(t);
         for k in 0..n {
             let ts = t + dt * f64::from(k);
-            let th = ts + 0.5 * dt;
-            let a1 = stage(ts, &q, &dq)?;
+            let td_mid = p.disturbance(ts + 0.5 * dt);
+            let td_end = p.disturbance(ts + dt);
+            let a1 = stage(&td_start, &q, &dq)?;
             let v1 = dq;
             let q2 = q + v1 * (0.5 * dt);
             let v2 = dq + a1 * (0.5 * dt);
-            let a2 = stage(th, &q2, &v2)?;
+            let a2 = stage(&td_mid, &q2, &v2)?;
             let q3 = q + v2 * (0.5 * dt);
             let v3 = dq + a2 * (0.5 * dt);
-            let a3 = stage(th, &q3, &v3)?;
+            let a3 = stage(&td_mid, &q3, &v3)?;
             let q4 = q + v3 * dt;
             let v4 = dq + a3 * dt;
-            let a4 = stage(ts + dt, &q4, &v4)?;
+            let a4 = stage(&td_end, &q4, &v4)?;
+            td_start = td_end;
             let w = dt / 6.0;
             q += (v1 + 2.0 * (v2 + v3) + v4) * w;
             dq += (a1 + 2.0 * (a2 + a3) + a4) * w;
