@@ -17,24 +17,37 @@ pub fn workspace_root() -> PathBuf {
 pub fn target_dir() -> PathBuf {
     std::env::var_os("CARGO_TARGET_DIR")
         .map(PathBuf::from)
-        .map(|p| if p.is_absolute() { p } else { workspace_root().join(p) })
+        .map(|p| {
+            if p.is_absolute() {
+                p
+            } else {
+                workspace_root().join(p)
+            }
+        })
         .unwrap_or_else(|| workspace_root().join("target"))
 }
 
 /// The profile this binary was built with: "release" or "dev".
 pub fn own_profile() -> &'static str {
-    if cfg!(debug_assertions) { "dev" } else { "release" }
+    if cfg!(debug_assertions) {
+        "dev"
+    } else {
+        "release"
+    }
 }
 
 /// Builds the given cdylib packages and returns the folder holding their `lib*.so`.
 pub fn build_cdylibs(packages: &[&str], profile: &str) -> Result<PathBuf> {
     let cargo = std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into());
     let mut cmd = Command::new(cargo);
-    cmd.current_dir(workspace_root()).args(["build", "--profile", profile]);
+    cmd.current_dir(workspace_root())
+        .args(["build", "--profile", profile]);
     for p in packages {
         cmd.args(["-p", p]);
     }
-    let status = cmd.status().context("cannot run cargo to build the units")?;
+    let status = cmd
+        .status()
+        .context("cannot run cargo to build the units")?;
     if !status.success() {
         bail!("cargo build of the units failed ({status})");
     }

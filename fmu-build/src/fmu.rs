@@ -32,8 +32,14 @@ fn archive(unit: &Unit, lib_dir: &Path, date: &str) -> Result<Archive> {
     let so = lib_dir.join(format!("lib{}.so", unit.lib_name));
     let binary = std::fs::read(&so).with_context(|| format!("cannot read {}", so.display()))?;
     archive.add_executable(format!("binaries/linux64/{}.so", unit.id), binary);
-    archive.add("documentation/index.html", (unit.documentation)().into_bytes());
-    let resources = workspace_root().join("units").join(unit.id).join("resources");
+    archive.add(
+        "documentation/index.html",
+        (unit.documentation)().into_bytes(),
+    );
+    let resources = workspace_root()
+        .join("units")
+        .join(unit.id)
+        .join("resources");
     for (name, bytes) in read_folder(&resources)? {
         archive.add(format!("resources/{name}"), bytes);
     }
@@ -49,12 +55,19 @@ fn read_folder(folder: &Path) -> Result<Vec<(String, Vec<u8>)>> {
     }
     let mut stack = vec![folder.to_path_buf()];
     while let Some(dir) = stack.pop() {
-        for entry in std::fs::read_dir(&dir).with_context(|| format!("cannot list {}", dir.display()))? {
+        for entry in
+            std::fs::read_dir(&dir).with_context(|| format!("cannot list {}", dir.display()))?
+        {
             let path = entry?.path();
             if path.is_dir() {
                 stack.push(path);
             } else {
-                let rel = path.strip_prefix(folder)?.components().map(|c| c.as_os_str().to_string_lossy()).collect::<Vec<_>>().join("/");
+                let rel = path
+                    .strip_prefix(folder)?
+                    .components()
+                    .map(|c| c.as_os_str().to_string_lossy())
+                    .collect::<Vec<_>>()
+                    .join("/");
                 files.push((rel, std::fs::read(&path)?));
             }
         }

@@ -1,14 +1,20 @@
 //! `fmu-build`: the project's command. With no subcommand it builds and packages every FMU.
 
+mod analysis;
 mod cargo_build;
+mod closed_loop_report;
 mod fmu;
 mod package;
+mod plot;
+mod scenario;
 mod timestamp;
+mod tune;
 mod units;
 
-use anyhow::Result;
+use anyhow::{Context, Result, anyhow};
 use clap::{Parser, Subcommand};
-use std::path::PathBuf;
+use scenario::{ControllerKind, Disturbance, FmuSet, Scenario};
+use std::path::{Path, PathBuf};
 
 #[derive(Parser)]
 #[command(version, about = "Build, package and run the robot-arm FMUs")]
@@ -19,8 +25,15 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
-    /// Build every unit's cdylib and write target/fmu/<id>.fmu (the default).
+    /// Build every unit's cdylib and write <target>/fmu/<id>.fmu (the default).
     Build(BuildArgs),
+    /// The main job: build the FMUs, then run the paper's closed loop through them with the
+    /// master (improved RBF-NN SMC, general disturbance, 20 s at 1 ms): CSV, plot, summary.
+    Main(MainArgs),
+    /// Run one closed loop (arm + a controller) through the FMUs with the master.
+    Run(RunArgs),
+    /// Tune the RBF centres and widths by particle swarm optimisation (MODEL.md section 3).
+    Tune(tune::TuneArgs),
 }
 
 #[derive(clap::Args, Default)]
@@ -33,16 +46,139 @@ struct BuildArgs {
     profile: Option<String>,
 }
 
+#[derive(clap::Args)]
+struct MainArgs {
+    /// Where the CSV, the plot and the metrics go.
+    #[arg(long, default_value = "target/main")]
+    out: PathBuf,
+}
+
+#[derive(clap::Args)]
+struct RunArgs {
+    #[arg(long, value_enum, default_value = "rbf")]
+    controller: ControllerKind,
+    #[arg(long, value_enum, default_value = "general")]
+    disturbance: Disturbance,
+    /// Simulated time [s].
+    #[arg(long, default_value_t = 20.0)]
+    duration: f64,
+    /// Communication step = controller sample [s].
+    #[arg(long, default_value_t = 1e-3)]
+    step: f64,
+    /// A parameter of a unit, `Instance.variable=value` (e.g. `RbfSmc.Gamma=50`,
+    /// `RobotArm3.model=planar`); repeatable.
+    #[arg(long = "set", value_name = "INSTANCE.VAR=VALUE")]
+    set: Vec<String>,
+    /// Folder of the .fmu files [default: <target>/fmu].
+    #[arg(long)]
+    fmu_dir: Option<PathBuf>,
+    /// CSV of every output of both units.
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// SVG figure: desired vs actual, error and torque per joint.
+    #[arg(long)]
+    plot: Option<PathBuf>,
+    /// JSON of the metrics.
+    #[arg(long)]
+    metrics: Option<PathBuf>,
+}
+
 fn main() -> Result<()> {
-    let cli = Cli::parse();
-    match cli.command.unwrap_or(Command::Build(BuildArgs::default())) {
+    match Cli::parse()
+        .command
+        .unwrap_or(Command::Build(BuildArgs::default()))
+    {
         Command::Build(args) => {
-            let out = args.out.unwrap_or_else(|| cargo_build::target_dir().join("fmu"));
-            let profile = args.profile.as_deref().unwrap_or(cargo_build::own_profile());
-            for path in fmu::build_all(&out, profile)? {
-                println!("wrote {}", path.display());
-            }
+            build(&args)?;
+        }
+        Command::Main(args) => {
+            let fmu_dir = build(&BuildArgs::default())?;
+            std::fs::create_dir_all(&args.out)
+                .with_context(|| format!("cannot create {}", args.out.display()))?;
+            run(&RunArgs {
+                controller: ControllerKind::Rbf,
+                disturbance: Disturbance::General,
+                duration: 20.0,
+                step: 1e-3,
+                set: Vec::new(),
+                fmu_dir: Some(fmu_dir),
+                out: Some(args.out.join("closed_loop.csv")),
+                plot: Some(args.out.join("closed_loop.svg")),
+                metrics: Some(args.out.join("metrics.json")),
+            })?;
+        }
+        Command::Run(args) => run(&args)?,
+        Command::Tune(args) => {
+            tune::run(&args)?;
         }
     }
     Ok(())
+}
+
+fn build(args: &BuildArgs) -> Result<PathBuf> {
+    let out = args
+        .out
+        .clone()
+        .unwrap_or_else(|| cargo_build::target_dir().join("fmu"));
+    let profile = args
+        .profile
+        .as_deref()
+        .unwrap_or(cargo_build::own_profile());
+    for path in fmu::build_all(&out, profile)? {
+        println!("wrote {}", path.display());
+    }
+    Ok(out)
+}
+
+fn run(args: &RunArgs) -> Result<()> {
+    let parameters = args
+        .set
+        .iter()
+        .map(|s| {
+            s.split_once('=')
+                .map(|(k, v)| (k.trim().to_string(), v.trim().to_string()))
+                .ok_or_else(|| anyhow!("--set {s}: expected INSTANCE.VAR=VALUE"))
+        })
+        .collect::<Result<Vec<_>>>()?;
+    let scenario = Scenario {
+        controller: args.controller,
+        disturbance: args.disturbance,
+        duration: args.duration,
+        step: args.step,
+        parameters,
+    };
+    let fmus = FmuSet {
+        folder: args
+            .fmu_dir
+            .clone()
+            .unwrap_or_else(|| cargo_build::target_dir().join("fmu")),
+    };
+    let rec = scenario.run(&fmus, args.out.as_deref())?;
+    let title = format!(
+        "{} + RobotArm3, {:?} disturbance, {} s at h = {} s (FMUs, fmi-master)",
+        args.controller.label(),
+        args.disturbance,
+        args.duration,
+        args.step
+    );
+    let params = robotarm::plant::ArmParams::default().with_disturbance(args.disturbance.preset());
+    let unit = args.controller.unit();
+    let trace = analysis::trace(&rec, unit, &params, [5.0; 3])?;
+    let m = analysis::metrics(&rec, unit, &params)?;
+    println!("{}", closed_loop_report::summary(&title, &rec, &m));
+    if let Some(path) = &args.plot {
+        closed_loop_report::figure(path, &title, &trace)?;
+    }
+    if let Some(path) = &args.metrics {
+        write_json(path, &m)?;
+    }
+    for p in [&args.out, &args.plot, &args.metrics].into_iter().flatten() {
+        println!("wrote {}", p.display());
+    }
+    Ok(())
+}
+
+fn write_json(path: &Path, value: &impl serde::Serialize) -> Result<()> {
+    let text = serde_json::to_string_pretty(value)?;
+    std::fs::write(path, text + "\n").with_context(|| format!("cannot write {}", path.display()))
 }

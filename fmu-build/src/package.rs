@@ -35,7 +35,14 @@ impl Archive {
         for (path, bytes, mode) in &self.entries {
             // Explicit folder entries: some importers look for `binaries/` before files.
             let mut prefix = String::new();
-            for part in path.split('/').collect::<Vec<_>>().iter().rev().skip(1).rev() {
+            for part in path
+                .split('/')
+                .collect::<Vec<_>>()
+                .iter()
+                .rev()
+                .skip(1)
+                .rev()
+            {
                 prefix.push_str(part);
                 prefix.push('/');
                 if !folders.contains(&prefix) {

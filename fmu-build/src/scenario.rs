@@ -1,0 +1,182 @@
+//! A closed loop of the paper (arm + one controller) as a system of FMUs for the master.
+
+use anyhow::{Context, Result, bail};
+use fmi_master::{Experiment, Fmu, Recording, RunOptions, System};
+use robotarm::control::rbf::CentreSet;
+use robotarm::plant::DisturbancePreset;
+use std::path::{Path, PathBuf};
+
+/// The controllers the paper compares, and the settings that turn one unit into another.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum ControllerKind {
+    /// The improved, PSO-tuned RBF-NN adaptive SMC (RbfSmc with its defaults).
+    Rbf,
+    /// The plain RBF-NN SMC baseline: RbfSmc with the hand-set parameters of MODEL.md 2a.
+    RbfPlain,
+    /// The fuzzy SMC (FuzzySmc with its defaults).
+    Fuzzy,
+}
+
+impl ControllerKind {
+    /// The unit that implements this controller.
+    pub fn unit(self) -> &'static str {
+        match self {
+            Self::Rbf | Self::RbfPlain => "RbfSmc",
+            Self::Fuzzy => "FuzzySmc",
+        }
+    }
+
+    /// A name for reports and file names.
+    pub fn label(self) -> &'static str {
+        match self {
+            Self::Rbf => "improved RBF-NN SMC (PSO)",
+            Self::RbfPlain => "plain RBF-NN SMC",
+            Self::Fuzzy => "fuzzy SMC",
+        }
+    }
+
+    /// The unit's parameters that differ from its start values for this controller.
+    pub fn parameters(self) -> Vec<(String, String)> {
+        match self {
+            Self::Rbf | Self::Fuzzy => Vec::new(),
+            Self::RbfPlain => {
+                let set = CentreSet::plain_baseline();
+                let mut p = vec![
+                    ("nodes".to_string(), set.nodes.to_string()),
+                    ("Gamma".to_string(), "15".to_string()),
+                ];
+                for j in 0..set.nodes {
+                    for (d, row) in set.centres.iter().enumerate() {
+                        p.push((format!("c[{},{}]", d + 1, j + 1), row[j].to_string()));
+                    }
+                    p.push((format!("b[{}]", j + 1), set.widths[j].to_string()));
+                }
+                p
+            }
+        }
+    }
+}
+
+/// The disturbance presets by the names the plant's `disturbance` parameter uses.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum Disturbance {
+    None,
+    General,
+    Large,
+}
+
+impl Disturbance {
+    pub fn preset(self) -> DisturbancePreset {
+        match self {
+            Self::None => DisturbancePreset::None,
+            Self::General => DisturbancePreset::General,
+            Self::Large => DisturbancePreset::Large,
+        }
+    }
+
+    fn item(self) -> &'static str {
+        match self {
+            Self::None => "none",
+            Self::General => "general",
+            Self::Large => "large",
+        }
+    }
+}
+
+/// One closed-loop run through the FMUs.
+#[derive(Clone, Debug)]
+pub struct Scenario {
+    pub controller: ControllerKind,
+    pub disturbance: Disturbance,
+    pub duration: f64,
+    pub step: f64,
+    /// Extra `Instance.variable = value` bindings, applied after the controller's own.
+    pub parameters: Vec<(String, String)>,
+}
+
+impl Scenario {
+    /// The paper's run: 20 s at 1 ms.
+    pub fn paper(controller: ControllerKind, disturbance: Disturbance) -> Self {
+        Self {
+            controller,
+            disturbance,
+            duration: 20.0,
+            step: 1e-3,
+            parameters: Vec::new(),
+        }
+    }
+
+    /// Every parameter binding of the run, as `Instance.variable` = value.
+    pub fn bindings(&self) -> Vec<(String, String)> {
+        let unit = self.controller.unit();
+        let mut all = vec![(
+            "RobotArm3.disturbance".to_string(),
+            self.disturbance.item().to_string(),
+        )];
+        all.extend(
+            self.controller
+                .parameters()
+                .into_iter()
+                .map(|(k, v)| (format!("{unit}.{k}"), v)),
+        );
+        all.extend(self.parameters.iter().cloned());
+        all
+    }
+
+    /// The system: the arm and the controller, wired q, dq -> controller -> tau.
+    pub fn system(&self, fmus: &FmuSet) -> Result<System> {
+        let unit = self.controller.unit();
+        let mut system = System::new(&format!("RobotArm3_{unit}"));
+        system.add_instance("RobotArm3", fmus.load("RobotArm3")?)?;
+        system.add_instance(unit, fmus.load(unit)?)?;
+        for i in 1..=3 {
+            system.connect(&format!("RobotArm3.q[{i}]"), &format!("{unit}.q[{i}]"))?;
+            system.connect(&format!("RobotArm3.dq[{i}]"), &format!("{unit}.dq[{i}]"))?;
+            system.connect(&format!("{unit}.tau[{i}]"), &format!("RobotArm3.tau[{i}]"))?;
+        }
+        for (target, value) in self.bindings() {
+            system
+                .set_parameter(&target, &value)
+                .with_context(|| format!("parameter {target} = {value}"))?;
+        }
+        Ok(system)
+    }
+
+    /// Runs the closed loop with the master and returns every output of both units.
+    pub fn run(&self, fmus: &FmuSet, csv: Option<&Path>) -> Result<Recording> {
+        let system = self.system(fmus)?;
+        let experiment = Experiment {
+            start_time: 0.0,
+            stop_time: self.duration,
+            step_size: self.step,
+            tolerance: None,
+        };
+        let options = RunOptions {
+            csv: csv.map(Path::to_path_buf),
+            ..RunOptions::default()
+        };
+        let recording = system.run(&experiment, &options)?;
+        if recording.partial {
+            bail!("the run stopped early at t = {:?} s", recording.time.last());
+        }
+        Ok(recording)
+    }
+}
+
+/// Where the built `.fmu` files are.
+pub struct FmuSet {
+    pub folder: PathBuf,
+}
+
+impl FmuSet {
+    pub fn load(&self, id: &str) -> Result<Fmu> {
+        let path = self.folder.join(format!("{id}.fmu"));
+        if !path.exists() {
+            bail!(
+                "{} does not exist: build the units first (cargo run --release -p fmu-build)",
+                path.display()
+            );
+        }
+        Fmu::load(&path).with_context(|| format!("cannot load {}", path.display()))
+    }
+}
