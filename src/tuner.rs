@@ -768,6 +768,19 @@ mod tests {
     }
 
     #[test]
+    fn shipped_default_set_beats_the_grid_on_the_full_fitness() {
+        let s = TunerSettings::default();
+        let shipped = fitness(&s, &crate::control::improved_centre_set()).unwrap();
+        let grid = fitness(&s, &grid_centres(9)).unwrap();
+        // the record says 213.2 vs 372.4 (seed 1); allow for float parsing and builds
+        assert!((shipped - 213.2).abs() < 1.0, "shipped J = {shipped}");
+        assert!(
+            shipped < 0.7 * grid,
+            "shipped J = {shipped}, grid J = {grid}"
+        );
+    }
+
+    #[test]
     fn short_run_beats_the_untuned_grid() {
         let s = small(3.0, 6, 4);
         let grid = fitness(&s, &grid_centres(9)).unwrap();

@@ -123,13 +123,21 @@ impl CentreSet {
     }
 }
 
-/// THE default centre/width set of the improved method (m = 9).
-///
-/// Placeholder: currently the untuned 9-node grid ([`CentreSet::grid`]`(9)`). When the PSO
-/// tuner's result (MODEL.md section 3) is shipped, its centres and widths replace the body of
-/// this one function, and everything that uses `RbfParams::default()` picks them up.
+/// Where the improved method's default centres and widths live: the PSO tuner's best set
+/// (MODEL.md section 3), as JSON of a [`CentreSet`]. `fmu-build tune --write-defaults` rewrites
+/// it; the shipped one is the default run (20 particles x 30 iterations, 2 x 10 s, seed 1),
+/// J = 213.2 against 372.4 for the untuned 9-node grid.
+pub const IMPROVED_CENTRES_JSON: &str = include_str!("improved_centres.json");
+
+/// THE default centre/width set of the improved method (m = 9): the tuned set of
+/// [`IMPROVED_CENTRES_JSON`], parsed once.
 pub fn improved_centre_set() -> CentreSet {
-    CentreSet::grid(9)
+    static SET: std::sync::OnceLock<CentreSet> = std::sync::OnceLock::new();
+    *SET.get_or_init(|| {
+        // The file is part of the source, checked by a unit test; it is not user input.
+        serde_json::from_str(IMPROVED_CENTRES_JSON)
+            .expect("src/control/improved_centres.json holds a CentreSet")
+    })
 }
 
 /// Parameters of [`RbfSmc`].
@@ -776,6 +784,22 @@ mod tests {
             (back.params.gamma, back.params.kv),
             (c.params.gamma, c.params.kv)
         );
+    }
+
+    #[test]
+    fn shipped_improved_set_is_valid_and_not_the_grid() {
+        let set = improved_centre_set();
+        assert_eq!(set.nodes, 9);
+        let p = RbfParams::default();
+        p.validate().unwrap();
+        assert_eq!(p.centre_set(), set);
+        assert_ne!(set, CentreSet::grid(9));
+        for j in 0..9 {
+            assert!((0.05..=10.0).contains(&set.widths[j]));
+            for d in 0..INPUTS {
+                assert!(set.centres[d][j].abs() <= CENTRE_BOUNDS[d]);
+            }
+        }
     }
 
     #[test]
