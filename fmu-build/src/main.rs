@@ -3,6 +3,7 @@
 mod analysis;
 mod cargo_build;
 mod closed_loop_report;
+mod crosscheck;
 mod fmu;
 mod package;
 mod plot;
@@ -125,6 +126,9 @@ fn build(args: &BuildArgs) -> Result<PathBuf> {
         .as_deref()
         .unwrap_or(cargo_build::own_profile());
     for path in fmu::build_all(&out, profile)? {
+        println!("wrote {}", path.display());
+    }
+    for path in crosscheck::write_all(&out)? {
         println!("wrote {}", path.display());
     }
     Ok(out)

@@ -3,7 +3,7 @@
 
 use fmi_runtime::CoSimModel;
 use fmi_runtime::describe;
-use fmu_units::robot_arm3::RobotArm3;
+use fmu_units::{fuzzy_smc::FuzzySmc, rbf_smc::RbfSmc, robot_arm3::RobotArm3};
 
 /// One FMU of the project. Its resources/ are the files under `units/<id>/resources/`.
 pub struct Unit {
@@ -25,11 +25,27 @@ fn model_description<M: CoSimModel>(date: &str) -> anyhow::Result<String> {
 
 /// Every unit, in the order they are built.
 pub fn all() -> Vec<Unit> {
-    vec![Unit {
-        id: RobotArm3::MODEL_IDENTIFIER,
-        package: "robotarm3-fmu",
-        lib_name: "robotarm3",
-        model_description: model_description::<RobotArm3>,
-        documentation: describe::documentation_html::<RobotArm3>,
-    }]
+    vec![
+        Unit {
+            id: RobotArm3::MODEL_IDENTIFIER,
+            package: "robotarm3-fmu",
+            lib_name: "robotarm3",
+            model_description: model_description::<RobotArm3>,
+            documentation: describe::documentation_html::<RobotArm3>,
+        },
+        Unit {
+            id: RbfSmc::MODEL_IDENTIFIER,
+            package: "rbfsmc-fmu",
+            lib_name: "rbfsmc",
+            model_description: model_description::<RbfSmc>,
+            documentation: describe::documentation_html::<RbfSmc>,
+        },
+        Unit {
+            id: FuzzySmc::MODEL_IDENTIFIER,
+            package: "fuzzysmc-fmu",
+            lib_name: "fuzzysmc",
+            model_description: model_description::<FuzzySmc>,
+            documentation: describe::documentation_html::<FuzzySmc>,
+        },
+    ]
 }

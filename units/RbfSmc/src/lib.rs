@@ -1,1 +1,2 @@
-//! The RbfSmc FMU (in progress).
+//! The RbfSmc FMU: the declaration in `fmu_units::rbf_smc`, exported.
+fmi_runtime::export_fmu!(fmu_units::rbf_smc::RbfSmc);
