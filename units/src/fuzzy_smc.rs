@@ -1,37 +1,42 @@
 //! The FuzzySmc unit: the fuzzy sliding-mode controller of [`robotarm::control::fuzzy`]
 //! (MODEL.md section 2b) as an FMI 2.0 co-simulation unit.
 //!
-//! Inputs and reference as [`crate::rbf_smc`]; outputs `tau[i]`, `e[i]`, `r[i]`. The state is
-//! `r` of the previous communication point and the length of the step since then (for
-//! `rdot = (r_k - r_{k-1}) / h`, `rdot_0 = 0`); it changes only in doStep.
+//! Inputs and reference as [`crate::rbf_smc`]; outputs `tau[i]`, `e[i]`, `r[i]`, a pure
+//! function of the state and the current inputs, computed in `calculate`. The state is `r` of
+//! the previous communication point and the length of the step since then (for
+//! `rdot = (r_k - r_{k-1}) / h`, `rdot_0 = 0`); it changes only in doStep. Since `r_{k-1}` is
+//! state, `tau[i]` depends directly on the inputs of joint i that enter `r_i` only: `q[i]`,
+//! `dq[i]`, `qd[i]`, `dqd[i]` (not `ddqd[i]`).
 
 use crate::rbf_smc::{
-    ControllerUnit, Io, NON_NEGATIVE, POSITIVE, directional, elem, io_rows, per_joint, real,
-    real_in, reference_enum, reference_rows, row,
+    ControllerUnit, Io, directional, finite_output, io_rows, reference_enum, reference_rows,
 };
+use crate::table::{NON_NEGATIVE, POSITIVE, bounded, elem, per_joint, real_in, row};
 use fmi_runtime::{
     Causality, CoSimModel, EnumType, RealType, StepOutcome, Value, Variability, Variable,
 };
 use robotarm::control::{ControlOutput, FuzzyParams, FuzzySmc as Controller, JointSensitivity};
 use serde::{Deserialize, Serialize};
 
-/// The fuzzy SMC unit: the controller (parameters + previous r) and its inputs.
+/// The fuzzy SMC unit: the controller (parameters + previous r), its inputs and its outputs.
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct FuzzySmc {
     ctrl: Controller,
     io: Io,
+    /// The outputs at the current state, inputs and time (set by `calculate`).
+    out: ControlOutput,
 }
 
 impl ControllerUnit for FuzzySmc {
+    const OUTPUT_FAMILIES: usize = 3;
     fn io(&self) -> &Io {
         &self.io
     }
     fn io_mut(&mut self) -> &mut Io {
         &mut self.io
     }
-    fn outputs(&self) -> ControlOutput {
-        self.ctrl
-            .output(&self.io.q.into(), &self.io.dq.into(), &self.io.ref_point())
+    fn outputs(&self) -> &ControlOutput {
+        &self.out
     }
     fn sensitivities(&self) -> [JointSensitivity; 3] {
         self.ctrl
@@ -40,13 +45,27 @@ impl ControllerUnit for FuzzySmc {
 }
 
 impl FuzzySmc {
-    /// The controller, for in-process users and tests.
+    /// The controller (parameters and previous sample), for in-process users and tests.
     pub fn controller(&self) -> &Controller {
         &self.ctrl
     }
 
+    /// The current communication point [s].
+    pub fn time(&self) -> f64 {
+        self.io.t
+    }
+
     fn params(&mut self) -> &mut FuzzyParams {
         &mut self.ctrl.params
+    }
+
+    /// The outputs of `ctrl` at the current inputs and the reference at `t`.
+    fn evaluate(&self, ctrl: &Controller, t: f64) -> ControlOutput {
+        ctrl.output(
+            &self.io.q.into(),
+            &self.io.dq.into(),
+            &self.io.ref_point_at(t),
+        )
     }
 }
 
@@ -60,15 +79,15 @@ impl CoSimModel for FuzzySmc {
     fn variables() -> Vec<Variable<Self>> {
         use Causality::Parameter;
         use Variability::Tunable;
-        let mut v: Vec<Row> = io_rows(false);
+        let mut v: Vec<Row> = io_rows(false, &["q", "dq", "qd", "dqd"]);
         per_joint(
             &mut v,
             "Kv",
-            "Gain Kv on r (tunable)",
+            "Gain Kv on the sliding variable r (tunable)",
             "N.m.s/rad, >= 0",
             Parameter,
             Tunable,
-            real(None, Some("N.m.s/rad"), Some(0.0)),
+            bounded(None, Some("N.m.s/rad"), Some(0.0), None),
             |s, i| Value::Real(s.ctrl.params.kv[i]),
             Some(|s, i, x| {
                 s.params().kv[i] = real_in(&elem("Kv", i), x, |x| x >= 0.0, NON_NEGATIVE)?;
@@ -78,11 +97,11 @@ impl CoSimModel for FuzzySmc {
         per_joint(
             &mut v,
             "Lambda",
-            "Sliding-surface gain Lambda (tunable)",
+            "Sliding-surface gain Lambda in r = de + Lambda e (tunable)",
             "1/s, >= 0",
             Parameter,
             Tunable,
-            real(None, Some("1/s"), Some(0.0)),
+            bounded(None, Some("1/s"), Some(0.0), None),
             |s, i| Value::Real(s.ctrl.params.lambda[i]),
             Some(|s, i, x| {
                 s.params().lambda[i] = real_in(&elem("Lambda", i), x, |x| x >= 0.0, NON_NEGATIVE)?;
@@ -92,11 +111,11 @@ impl CoSimModel for FuzzySmc {
         per_joint(
             &mut v,
             "Kf",
-            "Fuzzy output gain Kf (tunable)",
+            "Fuzzy output gain Kf, tau = Kv r + Kf u_f (tunable)",
             "N.m, >= 0",
             Parameter,
             Tunable,
-            real(Some("Torque"), None, Some(0.0)),
+            bounded(Some("Torque"), None, Some(0.0), None),
             |s, i| Value::Real(s.ctrl.params.kf[i]),
             Some(|s, i, x| {
                 s.params().kf[i] = real_in(&elem("Kf", i), x, |x| x >= 0.0, NON_NEGATIVE)?;
@@ -108,7 +127,7 @@ impl CoSimModel for FuzzySmc {
             "Scale of r: sigma = clip(r / Phi_s, -1, 1) (tunable) [rad/s, > 0]".into(),
             Parameter,
             Tunable,
-            real(Some("AngularVelocity"), None, Some(0.0)),
+            bounded(Some("AngularVelocity"), None, Some(0.0), None),
             0,
             |s, _| Value::Real(s.ctrl.params.phi_s),
             Some(|s, _, x| {
@@ -123,7 +142,7 @@ impl CoSimModel for FuzzySmc {
             "rad/s2, > 0",
             Parameter,
             Tunable,
-            real(Some("AngularAcceleration"), None, Some(0.0)),
+            bounded(Some("AngularAcceleration"), None, Some(0.0), None),
             |s, i| Value::Real(s.ctrl.params.phi_d[i]),
             Some(|s, i, x| {
                 s.params().phi_d[i] = real_in(&elem("Phi_d", i), x, |x| x > 0.0, POSITIVE)?;
@@ -145,13 +164,24 @@ impl CoSimModel for FuzzySmc {
     fn documentation_html() -> String {
         concat!(
             "<h2>FuzzySmc: fuzzy sliding-mode control</h2>\n",
-            "<pre>e = q_d - q,  r = de + Lambda e,  rdot_k = (r_k - r_{k-1}) / h,  rdot_0 = 0\n",
-            "sigma = clip(r / Phi_s, -1, 1),  delta = clip(rdot / Phi_d, -1, 1)\n",
-            "mu_a(z) = max(0, 1 - 3 |z - a/3|),  a = -3..3\n",
-            "u_f = sum mu_a(sigma) mu_b(delta) clamp(a+b, -3, 3)/3 / sum mu_a(sigma) mu_b(delta)\n",
-            "tau = Kv r + Kf u_f</pre>\n",
-            "<p>Defaults: Kv = 50, Lambda = 5, Kf = (150, 250, 180), Phi_s = 0.1, Phi_d = Kf. ",
-            "Phi_d = 50 reproduces the paper's chattering at a 1 ms step.</p>\n",
+            "<p>Per joint i, at each communication point t<sub>k</sub> (MODEL.md 2b), model-free:</p>\n",
+            "<pre>e_i     = q_d,i - q_i,   r_i = (dq_d,i - dq_i) + Lambda_i e_i\n",
+            "rdot_i  = (r_i,k - r_i,k-1) / h,   rdot_0 = 0   (h: the length of the previous step)\n",
+            "sigma   = clip(r_i / Phi_s, -1, 1),   delta = clip(rdot_i / Phi_d,i, -1, 1)\n",
+            "mu_a(z) = max(0, 1 - 3 |z - a/3|),   a = -3..3   (7 uniform triangles)\n",
+            "u_f     = sum_a sum_b mu_a(sigma) mu_b(delta) clamp(a + b, -3, 3) / 3\n",
+            "          / sum_a sum_b mu_a(sigma) mu_b(delta)\n",
+            "tau_i   = Kv_i r_i + Kf_i u_f</pre>\n",
+            "<p>The reference is internal, <code>q_d,i = A_i sin(omega t)</code> at the current ",
+            "communication point, or with <code>reference</code> = 2 the inputs <code>qd</code>, ",
+            "<code>dqd</code>, <code>ddqd</code> (ddq_d does not enter this law).</p>\n",
+            "<p>The outputs are a pure function of r<sub>k-1</sub> and the current inputs; doStep ",
+            "stores r<sub>k</sub> and h. The directional derivatives are exact inside each rule cell ",
+            "(one-sided on a cell edge or where a clip engages).</p>\n",
+            "<p>Defaults: Kv = 50, Lambda = 5, Kf = (150, 250, 180) N.m, Phi_s = 0.1 rad/s, ",
+            "Phi_d = Kf (smooth). Phi_d = 50 reproduces the paper's chattering at a 1 ms step.</p>\n",
+            "<p>Example: at t = 0 with q = dq = 0, r = 0.2 so sigma = 1, delta = 0 and u_f = 1: ",
+            "tau = 50 * 0.2 + Kf = (160, 260, 190) N.m.</p>\n",
         )
         .to_string()
     }
@@ -159,10 +189,9 @@ impl CoSimModel for FuzzySmc {
     fn new(_resources: Option<&std::path::Path>) -> Self {
         let ctrl =
             Controller::new(FuzzyParams::default()).expect("the default parameters are valid");
-        Self {
-            ctrl,
-            io: Io::default(),
-        }
+        let io = Io::default();
+        let out = ctrl.output(&io.q.into(), &io.dq.into(), &io.ref_point());
+        Self { ctrl, io, out }
     }
 
     fn exit_initialization(&mut self, start_time: f64) -> Result<(), String> {
@@ -170,24 +199,40 @@ impl CoSimModel for FuzzySmc {
         self.ctrl.reset();
         self.io.t = start_time;
         self.io.initialized = true;
+        self.calculate();
         Ok(())
     }
 
+    fn calculate(&mut self) {
+        self.out = self.evaluate(&self.ctrl, self.io.t);
+    }
+
+    /// The sample is taken at the model's communication point (which the runtime has checked
+    /// `t` against), so the state stored is that of the `tau` the master read.
     fn do_step(&mut self, t: f64, h: f64) -> Result<StepOutcome, String> {
         if !self.io.initialized {
             return Err("doStep before exitInitializationMode".into());
         }
         self.ctrl.params.validate().map_err(|e| e.to_string())?;
-        self.io.t = t;
-        self.ctrl
-            .advance(
-                h,
-                &self.io.q.into(),
-                &self.io.dq.into(),
-                &self.io.ref_point(),
-            )
-            .map_err(|e| e.to_string())?;
+        let (q, dq, rf) = (self.io.q.into(), self.io.dq.into(), self.io.ref_point());
+        let formed = self.ctrl.output(&q, &dq, &rf);
+        if !finite_output(&formed) {
+            return Ok(StepOutcome::Discard(format!(
+                "the outputs at t = {} are not finite; state kept",
+                self.io.t
+            )));
+        }
+        let mut next = self.ctrl.clone();
+        next.advance(h, &q, &dq, &rf).map_err(|e| e.to_string())?;
+        let out = self.evaluate(&next, t + h);
+        if !finite_output(&out) {
+            return Ok(StepOutcome::Discard(format!(
+                "the outputs would become non-finite in the step from t = {t} by {h}; state kept"
+            )));
+        }
+        self.ctrl = next;
         self.io.t = t + h;
+        self.out = out;
         Ok(StepOutcome::Ok)
     }
 
@@ -198,13 +243,15 @@ impl CoSimModel for FuzzySmc {
         dv_known: &[f64],
         dv_unknown: &mut [f64],
     ) -> Result<(), String> {
-        directional(self, 3, unknowns, knowns, dv_known, dv_unknown)
+        directional(self, unknowns, knowns, dv_known, dv_unknown)
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::rbf_smc::N_INPUT_ROWS;
+    use fmi_runtime::VarType;
     use robotarm::control::SineReference;
 
     fn table() -> Vec<Row> {
@@ -218,153 +265,280 @@ mod tests {
             .unwrap_or_else(|| panic!("no variable {name}"))
     }
 
+    /// Sets through the table and recalculates, as the runtime does before the next read.
     fn set(m: &mut FuzzySmc, name: &str, x: Value) -> Result<(), String> {
         let t = table();
         let v = &t[vr(name)];
-        (v.set.unwrap_or_else(|| panic!("{name} has no setter")))(m, v.index, x)
+        let r = (v.set.unwrap_or_else(|| panic!("{name} has no setter")))(m, v.index, x);
+        m.calculate();
+        r
+    }
+
+    fn get(m: &FuzzySmc, name: &str) -> Value {
+        let t = table();
+        let v = &t[vr(name)];
+        (v.get)(m, v.index)
     }
 
     fn real(m: &FuzzySmc, name: &str) -> f64 {
-        let t = table();
-        let v = &t[vr(name)];
-        match (v.get)(m, v.index) {
+        match get(m, name) {
             Value::Real(x) => x,
             other => panic!("{name}: {other:?}"),
         }
     }
 
-    #[test]
-    fn table_layout() {
-        let t = table();
-        let names: Vec<&str> = t.iter().map(|v| v.name.as_str()).collect();
-        for (k, base) in ["q", "dq", "qd", "dqd", "ddqd", "tau", "e", "r"]
-            .iter()
-            .enumerate()
-        {
-            for i in 0..3 {
-                assert_eq!(names[3 * k + i], format!("{base}[{}]", i + 1));
-            }
+    fn set_inputs(m: &mut FuzzySmc, q: [f64; 3], dq: [f64; 3]) {
+        for i in 0..3 {
+            set(m, &elem("q", i), Value::Real(q[i])).unwrap();
+            set(m, &elem("dq", i), Value::Real(dq[i])).unwrap();
         }
-        assert!(!names.iter().any(|n| n.starts_with("fhat")));
-        for n in [
-            "Kv[1]",
-            "Lambda[3]",
-            "Kf[2]",
-            "Phi_s",
-            "Phi_d[3]",
-            "A[1]",
-            "omega",
-            "reference",
-        ] {
-            assert!(names.contains(&n), "{n}");
-        }
-        let mut sorted = names.clone();
-        sorted.sort();
-        sorted.dedup();
-        assert_eq!(sorted.len(), names.len());
-        assert_eq!(
-            t[vr("tau[1]")].depends_on,
-            ["q[1]", "dq[1]", "qd[1]", "dqd[1]", "ddqd[1]"]
-        );
-        assert_eq!(real(&FuzzySmc::new(None), "Phi_d[2]"), 250.0);
     }
 
     #[test]
-    fn steps_match_the_controller_and_bad_values_are_refused() {
+    fn table_layout_names_and_dependencies() {
+        let t = table();
+        let names: Vec<&str> = t.iter().map(|v| v.name.as_str()).collect();
+        let mut want: Vec<String> = Vec::new();
+        for base in [
+            "q", "dq", "qd", "dqd", "ddqd", "tau", "e", "r", "Kv", "Lambda", "Kf",
+        ] {
+            want.extend((1..=3).map(|i| format!("{base}[{i}]")));
+        }
+        want.push("Phi_s".into());
+        want.extend((1..=3).map(|i| format!("Phi_d[{i}]")));
+        want.extend(["A[1]", "A[2]", "A[3]", "omega", "reference"].map(String::from));
+        assert_eq!(names, want);
+        for (name, deps) in [
+            ("tau[1]", vec!["q[1]", "dq[1]", "qd[1]", "dqd[1]"]),
+            ("e[3]", vec!["q[3]", "qd[3]"]),
+            ("r[2]", vec!["q[2]", "dq[2]", "qd[2]", "dqd[2]"]),
+        ] {
+            assert_eq!(t[vr(name)].depends_on, deps, "{name}");
+        }
+        for v in &t {
+            assert!(
+                v.description.contains('[') && v.description.ends_with(']'),
+                "{}: {}",
+                v.name,
+                v.description
+            );
+            if v.causality == Causality::Output {
+                assert!(v.set.is_none());
+            } else {
+                assert!(v.set.is_some() && v.depends_on.is_empty(), "{}", v.name);
+            }
+        }
+        assert!(matches!(
+            t[vr("tau[2]")].var_type,
+            VarType::Real {
+                declared_type: Some("Torque"),
+                ..
+            }
+        ));
+        for name in ["Kv[1]", "Kf[2]", "Phi_s", "Phi_d[3]", "A[1]", "omega"] {
+            assert_eq!(t[vr(name)].variability, Variability::Tunable, "{name}");
+        }
+        assert_eq!(t[vr("reference")].variability, Variability::Fixed);
+        fmi_runtime::describe::try_model_description::<FuzzySmc>("").unwrap();
+    }
+
+    #[test]
+    fn start_values_are_the_library_defaults() {
+        let m = FuzzySmc::new(None);
+        let d = FuzzyParams::default();
+        for i in 0..3 {
+            assert_eq!(real(&m, &elem("Kv", i)), d.kv[i]);
+            assert_eq!(real(&m, &elem("Lambda", i)), d.lambda[i]);
+            assert_eq!(real(&m, &elem("Kf", i)), d.kf[i]);
+            assert_eq!(real(&m, &elem("Phi_d", i)), d.phi_d[i]);
+            assert_eq!(real(&m, &elem("A", i)), 0.2);
+        }
+        assert_eq!(real(&m, "Phi_s"), d.phi_s);
+        assert_eq!(real(&m, "omega"), 1.0);
+        assert_eq!(get(&m, "reference"), Value::Integer(1));
+        assert_eq!(m.controller().params, d);
+        // t = 0: r = 0.2 -> sigma = 1, delta = 0 -> u_f = 1: tau = 50 * 0.2 + Kf
+        let mut m = m;
+        m.exit_initialization(0.0).unwrap();
+        for i in 0..3 {
+            assert!((real(&m, &elem("tau", i)) - (10.0 + d.kf[i])).abs() < 1e-12);
+        }
+    }
+
+    #[test]
+    fn rule_values_through_the_table() {
+        // Hand values of MODEL.md 2b with an external reference at rest (q_d = 0).
         let mut m = FuzzySmc::new(None);
+        set(&mut m, "reference", Value::Integer(2)).unwrap();
+        m.exit_initialization(0.0).unwrap();
+        // r_0 = 0.01 on joint 1: sigma = 0.1 (mu_0 = 0.7, mu_1 = 0.3), rdot_0 = 0 (delta = 0):
+        // u_f = 0.3 / 3 = 0.1, tau = 50 * 0.01 + 150 * 0.1 = 15.5
+        set_inputs(&mut m, [0.0; 3], [-0.01, 0.0, 0.0]);
+        assert!((real(&m, "r[1]") - 0.01).abs() < 1e-15);
+        assert!((real(&m, "tau[1]") - 15.5).abs() < 1e-12);
+        assert_eq!(real(&m, "tau[2]"), 0.0);
+        m.do_step(0.0, 1e-3).unwrap();
+        // r_1 = 0.04: rdot = 30, delta = 30 / 150 = 0.2 (mu_0 = 0.4, mu_1 = 0.6), sigma = 0.4
+        // (mu_1 = 0.8, mu_2 = 0.2): u_f = 0.6, tau = 50 * 0.04 + 150 * 0.6 = 92
+        set(&mut m, "dq[1]", Value::Real(-0.04)).unwrap();
         assert!(
-            set(&mut m, "Phi_s", Value::Real(0.0))
-                .unwrap_err()
-                .contains("Phi_s")
+            (real(&m, "tau[1]") - 92.0).abs() < 1e-9,
+            "{}",
+            real(&m, "tau[1]")
         );
-        assert!(
-            set(&mut m, "Kf[3]", Value::Real(-1.0))
-                .unwrap_err()
-                .contains("Kf[3]")
-        );
-        assert!(
-            set(&mut m, "Phi_d[1]", Value::Real(f64::NAN))
-                .unwrap_err()
-                .contains("Phi_d[1]")
-        );
+        // sigma and delta saturate: r = -1, a large negative rdot -> u_f = -1, tau = -50 - Kf
+        set(&mut m, "dq[2]", Value::Real(1.0)).unwrap();
+        assert!((real(&m, "tau[2]") - (-50.0 - 250.0)).abs() < 1e-9);
+        // a changed Phi_d is taken at once: delta = 30 / 300 = 0.1 (mu_0 = 0.7, mu_1 = 0.3),
+        // sigma = 0.4: u_f = 0.8 (1/3 * 0.7 + 2/3 * 0.3) + 0.2 (2/3 * 0.7 + 1 * 0.3) = 0.5
+        set(&mut m, "Phi_d[1]", Value::Real(300.0)).unwrap();
+        assert!((real(&m, "tau[1]") - (2.0 + 150.0 * 0.5)).abs() < 1e-9);
+    }
+
+    #[test]
+    fn steps_equal_library_output_plus_advance() {
+        let mut m = FuzzySmc::new(None);
         m.exit_initialization(0.0).unwrap();
         let mut c = Controller::new(FuzzyParams::default()).unwrap();
         let sr = SineReference::default();
         let h = 1e-3;
         for k in 0..30 {
-            let t = m.io.t;
+            let t = m.time();
             let q = [0.001 * k as f64, 0.0, -0.0005 * k as f64];
             let dq = [0.0, 0.01 * (k % 3) as f64, 0.0];
-            for i in 0..3 {
-                set(&mut m, &elem("q", i), Value::Real(q[i])).unwrap();
-                set(&mut m, &elem("dq", i), Value::Real(dq[i])).unwrap();
-            }
+            set_inputs(&mut m, q, dq);
             let want = c.output(&q.into(), &dq.into(), &sr.at(t));
             for i in 0..3 {
                 assert_eq!(real(&m, &elem("tau", i)), want.tau[i]);
+                assert_eq!(real(&m, &elem("e", i)), want.e[i]);
                 assert_eq!(real(&m, &elem("r", i)), want.r[i]);
             }
-            assert_eq!(m.do_step(t, h).unwrap(), StepOutcome::Ok);
+            // repeatable at one time point
+            set_inputs(&mut m, [0.3, 0.2, 0.1], [0.0; 3]);
+            set_inputs(&mut m, q, dq);
+            assert_eq!(real(&m, "tau[2]"), want.tau[1]);
+            assert_eq!(m.do_step(t, h), Ok(StepOutcome::Ok));
             c.advance(h, &q.into(), &dq.into(), &sr.at(t)).unwrap();
+            assert_eq!(m.controller(), &c);
         }
-        assert_eq!(m.controller(), &c);
-        // t = 0 check: r = 0.2 -> sigma = 1 and delta = 0 -> u = 1: tau = 50 * 0.2 + Kf
-        let mut fresh = FuzzySmc::new(None);
-        fresh.exit_initialization(0.0).unwrap();
-        assert!((real(&fresh, "tau[2]") - (10.0 + 250.0)).abs() < 1e-12);
+        assert!(m.controller().previous.is_some());
+        assert!((m.time() - 30.0 * h).abs() < 1e-12);
     }
 
     #[test]
-    fn directional_derivative_matches_finite_differences() {
+    fn bad_values_are_refused_with_name_and_range() {
         let mut m = FuzzySmc::new(None);
-        set(&mut m, "reference", Value::Integer(2)).unwrap();
+        let before = m.controller().clone();
+        for (name, x, needle) in [
+            ("Phi_s", Value::Real(0.0), "> 0"),
+            ("Phi_s", Value::Real(f64::NAN), "finite"),
+            ("Kf[3]", Value::Real(-1.0), ">= 0"),
+            ("Kv[1]", Value::Real(f64::NAN), "finite"),
+            ("Lambda[2]", Value::Real(-5.0), ">= 0"),
+            ("Phi_d[1]", Value::Real(f64::NAN), "finite"),
+            ("Phi_d[2]", Value::Real(-1.0), "> 0"),
+            ("dq[2]", Value::Real(f64::INFINITY), "finite"),
+            ("reference", Value::Integer(0), "1 (internal)"),
+            ("omega", Value::Real(f64::NAN), "finite"),
+        ] {
+            let err = set(&mut m, name, x).unwrap_err();
+            assert!(
+                err.starts_with(name) && err.contains(needle),
+                "{name}: {err}"
+            );
+        }
+        assert_eq!(m.controller(), &before);
         m.exit_initialization(0.0).unwrap();
-        let inputs = [
-            0.1, 0.2, -0.1, 0.02, -0.13, 0.21, 0.1, 0.2, -0.1, 0.05, -0.1, 0.2, -0.1, -0.2, 0.1,
-        ];
+        let err = set(&mut m, "reference", Value::Integer(2)).unwrap_err();
+        assert!(err.contains("fixed"), "{err}");
+        assert!(m.do_step(0.0, -1.0).is_err());
+        assert_eq!(m.controller().previous, None);
+        // the whole set is validated at exitInitializationMode
+        let mut n = FuzzySmc::new(None);
+        n.ctrl.params.phi_d[2] = 0.0;
+        assert!(n.exit_initialization(0.0).unwrap_err().contains("Phi_d[3]"));
+    }
+
+    #[test]
+    fn directional_derivative_equals_finite_differences() {
         let t = table();
-        for (k, &x) in inputs.iter().enumerate() {
-            (t[k].set.unwrap())(&mut m, t[k].index, Value::Real(x)).unwrap();
-        }
-        m.do_step(0.0, 1e-3).unwrap();
-        let moved = [0.1013, 0.1993, -0.0996, 0.024, -0.141, 0.227];
-        for (k, &x) in moved.iter().enumerate() {
-            (t[k].set.unwrap())(&mut m, t[k].index, Value::Real(x)).unwrap();
-        }
-        let mut inputs = inputs;
-        inputs[..6].copy_from_slice(&moved);
-        let outs: Vec<usize> = (15..24).collect();
-        for known in 0..15 {
-            let mut dv = vec![0.0; outs.len()];
-            m.directional_derivative(&outs, &[known], &[1.0], &mut dv)
-                .unwrap();
-            let d = 1e-8;
-            let shifted = |sg: f64| {
-                let mut mm = m.clone();
-                (t[known].set.unwrap())(
-                    &mut mm,
-                    t[known].index,
-                    Value::Real(inputs[known] + sg * d),
-                )
-                .unwrap();
-                outs.iter()
-                    .map(|&o| match (t[o].get)(&mm, t[o].index) {
-                        Value::Real(x) => x,
-                        _ => unreachable!(),
-                    })
-                    .collect::<Vec<_>>()
-            };
-            let (p, q) = (shifted(1.0), shifted(-1.0));
-            for (n, &o) in outs.iter().enumerate() {
-                let fd = (p[n] - q[n]) / (2.0 * d);
-                assert!(
-                    (dv[n] - fd).abs() < 1e-4 * (1.0 + fd.abs()),
-                    "d {} / d {} = {} vs {fd}",
-                    t[o].name,
-                    t[known].name,
-                    dv[n]
-                );
+        let outs: Vec<usize> = (N_INPUT_ROWS..N_INPUT_ROWS + 9).collect();
+        for reference in [2, 1] {
+            let mut m = FuzzySmc::new(None);
+            set(&mut m, "reference", Value::Integer(reference)).unwrap();
+            m.exit_initialization(0.0).unwrap();
+            let mut inputs = [
+                0.1, 0.2, -0.1, 0.02, -0.13, 0.21, 0.1, 0.2, -0.1, 0.05, -0.1, 0.2, -0.1, -0.2, 0.1,
+            ];
+            if reference == 1 {
+                // near the internal reference at t = 0 (q_d = 0, dq_d = 0.2)
+                inputs[..6].copy_from_slice(&[0.0, 0.0, 0.0, 0.2, 0.2, 0.2]);
             }
+            for (k, &x) in inputs.iter().enumerate() {
+                set(&mut m, &t[k].name, Value::Real(x)).unwrap();
+            }
+            m.do_step(0.0, 1e-3).unwrap();
+            // small moves: sigma and delta interior and off the cell edges
+            let moved = [1.3e-3, -0.7e-3, 0.4e-3, 0.004, -0.011, 0.017];
+            for (k, dx) in moved.iter().enumerate() {
+                inputs[k] += dx;
+                set(&mut m, &t[k].name, Value::Real(inputs[k])).unwrap();
+            }
+            for known in 0..N_INPUT_ROWS {
+                let mut dv = vec![0.0; outs.len()];
+                m.directional_derivative(&outs, &[known], &[1.0], &mut dv)
+                    .unwrap();
+                let d = 1e-8;
+                let shifted = |sg: f64| {
+                    let mut mm = m.clone();
+                    set(&mut mm, &t[known].name, Value::Real(inputs[known] + sg * d)).unwrap();
+                    outs.iter()
+                        .map(|&o| real(&mm, &t[o].name))
+                        .collect::<Vec<_>>()
+                };
+                let (p, q) = (shifted(1.0), shifted(-1.0));
+                for (n, &o) in outs.iter().enumerate() {
+                    let fd = (p[n] - q[n]) / (2.0 * d);
+                    assert!(
+                        (dv[n] - fd).abs() < 1e-4 * (1.0 + fd.abs()),
+                        "reference {reference}: d {} / d {} = {} vs {fd}",
+                        t[o].name,
+                        t[known].name,
+                        dv[n]
+                    );
+                    let unused = known >= 12 || (reference == 1 && known >= 6);
+                    if (o - N_INPUT_ROWS) % 3 != known % 3 || unused {
+                        assert_eq!(dv[n], 0.0, "{} / {}", t[o].name, t[known].name);
+                    }
+                }
+            }
+            // the rdot path makes tau much steeper in dq than Kv alone, and the library agrees
+            let (jq, jdq) =
+                m.controller()
+                    .tau_jacobians(&m.io.q.into(), &m.io.dq.into(), &m.io.ref_point());
+            for i in 0..3 {
+                let mut dv = [0.0; 2];
+                let tau = vr(&elem("tau", i));
+                m.directional_derivative(&[tau, tau], &[i, 3 + i], &[1.0, 0.0], &mut dv)
+                    .unwrap();
+                assert_eq!(dv[0], jq[(i, i)]);
+                m.directional_derivative(&[tau], &[3 + i], &[1.0], &mut dv[1..])
+                    .unwrap();
+                assert_eq!(dv[1], jdq[(i, i)]);
+                assert!(jdq[(i, i)].abs() > 100.0, "joint {i}: {}", jdq[(i, i)]);
+            }
+        }
+    }
+
+    #[test]
+    fn documentation_has_the_equations() {
+        let html = FuzzySmc::documentation_html();
+        for needle in [
+            "tau_i   = Kv_i r_i + Kf_i u_f",
+            "rdot_0 = 0",
+            "clamp(a + b, -3, 3)",
+        ] {
+            assert!(html.contains(needle), "{needle}");
         }
     }
 }

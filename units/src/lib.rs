@@ -7,3 +7,4 @@ pub mod common;
 pub mod fuzzy_smc;
 pub mod rbf_smc;
 pub mod robot_arm3;
+pub mod table;

@@ -3,14 +3,18 @@
 //!
 //! Inputs `q[i]`, `dq[i]` and, with `reference = 2` (external), `qd[i]`, `dqd[i]`, `ddqd[i]`;
 //! outputs `tau[i]`, `e[i]`, `r[i]`, `fhat[i]`, a pure function of the weights W and the current
-//! inputs (direct feedthrough). W changes only in doStep: `W <- W + h Gamma phi r` with phi and r
-//! of the communication point the step starts from. With `reference = 1` (internal) the
-//! reference is `q_d,i = A_i sin(omega t)` at the current communication point and the reference
-//! inputs are ignored.
+//! inputs (direct feedthrough), computed in `calculate`. W changes only in doStep:
+//! `W <- W + h Gamma phi r` with phi and r of the communication point the step starts from.
+//! With `reference = 1` (internal) the reference is `q_d,i = A_i sin(omega t)` at the model's
+//! current communication point and the reference inputs are ignored.
 //!
-//! This file also holds what the two controller units share (inputs, reference, table rows,
-//! directional derivatives); [`crate::fuzzy_smc`] uses it.
+//! The first part of this file is what the two controller units share (inputs, reference,
+//! output rows, directional derivatives); [`crate::fuzzy_smc`] uses it.
 
+use crate::table::{
+    NON_NEGATIVE, POSITIVE, bounded, check_derivative_lengths, elem, finite_real, fixed, integer,
+    per_joint, real_in, real_type, row,
+};
 use fmi_runtime::{
     Causality, CoSimModel, EnumItem, EnumType, RealType, StepOutcome, Value, VarType, Variability,
     Variable,
@@ -36,10 +40,12 @@ pub struct Io {
     pub amplitude: [f64; 3],
     /// omega of the internal reference [rad/s].
     pub omega: f64,
-    /// 1 internal, 2 external.
+    /// The `reference` enumeration: 1 internal, 2 external.
     pub reference: i32,
-    /// The current communication point [s].
+    /// The current communication point [s]: 0 until exitInitializationMode sets the start
+    /// time, then advanced by every completed doStep.
     pub t: f64,
+    /// True after exitInitializationMode: fixed parameters are frozen.
     pub initialized: bool,
 }
 
@@ -54,20 +60,25 @@ impl Default for Io {
             ddqd: [0.0; 3],
             amplitude: s.amplitude,
             omega: s.omega,
-            reference: 1,
+            reference: REFERENCE_INTERNAL,
             t: 0.0,
             initialized: false,
         }
     }
 }
 
+/// `reference` = internal.
+pub const REFERENCE_INTERNAL: i32 = 1;
+/// `reference` = external.
+pub const REFERENCE_EXTERNAL: i32 = 2;
+
 impl Io {
     pub fn external(&self) -> bool {
-        self.reference == 2
+        self.reference == REFERENCE_EXTERNAL
     }
 
-    /// The reference point at the current communication point.
-    pub fn ref_point(&self) -> RefPoint {
+    /// The reference point at time `t`: the inputs (external) or the sine (internal).
+    pub fn ref_point_at(&self, t: f64) -> RefPoint {
         if self.external() {
             RefPoint {
                 qd: self.qd.into(),
@@ -79,49 +90,55 @@ impl Io {
                 amplitude: self.amplitude,
                 omega: self.omega,
             }
-            .at(self.t)
+            .at(t)
         }
+    }
+
+    /// The reference point at the current communication point.
+    pub fn ref_point(&self) -> RefPoint {
+        self.ref_point_at(self.t)
     }
 
     /// Refuses a change of a fixed parameter once the run is prepared.
     pub fn fixed(&self, name: &str) -> Result<(), String> {
-        if self.initialized {
-            Err(format!(
-                "{name} has variability fixed: it can only be set before exitInitializationMode"
-            ))
-        } else {
-            Ok(())
-        }
+        fixed(self.initialized, name)
     }
 }
 
 /// What the shared rows and the directional derivative need from a controller unit.
-pub trait ControllerUnit: Sized + 'static {
+pub trait ControllerUnit: CoSimModel {
+    /// Output families in the table, in the order tau, e, r[, fhat] (the rows of
+    /// [`JointSensitivity`]).
+    const OUTPUT_FAMILIES: usize;
     fn io(&self) -> &Io;
     fn io_mut(&mut self) -> &mut Io;
-    /// The outputs at the current state and inputs.
-    fn outputs(&self) -> ControlOutput;
-    /// Per-joint sensitivities of `[tau, e, r, fhat]` to `[q, dq, qd, dqd, ddqd]`.
+    /// The outputs as the last `calculate` computed them.
+    fn outputs(&self) -> &ControlOutput;
+    /// Per-joint sensitivities of `[tau, e, r, fhat]` to `[q, dq, qd, dqd, ddqd]` at the current
+    /// state, inputs and communication point.
     fn sensitivities(&self) -> [JointSensitivity; 3];
 }
 
-/// Value references of the shared rows: the inputs come first (5 families of 3), then the
-/// outputs (3 per family), in the order of [`io_rows`].
+/// The inputs come first in every controller table: 5 families of 3 (q, dq, qd, dqd, ddqd),
+/// value references `0..15`, then the outputs, 3 per family, from value reference 15 on.
 pub const N_INPUT_ROWS: usize = 15;
+/// Input families, in the order of the table and of the columns of [`JointSensitivity`].
+const INPUT_FAMILIES: [&str; 5] = ["q", "dq", "qd", "dqd", "ddqd"];
 
 pub const REFERENCE_ITEMS: &[EnumItem] = &[
     EnumItem {
-        value: 1,
+        value: REFERENCE_INTERNAL,
         name: "internal",
         description: "q_d,i = A_i sin(omega t)",
     },
     EnumItem {
-        value: 2,
+        value: REFERENCE_EXTERNAL,
         name: "external",
         description: "q_d, dq_d, ddq_d from the inputs qd, dqd, ddqd",
     },
 ];
 
+/// The `ReferenceSource` enumeration type.
 pub fn reference_enum() -> EnumType {
     EnumType {
         name: "ReferenceSource",
@@ -130,115 +147,17 @@ pub fn reference_enum() -> EnumType {
     }
 }
 
-/// `base[i]`, 1-based.
-pub fn elem(base: &str, i: usize) -> String {
-    format!("{base}[{}]", i + 1)
-}
-
-/// A finite Real, or an error naming the variable.
-pub fn finite_real(name: &str, v: Value) -> Result<f64, String> {
-    match v {
-        Value::Real(x) if x.is_finite() => Ok(x),
-        Value::Real(x) => Err(format!("{name} = {x} is not allowed: must be finite")),
-        other => Err(format!("{name} is a Real variable, got {other:?}")),
-    }
-}
-
-/// A finite Real satisfying `ok`, or an error naming the variable and `range`.
-pub fn real_in(name: &str, v: Value, ok: fn(f64) -> bool, range: &str) -> Result<f64, String> {
-    let x = finite_real(name, v)?;
-    if ok(x) {
-        Ok(x)
-    } else {
-        Err(format!("{name} = {x} is out of range: {range}"))
-    }
-}
-
-pub fn integer(name: &str, v: Value) -> Result<i32, String> {
-    match v {
-        Value::Integer(x) => Ok(x),
-        other => Err(format!(
-            "{name} is an Integer/Enumeration variable, got {other:?}"
-        )),
-    }
-}
-
-pub const POSITIVE: &str = "must be > 0 and finite";
-pub const NON_NEGATIVE: &str = "must be >= 0 and finite";
-
-pub fn real(
-    declared: Option<&'static str>,
-    unit: Option<&'static str>,
-    min: Option<f64>,
-) -> VarType {
-    VarType::Real {
-        declared_type: declared,
-        unit,
-        min,
-        max: None,
-    }
-}
-
-#[allow(clippy::too_many_arguments)]
-pub fn row<M>(
-    name: String,
-    description: String,
-    causality: Causality,
-    variability: Variability,
-    var_type: VarType,
-    index: usize,
-    get: fmi_runtime::Getter<M>,
-    set: Option<fmi_runtime::Setter<M>>,
-) -> Variable<M> {
-    Variable {
-        name,
-        description,
-        causality,
-        variability,
-        var_type,
-        index,
-        get,
-        set,
-        depends_on: Vec::new(),
-    }
-}
-
-/// Rows of one family per joint.
-#[allow(clippy::too_many_arguments)]
-pub fn per_joint<M>(
-    rows: &mut Vec<Variable<M>>,
-    base: &str,
-    what: &str,
-    unit_text: &str,
-    causality: Causality,
-    variability: Variability,
-    var_type: VarType,
-    get: fmi_runtime::Getter<M>,
-    set: Option<fmi_runtime::Setter<M>>,
-) {
-    for i in 0..3 {
-        rows.push(row(
-            elem(base, i),
-            format!("{what} of joint {} [{unit_text}]", i + 1),
-            causality,
-            variability,
-            var_type.clone(),
-            i,
-            get,
-            set,
-        ));
-    }
-}
-
-/// The inputs (q, dq, qd, dqd, ddqd) and outputs (tau, e, r and, if `with_fhat`, fhat), with
-/// their per-joint dependencies.
-pub fn io_rows<M: ControllerUnit>(with_fhat: bool) -> Vec<Variable<M>> {
+/// The input rows (q, dq, qd, dqd, ddqd) and the output rows tau, e, r and, if `with_fhat`,
+/// fhat, with their true per-joint dependencies: `e[i]` on `q[i]`, `qd[i]`; `r[i]` on `q[i]`,
+/// `dq[i]`, `qd[i]`, `dqd[i]`; `fhat[i]` on all five inputs of joint i; `tau[i]` on
+/// `tau_depends_on` (input family names) of joint i.
+pub fn io_rows<M: ControllerUnit>(with_fhat: bool, tau_depends_on: &[&str]) -> Vec<Variable<M>> {
     use Causality::{Input, Output};
     use Variability::Continuous;
     let mut v: Vec<Variable<M>> = Vec::new();
-    let angle = || real(Some("Angle"), None, None);
-    let vel = || real(Some("AngularVelocity"), None, None);
-    let acc = || real(Some("AngularAcceleration"), None, None);
+    let angle = || real_type(Some("Angle"), None);
+    let vel = || real_type(Some("AngularVelocity"), None);
+    let acc = || real_type(Some("AngularAcceleration"), None);
     per_joint(
         &mut v,
         "q",
@@ -310,7 +229,7 @@ pub fn io_rows<M: ControllerUnit>(with_fhat: bool) -> Vec<Variable<M>> {
         }),
     );
     debug_assert_eq!(v.len(), N_INPUT_ROWS);
-    let torque = || real(Some("Torque"), None, None);
+    let torque = || real_type(Some("Torque"), None);
     per_joint(
         &mut v,
         "tau",
@@ -336,7 +255,7 @@ pub fn io_rows<M: ControllerUnit>(with_fhat: bool) -> Vec<Variable<M>> {
     per_joint(
         &mut v,
         "r",
-        "Sliding variable r = de + Lambda e",
+        "Sliding variable r = (dq_d - dq) + Lambda e",
         "rad/s",
         Output,
         Continuous,
@@ -357,21 +276,21 @@ pub fn io_rows<M: ControllerUnit>(with_fhat: bool) -> Vec<Variable<M>> {
             None,
         );
     }
-    // true per-joint dependencies
-    for row in v.iter_mut().skip(N_INPUT_ROWS) {
-        let i = row.index;
-        let base = row.name.split('[').next().unwrap_or_default().to_string();
-        let on: &[&str] = match base.as_str() {
+    for out in v.iter_mut().skip(N_INPUT_ROWS) {
+        let i = out.index;
+        let on: &[&str] = match out.name.split('[').next().unwrap_or_default() {
+            "tau" => tau_depends_on,
             "e" => &["q", "qd"],
             "r" => &["q", "dq", "qd", "dqd"],
-            _ => &["q", "dq", "qd", "dqd", "ddqd"],
+            _ => &INPUT_FAMILIES,
         };
-        row.depends_on = on.iter().map(|b| elem(b, i)).collect();
+        out.depends_on = on.iter().map(|b| elem(b, i)).collect();
     }
+    debug_assert_eq!(v.len(), N_INPUT_ROWS + 3 * M::OUTPUT_FAMILIES);
     v
 }
 
-/// A[i], omega, reference.
+/// The rows `A[i]`, `omega` (tunable) and `reference` (fixed).
 pub fn reference_rows<M: ControllerUnit>() -> Vec<Variable<M>> {
     use Causality::Parameter;
     use Variability::{Fixed, Tunable};
@@ -383,7 +302,7 @@ pub fn reference_rows<M: ControllerUnit>() -> Vec<Variable<M>> {
         "rad",
         Parameter,
         Tunable,
-        real(Some("Angle"), None, None),
+        real_type(Some("Angle"), None),
         |s, i| Value::Real(s.io().amplitude[i]),
         Some(|s, i, x| {
             s.io_mut().amplitude[i] = finite_real(&elem("A", i), x)?;
@@ -392,10 +311,10 @@ pub fn reference_rows<M: ControllerUnit>() -> Vec<Variable<M>> {
     );
     v.push(row(
         "omega".into(),
-        "Angular frequency of the internal reference (tunable) [rad/s]".into(),
+        "Angular frequency of the internal reference q_d = A sin(omega t) (tunable) [rad/s]".into(),
         Parameter,
         Tunable,
-        real(None, Some("rad/s"), None),
+        real_type(Some("AngularVelocity"), None),
         0,
         |s, _| Value::Real(s.io().omega),
         Some(|s, _, x| {
@@ -417,7 +336,7 @@ pub fn reference_rows<M: ControllerUnit>() -> Vec<Variable<M>> {
         Some(|s, _, x| {
             s.io().fixed("reference")?;
             let n = integer("reference", x)?;
-            if !(1..=2).contains(&n) {
+            if !(REFERENCE_INTERNAL..=REFERENCE_EXTERNAL).contains(&n) {
                 return Err(format!(
                     "reference = {n} is out of range: must be 1 (internal) or 2 (external)"
                 ));
@@ -429,62 +348,92 @@ pub fn reference_rows<M: ControllerUnit>() -> Vec<Variable<M>> {
     v
 }
 
-/// Exact directional derivative of the outputs with respect to the inputs. Value references:
-/// inputs `0..15` (q, dq, qd, dqd, ddqd, 3 each), outputs `15..15 + 3 n_outputs` (tau, e, r[,
-/// fhat]). With the internal reference the reference inputs have no effect (derivative 0).
+/// Directional derivative of a controller unit.
+///
+/// Outputs with respect to the inputs (value references `0..15`) are exact, from the
+/// controller's per-joint sensitivities: the controllers are decoupled, so an output of joint
+/// i has derivative 0 with respect to the inputs of the other joints, and with the internal
+/// reference the reference inputs have no effect (derivative 0). Any other pair (a known
+/// that is not an input, an unknown that is not an output) falls back to the runtime's
+/// central difference through the table.
 pub fn directional<M: ControllerUnit>(
     m: &M,
-    n_outputs: usize,
     unknowns: &[usize],
     knowns: &[usize],
     dv_known: &[f64],
     dv_unknown: &mut [f64],
 ) -> Result<(), String> {
-    if knowns.len() != dv_known.len() || unknowns.len() != dv_unknown.len() {
-        return Err(format!(
-            "directional derivative: {} knowns with {} values, {} unknowns with {} slots",
-            knowns.len(),
-            dv_known.len(),
-            unknowns.len(),
-            dv_unknown.len()
-        ));
-    }
-    let out_end = N_INPUT_ROWS + 3 * n_outputs;
-    if let Some(&k) = knowns.iter().find(|&&k| k >= N_INPUT_ROWS) {
-        return Err(format!(
-            "directional derivative: value reference {k} is not an input (inputs are 0..{N_INPUT_ROWS})"
-        ));
-    }
-    if let Some(&u) = unknowns
-        .iter()
-        .find(|&&u| !(N_INPUT_ROWS..out_end).contains(&u))
-    {
-        return Err(format!(
-            "directional derivative: value reference {u} is not an output (outputs are {N_INPUT_ROWS}..{out_end})"
-        ));
-    }
+    check_derivative_lengths(unknowns, knowns, dv_known, dv_unknown)?;
+    let out_end = N_INPUT_ROWS + 3 * M::OUTPUT_FAMILIES;
+    let is_output = |u: usize| (N_INPUT_ROWS..out_end).contains(&u);
+    let is_input = |k: usize| k < N_INPUT_ROWS;
     let s = m.sensitivities();
     let external = m.io().external();
     for (slot, &u) in dv_unknown.iter_mut().zip(unknowns) {
-        let (row, i) = ((u - N_INPUT_ROWS) / 3, (u - N_INPUT_ROWS) % 3);
-        *slot = knowns
-            .iter()
-            .zip(dv_known)
-            .filter(|&(&k, _)| k % 3 == i && (external || k / 3 < 2))
-            .map(|(&k, &dv)| s[i][row][k / 3] * dv)
-            .sum();
+        *slot = 0.0;
+        if !is_output(u) {
+            continue;
+        }
+        let (family, joint) = ((u - N_INPUT_ROWS) / 3, (u - N_INPUT_ROWS) % 3);
+        for (&k, &dv) in knowns.iter().zip(dv_known) {
+            let column = k / 3;
+            if is_input(k) && k % 3 == joint && (external || column < 2) {
+                *slot += s[joint][family][column] * dv;
+            }
+        }
+    }
+    // Pairs not covered above, by central difference through the table.
+    let (fd_known, fd_dv): (Vec<usize>, Vec<f64>) = knowns
+        .iter()
+        .zip(dv_known)
+        .filter(|&(&k, _)| !is_input(k))
+        .map(|(&k, &dv)| (k, dv))
+        .unzip();
+    if !fd_known.is_empty() {
+        let mut d = vec![0.0; unknowns.len()];
+        fmi_runtime::derivative::central_difference(m, unknowns, &fd_known, &fd_dv, &mut d)?;
+        dv_unknown.iter_mut().zip(&d).for_each(|(a, b)| *a += b);
+    }
+    let other: Vec<(usize, usize)> = unknowns
+        .iter()
+        .enumerate()
+        .filter(|&(_, &u)| !is_output(u))
+        .map(|(n, &u)| (n, u))
+        .collect();
+    let (in_known, in_dv): (Vec<usize>, Vec<f64>) = knowns
+        .iter()
+        .zip(dv_known)
+        .filter(|&(&k, _)| is_input(k))
+        .map(|(&k, &dv)| (k, dv))
+        .unzip();
+    if !other.is_empty() && !in_known.is_empty() {
+        let us: Vec<usize> = other.iter().map(|&(_, u)| u).collect();
+        let mut d = vec![0.0; us.len()];
+        fmi_runtime::derivative::central_difference(m, &us, &in_known, &in_dv, &mut d)?;
+        for (&(n, _), x) in other.iter().zip(d) {
+            dv_unknown[n] += x;
+        }
     }
     Ok(())
+}
+
+/// Whether every entry of an output is finite.
+pub fn finite_output(o: &ControlOutput) -> bool {
+    [o.tau, o.e, o.r, o.fhat]
+        .iter()
+        .all(|v| v.iter().all(|x| x.is_finite()))
 }
 
 // ---------------------------------------------------------------------------------------------
 // The RbfSmc unit
 
-/// The RBF-NN SMC unit: the controller (parameters + weights) and its inputs.
+/// The RBF-NN SMC unit: the controller (parameters + weights), its inputs and its outputs.
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct RbfSmc {
     ctrl: Controller,
     io: Io,
+    /// The outputs at the current state, inputs and time (set by `calculate`).
+    out: ControlOutput,
 }
 
 const ROBUST_ITEMS: &[EnumItem] = &[
@@ -496,7 +445,7 @@ const ROBUST_ITEMS: &[EnumItem] = &[
     EnumItem {
         value: 2,
         name: "sat",
-        description: "(epsN + bd) sat(r / phi): boundary layer",
+        description: "(epsN + bd) sat(r / phi): boundary layer of half-width phi",
     },
     EnumItem {
         value: 3,
@@ -513,16 +462,35 @@ fn robust_value(r: RobustTerm) -> i32 {
     }
 }
 
+fn robust_from_value(v: i32) -> Option<RobustTerm> {
+    match v {
+        1 => Some(RobustTerm::Sign),
+        2 => Some(RobustTerm::Saturation),
+        3 => Some(RobustTerm::None),
+        _ => None,
+    }
+}
+
+/// Network inputs d = 1..5: name and declared type (which carries the unit).
+const NETWORK_INPUTS: [(&str, &str); INPUTS] = [
+    ("e", "Angle"),
+    ("de", "AngularVelocity"),
+    ("q_d", "Angle"),
+    ("dq_d", "AngularVelocity"),
+    ("ddq_d", "AngularAcceleration"),
+];
+const NETWORK_UNITS: [&str; INPUTS] = ["rad", "rad/s", "rad", "rad/s", "rad/s2"];
+
 impl ControllerUnit for RbfSmc {
+    const OUTPUT_FAMILIES: usize = 4;
     fn io(&self) -> &Io {
         &self.io
     }
     fn io_mut(&mut self) -> &mut Io {
         &mut self.io
     }
-    fn outputs(&self) -> ControlOutput {
-        self.ctrl
-            .output(&self.io.q.into(), &self.io.dq.into(), &self.io.ref_point())
+    fn outputs(&self) -> &ControlOutput {
+        &self.out
     }
     fn sensitivities(&self) -> [JointSensitivity; 3] {
         self.ctrl
@@ -531,43 +499,57 @@ impl ControllerUnit for RbfSmc {
 }
 
 impl RbfSmc {
-    /// The controller, for in-process users and tests.
+    /// The controller (parameters and weights), for in-process users and tests.
     pub fn controller(&self) -> &Controller {
         &self.ctrl
+    }
+
+    /// The current communication point [s].
+    pub fn time(&self) -> f64 {
+        self.io.t
     }
 
     fn params(&mut self) -> &mut RbfParams {
         &mut self.ctrl.params
     }
+
+    /// The outputs of `ctrl` at the current inputs and the reference at `t`.
+    fn evaluate(&self, ctrl: &Controller, t: f64) -> ControlOutput {
+        ctrl.output(
+            &self.io.q.into(),
+            &self.io.dq.into(),
+            &self.io.ref_point_at(t),
+        )
+    }
 }
 
 type Row = Variable<RbfSmc>;
 
-/// Name, description, unit, getter and setter of a scalar Real parameter.
+/// Name, description, unit, getter and setter of a scalar Real parameter (all >= 0).
 type ScalarRow = (
     &'static str,
     &'static str,
-    Option<&'static str>,
+    &'static str,
     fmi_runtime::Getter<RbfSmc>,
     fmi_runtime::Setter<RbfSmc>,
 );
 
 impl CoSimModel for RbfSmc {
     const MODEL_IDENTIFIER: &'static str = "RbfSmc";
-    const DESCRIPTION: &'static str = "RBF neural-network adaptive sliding-mode controller for a 3-joint arm (PSO-tuned centres and widths by default)";
+    const DESCRIPTION: &'static str = "RBF neural-network adaptive sliding-mode controller for a 3-joint arm (the improved method: PSO-tuned centres and widths by default)";
 
     fn variables() -> Vec<Variable<Self>> {
         use Causality::Parameter;
         use Variability::{Fixed, Tunable};
-        let mut v: Vec<Row> = io_rows(true);
+        let mut v: Vec<Row> = io_rows(true, &INPUT_FAMILIES);
         per_joint(
             &mut v,
             "Kv",
-            "Gain Kv on r (tunable)",
+            "Gain Kv on the sliding variable r (tunable)",
             "N.m.s/rad, >= 0",
             Parameter,
             Tunable,
-            real(None, Some("N.m.s/rad"), Some(0.0)),
+            bounded(None, Some("N.m.s/rad"), Some(0.0), None),
             |s, i| Value::Real(s.ctrl.params.kv[i]),
             Some(|s, i, x| {
                 s.params().kv[i] = real_in(&elem("Kv", i), x, |x| x >= 0.0, NON_NEGATIVE)?;
@@ -577,22 +559,22 @@ impl CoSimModel for RbfSmc {
         per_joint(
             &mut v,
             "Lambda",
-            "Sliding-surface gain Lambda (tunable)",
+            "Sliding-surface gain Lambda in r = de + Lambda e (tunable)",
             "1/s, >= 0",
             Parameter,
             Tunable,
-            real(None, Some("1/s"), Some(0.0)),
+            bounded(None, Some("1/s"), Some(0.0), None),
             |s, i| Value::Real(s.ctrl.params.lambda[i]),
             Some(|s, i, x| {
                 s.params().lambda[i] = real_in(&elem("Lambda", i), x, |x| x >= 0.0, NON_NEGATIVE)?;
                 Ok(())
             }),
         );
-        let scalar: [ScalarRow; 4] = [
+        let scalars: [ScalarRow; 3] = [
             (
                 "Gamma",
-                "Adaptation gain Gamma (tunable) [>= 0]",
-                None,
+                "Adaptation gain Gamma of W <- W + h Gamma phi r (tunable) [N.m/rad, >= 0]",
+                "N.m/rad",
                 |s, _| Value::Real(s.ctrl.params.gamma),
                 |s, _, x| {
                     s.params().gamma = real_in("Gamma", x, |x| x >= 0.0, NON_NEGATIVE)?;
@@ -601,8 +583,8 @@ impl CoSimModel for RbfSmc {
             ),
             (
                 "epsN",
-                "Robust gain epsN (tunable) [N.m, >= 0]",
-                Some("N.m"),
+                "Robust gain epsN, the robust torque is (epsN + bd) s(r) (tunable) [N.m, >= 0]",
+                "N.m",
                 |s, _| Value::Real(s.ctrl.params.eps_n),
                 |s, _, x| {
                     s.params().eps_n = real_in("epsN", x, |x| x >= 0.0, NON_NEGATIVE)?;
@@ -611,33 +593,22 @@ impl CoSimModel for RbfSmc {
             ),
             (
                 "bd",
-                "Disturbance bound bd (tunable) [N.m, >= 0]",
-                Some("N.m"),
+                "Disturbance bound bd, the robust torque is (epsN + bd) s(r) (tunable) [N.m, >= 0]",
+                "N.m",
                 |s, _| Value::Real(s.ctrl.params.bd),
                 |s, _, x| {
                     s.params().bd = real_in("bd", x, |x| x >= 0.0, NON_NEGATIVE)?;
                     Ok(())
                 },
             ),
-            (
-                "phi",
-                "Boundary-layer half-width of robust = 2 (sat) (tunable) [rad/s, > 0]",
-                Some("rad/s"),
-                |s, _| Value::Real(s.ctrl.params.phi),
-                |s, _, x| {
-                    s.params().phi = real_in("phi", x, |x| x > 0.0, POSITIVE)?;
-                    Ok(())
-                },
-            ),
         ];
-        for (name, desc, unit, get, set) in scalar {
-            let min = Some(0.0);
+        for (name, desc, unit, get, set) in scalars {
             v.push(row(
                 name.into(),
                 desc.into(),
                 Parameter,
                 Tunable,
-                real(None, unit, min),
+                bounded(None, Some(unit), Some(0.0), None),
                 0,
                 get,
                 Some(set),
@@ -645,7 +616,7 @@ impl CoSimModel for RbfSmc {
         }
         v.push(row(
             "robust".into(),
-            "Robust term: 1 sign (default), 2 sat (boundary layer phi), 3 none (tunable) [-]"
+            "Robust term s(r): 1 sign (default), 2 sat (boundary layer phi), 3 none (tunable) [-]"
                 .into(),
             Parameter,
             Tunable,
@@ -656,22 +627,31 @@ impl CoSimModel for RbfSmc {
             |s, _| Value::Integer(robust_value(s.ctrl.params.robust)),
             Some(|s, _, x| {
                 let n = integer("robust", x)?;
-                s.params().robust = match n {
-                    1 => RobustTerm::Sign,
-                    2 => RobustTerm::Saturation,
-                    3 => RobustTerm::None,
-                    _ => {
-                        return Err(format!(
-                            "robust = {n} is out of range: must be 1 (sign), 2 (sat) or 3 (none)"
-                        ));
-                    }
-                };
+                s.params().robust = robust_from_value(n).ok_or_else(|| {
+                    format!("robust = {n} is out of range: must be 1 (sign), 2 (sat) or 3 (none)")
+                })?;
+                Ok(())
+            }),
+        ));
+        v.push(row(
+            "phi".into(),
+            "Boundary-layer half-width of robust = 2 (sat): s(r) = sat(r / phi) (tunable) [rad/s, > 0]"
+                .into(),
+            Parameter,
+            Tunable,
+            bounded(Some("AngularVelocity"), None, Some(0.0), None),
+            0,
+            |s, _| Value::Real(s.ctrl.params.phi),
+            Some(|s, _, x| {
+                s.params().phi = real_in("phi", x, |x| x > 0.0, POSITIVE)?;
                 Ok(())
             }),
         ));
         v.push(row(
             "nodes".into(),
-            format!("Hidden nodes in use, 1..{CAPACITY} (the first `nodes` slots of c and b) [-]"),
+            format!(
+                "Hidden nodes in use, 1..{CAPACITY}: the first `nodes` slots of c and b (fixed) [-]"
+            ),
             Parameter,
             Fixed,
             VarType::Integer {
@@ -694,20 +674,20 @@ impl CoSimModel for RbfSmc {
                 }
             }),
         ));
-        const INPUT_NAMES: [&str; INPUTS] = ["e", "de", "q_d", "dq_d", "ddq_d"];
-        for (d, input_name) in INPUT_NAMES.iter().enumerate() {
+        for (d, (input, declared)) in NETWORK_INPUTS.iter().enumerate() {
             for j in 0..CAPACITY {
                 v.push(row(
                     format!("c[{},{}]", d + 1, j + 1),
                     format!(
-                        "Centre of node {} on network input {} ({}) [-]",
+                        "Centre of node {} on network input {} ({input}); used when nodes >= {} (fixed) [{}]",
                         j + 1,
                         d + 1,
-                        input_name
+                        j + 1,
+                        NETWORK_UNITS[d]
                     ),
                     Parameter,
                     Fixed,
-                    real(None, None, None),
+                    real_type(Some(declared), None),
                     d * CAPACITY + j,
                     |s, k| Value::Real(s.ctrl.params.centers[k / CAPACITY][k % CAPACITY]),
                     Some(|s, k, x| {
@@ -722,10 +702,14 @@ impl CoSimModel for RbfSmc {
         for j in 0..CAPACITY {
             v.push(row(
                 elem("b", j),
-                format!("Width of node {} (> 0) [-]", j + 1),
+                format!(
+                    "Width of node {} in phi = exp(-||x - c||^2 / b^2); used when nodes >= {} (fixed) [units of the network inputs x, > 0]",
+                    j + 1,
+                    j + 1
+                ),
                 Parameter,
                 Fixed,
-                real(None, None, Some(0.0)),
+                bounded(None, None, Some(0.0), None),
                 j,
                 |s, j| Value::Real(s.ctrl.params.widths[j]),
                 Some(|s, j, x| {
@@ -758,25 +742,37 @@ impl CoSimModel for RbfSmc {
     fn documentation_html() -> String {
         concat!(
             "<h2>RbfSmc: RBF neural-network adaptive sliding-mode control</h2>\n",
-            "<pre>e = q_d - q,  de = dq_d - dq,  r = de + Lambda e\n",
-            "x_i = [e_i, de_i, q_d,i, dq_d,i, ddq_d,i]\n",
-            "phi_ij = exp(-||x_i - c_j||^2 / b_j^2),  fhat_i = sum_j W_ij phi_ij\n",
-            "tau_i = fhat_i + Kv_i r_i + (epsN + bd) s(r_i)   s = sgn | sat(r/phi) | 0\n",
-            "doStep: W_ij &lt;- W_ij + h Gamma phi_ij r_i,  W(0) = 0</pre>\n",
-            "<p>Outputs are a pure function of W and the current inputs; W changes only in doStep. ",
-            "The defaults are the paper's improved method: 9 nodes with centres and widths tuned by ",
-            "particle swarm optimisation, Gamma = 100, Kv = 50, Lambda = 5, epsN = 0.3, bd = 0.1, sgn. ",
-            "The reference is internal (0.2 sin t) unless <code>reference</code> = 2.</p>\n",
+            "<p>Per joint i, at each communication point t<sub>k</sub> (MODEL.md 2a):</p>\n",
+            "<pre>e_i    = q_d,i - q_i,   de_i = dq_d,i - dq_i,   r_i = de_i + Lambda_i e_i\n",
+            "x_i    = [e_i, de_i, q_d,i, dq_d,i, ddq_d,i]\n",
+            "phi_ij = exp(-||x_i - c_j||^2 / b_j^2),   j = 1..nodes\n",
+            "fhat_i = sum_j W_ij phi_ij\n",
+            "tau_i  = fhat_i + Kv_i r_i + (epsN + bd) s(r_i),   s = sgn | sat(r / phi) | 0  (robust = 1 | 2 | 3)\n",
+            "doStep(t, h):  W_ij &lt;- W_ij + h Gamma phi_ij r_i   (after tau is formed),   W(0) = 0</pre>\n",
+            "<p>The reference is internal, <code>q_d,i = A_i sin(omega t)</code>, ",
+            "<code>dq_d,i = A_i omega cos(omega t)</code>, <code>ddq_d,i = -A_i omega<sup>2</sup> sin(omega t)</code> ",
+            "at the current communication point, or with <code>reference</code> = 2 the inputs ",
+            "<code>qd</code>, <code>dqd</code>, <code>ddqd</code>.</p>\n",
+            "<p>The outputs are a pure function of W and the current inputs (direct feedthrough from ",
+            "q and dq): setting inputs and reading outputs several times at one communication point ",
+            "always gives the same answer. W changes only in doStep; a step after which W or the ",
+            "outputs would not be finite is discarded and the state kept. The directional derivatives ",
+            "of the outputs with respect to the inputs are exact (the sgn term contributes 0).</p>\n",
+            "<p>Defaults (the paper's improved method): 9 nodes with centres and widths tuned by ",
+            "particle swarm optimisation, Gamma = 100, Kv = 50, Lambda = 5, epsN = 0.3, bd = 0.1, ",
+            "sgn, phi = 0.05, A = 0.2 rad, omega = 1 rad/s. The plain baseline is nodes = 7, ",
+            "c[d,j] = 0.1 (-1.5 + 0.5 (j-1)), b = 10, Gamma = 15.</p>\n",
+            "<p>Example check value: at t = 0 with q = dq = 0 and W = 0, r_i = 0.2 and ",
+            "tau_i = 50 * 0.2 + 0.4 = 10.4 N.m.</p>\n",
         )
         .to_string()
     }
 
     fn new(_resources: Option<&std::path::Path>) -> Self {
         let ctrl = Controller::new(RbfParams::default()).expect("the default parameters are valid");
-        Self {
-            ctrl,
-            io: Io::default(),
-        }
+        let io = Io::default();
+        let out = ctrl.output(&io.q.into(), &io.dq.into(), &io.ref_point());
+        Self { ctrl, io, out }
     }
 
     fn exit_initialization(&mut self, start_time: f64) -> Result<(), String> {
@@ -784,31 +780,46 @@ impl CoSimModel for RbfSmc {
         self.ctrl.reset();
         self.io.t = start_time;
         self.io.initialized = true;
+        self.calculate();
         Ok(())
     }
 
+    fn calculate(&mut self) {
+        self.out = self.evaluate(&self.ctrl, self.io.t);
+    }
+
+    /// The sample is taken at the model's communication point (which the runtime has checked
+    /// `t` against), so the torque formed here is the `tau` the master read.
     fn do_step(&mut self, t: f64, h: f64) -> Result<StepOutcome, String> {
         if !self.io.initialized {
             return Err("doStep before exitInitializationMode".into());
         }
-        // tunable parameters may have been set to a consistent-looking but invalid whole
+        // Tunable parameters are checked one by one when set; check the whole set again.
         self.ctrl.params.validate().map_err(|e| e.to_string())?;
-        self.io.t = t;
+        let (q, dq, rf) = (self.io.q.into(), self.io.dq.into(), self.io.ref_point());
+        let formed = self.ctrl.output(&q, &dq, &rf);
+        if !finite_output(&formed) {
+            return Ok(StepOutcome::Discard(format!(
+                "the outputs at t = {} are not finite; state kept",
+                self.io.t
+            )));
+        }
         let mut next = self.ctrl.clone();
-        next.advance(
-            h,
-            &self.io.q.into(),
-            &self.io.dq.into(),
-            &self.io.ref_point(),
-        )
-        .map_err(|e| e.to_string())?;
+        next.advance(h, &q, &dq, &rf).map_err(|e| e.to_string())?;
         if next.weights.iter().flatten().any(|w| !w.is_finite()) {
             return Ok(StepOutcome::Discard(format!(
-                "the network weights would become non-finite at t = {t}; state kept"
+                "the network weights would become non-finite in the step from t = {t} by {h}; state kept"
+            )));
+        }
+        let out = self.evaluate(&next, t + h);
+        if !finite_output(&out) {
+            return Ok(StepOutcome::Discard(format!(
+                "the outputs would become non-finite in the step from t = {t} by {h}; state kept"
             )));
         }
         self.ctrl = next;
         self.io.t = t + h;
+        self.out = out;
         Ok(StepOutcome::Ok)
     }
 
@@ -819,7 +830,7 @@ impl CoSimModel for RbfSmc {
         dv_known: &[f64],
         dv_unknown: &mut [f64],
     ) -> Result<(), String> {
-        directional(self, 4, unknowns, knowns, dv_known, dv_unknown)
+        directional(self, unknowns, knowns, dv_known, dv_unknown)
     }
 }
 
@@ -844,10 +855,13 @@ mod tests {
         (v.get)(m, v.index)
     }
 
+    /// Sets through the table and recalculates, as the runtime does before the next read.
     fn set(m: &mut RbfSmc, name: &str, x: Value) -> Result<(), String> {
         let t = table();
         let v = &t[vr(name)];
-        (v.set.unwrap_or_else(|| panic!("{name} has no setter")))(m, v.index, x)
+        let r = (v.set.unwrap_or_else(|| panic!("{name} has no setter")))(m, v.index, x);
+        m.calculate();
+        r
     }
 
     fn real(m: &RbfSmc, name: &str) -> f64 {
@@ -857,66 +871,93 @@ mod tests {
         }
     }
 
+    fn set_inputs(m: &mut RbfSmc, q: [f64; 3], dq: [f64; 3]) {
+        for i in 0..3 {
+            set(m, &elem("q", i), Value::Real(q[i])).unwrap();
+            set(m, &elem("dq", i), Value::Real(dq[i])).unwrap();
+        }
+    }
+
     #[test]
-    fn table_layout_names_and_dependencies() {
+    fn table_layout_names_types_and_dependencies() {
         let t = table();
         let names: Vec<&str> = t.iter().map(|v| v.name.as_str()).collect();
-        for (k, base) in ["q", "dq", "qd", "dqd", "ddqd", "tau", "e", "r", "fhat"]
-            .iter()
-            .enumerate()
-        {
-            for i in 0..3 {
-                assert_eq!(names[3 * k + i], format!("{base}[{}]", i + 1));
-            }
-        }
-        let mut sorted = names.clone();
-        sorted.sort();
-        sorted.dedup();
-        assert_eq!(sorted.len(), names.len(), "names are unique");
-        assert_eq!(t.len(), 27 + 6 + 4 + 2 + 5 * 16 + 16 + 5);
-        for n in [
-            "Gamma",
-            "epsN",
-            "bd",
-            "robust",
-            "phi",
-            "nodes",
-            "c[5,16]",
-            "b[16]",
-            "A[3]",
-            "omega",
-            "reference",
+        let mut want: Vec<String> = Vec::new();
+        for base in [
+            "q", "dq", "qd", "dqd", "ddqd", "tau", "e", "r", "fhat", "Kv", "Lambda",
         ] {
-            assert!(names.contains(&n), "{n}");
+            want.extend((1..=3).map(|i| format!("{base}[{i}]")));
         }
-        assert_eq!(
-            t[vr("tau[2]")].depends_on,
-            ["q[2]", "dq[2]", "qd[2]", "dqd[2]", "ddqd[2]"]
-        );
-        assert_eq!(t[vr("e[1]")].depends_on, ["q[1]", "qd[1]"]);
-        assert!(t.iter().all(|v| !v.description.is_empty()));
-        assert!(matches!(
-            t[vr("q[1]")].var_type,
-            VarType::Real {
-                declared_type: Some("Angle"),
-                ..
+        want.extend(["Gamma", "epsN", "bd", "robust", "phi", "nodes"].map(String::from));
+        for d in 1..=5 {
+            want.extend((1..=16).map(|j| format!("c[{d},{j}]")));
+        }
+        want.extend((1..=16).map(|j| format!("b[{j}]")));
+        want.extend(["A[1]", "A[2]", "A[3]", "omega", "reference"].map(String::from));
+        assert_eq!(names, want);
+        for v in &t {
+            assert!(
+                v.description.contains('[') && v.description.ends_with(']'),
+                "{}: description without unit: {}",
+                v.name,
+                v.description
+            );
+            match v.causality {
+                Causality::Output => assert!(v.set.is_none(), "{}", v.name),
+                _ => {
+                    assert!(v.set.is_some(), "{}", v.name);
+                    assert!(v.depends_on.is_empty(), "{}", v.name);
+                }
             }
-        ));
-        assert!(matches!(
-            t[vr("dq[1]")].var_type,
-            VarType::Real {
-                declared_type: Some("AngularVelocity"),
-                ..
-            }
-        ));
-        assert!(matches!(
-            t[vr("tau[3]")].var_type,
-            VarType::Real {
-                declared_type: Some("Torque"),
-                ..
-            }
-        ));
-        // every declared type exists
+        }
+        for (name, deps) in [
+            (
+                "tau[2]",
+                vec!["q[2]", "dq[2]", "qd[2]", "dqd[2]", "ddqd[2]"],
+            ),
+            (
+                "fhat[3]",
+                vec!["q[3]", "dq[3]", "qd[3]", "dqd[3]", "ddqd[3]"],
+            ),
+            ("e[1]", vec!["q[1]", "qd[1]"]),
+            ("r[1]", vec!["q[1]", "dq[1]", "qd[1]", "dqd[1]"]),
+        ] {
+            assert_eq!(t[vr(name)].depends_on, deps, "{name}");
+        }
+        for (name, declared) in [
+            ("q[1]", "Angle"),
+            ("dq[1]", "AngularVelocity"),
+            ("qd[2]", "Angle"),
+            ("dqd[3]", "AngularVelocity"),
+            ("ddqd[1]", "AngularAcceleration"),
+            ("tau[3]", "Torque"),
+            ("fhat[1]", "Torque"),
+            ("e[2]", "Angle"),
+            ("r[2]", "AngularVelocity"),
+            ("c[2,5]", "AngularVelocity"),
+            ("c[5,1]", "AngularAcceleration"),
+        ] {
+            assert!(
+                matches!(t[vr(name)].var_type, VarType::Real { declared_type: Some(d), .. } if d == declared),
+                "{name}"
+            );
+        }
+        for (name, variability) in [
+            ("Kv[1]", Variability::Tunable),
+            ("Lambda[2]", Variability::Tunable),
+            ("Gamma", Variability::Tunable),
+            ("epsN", Variability::Tunable),
+            ("bd", Variability::Tunable),
+            ("robust", Variability::Tunable),
+            ("phi", Variability::Tunable),
+            ("nodes", Variability::Fixed),
+            ("c[1,1]", Variability::Fixed),
+            ("b[16]", Variability::Fixed),
+            ("reference", Variability::Fixed),
+        ] {
+            assert_eq!(t[vr(name)].variability, variability, "{name}");
+        }
+        // every declared type exists, and the table describes as legal FMI 2.0
         let types: Vec<_> = RbfSmc::real_types().iter().map(|t| t.name).collect();
         let enums: Vec<_> = RbfSmc::enum_types().iter().map(|t| t.name).collect();
         for v in &t {
@@ -929,53 +970,185 @@ mod tests {
                 _ => {}
             }
         }
-    }
-
-    #[test]
-    fn start_values_and_check_value_through_the_table() {
-        let mut m = RbfSmc::new(None);
-        assert_eq!(real(&m, "Kv[1]"), 50.0);
-        assert_eq!(real(&m, "Gamma"), 100.0);
-        assert_eq!(get(&m, "nodes"), Value::Integer(9));
-        assert_eq!(get(&m, "robust"), Value::Integer(1));
-        assert_eq!(get(&m, "reference"), Value::Integer(1));
-        let d = RbfParams::default();
-        assert_eq!(real(&m, "c[2,3]"), d.centers[1][2]);
-        assert_eq!(real(&m, "b[9]"), d.widths[8]);
-        m.exit_initialization(0.0).unwrap();
-        for i in 1..=3 {
-            assert!((real(&m, &format!("tau[{i}]")) - 10.4).abs() < 1e-12);
-            assert!((real(&m, &format!("r[{i}]")) - 0.2).abs() < 1e-15);
+        fmi_runtime::describe::try_model_description::<RbfSmc>("").unwrap();
+        let robust = &RbfSmc::enum_types()[0];
+        for item in robust.items {
+            assert_eq!(
+                robust_value(robust_from_value(item.value).unwrap()),
+                item.value
+            );
         }
+        assert!(robust_from_value(0).is_none() && robust_from_value(4).is_none());
     }
 
     #[test]
-    fn outputs_are_pure_and_steps_match_the_controller() {
+    fn start_values_are_the_library_defaults() {
+        let m = RbfSmc::new(None);
+        let d = RbfParams::default();
+        let set = robotarm::control::improved_centre_set();
+        assert_eq!(d.centre_set(), set);
+        assert_eq!(get(&m, "nodes"), Value::Integer(set.nodes as i32));
+        for dd in 0..INPUTS {
+            for j in 0..CAPACITY {
+                // every slot, also those past `nodes`, carries the default's value
+                assert_eq!(
+                    real(&m, &format!("c[{},{}]", dd + 1, j + 1)),
+                    set.centres[dd][j]
+                );
+            }
+        }
+        for j in 0..CAPACITY {
+            assert_eq!(real(&m, &elem("b", j)), set.widths[j]);
+        }
+        for i in 0..3 {
+            assert_eq!(real(&m, &elem("Kv", i)), d.kv[i]);
+            assert_eq!(real(&m, &elem("Lambda", i)), d.lambda[i]);
+            assert_eq!(
+                real(&m, &elem("A", i)),
+                SineReference::default().amplitude[i]
+            );
+        }
+        assert_eq!(real(&m, "Gamma"), d.gamma);
+        assert_eq!(real(&m, "epsN"), d.eps_n);
+        assert_eq!(real(&m, "bd"), d.bd);
+        assert_eq!(real(&m, "phi"), d.phi);
+        assert_eq!(real(&m, "omega"), SineReference::default().omega);
+        assert_eq!(get(&m, "robust"), Value::Integer(robust_value(d.robust)));
+        assert_eq!(get(&m, "reference"), Value::Integer(1));
+        assert_eq!(m.controller().params, d);
+        assert_eq!(m.controller().weights, [[0.0; CAPACITY]; 3]);
+    }
+
+    #[test]
+    fn check_value_through_the_table() {
+        // MODEL.md 2a: t = 0, q = dq = 0, W = 0 -> r_i = 0.2, tau_i = 50 * 0.2 + 0.4 = 10.4.
         let mut m = RbfSmc::new(None);
         m.exit_initialization(0.0).unwrap();
-        let mut c = Controller::new(RbfParams::default()).unwrap();
+        for i in 0..3 {
+            assert!((real(&m, &elem("tau", i)) - 10.4).abs() < 1e-12);
+            assert!((real(&m, &elem("r", i)) - 0.2).abs() < 1e-15);
+            assert_eq!(real(&m, &elem("e", i)), 0.0);
+            assert_eq!(real(&m, &elem("fhat", i)), 0.0);
+        }
+        // the start time is the model's time: at t = pi/2 the reference is at its peak
+        let mut m = RbfSmc::new(None);
+        m.exit_initialization(std::f64::consts::FRAC_PI_2).unwrap();
+        assert!((real(&m, "e[1]") - 0.2).abs() < 1e-15);
+    }
+
+    #[test]
+    fn plain_baseline_through_the_table_is_the_library_baseline() {
+        let mut m = RbfSmc::new(None);
+        set(&mut m, "nodes", Value::Integer(7)).unwrap();
+        set(&mut m, "Gamma", Value::Real(15.0)).unwrap();
+        for j in 1..=CAPACITY {
+            // MODEL.md: c_{d,j} = 0.1 (-1.5 + 0.5 (j-1)) for j = 1..7; the library's unused
+            // slots repeat node 7, and so do these.
+            let c = 0.1 * (-1.5 + 0.5 * (j.min(7) - 1) as f64);
+            for d in 1..=INPUTS {
+                set(&mut m, &format!("c[{d},{j}]"), Value::Real(c)).unwrap();
+            }
+            set(&mut m, &format!("b[{j}]"), Value::Real(10.0)).unwrap();
+        }
+        assert_eq!(m.controller().params, RbfParams::plain_baseline());
+        // Setting only the 7 nodes in use gives the same controller behaviour.
+        let mut n = RbfSmc::new(None);
+        set(&mut n, "nodes", Value::Integer(7)).unwrap();
+        set(&mut n, "Gamma", Value::Real(15.0)).unwrap();
+        for j in 1..=7 {
+            let c = 0.1 * (-1.5 + 0.5 * (j - 1) as f64);
+            for d in 1..=INPUTS {
+                set(&mut n, &format!("c[{d},{j}]"), Value::Real(c)).unwrap();
+            }
+            set(&mut n, &format!("b[{j}]"), Value::Real(10.0)).unwrap();
+        }
+        m.exit_initialization(0.0).unwrap();
+        n.exit_initialization(0.0).unwrap();
+        for k in 0..10 {
+            let t = m.time();
+            set_inputs(&mut m, [0.01 * k as f64, 0.0, -0.02], [0.0, 0.1, 0.0]);
+            set_inputs(&mut n, [0.01 * k as f64, 0.0, -0.02], [0.0, 0.1, 0.0]);
+            m.do_step(t, 1e-2).unwrap();
+            n.do_step(t, 1e-2).unwrap();
+        }
+        assert_eq!(m.controller().weights, n.controller().weights);
+        assert!(m.controller().weights[0][0] != 0.0);
+    }
+
+    #[test]
+    fn steps_equal_library_output_plus_advance() {
+        let mut m = RbfSmc::new(None);
+        set(&mut m, "robust", Value::Integer(2)).unwrap();
+        m.exit_initialization(0.0).unwrap();
+        let mut c = Controller::new(RbfParams {
+            robust: RobustTerm::Saturation,
+            ..RbfParams::default()
+        })
+        .unwrap();
         let sr = SineReference::default();
         let h = 1e-3;
-        for k in 0..20 {
-            // the unit's own communication point (t + h accumulated, as a master does)
-            let t = m.io.t;
+        for k in 0..40 {
+            let t = m.time();
+            assert!(
+                (t - k as f64 * h).abs() < 1e-12,
+                "time is kept by the model"
+            );
             let q = [0.01 * k as f64, -0.002 * k as f64, 0.0];
-            let dq = [0.1, 0.0, -0.05];
-            for i in 0..3 {
-                set(&mut m, &elem("q", i), Value::Real(q[i])).unwrap();
-                set(&mut m, &elem("dq", i), Value::Real(dq[i])).unwrap();
-            }
-            let want = c.output(&q.into(), &dq.into(), &sr.at(t));
+            let dq = [0.1, 0.0, -0.05 * (k % 4) as f64];
+            set_inputs(&mut m, q, dq);
+            let rf = sr.at(t);
+            let want = c.output(&q.into(), &dq.into(), &rf);
             for i in 0..3 {
                 assert_eq!(real(&m, &elem("tau", i)), want.tau[i]);
-                assert_eq!(real(&m, &elem("tau", i)), want.tau[i], "repeated get");
+                assert_eq!(real(&m, &elem("e", i)), want.e[i]);
+                assert_eq!(real(&m, &elem("r", i)), want.r[i]);
                 assert_eq!(real(&m, &elem("fhat", i)), want.fhat[i]);
             }
-            assert_eq!(m.do_step(t, h).unwrap(), StepOutcome::Ok);
-            c.advance(h, &q.into(), &dq.into(), &sr.at(t)).unwrap();
-            assert_eq!(m.controller().weights, c.weights);
+            assert_eq!(m.do_step(t, h), Ok(StepOutcome::Ok));
+            c.advance(h, &q.into(), &dq.into(), &rf).unwrap();
+            assert_eq!(m.controller(), &c);
         }
-        assert!(real(&m, "fhat[1]").abs() > 0.0);
+        assert!(real(&m, "fhat[1]").abs() > 0.0, "the network has learnt");
+        // the outputs after the step are already those of the new time and weights
+        let want = c.output(&m.io.q.into(), &m.io.dq.into(), &sr.at(m.time()));
+        assert_eq!(real(&m, "tau[2]"), want.tau[1]);
+    }
+
+    #[test]
+    fn outputs_are_repeatable_between_sets_at_one_time_point() {
+        let mut m = RbfSmc::new(None);
+        m.exit_initialization(0.0).unwrap();
+        for k in 0..5 {
+            set_inputs(&mut m, [0.02 * k as f64, 0.0, 0.1], [0.0, -0.1, 0.05]);
+            m.do_step(m.time(), 1e-2).unwrap();
+        }
+        let read = |m: &RbfSmc| -> Vec<f64> {
+            table()
+                .iter()
+                .filter(|v| v.causality == Causality::Output)
+                .map(|v| match (v.get)(m, v.index) {
+                    Value::Real(x) => x,
+                    other => panic!("{other:?}"),
+                })
+                .collect()
+        };
+        let (a, b) = ([0.05, -0.01, 0.2], [0.3, 0.2, -0.1]);
+        set_inputs(&mut m, a, b);
+        let first = read(&m);
+        let weights = m.controller().weights;
+        set_inputs(&mut m, b, a);
+        let other = read(&m);
+        assert_ne!(first, other);
+        set_inputs(&mut m, a, b);
+        assert_eq!(read(&m), first);
+        m.calculate();
+        m.calculate();
+        assert_eq!(read(&m), first);
+        assert_eq!(
+            m.controller().weights,
+            weights,
+            "reads and sets never adapt"
+        );
     }
 
     #[test]
@@ -985,89 +1158,188 @@ mod tests {
         m.exit_initialization(3.0).unwrap();
         set(&mut m, "qd[1]", Value::Real(0.1)).unwrap();
         set(&mut m, "dqd[1]", Value::Real(0.05)).unwrap();
-        // r = 0.05 + 5 * 0.1 = 0.55, tau = 50 * 0.55 + 0.4
+        // r = 0.05 + 5 * 0.1 = 0.55, tau = 50 * 0.55 + 0.4 (W = 0)
         assert!((real(&m, "r[1]") - 0.55).abs() < 1e-15);
         assert!((real(&m, "tau[1]") - 27.9).abs() < 1e-12);
         assert_eq!(real(&m, "tau[2]"), 0.0);
-        assert!(
-            set(&mut m, "reference", Value::Integer(1))
-                .unwrap_err()
-                .contains("fixed")
-        );
+        let err = set(&mut m, "reference", Value::Integer(1)).unwrap_err();
+        assert!(err.contains("reference") && err.contains("fixed"), "{err}");
+        // the internal reference ignores these inputs
+        let mut n = RbfSmc::new(None);
+        n.exit_initialization(0.0).unwrap();
+        let before = real(&n, "tau[1]");
+        set(&mut n, "qd[1]", Value::Real(0.1)).unwrap();
+        assert_eq!(real(&n, "tau[1]"), before);
     }
 
     #[test]
     fn bad_values_are_refused_with_name_and_range() {
         let mut m = RbfSmc::new(None);
-        for (name, x, want) in [
-            ("Kv[2]", Value::Real(-1.0), "Kv[2]"),
-            ("Gamma", Value::Real(f64::NAN), "Gamma"),
-            ("phi", Value::Real(0.0), "> 0"),
-            ("b[4]", Value::Real(-0.5), "b[4]"),
-            ("c[1,1]", Value::Real(f64::INFINITY), "c[1,1]"),
-            ("nodes", Value::Integer(17), "1..=16"),
+        let before = m.controller().clone();
+        for (name, x, needle) in [
             ("nodes", Value::Integer(0), "1..=16"),
-            ("robust", Value::Integer(4), "1 (sign)"),
-            ("reference", Value::Integer(0), "1 (internal)"),
-            ("q[1]", Value::Real(f64::NAN), "q[1]"),
+            ("nodes", Value::Integer(17), "1..=16"),
+            ("nodes", Value::Integer(-3), "1..=16"),
+            ("b[4]", Value::Real(0.0), "> 0"),
+            ("b[16]", Value::Real(-0.5), "> 0"),
+            ("b[1]", Value::Real(f64::NAN), "finite"),
+            ("Kv[2]", Value::Real(f64::NAN), "finite"),
+            ("Kv[3]", Value::Real(-1.0), ">= 0"),
+            ("Lambda[1]", Value::Real(f64::INFINITY), "finite"),
+            ("Gamma", Value::Real(f64::NAN), "finite"),
+            ("Gamma", Value::Real(-1.0), ">= 0"),
+            ("epsN", Value::Real(-0.1), ">= 0"),
+            ("bd", Value::Real(f64::NEG_INFINITY), "finite"),
+            ("phi", Value::Real(0.0), "> 0"),
+            ("c[1,1]", Value::Real(f64::INFINITY), "finite"),
+            ("c[5,16]", Value::Real(f64::NAN), "finite"),
+            ("robust", Value::Integer(0), "1 (sign)"),
+            ("robust", Value::Integer(4), "3 (none)"),
+            (
+                "reference",
+                Value::Integer(3),
+                "1 (internal) or 2 (external)",
+            ),
+            ("q[1]", Value::Real(f64::NAN), "finite"),
+            ("ddqd[3]", Value::Real(f64::INFINITY), "finite"),
+            ("A[2]", Value::Real(f64::NAN), "finite"),
             ("omega", Value::Integer(1), "Real"),
+            ("nodes", Value::Real(9.0), "Integer"),
         ] {
             let err = set(&mut m, name, x).unwrap_err();
-            assert!(err.contains(want), "{name}: {err}");
+            assert!(
+                err.starts_with(name) && err.contains(needle),
+                "{name}: {err}"
+            );
         }
-        assert_eq!(real(&m, "Kv[2]"), 50.0, "nothing changed");
-        set(&mut m, "nodes", Value::Integer(16)).unwrap();
-        m.exit_initialization(0.0).unwrap();
-        assert!(
-            set(&mut m, "nodes", Value::Integer(4))
-                .unwrap_err()
-                .contains("fixed")
-        );
-        assert!(
-            set(&mut m, "b[1]", Value::Real(2.0))
-                .unwrap_err()
-                .contains("fixed")
-        );
-        set(&mut m, "Gamma", Value::Real(20.0)).unwrap();
-        assert_eq!(m.controller().params.gamma, 20.0);
+        assert_eq!(m.controller(), &before, "nothing changed");
+        assert_eq!(m.io, Io::default());
     }
 
     #[test]
-    fn directional_derivative_matches_finite_differences_through_the_table() {
-        for reference in [1, 2] {
+    fn fixed_parameters_are_frozen_and_tunables_take_effect() {
+        let mut m = RbfSmc::new(None);
+        set(&mut m, "nodes", Value::Integer(16)).unwrap();
+        m.exit_initialization(0.0).unwrap();
+        assert_eq!(m.controller().params.nodes, 16);
+        for (name, x) in [
+            ("nodes", Value::Integer(4)),
+            ("b[1]", Value::Real(2.0)),
+            ("c[3,2]", Value::Real(0.0)),
+            ("reference", Value::Integer(2)),
+        ] {
+            let err = set(&mut m, name, x).unwrap_err();
+            assert!(err.contains(name) && err.contains("fixed"), "{err}");
+        }
+        let tau = real(&m, "tau[1]");
+        set(&mut m, "Gamma", Value::Real(20.0)).unwrap();
+        set(&mut m, "Kv[1]", Value::Real(60.0)).unwrap();
+        assert_eq!(m.controller().params.gamma, 20.0);
+        // r = 0.2: tau rises by 10 * 0.2
+        assert!((real(&m, "tau[1]") - (tau + 2.0)).abs() < 1e-12);
+        set(&mut m, "robust", Value::Integer(3)).unwrap();
+        assert!((real(&m, "tau[1]") - (tau + 2.0 - 0.4)).abs() < 1e-12);
+    }
+
+    #[test]
+    fn exit_initialization_validates_the_whole_set() {
+        // nodes and widths are checked together: a width past `nodes` may be anything the
+        // setter accepts, but the setters accept no b <= 0, so force one in directly.
+        let mut m = RbfSmc::new(None);
+        m.ctrl.params.widths[2] = 0.0;
+        let err = m.exit_initialization(0.0).unwrap_err();
+        assert!(err.contains("b[3]"), "{err}");
+        assert!(!m.io.initialized);
+        m.ctrl.params.widths[2] = 1.0;
+        m.exit_initialization(0.0).unwrap();
+        assert!(m.io.initialized);
+        assert!(
+            RbfSmc::new(None).do_step(0.0, 1e-3).is_err(),
+            "doStep first"
+        );
+    }
+
+    #[test]
+    fn diverging_step_is_discarded_and_state_kept() {
+        let mut m = RbfSmc::new(None);
+        set(&mut m, "Gamma", Value::Real(1e308)).unwrap();
+        for j in 1..=CAPACITY {
+            // wide nodes: phi is about 1 wherever the inputs are
+            set(&mut m, &format!("b[{j}]"), Value::Real(1e3)).unwrap();
+        }
+        m.exit_initialization(0.0).unwrap();
+        // r = 0.2: W = 1e308 * 1e-3 * phi * 0.2, large but finite
+        assert_eq!(m.do_step(0.0, 1e-3), Ok(StepOutcome::Ok));
+        assert!(m.controller().weights[0][0] > 1e304);
+        // r = 10.2 over a step of 1 s: W would overflow
+        set(&mut m, "dq[1]", Value::Real(-10.0)).unwrap();
+        let before = m.clone();
+        match m.do_step(m.time(), 1.0) {
+            Ok(StepOutcome::Discard(msg)) => assert!(msg.contains("state kept"), "{msg}"),
+            other => panic!("expected a discard, got {other:?}"),
+        }
+        assert_eq!(m.controller(), before.controller(), "weights kept");
+        assert_eq!(m.time(), before.time(), "time kept");
+        assert_eq!(m.out, before.out, "outputs kept");
+        // finite weights whose sum overflows: the outputs after the step would be infinite
+        let mut n = RbfSmc::new(None);
+        set(&mut n, "Gamma", Value::Real(1e308)).unwrap();
+        for j in 1..=CAPACITY {
+            set(&mut n, &format!("b[{j}]"), Value::Real(1e3)).unwrap();
+        }
+        n.exit_initialization(0.0).unwrap();
+        set(&mut n, "dq[1]", Value::Real(-0.8)).unwrap();
+        // r = 1: W_1j = 1e308 * phi_j each; 9 of them sum past f64::MAX
+        let before = n.clone();
+        match n.do_step(0.0, 1.0) {
+            Ok(StepOutcome::Discard(msg)) => {
+                assert!(
+                    msg.contains("outputs") && msg.contains("state kept"),
+                    "{msg}"
+                )
+            }
+            other => panic!("expected a discard, got {other:?}"),
+        }
+        assert_eq!(n.controller(), before.controller());
+        // caller errors: a bad step size
+        let kept = m.controller().clone();
+        assert!(m.do_step(m.time(), 0.0).is_err());
+        assert!(m.do_step(m.time(), f64::NAN).is_err());
+        assert_eq!(m.controller(), &kept);
+    }
+
+    /// Every output w.r.t. every input, analytic against a central difference through the
+    /// table, for both reference sources and all robust terms.
+    #[test]
+    fn directional_derivative_equals_finite_differences() {
+        let t = table();
+        let outs: Vec<usize> = (N_INPUT_ROWS..N_INPUT_ROWS + 12).collect();
+        for (reference, robust) in [(1, 2), (2, 2), (2, 1), (1, 3)] {
             let mut m = RbfSmc::new(None);
-            set(&mut m, "robust", Value::Integer(2)).unwrap();
+            set(&mut m, "robust", Value::Integer(robust)).unwrap();
+            set(&mut m, "phi", Value::Real(1.0)).unwrap();
             set(&mut m, "reference", Value::Integer(reference)).unwrap();
             m.exit_initialization(0.0).unwrap();
             let inputs = [
                 0.05, -0.02, 0.01, 0.3, 0.1, -0.2, 0.1, 0.15, -0.1, 0.2, 0.1, 0.05, -0.1, 0.2, 0.0,
             ];
             for (k, &x) in inputs.iter().enumerate() {
-                (table()[k].set.unwrap())(&mut m, table()[k].index, Value::Real(x)).unwrap();
+                set(&mut m, &t[k].name, Value::Real(x)).unwrap();
             }
-            for k in 0..50 {
-                m.do_step(k as f64 * 1e-2, 1e-2).unwrap();
+            for _ in 0..50 {
+                m.do_step(m.time(), 1e-2).unwrap();
             }
-            let t = table();
-            let outs: Vec<usize> = (15..27).collect();
-            for known in 0..15 {
+            assert!(real(&m, "fhat[1]").abs() > 1e-3, "the weights matter");
+            for known in 0..N_INPUT_ROWS {
                 let mut dv = vec![0.0; outs.len()];
                 m.directional_derivative(&outs, &[known], &[1.0], &mut dv)
                     .unwrap();
                 let d = 1e-6;
                 let shifted = |sg: f64| {
                     let mut mm = m.clone();
-                    (t[known].set.unwrap())(
-                        &mut mm,
-                        t[known].index,
-                        Value::Real(inputs[known] + sg * d),
-                    )
-                    .unwrap();
+                    set(&mut mm, &t[known].name, Value::Real(inputs[known] + sg * d)).unwrap();
                     outs.iter()
-                        .map(|&o| match (t[o].get)(&mm, t[o].index) {
-                            Value::Real(x) => x,
-                            _ => unreachable!(),
-                        })
+                        .map(|&o| real(&mm, &t[o].name))
                         .collect::<Vec<_>>()
                 };
                 let (p, q) = (shifted(1.0), shifted(-1.0));
@@ -1075,38 +1347,77 @@ mod tests {
                     let fd = (p[n] - q[n]) / (2.0 * d);
                     assert!(
                         (dv[n] - fd).abs() < 1e-5 * (1.0 + fd.abs()),
-                        "ref {reference}: d {} / d {} = {} vs {fd}",
+                        "reference {reference} robust {robust}: d {} / d {} = {} vs {fd}",
                         t[o].name,
                         t[known].name,
                         dv[n]
                     );
+                    // exactly zero off the joint, and for an unused reference input
+                    let unused = reference == 1 && known >= 6;
+                    if (o - N_INPUT_ROWS) % 3 != known % 3 || unused {
+                        assert_eq!(dv[n], 0.0, "{} / {}", t[o].name, t[known].name);
+                    }
                 }
             }
-            // a combined seed is the sum
-            let mut dv = [0.0; 1];
-            m.directional_derivative(&[15], &[0, 3], &[2.0, -1.0], &mut dv)
+            // d tau / d q, d tau / d dq are the library's Jacobians
+            let (jq, jdq) =
+                m.controller()
+                    .tau_jacobians(&m.io.q.into(), &m.io.dq.into(), &m.io.ref_point());
+            for i in 0..3 {
+                let mut dv = [0.0; 2];
+                let tau = vr(&elem("tau", i));
+                m.directional_derivative(&[tau], &[i], &[1.0], &mut dv[..1])
+                    .unwrap();
+                m.directional_derivative(&[tau], &[3 + i], &[1.0], &mut dv[1..])
+                    .unwrap();
+                assert_eq!(dv, [jq[(i, i)], jdq[(i, i)]]);
+            }
+            // a combined seed is the weighted sum
+            let mut both = [0.0; 1];
+            m.directional_derivative(&[15], &[0, 3], &[2.0, -1.0], &mut both)
                 .unwrap();
-            let mut a = [0.0; 1];
-            let mut b = [0.0; 1];
-            m.directional_derivative(&[15], &[0], &[1.0], &mut a)
-                .unwrap();
-            m.directional_derivative(&[15], &[3], &[1.0], &mut b)
-                .unwrap();
-            assert!((dv[0] - (2.0 * a[0] - b[0])).abs() < 1e-12);
-            assert!(a[0] < -50.0, "d tau / d q is about -Kv Lambda");
+            assert!((both[0] - (2.0 * jq[(0, 0)] - jdq[(0, 0)])).abs() < 1e-12);
+            assert!(jq[(0, 0)] < -200.0, "d tau / d q is about -Kv Lambda");
         }
-        let m = RbfSmc::new(None);
-        assert!(
-            m.directional_derivative(&[15], &[20], &[1.0], &mut [0.0])
-                .is_err()
-        );
-        assert!(
-            m.directional_derivative(&[3], &[0], &[1.0], &mut [0.0])
-                .is_err()
-        );
+    }
+
+    #[test]
+    fn directional_derivative_falls_back_to_finite_differences() {
+        let mut m = RbfSmc::new(None);
+        m.exit_initialization(0.0).unwrap();
+        // a known that is not an input: d tau[1] / d Kv[1] = r[1] = 0.2, d e[1] / d Kv[1] = 0
+        let kv = vr("Kv[1]");
+        let mut dv = [9.0; 3];
+        m.directional_derivative(
+            &[vr("tau[1]"), vr("e[1]"), vr("tau[2]")],
+            &[kv, 0],
+            &[1.0, 0.0],
+            &mut dv,
+        )
+        .unwrap();
+        assert!((dv[0] - 0.2).abs() < 1e-8, "{dv:?}");
+        assert_eq!((dv[1], dv[2]), (0.0, 0.0));
+        // an unknown that is not an output gets 0 from the difference, outputs the exact value
+        let mut dv = [9.0; 2];
+        m.directional_derivative(&[vr("Gamma"), vr("r[1]")], &[0], &[1.0], &mut dv)
+            .unwrap();
+        assert_eq!(dv, [0.0, -5.0]);
         assert!(
             m.directional_derivative(&[15], &[0], &[1.0, 2.0], &mut [0.0])
                 .is_err()
         );
+        // a fixed parameter cannot be perturbed after initialization
+        assert!(
+            m.directional_derivative(&[15], &[vr("b[1]")], &[1.0], &mut [0.0])
+                .is_err()
+        );
+    }
+
+    #[test]
+    fn documentation_has_the_equations() {
+        let html = RbfSmc::documentation_html();
+        for needle in ["fhat_i = sum_j W_ij phi_ij", "h Gamma phi_ij r_i", "10.4"] {
+            assert!(html.contains(needle), "{needle}");
+        }
     }
 }

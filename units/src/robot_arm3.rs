@@ -19,6 +19,11 @@ use robotarm::plant::{
 };
 use serde::{Deserialize, Serialize};
 
+use crate::table::{
+    NON_NEGATIVE, POSITIVE, bounded, check_derivative_lengths, elem, finite_real, fixed, integer,
+    per_joint, real_in, real_type, row,
+};
+
 /// The plant unit: parameters as set through the table, the plant, and the held inputs.
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct RobotArm3 {
@@ -101,48 +106,10 @@ fn preset_from_value(v: i32) -> Option<Option<DisturbancePreset>> {
     }
 }
 
-/// `base[i]`, 1-based.
-fn elem(base: &str, i: usize) -> String {
-    format!("{base}[{}]", i + 1)
-}
-
-/// A finite Real, or an error naming the variable.
-fn finite_real(name: &str, v: Value) -> Result<f64, String> {
-    match v {
-        Value::Real(x) if x.is_finite() => Ok(x),
-        Value::Real(x) => Err(format!("{name} = {x} is not allowed: must be finite")),
-        other => Err(format!("{name} is a Real variable, got {other:?}")),
-    }
-}
-
-fn real_in(name: &str, v: Value, ok: fn(f64) -> bool, range: &str) -> Result<f64, String> {
-    let x = finite_real(name, v)?;
-    if ok(x) {
-        Ok(x)
-    } else {
-        Err(format!("{name} = {x} is out of range: {range}"))
-    }
-}
-
-fn integer(name: &str, v: Value) -> Result<i32, String> {
-    match v {
-        Value::Integer(x) => Ok(x),
-        other => Err(format!(
-            "{name} is an Integer/Enumeration variable, got {other:?}"
-        )),
-    }
-}
-
 impl RobotArm3 {
     /// Refuses a change of a fixed parameter once the run is prepared.
     fn fixed(&self, name: &str) -> Result<(), String> {
-        if self.initialized {
-            Err(format!(
-                "{name} has variability fixed: it can only be set before exitInitializationMode"
-            ))
-        } else {
-            Ok(())
-        }
+        fixed(self.initialized, name)
     }
 
     /// Applies a tunable parameter change: before initialization it is only recorded; after,
@@ -182,82 +149,6 @@ impl RobotArm3 {
 
 type Row = Variable<RobotArm3>;
 
-fn real_type(declared: Option<&'static str>, unit: Option<&'static str>) -> VarType {
-    VarType::Real {
-        declared_type: declared,
-        unit,
-        min: None,
-        max: None,
-    }
-}
-
-fn bounded(
-    declared: Option<&'static str>,
-    unit: Option<&'static str>,
-    min: Option<f64>,
-    max: Option<f64>,
-) -> VarType {
-    VarType::Real {
-        declared_type: declared,
-        unit,
-        min,
-        max,
-    }
-}
-
-#[allow(clippy::too_many_arguments)]
-fn row(
-    name: String,
-    description: String,
-    causality: Causality,
-    variability: Variability,
-    var_type: VarType,
-    index: usize,
-    get: fmi_runtime::Getter<RobotArm3>,
-    set: Option<fmi_runtime::Setter<RobotArm3>>,
-) -> Row {
-    Variable {
-        name,
-        description,
-        causality,
-        variability,
-        var_type,
-        index,
-        get,
-        set,
-        depends_on: Vec::new(),
-    }
-}
-
-/// One row per joint of a parameter family.
-#[allow(clippy::too_many_arguments)]
-fn per_joint(
-    rows: &mut Vec<Row>,
-    base: &str,
-    what: &str,
-    unit_text: &str,
-    causality: Causality,
-    variability: Variability,
-    var_type: VarType,
-    get: fmi_runtime::Getter<RobotArm3>,
-    set: Option<fmi_runtime::Setter<RobotArm3>>,
-) {
-    for i in 0..3 {
-        rows.push(row(
-            elem(base, i),
-            format!("{what} of joint {} [{unit_text}]", i + 1),
-            causality,
-            variability,
-            var_type.clone(),
-            i,
-            get,
-            set,
-        ));
-    }
-}
-
-const POSITIVE: &str = "must be > 0 and finite";
-const NON_NEGATIVE: &str = "must be >= 0 and finite";
 const STATE_RANGE: &str = "must be finite with |value| <= 1000";
 
 impl CoSimModel for RobotArm3 {
@@ -648,15 +539,7 @@ impl CoSimModel for RobotArm3 {
         dv_known: &[f64],
         dv_unknown: &mut [f64],
     ) -> Result<(), String> {
-        if knowns.len() != dv_known.len() || unknowns.len() != dv_unknown.len() {
-            return Err(format!(
-                "directional derivative: {} knowns with {} values, {} unknowns with {} slots",
-                knowns.len(),
-                dv_known.len(),
-                unknowns.len(),
-                dv_unknown.len()
-            ));
-        }
+        check_derivative_lengths(unknowns, knowns, dv_known, dv_unknown)?;
         dv_unknown.fill(0.0);
         Ok(())
     }
