@@ -1,0 +1,208 @@
+//! The paper's closed loop through the built FMUs with the project's master equals the same loop
+//! in-process (plant + controller from `robotarm`) to 1e-12, and the generated SSP file runs to
+//! the same result as the explicit FMU list.
+//!
+//! Needs the built units: the README's test command builds them into `FMU_DIR` (default
+//! `target/fmu`) before running the tests.
+
+use fmi_master::{Experiment, Fmu, Recording, RunOptions, System, ssp};
+use nalgebra::Vector3;
+use robotarm::closed_loop::{LoopConfig, Trace, simulate};
+use robotarm::control::{AnyController, CentreSet, FuzzyParams, FuzzySmc, RbfParams, RbfSmc};
+use robotarm::plant::{Arm, ArmParams, DisturbancePreset};
+use std::path::PathBuf;
+
+const DURATION: f64 = 2.0;
+const H: f64 = 1e-3;
+
+fn fmu_dir() -> PathBuf {
+    std::env::var_os("FMU_DIR")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("target/fmu"))
+}
+
+fn load(id: &str) -> Fmu {
+    let path = fmu_dir().join(format!("{id}.fmu"));
+    assert!(
+        path.exists(),
+        "{} is missing: build the units first (cargo run --release -p fmu-build), or set FMU_DIR",
+        path.display()
+    );
+    Fmu::load(&path).unwrap_or_else(|e| panic!("cannot load {}: {e}", path.display()))
+}
+
+fn quiet() -> RunOptions {
+    let mut options = RunOptions::default();
+    options.instance.echo_log = false;
+    options
+}
+
+fn experiment() -> Experiment {
+    Experiment {
+        start_time: 0.0,
+        stop_time: DURATION,
+        step_size: H,
+        tolerance: None,
+    }
+}
+
+/// RobotArm3 + `unit`, wired as in the paper, with `bindings` (`Instance.var`, value).
+fn closed_loop(unit: &str, bindings: &[(String, String)]) -> System {
+    let mut system = System::new("closed_loop");
+    system.add_instance("RobotArm3", load("RobotArm3")).unwrap();
+    system.add_instance(unit, load(unit)).unwrap();
+    for i in 1..=3 {
+        system
+            .connect(&format!("RobotArm3.q[{i}]"), &format!("{unit}.q[{i}]"))
+            .unwrap();
+        system
+            .connect(&format!("RobotArm3.dq[{i}]"), &format!("{unit}.dq[{i}]"))
+            .unwrap();
+        system
+            .connect(&format!("{unit}.tau[{i}]"), &format!("RobotArm3.tau[{i}]"))
+            .unwrap();
+    }
+    for (target, value) in bindings {
+        system.set_parameter(target, value).unwrap();
+    }
+    system
+}
+
+fn in_process(params: ArmParams, controller: AnyController) -> Trace {
+    let mut arm = Arm::new(params).unwrap();
+    let mut controller = controller;
+    let cfg = LoopConfig {
+        h: H,
+        duration: DURATION,
+        ..LoopConfig::default()
+    };
+    let mut trace = Trace::with_capacity(H, cfg.steps() + 1);
+    let summary = simulate(&mut arm, &mut controller, &cfg, &mut trace).unwrap();
+    assert!(
+        summary.diverged.is_none(),
+        "the in-process reference diverged: {summary:?}"
+    );
+    trace
+}
+
+fn column3(rec: &Recording, instance: &str, name: &str) -> Vec<Vector3<f64>> {
+    let cols: Vec<Vec<f64>> = (1..=3)
+        .map(|i| {
+            rec.column(&format!("{instance}.{name}[{i}]"))
+                .expect("recorded column")
+        })
+        .collect();
+    (0..rec.len())
+        .map(|k| Vector3::new(cols[0][k], cols[1][k], cols[2][k]))
+        .collect()
+}
+
+/// The largest difference of q, dq and tau between the master's recording and the trace, over
+/// the communication points both have.
+fn max_difference(rec: &Recording, unit: &str, trace: &Trace) -> f64 {
+    let (q, dq, tau) = (
+        column3(rec, "RobotArm3", "q"),
+        column3(rec, "RobotArm3", "dq"),
+        column3(rec, unit, "tau"),
+    );
+    let n = trace.samples.len().min(rec.len());
+    assert!(n as f64 >= DURATION / H, "too few points compared: {n}");
+    (0..n)
+        .map(|k| {
+            let s = &trace.samples[k];
+            assert!(
+                (rec.time[k] - s.t).abs() < 1e-12,
+                "time grids differ at row {k}"
+            );
+            [
+                (q[k] - s.q).amax(),
+                (dq[k] - s.dq).amax(),
+                (tau[k] - s.tau).amax(),
+            ]
+            .into_iter()
+            .fold(0.0, f64::max)
+        })
+        .fold(0.0, f64::max)
+}
+
+#[test]
+fn improved_rbf_loop_through_fmus_equals_in_process_to_1e_12() {
+    let rec = closed_loop("RbfSmc", &[])
+        .run(&experiment(), &quiet())
+        .unwrap();
+    assert!(!rec.partial);
+    let controller = AnyController::Rbf(RbfSmc::new(RbfParams::default()).unwrap());
+    let d = max_difference(
+        &rec,
+        "RbfSmc",
+        &in_process(ArmParams::default(), controller),
+    );
+    assert!(
+        d <= 1e-12,
+        "FMU and in-process closed loops differ by {d:e}"
+    );
+}
+
+#[test]
+fn plain_baseline_set_through_fmu_variables_equals_in_process_baseline() {
+    let set = CentreSet::plain_baseline();
+    let mut bindings = vec![
+        ("RbfSmc.nodes".to_string(), set.nodes.to_string()),
+        ("RbfSmc.Gamma".to_string(), "15".to_string()),
+        ("RobotArm3.disturbance".to_string(), "large".to_string()),
+    ];
+    for j in 0..set.nodes {
+        for d in 0..5 {
+            bindings.push((
+                format!("RbfSmc.c[{},{}]", d + 1, j + 1),
+                set.centres[d][j].to_string(),
+            ));
+        }
+        bindings.push((format!("RbfSmc.b[{}]", j + 1), set.widths[j].to_string()));
+    }
+    let rec = closed_loop("RbfSmc", &bindings)
+        .run(&experiment(), &quiet())
+        .unwrap();
+    let controller = AnyController::Rbf(RbfSmc::new(RbfParams::plain_baseline()).unwrap());
+    let params = ArmParams::default().with_disturbance(DisturbancePreset::Large);
+    let d = max_difference(&rec, "RbfSmc", &in_process(params, controller));
+    assert!(
+        d <= 1e-12,
+        "baseline through FMU variables differs by {d:e}"
+    );
+}
+
+#[test]
+fn fuzzy_loop_through_fmus_equals_in_process_to_1e_12() {
+    let rec = closed_loop("FuzzySmc", &[])
+        .run(&experiment(), &quiet())
+        .unwrap();
+    let controller = AnyController::Fuzzy(FuzzySmc::new(FuzzyParams::default()).unwrap());
+    let d = max_difference(
+        &rec,
+        "FuzzySmc",
+        &in_process(ArmParams::default(), controller),
+    );
+    assert!(d <= 1e-12, "FMU and in-process fuzzy loops differ by {d:e}");
+}
+
+#[test]
+fn generated_ssp_runs_to_the_same_result_as_the_fmu_list() {
+    let path = fmu_dir().join("RobotArm3_RbfSmc.ssp");
+    assert!(
+        path.exists(),
+        "{} is missing: the build writes it",
+        path.display()
+    );
+    let from_ssp = ssp::read(&path).unwrap();
+    let bindings = [("RobotArm3.disturbance".to_string(), "general".to_string())];
+    let listed = closed_loop("RbfSmc", &bindings)
+        .run(&experiment(), &quiet())
+        .unwrap();
+    let via_ssp = from_ssp.system.run(&experiment(), &quiet()).unwrap();
+    assert_eq!(via_ssp.columns, listed.columns);
+    assert_eq!(
+        via_ssp.rows, listed.rows,
+        "the SSP run differs from the FMU-list run"
+    );
+}
