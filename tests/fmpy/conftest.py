@@ -1,0 +1,103 @@
+"""Shared helpers of the fmpy interop tests.
+
+The FMUs come from `cargo run --release -p fmu-build -- build`; `FMU_DIR` names the folder that
+holds them (default: <repo>/target/fmu). A missing FMU is a test failure, never a skip: these tests
+exist to prove that the built units work in a third-party importer.
+"""
+
+import os
+import zipfile
+from pathlib import Path
+
+import fmpy
+import numpy as np
+import pytest
+from fmpy import read_model_description
+
+REPO = Path(__file__).resolve().parents[2]
+MODELS = ["RobotArm3", "RbfSmc", "FuzzySmc"]
+CONTROLLERS = ["RbfSmc", "FuzzySmc"]
+JOINTS = [1, 2, 3]
+
+
+def fmu_dir() -> Path:
+    return Path(os.environ.get("FMU_DIR", REPO / "target" / "fmu"))
+
+
+def fmu_path(model: str) -> str:
+    """Path of <model>.fmu in FMU_DIR; fails the test (with the folder named) when it is missing."""
+    path = fmu_dir() / f"{model}.fmu"
+    if not path.is_file():
+        pytest.fail(
+            f"{path} does not exist: FMU_DIR={fmu_dir()} must hold {model}.fmu "
+            f"(build it with `cargo run --release -p fmu-build -- build --out $FMU_DIR`)",
+            pytrace=False,
+        )
+    return str(path)
+
+
+def fmi2_xsd() -> str:
+    """The FMI 2.0 schema: FMI2_XSD, or the copy fmpy ships."""
+    xsd = os.environ.get("FMI2_XSD") or os.path.join(
+        os.path.dirname(fmpy.__file__), "schema", "fmi2", "fmi2ModelDescription.xsd"
+    )
+    if not os.path.isfile(xsd):
+        pytest.fail(f"FMI2_XSD={xsd} is not a file", pytrace=False)
+    return xsd
+
+
+def model_description_xml(model: str) -> bytes:
+    with zipfile.ZipFile(fmu_path(model)) as zf:
+        return zf.read("modelDescription.xml")
+
+
+def variables(md) -> dict:
+    """name -> ScalarVariable."""
+    return {v.name: v for v in md.modelVariables}
+
+
+def vr(md, name: str) -> int:
+    vs = variables(md)
+    assert name, "empty variable name"
+    if name not in vs:
+        pytest.fail(f"{md.modelName}: no variable named {name!r}", pytrace=False)
+    return vs[name].valueReference
+
+
+def vrs(md, base: str) -> list:
+    """Value references of base[1], base[2], base[3]."""
+    return [vr(md, f"{base}[{i}]") for i in JOINTS]
+
+
+def enum_value(md, var_name: str, item_name: str) -> int:
+    """Integer value of the item `item_name` of the Enumeration variable `var_name`."""
+    var = variables(md)[var_name]
+    assert var.type == "Enumeration", f"{var_name} is a {var.type}, not an Enumeration"
+    items = var.declaredType.items
+    for k, item in enumerate(items):
+        if item.name.lower() == item_name.lower():
+            return int(item.value) if item.value is not None else k + 1
+    pytest.fail(f"{var_name}: no item {item_name!r} in {[i.name for i in items]}", pytrace=False)
+
+
+@pytest.fixture(params=MODELS)
+def model(request) -> str:
+    return request.param
+
+
+def read_md(model: str):
+    return read_model_description(fmu_path(model), validate=True)
+
+
+def constant_input(names_values: dict, stop_time: float) -> np.ndarray:
+    """A structured array for fmpy's `input=`: the values held constant on [0, stop_time]."""
+    dtype = [("time", np.float64)] + [(n, np.float64) for n in names_values]
+    row = tuple(float(v) for v in names_values.values())
+    return np.array([(0.0,) + row, (stop_time,) + row], dtype=dtype)
+
+
+def close(a, b, tol: float) -> np.ndarray:
+    """|a - b| <= tol * (1 + |b|), elementwise."""
+    a = np.asarray(a, dtype=float)
+    b = np.asarray(b, dtype=float)
+    return np.abs(a - b) <= tol * (1.0 + np.abs(b))
