@@ -311,8 +311,8 @@ pub unsafe fn instantiate<T: CoSimModel>(
         let inst = Instance::new(&name, logger, resources, model);
         inst.trace(Func::Instantiate, || {
             format!(
-                "instanceName={name:?}, fmuResourceLocation={:?}, loggingOn={logging_on}",
-                location.map(|l| l.to_string_lossy())
+                "instanceName=\"{name}\", fmuResourceLocation={}, loggingOn={logging_on}",
+                location.map_or("NULL".into(), |l| format!("\"{}\"", l.to_string_lossy()))
             )
         });
         Box::into_raw(Box::new(inst)).cast()
