@@ -65,8 +65,13 @@ pub fn trace(
     Ok(Trace { h, samples })
 }
 
-/// The metrics of MODEL.md section 4 for a recorded run.
+/// The metrics of MODEL.md section 4 for a recorded run; the window is t >= 5 s, or the whole
+/// run when it is shorter than that (the summary states which).
 pub fn metrics(rec: &Recording, controller: &str, params: &ArmParams) -> Result<RunMetrics> {
     let trace = trace(rec, controller, params, [5.0; 3])?;
-    RunMetrics::compute(&trace, MetricSettings::default()).context("metrics of the run")
+    let mut settings = MetricSettings::default();
+    if rec.time.last().is_none_or(|t| *t < settings.window_start) {
+        settings.window_start = rec.time.first().copied().unwrap_or(0.0);
+    }
+    RunMetrics::compute(&trace, settings).context("metrics of the run")
 }

@@ -1,16 +1,30 @@
 //! The files the FMI cross-check convention wants beside each FMU (`<Model>_in.csv`,
-//! `<Model>_ref.csv`, `<Model>_ref.opt`) and the closed loop as an SSP file, all produced by
-//! running the built units themselves through the master.
+//! `<Model>_ref.csv`, `<Model>_ref.opt`) and the closed loops as SSP files, all produced by
+//! running the built units themselves.
+//!
+//! The inputs of each unit are those it sees in the paper's closed loop (run by the master).
+//! Its reference is then a standalone run of the unit on that input table, recorded with the
+//! timing of the importers that replay these files (fmpy's `simulate_fmu`, fmusim): the row at
+//! `t_{k+1}` is read right after the step from `t_k`, while the inputs are still those of `t_k`,
+//! and only then are the inputs of `t_{k+1}` set. For a unit with direct feedthrough (the
+//! controllers) that row differs from the closed loop's.
 
 use crate::scenario::{ControllerKind, Disturbance, FmuSet, Scenario};
 use anyhow::{Context, Result, anyhow};
-use fmi_master::Recording;
 use fmi_master::ssp::{self, SspExperiment};
+use fmi_master::{Fmu, InstanceOptions, Recording};
+use robotarm::control::SineReference;
 use std::path::{Path, PathBuf};
 
 /// Length of the cross-check runs [s] (the paper's step, a short horizon: 2001 rows).
 const DURATION: f64 = 2.0;
 const STEP: f64 = 1e-3;
+
+/// A table of named columns over a time grid.
+struct Table {
+    time: Vec<f64>,
+    columns: Vec<(String, Vec<f64>)>,
+}
 
 /// Writes the cross-check files of every unit and the two SSP files into `dir`.
 pub fn write_all(dir: &Path) -> Result<Vec<PathBuf>> {
@@ -26,27 +40,26 @@ pub fn write_all(dir: &Path) -> Result<Vec<PathBuf>> {
         };
         let rec = scenario.run(&fmus, None)?;
         let unit = controller.unit();
-        // The plant's files come from the first closed loop (with the improved controller).
+        // The plant's files come from the loop with the improved controller.
         if controller == ControllerKind::Rbf {
+            let inputs = renamed(&rec, &per_joint(unit, "tau"))?;
             written.extend(unit_files(
                 dir,
-                "RobotArm3",
-                &rec,
-                &[(unit, "tau")],
+                &fmus.load("RobotArm3")?,
+                inputs,
                 &["q", "dq"],
             )?);
         }
+        let mut inputs = renamed(
+            &rec,
+            &[per_joint("RobotArm3", "q"), per_joint("RobotArm3", "dq")].concat(),
+        )?;
+        inputs.columns.extend(reference_columns(&rec.time));
         let outputs: &[&str] = match controller {
             ControllerKind::Fuzzy => &["tau", "e", "r"],
             _ => &["tau", "e", "r", "fhat"],
         };
-        written.extend(unit_files(
-            dir,
-            unit,
-            &rec,
-            &[("RobotArm3", "q"), ("RobotArm3", "dq")],
-            outputs,
-        )?);
+        written.extend(unit_files(dir, &fmus.load(unit)?, inputs, outputs)?);
         let full = Scenario::paper(controller, Disturbance::General);
         let path = dir.join(format!("RobotArm3_{unit}.ssp"));
         let experiment = SspExperiment {
@@ -60,43 +73,63 @@ pub fn write_all(dir: &Path) -> Result<Vec<PathBuf>> {
     Ok(written)
 }
 
-/// `<id>_in.csv` from the recorded `sources` (instance, variable base) that feed the unit's
-/// inputs of the same base name, `<id>_ref.csv` from its recorded `outputs`, and `<id>_ref.opt`.
-fn unit_files(
-    dir: &Path,
-    id: &str,
-    rec: &Recording,
-    sources: &[(&str, &str)],
-    outputs: &[&str],
-) -> Result<Vec<PathBuf>> {
-    let columns = |list: Vec<(String, String)>| -> Result<Vec<(String, Vec<f64>)>> {
-        list.into_iter()
-            .map(|(column, name)| {
-                rec.column(&column)
-                    .map(|v| (name, v))
-                    .ok_or_else(|| anyhow!("no column {column}"))
-            })
-            .collect()
-    };
-    let inputs = columns(
-        sources
-            .iter()
-            .flat_map(|(inst, base)| per_joint(inst, base))
-            .collect(),
-    )?;
-    let refs = columns(
-        outputs
-            .iter()
-            .flat_map(|base| per_joint(id, base))
-            .collect(),
-    )?;
+/// (recording column, unit variable) for the three joints of `instance.base[i]`.
+fn per_joint(instance: &str, base: &str) -> Vec<(String, String)> {
+    (1..=3)
+        .map(|i| (format!("{instance}.{base}[{i}]"), format!("{base}[{i}]")))
+        .collect()
+}
+
+fn renamed(rec: &Recording, names: &[(String, String)]) -> Result<Table> {
+    let columns = names
+        .iter()
+        .map(|(column, name)| {
+            rec.column(column)
+                .map(|v| (name.clone(), v))
+                .ok_or_else(|| anyhow!("no column {column}"))
+        })
+        .collect::<Result<_>>()?;
+    Ok(Table {
+        time: rec.time.clone(),
+        columns,
+    })
+}
+
+/// The external reference inputs, filled with the internal reference the unit uses by default, so
+/// an importer replaying the file finds a value for every input.
+fn reference_columns(time: &[f64]) -> Vec<(String, Vec<f64>)> {
+    let reference = SineReference::default();
+    let points: Vec<_> = time.iter().map(|t| reference.at(*t)).collect();
+    let mut columns = Vec::new();
+    for (base, pick) in [
+        (
+            "qd",
+            (|p: &robotarm::control::RefPoint, i: usize| p.qd[i]) as fn(&_, usize) -> f64,
+        ),
+        ("dqd", |p, i| p.dqd[i]),
+        ("ddqd", |p, i| p.ddqd[i]),
+    ] {
+        for i in 0..3 {
+            columns.push((
+                format!("{base}[{}]", i + 1),
+                points.iter().map(|p| pick(p, i)).collect(),
+            ));
+        }
+    }
+    columns
+}
+
+/// Runs `fmu` alone on the `inputs` table and writes its three cross-check files.
+fn unit_files(dir: &Path, fmu: &Fmu, inputs: Table, outputs: &[&str]) -> Result<Vec<PathBuf>> {
+    let id = fmu.model_identifier().to_string();
+    let reference = standalone(fmu, &inputs, outputs)?;
     let (in_path, ref_path, opt_path) = (
         dir.join(format!("{id}_in.csv")),
         dir.join(format!("{id}_ref.csv")),
         dir.join(format!("{id}_ref.opt")),
     );
-    write_table(&in_path, &rec.time, &inputs)?;
-    write_table(&ref_path, &rec.time, &refs)?;
+    write_table(&in_path, &inputs)?;
+    write_table(&ref_path, &reference)?;
     let opt = format!(
         "StartTime,    0.0\nStopTime,     {DURATION:?}\nStepSize,     {STEP:?}\nRelTol,       1e-6\n"
     );
@@ -105,21 +138,71 @@ fn unit_files(
     Ok(vec![in_path, ref_path, opt_path])
 }
 
-/// (recording column, unit variable) of the three joints of `instance.base[i]`.
-fn per_joint(instance: &str, base: &str) -> Vec<(String, String)> {
-    (1..=3)
-        .map(|i| (format!("{instance}.{base}[{i}]"), format!("{base}[{i}]")))
-        .collect()
+/// The unit's outputs over the input table's grid, with the replaying importers' timing.
+fn standalone(fmu: &Fmu, inputs: &Table, outputs: &[&str]) -> Result<Table> {
+    let info = fmu.info();
+    let vr = |name: &str| {
+        info.variable(name)
+            .map(|v| v.value_reference)
+            .ok_or_else(|| anyhow!("{} has no variable {name}", info.model_identifier))
+    };
+    let in_vrs = inputs
+        .columns
+        .iter()
+        .map(|(n, _)| vr(n))
+        .collect::<Result<Vec<_>>>()?;
+    let out_names: Vec<String> = outputs
+        .iter()
+        .flat_map(|b| (1..=3).map(move |i| format!("{b}[{i}]")))
+        .collect();
+    let out_vrs = out_names
+        .iter()
+        .map(|n| vr(n))
+        .collect::<Result<Vec<_>>>()?;
+    let options = InstanceOptions {
+        echo_log: false,
+        ..InstanceOptions::default()
+    };
+    let mut inst = fmu.instantiate("crosscheck", &options)?;
+    let row = |k: usize| {
+        inputs
+            .columns
+            .iter()
+            .map(|(_, v)| v[k])
+            .collect::<Vec<f64>>()
+    };
+    inst.setup_experiment(None, 0.0, Some(DURATION))?;
+    inst.set_real(&in_vrs, &row(0))?;
+    inst.enter_initialization_mode()?;
+    inst.exit_initialization_mode()?;
+    let mut columns: Vec<(String, Vec<f64>)> =
+        out_names.iter().map(|n| (n.clone(), Vec::new())).collect();
+    let mut record = |values: Vec<f64>| {
+        for (c, v) in columns.iter_mut().zip(values) {
+            c.1.push(v);
+        }
+    };
+    record(inst.get_real(&out_vrs)?);
+    for k in 0..inputs.time.len() - 1 {
+        inst.do_step(inputs.time[k], inputs.time[k + 1] - inputs.time[k])?;
+        record(inst.get_real(&out_vrs)?);
+        inst.set_real(&in_vrs, &row(k + 1))?;
+    }
+    inst.terminate()?;
+    Ok(Table {
+        time: inputs.time.clone(),
+        columns,
+    })
 }
 
-fn write_table(path: &Path, time: &[f64], columns: &[(String, Vec<f64>)]) -> Result<()> {
+fn write_table(path: &Path, table: &Table) -> Result<()> {
     let mut w =
         csv::Writer::from_path(path).with_context(|| format!("cannot write {}", path.display()))?;
-    w.write_record(std::iter::once("time").chain(columns.iter().map(|c| c.0.as_str())))?;
-    for (k, t) in time.iter().enumerate() {
+    w.write_record(std::iter::once("time").chain(table.columns.iter().map(|c| c.0.as_str())))?;
+    for (k, t) in table.time.iter().enumerate() {
         w.write_record(
             std::iter::once(*t)
-                .chain(columns.iter().map(|c| c.1[k]))
+                .chain(table.columns.iter().map(|c| c.1[k]))
                 .map(|v| v.to_string()),
         )?;
     }
