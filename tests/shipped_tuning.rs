@@ -25,20 +25,41 @@ fn default_centre_set_is_the_recorded_tuner_best() {
 
 #[test]
 fn built_rbf_smc_fmu_ships_the_record_and_the_tuned_start_values() {
-    let dir = std::env::var_os("FMU_DIR").map(PathBuf::from).unwrap_or_else(|| root().join("target/fmu"));
+    let dir = std::env::var_os("FMU_DIR")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| root().join("target/fmu"));
     let path = dir.join("RbfSmc.fmu");
-    let file = std::fs::File::open(&path)
-        .unwrap_or_else(|e| panic!("{}: {e}; build the units first (cargo run --release -p fmu-build)", path.display()));
+    let file = std::fs::File::open(&path).unwrap_or_else(|e| {
+        panic!(
+            "{}: {e}; build the units first (cargo run --release -p fmu-build)",
+            path.display()
+        )
+    });
     let mut zip = zip::ZipArchive::new(file).unwrap();
     let mut shipped = String::new();
-    zip.by_name("resources/pso_tuning_record.json").unwrap().read_to_string(&mut shipped).unwrap();
-    let in_repo = std::fs::read_to_string(root().join("units/RbfSmc/resources/pso_tuning_record.json")).unwrap();
-    assert_eq!(shipped, in_repo, "the FMU ships a stale tuning record: rebuild it");
+    zip.by_name("resources/pso_tuning_record.json")
+        .unwrap()
+        .read_to_string(&mut shipped)
+        .unwrap();
+    let in_repo =
+        std::fs::read_to_string(root().join("units/RbfSmc/resources/pso_tuning_record.json"))
+            .unwrap();
+    assert_eq!(
+        shipped, in_repo,
+        "the FMU ships a stale tuning record: rebuild it"
+    );
 
     let mut xml = String::new();
-    zip.by_name("modelDescription.xml").unwrap().read_to_string(&mut xml).unwrap();
+    zip.by_name("modelDescription.xml")
+        .unwrap()
+        .read_to_string(&mut xml)
+        .unwrap();
     let md = ModelDescription::from_xml(&xml).unwrap();
-    let real_start = |name: &str| match &md.variable(name).unwrap_or_else(|| panic!("no {name}")).kind {
+    let real_start = |name: &str| match &md
+        .variable(name)
+        .unwrap_or_else(|| panic!("no {name}"))
+        .kind
+    {
         VariableKind::Real(r) => r.start.unwrap(),
         other => panic!("{name} is not Real: {other:?}"),
     };
@@ -49,7 +70,10 @@ fn built_rbf_smc_fmu_ships_the_record_and_the_tuned_start_values() {
     }
     for j in 0..best.nodes {
         for d in 0..5 {
-            assert_eq!(real_start(&format!("c[{},{}]", d + 1, j + 1)), best.centres[d][j]);
+            assert_eq!(
+                real_start(&format!("c[{},{}]", d + 1, j + 1)),
+                best.centres[d][j]
+            );
         }
         assert_eq!(real_start(&format!("b[{}]", j + 1)), best.widths[j]);
     }
