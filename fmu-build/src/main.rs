@@ -1,6 +1,7 @@
 //! `fmu-build`: the project's command. With no subcommand it builds and packages every FMU.
 
 mod analysis;
+mod bench;
 mod cargo_build;
 mod closed_loop_report;
 mod crosscheck;
@@ -35,6 +36,8 @@ enum Command {
     Run(RunArgs),
     /// Tune the RBF centres and widths by particle swarm optimisation (MODEL.md section 3).
     Tune(tune::TuneArgs),
+    /// Measure the performance figures of issue 6 (ratios from interleaved rounds).
+    Bench(bench::BenchArgs),
 }
 
 #[derive(clap::Args, Default)]
@@ -112,6 +115,7 @@ fn main() -> Result<()> {
         Command::Tune(args) => {
             tune::run(&args)?;
         }
+        Command::Bench(args) => bench::run(&args)?,
     }
     Ok(())
 }
