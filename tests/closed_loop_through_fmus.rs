@@ -202,7 +202,7 @@ fn generated_ssp_runs_to_the_same_result_as_the_fmu_list() {
     let via_ssp = from_ssp.system.run(&experiment(), &quiet()).unwrap();
     assert_eq!(via_ssp.columns, listed.columns);
     assert_eq!(
-        via_ssp.rows, listed.rows,
+        via_ssp.values, listed.values,
         "the SSP run differs from the FMU-list run"
     );
 }
