@@ -437,26 +437,38 @@ impl Instance {
 
     /// `fmi2GetReal`.
     pub fn get_real(&mut self, vrs: &[ValueReference]) -> Result<Vec<f64>> {
-        self.call("fmi2GetReal", |c| {
-            let mut values = vec![0.0; vrs.len()];
-            (c.get_real(vrs, &mut values), values)
-        })
+        let mut values = vec![0.0; vrs.len()];
+        self.get_real_into(vrs, &mut values)?;
+        Ok(values)
+    }
+
+    /// `fmi2GetReal` into `values` (one per reference): allocates nothing.
+    pub fn get_real_into(&mut self, vrs: &[ValueReference], values: &mut [f64]) -> Result<()> {
+        self.status_only("fmi2GetReal", |c| c.get_real(vrs, values))
     }
 
     /// `fmi2GetInteger`.
     pub fn get_integer(&mut self, vrs: &[ValueReference]) -> Result<Vec<i32>> {
-        self.call("fmi2GetInteger", |c| {
-            let mut values = vec![0; vrs.len()];
-            (c.get_integer(vrs, &mut values), values)
-        })
+        let mut values = vec![0; vrs.len()];
+        self.get_integer_into(vrs, &mut values)?;
+        Ok(values)
+    }
+
+    /// `fmi2GetInteger` into `values` (one per reference): allocates nothing.
+    pub fn get_integer_into(&mut self, vrs: &[ValueReference], values: &mut [i32]) -> Result<()> {
+        self.status_only("fmi2GetInteger", |c| c.get_integer(vrs, values))
     }
 
     /// `fmi2GetBoolean`.
     pub fn get_boolean(&mut self, vrs: &[ValueReference]) -> Result<Vec<bool>> {
-        self.call("fmi2GetBoolean", |c| {
-            let mut values = vec![false; vrs.len()];
-            (c.get_boolean(vrs, &mut values), values)
-        })
+        let mut values = vec![false; vrs.len()];
+        self.get_boolean_into(vrs, &mut values)?;
+        Ok(values)
+    }
+
+    /// `fmi2GetBoolean` into `values` (one per reference).
+    pub fn get_boolean_into(&mut self, vrs: &[ValueReference], values: &mut [bool]) -> Result<()> {
+        self.status_only("fmi2GetBoolean", |c| c.get_boolean(vrs, values))
     }
 
     /// `fmi2GetString`.

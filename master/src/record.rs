@@ -7,14 +7,18 @@ use crate::error::{Error, Result};
 
 /// Recorded trajectories. Integers, enumerations and booleans are stored as numbers (booleans
 /// as 0 / 1).
+///
+/// The values are one flat, row-major `Vec<f64>` (`columns.len()` values per row): a run
+/// reserves it once, so recording a communication point allocates nothing.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct Recording {
     /// Column names, `instance.variable`, without `time`.
     pub columns: Vec<String>,
     /// Communication points, seconds.
     pub time: Vec<f64>,
-    /// One row per entry of `time`, one value per column.
-    pub rows: Vec<Vec<f64>>,
+    /// Row-major values: row `k` is `values[k * width .. (k + 1) * width]` with
+    /// `width = columns.len()`; see [`Recording::row`] and [`Recording::rows`].
+    pub values: Vec<f64>,
     /// The run stopped early: rows end before the stop time.
     pub partial: bool,
 }
@@ -28,11 +32,28 @@ impl Recording {
         }
     }
 
+    /// An empty recording with room for `rows` rows.
+    pub fn with_capacity(columns: Vec<String>, rows: usize) -> Self {
+        let width = columns.len();
+        Self {
+            columns,
+            time: Vec::with_capacity(rows),
+            values: Vec::with_capacity(rows.saturating_mul(width)),
+            partial: false,
+        }
+    }
+
+    /// Values per row (the number of columns).
+    pub fn width(&self) -> usize {
+        self.columns.len()
+    }
+
     /// Appends the row at `time` (one value per column).
-    pub fn push(&mut self, time: f64, row: Vec<f64>) {
-        debug_assert_eq!(row.len(), self.columns.len());
+    pub fn push(&mut self, time: f64, row: impl AsRef<[f64]>) {
+        let row = row.as_ref();
+        assert_eq!(row.len(), self.width(), "one value per column");
         self.time.push(time);
-        self.rows.push(row);
+        self.values.extend_from_slice(row);
     }
 
     /// Number of rows.
@@ -45,10 +66,22 @@ impl Recording {
         self.time.is_empty()
     }
 
+    /// Row `k` (one value per column). Panics when `k >= len()`.
+    pub fn row(&self, k: usize) -> &[f64] {
+        assert!(k < self.len(), "row {k} of {}", self.len());
+        let width = self.width();
+        &self.values[k * width..(k + 1) * width]
+    }
+
+    /// The rows in order.
+    pub fn rows(&self) -> impl ExactSizeIterator<Item = &[f64]> + '_ {
+        (0..self.len()).map(|k| self.row(k))
+    }
+
     /// The trajectory of column `name` (`instance.variable`).
     pub fn column(&self, name: &str) -> Option<Vec<f64>> {
         let i = self.columns.iter().position(|c| c == name)?;
-        Some(self.rows.iter().map(|row| row[i]).collect())
+        Some(self.rows().map(|row| row[i]).collect())
     }
 
     /// Writes the CSV file: header `time,instance.variable,...`, then one row per point with
@@ -62,7 +95,7 @@ impl Recording {
         writer
             .write_record(std::iter::once("time").chain(self.columns.iter().map(String::as_str)))
             .map_err(csv_error)?;
-        for (time, row) in self.time.iter().zip(&self.rows) {
+        for (time, row) in self.time.iter().zip(self.rows()) {
             writer
                 .write_record(std::iter::once(time).chain(row).map(|v| v.to_string()))
                 .map_err(csv_error)?;
@@ -97,7 +130,7 @@ impl Recording {
                 .map(|cell| cell.trim().parse::<f64>())
                 .collect::<std::result::Result<Vec<f64>, _>>()
                 .map_err(|e| bad(format!("row {}: {e}", line + 2)))?;
-            recording.push(values[0], values[1..].to_vec());
+            recording.push(values[0], &values[1..]);
         }
         Ok(recording)
     }
@@ -134,5 +167,22 @@ mod tests {
         assert_eq!(recording.column("ctrl.tau[1]").unwrap()[..2], [1.5, -2.25]);
         assert_eq!(recording.column("nope"), None);
         assert_eq!(recording.len(), 3);
+    }
+
+    #[test]
+    fn rows_are_slices_of_the_flat_values() {
+        let recording = sample();
+        assert_eq!(recording.row(1), [1e-7, -2.25]);
+        assert_eq!(recording.rows().len(), 3);
+        assert_eq!(recording.rows().last().unwrap(), [0.1 + 0.2, f64::INFINITY]);
+        assert_eq!(recording.values.len(), 6);
+        let empty = {
+            let mut r = Recording::with_capacity(Vec::new(), 4);
+            r.push(0.0, []);
+            r.push(1.0, []);
+            r
+        };
+        assert_eq!(empty.rows().count(), 2);
+        assert!(empty.row(1).is_empty());
     }
 }

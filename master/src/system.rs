@@ -13,9 +13,10 @@ use std::fmt;
 use std::path::PathBuf;
 use std::str::FromStr;
 
+use crate::binding::ValueReference;
 use crate::describe::{Causality, UnitInfo, VariableType};
 use crate::error::{Error, Result};
-use crate::fmu::{Fmu, Instance, InstanceOptions, Value, parse_value};
+use crate::fmu::{Fmu, Instance, InstanceOptions, parse_value};
 use crate::record::Recording;
 
 /// `instance.variable`; the instance name ends at the first dot (variable names may hold dots).
@@ -107,6 +108,9 @@ impl Experiment {
             .max(0.0) as usize)
     }
 }
+
+/// At most this many recorded values are reserved before a run (256 MiB).
+const MAX_RESERVED_VALUES: usize = 1 << 25;
 
 /// What to record and where.
 #[derive(Debug, Clone, Default, PartialEq)]
@@ -501,7 +505,10 @@ impl System {
             .iter()
             .map(|&(i, v)| format!("{}.{}", self.elements[i].0, self.info(i).variables[v].name))
             .collect();
-        let mut recording = Recording::new(columns);
+        // Room for every row up front (bounded, so a huge step count cannot reserve unbounded
+        // memory: a longer run grows as it goes).
+        let rows = (steps + 1).min(MAX_RESERVED_VALUES / recorded.len().max(1));
+        let mut recording = Recording::with_capacity(columns, rows);
         let mut time = experiment.start_time;
         let outcome = self.simulate(
             experiment,
@@ -543,6 +550,19 @@ impl System {
         recording: &mut Recording,
         time: &mut f64,
     ) -> Result<()> {
+        // Names resolved to value references and calls batched once, before any instance
+        // exists: the loop below only indexes preallocated buffers.
+        let mut program = Program::compile(
+            &self
+                .elements
+                .iter()
+                .map(|(_, f)| f.info())
+                .collect::<Vec<_>>(),
+            links,
+            actions,
+            recorded,
+        );
+
         // Dropped on every path out of here: each instance is terminated (if stepping) and freed.
         let mut instances: Vec<Instance> = Vec::with_capacity(self.elements.len());
         for (name, fmu) in &self.elements {
@@ -566,39 +586,15 @@ impl System {
             instance.exit_initialization_mode()?;
         }
 
-        let mut latest: HashMap<(usize, usize), Value> = HashMap::new();
         for k in 0..=steps {
             *time = if k == steps {
                 experiment.stop_time
             } else {
                 experiment.start_time + k as f64 * experiment.step_size
             };
-            for action in actions {
-                match *action {
-                    Action::Get { instance, variable } => {
-                        let name = &self.info(instance).variables[variable].name;
-                        let value = instances[instance].get_value(name)?;
-                        latest.insert((instance, variable), value);
-                    }
-                    Action::Set { connection } => {
-                        let link = links[connection];
-                        let value = latest[&link.from].clone();
-                        let name = &self.info(link.to.0).variables[link.to.1].name;
-                        instances[link.to.0].set_value(name, &value)?;
-                    }
-                }
-            }
-            let mut row = Vec::with_capacity(recorded.len());
-            for &(instance, variable) in recorded {
-                let name = &self.info(instance).variables[variable].name;
-                row.push(match instances[instance].get_value(name)? {
-                    Value::Real(v) => v,
-                    Value::Integer(v) => f64::from(v),
-                    Value::Boolean(v) => f64::from(u8::from(v)),
-                    Value::String(_) => f64::NAN,
-                });
-            }
-            recording.push(*time, row);
+            program.exchange(&mut instances)?;
+            program.record(&mut instances)?;
+            recording.push(*time, &program.row);
             if k < steps {
                 let next = if k + 1 == steps {
                     experiment.stop_time
@@ -612,6 +608,293 @@ impl System {
         }
         for instance in &mut instances {
             instance.terminate()?;
+        }
+        Ok(())
+    }
+}
+
+/// The FMI base type a batched call moves (enumerations travel as integers).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Kind {
+    Real,
+    Integer,
+    Boolean,
+    String,
+}
+
+impl Kind {
+    fn of(ty: &VariableType) -> Self {
+        match ty {
+            VariableType::Real => Self::Real,
+            VariableType::Integer | VariableType::Enumeration(_) => Self::Integer,
+            VariableType::Boolean => Self::Boolean,
+            VariableType::String => Self::String,
+        }
+    }
+}
+
+/// One fmi2Get* or fmi2Set* call of the macro step: `vrs` of `instance`, and where the values
+/// come from or go (`slots`: indices into the [`Store`] vector of the kind).
+#[derive(Debug, Clone)]
+struct Call {
+    instance: usize,
+    kind: Kind,
+    get: bool,
+    vrs: Vec<ValueReference>,
+    slots: Vec<usize>,
+}
+
+/// The latest value of every connected output, by type.
+#[derive(Debug, Default)]
+struct Store {
+    real: Vec<f64>,
+    integer: Vec<i32>,
+    boolean: Vec<bool>,
+    string: Vec<String>,
+}
+
+impl Store {
+    fn allocate(&mut self, kind: Kind) -> usize {
+        match kind {
+            Kind::Real => push_index(&mut self.real, 0.0),
+            Kind::Integer => push_index(&mut self.integer, 0),
+            Kind::Boolean => push_index(&mut self.boolean, false),
+            Kind::String => push_index(&mut self.string, String::new()),
+        }
+    }
+}
+
+fn push_index<T>(values: &mut Vec<T>, value: T) -> usize {
+    values.push(value);
+    values.len() - 1
+}
+
+/// One read of the recorded variables of an instance: `vrs` of one kind, into `columns` of the
+/// row.
+#[derive(Debug, Clone)]
+struct RecordCall {
+    instance: usize,
+    kind: Kind,
+    vrs: Vec<ValueReference>,
+    columns: Vec<usize>,
+}
+
+/// The plan of one macro step compiled to batched calls with preallocated buffers: the
+/// consecutive reads of a plan step are grouped into one call per (instance, type), and so are
+/// its consecutive writes. Reads never change a unit and a write changes only its own unit, so
+/// grouping within such a run keeps the plan's order where it matters (every input is set
+/// before the outputs that depend on it are read).
+#[derive(Debug)]
+struct Program {
+    calls: Vec<Call>,
+    store: Store,
+    records: Vec<RecordCall>,
+    /// The recorded row of the current communication point.
+    row: Vec<f64>,
+    /// Scratch buffers, as long as the longest call of their kind.
+    real: Vec<f64>,
+    integer: Vec<i32>,
+    boolean: Vec<bool>,
+}
+
+impl Program {
+    fn compile(
+        units: &[&UnitInfo],
+        links: &[Link],
+        actions: &[Action],
+        recorded: &[(usize, usize)],
+    ) -> Self {
+        let variable = |(instance, index): (usize, usize)| &units[instance].variables[index];
+        let mut store = Store::default();
+        let mut slot_of: HashMap<(usize, usize), usize> = HashMap::new();
+        let mut calls: Vec<Call> = Vec::new();
+        // Start of the current run of reads (or of writes) in `calls`.
+        let mut run_start = 0;
+        let mut run_is_get = None;
+        for action in actions {
+            // The variable called, and for a write the output its value comes from.
+            let (target, source) = match *action {
+                Action::Get { instance, variable } => ((instance, variable), None),
+                Action::Set { connection } => (links[connection].to, Some(links[connection].from)),
+            };
+            let (get, instance) = (source.is_none(), target.0);
+            if run_is_get != Some(get) {
+                run_start = calls.len();
+                run_is_get = Some(get);
+            }
+            let var = variable(target);
+            let kind = Kind::of(&var.ty);
+            // The plan reads every output before any write that uses it.
+            let slot = match source {
+                None => *slot_of
+                    .entry(target)
+                    .or_insert_with(|| store.allocate(kind)),
+                Some(from) => slot_of[&from],
+            };
+            let position = calls[run_start..]
+                .iter()
+                .position(|c| c.instance == instance && c.kind == kind)
+                .map(|p| run_start + p);
+            let call = match position {
+                Some(p) => &mut calls[p],
+                None => {
+                    calls.push(Call {
+                        instance,
+                        kind,
+                        get,
+                        vrs: Vec::new(),
+                        slots: Vec::new(),
+                    });
+                    calls.last_mut().expect("just pushed")
+                }
+            };
+            call.vrs.push(var.value_reference);
+            call.slots.push(slot);
+        }
+
+        let mut records: Vec<RecordCall> = Vec::new();
+        for (column, &(instance, index)) in recorded.iter().enumerate() {
+            let var = variable((instance, index));
+            let kind = Kind::of(&var.ty);
+            let call = match records
+                .iter()
+                .position(|r| r.instance == instance && r.kind == kind)
+            {
+                Some(p) => &mut records[p],
+                None => {
+                    records.push(RecordCall {
+                        instance,
+                        kind,
+                        vrs: Vec::new(),
+                        columns: Vec::new(),
+                    });
+                    records.last_mut().expect("just pushed")
+                }
+            };
+            call.vrs.push(var.value_reference);
+            call.columns.push(column);
+        }
+
+        let longest = |kind: Kind| {
+            let calls = calls.iter().filter(|c| c.kind == kind).map(|c| c.vrs.len());
+            let records = records
+                .iter()
+                .filter(|r| r.kind == kind)
+                .map(|r| r.vrs.len());
+            calls.chain(records).max().unwrap_or(0)
+        };
+        Self {
+            real: vec![0.0; longest(Kind::Real)],
+            integer: vec![0; longest(Kind::Integer)],
+            boolean: vec![false; longest(Kind::Boolean)],
+            row: vec![0.0; recorded.len()],
+            calls,
+            store,
+            records,
+        }
+    }
+
+    /// Reads the connected outputs and sets the connected inputs, in plan order.
+    fn exchange(&mut self, instances: &mut [Instance]) -> Result<()> {
+        for call in &self.calls {
+            let instance = &mut instances[call.instance];
+            let n = call.vrs.len();
+            match (call.kind, call.get) {
+                (Kind::Real, true) => {
+                    let values = &mut self.real[..n];
+                    instance.get_real_into(&call.vrs, values)?;
+                    for (&slot, &v) in call.slots.iter().zip(values.iter()) {
+                        self.store.real[slot] = v;
+                    }
+                }
+                (Kind::Real, false) => {
+                    let values = &mut self.real[..n];
+                    for (value, &slot) in values.iter_mut().zip(&call.slots) {
+                        *value = self.store.real[slot];
+                    }
+                    instance.set_real(&call.vrs, values)?;
+                }
+                (Kind::Integer, true) => {
+                    let values = &mut self.integer[..n];
+                    instance.get_integer_into(&call.vrs, values)?;
+                    for (&slot, &v) in call.slots.iter().zip(values.iter()) {
+                        self.store.integer[slot] = v;
+                    }
+                }
+                (Kind::Integer, false) => {
+                    let values = &mut self.integer[..n];
+                    for (value, &slot) in values.iter_mut().zip(&call.slots) {
+                        *value = self.store.integer[slot];
+                    }
+                    instance.set_integer(&call.vrs, values)?;
+                }
+                (Kind::Boolean, true) => {
+                    let values = &mut self.boolean[..n];
+                    instance.get_boolean_into(&call.vrs, values)?;
+                    for (&slot, &v) in call.slots.iter().zip(values.iter()) {
+                        self.store.boolean[slot] = v;
+                    }
+                }
+                (Kind::Boolean, false) => {
+                    let values = &mut self.boolean[..n];
+                    for (value, &slot) in values.iter_mut().zip(&call.slots) {
+                        *value = self.store.boolean[slot];
+                    }
+                    instance.set_boolean(&call.vrs, values)?;
+                }
+                // Strings are rare on connections; they allocate, as C strings must be copied.
+                (Kind::String, true) => {
+                    for (&slot, value) in call.slots.iter().zip(instance.get_string(&call.vrs)?) {
+                        self.store.string[slot] = value;
+                    }
+                }
+                (Kind::String, false) => {
+                    let values: Vec<&str> = call
+                        .slots
+                        .iter()
+                        .map(|&slot| self.store.string[slot].as_str())
+                        .collect();
+                    instance.set_string(&call.vrs, &values)?;
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Reads the recorded variables into `row`.
+    fn record(&mut self, instances: &mut [Instance]) -> Result<()> {
+        for call in &self.records {
+            let instance = &mut instances[call.instance];
+            let n = call.vrs.len();
+            match call.kind {
+                Kind::Real => {
+                    let values = &mut self.real[..n];
+                    instance.get_real_into(&call.vrs, values)?;
+                    for (&column, &v) in call.columns.iter().zip(values.iter()) {
+                        self.row[column] = v;
+                    }
+                }
+                Kind::Integer => {
+                    let values = &mut self.integer[..n];
+                    instance.get_integer_into(&call.vrs, values)?;
+                    for (&column, &v) in call.columns.iter().zip(values.iter()) {
+                        self.row[column] = f64::from(v);
+                    }
+                }
+                Kind::Boolean => {
+                    let values = &mut self.boolean[..n];
+                    instance.get_boolean_into(&call.vrs, values)?;
+                    for (&column, &v) in call.columns.iter().zip(values.iter()) {
+                        self.row[column] = f64::from(u8::from(v));
+                    }
+                }
+                // Refused when the run is set up (System::recorded).
+                Kind::String => {
+                    for &column in &call.columns {
+                        self.row[column] = f64::NAN;
+                    }
+                }
+            }
         }
         Ok(())
     }
