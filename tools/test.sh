@@ -35,9 +35,12 @@ cargo clippy --release --workspace --all-targets -- -D warnings
 step "build the FMUs (release)"
 cargo run --release -p fmu-build -- build
 export FMU_DIR=$root/target/fmu
+# A second build into another folder: the fmpy tests check that both give the same bytes.
+cargo run --release -p fmu-build -- build --out target/fmu-again >/dev/null
+export FMU_DIR_AGAIN=$root/target/fmu-again
 
 step "Rust tests (release)"
-cargo test --release --workspace
+cargo test --release --workspace --no-fail-fast
 
 step "fmpy tests"
 "$venv/bin/python" -m pytest -q tests/fmpy

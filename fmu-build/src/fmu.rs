@@ -36,6 +36,7 @@ fn archive(unit: &Unit, lib_dir: &Path, date: &str) -> Result<Archive> {
         "documentation/index.html",
         (unit.documentation)().into_bytes(),
     );
+    archive.add_folder("resources");
     let resources = workspace_root()
         .join("units")
         .join(unit.id)

@@ -24,6 +24,15 @@ impl Archive {
         self.entries.push((path.into(), bytes, 0o755));
     }
 
+    /// Adds an empty folder (e.g. `resources/`, which importers expect even when empty).
+    pub fn add_folder(&mut self, path: &str) {
+        self.entries.push((
+            format!("{}/", path.trim_end_matches('/')),
+            Vec::new(),
+            0o755,
+        ));
+    }
+
     /// Writes the archive to `out` (replacing it atomically: a failed write leaves the old file).
     pub fn write(mut self, out: &Path) -> Result<()> {
         self.entries.sort_by(|a, b| a.0.cmp(&b.0));
@@ -33,6 +42,13 @@ impl Archive {
         let mut zip = ZipWriter::new(file);
         let mut folders: Vec<String> = Vec::new();
         for (path, bytes, mode) in &self.entries {
+            if path.ends_with('/') {
+                if !folders.contains(path) {
+                    zip.add_directory(path.clone(), options(*mode))?;
+                    folders.push(path.clone());
+                }
+                continue;
+            }
             // Explicit folder entries: some importers look for `binaries/` before files.
             let mut prefix = String::new();
             for part in path

@@ -1,0 +1,57 @@
+"""The shared libraries inside the FMUs export only fmi2 symbols (all of them) and depend on
+nothing beyond the C runtime, and two builds of the same sources give the same bytes."""
+import os
+import subprocess
+import zipfile
+
+import pytest
+
+FMU_DIR = os.environ.get("FMU_DIR", os.path.join(os.path.dirname(__file__), "..", "..", "target", "fmu"))
+UNITS = ["RobotArm3", "RbfSmc", "FuzzySmc"]
+# Every function of the FMI 2.0 common and co-simulation API.
+FMI2_FUNCTIONS = {
+    "fmi2GetTypesPlatform", "fmi2GetVersion", "fmi2SetDebugLogging", "fmi2Instantiate",
+    "fmi2FreeInstance", "fmi2SetupExperiment", "fmi2EnterInitializationMode",
+    "fmi2ExitInitializationMode", "fmi2Terminate", "fmi2Reset", "fmi2GetReal", "fmi2GetInteger",
+    "fmi2GetBoolean", "fmi2GetString", "fmi2SetReal", "fmi2SetInteger", "fmi2SetBoolean",
+    "fmi2SetString", "fmi2GetFMUstate", "fmi2SetFMUstate", "fmi2FreeFMUstate",
+    "fmi2SerializedFMUstateSize", "fmi2SerializeFMUstate", "fmi2DeSerializeFMUstate",
+    "fmi2GetDirectionalDerivative", "fmi2SetRealInputDerivatives", "fmi2GetRealOutputDerivatives",
+    "fmi2DoStep", "fmi2CancelStep", "fmi2GetStatus", "fmi2GetRealStatus", "fmi2GetIntegerStatus",
+    "fmi2GetBooleanStatus", "fmi2GetStringStatus",
+}
+# The C runtime, and libgcc_s (Rust's unwinder, which glibc itself needs): see the README.
+ALLOWED_LIBRARIES = {"libc.so.6", "libm.so.6", "libpthread.so.0", "libdl.so.2", "libgcc_s.so.1",
+                     "ld-linux-x86-64.so.2", "linux-vdso.so.1"}
+
+
+def binary(unit, tmp_path):
+    fmu = os.path.join(FMU_DIR, f"{unit}.fmu")
+    if not os.path.exists(fmu):
+        pytest.fail(f"{fmu} is missing: build the units first; FMU_DIR={FMU_DIR}")
+    with zipfile.ZipFile(fmu) as z:
+        return z.extract(f"binaries/linux64/{unit}.so", tmp_path)
+
+
+@pytest.mark.parametrize("unit", UNITS)
+def test_only_and_all_fmi2_functions_are_exported(unit, tmp_path):
+    out = subprocess.run(["nm", "-D", "--defined-only", binary(unit, tmp_path)],
+                         check=True, capture_output=True, text=True).stdout
+    symbols = {line.split()[-1] for line in out.splitlines() if line.strip()}
+    assert symbols == FMI2_FUNCTIONS
+
+
+@pytest.mark.parametrize("unit", UNITS)
+def test_depends_only_on_the_c_runtime(unit, tmp_path):
+    out = subprocess.run(["ldd", binary(unit, tmp_path)], check=True, capture_output=True, text=True).stdout
+    libraries = {os.path.basename(line.split()[0]) for line in out.splitlines() if line.strip()}
+    assert libraries <= ALLOWED_LIBRARIES, libraries - ALLOWED_LIBRARIES
+
+
+def test_a_second_build_gives_identical_bytes():
+    again = os.environ.get("FMU_DIR_AGAIN")
+    if not again:
+        pytest.fail("FMU_DIR_AGAIN is not set: tools/test.sh builds the units twice and sets it")
+    for unit in UNITS:
+        with open(os.path.join(FMU_DIR, f"{unit}.fmu"), "rb") as a, open(os.path.join(again, f"{unit}.fmu"), "rb") as b:
+            assert a.read() == b.read(), f"{unit}.fmu differs between two builds"
