@@ -5,6 +5,7 @@ mod bench;
 mod cargo_build;
 mod closed_loop_report;
 mod crosscheck;
+mod experiments;
 mod fmu;
 mod package;
 mod plot;
@@ -36,6 +37,8 @@ enum Command {
     Run(RunArgs),
     /// Tune the RBF centres and widths by particle swarm optimisation (MODEL.md section 3).
     Tune(tune::TuneArgs),
+    /// Run the paper's experiments E1..E5 through the FMUs (docs/EXPERIMENTS.md).
+    Experiment(experiments::ExperimentArgs),
     /// Measure the performance figures of issue 6 (ratios from interleaved rounds).
     Bench(bench::BenchArgs),
 }
@@ -114,6 +117,9 @@ fn main() -> Result<()> {
         Command::Run(args) => run(&args)?,
         Command::Tune(args) => {
             tune::run(&args)?;
+        }
+        Command::Experiment(args) => {
+            experiments::run(&args)?;
         }
         Command::Bench(args) => bench::run(&args)?,
     }
