@@ -90,9 +90,8 @@ pub fn run(ctx: &Context) -> Result<Outcome> {
         "general disturbance: \"the tracking effect of improved RBF is the best\"",
         &runs,
     )];
-    let fz_larger = (0..3)
-        .filter(|&i| rms_e(fz)[i] > rms_e(pl)[i] && rms_e(fz)[i] > rms_e(im)[i])
-        .count();
+    let fz_vs_im = joints_below(rms_e(im), rms_e(fz));
+    let fz_vs_pl = joints_below(rms_e(pl), rms_e(fz));
     claims.push(Claim {
         id: "E1.b".into(),
         paper: "FSMC: \"the error of system is larger\" (than the RBF methods)".into(),
@@ -102,8 +101,10 @@ pub fn run(ctx: &Context) -> Result<Outcome> {
             joints3(rms_e(pl)),
             joints3(rms_e(im))
         ),
-        test: format!("fuzzy RMS e > both RBF methods on all 3 joints (holds on {fz_larger})"),
-        holds: fz_larger == 3,
+        test: format!(
+            "fuzzy RMS e > both RBF methods on all 3 joints (fuzzy > improved on {fz_vs_im}, fuzzy > plain on {fz_vs_pl})"
+        ),
+        holds: (0..3).all(|i| rms_e(fz)[i] > rms_e(pl)[i] && rms_e(fz)[i] > rms_e(im)[i]),
     });
     let im_least = (0..3)
         .filter(|&i| tv(im)[i] < tv(fz)[i] && tv(im)[i] < tv(pl)[i])

@@ -58,7 +58,8 @@ struct SummaryRow {
     r_min: f64,
     r_max: f64,
     r_mean: f64,
-    r_mean_per_joint: [f64; 3],
+    /// (min, max, mean) of R per joint over the runs.
+    r_per_joint: [(f64, f64, f64); 3],
     paper_min: f64,
     paper_max: f64,
     paper_mean: f64,
@@ -150,14 +151,14 @@ pub fn run(ctx: &Context) -> Result<Outcome> {
             let of_m: Vec<&RunRow> = rows.iter().filter(|r| r.m == m).collect();
             let (r_min, r_max, r_mean) = stats(&of_m.iter().map(|r| r.r_mean).collect::<Vec<_>>());
             let per_joint =
-                std::array::from_fn(|i| stats(&of_m.iter().map(|r| r.r[i]).collect::<Vec<_>>()).2);
+                std::array::from_fn(|i| stats(&of_m.iter().map(|r| r.r[i]).collect::<Vec<_>>()));
             SummaryRow {
                 m,
                 runs: of_m.len(),
                 r_min,
                 r_max,
                 r_mean,
-                r_mean_per_joint: per_joint,
+                r_per_joint: per_joint,
                 paper_min: pmin,
                 paper_max: pmax,
                 paper_mean: pmean,
@@ -227,8 +228,14 @@ pub fn run(ctx: &Context) -> Result<Outcome> {
         "R_min",
         "R_max",
         "R_mean",
+        "R1_min",
+        "R1_max",
         "R1_mean",
+        "R2_min",
+        "R2_max",
         "R2_mean",
+        "R3_min",
+        "R3_max",
         "R3_mean",
         "paper_min",
         "paper_max",
@@ -239,7 +246,7 @@ pub fn run(ctx: &Context) -> Result<Outcome> {
         rec.extend(
             [s.r_min, s.r_max, s.r_mean]
                 .iter()
-                .chain(&s.r_mean_per_joint)
+                .chain(s.r_per_joint.iter().flat_map(|(a, b, c)| [a, b, c]))
                 .chain(&[s.paper_min, s.paper_max, s.paper_mean])
                 .map(f64::to_string),
         );
@@ -381,7 +388,7 @@ pub fn run(ctx: &Context) -> Result<Outcome> {
             num(s.r_min),
             num(s.r_max),
             num(s.r_mean),
-            report::joints3(s.r_mean_per_joint),
+            report::joints3(s.r_per_joint.map(|j| j.2)),
             s.paper_min,
             s.paper_max,
             s.paper_mean

@@ -64,12 +64,20 @@ pub fn run(ctx: &Context) -> Result<Outcome> {
     crate::write_json(&dir.join("tuned_centres.json"), &result.best)?;
     write_set_csv(&dir.join("tuned_centres.csv"), &result.best)?;
 
-    // convergence history: J spans decades (a diverging particle scores 1e12), so log10
+    // convergence history: log10 J when it spans decades (a diverging particle scores 1e12)
+    let (lo, hi) = result
+        .history
+        .iter()
+        .fold((f64::INFINITY, 0.0f64), |(a, b), h| {
+            (a.min(h.1), b.max(h.2))
+        });
+    let log = hi > 100.0 * lo;
+    let scale = |j: f64| if log { j.log10() } else { j };
     let hist = |f: &dyn Fn(&(usize, f64, f64)) -> f64| -> Vec<(f64, f64)> {
         result
             .history
             .iter()
-            .map(|h| (h.0 as f64, f(h).log10()))
+            .map(|h| (h.0 as f64, scale(f(h))))
             .collect()
     };
     plot::line_chart(
@@ -81,15 +89,15 @@ pub fn run(ctx: &Context) -> Result<Outcome> {
             targs.iterations,
             num(grid_j)
         ),
-        ("iteration", "log10 J"),
+        ("iteration", if log { "log10 J" } else { "J" }),
         &[
             ("best J so far".into(), hist(&|h| h.1)),
             ("mean J of the swarm".into(), hist(&|h| h.2)),
             (
                 "untuned grid".into(),
                 vec![
-                    (0.0, grid_j.log10()),
-                    (targs.iterations as f64, grid_j.log10()),
+                    (0.0, scale(grid_j)),
+                    (targs.iterations as f64, scale(grid_j)),
                 ],
             ),
         ],
@@ -195,7 +203,10 @@ pub fn run(ctx: &Context) -> Result<Outcome> {
                 result.best_j,
                 shipped_j
             ),
-            test: "fresh best J equals the shipped set's J (relative 1e-9)".into(),
+            test: format!(
+                "fresh best J equals the shipped set's J (relative 1e-9); sets bit-identical: {}",
+                if result.best == shipped { "yes" } else { "no" }
+            ),
             holds: same_as_shipped,
         },
     ];
@@ -263,7 +274,7 @@ pub fn run(ctx: &Context) -> Result<Outcome> {
     text.push_str(
         "\n## Files\n\n- `tune/history.csv`, `tune/result.json`: the tuner's own record (history, \
          best set, settings, wall time)\n- `tuned_centres.json` (a `CentreSet`), `tuned_centres.csv`\n- \
-         `pso_history.svg` (log10 of best and mean J per iteration), `pso_best.svg`\n- \
+         `pso_history.svg` (best and mean J per iteration; log10 if they span decades), `pso_best.svg`\n- \
          `{grid,tuned,shipped}_{general,large}.csv`: the master's CSV of each FMU run; \
          `before_after_{general,large}.svg`\n- `metrics.json`, `metrics.csv`\n",
     );

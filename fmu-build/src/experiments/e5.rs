@@ -71,7 +71,7 @@ pub fn run(ctx: &Context) -> Result<Outcome> {
         ),
         &[
             group("RbfSmc torque [N m]", Quantity::Torque, vec![sgn, sat]),
-            group("FuzzySmc torque [N m]", Quantity::Torque, vec![fkf, f50]),
+            group("FuzzySmc torque [N m]", Quantity::Torque, vec![f50, fkf]),
             group(
                 "RbfSmc sliding variable r [rad/s]",
                 Quantity::Sliding,
@@ -80,17 +80,31 @@ pub fn run(ctx: &Context) -> Result<Outcome> {
             group(
                 "FuzzySmc sliding variable r [rad/s]",
                 Quantity::Sliding,
-                vec![fkf, f50],
+                vec![f50, fkf],
             ),
         ],
         Some(zoom),
+    )?;
+    // period-2 chatter fills a 1 s window solid: 50 ms shows every switch
+    let fine = (zoom.0, zoom.0 + 0.05);
+    report::grouped_figure(
+        &dir.join("torque_zoom_50ms.svg"),
+        &format!(
+            "Chattering, general disturbance, zoom on {} s <= t <= {} s",
+            fine.0, fine.1
+        ),
+        &[
+            group("RbfSmc torque [N m]", Quantity::Torque, vec![sgn, sat]),
+            group("FuzzySmc torque [N m]", Quantity::Torque, vec![f50, fkf]),
+        ],
+        Some(fine),
     )?;
     report::grouped_figure(
         &dir.join("overview.svg"),
         &format!("Chattering cases, general disturbance, whole run ({duration} s)"),
         &[
             group("RbfSmc torque [N m]", Quantity::Torque, vec![sgn, sat]),
-            group("FuzzySmc torque [N m]", Quantity::Torque, vec![fkf, f50]),
+            group("FuzzySmc torque [N m]", Quantity::Torque, vec![f50, fkf]),
             group("tracking error e [rad]", Quantity::Error, refs.clone()),
         ],
         None,
@@ -187,7 +201,8 @@ pub fn run(ctx: &Context) -> Result<Outcome> {
         "\n## Files\n\n- `rbf_sign.csv`, `rbf_sat.csv`, `fuzzy_phid_kf.csv`, `fuzzy_phid_50.csv`: \
          the master's CSV of each run\n- `metrics.json`, `metrics.csv`\n- `torque_zoom.svg`: tau \
          and r per joint on {} s <= t <= {} s, sgn vs sat and Phi_d = Kf vs 50; `overview.svg`: the \
-         whole run\n",
+         whole run; `torque_zoom_50ms.svg`: tau on the first 50 ms of the zoom, \
+         where each switch of the period-2 chatter shows\n",
         zoom.0, zoom.1
     ));
     let report = report::write_report(&dir, &text)?;

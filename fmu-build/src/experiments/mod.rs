@@ -366,6 +366,7 @@ mod tests {
             "metrics.json",
             "metrics.csv",
             "torque_zoom.svg",
+            "torque_zoom_50ms.svg",
             "overview.svg",
             "rbf_sign.csv",
             "rbf_sat.csv",
@@ -413,10 +414,10 @@ mod tests {
             report.contains("TV") && report.contains("reproduce"),
             "{report}"
         );
-        assert!(
-            !report.contains("NaN") && !report.contains("inf"),
-            "non-finite number in the report:\n{report}"
-        );
+        let non_finite = report
+            .split(|c: char| !c.is_ascii_alphanumeric())
+            .any(|w| w == "NaN" || w == "inf");
+        assert!(!non_finite, "non-finite number in the report:\n{report}");
         let _ = std::fs::remove_dir_all(&out);
     }
 }

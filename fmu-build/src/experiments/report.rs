@@ -55,6 +55,8 @@ pub fn num(x: f64) -> String {
         format!("{x:.3e}")
     } else if a >= 100.0 {
         format!("{x:.1}")
+    } else if a >= 1.0 {
+        format!("{x:.3}")
     } else {
         format!("{x:.4}")
     }
