@@ -363,12 +363,14 @@ impl<T: CoSimModel> Instance<T> {
         kind: Kind,
         mut put: impl FnMut(usize, Value),
     ) -> Result<(), String> {
-        let vars = vrs
-            .iter()
-            .map(|vr| self.lookup(*vr, kind))
-            .collect::<Result<Vec<_>, _>>()?;
+        // Every reference is checked before the first read; the second lookup is an index and
+        // a type compare, cheaper than collecting the rows (no allocation per call).
+        for vr in vrs {
+            self.lookup(*vr, kind)?;
+        }
         self.calculate_if_dirty();
-        for (i, var) in vars.into_iter().enumerate() {
+        for (i, vr) in vrs.iter().enumerate() {
+            let var = self.lookup(*vr, kind)?;
             let v = (var.get)(&self.model, var.index);
             if !kind.matches(&v) {
                 return Err(format!(
@@ -476,14 +478,14 @@ impl<T: CoSimModel> Instance<T> {
         kind: Kind,
         values: Vec<Value>,
     ) -> Result<(), String> {
-        let mut vars = Vec::with_capacity(vrs.len());
         for (vr, v) in vrs.iter().zip(&values) {
             let var = self.lookup(*vr, kind)?;
             self.may_set(*vr, var)?;
             self.check_value(*vr, var, v)?;
-            vars.push(var);
         }
-        for ((var, v), vr) in vars.into_iter().zip(values).zip(vrs) {
+        // Looked up again rather than collected: no allocation per call.
+        for (v, vr) in values.into_iter().zip(vrs) {
+            let var = self.lookup(*vr, kind)?;
             let Some(set) = var.set else {
                 return Err(format!("variable {} cannot be set", var.name));
             };
@@ -523,8 +525,10 @@ impl<T: CoSimModel> Instance<T> {
         match self.model.do_step(t, h)? {
             StepOutcome::Ok => {
                 self.time = t + h;
+                // The outputs are recalculated when next read (after the master has set the new
+                // inputs), not here: a master that sets inputs before reading would otherwise
+                // pay for two calculations per step, the first one thrown away.
                 self.dirty = true;
-                self.calculate_if_dirty();
                 self.last_step_discarded = false;
                 Ok(fmi2OK)
             }
