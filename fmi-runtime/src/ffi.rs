@@ -429,6 +429,19 @@ unsafe fn get_any<T: CoSimModel, X>(
         }
         let mut values = Vec::with_capacity(nvr);
         inst.get_values(vrs, kind, |_, v| values.push(v))?;
+        // Never a non-finite Real with fmi2OK: inputs or parameters that are finite one by one
+        // can still overflow a computed output (or a restored state can hold one).
+        if let Some((vr, x)) = vrs.iter().zip(&values).find_map(|(vr, v)| match v {
+            Value::Real(x) if !x.is_finite() => Some((*vr, *x)),
+            _ => None,
+        }) {
+            let name = inst.table.variable(vr as usize).map_or("?", |v| v.name.as_str());
+            return Err(format!(
+                "variable {name} (vr {vr}) evaluates to {x}: the inputs, parameters or state \
+                 drive it past the range of a double"
+            )
+            .into());
+        }
         for (o, v) in out.iter_mut().zip(values) {
             *o = convert(v, inst);
         }

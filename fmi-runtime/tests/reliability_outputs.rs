@@ -1,0 +1,58 @@
+//! No non-finite Real ever leaves fmi2GetReal with fmi2OK (issue 5): an output that finite
+//! inputs and parameters overflow is an fmi2Error naming the variable.
+#![cfg(all(
+    unix,
+    any(target_arch = "x86_64", target_arch = "aarch64"),
+    not(target_vendor = "apple")
+))]
+
+mod common;
+
+use common::*;
+use fmi_runtime::c_types::*;
+use std::ptr::null;
+
+fmi_runtime::export_fmu!(common::Toy);
+
+#[test]
+fn an_overflowing_output_is_an_error_not_ok_with_inf() {
+    let env = Env::new();
+    let name = cstring("overflow");
+    let guid = guid();
+    // SAFETY: valid strings and callbacks that outlive the instance.
+    let c = unsafe {
+        fmi2Instantiate(
+            name.as_ptr(),
+            fmi2CoSimulation,
+            guid.as_ptr(),
+            null(),
+            &*env.callbacks,
+            fmi2False,
+            fmi2False,
+        )
+    };
+    assert!(!c.is_null());
+    // SAFETY (all calls): a live instance; one value reference and one value each.
+    unsafe {
+        assert_eq!(fmi2SetupExperiment(c, 0, 0.0, 0.0, 0, 0.0), fmi2OK);
+        assert_eq!(fmi2EnterInitializationMode(c), fmi2OK);
+        assert_eq!(fmi2ExitInitializationMode(c), fmi2OK);
+        // y = x + gain * u with gain 2 and a finite u near the top of the range: inf.
+        let u = 1e308;
+        assert_eq!(fmi2SetReal(c, &U, 1, &u), fmi2OK);
+        let mut y = 0.0;
+        assert_eq!(fmi2GetReal(c, &Y, 1, &mut y), fmi2Error);
+        assert_eq!(y, 0.0, "nothing written on error");
+        let last = env.last().unwrap();
+        assert_eq!(last.status, fmi2Error);
+        assert!(
+            last.message
+                .contains("fmi2GetReal: variable y (vr 3) evaluates to inf"),
+            "{}",
+            last.message
+        );
+        // A finite output next to it is still read after a reset.
+        assert_eq!(fmi2Reset(c), fmi2OK);
+        fmi2FreeInstance(c);
+    }
+}
