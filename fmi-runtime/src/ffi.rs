@@ -848,7 +848,17 @@ pub unsafe fn get_directional_derivative<T: CoSimModel>(
         let seeds = unsafe { slice(dv_known, n_known, "dvKnown") }?;
         // SAFETY: as above.
         let out = unsafe { slice_mut(dv_unknown, n_unknown, "dvUnknown") }?;
-        ok(inst.directional_derivative(unknowns, knowns, seeds, out))
+        inst.directional_derivative(unknowns, knowns, seeds, out)?;
+        // As for fmi2GetReal: never a non-finite value with fmi2OK (huge seeds overflow).
+        if let Some(i) = out.iter().position(|x| !x.is_finite()) {
+            return Err(format!(
+                "dvUnknown[{i}] = {}: the seeds or the state drive the derivative past the \
+                 range of a double",
+                out[i]
+            )
+            .into());
+        }
+        Ok(fmi2OK)
     };
     let args = || format!("nUnknown={n_unknown}, nKnown={n_known}");
     // SAFETY: forwarded from the caller.

@@ -56,3 +56,43 @@ fn an_overflowing_output_is_an_error_not_ok_with_inf() {
         fmi2FreeInstance(c);
     }
 }
+
+#[test]
+fn an_overflowing_directional_derivative_is_an_error() {
+    let env = Env::new();
+    let name = cstring("overflow");
+    let guid = guid();
+    // SAFETY: valid strings and callbacks that outlive the instance.
+    let c = unsafe {
+        fmi2Instantiate(
+            name.as_ptr(),
+            fmi2CoSimulation,
+            guid.as_ptr(),
+            null(),
+            &*env.callbacks,
+            fmi2False,
+            fmi2False,
+        )
+    };
+    assert!(!c.is_null());
+    // SAFETY (all calls): a live instance; arrays of the announced lengths.
+    unsafe {
+        assert_eq!(fmi2SetupExperiment(c, 0, 0.0, 0.0, 0, 0.0), fmi2OK);
+        assert_eq!(fmi2EnterInitializationMode(c), fmi2OK);
+        assert_eq!(fmi2ExitInitializationMode(c), fmi2OK);
+        // dy/du = gain = 2; a seed of 1e308 overflows.
+        let (unknown, known, seed) = (Y, U, 1e308);
+        let mut d = 0.0;
+        assert_eq!(
+            fmi2GetDirectionalDerivative(c, &unknown, 1, &known, 1, &seed, &mut d),
+            fmi2Error
+        );
+        let last = env.last().unwrap();
+        assert!(
+            last.message.contains("dvUnknown[0] = inf"),
+            "{}",
+            last.message
+        );
+        fmi2FreeInstance(c);
+    }
+}
