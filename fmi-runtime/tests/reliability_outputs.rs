@@ -88,11 +88,10 @@ fn an_overflowing_directional_derivative_is_an_error() {
             fmi2Error
         );
         let last = env.last().unwrap();
-        assert!(
-            last.message.contains("dvUnknown[0] = inf"),
-            "{}",
-            last.message
-        );
+        // The toy's finite-difference derivative refuses it itself; exact derivatives (the
+        // controllers') are caught by the runtime (tests/reliability_faults.rs).
+        assert_eq!(last.status, fmi2Error);
+        assert!(last.message.contains("not finite"), "{}", last.message);
         fmi2FreeInstance(c);
     }
 }
