@@ -52,6 +52,22 @@ fn write_set_csv(path: &std::path::Path, set: &CentreSet) -> Result<()> {
     Ok(())
 }
 
+/// The largest absolute difference of a centre or width of two sets (over the used nodes);
+/// infinite if the node counts differ.
+fn set_difference(a: &CentreSet, b: &CentreSet) -> f64 {
+    if a.nodes != b.nodes {
+        return f64::INFINITY;
+    }
+    let mut d = 0.0f64;
+    for j in 0..a.nodes {
+        for (ca, cb) in a.centres.iter().zip(&b.centres) {
+            d = d.max((ca[j] - cb[j]).abs());
+        }
+        d = d.max((a.widths[j] - b.widths[j]).abs());
+    }
+    d
+}
+
 pub fn run(ctx: &Context) -> Result<Outcome> {
     let dir = ctx.dir("e4")?;
     let targs = args(ctx);
@@ -204,8 +220,8 @@ pub fn run(ctx: &Context) -> Result<Outcome> {
                 shipped_j
             ),
             test: format!(
-                "fresh best J equals the shipped set's J (relative 1e-9); sets bit-identical: {}",
-                if result.best == shipped { "yes" } else { "no" }
+                "fresh best J equals the shipped set's J (relative 1e-9); largest difference of a centre or width between the two sets: {:e}",
+                set_difference(&result.best, &shipped)
             ),
             holds: same_as_shipped,
         },
