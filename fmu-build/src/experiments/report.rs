@@ -270,19 +270,21 @@ pub fn overlay_figure(
         .map(|&q| Row {
             quantity: q.name().to_string(),
             joints: std::array::from_fn(|i| {
-                let mut curves = Vec::new();
+                // the runs first, so each run has the same colour in every row
+                let mut curves: Vec<Series> = runs
+                    .iter()
+                    .zip(&picked)
+                    .map(|(run, s)| Series {
+                        label: run.label.clone(),
+                        values: s.iter().map(|s| q.value(s, i)).collect(),
+                    })
+                    .collect();
                 if matches!(q, Quantity::Position)
                     && let Some(first) = picked.first()
                 {
                     curves.push(Series {
                         label: "desired q_d".into(),
                         values: first.iter().map(|s| s.qd[i]).collect(),
-                    });
-                }
-                for (run, s) in runs.iter().zip(&picked) {
-                    curves.push(Series {
-                        label: run.label.clone(),
-                        values: s.iter().map(|s| q.value(s, i)).collect(),
                     });
                 }
                 curves
