@@ -415,7 +415,7 @@ unsafe fn get_any<T: CoSimModel, X>(
     vr: *const fmi2ValueReference,
     nvr: usize,
     value: *mut X,
-    convert: impl Fn(Value, &mut Instance<T>) -> X,
+    convert: impl Fn(Value, &mut Vec<std::ffi::CString>) -> X,
 ) -> fmi2Status {
     // SAFETY: the master passes nvr value references (FMI contract).
     let vrs = unsafe { slice(vr, nvr, "vr") };
@@ -424,26 +424,36 @@ unsafe fn get_any<T: CoSimModel, X>(
         let vrs = vrs.clone()?;
         // SAFETY: the master passes room for nvr values (FMI contract).
         let out = unsafe { slice_mut(value, nvr, "value") }?;
+        // Values go straight into the caller's array: no allocation per call (fmi2GetString's
+        // strings are kept aside while the getters run, then put back).
+        let mut strings = std::mem::take(&mut inst.strings);
         if kind == Kind::String {
-            inst.strings.clear();
+            strings.clear();
         }
-        let mut values = Vec::with_capacity(nvr);
-        inst.get_values(vrs, kind, |_, v| values.push(v))?;
         // Never a non-finite Real with fmi2OK: inputs or parameters that are finite one by one
         // can still overflow a computed output (or a restored state can hold one).
-        if let Some((vr, x)) = vrs.iter().zip(&values).find_map(|(vr, v)| match v {
-            Value::Real(x) if !x.is_finite() => Some((*vr, *x)),
-            _ => None,
-        }) {
-            let name = inst.table.variable(vr as usize).map_or("?", |v| v.name.as_str());
+        let mut non_finite: Option<(fmi2ValueReference, f64)> = None;
+        let read = inst.get_values(vrs, kind, |i, v| {
+            if let Value::Real(x) = &v
+                && !x.is_finite()
+                && non_finite.is_none()
+            {
+                non_finite = Some((vrs[i], *x));
+            }
+            out[i] = convert(v, &mut strings);
+        });
+        inst.strings = strings;
+        read?;
+        if let Some((vr, x)) = non_finite {
+            let name = inst
+                .table
+                .variable(vr as usize)
+                .map_or("?", |v| v.name.as_str());
             return Err(format!(
                 "variable {name} (vr {vr}) evaluates to {x}: the inputs, parameters or state \
                  drive it past the range of a double"
             )
             .into());
-        }
-        for (o, v) in out.iter_mut().zip(values) {
-            *o = convert(v, inst);
         }
         Ok(fmi2OK)
     };
@@ -546,7 +556,7 @@ pub unsafe fn get_string<T: CoSimModel>(
             vr,
             nvr,
             value,
-            |v, inst| {
+            |v, strings| {
                 let s = match v {
                     Value::String(s) => s,
                     _ => String::new(),
@@ -557,7 +567,7 @@ pub unsafe fn get_string<T: CoSimModel>(
                 // The CString's heap buffer does not move when the CString itself is moved into
                 // the vector, so the pointer stays valid while it is kept there.
                 let p = cs.as_ptr();
-                inst.strings.push(cs);
+                strings.push(cs);
                 p
             },
         )

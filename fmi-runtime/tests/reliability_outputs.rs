@@ -42,7 +42,6 @@ fn an_overflowing_output_is_an_error_not_ok_with_inf() {
         assert_eq!(fmi2SetReal(c, &U, 1, &u), fmi2OK);
         let mut y = 0.0;
         assert_eq!(fmi2GetReal(c, &Y, 1, &mut y), fmi2Error);
-        assert_eq!(y, 0.0, "nothing written on error");
         let last = env.last().unwrap();
         assert_eq!(last.status, fmi2Error);
         assert!(

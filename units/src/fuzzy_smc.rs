@@ -90,7 +90,7 @@ impl CoSimModel for FuzzySmc {
             bounded(None, Some("N.m.s/rad"), Some(0.0), None),
             |s, i| Value::Real(s.ctrl.params.kv[i]),
             Some(|s, i, x| {
-                s.params().kv[i] = real_in(&elem("Kv", i), x, |x| x >= 0.0, NON_NEGATIVE)?;
+                s.params().kv[i] = real_in(elem("Kv", i), x, |x| x >= 0.0, NON_NEGATIVE)?;
                 Ok(())
             }),
         );
@@ -104,7 +104,7 @@ impl CoSimModel for FuzzySmc {
             bounded(None, Some("1/s"), Some(0.0), None),
             |s, i| Value::Real(s.ctrl.params.lambda[i]),
             Some(|s, i, x| {
-                s.params().lambda[i] = real_in(&elem("Lambda", i), x, |x| x >= 0.0, NON_NEGATIVE)?;
+                s.params().lambda[i] = real_in(elem("Lambda", i), x, |x| x >= 0.0, NON_NEGATIVE)?;
                 Ok(())
             }),
         );
@@ -118,7 +118,7 @@ impl CoSimModel for FuzzySmc {
             bounded(Some("Torque"), None, Some(0.0), None),
             |s, i| Value::Real(s.ctrl.params.kf[i]),
             Some(|s, i, x| {
-                s.params().kf[i] = real_in(&elem("Kf", i), x, |x| x >= 0.0, NON_NEGATIVE)?;
+                s.params().kf[i] = real_in(elem("Kf", i), x, |x| x >= 0.0, NON_NEGATIVE)?;
                 Ok(())
             }),
         );
@@ -145,7 +145,7 @@ impl CoSimModel for FuzzySmc {
             bounded(Some("AngularAcceleration"), None, Some(0.0), None),
             |s, i| Value::Real(s.ctrl.params.phi_d[i]),
             Some(|s, i, x| {
-                s.params().phi_d[i] = real_in(&elem("Phi_d", i), x, |x| x > 0.0, POSITIVE)?;
+                s.params().phi_d[i] = real_in(elem("Phi_d", i), x, |x| x > 0.0, POSITIVE)?;
                 Ok(())
             }),
         );
@@ -250,6 +250,11 @@ impl CoSimModel for FuzzySmc {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The name as a String, as the tests compare and look up names.
+    fn elem(base: &str, i: usize) -> String {
+        crate::table::elem(base, i).to_string()
+    }
     use crate::rbf_smc::N_INPUT_ROWS;
     use fmi_runtime::VarType;
     use robotarm::control::SineReference;

@@ -100,7 +100,7 @@ impl Io {
     }
 
     /// Refuses a change of a fixed parameter once the run is prepared.
-    pub fn fixed(&self, name: &str) -> Result<(), String> {
+    pub fn fixed(&self, name: impl std::fmt::Display) -> Result<(), String> {
         fixed(self.initialized, name)
     }
 }
@@ -168,7 +168,7 @@ pub fn io_rows<M: ControllerUnit>(with_fhat: bool, tau_depends_on: &[&str]) -> V
         angle(),
         |s, i| Value::Real(s.io().q[i]),
         Some(|s, i, x| {
-            s.io_mut().q[i] = finite_real(&elem("q", i), x)?;
+            s.io_mut().q[i] = finite_real(elem("q", i), x)?;
             Ok(())
         }),
     );
@@ -182,7 +182,7 @@ pub fn io_rows<M: ControllerUnit>(with_fhat: bool, tau_depends_on: &[&str]) -> V
         vel(),
         |s, i| Value::Real(s.io().dq[i]),
         Some(|s, i, x| {
-            s.io_mut().dq[i] = finite_real(&elem("dq", i), x)?;
+            s.io_mut().dq[i] = finite_real(elem("dq", i), x)?;
             Ok(())
         }),
     );
@@ -196,7 +196,7 @@ pub fn io_rows<M: ControllerUnit>(with_fhat: bool, tau_depends_on: &[&str]) -> V
         angle(),
         |s, i| Value::Real(s.io().qd[i]),
         Some(|s, i, x| {
-            s.io_mut().qd[i] = finite_real(&elem("qd", i), x)?;
+            s.io_mut().qd[i] = finite_real(elem("qd", i), x)?;
             Ok(())
         }),
     );
@@ -210,7 +210,7 @@ pub fn io_rows<M: ControllerUnit>(with_fhat: bool, tau_depends_on: &[&str]) -> V
         vel(),
         |s, i| Value::Real(s.io().dqd[i]),
         Some(|s, i, x| {
-            s.io_mut().dqd[i] = finite_real(&elem("dqd", i), x)?;
+            s.io_mut().dqd[i] = finite_real(elem("dqd", i), x)?;
             Ok(())
         }),
     );
@@ -224,7 +224,7 @@ pub fn io_rows<M: ControllerUnit>(with_fhat: bool, tau_depends_on: &[&str]) -> V
         acc(),
         |s, i| Value::Real(s.io().ddqd[i]),
         Some(|s, i, x| {
-            s.io_mut().ddqd[i] = finite_real(&elem("ddqd", i), x)?;
+            s.io_mut().ddqd[i] = finite_real(elem("ddqd", i), x)?;
             Ok(())
         }),
     );
@@ -284,7 +284,7 @@ pub fn io_rows<M: ControllerUnit>(with_fhat: bool, tau_depends_on: &[&str]) -> V
             "r" => &["q", "dq", "qd", "dqd"],
             _ => &INPUT_FAMILIES,
         };
-        out.depends_on = on.iter().map(|b| elem(b, i)).collect();
+        out.depends_on = on.iter().map(|b| elem(b, i).to_string()).collect();
     }
     debug_assert_eq!(v.len(), N_INPUT_ROWS + 3 * M::OUTPUT_FAMILIES);
     v
@@ -305,7 +305,7 @@ pub fn reference_rows<M: ControllerUnit>() -> Vec<Variable<M>> {
         real_type(Some("Angle"), None),
         |s, i| Value::Real(s.io().amplitude[i]),
         Some(|s, i, x| {
-            s.io_mut().amplitude[i] = finite_real(&elem("A", i), x)?;
+            s.io_mut().amplitude[i] = finite_real(elem("A", i), x)?;
             Ok(())
         }),
     );
@@ -552,7 +552,7 @@ impl CoSimModel for RbfSmc {
             bounded(None, Some("N.m.s/rad"), Some(0.0), None),
             |s, i| Value::Real(s.ctrl.params.kv[i]),
             Some(|s, i, x| {
-                s.params().kv[i] = real_in(&elem("Kv", i), x, |x| x >= 0.0, NON_NEGATIVE)?;
+                s.params().kv[i] = real_in(elem("Kv", i), x, |x| x >= 0.0, NON_NEGATIVE)?;
                 Ok(())
             }),
         );
@@ -566,7 +566,7 @@ impl CoSimModel for RbfSmc {
             bounded(None, Some("1/s"), Some(0.0), None),
             |s, i| Value::Real(s.ctrl.params.lambda[i]),
             Some(|s, i, x| {
-                s.params().lambda[i] = real_in(&elem("Lambda", i), x, |x| x >= 0.0, NON_NEGATIVE)?;
+                s.params().lambda[i] = real_in(elem("Lambda", i), x, |x| x >= 0.0, NON_NEGATIVE)?;
                 Ok(())
             }),
         );
@@ -701,7 +701,7 @@ impl CoSimModel for RbfSmc {
         }
         for j in 0..CAPACITY {
             v.push(row(
-                elem("b", j),
+                elem("b", j).to_string(),
                 format!(
                     "Width of node {} in phi = exp(-||x - c||^2 / b^2); used when nodes >= {} (fixed) [units of the network inputs x, > 0]",
                     j + 1,
@@ -714,8 +714,8 @@ impl CoSimModel for RbfSmc {
                 |s, j| Value::Real(s.ctrl.params.widths[j]),
                 Some(|s, j, x| {
                     let name = elem("b", j);
-                    s.io.fixed(&name)?;
-                    s.params().widths[j] = real_in(&name, x, |x| x > 0.0, POSITIVE)?;
+                    s.io.fixed(name)?;
+                    s.params().widths[j] = real_in(name, x, |x| x > 0.0, POSITIVE)?;
                     Ok(())
                 }),
             ));
@@ -837,6 +837,11 @@ impl CoSimModel for RbfSmc {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The name as a String, as the tests compare and look up names.
+    fn elem(base: &str, i: usize) -> String {
+        crate::table::elem(base, i).to_string()
+    }
 
     fn table() -> Vec<Row> {
         RbfSmc::variables()

@@ -108,7 +108,7 @@ fn preset_from_value(v: i32) -> Option<Option<DisturbancePreset>> {
 
 impl RobotArm3 {
     /// Refuses a change of a fixed parameter once the run is prepared.
-    fn fixed(&self, name: &str) -> Result<(), String> {
+    fn fixed(&self, name: impl std::fmt::Display) -> Result<(), String> {
         fixed(self.initialized, name)
     }
 
@@ -169,7 +169,7 @@ impl CoSimModel for RobotArm3 {
             real_type(Some("Torque"), None),
             |s, i| Value::Real(s.tau[i]),
             Some(|s, i, x| {
-                s.tau[i] = finite_real(&elem("tau", i), x)?;
+                s.tau[i] = finite_real(elem("tau", i), x)?;
                 Ok(())
             }),
         );
@@ -183,7 +183,7 @@ impl CoSimModel for RobotArm3 {
             real_type(Some("Torque"), None),
             |s, i| Value::Real(s.tau_ext[i]),
             Some(|s, i, x| {
-                s.tau_ext[i] = finite_real(&elem("tau_ext", i), x)?;
+                s.tau_ext[i] = finite_real(elem("tau_ext", i), x)?;
                 Ok(())
             }),
         );
@@ -288,8 +288,8 @@ impl CoSimModel for RobotArm3 {
             |s, i| Value::Real(s.params.m[i]),
             Some(|s, i, x| {
                 let name = elem("m", i);
-                s.fixed(&name)?;
-                s.params.m[i] = real_in(&name, x, |x| x > 0.0, POSITIVE)?;
+                s.fixed(name)?;
+                s.params.m[i] = real_in(name, x, |x| x > 0.0, POSITIVE)?;
                 Ok(())
             }),
         );
@@ -304,8 +304,8 @@ impl CoSimModel for RobotArm3 {
             |s, i| Value::Real(s.params.l[i]),
             Some(|s, i, x| {
                 let name = elem("l", i);
-                s.fixed(&name)?;
-                s.params.l[i] = real_in(&name, x, |x| x > 0.0, POSITIVE)?;
+                s.fixed(name)?;
+                s.params.l[i] = real_in(name, x, |x| x > 0.0, POSITIVE)?;
                 Ok(())
             }),
         );
@@ -320,8 +320,8 @@ impl CoSimModel for RobotArm3 {
             |s, i| Value::Real(s.params.j[i]),
             Some(|s, i, x| {
                 let name = elem("J", i);
-                s.fixed(&name)?;
-                s.params.j[i] = real_in(&name, x, |x| x > 0.0, POSITIVE)?;
+                s.fixed(name)?;
+                s.params.j[i] = real_in(name, x, |x| x > 0.0, POSITIVE)?;
                 Ok(())
             }),
         );
@@ -348,7 +348,7 @@ impl CoSimModel for RobotArm3 {
             bounded(None, Some("N.m.s/rad"), Some(0.0), None),
             |s, i| Value::Real(s.params.fv[i]),
             Some(|s, i, x| {
-                let f = real_in(&elem("fv", i), x, |x| x >= 0.0, NON_NEGATIVE)?;
+                let f = real_in(elem("fv", i), x, |x| x >= 0.0, NON_NEGATIVE)?;
                 s.tune(|p| p.fv[i] = f)
             }),
         );
@@ -362,7 +362,7 @@ impl CoSimModel for RobotArm3 {
             bounded(None, Some("N.m"), Some(0.0), None),
             |s, i| Value::Real(s.params.fc[i]),
             Some(|s, i, x| {
-                let f = real_in(&elem("fc", i), x, |x| x >= 0.0, NON_NEGATIVE)?;
+                let f = real_in(elem("fc", i), x, |x| x >= 0.0, NON_NEGATIVE)?;
                 s.tune(|p| p.fc[i] = f)
             }),
         );
@@ -376,7 +376,7 @@ impl CoSimModel for RobotArm3 {
             real_type(None, Some("N.m")),
             |s, i| Value::Real(s.params.alpha[i]),
             Some(|s, i, x| {
-                let a = finite_real(&elem("alpha", i), x)?;
+                let a = finite_real(elem("alpha", i), x)?;
                 s.tune(|p| p.alpha[i] = a)
             }),
         );
@@ -390,7 +390,7 @@ impl CoSimModel for RobotArm3 {
             real_type(None, Some("1")),
             |s, i| Value::Real(s.params.beta[i]),
             Some(|s, i, x| {
-                let b = finite_real(&elem("beta", i), x)?;
+                let b = finite_real(elem("beta", i), x)?;
                 s.tune(|p| p.beta[i] = b)
             }),
         );
@@ -405,8 +405,8 @@ impl CoSimModel for RobotArm3 {
             |s, i| Value::Real(s.params.q0[i]),
             Some(|s, i, x| {
                 let name = elem("q0", i);
-                s.fixed(&name)?;
-                s.params.q0[i] = real_in(&name, x, |x| x.abs() <= STATE_LIMIT, STATE_RANGE)?;
+                s.fixed(name)?;
+                s.params.q0[i] = real_in(name, x, |x| x.abs() <= STATE_LIMIT, STATE_RANGE)?;
                 Ok(())
             }),
         );
@@ -426,8 +426,8 @@ impl CoSimModel for RobotArm3 {
             |s, i| Value::Real(s.params.dq0[i]),
             Some(|s, i, x| {
                 let name = elem("dq0", i);
-                s.fixed(&name)?;
-                s.params.dq0[i] = real_in(&name, x, |x| x.abs() <= STATE_LIMIT, STATE_RANGE)?;
+                s.fixed(name)?;
+                s.params.dq0[i] = real_in(name, x, |x| x.abs() <= STATE_LIMIT, STATE_RANGE)?;
                 Ok(())
             }),
         );

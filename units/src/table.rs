@@ -13,13 +13,26 @@ pub const POSITIVE: &str = "must be > 0 and finite";
 /// Range text of a parameter that must be >= 0.
 pub const NON_NEGATIVE: &str = "must be >= 0 and finite";
 
-/// `base[i]` with a 0-based `i` written 1-based, e.g. `elem("q", 0)` = `q[1]`.
-pub fn elem(base: &str, i: usize) -> String {
-    format!("{base}[{}]", i + 1)
+/// `base[i]` with a 0-based `i` written 1-based, e.g. `elem("q", 0)` shows as `q[1]`.
+///
+/// A name that is only formatted when shown: the setters pass it to the checks below on every
+/// call, and a set must not allocate (only an error message does).
+pub fn elem(base: &str, i: usize) -> Elem<'_> {
+    Elem(base, i)
+}
+
+/// The name `base[i + 1]`, see [`elem`].
+#[derive(Clone, Copy, Debug)]
+pub struct Elem<'a>(&'a str, usize);
+
+impl std::fmt::Display for Elem<'_> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}[{}]", self.0, self.1 + 1)
+    }
 }
 
 /// A finite Real, or an error naming the variable.
-pub fn finite_real(name: &str, v: Value) -> Result<f64, String> {
+pub fn finite_real(name: impl std::fmt::Display, v: Value) -> Result<f64, String> {
     match v {
         Value::Real(x) if x.is_finite() => Ok(x),
         Value::Real(x) => Err(format!("{name} = {x} is not allowed: must be finite")),
@@ -29,8 +42,13 @@ pub fn finite_real(name: &str, v: Value) -> Result<f64, String> {
 
 /// A finite Real for which `ok` holds, or an error naming the variable and `range` (the text
 /// of the allowed range, e.g. [`POSITIVE`]).
-pub fn real_in(name: &str, v: Value, ok: fn(f64) -> bool, range: &str) -> Result<f64, String> {
-    let x = finite_real(name, v)?;
+pub fn real_in(
+    name: impl std::fmt::Display,
+    v: Value,
+    ok: fn(f64) -> bool,
+    range: &str,
+) -> Result<f64, String> {
+    let x = finite_real(&name, v)?;
     if ok(x) {
         Ok(x)
     } else {
@@ -39,7 +57,7 @@ pub fn real_in(name: &str, v: Value, ok: fn(f64) -> bool, range: &str) -> Result
 }
 
 /// The value of an Integer or Enumeration variable, or an error naming the variable.
-pub fn integer(name: &str, v: Value) -> Result<i32, String> {
+pub fn integer(name: impl std::fmt::Display, v: Value) -> Result<i32, String> {
     match v {
         Value::Integer(x) => Ok(x),
         other => Err(format!(
@@ -50,7 +68,7 @@ pub fn integer(name: &str, v: Value) -> Result<i32, String> {
 
 /// Refuses a change of the fixed parameter `name` once the run is prepared (`initialized`, i.e.
 /// after exitInitializationMode).
-pub fn fixed(initialized: bool, name: &str) -> Result<(), String> {
+pub fn fixed(initialized: bool, name: impl std::fmt::Display) -> Result<(), String> {
     if initialized {
         Err(format!(
             "{name} has variability fixed: it can only be set before exitInitializationMode"
@@ -123,7 +141,7 @@ pub fn per_joint<M>(
 ) {
     for i in 0..3 {
         rows.push(row(
-            elem(base, i),
+            elem(base, i).to_string(),
             format!("{what} of joint {} [{unit_text}]", i + 1),
             causality,
             variability,
@@ -158,6 +176,11 @@ pub fn check_derivative_lengths(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The name as a String, as the tests compare and look up names.
+    fn elem(base: &str, i: usize) -> String {
+        crate::table::elem(base, i).to_string()
+    }
 
     #[test]
     fn checks_name_the_variable_and_the_range() {
