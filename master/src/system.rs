@@ -679,6 +679,50 @@ struct RecordCall {
     columns: Vec<usize>,
 }
 
+/// The plan's actions in dependency levels: reads that need no write first, then every write
+/// whose output has been read, then every read whose feedthrough inputs have all been written,
+/// and so on; within a level, in plan order. Each read still comes after every write its output
+/// depends on (the declared dependencies the plan itself is built from) and each write after
+/// the read of its source, but the calls of one unit in a level sit together and can be
+/// batched: a controller's three joints' inputs go in one fmi2SetReal, not three.
+fn schedule(units: &[&UnitInfo], links: &[Link], actions: &[Action]) -> Vec<Action> {
+    let mut level_of_get: HashMap<(usize, usize), usize> = HashMap::new();
+    let mut level_of_set: HashMap<usize, usize> = HashMap::new();
+    let into: HashMap<(usize, usize), usize> =
+        links.iter().enumerate().map(|(c, l)| (l.to, c)).collect();
+    // The plan is a topological order, so every level a step needs is known when it is reached.
+    let mut levelled: Vec<(usize, usize, Action)> = actions
+        .iter()
+        .enumerate()
+        .map(|(position, action)| {
+            let level = match *action {
+                Action::Get { instance, variable } => {
+                    let level = units[instance]
+                        .feedthrough_inputs(variable)
+                        .into_iter()
+                        .filter_map(|input| into.get(&(instance, input)))
+                        .filter_map(|c| level_of_set.get(c))
+                        .map(|l| l + 1)
+                        .max()
+                        .unwrap_or(0);
+                    level_of_get.insert((instance, variable), level);
+                    level
+                }
+                Action::Set { connection } => {
+                    let level = level_of_get
+                        .get(&links[connection].from)
+                        .map_or(0, |l| l + 1);
+                    level_of_set.insert(connection, level);
+                    level
+                }
+            };
+            (level, position, *action)
+        })
+        .collect();
+    levelled.sort_unstable_by_key(|&(level, position, _)| (level, position));
+    levelled.into_iter().map(|(_, _, action)| action).collect()
+}
+
 /// The plan of one macro step compiled to batched calls with preallocated buffers: the
 /// consecutive reads of a plan step are grouped into one call per (instance, type), and so are
 /// its consecutive writes. Reads never change a unit and a write changes only its own unit, so
@@ -711,9 +755,9 @@ impl Program {
         // Start of the current run of reads (or of writes) in `calls`.
         let mut run_start = 0;
         let mut run_is_get = None;
-        for action in actions {
+        for action in schedule(units, links, actions) {
             // The variable called, and for a write the output its value comes from.
-            let (target, source) = match *action {
+            let (target, source) = match action {
                 Action::Get { instance, variable } => ((instance, variable), None),
                 Action::Set { connection } => (links[connection].to, Some(links[connection].from)),
             };
@@ -1081,6 +1125,44 @@ mod tests {
                 Action::Set { connection: 0 },
             ]
         );
+    }
+
+    #[test]
+    fn compiled_program_batches_each_units_calls_per_dependency_level() {
+        // plant: inputs tau0..2, outputs q0..2 without feedthrough; controller: inputs q0..2,
+        // output tau_i depends on q_i only. The plan interleaves the joints; the program needs
+        // four calls: read the plant, write the controller, read it, write the plant.
+        let ctrl = unit(3, &[&[0], &[1], &[2]]);
+        let plant = unit(3, &[&[], &[], &[]]);
+        let units = [("ctrl", &ctrl), ("plant", &plant)];
+        let mut links = Vec::new();
+        for i in 0..3 {
+            links.push(Link {
+                from: (1, 3 + i),
+                to: (0, i),
+            });
+            links.push(Link {
+                from: (0, 3 + i),
+                to: (1, i),
+            });
+        }
+        let actions = plan(&units, &links).unwrap();
+        assert_eq!(actions.len(), 12);
+        let program = Program::compile(&[&ctrl, &plant], &links, &actions, &[(1, 3), (0, 5)]);
+        let calls: Vec<(usize, bool, usize)> = program
+            .calls
+            .iter()
+            .map(|c| (c.instance, c.get, c.vrs.len()))
+            .collect();
+        assert_eq!(
+            calls,
+            [(1, true, 3), (0, false, 3), (0, true, 3), (1, false, 3)]
+        );
+        // Every write takes the slot its source's read filled.
+        assert_eq!(program.calls[1].slots, program.calls[0].slots);
+        assert_eq!(program.calls[3].slots, program.calls[2].slots);
+        assert_eq!(program.records.len(), 2);
+        assert_eq!(program.row.len(), 2);
     }
 
     #[test]
