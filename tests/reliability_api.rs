@@ -812,7 +812,9 @@ fn run_op<'u>(
             };
             let null_bad = (null_u || null_out) && nu > 0 || (null_k || null_seed) && nk > 0;
             let bad = null_bad || !uok || !kok || !seed.iter().all(|x| x.is_finite());
-            let valid = !bad;
+            // Huge finite seeds may overflow the derivative: an error then, never OK with inf.
+            let huge_seed = seed.iter().any(|x| x.abs() > 1e100);
+            let valid = !bad && !huge_seed;
             check(slot, &what, F::GetDirDer, s, valid, bad)?;
             if s == OK && out.iter().any(|x| !x.is_finite()) {
                 return fail(format!("{what}: derivative OK with {out:?}"));

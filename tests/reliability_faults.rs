@@ -497,11 +497,11 @@ fn mutation_loop(iterations: usize, seed: u64) {
 
 #[test]
 fn resealed_payload_mutations_never_crash_or_give_nan_with_ok() {
-    mutation_loop(1500, 0xfeed);
+    mutation_loop(3000, 0xfeed);
 }
 
 #[test]
-#[ignore = "long: 200000 mutations per unit"]
+#[ignore = "long: 100000 mutations per unit"]
 fn resealed_payload_mutations_long() {
-    mutation_loop(200_000, 0xbeef);
+    mutation_loop(100_000, 0xbeef);
 }

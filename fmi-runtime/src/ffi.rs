@@ -820,6 +820,15 @@ pub unsafe fn de_serialize_fmu_state<T: CoSimModel>(
         // SAFETY: the master's buffer holds size bytes (FMI contract).
         let bytes = unsafe { slice(serialized_state.cast::<u8>(), size, "serializedState") }?;
         let p = inst.deserialize(bytes)?;
+        // The payload decoded, but it is foreign data: the model checks its invariants.
+        let checked = inst
+            .snapshots
+            .get(&p)
+            .map_or(Ok(()), |snap| snap.data.model.check_restored());
+        if let Err(msg) = checked {
+            inst.snapshots.remove(&p);
+            return Err(format!("serialized state refused: {msg}").into());
+        }
         // SAFETY: non-NULL and writable (FMI contract).
         unsafe { write_out(fmu_state, p as fmi2FMUstate, "FMUstate") }?;
         Ok(fmi2OK)

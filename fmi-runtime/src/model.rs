@@ -194,6 +194,14 @@ pub trait CoSimModel: Clone + Send + Serialize + DeserializeOwned + 'static {
     /// Recomputes outputs from the state and the current inputs.
     fn calculate(&mut self) {}
 
+    /// Checks a model read back from a serialized FMU state (fmi2DeSerializeFMUstate): the
+    /// bytes passed the envelope's checks but come from outside, so every invariant the model's
+    /// code relies on (counts within capacities, finite state, valid parameters) is checked
+    /// here; an `Err` refuses the state with fmi2Error. The default accepts everything.
+    fn check_restored(&self) -> Result<(), String> {
+        Ok(())
+    }
+
     /// Advances from `t` to `t + h`. On `Discard` or `Err` the model must keep its last good
     /// state.
     fn do_step(&mut self, t: f64, h: f64) -> Result<StepOutcome, String>;

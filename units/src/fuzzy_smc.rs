@@ -209,6 +209,17 @@ impl CoSimModel for FuzzySmc {
 
     /// The sample is taken at the model's communication point (which the runtime has checked
     /// `t` against), so the state stored is that of the `tau` the master read.
+    fn check_restored(&self) -> Result<(), String> {
+        self.ctrl.params.validate().map_err(|e| e.to_string())?;
+        crate::rbf_smc::check_io(&self.io)?;
+        if let Some((r, h)) = self.ctrl.previous
+            && (r.iter().any(|x| !x.is_finite()) || !(h.is_finite() && h > 0.0))
+        {
+            return Err("the previous sample is not finite".into());
+        }
+        Ok(())
+    }
+
     fn do_step(&mut self, t: f64, h: f64) -> Result<StepOutcome, String> {
         if !self.io.initialized {
             return Err("doStep before exitInitializationMode".into());

@@ -417,6 +417,24 @@ pub fn directional<M: ControllerUnit>(
     Ok(())
 }
 
+/// The checks of a restored controller's inputs and reference settings (every value a setter
+/// would have refused is refused).
+pub fn check_io(io: &Io) -> Result<(), String> {
+    let all = [io.q, io.dq, io.qd, io.dqd, io.ddqd, io.amplitude];
+    if all
+        .iter()
+        .flatten()
+        .chain([&io.omega, &io.t])
+        .any(|x| !x.is_finite())
+    {
+        return Err("an input or reference value is not finite".into());
+    }
+    if !matches!(io.reference, 1 | 2) {
+        return Err(format!("reference = {} is not 1 or 2", io.reference));
+    }
+    Ok(())
+}
+
 /// Whether every entry of an output is finite.
 pub fn finite_output(o: &ControlOutput) -> bool {
     [o.tau, o.e, o.r, o.fhat]
@@ -786,6 +804,15 @@ impl CoSimModel for RbfSmc {
 
     fn calculate(&mut self) {
         self.out = self.evaluate(&self.ctrl, self.io.t);
+    }
+
+    fn check_restored(&self) -> Result<(), String> {
+        self.ctrl.params.validate().map_err(|e| e.to_string())?;
+        crate::rbf_smc::check_io(&self.io)?;
+        if self.ctrl.weights.iter().flatten().any(|w| !w.is_finite()) {
+            return Err("the network weights are not finite".into());
+        }
+        Ok(())
     }
 
     /// The sample is taken at the model's communication point (which the runtime has checked

@@ -515,6 +515,29 @@ impl CoSimModel for RobotArm3 {
         Ok(())
     }
 
+    fn check_restored(&self) -> Result<(), String> {
+        self.params.validate().map_err(|e| e.to_string())?;
+        // Arm::new checks the plant's own parameters; the state must be finite and in bounds.
+        Arm::new(self.arm.params().clone()).map_err(|e| e.to_string())?;
+        if preset_from_value(self.disturbance).is_none() {
+            return Err(format!(
+                "disturbance = {} is out of range",
+                self.disturbance
+            ));
+        }
+        let x = self.arm.state();
+        if x.iter()
+            .chain(&self.tau)
+            .chain(&self.tau_ext)
+            .any(|v| !v.is_finite())
+            || x.iter().any(|v| v.abs() > STATE_LIMIT)
+            || !self.arm.time().is_finite()
+        {
+            return Err("the plant state or an input is not finite or out of bounds".into());
+        }
+        Ok(())
+    }
+
     fn do_step(&mut self, t: f64, h: f64) -> Result<StepOutcome, String> {
         if !self.initialized {
             return Err("doStep before exitInitializationMode".into());
