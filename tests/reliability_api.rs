@@ -916,11 +916,9 @@ fn run_op<'u>(
                     (3, 3) if (i == 1) != (before == S::Terminated) => {
                         return fail(format!("{what}: Terminated {i} in {before:?}"));
                     }
-                    (0, 0) if st != if before == S::StepFailed { DISCARD } else { OK } => {
-                        // After SetFMUstate the last step status is the state's; accept both.
-                        if !(st == OK || st == DISCARD) {
-                            return fail(format!("{what}: DoStepStatus {st}"));
-                        }
+                    // After SetFMUstate the last step status is the state's: OK or Discard.
+                    (0, 0) if !(st == OK || st == DISCARD) => {
+                        return fail(format!("{what}: DoStepStatus {st}"));
                     }
                     _ => {}
                 }

@@ -1,7 +1,7 @@
 //! Logging through the master's printf-style logger callback, by category, honouring
 //! fmi2SetDebugLogging.
 //!
-//! Rules: messages of status fmi2Error and fmi2Fatal are always passed on, whatever the debug
+//! Rules: messages of status fmi2Discard, fmi2Error and fmi2Fatal are always passed on, whatever the debug
 //! logging settings; every other message only when its category is enabled. The text always
 //! travels as the single argument of the format `"%s"`, so a `%` in it is never interpreted.
 
@@ -106,7 +106,11 @@ impl Logger {
 
     /// Whether a message of this status and category reaches the master.
     pub fn passes(&self, status: fmi2Status, category: &str) -> bool {
-        status == fmi2Error || status == fmi2Fatal || self.is_enabled(category)
+        // A discarded step is reported like an error: the master has to act on it.
+        status == fmi2Discard
+            || status == fmi2Error
+            || status == fmi2Fatal
+            || self.is_enabled(category)
     }
 
     pub fn log(&self, status: fmi2Status, category: &str, message: &str) {

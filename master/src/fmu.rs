@@ -51,6 +51,19 @@ impl Fmu {
     pub fn load_with(path: &Path, limits: Limits) -> Result<Self> {
         let files = Unpacked::open_with(path, limits)?;
         let description_path = files.root().join("modelDescription.xml");
+        // Real descriptions are kilobytes; a huge one is refused before it is read and parsed.
+        const MAX_DESCRIPTION_BYTES: u64 = 16 << 20;
+        if let Ok(meta) = std::fs::metadata(&description_path)
+            && meta.len() > MAX_DESCRIPTION_BYTES
+        {
+            return Err(Error::ModelDescription {
+                path: path.to_owned(),
+                message: format!(
+                    "the file is {} bytes, more than the limit of {MAX_DESCRIPTION_BYTES}",
+                    meta.len()
+                ),
+            });
+        }
         let xml = match std::fs::read_to_string(&description_path) {
             Ok(xml) => xml,
             Err(e) if e.kind() == std::io::ErrorKind::NotFound => {

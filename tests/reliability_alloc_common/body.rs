@@ -35,7 +35,7 @@ struct Counts {
 /// with inputs from a fixed pattern. Returns every output at every point (bits) and the
 /// allocations counted after initialisation.
 fn run(factor: f64, steps: usize) -> (Vec<u64>, Counts) {
-    let log: Box<Log> = Box::new(Log::default());
+    let log: Box<Log> = Box::default();
     let cb = callbacks(&log);
     let name = cstring("alloc");
     let guid = cstring(fmi_runtime::table::table::<Model>().guid());
