@@ -1,0 +1,150 @@
+//! The modelDescription.xml reader never panics, whatever text it gets (issue 5): a seeded loop
+//! of mutations of the three real descriptions (byte flips, cuts, deleted and duplicated
+//! spans, injected markup, deep nesting), each read by `ModelDescription::from_xml` inside
+//! `catch_unwind`.
+
+mod reliability_common;
+
+use model_description::ModelDescription;
+use reliability_common::{MODELS, fmu_path};
+use std::io::Read;
+
+struct Rng(u64);
+
+impl Rng {
+    fn next(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+    fn below(&mut self, n: usize) -> usize {
+        (self.next() % n.max(1) as u64) as usize
+    }
+}
+
+fn description(model: &str) -> Vec<u8> {
+    let mut zip = zip::ZipArchive::new(std::fs::File::open(fmu_path(model)).unwrap()).unwrap();
+    let mut xml = Vec::new();
+    zip.by_name("modelDescription.xml")
+        .unwrap()
+        .read_to_end(&mut xml)
+        .unwrap();
+    xml
+}
+
+const SNIPPETS: &[&str] = &[
+    "<",
+    ">",
+    "\"",
+    "&amp;",
+    "&#0;",
+    "&#xFFFFFFFF;",
+    "&unknown;",
+    "<![CDATA[",
+    "]]>",
+    "<!--",
+    "-->",
+    "<?xml version=\"1.0\"?>",
+    "<ScalarVariable>",
+    "</ScalarVariable>",
+    "<Real/>",
+    "valueReference=\"-1\"",
+    "valueReference=\"99999999999\"",
+    "start=\"NaN\"",
+    "start=\"1e999\"",
+    "min=\"INF\"",
+    "causality=\"nonsense\"",
+    "<Unknown index=\"0\"/>",
+    "<Unknown index=\"999\"/>",
+    "dependencies=\"1 2 x\"",
+    "\u{0}",
+    "\u{FFFD}",
+    "<!DOCTYPE x [<!ENTITY a \"aaaa\">]>",
+];
+
+fn mutate(rng: &mut Rng, xml: &[u8]) -> Vec<u8> {
+    let mut b = xml.to_vec();
+    for _ in 0..1 + rng.below(5) {
+        if b.is_empty() {
+            b.push(b'<');
+        }
+        let i = rng.below(b.len());
+        match rng.below(6) {
+            0 => b[i] ^= 1 << rng.below(8),
+            1 => b.truncate(i),
+            2 => {
+                let n = rng.below(200).min(b.len() - i);
+                b.drain(i..i + n);
+            }
+            3 => {
+                let n = rng.below(400).min(b.len() - i);
+                let span = b[i..i + n].to_vec();
+                let j = rng.below(b.len());
+                b.splice(j..j, span);
+            }
+            _ => {
+                let s = SNIPPETS[rng.below(SNIPPETS.len())].as_bytes();
+                b.splice(i..i, s.iter().copied());
+            }
+        }
+    }
+    b
+}
+
+fn read(bytes: &[u8]) -> bool {
+    let text = String::from_utf8_lossy(bytes);
+    std::panic::catch_unwind(|| ModelDescription::from_xml(&text).is_ok())
+        .unwrap_or_else(|_| panic!("from_xml panicked on:\n{}", &text[..text.len().min(2000)]))
+}
+
+fn mutation_loop(iterations: usize, seed: u64) -> (usize, usize) {
+    let mut tried = 0;
+    let mut parsed = 0;
+    for (k, model) in MODELS.iter().enumerate() {
+        let xml = description(model);
+        assert!(read(&xml), "{model}: the real description must parse");
+        let mut rng = Rng(seed ^ (k as u64) << 32);
+        for _ in 0..iterations {
+            tried += 1;
+            parsed += read(&mutate(&mut rng, &xml)) as usize;
+        }
+    }
+    (tried, parsed)
+}
+
+#[test]
+fn mutated_descriptions_never_panic_the_reader() {
+    let (tried, parsed) = mutation_loop(700, 0x0123);
+    eprintln!("modelDescription mutations: {tried} tried, {parsed} still parsed");
+}
+
+#[test]
+fn deep_nesting_and_huge_attributes_do_not_crash_the_reader() {
+    let xml = String::from_utf8(description("RobotArm3")).unwrap();
+    let at = xml.find("<ModelVariables>").unwrap() + "<ModelVariables>".len();
+    for depth in [1_000, 100_000] {
+        let deep = format!(
+            "{}{}{}{}",
+            &xml[..at],
+            "<a>".repeat(depth),
+            "</a>".repeat(depth),
+            &xml[at..]
+        );
+        read(deep.as_bytes());
+    }
+    let huge = xml.replacen(
+        "description=\"",
+        &format!("description=\"{}", "x".repeat(8 << 20)),
+        1,
+    );
+    read(huge.as_bytes());
+}
+
+#[test]
+#[ignore = "long: 50000 mutations per description"]
+fn mutated_descriptions_long() {
+    let (tried, parsed) = mutation_loop(50_000, 0x4567);
+    eprintln!("modelDescription mutations: {tried} tried, {parsed} still parsed");
+}
