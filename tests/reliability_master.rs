@@ -200,3 +200,38 @@ fn temp_entries() -> usize {
         .filter(|e| e.file_name().to_string_lossy().contains("fmi"))
         .count()
 }
+
+/// Instantiates, initialises, steps and frees each unit `REPEAT` times (default 1000) through
+/// the master: the run `valgrind --tool=memcheck --leak-check=full --error-exitcode=1` checks
+/// (see the report of issue 5 for the command). In the normal suite with 50 rounds.
+fn many_instances(rounds: usize) {
+    for model in reliability_common::MODELS {
+        let fmu = Fmu::load(fmu_path(model)).unwrap();
+        for k in 0..rounds {
+            let mut inst = fmu.instantiate(&format!("i{k}"), &QUIET).unwrap();
+            inst.setup_experiment(None, 0.0, None).unwrap();
+            inst.enter_initialization_mode().unwrap();
+            inst.exit_initialization_mode().unwrap();
+            for s in 0..10 {
+                inst.do_step(s as f64 * 1e-3, 1e-3).unwrap();
+            }
+            inst.terminate().unwrap();
+            drop(inst);
+        }
+    }
+}
+
+#[test]
+fn instantiate_step_free_many_times() {
+    many_instances(50);
+}
+
+#[test]
+#[ignore = "for valgrind: 1000 rounds per unit (REPEAT overrides)"]
+fn instantiate_step_free_1000_times() {
+    let rounds = std::env::var("REPEAT")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(1000);
+    many_instances(rounds);
+}
