@@ -342,7 +342,7 @@ pub fn run(args: &BenchArgs) -> Result<()> {
     );
     report.row(
         "heap allocations per step, master loop (fmu-build's allocator; not the cdylibs')",
-        format!("{per_step:.3} ({master_long} per 20 s run, all in set-up)"),
+        format!("{per_step:.3} ({master_short} in a 2 s run, {master_long} in a 20 s run)"),
         "0",
         verdict(per_step == 0.0),
     );
