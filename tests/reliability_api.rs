@@ -310,6 +310,8 @@ struct Slot<'u> {
     bytes: Vec<(Vec<u8>, Model)>,
     /// Log categories switched on (loggingOn = true at instantiation: all).
     logging: Vec<bool>,
+    /// A huge finite value was set: outputs may overflow, so a read may be an fmi2Error.
+    huge: bool,
 }
 
 impl<'u> Slot<'u> {
@@ -322,6 +324,7 @@ impl<'u> Slot<'u> {
             states: Vec::new(),
             bytes: Vec::new(),
             logging: vec![true; u.categories.len()],
+            huge: false,
         }
     }
 
@@ -553,6 +556,7 @@ fn run_op<'u>(
             check(slot, &what, F::Reset, s, true, false)?;
             if s == OK {
                 slot.m = Model::fresh();
+                slot.huge = false;
             }
         }
         Op::Get(t, r) => {
@@ -586,7 +590,8 @@ fn run_op<'u>(
                 }
             };
             let must_fail = !a.valid;
-            check(slot, &what, F::Get, s, a.valid, must_fail)?;
+            let expect_ok = a.valid && (!slot.huge || !matches!(t, Ty::Real));
+            check(slot, &what, F::Get, s, expect_ok, must_fail)?;
             if s == OK && matches!(t, Ty::Real) {
                 // Never a NaN output with an OK status.
                 if let Some(x) = reals.iter().find(|x| !x.is_finite()) {
@@ -598,6 +603,9 @@ fn run_op<'u>(
             let a = args(u, "Real", r);
             let vals: Vec<f64> = (0..a.vrs.len()).map(|i| v[i % v.len()]).collect();
             let bad = !a.valid || vals.iter().any(|x| !x.is_finite());
+            if vals.iter().any(|x| x.abs() > 1e100) {
+                slot.huge = true;
+            }
             // SAFETY: arrays of n elements, or NULL.
             let s = unsafe {
                 (f.set_real)(
