@@ -337,23 +337,40 @@ impl<T: CoSimModel> Instance<T> {
 
     // ---- get / set ----
 
-    fn lookup(&self, vr: fmi2ValueReference, kind: Kind) -> Result<&'static Variable<T>, String> {
+    /// The row of `vr` when it exists and is of `kind`: the hot path, no formatting.
+    #[inline]
+    fn row(&self, vr: fmi2ValueReference, kind: Kind) -> Option<&'static Variable<T>> {
         let table: &'static Table<T> = self.table;
-        let var = table.variable(vr as usize).ok_or_else(|| {
-            format!(
+        table
+            .variable(vr as usize)
+            .filter(|var| Kind::of(&var.var_type) == kind)
+    }
+
+    #[inline]
+    fn lookup(&self, vr: fmi2ValueReference, kind: Kind) -> Result<&'static Variable<T>, String> {
+        match self.row(vr, kind) {
+            Some(var) => Ok(var),
+            None => Err(self.lookup_error(vr, kind)),
+        }
+    }
+
+    /// Why `vr` is not a variable of `kind` (kept out of line: the error path only).
+    #[cold]
+    #[inline(never)]
+    fn lookup_error(&self, vr: fmi2ValueReference, kind: Kind) -> String {
+        let table: &'static Table<T> = self.table;
+        match table.variable(vr as usize) {
+            None => format!(
                 "unknown value reference {vr} (this FMU has value references 0..{})",
                 table.variables.len()
-            )
-        })?;
-        if Kind::of(&var.var_type) != kind {
-            return Err(format!(
+            ),
+            Some(var) => format!(
                 "variable {} (vr {vr}) is of type {}, not {}",
                 var.name,
                 type_name(&var.var_type),
                 kind.name()
-            ));
+            ),
         }
-        Ok(var)
     }
 
     /// Reads the variables `vrs` as `kind`, handing each value to `put(position, value)`.
