@@ -42,5 +42,11 @@ export FMU_DIR_AGAIN=$root/target/fmu-again
 step "Rust tests (release)"
 cargo test --release --workspace --no-fail-fast
 
+step "valgrind memcheck: each unit instantiated, stepped and freed 1000 times through the master"
+# The runner only wraps the already-built test binary; libtest's own main-thread handle shows as
+# "possibly lost", so only definite and indirect leaks count.
+REPEAT=1000 CARGO_TARGET_X86_64_UNKNOWN_LINUX_GNU_RUNNER="valgrind --quiet --tool=memcheck --leak-check=full --show-leak-kinds=definite,indirect --errors-for-leak-kinds=definite,indirect --error-exitcode=1" \
+  cargo test --release --test reliability_master -- instantiate_step_free_1000_times --ignored --test-threads 1
+
 step "fmpy tests"
 "$venv/bin/python" -m pytest -q tests/fmpy

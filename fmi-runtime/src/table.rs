@@ -2,8 +2,9 @@
 //! run-time checks need from them.
 //!
 //! A `static` inside a generic function is shared by every instantiation of it, so the cache is
-//! one process-wide map from `TypeId` to a leaked, immutable `Table<M>`. It is written once per
-//! model type and only read afterwards; instances hold the `&'static Table<M>`.
+//! one process-wide map from `TypeId` to an immutable, boxed `Table<M>`. It is written once per
+//! model type and only read afterwards; instances hold a `&'static Table<M>`, valid until the
+//! library is unloaded, when the tables are freed.
 
 use crate::model::{CoSimModel, EnumType, VarType, Variable};
 use std::any::{Any, TypeId};
@@ -43,42 +44,56 @@ fn model_guid<M: CoSimModel>() -> String {
     crate::describe::guid::<M>()
 }
 
-type Registry = Mutex<HashMap<TypeId, &'static (dyn Any + Send + Sync)>>;
+/// Every table built in this process (one per model type), owned here until the library is
+/// unloaded. Nothing in it allocates until the first table is built.
+static REGISTRY: Mutex<Option<HashMap<TypeId, Box<dyn Any + Send + Sync>>>> = Mutex::new(None);
 
-fn registry() -> &'static Registry {
-    static REGISTRY: OnceLock<Registry> = OnceLock::new();
-    REGISTRY.get_or_init(|| Mutex::new(HashMap::new()))
-}
-
-fn lookup(id: TypeId) -> Option<&'static (dyn Any + Send + Sync)> {
-    let map = match registry().lock() {
-        Ok(m) => m,
+fn with_registry<R>(f: impl FnOnce(&mut HashMap<TypeId, Box<dyn Any + Send + Sync>>) -> R) -> R {
+    let mut guard = match REGISTRY.lock() {
+        Ok(g) => g,
         Err(poisoned) => poisoned.into_inner(),
     };
-    map.get(&id).copied()
+    f(guard.get_or_insert_with(HashMap::new))
+}
+
+/// Frees every table when the library is unloaded (dlclose) or the process ends, so a master
+/// that loads and unloads a unit many times leaks nothing. By then no instance exists: a master
+/// frees its instances before it unloads the library, and no code of the library runs after.
+#[cfg(target_os = "linux")]
+#[used]
+#[unsafe(link_section = ".fini_array")]
+static RELEASE_TABLES: extern "C" fn() = release_tables;
+
+#[cfg(target_os = "linux")]
+extern "C" fn release_tables() {
+    let taken = match REGISTRY.lock() {
+        Ok(mut g) => g.take(),
+        Err(poisoned) => poisoned.into_inner().take(),
+    };
+    drop(taken);
 }
 
 /// The table of `M`, built on first use.
 pub fn table<M: CoSimModel>() -> &'static Table<M> {
     let id = TypeId::of::<M>();
-    let entry = match lookup(id) {
+    let found = with_registry(|map| map.get(&id).map(|e| &**e as *const (dyn Any + Send + Sync)));
+    let entry = match found {
         Some(e) => e,
         None => {
             // Built without the lock held: `M::variables()` is the unit's code. Two threads may
             // race to build; the first insert wins and the other copy is dropped.
-            let built = Box::new(Table::<M> {
+            let built: Box<dyn Any + Send + Sync> = Box::new(Table::<M> {
                 variables: M::variables(),
                 enum_types: M::enum_types(),
                 guid: OnceLock::new(),
             });
-            let mut map = match registry().lock() {
-                Ok(m) => m,
-                Err(poisoned) => poisoned.into_inner(),
-            };
-            *map.entry(id)
-                .or_insert_with(|| Box::leak(built) as &'static (dyn Any + Send + Sync))
+            with_registry(|map| &**map.entry(id).or_insert(built) as *const (dyn Any + Send + Sync))
         }
     };
+    // SAFETY: the entry is boxed, never replaced or removed while the library is loaded (entries
+    // are only inserted), so its address stays valid until `release_tables` runs at unload, after
+    // which no code of this library, and so no holder of this reference, runs any more.
+    let entry: &'static (dyn Any + Send + Sync) = unsafe { &*entry };
     match entry.downcast_ref::<Table<M>>() {
         Some(t) => t,
         None => unreachable!("the registry entry of a TypeId holds that type"),
