@@ -1,6 +1,6 @@
 //! A loaded unit ([`Fmu`]: its files, description and library) and a safe instance of it
-//! ([`Instance`]): every non-OK status becomes an [`Error::Call`] naming the function, the status
-//! and what the unit logged.
+//! ([`Instance`]): every status worse than fmi2Warning becomes an [`Error::Call`] naming the
+//! function, the status and what the unit logged; a warning is logged and the call counts as done.
 
 use std::path::{Path, PathBuf};
 use std::sync::{Arc, Mutex};
@@ -340,7 +340,8 @@ impl Instance {
             .expect("the component lives until drop")
     }
 
-    /// Runs one FMI call, turning a non-OK status into an error with the unit's messages.
+    /// Runs one FMI call, turning a status worse than fmi2Warning into an error with the unit's
+    /// messages.
     fn call<T>(
         &mut self,
         function: &'static str,
@@ -360,7 +361,9 @@ impl Instance {
             .expect("the component lives until drop");
         let mark = lock(component.sink()).mark();
         let (status, value) = run(component);
-        if status == Status::Ok {
+        // fmi2Warning means the call did its work: the unit's message has reached the log sink
+        // (and stderr when echoing); the run goes on.
+        if matches!(status, Status::Ok | Status::Warning) {
             return Ok(value);
         }
         let sink = lock(component.sink());

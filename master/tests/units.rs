@@ -237,6 +237,37 @@ fn closed_loop_uses_the_current_output_with_no_one_step_delay() {
 }
 
 #[test]
+fn a_warning_is_logged_and_the_run_goes_on() {
+    let dir = tempfile::tempdir().unwrap();
+    let (gain, integrator) = units(dir.path());
+    let mut system = closed_loop(&gain, &integrator);
+    // The gain answers every doStep with fmi2Warning when k > 1.
+    system.set_parameter("ctrl.k", "1.5").unwrap();
+    let recording = system
+        .run(
+            &Experiment {
+                start_time: 0.0,
+                stop_time: 1.0,
+                step_size: 0.1,
+                tolerance: None,
+            },
+            &RunOptions {
+                record: None,
+                csv: None,
+                instance: QUIET,
+            },
+        )
+        .unwrap();
+    assert!(!recording.partial);
+    assert_eq!(recording.len(), 11);
+    let x = recording.column("plant.x").unwrap();
+    assert!(
+        (x[10] - (1.0f64 - 0.15).powi(10)).abs() < 1e-12,
+        "x = {x:?}"
+    );
+}
+
+#[test]
 fn failing_unit_stops_the_run_keeping_partial_results_and_its_message() {
     let dir = tempfile::tempdir().unwrap();
     let (gain, integrator) = units(dir.path());
