@@ -492,10 +492,10 @@ impl System {
     }
 
     /// Runs the system from `start_time` to `stop_time` with a fixed step and records every
-    /// communication point (including the start and the stop). On a status worse than fmi2Warning the run
-    /// stops, every instance is freed, and the error is [`Error::RunStopped`] carrying the rows
-    /// recorded so far (marked partial) and the unit's messages; the CSV, if asked for, holds
-    /// those rows too.
+    /// communication point (including the start and the stop). On a status worse than
+    /// fmi2Warning the run stops, every instance is freed, and the error is
+    /// [`Error::RunStopped`] carrying the rows recorded so far (marked partial) and the unit's
+    /// messages; the CSV, if asked for, holds those rows too.
     pub fn run(&self, experiment: &Experiment, options: &RunOptions) -> Result<Recording> {
         let steps = experiment.check()?;
         let links = self.links()?;
