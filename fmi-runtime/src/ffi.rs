@@ -445,15 +445,7 @@ unsafe fn get_any<T: CoSimModel, X>(
         inst.strings = strings;
         read?;
         if let Some((vr, x)) = non_finite {
-            let name = inst
-                .table
-                .variable(vr as usize)
-                .map_or("?", |v| v.name.as_str());
-            return Err(format!(
-                "variable {name} (vr {vr}) evaluates to {x}: the inputs, parameters or state \
-                 drive it past the range of a double"
-            )
-            .into());
+            return Err(non_finite_output(inst, vr, x).into());
         }
         Ok(fmi2OK)
     };
@@ -461,6 +453,9 @@ unsafe fn get_any<T: CoSimModel, X>(
     unsafe { with::<T>(c, func, args, body) }
 }
 
+/// fmi2GetReal: straight into the caller's array through [`Instance::get_reals`] (no
+/// allocation, no `Value` where the model has a fast getter).
+///
 /// # Safety
 /// See the module documentation.
 pub unsafe fn get_real<T: CoSimModel>(
@@ -469,21 +464,35 @@ pub unsafe fn get_real<T: CoSimModel>(
     nvr: usize,
     value: *mut fmi2Real,
 ) -> fmi2Status {
+    // SAFETY: the master passes nvr value references (FMI contract).
+    let vrs = unsafe { slice(vr, nvr, "vr") };
+    let args = || vr_list(vrs.as_deref().unwrap_or(&[]));
+    let body = |inst: &mut Instance<T>| -> Res {
+        let vrs = vrs.clone()?;
+        // SAFETY: the master passes room for nvr values (FMI contract).
+        let out = unsafe { slice_mut(value, nvr, "value") }?;
+        match inst.get_reals(vrs, out)? {
+            None => Ok(fmi2OK),
+            Some((vr, x)) => Err(non_finite_output(inst, vr, x).into()),
+        }
+    };
     // SAFETY: forwarded from the caller.
-    unsafe {
-        get_any::<T, _>(
-            c,
-            Func::GetReal,
-            Kind::Real,
-            vr,
-            nvr,
-            value,
-            |v, _| match v {
-                Value::Real(x) => x,
-                _ => f64::NAN,
-            },
-        )
-    }
+    unsafe { with::<T>(c, Func::GetReal, args, body) }
+}
+
+/// Never a non-finite Real with fmi2OK: inputs or parameters that are finite one by one can still
+/// overflow a computed output (or a restored state can hold one).
+#[cold]
+#[inline(never)]
+fn non_finite_output<T: CoSimModel>(inst: &Instance<T>, vr: fmi2ValueReference, x: f64) -> String {
+    let name = inst
+        .table
+        .variable(vr as usize)
+        .map_or("?", |v| v.name.as_str());
+    format!(
+        "variable {name} (vr {vr}) evaluates to {x}: the inputs, parameters or state \
+         drive it past the range of a double"
+    )
 }
 
 /// # Safety
@@ -603,6 +612,9 @@ unsafe fn set_any<T: CoSimModel, X: Copy>(
     unsafe { with::<T>(c, func, args, body) }
 }
 
+/// fmi2SetReal: straight from the caller's array through [`Instance::set_reals`] (no
+/// allocation, no `Value` where the model has a fast setter).
+///
 /// # Safety
 /// See the module documentation.
 pub unsafe fn set_real<T: CoSimModel>(
@@ -611,12 +623,17 @@ pub unsafe fn set_real<T: CoSimModel>(
     nvr: usize,
     value: *const fmi2Real,
 ) -> fmi2Status {
+    // SAFETY: the master passes nvr value references (FMI contract).
+    let vrs = unsafe { slice(vr, nvr, "vr") };
+    let args = || vr_list(vrs.as_deref().unwrap_or(&[]));
+    let body = |inst: &mut Instance<T>| -> Res {
+        let vrs = vrs.clone()?;
+        // SAFETY: the master passes nvr values (FMI contract).
+        let values = unsafe { slice(value, nvr, "value") }?;
+        ok(inst.set_reals(vrs, values))
+    };
     // SAFETY: forwarded from the caller.
-    unsafe {
-        set_any::<T, _>(c, Func::SetReal, Kind::Real, vr, nvr, value, |_, x| {
-            Ok(Value::Real(x))
-        })
-    }
+    unsafe { with::<T>(c, Func::SetReal, args, body) }
 }
 
 /// # Safety

@@ -390,15 +390,96 @@ impl<T: CoSimModel> Instance<T> {
             let var = self.lookup(*vr, kind)?;
             let v = (var.get)(&self.model, var.index);
             if !kind.matches(&v) {
-                return Err(format!(
-                    "internal error: the getter of {} returned {v:?} for a {} variable",
-                    var.name,
-                    kind.name()
-                ));
+                return Err(getter_mismatch(var, &v, kind));
             }
             put(i, v);
         }
         Ok(())
+    }
+
+    /// fmi2GetReal's path: reads the Real variables `vrs` into `out` (same length) through the
+    /// model's [`CoSimModel::get_real_fast`] where it answers, else the row's getter. No
+    /// allocation, no [`Value`] on the fast path. The first non-finite value read, if any, is
+    /// returned with its reference (the caller refuses it).
+    pub(crate) fn get_reals(
+        &mut self,
+        vrs: &[fmi2ValueReference],
+        out: &mut [f64],
+    ) -> Result<Option<(fmi2ValueReference, f64)>, String> {
+        for vr in vrs {
+            self.lookup(*vr, Kind::Real)?;
+        }
+        self.calculate_if_dirty();
+        let mut non_finite = None;
+        for (o, vr) in out.iter_mut().zip(vrs) {
+            let var = self.lookup(*vr, Kind::Real)?;
+            let x = match self.model.get_real_fast(*vr as usize) {
+                Some(x) => x,
+                None => match (var.get)(&self.model, var.index) {
+                    Value::Real(x) => x,
+                    v => return Err(getter_mismatch(var, &v, Kind::Real)),
+                },
+            };
+            if !x.is_finite() && non_finite.is_none() {
+                non_finite = Some((*vr, x));
+            }
+            *o = x;
+        }
+        Ok(non_finite)
+    }
+
+    /// fmi2SetReal's path: writes `values` to the Real variables `vrs` (same length). Every
+    /// reference, permission and value (finite, within the row's range) is checked before the
+    /// first write; then each goes through [`CoSimModel::set_real_fast`] where it answers, else
+    /// the row's setter. No allocation, no [`Value`] on the fast path.
+    pub(crate) fn set_reals(
+        &mut self,
+        vrs: &[fmi2ValueReference],
+        values: &[f64],
+    ) -> Result<(), String> {
+        for (vr, x) in vrs.iter().zip(values) {
+            let var = self.lookup(*vr, Kind::Real)?;
+            self.may_set(*vr, var)?;
+            self.check_real(*vr, var, *x)?;
+        }
+        for (x, vr) in values.iter().zip(vrs) {
+            let var = self.lookup(*vr, Kind::Real)?;
+            self.dirty = true;
+            let r = match self.model.set_real_fast(*vr as usize, *x) {
+                Some(r) => r,
+                None => match var.set {
+                    Some(set) => set(&mut self.model, var.index, Value::Real(*x)),
+                    None => return Err(format!("variable {} cannot be set", var.name)),
+                },
+            };
+            r.map_err(|msg| format!("variable {} (vr {vr}): {msg}", var.name))?;
+        }
+        Ok(())
+    }
+
+    /// The Real part of [`Self::check_value`]: finite and within the row's `min`/`max`.
+    #[inline]
+    fn check_real(&self, vr: fmi2ValueReference, var: &Variable<T>, x: f64) -> Result<(), String> {
+        let VarType::Real { min, max, .. } = &var.var_type else {
+            return Err(format!(
+                "internal error: variable {} (vr {vr}) is not a Real",
+                var.name
+            ));
+        };
+        if x.is_finite() && !min.is_some_and(|m| x < m) && !max.is_some_and(|m| x > m) {
+            Ok(())
+        } else {
+            Err(self.real_value_error(vr, var, x))
+        }
+    }
+
+    #[cold]
+    #[inline(never)]
+    fn real_value_error(&self, vr: fmi2ValueReference, var: &Variable<T>, x: f64) -> String {
+        match self.check_value(vr, var, &Value::Real(x)) {
+            Err(e) => e,
+            Ok(()) => format!("variable {} (vr {vr}): value {x} is refused", var.name),
+        }
     }
 
     fn may_set(&self, vr: fmi2ValueReference, var: &Variable<T>) -> Result<(), String> {
@@ -802,4 +883,14 @@ fn range<X: std::fmt::Display>(min: &Option<X>, max: &Option<X>) -> String {
     let lo = min.as_ref().map_or("-inf".to_string(), |m| m.to_string());
     let hi = max.as_ref().map_or("inf".to_string(), |m| m.to_string());
     format!("[{lo}, {hi}]")
+}
+
+#[cold]
+#[inline(never)]
+fn getter_mismatch<T>(var: &Variable<T>, v: &Value, kind: Kind) -> String {
+    format!(
+        "internal error: the getter of {} returned {v:?} for a {} variable",
+        var.name,
+        kind.name()
+    )
 }

@@ -202,6 +202,28 @@ pub trait CoSimModel: Clone + Send + Serialize + DeserializeOwned + 'static {
         Ok(())
     }
 
+    /// Optional fast path of fmi2GetReal: the value of the Real variable `vr` exactly as the
+    /// getter of its row returns it, without the [`Value`] round trip. `None` (the default, and
+    /// for any row a unit leaves out) makes the runtime call the row's getter. The runtime has
+    /// checked that `vr` is a Real row; the table stays the description of every variable, and
+    /// [`check_real_fast_paths`] tests that the two paths agree.
+    #[inline]
+    fn get_real_fast(&self, vr: usize) -> Option<f64> {
+        let _ = vr;
+        None
+    }
+
+    /// Optional fast path of fmi2SetReal: writes `x` to the Real variable `vr` with the same
+    /// effect and the same answer as the setter of its row, without the [`Value`] round trip.
+    /// `None` (the default) makes the runtime call the row's setter. The runtime has already
+    /// checked the reference, the permission (state, causality, variability), finiteness and the
+    /// row's `min`/`max`.
+    #[inline]
+    fn set_real_fast(&mut self, vr: usize, x: f64) -> Option<Result<(), String>> {
+        let _ = (vr, x);
+        None
+    }
+
     /// Advances from `t` to `t + h`. On `Discard` or `Err` the model must keep its last good
     /// state.
     fn do_step(&mut self, t: f64, h: f64) -> Result<StepOutcome, String>;
@@ -221,4 +243,57 @@ pub trait CoSimModel: Clone + Send + Serialize + DeserializeOwned + 'static {
     ) -> Result<(), String> {
         crate::derivative::central_difference(self, unknowns, knowns, dv_known, dv_unknown)
     }
+}
+
+/// Checks that a model's [`CoSimModel::get_real_fast`] and [`CoSimModel::set_real_fast`] agree
+/// with the getters and setters of its table on `model`: for every Real row the fast getter (when
+/// it answers) returns the getter's value bit for bit, and the fast setter (when it answers),
+/// given each of `probes`, answers as the setter does and leaves the same model (compared through
+/// serde) behind. Meant for a unit's tests; the error names the first row that differs.
+pub fn check_real_fast_paths<M: CoSimModel>(model: &M, probes: &[f64]) -> Result<(), String> {
+    let rows = M::variables();
+    let bytes = |m: &M| postcard::to_allocvec(m).map_err(|e| format!("serialize: {e}"));
+    for (vr, var) in rows.iter().enumerate() {
+        if !matches!(var.var_type, VarType::Real { .. }) {
+            continue;
+        }
+        if let Some(x) = model.get_real_fast(vr) {
+            match (var.get)(model, var.index) {
+                Value::Real(y) if y.to_bits() == x.to_bits() => {}
+                other => {
+                    return Err(format!(
+                        "{} (vr {vr}): get_real_fast gives {x}, the getter {other:?}",
+                        var.name
+                    ));
+                }
+            }
+        }
+        for &p in probes {
+            let mut fast = model.clone();
+            let Some(r_fast) = fast.set_real_fast(vr, p) else {
+                continue;
+            };
+            let Some(set) = var.set else {
+                return Err(format!(
+                    "{} (vr {vr}): set_real_fast answers for a row without a setter",
+                    var.name
+                ));
+            };
+            let mut slow = model.clone();
+            let r_slow = set(&mut slow, var.index, Value::Real(p));
+            if r_fast != r_slow {
+                return Err(format!(
+                    "{} (vr {vr}) = {p}: set_real_fast answers {r_fast:?}, the setter {r_slow:?}",
+                    var.name
+                ));
+            }
+            if bytes(&fast)? != bytes(&slow)? {
+                return Err(format!(
+                    "{} (vr {vr}) = {p}: set_real_fast leaves a different model than the setter",
+                    var.name
+                ));
+            }
+        }
+    }
+    Ok(())
 }

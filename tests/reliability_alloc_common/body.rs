@@ -140,7 +140,6 @@ fn no_heap_allocation_in_do_step_or_get_after_initialisation() {
 }
 
 #[test]
-#[ignore = "open: fmi2SetReal collects the values into a Vec (ffi::set_any -> Instance::set_values takes a Vec<Value>)"]
 fn no_heap_allocation_in_set_after_initialisation() {
     let (_, counts) = run(1.0, 300);
     assert_eq!(counts.set_real, 0, "{MODEL}: {counts:?}");

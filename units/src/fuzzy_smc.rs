@@ -247,6 +247,14 @@ impl CoSimModel for FuzzySmc {
         Ok(StepOutcome::Ok)
     }
 
+    fn get_real_fast(&self, vr: usize) -> Option<f64> {
+        crate::rbf_smc::io_get_real_fast(self, vr)
+    }
+
+    fn set_real_fast(&mut self, vr: usize, x: f64) -> Option<Result<(), String>> {
+        crate::rbf_smc::io_set_real_fast(self, vr, x)
+    }
+
     fn directional_derivative(
         &self,
         unknowns: &[usize],
@@ -556,5 +564,27 @@ mod tests {
         ] {
             assert!(html.contains(needle), "{needle}");
         }
+    }
+    /// The fast fmi2GetReal/SetReal paths answer as the table's getters and setters, before
+    /// and after initialisation, for every Real row (and they do answer for the inputs).
+    #[test]
+    fn fast_real_paths_agree_with_the_table() {
+        let probes = [0.0, -0.0, 0.25, -1.5, 1e300, f64::NAN, f64::INFINITY];
+        let mut m = FuzzySmc::new(None);
+        fmi_runtime::check_real_fast_paths(&m, &probes).unwrap();
+        for (vr, var) in FuzzySmc::variables().iter().enumerate() {
+            if var.causality == Causality::Input {
+                let set = var.set.expect("inputs have setters");
+                set(&mut m, var.index, Value::Real(0.01 * (vr + 1) as f64)).unwrap();
+                assert!(m.get_real_fast(vr).is_some(), "{}", var.name);
+                assert!(m.clone().set_real_fast(vr, 1.0).is_some(), "{}", var.name);
+            }
+        }
+        m.calculate();
+        fmi_runtime::check_real_fast_paths(&m, &probes).unwrap();
+        m.exit_initialization(0.0).unwrap();
+        assert_eq!(m.do_step(0.0, 1e-3).unwrap(), StepOutcome::Ok);
+        m.calculate();
+        fmi_runtime::check_real_fast_paths(&m, &probes).unwrap();
     }
 }

@@ -290,6 +290,55 @@ pub fn io_rows<M: ControllerUnit>(with_fhat: bool, tau_depends_on: &[&str]) -> V
     v
 }
 
+/// The fast fmi2GetReal of a controller unit's input and output rows, laid out as [`io_rows`]
+/// builds them (inputs `0..15` by family then joint, outputs from 15 on); other rows are left to
+/// the table's getters. [`fmi_runtime::check_real_fast_paths`] in the tests keeps the two equal.
+#[inline]
+pub fn io_get_real_fast<M: ControllerUnit>(m: &M, vr: usize) -> Option<f64> {
+    let (family, i) = (vr / 3, vr % 3);
+    let io = m.io();
+    let out = m.outputs();
+    Some(match family {
+        0 => io.q[i],
+        1 => io.dq[i],
+        2 => io.qd[i],
+        3 => io.dqd[i],
+        4 => io.ddqd[i],
+        5 => out.tau[i],
+        6 => out.e[i],
+        7 => out.r[i],
+        8 if M::OUTPUT_FAMILIES == 4 => out.fhat[i],
+        _ => return None,
+    })
+}
+
+/// The fast fmi2SetReal of a controller unit's input rows (`0..15`, see [`io_get_real_fast`]):
+/// the same check and write as their setters in [`io_rows`], through [`ControllerUnit::io_mut`].
+#[inline]
+pub fn io_set_real_fast<M: ControllerUnit>(
+    m: &mut M,
+    vr: usize,
+    x: f64,
+) -> Option<Result<(), String>> {
+    if vr >= N_INPUT_ROWS {
+        return None;
+    }
+    let (family, i) = (vr / 3, vr % 3);
+    if !x.is_finite() {
+        return Some(finite_real(elem(INPUT_FAMILIES[family], i), Value::Real(x)).map(|_| ()));
+    }
+    let io = m.io_mut();
+    let slot = match family {
+        0 => &mut io.q,
+        1 => &mut io.dq,
+        2 => &mut io.qd,
+        3 => &mut io.dqd,
+        _ => &mut io.ddqd,
+    };
+    slot[i] = x;
+    Some(Ok(()))
+}
+
 /// The rows `A[i]`, `omega` (tunable) and `reference` (fixed).
 pub fn reference_rows<M: ControllerUnit>() -> Vec<Variable<M>> {
     use Causality::Parameter;
@@ -848,6 +897,14 @@ impl CoSimModel for RbfSmc {
         self.io.t = t + h;
         self.out = out;
         Ok(StepOutcome::Ok)
+    }
+
+    fn get_real_fast(&self, vr: usize) -> Option<f64> {
+        io_get_real_fast(self, vr)
+    }
+
+    fn set_real_fast(&mut self, vr: usize, x: f64) -> Option<Result<(), String>> {
+        io_set_real_fast(self, vr, x)
     }
 
     fn directional_derivative(
@@ -1451,5 +1508,27 @@ mod tests {
         for needle in ["fhat_i = sum_j W_ij phi_ij", "h Gamma phi_ij r_i", "10.4"] {
             assert!(html.contains(needle), "{needle}");
         }
+    }
+    /// The fast fmi2GetReal/SetReal paths answer as the table's getters and setters, before
+    /// and after initialisation, for every Real row (and they do answer for the inputs).
+    #[test]
+    fn fast_real_paths_agree_with_the_table() {
+        let probes = [0.0, -0.0, 0.25, -1.5, 1e300, f64::NAN, f64::INFINITY];
+        let mut m = RbfSmc::new(None);
+        fmi_runtime::check_real_fast_paths(&m, &probes).unwrap();
+        for (vr, var) in RbfSmc::variables().iter().enumerate() {
+            if var.causality == Causality::Input {
+                let set = var.set.expect("inputs have setters");
+                set(&mut m, var.index, Value::Real(0.01 * (vr + 1) as f64)).unwrap();
+                assert!(m.get_real_fast(vr).is_some(), "{}", var.name);
+                assert!(m.clone().set_real_fast(vr, 1.0).is_some(), "{}", var.name);
+            }
+        }
+        m.calculate();
+        fmi_runtime::check_real_fast_paths(&m, &probes).unwrap();
+        m.exit_initialization(0.0).unwrap();
+        assert_eq!(m.do_step(0.0, 1e-3).unwrap(), StepOutcome::Ok);
+        m.calculate();
+        fmi_runtime::check_real_fast_paths(&m, &probes).unwrap();
     }
 }

@@ -553,6 +553,32 @@ impl CoSimModel for RobotArm3 {
         }
     }
 
+    /// tau, tau_ext, q, dq (value references 0..12, the first four families of the table)
+    /// without the `Value` round trip; the rest through the table.
+    #[inline]
+    fn get_real_fast(&self, vr: usize) -> Option<f64> {
+        let i = vr % 3;
+        Some(match vr / 3 {
+            0 => self.tau[i],
+            1 => self.tau_ext[i],
+            2 => self.q_out(i),
+            3 => self.dq_out(i),
+            _ => return None,
+        })
+    }
+
+    /// The inputs tau, tau_ext (value references 0..6), with the setters' check.
+    #[inline]
+    fn set_real_fast(&mut self, vr: usize, x: f64) -> Option<Result<(), String>> {
+        let i = vr % 3;
+        let (slot, base) = match vr / 3 {
+            0 => (&mut self.tau, "tau"),
+            1 => (&mut self.tau_ext, "tau_ext"),
+            _ => return None,
+        };
+        Some(finite_real(elem(base, i), Value::Real(x)).map(|x| slot[i] = x))
+    }
+
     /// The outputs q, dq are states: they do not depend on any input directly, so every
     /// directional derivative of an output with respect to an input is exactly 0.
     fn directional_derivative(
@@ -897,5 +923,27 @@ mod tests {
         let names: Vec<&str> = dist.items.iter().map(|i| i.name).collect();
         assert_eq!(names, ["custom", "none", "general", "large"]);
         assert!(RobotArm3::documentation_html().contains("RK4"));
+    }
+    /// The fast fmi2GetReal/SetReal paths answer as the table's getters and setters, before
+    /// and after initialisation, for every Real row (and they do answer for the inputs).
+    #[test]
+    fn fast_real_paths_agree_with_the_table() {
+        let probes = [0.0, -0.0, 0.25, -1.5, 1e300, f64::NAN, f64::INFINITY];
+        let mut m = RobotArm3::new(None);
+        fmi_runtime::check_real_fast_paths(&m, &probes).unwrap();
+        for (vr, var) in RobotArm3::variables().iter().enumerate() {
+            if var.causality == Causality::Input {
+                let set = var.set.expect("inputs have setters");
+                set(&mut m, var.index, Value::Real(0.01 * (vr + 1) as f64)).unwrap();
+                assert!(m.get_real_fast(vr).is_some(), "{}", var.name);
+                assert!(m.clone().set_real_fast(vr, 1.0).is_some(), "{}", var.name);
+            }
+        }
+        m.calculate();
+        fmi_runtime::check_real_fast_paths(&m, &probes).unwrap();
+        m.exit_initialization(0.0).unwrap();
+        assert_eq!(m.do_step(0.0, 1e-3).unwrap(), StepOutcome::Ok);
+        m.calculate();
+        fmi_runtime::check_real_fast_paths(&m, &probes).unwrap();
     }
 }
