@@ -14,7 +14,9 @@ pub mod rbf;
 pub mod reference;
 
 pub use fuzzy::{FuzzyParams, FuzzySmc};
-pub use rbf::{CAPACITY, CentreSet, INPUTS, RbfParams, RbfSmc, RobustTerm, improved_centre_set};
+pub use rbf::{
+    Basis, CAPACITY, CentreSet, INPUTS, RbfParams, RbfSmc, RobustTerm, improved_centre_set,
+};
 pub use reference::{RefPoint, Reference, SineReference};
 
 use nalgebra::{Matrix3, Vector3};

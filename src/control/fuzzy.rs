@@ -217,7 +217,14 @@ impl FuzzySmc {
         check_h(h)?;
         super::check_inputs(q, dq, rf)?;
         let out = self.output(q, dq, rf);
-        self.previous = Some((out.r.into(), h));
+        self.advance_from_r(h, &out.r)
+    }
+
+    /// What [`Self::advance`] stores, from the sliding variable `r` of an output already formed
+    /// at the sample (`output(q, dq, rf).r`), without evaluating it again.
+    pub fn advance_from_r(&mut self, h: f64, r: &Vector3<f64>) -> Result<(), InputError> {
+        check_h(h)?;
+        self.previous = Some(((*r).into(), h));
         Ok(())
     }
 

@@ -267,8 +267,8 @@ pub struct RbfSmc {
     pub weights: [[f64; CAPACITY]; 3],
 }
 
-/// Basis values of one sample: `phi[i][j]`.
-type Basis = [[f64; CAPACITY]; 3];
+/// Basis values of one sample: `phi[i][j]` (slots past `nodes` are 0).
+pub type Basis = [[f64; CAPACITY]; 3];
 
 impl RbfSmc {
     /// A controller with W = 0, after validating the parameters.
@@ -348,14 +348,48 @@ impl RbfSmc {
         self.eval(q, dq, rf, &mut basis)
     }
 
-    fn adapt(&mut self, h: f64, r: &Vector3<f64>, basis: &Basis) {
+    /// [`Self::output`] together with the basis it was formed from, so that a caller holding
+    /// both can adapt later ([`Self::adapted_weights`]) without evaluating the network again.
+    /// The output is bit for bit the one [`Self::output`] gives.
+    pub fn output_with_basis(
+        &self,
+        q: &Vector3<f64>,
+        dq: &Vector3<f64>,
+        rf: &RefPoint,
+    ) -> (ControlOutput, Basis) {
+        let mut basis = [[0.0; CAPACITY]; 3];
+        let out = self.eval(q, dq, rf, &mut basis);
+        (out, basis)
+    }
+
+    /// The weights one step of length `h` would leave, `W + h Gamma phi r`, from the sliding
+    /// variable `r` and basis `basis` of a sample (as [`Self::output_with_basis`] gives them):
+    /// bit for bit what [`Self::advance`] computes from that sample. `self` is not changed.
+    pub fn adapted_weights(
+        &self,
+        h: f64,
+        r: &Vector3<f64>,
+        basis: &Basis,
+    ) -> Result<[[f64; CAPACITY]; 3], InputError> {
+        check_h(h)?;
+        Ok(self.adapted(h, r, basis))
+    }
+
+    #[inline]
+    fn adapted(&self, h: f64, r: &Vector3<f64>, basis: &Basis) -> [[f64; CAPACITY]; 3] {
         let (n, g) = (self.params.nodes, self.params.gamma);
+        let mut w = self.weights;
         for i in 0..3 {
             let k = h * g * r[i];
             for j in 0..n {
-                self.weights[i][j] += k * basis[i][j];
+                w[i][j] += k * basis[i][j];
             }
         }
+        w
+    }
+
+    fn adapt(&mut self, h: f64, r: &Vector3<f64>, basis: &Basis) {
+        self.weights = self.adapted(h, r, basis);
     }
 
     /// The adaptation over a step of length `h` from the sample `(q, dq, rf)`:
@@ -532,6 +566,24 @@ mod tests {
         // now fhat is non-zero and the output moved
         let after = c.output(&q, &dq, &rf);
         assert!(after.fhat.norm() > 0.0);
+    }
+
+    #[test]
+    fn output_with_basis_and_adapted_weights_match_output_and_advance_bit_for_bit() {
+        let c = trained(RobustTerm::Saturation);
+        let q = Vector3::new(0.03, -0.02, 0.11);
+        let dq = Vector3::new(-0.4, 0.25, 0.07);
+        let rf = SineReference::default().at(0.37);
+        let (out, basis) = c.output_with_basis(&q, &dq, &rf);
+        assert_eq!(out, c.output(&q, &dq, &rf));
+        assert!(basis.iter().flatten().any(|b| *b != 0.0));
+        let w = c.adapted_weights(1e-3, &out.r, &basis).unwrap();
+        let mut advanced = c.clone();
+        advanced.advance(1e-3, &q, &dq, &rf).unwrap();
+        assert_eq!(w, advanced.weights);
+        assert_ne!(w, c.weights);
+        assert!(c.adapted_weights(0.0, &out.r, &basis).is_err());
+        assert!(c.adapted_weights(f64::NAN, &out.r, &basis).is_err());
     }
 
     #[test]

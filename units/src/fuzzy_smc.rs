@@ -25,6 +25,11 @@ pub struct FuzzySmc {
     io: Io,
     /// The outputs at the current state, inputs and time (set by `calculate`).
     out: ControlOutput,
+    /// `out` belongs to the current state, parameters, inputs and communication point: set by
+    /// `calculate`, cleared by every write through the table ([`FuzzySmc::params`],
+    /// [`ControllerUnit::io_mut`]) and by doStep (not serialized; recalculated when needed).
+    #[serde(skip)]
+    fresh: bool,
 }
 
 impl ControllerUnit for FuzzySmc {
@@ -33,6 +38,7 @@ impl ControllerUnit for FuzzySmc {
         &self.io
     }
     fn io_mut(&mut self) -> &mut Io {
+        self.fresh = false;
         &mut self.io
     }
     fn outputs(&self) -> &ControlOutput {
@@ -56,16 +62,8 @@ impl FuzzySmc {
     }
 
     fn params(&mut self) -> &mut FuzzyParams {
+        self.fresh = false;
         &mut self.ctrl.params
-    }
-
-    /// The outputs of `ctrl` at the current inputs and the reference at `t`.
-    fn evaluate(&self, ctrl: &Controller, t: f64) -> ControlOutput {
-        ctrl.output(
-            &self.io.q.into(),
-            &self.io.dq.into(),
-            &self.io.ref_point_at(t),
-        )
     }
 }
 
@@ -191,7 +189,12 @@ impl CoSimModel for FuzzySmc {
             Controller::new(FuzzyParams::default()).expect("the default parameters are valid");
         let io = Io::default();
         let out = ctrl.output(&io.q.into(), &io.dq.into(), &io.ref_point());
-        Self { ctrl, io, out }
+        Self {
+            ctrl,
+            io,
+            out,
+            fresh: true,
+        }
     }
 
     fn exit_initialization(&mut self, start_time: f64) -> Result<(), String> {
@@ -204,7 +207,10 @@ impl CoSimModel for FuzzySmc {
     }
 
     fn calculate(&mut self) {
-        self.out = self.evaluate(&self.ctrl, self.io.t);
+        self.out = self
+            .ctrl
+            .output(&self.io.q.into(), &self.io.dq.into(), &self.io.ref_point());
+        self.fresh = true;
     }
 
     /// The sample is taken at the model's communication point (which the runtime has checked
@@ -220,30 +226,29 @@ impl CoSimModel for FuzzySmc {
         Ok(())
     }
 
+    /// The sample is the output of the last `calculate` when nothing changed since (the
+    /// runtime calculates before every step): its `r` is stored for the next `rdot`, with no
+    /// evaluation and no copy of the controller. The parameters are checked when set (the whole
+    /// set at exitInitializationMode and on restore), not here; the outputs at `t + h` are
+    /// calculated when next read, with the inputs of that point.
     fn do_step(&mut self, t: f64, h: f64) -> Result<StepOutcome, String> {
         if !self.io.initialized {
             return Err("doStep before exitInitializationMode".into());
         }
-        self.ctrl.params.validate().map_err(|e| e.to_string())?;
-        let (q, dq, rf) = (self.io.q.into(), self.io.dq.into(), self.io.ref_point());
-        let formed = self.ctrl.output(&q, &dq, &rf);
-        if !finite_output(&formed) {
+        if !self.fresh {
+            self.calculate();
+        }
+        if !finite_output(&self.out) {
             return Ok(StepOutcome::Discard(format!(
                 "the outputs at t = {} are not finite; state kept",
                 self.io.t
             )));
         }
-        let mut next = self.ctrl.clone();
-        next.advance(h, &q, &dq, &rf).map_err(|e| e.to_string())?;
-        let out = self.evaluate(&next, t + h);
-        if !finite_output(&out) {
-            return Ok(StepOutcome::Discard(format!(
-                "the outputs would become non-finite in the step from t = {t} by {h}; state kept"
-            )));
-        }
-        self.ctrl = next;
+        self.ctrl
+            .advance_from_r(h, &self.out.r)
+            .map_err(|e| e.to_string())?;
         self.io.t = t + h;
-        self.out = out;
+        self.fresh = false;
         Ok(StepOutcome::Ok)
     }
 

@@ -20,8 +20,8 @@ use fmi_runtime::{
     Variable,
 };
 use robotarm::control::{
-    CAPACITY, ControlOutput, INPUTS, JointSensitivity, RbfParams, RbfSmc as Controller, RefPoint,
-    RobustTerm, SineReference,
+    Basis, CAPACITY, ControlOutput, INPUTS, JointSensitivity, RbfParams, RbfSmc as Controller,
+    RefPoint, RobustTerm, SineReference,
 };
 use serde::{Deserialize, Serialize};
 
@@ -501,6 +501,15 @@ pub struct RbfSmc {
     io: Io,
     /// The outputs at the current state, inputs and time (set by `calculate`).
     out: ControlOutput,
+    /// The basis `out` was formed from, so that doStep adapts W without evaluating the network
+    /// again (valid while `fresh`; not part of the serialized state, rebuilt when needed).
+    #[serde(skip)]
+    basis: Basis,
+    /// `out` and `basis` belong to the current W, parameters, inputs and communication point:
+    /// set by `calculate`, cleared by every write through the table ([`RbfSmc::params`],
+    /// [`ControllerUnit::io_mut`]) and by doStep.
+    #[serde(skip)]
+    fresh: bool,
 }
 
 const ROBUST_ITEMS: &[EnumItem] = &[
@@ -554,6 +563,7 @@ impl ControllerUnit for RbfSmc {
         &self.io
     }
     fn io_mut(&mut self) -> &mut Io {
+        self.fresh = false;
         &mut self.io
     }
     fn outputs(&self) -> &ControlOutput {
@@ -576,17 +586,40 @@ impl RbfSmc {
         self.io.t
     }
 
-    fn params(&mut self) -> &mut RbfParams {
-        &mut self.ctrl.params
+    /// True when the outputs with the weights `w`, the current inputs and any reference point the
+    /// step can lead to are certainly finite, from bounds that need no network evaluation:
+    /// `0 <= phi <= 1` (every used width squares to a positive finite number), `|q_d| <= |A|`,
+    /// `|dq_d| <= |A omega|` (internal reference; external: the inputs), so
+    /// `|tau_i| <= sum_j |W_ij| + Kv_i |r|max + epsN + bd`. False means "evaluate to know".
+    fn outputs_surely_finite(&self, w: &[[f64; CAPACITY]; 3]) -> bool {
+        const LIMIT: f64 = 1e300;
+        let p = &self.ctrl.params;
+        let n = p.nodes;
+        if !p.widths[..n].iter().all(|b| {
+            let b2 = b * b;
+            b2 > 0.0 && b2.is_finite()
+        }) {
+            return false;
+        }
+        let io = &self.io;
+        let k_rob = p.eps_n + p.bd;
+        (0..3).all(|i| {
+            let (qd, dqd) = if io.external() {
+                (io.qd[i].abs(), io.dqd[i].abs())
+            } else {
+                let a = io.amplitude[i].abs();
+                (a, a * io.omega.abs())
+            };
+            let r_max = (dqd + io.dq[i].abs()) + p.lambda[i] * (qd + io.q[i].abs());
+            let w_sum: f64 = w[i][..n].iter().map(|x| x.abs()).sum();
+            let bound = w_sum + p.kv[i] * r_max + k_rob;
+            bound < LIMIT
+        })
     }
 
-    /// The outputs of `ctrl` at the current inputs and the reference at `t`.
-    fn evaluate(&self, ctrl: &Controller, t: f64) -> ControlOutput {
-        ctrl.output(
-            &self.io.q.into(),
-            &self.io.dq.into(),
-            &self.io.ref_point_at(t),
-        )
+    fn params(&mut self) -> &mut RbfParams {
+        self.fresh = false;
+        &mut self.ctrl.params
     }
 }
 
@@ -838,8 +871,14 @@ impl CoSimModel for RbfSmc {
     fn new(_resources: Option<&std::path::Path>) -> Self {
         let ctrl = Controller::new(RbfParams::default()).expect("the default parameters are valid");
         let io = Io::default();
-        let out = ctrl.output(&io.q.into(), &io.dq.into(), &io.ref_point());
-        Self { ctrl, io, out }
+        let (out, basis) = ctrl.output_with_basis(&io.q.into(), &io.dq.into(), &io.ref_point());
+        Self {
+            ctrl,
+            io,
+            out,
+            basis,
+            fresh: true,
+        }
     }
 
     fn exit_initialization(&mut self, start_time: f64) -> Result<(), String> {
@@ -852,7 +891,12 @@ impl CoSimModel for RbfSmc {
     }
 
     fn calculate(&mut self) {
-        self.out = self.evaluate(&self.ctrl, self.io.t);
+        (self.out, self.basis) = self.ctrl.output_with_basis(
+            &self.io.q.into(),
+            &self.io.dq.into(),
+            &self.io.ref_point(),
+        );
+        self.fresh = true;
     }
 
     fn check_restored(&self) -> Result<(), String> {
@@ -866,36 +910,56 @@ impl CoSimModel for RbfSmc {
 
     /// The sample is taken at the model's communication point (which the runtime has checked
     /// `t` against), so the torque formed here is the `tau` the master read.
+    ///
+    /// One network evaluation per step at most: the outputs and basis of the last `calculate`
+    /// are the sample when nothing changed since (the runtime calculates before every step), and
+    /// W is adapted from them into a copy that is committed only if finite. The parameters are
+    /// not validated here: each is checked when set, the fixed ones (nodes, c, b) are frozen
+    /// after exitInitializationMode validated the whole set, and a restored state is checked by
+    /// `check_restored`. The outputs at `t + h` are calculated when next read, with the inputs
+    /// of that point; here they are only bounded (and evaluated if the bound is not conclusive),
+    /// so that a step after which they would not be finite is still discarded.
     fn do_step(&mut self, t: f64, h: f64) -> Result<StepOutcome, String> {
         if !self.io.initialized {
             return Err("doStep before exitInitializationMode".into());
         }
-        // Tunable parameters are checked one by one when set; check the whole set again.
-        self.ctrl.params.validate().map_err(|e| e.to_string())?;
-        let (q, dq, rf) = (self.io.q.into(), self.io.dq.into(), self.io.ref_point());
-        let formed = self.ctrl.output(&q, &dq, &rf);
-        if !finite_output(&formed) {
+        if !self.fresh {
+            self.calculate();
+        }
+        if !finite_output(&self.out) {
             return Ok(StepOutcome::Discard(format!(
                 "the outputs at t = {} are not finite; state kept",
                 self.io.t
             )));
         }
-        let mut next = self.ctrl.clone();
-        next.advance(h, &q, &dq, &rf).map_err(|e| e.to_string())?;
-        if next.weights.iter().flatten().any(|w| !w.is_finite()) {
+        let weights = self
+            .ctrl
+            .adapted_weights(h, &self.out.r, &self.basis)
+            .map_err(|e| e.to_string())?;
+        if weights.iter().flatten().any(|w| !w.is_finite()) {
             return Ok(StepOutcome::Discard(format!(
                 "the network weights would become non-finite in the step from t = {t} by {h}; state kept"
             )));
         }
-        let out = self.evaluate(&next, t + h);
-        if !finite_output(&out) {
-            return Ok(StepOutcome::Discard(format!(
-                "the outputs would become non-finite in the step from t = {t} by {h}; state kept"
-            )));
+        if !self.outputs_surely_finite(&weights) {
+            // Rare (huge weights or gains): evaluate the outputs at t + h exactly, as a step
+            // after which they would not be finite is discarded.
+            let mut next = self.ctrl.clone();
+            next.weights = weights;
+            let out = next.output(
+                &self.io.q.into(),
+                &self.io.dq.into(),
+                &self.io.ref_point_at(t + h),
+            );
+            if !finite_output(&out) {
+                return Ok(StepOutcome::Discard(format!(
+                    "the outputs would become non-finite in the step from t = {t} by {h}; state kept"
+                )));
+            }
         }
-        self.ctrl = next;
+        self.ctrl.weights = weights;
         self.io.t = t + h;
-        self.out = out;
+        self.fresh = false;
         Ok(StepOutcome::Ok)
     }
 
@@ -1198,7 +1262,9 @@ mod tests {
             assert_eq!(m.controller(), &c);
         }
         assert!(real(&m, "fhat[1]").abs() > 0.0, "the network has learnt");
-        // the outputs after the step are already those of the new time and weights
+        // the outputs after the step, calculated as the runtime does before the next read, are
+        // those of the new time and weights
+        m.calculate();
         let want = c.output(&m.io.q.into(), &m.io.dq.into(), &sr.at(m.time()));
         assert_eq!(real(&m, "tau[2]"), want.tau[1]);
     }
