@@ -678,6 +678,7 @@ impl Arm {
     }
 
     /// x = [q1, q2, q3, dq1, dq2, dq3].
+    #[inline]
     pub fn state(&self) -> [f64; 6] {
         self.x
     }

@@ -60,6 +60,7 @@ impl Kind {
         }
     }
 
+    #[inline]
     fn of(t: &VarType) -> Kind {
         match t {
             VarType::Real { .. } => Kind::Real,
@@ -190,17 +191,37 @@ impl<T: CoSimModel> Instance<T> {
         self.logger.log(status, category, msg);
     }
 
+    /// Logs the call under logCalls when that is on; when it is off (the usual case) this is
+    /// one load and the arguments are never formatted.
+    #[inline]
     pub(crate) fn trace(&self, func: Func, args: impl FnOnce() -> String) {
-        if self.logger.is_enabled(logging::LOG_CALLS) {
-            self.logger.emit(
-                fmi2OK,
-                logging::LOG_CALLS,
-                &format!("{}({})", func.name(), args()),
-            );
+        if self.logger.calls_enabled() {
+            self.trace_call(func, args());
         }
     }
 
+    #[cold]
+    #[inline(never)]
+    fn trace_call(&self, func: Func, args: String) {
+        self.logger.emit(
+            fmi2OK,
+            logging::LOG_CALLS,
+            &format!("{}({})", func.name(), args),
+        );
+    }
+
+    /// Whether `func` may be called now: a bit test on the hot path, the refusal out of line.
+    #[inline]
     pub(crate) fn check_state(&self, func: Func) -> Result<(), Fail> {
+        if self.state != State::Fatal && func.is_allowed_in(self.state) {
+            return Ok(());
+        }
+        self.state_refusal(func)
+    }
+
+    #[cold]
+    #[inline(never)]
+    fn state_refusal(&self, func: Func) -> Result<(), Fail> {
         if self.state == State::Fatal {
             self.logger.emit(
                 fmi2Fatal,
@@ -482,7 +503,33 @@ impl<T: CoSimModel> Instance<T> {
         }
     }
 
+    /// Whether `var` may be set now (variability, causality, setter, state): the common answers
+    /// decided inline, every refusal (and its text) by [`Self::may_set_slow`].
+    #[inline]
     fn may_set(&self, vr: fmi2ValueReference, var: &Variable<T>) -> Result<(), String> {
+        let settable = var.variability != Variability::Constant
+            && var.set.is_some()
+            && match (var.causality, self.state) {
+                (Causality::Input, State::StepComplete) => true,
+                (Causality::Parameter, State::StepComplete) => {
+                    var.variability == Variability::Tunable
+                }
+                (
+                    Causality::Parameter | Causality::Input,
+                    State::Instantiated | State::InitializationMode,
+                ) => true,
+                _ => false,
+            };
+        if settable {
+            Ok(())
+        } else {
+            self.may_set_slow(vr, var)
+        }
+    }
+
+    #[cold]
+    #[inline(never)]
+    fn may_set_slow(&self, vr: fmi2ValueReference, var: &Variable<T>) -> Result<(), String> {
         let who = || format!("variable {} (vr {vr})", var.name);
         if var.variability == Variability::Constant {
             return Err(format!("{} is a constant and cannot be set", who()));

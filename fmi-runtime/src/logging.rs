@@ -51,15 +51,20 @@ pub struct Logger {
     instance_name: CString,
     /// Parallel to [`categories`].
     enabled: Vec<bool>,
+    /// Whether [`LOG_CALLS`] is on: kept with `enabled`, read on every call (no name search).
+    calls: bool,
 }
 
 impl Logger {
     pub fn new(callbacks: fmi2CallbackFunctions, instance_name: &str, logging_on: bool) -> Self {
-        Self {
+        let mut logger = Self {
             callbacks,
             instance_name: c_string(instance_name),
             enabled: vec![logging_on; categories().len()],
-        }
+            calls: false,
+        };
+        logger.calls = logger.search_enabled(LOG_CALLS);
+        logger
     }
 
     pub fn callbacks(&self) -> &fmi2CallbackFunctions {
@@ -72,6 +77,7 @@ impl Logger {
         let cats = categories();
         if names.is_empty() {
             self.enabled.iter_mut().for_each(|e| *e = on);
+            self.calls = self.search_enabled(LOG_CALLS);
             return Ok(());
         }
         let mut idx = Vec::with_capacity(names.len());
@@ -94,10 +100,21 @@ impl Logger {
         for i in idx {
             self.enabled[i] = on;
         }
+        self.calls = self.search_enabled(LOG_CALLS);
         Ok(())
     }
 
     pub fn is_enabled(&self, category: &str) -> bool {
+        self.search_enabled(category)
+    }
+
+    /// Whether logCalls is on (the check every FMI call makes): one load.
+    #[inline]
+    pub fn calls_enabled(&self) -> bool {
+        self.calls
+    }
+
+    fn search_enabled(&self, category: &str) -> bool {
         categories()
             .iter()
             .position(|(c, _)| *c == category)

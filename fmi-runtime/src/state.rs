@@ -33,6 +33,7 @@ impl State {
         State::Fatal,
     ];
 
+    #[inline]
     pub const fn bit(self) -> u16 {
         1 << (self as u8)
     }
@@ -214,6 +215,7 @@ impl Func {
     }
 
     /// The states in which the function may be called, as a bitmask of [`State::bit`].
+    #[inline]
     pub const fn allowed(self) -> u16 {
         match self {
             Func::GetTypesPlatform | Func::GetVersion => EVERY,
@@ -250,6 +252,7 @@ impl Func {
         }
     }
 
+    #[inline]
     pub const fn is_allowed_in(self, state: State) -> bool {
         self.allowed() & state.bit() != 0
     }

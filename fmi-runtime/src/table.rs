@@ -19,6 +19,7 @@ pub struct Table<M: CoSimModel> {
 }
 
 impl<M: CoSimModel> Table<M> {
+    #[inline]
     pub fn variable(&self, vr: usize) -> Option<&Variable<M>> {
         self.variables.get(vr)
     }

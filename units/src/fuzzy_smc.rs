@@ -252,10 +252,12 @@ impl CoSimModel for FuzzySmc {
         Ok(StepOutcome::Ok)
     }
 
+    #[inline]
     fn get_real_fast(&self, vr: usize) -> Option<f64> {
         crate::rbf_smc::io_get_real_fast(self, vr)
     }
 
+    #[inline]
     fn set_real_fast(&mut self, vr: usize, x: f64) -> Option<Result<(), String>> {
         crate::rbf_smc::io_set_real_fast(self, vr, x)
     }

@@ -963,10 +963,12 @@ impl CoSimModel for RbfSmc {
         Ok(StepOutcome::Ok)
     }
 
+    #[inline]
     fn get_real_fast(&self, vr: usize) -> Option<f64> {
         io_get_real_fast(self, vr)
     }
 
+    #[inline]
     fn set_real_fast(&mut self, vr: usize, x: f64) -> Option<Result<(), String>> {
         io_set_real_fast(self, vr, x)
     }

@@ -125,6 +125,7 @@ impl RobotArm3 {
     }
 
     /// q[i] [rad] as seen now: q0 before the run is prepared, the plant state after.
+    #[inline]
     fn q_out(&self, i: usize) -> f64 {
         if self.initialized {
             self.arm.state()[i]
@@ -133,6 +134,7 @@ impl RobotArm3 {
         }
     }
 
+    #[inline]
     fn dq_out(&self, i: usize) -> f64 {
         if self.initialized {
             self.arm.state()[3 + i]

@@ -17,6 +17,7 @@ pub const NON_NEGATIVE: &str = "must be >= 0 and finite";
 ///
 /// A name that is only formatted when shown: the setters pass it to the checks below on every
 /// call, and a set must not allocate (only an error message does).
+#[inline]
 pub fn elem(base: &str, i: usize) -> Elem<'_> {
     Elem(base, i)
 }
@@ -32,6 +33,7 @@ impl std::fmt::Display for Elem<'_> {
 }
 
 /// A finite Real, or an error naming the variable.
+#[inline]
 pub fn finite_real(name: impl std::fmt::Display, v: Value) -> Result<f64, String> {
     match v {
         Value::Real(x) if x.is_finite() => Ok(x),
