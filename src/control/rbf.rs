@@ -259,6 +259,25 @@ impl RbfParams {
     }
 }
 
+/// `w[i][j] += h * gamma * r[i] * basis[i][j]` for the first `n` nodes of each joint: the one
+/// adaptation kernel, whether W is updated in place or a copy is formed.
+#[inline]
+fn add_adaptation(
+    w: &mut [[f64; CAPACITY]; 3],
+    n: usize,
+    g: f64,
+    h: f64,
+    r: &Vector3<f64>,
+    basis: &[[f64; CAPACITY]; 3],
+) {
+    for i in 0..3 {
+        let k = h * g * r[i];
+        for j in 0..n {
+            w[i][j] += k * basis[i][j];
+        }
+    }
+}
+
 /// The RBF-NN adaptive sliding-mode controller: parameters and the weights W (3 x CAPACITY).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct RbfSmc {
@@ -377,19 +396,67 @@ impl RbfSmc {
 
     #[inline]
     fn adapted(&self, h: f64, r: &Vector3<f64>, basis: &Basis) -> [[f64; CAPACITY]; 3] {
-        let (n, g) = (self.params.nodes, self.params.gamma);
         let mut w = self.weights;
-        for i in 0..3 {
-            let k = h * g * r[i];
-            for j in 0..n {
-                w[i][j] += k * basis[i][j];
-            }
-        }
+        add_adaptation(&mut w, self.params.nodes, self.params.gamma, h, r, basis);
         w
     }
 
+    /// W <- W + h Gamma phi r in place (no copy of W; the arithmetic of [`Self::adapted`]).
+    #[inline]
     fn adapt(&mut self, h: f64, r: &Vector3<f64>, basis: &Basis) {
-        self.weights = self.adapted(h, r, basis);
+        let (n, g) = (self.params.nodes, self.params.gamma);
+        add_adaptation(&mut self.weights, n, g, h, r, basis);
+    }
+
+    /// Whether every weight [`Self::adapted_weights`] would give is finite, and if so the sums
+    /// `sum_j |W_ij|` of the adapted weights per joint, computed without forming them (no copy
+    /// of W). The values are bit for bit those of the adapted weights.
+    pub fn adapted_abs_sums(
+        &self,
+        h: f64,
+        r: &Vector3<f64>,
+        basis: &Basis,
+    ) -> Result<Option<[f64; 3]>, InputError> {
+        check_h(h)?;
+        let (n, g) = (self.params.nodes, self.params.gamma);
+        let mut sums = [0.0; 3];
+        for (i, sum) in sums.iter_mut().enumerate() {
+            let k = h * g * r[i];
+            for j in 0..n {
+                let w = self.weights[i][j] + k * basis[i][j];
+                if !w.is_finite() {
+                    return Ok(None);
+                }
+                *sum += w.abs();
+            }
+        }
+        Ok(Some(sums))
+    }
+
+    /// Commits the adaptation from a sample's `r` and `basis`: W becomes, bit for bit, what
+    /// [`Self::adapted_weights`] gives, updated in place.
+    pub fn adapt_from(
+        &mut self,
+        h: f64,
+        r: &Vector3<f64>,
+        basis: &Basis,
+    ) -> Result<(), InputError> {
+        check_h(h)?;
+        self.adapt(h, r, basis);
+        Ok(())
+    }
+
+    /// [`Self::output_with_basis`] writing the basis into `basis` (every slot: those past
+    /// `nodes` are set to 0) instead of returning it by value.
+    pub fn output_into(
+        &self,
+        q: &Vector3<f64>,
+        dq: &Vector3<f64>,
+        rf: &RefPoint,
+        basis: &mut Basis,
+    ) -> ControlOutput {
+        *basis = [[0.0; CAPACITY]; 3];
+        self.eval(q, dq, rf, basis)
     }
 
     /// The adaptation over a step of length `h` from the sample `(q, dq, rf)`:
@@ -584,6 +651,20 @@ mod tests {
         assert_ne!(w, c.weights);
         assert!(c.adapted_weights(0.0, &out.r, &basis).is_err());
         assert!(c.adapted_weights(f64::NAN, &out.r, &basis).is_err());
+        let mut into = [[1.0; CAPACITY]; 3];
+        assert_eq!(c.output_into(&q, &dq, &rf, &mut into), out);
+        assert_eq!(into, basis);
+        let sums = c.adapted_abs_sums(1e-3, &out.r, &basis).unwrap().unwrap();
+        for i in 0..3 {
+            let s: f64 = w[i][..c.params.nodes].iter().map(|x| x.abs()).sum();
+            assert_eq!(sums[i].to_bits(), s.to_bits());
+        }
+        let mut committed = c.clone();
+        committed.adapt_from(1e-3, &out.r, &basis).unwrap();
+        assert_eq!(committed.weights, w);
+        assert!(committed.adapt_from(0.0, &out.r, &basis).is_err());
+        let huge = Vector3::repeat(f64::INFINITY);
+        assert_eq!(c.adapted_abs_sums(1e-3, &huge, &basis).unwrap(), None);
     }
 
     #[test]

@@ -586,12 +586,13 @@ impl RbfSmc {
         self.io.t
     }
 
-    /// True when the outputs with the weights `w`, the current inputs and any reference point the
-    /// step can lead to are certainly finite, from bounds that need no network evaluation:
+    /// True when the outputs with weights whose row sums `sum_j |W_ij|` are `w_sums`, the
+    /// current inputs and any reference point the step can lead to are certainly finite, from
+    /// bounds that need no network evaluation:
     /// `0 <= phi <= 1` (every used width squares to a positive finite number), `|q_d| <= |A|`,
     /// `|dq_d| <= |A omega|` (internal reference; external: the inputs), so
     /// `|tau_i| <= sum_j |W_ij| + Kv_i |r|max + epsN + bd`. False means "evaluate to know".
-    fn outputs_surely_finite(&self, w: &[[f64; CAPACITY]; 3]) -> bool {
+    fn outputs_surely_finite(&self, w_sums: &[f64; 3]) -> bool {
         const LIMIT: f64 = 1e300;
         let p = &self.ctrl.params;
         let n = p.nodes;
@@ -611,8 +612,7 @@ impl RbfSmc {
                 (a, a * io.omega.abs())
             };
             let r_max = (dqd + io.dq[i].abs()) + p.lambda[i] * (qd + io.q[i].abs());
-            let w_sum: f64 = w[i][..n].iter().map(|x| x.abs()).sum();
-            let bound = w_sum + p.kv[i] * r_max + k_rob;
+            let bound = w_sums[i] + p.kv[i] * r_max + k_rob;
             bound < LIMIT
         })
     }
@@ -891,10 +891,11 @@ impl CoSimModel for RbfSmc {
     }
 
     fn calculate(&mut self) {
-        (self.out, self.basis) = self.ctrl.output_with_basis(
+        self.out = self.ctrl.output_into(
             &self.io.q.into(),
             &self.io.dq.into(),
             &self.io.ref_point(),
+            &mut self.basis,
         );
         self.fresh = true;
     }
@@ -932,18 +933,24 @@ impl CoSimModel for RbfSmc {
                 self.io.t
             )));
         }
-        let weights = self
+        // The adapted W is checked (finite, and the bound on the outputs at t + h) from its
+        // values formed one by one, then committed in place: no copy of W on the usual path.
+        let Some(w_sums) = self
             .ctrl
-            .adapted_weights(h, &self.out.r, &self.basis)
-            .map_err(|e| e.to_string())?;
-        if weights.iter().flatten().any(|w| !w.is_finite()) {
+            .adapted_abs_sums(h, &self.out.r, &self.basis)
+            .map_err(|e| e.to_string())?
+        else {
             return Ok(StepOutcome::Discard(format!(
                 "the network weights would become non-finite in the step from t = {t} by {h}; state kept"
             )));
-        }
-        if !self.outputs_surely_finite(&weights) {
+        };
+        if !self.outputs_surely_finite(&w_sums) {
             // Rare (huge weights or gains): evaluate the outputs at t + h exactly, as a step
             // after which they would not be finite is discarded.
+            let weights = self
+                .ctrl
+                .adapted_weights(h, &self.out.r, &self.basis)
+                .map_err(|e| e.to_string())?;
             let mut next = self.ctrl.clone();
             next.weights = weights;
             let out = next.output(
@@ -957,7 +964,9 @@ impl CoSimModel for RbfSmc {
                 )));
             }
         }
-        self.ctrl.weights = weights;
+        self.ctrl
+            .adapt_from(h, &self.out.r, &self.basis)
+            .map_err(|e| e.to_string())?;
         self.io.t = t + h;
         self.fresh = false;
         Ok(StepOutcome::Ok)
