@@ -642,6 +642,9 @@ struct Call {
     get: bool,
     vrs: Vec<ValueReference>,
     slots: Vec<usize>,
+    /// `Some(first)` when `slots` are `first, first + 1, ...`: the values then move straight
+    /// between the instance and the store, without the bounce buffer.
+    run: Option<usize>,
 }
 
 /// The latest value of every connected output, by type.
@@ -677,6 +680,18 @@ struct RecordCall {
     kind: Kind,
     vrs: Vec<ValueReference>,
     columns: Vec<usize>,
+    /// `Some(first)` when `columns` are `first, first + 1, ...`: read straight into the row.
+    run: Option<usize>,
+}
+
+/// `Some(first)` when `indices` are `first, first + 1, ...` (and not empty).
+fn consecutive(indices: &[usize]) -> Option<usize> {
+    let first = *indices.first()?;
+    indices
+        .iter()
+        .enumerate()
+        .all(|(k, &i)| i == first + k)
+        .then_some(first)
 }
 
 /// The plan's actions in dependency levels: reads that need no write first, then every write
@@ -788,6 +803,7 @@ impl Program {
                         get,
                         vrs: Vec::new(),
                         slots: Vec::new(),
+                        run: None,
                     });
                     calls.last_mut().expect("just pushed")
                 }
@@ -811,12 +827,20 @@ impl Program {
                         kind,
                         vrs: Vec::new(),
                         columns: Vec::new(),
+                        run: None,
                     });
                     records.last_mut().expect("just pushed")
                 }
             };
             call.vrs.push(var.value_reference);
             call.columns.push(column);
+        }
+
+        for call in &mut calls {
+            call.run = consecutive(&call.slots);
+        }
+        for record in &mut records {
+            record.run = consecutive(&record.columns);
         }
 
         let longest = |kind: Kind| {
@@ -844,6 +868,12 @@ impl Program {
             let instance = &mut instances[call.instance];
             let n = call.vrs.len();
             match (call.kind, call.get) {
+                (Kind::Real, true) if let Some(first) = call.run => {
+                    instance.get_real_into(&call.vrs, &mut self.store.real[first..first + n])?;
+                }
+                (Kind::Real, false) if let Some(first) = call.run => {
+                    instance.set_real(&call.vrs, &self.store.real[first..first + n])?;
+                }
                 (Kind::Real, true) => {
                     let values = &mut self.real[..n];
                     instance.get_real_into(&call.vrs, values)?;
@@ -911,6 +941,9 @@ impl Program {
             let instance = &mut instances[call.instance];
             let n = call.vrs.len();
             match call.kind {
+                Kind::Real if let Some(first) = call.run => {
+                    instance.get_real_into(&call.vrs, &mut self.row[first..first + n])?;
+                }
                 Kind::Real => {
                     let values = &mut self.real[..n];
                     instance.get_real_into(&call.vrs, values)?;
@@ -1161,6 +1194,12 @@ mod tests {
         // Every write takes the slot its source's read filled.
         assert_eq!(program.calls[1].slots, program.calls[0].slots);
         assert_eq!(program.calls[3].slots, program.calls[2].slots);
+        // Consecutive slots and columns move without the bounce buffer.
+        assert!(program.calls.iter().all(|c| c.run == Some(c.slots[0])));
+        assert_eq!(program.records[0].run, Some(0));
+        assert_eq!(consecutive(&[3, 4, 5]), Some(3));
+        assert_eq!(consecutive(&[3, 5]), None);
+        assert_eq!(consecutive(&[]), None);
         assert_eq!(program.records.len(), 2);
         assert_eq!(program.row.len(), 2);
     }
