@@ -3,6 +3,7 @@
 //! function, the status and what the unit logged; a warning is logged and the call counts as done.
 
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{Arc, Mutex};
 
 use crate::archive::{Limits, Unpacked};
@@ -155,12 +156,14 @@ impl Fmu {
             visible: false,
             logging_on: options.debug_logging,
         };
+        let logged = lock(&sink).counter();
         match Component::instantiate(self.loaded.library.clone(), &args, sink.clone()) {
             Some(component) => Ok(Instance {
                 fmu: self.clone(),
                 name: instance_name.to_owned(),
                 component: Some(component),
                 phase: Phase::Instantiated,
+                logged,
             }),
             None => Err(Error::Instantiate {
                 unit,
@@ -301,6 +304,9 @@ pub struct Instance {
     // `Option` only so that Drop can hand it to `abandon` after fmi2Fatal.
     component: Option<Component>,
     phase: Phase,
+    /// The message count of the component's log sink ([`LogSink::counter`]): the mark taken
+    /// before each call, without locking the sink.
+    logged: Arc<AtomicU64>,
 }
 
 impl std::fmt::Debug for Instance {
@@ -359,7 +365,7 @@ impl Instance {
             .component
             .as_mut()
             .expect("the component lives until drop");
-        let mark = lock(component.sink()).mark();
+        let mark = self.logged.load(Ordering::Acquire);
         let (status, value) = run(component);
         // fmi2Warning means the call did its work: the unit's message has reached the log sink
         // (and stderr when echoing); the run goes on.

@@ -2,6 +2,8 @@
 //! error can carry what the unit said.
 
 use std::fmt;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicU64, Ordering};
 
 use crate::binding::Status;
 
@@ -38,8 +40,9 @@ pub struct LogSink {
     unit: String,
     echo: bool,
     messages: std::collections::VecDeque<LogMessage>,
-    /// Total messages ever recorded, so callers can find the ones logged after a mark.
-    recorded: u64,
+    /// Total messages ever recorded, so callers can find the ones logged after a mark; shared
+    /// (see [`LogSink::counter`]) so that a mark can be taken without the sink's lock.
+    recorded: Arc<AtomicU64>,
 }
 
 impl LogSink {
@@ -49,7 +52,7 @@ impl LogSink {
             unit: unit.to_owned(),
             echo,
             messages: std::collections::VecDeque::new(),
-            recorded: 0,
+            recorded: Arc::new(AtomicU64::new(0)),
         }
     }
 
@@ -62,17 +65,25 @@ impl LogSink {
             self.messages.pop_front();
         }
         self.messages.push_back(message);
-        self.recorded += 1;
+        // Written only here, under the sink's lock; read lock-free through `counter`.
+        self.recorded
+            .store(self.recorded.load(Ordering::Relaxed) + 1, Ordering::Release);
     }
 
     /// A mark to pass to [`LogSink::since`].
     pub fn mark(&self) -> u64 {
-        self.recorded
+        self.recorded.load(Ordering::Acquire)
+    }
+
+    /// The count of messages ever recorded, readable without locking the sink: its value is
+    /// what [`LogSink::mark`] returns (the master takes a mark before every FMI call).
+    pub fn counter(&self) -> Arc<AtomicU64> {
+        Arc::clone(&self.recorded)
     }
 
     /// The messages recorded after `mark` (those still kept).
     pub fn since(&self, mark: u64) -> Vec<LogMessage> {
-        let new = (self.recorded - mark).min(self.messages.len() as u64) as usize;
+        let new = (self.mark() - mark).min(self.messages.len() as u64) as usize;
         self.messages
             .iter()
             .skip(self.messages.len() - new)
@@ -104,10 +115,13 @@ mod tests {
         let mut sink = LogSink::new("Unit", false);
         sink.record(message("before"));
         let mark = sink.mark();
+        let counter = sink.counter();
         sink.record(message("after 1"));
         sink.record(message("after 2"));
         let texts: Vec<String> = sink.since(mark).into_iter().map(|m| m.text).collect();
         assert_eq!(texts, ["after 1", "after 2"]);
+        assert_eq!(counter.load(Ordering::Acquire), sink.mark());
+        assert_eq!(sink.mark(), mark + 2);
         assert_eq!(sink.messages().len(), 3);
     }
 
