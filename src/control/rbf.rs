@@ -272,8 +272,8 @@ fn add_adaptation(
 ) {
     for i in 0..3 {
         let k = h * g * r[i];
-        for j in 0..n {
-            w[i][j] += k * basis[i][j];
+        for (w, b) in w[i][..n].iter_mut().zip(&basis[i][..n]) {
+            *w += k * b;
         }
     }
 }
@@ -419,18 +419,26 @@ impl RbfSmc {
     ) -> Result<Option<[f64; 3]>, InputError> {
         check_h(h)?;
         let (n, g) = (self.params.nodes, self.params.gamma);
+        let adapted = |i: usize| {
+            let k = h * g * r[i];
+            self.weights[i][..n]
+                .iter()
+                .zip(&basis[i][..n])
+                .map(move |(w, b)| w + k * b)
+        };
         let mut sums = [0.0; 3];
         for (i, sum) in sums.iter_mut().enumerate() {
-            let k = h * g * r[i];
-            for j in 0..n {
-                let w = self.weights[i][j] + k * basis[i][j];
-                if !w.is_finite() {
-                    return Ok(None);
-                }
+            for w in adapted(i) {
                 *sum += w.abs();
             }
         }
-        Ok(Some(sums))
+        // A sum of absolute values is finite only if every term is; a non-finite sum may
+        // still be an overflow of finite terms, which the element check tells apart.
+        if sums.iter().all(|s| s.is_finite()) || (0..3).all(|i| adapted(i).all(f64::is_finite)) {
+            Ok(Some(sums))
+        } else {
+            Ok(None)
+        }
     }
 
     /// Commits the adaptation from a sample's `r` and `basis`: W becomes, bit for bit, what
