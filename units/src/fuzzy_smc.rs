@@ -34,13 +34,16 @@ pub struct FuzzySmc {
 
 impl ControllerUnit for FuzzySmc {
     const OUTPUT_FAMILIES: usize = 3;
+    #[inline]
     fn io(&self) -> &Io {
         &self.io
     }
+    #[inline]
     fn io_mut(&mut self) -> &mut Io {
         self.fresh = false;
         &mut self.io
     }
+    #[inline]
     fn outputs(&self) -> &ControlOutput {
         &self.out
     }

@@ -559,13 +559,16 @@ const NETWORK_UNITS: [&str; INPUTS] = ["rad", "rad/s", "rad", "rad/s", "rad/s2"]
 
 impl ControllerUnit for RbfSmc {
     const OUTPUT_FAMILIES: usize = 4;
+    #[inline]
     fn io(&self) -> &Io {
         &self.io
     }
+    #[inline]
     fn io_mut(&mut self) -> &mut Io {
         self.fresh = false;
         &mut self.io
     }
+    #[inline]
     fn outputs(&self) -> &ControlOutput {
         &self.out
     }
