@@ -748,6 +748,8 @@ struct Program {
     calls: Vec<Call>,
     store: Store,
     records: Vec<RecordCall>,
+    /// Recorded Reals the exchange has read already: (column, store slot).
+    copies: Vec<(usize, usize)>,
     /// The recorded row of the current communication point.
     row: Vec<f64>,
     /// Scratch buffers, as long as the longest call of their kind.
@@ -767,6 +769,9 @@ impl Program {
         let mut store = Store::default();
         let mut slot_of: HashMap<(usize, usize), usize> = HashMap::new();
         let mut calls: Vec<Call> = Vec::new();
+        // The call that reads each output read, and every write (call, input) in call order.
+        let mut read_by: HashMap<(usize, usize), usize> = HashMap::new();
+        let mut written: Vec<(usize, (usize, usize))> = Vec::new();
         // Start of the current run of reads (or of writes) in `calls`.
         let mut run_start = 0;
         let mut run_is_get = None;
@@ -794,8 +799,8 @@ impl Program {
                 .iter()
                 .position(|c| c.instance == instance && c.kind == kind)
                 .map(|p| run_start + p);
-            let call = match position {
-                Some(p) => &mut calls[p],
+            let index = match position {
+                Some(p) => p,
                 None => {
                     calls.push(Call {
                         instance,
@@ -805,15 +810,41 @@ impl Program {
                         slots: Vec::new(),
                         run: None,
                     });
-                    calls.last_mut().expect("just pushed")
+                    calls.len() - 1
                 }
             };
+            if get {
+                read_by.insert(target, index);
+            } else {
+                written.push((index, target));
+            }
+            let call = &mut calls[index];
             call.vrs.push(var.value_reference);
             call.slots.push(slot);
         }
 
+        // A recorded Real output the exchange has read already, with no write after that read
+        // to an input it depends on (its declared dependencies), has that same value at this
+        // communication point: it is copied from the store instead of being read again.
+        let from_store = |(instance, index): (usize, usize)| -> Option<usize> {
+            if Kind::of(&variable((instance, index)).ty) != Kind::Real {
+                return None;
+            }
+            let read = *read_by.get(&(instance, index))?;
+            let depends = units[instance].feedthrough_inputs(index);
+            let changed = written
+                .iter()
+                .any(|&(c, (i, input))| c > read && i == instance && depends.contains(&input));
+            (!changed).then(|| slot_of[&(instance, index)])
+        };
+        let mut copies: Vec<(usize, usize)> = Vec::new();
+
         let mut records: Vec<RecordCall> = Vec::new();
         for (column, &(instance, index)) in recorded.iter().enumerate() {
+            if let Some(slot) = from_store((instance, index)) {
+                copies.push((column, slot));
+                continue;
+            }
             let var = variable((instance, index));
             let kind = Kind::of(&var.ty);
             let call = match records
@@ -859,6 +890,7 @@ impl Program {
             calls,
             store,
             records,
+            copies,
         }
     }
 
@@ -937,6 +969,9 @@ impl Program {
 
     /// Reads the recorded variables into `row`.
     fn record(&mut self, instances: &mut [Instance]) -> Result<()> {
+        for &(column, slot) in &self.copies {
+            self.row[column] = self.store.real[slot];
+        }
         for call in &self.records {
             let instance = &mut instances[call.instance];
             let n = call.vrs.len();
@@ -1181,7 +1216,12 @@ mod tests {
         }
         let actions = plan(&units, &links).unwrap();
         assert_eq!(actions.len(), 12);
-        let program = Program::compile(&[&ctrl, &plant], &links, &actions, &[(1, 3), (0, 5)]);
+        let program = Program::compile(
+            &[&ctrl, &plant],
+            &links,
+            &actions,
+            &[(1, 3), (0, 5), (1, 0), (1, 1)],
+        );
         let calls: Vec<(usize, bool, usize)> = program
             .calls
             .iter()
@@ -1196,12 +1236,23 @@ mod tests {
         assert_eq!(program.calls[3].slots, program.calls[2].slots);
         // Consecutive slots and columns move without the bounce buffer.
         assert!(program.calls.iter().all(|c| c.run == Some(c.slots[0])));
-        assert_eq!(program.records[0].run, Some(0));
+        // The outputs the exchange read are recorded from the store (the plant's q0 does not
+        // depend on the torque written after it was read); the plant's inputs are read.
+        assert_eq!(
+            program.copies,
+            [
+                (0, program.calls[0].slots[0]),
+                (1, program.calls[2].slots[2])
+            ]
+        );
+        assert_eq!(program.records.len(), 1);
+        assert_eq!(program.records[0].instance, 1);
+        assert_eq!(program.records[0].columns, [2, 3]);
+        assert_eq!(program.records[0].run, Some(2));
         assert_eq!(consecutive(&[3, 4, 5]), Some(3));
         assert_eq!(consecutive(&[3, 5]), None);
         assert_eq!(consecutive(&[]), None);
-        assert_eq!(program.records.len(), 2);
-        assert_eq!(program.row.len(), 2);
+        assert_eq!(program.row.len(), 4);
     }
 
     #[test]
