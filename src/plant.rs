@@ -683,6 +683,12 @@ impl Arm {
         self.x
     }
 
+    /// `state()[k]` without copying the state: for per-value readers.
+    #[inline]
+    pub fn state_component(&self, k: usize) -> f64 {
+        self.x[k]
+    }
+
     /// The end time of the last successful step (0 after [`Arm::new`]).
     pub fn time(&self) -> f64 {
         self.t

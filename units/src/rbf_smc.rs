@@ -601,7 +601,8 @@ impl RbfSmc {
         let n = p.nodes;
         if !p.widths[..n].iter().all(|b| {
             let b2 = b * b;
-            b2 > 0.0 && b2.is_finite()
+            // 0 < b2 < inf: positive and finite (NaN fails both), without a branch per test.
+            (b2 > 0.0) & (b2 < f64::INFINITY)
         }) {
             return false;
         }

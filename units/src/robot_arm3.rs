@@ -128,7 +128,7 @@ impl RobotArm3 {
     #[inline]
     fn q_out(&self, i: usize) -> f64 {
         if self.initialized {
-            self.arm.state()[i]
+            self.arm.state_component(i)
         } else {
             self.params.q0[i]
         }
@@ -137,7 +137,7 @@ impl RobotArm3 {
     #[inline]
     fn dq_out(&self, i: usize) -> f64 {
         if self.initialized {
-            self.arm.state()[3 + i]
+            self.arm.state_component(3 + i)
         } else {
             self.params.dq0[i]
         }
