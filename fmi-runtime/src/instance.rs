@@ -431,7 +431,8 @@ impl<T: CoSimModel> Instance<T> {
             self.lookup(*vr, Kind::Real)?;
         }
         self.calculate_if_dirty();
-        let mut non_finite = None;
+        // One flag on the hot path; the first non-finite value is looked for only if there is one.
+        let mut all_finite = true;
         for (o, vr) in out.iter_mut().zip(vrs) {
             let var = self.lookup(*vr, Kind::Real)?;
             let x = match self.model.get_real_fast(*vr as usize) {
@@ -441,12 +442,13 @@ impl<T: CoSimModel> Instance<T> {
                     v => return Err(getter_mismatch(var, &v, Kind::Real)),
                 },
             };
-            if !x.is_finite() && non_finite.is_none() {
-                non_finite = Some((*vr, x));
-            }
+            all_finite &= x.is_finite();
             *o = x;
         }
-        Ok(non_finite)
+        if all_finite {
+            return Ok(None);
+        }
+        Ok(first_non_finite(vrs, out))
     }
 
     /// fmi2SetReal's path: writes `values` to the Real variables `vrs` (same length). Every
@@ -934,6 +936,19 @@ fn range<X: std::fmt::Display>(min: &Option<X>, max: &Option<X>) -> String {
 
 #[cold]
 #[inline(never)]
+/// The first value of `values` that is not finite, with its reference (the error path only).
+#[cold]
+#[inline(never)]
+fn first_non_finite(
+    vrs: &[fmi2ValueReference],
+    values: &[f64],
+) -> Option<(fmi2ValueReference, f64)> {
+    vrs.iter()
+        .zip(values)
+        .find(|(_, x)| !x.is_finite())
+        .map(|(vr, x)| (*vr, *x))
+}
+
 fn getter_mismatch<T>(var: &Variable<T>, v: &Value, kind: Kind) -> String {
     format!(
         "internal error: the getter of {} returned {v:?} for a {} variable",
