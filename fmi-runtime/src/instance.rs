@@ -934,8 +934,6 @@ fn range<X: std::fmt::Display>(min: &Option<X>, max: &Option<X>) -> String {
     format!("[{lo}, {hi}]")
 }
 
-#[cold]
-#[inline(never)]
 /// The first value of `values` that is not finite, with its reference (the error path only).
 #[cold]
 #[inline(never)]

@@ -52,6 +52,21 @@ pub fn compare(ctx: &Context, dir: &Path, disturbance: Disturbance) -> Result<[F
     Ok(runs)
 }
 
+/// The one-line summary of a comparison: joint-mean RMS e and TV of [fuzzy, plain, improved].
+pub fn headline(runs: &[FmuRun; 3]) -> String {
+    let mean = |v: [f64; 3]| num((v[0] + v[1] + v[2]) / 3.0);
+    let [fz, pl, im] = runs;
+    format!(
+        "joint-mean RMS e [rad]: fuzzy {}, plain {}, improved {}; joint-mean TV [N m/s]: fuzzy {}, plain {}, improved {}",
+        mean(rms_e(fz)),
+        mean(rms_e(pl)),
+        mean(rms_e(im)),
+        mean(tv(fz)),
+        mean(tv(pl)),
+        mean(tv(im))
+    )
+}
+
 /// The error and chattering numbers of a comparison, as text.
 pub fn rms_e(r: &FmuRun) -> [f64; 3] {
     per_joint(&r.metrics, |j| j.rms_e)
@@ -161,21 +176,12 @@ pub fn run(ctx: &Context) -> Result<Outcome> {
          errors, the three torques; `comparison_after_5s.svg`: error and torque on t >= 5 s\n",
     );
     let report = report::write_report(&dir, &text)?;
-    let mean = |v: [f64; 3]| (v[0] + v[1] + v[2]) / 3.0;
     Ok(Outcome {
         id: "E1",
         title: "three controllers, general disturbance".into(),
         report,
         claims,
-        headline: vec![format!(
-            "joint-mean RMS e [rad]: fuzzy {}, plain {}, improved {}; joint-mean TV [N m/s]: fuzzy {}, plain {}, improved {}",
-            num(mean(rms_e(fz))),
-            num(mean(rms_e(pl))),
-            num(mean(rms_e(im))),
-            num(mean(tv(fz))),
-            num(mean(tv(pl))),
-            num(mean(tv(im)))
-        )],
+        headline: vec![headline(&runs)],
         wall_seconds: 0.0,
     })
 }

@@ -1,7 +1,7 @@
 //! E2: the three controllers under the large disturbance, overlaid per joint (Figs. 21-29).
 
-use super::e1::{self, CONTROLLERS, rms_e, tv};
-use super::report::{self, Claim, Outcome, joints3, num, per_joint};
+use super::e1::{self, CONTROLLERS, rms_e};
+use super::report::{self, Claim, Outcome, joints3, per_joint};
 use super::{Context, FmuRun};
 use crate::scenario::Disturbance;
 use anyhow::Result;
@@ -84,21 +84,12 @@ pub fn run(ctx: &Context) -> Result<Outcome> {
          the three overlaid: Figs. 21-29), `comparison_after_5s.svg`\n",
     );
     let report = report::write_report(&dir, &text)?;
-    let mean = |v: [f64; 3]| (v[0] + v[1] + v[2]) / 3.0;
     Ok(Outcome {
         id: "E2",
         title: "three controllers, large disturbance".into(),
         report,
         claims,
-        headline: vec![format!(
-            "joint-mean RMS e [rad]: fuzzy {}, plain {}, improved {}; joint-mean TV [N m/s]: fuzzy {}, plain {}, improved {}",
-            num(mean(rms_e(fz))),
-            num(mean(rms_e(pl))),
-            num(mean(rms_e(im))),
-            num(mean(tv(fz))),
-            num(mean(tv(pl))),
-            num(mean(tv(im)))
-        )],
+        headline: vec![e1::headline(&runs)],
         wall_seconds: 0.0,
     })
 }
