@@ -20,7 +20,11 @@ fn load(id: &str) -> Fmu {
 /// Run `k`: RobotArm3 + RbfSmc or FuzzySmc (alternating), with gains and disturbance that differ
 /// from one run to the next.
 fn run(k: usize) -> Recording {
-    let unit = if k.is_multiple_of(2) { "RbfSmc" } else { "FuzzySmc" };
+    let unit = if k.is_multiple_of(2) {
+        "RbfSmc"
+    } else {
+        "FuzzySmc"
+    };
     let mut system = System::new("thread");
     system.add_instance("RobotArm3", load("RobotArm3")).unwrap();
     system.add_instance(unit, load(unit)).unwrap();
