@@ -1,21 +1,20 @@
 //! The FuzzySmc unit: the fuzzy sliding-mode controller of [`robotarm::control::fuzzy`]
 //! (MODEL.md section 2b) as an FMI 2.0 co-simulation unit.
 //!
-//! Inputs and reference as [`crate::rbf_smc`]; outputs `tau[i]`, `e[i]`, `r[i]`, a pure
+//! Inputs, reference, `Kv` and `Lambda` as every controller unit ([`crate::controller`]); outputs `tau[i]`, `e[i]`, `r[i]`, a pure
 //! function of the state and the current inputs, computed in `calculate`. The state is `r` of
 //! the previous communication point and the length of the step since then (for
 //! `rdot = (r_k - r_{k-1}) / h`, `rdot_0 = 0`); it changes only in doStep. Since `r_{k-1}` is
 //! state, `tau[i]` depends directly on the inputs of joint i that enter `r_i` only: `q[i]`,
 //! `dq[i]`, `qd[i]`, `dqd[i]` (not `ddqd[i]`).
 
-use crate::rbf_smc::{
-    ControllerUnit, Io, directional, finite_output, io_rows, reference_enum, reference_rows,
+use crate::controller::{
+    ControllerUnit, Io, controller_model_items, gain_rows, impl_controller_unit, io_rows,
+    reference_enum, reference_rows,
 };
 use crate::table::{NON_NEGATIVE, POSITIVE, bounded, elem, per_joint, real_in, row};
-use fmi_runtime::{
-    Causality, CoSimModel, EnumType, RealType, StepOutcome, Value, Variability, Variable,
-};
-use robotarm::control::{ControlOutput, FuzzyParams, FuzzySmc as Controller, JointSensitivity};
+use fmi_runtime::{Causality, CoSimModel, EnumType, StepOutcome, Value, Variability, Variable};
+use robotarm::control::{ControlOutput, FuzzyParams, FuzzySmc as Controller};
 use serde::{Deserialize, Serialize};
 
 /// The fuzzy SMC unit: the controller (parameters + previous r), its inputs and its outputs.
@@ -32,26 +31,7 @@ pub struct FuzzySmc {
     fresh: bool,
 }
 
-impl ControllerUnit for FuzzySmc {
-    const OUTPUT_FAMILIES: usize = 3;
-    #[inline]
-    fn io(&self) -> &Io {
-        &self.io
-    }
-    #[inline]
-    fn io_mut(&mut self) -> &mut Io {
-        self.fresh = false;
-        &mut self.io
-    }
-    #[inline]
-    fn outputs(&self) -> &ControlOutput {
-        &self.out
-    }
-    fn sensitivities(&self) -> [JointSensitivity; 3] {
-        self.ctrl
-            .sensitivities(&self.io.q.into(), &self.io.dq.into(), &self.io.ref_point())
-    }
-}
+impl_controller_unit!(FuzzySmc, 3);
 
 impl FuzzySmc {
     /// The controller (parameters and previous sample), for in-process users and tests.
@@ -81,34 +61,7 @@ impl CoSimModel for FuzzySmc {
         use Causality::Parameter;
         use Variability::Tunable;
         let mut v: Vec<Row> = io_rows(false, &["q", "dq", "qd", "dqd"]);
-        per_joint(
-            &mut v,
-            "Kv",
-            "Gain Kv on the sliding variable r (tunable)",
-            "N.m.s/rad, >= 0",
-            Parameter,
-            Tunable,
-            bounded(None, Some("N.m.s/rad"), Some(0.0), None),
-            |s, i| Value::Real(s.ctrl.params.kv[i]),
-            Some(|s, i, x| {
-                s.params().kv[i] = real_in(elem("Kv", i), x, |x| x >= 0.0, NON_NEGATIVE)?;
-                Ok(())
-            }),
-        );
-        per_joint(
-            &mut v,
-            "Lambda",
-            "Sliding-surface gain Lambda in r = de + Lambda e (tunable)",
-            "1/s, >= 0",
-            Parameter,
-            Tunable,
-            bounded(None, Some("1/s"), Some(0.0), None),
-            |s, i| Value::Real(s.ctrl.params.lambda[i]),
-            Some(|s, i, x| {
-                s.params().lambda[i] = real_in(elem("Lambda", i), x, |x| x >= 0.0, NON_NEGATIVE)?;
-                Ok(())
-            }),
-        );
+        v.extend(gain_rows());
         per_joint(
             &mut v,
             "Kf",
@@ -154,10 +107,6 @@ impl CoSimModel for FuzzySmc {
         v
     }
 
-    fn real_types() -> Vec<RealType> {
-        crate::common::real_types()
-    }
-
     fn enum_types() -> Vec<EnumType> {
         vec![reference_enum()]
     }
@@ -200,15 +149,6 @@ impl CoSimModel for FuzzySmc {
         }
     }
 
-    fn exit_initialization(&mut self, start_time: f64) -> Result<(), String> {
-        self.ctrl.params.validate().map_err(|e| e.to_string())?;
-        self.ctrl.reset();
-        self.io.t = start_time;
-        self.io.initialized = true;
-        self.calculate();
-        Ok(())
-    }
-
     fn calculate(&mut self) {
         self.out = self
             .ctrl
@@ -220,7 +160,7 @@ impl CoSimModel for FuzzySmc {
     /// `t` against), so the state stored is that of the `tau` the master read.
     fn check_restored(&self) -> Result<(), String> {
         self.ctrl.params.validate().map_err(|e| e.to_string())?;
-        crate::rbf_smc::check_io(&self.io)?;
+        crate::controller::check_io(&self.io)?;
         if let Some((r, h)) = self.ctrl.previous
             && (r.iter().any(|x| !x.is_finite()) || !(h.is_finite() && h > 0.0))
         {
@@ -235,17 +175,8 @@ impl CoSimModel for FuzzySmc {
     /// set at exitInitializationMode and on restore), not here; the outputs at `t + h` are
     /// calculated when next read, with the inputs of that point.
     fn do_step(&mut self, t: f64, h: f64) -> Result<StepOutcome, String> {
-        if !self.io.initialized {
-            return Err("doStep before exitInitializationMode".into());
-        }
-        if !self.fresh {
-            self.calculate();
-        }
-        if !finite_output(&self.out) {
-            return Ok(StepOutcome::Discard(format!(
-                "the outputs at t = {} are not finite; state kept",
-                self.io.t
-            )));
+        if let Some(discard) = self.step_sample()? {
+            return Ok(discard);
         }
         self.ctrl
             .advance_from_r(h, &self.out.r)
@@ -255,37 +186,17 @@ impl CoSimModel for FuzzySmc {
         Ok(StepOutcome::Ok)
     }
 
-    #[inline]
-    fn get_real_fast(&self, vr: usize) -> Option<f64> {
-        crate::rbf_smc::io_get_real_fast(self, vr)
-    }
-
-    #[inline]
-    fn set_real_fast(&mut self, vr: usize, x: f64) -> Option<Result<(), String>> {
-        crate::rbf_smc::io_set_real_fast(self, vr, x)
-    }
-
-    fn directional_derivative(
-        &self,
-        unknowns: &[usize],
-        knowns: &[usize],
-        dv_known: &[f64],
-        dv_unknown: &mut [f64],
-    ) -> Result<(), String> {
-        directional(self, unknowns, knowns, dv_known, dv_unknown)
-    }
+    controller_model_items!();
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    /// The name as a String, as the tests compare and look up names.
-    fn elem(base: &str, i: usize) -> String {
-        crate::table::elem(base, i).to_string()
-    }
-    use crate::rbf_smc::N_INPUT_ROWS;
-    use fmi_runtime::VarType;
+    use crate::controller::N_INPUT_ROWS;
+    use crate::test_support::{
+        check_declared_types, check_declared_types_exist, check_rows_are_described, elem, get,
+        names, per_joint_names, real, set_and_calculate as set, set_inputs,
+    };
     use robotarm::control::SineReference;
 
     fn table() -> Vec<Row> {
@@ -293,55 +204,19 @@ mod tests {
     }
 
     fn vr(name: &str) -> usize {
-        table()
-            .iter()
-            .position(|v| v.name == name)
-            .unwrap_or_else(|| panic!("no variable {name}"))
-    }
-
-    /// Sets through the table and recalculates, as the runtime does before the next read.
-    fn set(m: &mut FuzzySmc, name: &str, x: Value) -> Result<(), String> {
-        let t = table();
-        let v = &t[vr(name)];
-        let r = (v.set.unwrap_or_else(|| panic!("{name} has no setter")))(m, v.index, x);
-        m.calculate();
-        r
-    }
-
-    fn get(m: &FuzzySmc, name: &str) -> Value {
-        let t = table();
-        let v = &t[vr(name)];
-        (v.get)(m, v.index)
-    }
-
-    fn real(m: &FuzzySmc, name: &str) -> f64 {
-        match get(m, name) {
-            Value::Real(x) => x,
-            other => panic!("{name}: {other:?}"),
-        }
-    }
-
-    fn set_inputs(m: &mut FuzzySmc, q: [f64; 3], dq: [f64; 3]) {
-        for i in 0..3 {
-            set(m, &elem("q", i), Value::Real(q[i])).unwrap();
-            set(m, &elem("dq", i), Value::Real(dq[i])).unwrap();
-        }
+        crate::test_support::vr::<FuzzySmc>(name)
     }
 
     #[test]
     fn table_layout_names_and_dependencies() {
         let t = table();
-        let names: Vec<&str> = t.iter().map(|v| v.name.as_str()).collect();
-        let mut want: Vec<String> = Vec::new();
-        for base in [
+        let mut want = per_joint_names(&[
             "q", "dq", "qd", "dqd", "ddqd", "tau", "e", "r", "Kv", "Lambda", "Kf",
-        ] {
-            want.extend((1..=3).map(|i| format!("{base}[{i}]")));
-        }
+        ]);
         want.push("Phi_s".into());
-        want.extend((1..=3).map(|i| format!("Phi_d[{i}]")));
+        want.extend(per_joint_names(&["Phi_d"]));
         want.extend(["A[1]", "A[2]", "A[3]", "omega", "reference"].map(String::from));
-        assert_eq!(names, want);
+        assert_eq!(names(&t), want);
         for (name, deps) in [
             ("tau[1]", vec!["q[1]", "dq[1]", "qd[1]", "dqd[1]"]),
             ("e[3]", vec!["q[3]", "qd[3]"]),
@@ -349,31 +224,13 @@ mod tests {
         ] {
             assert_eq!(t[vr(name)].depends_on, deps, "{name}");
         }
-        for v in &t {
-            assert!(
-                v.description.contains('[') && v.description.ends_with(']'),
-                "{}: {}",
-                v.name,
-                v.description
-            );
-            if v.causality == Causality::Output {
-                assert!(v.set.is_none());
-            } else {
-                assert!(v.set.is_some() && v.depends_on.is_empty(), "{}", v.name);
-            }
-        }
-        assert!(matches!(
-            t[vr("tau[2]")].var_type,
-            VarType::Real {
-                declared_type: Some("Torque"),
-                ..
-            }
-        ));
+        check_rows_are_described(&t);
+        check_declared_types(&t, &[("tau[2]", "Torque")]);
         for name in ["Kv[1]", "Kf[2]", "Phi_s", "Phi_d[3]", "A[1]", "omega"] {
             assert_eq!(t[vr(name)].variability, Variability::Tunable, "{name}");
         }
         assert_eq!(t[vr("reference")].variability, Variability::Fixed);
-        fmi_runtime::describe::try_model_description::<FuzzySmc>("").unwrap();
+        check_declared_types_exist::<FuzzySmc>();
     }
 
     #[test]
@@ -518,34 +375,14 @@ mod tests {
                 inputs[k] += dx;
                 set(&mut m, &t[k].name, Value::Real(inputs[k])).unwrap();
             }
-            for known in 0..N_INPUT_ROWS {
-                let mut dv = vec![0.0; outs.len()];
-                m.directional_derivative(&outs, &[known], &[1.0], &mut dv)
-                    .unwrap();
-                let d = 1e-8;
-                let shifted = |sg: f64| {
-                    let mut mm = m.clone();
-                    set(&mut mm, &t[known].name, Value::Real(inputs[known] + sg * d)).unwrap();
-                    outs.iter()
-                        .map(|&o| real(&mm, &t[o].name))
-                        .collect::<Vec<_>>()
-                };
-                let (p, q) = (shifted(1.0), shifted(-1.0));
-                for (n, &o) in outs.iter().enumerate() {
-                    let fd = (p[n] - q[n]) / (2.0 * d);
-                    assert!(
-                        (dv[n] - fd).abs() < 1e-4 * (1.0 + fd.abs()),
-                        "reference {reference}: d {} / d {} = {} vs {fd}",
-                        t[o].name,
-                        t[known].name,
-                        dv[n]
-                    );
-                    let unused = known >= 12 || (reference == 1 && known >= 6);
-                    if (o - N_INPUT_ROWS) % 3 != known % 3 || unused {
-                        assert_eq!(dv[n], 0.0, "{} / {}", t[o].name, t[known].name);
-                    }
-                }
-            }
+            crate::test_support::directional_matches_central_difference(
+                &m,
+                &outs,
+                &inputs,
+                (1e-8, 1e-4),
+                |known| known >= 12 || (reference == 1 && known >= 6),
+                &format!("reference {reference}"),
+            );
             // the rdot path makes tau much steeper in dq than Kv alone, and the library agrees
             let (jq, jdq) =
                 m.controller()
@@ -575,26 +412,9 @@ mod tests {
             assert!(html.contains(needle), "{needle}");
         }
     }
-    /// The fast fmi2GetReal/SetReal paths answer as the table's getters and setters, before
-    /// and after initialisation, for every Real row (and they do answer for the inputs).
+    /// The fast fmi2GetReal/SetReal paths answer as the table's getters and setters.
     #[test]
     fn fast_real_paths_agree_with_the_table() {
-        let probes = [0.0, -0.0, 0.25, -1.5, 1e300, f64::NAN, f64::INFINITY];
-        let mut m = FuzzySmc::new(None);
-        fmi_runtime::check_real_fast_paths(&m, &probes).unwrap();
-        for (vr, var) in FuzzySmc::variables().iter().enumerate() {
-            if var.causality == Causality::Input {
-                let set = var.set.expect("inputs have setters");
-                set(&mut m, var.index, Value::Real(0.01 * (vr + 1) as f64)).unwrap();
-                assert!(m.get_real_fast(vr).is_some(), "{}", var.name);
-                assert!(m.clone().set_real_fast(vr, 1.0).is_some(), "{}", var.name);
-            }
-        }
-        m.calculate();
-        fmi_runtime::check_real_fast_paths(&m, &probes).unwrap();
-        m.exit_initialization(0.0).unwrap();
-        assert_eq!(m.do_step(0.0, 1e-3).unwrap(), StepOutcome::Ok);
-        m.calculate();
-        fmi_runtime::check_real_fast_paths(&m, &probes).unwrap();
+        crate::test_support::fast_real_paths_agree_with_the_table::<FuzzySmc>();
     }
 }

@@ -4,7 +4,10 @@
 //! same declarations to write modelDescription.xml and the documentation.
 
 pub mod common;
+pub mod controller;
 pub mod fuzzy_smc;
 pub mod rbf_smc;
 pub mod robot_arm3;
 pub mod table;
+#[cfg(test)]
+pub(crate) mod test_support;

@@ -8,491 +8,24 @@
 //! With `reference = 1` (internal) the reference is `q_d,i = A_i sin(omega t)` at the model's
 //! current communication point and the reference inputs are ignored.
 //!
-//! The first part of this file is what the two controller units share (inputs, reference,
-//! output rows, directional derivatives); [`crate::fuzzy_smc`] uses it.
+//! The inputs, reference, output and gain rows, the fast paths and the directional derivatives
+//! are those every controller unit shares, in [`crate::controller`]; this file adds the
+//! network's parameters and its doStep.
 
+use crate::controller::{
+    ControllerUnit, INPUT_FAMILIES, Io, controller_model_items, finite_output, gain_rows,
+    impl_controller_unit, io_rows, reference_enum, reference_rows,
+};
 use crate::table::{
-    NON_NEGATIVE, POSITIVE, bounded, check_derivative_lengths, elem, finite_real, fixed, integer,
-    per_joint, real_in, real_type, row,
+    NON_NEGATIVE, POSITIVE, bounded, elem, finite_real, integer, real_in, real_type, row,
 };
 use fmi_runtime::{
-    Causality, CoSimModel, EnumItem, EnumType, RealType, StepOutcome, Value, VarType, Variability,
-    Variable,
+    Causality, CoSimModel, EnumItem, EnumType, StepOutcome, Value, VarType, Variability, Variable,
 };
 use robotarm::control::{
-    Basis, CAPACITY, ControlOutput, INPUTS, JointSensitivity, RbfParams, RbfSmc as Controller,
-    RefPoint, RobustTerm, SineReference,
+    Basis, CAPACITY, ControlOutput, INPUTS, RbfParams, RbfSmc as Controller, RobustTerm,
 };
 use serde::{Deserialize, Serialize};
-
-// ---------------------------------------------------------------------------------------------
-// Shared by the controller units
-
-/// Inputs, reference settings and the current communication point of a controller unit.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct Io {
-    pub q: [f64; 3],
-    pub dq: [f64; 3],
-    pub qd: [f64; 3],
-    pub dqd: [f64; 3],
-    pub ddqd: [f64; 3],
-    /// A[i] of the internal reference [rad].
-    pub amplitude: [f64; 3],
-    /// omega of the internal reference [rad/s].
-    pub omega: f64,
-    /// The `reference` enumeration: 1 internal, 2 external.
-    pub reference: i32,
-    /// The current communication point [s]: 0 until exitInitializationMode sets the start
-    /// time, then advanced by every completed doStep.
-    pub t: f64,
-    /// True after exitInitializationMode: fixed parameters are frozen.
-    pub initialized: bool,
-}
-
-impl Default for Io {
-    fn default() -> Self {
-        let s = SineReference::default();
-        Self {
-            q: [0.0; 3],
-            dq: [0.0; 3],
-            qd: [0.0; 3],
-            dqd: [0.0; 3],
-            ddqd: [0.0; 3],
-            amplitude: s.amplitude,
-            omega: s.omega,
-            reference: REFERENCE_INTERNAL,
-            t: 0.0,
-            initialized: false,
-        }
-    }
-}
-
-/// `reference` = internal.
-pub const REFERENCE_INTERNAL: i32 = 1;
-/// `reference` = external.
-pub const REFERENCE_EXTERNAL: i32 = 2;
-
-impl Io {
-    pub fn external(&self) -> bool {
-        self.reference == REFERENCE_EXTERNAL
-    }
-
-    /// The reference point at time `t`: the inputs (external) or the sine (internal).
-    pub fn ref_point_at(&self, t: f64) -> RefPoint {
-        if self.external() {
-            RefPoint {
-                qd: self.qd.into(),
-                dqd: self.dqd.into(),
-                ddqd: self.ddqd.into(),
-            }
-        } else {
-            SineReference {
-                amplitude: self.amplitude,
-                omega: self.omega,
-            }
-            .at(t)
-        }
-    }
-
-    /// The reference point at the current communication point.
-    pub fn ref_point(&self) -> RefPoint {
-        self.ref_point_at(self.t)
-    }
-
-    /// Refuses a change of a fixed parameter once the run is prepared.
-    pub fn fixed(&self, name: impl std::fmt::Display) -> Result<(), String> {
-        fixed(self.initialized, name)
-    }
-}
-
-/// What the shared rows and the directional derivative need from a controller unit.
-pub trait ControllerUnit: CoSimModel {
-    /// Output families in the table, in the order tau, e, r[, fhat] (the rows of
-    /// [`JointSensitivity`]).
-    const OUTPUT_FAMILIES: usize;
-    fn io(&self) -> &Io;
-    fn io_mut(&mut self) -> &mut Io;
-    /// The outputs as the last `calculate` computed them.
-    fn outputs(&self) -> &ControlOutput;
-    /// Per-joint sensitivities of `[tau, e, r, fhat]` to `[q, dq, qd, dqd, ddqd]` at the current
-    /// state, inputs and communication point.
-    fn sensitivities(&self) -> [JointSensitivity; 3];
-}
-
-/// The inputs come first in every controller table: 5 families of 3 (q, dq, qd, dqd, ddqd),
-/// value references `0..15`, then the outputs, 3 per family, from value reference 15 on.
-pub const N_INPUT_ROWS: usize = 15;
-/// Input families, in the order of the table and of the columns of [`JointSensitivity`].
-const INPUT_FAMILIES: [&str; 5] = ["q", "dq", "qd", "dqd", "ddqd"];
-
-pub const REFERENCE_ITEMS: &[EnumItem] = &[
-    EnumItem {
-        value: REFERENCE_INTERNAL,
-        name: "internal",
-        description: "q_d,i = A_i sin(omega t)",
-    },
-    EnumItem {
-        value: REFERENCE_EXTERNAL,
-        name: "external",
-        description: "q_d, dq_d, ddq_d from the inputs qd, dqd, ddqd",
-    },
-];
-
-/// The `ReferenceSource` enumeration type.
-pub fn reference_enum() -> EnumType {
-    EnumType {
-        name: "ReferenceSource",
-        description: "Where the controller takes its reference trajectory from",
-        items: REFERENCE_ITEMS,
-    }
-}
-
-/// The input rows (q, dq, qd, dqd, ddqd) and the output rows tau, e, r and, if `with_fhat`,
-/// fhat, with their true per-joint dependencies: `e[i]` on `q[i]`, `qd[i]`; `r[i]` on `q[i]`,
-/// `dq[i]`, `qd[i]`, `dqd[i]`; `fhat[i]` on all five inputs of joint i; `tau[i]` on
-/// `tau_depends_on` (input family names) of joint i.
-pub fn io_rows<M: ControllerUnit>(with_fhat: bool, tau_depends_on: &[&str]) -> Vec<Variable<M>> {
-    use Causality::{Input, Output};
-    use Variability::Continuous;
-    let mut v: Vec<Variable<M>> = Vec::new();
-    let angle = || real_type(Some("Angle"), None);
-    let vel = || real_type(Some("AngularVelocity"), None);
-    let acc = || real_type(Some("AngularAcceleration"), None);
-    per_joint(
-        &mut v,
-        "q",
-        "Measured angle",
-        "rad",
-        Input,
-        Continuous,
-        angle(),
-        |s, i| Value::Real(s.io().q[i]),
-        Some(|s, i, x| {
-            s.io_mut().q[i] = finite_real(elem("q", i), x)?;
-            Ok(())
-        }),
-    );
-    per_joint(
-        &mut v,
-        "dq",
-        "Measured angular velocity",
-        "rad/s",
-        Input,
-        Continuous,
-        vel(),
-        |s, i| Value::Real(s.io().dq[i]),
-        Some(|s, i, x| {
-            s.io_mut().dq[i] = finite_real(elem("dq", i), x)?;
-            Ok(())
-        }),
-    );
-    per_joint(
-        &mut v,
-        "qd",
-        "Desired angle (used when reference = 2, external)",
-        "rad",
-        Input,
-        Continuous,
-        angle(),
-        |s, i| Value::Real(s.io().qd[i]),
-        Some(|s, i, x| {
-            s.io_mut().qd[i] = finite_real(elem("qd", i), x)?;
-            Ok(())
-        }),
-    );
-    per_joint(
-        &mut v,
-        "dqd",
-        "Desired angular velocity (used when reference = 2, external)",
-        "rad/s",
-        Input,
-        Continuous,
-        vel(),
-        |s, i| Value::Real(s.io().dqd[i]),
-        Some(|s, i, x| {
-            s.io_mut().dqd[i] = finite_real(elem("dqd", i), x)?;
-            Ok(())
-        }),
-    );
-    per_joint(
-        &mut v,
-        "ddqd",
-        "Desired angular acceleration (used when reference = 2, external)",
-        "rad/s2",
-        Input,
-        Continuous,
-        acc(),
-        |s, i| Value::Real(s.io().ddqd[i]),
-        Some(|s, i, x| {
-            s.io_mut().ddqd[i] = finite_real(elem("ddqd", i), x)?;
-            Ok(())
-        }),
-    );
-    debug_assert_eq!(v.len(), N_INPUT_ROWS);
-    let torque = || real_type(Some("Torque"), None);
-    per_joint(
-        &mut v,
-        "tau",
-        "Control torque",
-        "N.m",
-        Output,
-        Continuous,
-        torque(),
-        |s, i| Value::Real(s.outputs().tau[i]),
-        None,
-    );
-    per_joint(
-        &mut v,
-        "e",
-        "Tracking error e = q_d - q",
-        "rad",
-        Output,
-        Continuous,
-        angle(),
-        |s, i| Value::Real(s.outputs().e[i]),
-        None,
-    );
-    per_joint(
-        &mut v,
-        "r",
-        "Sliding variable r = (dq_d - dq) + Lambda e",
-        "rad/s",
-        Output,
-        Continuous,
-        vel(),
-        |s, i| Value::Real(s.outputs().r[i]),
-        None,
-    );
-    if with_fhat {
-        per_joint(
-            &mut v,
-            "fhat",
-            "Network estimate of the unknown dynamics f",
-            "N.m",
-            Output,
-            Continuous,
-            torque(),
-            |s, i| Value::Real(s.outputs().fhat[i]),
-            None,
-        );
-    }
-    for out in v.iter_mut().skip(N_INPUT_ROWS) {
-        let i = out.index;
-        let on: &[&str] = match out.name.split('[').next().unwrap_or_default() {
-            "tau" => tau_depends_on,
-            "e" => &["q", "qd"],
-            "r" => &["q", "dq", "qd", "dqd"],
-            _ => &INPUT_FAMILIES,
-        };
-        out.depends_on = on.iter().map(|b| elem(b, i).to_string()).collect();
-    }
-    debug_assert_eq!(v.len(), N_INPUT_ROWS + 3 * M::OUTPUT_FAMILIES);
-    v
-}
-
-/// The fast fmi2GetReal of a controller unit's input and output rows, laid out as [`io_rows`]
-/// builds them (inputs `0..15` by family then joint, outputs from 15 on); other rows are left to
-/// the table's getters. [`fmi_runtime::check_real_fast_paths`] in the tests keeps the two equal.
-#[inline]
-pub fn io_get_real_fast<M: ControllerUnit>(m: &M, vr: usize) -> Option<f64> {
-    let (family, i) = (vr / 3, vr % 3);
-    let io = m.io();
-    let out = m.outputs();
-    Some(match family {
-        0 => io.q[i],
-        1 => io.dq[i],
-        2 => io.qd[i],
-        3 => io.dqd[i],
-        4 => io.ddqd[i],
-        5 => out.tau[i],
-        6 => out.e[i],
-        7 => out.r[i],
-        8 if M::OUTPUT_FAMILIES == 4 => out.fhat[i],
-        _ => return None,
-    })
-}
-
-/// The fast fmi2SetReal of a controller unit's input rows (`0..15`, see [`io_get_real_fast`]):
-/// the same check and write as their setters in [`io_rows`], through [`ControllerUnit::io_mut`].
-#[inline]
-pub fn io_set_real_fast<M: ControllerUnit>(
-    m: &mut M,
-    vr: usize,
-    x: f64,
-) -> Option<Result<(), String>> {
-    if vr >= N_INPUT_ROWS {
-        return None;
-    }
-    let (family, i) = (vr / 3, vr % 3);
-    if !x.is_finite() {
-        return Some(finite_real(elem(INPUT_FAMILIES[family], i), Value::Real(x)).map(|_| ()));
-    }
-    let io = m.io_mut();
-    let slot = match family {
-        0 => &mut io.q,
-        1 => &mut io.dq,
-        2 => &mut io.qd,
-        3 => &mut io.dqd,
-        _ => &mut io.ddqd,
-    };
-    slot[i] = x;
-    Some(Ok(()))
-}
-
-/// The rows `A[i]`, `omega` (tunable) and `reference` (fixed).
-pub fn reference_rows<M: ControllerUnit>() -> Vec<Variable<M>> {
-    use Causality::Parameter;
-    use Variability::{Fixed, Tunable};
-    let mut v: Vec<Variable<M>> = Vec::new();
-    per_joint(
-        &mut v,
-        "A",
-        "Amplitude of the internal reference q_d = A sin(omega t) (tunable)",
-        "rad",
-        Parameter,
-        Tunable,
-        real_type(Some("Angle"), None),
-        |s, i| Value::Real(s.io().amplitude[i]),
-        Some(|s, i, x| {
-            s.io_mut().amplitude[i] = finite_real(elem("A", i), x)?;
-            Ok(())
-        }),
-    );
-    v.push(row(
-        "omega".into(),
-        "Angular frequency of the internal reference q_d = A sin(omega t) (tunable) [rad/s]".into(),
-        Parameter,
-        Tunable,
-        real_type(Some("AngularVelocity"), None),
-        0,
-        |s, _| Value::Real(s.io().omega),
-        Some(|s, _, x| {
-            s.io_mut().omega = finite_real("omega", x)?;
-            Ok(())
-        }),
-    ));
-    v.push(row(
-        "reference".into(),
-        "Reference source: 1 internal (A sin(omega t)), 2 external (inputs qd, dqd, ddqd) [-]"
-            .into(),
-        Parameter,
-        Fixed,
-        VarType::Enumeration {
-            declared_type: "ReferenceSource",
-        },
-        0,
-        |s, _| Value::Integer(s.io().reference),
-        Some(|s, _, x| {
-            s.io().fixed("reference")?;
-            let n = integer("reference", x)?;
-            if !(REFERENCE_INTERNAL..=REFERENCE_EXTERNAL).contains(&n) {
-                return Err(format!(
-                    "reference = {n} is out of range: must be 1 (internal) or 2 (external)"
-                ));
-            }
-            s.io_mut().reference = n;
-            Ok(())
-        }),
-    ));
-    v
-}
-
-/// Directional derivative of a controller unit.
-///
-/// Outputs with respect to the inputs (value references `0..15`) are exact, from the
-/// controller's per-joint sensitivities: the controllers are decoupled, so an output of joint
-/// i has derivative 0 with respect to the inputs of the other joints, and with the internal
-/// reference the reference inputs have no effect (derivative 0). Any other pair (a known
-/// that is not an input, an unknown that is not an output) falls back to the runtime's
-/// central difference through the table.
-pub fn directional<M: ControllerUnit>(
-    m: &M,
-    unknowns: &[usize],
-    knowns: &[usize],
-    dv_known: &[f64],
-    dv_unknown: &mut [f64],
-) -> Result<(), String> {
-    check_derivative_lengths(unknowns, knowns, dv_known, dv_unknown)?;
-    let out_end = N_INPUT_ROWS + 3 * M::OUTPUT_FAMILIES;
-    let is_output = |u: usize| (N_INPUT_ROWS..out_end).contains(&u);
-    let is_input = |k: usize| k < N_INPUT_ROWS;
-    let s = m.sensitivities();
-    let external = m.io().external();
-    for (slot, &u) in dv_unknown.iter_mut().zip(unknowns) {
-        *slot = 0.0;
-        if !is_output(u) {
-            continue;
-        }
-        let (family, joint) = ((u - N_INPUT_ROWS) / 3, (u - N_INPUT_ROWS) % 3);
-        for (&k, &dv) in knowns.iter().zip(dv_known) {
-            let column = k / 3;
-            if is_input(k) && k % 3 == joint && (external || column < 2) {
-                *slot += s[joint][family][column] * dv;
-            }
-        }
-    }
-    // Pairs not covered above, by central difference through the table.
-    let (fd_known, fd_dv): (Vec<usize>, Vec<f64>) = knowns
-        .iter()
-        .zip(dv_known)
-        .filter(|&(&k, _)| !is_input(k))
-        .map(|(&k, &dv)| (k, dv))
-        .unzip();
-    if !fd_known.is_empty() {
-        let mut d = vec![0.0; unknowns.len()];
-        fmi_runtime::derivative::central_difference(m, unknowns, &fd_known, &fd_dv, &mut d)?;
-        dv_unknown.iter_mut().zip(&d).for_each(|(a, b)| *a += b);
-    }
-    let other: Vec<(usize, usize)> = unknowns
-        .iter()
-        .enumerate()
-        .filter(|&(_, &u)| !is_output(u))
-        .map(|(n, &u)| (n, u))
-        .collect();
-    let (in_known, in_dv): (Vec<usize>, Vec<f64>) = knowns
-        .iter()
-        .zip(dv_known)
-        .filter(|&(&k, _)| is_input(k))
-        .map(|(&k, &dv)| (k, dv))
-        .unzip();
-    if !other.is_empty() && !in_known.is_empty() {
-        let us: Vec<usize> = other.iter().map(|&(_, u)| u).collect();
-        let mut d = vec![0.0; us.len()];
-        fmi_runtime::derivative::central_difference(m, &us, &in_known, &in_dv, &mut d)?;
-        for (&(n, _), x) in other.iter().zip(d) {
-            dv_unknown[n] += x;
-        }
-    }
-    Ok(())
-}
-
-/// The checks of a restored controller's inputs and reference settings (every value a setter
-/// would have refused is refused).
-pub fn check_io(io: &Io) -> Result<(), String> {
-    let all = [io.q, io.dq, io.qd, io.dqd, io.ddqd, io.amplitude];
-    if all
-        .iter()
-        .flatten()
-        .chain([&io.omega, &io.t])
-        .any(|x| !x.is_finite())
-    {
-        return Err("an input or reference value is not finite".into());
-    }
-    if !matches!(io.reference, 1 | 2) {
-        return Err(format!("reference = {} is not 1 or 2", io.reference));
-    }
-    Ok(())
-}
-
-/// Whether every entry of an output is finite.
-pub fn finite_output(o: &ControlOutput) -> bool {
-    [o.tau, o.e, o.r, o.fhat]
-        .iter()
-        .all(|v| v.iter().all(|x| x.is_finite()))
-}
-
-// ---------------------------------------------------------------------------------------------
-// The RbfSmc unit
 
 /// The RBF-NN SMC unit: the controller (parameters + weights), its inputs and its outputs.
 #[derive(Clone, Debug, Serialize, Deserialize)]
@@ -557,26 +90,7 @@ const NETWORK_INPUTS: [(&str, &str); INPUTS] = [
 ];
 const NETWORK_UNITS: [&str; INPUTS] = ["rad", "rad/s", "rad", "rad/s", "rad/s2"];
 
-impl ControllerUnit for RbfSmc {
-    const OUTPUT_FAMILIES: usize = 4;
-    #[inline]
-    fn io(&self) -> &Io {
-        &self.io
-    }
-    #[inline]
-    fn io_mut(&mut self) -> &mut Io {
-        self.fresh = false;
-        &mut self.io
-    }
-    #[inline]
-    fn outputs(&self) -> &ControlOutput {
-        &self.out
-    }
-    fn sensitivities(&self) -> [JointSensitivity; 3] {
-        self.ctrl
-            .sensitivities(&self.io.q.into(), &self.io.dq.into(), &self.io.ref_point())
-    }
-}
+impl_controller_unit!(RbfSmc, 4);
 
 impl RbfSmc {
     /// The controller (parameters and weights), for in-process users and tests.
@@ -646,34 +160,7 @@ impl CoSimModel for RbfSmc {
         use Causality::Parameter;
         use Variability::{Fixed, Tunable};
         let mut v: Vec<Row> = io_rows(true, &INPUT_FAMILIES);
-        per_joint(
-            &mut v,
-            "Kv",
-            "Gain Kv on the sliding variable r (tunable)",
-            "N.m.s/rad, >= 0",
-            Parameter,
-            Tunable,
-            bounded(None, Some("N.m.s/rad"), Some(0.0), None),
-            |s, i| Value::Real(s.ctrl.params.kv[i]),
-            Some(|s, i, x| {
-                s.params().kv[i] = real_in(elem("Kv", i), x, |x| x >= 0.0, NON_NEGATIVE)?;
-                Ok(())
-            }),
-        );
-        per_joint(
-            &mut v,
-            "Lambda",
-            "Sliding-surface gain Lambda in r = de + Lambda e (tunable)",
-            "1/s, >= 0",
-            Parameter,
-            Tunable,
-            bounded(None, Some("1/s"), Some(0.0), None),
-            |s, i| Value::Real(s.ctrl.params.lambda[i]),
-            Some(|s, i, x| {
-                s.params().lambda[i] = real_in(elem("Lambda", i), x, |x| x >= 0.0, NON_NEGATIVE)?;
-                Ok(())
-            }),
-        );
+        v.extend(gain_rows());
         let scalars: [ScalarRow; 3] = [
             (
                 "Gamma",
@@ -828,10 +315,6 @@ impl CoSimModel for RbfSmc {
         v
     }
 
-    fn real_types() -> Vec<RealType> {
-        crate::common::real_types()
-    }
-
     fn enum_types() -> Vec<EnumType> {
         vec![
             EnumType {
@@ -885,15 +368,6 @@ impl CoSimModel for RbfSmc {
         }
     }
 
-    fn exit_initialization(&mut self, start_time: f64) -> Result<(), String> {
-        self.ctrl.params.validate().map_err(|e| e.to_string())?;
-        self.ctrl.reset();
-        self.io.t = start_time;
-        self.io.initialized = true;
-        self.calculate();
-        Ok(())
-    }
-
     fn calculate(&mut self) {
         self.out = self.ctrl.output_into(
             &self.io.q.into(),
@@ -906,7 +380,7 @@ impl CoSimModel for RbfSmc {
 
     fn check_restored(&self) -> Result<(), String> {
         self.ctrl.params.validate().map_err(|e| e.to_string())?;
-        crate::rbf_smc::check_io(&self.io)?;
+        crate::controller::check_io(&self.io)?;
         if self.ctrl.weights.iter().flatten().any(|w| !w.is_finite()) {
             return Err("the network weights are not finite".into());
         }
@@ -925,17 +399,8 @@ impl CoSimModel for RbfSmc {
     /// of that point; here they are only bounded (and evaluated if the bound is not conclusive),
     /// so that a step after which they would not be finite is still discarded.
     fn do_step(&mut self, t: f64, h: f64) -> Result<StepOutcome, String> {
-        if !self.io.initialized {
-            return Err("doStep before exitInitializationMode".into());
-        }
-        if !self.fresh {
-            self.calculate();
-        }
-        if !finite_output(&self.out) {
-            return Ok(StepOutcome::Discard(format!(
-                "the outputs at t = {} are not finite; state kept",
-                self.io.t
-            )));
+        if let Some(discard) = self.step_sample()? {
+            return Ok(discard);
         }
         // The adapted W is checked (finite, and the bound on the outputs at t + h) from its
         // values formed one by one, then committed in place: no copy of W on the usual path.
@@ -976,108 +441,42 @@ impl CoSimModel for RbfSmc {
         Ok(StepOutcome::Ok)
     }
 
-    #[inline]
-    fn get_real_fast(&self, vr: usize) -> Option<f64> {
-        io_get_real_fast(self, vr)
-    }
-
-    #[inline]
-    fn set_real_fast(&mut self, vr: usize, x: f64) -> Option<Result<(), String>> {
-        io_set_real_fast(self, vr, x)
-    }
-
-    fn directional_derivative(
-        &self,
-        unknowns: &[usize],
-        knowns: &[usize],
-        dv_known: &[f64],
-        dv_unknown: &mut [f64],
-    ) -> Result<(), String> {
-        directional(self, unknowns, knowns, dv_known, dv_unknown)
-    }
+    controller_model_items!();
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    /// The name as a String, as the tests compare and look up names.
-    fn elem(base: &str, i: usize) -> String {
-        crate::table::elem(base, i).to_string()
-    }
+    use crate::controller::N_INPUT_ROWS;
+    use crate::test_support::{
+        check_declared_types, check_declared_types_exist, check_rows_are_described,
+        check_variabilities, elem, get, names, per_joint_names, real, set_and_calculate as set,
+        set_inputs,
+    };
+    use robotarm::control::SineReference;
 
     fn table() -> Vec<Row> {
         RbfSmc::variables()
     }
 
     fn vr(name: &str) -> usize {
-        table()
-            .iter()
-            .position(|v| v.name == name)
-            .unwrap_or_else(|| panic!("no variable {name}"))
-    }
-
-    fn get(m: &RbfSmc, name: &str) -> Value {
-        let t = table();
-        let v = &t[vr(name)];
-        (v.get)(m, v.index)
-    }
-
-    /// Sets through the table and recalculates, as the runtime does before the next read.
-    fn set(m: &mut RbfSmc, name: &str, x: Value) -> Result<(), String> {
-        let t = table();
-        let v = &t[vr(name)];
-        let r = (v.set.unwrap_or_else(|| panic!("{name} has no setter")))(m, v.index, x);
-        m.calculate();
-        r
-    }
-
-    fn real(m: &RbfSmc, name: &str) -> f64 {
-        match get(m, name) {
-            Value::Real(x) => x,
-            other => panic!("{name}: {other:?}"),
-        }
-    }
-
-    fn set_inputs(m: &mut RbfSmc, q: [f64; 3], dq: [f64; 3]) {
-        for i in 0..3 {
-            set(m, &elem("q", i), Value::Real(q[i])).unwrap();
-            set(m, &elem("dq", i), Value::Real(dq[i])).unwrap();
-        }
+        crate::test_support::vr::<RbfSmc>(name)
     }
 
     #[test]
     fn table_layout_names_types_and_dependencies() {
         let t = table();
-        let names: Vec<&str> = t.iter().map(|v| v.name.as_str()).collect();
-        let mut want: Vec<String> = Vec::new();
-        for base in [
+        let mut want = per_joint_names(&[
             "q", "dq", "qd", "dqd", "ddqd", "tau", "e", "r", "fhat", "Kv", "Lambda",
-        ] {
-            want.extend((1..=3).map(|i| format!("{base}[{i}]")));
-        }
+        ]);
         want.extend(["Gamma", "epsN", "bd", "robust", "phi", "nodes"].map(String::from));
         for d in 1..=5 {
             want.extend((1..=16).map(|j| format!("c[{d},{j}]")));
         }
         want.extend((1..=16).map(|j| format!("b[{j}]")));
         want.extend(["A[1]", "A[2]", "A[3]", "omega", "reference"].map(String::from));
-        assert_eq!(names, want);
-        for v in &t {
-            assert!(
-                v.description.contains('[') && v.description.ends_with(']'),
-                "{}: description without unit: {}",
-                v.name,
-                v.description
-            );
-            match v.causality {
-                Causality::Output => assert!(v.set.is_none(), "{}", v.name),
-                _ => {
-                    assert!(v.set.is_some(), "{}", v.name);
-                    assert!(v.depends_on.is_empty(), "{}", v.name);
-                }
-            }
-        }
+        assert_eq!(names(&t), want);
+        check_rows_are_described(&t);
         for (name, deps) in [
             (
                 "tau[2]",
@@ -1092,53 +491,39 @@ mod tests {
         ] {
             assert_eq!(t[vr(name)].depends_on, deps, "{name}");
         }
-        for (name, declared) in [
-            ("q[1]", "Angle"),
-            ("dq[1]", "AngularVelocity"),
-            ("qd[2]", "Angle"),
-            ("dqd[3]", "AngularVelocity"),
-            ("ddqd[1]", "AngularAcceleration"),
-            ("tau[3]", "Torque"),
-            ("fhat[1]", "Torque"),
-            ("e[2]", "Angle"),
-            ("r[2]", "AngularVelocity"),
-            ("c[2,5]", "AngularVelocity"),
-            ("c[5,1]", "AngularAcceleration"),
-        ] {
-            assert!(
-                matches!(t[vr(name)].var_type, VarType::Real { declared_type: Some(d), .. } if d == declared),
-                "{name}"
-            );
-        }
-        for (name, variability) in [
-            ("Kv[1]", Variability::Tunable),
-            ("Lambda[2]", Variability::Tunable),
-            ("Gamma", Variability::Tunable),
-            ("epsN", Variability::Tunable),
-            ("bd", Variability::Tunable),
-            ("robust", Variability::Tunable),
-            ("phi", Variability::Tunable),
-            ("nodes", Variability::Fixed),
-            ("c[1,1]", Variability::Fixed),
-            ("b[16]", Variability::Fixed),
-            ("reference", Variability::Fixed),
-        ] {
-            assert_eq!(t[vr(name)].variability, variability, "{name}");
-        }
-        // every declared type exists, and the table describes as legal FMI 2.0
-        let types: Vec<_> = RbfSmc::real_types().iter().map(|t| t.name).collect();
-        let enums: Vec<_> = RbfSmc::enum_types().iter().map(|t| t.name).collect();
-        for v in &t {
-            match &v.var_type {
-                VarType::Real {
-                    declared_type: Some(d),
-                    ..
-                } => assert!(types.contains(d), "{d}"),
-                VarType::Enumeration { declared_type } => assert!(enums.contains(declared_type)),
-                _ => {}
-            }
-        }
-        fmi_runtime::describe::try_model_description::<RbfSmc>("").unwrap();
+        check_declared_types(
+            &t,
+            &[
+                ("q[1]", "Angle"),
+                ("dq[1]", "AngularVelocity"),
+                ("qd[2]", "Angle"),
+                ("dqd[3]", "AngularVelocity"),
+                ("ddqd[1]", "AngularAcceleration"),
+                ("tau[3]", "Torque"),
+                ("fhat[1]", "Torque"),
+                ("e[2]", "Angle"),
+                ("r[2]", "AngularVelocity"),
+                ("c[2,5]", "AngularVelocity"),
+                ("c[5,1]", "AngularAcceleration"),
+            ],
+        );
+        check_variabilities(
+            &t,
+            &[
+                ("Kv[1]", Variability::Tunable),
+                ("Lambda[2]", Variability::Tunable),
+                ("Gamma", Variability::Tunable),
+                ("epsN", Variability::Tunable),
+                ("bd", Variability::Tunable),
+                ("robust", Variability::Tunable),
+                ("phi", Variability::Tunable),
+                ("nodes", Variability::Fixed),
+                ("c[1,1]", Variability::Fixed),
+                ("b[16]", Variability::Fixed),
+                ("reference", Variability::Fixed),
+            ],
+        );
+        check_declared_types_exist::<RbfSmc>();
         let robust = &RbfSmc::enum_types()[0];
         for item in robust.items {
             assert_eq!(
@@ -1500,35 +885,15 @@ mod tests {
                 m.do_step(m.time(), 1e-2).unwrap();
             }
             assert!(real(&m, "fhat[1]").abs() > 1e-3, "the weights matter");
-            for known in 0..N_INPUT_ROWS {
-                let mut dv = vec![0.0; outs.len()];
-                m.directional_derivative(&outs, &[known], &[1.0], &mut dv)
-                    .unwrap();
-                let d = 1e-6;
-                let shifted = |sg: f64| {
-                    let mut mm = m.clone();
-                    set(&mut mm, &t[known].name, Value::Real(inputs[known] + sg * d)).unwrap();
-                    outs.iter()
-                        .map(|&o| real(&mm, &t[o].name))
-                        .collect::<Vec<_>>()
-                };
-                let (p, q) = (shifted(1.0), shifted(-1.0));
-                for (n, &o) in outs.iter().enumerate() {
-                    let fd = (p[n] - q[n]) / (2.0 * d);
-                    assert!(
-                        (dv[n] - fd).abs() < 1e-5 * (1.0 + fd.abs()),
-                        "reference {reference} robust {robust}: d {} / d {} = {} vs {fd}",
-                        t[o].name,
-                        t[known].name,
-                        dv[n]
-                    );
-                    // exactly zero off the joint, and for an unused reference input
-                    let unused = reference == 1 && known >= 6;
-                    if (o - N_INPUT_ROWS) % 3 != known % 3 || unused {
-                        assert_eq!(dv[n], 0.0, "{} / {}", t[o].name, t[known].name);
-                    }
-                }
-            }
+            // exactly zero off the joint, and for an unused reference input
+            crate::test_support::directional_matches_central_difference(
+                &m,
+                &outs,
+                &inputs,
+                (1e-6, 1e-5),
+                |known| reference == 1 && known >= 6,
+                &format!("reference {reference} robust {robust}"),
+            );
             // d tau / d q, d tau / d dq are the library's Jacobians
             let (jq, jdq) =
                 m.controller()
@@ -1590,26 +955,9 @@ mod tests {
             assert!(html.contains(needle), "{needle}");
         }
     }
-    /// The fast fmi2GetReal/SetReal paths answer as the table's getters and setters, before
-    /// and after initialisation, for every Real row (and they do answer for the inputs).
+    /// The fast fmi2GetReal/SetReal paths answer as the table's getters and setters.
     #[test]
     fn fast_real_paths_agree_with_the_table() {
-        let probes = [0.0, -0.0, 0.25, -1.5, 1e300, f64::NAN, f64::INFINITY];
-        let mut m = RbfSmc::new(None);
-        fmi_runtime::check_real_fast_paths(&m, &probes).unwrap();
-        for (vr, var) in RbfSmc::variables().iter().enumerate() {
-            if var.causality == Causality::Input {
-                let set = var.set.expect("inputs have setters");
-                set(&mut m, var.index, Value::Real(0.01 * (vr + 1) as f64)).unwrap();
-                assert!(m.get_real_fast(vr).is_some(), "{}", var.name);
-                assert!(m.clone().set_real_fast(vr, 1.0).is_some(), "{}", var.name);
-            }
-        }
-        m.calculate();
-        fmi_runtime::check_real_fast_paths(&m, &probes).unwrap();
-        m.exit_initialization(0.0).unwrap();
-        assert_eq!(m.do_step(0.0, 1e-3).unwrap(), StepOutcome::Ok);
-        m.calculate();
-        fmi_runtime::check_real_fast_paths(&m, &probes).unwrap();
+        crate::test_support::fast_real_paths_agree_with_the_table::<RbfSmc>();
     }
 }

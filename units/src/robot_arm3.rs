@@ -599,126 +599,53 @@ impl CoSimModel for RobotArm3 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::test_support::{
+        check_declared_types, check_declared_types_exist, check_rows_are_described,
+        check_variabilities, find, int, names, per_joint_names, real, set,
+    };
 
     fn table() -> Vec<Row> {
         RobotArm3::variables()
     }
 
-    fn find<'a>(t: &'a [Row], name: &str) -> &'a Row {
-        t.iter()
-            .find(|v| v.name == name)
-            .unwrap_or_else(|| panic!("no variable {name}"))
-    }
-
-    fn get(m: &RobotArm3, name: &str) -> Value {
-        let t = table();
-        let v = find(&t, name);
-        (v.get)(m, v.index)
-    }
-
-    fn set(m: &mut RobotArm3, name: &str, x: Value) -> Result<(), String> {
-        let t = table();
-        let v = find(&t, name);
-        (v.set.unwrap_or_else(|| panic!("{name} has no setter")))(m, v.index, x)
-    }
-
-    fn real(m: &RobotArm3, name: &str) -> f64 {
-        match get(m, name) {
-            Value::Real(x) => x,
-            other => panic!("{name}: {other:?}"),
-        }
-    }
-
-    fn int(m: &RobotArm3, name: &str) -> i32 {
-        match get(m, name) {
-            Value::Integer(x) => x,
-            other => panic!("{name}: {other:?}"),
-        }
-    }
-
     #[test]
     fn table_has_the_public_names_once_each_with_unit_descriptions() {
         let t = table();
-        let mut want: Vec<String> = Vec::new();
-        for base in ["tau", "tau_ext", "q", "dq"] {
-            want.extend((1..=3).map(|i| format!("{base}[{i}]")));
-        }
+        let mut want = per_joint_names(&["tau", "tau_ext", "q", "dq"]);
         want.extend(["model", "disturbance", "substeps"].map(String::from));
-        for base in ["m", "l", "J"] {
-            want.extend((1..=3).map(|i| format!("{base}[{i}]")));
-        }
+        want.extend(per_joint_names(&["m", "l", "J"]));
         want.push("g".into());
-        for base in ["fv", "fc", "alpha", "beta", "q0", "dq0"] {
-            want.extend((1..=3).map(|i| format!("{base}[{i}]")));
-        }
-        let names: Vec<String> = t.iter().map(|v| v.name.clone()).collect();
-        assert_eq!(names, want);
+        want.extend(per_joint_names(&["fv", "fc", "alpha", "beta", "q0", "dq0"]));
+        assert_eq!(names(&t), want);
+        check_rows_are_described(&t);
         for v in &t {
-            assert!(
-                v.description.contains('[') && v.description.ends_with(']'),
-                "{}: description without unit: {}",
-                v.name,
-                v.description
-            );
             assert!(v.depends_on.is_empty(), "{} depends on inputs", v.name);
-            match v.causality {
-                Causality::Output => assert!(v.set.is_none(), "{}", v.name),
-                _ => assert!(v.set.is_some(), "{}", v.name),
-            }
         }
         for name in ["tau[1]", "tau_ext[3]"] {
-            let v = find(&t, name);
-            assert_eq!(v.causality, Causality::Input);
-            assert!(matches!(
-                v.var_type,
-                VarType::Real {
-                    declared_type: Some("Torque"),
-                    ..
-                }
-            ));
+            assert_eq!(find(&t, name).causality, Causality::Input);
         }
-        assert!(matches!(
-            find(&t, "q[2]").var_type,
-            VarType::Real {
-                declared_type: Some("Angle"),
-                ..
-            }
-        ));
-        assert!(matches!(
-            find(&t, "dq[3]").var_type,
-            VarType::Real {
-                declared_type: Some("AngularVelocity"),
-                ..
-            }
-        ));
-        for (name, var) in [
-            ("model", Variability::Fixed),
-            ("substeps", Variability::Fixed),
-            ("m[1]", Variability::Fixed),
-            ("q0[2]", Variability::Fixed),
-            ("fv[1]", Variability::Tunable),
-            ("alpha[3]", Variability::Tunable),
-            ("g", Variability::Tunable),
-        ] {
-            assert_eq!(find(&t, name).variability, var, "{name}");
-        }
-        // Every declared type the table names exists.
-        let reals: Vec<&str> = RobotArm3::real_types().iter().map(|r| r.name).collect();
-        let enums: Vec<&str> = RobotArm3::enum_types().iter().map(|e| e.name).collect();
-        for v in &t {
-            match &v.var_type {
-                VarType::Real {
-                    declared_type: Some(d),
-                    ..
-                } => {
-                    assert!(reals.contains(d), "{}: {d}", v.name)
-                }
-                VarType::Enumeration { declared_type } => {
-                    assert!(enums.contains(declared_type), "{}", v.name)
-                }
-                _ => {}
-            }
-        }
+        check_declared_types(
+            &t,
+            &[
+                ("tau[1]", "Torque"),
+                ("tau_ext[3]", "Torque"),
+                ("q[2]", "Angle"),
+                ("dq[3]", "AngularVelocity"),
+            ],
+        );
+        check_variabilities(
+            &t,
+            &[
+                ("model", Variability::Fixed),
+                ("substeps", Variability::Fixed),
+                ("m[1]", Variability::Fixed),
+                ("q0[2]", Variability::Fixed),
+                ("fv[1]", Variability::Tunable),
+                ("alpha[3]", Variability::Tunable),
+                ("g", Variability::Tunable),
+            ],
+        );
+        check_declared_types_exist::<RobotArm3>();
     }
 
     #[test]
@@ -926,26 +853,9 @@ mod tests {
         assert_eq!(names, ["custom", "none", "general", "large"]);
         assert!(RobotArm3::documentation_html().contains("RK4"));
     }
-    /// The fast fmi2GetReal/SetReal paths answer as the table's getters and setters, before
-    /// and after initialisation, for every Real row (and they do answer for the inputs).
+    /// The fast fmi2GetReal/SetReal paths answer as the table's getters and setters.
     #[test]
     fn fast_real_paths_agree_with_the_table() {
-        let probes = [0.0, -0.0, 0.25, -1.5, 1e300, f64::NAN, f64::INFINITY];
-        let mut m = RobotArm3::new(None);
-        fmi_runtime::check_real_fast_paths(&m, &probes).unwrap();
-        for (vr, var) in RobotArm3::variables().iter().enumerate() {
-            if var.causality == Causality::Input {
-                let set = var.set.expect("inputs have setters");
-                set(&mut m, var.index, Value::Real(0.01 * (vr + 1) as f64)).unwrap();
-                assert!(m.get_real_fast(vr).is_some(), "{}", var.name);
-                assert!(m.clone().set_real_fast(vr, 1.0).is_some(), "{}", var.name);
-            }
-        }
-        m.calculate();
-        fmi_runtime::check_real_fast_paths(&m, &probes).unwrap();
-        m.exit_initialization(0.0).unwrap();
-        assert_eq!(m.do_step(0.0, 1e-3).unwrap(), StepOutcome::Ok);
-        m.calculate();
-        fmi_runtime::check_real_fast_paths(&m, &probes).unwrap();
+        crate::test_support::fast_real_paths_agree_with_the_table::<RobotArm3>();
     }
 }

@@ -1,0 +1,206 @@
+//! Helpers shared by the tests of every unit (compiled for tests only): a unit's variables
+//! read and written by name through its table, as the runtime does by value reference, and
+//! the check that its fast fmi2GetReal/SetReal paths agree with that table.
+
+use fmi_runtime::{Causality, CoSimModel, StepOutcome, Value, VarType, Variability, Variable};
+
+/// The name `base[i + 1]` as a String, as the tests compare and look up names.
+pub fn elem(base: &str, i: usize) -> String {
+    crate::table::elem(base, i).to_string()
+}
+
+/// The row called `name` of a table.
+pub fn find<'a, M>(t: &'a [Variable<M>], name: &str) -> &'a Variable<M> {
+    t.iter()
+        .find(|v| v.name == name)
+        .unwrap_or_else(|| panic!("no variable {name}"))
+}
+
+/// The value reference (the row number) of the variable called `name`.
+pub fn vr<M: CoSimModel>(name: &str) -> usize {
+    M::variables()
+        .iter()
+        .position(|v| v.name == name)
+        .unwrap_or_else(|| panic!("no variable {name}"))
+}
+
+/// The value of the variable called `name`, through its getter.
+pub fn get<M: CoSimModel>(m: &M, name: &str) -> Value {
+    let t = M::variables();
+    let v = find(&t, name);
+    (v.get)(m, v.index)
+}
+
+/// Sets the variable called `name` through its setter (nothing else).
+pub fn set<M: CoSimModel>(m: &mut M, name: &str, x: Value) -> Result<(), String> {
+    let t = M::variables();
+    let v = find(&t, name);
+    (v.set.unwrap_or_else(|| panic!("{name} has no setter")))(m, v.index, x)
+}
+
+/// Sets through the table and recalculates, as the runtime does before the next read.
+pub fn set_and_calculate<M: CoSimModel>(m: &mut M, name: &str, x: Value) -> Result<(), String> {
+    let r = set(m, name, x);
+    m.calculate();
+    r
+}
+
+/// The value of the Real variable called `name`.
+pub fn real<M: CoSimModel>(m: &M, name: &str) -> f64 {
+    match get(m, name) {
+        Value::Real(x) => x,
+        other => panic!("{name}: {other:?}"),
+    }
+}
+
+/// The value of the Integer or Enumeration variable called `name`.
+pub fn int<M: CoSimModel>(m: &M, name: &str) -> i32 {
+    match get(m, name) {
+        Value::Integer(x) => x,
+        other => panic!("{name}: {other:?}"),
+    }
+}
+
+/// Sets the measured inputs `q[i]`, `dq[i]` of a controller unit ([`set_and_calculate`]).
+pub fn set_inputs<M: CoSimModel>(m: &mut M, q: [f64; 3], dq: [f64; 3]) {
+    for i in 0..3 {
+        set_and_calculate(m, &elem("q", i), Value::Real(q[i])).unwrap();
+        set_and_calculate(m, &elem("dq", i), Value::Real(dq[i])).unwrap();
+    }
+}
+
+/// The fast fmi2GetReal/SetReal paths answer as the table's getters and setters, before
+/// and after initialisation, for every Real row (and they do answer for the inputs).
+pub fn fast_real_paths_agree_with_the_table<M: CoSimModel>() {
+    let probes = [0.0, -0.0, 0.25, -1.5, 1e300, f64::NAN, f64::INFINITY];
+    let mut m = M::new(None);
+    fmi_runtime::check_real_fast_paths(&m, &probes).unwrap();
+    for (vr, var) in M::variables().iter().enumerate() {
+        if var.causality == Causality::Input {
+            let set = var.set.expect("inputs have setters");
+            set(&mut m, var.index, Value::Real(0.01 * (vr + 1) as f64)).unwrap();
+            assert!(m.get_real_fast(vr).is_some(), "{}", var.name);
+            assert!(m.clone().set_real_fast(vr, 1.0).is_some(), "{}", var.name);
+        }
+    }
+    m.calculate();
+    fmi_runtime::check_real_fast_paths(&m, &probes).unwrap();
+    m.exit_initialization(0.0).unwrap();
+    assert_eq!(m.do_step(0.0, 1e-3).unwrap(), StepOutcome::Ok);
+    m.calculate();
+    fmi_runtime::check_real_fast_paths(&m, &probes).unwrap();
+}
+
+/// The directional derivative of a controller unit's outputs `outs` with respect to each of
+/// its inputs (value references `0..N_INPUT_ROWS`, at the values `inputs`), against a central
+/// difference of step `d` through the table (relative tolerance `tol`); exactly 0 for an
+/// output of another joint and for an input `unused` says does not enter the law. `context`
+/// starts every failure message.
+pub fn directional_matches_central_difference<M: crate::controller::ControllerUnit>(
+    m: &M,
+    outs: &[usize],
+    inputs: &[f64],
+    (d, tol): (f64, f64),
+    unused: impl Fn(usize) -> bool,
+    context: &str,
+) {
+    use crate::controller::N_INPUT_ROWS;
+    let t = M::variables();
+    for known in 0..N_INPUT_ROWS {
+        let mut dv = vec![0.0; outs.len()];
+        m.directional_derivative(outs, &[known], &[1.0], &mut dv)
+            .unwrap();
+        let shifted = |sg: f64| {
+            let mut mm = m.clone();
+            set_and_calculate(&mut mm, &t[known].name, Value::Real(inputs[known] + sg * d))
+                .unwrap();
+            outs.iter()
+                .map(|&o| real(&mm, &t[o].name))
+                .collect::<Vec<_>>()
+        };
+        let (p, q) = (shifted(1.0), shifted(-1.0));
+        for (n, &o) in outs.iter().enumerate() {
+            let fd = (p[n] - q[n]) / (2.0 * d);
+            assert!(
+                (dv[n] - fd).abs() < tol * (1.0 + fd.abs()),
+                "{context}: d {} / d {} = {} vs {fd}",
+                t[o].name,
+                t[known].name,
+                dv[n]
+            );
+            if (o - N_INPUT_ROWS) % 3 != known % 3 || unused(known) {
+                assert_eq!(dv[n], 0.0, "{} / {}", t[o].name, t[known].name);
+            }
+        }
+    }
+}
+
+/// The names `base[1]`, `base[2]`, `base[3]` of each family `bases`, in order.
+pub fn per_joint_names(bases: &[&str]) -> Vec<String> {
+    bases
+        .iter()
+        .flat_map(|base| (1..=3).map(move |i| format!("{base}[{i}]")))
+        .collect()
+}
+
+/// The names of a table, in order.
+pub fn names<M>(t: &[Variable<M>]) -> Vec<String> {
+    t.iter().map(|v| v.name.clone()).collect()
+}
+
+/// Every row's description ends with its unit in brackets; an output has no setter, every
+/// other row has one and depends on no input.
+pub fn check_rows_are_described<M>(t: &[Variable<M>]) {
+    for v in t {
+        assert!(
+            v.description.contains('[') && v.description.ends_with(']'),
+            "{}: description without unit: {}",
+            v.name,
+            v.description
+        );
+        match v.causality {
+            Causality::Output => assert!(v.set.is_none(), "{}", v.name),
+            _ => {
+                assert!(v.set.is_some(), "{}", v.name);
+                assert!(v.depends_on.is_empty(), "{}", v.name);
+            }
+        }
+    }
+}
+
+/// The variability of each named row.
+pub fn check_variabilities<M>(t: &[Variable<M>], want: &[(&str, Variability)]) {
+    for &(name, variability) in want {
+        assert_eq!(find(t, name).variability, variability, "{name}");
+    }
+}
+
+/// Every declared type a unit's table names is among its type definitions, and the table
+/// describes as legal FMI 2.0.
+pub fn check_declared_types_exist<M: CoSimModel>() {
+    let reals: Vec<&str> = M::real_types().iter().map(|r| r.name).collect();
+    let enums: Vec<&str> = M::enum_types().iter().map(|e| e.name).collect();
+    for v in &M::variables() {
+        match &v.var_type {
+            VarType::Real {
+                declared_type: Some(d),
+                ..
+            } => assert!(reals.contains(d), "{}: {d}", v.name),
+            VarType::Enumeration { declared_type } => {
+                assert!(enums.contains(declared_type), "{}", v.name)
+            }
+            _ => {}
+        }
+    }
+    fmi_runtime::describe::try_model_description::<M>("").unwrap();
+}
+
+/// The declared type of each named Real row.
+pub fn check_declared_types<M>(t: &[Variable<M>], want: &[(&str, &str)]) {
+    for &(name, declared) in want {
+        assert!(
+            matches!(find(t, name).var_type, VarType::Real { declared_type: Some(d), .. } if d == declared),
+            "{name}: {declared}"
+        );
+    }
+}
