@@ -433,14 +433,18 @@ impl<T: CoSimModel> Instance<T> {
         self.calculate_if_dirty();
         // One flag on the hot path; the first non-finite value is looked for only if there is one.
         let mut all_finite = true;
+        // The checking pass has found every row: the fast getter needs none, so a row is looked
+        // up again only for a value the model leaves to its table's getter.
         for (o, vr) in out.iter_mut().zip(vrs) {
-            let var = self.lookup(*vr, Kind::Real)?;
             let x = match self.model.get_real_fast(*vr as usize) {
                 Some(x) => x,
-                None => match (var.get)(&self.model, var.index) {
-                    Value::Real(x) => x,
-                    v => return Err(getter_mismatch(var, &v, Kind::Real)),
-                },
+                None => {
+                    let var = self.lookup(*vr, Kind::Real)?;
+                    match (var.get)(&self.model, var.index) {
+                        Value::Real(x) => x,
+                        v => return Err(getter_mismatch(var, &v, Kind::Real)),
+                    }
+                }
             };
             all_finite &= x.is_finite();
             *o = x;
@@ -465,19 +469,35 @@ impl<T: CoSimModel> Instance<T> {
             self.may_set(*vr, var)?;
             self.check_real(*vr, var, *x)?;
         }
+        // As in `get_reals`: the fast setter needs no row; the row is looked up again only for
+        // a value left to its table's setter, or to word a refusal.
         for (x, vr) in values.iter().zip(vrs) {
-            let var = self.lookup(*vr, Kind::Real)?;
             self.dirty = true;
             let r = match self.model.set_real_fast(*vr as usize, *x) {
                 Some(r) => r,
-                None => match var.set {
-                    Some(set) => set(&mut self.model, var.index, Value::Real(*x)),
-                    None => return Err(format!("variable {} cannot be set", var.name)),
-                },
+                None => {
+                    let var = self.lookup(*vr, Kind::Real)?;
+                    match var.set {
+                        Some(set) => set(&mut self.model, var.index, Value::Real(*x)),
+                        None => return Err(format!("variable {} cannot be set", var.name)),
+                    }
+                }
             };
-            r.map_err(|msg| format!("variable {} (vr {vr}): {msg}", var.name))?;
+            if let Err(msg) = r {
+                return Err(self.set_refused(*vr, msg));
+            }
         }
         Ok(())
+    }
+
+    /// The text of a refusal by a setter (out of line: the error path only).
+    #[cold]
+    #[inline(never)]
+    fn set_refused(&self, vr: fmi2ValueReference, msg: String) -> String {
+        match self.lookup(vr, Kind::Real) {
+            Ok(var) => format!("variable {} (vr {vr}): {msg}", var.name),
+            Err(e) => e,
+        }
     }
 
     /// The Real part of [`Self::check_value`]: finite and within the row's `min`/`max`.
