@@ -217,7 +217,8 @@ pub trait CoSimModel: Clone + Send + Serialize + DeserializeOwned + 'static {
     /// effect and the same answer as the setter of its row, without the [`Value`] round trip.
     /// `None` (the default) makes the runtime call the row's setter. The runtime has already
     /// checked the reference, the permission (state, causality, variability), finiteness and the
-    /// row's `min`/`max`.
+    /// row's `min`/`max`, and calls it only with a value that passed: a fast setter need not
+    /// check those again (a check the table's row does not declare, it must still make).
     #[inline]
     fn set_real_fast(&mut self, vr: usize, x: f64) -> Option<Result<(), String>> {
         let _ = (vr, x);
@@ -248,8 +249,9 @@ pub trait CoSimModel: Clone + Send + Serialize + DeserializeOwned + 'static {
 /// Checks that a model's [`CoSimModel::get_real_fast`] and [`CoSimModel::set_real_fast`] agree
 /// with the getters and setters of its table on `model`: for every Real row the fast getter (when
 /// it answers) returns the getter's value bit for bit, and the fast setter (when it answers),
-/// given each of `probes`, answers as the setter does and leaves the same model (compared through
-/// serde) behind. Meant for a unit's tests; the error names the first row that differs.
+/// given each of `probes` that the runtime lets through (finite, within the row's `min`/`max`:
+/// the only values it ever hands to the fast setter), answers as the setter does and leaves the
+/// same model (compared through serde) behind. Meant for a unit's tests; the error names the first row that differs.
 pub fn check_real_fast_paths<M: CoSimModel>(model: &M, probes: &[f64]) -> Result<(), String> {
     let rows = M::variables();
     let bytes = |m: &M| postcard::to_allocvec(m).map_err(|e| format!("serialize: {e}"));
@@ -268,7 +270,12 @@ pub fn check_real_fast_paths<M: CoSimModel>(model: &M, probes: &[f64]) -> Result
                 }
             }
         }
-        for &p in probes {
+        let VarType::Real { min, max, .. } = &var.var_type else {
+            continue;
+        };
+        let checked =
+            |p: f64| p.is_finite() && !min.is_some_and(|m| p < m) && !max.is_some_and(|m| p > m);
+        for &p in probes.iter().filter(|p| checked(**p)) {
             let mut fast = model.clone();
             let Some(r_fast) = fast.set_real_fast(vr, p) else {
                 continue;

@@ -346,7 +346,8 @@ pub fn io_get_real_fast<M: ControllerUnit>(m: &M, vr: usize) -> Option<f64> {
 }
 
 /// The fast fmi2SetReal of a controller unit's input rows (`0..15`, see [`io_get_real_fast`]):
-/// the same check and write as their setters in [`io_rows`], through [`ControllerUnit::io_mut`].
+/// the same write as their setters in [`io_rows`], through [`ControllerUnit::io_mut`]. Their only
+/// check (finite) the runtime has made before calling (see [`CoSimModel::set_real_fast`]).
 #[inline]
 pub fn io_set_real_fast<M: ControllerUnit>(
     m: &mut M,
@@ -357,9 +358,6 @@ pub fn io_set_real_fast<M: ControllerUnit>(
         return None;
     }
     let (family, i) = (vr / 3, vr % 3);
-    if !x.is_finite() {
-        return Some(finite_real(elem(INPUT_FAMILIES[family], i), Value::Real(x)).map(|_| ()));
-    }
     let io = m.io_mut();
     let slot = match family {
         0 => &mut io.q,

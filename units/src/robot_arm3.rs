@@ -569,16 +569,18 @@ impl CoSimModel for RobotArm3 {
         })
     }
 
-    /// The inputs tau, tau_ext (value references 0..6), with the setters' check.
+    /// The inputs tau, tau_ext (value references 0..6). The setters' only check (finite) the
+    /// runtime has made before calling.
     #[inline]
     fn set_real_fast(&mut self, vr: usize, x: f64) -> Option<Result<(), String>> {
         let i = vr % 3;
-        let (slot, base) = match vr / 3 {
-            0 => (&mut self.tau, "tau"),
-            1 => (&mut self.tau_ext, "tau_ext"),
+        let slot = match vr / 3 {
+            0 => &mut self.tau,
+            1 => &mut self.tau_ext,
             _ => return None,
         };
-        Some(finite_real(elem(base, i), Value::Real(x)).map(|x| slot[i] = x))
+        slot[i] = x;
+        Some(Ok(()))
     }
 
     /// The outputs q, dq are states: they do not depend on any input directly, so every
