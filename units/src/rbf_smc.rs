@@ -43,6 +43,12 @@ pub struct RbfSmc {
     /// [`ControllerUnit::io_mut`]) and by doStep.
     #[serde(skip)]
     fresh: bool,
+    /// Whether every used width squares to a positive finite number (the widths part of
+    /// [`RbfSmc::outputs_surely_finite`]), found once per parameter change: `None` until the
+    /// next doStep asks, set back to `None` by every parameter write ([`RbfSmc::params`]); not
+    /// part of the serialized state (a restored state finds it again).
+    #[serde(skip)]
+    widths_ok: Option<bool>,
 }
 
 const ROBUST_ITEMS: &[EnumItem] = &[
@@ -106,20 +112,16 @@ impl RbfSmc {
     /// True when the outputs with weights whose row sums `sum_j |W_ij|` are `w_sums`, the
     /// current inputs and any reference point the step can lead to are certainly finite, from
     /// bounds that need no network evaluation:
-    /// `0 <= phi <= 1` (every used width squares to a positive finite number), `|q_d| <= |A|`,
-    /// `|dq_d| <= |A omega|` (internal reference; external: the inputs), so
-    /// `|tau_i| <= sum_j |W_ij| + Kv_i |r|max + epsN + bd`. False means "evaluate to know".
-    fn outputs_surely_finite(&self, w_sums: &[f64; 3]) -> bool {
+    /// `0 <= phi <= 1` (every used width squares to a positive finite number: `widths_ok`, from
+    /// [`RbfSmc::widths_ok`]), `|q_d| <= |A|`, `|dq_d| <= |A omega|` (internal reference;
+    /// external: the inputs), so `|tau_i| <= sum_j |W_ij| + Kv_i |r|max + epsN + bd`. False
+    /// means "evaluate to know".
+    fn outputs_surely_finite(&self, widths_ok: bool, w_sums: &[f64; 3]) -> bool {
         const LIMIT: f64 = 1e300;
-        let p = &self.ctrl.params;
-        let n = p.nodes;
-        if !p.widths[..n].iter().all(|b| {
-            let b2 = b * b;
-            // 0 < b2 < inf: positive and finite (NaN fails both), without a branch per test.
-            (b2 > 0.0) & (b2 < f64::INFINITY)
-        }) {
+        if !widths_ok {
             return false;
         }
+        let p = &self.ctrl.params;
         let io = &self.io;
         let k_rob = p.eps_n + p.bd;
         (0..3).all(|i| {
@@ -135,8 +137,25 @@ impl RbfSmc {
         })
     }
 
+    /// Whether every used width squares to a positive finite number, cached in `widths_ok`
+    /// until the next parameter write.
+    fn widths_ok(&mut self) -> bool {
+        if let Some(ok) = self.widths_ok {
+            return ok;
+        }
+        let p = &self.ctrl.params;
+        let ok = p.widths[..p.nodes].iter().all(|b| {
+            let b2 = b * b;
+            // 0 < b2 < inf: positive and finite (NaN fails both), without a branch per test.
+            (b2 > 0.0) & (b2 < f64::INFINITY)
+        });
+        self.widths_ok = Some(ok);
+        ok
+    }
+
     fn params(&mut self) -> &mut RbfParams {
         self.fresh = false;
+        self.widths_ok = None;
         &mut self.ctrl.params
     }
 }
@@ -365,6 +384,7 @@ impl CoSimModel for RbfSmc {
             out,
             basis,
             fresh: true,
+            widths_ok: None,
         }
     }
 
@@ -413,7 +433,8 @@ impl CoSimModel for RbfSmc {
                 "the network weights would become non-finite in the step from t = {t} by {h}; state kept"
             )));
         };
-        if !self.outputs_surely_finite(&w_sums) {
+        let widths_ok = self.widths_ok();
+        if !self.outputs_surely_finite(widths_ok, &w_sums) {
             // Rare (huge weights or gains): evaluate the outputs at t + h exactly, as a step
             // after which they would not be finite is discarded.
             let weights = self
