@@ -258,16 +258,6 @@ impl FuzzySmc {
         }
         out
     }
-
-    /// `(d tau / d q, d tau / d dq)` at the current point (diagonal 3x3 matrices).
-    pub fn tau_jacobians(
-        &self,
-        q: &Vector3<f64>,
-        dq: &Vector3<f64>,
-        rf: &RefPoint,
-    ) -> (nalgebra::Matrix3<f64>, nalgebra::Matrix3<f64>) {
-        super::tau_jacobians(&self.sensitivities(q, dq, rf))
-    }
 }
 
 impl Controller for FuzzySmc {

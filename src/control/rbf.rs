@@ -525,16 +525,6 @@ impl RbfSmc {
         }
         out
     }
-
-    /// `(d tau / d q, d tau / d dq)` at the current point (diagonal 3x3 matrices).
-    pub fn tau_jacobians(
-        &self,
-        q: &Vector3<f64>,
-        dq: &Vector3<f64>,
-        rf: &RefPoint,
-    ) -> (nalgebra::Matrix3<f64>, nalgebra::Matrix3<f64>) {
-        super::tau_jacobians(&self.sensitivities(q, dq, rf))
-    }
 }
 
 impl Controller for RbfSmc {
@@ -881,7 +871,7 @@ mod tests {
                     }
                 }
             }
-            let (jq, jdq) = c.tau_jacobians(&q, &dq, &rf);
+            let (jq, jdq) = crate::control::tau_jacobians(&c.sensitivities(&q, &dq, &rf));
             for i in 0..3 {
                 assert_eq!(jq[(i, i)], exact[i][sens::TAU][sens::Q]);
                 assert_eq!(jdq[(i, i)], exact[i][sens::TAU][sens::DQ]);

@@ -384,9 +384,11 @@ mod tests {
                 &format!("reference {reference}"),
             );
             // the rdot path makes tau much steeper in dq than Kv alone, and the library agrees
-            let (jq, jdq) =
-                m.controller()
-                    .tau_jacobians(&m.io.q.into(), &m.io.dq.into(), &m.io.ref_point());
+            let (jq, jdq) = robotarm::control::tau_jacobians(&m.controller().sensitivities(
+                &m.io.q.into(),
+                &m.io.dq.into(),
+                &m.io.ref_point(),
+            ));
             for i in 0..3 {
                 let mut dv = [0.0; 2];
                 let tau = vr(&elem("tau", i));
