@@ -823,6 +823,45 @@ impl Program {
             call.slots.push(slot);
         }
 
+        // Whether variable `index` of `instance`, read by call `read`, still has the value it
+        // read after the whole exchange: no later call writes an input it depends on (its
+        // declared dependencies; every input when it declares none).
+        let unchanged_after = |read: usize, (instance, index): (usize, usize)| -> bool {
+            let depends = units[instance].feedthrough_inputs(index);
+            !written
+                .iter()
+                .any(|&(c, (i, input))| c > read && i == instance && depends.contains(&input))
+        };
+
+        // A recorded Real output the exchange does not read joins its unit's last Real read of
+        // the exchange when it would have the same value there as after the exchange: one call
+        // fewer per step than a separate record call. It then has a store slot and is copied to
+        // the row like the outputs the exchange reads anyway (below).
+        for &(instance, index) in recorded {
+            let var = variable((instance, index));
+            if var.causality != Causality::Output
+                || Kind::of(&var.ty) != Kind::Real
+                || read_by.contains_key(&(instance, index))
+            {
+                continue;
+            }
+            let Some(last) = calls
+                .iter()
+                .rposition(|c| c.instance == instance && c.kind == Kind::Real && c.get)
+            else {
+                continue;
+            };
+            if !unchanged_after(last, (instance, index)) {
+                continue;
+            }
+            let slot = store.allocate(Kind::Real);
+            slot_of.insert((instance, index), slot);
+            read_by.insert((instance, index), last);
+            let call = &mut calls[last];
+            call.vrs.push(var.value_reference);
+            call.slots.push(slot);
+        }
+
         // A recorded Real output the exchange has read already, with no write after that read
         // to an input it depends on (its declared dependencies), has that same value at this
         // communication point: it is copied from the store instead of being read again.
@@ -831,11 +870,7 @@ impl Program {
                 return None;
             }
             let read = *read_by.get(&(instance, index))?;
-            let depends = units[instance].feedthrough_inputs(index);
-            let changed = written
-                .iter()
-                .any(|&(c, (i, input))| c > read && i == instance && depends.contains(&input));
-            (!changed).then(|| slot_of[&(instance, index)])
+            unchanged_after(read, (instance, index)).then(|| slot_of[&(instance, index)])
         };
         let mut copies: Vec<(usize, usize)> = Vec::new();
 
@@ -1253,6 +1288,88 @@ mod tests {
         assert_eq!(consecutive(&[3, 5]), None);
         assert_eq!(consecutive(&[]), None);
         assert_eq!(program.row.len(), 4);
+    }
+
+    /// Controller (instance 0): inputs q0..2, outputs tau0..2 (tau_i depends on q_i), s
+    /// (depends on q0) and w (no dependencies list: every input). Plant (instance 1): inputs
+    /// tau0..2, outputs q0..2 without feedthrough, z (depends on tau0) and v (no dependencies
+    /// list). Every output recorded, the controller's first (columns 0..4, then 5..9).
+    fn recorded_pair() -> Program {
+        let mut ctrl = unit(3, &[&[0], &[1], &[2], &[0], &[]]);
+        ctrl.outputs[4].dependencies = None;
+        let mut plant = unit(3, &[&[], &[], &[], &[0], &[]]);
+        plant.outputs[4].dependencies = None;
+        for (offset, info) in [(0, &mut ctrl), (100, &mut plant)] {
+            for (k, v) in info.variables.iter_mut().enumerate() {
+                v.value_reference = offset + k as ValueReference;
+            }
+        }
+        let units = [("ctrl", &ctrl), ("plant", &plant)];
+        let mut links = Vec::new();
+        for i in 0..3 {
+            links.push(Link {
+                from: (1, 3 + i),
+                to: (0, i),
+            });
+            links.push(Link {
+                from: (0, 3 + i),
+                to: (1, i),
+            });
+        }
+        let actions = plan(&units, &links).unwrap();
+        let recorded: Vec<(usize, usize)> = (3..8)
+            .map(|v| (0, v))
+            .chain((3..8).map(|v| (1, v)))
+            .collect();
+        Program::compile(&[&ctrl, &plant], &links, &actions, &recorded)
+    }
+
+    #[test]
+    fn recorded_outputs_fold_into_their_units_last_read() {
+        let program = recorded_pair();
+        let calls: Vec<(usize, bool, usize)> = program
+            .calls
+            .iter()
+            .map(|c| (c.instance, c.get, c.vrs.len()))
+            .collect();
+        // The controller's s and w join its torque read: nothing writes the controller after it.
+        assert_eq!(
+            calls,
+            [(1, true, 3), (0, false, 3), (0, true, 5), (1, false, 3)]
+        );
+        assert_eq!(program.calls[2].vrs, [3, 4, 5, 6, 7]);
+        assert_eq!(program.calls[2].slots, [3, 4, 5, 6, 7]);
+        assert_eq!(program.calls[2].run, Some(3));
+        // Every controller column and the plant's q come from the store.
+        assert_eq!(
+            program.copies,
+            [
+                (0, 3),
+                (1, 4),
+                (2, 5),
+                (3, 6),
+                (4, 7),
+                (5, 0),
+                (6, 1),
+                (7, 2)
+            ]
+        );
+        assert!(program.records.iter().all(|r| r.instance != 0));
+        assert_eq!(program.real.len(), 5);
+    }
+
+    #[test]
+    fn recorded_output_fed_by_a_later_write_stays_in_a_record_call() {
+        let program = recorded_pair();
+        // The plant's torque is written after its q is read: z (depends on tau0) and v (on every
+        // input) would be read too early there, so they stay in a read after the exchange.
+        assert_eq!(program.calls[0].vrs, [103, 104, 105]);
+        assert_eq!(program.records.len(), 1);
+        let record = &program.records[0];
+        assert_eq!((record.instance, record.kind), (1, Kind::Real));
+        assert_eq!(record.vrs, [106, 107]);
+        assert_eq!(record.columns, [8, 9]);
+        assert_eq!(record.run, Some(8));
     }
 
     #[test]
