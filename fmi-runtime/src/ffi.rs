@@ -30,15 +30,13 @@ use std::panic::{AssertUnwindSafe, catch_unwind};
 /// # Safety
 /// When `n > 0` and `p` is not NULL, `p` points to `n` initialised elements that stay valid and
 /// unaliased by writes for `'a`.
+#[inline]
 unsafe fn slice<'a, X>(p: *const X, n: usize, what: &str) -> Result<&'a [X], String> {
     if n == 0 {
         return Ok(&[]);
     }
-    if p.is_null() {
-        return Err(format!("{what} is NULL but {n} element(s) were announced"));
-    }
-    if n > isize::MAX as usize / std::mem::size_of::<X>().max(1) {
-        return Err(format!("{what}: count {n} is impossibly large"));
+    if p.is_null() || n > isize::MAX as usize / std::mem::size_of::<X>().max(1) {
+        return Err(bad_array(p.is_null(), n, what));
     }
     // SAFETY: p is non-NULL, the size fits in isize, and the caller guarantees n elements.
     Ok(unsafe { std::slice::from_raw_parts(p, n) })
@@ -46,19 +44,28 @@ unsafe fn slice<'a, X>(p: *const X, n: usize, what: &str) -> Result<&'a [X], Str
 
 /// # Safety
 /// As [`slice`], and the elements are writable and not otherwise referenced for `'a`.
+#[inline]
 unsafe fn slice_mut<'a, X>(p: *mut X, n: usize, what: &str) -> Result<&'a mut [X], String> {
     if n == 0 {
         return Ok(&mut []);
     }
-    if p.is_null() {
-        return Err(format!("{what} is NULL but {n} element(s) were announced"));
-    }
-    if n > isize::MAX as usize / std::mem::size_of::<X>().max(1) {
-        return Err(format!("{what}: count {n} is impossibly large"));
+    if p.is_null() || n > isize::MAX as usize / std::mem::size_of::<X>().max(1) {
+        return Err(bad_array(p.is_null(), n, what));
     }
     // SAFETY: p is non-NULL, the size fits in isize, and the caller guarantees n writable
     // elements that nothing else references during the call.
     Ok(unsafe { std::slice::from_raw_parts_mut(p, n) })
+}
+
+/// Why an array argument is refused (out of line: the error path only).
+#[cold]
+#[inline(never)]
+fn bad_array(null: bool, n: usize, what: &str) -> String {
+    if null {
+        format!("{what} is NULL but {n} element(s) were announced")
+    } else {
+        format!("{what}: count {n} is impossibly large")
+    }
 }
 
 /// # Safety
@@ -417,12 +424,11 @@ unsafe fn get_any<T: CoSimModel, X>(
     value: *mut X,
     convert: impl Fn(Value, &mut Vec<std::ffi::CString>) -> X,
 ) -> fmi2Status {
-    // SAFETY: the master passes nvr value references (FMI contract).
-    let vrs = unsafe { slice(vr, nvr, "vr") };
-    let args = || vr_list(vrs.as_deref().unwrap_or(&[]));
+    // SAFETY (both slices): the master passes nvr value references and room for nvr values
+    // (FMI contract). The references are read again for the call log only when it is on.
+    let args = || vr_list(unsafe { slice(vr, nvr, "vr") }.as_deref().unwrap_or(&[]));
     let body = |inst: &mut Instance<T>| -> Res {
-        let vrs = vrs.clone()?;
-        // SAFETY: the master passes room for nvr values (FMI contract).
+        let vrs = unsafe { slice(vr, nvr, "vr") }?;
         let out = unsafe { slice_mut(value, nvr, "value") }?;
         // Values go straight into the caller's array: no allocation per call (fmi2GetString's
         // strings are kept aside while the getters run, then put back).
@@ -464,12 +470,11 @@ pub unsafe fn get_real<T: CoSimModel>(
     nvr: usize,
     value: *mut fmi2Real,
 ) -> fmi2Status {
-    // SAFETY: the master passes nvr value references (FMI contract).
-    let vrs = unsafe { slice(vr, nvr, "vr") };
-    let args = || vr_list(vrs.as_deref().unwrap_or(&[]));
+    // SAFETY (both slices): the master passes nvr value references and room for nvr values
+    // (FMI contract). The references are read again for the call log only when it is on.
+    let args = || vr_list(unsafe { slice(vr, nvr, "vr") }.as_deref().unwrap_or(&[]));
     let body = |inst: &mut Instance<T>| -> Res {
-        let vrs = vrs.clone()?;
-        // SAFETY: the master passes room for nvr values (FMI contract).
+        let vrs = unsafe { slice(vr, nvr, "vr") }?;
         let out = unsafe { slice_mut(value, nvr, "value") }?;
         match inst.get_reals(vrs, out)? {
             None => Ok(fmi2OK),
@@ -623,12 +628,11 @@ pub unsafe fn set_real<T: CoSimModel>(
     nvr: usize,
     value: *const fmi2Real,
 ) -> fmi2Status {
-    // SAFETY: the master passes nvr value references (FMI contract).
-    let vrs = unsafe { slice(vr, nvr, "vr") };
-    let args = || vr_list(vrs.as_deref().unwrap_or(&[]));
+    // SAFETY (both slices): the master passes nvr value references and nvr values (FMI
+    // contract). The references are read again for the call log only when it is on.
+    let args = || vr_list(unsafe { slice(vr, nvr, "vr") }.as_deref().unwrap_or(&[]));
     let body = |inst: &mut Instance<T>| -> Res {
-        let vrs = vrs.clone()?;
-        // SAFETY: the master passes nvr values (FMI contract).
+        let vrs = unsafe { slice(vr, nvr, "vr") }?;
         let values = unsafe { slice(value, nvr, "value") }?;
         ok(inst.set_reals(vrs, values))
     };

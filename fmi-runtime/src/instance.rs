@@ -1,6 +1,7 @@
 //! One FMU instance and the logic of every call, in safe Rust over slices. The C boundary
 //! (pointers, panics) is [`crate::ffi`].
 
+use crate::access::may_set_in;
 use crate::c_types::*;
 use crate::envelope;
 use crate::logging::{self, Logger};
@@ -41,44 +42,17 @@ impl From<&str> for Fail {
 
 pub(crate) type Res = Result<fmi2Status, Fail>;
 
-/// The FMI type of a get/set call.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub(crate) enum Kind {
-    Real,
-    Integer,
-    Boolean,
-    String,
-}
+pub(crate) use crate::access::Kind;
 
-impl Kind {
-    fn name(self) -> &'static str {
-        match self {
-            Kind::Real => "Real",
-            Kind::Integer => "Integer",
-            Kind::Boolean => "Boolean",
-            Kind::String => "String",
-        }
-    }
-
-    #[inline]
-    fn of(t: &VarType) -> Kind {
-        match t {
-            VarType::Real { .. } => Kind::Real,
-            VarType::Integer { .. } | VarType::Enumeration { .. } => Kind::Integer,
-            VarType::Boolean => Kind::Boolean,
-            VarType::String => Kind::String,
-        }
-    }
-
-    fn matches(self, v: &Value) -> bool {
-        matches!(
-            (self, v),
-            (Kind::Real, Value::Real(_))
-                | (Kind::Integer, Value::Integer(_))
-                | (Kind::Boolean, Value::Boolean(_))
-                | (Kind::String, Value::String(_))
-        )
-    }
+/// Whether a getter's value is of the type the call reads.
+fn value_is(kind: Kind, v: &Value) -> bool {
+    matches!(
+        (kind, v),
+        (Kind::Real, Value::Real(_))
+            | (Kind::Integer, Value::Integer(_))
+            | (Kind::Boolean, Value::Boolean(_))
+            | (Kind::String, Value::String(_))
+    )
 }
 
 fn type_name(t: &VarType) -> &'static str {
@@ -410,7 +384,7 @@ impl<T: CoSimModel> Instance<T> {
         for (i, vr) in vrs.iter().enumerate() {
             let var = self.lookup(*vr, kind)?;
             let v = (var.get)(&self.model, var.index);
-            if !kind.matches(&v) {
+            if !value_is(kind, &v) {
                 return Err(getter_mismatch(var, &v, kind));
             }
             put(i, v);
@@ -420,31 +394,32 @@ impl<T: CoSimModel> Instance<T> {
 
     /// fmi2GetReal's path: reads the Real variables `vrs` into `out` (same length) through the
     /// model's [`CoSimModel::get_real_fast`] where it answers, else the row's getter. No
-    /// allocation, no [`Value`] on the fast path. The first non-finite value read, if any, is
-    /// returned with its reference (the caller refuses it).
+    /// allocation, no [`Value`] on the fast path. A reference that is not a Real row ends the
+    /// call with its error (what `out` holds then is unspecified, as FMI leaves it). The first
+    /// non-finite value read, if any, is returned with its reference (the caller refuses it).
+    #[inline]
     pub(crate) fn get_reals(
         &mut self,
         vrs: &[fmi2ValueReference],
         out: &mut [f64],
     ) -> Result<Option<(fmi2ValueReference, f64)>, String> {
-        for vr in vrs {
-            self.lookup(*vr, Kind::Real)?;
-        }
+        // Calculated before the references are checked: a refused call then costs one
+        // calculation, and the outputs are a pure function of state and inputs, so nothing else
+        // changes.
         self.calculate_if_dirty();
+        let table: &'static Table<T> = self.table;
         // One flag on the hot path; the first non-finite value is looked for only if there is one.
         let mut all_finite = true;
-        // The checking pass has found every row: the fast getter needs none, so a row is looked
-        // up again only for a value the model leaves to its table's getter.
-        for (o, vr) in out.iter_mut().zip(vrs) {
-            let x = match self.model.get_real_fast(*vr as usize) {
+        for (o, &vr) in out.iter_mut().zip(vrs) {
+            if !table
+                .access(vr as usize)
+                .is_some_and(|a| a.kind == Kind::Real)
+            {
+                return Err(self.lookup_error(vr, Kind::Real));
+            }
+            let x = match self.model.get_real_fast(vr as usize) {
                 Some(x) => x,
-                None => {
-                    let var = self.lookup(*vr, Kind::Real)?;
-                    match (var.get)(&self.model, var.index) {
-                        Value::Real(x) => x,
-                        v => return Err(getter_mismatch(var, &v, Kind::Real)),
-                    }
-                }
+                None => self.get_real_by_row(vr)?,
             };
             all_finite &= x.is_finite();
             *o = x;
@@ -455,39 +430,81 @@ impl<T: CoSimModel> Instance<T> {
         Ok(first_non_finite(vrs, out))
     }
 
+    /// A Real value the model leaves to its table's getter (out of line: units answer their hot
+    /// rows through [`CoSimModel::get_real_fast`]).
+    #[inline(never)]
+    fn get_real_by_row(&self, vr: fmi2ValueReference) -> Result<f64, String> {
+        let var = self.lookup(vr, Kind::Real)?;
+        match (var.get)(&self.model, var.index) {
+            Value::Real(x) => Ok(x),
+            v => Err(getter_mismatch(var, &v, Kind::Real)),
+        }
+    }
+
     /// fmi2SetReal's path: writes `values` to the Real variables `vrs` (same length). Every
     /// reference, permission and value (finite, within the row's range) is checked before the
-    /// first write; then each goes through [`CoSimModel::set_real_fast`] where it answers, else
+    /// first write, from the packed [`crate::access::Access`] of each row (every refusal worded from the row,
+    /// out of line); then each goes through [`CoSimModel::set_real_fast`] where it answers, else
     /// the row's setter. No allocation, no [`Value`] on the fast path.
+    #[inline]
     pub(crate) fn set_reals(
         &mut self,
         vrs: &[fmi2ValueReference],
         values: &[f64],
     ) -> Result<(), String> {
-        for (vr, x) in vrs.iter().zip(values) {
-            let var = self.lookup(*vr, Kind::Real)?;
-            self.may_set(*vr, var)?;
-            self.check_real(*vr, var, *x)?;
+        let table: &'static Table<T> = self.table;
+        let state = self.state;
+        for (&vr, &x) in vrs.iter().zip(values) {
+            let accepted = table
+                .access(vr as usize)
+                .is_some_and(|a| a.kind == Kind::Real && a.settable(state) && a.accepts(x));
+            if !accepted {
+                return Err(self.set_real_refusal(vr, x));
+            }
         }
-        // As in `get_reals`: the fast setter needs no row; the row is looked up again only for
-        // a value left to its table's setter, or to word a refusal.
-        for (x, vr) in values.iter().zip(vrs) {
-            self.dirty = true;
-            let r = match self.model.set_real_fast(*vr as usize, *x) {
+        if vrs.is_empty() {
+            return Ok(());
+        }
+        self.dirty = true;
+        for (&x, &vr) in values.iter().zip(vrs) {
+            let r = match self.model.set_real_fast(vr as usize, x) {
                 Some(r) => r,
-                None => {
-                    let var = self.lookup(*vr, Kind::Real)?;
-                    match var.set {
-                        Some(set) => set(&mut self.model, var.index, Value::Real(*x)),
-                        None => return Err(format!("variable {} cannot be set", var.name)),
-                    }
-                }
+                None => self.set_real_by_row(vr, x),
             };
             if let Err(msg) = r {
-                return Err(self.set_refused(*vr, msg));
+                return Err(self.set_refused(vr, msg));
             }
         }
         Ok(())
+    }
+
+    /// A Real value the model leaves to its table's setter (out of line, as
+    /// [`Self::get_real_by_row`]).
+    #[inline(never)]
+    fn set_real_by_row(&mut self, vr: fmi2ValueReference, x: f64) -> Result<(), String> {
+        let var = self.lookup(vr, Kind::Real)?;
+        match var.set {
+            Some(set) => set(&mut self.model, var.index, Value::Real(x)),
+            None => Err(format!("variable {} cannot be set", var.name)),
+        }
+    }
+
+    /// Why fmi2SetReal refuses `x` for `vr`: the reference, the permission or the value, worded
+    /// from the row (the error path only).
+    #[cold]
+    #[inline(never)]
+    fn set_real_refusal(&self, vr: fmi2ValueReference, x: f64) -> String {
+        let var = match self.lookup(vr, Kind::Real) {
+            Ok(var) => var,
+            Err(e) => return e,
+        };
+        if let Err(e) = self.may_set(vr, var) {
+            return e;
+        }
+        match self.check_real(vr, var, x) {
+            Err(e) => e,
+            Ok(()) => format!("variable {} (vr {vr}): value {x} is refused", var.name),
+        }
     }
 
     /// The text of a refusal by a setter (out of line: the error path only).
@@ -525,24 +542,16 @@ impl<T: CoSimModel> Instance<T> {
         }
     }
 
-    /// Whether `var` may be set now (variability, causality, setter, state): the common answers
-    /// decided inline, every refusal (and its text) by [`Self::may_set_slow`].
+    /// Whether `var` may be set now (variability, causality, setter, state): the rule of
+    /// [`may_set_in`] decided inline, every refusal (and its text) by [`Self::may_set_slow`].
     #[inline]
     fn may_set(&self, vr: fmi2ValueReference, var: &Variable<T>) -> Result<(), String> {
-        let settable = var.variability != Variability::Constant
-            && var.set.is_some()
-            && match (var.causality, self.state) {
-                (Causality::Input, State::StepComplete) => true,
-                (Causality::Parameter, State::StepComplete) => {
-                    var.variability == Variability::Tunable
-                }
-                (
-                    Causality::Parameter | Causality::Input,
-                    State::Instantiated | State::InitializationMode,
-                ) => true,
-                _ => false,
-            };
-        if settable {
+        if may_set_in(
+            var.causality,
+            var.variability,
+            var.set.is_some(),
+            self.state,
+        ) {
             Ok(())
         } else {
             self.may_set_slow(vr, var)

@@ -16,10 +16,12 @@
 //! | [`resources`] | fmuResourceLocation to a path |
 //! | [`envelope`] | the versioned, checked serialized FMU state |
 //! | [`table`] | the per-model table cache |
+//! | `access` | the per-row facts the hot get/set checks read, packed when the table is built |
 //! | [`derivative`] | finite-difference directional derivatives |
 //! | [`describe`] | the table -> modelDescription.xml generator, GUID, log categories |
 pub mod model;
 pub use model::*;
+mod access;
 pub mod c_types;
 pub mod derivative;
 pub mod describe;

@@ -6,6 +6,7 @@
 //! model type and only read afterwards; instances hold a `&'static Table<M>`, valid until the
 //! library is unloaded, when the tables are freed.
 
+use crate::access::Access;
 use crate::model::{CoSimModel, EnumType, VarType, Variable};
 use std::any::{Any, TypeId};
 use std::collections::HashMap;
@@ -15,6 +16,8 @@ use std::sync::{Mutex, OnceLock};
 pub struct Table<M: CoSimModel> {
     pub variables: Vec<Variable<M>>,
     pub enum_types: Vec<EnumType>,
+    /// One entry per row of `variables`: what the hot get/set checks read.
+    pub(crate) access: Vec<Access>,
     guid: OnceLock<String>,
 }
 
@@ -22,6 +25,11 @@ impl<M: CoSimModel> Table<M> {
     #[inline]
     pub fn variable(&self, vr: usize) -> Option<&Variable<M>> {
         self.variables.get(vr)
+    }
+
+    #[inline]
+    pub(crate) fn access(&self, vr: usize) -> Option<&Access> {
+        self.access.get(vr)
     }
 
     /// The GUID the model description carries (computed on first use, outside any lock, so the
@@ -83,8 +91,11 @@ pub fn table<M: CoSimModel>() -> &'static Table<M> {
         None => {
             // Built without the lock held: `M::variables()` is the unit's code. Two threads may
             // race to build; the first insert wins and the other copy is dropped.
+            let variables = M::variables();
+            let access = variables.iter().map(Access::of).collect();
             let built: Box<dyn Any + Send + Sync> = Box::new(Table::<M> {
-                variables: M::variables(),
+                variables,
+                access,
                 enum_types: M::enum_types(),
                 guid: OnceLock::new(),
             });

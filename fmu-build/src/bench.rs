@@ -179,9 +179,18 @@ fn paper_system(fmus: &FmuSet) -> Result<System> {
 /// One master run recording every output (what `fmu-build run` does); returns the end state.
 fn through_fmus(system: &System, duration: f64) -> Result<[f64; 6]> {
     let rec = system.run(&experiment(duration), &quiet())?;
+    // Only the last row: reading whole columns would walk the recording, a cost of the
+    // benchmark and not of the loop it times.
+    let end = rec.row(
+        rec.len()
+            .checked_sub(1)
+            .context("the run recorded no row")?,
+    );
     let last = |name: &str| -> Result<f64> {
-        rec.column(name)
-            .and_then(|c| c.last().copied())
+        rec.columns
+            .iter()
+            .position(|c| c == name)
+            .map(|i| end[i])
             .with_context(|| format!("no column {name}"))
     };
     let mut x = [0.0; 6];

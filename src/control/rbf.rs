@@ -260,22 +260,29 @@ impl RbfParams {
 }
 
 /// `w[i][j] += h * gamma * r[i] * basis[i][j]` for the first `n` nodes of each joint: the one
-/// adaptation kernel, whether W is updated in place or a copy is formed.
+/// adaptation kernel, whether W is updated in place or a copy is formed. With `SUMS` it also
+/// returns `sum_j |w[i][j]|` of the new weights per joint, taken in the same pass (without, the
+/// sums are 0 and cost nothing).
 #[inline]
-fn add_adaptation(
+fn add_adaptation<const SUMS: bool>(
     w: &mut [[f64; CAPACITY]; 3],
     n: usize,
     g: f64,
     h: f64,
     r: &Vector3<f64>,
     basis: &[[f64; CAPACITY]; 3],
-) {
+) -> [f64; 3] {
+    let mut sums = [0.0; 3];
     for i in 0..3 {
         let k = h * g * r[i];
         for (w, b) in w[i][..n].iter_mut().zip(&basis[i][..n]) {
             *w += k * b;
+            if SUMS {
+                sums[i] += w.abs();
+            }
         }
     }
+    sums
 }
 
 /// The RBF-NN adaptive sliding-mode controller: parameters and the weights W (3 x CAPACITY).
@@ -397,7 +404,7 @@ impl RbfSmc {
     #[inline]
     fn adapted(&self, h: f64, r: &Vector3<f64>, basis: &Basis) -> [[f64; CAPACITY]; 3] {
         let mut w = self.weights;
-        add_adaptation(&mut w, self.params.nodes, self.params.gamma, h, r, basis);
+        add_adaptation::<false>(&mut w, self.params.nodes, self.params.gamma, h, r, basis);
         w
     }
 
@@ -405,53 +412,31 @@ impl RbfSmc {
     #[inline]
     fn adapt(&mut self, h: f64, r: &Vector3<f64>, basis: &Basis) {
         let (n, g) = (self.params.nodes, self.params.gamma);
-        add_adaptation(&mut self.weights, n, g, h, r, basis);
+        add_adaptation::<false>(&mut self.weights, n, g, h, r, basis);
     }
 
-    /// Whether every weight [`Self::adapted_weights`] would give is finite, and if so the sums
-    /// `sum_j |W_ij|` of the adapted weights per joint, computed without forming them (no copy
-    /// of W). The values are bit for bit those of the adapted weights.
-    pub fn adapted_abs_sums(
-        &self,
-        h: f64,
-        r: &Vector3<f64>,
-        basis: &Basis,
-    ) -> Result<Option<[f64; 3]>, InputError> {
-        check_h(h)?;
-        let (n, g) = (self.params.nodes, self.params.gamma);
-        let adapted = |i: usize| {
-            let k = h * g * r[i];
-            self.weights[i][..n]
-                .iter()
-                .zip(&basis[i][..n])
-                .map(move |(w, b)| w + k * b)
-        };
-        let mut sums = [0.0; 3];
-        for (i, sum) in sums.iter_mut().enumerate() {
-            for w in adapted(i) {
-                *sum += w.abs();
-            }
-        }
-        // A sum of absolute values is finite only if every term is; a non-finite sum may
-        // still be an overflow of finite terms, which the element check tells apart.
-        if sums.iter().all(|s| s.is_finite()) || (0..3).all(|i| adapted(i).all(f64::is_finite)) {
-            Ok(Some(sums))
-        } else {
-            Ok(None)
-        }
-    }
-
-    /// Commits the adaptation from a sample's `r` and `basis`: W becomes, bit for bit, what
-    /// [`Self::adapted_weights`] gives, updated in place.
+    /// Commits the adaptation from a sample's `r` and `basis` in place (W becomes, bit for bit,
+    /// what [`Self::adapted_weights`] gives) and returns `sum_j |W_ij|` of the new weights per
+    /// joint, found in the same pass: a caller that may have to undo the step keeps a copy of
+    /// `weights`. The sums are all finite when every weight is, and a sum that is not may still
+    /// be an overflow of finite terms, which [`Self::weights_finite`] tells apart.
     pub fn adapt_from(
         &mut self,
         h: f64,
         r: &Vector3<f64>,
         basis: &Basis,
-    ) -> Result<(), InputError> {
+    ) -> Result<[f64; 3], InputError> {
         check_h(h)?;
-        self.adapt(h, r, basis);
-        Ok(())
+        let (n, g) = (self.params.nodes, self.params.gamma);
+        Ok(add_adaptation::<true>(&mut self.weights, n, g, h, r, basis))
+    }
+
+    /// Whether every used weight is finite.
+    pub fn weights_finite(&self) -> bool {
+        let n = self.params.nodes;
+        self.weights
+            .iter()
+            .all(|row| row[..n].iter().all(|w| w.is_finite()))
     }
 
     /// [`Self::output_with_basis`] writing the basis into `basis` (every slot: those past
@@ -652,17 +637,27 @@ mod tests {
         let mut into = [[1.0; CAPACITY]; 3];
         assert_eq!(c.output_into(&q, &dq, &rf, &mut into), out);
         assert_eq!(into, basis);
-        let sums = c.adapted_abs_sums(1e-3, &out.r, &basis).unwrap().unwrap();
+        let mut committed = c.clone();
+        let sums = committed.adapt_from(1e-3, &out.r, &basis).unwrap();
+        assert_eq!(committed.weights, w);
         for i in 0..3 {
             let s: f64 = w[i][..c.params.nodes].iter().map(|x| x.abs()).sum();
             assert_eq!(sums[i].to_bits(), s.to_bits());
         }
-        let mut committed = c.clone();
-        committed.adapt_from(1e-3, &out.r, &basis).unwrap();
-        assert_eq!(committed.weights, w);
+        assert!(committed.weights_finite());
         assert!(committed.adapt_from(0.0, &out.r, &basis).is_err());
+        assert_eq!(committed.weights, w, "a refused step size leaves W alone");
         let huge = Vector3::repeat(f64::INFINITY);
-        assert_eq!(c.adapted_abs_sums(1e-3, &huge, &basis).unwrap(), None);
+        let mut overflowed = c.clone();
+        let sums = overflowed.adapt_from(1e-3, &huge, &basis).unwrap();
+        assert!(sums.iter().any(|s| !s.is_finite()));
+        assert!(!overflowed.weights_finite());
+        // Finite weights whose absolute sum overflows: the element check tells them apart.
+        let mut big = c.clone();
+        big.weights = [[f64::MAX; CAPACITY]; 3];
+        let sums = big.adapt_from(1e-3, &Vector3::zeros(), &basis).unwrap();
+        assert!(sums.iter().all(|s| s.is_infinite()));
+        assert!(big.weights_finite());
     }
 
     #[test]

@@ -328,19 +328,19 @@ pub fn io_rows<M: ControllerUnit>(with_fhat: bool, tau_depends_on: &[&str]) -> V
 /// the table's getters. [`fmi_runtime::check_real_fast_paths`] in the tests keeps the two equal.
 #[inline]
 pub fn io_get_real_fast<M: ControllerUnit>(m: &M, vr: usize) -> Option<f64> {
-    let (family, i) = (vr / 3, vr % 3);
+    // Ranges rather than `vr / 3` and `vr % 3`: a compare chain or jump table, no division.
     let io = m.io();
     let out = m.outputs();
-    Some(match family {
-        0 => io.q[i],
-        1 => io.dq[i],
-        2 => io.qd[i],
-        3 => io.dqd[i],
-        4 => io.ddqd[i],
-        5 => out.tau[i],
-        6 => out.e[i],
-        7 => out.r[i],
-        8 if M::OUTPUT_FAMILIES == 4 => out.fhat[i],
+    Some(match vr {
+        0..3 => io.q[vr],
+        3..6 => io.dq[vr - 3],
+        6..9 => io.qd[vr - 6],
+        9..12 => io.dqd[vr - 9],
+        12..15 => io.ddqd[vr - 12],
+        15..18 => out.tau[vr - 15],
+        18..21 => out.e[vr - 18],
+        21..24 => out.r[vr - 21],
+        24..27 if M::OUTPUT_FAMILIES == 4 => out.fhat[vr - 24],
         _ => return None,
     })
 }
@@ -357,16 +357,14 @@ pub fn io_set_real_fast<M: ControllerUnit>(
     if vr >= N_INPUT_ROWS {
         return None;
     }
-    let (family, i) = (vr / 3, vr % 3);
     let io = m.io_mut();
-    let slot = match family {
-        0 => &mut io.q,
-        1 => &mut io.dq,
-        2 => &mut io.qd,
-        3 => &mut io.dqd,
-        _ => &mut io.ddqd,
-    };
-    slot[i] = x;
+    match vr {
+        0..3 => io.q[vr] = x,
+        3..6 => io.dq[vr - 3] = x,
+        6..9 => io.qd[vr - 6] = x,
+        9..12 => io.dqd[vr - 9] = x,
+        _ => io.ddqd[vr - 12] = x,
+    }
     Some(Ok(()))
 }
 
@@ -555,10 +553,17 @@ pub fn check_io(io: &Io) -> Result<(), String> {
 }
 
 /// Whether every entry of an output is finite.
+#[inline]
 pub fn finite_output(o: &ControlOutput) -> bool {
-    [o.tau, o.e, o.r, o.fhat]
-        .iter()
-        .all(|v| v.iter().all(|x| x.is_finite()))
+    // `x * 0.0` is exactly (+/-) 0 for a finite x and NaN for an infinite or NaN one, so the sum
+    // is 0 exactly when every entry is finite: one test per call instead of a branch per entry.
+    let mut acc = 0.0;
+    for v in [&o.tau, &o.e, &o.r, &o.fhat] {
+        for x in v.iter() {
+            acc += x * 0.0;
+        }
+    }
+    acc == 0.0
 }
 
 /// Implements [`ControllerUnit`] for a controller unit struct (fields `ctrl`, `io`, `out`,
@@ -645,3 +650,29 @@ macro_rules! controller_model_items {
     };
 }
 pub(crate) use controller_model_items;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Every entry is tested: one infinite or NaN entry anywhere makes the output not finite;
+    /// the largest finite values and signed zeros do not.
+    #[test]
+    fn finite_output_looks_at_every_entry() {
+        let base = ControlOutput {
+            tau: [f64::MAX, -0.0, 1.0].into(),
+            e: [-f64::MAX, 0.0, f64::MIN_POSITIVE].into(),
+            r: [1e300, -1e300, 5e-324].into(),
+            fhat: [0.5, -2.0, 3.0].into(),
+        };
+        assert!(finite_output(&base));
+        for k in 0..12 {
+            for bad in [f64::INFINITY, f64::NEG_INFINITY, f64::NAN] {
+                let mut o = base.clone();
+                let family = [&mut o.tau, &mut o.e, &mut o.r, &mut o.fhat];
+                family.into_iter().nth(k / 3).unwrap()[k % 3] = bad;
+                assert!(!finite_output(&o), "entry {k} = {bad}");
+            }
+        }
+    }
+}

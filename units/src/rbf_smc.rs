@@ -412,51 +412,44 @@ impl CoSimModel for RbfSmc {
     ///
     /// One network evaluation per step at most: the outputs and basis of the last `calculate`
     /// are the sample when nothing changed since (the runtime calculates before every step), and
-    /// W is adapted from them into a copy that is committed only if finite. The parameters are
-    /// not validated here: each is checked when set, the fixed ones (nodes, c, b) are frozen
-    /// after exitInitializationMode validated the whole set, and a restored state is checked by
-    /// `check_restored`. The outputs at `t + h` are calculated when next read, with the inputs
-    /// of that point; here they are only bounded (and evaluated if the bound is not conclusive),
-    /// so that a step after which they would not be finite is still discarded.
+    /// W is adapted from them in place, in the pass that also sums |W| for the bound below; a
+    /// copy of W taken first is put back when the step is discarded, so the state is kept. The
+    /// parameters are not validated here: each is checked when set, the fixed ones (nodes, c,
+    /// b) are frozen after exitInitializationMode validated the whole set, and a restored state
+    /// is checked by `check_restored`. The outputs at `t + h` are calculated when next read,
+    /// with the inputs of that point; here they are only bounded (and evaluated if the bound is
+    /// not conclusive), so that a step after which they would not be finite is still discarded.
     fn do_step(&mut self, t: f64, h: f64) -> Result<StepOutcome, String> {
         if let Some(discard) = self.step_sample()? {
             return Ok(discard);
         }
-        // The adapted W is checked (finite, and the bound on the outputs at t + h) from its
-        // values formed one by one, then committed in place: no copy of W on the usual path.
-        let Some(w_sums) = self
+        let before = self.ctrl.weights;
+        let w_sums = self
             .ctrl
-            .adapted_abs_sums(h, &self.out.r, &self.basis)
-            .map_err(|e| e.to_string())?
-        else {
+            .adapt_from(h, &self.out.r, &self.basis)
+            .map_err(|e| e.to_string())?;
+        if !(w_sums.iter().all(|s| s.is_finite()) || self.ctrl.weights_finite()) {
+            self.ctrl.weights = before;
             return Ok(StepOutcome::Discard(format!(
                 "the network weights would become non-finite in the step from t = {t} by {h}; state kept"
             )));
-        };
+        }
         let widths_ok = self.widths_ok();
         if !self.outputs_surely_finite(widths_ok, &w_sums) {
             // Rare (huge weights or gains): evaluate the outputs at t + h exactly, as a step
             // after which they would not be finite is discarded.
-            let weights = self
-                .ctrl
-                .adapted_weights(h, &self.out.r, &self.basis)
-                .map_err(|e| e.to_string())?;
-            let mut next = self.ctrl.clone();
-            next.weights = weights;
-            let out = next.output(
+            let out = self.ctrl.output(
                 &self.io.q.into(),
                 &self.io.dq.into(),
                 &self.io.ref_point_at(t + h),
             );
             if !finite_output(&out) {
+                self.ctrl.weights = before;
                 return Ok(StepOutcome::Discard(format!(
                     "the outputs would become non-finite in the step from t = {t} by {h}; state kept"
                 )));
             }
         }
-        self.ctrl
-            .adapt_from(h, &self.out.r, &self.basis)
-            .map_err(|e| e.to_string())?;
         self.io.t = t + h;
         self.fresh = false;
         Ok(StepOutcome::Ok)

@@ -559,12 +559,12 @@ impl CoSimModel for RobotArm3 {
     /// without the `Value` round trip; the rest through the table.
     #[inline]
     fn get_real_fast(&self, vr: usize) -> Option<f64> {
-        let i = vr % 3;
-        Some(match vr / 3 {
-            0 => self.tau[i],
-            1 => self.tau_ext[i],
-            2 => self.q_out(i),
-            3 => self.dq_out(i),
+        // Ranges rather than `vr / 3` and `vr % 3`: no division per value.
+        Some(match vr {
+            0..3 => self.tau[vr],
+            3..6 => self.tau_ext[vr - 3],
+            6..9 => self.q_out(vr - 6),
+            9..12 => self.dq_out(vr - 9),
             _ => return None,
         })
     }
@@ -573,13 +573,11 @@ impl CoSimModel for RobotArm3 {
     /// runtime has made before calling.
     #[inline]
     fn set_real_fast(&mut self, vr: usize, x: f64) -> Option<Result<(), String>> {
-        let i = vr % 3;
-        let slot = match vr / 3 {
-            0 => &mut self.tau,
-            1 => &mut self.tau_ext,
+        match vr {
+            0..3 => self.tau[vr] = x,
+            3..6 => self.tau_ext[vr - 3] = x,
             _ => return None,
-        };
-        slot[i] = x;
+        }
         Some(Ok(()))
     }
 

@@ -1,0 +1,190 @@
+//! What the checks of a get/set call need from one row, packed once per model type.
+//!
+//! fmi2GetReal/fmi2SetReal run millions of times in a parameter study. Deciding from the row
+//! itself (its `VarType` and `Option` bounds, causality, variability, setter) costs a chain of
+//! matches per value; the same answers, computed when the table is built, are a type tag, a
+//! state bitmask and two finite bounds. The rule is written once here ([`may_set_in`]); the
+//! instance words every refusal from the row itself, out of line.
+
+use crate::model::{Causality, VarType, Variability, Variable};
+use crate::state::State;
+
+/// The FMI type of a get/set call.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Kind {
+    Real,
+    Integer,
+    Boolean,
+    String,
+}
+
+impl Kind {
+    pub(crate) fn name(self) -> &'static str {
+        match self {
+            Kind::Real => "Real",
+            Kind::Integer => "Integer",
+            Kind::Boolean => "Boolean",
+            Kind::String => "String",
+        }
+    }
+
+    #[inline]
+    pub(crate) fn of(t: &VarType) -> Kind {
+        match t {
+            VarType::Real { .. } => Kind::Real,
+            VarType::Integer { .. } | VarType::Enumeration { .. } => Kind::Integer,
+            VarType::Boolean => Kind::Boolean,
+            VarType::String => Kind::String,
+        }
+    }
+}
+
+/// Whether a row of this causality, variability and setter may be set in `state`: inputs and
+/// parameters before and during initialization; after it, inputs and tunable parameters.
+pub(crate) fn may_set_in(
+    causality: Causality,
+    variability: Variability,
+    has_setter: bool,
+    state: State,
+) -> bool {
+    variability != Variability::Constant
+        && has_setter
+        && match (causality, state) {
+            (Causality::Input, State::StepComplete) => true,
+            (Causality::Parameter, State::StepComplete) => variability == Variability::Tunable,
+            (
+                Causality::Parameter | Causality::Input,
+                State::Instantiated | State::InitializationMode,
+            ) => true,
+            _ => false,
+        }
+}
+
+/// One row, as the hot checks see it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct Access {
+    pub kind: Kind,
+    /// The states ([`State::bit`]) in which the row may be set; 0 when it never may.
+    pub settable_in: u16,
+    /// A Real value is accepted when `lo <= x && x <= hi`: the row's `min`/`max` clamped to the
+    /// finite doubles, so that NaN and both infinities fail the same two comparisons, exactly
+    /// as "finite and not below min and not above max" does. Unused for other types.
+    pub lo: f64,
+    pub hi: f64,
+}
+
+impl Access {
+    pub(crate) fn of<M>(var: &Variable<M>) -> Access {
+        let settable_in = State::ALL
+            .iter()
+            .filter(|s| may_set_in(var.causality, var.variability, var.set.is_some(), **s))
+            .fold(0, |mask, s| mask | s.bit());
+        let (lo, hi) = match var.var_type {
+            // `f64::max`/`min` ignore a NaN bound, as the comparisons with one do.
+            VarType::Real { min, max, .. } => (
+                min.map_or(-f64::MAX, |m| m.max(-f64::MAX)),
+                max.map_or(f64::MAX, |m| m.min(f64::MAX)),
+            ),
+            _ => (f64::NAN, f64::NAN),
+        };
+        Access {
+            kind: Kind::of(&var.var_type),
+            settable_in,
+            lo,
+            hi,
+        }
+    }
+
+    /// Whether the row may be set in `state`.
+    #[inline]
+    pub(crate) fn settable(&self, state: State) -> bool {
+        self.settable_in & state.bit() != 0
+    }
+
+    /// Whether `x` is an acceptable value of this Real row (finite, within `min`/`max`).
+    #[inline]
+    pub(crate) fn accepts(&self, x: f64) -> bool {
+        (self.lo <= x) & (x <= self.hi)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::Value;
+
+    fn row(min: Option<f64>, max: Option<f64>) -> Variable<()> {
+        Variable {
+            name: "x".into(),
+            description: String::new(),
+            causality: Causality::Input,
+            variability: Variability::Continuous,
+            var_type: VarType::Real {
+                declared_type: None,
+                unit: None,
+                min,
+                max,
+            },
+            index: 0,
+            get: |_, _| Value::Real(0.0),
+            set: Some(|_, _, _| Ok(())),
+            depends_on: Vec::new(),
+        }
+    }
+
+    /// The packed bounds accept exactly what "finite, not below min, not above max" accepts,
+    /// for bounds that are absent, ordinary, infinite or NaN.
+    #[test]
+    fn packed_bounds_accept_what_the_row_accepts() {
+        let bounds = [
+            None,
+            Some(0.0),
+            Some(-1.5),
+            Some(2.0),
+            Some(f64::INFINITY),
+            Some(f64::NEG_INFINITY),
+            Some(f64::NAN),
+            Some(f64::MAX),
+            Some(-f64::MAX),
+        ];
+        let probes = [
+            0.0,
+            -0.0,
+            1.0,
+            -1.5,
+            2.0,
+            2.0000001,
+            -7.0,
+            1e308,
+            -1e308,
+            f64::MAX,
+            -f64::MAX,
+            f64::MIN_POSITIVE,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::NAN,
+        ];
+        for min in bounds {
+            for max in bounds {
+                let a = Access::of(&row(min, max));
+                for x in probes {
+                    let want =
+                        x.is_finite() && !min.is_some_and(|m| x < m) && !max.is_some_and(|m| x > m);
+                    assert_eq!(a.accepts(x), want, "min {min:?} max {max:?} x {x}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn mask_holds_the_states_the_rule_allows() {
+        let mut var = row(None, None);
+        var.causality = Causality::Parameter;
+        var.variability = Variability::Fixed;
+        let a = Access::of(&var);
+        assert!(a.settable(State::Instantiated) && a.settable(State::InitializationMode));
+        assert!(!a.settable(State::StepComplete) && !a.settable(State::Error));
+        var.set = None;
+        assert_eq!(Access::of(&var).settable_in, 0);
+    }
+}
