@@ -668,7 +668,7 @@ mod tests {
         assert!(finite_output(&base));
         for k in 0..12 {
             for bad in [f64::INFINITY, f64::NEG_INFINITY, f64::NAN] {
-                let mut o = base.clone();
+                let mut o = base;
                 let family = [&mut o.tau, &mut o.e, &mut o.r, &mut o.fhat];
                 family.into_iter().nth(k / 3).unwrap()[k % 3] = bad;
                 assert!(!finite_output(&o), "entry {k} = {bad}");
