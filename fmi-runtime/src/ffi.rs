@@ -159,6 +159,7 @@ unsafe fn with<T: CoSimModel>(
     outer.unwrap_or(fmi2Fatal)
 }
 
+#[inline]
 fn ok(r: Result<(), String>) -> Res {
     r.map(|()| fmi2OK).map_err(Fail::Error)
 }

@@ -15,9 +15,9 @@
 use crate::cargo_build::target_dir;
 use crate::scenario::{ControllerKind, Disturbance, FmuSet, Scenario};
 use anyhow::{Context, Result, bail};
-use fmi_master::{Experiment, Fmu, Instance, InstanceOptions, RunOptions, System};
+use fmi_master::{Endpoint, Experiment, Fmu, Instance, InstanceOptions, RunOptions, System};
 use nalgebra::Vector3;
-use robotarm::closed_loop::{LoopConfig, simulate};
+use robotarm::closed_loop::{LoopConfig, Observer, Sample, simulate};
 use robotarm::control::{RbfParams, RbfSmc};
 use robotarm::plant::{Arm, ArmParams, DisturbancePreset};
 use std::alloc::{GlobalAlloc, Layout, System as SystemAllocator};
@@ -89,8 +89,9 @@ pub struct BenchArgs {
     /// Folder of the .fmu files [default: <target>/fmu].
     #[arg(long)]
     pub fmu_dir: Option<PathBuf>,
-    /// Internal (the callgrind child): run `KIND:N` steps and exit; KIND is plant, loop or
-    /// master.
+    /// Internal (the callgrind child): run `KIND:N` steps and exit; KIND is plant, loop (end
+    /// state), loop-kept (the 18 signals), master (recording every output) or master-state
+    /// (recording q, dq).
     #[arg(long, hide = true)]
     pub count_steps: Option<String>,
 }
@@ -141,15 +142,53 @@ fn paper_params() -> ArmParams {
     ArmParams::default().with_disturbance(DisturbancePreset::General)
 }
 
-/// The in-process paper loop (`()` observer: nothing recorded); returns the end state.
-fn in_process(duration: f64) -> Result<[f64; 6]> {
+/// What a run keeps besides its end state: nothing, or every signal the master records when
+/// it records every output (arm q, dq; controller tau, e, r, fhat: 18 values per point).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Keep {
+    EndState,
+    EveryOutput,
+}
+
+/// The in-process observer that keeps what the master's recording of every output keeps: the
+/// time and the 18 signals of each communication point, in one flat vector reserved up front.
+struct Keeper {
+    values: Vec<f64>,
+}
+
+impl Observer for Keeper {
+    fn needs_true_f(&self) -> bool {
+        false
+    }
+
+    fn observe(&mut self, s: &Sample) {
+        self.values.push(s.t);
+        for v in [&s.q, &s.dq, &s.tau, &s.e, &s.r, &s.fhat] {
+            self.values.extend_from_slice(v.as_slice());
+        }
+    }
+}
+
+/// The in-process paper loop; returns the end state.
+fn in_process(duration: f64, keep: Keep) -> Result<[f64; 6]> {
     let mut arm = Arm::new(paper_params())?;
     let mut ctrl = RbfSmc::new(RbfParams::default())?;
     let cfg = LoopConfig {
         duration,
         ..LoopConfig::default()
     };
-    let summary = simulate(&mut arm, &mut ctrl, &cfg, &mut ())?;
+    let summary = match keep {
+        Keep::EndState => simulate(&mut arm, &mut ctrl, &cfg, &mut ())?,
+        Keep::EveryOutput => {
+            let points = (duration / H).round() as usize + 1;
+            let mut keeper = Keeper {
+                values: Vec::with_capacity(points * 19),
+            };
+            let summary = simulate(&mut arm, &mut ctrl, &cfg, &mut keeper)?;
+            black_box(&keeper.values);
+            summary
+        }
+    };
     if summary.diverged.is_some() {
         bail!("the in-process loop diverged: {summary:?}");
     }
@@ -176,9 +215,30 @@ fn paper_system(fmus: &FmuSet) -> Result<System> {
     Scenario::paper(ControllerKind::Rbf, Disturbance::General).system(fmus)
 }
 
-/// One master run recording every output (what `fmu-build run` does); returns the end state.
-fn through_fmus(system: &System, duration: f64) -> Result<[f64; 6]> {
-    let rec = system.run(&experiment(duration), &quiet())?;
+/// The arm's q and dq, the columns the end state is read from.
+fn state_columns() -> Vec<String> {
+    let mut names: Vec<String> = (1..=3).map(|i| format!("RobotArm3.q[{i}]")).collect();
+    names.extend((1..=3).map(|i| format!("RobotArm3.dq[{i}]")));
+    names
+}
+
+/// The run options of a kept set: every output (what `fmu-build run` does) or only the arm's
+/// q and dq (the end state; the exchange reads them anyway).
+fn run_options(keep: Keep) -> Result<RunOptions> {
+    let mut options = quiet();
+    if keep == Keep::EndState {
+        let endpoints = state_columns()
+            .iter()
+            .map(|name| name.parse::<Endpoint>())
+            .collect::<fmi_master::Result<Vec<_>>>()?;
+        options.record = Some(endpoints);
+    }
+    Ok(options)
+}
+
+/// One master run of the paper system; returns the end state.
+fn through_fmus(system: &System, duration: f64, options: &RunOptions) -> Result<[f64; 6]> {
+    let rec = system.run(&experiment(duration), options)?;
     // Only the last row: reading whole columns would walk the recording, a cost of the
     // benchmark and not of the loop it times.
     let end = rec.row(
@@ -186,17 +246,14 @@ fn through_fmus(system: &System, duration: f64) -> Result<[f64; 6]> {
             .checked_sub(1)
             .context("the run recorded no row")?,
     );
-    let last = |name: &str| -> Result<f64> {
-        rec.columns
-            .iter()
-            .position(|c| c == name)
-            .map(|i| end[i])
-            .with_context(|| format!("no column {name}"))
-    };
     let mut x = [0.0; 6];
-    for i in 0..3 {
-        x[i] = last(&format!("RobotArm3.q[{}]", i + 1))?;
-        x[3 + i] = last(&format!("RobotArm3.dq[{}]", i + 1))?;
+    for (x, name) in x.iter_mut().zip(state_columns()) {
+        let i = rec
+            .columns
+            .iter()
+            .position(|c| *c == name)
+            .with_context(|| format!("no column {name}"))?;
+        *x = end[i];
     }
     Ok(x)
 }
@@ -259,31 +316,71 @@ pub fn run(args: &BenchArgs) -> Result<()> {
         std::thread::available_parallelism().map_or(0, |n| n.get())
     );
 
-    // (a) FMI overhead: in-process vs through the FMUs.
+    // (a) FMI overhead: in-process vs through the FMUs, each pair doing the same work.
     println!("\n(a) the paper loop, 20 s at 1 ms: in-process vs FMUs with fmi-master");
     let system = paper_system(&fmus)?;
-    let reference = in_process(DURATION)?;
-    let via_fmus = through_fmus(&system, DURATION)?;
-    let difference = max_abs_difference(&reference, &via_fmus);
-    let (inproc, master) = interleave(
-        args.rounds,
-        || Ok(timed(|| in_process(DURATION).map(black_box))?.0),
-        || Ok(timed(|| through_fmus(&system, DURATION).map(black_box))?.0),
-    )?;
-    println!(
-        "  in-process: best {:.2} ms, median {:.2} ms; FMUs: best {:.2} ms, median {:.2} ms; \
-         end states differ by {difference:e}",
-        ms(inproc.best),
-        ms(inproc.median),
-        ms(master.best),
-        ms(master.median)
-    );
-    let ratio = master.best.as_secs_f64() / inproc.best.as_secs_f64();
+    let end_only = run_options(Keep::EndState)?;
+    let every_output = run_options(Keep::EveryOutput)?;
+    let reference = in_process(DURATION, Keep::EndState)?;
+    let via_fmus = through_fmus(&system, DURATION, &every_output)?;
+    let difference = max_abs_difference(&reference, &via_fmus)
+        .max(max_abs_difference(
+            &reference,
+            &through_fmus(&system, DURATION, &end_only)?,
+        ))
+        .max(max_abs_difference(
+            &reference,
+            &in_process(DURATION, Keep::EveryOutput)?,
+        ));
+    let mut pairs = Vec::new();
+    for (keep, options, what) in [
+        (
+            Keep::EndState,
+            &end_only,
+            "the loop alone (end state; master records q, dq)",
+        ),
+        (
+            Keep::EveryOutput,
+            &every_output,
+            "the loop keeping all 18 signals per point (master records every output)",
+        ),
+    ] {
+        let (inproc, master) = interleave(
+            args.rounds,
+            || Ok(timed(|| in_process(DURATION, keep).map(black_box))?.0),
+            || Ok(timed(|| through_fmus(&system, DURATION, options).map(black_box))?.0),
+        )?;
+        println!(
+            "  {what}: in-process best {:.2} ms, median {:.2} ms; FMUs best {:.2} ms, median {:.2} ms",
+            ms(inproc.best),
+            ms(inproc.median),
+            ms(master.best),
+            ms(master.median)
+        );
+        pairs.push((inproc, master));
+    }
+    println!("  end states differ by at most {difference:e}");
+    let [(inproc, master), (inproc_kept, master_kept)] = pairs[..] else {
+        unreachable!("two pairs were timed")
+    };
+    let ratio = |a: Duration, b: Duration| a.as_secs_f64() / b.as_secs_f64();
+    for (what, r) in [
+        (
+            "FMUs (fmi-master) / in-process, 20 s paper loop, same work: the loop alone",
+            ratio(master.best, inproc.best),
+        ),
+        (
+            "FMUs / in-process, same work: both keep all 18 signals per point",
+            ratio(master_kept.best, inproc_kept.best),
+        ),
+    ] {
+        report.row(what, format!("{r:.3}"), "<= 1.10", verdict(r <= 1.10));
+    }
     report.row(
-        "FMUs (fmi-master) / in-process, 20 s paper loop",
-        format!("{ratio:.3}"),
-        "<= 1.10",
-        verdict(ratio <= 1.10),
+        "FMUs recording every output / in-process keeping nothing (the earlier rounds' pair)",
+        format!("{:.3}", ratio(master_kept.best, inproc.best)),
+        "(reported)",
+        "",
     );
     report.row(
         "in-process 20 s loop (best)",
@@ -295,16 +392,27 @@ pub fn run(args: &BenchArgs) -> Result<()> {
         "<= 12 ms",
         verdict(ms(inproc.best) <= 12.0),
     );
-    report.row(
-        "through the FMUs, 20 s loop (best)",
-        format!(
-            "{:.2} ms ({:.0}x real time)",
-            ms(master.best),
-            DURATION / master.best.as_secs_f64()
+    for (what, d) in [
+        (
+            "through the FMUs, 20 s loop, master records q, dq (best)",
+            master.best,
         ),
-        "<= 13 ms",
-        verdict(ms(master.best) <= 13.0),
-    );
+        (
+            "through the FMUs, 20 s loop, master records every output (best)",
+            master_kept.best,
+        ),
+    ] {
+        report.row(
+            what,
+            format!(
+                "{:.2} ms ({:.0}x real time)",
+                ms(d),
+                DURATION / d.as_secs_f64()
+            ),
+            "<= 13 ms",
+            verdict(ms(d) <= 13.0),
+        );
+    }
 
     // (b) fmpy.
     if !args.no_fmpy {
@@ -339,10 +447,10 @@ pub fn run(args: &BenchArgs) -> Result<()> {
     };
     let short = 2.0;
     let steps = (DURATION - short) / H;
-    let master_short = count(&|| through_fmus(&system, short).map(drop))?;
-    let master_long = count(&|| through_fmus(&system, DURATION).map(drop))?;
-    let inproc_short = count(&|| in_process(short).map(drop))?;
-    let inproc_long = count(&|| in_process(DURATION).map(drop))?;
+    let master_short = count(&|| through_fmus(&system, short, &every_output).map(drop))?;
+    let master_long = count(&|| through_fmus(&system, DURATION, &every_output).map(drop))?;
+    let inproc_short = count(&|| in_process(short, Keep::EveryOutput).map(drop))?;
+    let inproc_long = count(&|| in_process(DURATION, Keep::EveryOutput).map(drop))?;
     let per_step = (master_long as f64 - master_short as f64) / steps;
     println!(
         "  master run: {master_short} allocations for 2 s, {master_long} for 20 s; in-process: \
@@ -394,6 +502,7 @@ pub fn run(args: &BenchArgs) -> Result<()> {
 
     if args.callgrind {
         println!("\n(e) instructions per step under callgrind");
+        let mut per_step = std::collections::HashMap::new();
         for (kind, n1, n2, what) in [
             (
                 "plant",
@@ -405,13 +514,25 @@ pub fn run(args: &BenchArgs) -> Result<()> {
                 "loop",
                 5_000,
                 15_000,
-                "instructions per in-process loop step (callgrind)",
+                "instructions per in-process loop step, end state only (callgrind)",
+            ),
+            (
+                "master-state",
+                2_000,
+                6_000,
+                "instructions per master step, recording q, dq (callgrind)",
+            ),
+            (
+                "loop-kept",
+                5_000,
+                15_000,
+                "instructions per in-process loop step keeping the 18 signals (callgrind)",
             ),
             (
                 "master",
                 2_000,
                 6_000,
-                "instructions per master step through the FMUs (callgrind)",
+                "instructions per master step, recording every output (callgrind)",
             ),
         ] {
             let a = callgrind_total(&fmu_dir, kind, n1)?;
@@ -419,6 +540,18 @@ pub fn run(args: &BenchArgs) -> Result<()> {
             let per = (b as f64 - a as f64) / f64::from(n2 - n1);
             println!("  {kind}: {a} instructions for {n1} steps, {b} for {n2}");
             report.row(what, format!("{per:.0}"), "(reported)", "");
+            per_step.insert(kind, per);
+        }
+        for (what, fmu, inproc) in [
+            ("loop alone", "master-state", "loop"),
+            ("keeping the 18 signals", "master", "loop-kept"),
+        ] {
+            report.row(
+                &format!("instruction ratio FMUs / in-process, {what} (callgrind)"),
+                format!("{:.3}", per_step[fmu] / per_step[inproc]),
+                "(reported)",
+                "",
+            );
         }
     }
 
@@ -542,7 +675,12 @@ fn fmpy_section(
     };
     let (master, fmpy) = interleave(
         args.fmpy_rounds,
-        || Ok(timed(|| through_fmus(system, DURATION).map(black_box))?.0),
+        || {
+            Ok(timed(|| {
+                through_fmus(system, DURATION, &run_options(Keep::EveryOutput)?).map(black_box)
+            })?
+            .0)
+        },
         &mut fmpy_run,
     )?;
     let diff = max_abs_difference(ours, &end_state);
@@ -674,15 +812,25 @@ fn count_steps(spec: &str, fmu_dir: &Path) -> Result<()> {
             }
             black_box(arm.state());
         }
-        "loop" => {
-            black_box(in_process(n as f64 * H)?);
+        "loop" | "loop-kept" => {
+            let keep = if kind == "loop" {
+                Keep::EndState
+            } else {
+                Keep::EveryOutput
+            };
+            black_box(in_process(n as f64 * H, keep)?);
         }
-        "master" => {
+        "master" | "master-state" => {
             let fmus = FmuSet {
                 folder: fmu_dir.to_owned(),
             };
             let system = paper_system(&fmus)?;
-            black_box(through_fmus(&system, n as f64 * H)?);
+            let keep = if kind == "master" {
+                Keep::EveryOutput
+            } else {
+                Keep::EndState
+            };
+            black_box(through_fmus(&system, n as f64 * H, &run_options(keep)?)?);
         }
         other => bail!("--count-steps: unknown kind {other}"),
     }
