@@ -42,6 +42,7 @@ pub enum Status {
 }
 
 impl Status {
+    #[inline]
     fn from_raw(raw: RawStatus) -> Self {
         match raw {
             0 => Self::Ok,
@@ -380,6 +381,7 @@ impl Component {
         &self.sink
     }
 
+    #[inline]
     fn f(&self) -> &Functions {
         &self.library.functions
     }
@@ -445,6 +447,7 @@ impl Component {
     }
 
     /// `fmi2GetReal`; `values` receives one value per reference.
+    #[inline]
     pub fn get_real(&mut self, vrs: &[ValueReference], values: &mut [Real]) -> Status {
         assert_eq!(vrs.len(), values.len(), "one value per value reference");
         // SAFETY: live component; both arrays have `vrs.len()` elements.
@@ -454,6 +457,7 @@ impl Component {
     }
 
     /// `fmi2GetInteger`.
+    #[inline]
     pub fn get_integer(&mut self, vrs: &[ValueReference], values: &mut [Integer]) -> Status {
         assert_eq!(vrs.len(), values.len(), "one value per value reference");
         // SAFETY: live component; both arrays have `vrs.len()` elements.
@@ -492,6 +496,7 @@ impl Component {
     }
 
     /// `fmi2SetReal`.
+    #[inline]
     pub fn set_real(&mut self, vrs: &[ValueReference], values: &[Real]) -> Status {
         assert_eq!(vrs.len(), values.len(), "one value per value reference");
         // SAFETY: live component; both arrays have `vrs.len()` elements.
@@ -501,6 +506,7 @@ impl Component {
     }
 
     /// `fmi2SetInteger`.
+    #[inline]
     pub fn set_integer(&mut self, vrs: &[ValueReference], values: &[Integer]) -> Status {
         assert_eq!(vrs.len(), values.len(), "one value per value reference");
         // SAFETY: live component; both arrays have `vrs.len()` elements.
@@ -531,6 +537,7 @@ impl Component {
     }
 
     /// `fmi2DoStep` from `current` over `step` seconds.
+    #[inline]
     pub fn do_step(&mut self, current: f64, step: f64, no_set_prior: bool) -> Status {
         // SAFETY: live component, plain-value arguments.
         Status::from_raw(unsafe {

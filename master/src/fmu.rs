@@ -347,19 +347,16 @@ impl Instance {
     }
 
     /// Runs one FMI call, turning a status worse than fmi2Warning into an error with the unit's
-    /// messages.
+    /// messages. Inlined into each wrapper: the call itself is a few instructions; refusing it
+    /// and wording an error are out of line.
+    #[inline]
     fn call<T>(
         &mut self,
         function: &'static str,
         run: impl FnOnce(&mut Component) -> (Status, T),
     ) -> Result<T> {
         if self.phase == Phase::Fatal {
-            return Err(Error::IllegalCall {
-                unit: self.fmu.model_identifier().to_owned(),
-                instance: self.name.clone(),
-                function,
-                after: "fmi2Fatal",
-            });
+            return Err(self.after_fatal(function));
         }
         let component = self
             .component
@@ -372,7 +369,28 @@ impl Instance {
         if matches!(status, Status::Ok | Status::Warning) {
             return Ok(value);
         }
-        let sink = lock(component.sink());
+        Err(self.failed(function, status, mark))
+    }
+
+    /// The refusal of any call after fmi2Fatal.
+    #[cold]
+    #[inline(never)]
+    fn after_fatal(&self, function: &'static str) -> Error {
+        Error::IllegalCall {
+            unit: self.fmu.model_identifier().to_owned(),
+            instance: self.name.clone(),
+            function,
+            after: "fmi2Fatal",
+        }
+    }
+
+    /// The error of call `function` that answered `status` (worse than fmi2Warning), with the
+    /// messages logged since `mark` (or the latest ones when it logged none); moves the phase to
+    /// Error or Fatal as the status says.
+    #[cold]
+    #[inline(never)]
+    fn failed(&mut self, function: &'static str, status: Status, mark: u64) -> Error {
+        let sink = lock(self.component().sink());
         let mut messages = sink.since(mark);
         if messages.is_empty() {
             let all = sink.messages();
@@ -384,15 +402,16 @@ impl Instance {
             Status::Error | Status::Discard => Phase::Error,
             _ => self.phase,
         };
-        Err(Error::Call {
+        Error::Call {
             unit: self.fmu.model_identifier().to_owned(),
             instance: self.name.clone(),
             function,
             status,
             messages,
-        })
+        }
     }
 
+    #[inline]
     fn status_only(
         &mut self,
         function: &'static str,
@@ -439,6 +458,7 @@ impl Instance {
     }
 
     /// `fmi2DoStep` from `current_time` over `step` seconds.
+    #[inline]
     pub fn do_step(&mut self, current_time: f64, step: f64) -> Result<()> {
         self.status_only("fmi2DoStep", |c| c.do_step(current_time, step, true))
     }
@@ -465,6 +485,7 @@ impl Instance {
     }
 
     /// `fmi2GetReal` into `values` (one per reference): allocates nothing.
+    #[inline]
     pub fn get_real_into(&mut self, vrs: &[ValueReference], values: &mut [f64]) -> Result<()> {
         self.status_only("fmi2GetReal", |c| c.get_real(vrs, values))
     }
@@ -477,6 +498,7 @@ impl Instance {
     }
 
     /// `fmi2GetInteger` into `values` (one per reference): allocates nothing.
+    #[inline]
     pub fn get_integer_into(&mut self, vrs: &[ValueReference], values: &mut [i32]) -> Result<()> {
         self.status_only("fmi2GetInteger", |c| c.get_integer(vrs, values))
     }
@@ -499,11 +521,13 @@ impl Instance {
     }
 
     /// `fmi2SetReal`.
+    #[inline]
     pub fn set_real(&mut self, vrs: &[ValueReference], values: &[f64]) -> Result<()> {
         self.status_only("fmi2SetReal", |c| c.set_real(vrs, values))
     }
 
     /// `fmi2SetInteger`.
+    #[inline]
     pub fn set_integer(&mut self, vrs: &[ValueReference], values: &[i32]) -> Result<()> {
         self.status_only("fmi2SetInteger", |c| c.set_integer(vrs, values))
     }

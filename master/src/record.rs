@@ -49,6 +49,7 @@ impl Recording {
     }
 
     /// Appends the row at `time` (one value per column).
+    #[inline]
     pub fn push(&mut self, time: f64, row: impl AsRef<[f64]>) {
         let row = row.as_ref();
         assert_eq!(row.len(), self.width(), "one value per column");

@@ -586,24 +586,25 @@ impl System {
             instance.exit_initialization_mode()?;
         }
 
-        for k in 0..=steps {
-            *time = if k == steps {
+        // Communication point `k` (each computed once: a step ends where the next begins).
+        let at = |k: usize| {
+            if k == steps {
                 experiment.stop_time
             } else {
                 experiment.start_time + k as f64 * experiment.step_size
-            };
+            }
+        };
+        let mut now = at(0);
+        for k in 0..=steps {
+            *time = now;
             program.exchange(&mut instances)?;
-            program.record(&mut instances)?;
-            recording.push(*time, &program.row);
+            program.record(&mut instances, recording, now)?;
             if k < steps {
-                let next = if k + 1 == steps {
-                    experiment.stop_time
-                } else {
-                    experiment.start_time + (k + 1) as f64 * experiment.step_size
-                };
+                let next = at(k + 1);
                 for instance in &mut instances {
-                    instance.do_step(*time, next - *time)?;
+                    instance.do_step(now, next - now)?;
                 }
+                now = next;
             }
         }
         for instance in &mut instances {
@@ -645,6 +646,42 @@ struct Call {
     /// `Some(first)` when `slots` are `first, first + 1, ...`: the values then move straight
     /// between the instance and the store, without the bounce buffer.
     run: Option<usize>,
+    /// What the loop does, decided once from `kind`, `get` and `run`.
+    op: Op,
+}
+
+/// The work of one [`Call`], so that the loop makes one dispatch per call.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Op {
+    /// fmi2GetReal straight into the store's Reals `first..`.
+    GetRealRun(usize),
+    /// fmi2SetReal straight from the store's Reals `first..`.
+    SetRealRun(usize),
+    GetReal,
+    SetReal,
+    GetInteger,
+    SetInteger,
+    GetBoolean,
+    SetBoolean,
+    GetString,
+    SetString,
+}
+
+impl Op {
+    fn of(kind: Kind, get: bool, run: Option<usize>) -> Self {
+        match (kind, get, run) {
+            (Kind::Real, true, Some(first)) => Self::GetRealRun(first),
+            (Kind::Real, false, Some(first)) => Self::SetRealRun(first),
+            (Kind::Real, true, None) => Self::GetReal,
+            (Kind::Real, false, None) => Self::SetReal,
+            (Kind::Integer, true, _) => Self::GetInteger,
+            (Kind::Integer, false, _) => Self::SetInteger,
+            (Kind::Boolean, true, _) => Self::GetBoolean,
+            (Kind::Boolean, false, _) => Self::SetBoolean,
+            (Kind::String, true, _) => Self::GetString,
+            (Kind::String, false, _) => Self::SetString,
+        }
+    }
 }
 
 /// The latest value of every connected output, by type.
@@ -682,6 +719,35 @@ struct RecordCall {
     columns: Vec<usize>,
     /// `Some(first)` when `columns` are `first, first + 1, ...`: read straight into the row.
     run: Option<usize>,
+}
+
+/// `values[k]` into `store[slots[k]]`, for every value.
+#[inline]
+fn scatter<T: Copy>(values: &[T], slots: &[usize], store: &mut [T]) {
+    for (&slot, &v) in slots.iter().zip(values) {
+        store[slot] = v;
+    }
+}
+
+/// `store[slots[k]]` into `values[k]`, for every value.
+#[inline]
+fn gather<T: Copy>(values: &mut [T], slots: &[usize], store: &[T]) {
+    for (value, &slot) in values.iter_mut().zip(slots) {
+        *value = store[slot];
+    }
+}
+
+/// `pairs` of (column, slot) merged into (first column, first slot, count) wherever both go up
+/// by one from a pair to the next.
+fn runs(pairs: &[(usize, usize)]) -> Vec<(usize, usize, usize)> {
+    let mut runs: Vec<(usize, usize, usize)> = Vec::new();
+    for &(column, slot) in pairs {
+        match runs.last_mut() {
+            Some((c, s, n)) if *c + *n == column && *s + *n == slot => *n += 1,
+            _ => runs.push((column, slot, 1)),
+        }
+    }
+    runs
 }
 
 /// `Some(first)` when `indices` are `first, first + 1, ...` (and not empty).
@@ -748,10 +814,14 @@ struct Program {
     calls: Vec<Call>,
     store: Store,
     records: Vec<RecordCall>,
-    /// Recorded Reals the exchange has read already: (column, store slot).
-    copies: Vec<(usize, usize)>,
+    /// Recorded Reals the exchange has read already, copied from the store: (first column,
+    /// first store slot, count), consecutive columns from consecutive slots merged.
+    copy_runs: Vec<(usize, usize, usize)>,
     /// The recorded row of the current communication point.
     row: Vec<f64>,
+    /// `Some(first)` when the whole row is the store's Reals `first..` (one copy run, no record
+    /// call): it is recorded from there.
+    whole_row: Option<usize>,
     /// Scratch buffers, as long as the longest call of their kind.
     real: Vec<f64>,
     integer: Vec<i32>,
@@ -809,6 +879,7 @@ impl Program {
                         vrs: Vec::new(),
                         slots: Vec::new(),
                         run: None,
+                        op: Op::GetReal,
                     });
                     calls.len() - 1
                 }
@@ -904,7 +975,13 @@ impl Program {
 
         for call in &mut calls {
             call.run = consecutive(&call.slots);
+            call.op = Op::of(call.kind, call.get, call.run);
         }
+        let copy_runs = runs(&copies);
+        let whole_row = match copy_runs[..] {
+            [(0, first, n)] if n == recorded.len() && records.is_empty() => Some(first),
+            _ => None,
+        };
         for record in &mut records {
             record.run = consecutive(&record.columns);
         }
@@ -922,10 +999,11 @@ impl Program {
             integer: vec![0; longest(Kind::Integer)],
             boolean: vec![false; longest(Kind::Boolean)],
             row: vec![0.0; recorded.len()],
+            whole_row,
             calls,
             store,
             records,
-            copies,
+            copy_runs,
         }
     }
 
@@ -934,62 +1012,50 @@ impl Program {
         for call in &self.calls {
             let instance = &mut instances[call.instance];
             let n = call.vrs.len();
-            match (call.kind, call.get) {
-                (Kind::Real, true) if let Some(first) = call.run => {
+            match call.op {
+                Op::GetRealRun(first) => {
                     instance.get_real_into(&call.vrs, &mut self.store.real[first..first + n])?;
                 }
-                (Kind::Real, false) if let Some(first) = call.run => {
+                Op::SetRealRun(first) => {
                     instance.set_real(&call.vrs, &self.store.real[first..first + n])?;
                 }
-                (Kind::Real, true) => {
+                Op::GetReal => {
                     let values = &mut self.real[..n];
                     instance.get_real_into(&call.vrs, values)?;
-                    for (&slot, &v) in call.slots.iter().zip(values.iter()) {
-                        self.store.real[slot] = v;
-                    }
+                    scatter(values, &call.slots, &mut self.store.real);
                 }
-                (Kind::Real, false) => {
+                Op::SetReal => {
                     let values = &mut self.real[..n];
-                    for (value, &slot) in values.iter_mut().zip(&call.slots) {
-                        *value = self.store.real[slot];
-                    }
+                    gather(values, &call.slots, &self.store.real);
                     instance.set_real(&call.vrs, values)?;
                 }
-                (Kind::Integer, true) => {
+                Op::GetInteger => {
                     let values = &mut self.integer[..n];
                     instance.get_integer_into(&call.vrs, values)?;
-                    for (&slot, &v) in call.slots.iter().zip(values.iter()) {
-                        self.store.integer[slot] = v;
-                    }
+                    scatter(values, &call.slots, &mut self.store.integer);
                 }
-                (Kind::Integer, false) => {
+                Op::SetInteger => {
                     let values = &mut self.integer[..n];
-                    for (value, &slot) in values.iter_mut().zip(&call.slots) {
-                        *value = self.store.integer[slot];
-                    }
+                    gather(values, &call.slots, &self.store.integer);
                     instance.set_integer(&call.vrs, values)?;
                 }
-                (Kind::Boolean, true) => {
+                Op::GetBoolean => {
                     let values = &mut self.boolean[..n];
                     instance.get_boolean_into(&call.vrs, values)?;
-                    for (&slot, &v) in call.slots.iter().zip(values.iter()) {
-                        self.store.boolean[slot] = v;
-                    }
+                    scatter(values, &call.slots, &mut self.store.boolean);
                 }
-                (Kind::Boolean, false) => {
+                Op::SetBoolean => {
                     let values = &mut self.boolean[..n];
-                    for (value, &slot) in values.iter_mut().zip(&call.slots) {
-                        *value = self.store.boolean[slot];
-                    }
+                    gather(values, &call.slots, &self.store.boolean);
                     instance.set_boolean(&call.vrs, values)?;
                 }
                 // Strings are rare on connections; they allocate, as C strings must be copied.
-                (Kind::String, true) => {
+                Op::GetString => {
                     for (&slot, value) in call.slots.iter().zip(instance.get_string(&call.vrs)?) {
                         self.store.string[slot] = value;
                     }
                 }
-                (Kind::String, false) => {
+                Op::SetString => {
                     let values: Vec<&str> = call
                         .slots
                         .iter()
@@ -1002,10 +1068,30 @@ impl Program {
         Ok(())
     }
 
+    /// Reads the recorded variables and appends them to `recording` as the row at `time`.
+    fn record(
+        &mut self,
+        instances: &mut [Instance],
+        recording: &mut Recording,
+        time: f64,
+    ) -> Result<()> {
+        if let Some(first) = self.whole_row {
+            recording.push(time, &self.store.real[first..first + self.row.len()]);
+            return Ok(());
+        }
+        self.read_row(instances)?;
+        recording.push(time, &self.row);
+        Ok(())
+    }
+
     /// Reads the recorded variables into `row`.
-    fn record(&mut self, instances: &mut [Instance]) -> Result<()> {
-        for &(column, slot) in &self.copies {
-            self.row[column] = self.store.real[slot];
+    fn read_row(&mut self, instances: &mut [Instance]) -> Result<()> {
+        for &(column, slot, n) in &self.copy_runs {
+            if n == 1 {
+                self.row[column] = self.store.real[slot];
+            } else {
+                self.row[column..column + n].copy_from_slice(&self.store.real[slot..slot + n]);
+            }
         }
         for call in &self.records {
             let instance = &mut instances[call.instance];
@@ -1274,10 +1360,10 @@ mod tests {
         // The outputs the exchange read are recorded from the store (the plant's q0 does not
         // depend on the torque written after it was read); the plant's inputs are read.
         assert_eq!(
-            program.copies,
+            program.copy_runs,
             [
-                (0, program.calls[0].slots[0]),
-                (1, program.calls[2].slots[2])
+                (0, program.calls[0].slots[0], 1),
+                (1, program.calls[2].slots[2], 1)
             ]
         );
         assert_eq!(program.records.len(), 1);
@@ -1294,7 +1380,7 @@ mod tests {
     /// (depends on q0) and w (no dependencies list: every input). Plant (instance 1): inputs
     /// tau0..2, outputs q0..2 without feedthrough, z (depends on tau0) and v (no dependencies
     /// list). Every output recorded, the controller's first (columns 0..4, then 5..9).
-    fn recorded_pair() -> Program {
+    fn recorded_pair(recorded: &[(usize, usize)]) -> Program {
         let mut ctrl = unit(3, &[&[0], &[1], &[2], &[0], &[]]);
         ctrl.outputs[4].dependencies = None;
         let mut plant = unit(3, &[&[], &[], &[], &[0], &[]]);
@@ -1317,16 +1403,20 @@ mod tests {
             });
         }
         let actions = plan(&units, &links).unwrap();
-        let recorded: Vec<(usize, usize)> = (3..8)
+        Program::compile(&[&ctrl, &plant], &links, &actions, recorded)
+    }
+
+    /// Every output of [`recorded_pair`], the controller's first.
+    fn every_output() -> Vec<(usize, usize)> {
+        (3..8)
             .map(|v| (0, v))
             .chain((3..8).map(|v| (1, v)))
-            .collect();
-        Program::compile(&[&ctrl, &plant], &links, &actions, &recorded)
+            .collect()
     }
 
     #[test]
     fn recorded_outputs_fold_into_their_units_last_read() {
-        let program = recorded_pair();
+        let program = recorded_pair(&every_output());
         let calls: Vec<(usize, bool, usize)> = program
             .calls
             .iter()
@@ -1340,27 +1430,23 @@ mod tests {
         assert_eq!(program.calls[2].vrs, [3, 4, 5, 6, 7]);
         assert_eq!(program.calls[2].slots, [3, 4, 5, 6, 7]);
         assert_eq!(program.calls[2].run, Some(3));
-        // Every controller column and the plant's q come from the store.
-        assert_eq!(
-            program.copies,
-            [
-                (0, 3),
-                (1, 4),
-                (2, 5),
-                (3, 6),
-                (4, 7),
-                (5, 0),
-                (6, 1),
-                (7, 2)
-            ]
-        );
+        // Every controller column and the plant's q come from the store, one copy each
+        // (columns 0..4 from slots 3..7, columns 5..7 from slots 0..2).
+        assert_eq!(program.copy_runs, [(0, 3, 5), (5, 0, 3)]);
         assert!(program.records.iter().all(|r| r.instance != 0));
         assert_eq!(program.real.len(), 5);
+        assert_eq!(program.calls[2].op, Op::GetRealRun(3));
+        assert_eq!(program.calls[3].op, Op::SetRealRun(3));
+        assert_eq!(
+            runs(&[(0, 4), (1, 5), (2, 7), (4, 8)]),
+            [(0, 4, 2), (2, 7, 1), (4, 8, 1)]
+        );
+        assert_eq!(runs(&[]), []);
     }
 
     #[test]
     fn recorded_output_fed_by_a_later_write_stays_in_a_record_call() {
-        let program = recorded_pair();
+        let program = recorded_pair(&every_output());
         // The plant's torque is written after its q is read: z (depends on tau0) and v (on every
         // input) would be read too early there, so they stay in a read after the exchange.
         assert_eq!(program.calls[0].vrs, [103, 104, 105]);
@@ -1370,6 +1456,20 @@ mod tests {
         assert_eq!(record.vrs, [106, 107]);
         assert_eq!(record.columns, [8, 9]);
         assert_eq!(record.run, Some(8));
+        assert_eq!(program.whole_row, None);
+    }
+
+    #[test]
+    fn a_row_wholly_in_the_store_is_recorded_from_there() {
+        // The controller's outputs only: columns 0..4 are store slots 3..7.
+        let program = recorded_pair(&(3..8).map(|v| (0, v)).collect::<Vec<_>>());
+        assert!(program.records.is_empty());
+        assert_eq!(program.copy_runs, [(0, 3, 5)]);
+        assert_eq!(program.whole_row, Some(3));
+        // Out of column order: copied column by column, not recorded from the store.
+        let program = recorded_pair(&[(0, 4), (0, 3)]);
+        assert_eq!(program.copy_runs, [(0, 4, 1), (1, 3, 1)]);
+        assert_eq!(program.whole_row, None);
     }
 
     #[test]
