@@ -3,7 +3,10 @@
 //! rounds and the bests are compared: this machine's speed jumps between levels for seconds at a
 //! time, and the best of several rounds is the figure least disturbed by other load.
 //!
-//! - the paper's 20 s closed loop at 1 ms in-process vs through the FMUs with fmi-master;
+//! - the paper's 20 s closed loop at 1 ms in-process vs through the FMUs with fmi-master, as two
+//!   pairs doing the same work: the loop alone (in-process keeps the end state, the master
+//!   records the arm's q, dq) and both keeping the 18 signals (the master records every output,
+//!   the in-process loop an observer that stores the same values);
 //! - fmi-master vs fmpy's `FMU2Slave` loop driving the same two FMUs (Python from target/venv);
 //! - the default PSO on 1 vs 2 rayon threads (`--tuner`, about a minute);
 //! - heap allocations per step (a counting global allocator: it sees this binary's allocations,
