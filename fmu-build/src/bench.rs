@@ -676,14 +676,11 @@ fn fmpy_section(
             .context("no `seconds` in fmpy's output")?;
         Ok(Duration::from_secs_f64(seconds))
     };
+    // Built outside the timed closure: only the run is timed.
+    let every_output = run_options(Keep::EveryOutput)?;
     let (master, fmpy) = interleave(
         args.fmpy_rounds,
-        || {
-            Ok(timed(|| {
-                through_fmus(system, DURATION, &run_options(Keep::EveryOutput)?).map(black_box)
-            })?
-            .0)
-        },
+        || Ok(timed(|| through_fmus(system, DURATION, &every_output).map(black_box))?.0),
         &mut fmpy_run,
     )?;
     let diff = max_abs_difference(ours, &end_state);
