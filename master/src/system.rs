@@ -974,6 +974,20 @@ impl Program {
         }
 
         for call in &mut calls {
+            if !call.get {
+                // A write's order within one fmi2Set* call has no meaning (each input takes
+                // its own value), so it goes in value-reference order: the references are
+                // then often consecutive, which lets a unit take them as one block, and the
+                // slots follow (the plan lists a unit's inputs by joint, q1 dq1 q2 ...).
+                let mut pairs: Vec<(ValueReference, usize)> = call
+                    .vrs
+                    .iter()
+                    .copied()
+                    .zip(call.slots.iter().copied())
+                    .collect();
+                pairs.sort_by_key(|&(vr, _)| vr);
+                (call.vrs, call.slots) = pairs.into_iter().unzip();
+            }
             call.run = consecutive(&call.slots);
             call.op = Op::of(call.kind, call.get, call.run);
         }
@@ -1374,6 +1388,40 @@ mod tests {
         assert_eq!(consecutive(&[3, 5]), None);
         assert_eq!(consecutive(&[]), None);
         assert_eq!(program.row.len(), 4);
+    }
+
+    #[test]
+    fn a_write_goes_in_value_reference_order_with_its_slots() {
+        // Plant (instance 0): outputs q0..2 then dq0..2, no inputs. Controller (instance 1):
+        // inputs q0..2 then dq0..2. The links are listed by joint (q0, dq0, q1, ...), so the
+        // plan writes the controller's inputs interleaved; the compiled write is sorted.
+        let mut plant = unit(0, &[&[], &[], &[], &[], &[], &[]]);
+        let mut ctrl = unit(6, &[]);
+        for unit in [&mut plant, &mut ctrl] {
+            for (vr, v) in unit.variables.iter_mut().enumerate() {
+                v.value_reference = vr as ValueReference;
+            }
+        }
+        let units = [("plant", &plant), ("ctrl", &ctrl)];
+        let links: Vec<Link> = (0..3)
+            .flat_map(|joint| [joint, 3 + joint])
+            .map(|i| Link {
+                from: (0, i),
+                to: (1, i),
+            })
+            .collect();
+        let actions = plan(&units, &links).unwrap();
+        let program = Program::compile(&[&plant, &ctrl], &links, &actions, &[]);
+        assert_eq!(program.calls.len(), 2);
+        let (read, write) = (&program.calls[0], &program.calls[1]);
+        assert!(read.get && !write.get);
+        assert_eq!(write.vrs, [0, 1, 2, 3, 4, 5]);
+        // Each input still takes the slot its own source filled.
+        for (k, &vr) in write.vrs.iter().enumerate() {
+            let source = read.vrs.iter().position(|&r| r == vr).unwrap();
+            assert_eq!(write.slots[k], read.slots[source], "vr {vr}");
+        }
+        assert_eq!(write.op, Op::SetRealRun(read.slots[0]));
     }
 
     /// Controller (instance 0): inputs q0..2, outputs tau0..2 (tau_i depends on q_i), s
