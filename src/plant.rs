@@ -683,6 +683,12 @@ impl Arm {
         self.x
     }
 
+    /// The state `[q, dq]` without copying it: for readers of a run of it.
+    #[inline]
+    pub fn state_ref(&self) -> &[f64; 6] {
+        &self.x
+    }
+
     /// `state()[k]` without copying the state: for per-value readers.
     #[inline]
     pub fn state_component(&self, k: usize) -> f64 {

@@ -71,6 +71,23 @@ pub(crate) struct Access {
     /// as "finite and not below min and not above max" does. Unused for other types.
     pub lo: f64,
     pub hi: f64,
+    /// The end (exclusive) of the run of consecutive rows from this one that have the same
+    /// type, permission and bounds: a call on consecutive references inside it is checked
+    /// once for the type and permission, then value by value for the bounds only.
+    pub alike_until: u32,
+}
+
+/// The packed rows of a table, with their runs of alike rows.
+pub(crate) fn pack<M>(variables: &[Variable<M>]) -> Vec<Access> {
+    let mut access: Vec<Access> = variables.iter().map(Access::of).collect();
+    let mut end = access.len();
+    for i in (0..access.len()).rev() {
+        if i + 1 < access.len() && !access[i].checks_like(&access[i + 1]) {
+            end = i + 1;
+        }
+        access[i].alike_until = u32::try_from(end).unwrap_or(u32::MAX);
+    }
+    access
 }
 
 impl Access {
@@ -92,7 +109,23 @@ impl Access {
             settable_in,
             lo,
             hi,
+            alike_until: 0,
         }
+    }
+
+    /// Whether the checks of a get/set call answer the same for both rows.
+    fn checks_like(&self, other: &Access) -> bool {
+        self.kind == other.kind
+            && self.settable_in == other.settable_in
+            && self.lo.to_bits() == other.lo.to_bits()
+            && self.hi.to_bits() == other.hi.to_bits()
+    }
+
+    /// Whether the consecutive references `first..first + len` all lie in this row's run of
+    /// alike rows (`self` being the row `first`).
+    #[inline]
+    pub(crate) fn covers(&self, first: usize, len: usize) -> bool {
+        first + len <= self.alike_until as usize
     }
 
     /// Whether the row may be set in `state`.
@@ -174,6 +207,23 @@ mod tests {
                 }
             }
         }
+    }
+
+    #[test]
+    fn runs_of_alike_rows_end_where_a_check_differs() {
+        let mut rows: Vec<Variable<()>> = (0..7).map(|_| row(None, None)).collect();
+        rows[2].var_type = VarType::Real {
+            declared_type: None,
+            unit: None,
+            min: Some(0.0),
+            max: None,
+        };
+        rows[5].causality = Causality::Output;
+        let ends: Vec<u32> = pack(&rows).iter().map(|a| a.alike_until).collect();
+        assert_eq!(ends, [2, 2, 3, 5, 5, 6, 7]);
+        let packed = pack(&rows);
+        assert!(packed[3].covers(3, 2) && !packed[3].covers(3, 3));
+        assert!(packed[0].covers(0, 2) && !packed[0].covers(1, 2));
     }
 
     #[test]

@@ -1,7 +1,7 @@
 //! One FMU instance and the logic of every call, in safe Rust over slices. The C boundary
 //! (pointers, panics) is [`crate::ffi`].
 
-use crate::access::may_set_in;
+use crate::access::{Access, may_set_in};
 use crate::c_types::*;
 use crate::envelope;
 use crate::logging::{self, Logger};
@@ -408,6 +408,14 @@ impl<T: CoSimModel> Instance<T> {
         // changes.
         self.calculate_if_dirty();
         let table: &'static Table<T> = self.table;
+        if let Some(block) = self.real_block(vrs) {
+            out.copy_from_slice(block);
+            // Summing x * 0 gives 0 for every finite x and NaN once any is not: one test.
+            if out.iter().fold(0.0, |acc, &x| acc + x * 0.0) == 0.0 {
+                return Ok(None);
+            }
+            return Ok(first_non_finite(vrs, out));
+        }
         // One flag on the hot path; the first non-finite value is looked for only if there is one.
         let mut all_finite = true;
         for (o, &vr) in out.iter_mut().zip(vrs) {
@@ -428,6 +436,36 @@ impl<T: CoSimModel> Instance<T> {
             return Ok(None);
         }
         Ok(first_non_finite(vrs, out))
+    }
+
+    /// The model's storage of the Real rows `vrs` when they are consecutive, alike (all Real)
+    /// and the model holds them as one block ([`CoSimModel::real_block`]).
+    #[inline]
+    fn real_block(&self, vrs: &[fmi2ValueReference]) -> Option<&[f64]> {
+        let (first, _) = self.alike_run(vrs, Kind::Real)?;
+        self.model
+            .real_block(first, vrs.len())
+            .filter(|b| b.len() == vrs.len())
+    }
+
+    /// `vrs[0]` and its packed row when `vrs` (at least two) are consecutive references within
+    /// one run of alike rows of type `kind`: one check then stands for every row.
+    #[inline]
+    fn alike_run(&self, vrs: &[fmi2ValueReference], kind: Kind) -> Option<(usize, &Access)> {
+        let (&first, rest) = vrs.split_first()?;
+        if rest.is_empty() {
+            return None;
+        }
+        let mut next = first;
+        for &vr in rest {
+            next = next.wrapping_add(1);
+            if vr != next {
+                return None;
+            }
+        }
+        let first = first as usize;
+        let access = self.table.access(first)?;
+        (access.kind == kind && access.covers(first, vrs.len())).then_some((first, access))
     }
 
     /// A Real value the model leaves to its table's getter (out of line: units answer their hot
@@ -454,6 +492,17 @@ impl<T: CoSimModel> Instance<T> {
     ) -> Result<(), String> {
         let table: &'static Table<T> = self.table;
         let state = self.state;
+        if let Some((first, access)) = self.alike_run(vrs, Kind::Real)
+            && access.settable(state)
+            && values.iter().fold(true, |ok, &x| ok & access.accepts(x))
+            && let Some(block) = self.model.real_block_mut(first, vrs.len())
+            && block.len() == values.len()
+        {
+            block.copy_from_slice(values);
+            self.dirty = true;
+            return Ok(());
+        }
+        // Otherwise value by value (and every refusal found and worded here).
         for (&vr, &x) in vrs.iter().zip(values) {
             let accepted = table
                 .access(vr as usize)

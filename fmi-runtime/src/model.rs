@@ -225,6 +225,29 @@ pub trait CoSimModel: Clone + Send + Serialize + DeserializeOwned + 'static {
         None
     }
 
+    /// Optional block path of fmi2GetReal for a call whose value references are consecutive,
+    /// `first..first + len`: the values of those rows, in that order, as one slice of the
+    /// model's own storage (`None`, the default, when it does not hold them so). The runtime
+    /// uses it only for rows it has checked are all Real, and copies the slice out; each value
+    /// must be what [`Self::get_real_fast`] (or the row's getter) returns, which
+    /// [`check_real_fast_paths`] tests.
+    #[inline]
+    fn real_block(&self, first: usize, len: usize) -> Option<&[f64]> {
+        let _ = (first, len);
+        None
+    }
+
+    /// Optional block path of fmi2SetReal, as [`Self::real_block`]: the storage of the rows
+    /// `first..first + len`, which the runtime overwrites with the call's values. Only for
+    /// rows whose setter is that store and nothing else; the runtime has checked the
+    /// references, the permission and every value (finite, within the row's `min`/`max`), as
+    /// for [`Self::set_real_fast`], and marks the outputs for recalculation.
+    #[inline]
+    fn real_block_mut(&mut self, first: usize, len: usize) -> Option<&mut [f64]> {
+        let _ = (first, len);
+        None
+    }
+
     /// Advances from `t` to `t + h`. On `Discard` or `Err` the model must keep its last good
     /// state.
     fn do_step(&mut self, t: f64, h: f64) -> Result<StepOutcome, String>;
@@ -299,6 +322,88 @@ pub fn check_real_fast_paths<M: CoSimModel>(model: &M, probes: &[f64]) -> Result
                     "{} (vr {vr}) = {p}: set_real_fast leaves a different model than the setter",
                     var.name
                 ));
+            }
+        }
+    }
+    check_real_blocks(model, probes)
+}
+
+/// The block half of [`check_real_fast_paths`]: for every run `first..first + len` of Real rows
+/// where [`CoSimModel::real_block`] answers, the slice is `len` long and each value is the
+/// getter's, bit for bit; where [`CoSimModel::real_block_mut`] answers, writing each probe the
+/// runtime lets through into each slot leaves the same model as the row's setter.
+fn check_real_blocks<M: CoSimModel>(model: &M, probes: &[f64]) -> Result<(), String> {
+    let rows = M::variables();
+    let bytes = |m: &M| postcard::to_allocvec(m).map_err(|e| format!("serialize: {e}"));
+    let bounds = |vr: usize| match rows[vr].var_type {
+        VarType::Real { min, max, .. } => Some((min, max)),
+        _ => None,
+    };
+    for first in 0..rows.len() {
+        let reals = (first..rows.len())
+            .take_while(|&vr| bounds(vr).is_some())
+            .count();
+        for len in 1..=reals {
+            let name = |k: usize| &rows[first + k].name;
+            if let Some(block) = model.real_block(first, len) {
+                if block.len() != len {
+                    return Err(format!(
+                        "real_block({first}, {len}) is {} long",
+                        block.len()
+                    ));
+                }
+                for (k, &x) in block.iter().enumerate() {
+                    let var = &rows[first + k];
+                    match (var.get)(model, var.index) {
+                        Value::Real(y) if y.to_bits() == x.to_bits() => {}
+                        other => {
+                            return Err(format!(
+                                "{} (vr {}): real_block({first}, {len}) gives {x}, the getter {other:?}",
+                                name(k),
+                                first + k
+                            ));
+                        }
+                    }
+                }
+            }
+            let mut probe_model = model.clone();
+            let Some(slots) = probe_model.real_block_mut(first, len).map(|b| b.len()) else {
+                continue;
+            };
+            if slots != len {
+                return Err(format!("real_block_mut({first}, {len}) is {slots} long"));
+            }
+            for k in 0..len {
+                let var = &rows[first + k];
+                let Some((min, max)) = bounds(first + k) else {
+                    unreachable!("the run holds Real rows only")
+                };
+                let Some(set) = var.set else {
+                    return Err(format!(
+                        "{} (vr {}): real_block_mut answers for a row without a setter",
+                        var.name,
+                        first + k
+                    ));
+                };
+                let passes = |p: f64| {
+                    p.is_finite() && !min.is_some_and(|m| p < m) && !max.is_some_and(|m| p > m)
+                };
+                for &p in probes.iter().filter(|p| passes(**p)) {
+                    let mut fast = model.clone();
+                    if let Some(block) = fast.real_block_mut(first, len) {
+                        block[k] = p;
+                    }
+                    let mut slow = model.clone();
+                    let r_slow = set(&mut slow, var.index, Value::Real(p));
+                    if r_slow.is_err() || bytes(&fast)? != bytes(&slow)? {
+                        return Err(format!(
+                            "{} (vr {}) = {p}: a real_block_mut({first}, {len}) write differs \
+                             from the setter ({r_slow:?})",
+                            var.name,
+                            first + k
+                        ));
+                    }
+                }
             }
         }
     }

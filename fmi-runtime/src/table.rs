@@ -6,7 +6,7 @@
 //! model type and only read afterwards; instances hold a `&'static Table<M>`, valid until the
 //! library is unloaded, when the tables are freed.
 
-use crate::access::Access;
+use crate::access::{Access, pack};
 use crate::model::{CoSimModel, EnumType, VarType, Variable};
 use std::any::{Any, TypeId};
 use std::collections::HashMap;
@@ -92,7 +92,7 @@ pub fn table<M: CoSimModel>() -> &'static Table<M> {
             // Built without the lock held: `M::variables()` is the unit's code. Two threads may
             // race to build; the first insert wins and the other copy is dropped.
             let variables = M::variables();
-            let access = variables.iter().map(Access::of).collect();
+            let access = pack(&variables);
             let built: Box<dyn Any + Send + Sync> = Box::new(Table::<M> {
                 variables,
                 access,

@@ -36,11 +36,10 @@ use serde::{Deserialize, Serialize};
 /// Inputs, reference settings and the current communication point of a controller unit.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Io {
-    pub q: [f64; 3],
-    pub dq: [f64; 3],
-    pub qd: [f64; 3],
-    pub dqd: [f64; 3],
-    pub ddqd: [f64; 3],
+    /// The inputs q, dq, qd, dqd, ddqd (index with [`Q`] ... [`DDQD`]), in the order of their
+    /// rows, value references `0..15`: one block, so that a call on consecutive references
+    /// moves them with one copy ([`io_block`]).
+    pub inputs: [[f64; 3]; 5],
     /// A[i] of the internal reference [rad].
     pub amplitude: [f64; 3],
     /// omega of the internal reference [rad/s].
@@ -58,11 +57,7 @@ impl Default for Io {
     fn default() -> Self {
         let s = SineReference::default();
         Self {
-            q: [0.0; 3],
-            dq: [0.0; 3],
-            qd: [0.0; 3],
-            dqd: [0.0; 3],
-            ddqd: [0.0; 3],
+            inputs: [[0.0; 3]; 5],
             amplitude: s.amplitude,
             omega: s.omega,
             reference: REFERENCE_INTERNAL,
@@ -71,6 +66,14 @@ impl Default for Io {
         }
     }
 }
+
+/// The families of [`Io::inputs`]: measured angles and rates, reference angles, rates and
+/// accelerations.
+pub const Q: usize = 0;
+pub const DQ: usize = 1;
+pub const QD: usize = 2;
+pub const DQD: usize = 3;
+pub const DDQD: usize = 4;
 
 /// `reference` = internal.
 pub const REFERENCE_INTERNAL: i32 = 1;
@@ -86,9 +89,9 @@ impl Io {
     pub fn ref_point_at(&self, t: f64) -> RefPoint {
         if self.external() {
             RefPoint {
-                qd: self.qd.into(),
-                dqd: self.dqd.into(),
-                ddqd: self.ddqd.into(),
+                qd: self.inputs[QD].into(),
+                dqd: self.inputs[DQD].into(),
+                ddqd: self.inputs[DDQD].into(),
             }
         } else {
             SineReference {
@@ -199,9 +202,9 @@ pub fn io_rows<M: ControllerUnit>(with_fhat: bool, tau_depends_on: &[&str]) -> V
         Input,
         Continuous,
         angle(),
-        |s, i| Value::Real(s.io().q[i]),
+        |s, i| Value::Real(s.io().inputs[Q][i]),
         Some(|s, i, x| {
-            s.io_mut().q[i] = finite_real(elem("q", i), x)?;
+            s.io_mut().inputs[Q][i] = finite_real(elem("q", i), x)?;
             Ok(())
         }),
     );
@@ -213,9 +216,9 @@ pub fn io_rows<M: ControllerUnit>(with_fhat: bool, tau_depends_on: &[&str]) -> V
         Input,
         Continuous,
         vel(),
-        |s, i| Value::Real(s.io().dq[i]),
+        |s, i| Value::Real(s.io().inputs[DQ][i]),
         Some(|s, i, x| {
-            s.io_mut().dq[i] = finite_real(elem("dq", i), x)?;
+            s.io_mut().inputs[DQ][i] = finite_real(elem("dq", i), x)?;
             Ok(())
         }),
     );
@@ -227,9 +230,9 @@ pub fn io_rows<M: ControllerUnit>(with_fhat: bool, tau_depends_on: &[&str]) -> V
         Input,
         Continuous,
         angle(),
-        |s, i| Value::Real(s.io().qd[i]),
+        |s, i| Value::Real(s.io().inputs[QD][i]),
         Some(|s, i, x| {
-            s.io_mut().qd[i] = finite_real(elem("qd", i), x)?;
+            s.io_mut().inputs[QD][i] = finite_real(elem("qd", i), x)?;
             Ok(())
         }),
     );
@@ -241,9 +244,9 @@ pub fn io_rows<M: ControllerUnit>(with_fhat: bool, tau_depends_on: &[&str]) -> V
         Input,
         Continuous,
         vel(),
-        |s, i| Value::Real(s.io().dqd[i]),
+        |s, i| Value::Real(s.io().inputs[DQD][i]),
         Some(|s, i, x| {
-            s.io_mut().dqd[i] = finite_real(elem("dqd", i), x)?;
+            s.io_mut().inputs[DQD][i] = finite_real(elem("dqd", i), x)?;
             Ok(())
         }),
     );
@@ -255,9 +258,9 @@ pub fn io_rows<M: ControllerUnit>(with_fhat: bool, tau_depends_on: &[&str]) -> V
         Input,
         Continuous,
         acc(),
-        |s, i| Value::Real(s.io().ddqd[i]),
+        |s, i| Value::Real(s.io().inputs[DDQD][i]),
         Some(|s, i, x| {
-            s.io_mut().ddqd[i] = finite_real(elem("ddqd", i), x)?;
+            s.io_mut().inputs[DDQD][i] = finite_real(elem("ddqd", i), x)?;
             Ok(())
         }),
     );
@@ -332,11 +335,7 @@ pub fn io_get_real_fast<M: ControllerUnit>(m: &M, vr: usize) -> Option<f64> {
     let io = m.io();
     let out = m.outputs();
     Some(match vr {
-        0..3 => io.q[vr],
-        3..6 => io.dq[vr - 3],
-        6..9 => io.qd[vr - 6],
-        9..12 => io.dqd[vr - 9],
-        12..15 => io.ddqd[vr - 12],
+        0..N_INPUT_ROWS => io.inputs.as_flattened()[vr],
         15..18 => out.tau[vr - 15],
         18..21 => out.e[vr - 18],
         21..24 => out.r[vr - 21],
@@ -357,15 +356,35 @@ pub fn io_set_real_fast<M: ControllerUnit>(
     if vr >= N_INPUT_ROWS {
         return None;
     }
-    let io = m.io_mut();
-    match vr {
-        0..3 => io.q[vr] = x,
-        3..6 => io.dq[vr - 3] = x,
-        6..9 => io.qd[vr - 6] = x,
-        9..12 => io.dqd[vr - 9] = x,
-        _ => io.ddqd[vr - 12] = x,
-    }
+    m.io_mut().inputs.as_flattened_mut()[vr] = x;
     Some(Ok(()))
+}
+
+/// The block fmi2GetReal of a controller unit ([`CoSimModel::real_block`]): any run of the
+/// inputs (`0..15`, one block), or a run within one output family (tau, e, r, fhat: each its
+/// own vector).
+#[inline]
+pub fn io_block<M: ControllerUnit>(m: &M, first: usize, len: usize) -> Option<&[f64]> {
+    let end = first.checked_add(len)?;
+    if end <= N_INPUT_ROWS {
+        return Some(&m.io().inputs.as_flattened()[first..end]);
+    }
+    let family = first.checked_sub(N_INPUT_ROWS)? / 3;
+    let start = N_INPUT_ROWS + 3 * family;
+    if family >= M::OUTPUT_FAMILIES || end > start + 3 {
+        return None;
+    }
+    let out = m.outputs();
+    let values = [&out.tau, &out.e, &out.r, &out.fhat][family].as_slice();
+    Some(&values[first - start..end - start])
+}
+
+/// The block fmi2SetReal of a controller unit ([`CoSimModel::real_block_mut`]): any run of the
+/// inputs, whose setters only store (their check, finite, the runtime has made).
+#[inline]
+pub fn io_block_mut<M: ControllerUnit>(m: &mut M, first: usize, len: usize) -> Option<&mut [f64]> {
+    let end = first.checked_add(len)?;
+    (end <= N_INPUT_ROWS).then(|| &mut m.io_mut().inputs.as_flattened_mut()[first..end])
 }
 
 /// The rows `Kv[i]` and `Lambda[i]` (tunable, >= 0) of the sliding surface
@@ -537,7 +556,14 @@ pub fn directional<M: ControllerUnit>(
 /// The checks of a restored controller's inputs and reference settings (every value a setter
 /// would have refused is refused).
 pub fn check_io(io: &Io) -> Result<(), String> {
-    let all = [io.q, io.dq, io.qd, io.dqd, io.ddqd, io.amplitude];
+    let all = [
+        io.inputs[Q],
+        io.inputs[DQ],
+        io.inputs[QD],
+        io.inputs[DQD],
+        io.inputs[DDQD],
+        io.amplitude,
+    ];
     if all
         .iter()
         .flatten()
@@ -587,8 +613,11 @@ macro_rules! impl_controller_unit {
                 &self.out
             }
             fn sensitivities(&self) -> [::robotarm::control::JointSensitivity; 3] {
-                self.ctrl
-                    .sensitivities(&self.io.q.into(), &self.io.dq.into(), &self.io.ref_point())
+                self.ctrl.sensitivities(
+                    &self.io.inputs[$crate::controller::Q].into(),
+                    &self.io.inputs[$crate::controller::DQ].into(),
+                    &self.io.ref_point(),
+                )
             }
             #[inline]
             fn gains(&self) -> (&[f64; 3], &[f64; 3]) {
@@ -636,6 +665,16 @@ macro_rules! controller_model_items {
         #[inline]
         fn set_real_fast(&mut self, vr: usize, x: f64) -> Option<Result<(), String>> {
             $crate::controller::io_set_real_fast(self, vr, x)
+        }
+
+        #[inline]
+        fn real_block(&self, first: usize, len: usize) -> Option<&[f64]> {
+            $crate::controller::io_block(self, first, len)
+        }
+
+        #[inline]
+        fn real_block_mut(&mut self, first: usize, len: usize) -> Option<&mut [f64]> {
+            $crate::controller::io_block_mut(self, first, len)
         }
 
         fn directional_derivative(

@@ -9,7 +9,7 @@
 //! `dq[i]`, `qd[i]`, `dqd[i]` (not `ddqd[i]`).
 
 use crate::controller::{
-    ControllerUnit, Io, controller_model_items, gain_rows, impl_controller_unit, io_rows,
+    ControllerUnit, DQ, Io, Q, controller_model_items, gain_rows, impl_controller_unit, io_rows,
     reference_enum, reference_rows,
 };
 use crate::table::{NON_NEGATIVE, POSITIVE, bounded, elem, per_joint, real_in, row};
@@ -140,7 +140,7 @@ impl CoSimModel for FuzzySmc {
         let ctrl =
             Controller::new(FuzzyParams::default()).expect("the default parameters are valid");
         let io = Io::default();
-        let out = ctrl.output(&io.q.into(), &io.dq.into(), &io.ref_point());
+        let out = ctrl.output(&io.inputs[Q].into(), &io.inputs[DQ].into(), &io.ref_point());
         Self {
             ctrl,
             io,
@@ -150,9 +150,11 @@ impl CoSimModel for FuzzySmc {
     }
 
     fn calculate(&mut self) {
-        self.out = self
-            .ctrl
-            .output(&self.io.q.into(), &self.io.dq.into(), &self.io.ref_point());
+        self.out = self.ctrl.output(
+            &self.io.inputs[Q].into(),
+            &self.io.inputs[DQ].into(),
+            &self.io.ref_point(),
+        );
         self.fresh = true;
     }
 
@@ -385,8 +387,8 @@ mod tests {
             );
             // the rdot path makes tau much steeper in dq than Kv alone, and the library agrees
             let (jq, jdq) = robotarm::control::tau_jacobians(&m.controller().sensitivities(
-                &m.io.q.into(),
-                &m.io.dq.into(),
+                &m.io.inputs[Q].into(),
+                &m.io.inputs[DQ].into(),
                 &m.io.ref_point(),
             ));
             for i in 0..3 {

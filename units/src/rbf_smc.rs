@@ -13,8 +13,8 @@
 //! network's parameters and its doStep.
 
 use crate::controller::{
-    ControllerUnit, INPUT_FAMILIES, Io, controller_model_items, finite_output, gain_rows,
-    impl_controller_unit, io_rows, reference_enum, reference_rows,
+    ControllerUnit, DQ, DQD, INPUT_FAMILIES, Io, Q, QD, controller_model_items, finite_output,
+    gain_rows, impl_controller_unit, io_rows, reference_enum, reference_rows,
 };
 use crate::table::{
     NON_NEGATIVE, POSITIVE, bounded, elem, finite_real, integer, real_in, real_type, row,
@@ -126,12 +126,12 @@ impl RbfSmc {
         let k_rob = p.eps_n + p.bd;
         (0..3).all(|i| {
             let (qd, dqd) = if io.external() {
-                (io.qd[i].abs(), io.dqd[i].abs())
+                (io.inputs[QD][i].abs(), io.inputs[DQD][i].abs())
             } else {
                 let a = io.amplitude[i].abs();
                 (a, a * io.omega.abs())
             };
-            let r_max = (dqd + io.dq[i].abs()) + p.lambda[i] * (qd + io.q[i].abs());
+            let r_max = (dqd + io.inputs[DQ][i].abs()) + p.lambda[i] * (qd + io.inputs[Q][i].abs());
             let bound = w_sums[i] + p.kv[i] * r_max + k_rob;
             bound < LIMIT
         })
@@ -377,7 +377,8 @@ impl CoSimModel for RbfSmc {
     fn new(_resources: Option<&std::path::Path>) -> Self {
         let ctrl = Controller::new(RbfParams::default()).expect("the default parameters are valid");
         let io = Io::default();
-        let (out, basis) = ctrl.output_with_basis(&io.q.into(), &io.dq.into(), &io.ref_point());
+        let (out, basis) =
+            ctrl.output_with_basis(&io.inputs[Q].into(), &io.inputs[DQ].into(), &io.ref_point());
         Self {
             ctrl,
             io,
@@ -390,8 +391,8 @@ impl CoSimModel for RbfSmc {
 
     fn calculate(&mut self) {
         self.out = self.ctrl.output_into(
-            &self.io.q.into(),
-            &self.io.dq.into(),
+            &self.io.inputs[Q].into(),
+            &self.io.inputs[DQ].into(),
             &self.io.ref_point(),
             &mut self.basis,
         );
@@ -439,8 +440,8 @@ impl CoSimModel for RbfSmc {
             // Rare (huge weights or gains): evaluate the outputs at t + h exactly, as a step
             // after which they would not be finite is discarded.
             let out = self.ctrl.output(
-                &self.io.q.into(),
-                &self.io.dq.into(),
+                &self.io.inputs[Q].into(),
+                &self.io.inputs[DQ].into(),
                 &self.io.ref_point_at(t + h),
             );
             if !finite_output(&out) {
@@ -679,7 +680,11 @@ mod tests {
         // the outputs after the step, calculated as the runtime does before the next read, are
         // those of the new time and weights
         m.calculate();
-        let want = c.output(&m.io.q.into(), &m.io.dq.into(), &sr.at(m.time()));
+        let want = c.output(
+            &m.io.inputs[Q].into(),
+            &m.io.inputs[DQ].into(),
+            &sr.at(m.time()),
+        );
         assert_eq!(real(&m, "tau[2]"), want.tau[1]);
     }
 
@@ -910,8 +915,8 @@ mod tests {
             );
             // d tau / d q, d tau / d dq are the library's Jacobians
             let (jq, jdq) = robotarm::control::tau_jacobians(&m.controller().sensitivities(
-                &m.io.q.into(),
-                &m.io.dq.into(),
+                &m.io.inputs[Q].into(),
+                &m.io.inputs[DQ].into(),
                 &m.io.ref_point(),
             ));
             for i in 0..3 {
@@ -975,5 +980,21 @@ mod tests {
     #[test]
     fn fast_real_paths_agree_with_the_table() {
         crate::test_support::fast_real_paths_agree_with_the_table::<RbfSmc>();
+    }
+
+    /// The runs a master moves in the paper's loop are blocks: the inputs q, dq as one, tau
+    /// (and every output family) as one; the outputs across families are not.
+    #[test]
+    fn the_loops_runs_are_blocks() {
+        let mut m = RbfSmc::new(None);
+        assert_eq!(m.real_block_mut(0, 15).map(|b| b.len()), Some(15));
+        m.exit_initialization(0.0).unwrap();
+        m.calculate();
+        assert_eq!(m.real_block_mut(0, 6).map(|b| b.len()), Some(6));
+        for family in 0..4 {
+            assert_eq!(m.real_block(15 + 3 * family, 3).map(|b| b.len()), Some(3));
+        }
+        assert!(m.real_block(15, 4).is_none() && m.real_block(26, 2).is_none());
+        assert!(m.real_block_mut(14, 2).is_none() && m.real_block_mut(15, 1).is_none());
     }
 }

@@ -581,6 +581,30 @@ impl CoSimModel for RobotArm3 {
         Some(Ok(()))
     }
 
+    /// The block fmi2GetReal: a run within tau, within tau_ext, or (once initialized, when they
+    /// are the arm's state) within q, dq.
+    #[inline]
+    fn real_block(&self, first: usize, len: usize) -> Option<&[f64]> {
+        let end = first.checked_add(len)?;
+        match (first, end) {
+            (0..3, ..=3) => Some(&self.tau[first..end]),
+            (3..6, ..=6) => Some(&self.tau_ext[first - 3..end - 3]),
+            (6..12, ..=12) if self.initialized => Some(&self.arm.state_ref()[first - 6..end - 6]),
+            _ => None,
+        }
+    }
+
+    /// The block fmi2SetReal: a run within tau or within tau_ext (their setters only store).
+    #[inline]
+    fn real_block_mut(&mut self, first: usize, len: usize) -> Option<&mut [f64]> {
+        let end = first.checked_add(len)?;
+        match (first, end) {
+            (0..3, ..=3) => Some(&mut self.tau[first..end]),
+            (3..6, ..=6) => Some(&mut self.tau_ext[first - 3..end - 3]),
+            _ => None,
+        }
+    }
+
     /// The outputs q, dq are states: they do not depend on any input directly, so every
     /// directional derivative of an output with respect to an input is exactly 0.
     fn directional_derivative(
@@ -857,5 +881,21 @@ mod tests {
     #[test]
     fn fast_real_paths_agree_with_the_table() {
         crate::test_support::fast_real_paths_agree_with_the_table::<RobotArm3>();
+    }
+
+    /// The runs a master moves in the paper's loop are blocks: tau in, q and dq out (the
+    /// latter once initialized, when they are the arm's state).
+    #[test]
+    fn the_loops_runs_are_blocks() {
+        let mut m = RobotArm3::new(None);
+        assert!(
+            m.real_block(6, 6).is_none(),
+            "q0, dq0 are parameters before initialization"
+        );
+        m.exit_initialization(0.0).unwrap();
+        assert_eq!(m.real_block(6, 6).map(|b| b.len()), Some(6));
+        assert_eq!(m.real_block_mut(0, 3).map(|b| b.len()), Some(3));
+        assert!(m.real_block_mut(2, 2).is_none() && m.real_block_mut(6, 1).is_none());
+        assert!(m.real_block(11, 2).is_none());
     }
 }
