@@ -160,3 +160,28 @@ fn a_run_into_rows_that_refuse_writes_nothing() {
     assert_eq!(inst.set_reals(&kv, &[5.0, 6.0, 7.0]), OK);
     assert_eq!(inst.reals(&kv), [5.0, 6.0, 7.0]);
 }
+
+/// References that span a block but are not in order (or repeat one) are read and written
+/// value by value at their own references: the block is asked for by the first reference and
+/// the count, so the order must be checked on every call.
+#[test]
+fn a_run_out_of_order_goes_value_by_value() {
+    let u = Unit::load("RbfSmc");
+    let inst = u.instance("order", false);
+    inst.init();
+    let sorted: Vec<Vr> = (0..6).collect();
+    let values = [0.1, 0.2, 0.3, 0.4, 0.5, 0.6];
+    for vrs in [[1, 0, 2, 3, 4, 5], [0, 1, 2, 3, 5, 4], [0, 2, 4, 1, 3, 5]] {
+        let mine: Vec<f64> = vrs.iter().map(|&vr| values[vr as usize]).collect();
+        assert_eq!(inst.set_reals(&vrs, &mine), OK);
+        assert_eq!(inst.reals(&sorted), values, "{vrs:?} set");
+        assert_eq!(inst.reals(&vrs), mine, "{vrs:?} read");
+        assert_eq!(inst.set_reals(&sorted, &[0.0; 6]), OK);
+    }
+    // A repeated reference in place of its neighbour: the last write of it wins (FMI leaves
+    // the order within a call to the FMU; here it is the array's order), the neighbour keeps
+    // its value.
+    assert_eq!(inst.set_reals(&[0, 0, 2], &[7.0, 8.0, 9.0]), OK);
+    assert_eq!(inst.reals(&[0, 1, 2]), [8.0, 0.0, 9.0]);
+    assert_eq!(inst.reals(&[0, 0, 2]), [8.0, 8.0, 9.0]);
+}

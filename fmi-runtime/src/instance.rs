@@ -409,12 +409,25 @@ impl<T: CoSimModel> Instance<T> {
         self.calculate_if_dirty();
         let table: &'static Table<T> = self.table;
         if let Some(block) = self.real_block(vrs) {
+            // Then one pass: whether the references really are first, first + 1, ... (the block
+            // was asked for by the first and the count alone), and finiteness.
             out.copy_from_slice(block);
-            // Summing x * 0 gives 0 for every finite x and NaN once any is not: one test.
-            if out.iter().fold(0.0, |acc, &x| acc + x * 0.0) == 0.0 {
-                return Ok(None);
+            let mut off = 0;
+            let mut all_finite = true;
+            let mut next = vrs[0];
+            for (&x, &vr) in out.iter().zip(vrs) {
+                off |= vr ^ next;
+                next = next.wrapping_add(1);
+                all_finite &= x.is_finite();
             }
-            return Ok(first_non_finite(vrs, out));
+            if off == 0 {
+                return Ok(if all_finite {
+                    None
+                } else {
+                    first_non_finite(vrs, out)
+                });
+            }
+            // Not consecutive after all: read value by value below (over what was copied).
         }
         // One flag on the hot path; the first non-finite value is looked for only if there is one.
         let mut all_finite = true;
@@ -438,32 +451,27 @@ impl<T: CoSimModel> Instance<T> {
         Ok(first_non_finite(vrs, out))
     }
 
-    /// The model's storage of the Real rows `vrs` when they are consecutive, alike (all Real)
-    /// and the model holds them as one block ([`CoSimModel::real_block`]).
+    /// The model's storage of the Real rows `vrs[0]..vrs[0] + vrs.len()` when they are alike
+    /// (all Real) and the model holds them as one block ([`CoSimModel::real_block`]). Whether
+    /// `vrs` are those references is for the caller to check.
     #[inline]
     fn real_block(&self, vrs: &[fmi2ValueReference]) -> Option<&[f64]> {
-        let (first, _) = self.alike_run(vrs, Kind::Real)?;
+        let (first, _) = self.alike_span(vrs, Kind::Real)?;
         self.model
             .real_block(first, vrs.len())
             .filter(|b| b.len() == vrs.len())
     }
 
-    /// `vrs[0]` and its packed row when `vrs` (at least two) are consecutive references within
-    /// one run of alike rows of type `kind`: one check then stands for every row.
+    /// `vrs[0]` and its packed row when `vrs` has at least two references and the rows
+    /// `vrs[0]..vrs[0] + vrs.len()` lie within one run of alike rows of type `kind`: if `vrs`
+    /// are those rows (the caller checks, in its own pass over them), one check of the packed
+    /// row stands for every row.
     #[inline]
-    fn alike_run(&self, vrs: &[fmi2ValueReference], kind: Kind) -> Option<(usize, &Access)> {
-        let (&first, rest) = vrs.split_first()?;
-        if rest.is_empty() {
+    fn alike_span(&self, vrs: &[fmi2ValueReference], kind: Kind) -> Option<(usize, &Access)> {
+        if vrs.len() < 2 {
             return None;
         }
-        let mut next = first;
-        for &vr in rest {
-            next = next.wrapping_add(1);
-            if vr != next {
-                return None;
-            }
-        }
-        let first = first as usize;
+        let first = vrs[0] as usize;
         let access = self.table.access(first)?;
         (access.kind == kind && access.covers(first, vrs.len())).then_some((first, access))
     }
@@ -492,9 +500,9 @@ impl<T: CoSimModel> Instance<T> {
     ) -> Result<(), String> {
         let table: &'static Table<T> = self.table;
         let state = self.state;
-        if let Some((first, access)) = self.alike_run(vrs, Kind::Real)
+        if let Some((first, access)) = self.alike_span(vrs, Kind::Real)
             && access.settable(state)
-            && values.iter().fold(true, |ok, &x| ok & access.accepts(x))
+            && consecutive_and_accepted(vrs, values, access)
             && let Some(block) = self.model.real_block_mut(first, vrs.len())
             && block.len() == values.len()
         {
@@ -1010,6 +1018,21 @@ fn range<X: std::fmt::Display>(min: &Option<X>, max: &Option<X>) -> String {
     let lo = min.as_ref().map_or("-inf".to_string(), |m| m.to_string());
     let hi = max.as_ref().map_or("inf".to_string(), |m| m.to_string());
     format!("[{lo}, {hi}]")
+}
+
+/// Whether `vrs` are `vrs[0], vrs[0] + 1, ...` and `access` accepts every value: one pass with
+/// no branch per value.
+#[inline]
+fn consecutive_and_accepted(vrs: &[fmi2ValueReference], values: &[f64], access: &Access) -> bool {
+    let mut off = 0;
+    let mut accepted = true;
+    let mut next = vrs[0];
+    for (&vr, &x) in vrs.iter().zip(values) {
+        off |= vr ^ next;
+        next = next.wrapping_add(1);
+        accepted &= access.accepts(x);
+    }
+    off == 0 && accepted
 }
 
 /// The first value of `values` that is not finite, with its reference (the error path only).
