@@ -148,15 +148,65 @@ unsafe fn with<T: CoSimModel>(
                 fmi2Error
             }
             Ok(Err(Fail::Fatal)) => fmi2Fatal,
-            Err(payload) => {
-                inst.fatal(func, &panic_text(&*payload));
-                fmi2Fatal
-            }
+            Err(payload) => panicked(inst, func, &*payload),
         }
     }));
     // A panic while reporting (e.g. inside a Drop of the model's leftovers) still never
     // crosses the C boundary.
     outer.unwrap_or(fmi2Fatal)
+}
+
+/// The quick path of a hot call: `quick` on the instance behind `c`, a panic in it answered
+/// as [`with`] answers one. `None` (the instance is not valid, or `quick` declines) leaves the
+/// call to the general path, which checks and reports everything; the quick path itself only
+/// ever answers fmi2OK, or fmi2Fatal for a panic.
+///
+/// # Safety
+/// See [`instance`].
+#[inline]
+unsafe fn quick<T: CoSimModel>(
+    c: fmi2Component,
+    func: Func,
+    quick: impl FnOnce(&mut Instance<T>) -> bool,
+) -> Option<fmi2Status> {
+    // SAFETY: forwarded from the caller.
+    let inst = unsafe { instance::<T>(c) }?;
+    match catch_unwind(AssertUnwindSafe(|| quick(&mut *inst))) {
+        Ok(true) => Some(fmi2OK),
+        Ok(false) => None,
+        Err(payload) => Some(panicked(inst, func, &*payload)),
+    }
+}
+
+/// Records a caught panic as the instance's fatal error (a panic while doing so is caught too).
+#[cold]
+#[inline(never)]
+fn panicked<T: CoSimModel>(
+    inst: &mut Instance<T>,
+    func: Func,
+    payload: &(dyn std::any::Any + Send),
+) -> fmi2Status {
+    let _ = catch_unwind(AssertUnwindSafe(|| inst.fatal(func, &panic_text(payload))));
+    fmi2Fatal
+}
+
+/// The value references of a quick call, when both arrays are non-NULL and hold `n` (at least
+/// 2) elements of at most 8 bytes whose size fits in isize; else `None`, for the general path
+/// to check and word.
+///
+/// # Safety
+/// The master passes `n` elements in each array (FMI contract).
+#[inline]
+unsafe fn quick_refs<'a, Y>(
+    vr: *const fmi2ValueReference,
+    values: *const Y,
+    n: usize,
+) -> Option<&'a [fmi2ValueReference]> {
+    if n < 2 || vr.is_null() || values.is_null() || n > isize::MAX as usize / 8 {
+        return None;
+    }
+    // SAFETY: non-NULL, the size fits in isize, n elements by the caller's guarantee.
+    Some(unsafe { std::slice::from_raw_parts(vr, n) })
 }
 
 #[inline]
@@ -471,6 +521,16 @@ pub unsafe fn get_real<T: CoSimModel>(
     nvr: usize,
     value: *mut fmi2Real,
 ) -> fmi2Status {
+    // SAFETY: the master passes nvr value references and room for nvr values (FMI contract).
+    if let Some(vrs) = unsafe { quick_refs(vr, value, nvr) } {
+        // SAFETY: as above (checked by quick_refs); nothing else refers to the values.
+        let out = unsafe { std::slice::from_raw_parts_mut(value, nvr) };
+        // SAFETY: forwarded from the caller.
+        let quick = unsafe { quick::<T>(c, Func::GetReal, |i| i.get_reals_quick(vrs, out)) };
+        if let Some(status) = quick {
+            return status;
+        }
+    }
     // SAFETY (both slices): the master passes nvr value references and room for nvr values
     // (FMI contract). The references are read again for the call log only when it is on.
     let args = || vr_list(unsafe { slice(vr, nvr, "vr") }.as_deref().unwrap_or(&[]));
@@ -629,6 +689,16 @@ pub unsafe fn set_real<T: CoSimModel>(
     nvr: usize,
     value: *const fmi2Real,
 ) -> fmi2Status {
+    // SAFETY: the master passes nvr value references and nvr values (FMI contract).
+    if let Some(vrs) = unsafe { quick_refs(vr, value, nvr) } {
+        // SAFETY: as above (checked by quick_refs).
+        let values = unsafe { std::slice::from_raw_parts(value, nvr) };
+        // SAFETY: forwarded from the caller.
+        let quick = unsafe { quick::<T>(c, Func::SetReal, |i| i.set_reals_quick(vrs, values)) };
+        if let Some(status) = quick {
+            return status;
+        }
+    }
     // SAFETY (both slices): the master passes nvr value references and nvr values (FMI
     // contract). The references are read again for the call log only when it is on.
     let args = || vr_list(unsafe { slice(vr, nvr, "vr") }.as_deref().unwrap_or(&[]));

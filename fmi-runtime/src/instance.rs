@@ -187,10 +187,23 @@ impl<T: CoSimModel> Instance<T> {
     /// Whether `func` may be called now: a bit test on the hot path, the refusal out of line.
     #[inline]
     pub(crate) fn check_state(&self, func: Func) -> Result<(), Fail> {
-        if self.state != State::Fatal && func.is_allowed_in(self.state) {
+        if self.allows(func) {
             return Ok(());
         }
         self.state_refusal(func)
+    }
+
+    /// Whether `func` may be called in the current state.
+    #[inline]
+    fn allows(&self, func: Func) -> bool {
+        self.state != State::Fatal && func.is_allowed_in(self.state)
+    }
+
+    /// Whether a call of `func` may take a quick path: it is allowed now and not traced (a
+    /// traced call, like any call the quick path declines, goes the general way).
+    #[inline]
+    fn quiet_allows(&self, func: Func) -> bool {
+        !self.logger.calls_enabled() && self.allows(func)
     }
 
     #[cold]
@@ -408,26 +421,12 @@ impl<T: CoSimModel> Instance<T> {
         // changes.
         self.calculate_if_dirty();
         let table: &'static Table<T> = self.table;
-        if let Some(block) = self.real_block(vrs) {
-            // Then one pass: whether the references really are first, first + 1, ... (the block
-            // was asked for by the first and the count alone), and finiteness.
-            out.copy_from_slice(block);
-            let mut off = 0;
-            let mut all_finite = true;
-            let mut next = vrs[0];
-            for (&x, &vr) in out.iter().zip(vrs) {
-                off |= vr ^ next;
-                next = next.wrapping_add(1);
-                all_finite &= x.is_finite();
-            }
-            if off == 0 {
-                return Ok(if all_finite {
-                    None
-                } else {
-                    first_non_finite(vrs, out)
-                });
-            }
-            // Not consecutive after all: read value by value below (over what was copied).
+        if let Some(all_finite) = self.read_block(vrs, out) {
+            return Ok(if all_finite {
+                None
+            } else {
+                first_non_finite(vrs, out)
+            });
         }
         // One flag on the hot path; the first non-finite value is looked for only if there is one.
         let mut all_finite = true;
@@ -449,6 +448,28 @@ impl<T: CoSimModel> Instance<T> {
             return Ok(None);
         }
         Ok(first_non_finite(vrs, out))
+    }
+
+    /// fmi2GetReal's quick path: `true` when the call is allowed, not traced, `vrs` are a block
+    /// the model holds (read into `out`) and every value is finite. Otherwise `false`, and the
+    /// general path ([`Self::get_reals`]) takes the call, with its checks and messages.
+    #[inline]
+    pub(crate) fn get_reals_quick(&mut self, vrs: &[fmi2ValueReference], out: &mut [f64]) -> bool {
+        if !self.quiet_allows(Func::GetReal) {
+            return false;
+        }
+        self.calculate_if_dirty();
+        self.read_block(vrs, out) == Some(true)
+    }
+
+    /// Reads `vrs` into `out` when they are a block the model holds: `Some(whether every
+    /// value is finite)`, else `None` (and `out` holds anything).
+    #[inline]
+    fn read_block(&self, vrs: &[fmi2ValueReference], out: &mut [f64]) -> Option<bool> {
+        out.copy_from_slice(self.real_block(vrs)?);
+        // The block was asked for by the first reference and the count alone.
+        let (in_order, all_finite) = in_order_and_all(vrs, out, f64::is_finite);
+        in_order.then_some(all_finite)
     }
 
     /// The model's storage of the Real rows `vrs[0]..vrs[0] + vrs.len()` when they are alike
@@ -500,14 +521,7 @@ impl<T: CoSimModel> Instance<T> {
     ) -> Result<(), String> {
         let table: &'static Table<T> = self.table;
         let state = self.state;
-        if let Some((first, access)) = self.alike_span(vrs, Kind::Real)
-            && access.settable(state)
-            && consecutive_and_accepted(vrs, values, access)
-            && let Some(block) = self.model.real_block_mut(first, vrs.len())
-            && block.len() == values.len()
-        {
-            block.copy_from_slice(values);
-            self.dirty = true;
+        if self.write_block(vrs, values) {
             return Ok(());
         }
         // Otherwise value by value (and every refusal found and worded here).
@@ -533,6 +547,33 @@ impl<T: CoSimModel> Instance<T> {
             }
         }
         Ok(())
+    }
+
+    /// fmi2SetReal's quick path, as [`Self::get_reals_quick`]: `true` when the call is allowed,
+    /// not traced, and `vrs` are a block of rows that may be set now which the model holds,
+    /// with every value accepted (then written). Otherwise `false`, nothing written, and the
+    /// general path ([`Self::set_reals`]) takes the call.
+    #[inline]
+    pub(crate) fn set_reals_quick(&mut self, vrs: &[fmi2ValueReference], values: &[f64]) -> bool {
+        self.quiet_allows(Func::SetReal) && self.write_block(vrs, values)
+    }
+
+    /// Writes `values` to `vrs` when they are a block of alike rows the model holds, settable
+    /// in this state, and every value is accepted: `true`; else `false`, nothing written.
+    #[inline]
+    fn write_block(&mut self, vrs: &[fmi2ValueReference], values: &[f64]) -> bool {
+        let state = self.state;
+        if let Some((first, access)) = self.alike_span(vrs, Kind::Real)
+            && access.settable(state)
+            && consecutive_and_accepted(vrs, values, access)
+            && let Some(block) = self.model.real_block_mut(first, vrs.len())
+            && block.len() == values.len()
+        {
+            block.copy_from_slice(values);
+            self.dirty = true;
+            return true;
+        }
+        false
     }
 
     /// A Real value the model leaves to its table's setter (out of line, as
@@ -1020,19 +1061,30 @@ fn range<X: std::fmt::Display>(min: &Option<X>, max: &Option<X>) -> String {
     format!("[{lo}, {hi}]")
 }
 
-/// Whether `vrs` are `vrs[0], vrs[0] + 1, ...` and `access` accepts every value: one pass with
-/// no branch per value.
+/// Whether `vrs` are `vrs[0], vrs[0] + 1, ...` and `access` accepts every value.
 #[inline]
 fn consecutive_and_accepted(vrs: &[fmi2ValueReference], values: &[f64], access: &Access) -> bool {
+    let (in_order, accepted) = in_order_and_all(vrs, values, |x| access.accepts(x));
+    in_order && accepted
+}
+
+/// In one pass with no branch per value: whether `vrs` (not empty) are `vrs[0], vrs[0] + 1,
+/// ...`, and whether `ok` holds for every value.
+#[inline]
+fn in_order_and_all(
+    vrs: &[fmi2ValueReference],
+    values: &[f64],
+    ok: impl Fn(f64) -> bool,
+) -> (bool, bool) {
     let mut off = 0;
-    let mut accepted = true;
+    let mut all = true;
     let mut next = vrs[0];
     for (&vr, &x) in vrs.iter().zip(values) {
         off |= vr ^ next;
         next = next.wrapping_add(1);
-        accepted &= access.accepts(x);
+        all &= ok(x);
     }
-    off == 0 && accepted
+    (off == 0, all)
 }
 
 /// The first value of `values` that is not finite, with its reference (the error path only).

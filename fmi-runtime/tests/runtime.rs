@@ -1242,6 +1242,27 @@ fn a_panicking_model_answers_fatal_and_nothing_aborts() {
     // `f` is freed on drop: FreeInstance works in Fatal.
 }
 
+/// A panic in the model's calculation during fmi2GetReal is fmi2Fatal with its message, on the
+/// quick path (two consecutive references) as on the general one (one reference).
+#[test]
+fn a_panic_in_a_read_answers_fatal_on_either_path() {
+    for vrs in [&[U, Y][..], &[Y][..]] {
+        let f = prepared(Pre::Init);
+        assert_eq!(f.set_s(LABEL, PANIC_IN_CALCULATE), fmi2OK);
+        let mut out = vec![0.0; vrs.len()];
+        // SAFETY: vrs.len() references and room for as many values.
+        let status = unsafe { fmi2GetReal(f.c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()) };
+        assert_eq!(status, fmi2Fatal, "{vrs:?}");
+        assert_eq!(f.state(), State::Fatal);
+        assert!(
+            f.env.entries().iter().any(|e| e.status == fmi2Fatal
+                && e.message == "fmi2GetReal: internal error (panic): toy calculation exploded"),
+            "{vrs:?}: {:?}",
+            f.env.entries()
+        );
+    }
+}
+
 #[test]
 fn a_percent_in_a_message_is_never_a_format() {
     let f = prepared(Pre::Init);

@@ -33,6 +33,9 @@ pub const DISCARD: u32 = 10;
 pub const LIMIT: u32 = 11;
 pub const RESOURCES: u32 = 12;
 
+/// The label that makes the toy's calculation panic.
+pub const PANIC_IN_CALCULATE: &str = "panic in calculate";
+
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Toy {
     pub x0: f64,
@@ -308,6 +311,9 @@ impl CoSimModel for Toy {
     }
 
     fn calculate(&mut self) {
+        if self.label == PANIC_IN_CALCULATE {
+            panic!("toy calculation exploded");
+        }
         self.y = self.x + self.gain * self.u;
     }
 
