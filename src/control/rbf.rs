@@ -431,6 +431,20 @@ impl RbfSmc {
         Ok(add_adaptation::<true>(&mut self.weights, n, g, h, r, basis))
     }
 
+    /// Commits the adaptation from a sample's `r` and `basis` in place, as [`Self::adapt_from`]
+    /// does (bit for bit the same W), without forming the sums: for a caller that has bounded
+    /// the result beforehand.
+    pub fn adapt_in_place(
+        &mut self,
+        h: f64,
+        r: &Vector3<f64>,
+        basis: &Basis,
+    ) -> Result<(), InputError> {
+        check_h(h)?;
+        self.adapt(h, r, basis);
+        Ok(())
+    }
+
     /// Whether every used weight is finite.
     pub fn weights_finite(&self) -> bool {
         let n = self.params.nodes;

@@ -49,6 +49,13 @@ pub struct RbfSmc {
     /// part of the serialized state (a restored state finds it again).
     #[serde(skip)]
     widths_ok: Option<bool>,
+    /// Upper bounds on `sum_j |W_ij|` over the used nodes, per joint, for the current W: doStep
+    /// grows them by the most a step can add and so bounds the outputs without a pass over W
+    /// or a copy of it ([`RbfSmc::grown_bounds`]). `None` when not known (a parameter write, a
+    /// restored state, a step whose sums overflowed): the next step sums W exactly. Not part
+    /// of the serialized state.
+    #[serde(skip)]
+    w_bounds: Option<[f64; 3]>,
 }
 
 const ROBUST_ITEMS: &[EnumItem] = &[
@@ -153,9 +160,22 @@ impl RbfSmc {
         ok
     }
 
+    /// `bounds` on `sum_j |W_ij|` grown by the most one adaptation by `h` from the current
+    /// sample can add: with `0 <= phi <= 1` (the widths part of
+    /// [`RbfSmc::outputs_surely_finite`]) each used weight moves by at most `|h Gamma r_i|`.
+    /// Rounding makes each step's sum larger than its exact value by a relative 1e-15 at most,
+    /// which the bound's margin below the largest double (1e300 against 1.8e308) absorbs for
+    /// any number of steps a run can take.
+    fn grown_bounds(&self, bounds: [f64; 3], h: f64) -> [f64; 3] {
+        let p = &self.ctrl.params;
+        let n = p.nodes as f64;
+        std::array::from_fn(|i| bounds[i] + n * (h * p.gamma * self.out.r[i]).abs())
+    }
+
     fn params(&mut self) -> &mut RbfParams {
         self.fresh = false;
         self.widths_ok = None;
+        self.w_bounds = None;
         &mut self.ctrl.params
     }
 }
@@ -386,6 +406,7 @@ impl CoSimModel for RbfSmc {
             basis,
             fresh: true,
             widths_ok: None,
+            w_bounds: None,
         }
     }
 
@@ -413,8 +434,10 @@ impl CoSimModel for RbfSmc {
     ///
     /// One network evaluation per step at most: the outputs and basis of the last `calculate`
     /// are the sample when nothing changed since (the runtime calculates before every step), and
-    /// W is adapted from them in place, in the pass that also sums |W| for the bound below; a
-    /// copy of W taken first is put back when the step is discarded, so the state is kept. The
+    /// W is adapted from them in place. Usually the kept bounds on `sum_j |W_ij|`, grown by this
+    /// step, already show that W and the outputs stay finite; otherwise W is adapted in the pass
+    /// that also sums |W| exactly, and a copy taken first is put back when the step is
+    /// discarded, so the state is kept. The
     /// parameters are not validated here: each is checked when set, the fixed ones (nodes, c,
     /// b) are frozen after exitInitializationMode validated the whole set, and a restored state
     /// is checked by `check_restored`. The outputs at `t + h` are calculated when next read,
@@ -424,6 +447,22 @@ impl CoSimModel for RbfSmc {
         if let Some(discard) = self.step_sample()? {
             return Ok(discard);
         }
+        let widths_ok = self.widths_ok();
+        // The usual case: the bounds kept from earlier steps, grown by this step, show that W
+        // and the outputs stay finite, so W is adapted in place with no copy and no sums.
+        if let Some(bounds) = self.w_bounds {
+            let grown = self.grown_bounds(bounds, h);
+            if self.outputs_surely_finite(widths_ok, &grown) {
+                self.ctrl
+                    .adapt_in_place(h, &self.out.r, &self.basis)
+                    .map_err(|e| e.to_string())?;
+                self.w_bounds = Some(grown);
+                self.io.t = t + h;
+                self.fresh = false;
+                return Ok(StepOutcome::Ok);
+            }
+        }
+        // Otherwise: adapt with the exact sums, keeping a copy of W to put back on a discard.
         let before = self.ctrl.weights;
         let w_sums = self
             .ctrl
@@ -435,7 +474,6 @@ impl CoSimModel for RbfSmc {
                 "the network weights would become non-finite in the step from t = {t} by {h}; state kept"
             )));
         }
-        let widths_ok = self.widths_ok();
         if !self.outputs_surely_finite(widths_ok, &w_sums) {
             // Rare (huge weights or gains): evaluate the outputs at t + h exactly, as a step
             // after which they would not be finite is discarded.
@@ -451,6 +489,8 @@ impl CoSimModel for RbfSmc {
                 )));
             }
         }
+        // The exact sums are the next steps' bounds (when they did not overflow).
+        self.w_bounds = w_sums.iter().all(|s| s.is_finite()).then_some(w_sums);
         self.io.t = t + h;
         self.fresh = false;
         Ok(StepOutcome::Ok)
@@ -880,6 +920,52 @@ mod tests {
         assert!(m.do_step(m.time(), 0.0).is_err());
         assert!(m.do_step(m.time(), f64::NAN).is_err());
         assert_eq!(m.controller(), &kept);
+    }
+
+    /// The bounds doStep keeps on `sum_j |W_ij|` never fall below the exact sums, and the steps
+    /// they let skip the exact pass (all but the first) leave W, bit for bit, as the exact path
+    /// does; a parameter write forgets them.
+    #[test]
+    fn kept_weight_bounds_hold_and_change_nothing() {
+        let mut quick = RbfSmc::new(None);
+        set(&mut quick, "Gamma", Value::Real(1e4)).unwrap();
+        quick.exit_initialization(0.0).unwrap();
+        let mut exact = quick.clone();
+        let bits = |m: &RbfSmc| -> Vec<u64> {
+            m.ctrl
+                .weights
+                .iter()
+                .flatten()
+                .map(|w| w.to_bits())
+                .collect()
+        };
+        let mut quick_steps = 0;
+        for k in 0..2000 {
+            let x = 0.3 * (k as f64 * 0.01).sin();
+            let v = 0.5 * (k as f64 * 0.013).cos();
+            for m in [&mut quick, &mut exact] {
+                set_inputs(m, [x, -x, 0.5 * x], [v, -0.2 * v, x]);
+            }
+            exact.w_bounds = None;
+            quick_steps += usize::from(quick.w_bounds.is_some());
+            assert_eq!(quick.do_step(quick.time(), 1e-3), Ok(StepOutcome::Ok));
+            assert_eq!(exact.do_step(exact.time(), 1e-3), Ok(StepOutcome::Ok));
+            assert_eq!(bits(&quick), bits(&exact), "step {k}");
+            let bounds = quick.w_bounds.expect("kept");
+            let n = quick.ctrl.params.nodes;
+            for (i, row) in quick.ctrl.weights.iter().enumerate() {
+                let sum: f64 = row[..n].iter().map(|w| w.abs()).sum();
+                assert!(
+                    bounds[i] >= sum,
+                    "step {k} joint {i}: {} < {sum}",
+                    bounds[i]
+                );
+            }
+        }
+        assert_eq!(quick_steps, 1999);
+        assert!(quick.ctrl.weights[0][0] != 0.0);
+        set(&mut quick, "Gamma", Value::Real(10.0)).unwrap();
+        assert!(quick.w_bounds.is_none());
     }
 
     /// Every output w.r.t. every input, analytic against a central difference through the
