@@ -185,3 +185,29 @@ fn a_run_out_of_order_goes_value_by_value() {
     assert_eq!(inst.reals(&[0, 1, 2]), [8.0, 0.0, 9.0]);
     assert_eq!(inst.reals(&[0, 0, 2]), [8.0, 8.0, 9.0]);
 }
+
+/// A block read whose values are not all finite is the error a value-by-value read gives,
+/// naming the first such output.
+#[test]
+fn a_block_with_a_non_finite_output_is_refused_naming_it() {
+    let u = Unit::load("RbfSmc");
+    let inst = u.instance("overflow", true);
+    inst.init();
+    // tau[2] = Kv[2] r[2] + ...: a huge gain and a huge rate overflow it; tau[1], tau[3] stay finite.
+    assert_eq!(inst.set_reals(&[u.vr("Kv[2]")], &[1e308]), OK);
+    assert_eq!(inst.set_reals(&[u.vr("dq[2]")], &[-1e10]), OK);
+    inst.take_log();
+    let tau: Vec<Vr> = ["tau[1]", "tau[2]", "tau[3]"].map(|n| u.vr(n)).to_vec();
+    assert!(
+        tau.windows(2).all(|w| w[1] == w[0] + 1),
+        "tau rows are consecutive"
+    );
+    let mut out = [0.0; 3];
+    assert_eq!(inst.get_reals(&tau, &mut out), ERROR);
+    let log = inst.take_log();
+    assert!(
+        log.iter()
+            .any(|m| m.status == ERROR && m.text.contains("tau[2]") && m.text.contains("inf")),
+        "{log:?}"
+    );
+}

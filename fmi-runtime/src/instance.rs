@@ -421,12 +421,8 @@ impl<T: CoSimModel> Instance<T> {
         // changes.
         self.calculate_if_dirty();
         let table: &'static Table<T> = self.table;
-        if let Some(all_finite) = self.read_block(vrs, out) {
-            return Ok(if all_finite {
-                None
-            } else {
-                first_non_finite(vrs, out)
-            });
+        if self.read_block(vrs, out) {
+            return Ok(None);
         }
         // One flag on the hot path; the first non-finite value is looked for only if there is one.
         let mut all_finite = true;
@@ -459,17 +455,20 @@ impl<T: CoSimModel> Instance<T> {
             return false;
         }
         self.calculate_if_dirty();
-        self.read_block(vrs, out) == Some(true)
+        self.read_block(vrs, out)
     }
 
-    /// Reads `vrs` into `out` when they are a block the model holds: `Some(whether every
-    /// value is finite)`, else `None` (and `out` holds anything).
+    /// Reads `vrs` into `out` when they are a block the model holds and every value is finite:
+    /// `true`. Otherwise `false` (and `out` holds anything): value by value then, which also
+    /// finds and reports a non-finite value.
     #[inline]
-    fn read_block(&self, vrs: &[fmi2ValueReference], out: &mut [f64]) -> Option<bool> {
-        out.copy_from_slice(self.real_block(vrs)?);
+    fn read_block(&self, vrs: &[fmi2ValueReference], out: &mut [f64]) -> bool {
+        let Some(block) = self.real_block(vrs) else {
+            return false;
+        };
+        out.copy_from_slice(block);
         // The block was asked for by the first reference and the count alone.
-        let (in_order, all_finite) = in_order_and_all(vrs, out, f64::is_finite);
-        in_order.then_some(all_finite)
+        in_order_and_all(vrs, out, f64::is_finite)
     }
 
     /// The model's storage of the Real rows `vrs[0]..vrs[0] + vrs.len()` when they are alike
@@ -1064,27 +1063,22 @@ fn range<X: std::fmt::Display>(min: &Option<X>, max: &Option<X>) -> String {
 /// Whether `vrs` are `vrs[0], vrs[0] + 1, ...` and `access` accepts every value.
 #[inline]
 fn consecutive_and_accepted(vrs: &[fmi2ValueReference], values: &[f64], access: &Access) -> bool {
-    let (in_order, accepted) = in_order_and_all(vrs, values, |x| access.accepts(x));
-    in_order && accepted
+    in_order_and_all(vrs, values, |x| access.accepts(x))
 }
 
-/// In one pass with no branch per value: whether `vrs` (not empty) are `vrs[0], vrs[0] + 1,
-/// ...`, and whether `ok` holds for every value.
+/// Whether `vrs` (not empty) are `vrs[0], vrs[0] + 1, ...` and `ok` holds for every value,
+/// stopping at the first that fails (a plain loop: for the few values of a block it is cheaper
+/// than the vector code a branch-free one becomes).
 #[inline]
-fn in_order_and_all(
-    vrs: &[fmi2ValueReference],
-    values: &[f64],
-    ok: impl Fn(f64) -> bool,
-) -> (bool, bool) {
-    let mut off = 0;
-    let mut all = true;
+fn in_order_and_all(vrs: &[fmi2ValueReference], values: &[f64], ok: impl Fn(f64) -> bool) -> bool {
     let mut next = vrs[0];
     for (&vr, &x) in vrs.iter().zip(values) {
-        off |= vr ^ next;
+        if vr != next || !ok(x) {
+            return false;
+        }
         next = next.wrapping_add(1);
-        all &= ok(x);
     }
-    (off == 0, all)
+    true
 }
 
 /// The first value of `values` that is not finite, with its reference (the error path only).
