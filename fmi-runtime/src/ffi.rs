@@ -135,25 +135,36 @@ unsafe fn with<T: CoSimModel>(
     let Some(inst) = (unsafe { instance::<T>(c) }) else {
         return fmi2Error;
     };
-    let outer = catch_unwind(AssertUnwindSafe(|| {
-        let result = catch_unwind(AssertUnwindSafe(|| {
-            inst.trace(func, args);
-            inst.check_state(func)?;
-            body(inst)
-        }));
-        match result {
-            Ok(Ok(status)) => status,
-            Ok(Err(Fail::Error(msg))) => {
-                inst.fail(func, &msg);
-                fmi2Error
-            }
-            Ok(Err(Fail::Fatal)) => fmi2Fatal,
-            Err(payload) => panicked(inst, func, &*payload),
-        }
+    let result = catch_unwind(AssertUnwindSafe(|| {
+        inst.trace(func, args);
+        inst.check_state(func)?;
+        body(inst)
     }));
-    // A panic while reporting (e.g. inside a Drop of the model's leftovers) still never
-    // crosses the C boundary.
-    outer.unwrap_or(fmi2Fatal)
+    answer(inst, func, result)
+}
+
+/// The status for the outcome of a call's body, reporting an error or a caught panic on the
+/// instance. A panic while reporting (e.g. inside a Drop of the model's leftovers) still never
+/// crosses the C boundary.
+#[inline]
+fn answer<T: CoSimModel>(
+    inst: &mut Instance<T>,
+    func: Func,
+    result: std::thread::Result<Res>,
+) -> fmi2Status {
+    match result {
+        Ok(Ok(status)) => status,
+        Ok(Err(Fail::Error(msg))) => failed(inst, func, &msg),
+        Ok(Err(Fail::Fatal)) => fmi2Fatal,
+        Err(payload) => panicked(inst, func, payload),
+    }
+}
+
+/// Records an fmi2Error answer's message on the instance (a panic while doing so is caught).
+#[cold]
+#[inline(never)]
+fn failed<T: CoSimModel>(inst: &mut Instance<T>, func: Func, msg: &str) -> fmi2Status {
+    catch_unwind(AssertUnwindSafe(|| inst.fail(func, msg))).map_or(fmi2Fatal, |()| fmi2Error)
 }
 
 /// The quick path of a hot call: `quick` on the instance behind `c`, a panic in it answered
@@ -167,26 +178,30 @@ unsafe fn with<T: CoSimModel>(
 unsafe fn quick<T: CoSimModel>(
     c: fmi2Component,
     func: Func,
-    quick: impl FnOnce(&mut Instance<T>) -> bool,
+    quick: impl FnOnce(&mut Instance<T>) -> Option<Res>,
 ) -> Option<fmi2Status> {
     // SAFETY: forwarded from the caller.
     let inst = unsafe { instance::<T>(c) }?;
     match catch_unwind(AssertUnwindSafe(|| quick(&mut *inst))) {
-        Ok(true) => Some(fmi2OK),
-        Ok(false) => None,
-        Err(payload) => Some(panicked(inst, func, &*payload)),
+        Ok(None) => None,
+        Ok(Some(res)) => Some(answer(inst, func, Ok(res))),
+        Err(payload) => Some(panicked(inst, func, payload)),
     }
 }
 
-/// Records a caught panic as the instance's fatal error (a panic while doing so is caught too).
+/// Records a caught panic as the instance's fatal error. The payload is dropped in here too:
+/// a panic while reporting or in the payload's Drop is caught as well.
 #[cold]
 #[inline(never)]
 fn panicked<T: CoSimModel>(
     inst: &mut Instance<T>,
     func: Func,
-    payload: &(dyn std::any::Any + Send),
+    payload: Box<dyn std::any::Any + Send>,
 ) -> fmi2Status {
-    let _ = catch_unwind(AssertUnwindSafe(|| inst.fatal(func, &panic_text(payload))));
+    let _ = catch_unwind(AssertUnwindSafe(move || {
+        inst.fatal(func, &panic_text(&*payload));
+        drop(payload);
+    }));
     fmi2Fatal
 }
 
@@ -526,7 +541,11 @@ pub unsafe fn get_real<T: CoSimModel>(
         // SAFETY: as above (checked by quick_refs); nothing else refers to the values.
         let out = unsafe { std::slice::from_raw_parts_mut(value, nvr) };
         // SAFETY: forwarded from the caller.
-        let quick = unsafe { quick::<T>(c, Func::GetReal, |i| i.get_reals_quick(vrs, out)) };
+        let quick = unsafe {
+            quick::<T>(c, Func::GetReal, |i| {
+                i.get_reals_quick(vrs, out).then_some(Ok(fmi2OK))
+            })
+        };
         if let Some(status) = quick {
             return status;
         }
@@ -694,7 +713,11 @@ pub unsafe fn set_real<T: CoSimModel>(
         // SAFETY: as above (checked by quick_refs).
         let values = unsafe { std::slice::from_raw_parts(value, nvr) };
         // SAFETY: forwarded from the caller.
-        let quick = unsafe { quick::<T>(c, Func::SetReal, |i| i.set_reals_quick(vrs, values)) };
+        let quick = unsafe {
+            quick::<T>(c, Func::SetReal, |i| {
+                i.set_reals_quick(vrs, values).then_some(Ok(fmi2OK))
+            })
+        };
         if let Some(status) = quick {
             return status;
         }
@@ -1031,6 +1054,11 @@ pub unsafe fn do_step<T: CoSimModel>(
     communication_step_size: fmi2Real,
     no_set_fmu_state_prior_to_current_point: fmi2Boolean,
 ) -> fmi2Status {
+    let (t, h) = (current_communication_point, communication_step_size);
+    // SAFETY: forwarded from the caller.
+    if let Some(status) = unsafe { quick::<T>(c, Func::DoStep, |i| i.do_step_quick(t, h)) } {
+        return status;
+    }
     // SAFETY: forwarded from the caller.
     unsafe {
         with::<T>(

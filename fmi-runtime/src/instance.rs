@@ -42,6 +42,15 @@ impl From<&str> for Fail {
 
 pub(crate) type Res = Result<fmi2Status, Fail>;
 
+/// Why the arguments of a doStep are refused ([`Instance::check_step`]).
+#[derive(Clone, Copy, Debug)]
+enum BadStep {
+    Time,
+    Size,
+    NotAtEnd,
+    PastStop(f64),
+}
+
 pub(crate) use crate::access::Kind;
 
 /// Whether a getter's value is of the type the call reads.
@@ -772,28 +781,66 @@ impl<T: CoSimModel> Instance<T> {
     // ---- stepping ----
 
     pub(crate) fn do_step(&mut self, t: f64, h: f64) -> Res {
+        if let Err(bad) = self.check_step(t, h) {
+            return Err(self.step_refusal(bad, t, h).into());
+        }
+        self.take_step(t, h)
+    }
+
+    /// fmi2DoStep's quick path: `None` when the call is traced, not allowed now, or its
+    /// arguments are refused (the general path, [`Self::do_step`], then takes it and words the
+    /// refusal); otherwise the step is taken and answered exactly as the general path does.
+    #[inline]
+    pub(crate) fn do_step_quick(&mut self, t: f64, h: f64) -> Option<Res> {
+        if !self.quiet_allows(Func::DoStep) || self.check_step(t, h).is_err() {
+            return None;
+        }
+        Some(self.take_step(t, h))
+    }
+
+    /// The arguments of a step from `t` by `h`: finite, `h > 0`, `t` the end of the previous
+    /// step (within the tolerance), and the step not ending after stopTime.
+    #[inline]
+    fn check_step(&self, t: f64, h: f64) -> Result<(), BadStep> {
         if !t.is_finite() {
-            return Err(format!("currentCommunicationPoint {t} is not finite").into());
+            return Err(BadStep::Time);
         }
         if !(h.is_finite() && h > 0.0) {
-            return Err(
-                format!("communicationStepSize {h} is not a positive finite number").into(),
-            );
+            return Err(BadStep::Size);
         }
-        let tol = TIME_TOLERANCE * self.time.abs().max(1.0);
-        if (t - self.time).abs() > tol {
-            return Err(format!(
-                "currentCommunicationPoint {t} is not the end of the previous step ({}); \
-                 the FMU is at t = {}",
-                self.time, self.time
-            )
-            .into());
+        if (t - self.time).abs() > TIME_TOLERANCE * self.time.abs().max(1.0) {
+            return Err(BadStep::NotAtEnd);
         }
         if let Some(stop) = self.experiment.stop_time
             && t + h > stop + TIME_TOLERANCE * stop.abs().max(1.0)
         {
-            return Err(format!("a step from {t} by {h} ends after stopTime {stop}").into());
+            return Err(BadStep::PastStop(stop));
         }
+        Ok(())
+    }
+
+    #[cold]
+    #[inline(never)]
+    fn step_refusal(&self, bad: BadStep, t: f64, h: f64) -> String {
+        match bad {
+            BadStep::Time => format!("currentCommunicationPoint {t} is not finite"),
+            BadStep::Size => {
+                format!("communicationStepSize {h} is not a positive finite number")
+            }
+            BadStep::NotAtEnd => format!(
+                "currentCommunicationPoint {t} is not the end of the previous step ({}); \
+                 the FMU is at t = {}",
+                self.time, self.time
+            ),
+            BadStep::PastStop(stop) => {
+                format!("a step from {t} by {h} ends after stopTime {stop}")
+            }
+        }
+    }
+
+    /// The step itself, once its arguments are checked.
+    #[inline]
+    fn take_step(&mut self, t: f64, h: f64) -> Res {
         self.calculate_if_dirty();
         match self.model.do_step(t, h)? {
             StepOutcome::Ok => {
