@@ -434,6 +434,7 @@ impl RbfSmc {
     /// Commits the adaptation from a sample's `r` and `basis` in place, as [`Self::adapt_from`]
     /// does (bit for bit the same W), without forming the sums: for a caller that has bounded
     /// the result beforehand.
+    #[inline]
     pub fn adapt_in_place(
         &mut self,
         h: f64,
