@@ -129,6 +129,7 @@ pub(crate) fn check_inputs(
     Ok(())
 }
 
+#[inline]
 pub(crate) fn check_h(h: f64) -> Result<(), InputError> {
     if h.is_finite() && h > 0.0 {
         Ok(())
