@@ -369,14 +369,16 @@ pub fn io_block<M: ControllerUnit>(m: &M, first: usize, len: usize) -> Option<&[
     if end <= N_INPUT_ROWS {
         return Some(&m.io().inputs.as_flattened()[first..end]);
     }
-    let family = first.checked_sub(N_INPUT_ROWS)? / 3;
-    let start = N_INPUT_ROWS + 3 * family;
-    if family >= M::OUTPUT_FAMILIES || end > start + 3 {
-        return None;
-    }
+    // Ranges rather than a division, as in `io_get_real_fast`.
     let out = m.outputs();
-    let values = [&out.tau, &out.e, &out.r, &out.fhat][family].as_slice();
-    Some(&values[first - start..end - start])
+    let (values, start) = match first {
+        15..18 => (&out.tau, 15),
+        18..21 => (&out.e, 18),
+        21..24 => (&out.r, 21),
+        24..27 if M::OUTPUT_FAMILIES == 4 => (&out.fhat, 24),
+        _ => return None,
+    };
+    values.as_slice().get(first - start..end - start)
 }
 
 /// The block fmi2SetReal of a controller unit ([`CoSimModel::real_block_mut`]): any run of the
