@@ -550,6 +550,22 @@ pub unsafe fn get_real<T: CoSimModel>(
             return status;
         }
     }
+    // SAFETY: forwarded from the caller.
+    unsafe { get_real_general::<T>(c, vr, nvr, value) }
+}
+
+/// The general path of fmi2GetReal: every check, every message (out of line, so that the quick
+/// path above keeps a small frame).
+///
+/// # Safety
+/// See the module documentation.
+#[inline(never)]
+unsafe fn get_real_general<T: CoSimModel>(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    nvr: usize,
+    value: *mut fmi2Real,
+) -> fmi2Status {
     // SAFETY (both slices): the master passes nvr value references and room for nvr values
     // (FMI contract). The references are read again for the call log only when it is on.
     let args = || vr_list(unsafe { slice(vr, nvr, "vr") }.as_deref().unwrap_or(&[]));
@@ -722,6 +738,22 @@ pub unsafe fn set_real<T: CoSimModel>(
             return status;
         }
     }
+    // SAFETY: forwarded from the caller.
+    unsafe { set_real_general::<T>(c, vr, nvr, value) }
+}
+
+/// The general path of fmi2SetReal: every check, every message (out of line, so that the quick
+/// path above keeps a small frame).
+///
+/// # Safety
+/// See the module documentation.
+#[inline(never)]
+unsafe fn set_real_general<T: CoSimModel>(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    nvr: usize,
+    value: *const fmi2Real,
+) -> fmi2Status {
     // SAFETY (both slices): the master passes nvr value references and nvr values (FMI
     // contract). The references are read again for the call log only when it is on.
     let args = || vr_list(unsafe { slice(vr, nvr, "vr") }.as_deref().unwrap_or(&[]));
@@ -1059,6 +1091,21 @@ pub unsafe fn do_step<T: CoSimModel>(
     if let Some(status) = unsafe { quick::<T>(c, Func::DoStep, |i| i.do_step_quick(t, h)) } {
         return status;
     }
+    // SAFETY: forwarded from the caller.
+    unsafe { do_step_general::<T>(c, t, h, no_set_fmu_state_prior_to_current_point) }
+}
+
+/// The general path of fmi2DoStep (out of line, as [`get_real_general`]).
+///
+/// # Safety
+/// See the module documentation.
+#[inline(never)]
+unsafe fn do_step_general<T: CoSimModel>(
+    c: fmi2Component,
+    current_communication_point: fmi2Real,
+    communication_step_size: fmi2Real,
+    no_set_fmu_state_prior_to_current_point: fmi2Boolean,
+) -> fmi2Status {
     // SAFETY: forwarded from the caller.
     unsafe {
         with::<T>(
