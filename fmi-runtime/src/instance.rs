@@ -475,9 +475,18 @@ impl<T: CoSimModel> Instance<T> {
         let Some(block) = self.real_block(vrs) else {
             return false;
         };
-        out.copy_from_slice(block);
-        // The block was asked for by the first reference and the count alone.
-        in_order_and_all(vrs, out, f64::is_finite)
+        // The block was asked for by the first reference and the count alone: the order is
+        // checked with the values, in the copy (a loop that stops early, cheaper than a call
+        // to memcpy for the few values of a block).
+        let mut next = vrs[0];
+        for ((o, &x), &vr) in out.iter_mut().zip(block).zip(vrs) {
+            if vr != next || !x.is_finite() {
+                return false;
+            }
+            *o = x;
+            next = next.wrapping_add(1);
+        }
+        true
     }
 
     /// The model's storage of the Real rows `vrs[0]..vrs[0] + vrs.len()` when they are alike
@@ -1110,17 +1119,11 @@ fn range<X: std::fmt::Display>(min: &Option<X>, max: &Option<X>) -> String {
 /// Whether `vrs` are `vrs[0], vrs[0] + 1, ...` and `access` accepts every value.
 #[inline]
 fn consecutive_and_accepted(vrs: &[fmi2ValueReference], values: &[f64], access: &Access) -> bool {
-    in_order_and_all(vrs, values, |x| access.accepts(x))
-}
-
-/// Whether `vrs` (not empty) are `vrs[0], vrs[0] + 1, ...` and `ok` holds for every value,
-/// stopping at the first that fails (a plain loop: for the few values of a block it is cheaper
-/// than the vector code a branch-free one becomes).
-#[inline]
-fn in_order_and_all(vrs: &[fmi2ValueReference], values: &[f64], ok: impl Fn(f64) -> bool) -> bool {
+    // A plain loop that stops at the first failure: for the few values of a block it is
+    // cheaper than the vector code a branch-free one becomes.
     let mut next = vrs[0];
     for (&vr, &x) in vrs.iter().zip(values) {
-        if vr != next || !ok(x) {
+        if vr != next || !access.accepts(x) {
             return false;
         }
         next = next.wrapping_add(1);
