@@ -167,10 +167,11 @@ fn failed<T: CoSimModel>(inst: &mut Instance<T>, func: Func, msg: &str) -> fmi2S
     catch_unwind(AssertUnwindSafe(|| inst.fail(func, msg))).map_or(fmi2Fatal, |()| fmi2Error)
 }
 
-/// The quick path of a hot call: `quick` on the instance behind `c`, a panic in it answered
-/// as [`with`] answers one. `None` (the instance is not valid, or `quick` declines) leaves the
-/// call to the general path, which checks and reports everything; the quick path itself only
-/// ever answers fmi2OK, or fmi2Fatal for a panic.
+/// The quick path of a hot call: `quick` on the instance behind `c`, its outcome (or a panic in
+/// it) answered as [`with`] answers one. `None` (the instance is not valid, or `quick` declines
+/// before doing anything) leaves the call to the general path, which checks and reports
+/// everything. A quick path declines every case whose refusal needs wording; what it answers
+/// itself is fmi2OK, a step's own outcome (fmi2DoStep), or fmi2Fatal for a panic.
 ///
 /// # Safety
 /// See [`instance`].
