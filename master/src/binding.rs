@@ -42,6 +42,13 @@ pub enum Status {
 }
 
 impl Status {
+    /// Whether the call did its work: fmi2OK, or fmi2Warning (the unit's message, if any, is in
+    /// the log sink).
+    #[inline]
+    pub fn is_success(self) -> bool {
+        matches!(self, Self::Ok | Self::Warning)
+    }
+
     #[inline]
     fn from_raw(raw: RawStatus) -> Self {
         match raw {
@@ -487,7 +494,7 @@ impl Component {
         let status = Status::from_raw(unsafe {
             (self.f().get_string)(self.raw, vrs.as_ptr(), vrs.len(), raw.as_mut_ptr())
         });
-        let values = if matches!(status, Status::Ok | Status::Warning) {
+        let values = if status.is_success() {
             raw.into_iter().map(lossy).collect()
         } else {
             vec![String::new(); vrs.len()]
@@ -698,7 +705,7 @@ impl Component {
         let status = Status::from_raw(unsafe {
             (self.f().serialized_fmu_state_size)(self.raw, state.ptr, &mut size)
         });
-        if status != Status::Ok {
+        if !status.is_success() {
             return (status, "fmi2SerializedFMUstateSize", Vec::new());
         }
         let mut bytes = vec![0u8; size];

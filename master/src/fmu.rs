@@ -366,7 +366,7 @@ impl Instance {
         let (status, value) = run(component);
         // fmi2Warning means the call did its work: the unit's message has reached the log sink
         // (and stderr when echoing); the run goes on.
-        if matches!(status, Status::Ok | Status::Warning) {
+        if status.is_success() {
             return Ok(value);
         }
         Err(self.failed(function, status, mark))
@@ -663,7 +663,7 @@ impl Instance {
                 instance: self.name.clone(),
                 status: Status::Error,
                 category: "master".into(),
-                text: "answered fmi2OK but returned a NULL FMU state".into(),
+                text: "answered success (fmi2OK or fmi2Warning) but returned a NULL FMU state".into(),
             }],
         }
     }

@@ -141,6 +141,32 @@ fn copy_dir(from: &std::path::Path, to: &std::path::Path) {
     }
 }
 
+/// fmi2Warning is success: a state whose size query answers it is still serialized, whole.
+#[test]
+fn a_state_serialized_with_a_warning_keeps_its_bytes() {
+    let dir = tempfile::tempdir().unwrap();
+    let (gain, _) = units(dir.path());
+    let mut g = gain.instantiate("g", &QUIET).unwrap();
+    g.setup_experiment(None, 0.0, None).unwrap();
+    g.enter_initialization_mode().unwrap();
+    g.set_real(&[0], &[1.5]).unwrap();
+    g.exit_initialization_mode().unwrap();
+    let state = g.get_state().unwrap();
+    let bytes = g.serialize_state(&state).unwrap();
+    assert!(!bytes.is_empty());
+    assert!(
+        g.messages()
+            .iter()
+            .any(|m| m.status == Status::Warning && m.text.contains("saved gain k=1.5")),
+        "{:?}",
+        g.messages()
+    );
+    g.set_real(&[0], &[0.5]).unwrap();
+    let restored = g.deserialize_state(&bytes).unwrap();
+    g.set_state(&restored).unwrap();
+    assert_eq!(g.get_real(&[0]).unwrap(), [1.5]);
+}
+
 #[test]
 fn fmu_state_round_trips_through_get_set_and_serialization() {
     let dir = tempfile::tempdir().unwrap();
