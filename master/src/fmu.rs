@@ -663,7 +663,8 @@ impl Instance {
                 instance: self.name.clone(),
                 status: Status::Error,
                 category: "master".into(),
-                text: "answered success (fmi2OK or fmi2Warning) but returned a NULL FMU state".into(),
+                text: "answered success (fmi2OK or fmi2Warning) but returned a NULL FMU state"
+                    .into(),
             }],
         }
     }

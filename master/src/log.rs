@@ -120,7 +120,8 @@ mod tests {
         sink.record(message("after 2"));
         let texts: Vec<String> = sink.since(mark).into_iter().map(|m| m.text).collect();
         assert_eq!(texts, ["after 1", "after 2"]);
-        assert_eq!(counter.load(Ordering::Acquire), sink.mark());
+        // The counter handed out before sees the records made after it was taken.
+        assert_eq!(counter.load(Ordering::Acquire), mark + 2);
         assert_eq!(sink.mark(), mark + 2);
         assert_eq!(sink.messages().len(), 3);
     }

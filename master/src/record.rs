@@ -9,7 +9,8 @@ use crate::error::{Error, Result};
 /// as 0 / 1).
 ///
 /// The values are one flat, row-major `Vec<f64>` (`columns.len()` values per row): a run
-/// reserves it once, so recording a communication point allocates nothing.
+/// reserves it once (up to a cap on its size), so recording a communication point allocates
+/// nothing until the recording outgrows that.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct Recording {
     /// Column names, `instance.variable`, without `time`.

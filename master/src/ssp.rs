@@ -263,6 +263,9 @@ pub struct SspExperiment {
 pub struct SspSystem {
     pub system: System,
     pub experiment: SspExperiment,
+    /// The unpacked `.ssp`: each unit's source file is in it, so it lives as long as the
+    /// system read from it (messages name those files, and `write` packs them again).
+    _files: Unpacked,
 }
 
 fn ssp_error(path: &Path, message: impl Into<String>) -> Error {
@@ -606,5 +609,9 @@ pub fn read(path: &Path) -> Result<SspSystem> {
         },
         None => SspExperiment::default(),
     };
-    Ok(SspSystem { system, experiment })
+    Ok(SspSystem {
+        system,
+        experiment,
+        _files: files,
+    })
 }

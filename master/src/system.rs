@@ -109,7 +109,7 @@ impl Experiment {
     }
 }
 
-/// At most this many recorded values are reserved before a run (256 MiB).
+/// At most this many recorded values, times included, are reserved before a run (256 MiB).
 const MAX_RESERVED_VALUES: usize = 1 << 25;
 
 /// What to record and where.
@@ -507,7 +507,7 @@ impl System {
             .collect();
         // Room for every row up front (bounded, so a huge step count cannot reserve unbounded
         // memory: a longer run grows as it goes).
-        let rows = (steps + 1).min(MAX_RESERVED_VALUES / recorded.len().max(1));
+        let rows = (steps + 1).min(MAX_RESERVED_VALUES / (recorded.len() + 1));
         let mut recording = Recording::with_capacity(columns, rows);
         let mut time = experiment.start_time;
         let outcome = self.simulate(
@@ -804,11 +804,11 @@ fn schedule(units: &[&UnitInfo], links: &[Link], actions: &[Action]) -> Vec<Acti
     levelled.into_iter().map(|(_, _, action)| action).collect()
 }
 
-/// The plan of one macro step compiled to batched calls with preallocated buffers: the
-/// consecutive reads of a plan step are grouped into one call per (instance, type), and so are
-/// its consecutive writes. Reads never change a unit and a write changes only its own unit, so
-/// grouping within such a run keeps the plan's order where it matters (every input is set
-/// before the outputs that depend on it are read).
+/// The plan of one macro step compiled to batched calls with preallocated buffers: the actions
+/// taken in [`schedule`]'s level order, each run of consecutive reads grouped into one call per
+/// (instance, type), and so each run of writes. Reads never change a unit and a write changes
+/// only its own unit, so grouping within such a run keeps the order where it matters (every
+/// input is set before the outputs that depend on it are read).
 #[derive(Debug)]
 struct Program {
     calls: Vec<Call>,

@@ -7,7 +7,7 @@ use std::process::Command;
 
 use common::build_fmu;
 use fmi_master::ssp::{self, SspExperiment};
-use fmi_master::{Experiment, Fmu, InstanceOptions, RunOptions, System};
+use fmi_master::{Error, Experiment, Fmu, InstanceOptions, RunOptions, System};
 
 /// The SSP 1.0 schemas shipped by fmpy: `SSP_SCHEMA_DIR`, else found through `FMPY_PYTHON`
 /// (set by tools/test.sh), else the project's venv.
@@ -92,6 +92,19 @@ fn ssp_round_trip_keeps_wiring_and_parameters_and_runs_the_same() {
 
     let read = ssp::read(&path).unwrap();
     assert_eq!(read.experiment, EXPERIMENT);
+    // What was read can be written again: its units' files outlive the read.
+    assert!(
+        read.system
+            .elements()
+            .iter()
+            .all(|(_, f)| f.source().is_file())
+    );
+    let again = dir.path().join("again.ssp");
+    ssp::write(&read.system, EXPERIMENT, &again).unwrap();
+    assert_eq!(
+        ssp::read(&again).unwrap().system.connections(),
+        original.connections()
+    );
     let system = read.system;
     assert_eq!(system.name, "loop");
     let names: Vec<&str> = system.elements().iter().map(|(n, _)| n.as_str()).collect();
@@ -136,5 +149,10 @@ fn ssp_with_hostile_component_source_is_refused() {
     std::fs::create_dir(&unpacked).unwrap();
     std::fs::write(unpacked.join("SystemStructure.ssd"), ssd).unwrap();
     let error = ssp::read(&unpacked).unwrap_err();
-    assert!(error.to_string().contains("../Gain.fmu"), "{error}");
+    // Refused for its path, before anything is looked up (the file is not there anyway).
+    assert!(
+        matches!(error, Error::Ssp { .. })
+            && error.to_string().contains("source `../Gain.fmu` refused"),
+        "{error}"
+    );
 }
