@@ -28,6 +28,24 @@ type Component_ = *mut c_void;
 type StatePtr = *mut c_void;
 type RawStatus = c_int;
 
+/// fmi2Boolean values of a call are converted in a buffer on the stack up to this many (a
+/// stepping loop's Boolean calls then allocate nothing), on the heap beyond.
+const BOOLEANS_ON_STACK: usize = 64;
+
+/// `n` fmi2Boolean slots: in `stack` when they fit, else in `heap`.
+fn booleans<'a>(
+    stack: &'a mut [Boolean; BOOLEANS_ON_STACK],
+    heap: &'a mut Vec<Boolean>,
+    n: usize,
+) -> &'a mut [Boolean] {
+    if n <= BOOLEANS_ON_STACK {
+        &mut stack[..n]
+    } else {
+        heap.resize(n, 0);
+        heap
+    }
+}
+
 /// `fmi2Status`, plus a catch-all for a value no FMI 2.0 library may return.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Status {
@@ -476,12 +494,13 @@ impl Component {
     /// `fmi2GetBoolean`.
     pub fn get_boolean(&mut self, vrs: &[ValueReference], values: &mut [bool]) -> Status {
         assert_eq!(vrs.len(), values.len(), "one value per value reference");
-        let mut raw = vec![0 as Boolean; vrs.len()];
+        let (mut stack, mut heap) = ([0 as Boolean; BOOLEANS_ON_STACK], Vec::new());
+        let raw = booleans(&mut stack, &mut heap, vrs.len());
         // SAFETY: live component; both arrays have `vrs.len()` elements.
         let status = Status::from_raw(unsafe {
             (self.f().get_boolean)(self.raw, vrs.as_ptr(), vrs.len(), raw.as_mut_ptr())
         });
-        for (value, raw) in values.iter_mut().zip(raw) {
+        for (value, &raw) in values.iter_mut().zip(raw.iter()) {
             *value = raw != 0;
         }
         status
@@ -525,7 +544,11 @@ impl Component {
     /// `fmi2SetBoolean`.
     pub fn set_boolean(&mut self, vrs: &[ValueReference], values: &[bool]) -> Status {
         assert_eq!(vrs.len(), values.len(), "one value per value reference");
-        let raw: Vec<Boolean> = values.iter().map(|&v| Boolean::from(v)).collect();
+        let (mut stack, mut heap) = ([0 as Boolean; BOOLEANS_ON_STACK], Vec::new());
+        let raw = booleans(&mut stack, &mut heap, vrs.len());
+        for (raw, &v) in raw.iter_mut().zip(values) {
+            *raw = Boolean::from(v);
+        }
         // SAFETY: live component; both arrays have `vrs.len()` elements.
         Status::from_raw(unsafe {
             (self.f().set_boolean)(self.raw, vrs.as_ptr(), vrs.len(), raw.as_ptr())
