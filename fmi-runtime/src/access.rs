@@ -223,7 +223,7 @@ mod tests {
         assert_eq!(ends, [2, 2, 3, 5, 5, 6, 7]);
         let packed = pack(&rows);
         assert!(packed[3].covers(3, 2) && !packed[3].covers(3, 3));
-        assert!(packed[0].covers(0, 2) && !packed[0].covers(1, 2));
+        assert!(packed[0].covers(0, 2) && !packed[0].covers(0, 3));
     }
 
     #[test]

@@ -168,9 +168,11 @@ fn failed<T: CoSimModel>(inst: &mut Instance<T>, func: Func, msg: &str) -> fmi2S
 }
 
 /// The quick path of a hot call: `quick` on the instance behind `c`, its outcome (or a panic in
-/// it) answered as [`with`] answers one. `None` (the instance is not valid, or `quick` declines
-/// before doing anything) leaves the call to the general path, which checks and reports
-/// everything. A quick path declines every case whose refusal needs wording; what it answers
+/// it) answered as [`with`] answers one. `None` (the instance is not valid, or `quick` declines)
+/// leaves the call to the general path, which checks and reports everything; a quick path
+/// declines before changing anything the call would be refused for (it may have calculated
+/// stale outputs, which the general path would do too, or written into the caller's output
+/// array, which the general path overwrites). A quick path declines every case whose refusal needs wording; what it answers
 /// itself is fmi2OK, a step's own outcome (fmi2DoStep), or fmi2Fatal for a panic.
 ///
 /// # Safety
@@ -207,8 +209,7 @@ fn panicked<T: CoSimModel>(
 }
 
 /// The value references of a quick call, when both arrays are non-NULL and hold `n` (at least
-/// 2) elements of at most 8 bytes whose size fits in isize; else `None`, for the general path
-/// to check and word.
+/// 2) elements whose sizes fit in isize; else `None`, for the general path to check and word.
 ///
 /// # Safety
 /// The master passes `n` elements in each array (FMI contract).
@@ -218,7 +219,8 @@ unsafe fn quick_refs<'a, Y>(
     values: *const Y,
     n: usize,
 ) -> Option<&'a [fmi2ValueReference]> {
-    if n < 2 || vr.is_null() || values.is_null() || n > isize::MAX as usize / 8 {
+    let widest = size_of::<fmi2ValueReference>().max(size_of::<Y>());
+    if n < 2 || vr.is_null() || values.is_null() || n > isize::MAX as usize / widest {
         return None;
     }
     // SAFETY: non-NULL, the size fits in isize, n elements by the caller's guarantee.
@@ -503,23 +505,10 @@ unsafe fn get_any<T: CoSimModel, X>(
         if kind == Kind::String {
             strings.clear();
         }
-        // Never a non-finite Real with fmi2OK: inputs or parameters that are finite one by one
-        // can still overflow a computed output (or a restored state can hold one).
-        let mut non_finite: Option<(fmi2ValueReference, f64)> = None;
-        let read = inst.get_values(vrs, kind, |i, v| {
-            if let Value::Real(x) = &v
-                && !x.is_finite()
-                && non_finite.is_none()
-            {
-                non_finite = Some((vrs[i], *x));
-            }
-            out[i] = convert(v, &mut strings);
-        });
+        // (Reals never come here: fmi2GetReal has its own path, which refuses non-finite values.)
+        let read = inst.get_values(vrs, kind, |i, v| out[i] = convert(v, &mut strings));
         inst.strings = strings;
         read?;
-        if let Some((vr, x)) = non_finite {
-            return Err(non_finite_output(inst, vr, x).into());
-        }
         Ok(fmi2OK)
     };
     // SAFETY: forwarded from the caller.

@@ -122,7 +122,8 @@ pub struct Instance<T: CoSimModel> {
     pub(crate) experiment: Experiment,
     /// Current time = last successful communication point.
     pub(crate) time: f64,
-    /// An input or parameter changed since the last `calculate`.
+    /// The outputs may be stale: an input, parameter or state changed (a set, a completed step,
+    /// a restored state) since the last `calculate`; the next read or step calculates first.
     pub(crate) dirty: bool,
     pub(crate) last_step_discarded: bool,
     /// What fmi2GetString returned last; valid until the next fmi2GetString.
@@ -430,9 +431,6 @@ impl<T: CoSimModel> Instance<T> {
         // changes.
         self.calculate_if_dirty();
         let table: &'static Table<T> = self.table;
-        if self.read_block(vrs, out) {
-            return Ok(None);
-        }
         // One flag on the hot path; the first non-finite value is looked for only if there is one.
         let mut all_finite = true;
         for (o, &vr) in out.iter_mut().zip(vrs) {
@@ -538,10 +536,8 @@ impl<T: CoSimModel> Instance<T> {
     ) -> Result<(), String> {
         let table: &'static Table<T> = self.table;
         let state = self.state;
-        if self.write_block(vrs, values) {
-            return Ok(());
-        }
-        // Otherwise value by value (and every refusal found and worded here).
+        // Value by value (blocks take the quick path, `set_reals_quick`), every refusal found
+        // and worded here.
         for (&vr, &x) in vrs.iter().zip(values) {
             let accepted = table
                 .access(vr as usize)
@@ -616,7 +612,7 @@ impl<T: CoSimModel> Instance<T> {
         if let Err(e) = self.may_set(vr, var) {
             return e;
         }
-        match self.check_real(vr, var, x) {
+        match self.check_value(vr, var, &Value::Real(x)) {
             Err(e) => e,
             Ok(()) => format!("variable {} (vr {vr}): value {x} is refused", var.name),
         }
@@ -632,33 +628,8 @@ impl<T: CoSimModel> Instance<T> {
         }
     }
 
-    /// The Real part of [`Self::check_value`]: finite and within the row's `min`/`max`.
-    #[inline]
-    fn check_real(&self, vr: fmi2ValueReference, var: &Variable<T>, x: f64) -> Result<(), String> {
-        let VarType::Real { min, max, .. } = &var.var_type else {
-            return Err(format!(
-                "internal error: variable {} (vr {vr}) is not a Real",
-                var.name
-            ));
-        };
-        if x.is_finite() && !min.is_some_and(|m| x < m) && !max.is_some_and(|m| x > m) {
-            Ok(())
-        } else {
-            Err(self.real_value_error(vr, var, x))
-        }
-    }
-
-    #[cold]
-    #[inline(never)]
-    fn real_value_error(&self, vr: fmi2ValueReference, var: &Variable<T>, x: f64) -> String {
-        match self.check_value(vr, var, &Value::Real(x)) {
-            Err(e) => e,
-            Ok(()) => format!("variable {} (vr {vr}): value {x} is refused", var.name),
-        }
-    }
-
     /// Whether `var` may be set now (variability, causality, setter, state): the rule of
-    /// [`may_set_in`] decided inline, every refusal (and its text) by [`Self::may_set_slow`].
+    /// [`may_set_in`] decides; [`Self::may_set_slow`] only words the refusal.
     #[inline]
     fn may_set(&self, vr: fmi2ValueReference, var: &Variable<T>) -> Result<(), String> {
         if may_set_in(
@@ -673,6 +644,8 @@ impl<T: CoSimModel> Instance<T> {
         }
     }
 
+    /// The refusal [`may_set_in`] decided, worded from the row (always an error: the rule is
+    /// not decided again here).
     #[cold]
     #[inline(never)]
     fn may_set_slow(&self, vr: fmi2ValueReference, var: &Variable<T>) -> Result<(), String> {
@@ -693,19 +666,16 @@ impl<T: CoSimModel> Instance<T> {
             return Err(format!("{} cannot be set", who()));
         }
         match self.state {
-            State::Instantiated | State::InitializationMode => Ok(()),
-            State::StepComplete => {
-                if var.causality == Causality::Input || var.variability == Variability::Tunable {
-                    Ok(())
-                } else {
-                    Err(format!(
-                        "{} is a {:?} parameter and cannot be set after initialization \
-                         (state {}); only inputs and tunable parameters can",
-                        who(),
-                        var.variability,
-                        self.state
-                    ))
-                }
+            State::StepComplete
+                if var.causality != Causality::Input && var.variability != Variability::Tunable =>
+            {
+                Err(format!(
+                    "{} is a {:?} parameter and cannot be set after initialization \
+                     (state {}); only inputs and tunable parameters can",
+                    who(),
+                    var.variability,
+                    self.state
+                ))
             }
             s => Err(format!("{} cannot be set in state {s}", who())),
         }

@@ -148,9 +148,9 @@ pub enum StepOutcome {
 /// and inputs through the table; [`CoSimModel::exit_initialization`] validates the whole
 /// parameter set and prepares the run; then each communication step calls
 /// [`CoSimModel::do_step`]. Outputs are a pure function of state and current inputs: the
-/// runtime calls [`CoSimModel::calculate`] before reading outputs whenever an input or a
-/// parameter changed since the last calculation, so repeated get/set at one communication point
-/// always give the same answer.
+/// runtime calls [`CoSimModel::calculate`] before reading outputs or stepping whenever an
+/// input, a parameter or the state changed since the last calculation (after a step, at the
+/// next read), so repeated get/set at one communication point always give the same answer.
 ///
 /// `Clone` serves fmi2GetFMUstate/SetFMUstate; serde serves serialization (the runtime adds a
 /// versioned, checked envelope around the bytes).
@@ -277,7 +277,6 @@ pub trait CoSimModel: Clone + Send + Serialize + DeserializeOwned + 'static {
 /// same model (compared through serde) behind. Meant for a unit's tests; the error names the first row that differs.
 pub fn check_real_fast_paths<M: CoSimModel>(model: &M, probes: &[f64]) -> Result<(), String> {
     let rows = M::variables();
-    let bytes = |m: &M| postcard::to_allocvec(m).map_err(|e| format!("serialize: {e}"));
     for (vr, var) in rows.iter().enumerate() {
         if !matches!(var.var_type, VarType::Real { .. }) {
             continue;
@@ -293,12 +292,9 @@ pub fn check_real_fast_paths<M: CoSimModel>(model: &M, probes: &[f64]) -> Result
                 }
             }
         }
-        let VarType::Real { min, max, .. } = &var.var_type else {
-            continue;
-        };
-        let checked =
-            |p: f64| p.is_finite() && !min.is_some_and(|m| p < m) && !max.is_some_and(|m| p > m);
-        for &p in probes.iter().filter(|p| checked(**p)) {
+        // The values the runtime lets through: its own packed check of the row.
+        let access = crate::access::Access::of(var);
+        for &p in probes.iter().filter(|p| access.accepts(**p)) {
             let mut fast = model.clone();
             let Some(r_fast) = fast.set_real_fast(vr, p) else {
                 continue;
@@ -317,7 +313,7 @@ pub fn check_real_fast_paths<M: CoSimModel>(model: &M, probes: &[f64]) -> Result
                     var.name
                 ));
             }
-            if bytes(&fast)? != bytes(&slow)? {
+            if state_bytes(&fast)? != state_bytes(&slow)? {
                 return Err(format!(
                     "{} (vr {vr}) = {p}: set_real_fast leaves a different model than the setter",
                     var.name
@@ -328,21 +324,20 @@ pub fn check_real_fast_paths<M: CoSimModel>(model: &M, probes: &[f64]) -> Result
     check_real_blocks(model, probes)
 }
 
+/// The model's serialized state, to compare two models by.
+fn state_bytes<M: CoSimModel>(m: &M) -> Result<Vec<u8>, String> {
+    postcard::to_allocvec(m).map_err(|e| format!("serialize: {e}"))
+}
+
 /// The block half of [`check_real_fast_paths`]: for every run `first..first + len` of Real rows
 /// where [`CoSimModel::real_block`] answers, the slice is `len` long and each value is the
 /// getter's, bit for bit; where [`CoSimModel::real_block_mut`] answers, writing each probe the
 /// runtime lets through into each slot leaves the same model as the row's setter.
 fn check_real_blocks<M: CoSimModel>(model: &M, probes: &[f64]) -> Result<(), String> {
     let rows = M::variables();
-    let bytes = |m: &M| postcard::to_allocvec(m).map_err(|e| format!("serialize: {e}"));
-    let bounds = |vr: usize| match rows[vr].var_type {
-        VarType::Real { min, max, .. } => Some((min, max)),
-        _ => None,
-    };
+    let is_real = |vr: usize| matches!(rows[vr].var_type, VarType::Real { .. });
     for first in 0..rows.len() {
-        let reals = (first..rows.len())
-            .take_while(|&vr| bounds(vr).is_some())
-            .count();
+        let reals = (first..rows.len()).take_while(|&vr| is_real(vr)).count();
         for len in 1..=reals {
             let name = |k: usize| &rows[first + k].name;
             if let Some(block) = model.real_block(first, len) {
@@ -375,9 +370,6 @@ fn check_real_blocks<M: CoSimModel>(model: &M, probes: &[f64]) -> Result<(), Str
             }
             for k in 0..len {
                 let var = &rows[first + k];
-                let Some((min, max)) = bounds(first + k) else {
-                    unreachable!("the run holds Real rows only")
-                };
                 let Some(set) = var.set else {
                     return Err(format!(
                         "{} (vr {}): real_block_mut answers for a row without a setter",
@@ -385,17 +377,15 @@ fn check_real_blocks<M: CoSimModel>(model: &M, probes: &[f64]) -> Result<(), Str
                         first + k
                     ));
                 };
-                let passes = |p: f64| {
-                    p.is_finite() && !min.is_some_and(|m| p < m) && !max.is_some_and(|m| p > m)
-                };
-                for &p in probes.iter().filter(|p| passes(**p)) {
+                let access = crate::access::Access::of(var);
+                for &p in probes.iter().filter(|p| access.accepts(**p)) {
                     let mut fast = model.clone();
                     if let Some(block) = fast.real_block_mut(first, len) {
                         block[k] = p;
                     }
                     let mut slow = model.clone();
                     let r_slow = set(&mut slow, var.index, Value::Real(p));
-                    if r_slow.is_err() || bytes(&fast)? != bytes(&slow)? {
+                    if r_slow.is_err() || state_bytes(&fast)? != state_bytes(&slow)? {
                         return Err(format!(
                             "{} (vr {}) = {p}: a real_block_mut({first}, {len}) write differs \
                              from the setter ({r_slow:?})",

@@ -50,7 +50,7 @@ fn an_overflowing_output_is_an_error_not_ok_with_inf() {
             "{}",
             last.message
         );
-        // A finite output next to it is still read after a reset.
+        // The refusal leaves the instance in Error, from which fmi2Reset still recovers it.
         assert_eq!(fmi2Reset(c), fmi2OK);
         fmi2FreeInstance(c);
     }

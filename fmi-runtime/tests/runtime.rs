@@ -11,7 +11,7 @@ mod common;
 use common::*;
 use fmi_runtime::c_types::*;
 use fmi_runtime::state::State;
-use std::ffi::{CStr, CString, c_char, c_void};
+use std::ffi::{CStr, c_char};
 use std::ptr::{null, null_mut};
 
 fmi_runtime::export_fmu!(common::Toy);
@@ -1375,5 +1375,4 @@ fn every_category_the_runtime_writes_is_declared() {
     ] {
         assert!(declared.contains(&c), "{c} is not declared");
     }
-    let _ = CString::new("keep the import used").map(|c| c.as_ptr() as *const c_void);
 }
