@@ -5,31 +5,17 @@
 //! Needs the built units: the README's test command builds them into `FMU_DIR` (default
 //! `target/fmu`) before running the tests.
 
-use fmi_master::{Experiment, Fmu, Recording, RunOptions, System, ssp};
+mod common;
+
+use common::{closed_loop, fmu_dir};
+use fmi_master::{Experiment, Recording, RunOptions, ssp};
 use nalgebra::Vector3;
 use robotarm::closed_loop::{LoopConfig, Trace, simulate};
 use robotarm::control::{AnyController, CentreSet, FuzzyParams, FuzzySmc, RbfParams, RbfSmc};
 use robotarm::plant::{Arm, ArmParams, DisturbancePreset};
-use std::path::PathBuf;
 
 const DURATION: f64 = 2.0;
 const H: f64 = 1e-3;
-
-fn fmu_dir() -> PathBuf {
-    std::env::var_os("FMU_DIR")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("target/fmu"))
-}
-
-fn load(id: &str) -> Fmu {
-    let path = fmu_dir().join(format!("{id}.fmu"));
-    assert!(
-        path.exists(),
-        "{} is missing: build the units first (cargo run --release -p fmu-build), or set FMU_DIR",
-        path.display()
-    );
-    Fmu::load(&path).unwrap_or_else(|e| panic!("cannot load {}: {e}", path.display()))
-}
 
 fn quiet() -> RunOptions {
     let mut options = RunOptions::default();
@@ -44,28 +30,6 @@ fn experiment() -> Experiment {
         step_size: H,
         tolerance: None,
     }
-}
-
-/// RobotArm3 + `unit`, wired as in the paper, with `bindings` (`Instance.var`, value).
-fn closed_loop(unit: &str, bindings: &[(String, String)]) -> System {
-    let mut system = System::new("closed_loop");
-    system.add_instance("RobotArm3", load("RobotArm3")).unwrap();
-    system.add_instance(unit, load(unit)).unwrap();
-    for i in 1..=3 {
-        system
-            .connect(&format!("RobotArm3.q[{i}]"), &format!("{unit}.q[{i}]"))
-            .unwrap();
-        system
-            .connect(&format!("RobotArm3.dq[{i}]"), &format!("{unit}.dq[{i}]"))
-            .unwrap();
-        system
-            .connect(&format!("{unit}.tau[{i}]"), &format!("RobotArm3.tau[{i}]"))
-            .unwrap();
-    }
-    for (target, value) in bindings {
-        system.set_parameter(target, value).unwrap();
-    }
-    system
 }
 
 fn in_process(params: ArmParams, controller: AnyController) -> Trace {

@@ -1,21 +1,10 @@
 //! Bad parameter values set through the built FMUs' C ABI are refused with fmi2Error and a logged
 //! message naming the variable; good values are taken and read back.
 
-use fmi_master::{Error, Fmu, InstanceOptions, Status};
-use std::path::PathBuf;
+mod common;
 
-fn load(id: &str) -> Fmu {
-    let dir = std::env::var_os("FMU_DIR")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("target/fmu"));
-    let path = dir.join(format!("{id}.fmu"));
-    assert!(
-        path.exists(),
-        "{} is missing: build the units first",
-        path.display()
-    );
-    Fmu::load(&path).unwrap()
-}
+use common::load;
+use fmi_master::{Error, Fmu, InstanceOptions, Status};
 
 /// Sets `name = value` on a fresh instance (state Instantiated) and returns the refusal.
 fn refusal(fmu: &Fmu, name: &str, value: &str) -> (Status, String) {
@@ -76,21 +65,17 @@ fn bad_values_are_refused_with_fmi2error_and_a_message_naming_the_variable() {
             ],
         ),
     ];
-    let mut tried = 0;
     for (unit, bad) in cases {
         let fmu = load(unit);
         for (name, value) in *bad {
             let (status, text) = refusal(&fmu, name, value);
             assert_eq!(status, Status::Error, "{unit}.{name} = {value}: {text}");
-            let base = name.split('[').next().unwrap();
             assert!(
-                text.contains(base),
+                text.contains(&format!("variable {name} ")),
                 "{unit}.{name} = {value}: the message does not name it: {text}"
             );
-            tried += 1;
         }
     }
-    assert_eq!(tried, 17);
 }
 
 #[test]

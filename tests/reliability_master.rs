@@ -12,6 +12,16 @@ mod reliability_common;
 
 use fmi_master::{Error, Experiment, Fmu, InstanceOptions, RunOptions, System};
 use reliability_common::fmu_path;
+
+/// The tests of this file run one at a time: one of them counts the master's temporary folders
+/// in the system's temp dir, which the others create and remove while they run.
+static SERIAL: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
+fn serial() -> std::sync::MutexGuard<'static, ()> {
+    SERIAL
+        .lock()
+        .unwrap_or_else(|poisoned| poisoned.into_inner())
+}
 use std::io::{Read, Write};
 
 const QUIET: InstanceOptions = InstanceOptions {
@@ -21,6 +31,7 @@ const QUIET: InstanceOptions = InstanceOptions {
 
 #[test]
 fn a_discarding_plant_stops_the_run_keeping_partial_rows() {
+    let _serial = serial();
     let mut system = System::new("diverging");
     system
         .add_instance("plant", Fmu::load(fmu_path("RobotArm3")).unwrap())
@@ -109,6 +120,7 @@ fn rewrite(
 
 #[test]
 fn a_guid_mismatch_in_a_real_fmu_is_refused_at_instantiation() {
+    let _serial = serial();
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("RbfSmc.fmu");
     rewrite(
@@ -133,6 +145,7 @@ fn a_guid_mismatch_in_a_real_fmu_is_refused_at_instantiation() {
 
 #[test]
 fn hostile_entries_in_a_real_fmu_refuse_it_and_write_nothing_outside() {
+    let _serial = serial();
     let dir = tempfile::tempdir().unwrap();
     let canary = dir.path().join("escaped.txt");
     let cases: Vec<(String, Vec<u8>, bool)> = vec![
@@ -223,12 +236,14 @@ fn many_instances(rounds: usize) {
 
 #[test]
 fn instantiate_step_free_many_times() {
+    let _serial = serial();
     many_instances(50);
 }
 
 #[test]
 #[ignore = "for valgrind: 1000 rounds per unit (REPEAT overrides)"]
 fn instantiate_step_free_1000_times() {
+    let _serial = serial();
     let rounds = std::env::var("REPEAT")
         .ok()
         .and_then(|v| v.parse().ok())

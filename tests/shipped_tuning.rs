@@ -2,6 +2,8 @@
 //! unit's resources/, and the built RbfSmc.fmu carries both: the set as start values of its
 //! `c[d,j]`, `b[j]` and `nodes`, and the record itself.
 
+mod common;
+
 use model_description::{ModelDescription, VariableKind};
 use robotarm::control::{CentreSet, improved_centre_set};
 use std::io::Read;
@@ -25,16 +27,8 @@ fn default_centre_set_is_the_recorded_tuner_best() {
 
 #[test]
 fn built_rbf_smc_fmu_ships_the_record_and_the_tuned_start_values() {
-    let dir = std::env::var_os("FMU_DIR")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| root().join("target/fmu"));
-    let path = dir.join("RbfSmc.fmu");
-    let file = std::fs::File::open(&path).unwrap_or_else(|e| {
-        panic!(
-            "{}: {e}; build the units first (cargo run --release -p fmu-build)",
-            path.display()
-        )
-    });
+    let path = common::fmu_path("RbfSmc");
+    let file = std::fs::File::open(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
     let mut zip = zip::ZipArchive::new(file).unwrap();
     let mut shipped = String::new();
     zip.by_name("resources/pso_tuning_record.json")

@@ -1,21 +1,10 @@
 //! Instances share nothing: eight threads, each running its own closed loop of the built units
 //! with its own parameters, reproduce their single-threaded results exactly.
 
-use fmi_master::{Experiment, Fmu, Recording, RunOptions, System};
-use std::path::PathBuf;
+mod common;
 
-fn load(id: &str) -> Fmu {
-    let dir = std::env::var_os("FMU_DIR")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("target/fmu"));
-    let path = dir.join(format!("{id}.fmu"));
-    assert!(
-        path.exists(),
-        "{} is missing: build the units first",
-        path.display()
-    );
-    Fmu::load(&path).unwrap()
-}
+use common::closed_loop;
+use fmi_master::{Experiment, Recording, RunOptions};
 
 /// Run `k`: RobotArm3 + RbfSmc or FuzzySmc (alternating), with gains and disturbance that differ
 /// from one run to the next.
@@ -25,32 +14,14 @@ fn run(k: usize) -> Recording {
     } else {
         "FuzzySmc"
     };
-    let mut system = System::new("thread");
-    system.add_instance("RobotArm3", load("RobotArm3")).unwrap();
-    system.add_instance(unit, load(unit)).unwrap();
-    for i in 1..=3 {
-        system
-            .connect(&format!("RobotArm3.q[{i}]"), &format!("{unit}.q[{i}]"))
-            .unwrap();
-        system
-            .connect(&format!("RobotArm3.dq[{i}]"), &format!("{unit}.dq[{i}]"))
-            .unwrap();
-        system
-            .connect(&format!("{unit}.tau[{i}]"), &format!("RobotArm3.tau[{i}]"))
-            .unwrap();
-    }
-    system
-        .set_parameter(
-            &format!("{unit}.Kv[1]"),
-            &(30.0 + 5.0 * k as f64).to_string(),
-        )
-        .unwrap();
-    system
-        .set_parameter("RobotArm3.alpha[2]", &(1.0 + k as f64).to_string())
-        .unwrap();
-    system
-        .set_parameter("RobotArm3.m[3]", &(3.5 + 0.1 * k as f64).to_string())
-        .unwrap();
+    let system = closed_loop(
+        unit,
+        &[
+            (format!("{unit}.Kv[1]"), (30.0 + 5.0 * k as f64).to_string()),
+            ("RobotArm3.alpha[2]".into(), (1.0 + k as f64).to_string()),
+            ("RobotArm3.m[3]".into(), (3.5 + 0.1 * k as f64).to_string()),
+        ],
+    );
     let experiment = Experiment {
         start_time: 0.0,
         stop_time: 1.0,

@@ -44,6 +44,33 @@ pub fn fmu_path(model: &str) -> PathBuf {
     path
 }
 
+/// `<FMU_DIR>/<model>.fmu`, loaded by the project's master.
+pub fn load(model: &str) -> fmi_master::Fmu {
+    let path = fmu_path(model);
+    fmi_master::Fmu::load(&path).unwrap_or_else(|e| panic!("cannot load {}: {e}", path.display()))
+}
+
+/// RobotArm3 and the controller `unit`, wired as in the paper (q, dq to the controller, tau
+/// back), with `bindings` (`Instance.variable`, value) set.
+pub fn closed_loop(unit: &str, bindings: &[(String, String)]) -> fmi_master::System {
+    let mut system = fmi_master::System::new("closed_loop");
+    system.add_instance("RobotArm3", load("RobotArm3")).unwrap();
+    system.add_instance(unit, load(unit)).unwrap();
+    for i in 1..=3 {
+        for (from, to) in [
+            (format!("RobotArm3.q[{i}]"), format!("{unit}.q[{i}]")),
+            (format!("RobotArm3.dq[{i}]"), format!("{unit}.dq[{i}]")),
+            (format!("{unit}.tau[{i}]"), format!("RobotArm3.tau[{i}]")),
+        ] {
+            system.connect(&from, &to).unwrap();
+        }
+    }
+    for (target, value) in bindings {
+        system.set_parameter(target, value).unwrap();
+    }
+    system
+}
+
 /// One constant-torque plant experiment, run both through an importer and in-process.
 #[derive(Clone, Debug)]
 pub struct PlantCase {

@@ -11,7 +11,6 @@
 #![allow(dead_code)]
 
 use std::ffi::{CStr, CString, c_char, c_int, c_uint, c_void};
-use std::path::PathBuf;
 use std::sync::Mutex;
 
 pub type Comp = *mut c_void;
@@ -26,21 +25,9 @@ pub const FATAL: c_int = 4;
 
 pub const CO_SIMULATION: c_int = 1;
 
-pub const MODELS: [&str; 3] = ["RobotArm3", "RbfSmc", "FuzzySmc"];
-
-/// The folder with the built FMUs: `FMU_DIR`, else `<repo>/target/fmu`.
-pub fn fmu_path(model: &str) -> PathBuf {
-    let dir = std::env::var_os("FMU_DIR")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("target/fmu"));
-    let path = dir.join(format!("{model}.fmu"));
-    assert!(
-        path.is_file(),
-        "{} does not exist (build it with `cargo run --release -p fmu-build -- build`)",
-        path.display()
-    );
-    path
-}
+#[path = "../common/mod.rs"]
+mod common;
+pub use common::{MODELS, fmu_path};
 
 type LoggerFn =
     unsafe extern "C" fn(*mut c_void, *const c_char, c_int, *const c_char, *const c_char, ...);
