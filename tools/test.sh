@@ -35,7 +35,8 @@ cargo clippy --release --workspace --all-targets -- -D warnings
 step "build the FMUs (release)"
 cargo run --release -p fmu-build -- build
 export FMU_DIR=$root/target/fmu
-# A second build into another folder: the fmpy tests check that both give the same bytes.
+# A second packaging of the same binaries into another folder: the fmpy tests check that both
+# give the same bytes (deterministic packaging; the compiled binaries are not rebuilt).
 cargo run --release -p fmu-build -- build --out target/fmu-again >/dev/null
 export FMU_DIR_AGAIN=$root/target/fmu-again
 

@@ -78,7 +78,7 @@ def read_columns(path):
     return {name: data[:, j] for j, name in enumerate(header)}
 
 
-def compare_to_reference(ours, ref, tol=1e-9):
+def compare_to_reference(ours, ref, tol=1e-12):
     """Every column of `ref` that this loop also records must agree to `tol` (relative to 1 + |ref|)
     at every reference time; the plant's q[1..3] must be among them. Returns the compared names."""
     time_col = next(c for c in ref if c.lower() in ("time", "t"))
@@ -99,7 +99,7 @@ def compare_to_reference(ours, ref, tol=1e-9):
 
 
 def project_reference(tmp_path):
-    """The project's master on the same loop, or None while `fmu-build run` does not exist."""
+    """The project's master on the same loop (`fmu-build run`)."""
     out = tmp_path / "closed_loop_rbf.csv"
     cargo = shutil.which("cargo") or os.path.expanduser("~/.cargo/bin/cargo")
     cmd = [cargo, "run", "--release", "-q", "-p", "fmu-build", "--", "run", "--controller", "rbf",
@@ -107,8 +107,6 @@ def project_reference(tmp_path):
            "--fmu-dir", str(fmu_dir()), "--out", str(out)]
     run = subprocess.run(cmd, cwd=REPO, capture_output=True, text=True, timeout=1800)
     if run.returncode != 0:
-        if "unrecognized subcommand" in run.stderr:
-            return None
         pytest.fail(f"{' '.join(cmd)} failed ({run.returncode}):\n{run.stderr[-3000:]}")
     assert out.is_file(), f"{' '.join(cmd)} wrote no {out}"
     return read_columns(out)
@@ -150,9 +148,6 @@ def test_closed_loop_is_physically_sane(loop):
 
 def test_closed_loop_matches_the_project_master(loop, tmp_path):
     ref = project_reference(tmp_path)
-    if ref is None:
-        # `fmu-build run` does not exist yet: the sanity test above is the only check until then.
-        pytest.skip("`cargo run -p fmu-build -- run` is not implemented yet (unrecognized subcommand)")
     shared = compare_to_reference(loop, ref)
     assert len(shared) >= 3
 

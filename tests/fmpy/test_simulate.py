@@ -63,8 +63,8 @@ def test_rbf_smc_check_value_at_t0_is_10_4():
     """MODEL.md: at t = 0 with q = dq = 0 and W = 0, r_i = 0.2 and tau_i = 50 * 0.2 + 0.4 = 10.4."""
     md = read_md("RbfSmc")
     start = {}
-    if variables(md)["reference"].type == "Enumeration":
-        start["reference"] = enum_value(md, "reference", "internal")
+    assert variables(md)["reference"].type == "Enumeration"
+    start["reference"] = enum_value(md, "reference", "internal")
     result = controller_alone("RbfSmc", **start)
     row0 = result[0]
     assert row0["time"] == 0.0
@@ -105,17 +105,14 @@ def test_cross_check_input_reproduces_the_reference(model):
     base = fmu_dir() / model
     ref_csv, in_csv, opt = (f"{base}_ref.csv", f"{base}_in.csv", f"{base}_ref.opt")
     fmu = fmu_path(model)
-    if not os.path.isfile(ref_csv):
-        pytest.skip(f"no cross-check file {ref_csv} (the build does not write them yet)")
+    # The build writes all three for every unit: a missing one is a failure.
+    for f in (ref_csv, in_csv, opt):
+        assert os.path.isfile(f), f"{f} is missing: `fmu-build build` writes it"
     ref = read_csv(ref_csv)
-    opts = read_opt(opt) if os.path.isfile(opt) else {}
-    stop = opts.get("StopTime", float(ref["time"][-1]))
-    step = opts.get("StepSize", float(ref["time"][1] - ref["time"][0]))
-    inputs = read_csv(in_csv) if os.path.isfile(in_csv) else None
-    md = read_md(model)
-    if inputs is None:
-        assert not [v for v in md.modelVariables if v.causality == "input"], (
-            f"{model} has inputs but there is no {in_csv}")
+    opts = read_opt(opt)
+    stop = opts["StopTime"]
+    step = opts["StepSize"]
+    inputs = read_csv(in_csv)
     outputs = [n for n in ref.dtype.names[1:]]
     result = simulate_fmu(fmu, fmi_type="CoSimulation", input=inputs, output=outputs,
                           start_time=opts.get("StartTime", 0.0), stop_time=stop,

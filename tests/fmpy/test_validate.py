@@ -321,6 +321,6 @@ def test_controller_reference_enumeration_is_documented(controller):
     assert "reference" in vs, f"{controller} has no parameter reference"
     v = vs["reference"]
     assert v.causality == "parameter"
-    if v.type == "Enumeration":
-        names = [i.name.lower() for i in v.declaredType.items]
-        assert "internal" in names and "external" in names, names
+    assert v.type == "Enumeration", v.type
+    names = [i.name.lower() for i in v.declaredType.items]
+    assert "internal" in names and "external" in names, names
