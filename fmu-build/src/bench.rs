@@ -267,12 +267,25 @@ fn timed<T>(run: impl FnOnce() -> Result<T>) -> Result<(Duration, T)> {
     Ok((start.elapsed(), value))
 }
 
+/// The largest `|a[k] - b[k]|`; infinite when the lengths differ, either is empty, or a
+/// difference is not a number (so that "the same work" cannot pass by accident).
 fn max_abs_difference(a: &[f64], b: &[f64]) -> f64 {
+    if a.len() != b.len() || a.is_empty() {
+        return f64::INFINITY;
+    }
     a.iter()
         .zip(b)
         .map(|(x, y)| (x - y).abs())
-        .fold(0.0, f64::max)
+        .fold(
+            0.0,
+            |m, d| {
+                if d.is_nan() { f64::INFINITY } else { m.max(d) }
+            },
+        )
 }
+
+/// The compared runs must end in the same state, or their times are not comparable.
+const SAME_END_STATE: f64 = 1e-9;
 
 /// The table, filled as the sections run, printed at the end.
 #[derive(Default)]
@@ -335,6 +348,9 @@ pub fn run(args: &BenchArgs) -> Result<()> {
             &reference,
             &in_process(DURATION, Keep::EveryOutput)?,
         ));
+    if difference > SAME_END_STATE {
+        bail!("the in-process and FMU runs end {difference:e} apart: they do not do the same work");
+    }
     let mut pairs = Vec::new();
     for (keep, options, what) in [
         (
@@ -684,6 +700,12 @@ fn fmpy_section(
         &mut fmpy_run,
     )?;
     let diff = max_abs_difference(ours, &end_state);
+    if diff > SAME_END_STATE {
+        bail!(
+            "fmpy's loop ends {diff:e} from fmi-master's ({} state values): not the same run",
+            end_state.len()
+        );
+    }
     Ok((master, fmpy, diff))
 }
 

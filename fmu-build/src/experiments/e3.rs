@@ -206,6 +206,13 @@ pub fn run(ctx: &Context) -> Result<Outcome> {
     println!(
         "E3 cross-check (m = {cm}, seed {cseed}): max |tau_inproc - tau_fmu| = {dtau:e} N m, max |q diff| = {dq:e} rad over {n} samples"
     );
+    // The cross-check is a check: Table 1's in-process figures stand for the FMUs only if the
+    // two runs agree (they do to about 1e-13).
+    if !(dtau <= 1e-9 && dq <= 1e-9) {
+        bail!(
+            "E3 cross-check failed: the FMU run differs from the in-process one by {dtau:e} N m, {dq:e} rad"
+        );
+    }
 
     // files
     let mut w = csv::Writer::from_path(dir.join("runs.csv"))?;
