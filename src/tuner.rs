@@ -204,11 +204,15 @@ impl TunerSettings {
             "finite and > 0",
         )?;
         setting("h", self.h, fin(self.h) && self.h > 0.0, "finite and > 0")?;
+        // The run samples t = k h for k < round(horizon / h); the window (the metrics' rule:
+        // from window_start, less a thousandth of a step) must hold at least two of them, or
+        // every candidate would score J = 0.
+        let last_but_one = ((self.horizon / self.h).round() - 2.0) * self.h;
         setting(
             "window_start",
             self.window_start,
-            fin(self.window_start) && self.window_start < self.horizon,
-            "finite and < horizon",
+            fin(self.window_start) && self.window_start - self.h * 1e-3 <= last_but_one,
+            "finite, with at least two samples of the horizon from it on",
         )?;
         setting(
             "disturbances",
@@ -597,6 +601,32 @@ mod tests {
         let (lo, hi) = s.bounds(45);
         assert!((lo - 0.05f64.log10()).abs() < 1e-15 && (hi - 1.0).abs() < 1e-15);
         s.validate().unwrap();
+    }
+
+    /// A scoring window with fewer than two samples is refused: it would give every candidate
+    /// a perfect J = 0.
+    #[test]
+    fn a_window_with_fewer_than_two_samples_is_refused() {
+        let with = |window_start: f64, h: f64| TunerSettings {
+            horizon: 10.0,
+            h,
+            window_start,
+            ..TunerSettings::default()
+        };
+        // Samples at 9.998 and 9.999 (the last is at 9.999: 10 000 steps of 1 ms).
+        with(9.998, 1e-3).validate().unwrap();
+        for (start, h) in [(9.9995, 1e-3), (9.999, 1e-3), (10.0, 1e-3), (0.0, 20.0)] {
+            assert!(
+                matches!(
+                    with(start, h).validate(),
+                    Err(TunerError::Setting {
+                        name: "window_start",
+                        ..
+                    })
+                ),
+                "window_start {start}, h {h}"
+            );
+        }
     }
 
     #[test]
