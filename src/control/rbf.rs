@@ -418,8 +418,8 @@ impl RbfSmc {
     /// Commits the adaptation from a sample's `r` and `basis` in place (W becomes, bit for bit,
     /// what [`Self::adapted_weights`] gives) and returns `sum_j |W_ij|` of the new weights per
     /// joint, found in the same pass: a caller that may have to undo the step keeps a copy of
-    /// `weights`. The sums are all finite when every weight is, and a sum that is not may still
-    /// be an overflow of finite terms, which [`Self::weights_finite`] tells apart.
+    /// `weights`. Every weight is finite when all the sums are; a sum that is not may still be
+    /// an overflow of finite terms, which [`Self::weights_finite`] tells apart.
     pub fn adapt_from(
         &mut self,
         h: f64,

@@ -67,13 +67,10 @@ impl Default for Io {
     }
 }
 
-/// The families of [`Io::inputs`]: measured angles and rates, reference angles, rates and
-/// accelerations.
-pub const Q: usize = 0;
-pub const DQ: usize = 1;
-pub const QD: usize = 2;
-pub const DQD: usize = 3;
-pub const DDQD: usize = 4;
+/// The families of [`Io::inputs`] (measured angles and rates, reference angles, rates and
+/// accelerations): the model's own column indices, so that the directional derivative's
+/// sensitivities and the inputs share one numbering.
+pub use robotarm::control::sens::{DDQD, DQ, DQD, Q, QD};
 
 /// `reference` = internal.
 pub const REFERENCE_INTERNAL: i32 = 1;
@@ -492,8 +489,8 @@ pub fn reference_rows<M: ControllerUnit>() -> Vec<Variable<M>> {
 /// controller's per-joint sensitivities: the controllers are decoupled, so an output of joint
 /// i has derivative 0 with respect to the inputs of the other joints, and with the internal
 /// reference the reference inputs have no effect (derivative 0). Any other pair (a known
-/// that is not an input, an unknown that is not an output) falls back to the runtime's
-/// central difference through the table.
+/// that is not an input, an unknown that is not an output) is refused, as the runtime refuses
+/// it before calling.
 pub fn directional<M: ControllerUnit>(
     m: &M,
     unknowns: &[usize],
@@ -505,51 +502,24 @@ pub fn directional<M: ControllerUnit>(
     let out_end = N_INPUT_ROWS + 3 * M::OUTPUT_FAMILIES;
     let is_output = |u: usize| (N_INPUT_ROWS..out_end).contains(&u);
     let is_input = |k: usize| k < N_INPUT_ROWS;
+    // The runtime asks only for outputs with respect to inputs (it refuses anything else
+    // before calling); so does this, rather than guess at other pairs.
+    if let Some(&u) = unknowns.iter().find(|&&u| !is_output(u)) {
+        return Err(format!("value reference {u} is not an output"));
+    }
+    if let Some(&k) = knowns.iter().find(|&&k| !is_input(k)) {
+        return Err(format!("value reference {k} is not an input"));
+    }
     let s = m.sensitivities();
     let external = m.io().external();
     for (slot, &u) in dv_unknown.iter_mut().zip(unknowns) {
         *slot = 0.0;
-        if !is_output(u) {
-            continue;
-        }
         let (family, joint) = ((u - N_INPUT_ROWS) / 3, (u - N_INPUT_ROWS) % 3);
         for (&k, &dv) in knowns.iter().zip(dv_known) {
             let column = k / 3;
-            if is_input(k) && k % 3 == joint && (external || column < 2) {
+            if k % 3 == joint && (external || column < 2) {
                 *slot += s[joint][family][column] * dv;
             }
-        }
-    }
-    // Pairs not covered above, by central difference through the table.
-    let (fd_known, fd_dv): (Vec<usize>, Vec<f64>) = knowns
-        .iter()
-        .zip(dv_known)
-        .filter(|&(&k, _)| !is_input(k))
-        .map(|(&k, &dv)| (k, dv))
-        .unzip();
-    if !fd_known.is_empty() {
-        let mut d = vec![0.0; unknowns.len()];
-        fmi_runtime::derivative::central_difference(m, unknowns, &fd_known, &fd_dv, &mut d)?;
-        dv_unknown.iter_mut().zip(&d).for_each(|(a, b)| *a += b);
-    }
-    let other: Vec<(usize, usize)> = unknowns
-        .iter()
-        .enumerate()
-        .filter(|&(_, &u)| !is_output(u))
-        .map(|(n, &u)| (n, u))
-        .collect();
-    let (in_known, in_dv): (Vec<usize>, Vec<f64>) = knowns
-        .iter()
-        .zip(dv_known)
-        .filter(|&(&k, _)| is_input(k))
-        .map(|(&k, &dv)| (k, dv))
-        .unzip();
-    if !other.is_empty() && !in_known.is_empty() {
-        let us: Vec<usize> = other.iter().map(|&(_, u)| u).collect();
-        let mut d = vec![0.0; us.len()];
-        fmi_runtime::derivative::central_difference(m, &us, &in_known, &in_dv, &mut d)?;
-        for (&(n, _), x) in other.iter().zip(d) {
-            dv_unknown[n] += x;
         }
     }
     Ok(())

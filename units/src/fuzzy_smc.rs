@@ -158,8 +158,7 @@ impl CoSimModel for FuzzySmc {
         self.fresh = true;
     }
 
-    /// The sample is taken at the model's communication point (which the runtime has checked
-    /// `t` against), so the state stored is that of the `tau` the master read.
+    /// A restored state: valid parameters and inputs, a finite previous sample.
     fn check_restored(&self) -> Result<(), String> {
         self.ctrl.params.validate().map_err(|e| e.to_string())?;
         crate::controller::check_io(&self.io)?;
@@ -171,8 +170,10 @@ impl CoSimModel for FuzzySmc {
         Ok(())
     }
 
-    /// The sample is the output of the last `calculate` when nothing changed since (the
-    /// runtime calculates before every step): its `r` is stored for the next `rdot`, with no
+    /// The sample is taken at the model's communication point (which the runtime has checked
+    /// `t` against), so the state stored is that of the `tau` the master read. It is the output
+    /// of the last `calculate` when nothing changed since (the runtime calculates before every
+    /// step): its `r` is stored for the next `rdot`, with no
     /// evaluation and no copy of the controller. The parameters are checked when set (the whole
     /// set at exitInitializationMode and on restore), not here; the outputs at `t + h` are
     /// calculated when next read, with the inputs of that point.

@@ -51,9 +51,11 @@ pub struct RbfSmc {
     widths_ok: Option<bool>,
     /// Upper bounds on `sum_j |W_ij|` over the used nodes, per joint, for the current W: doStep
     /// grows them by the most a step can add and so bounds the outputs without a pass over W
-    /// or a copy of it ([`RbfSmc::grown_bounds`]). `None` when not known (a parameter write, a
-    /// restored state, a step whose sums overflowed): the next step sums W exactly. Not part
-    /// of the serialized state.
+    /// or a copy of it ([`RbfSmc::grown_bounds`]). Only doStep changes W, and `nodes` is fixed
+    /// once the run (and so the bounds) exists, so no parameter write invalidates them; each
+    /// step grows them with the Gamma of that step. `None` when not known (before the first
+    /// step, a restored state, a step whose sums overflowed): the next step sums W exactly.
+    /// Not part of the serialized state.
     #[serde(skip)]
     w_bounds: Option<[f64; 3]>,
 }
@@ -175,7 +177,6 @@ impl RbfSmc {
     fn params(&mut self) -> &mut RbfParams {
         self.fresh = false;
         self.widths_ok = None;
-        self.w_bounds = None;
         &mut self.ctrl.params
     }
 }
@@ -924,7 +925,7 @@ mod tests {
 
     /// The bounds doStep keeps on `sum_j |W_ij|` never fall below the exact sums, and the steps
     /// they let skip the exact pass (all but the first) leave W, bit for bit, as the exact path
-    /// does; a parameter write forgets them.
+    /// does; a parameter write keeps them.
     #[test]
     fn kept_weight_bounds_hold_and_change_nothing() {
         let mut quick = RbfSmc::new(None);
@@ -964,8 +965,10 @@ mod tests {
         }
         assert_eq!(quick_steps, 1999);
         assert!(quick.ctrl.weights[0][0] != 0.0);
+        // A parameter write (here a tunable gain) keeps them: it does not change W.
+        let kept = quick.w_bounds;
         set(&mut quick, "Gamma", Value::Real(10.0)).unwrap();
-        assert!(quick.w_bounds.is_none());
+        assert_eq!(quick.w_bounds, kept);
     }
 
     /// Every output w.r.t. every input, analytic against a central difference through the
@@ -1024,33 +1027,22 @@ mod tests {
     }
 
     #[test]
-    fn directional_derivative_falls_back_to_finite_differences() {
+    fn directional_derivative_refuses_what_is_not_output_by_input() {
         let mut m = RbfSmc::new(None);
         m.exit_initialization(0.0).unwrap();
-        // a known that is not an input: d tau[1] / d Kv[1] = r[1] = 0.2, d e[1] / d Kv[1] = 0
-        let kv = vr("Kv[1]");
-        let mut dv = [9.0; 3];
-        m.directional_derivative(
-            &[vr("tau[1]"), vr("e[1]"), vr("tau[2]")],
-            &[kv, 0],
-            &[1.0, 0.0],
-            &mut dv,
-        )
-        .unwrap();
-        assert!((dv[0] - 0.2).abs() < 1e-8, "{dv:?}");
-        assert_eq!((dv[1], dv[2]), (0.0, 0.0));
-        // an unknown that is not an output gets 0 from the difference, outputs the exact value
         let mut dv = [9.0; 2];
-        m.directional_derivative(&[vr("Gamma"), vr("r[1]")], &[0], &[1.0], &mut dv)
+        // d r[1] / d q[1] = -Lambda[1] = -5, exactly; d e[1] / d q[1] = -1.
+        m.directional_derivative(&[vr("r[1]"), vr("e[1]")], &[0], &[1.0], &mut dv)
             .unwrap();
-        assert_eq!(dv, [0.0, -5.0]);
+        assert_eq!(dv, [-5.0, -1.0]);
+        for (unknowns, knowns) in [(vec![vr("Gamma")], vec![0]), (vec![15], vec![vr("Kv[1]")])] {
+            let err = m
+                .directional_derivative(&unknowns, &knowns, &[1.0], &mut [0.0])
+                .unwrap_err();
+            assert!(err.contains("is not an"), "{err}");
+        }
         assert!(
             m.directional_derivative(&[15], &[0], &[1.0, 2.0], &mut [0.0])
-                .is_err()
-        );
-        // a fixed parameter cannot be perturbed after initialization
-        assert!(
-            m.directional_derivative(&[15], &[vr("b[1]")], &[1.0], &mut [0.0])
                 .is_err()
         );
     }
