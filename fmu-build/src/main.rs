@@ -175,10 +175,10 @@ fn run(args: &RunArgs) -> Result<()> {
         args.duration,
         args.step
     );
-    let params = robotarm::plant::ArmParams::default().with_disturbance(args.disturbance.preset());
     let unit = args.controller.unit();
-    let trace = analysis::trace(&rec, unit, &params, [5.0; 3])?;
-    let m = analysis::metrics(&rec, unit, &params)?;
+    let settings = analysis::LoopSettings::of(unit, &scenario.bindings())?;
+    let trace = analysis::trace(&rec, unit, &settings)?;
+    let m = analysis::metrics(&rec, unit, &settings)?;
     println!("{}", closed_loop_report::summary(&title, &rec, &m));
     if let Some(path) = &args.plot {
         closed_loop_report::figure(path, &title, &trace)?;

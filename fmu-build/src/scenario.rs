@@ -3,7 +3,6 @@
 use anyhow::{Context, Result, bail};
 use fmi_master::{Experiment, Fmu, Recording, RunOptions, System};
 use robotarm::control::rbf::CentreSet;
-use robotarm::plant::DisturbancePreset;
 use std::path::{Path, PathBuf};
 
 /// The controllers the paper compares, and the settings that turn one unit into another.
@@ -66,14 +65,6 @@ pub enum Disturbance {
 }
 
 impl Disturbance {
-    pub fn preset(self) -> DisturbancePreset {
-        match self {
-            Self::None => DisturbancePreset::None,
-            Self::General => DisturbancePreset::General,
-            Self::Large => DisturbancePreset::Large,
-        }
-    }
-
     fn item(self) -> &'static str {
         match self {
             Self::None => "none",

@@ -24,7 +24,6 @@ use report::Outcome;
 use robotarm::closed_loop::Trace;
 use robotarm::control::CentreSet;
 use robotarm::metrics::{MetricSettings, RunMetrics};
-use robotarm::plant::ArmParams;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -218,8 +217,8 @@ impl Context {
             bail!("FMU run {key} stopped early at t = {:?} s", rec.time.last());
         }
         let unit = scenario.controller.unit();
-        let params = ArmParams::default().with_disturbance(scenario.disturbance.preset());
-        let trace = analysis::trace(&rec, unit, &params, [5.0; 3])?;
+        let settings = analysis::LoopSettings::of(unit, &scenario.bindings())?;
+        let trace = analysis::trace(&rec, unit, &settings)?;
         let metrics = RunMetrics::compute(&trace, MetricSettings::default())
             .with_context(|| format!("metrics of {key}"))?;
         let wall_seconds = started.elapsed().as_secs_f64();
