@@ -221,7 +221,7 @@ impl RbfParams {
         }
         for j in 0..self.nodes {
             let b = self.widths[j];
-            check(|| format!("b[{}]", j + 1), b, b > 0.0, "finite and > 0")?;
+            check(|| format!("b[{}]", j + 1), b, usable_width(b), WIDTH_RULE)?;
             for d in 0..INPUTS {
                 let c = self.centers[d][j];
                 check(|| format!("c[{},{}]", d + 1, j + 1), c, true, "finite")?;
@@ -258,6 +258,18 @@ impl RbfParams {
         Ok(())
     }
 }
+
+/// Whether `b` can be a node width: phi = exp(-||x - c||^2 / b^2) needs b^2 positive and
+/// finite. A width whose square underflows to 0 (b below about 1e-162) makes phi NaN at
+/// x = c; one whose square overflows makes it NaN where ||x - c||^2 overflows. With a usable
+/// width every phi lies in [0, 1] for finite inputs.
+pub fn usable_width(b: f64) -> bool {
+    let b2 = b * b;
+    b > 0.0 && b2 > 0.0 && b2 < f64::INFINITY
+}
+
+/// The rule of [`usable_width`], as error messages state it.
+pub const WIDTH_RULE: &str = "> 0 with b^2 neither 0 nor infinite (about 1e-161 < b < 1e154)";
 
 /// `w[i][j] += h * gamma * r[i] * basis[i][j]` for the first `n` nodes of each joint: the one
 /// adaptation kernel, whether W is updated in place or a copy is formed. With `SUMS` it also
@@ -676,6 +688,25 @@ mod tests {
     }
 
     #[test]
+    fn usable_widths_keep_phi_in_0_1() {
+        // The smallest and largest usable widths, at x = c and at a huge distance.
+        let tiny = f64::MIN_POSITIVE.sqrt() / 2f64.powi(26);
+        let huge = f64::MAX.sqrt() * 0.999;
+        assert!(usable_width(tiny) && usable_width(huge));
+        assert!(!usable_width(tiny / 2f64.powi(2)) && !usable_width(huge * 1.01));
+        assert!(!usable_width(0.0) && !usable_width(-1.0) && !usable_width(f64::NAN));
+        for b in [tiny, 1.0, huge] {
+            for d2 in [0.0, 1.0, 1e300, f64::INFINITY] {
+                let phi = (-d2 / (b * b)).exp();
+                assert!(
+                    (0.0..=1.0).contains(&phi),
+                    "b = {b:e}, d2 = {d2:e}: phi = {phi}"
+                );
+            }
+        }
+    }
+
+    #[test]
     fn robust_terms() {
         let rf = RefPoint::default();
         let q = zero();
@@ -753,6 +784,22 @@ mod tests {
                     p
                 },
                 "b[1]",
+            ),
+            (
+                {
+                    let mut p = ok;
+                    p.widths[1] = 1e-200;
+                    p
+                },
+                "b[2]",
+            ),
+            (
+                {
+                    let mut p = ok;
+                    p.widths[2] = 1e160;
+                    p
+                },
+                "b[3]",
             ),
             (
                 {

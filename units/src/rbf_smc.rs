@@ -22,6 +22,7 @@ use crate::table::{
 use fmi_runtime::{
     Causality, CoSimModel, EnumItem, EnumType, StepOutcome, Value, VarType, Variability, Variable,
 };
+use robotarm::control::rbf::{WIDTH_RULE, usable_width};
 use robotarm::control::{
     Basis, CAPACITY, ControlOutput, INPUTS, RbfParams, RbfSmc as Controller, RobustTerm,
 };
@@ -43,12 +44,6 @@ pub struct RbfSmc {
     /// [`ControllerUnit::io_mut`]) and by doStep.
     #[serde(skip)]
     fresh: bool,
-    /// Whether every used width squares to a positive finite number (the widths part of
-    /// [`RbfSmc::outputs_surely_finite`]), found once per parameter change: `None` until the
-    /// next doStep asks, set back to `None` by every parameter write ([`RbfSmc::params`]); not
-    /// part of the serialized state (a restored state finds it again).
-    #[serde(skip)]
-    widths_ok: Option<bool>,
     /// Upper bounds on `sum_j |W_ij|` over the used nodes, per joint, for the current W: doStep
     /// grows them by the most a step can add and so bounds the outputs without a pass over W
     /// or a copy of it ([`RbfSmc::grown_bounds`]). Only doStep changes W, and `nodes` is fixed
@@ -121,15 +116,12 @@ impl RbfSmc {
     /// True when the outputs with weights whose row sums `sum_j |W_ij|` are `w_sums`, the
     /// current inputs and any reference point the step can lead to are certainly finite, from
     /// bounds that need no network evaluation:
-    /// `0 <= phi <= 1` (every used width squares to a positive finite number: `widths_ok`, from
-    /// [`RbfSmc::widths_ok`]), `|q_d| <= |A|`, `|dq_d| <= |A omega|` (internal reference;
+    /// `0 <= phi <= 1` (every width is usable: [`usable_width`], checked when set and when a
+    /// state is restored), `|q_d| <= |A|`, `|dq_d| <= |A omega|` (internal reference;
     /// external: the inputs), so `|tau_i| <= sum_j |W_ij| + Kv_i |r|max + epsN + bd`. False
     /// means "evaluate to know".
-    fn outputs_surely_finite(&self, widths_ok: bool, w_sums: &[f64; 3]) -> bool {
+    fn outputs_surely_finite(&self, w_sums: &[f64; 3]) -> bool {
         const LIMIT: f64 = 1e300;
-        if !widths_ok {
-            return false;
-        }
         let p = &self.ctrl.params;
         let io = &self.io;
         let k_rob = p.eps_n + p.bd;
@@ -146,25 +138,9 @@ impl RbfSmc {
         })
     }
 
-    /// Whether every used width squares to a positive finite number, cached in `widths_ok`
-    /// until the next parameter write.
-    fn widths_ok(&mut self) -> bool {
-        if let Some(ok) = self.widths_ok {
-            return ok;
-        }
-        let p = &self.ctrl.params;
-        let ok = p.widths[..p.nodes].iter().all(|b| {
-            let b2 = b * b;
-            // 0 < b2 < inf: positive and finite (NaN fails both), without a branch per test.
-            (b2 > 0.0) & (b2 < f64::INFINITY)
-        });
-        self.widths_ok = Some(ok);
-        ok
-    }
-
     /// `bounds` on `sum_j |W_ij|` grown by the most one adaptation by `h` from the current
-    /// sample can add: with `0 <= phi <= 1` (the widths part of
-    /// [`RbfSmc::outputs_surely_finite`]) each used weight moves by at most `|h Gamma r_i|`.
+    /// sample can add: with `0 <= phi <= 1` (every width is usable:
+    /// [`usable_width`]) each used weight moves by at most `|h Gamma r_i|`.
     /// Rounding makes each step's sum larger than its exact value by a relative 1e-15 at most,
     /// which the bound's margin below the largest double (1e300 against 1.8e308) absorbs for
     /// any number of steps a run can take.
@@ -176,7 +152,6 @@ impl RbfSmc {
 
     fn params(&mut self) -> &mut RbfParams {
         self.fresh = false;
-        self.widths_ok = None;
         &mut self.ctrl.params
     }
 }
@@ -334,7 +309,7 @@ impl CoSimModel for RbfSmc {
             v.push(row(
                 elem("b", j).to_string(),
                 format!(
-                    "Width of node {} in phi = exp(-||x - c||^2 / b^2); used when nodes >= {} (fixed) [units of the network inputs x, > 0]",
+                    "Width of node {} in phi = exp(-||x - c||^2 / b^2); used when nodes >= {} (fixed) [units of the network inputs x, > 0 with b^2 neither 0 nor infinite: about 1e-161 < b < 1e154]",
                     j + 1,
                     j + 1
                 ),
@@ -346,7 +321,7 @@ impl CoSimModel for RbfSmc {
                 Some(|s, j, x| {
                     let name = elem("b", j);
                     s.io.fixed(name)?;
-                    s.params().widths[j] = real_in(name, x, |x| x > 0.0, POSITIVE)?;
+                    s.params().widths[j] = real_in(name, x, usable_width, WIDTH_RULE)?;
                     Ok(())
                 }),
             ));
@@ -406,7 +381,6 @@ impl CoSimModel for RbfSmc {
             out,
             basis,
             fresh: true,
-            widths_ok: None,
             w_bounds: None,
         }
     }
@@ -448,12 +422,11 @@ impl CoSimModel for RbfSmc {
         if let Some(discard) = self.step_sample()? {
             return Ok(discard);
         }
-        let widths_ok = self.widths_ok();
         // The usual case: the bounds kept from earlier steps, grown by this step, show that W
         // and the outputs stay finite, so W is adapted in place with no copy and no sums.
         if let Some(bounds) = self.w_bounds {
             let grown = self.grown_bounds(bounds, h);
-            if self.outputs_surely_finite(widths_ok, &grown) {
+            if self.outputs_surely_finite(&grown) {
                 self.ctrl
                     .adapt_in_place(h, &self.out.r, &self.basis)
                     .map_err(|e| e.to_string())?;
@@ -475,7 +448,7 @@ impl CoSimModel for RbfSmc {
                 "the network weights would become non-finite in the step from t = {t} by {h}; state kept"
             )));
         }
-        if !self.outputs_surely_finite(widths_ok, &w_sums) {
+        if !self.outputs_surely_finite(&w_sums) {
             // Rare (huge weights or gains): evaluate the outputs at t + h exactly, as a step
             // after which they would not be finite is discarded.
             let out = self.ctrl.output(
@@ -798,6 +771,8 @@ mod tests {
             ("b[4]", Value::Real(0.0), "> 0"),
             ("b[16]", Value::Real(-0.5), "> 0"),
             ("b[1]", Value::Real(f64::NAN), "finite"),
+            ("b[2]", Value::Real(1e-200), "b^2 neither 0 nor infinite"),
+            ("b[3]", Value::Real(1e200), "b^2 neither 0 nor infinite"),
             ("Kv[2]", Value::Real(f64::NAN), "finite"),
             ("Kv[3]", Value::Real(-1.0), ">= 0"),
             ("Lambda[1]", Value::Real(f64::INFINITY), "finite"),
