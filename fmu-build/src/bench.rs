@@ -321,9 +321,7 @@ pub fn run(args: &BenchArgs) -> Result<()> {
     if let Some(spec) = &args.count_steps {
         return count_steps(spec, &fmu_dir);
     }
-    let fmus = FmuSet {
-        folder: fmu_dir.clone(),
-    };
+    let fmus = FmuSet::load(&fmu_dir)?;
     let mut report = Report::default();
     println!(
         "fmu-build bench: {} rounds, {} ({} cores)",
@@ -727,7 +725,7 @@ fn resident_kb() -> Result<f64> {
 fn memory_of_instances(fmus: &FmuSet, count: usize) -> Result<(f64, f64)> {
     let units: Vec<Fmu> = ["RobotArm3", "RbfSmc", "FuzzySmc"]
         .iter()
-        .map(|id| fmus.load(id))
+        .map(|id| fmus.get(id))
         .collect::<Result<_>>()?;
     let options = InstanceOptions {
         debug_logging: false,
@@ -843,9 +841,7 @@ fn count_steps(spec: &str, fmu_dir: &Path) -> Result<()> {
             black_box(in_process(n as f64 * H, keep)?);
         }
         "master" | "master-state" => {
-            let fmus = FmuSet {
-                folder: fmu_dir.to_owned(),
-            };
+            let fmus = FmuSet::load(fmu_dir)?;
             let system = paper_system(&fmus)?;
             let keep = if kind == "master" {
                 Keep::EveryOutput

@@ -28,9 +28,7 @@ struct Table {
 
 /// Writes the cross-check files of every unit and the two SSP files into `dir`.
 pub fn write_all(dir: &Path) -> Result<Vec<PathBuf>> {
-    let fmus = FmuSet {
-        folder: dir.to_path_buf(),
-    };
+    let fmus = FmuSet::load(dir)?;
     let mut written = Vec::new();
     for controller in [ControllerKind::Rbf, ControllerKind::Fuzzy] {
         let scenario = Scenario {
@@ -45,7 +43,7 @@ pub fn write_all(dir: &Path) -> Result<Vec<PathBuf>> {
             let inputs = renamed(&rec, &per_joint(unit, "tau"))?;
             written.extend(unit_files(
                 dir,
-                &fmus.load("RobotArm3")?,
+                &fmus.get("RobotArm3")?,
                 inputs,
                 &["q", "dq"],
             )?);
@@ -59,7 +57,7 @@ pub fn write_all(dir: &Path) -> Result<Vec<PathBuf>> {
             ControllerKind::Fuzzy => &["tau", "e", "r"],
             _ => &["tau", "e", "r", "fhat"],
         };
-        written.extend(unit_files(dir, &fmus.load(unit)?, inputs, outputs)?);
+        written.extend(unit_files(dir, &fmus.get(unit)?, inputs, outputs)?);
         let full = Scenario::paper(controller, Disturbance::General);
         let path = dir.join(format!("RobotArm3_{unit}.ssp"));
         let experiment = SspExperiment {

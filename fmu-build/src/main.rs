@@ -161,12 +161,12 @@ fn run(args: &RunArgs) -> Result<()> {
         step: args.step,
         parameters,
     };
-    let fmus = FmuSet {
-        folder: args
+    let fmus = FmuSet::load(
+        &args
             .fmu_dir
             .clone()
             .unwrap_or_else(|| cargo_build::target_dir().join("fmu")),
-    };
+    )?;
     let rec = scenario.run(&fmus, args.out.as_deref())?;
     let title = format!(
         "{} + RobotArm3, {:?} disturbance, {} s at h = {} s (FMUs, fmi-master)",

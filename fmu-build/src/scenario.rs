@@ -1,9 +1,10 @@
 //! A closed loop of the paper (arm + one controller) as a system of FMUs for the master.
 
-use anyhow::{Context, Result, bail};
+use anyhow::{Context, Result, anyhow, bail};
 use fmi_master::{Experiment, Fmu, Recording, RunOptions, System};
 use robotarm::control::rbf::CentreSet;
-use std::path::{Path, PathBuf};
+use std::path::Path;
+use std::time::Instant;
 
 /// The controllers the paper compares, and the settings that turn one unit into another.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
@@ -118,8 +119,8 @@ impl Scenario {
     pub fn system(&self, fmus: &FmuSet) -> Result<System> {
         let unit = self.controller.unit();
         let mut system = System::new(&format!("RobotArm3_{unit}"));
-        system.add_instance("RobotArm3", fmus.load("RobotArm3")?)?;
-        system.add_instance(unit, fmus.load(unit)?)?;
+        system.add_instance("RobotArm3", fmus.get("RobotArm3")?)?;
+        system.add_instance(unit, fmus.get(unit)?)?;
         for i in 1..=3 {
             system.connect(&format!("RobotArm3.q[{i}]"), &format!("{unit}.q[{i}]"))?;
             system.connect(&format!("RobotArm3.dq[{i}]"), &format!("{unit}.dq[{i}]"))?;
@@ -133,7 +134,8 @@ impl Scenario {
         Ok(system)
     }
 
-    /// Runs the closed loop with the master and returns every output of both units.
+    /// Runs the closed loop with the master and returns every output of both units; a run
+    /// that stops early is an error.
     pub fn run(&self, fmus: &FmuSet, csv: Option<&Path>) -> Result<Recording> {
         let system = self.system(fmus)?;
         let experiment = Experiment {
@@ -154,20 +156,46 @@ impl Scenario {
     }
 }
 
-/// Where the built `.fmu` files are.
+/// The units this project ships, each loaded (unzipped, described, dlopen'ed) once from a
+/// folder of built `.fmu` files and shared by every system made from them (`Fmu` is a shared
+/// handle).
 pub struct FmuSet {
-    pub folder: PathBuf,
+    units: Vec<(&'static str, Fmu)>,
+    /// Wall time of loading them [s].
+    pub load_seconds: f64,
 }
 
 impl FmuSet {
-    pub fn load(&self, id: &str) -> Result<Fmu> {
-        let path = self.folder.join(format!("{id}.fmu"));
-        if !path.exists() {
-            bail!(
-                "{} does not exist: build the units first (cargo run --release -p fmu-build)",
-                path.display()
-            );
-        }
-        Fmu::load(&path).with_context(|| format!("cannot load {}", path.display()))
+    /// Loads `RobotArm3`, `RbfSmc` and `FuzzySmc` from `folder`.
+    pub fn load(folder: &Path) -> Result<Self> {
+        let started = Instant::now();
+        let units = ["RobotArm3", "RbfSmc", "FuzzySmc"]
+            .into_iter()
+            .map(|id| {
+                let path = folder.join(format!("{id}.fmu"));
+                if !path.is_file() {
+                    bail!(
+                        "{} does not exist: build the units first (cargo run --release -p fmu-build -- build)",
+                        path.display()
+                    );
+                }
+                let fmu =
+                    Fmu::load(&path).with_context(|| format!("cannot load {}", path.display()))?;
+                Ok((id, fmu))
+            })
+            .collect::<Result<_>>()?;
+        Ok(Self {
+            units,
+            load_seconds: started.elapsed().as_secs_f64(),
+        })
+    }
+
+    /// The unit whose model identifier is `id`.
+    pub fn get(&self, id: &str) -> Result<Fmu> {
+        self.units
+            .iter()
+            .find(|(name, _)| *name == id)
+            .map(|(_, fmu)| fmu.clone())
+            .ok_or_else(|| anyhow!("no unit {id} in this project"))
     }
 }

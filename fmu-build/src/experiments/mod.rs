@@ -17,9 +17,8 @@ mod e5;
 mod report;
 
 use crate::analysis;
-use crate::scenario::{ControllerKind, Disturbance, Scenario};
-use anyhow::{Context as _, Result, bail};
-use fmi_master::{Experiment, Fmu, RunOptions, System};
+use crate::scenario::{ControllerKind, Disturbance, FmuSet, Scenario};
+use anyhow::{Context as _, Result};
 use report::Outcome;
 use robotarm::closed_loop::Trace;
 use robotarm::control::CentreSet;
@@ -55,46 +54,6 @@ pub struct ExperimentArgs {
     pub quick: bool,
 }
 
-/// The three units, each loaded (unzipped, described, dlopen'ed) once and cloned into every
-/// system (`fmi_master::Fmu` is a shared handle).
-pub struct Units {
-    arm: Fmu,
-    rbf: Fmu,
-    fuzzy: Fmu,
-    /// Wall time of loading the three [s].
-    pub load_seconds: f64,
-}
-
-impl Units {
-    pub fn load(folder: &Path) -> Result<Self> {
-        let started = Instant::now();
-        let one = |id: &str| -> Result<Fmu> {
-            let path = folder.join(format!("{id}.fmu"));
-            if !path.is_file() {
-                bail!(
-                    "{} does not exist: build the FMUs first (cargo run --release -p fmu-build -- build)",
-                    path.display()
-                );
-            }
-            Fmu::load(&path).with_context(|| format!("cannot load {}", path.display()))
-        };
-        Ok(Self {
-            arm: one("RobotArm3")?,
-            rbf: one("RbfSmc")?,
-            fuzzy: one("FuzzySmc")?,
-            load_seconds: started.elapsed().as_secs_f64(),
-        })
-    }
-
-    fn controller(&self, unit: &str) -> Fmu {
-        if unit == "FuzzySmc" {
-            self.fuzzy.clone()
-        } else {
-            self.rbf.clone()
-        }
-    }
-}
-
 /// One closed-loop run through the FMUs, measured.
 pub struct FmuRun {
     /// File-safe id, e.g. `fuzzy`.
@@ -115,7 +74,7 @@ pub struct FmuRun {
 pub struct Context {
     pub out: PathBuf,
     pub quick: bool,
-    pub units: Units,
+    pub units: FmuSet,
     /// Number of FMU runs made so far and their total wall time (for the report).
     runs: std::cell::Cell<(usize, f64)>,
 }
@@ -129,7 +88,7 @@ impl Context {
         Ok(Self {
             out: args.out.clone(),
             quick: args.quick,
-            units: Units::load(&folder)?,
+            units: FmuSet::load(&folder)?,
             runs: std::cell::Cell::new((0, 0.0)),
         })
     }
@@ -169,26 +128,6 @@ impl Context {
         }
     }
 
-    /// The system of a scenario built from the loaded units (same wiring as
-    /// [`Scenario::system`], without reloading the files).
-    fn system(&self, scenario: &Scenario) -> Result<System> {
-        let unit = scenario.controller.unit();
-        let mut system = System::new(&format!("RobotArm3_{unit}"));
-        system.add_instance("RobotArm3", self.units.arm.clone())?;
-        system.add_instance(unit, self.units.controller(unit))?;
-        for i in 1..=3 {
-            system.connect(&format!("RobotArm3.q[{i}]"), &format!("{unit}.q[{i}]"))?;
-            system.connect(&format!("RobotArm3.dq[{i}]"), &format!("{unit}.dq[{i}]"))?;
-            system.connect(&format!("{unit}.tau[{i}]"), &format!("RobotArm3.tau[{i}]"))?;
-        }
-        for (target, value) in scenario.bindings() {
-            system
-                .set_parameter(&target, &value)
-                .with_context(|| format!("parameter {target} = {value}"))?;
-        }
-        Ok(system)
-    }
-
     /// Runs `scenario` through the FMUs; writes `<dir>/<key>.csv` when `dir` is given.
     pub fn run(
         &self,
@@ -199,23 +138,9 @@ impl Context {
     ) -> Result<FmuRun> {
         let started = Instant::now();
         let csv = dir.map(|d| d.join(format!("{key}.csv")));
-        let experiment = Experiment {
-            start_time: 0.0,
-            stop_time: scenario.duration,
-            step_size: scenario.step,
-            tolerance: None,
-        };
-        let options = RunOptions {
-            csv: csv.clone(),
-            ..RunOptions::default()
-        };
-        let rec = self
-            .system(scenario)?
-            .run(&experiment, &options)
+        let rec = scenario
+            .run(&self.units, csv.as_deref())
             .with_context(|| format!("FMU run {key}"))?;
-        if rec.partial {
-            bail!("FMU run {key} stopped early at t = {:?} s", rec.time.last());
-        }
         let unit = scenario.controller.unit();
         let settings = analysis::LoopSettings::of(unit, &scenario.bindings())?;
         let trace = analysis::trace(&rec, unit, &settings)?;
