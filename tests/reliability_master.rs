@@ -56,6 +56,7 @@ fn a_discarding_plant_stops_the_run_keeping_partial_rows() {
             &RunOptions {
                 record: Some(vec!["plant.q[1]".parse().unwrap()]),
                 csv: Some(csv.clone()),
+                record_every: None,
                 instance: QUIET,
             },
         )

@@ -4,8 +4,8 @@
 //! time, and the best of several rounds is the figure least disturbed by other load.
 //!
 //! - the paper's 20 s closed loop at 1 ms in-process vs through the FMUs with fmi-master, as two
-//!   pairs doing the same work: the loop alone (in-process keeps the end state, the master
-//!   records the arm's q, dq) and both keeping the 18 signals (the master records every output,
+//!   pairs doing the same work: the loop alone (both keep the end state: the master records the
+//!   arm's q, dq at the start and the stop only) and both keeping the 18 signals (the master records every output,
 //!   the in-process loop an observer that stores the same values);
 //! - fmi-master vs fmpy's `FMU2Slave` loop driving the same two FMUs (Python from target/venv);
 //! - the default PSO on 1 vs 2 rayon threads (`--tuner`, about a minute);
@@ -26,6 +26,7 @@ use robotarm::plant::{Arm, ArmParams, DisturbancePreset};
 use std::alloc::{GlobalAlloc, Layout, System as SystemAllocator};
 use std::fmt::Write as _;
 use std::hint::black_box;
+use std::num::NonZeroUsize;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -94,7 +95,7 @@ pub struct BenchArgs {
     pub fmu_dir: Option<PathBuf>,
     /// Internal (the callgrind child): run `KIND:N` steps and exit; KIND is plant, loop (end
     /// state), loop-kept (the 18 signals), master (recording every output) or master-state
-    /// (recording q, dq).
+    /// (the end state: q, dq at the start and the stop).
     #[arg(long, hide = true)]
     pub count_steps: Option<String>,
 }
@@ -235,6 +236,8 @@ fn run_options(keep: Keep) -> Result<RunOptions> {
             .map(|name| name.parse::<Endpoint>())
             .collect::<fmi_master::Result<Vec<_>>>()?;
         options.record = Some(endpoints);
+        // The start and the stop only, as the in-process loop keeps only its end state.
+        options.record_every = NonZeroUsize::new(usize::MAX);
     }
     Ok(options)
 }
@@ -354,7 +357,7 @@ pub fn run(args: &BenchArgs) -> Result<()> {
         (
             Keep::EndState,
             &end_only,
-            "the loop alone (end state; master records q, dq)",
+            "the loop alone (both keep the end state)",
         ),
         (
             Keep::EveryOutput,
@@ -411,7 +414,7 @@ pub fn run(args: &BenchArgs) -> Result<()> {
     );
     for (what, d) in [
         (
-            "through the FMUs, 20 s loop, master records q, dq (best)",
+            "through the FMUs, 20 s loop, master keeps the end state (best)",
             master.best,
         ),
         (
@@ -537,7 +540,7 @@ pub fn run(args: &BenchArgs) -> Result<()> {
                 "master-state",
                 2_000,
                 6_000,
-                "instructions per master step, recording q, dq (callgrind)",
+                "instructions per master step, end state only (callgrind)",
             ),
             (
                 "loop-kept",

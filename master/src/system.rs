@@ -10,6 +10,7 @@
 
 use std::collections::{BTreeSet, HashMap};
 use std::fmt;
+use std::num::NonZeroUsize;
 use std::path::PathBuf;
 use std::str::FromStr;
 
@@ -119,6 +120,11 @@ pub struct RunOptions {
     pub record: Option<Vec<Endpoint>>,
     /// Also write the recording (even a partial one) to this CSV file.
     pub csv: Option<PathBuf>,
+    /// Record every k-th communication point (counted from the start, which is always
+    /// recorded) and the stop point; `None` records every point. A parameter study that wants
+    /// end values, or a coarser output grid than the communication step, records only those
+    /// rows (the skipped points' outputs are not read).
+    pub record_every: Option<NonZeroUsize>,
     /// How instances are created (logging).
     pub instance: InstanceOptions,
 }
@@ -492,7 +498,8 @@ impl System {
     }
 
     /// Runs the system from `start_time` to `stop_time` with a fixed step and records every
-    /// communication point (including the start and the stop). On a status worse than
+    /// communication point (including the start and the stop), or every
+    /// [`RunOptions::record_every`]-th and the stop. On a status worse than
     /// fmi2Warning the run stops, every instance is freed, and the error is
     /// [`Error::RunStopped`] carrying the rows recorded so far (marked partial) and the unit's
     /// messages; the CSV, if asked for, holds those rows too.
@@ -507,7 +514,8 @@ impl System {
             .collect();
         // Room for every row up front (bounded, so a huge step count cannot reserve unbounded
         // memory: a longer run grows as it goes).
-        let rows = (steps + 1).min(MAX_RESERVED_VALUES / (recorded.len() + 1));
+        let every = options.record_every.map_or(1, NonZeroUsize::get);
+        let rows = (steps / every + 2).min(MAX_RESERVED_VALUES / (recorded.len() + 1));
         let mut recording = Recording::with_capacity(columns, rows);
         let mut time = experiment.start_time;
         let outcome = self.simulate(
@@ -594,11 +602,18 @@ impl System {
                 experiment.start_time + k as f64 * experiment.step_size
             }
         };
+        let every = options.record_every.map_or(1, NonZeroUsize::get);
+        // Points until the next recorded one (a countdown: no division per step).
+        let mut until_recorded = 0;
         let mut now = at(0);
         for k in 0..=steps {
             *time = now;
             program.exchange(&mut instances)?;
-            program.record(&mut instances, recording, now)?;
+            if until_recorded == 0 || k == steps {
+                program.record(&mut instances, recording, now)?;
+                until_recorded = every;
+            }
+            until_recorded -= 1;
             if k < steps {
                 let next = at(k + 1);
                 for instance in &mut instances {

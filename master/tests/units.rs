@@ -238,6 +238,7 @@ fn closed_loop_uses_the_current_output_with_no_one_step_delay() {
             &RunOptions {
                 record: None,
                 csv: Some(csv.clone()),
+                record_every: None,
                 instance: QUIET,
             },
         )
@@ -263,6 +264,49 @@ fn closed_loop_uses_the_current_output_with_no_one_step_delay() {
 }
 
 #[test]
+fn record_every_keeps_the_start_every_kth_point_and_the_stop_with_the_same_values() {
+    let dir = tempfile::tempdir().unwrap();
+    let (gain, integrator) = units(dir.path());
+    let system = closed_loop(&gain, &integrator);
+    let experiment = Experiment {
+        start_time: 0.0,
+        stop_time: 1.0,
+        step_size: 0.1,
+        tolerance: None,
+    };
+    let run = |every: Option<usize>| {
+        system
+            .run(
+                &experiment,
+                &RunOptions {
+                    record: None,
+                    csv: None,
+                    record_every: every.map(|k| std::num::NonZeroUsize::new(k).unwrap()),
+                    instance: QUIET,
+                },
+            )
+            .unwrap()
+    };
+    let all = run(None);
+    assert_eq!(all, run(Some(1)));
+    for (every, points) in [
+        (3, vec![0, 3, 6, 9, 10]),
+        (5, vec![0, 5, 10]),
+        (10, vec![0, 10]),
+        (50, vec![0, 10]),
+    ] {
+        let some = run(Some(every));
+        assert!(!some.partial);
+        assert_eq!(some.columns, all.columns);
+        let times: Vec<f64> = points.iter().map(|&k| all.time[k]).collect();
+        assert_eq!(some.time, times, "every {every}");
+        for (row, &k) in points.iter().enumerate() {
+            assert_eq!(some.row(row), all.row(k), "every {every}, point {k}");
+        }
+    }
+}
+
+#[test]
 fn a_warning_is_logged_and_the_run_goes_on() {
     let dir = tempfile::tempdir().unwrap();
     let (gain, integrator) = units(dir.path());
@@ -280,6 +324,7 @@ fn a_warning_is_logged_and_the_run_goes_on() {
             &RunOptions {
                 record: None,
                 csv: None,
+                record_every: None,
                 instance: QUIET,
             },
         )
@@ -311,6 +356,7 @@ fn failing_unit_stops_the_run_keeping_partial_results_and_its_message() {
             &RunOptions {
                 record: Some(vec!["plant.x".parse().unwrap()]),
                 csv: Some(csv.clone()),
+                record_every: None,
                 instance: QUIET,
             },
         )
