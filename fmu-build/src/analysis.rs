@@ -1,14 +1,17 @@
 //! Turns a recording of a closed loop run through the FMUs into the `robotarm` trace, so the
 //! FMU path and the in-process path are measured by the same metric code.
 //!
-//! The trace needs what the recording does not hold: the plant's parameters (for the true f),
-//! the controller's Lambda and its reference. [`LoopSettings::of`] takes them from the units'
-//! own declarations with the run's parameter bindings applied, so that a run with
-//! `--set RobotArm3.disturbance=large` or `--set RbfSmc.A[1]=0.3` is analysed with those values.
+//! The trace needs what the recording does not hold: the plant's parameters and external
+//! torque (for the true f), the controller's Lambda and its reference. [`LoopSettings::of`]
+//! takes them from the units' own declarations with the run's parameter bindings applied, so
+//! that a run with `--set RobotArm3.disturbance=large` or `--set RbfSmc.A[1]=0.3` is analysed
+//! with those values.
 
-use anyhow::{Context, Result, anyhow, bail};
+use crate::scenario::Scenario;
+use anyhow::{Context, Result, anyhow};
 use fmi_master::Recording;
-use fmi_runtime::{CoSimModel, Value, VarType};
+use fmi_master::fmu::{Value as Text, parse_value};
+use fmi_runtime::{CoSimModel, Value, describe};
 use fmu_units::controller::{ControllerUnit, Io};
 use fmu_units::fuzzy_smc::FuzzySmc;
 use fmu_units::rbf_smc::RbfSmc;
@@ -24,6 +27,9 @@ use robotarm::plant::ArmParams;
 pub struct LoopSettings {
     /// The plant's parameters (disturbance preset applied).
     pub plant: ArmParams,
+    /// The plant's external torque input `tau_ext` (unconnected in these runs: its start
+    /// value, held throughout) [N m].
+    pub tau_ext: [f64; 3],
     /// The controller's sliding-surface gain Lambda.
     pub lambda: [f64; 3],
     /// The controller's reference settings and inputs (its reference point at any t).
@@ -31,53 +37,74 @@ pub struct LoopSettings {
 }
 
 impl LoopSettings {
-    /// The settings of a run of `RobotArm3` + `controller` (a unit's model identifier) with
-    /// `bindings` (`Instance.variable` = value, as [`crate::scenario::Scenario::bindings`]):
-    /// the units' declarations, created in-process, take the bindings of their instance through
-    /// their variable tables and are initialized, as the FMUs of the run were. Bindings of other
-    /// instances are left to the master, which refuses unknown ones.
-    pub fn of(controller: &str, bindings: &[(String, String)]) -> Result<Self> {
+    /// The settings of `scenario`'s run: the units' declarations, created in-process, take the
+    /// bindings of their instance through their variable tables (each value parsed as the
+    /// master parses it for the run, from the same model description) and are initialized, as
+    /// the FMUs of the run were. Bindings of other instances are left to the master, which
+    /// refuses unknown ones.
+    pub fn of(scenario: &Scenario) -> Result<Self> {
+        let bindings = scenario.bindings();
         let mut arm = RobotArm3::new(None);
-        configure(&mut arm, "RobotArm3", bindings)?;
+        configure(&mut arm, &bindings)?;
+        let tau_ext = std::array::from_fn(|i| real_of(&arm, &format!("tau_ext[{}]", i + 1)));
         let plant = arm.arm().params().clone();
-        let (lambda, io) = match controller {
-            "RbfSmc" => controller_settings::<RbfSmc>(bindings)?,
-            "FuzzySmc" => controller_settings::<FuzzySmc>(bindings)?,
-            other => bail!("no analysis for a controller unit named {other}"),
+        let (lambda, io) = match scenario.controller.unit() {
+            "FuzzySmc" => controller_settings::<FuzzySmc>(&bindings)?,
+            _ => controller_settings::<RbfSmc>(&bindings)?,
         };
-        Ok(Self { plant, lambda, io })
+        Ok(Self {
+            plant,
+            tau_ext,
+            lambda,
+            io,
+        })
     }
 }
 
 fn controller_settings<M: ControllerUnit>(bindings: &[(String, String)]) -> Result<([f64; 3], Io)> {
     let mut unit = M::new(None);
-    configure(&mut unit, M::MODEL_IDENTIFIER, bindings)?;
+    configure(&mut unit, bindings)?;
     Ok((*unit.gains().1, unit.io().clone()))
 }
 
-/// Applies the bindings of `instance` to `model` through its variable table, then initializes
-/// it (exitInitializationMode at t = 0, which validates the whole set).
-fn configure<M: CoSimModel>(
-    model: &mut M,
-    instance: &str,
-    bindings: &[(String, String)],
-) -> Result<()> {
-    let rows = M::variables();
-    let enums = M::enum_types();
+/// The Real variable `name` of `model`, read through its table (NaN if there is none).
+fn real_of<M: CoSimModel>(model: &M, name: &str) -> f64 {
+    M::variables()
+        .iter()
+        .find(|row| row.name == name)
+        .map_or(f64::NAN, |row| match (row.get)(model, row.index) {
+            Value::Real(x) => x,
+            _ => f64::NAN,
+        })
+}
+
+/// Applies the bindings of the instance named after `M` to `model` through its variable table,
+/// then initializes it (exitInitializationMode at t = 0, which validates the whole set).
+fn configure<M: CoSimModel>(model: &mut M, bindings: &[(String, String)]) -> Result<()> {
+    let instance = M::MODEL_IDENTIFIER;
     let prefix = format!("{instance}.");
+    let xml = describe::model_description::<M>("1970-01-01T00:00:00Z").to_xml()?;
+    let (info, _) = fmi_master::describe::from_xml(&xml, std::path::Path::new(instance))?;
+    let rows = M::variables();
     for (target, text) in bindings {
         let Some(name) = target.strip_prefix(&prefix) else {
             continue;
         };
-        let row = rows
-            .iter()
-            .find(|r| r.name == name)
+        let var = info
+            .variable(name)
             .ok_or_else(|| anyhow!("{instance} has no variable {name}"))?;
+        // The runtime's rows are indexed by value reference.
+        let row = &rows[var.value_reference as usize];
         let set = row
             .set
             .ok_or_else(|| anyhow!("{target} cannot be set (an output or calculated value)"))?;
-        let value = parse(&row.var_type, &enums, text)
-            .map_err(|why| anyhow!("{target} = {text}: {why}"))?;
+        let value = match parse_value(&var.ty, text) {
+            Ok(Text::Real(x)) => Value::Real(x),
+            Ok(Text::Integer(n)) => Value::Integer(n),
+            Ok(Text::Boolean(b)) => Value::Boolean(b),
+            Ok(Text::String(s)) => Value::String(s),
+            Err(why) => return Err(anyhow!("{target} = {text}: {why}")),
+        };
         set(model, row.index, value).map_err(|why| anyhow!("{target} = {text}: {why}"))?;
     }
     model
@@ -85,43 +112,23 @@ fn configure<M: CoSimModel>(
         .map_err(|why| anyhow!("{instance}: {why}"))
 }
 
-/// A value of a row's type from its text: a number, or for an enumeration an item's name or
-/// value (the forms the master's `--set` accepts).
-fn parse(
-    ty: &VarType,
-    enums: &[fmi_runtime::EnumType],
-    text: &str,
-) -> std::result::Result<Value, String> {
-    let text = text.trim();
-    match ty {
-        VarType::Real { .. } => text
-            .parse()
-            .map(Value::Real)
-            .map_err(|_| "not a real number".into()),
-        VarType::Integer { .. } => text
-            .parse()
-            .map(Value::Integer)
-            .map_err(|_| "not a 32-bit integer".into()),
-        VarType::Boolean => match text {
-            "true" | "1" => Ok(Value::Boolean(true)),
-            "false" | "0" => Ok(Value::Boolean(false)),
-            _ => Err("not a boolean".into()),
-        },
-        VarType::String => Ok(Value::String(text.into())),
-        VarType::Enumeration { declared_type } => {
-            let items = enums
-                .iter()
-                .find(|e| e.name == *declared_type)
-                .map_or(&[][..], |e| e.items);
-            items
-                .iter()
-                .find(|item| item.name == text)
-                .map(|item| item.value)
-                .or_else(|| text.parse().ok())
-                .map(Value::Integer)
-                .ok_or_else(|| format!("not an item of {declared_type}"))
-        }
+/// What one recorded run gives: its trace and its metrics.
+pub struct Analysis {
+    pub trace: Trace,
+    pub metrics: RunMetrics,
+}
+
+/// The trace and the metrics (MODEL.md section 4) of `scenario`'s recorded run. The metrics'
+/// window is t >= 5 s, or the whole run when it is shorter than that (the summary states which).
+pub fn analyse(rec: &Recording, scenario: &Scenario) -> Result<Analysis> {
+    let settings = LoopSettings::of(scenario)?;
+    let trace = trace(rec, scenario.controller.unit(), &settings)?;
+    let mut window = MetricSettings::default();
+    if rec.time.last().is_none_or(|t| *t < window.window_start) {
+        window.window_start = rec.time.first().copied().unwrap_or(0.0);
     }
+    let metrics = RunMetrics::compute(&trace, window).context("metrics of the run")?;
+    Ok(Analysis { trace, metrics })
 }
 
 /// The three columns `instance.name[1..3]` of a recording.
@@ -139,9 +146,10 @@ fn at(cols: &[Vec<f64>; 3], k: usize) -> Vector3<f64> {
 }
 
 /// The trace of a recorded run of `RobotArm3` + `controller`, with the reference and the true f
-/// computed from the recorded state for the run's `settings`. A controller without an `fhat`
-/// output (the fuzzy SMC) gets fhat = 0.
-pub fn trace(rec: &Recording, controller: &str, settings: &LoopSettings) -> Result<Trace> {
+/// computed from the recorded state for the run's `settings`: the f of MODEL.md less the
+/// external torque the plant also receives. A controller without an `fhat` output (the fuzzy
+/// SMC) gets fhat = 0.
+fn trace(rec: &Recording, controller: &str, settings: &LoopSettings) -> Result<Trace> {
     let q = joints(rec, "RobotArm3", "q")?;
     let dq = joints(rec, "RobotArm3", "dq")?;
     let tau = joints(rec, controller, "tau")?;
@@ -152,6 +160,7 @@ pub fn trace(rec: &Recording, controller: &str, settings: &LoopSettings) -> Resu
         [t0, t1, ..] => t1 - t0,
         _ => return Err(anyhow!("a recording of fewer than two points has no step")),
     };
+    let tau_ext = Vector3::from(settings.tau_ext);
     let samples = (0..rec.len())
         .map(|k| {
             let t = rec.time[k];
@@ -167,58 +176,42 @@ pub fn trace(rec: &Recording, controller: &str, settings: &LoopSettings) -> Resu
                 e: at(&e, k),
                 r: at(&r, k),
                 fhat: fhat.as_ref().map_or(Vector3::zeros(), |f| at(f, k)),
-                f: true_f(&settings.plant, t, &qk, &dqk, &rf, &settings.lambda),
+                f: true_f(&settings.plant, t, &qk, &dqk, &rf, &settings.lambda) - tau_ext,
             }
         })
         .collect();
     Ok(Trace { h, samples })
 }
 
-/// The metrics of MODEL.md section 4 for a recorded run; the window is t >= 5 s, or the whole
-/// run when it is shorter than that (the summary states which).
-pub fn metrics(rec: &Recording, controller: &str, settings: &LoopSettings) -> Result<RunMetrics> {
-    let trace = trace(rec, controller, settings)?;
-    let mut settings = MetricSettings::default();
-    if rec.time.last().is_none_or(|t| *t < settings.window_start) {
-        settings.window_start = rec.time.first().copied().unwrap_or(0.0);
-    }
-    RunMetrics::compute(&trace, settings).context("metrics of the run")
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::scenario::{ControllerKind, Disturbance, Scenario};
+    use crate::scenario::{ControllerKind, Disturbance};
     use robotarm::control::SineReference;
     use robotarm::plant::DisturbancePreset;
 
-    fn bindings(extra: &[(&str, &str)]) -> Vec<(String, String)> {
-        let mut s = Scenario::paper(ControllerKind::Rbf, Disturbance::Large);
+    fn scenario(kind: ControllerKind, extra: &[(&str, &str)]) -> Scenario {
+        let mut s = Scenario::paper(kind, Disturbance::Large);
         s.parameters = extra
             .iter()
             .map(|(k, v)| (k.to_string(), v.to_string()))
             .collect();
-        s.bindings()
+        s
     }
 
     #[test]
     fn paper_run_settings_are_the_model_defaults() {
-        for unit in ["RbfSmc", "FuzzySmc"] {
-            let kind = if unit == "RbfSmc" {
-                ControllerKind::Rbf
-            } else {
-                ControllerKind::Fuzzy
-            };
-            let s = LoopSettings::of(
-                unit,
-                &Scenario::paper(kind, Disturbance::General).bindings(),
-            )
-            .unwrap();
+        for kind in [
+            ControllerKind::Rbf,
+            ControllerKind::RbfPlain,
+            ControllerKind::Fuzzy,
+        ] {
+            let s = LoopSettings::of(&Scenario::paper(kind, Disturbance::General)).unwrap();
             assert_eq!(
                 s.plant,
                 ArmParams::default().with_disturbance(DisturbancePreset::General)
             );
-            assert_eq!(s.lambda, [5.0; 3]);
+            assert_eq!((s.lambda, s.tau_ext), ([5.0; 3], [0.0; 3]));
             let want = SineReference::default().at(1.25);
             let got = s.io.ref_point_at(1.25);
             assert_eq!((got.qd, got.dqd, got.ddqd), (want.qd, want.dqd, want.ddqd));
@@ -227,20 +220,22 @@ mod tests {
 
     #[test]
     fn bindings_reach_the_analysis() {
-        let s = LoopSettings::of(
-            "RbfSmc",
-            &bindings(&[
+        let s = LoopSettings::of(&scenario(
+            ControllerKind::Rbf,
+            &[
                 ("RbfSmc.Lambda[2]", "7.5"),
                 ("RbfSmc.A[1]", "0.3"),
                 ("RbfSmc.omega", "2"),
                 ("RobotArm3.m[1]", "1.5"),
-            ]),
-        )
+                ("RobotArm3.tau_ext[3]", "-2"),
+            ],
+        ))
         .unwrap();
         let mut plant = ArmParams::default().with_disturbance(DisturbancePreset::Large);
         plant.m[0] = 1.5;
         assert_eq!(s.plant, plant);
         assert_eq!(s.lambda, [5.0, 7.5, 5.0]);
+        assert_eq!(s.tau_ext, [0.0, 0.0, -2.0]);
         let want = SineReference {
             amplitude: [
                 0.3,
@@ -253,33 +248,51 @@ mod tests {
         assert_eq!(s.io.ref_point_at(0.7).qd, want.qd);
         assert_eq!(s.io.ref_point_at(0.7).ddqd, want.ddqd);
         // An external reference is the unit's inputs (unconnected in these runs: their starts).
-        let ext = LoopSettings::of(
-            "FuzzySmc",
-            &[("FuzzySmc.reference".into(), "external".into())],
-        )
+        let ext = LoopSettings::of(&scenario(
+            ControllerKind::Fuzzy,
+            &[
+                ("FuzzySmc.reference", "external"),
+                ("FuzzySmc.qd[2]", "0.1"),
+            ],
+        ))
         .unwrap();
-        assert_eq!(ext.io.ref_point_at(3.0).qd, Vector3::zeros());
+        assert_eq!(ext.io.ref_point_at(3.0).qd, Vector3::new(0.0, 0.1, 0.0));
     }
 
     #[test]
-    fn bad_bindings_are_refused_by_name() {
+    fn bad_bindings_are_refused_by_name_and_reason() {
         for (target, value, says) in [
             ("RbfSmc.nosuch", "1", "RbfSmc has no variable nosuch"),
-            ("RbfSmc.tau[1]", "1", "cannot be set"),
-            ("RbfSmc.Gamma", "fast", "not a real number"),
-            ("RbfSmc.Gamma", "-1", "RbfSmc.Gamma = -1"),
+            ("RbfSmc.tau[1]", "1", "RbfSmc.tau[1] cannot be set"),
+            (
+                "RbfSmc.Gamma",
+                "fast",
+                "RbfSmc.Gamma = fast: not a real number",
+            ),
+            (
+                "RbfSmc.Gamma",
+                "-1",
+                "Gamma = -1 is out of range: must be >= 0",
+            ),
+            ("RbfSmc.b[2]", "1e-200", "b^2 neither 0 nor infinite"),
             (
                 "RbfSmc.reference",
                 "sideways",
-                "not an item of ReferenceSource",
+                "not an item of the enumeration",
             ),
-            ("RobotArm3.disturbance", "9", "RobotArm3"),
+            // An integer that is no item is refused as the master refuses it.
+            ("RbfSmc.reference", "7", "not an item of the enumeration"),
+            (
+                "RobotArm3.disturbance",
+                "9",
+                "not an item of the enumeration",
+            ),
+            ("RobotArm3.substeps", "0", "substeps = 0 is out of range"),
         ] {
-            let err = LoopSettings::of("RbfSmc", &[(target.into(), value.into())])
+            let err = LoopSettings::of(&scenario(ControllerKind::Rbf, &[(target, value)]))
                 .unwrap_err()
                 .to_string();
             assert!(err.contains(says), "{target} = {value}: {err}");
         }
-        assert!(LoopSettings::of("Pid", &[]).is_err());
     }
 }

@@ -175,10 +175,7 @@ fn run(args: &RunArgs) -> Result<()> {
         args.duration,
         args.step
     );
-    let unit = args.controller.unit();
-    let settings = analysis::LoopSettings::of(unit, &scenario.bindings())?;
-    let trace = analysis::trace(&rec, unit, &settings)?;
-    let m = analysis::metrics(&rec, unit, &settings)?;
+    let analysis::Analysis { trace, metrics: m } = analysis::analyse(&rec, &scenario)?;
     println!("{}", closed_loop_report::summary(&title, &rec, &m));
     if let Some(path) = &args.plot {
         closed_loop_report::figure(path, &title, &trace)?;

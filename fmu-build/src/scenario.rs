@@ -148,11 +148,8 @@ impl Scenario {
             csv: csv.map(Path::to_path_buf),
             ..RunOptions::default()
         };
-        let recording = system.run(&experiment, &options)?;
-        if recording.partial {
-            bail!("the run stopped early at t = {:?} s", recording.time.last());
-        }
-        Ok(recording)
+        // A run that stops early is the master's `Error::RunStopped` (time, cause, partial rows).
+        Ok(system.run(&experiment, &options)?)
     }
 }
 

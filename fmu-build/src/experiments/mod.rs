@@ -22,7 +22,7 @@ use anyhow::{Context as _, Result};
 use report::Outcome;
 use robotarm::closed_loop::Trace;
 use robotarm::control::CentreSet;
-use robotarm::metrics::{MetricSettings, RunMetrics};
+use robotarm::metrics::RunMetrics;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -141,11 +141,8 @@ impl Context {
         let rec = scenario
             .run(&self.units, csv.as_deref())
             .with_context(|| format!("FMU run {key}"))?;
-        let unit = scenario.controller.unit();
-        let settings = analysis::LoopSettings::of(unit, &scenario.bindings())?;
-        let trace = analysis::trace(&rec, unit, &settings)?;
-        let metrics = RunMetrics::compute(&trace, MetricSettings::default())
-            .with_context(|| format!("metrics of {key}"))?;
+        let analysis::Analysis { trace, metrics } =
+            analysis::analyse(&rec, scenario).with_context(|| format!("analysis of {key}"))?;
         let wall_seconds = started.elapsed().as_secs_f64();
         let (n, total) = self.runs.get();
         self.runs.set((n + 1, total + wall_seconds));
