@@ -20,7 +20,7 @@
 #![allow(clippy::needless_range_loop)]
 
 use crate::closed_loop::{LoopConfig, LoopError, Observer, Sample, simulate};
-use crate::control::rbf::CENTRE_BOUNDS;
+use crate::control::rbf::{CENTRE_BOUNDS, usable_width};
 use crate::control::{CAPACITY, CentreSet, INPUTS, RbfParams, RbfSmc, RobustTerm};
 use crate::plant::{Arm, ArmParams, DisturbancePreset};
 use rand_chacha::ChaCha8Rng;
@@ -194,8 +194,8 @@ impl TunerSettings {
         setting(
             "width_bounds",
             format!("{:?}", self.width_bounds),
-            fin(lo) && fin(hi) && lo > 0.0 && lo <= hi,
-            "finite with 0 < lower <= upper",
+            usable_width(lo) && usable_width(hi) && lo <= hi,
+            "lower <= upper, each a usable width: finite, > 0 with b^2 neither 0 nor infinite",
         )?;
         setting(
             "horizon",
@@ -772,6 +772,18 @@ mod tests {
             },
         ] {
             assert!(tune(&s, |_, _| {}).is_err());
+        }
+        // Widths whose square underflows or overflows are refused before the swarm starts.
+        for bounds in [[1e-200, 1.0], [0.05, 1e160]] {
+            let s = TunerSettings {
+                width_bounds: bounds,
+                ..TunerSettings::default()
+            };
+            let err = tune(&s, |_, _| {}).unwrap_err().to_string();
+            assert!(
+                err.contains("width_bounds") && err.contains("usable width"),
+                "{bounds:?}: {err}"
+            );
         }
     }
 

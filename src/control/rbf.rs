@@ -65,8 +65,9 @@ impl RobustTerm {
     }
 }
 
-/// Centres and widths of a network: `centres[d][j]` is input `d` of node `j`, `widths[j]` = b_j.
-/// Slots past `nodes` are carried but unused.
+/// Centres and widths of a network: `centres[d][j]` is input `d` of node `j`, `widths[j]` = b_j
+/// (a [`usable_width`] once in [`RbfParams`], which validates it). Slots past `nodes` are
+/// carried but unused.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct CentreSet {
     pub nodes: usize,
@@ -147,7 +148,7 @@ pub struct RbfParams {
     pub nodes: usize,
     /// `centers[d][j]`: input `d` (0 = e, 1 = de, 2 = q_d, 3 = dq_d, 4 = ddq_d) of node `j`.
     pub centers: [[f64; CAPACITY]; INPUTS],
-    /// `widths[j]` = b_j > 0.
+    /// `widths[j]` = b_j, each a [`usable_width`].
     pub widths: [f64; CAPACITY],
     /// Adaptation gain Gamma >= 0.
     pub gamma: f64,
@@ -260,7 +261,7 @@ impl RbfParams {
 }
 
 /// Whether `b` can be a node width: phi = exp(-||x - c||^2 / b^2) needs b^2 positive and
-/// finite. A width whose square underflows to 0 (b below about 1e-162) makes phi NaN at
+/// finite. A width whose square underflows to 0 (b below about 2.2e-162) makes phi NaN at
 /// x = c; one whose square overflows makes it NaN where ||x - c||^2 overflows. With a usable
 /// width every phi lies in [0, 1] for finite inputs.
 pub fn usable_width(b: f64) -> bool {
@@ -269,7 +270,7 @@ pub fn usable_width(b: f64) -> bool {
 }
 
 /// The rule of [`usable_width`], as error messages state it.
-pub const WIDTH_RULE: &str = "> 0 with b^2 neither 0 nor infinite (about 1e-161 < b < 1e154)";
+pub const WIDTH_RULE: &str = "> 0 with b^2 neither 0 nor infinite (about 2.2e-162 <= b < 1.3e154)";
 
 /// `w[i][j] += h * gamma * r[i] * basis[i][j]` for the first `n` nodes of each joint: the one
 /// adaptation kernel, whether W is updated in place or a copy is formed. With `SUMS` it also
@@ -688,22 +689,46 @@ mod tests {
     }
 
     #[test]
-    fn usable_widths_keep_phi_in_0_1() {
-        // The smallest and largest usable widths, at x = c and at a huge distance.
+    fn usable_widths_keep_the_outputs_finite_at_the_centres_and_far_away() {
+        // The smallest and largest usable widths (b^2 the smallest subnormal, and just below
+        // the largest double), and the first ones past them.
         let tiny = f64::MIN_POSITIVE.sqrt() / 2f64.powi(26);
         let huge = f64::MAX.sqrt() * 0.999;
         assert!(usable_width(tiny) && usable_width(huge));
-        assert!(!usable_width(tiny / 2f64.powi(2)) && !usable_width(huge * 1.01));
+        assert!(!usable_width(tiny / 4.0) && !usable_width(huge * 1.01));
         assert!(!usable_width(0.0) && !usable_width(-1.0) && !usable_width(f64::NAN));
+        // A network whose first node sits at x = 0, with trained (non-zero) weights: phi at the
+        // centre (distance 0) and at a distance whose square overflows.
+        let rf = RefPoint {
+            qd: zero(),
+            dqd: zero(),
+            ddqd: zero(),
+        };
         for b in [tiny, 1.0, huge] {
-            for d2 in [0.0, 1.0, 1e300, f64::INFINITY] {
-                let phi = (-d2 / (b * b)).exp();
+            let mut p = RbfParams {
+                widths: [b; CAPACITY],
+                ..RbfParams::default()
+            };
+            for d in 0..INPUTS {
+                p.centers[d][0] = 0.0;
+            }
+            let mut c = RbfSmc::new(p).unwrap();
+            c.weights = [[0.5; CAPACITY]; 3];
+            for q in [zero(), Vector3::new(1e200, -1e200, 1e200)] {
+                let out = c.output(&q, &zero(), &rf);
                 assert!(
-                    (0.0..=1.0).contains(&phi),
-                    "b = {b:e}, d2 = {d2:e}: phi = {phi}"
+                    out.fhat.iter().all(|x| x.is_finite()),
+                    "b = {b:e}, q = {q:?}: fhat = {:?}",
+                    out.fhat
                 );
             }
         }
+        // Just past the smallest usable width, phi at the centre is 0 / 0: why it is refused.
+        let p = RbfParams {
+            widths: [tiny / 4.0; CAPACITY],
+            ..RbfParams::default()
+        };
+        assert!(p.validate().is_err());
     }
 
     #[test]
