@@ -499,7 +499,8 @@ impl System {
 
     /// Runs the system from `start_time` to `stop_time` with a fixed step and records every
     /// communication point (including the start and the stop), or every
-    /// [`RunOptions::record_every`]-th and the stop. On a status worse than
+    /// [`RunOptions::record_every`]-th and the stop (and then, when a doStep stops the run and
+    /// every recorded value is one the exchange reads anyway, the point it stopped at). On a status worse than
     /// fmi2Warning the run stops, every instance is freed, and the error is
     /// [`Error::RunStopped`] carrying the rows recorded so far (marked partial) and the unit's
     /// messages; the CSV, if asked for, holds those rows too.
@@ -515,7 +516,9 @@ impl System {
         // Room for every row up front (bounded, so a huge step count cannot reserve unbounded
         // memory: a longer run grows as it goes).
         let every = options.record_every.map_or(1, NonZeroUsize::get);
-        let rows = (steps / every + 2).min(MAX_RESERVED_VALUES / (recorded.len() + 1));
+        let rows = (steps / every)
+            .saturating_add(2)
+            .min(MAX_RESERVED_VALUES / (recorded.len() + 1));
         let mut recording = Recording::with_capacity(columns, rows);
         let mut time = experiment.start_time;
         let outcome = self.simulate(
@@ -609,15 +612,24 @@ impl System {
         for k in 0..=steps {
             *time = now;
             program.exchange(&mut instances)?;
-            if until_recorded == 0 || k == steps {
+            let recorded = until_recorded == 0 || k == steps;
+            if recorded {
                 program.record(&mut instances, recording, now)?;
                 until_recorded = every;
             }
             until_recorded -= 1;
             if k < steps {
                 let next = at(k + 1);
-                for instance in &mut instances {
-                    instance.do_step(now, next - now)?;
+                for i in 0..instances.len() {
+                    if let Err(stopped) = instances[i].do_step(now, next - now) {
+                        // A run that records only some points still keeps the one it stopped
+                        // at, when its recorded values are all the exchange's (read before the
+                        // steps, so the steps already taken do not change them).
+                        if !recorded && program.records_from_store() {
+                            let _ = program.record(&mut instances, recording, now);
+                        }
+                        return Err(stopped);
+                    }
                 }
                 now = next;
             }
@@ -1098,6 +1110,11 @@ impl Program {
     }
 
     /// Reads the recorded variables and appends them to `recording` as the row at `time`.
+    /// Whether a row is recorded from the store alone, with no call to an instance.
+    fn records_from_store(&self) -> bool {
+        self.records.is_empty()
+    }
+
     fn record(
         &mut self,
         instances: &mut [Instance],

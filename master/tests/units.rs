@@ -207,6 +207,16 @@ fn fmu_state_round_trips_through_get_set_and_serialization() {
     assert!(matches!(error, Error::ForeignState { .. }), "{error}");
 }
 
+/// 0 to 1 s by 0.1 s.
+fn tenths() -> Experiment {
+    Experiment {
+        start_time: 0.0,
+        stop_time: 1.0,
+        step_size: 0.1,
+        tolerance: None,
+    }
+}
+
 fn closed_loop(gain: &Fmu, integrator: &Fmu) -> System {
     let mut system = System::new("loop");
     system.add_instance("ctrl", gain.clone()).unwrap();
@@ -268,12 +278,7 @@ fn record_every_keeps_the_start_every_kth_point_and_the_stop_with_the_same_value
     let dir = tempfile::tempdir().unwrap();
     let (gain, integrator) = units(dir.path());
     let system = closed_loop(&gain, &integrator);
-    let experiment = Experiment {
-        start_time: 0.0,
-        stop_time: 1.0,
-        step_size: 0.1,
-        tolerance: None,
-    };
+    let experiment = tenths();
     let run = |every: Option<usize>| {
         system
             .run(
@@ -315,12 +320,7 @@ fn a_warning_is_logged_and_the_run_goes_on() {
     system.set_parameter("ctrl.k", "1.5").unwrap();
     let recording = system
         .run(
-            &Experiment {
-                start_time: 0.0,
-                stop_time: 1.0,
-                step_size: 0.1,
-                tolerance: None,
-            },
+            &tenths(),
             &RunOptions {
                 record: None,
                 csv: None,
@@ -347,12 +347,7 @@ fn failing_unit_stops_the_run_keeping_partial_results_and_its_message() {
     let csv = dir.path().join("partial.csv");
     let error = system
         .run(
-            &Experiment {
-                start_time: 0.0,
-                stop_time: 1.0,
-                step_size: 0.1,
-                tolerance: None,
-            },
+            &tenths(),
             &RunOptions {
                 record: Some(vec!["plant.x".parse().unwrap()]),
                 csv: Some(csv.clone()),
@@ -383,6 +378,55 @@ fn failing_unit_stops_the_run_keeping_partial_results_and_its_message() {
         "{error}"
     );
     assert_eq!(Recording::read_csv(&csv).unwrap().len(), 4);
+}
+
+#[test]
+fn a_run_recording_some_points_keeps_the_point_it_stopped_at() {
+    let dir = tempfile::tempdir().unwrap();
+    let (gain, integrator) = units(dir.path());
+    let mut system = closed_loop(&gain, &integrator);
+    system.set_parameter("plant.fail_at", "0.3").unwrap();
+    for (every, times) in [
+        (2, vec![0.0, 0.2, 0.3]),
+        (3, vec![0.0, 0.3]),
+        (usize::MAX, vec![0.0, 0.3]),
+    ] {
+        let error = system
+            .run(
+                &tenths(),
+                &RunOptions {
+                    record: Some(vec!["plant.x".parse().unwrap()]),
+                    csv: None,
+                    record_every: std::num::NonZeroUsize::new(every),
+                    instance: QUIET,
+                },
+            )
+            .unwrap_err();
+        let Error::RunStopped { time, partial, .. } = &error else {
+            panic!("expected RunStopped, got {error}");
+        };
+        assert!((time - 0.3).abs() < 1e-12, "stopped at {time}");
+        assert!(partial.partial);
+        assert_eq!(
+            partial.time.len(),
+            times.len(),
+            "every {every}: {:?}",
+            partial.time
+        );
+        for (got, want) in partial.time.iter().zip(&times) {
+            assert!(
+                (got - want).abs() < 1e-12,
+                "every {every}: {:?}",
+                partial.time
+            );
+        }
+        // x = (1 - h)^k at point k, as in the full recording.
+        let x = partial.column("plant.x").unwrap();
+        assert!(
+            (x.last().unwrap() - 0.9f64.powi(3)).abs() < 1e-12,
+            "x = {x:?}"
+        );
+    }
 }
 
 #[test]
@@ -421,17 +465,7 @@ fn feedthrough_loop_between_real_units_is_refused() {
     system.add_instance("b", gain).unwrap();
     system.connect("a.y", "b.u").unwrap();
     system.connect("b.y", "a.u").unwrap();
-    let error = system
-        .run(
-            &Experiment {
-                start_time: 0.0,
-                stop_time: 1.0,
-                step_size: 0.1,
-                tolerance: None,
-            },
-            &RunOptions::default(),
-        )
-        .unwrap_err();
+    let error = system.run(&tenths(), &RunOptions::default()).unwrap_err();
     assert!(matches!(error, Error::AlgebraicLoop(_)), "{error}");
     assert!(error.to_string().contains("a.y") && error.to_string().contains("b.y"));
 }
