@@ -207,7 +207,6 @@ pub struct Unit {
     pub vars: Vec<Var>,
     pub categories: Vec<String>,
     _lib: libloading::Library,
-    _unpacked: fmi_master::Unpacked,
 }
 
 // SAFETY: the library handle and the function pointers may be used from any thread; the units
@@ -225,6 +224,10 @@ impl Unit {
         // SAFETY: loading our own unit binary (trusted code, as for any FMI importer).
         let lib = unsafe { libloading::Library::new(&so) }.unwrap();
         let f = Fns::resolve(&lib);
+        // The unpacked folder goes now: the loaded binary stays mapped, and nothing else in it is
+        // read again (these tests pass no resource location). A unit kept in a `static` is never
+        // dropped, so a folder kept with it would outlive the test run.
+        drop(unpacked);
         let vars = md
             .model_variables
             .iter()
@@ -248,7 +251,6 @@ impl Unit {
             vars,
             categories: md.log_categories.iter().map(|c| c.name.clone()).collect(),
             _lib: lib,
-            _unpacked: unpacked,
         }
     }
 
