@@ -521,6 +521,11 @@ impl CoSimModel for RobotArm3 {
         self.params.validate().map_err(|e| e.to_string())?;
         // Arm::new checks the plant's own parameters; the state must be finite and in bounds.
         Arm::new(self.arm.params().clone()).map_err(|e| e.to_string())?;
+        // After exitInitializationMode the plant runs on the table's parameters (`tune` keeps
+        // them equal); before it, the plant is rebuilt from the table then.
+        if self.initialized && self.arm.params() != &self.params {
+            return Err("the parameters and the plant's parameters differ".into());
+        }
         if preset_from_value(self.disturbance).is_none() {
             return Err(format!(
                 "disturbance = {} is out of range",
@@ -630,6 +635,23 @@ mod tests {
 
     fn table() -> Vec<Row> {
         RobotArm3::variables()
+    }
+
+    #[test]
+    fn a_restored_state_whose_parameters_and_plant_differ_is_refused() {
+        let mut m = RobotArm3::new(None);
+        m.exit_initialization(0.0).unwrap();
+        assert_eq!(m.check_restored(), Ok(()));
+        // What a crafted state could hold: the table says g = 1, the plant runs on 9.81.
+        m.params.g = 1.0;
+        assert_eq!(
+            m.check_restored(),
+            Err("the parameters and the plant's parameters differ".to_string())
+        );
+        // Before initialization the plant is rebuilt from the parameters, so they may differ.
+        let mut fresh = RobotArm3::new(None);
+        fresh.params.g = 1.0;
+        assert_eq!(fresh.check_restored(), Ok(()));
     }
 
     #[test]
