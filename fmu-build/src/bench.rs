@@ -98,6 +98,10 @@ pub struct BenchArgs {
     /// (the end state: q, dq at the start and the stop).
     #[arg(long, hide = true)]
     pub count_steps: Option<String>,
+    /// Internal (the memory child): instantiate N instances of each unit in this fresh process
+    /// and print the growth of the resident set.
+    #[arg(long, hide = true)]
+    pub memory_child: Option<usize>,
 }
 
 /// The paper's run: 20 s at 1 ms.
@@ -324,6 +328,12 @@ pub fn run(args: &BenchArgs) -> Result<()> {
     if let Some(spec) = &args.count_steps {
         return count_steps(spec, &fmu_dir);
     }
+    if let Some(count) = args.memory_child {
+        let fmus = FmuSet::load(&fmu_dir)?;
+        let (mb, per_instance) = memory_of_instances(&fmus, count)?;
+        println!("{MEMORY_LINE} {mb} {per_instance}");
+        return Ok(());
+    }
     let fmus = FmuSet::load(&fmu_dir)?;
     let mut report = Report::default();
     println!(
@@ -490,7 +500,7 @@ pub fn run(args: &BenchArgs) -> Result<()> {
         "0",
         verdict(inproc_per_step == 0.0),
     );
-    let (rss_mb, per_instance) = memory_of_instances(&fmus, 1000)?;
+    let (rss_mb, per_instance) = memory_in_fresh_process(&fmu_dir, 1000)?;
     report.row(
         "resident memory of 1000 live instances of each of the 3 units",
         format!("{rss_mb:.1} MB ({per_instance:.1} kB per instance)"),
@@ -721,6 +731,40 @@ fn resident_kb() -> Result<f64> {
         .nth(1)
         .context("bad VmRSS line")?
         .parse()?)
+}
+
+/// What the memory child prints before its two figures.
+const MEMORY_LINE: &str = "memory of live instances [MB, kB each]:";
+
+/// [`memory_of_instances`] in a fresh process (this binary's `--memory-child`): in this one,
+/// the memory the earlier measurements freed would hold the instances without the resident set
+/// growing, and the figure would undercount.
+fn memory_in_fresh_process(fmu_dir: &Path, count: usize) -> Result<(f64, f64)> {
+    let out = Command::new(std::env::current_exe()?)
+        .arg("bench")
+        .arg("--fmu-dir")
+        .arg(fmu_dir)
+        .arg("--memory-child")
+        .arg(count.to_string())
+        .output()
+        .context("cannot run the memory child")?;
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    if !out.status.success() {
+        bail!(
+            "the memory child failed: {}{stdout}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+    }
+    print!("{stdout}");
+    let figures = stdout
+        .lines()
+        .find_map(|l| l.strip_prefix(MEMORY_LINE))
+        .with_context(|| format!("no `{MEMORY_LINE}` line from the memory child: {stdout}"))?;
+    let mut it = figures.split_whitespace().map(str::parse::<f64>);
+    match (it.next(), it.next()) {
+        (Some(Ok(mb)), Some(Ok(each))) => Ok((mb, each)),
+        _ => bail!("bad figures from the memory child: {figures}"),
+    }
 }
 
 /// Instantiates and initialises `count` instances of each unit, keeps them alive, and returns
