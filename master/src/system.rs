@@ -1362,6 +1362,26 @@ mod tests {
         );
     }
 
+    /// The paper loop's wiring between instance 0 (controller: inputs 0..3, outputs from 3)
+    /// and instance 1 (plant: the same layout): plant output i -> controller input i and
+    /// controller output i -> plant input i.
+    fn paper_links() -> Vec<Link> {
+        (0..3)
+            .flat_map(|i| {
+                [
+                    Link {
+                        from: (1, 3 + i),
+                        to: (0, i),
+                    },
+                    Link {
+                        from: (0, 3 + i),
+                        to: (1, i),
+                    },
+                ]
+            })
+            .collect()
+    }
+
     #[test]
     fn compiled_program_batches_each_units_calls_per_dependency_level() {
         // plant: inputs tau0..2, outputs q0..2 without feedthrough; controller: inputs q0..2,
@@ -1370,17 +1390,7 @@ mod tests {
         let ctrl = unit(3, &[&[0], &[1], &[2]]);
         let plant = unit(3, &[&[], &[], &[]]);
         let units = [("ctrl", &ctrl), ("plant", &plant)];
-        let mut links = Vec::new();
-        for i in 0..3 {
-            links.push(Link {
-                from: (1, 3 + i),
-                to: (0, i),
-            });
-            links.push(Link {
-                from: (0, 3 + i),
-                to: (1, i),
-            });
-        }
+        let links = paper_links();
         let actions = plan(&units, &links).unwrap();
         assert_eq!(actions.len(), 12);
         let program = Program::compile(
@@ -1471,17 +1481,7 @@ mod tests {
             }
         }
         let units = [("ctrl", &ctrl), ("plant", &plant)];
-        let mut links = Vec::new();
-        for i in 0..3 {
-            links.push(Link {
-                from: (1, 3 + i),
-                to: (0, i),
-            });
-            links.push(Link {
-                from: (0, 3 + i),
-                to: (1, i),
-            });
-        }
+        let links = paper_links();
         let actions = plan(&units, &links).unwrap();
         Program::compile(&[&ctrl, &plant], &links, &actions, recorded)
     }

@@ -141,14 +141,20 @@ fn copy_dir(from: &std::path::Path, to: &std::path::Path) {
     }
 }
 
+/// An instance of `fmu` set up from t = 0 (no stop time) and in initialization mode.
+fn in_initialization(fmu: &Fmu, name: &str) -> fmi_master::Instance {
+    let mut instance = fmu.instantiate(name, &QUIET).unwrap();
+    instance.setup_experiment(None, 0.0, None).unwrap();
+    instance.enter_initialization_mode().unwrap();
+    instance
+}
+
 /// fmi2Warning is success: a state whose size query answers it is still serialized, whole.
 #[test]
 fn a_state_serialized_with_a_warning_keeps_its_bytes() {
     let dir = tempfile::tempdir().unwrap();
     let (gain, _) = units(dir.path());
-    let mut g = gain.instantiate("g", &QUIET).unwrap();
-    g.setup_experiment(None, 0.0, None).unwrap();
-    g.enter_initialization_mode().unwrap();
+    let mut g = in_initialization(&gain, "g");
     g.set_real(&[0], &[1.5]).unwrap();
     g.exit_initialization_mode().unwrap();
     let state = g.get_state().unwrap();
@@ -171,9 +177,7 @@ fn a_state_serialized_with_a_warning_keeps_its_bytes() {
 fn fmu_state_round_trips_through_get_set_and_serialization() {
     let dir = tempfile::tempdir().unwrap();
     let (_, integrator) = units(dir.path());
-    let mut a = integrator.instantiate("a", &QUIET).unwrap();
-    a.setup_experiment(None, 0.0, None).unwrap();
-    a.enter_initialization_mode().unwrap();
+    let mut a = in_initialization(&integrator, "a");
     a.exit_initialization_mode().unwrap();
     a.set_real(&[2], &[1.0]).unwrap();
     a.do_step(0.0, 0.5).unwrap();
