@@ -24,6 +24,9 @@ struct Loaded {
     library: Arc<Library>,
     // Declared last: the files (resources) outlive the library and every instance.
     files: Unpacked,
+    /// The unpacked archive `files` lie in, when the unit came out of one (an `.ssp`): it lives
+    /// as long as any handle to the unit.
+    _container: Option<Arc<Unpacked>>,
 }
 
 /// A unit loaded from an `.fmu` file (or an unpacked folder): description read, binary loaded
@@ -50,6 +53,16 @@ impl Fmu {
 
     /// Loads `path` with explicit archive limits.
     pub fn load_with(path: &Path, limits: Limits) -> Result<Self> {
+        Self::load_from(path, limits, None)
+    }
+
+    /// Loads `path`, a unit inside the unpacked archive `container`, which is kept as long as
+    /// the unit is.
+    pub(crate) fn load_within(path: &Path, container: Arc<Unpacked>) -> Result<Self> {
+        Self::load_from(path, Limits::default(), Some(container))
+    }
+
+    fn load_from(path: &Path, limits: Limits, container: Option<Arc<Unpacked>>) -> Result<Self> {
         let files = Unpacked::open_with(path, limits)?;
         let description_path = files.root().join("modelDescription.xml");
         // Real descriptions are kilobytes; a huge one is refused before it is read and parsed.
@@ -105,6 +118,7 @@ impl Fmu {
                 description,
                 library: Arc::new(library),
                 files,
+                _container: container,
             }),
         })
     }

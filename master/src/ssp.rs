@@ -8,6 +8,7 @@
 
 use std::io::Write;
 use std::path::Path;
+use std::sync::Arc;
 
 use serde::{Deserialize, Serialize};
 
@@ -263,9 +264,6 @@ pub struct SspExperiment {
 pub struct SspSystem {
     pub system: System,
     pub experiment: SspExperiment,
-    /// The unpacked `.ssp`: each unit's source file is in it, so it lives as long as the
-    /// system read from it (messages name those files, and `write` packs them again).
-    _files: Unpacked,
 }
 
 fn ssp_error(path: &Path, message: impl Into<String>) -> Error {
@@ -509,7 +507,9 @@ fn parse_time(path: &Path, text: Option<&str>) -> Result<Option<f64>> {
 /// Reads an `.ssp` file (or an unpacked folder): loads every component's unit, wires the
 /// connections and binds the inline parameter values.
 pub fn read(path: &Path) -> Result<SspSystem> {
-    let files = Unpacked::open(path)?;
+    // Each unit's source file is in the unpacked `.ssp`: every unit loaded from it keeps it
+    // (messages name those files, and `write` packs them again).
+    let files = Arc::new(Unpacked::open(path)?);
     let ssd_path = files.root().join(SSD_NAME);
     let xml = std::fs::read_to_string(&ssd_path).map_err(|source| Error::Io {
         path: ssd_path.clone(),
@@ -544,7 +544,7 @@ pub fn read(path: &Path) -> Result<SspSystem> {
                 ),
             ));
         }
-        let fmu = Fmu::load(files.root().join(&component.source))?;
+        let fmu = Fmu::load_within(&files.root().join(&component.source), Arc::clone(&files))?;
         system.add_instance(&component.name, fmu)?;
     }
     for connection in ssd
@@ -609,9 +609,5 @@ pub fn read(path: &Path) -> Result<SspSystem> {
         },
         None => SspExperiment::default(),
     };
-    Ok(SspSystem {
-        system,
-        experiment,
-        _files: files,
-    })
+    Ok(SspSystem { system, experiment })
 }

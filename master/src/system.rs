@@ -123,7 +123,9 @@ pub struct RunOptions {
     /// Record every k-th communication point (counted from the start, which is always
     /// recorded) and the stop point; `None` records every point. A parameter study that wants
     /// end values, or a coarser output grid than the communication step, records only those
-    /// rows (the skipped points' outputs are not read).
+    /// rows: a skipped point makes no read of its own (outputs the exchange reads anyway are
+    /// still read by it). A run that stops early ends its rows at the last recorded point; the
+    /// error says where it stopped.
     pub record_every: Option<NonZeroUsize>,
     /// How instances are created (logging).
     pub instance: InstanceOptions,
@@ -499,9 +501,7 @@ impl System {
 
     /// Runs the system from `start_time` to `stop_time` with a fixed step and records every
     /// communication point (including the start and the stop), or every
-    /// [`RunOptions::record_every`]-th and the stop (and then, when a doStep stops the run and
-    /// every recorded value is one the exchange reads anyway, the point it stopped at). On a status worse than
-    /// fmi2Warning the run stops, every instance is freed, and the error is
+    /// [`RunOptions::record_every`]-th and the stop. On a status worse than fmi2Warning the run stops, every instance is freed, and the error is
     /// [`Error::RunStopped`] carrying the rows recorded so far (marked partial) and the unit's
     /// messages; the CSV, if asked for, holds those rows too.
     pub fn run(&self, experiment: &Experiment, options: &RunOptions) -> Result<Recording> {
@@ -612,24 +612,15 @@ impl System {
         for k in 0..=steps {
             *time = now;
             program.exchange(&mut instances)?;
-            let recorded = until_recorded == 0 || k == steps;
-            if recorded {
+            if until_recorded == 0 || k == steps {
                 program.record(&mut instances, recording, now)?;
                 until_recorded = every;
             }
             until_recorded -= 1;
             if k < steps {
                 let next = at(k + 1);
-                for i in 0..instances.len() {
-                    if let Err(stopped) = instances[i].do_step(now, next - now) {
-                        // A run that records only some points still keeps the one it stopped
-                        // at, when its recorded values are all the exchange's (read before the
-                        // steps, so the steps already taken do not change them).
-                        if !recorded && program.records_from_store() {
-                            let _ = program.record(&mut instances, recording, now);
-                        }
-                        return Err(stopped);
-                    }
+                for instance in &mut instances {
+                    instance.do_step(now, next - now)?;
                 }
                 now = next;
             }
@@ -670,10 +661,9 @@ struct Call {
     get: bool,
     vrs: Vec<ValueReference>,
     slots: Vec<usize>,
-    /// `Some(first)` when `slots` are `first, first + 1, ...`: the values then move straight
-    /// between the instance and the store, without the bounce buffer.
-    run: Option<usize>,
-    /// What the loop does, decided once from `kind`, `get` and `run`.
+    /// What the loop does, decided once from `kind`, `get` and whether `slots` are `first,
+    /// first + 1, ...` (then the values move straight between the instance and the store,
+    /// without the bounce buffer).
     op: Op,
 }
 
@@ -905,7 +895,7 @@ impl Program {
                         get,
                         vrs: Vec::new(),
                         slots: Vec::new(),
-                        run: None,
+                        // Decided once the slots are known.
                         op: Op::GetReal,
                     });
                     calls.len() - 1
@@ -1015,8 +1005,7 @@ impl Program {
                 pairs.sort_by_key(|&(vr, _)| vr);
                 (call.vrs, call.slots) = pairs.into_iter().unzip();
             }
-            call.run = consecutive(&call.slots);
-            call.op = Op::of(call.kind, call.get, call.run);
+            call.op = Op::of(call.kind, call.get, consecutive(&call.slots));
         }
         let copy_runs = runs(&copies);
         let whole_row = match copy_runs[..] {
@@ -1110,11 +1099,6 @@ impl Program {
     }
 
     /// Reads the recorded variables and appends them to `recording` as the row at `time`.
-    /// Whether a row is recorded from the store alone, with no call to an instance.
-    fn records_from_store(&self) -> bool {
-        self.records.is_empty()
-    }
-
     fn record(
         &mut self,
         instances: &mut [Instance],
@@ -1133,11 +1117,7 @@ impl Program {
     /// Reads the recorded variables into `row`.
     fn read_row(&mut self, instances: &mut [Instance]) -> Result<()> {
         for &(column, slot, n) in &self.copy_runs {
-            if n == 1 {
-                self.row[column] = self.store.real[slot];
-            } else {
-                self.row[column..column + n].copy_from_slice(&self.store.real[slot..slot + n]);
-            }
+            self.row[column..column + n].copy_from_slice(&self.store.real[slot..slot + n]);
         }
         for call in &self.records {
             let instance = &mut instances[call.instance];
@@ -1149,9 +1129,7 @@ impl Program {
                 Kind::Real => {
                     let values = &mut self.real[..n];
                     instance.get_real_into(&call.vrs, values)?;
-                    for (&column, &v) in call.columns.iter().zip(values.iter()) {
-                        self.row[column] = v;
-                    }
+                    scatter(values, &call.columns, &mut self.row);
                 }
                 Kind::Integer => {
                     let values = &mut self.integer[..n];
@@ -1412,7 +1390,10 @@ mod tests {
         assert_eq!(program.calls[1].slots, program.calls[0].slots);
         assert_eq!(program.calls[3].slots, program.calls[2].slots);
         // Consecutive slots and columns move without the bounce buffer.
-        assert!(program.calls.iter().all(|c| c.run == Some(c.slots[0])));
+        assert!(program.calls.iter().all(|c| matches!(
+            c.op,
+            Op::GetRealRun(first) | Op::SetRealRun(first) if first == c.slots[0]
+        )));
         // The outputs the exchange read are recorded from the store (the plant's q0 does not
         // depend on the torque written after it was read); the plant's inputs are read.
         assert_eq!(
@@ -1509,7 +1490,7 @@ mod tests {
         );
         assert_eq!(program.calls[2].vrs, [3, 4, 5, 6, 7]);
         assert_eq!(program.calls[2].slots, [3, 4, 5, 6, 7]);
-        assert_eq!(program.calls[2].run, Some(3));
+        assert_eq!(program.calls[2].op, Op::GetRealRun(3));
         // Every controller column and the plant's q come from the store, one copy each
         // (columns 0..4 from slots 3..7, columns 5..7 from slots 0..2).
         assert_eq!(program.copy_runs, [(0, 3, 5), (5, 0, 3)]);

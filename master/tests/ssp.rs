@@ -92,15 +92,12 @@ fn ssp_round_trip_keeps_wiring_and_parameters_and_runs_the_same() {
 
     let read = ssp::read(&path).unwrap();
     assert_eq!(read.experiment, EXPERIMENT);
-    // What was read can be written again: its units' files outlive the read.
-    assert!(
-        read.system
-            .elements()
-            .iter()
-            .all(|(_, f)| f.source().is_file())
-    );
+    // What was read can be written again, even once the system is moved out of the read: its
+    // units keep their files.
+    let moved = ssp::read(&path).unwrap().system;
+    assert!(moved.elements().iter().all(|(_, f)| f.source().is_file()));
     let again = dir.path().join("again.ssp");
-    ssp::write(&read.system, EXPERIMENT, &again).unwrap();
+    ssp::write(&moved, EXPERIMENT, &again).unwrap();
     assert_eq!(
         ssp::read(&again).unwrap().system.connections(),
         original.connections()

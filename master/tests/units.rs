@@ -385,21 +385,21 @@ fn failing_unit_stops_the_run_keeping_partial_results_and_its_message() {
 }
 
 #[test]
-fn a_run_recording_some_points_keeps_the_point_it_stopped_at() {
+fn a_run_recording_some_points_ends_its_rows_at_the_last_recorded_one() {
     let dir = tempfile::tempdir().unwrap();
     let (gain, integrator) = units(dir.path());
     let mut system = closed_loop(&gain, &integrator);
     system.set_parameter("plant.fail_at", "0.3").unwrap();
     for (every, times) in [
-        (2, vec![0.0, 0.2, 0.3]),
+        (2, vec![0.0, 0.2]),
         (3, vec![0.0, 0.3]),
-        (usize::MAX, vec![0.0, 0.3]),
+        (usize::MAX, vec![0.0]),
     ] {
         let error = system
             .run(
                 &tenths(),
                 &RunOptions {
-                    record: Some(vec!["plant.x".parse().unwrap()]),
+                    record: Some(vec!["plant.x".parse().unwrap(), "plant.u".parse().unwrap()]),
                     csv: None,
                     record_every: std::num::NonZeroUsize::new(every),
                     instance: QUIET,
@@ -424,12 +424,6 @@ fn a_run_recording_some_points_keeps_the_point_it_stopped_at() {
                 partial.time
             );
         }
-        // x = (1 - h)^k at point k, as in the full recording.
-        let x = partial.column("plant.x").unwrap();
-        assert!(
-            (x.last().unwrap() - 0.9f64.powi(3)).abs() < 1e-12,
-            "x = {x:?}"
-        );
     }
 }
 
