@@ -176,6 +176,13 @@ pub struct RunMetrics {
     pub joints: [JointMetrics; 3],
 }
 
+/// Whether a sample at `t` of a run with step `h` falls before a metrics window starting at
+/// `window_start`: the window holds the samples from `window_start` on, less a thousandth of a
+/// step (so a sample that rounding puts just below the start still counts).
+pub fn before_window(t: f64, window_start: f64, h: f64) -> bool {
+    t < window_start - h * 1e-3
+}
+
 impl RunMetrics {
     pub fn compute(trace: &Trace, settings: MetricSettings) -> Result<Self, MetricsError> {
         let h = trace.h;
@@ -183,7 +190,7 @@ impl RunMetrics {
             return Err(MetricsError::StepSize(h));
         }
         let all = &trace.samples[..];
-        let start = all.partition_point(|s| s.t < settings.window_start - h * 1e-3);
+        let start = all.partition_point(|s| before_window(s.t, settings.window_start, h));
         let win = &all[start..];
         if win.is_empty() {
             return Err(MetricsError::EmptyWindow(settings.window_start));

@@ -22,6 +22,7 @@
 use crate::closed_loop::{LoopConfig, LoopError, Observer, Sample, simulate};
 use crate::control::rbf::{CENTRE_BOUNDS, usable_width};
 use crate::control::{CAPACITY, CentreSet, INPUTS, RbfParams, RbfSmc, RobustTerm};
+use crate::metrics::before_window;
 use crate::plant::{Arm, ArmParams, DisturbancePreset};
 use rand_chacha::ChaCha8Rng;
 use rand_chacha::rand_core::{RngCore, SeedableRng};
@@ -204,14 +205,20 @@ impl TunerSettings {
             "finite and > 0",
         )?;
         setting("h", self.h, fin(self.h) && self.h > 0.0, "finite and > 0")?;
-        // The run samples t = k h for k < round(horizon / h); the window (the metrics' rule:
-        // from window_start, less a thousandth of a step) must hold at least two of them, or
-        // every candidate would score J = 0.
-        let last_but_one = ((self.horizon / self.h).round() - 2.0) * self.h;
+        // The run samples t = k h for k < its step count; the window (the metrics' rule) must
+        // hold at least two of them: with none J would be 0 for every candidate, with one the
+        // torque's variation term would.
+        let steps = LoopConfig {
+            h: self.h,
+            duration: self.horizon,
+            ..LoopConfig::default()
+        }
+        .steps();
+        let last_but_one = (steps as f64 - 2.0) * self.h;
         setting(
             "window_start",
             self.window_start,
-            fin(self.window_start) && self.window_start - self.h * 1e-3 <= last_but_one,
+            fin(self.window_start) && !before_window(last_but_one, self.window_start, self.h),
             "finite, with at least two samples of the horizon from it on",
         )?;
         setting(
@@ -321,7 +328,7 @@ impl Observer for FitnessAccumulator {
     }
 
     fn observe(&mut self, s: &Sample) {
-        if s.t < self.window_start - self.h * 1e-3 {
+        if before_window(s.t, self.window_start, self.h) {
             return;
         }
         self.n += 1;

@@ -388,7 +388,7 @@ impl RbfSmc {
     }
 
     /// [`Self::output`] together with the basis it was formed from, so that a caller holding
-    /// both can adapt later ([`Self::adapted_weights`]) without evaluating the network again.
+    /// both can adapt later ([`Self::adapt_from`]) without evaluating the network again.
     /// The output is bit for bit the one [`Self::output`] gives.
     pub fn output_with_basis(
         &self,
@@ -401,27 +401,7 @@ impl RbfSmc {
         (out, basis)
     }
 
-    /// The weights one step of length `h` would leave, `W + h Gamma phi r`, from the sliding
-    /// variable `r` and basis `basis` of a sample (as [`Self::output_with_basis`] gives them):
-    /// bit for bit what [`Self::advance`] computes from that sample. `self` is not changed.
-    pub fn adapted_weights(
-        &self,
-        h: f64,
-        r: &Vector3<f64>,
-        basis: &Basis,
-    ) -> Result<[[f64; CAPACITY]; 3], InputError> {
-        check_h(h)?;
-        Ok(self.adapted(h, r, basis))
-    }
-
-    #[inline]
-    fn adapted(&self, h: f64, r: &Vector3<f64>, basis: &Basis) -> [[f64; CAPACITY]; 3] {
-        let mut w = self.weights;
-        add_adaptation::<false>(&mut w, self.params.nodes, self.params.gamma, h, r, basis);
-        w
-    }
-
-    /// W <- W + h Gamma phi r in place (no copy of W; the arithmetic of [`Self::adapted`]).
+    /// W <- W + h Gamma phi r in place (no copy of W).
     #[inline]
     fn adapt(&mut self, h: f64, r: &Vector3<f64>, basis: &Basis) {
         let (n, g) = (self.params.nodes, self.params.gamma);
@@ -429,7 +409,7 @@ impl RbfSmc {
     }
 
     /// Commits the adaptation from a sample's `r` and `basis` in place (W becomes, bit for bit,
-    /// what [`Self::adapted_weights`] gives) and returns `sum_j |W_ij|` of the new weights per
+    /// what [`Self::advance`] gives from that sample) and returns `sum_j |W_ij|` of the new weights per
     /// joint, found in the same pass: a caller that may have to undo the step keeps a copy of
     /// `weights`. Every weight is finite when all the sums are; a sum that is not may still be
     /// an overflow of finite terms, which [`Self::weights_finite`] tells apart.
@@ -647,7 +627,7 @@ mod tests {
     }
 
     #[test]
-    fn output_with_basis_and_adapted_weights_match_output_and_advance_bit_for_bit() {
+    fn output_with_basis_and_adapt_from_match_output_and_advance_bit_for_bit() {
         let c = trained(RobustTerm::Saturation);
         let q = Vector3::new(0.03, -0.02, 0.11);
         let dq = Vector3::new(-0.4, 0.25, 0.07);
@@ -655,13 +635,10 @@ mod tests {
         let (out, basis) = c.output_with_basis(&q, &dq, &rf);
         assert_eq!(out, c.output(&q, &dq, &rf));
         assert!(basis.iter().flatten().any(|b| *b != 0.0));
-        let w = c.adapted_weights(1e-3, &out.r, &basis).unwrap();
         let mut advanced = c.clone();
         advanced.advance(1e-3, &q, &dq, &rf).unwrap();
-        assert_eq!(w, advanced.weights);
+        let w = advanced.weights;
         assert_ne!(w, c.weights);
-        assert!(c.adapted_weights(0.0, &out.r, &basis).is_err());
-        assert!(c.adapted_weights(f64::NAN, &out.r, &basis).is_err());
         let mut into = [[1.0; CAPACITY]; 3];
         assert_eq!(c.output_into(&q, &dq, &rf, &mut into), out);
         assert_eq!(into, basis);
@@ -674,6 +651,7 @@ mod tests {
         }
         assert!(committed.weights_finite());
         assert!(committed.adapt_from(0.0, &out.r, &basis).is_err());
+        assert!(committed.adapt_from(f64::NAN, &out.r, &basis).is_err());
         assert_eq!(committed.weights, w, "a refused step size leaves W alone");
         let huge = Vector3::repeat(f64::INFINITY);
         let mut overflowed = c.clone();

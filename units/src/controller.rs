@@ -328,15 +328,24 @@ pub fn io_rows<M: ControllerUnit>(with_fhat: bool, tau_depends_on: &[&str]) -> V
 /// the table's getters. [`fmi_runtime::check_real_fast_paths`] in the tests keeps the two equal.
 #[inline]
 pub fn io_get_real_fast<M: ControllerUnit>(m: &M, vr: usize) -> Option<f64> {
-    // Ranges rather than `vr / 3` and `vr % 3`: a compare chain or jump table, no division.
-    let io = m.io();
-    let out = m.outputs();
+    if vr < N_INPUT_ROWS {
+        return Some(m.io().inputs.as_flattened()[vr]);
+    }
+    let (values, start) = output_family::<M>(m.outputs(), vr)?;
+    Some(values[vr - start])
+}
+
+/// The output family (tau, e, r, fhat: each its own vector) holding the value reference `vr`,
+/// and the family's first reference. Ranges rather than `vr / 3`: a compare chain or jump
+/// table, no division.
+#[inline]
+fn output_family<M: ControllerUnit>(out: &ControlOutput, vr: usize) -> Option<(&[f64], usize)> {
+    const _: () = assert!(N_INPUT_ROWS == 15, "the families below start at 15");
     Some(match vr {
-        0..N_INPUT_ROWS => io.inputs.as_flattened()[vr],
-        15..18 => out.tau[vr - 15],
-        18..21 => out.e[vr - 18],
-        21..24 => out.r[vr - 21],
-        24..27 if M::OUTPUT_FAMILIES == 4 => out.fhat[vr - 24],
+        15..18 => (out.tau.as_slice(), 15),
+        18..21 => (out.e.as_slice(), 18),
+        21..24 => (out.r.as_slice(), 21),
+        24..27 if M::OUTPUT_FAMILIES == 4 => (out.fhat.as_slice(), 24),
         _ => return None,
     })
 }
@@ -366,16 +375,8 @@ pub fn io_block<M: ControllerUnit>(m: &M, first: usize, len: usize) -> Option<&[
     if end <= N_INPUT_ROWS {
         return Some(&m.io().inputs.as_flattened()[first..end]);
     }
-    // Ranges rather than a division, as in `io_get_real_fast`.
-    let out = m.outputs();
-    let (values, start) = match first {
-        15..18 => (&out.tau, 15),
-        18..21 => (&out.e, 18),
-        21..24 => (&out.r, 21),
-        24..27 if M::OUTPUT_FAMILIES == 4 => (&out.fhat, 24),
-        _ => return None,
-    };
-    values.as_slice().get(first - start..end - start)
+    let (values, start) = output_family::<M>(m.outputs(), first)?;
+    values.get(first - start..end - start)
 }
 
 /// The block fmi2SetReal of a controller unit ([`CoSimModel::real_block_mut`]): any run of the
@@ -502,8 +503,8 @@ pub fn directional<M: ControllerUnit>(
     let out_end = N_INPUT_ROWS + 3 * M::OUTPUT_FAMILIES;
     let is_output = |u: usize| (N_INPUT_ROWS..out_end).contains(&u);
     let is_input = |k: usize| k < N_INPUT_ROWS;
-    // The runtime asks only for outputs with respect to inputs (it refuses anything else
-    // before calling); so does this, rather than guess at other pairs.
+    // The runtime refuses any other pair before calling; this model-level check keeps the
+    // function total for in-process callers, rather than guessing at other pairs.
     if let Some(&u) = unknowns.iter().find(|&&u| !is_output(u)) {
         return Err(format!("value reference {u} is not an output"));
     }
@@ -528,16 +529,10 @@ pub fn directional<M: ControllerUnit>(
 /// The checks of a restored controller's inputs and reference settings (every value a setter
 /// would have refused is refused).
 pub fn check_io(io: &Io) -> Result<(), String> {
-    let all = [
-        io.inputs[Q],
-        io.inputs[DQ],
-        io.inputs[QD],
-        io.inputs[DQD],
-        io.inputs[DDQD],
-        io.amplitude,
-    ];
-    if all
+    if io
+        .inputs
         .iter()
+        .chain([&io.amplitude])
         .flatten()
         .chain([&io.omega, &io.t])
         .any(|x| !x.is_finite())

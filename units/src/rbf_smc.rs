@@ -139,15 +139,20 @@ impl RbfSmc {
     }
 
     /// `bounds` on `sum_j |W_ij|` grown by the most one adaptation by `h` from the current
-    /// sample can add: with `0 <= phi <= 1` (every width is usable:
-    /// [`usable_width`]) each used weight moves by at most `|h Gamma r_i|`.
-    /// Rounding makes each step's sum larger than its exact value by a relative 1e-15 at most,
-    /// which the bound's margin below the largest double (1e300 against 1.8e308) absorbs for
-    /// any number of steps a run can take.
+    /// sample can add: with `0 <= phi <= 1` (every width is usable: [`usable_width`]) each used
+    /// weight moves by at most `|h Gamma r_i|`. Each new weight is rounded on its own, which can
+    /// take the sum past `bounds + n |h Gamma r_i|` by a few roundings: the relative margin of
+    /// `GROWTH_MARGIN` covers them (and the rounding of the bound itself), so the result is an
+    /// upper bound again.
     fn grown_bounds(&self, bounds: [f64; 3], h: f64) -> [f64; 3] {
+        // |fl(w + d)| <= (|w| + |d|)(1 + eps/2) per weight; the bound's sum, product and this
+        // multiplication add at most 3 roundings of eps/2 more.
+        const GROWTH_MARGIN: f64 = 1.0 + 4.0 * f64::EPSILON;
         let p = &self.ctrl.params;
         let n = p.nodes as f64;
-        std::array::from_fn(|i| bounds[i] + n * (h * p.gamma * self.out.r[i]).abs())
+        std::array::from_fn(|i| {
+            (bounds[i] + n * (h * p.gamma * self.out.r[i]).abs()) * GROWTH_MARGIN
+        })
     }
 
     fn params(&mut self) -> &mut RbfParams {
@@ -309,7 +314,7 @@ impl CoSimModel for RbfSmc {
             v.push(row(
                 elem("b", j).to_string(),
                 format!(
-                    "Width of node {} in phi = exp(-||x - c||^2 / b^2); used when nodes >= {} (fixed) [units of the network inputs x, > 0 with b^2 neither 0 nor infinite: about 1e-161 < b < 1e154]",
+                    "Width of node {} in phi = exp(-||x - c||^2 / b^2); used when nodes >= {} (fixed) [units of the network inputs x, {WIDTH_RULE}]",
                     j + 1,
                     j + 1
                 ),
@@ -901,6 +906,26 @@ mod tests {
     /// The bounds doStep keeps on `sum_j |W_ij|` never fall below the exact sums, and the steps
     /// they let skip the exact pass (all but the first) leave W, bit for bit, as the exact path
     /// does; a parameter write keeps them.
+    #[test]
+    fn grown_bounds_stay_above_the_sum_when_every_weight_rounds_up() {
+        // phi = 1 on 3 nodes, W = 1 and a step of 0.51 ulp(1) per weight: each weight rounds
+        // up to 1 + ulp(1), while 3 + 3 * 0.51 ulp(1) rounds down to 3 + 2 ulp(1).
+        let mut m = RbfSmc::new(None);
+        m.ctrl.params.nodes = 3;
+        m.ctrl.params.gamma = 1.0;
+        m.ctrl.weights = [[1.0; CAPACITY]; 3];
+        let h = 1e-3;
+        m.out.r = [0.51 * f64::EPSILON / h; 3].into();
+        let basis = [[1.0; CAPACITY]; 3];
+        let grown = m.grown_bounds([3.0; 3], h);
+        m.ctrl.adapt_in_place(h, &m.out.r.clone(), &basis).unwrap();
+        for (row, bound) in m.ctrl.weights.iter().zip(grown) {
+            let sum: f64 = row[..3].iter().map(|w| w.abs()).sum();
+            assert!(sum > 3.0 + 1.53 * f64::EPSILON, "the case is tight: {sum}");
+            assert!(bound >= sum, "bound {bound} < sum {sum}");
+        }
+    }
+
     #[test]
     fn kept_weight_bounds_hold_and_change_nothing() {
         let mut quick = RbfSmc::new(None);
