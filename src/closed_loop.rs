@@ -173,7 +173,9 @@ pub enum LoopError {
     Controller(#[from] crate::control::ParamError),
 }
 
-/// The true dynamics the RBF network approximates, at one point.
+/// The true dynamics the RBF network approximates, at one point: MODEL.md's f, less the
+/// external torque `tau_ext` the plant receives besides the controller's (which the controller
+/// then need not supply).
 pub fn true_f(
     params: &ArmParams,
     t: f64,
@@ -181,6 +183,7 @@ pub fn true_f(
     dq: &Vector3<f64>,
     rf: &RefPoint,
     lambda: &[f64; 3],
+    tau_ext: &Vector3<f64>,
 ) -> Vector3<f64> {
     let lam = Vector3::from(*lambda);
     let e = rf.qd - q;
@@ -190,6 +193,7 @@ pub fn true_f(
         + params.gravity(q)
         + params.friction(dq)
         + params.disturbance(t)
+        - tau_ext
 }
 
 /// Runs `cfg.steps()` steps of `arm` under `ctrl` from the arm's current time. Allocates
@@ -215,7 +219,7 @@ where
         let (q, dq) = (arm.q(), arm.dq());
         let rf = cfg.reference.at(t);
         let f = if want_f {
-            true_f(arm.params(), t, &q, &dq, &rf, &lambda)
+            true_f(arm.params(), t, &q, &dq, &rf, &lambda, &tau_ext)
         } else {
             Vector3::repeat(f64::NAN)
         };

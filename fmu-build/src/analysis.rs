@@ -7,11 +7,12 @@
 //! that a run with `--set RobotArm3.disturbance=large` or `--set RbfSmc.A[1]=0.3` is analysed
 //! with those values.
 
-use crate::scenario::Scenario;
+use crate::scenario::{FmuSet, Scenario};
 use anyhow::{Context, Result, anyhow};
 use fmi_master::Recording;
 use fmi_master::fmu::{Value as Text, parse_value};
-use fmi_runtime::{CoSimModel, Value, describe};
+use fmi_runtime::table::table;
+use fmi_runtime::{CoSimModel, Value};
 use fmu_units::controller::{ControllerUnit, Io};
 use fmu_units::fuzzy_smc::FuzzySmc;
 use fmu_units::rbf_smc::RbfSmc;
@@ -37,20 +38,20 @@ pub struct LoopSettings {
 }
 
 impl LoopSettings {
-    /// The settings of `scenario`'s run: the units' declarations, created in-process, take the
-    /// bindings of their instance through their variable tables (each value parsed as the
-    /// master parses it for the run, from the same model description) and are initialized, as
-    /// the FMUs of the run were. Bindings of other instances are left to the master, which
-    /// refuses unknown ones.
-    pub fn of(scenario: &Scenario) -> Result<Self> {
+    /// The settings of `scenario`'s run through `fmus`: the units' declarations, created
+    /// in-process, take the bindings of their instance through their variable tables (each
+    /// value parsed as the master parses it for the run, by the loaded unit's own model
+    /// description) and are initialized, as the FMUs of the run were. Bindings of other
+    /// instances are left to the master, which refuses unknown ones.
+    pub fn of(scenario: &Scenario, fmus: &FmuSet) -> Result<Self> {
         let bindings = scenario.bindings();
         let mut arm = RobotArm3::new(None);
-        configure(&mut arm, &bindings)?;
+        configure(&mut arm, fmus, &bindings)?;
         let tau_ext = std::array::from_fn(|i| real_of(&arm, &format!("tau_ext[{}]", i + 1)));
         let plant = arm.arm().params().clone();
         let (lambda, io) = match scenario.controller.unit() {
-            "FuzzySmc" => controller_settings::<FuzzySmc>(&bindings)?,
-            _ => controller_settings::<RbfSmc>(&bindings)?,
+            "FuzzySmc" => controller_settings::<FuzzySmc>(fmus, &bindings)?,
+            _ => controller_settings::<RbfSmc>(fmus, &bindings)?,
         };
         Ok(Self {
             plant,
@@ -61,15 +62,19 @@ impl LoopSettings {
     }
 }
 
-fn controller_settings<M: ControllerUnit>(bindings: &[(String, String)]) -> Result<([f64; 3], Io)> {
+fn controller_settings<M: ControllerUnit>(
+    fmus: &FmuSet,
+    bindings: &[(String, String)],
+) -> Result<([f64; 3], Io)> {
     let mut unit = M::new(None);
-    configure(&mut unit, bindings)?;
+    configure(&mut unit, fmus, bindings)?;
     Ok((*unit.gains().1, unit.io().clone()))
 }
 
 /// The Real variable `name` of `model`, read through its table (NaN if there is none).
 fn real_of<M: CoSimModel>(model: &M, name: &str) -> f64 {
-    M::variables()
+    table::<M>()
+        .variables
         .iter()
         .find(|row| row.name == name)
         .map_or(f64::NAN, |row| match (row.get)(model, row.index) {
@@ -80,12 +85,16 @@ fn real_of<M: CoSimModel>(model: &M, name: &str) -> f64 {
 
 /// Applies the bindings of the instance named after `M` to `model` through its variable table,
 /// then initializes it (exitInitializationMode at t = 0, which validates the whole set).
-fn configure<M: CoSimModel>(model: &mut M, bindings: &[(String, String)]) -> Result<()> {
+fn configure<M: CoSimModel>(
+    model: &mut M,
+    fmus: &FmuSet,
+    bindings: &[(String, String)],
+) -> Result<()> {
     let instance = M::MODEL_IDENTIFIER;
     let prefix = format!("{instance}.");
-    let xml = describe::model_description::<M>("1970-01-01T00:00:00Z").to_xml()?;
-    let (info, _) = fmi_master::describe::from_xml(&xml, std::path::Path::new(instance))?;
-    let rows = M::variables();
+    let fmu = fmus.get(instance)?;
+    let info = fmu.info();
+    let rows = table::<M>();
     for (target, text) in bindings {
         let Some(name) = target.strip_prefix(&prefix) else {
             continue;
@@ -94,7 +103,10 @@ fn configure<M: CoSimModel>(model: &mut M, bindings: &[(String, String)]) -> Res
             .variable(name)
             .ok_or_else(|| anyhow!("{instance} has no variable {name}"))?;
         // The runtime's rows are indexed by value reference.
-        let row = &rows[var.value_reference as usize];
+        let row = rows
+            .variable(var.value_reference as usize)
+            .filter(|row| row.name == name)
+            .ok_or_else(|| anyhow!("{target}: the loaded {instance} is not this build's"))?;
         let set = row
             .set
             .ok_or_else(|| anyhow!("{target} cannot be set (an output or calculated value)"))?;
@@ -120,8 +132,8 @@ pub struct Analysis {
 
 /// The trace and the metrics (MODEL.md section 4) of `scenario`'s recorded run. The metrics'
 /// window is t >= 5 s, or the whole run when it is shorter than that (the summary states which).
-pub fn analyse(rec: &Recording, scenario: &Scenario) -> Result<Analysis> {
-    let settings = LoopSettings::of(scenario)?;
+pub fn analyse(rec: &Recording, scenario: &Scenario, fmus: &FmuSet) -> Result<Analysis> {
+    let settings = LoopSettings::of(scenario, fmus)?;
     let trace = trace(rec, scenario.controller.unit(), &settings)?;
     let mut window = MetricSettings::default();
     if rec.time.last().is_none_or(|t| *t < window.window_start) {
@@ -176,7 +188,15 @@ fn trace(rec: &Recording, controller: &str, settings: &LoopSettings) -> Result<T
                 e: at(&e, k),
                 r: at(&r, k),
                 fhat: fhat.as_ref().map_or(Vector3::zeros(), |f| at(f, k)),
-                f: true_f(&settings.plant, t, &qk, &dqk, &rf, &settings.lambda) - tau_ext,
+                f: true_f(
+                    &settings.plant,
+                    t,
+                    &qk,
+                    &dqk,
+                    &rf,
+                    &settings.lambda,
+                    &tau_ext,
+                ),
             }
         })
         .collect();
@@ -189,6 +209,11 @@ mod tests {
     use crate::scenario::{ControllerKind, Disturbance};
     use robotarm::control::SineReference;
     use robotarm::plant::DisturbancePreset;
+
+    /// The built units (`bash tools/test.sh` builds them before the tests).
+    fn fmus() -> FmuSet {
+        FmuSet::load(&crate::cargo_build::target_dir().join("fmu")).unwrap()
+    }
 
     fn scenario(kind: ControllerKind, extra: &[(&str, &str)]) -> Scenario {
         let mut s = Scenario::paper(kind, Disturbance::Large);
@@ -206,7 +231,8 @@ mod tests {
             ControllerKind::RbfPlain,
             ControllerKind::Fuzzy,
         ] {
-            let s = LoopSettings::of(&Scenario::paper(kind, Disturbance::General)).unwrap();
+            let s =
+                LoopSettings::of(&Scenario::paper(kind, Disturbance::General), &fmus()).unwrap();
             assert_eq!(
                 s.plant,
                 ArmParams::default().with_disturbance(DisturbancePreset::General)
@@ -220,16 +246,19 @@ mod tests {
 
     #[test]
     fn bindings_reach_the_analysis() {
-        let s = LoopSettings::of(&scenario(
-            ControllerKind::Rbf,
-            &[
-                ("RbfSmc.Lambda[2]", "7.5"),
-                ("RbfSmc.A[1]", "0.3"),
-                ("RbfSmc.omega", "2"),
-                ("RobotArm3.m[1]", "1.5"),
-                ("RobotArm3.tau_ext[3]", "-2"),
-            ],
-        ))
+        let s = LoopSettings::of(
+            &scenario(
+                ControllerKind::Rbf,
+                &[
+                    ("RbfSmc.Lambda[2]", "7.5"),
+                    ("RbfSmc.A[1]", "0.3"),
+                    ("RbfSmc.omega", "2"),
+                    ("RobotArm3.m[1]", "1.5"),
+                    ("RobotArm3.tau_ext[3]", "-2"),
+                ],
+            ),
+            &fmus(),
+        )
         .unwrap();
         let mut plant = ArmParams::default().with_disturbance(DisturbancePreset::Large);
         plant.m[0] = 1.5;
@@ -248,13 +277,16 @@ mod tests {
         assert_eq!(s.io.ref_point_at(0.7).qd, want.qd);
         assert_eq!(s.io.ref_point_at(0.7).ddqd, want.ddqd);
         // An external reference is the unit's inputs (unconnected in these runs: their starts).
-        let ext = LoopSettings::of(&scenario(
-            ControllerKind::Fuzzy,
-            &[
-                ("FuzzySmc.reference", "external"),
-                ("FuzzySmc.qd[2]", "0.1"),
-            ],
-        ))
+        let ext = LoopSettings::of(
+            &scenario(
+                ControllerKind::Fuzzy,
+                &[
+                    ("FuzzySmc.reference", "external"),
+                    ("FuzzySmc.qd[2]", "0.1"),
+                ],
+            ),
+            &fmus(),
+        )
         .unwrap();
         assert_eq!(ext.io.ref_point_at(3.0).qd, Vector3::new(0.0, 0.1, 0.0));
     }
@@ -289,7 +321,8 @@ mod tests {
             ),
             ("RobotArm3.substeps", "0", "substeps = 0 is out of range"),
         ] {
-            let err = LoopSettings::of(&scenario(ControllerKind::Rbf, &[(target, value)]))
+            let fmus = fmus();
+            let err = LoopSettings::of(&scenario(ControllerKind::Rbf, &[(target, value)]), &fmus)
                 .unwrap_err()
                 .to_string();
             assert!(err.contains(says), "{target} = {value}: {err}");

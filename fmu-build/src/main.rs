@@ -175,7 +175,7 @@ fn run(args: &RunArgs) -> Result<()> {
         args.duration,
         args.step
     );
-    let analysis::Analysis { trace, metrics: m } = analysis::analyse(&rec, &scenario)?;
+    let analysis::Analysis { trace, metrics: m } = analysis::analyse(&rec, &scenario, &fmus)?;
     println!("{}", closed_loop_report::summary(&title, &rec, &m));
     if let Some(path) = &args.plot {
         closed_loop_report::figure(path, &title, &trace)?;

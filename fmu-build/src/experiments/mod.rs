@@ -141,8 +141,8 @@ impl Context {
         let rec = scenario
             .run(&self.units, csv.as_deref())
             .with_context(|| format!("FMU run {key}"))?;
-        let analysis::Analysis { trace, metrics } =
-            analysis::analyse(&rec, scenario).with_context(|| format!("analysis of {key}"))?;
+        let analysis::Analysis { trace, metrics } = analysis::analyse(&rec, scenario, &self.units)
+            .with_context(|| format!("analysis of {key}"))?;
         let wall_seconds = started.elapsed().as_secs_f64();
         let (n, total) = self.runs.get();
         self.runs.set((n + 1, total + wall_seconds));
