@@ -407,7 +407,7 @@ pub fn run(args: &BenchArgs) -> Result<()> {
         report.row(what, format!("{r:.3}"), "<= 1.10", verdict(r <= 1.10));
     }
     report.row(
-        "FMUs recording every output / in-process keeping nothing (the earlier rounds' pair)",
+        "FMUs recording every output / in-process keeping nothing (the earlier rounds' pair; its two sides come from different interleaved pairs)",
         format!("{:.3}", ratio(master_kept.best, inproc.best)),
         "(reported)",
         "",
@@ -421,6 +421,16 @@ pub fn run(args: &BenchArgs) -> Result<()> {
         ),
         "<= 12 ms",
         verdict(ms(inproc.best) <= 12.0),
+    );
+    report.row(
+        "in-process 20 s loop keeping the 18 signals (best)",
+        format!(
+            "{:.2} ms ({:.0}x real time)",
+            ms(inproc_kept.best),
+            DURATION / inproc_kept.best.as_secs_f64()
+        ),
+        "(reported)",
+        "",
     );
     for (what, d) in [
         (
@@ -447,24 +457,22 @@ pub fn run(args: &BenchArgs) -> Result<()> {
     // (b) fmpy.
     if !args.no_fmpy {
         println!("\n(b) fmi-master vs fmpy FMU2Slave, same FMUs, same recording");
-        match fmpy_section(args, &fmu_dir, &system, &via_fmus) {
-            Ok((ours, fmpy, diff)) => {
-                println!(
-                    "  fmi-master best {:.2} ms; fmpy best {:.1} ms (median {:.1} ms); \
-                     end states differ by {diff:e}",
-                    ms(ours.best),
-                    ms(fmpy.best),
-                    ms(fmpy.median)
-                );
-                let ratio = fmpy.best.as_secs_f64() / ours.best.as_secs_f64();
-                report.row(
-                    "fmpy FMU2Slave loop / fmi-master (speed-up)",
-                    format!("{ratio:.1}x"),
-                    ">= 20x",
-                    verdict(ratio >= 20.0),
-                );
-            }
-            Err(e) => println!("  skipped: {e:#}"),
+        // A missing Python skips the comparison; a failing or disagreeing fmpy run stops the bench.
+        if let Some((ours, fmpy, diff)) = fmpy_section(args, &fmu_dir, &system, &via_fmus)? {
+            println!(
+                "  fmi-master best {:.2} ms; fmpy best {:.1} ms (median {:.1} ms); \
+                 end states differ by {diff:e}",
+                ms(ours.best),
+                ms(fmpy.best),
+                ms(fmpy.median)
+            );
+            let ratio = fmpy.best.as_secs_f64() / ours.best.as_secs_f64();
+            report.row(
+                "fmpy FMU2Slave loop / fmi-master (speed-up)",
+                format!("{ratio:.1}x"),
+                ">= 20x",
+                verdict(ratio >= 20.0),
+            );
         }
     }
 
@@ -477,25 +485,42 @@ pub fn run(args: &BenchArgs) -> Result<()> {
     };
     let short = 2.0;
     let steps = (DURATION - short) / H;
-    let master_short = count(&|| through_fmus(&system, short, &every_output).map(drop))?;
-    let master_long = count(&|| through_fmus(&system, DURATION, &every_output).map(drop))?;
-    let inproc_short = count(&|| in_process(short, Keep::EveryOutput).map(drop))?;
-    let inproc_long = count(&|| in_process(DURATION, Keep::EveryOutput).map(drop))?;
-    let per_step = (master_long as f64 - master_short as f64) / steps;
-    println!(
-        "  master run: {master_short} allocations for 2 s, {master_long} for 20 s; in-process: \
-         {inproc_short} and {inproc_long} (this binary's allocator: the units' cdylibs are not \
-         counted)"
-    );
+    // Both timed variants of each side: keeping the end state and keeping every signal.
+    let mut master_runs = Vec::new();
+    let mut inproc_runs = Vec::new();
+    for (keep, options) in [
+        (Keep::EndState, &end_only),
+        (Keep::EveryOutput, &every_output),
+    ] {
+        let master_short = count(&|| through_fmus(&system, short, options).map(drop))?;
+        let master_long = count(&|| through_fmus(&system, DURATION, options).map(drop))?;
+        let inproc_short = count(&|| in_process(short, keep).map(drop))?;
+        let inproc_long = count(&|| in_process(DURATION, keep).map(drop))?;
+        println!(
+            "  {keep:?}: master run {master_short} allocations for 2 s, {master_long} for 20 s; \
+             in-process {inproc_short} and {inproc_long} (this binary's allocator: the units' \
+             cdylibs are not counted)"
+        );
+        master_runs.push((master_short, master_long));
+        inproc_runs.push((inproc_short, inproc_long));
+    }
+    let per_step = |runs: &[(u64, u64)]| {
+        runs.iter()
+            .map(|&(short, long)| (long as f64 - short as f64) / steps)
+            .fold(0.0, f64::max)
+    };
+    let (master_per_step, inproc_per_step) = (per_step(&master_runs), per_step(&inproc_runs));
+    let (master_short, master_long) = master_runs[1];
     report.row(
-        "heap allocations per step, master loop (fmu-build's allocator; not the cdylibs')",
-        format!("{per_step:.3} ({master_short} in a 2 s run, {master_long} in a 20 s run)"),
+        "heap allocations per step, master loop, end state and every output (fmu-build's allocator; not the cdylibs')",
+        format!(
+            "{master_per_step:.3} ({master_short} in a 2 s run, {master_long} in a 20 s run, every output)"
+        ),
         "0",
-        verdict(per_step == 0.0),
+        verdict(master_per_step == 0.0),
     );
-    let inproc_per_step = (inproc_long as f64 - inproc_short as f64) / steps;
     report.row(
-        "heap allocations per step, in-process loop",
+        "heap allocations per step, in-process loop, end state and every signal",
         format!("{inproc_per_step:.3}"),
         "0",
         verdict(inproc_per_step == 0.0),
@@ -662,13 +687,17 @@ fn fmpy_section(
     fmu_dir: &Path,
     system: &System,
     ours: &[f64; 6],
-) -> Result<(Stats, Stats, f64)> {
+) -> Result<Option<(Stats, Stats, f64)>> {
     let python = args
         .python
         .clone()
         .unwrap_or_else(|| target_dir().join("venv/bin/python"));
     if !python.exists() {
-        bail!("{} does not exist", python.display());
+        println!(
+            "  skipped: {} does not exist (bash tools/test.sh makes it)",
+            python.display()
+        );
+        return Ok(None);
     }
     let script_dir = target_dir().join("bench");
     std::fs::create_dir_all(&script_dir)?;
@@ -717,7 +746,7 @@ fn fmpy_section(
             end_state.len()
         );
     }
-    Ok((master, fmpy, diff))
+    Ok(Some((master, fmpy, diff)))
 }
 
 fn resident_kb() -> Result<f64> {
