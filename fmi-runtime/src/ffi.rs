@@ -13,8 +13,9 @@
 //! argument holds at least the number of elements its count says; strings are NUL-terminated;
 //! output pointers are writable; no two calls on one instance run at the same time.
 
+use crate::access::Kind;
 use crate::c_types::*;
-use crate::instance::{Fail, Instance, Kind, MAGIC, Res};
+use crate::instance::{Fail, Instance, MAGIC, Res};
 use crate::logging::{self, Logger};
 use crate::model::{CoSimModel, Value};
 use crate::resources;
@@ -172,8 +173,9 @@ fn failed<T: CoSimModel>(inst: &mut Instance<T>, func: Func, msg: &str) -> fmi2S
 /// leaves the call to the general path, which checks and reports everything; a quick path
 /// declines before changing anything the call would be refused for (it may have calculated
 /// stale outputs, which the general path would do too, or written into the caller's output
-/// array, which the general path overwrites). A quick path declines every case whose refusal needs wording; what it answers
-/// itself is fmi2OK, a step's own outcome (fmi2DoStep), or fmi2Fatal for a panic.
+/// array, which the general path overwrites). A quick path declines every case whose refusal
+/// needs wording; what it answers itself is fmi2OK, a step's own outcome (fmi2DoStep), or
+/// fmi2Fatal for a panic.
 ///
 /// # Safety
 /// See [`instance`].

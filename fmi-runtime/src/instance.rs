@@ -51,7 +51,7 @@ enum BadStep {
     PastStop(f64),
 }
 
-pub(crate) use crate::access::Kind;
+use crate::access::Kind;
 
 /// Whether a getter's value is of the type the call reads.
 fn value_is(kind: Kind, v: &Value) -> bool {
@@ -122,8 +122,9 @@ pub struct Instance<T: CoSimModel> {
     pub(crate) experiment: Experiment,
     /// Current time = last successful communication point.
     pub(crate) time: f64,
-    /// The outputs may be stale: an input, parameter or state changed (a set, a completed step,
-    /// a restored state) since the last `calculate`; the next read or step calculates first.
+    /// The outputs may be stale: an input, parameter or state changed (a set, a completed step)
+    /// since the last `calculate`; the next read or step calculates first. A restored FMU state
+    /// brings its own flag.
     pub(crate) dirty: bool,
     pub(crate) last_step_discarded: bool,
     /// What fmi2GetString returned last; valid until the next fmi2GetString.
@@ -525,8 +526,8 @@ impl<T: CoSimModel> Instance<T> {
 
     /// fmi2SetReal's path: writes `values` to the Real variables `vrs` (same length). Every
     /// reference, permission and value (finite, within the row's range) is checked before the
-    /// first write, from the packed [`crate::access::Access`] of each row (every refusal worded from the row,
-    /// out of line); then each goes through [`CoSimModel::set_real_fast`] where it answers, else
+    /// first write, from the packed [`crate::access::Access`] of each row (every refusal
+    /// worded from the row, out of line); then each goes through [`CoSimModel::set_real_fast`] where it answers, else
     /// the row's setter. No allocation, no [`Value`] on the fast path.
     #[inline]
     pub(crate) fn set_reals(

@@ -329,10 +329,21 @@ fn state_bytes<M: CoSimModel>(m: &M) -> Result<Vec<u8>, String> {
     postcard::to_allocvec(m).map_err(|e| format!("serialize: {e}"))
 }
 
+/// Every Real row's value as its getter reads it, bit for bit.
+fn real_readings<M: CoSimModel>(model: &M, rows: &[Variable<M>]) -> Vec<u64> {
+    rows.iter()
+        .filter_map(|var| match (var.get)(model, var.index) {
+            Value::Real(x) => Some(x.to_bits()),
+            _ => None,
+        })
+        .collect()
+}
+
 /// The block half of [`check_real_fast_paths`]: for every run `first..first + len` of Real rows
 /// where [`CoSimModel::real_block`] answers, the slice is `len` long and each value is the
 /// getter's, bit for bit; where [`CoSimModel::real_block_mut`] answers, writing each probe the
-/// runtime lets through into each slot leaves the same model as the row's setter.
+/// runtime lets through into each slot leaves the same model, and after a calculation the same
+/// readings of every Real row, as the row's setter.
 fn check_real_blocks<M: CoSimModel>(model: &M, probes: &[f64]) -> Result<(), String> {
     let rows = M::variables();
     let is_real = |vr: usize| matches!(rows[vr].var_type, VarType::Real { .. });
@@ -385,7 +396,14 @@ fn check_real_blocks<M: CoSimModel>(model: &M, probes: &[f64]) -> Result<(), Str
                     }
                     let mut slow = model.clone();
                     let r_slow = set(&mut slow, var.index, Value::Real(p));
-                    if r_slow.is_err() || state_bytes(&fast)? != state_bytes(&slow)? {
+                    // The runtime calculates before the next read: the readings must agree too
+                    // (they depend on fields the serialized state may leave out).
+                    fast.calculate();
+                    slow.calculate();
+                    if r_slow.is_err()
+                        || state_bytes(&fast)? != state_bytes(&slow)?
+                        || real_readings(&fast, &rows) != real_readings(&slow, &rows)
+                    {
                         return Err(format!(
                             "{} (vr {}) = {p}: a real_block_mut({first}, {len}) write differs \
                              from the setter ({r_slow:?})",
