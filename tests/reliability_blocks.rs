@@ -14,13 +14,13 @@ mod reliability_common;
 
 use reliability_common::*;
 
-/// Every run `first..first + len` (len 2..=12) of Real value references reads, bit for bit,
-/// what its references read one at a time.
+/// Every run `first..first + len` (len 2..=16: up to the controllers' 15 inputs and past them)
+/// of Real value references reads, bit for bit, what its references read one at a time.
 fn runs_read_as_their_rows(u: &Unit, inst: &Inst<'_>, when: &str) {
     let reals = u.of_kind("Real");
     let max = *reals.iter().max().unwrap();
     for first in 0..=max {
-        for len in 2..=12 {
+        for len in 2..=16 {
             let run: Vec<Vr> = (first..first + len).collect();
             if !run.iter().all(|vr| reals.contains(vr)) {
                 continue;
@@ -108,9 +108,14 @@ fn holding<'u>(u: &'u Unit, run: &[Vr], values: &[f64]) -> Inst<'u> {
 /// names the row, and not one of the run's values written (read back in the Error state).
 #[test]
 fn a_refused_value_anywhere_in_a_run_writes_nothing() {
-    for (model, run) in [("RbfSmc", 0..6), ("FuzzySmc", 0..15), ("RobotArm3", 0..3)] {
+    for model in ["RbfSmc", "FuzzySmc", "RobotArm3"] {
         let u = Unit::load(model);
-        let run: Vec<Vr> = run.collect();
+        // Every input of the unit, one run (the controllers' 15, the plant's tau and tau_ext).
+        let run = u.with_causality(model_description::Causality::Input);
+        assert!(
+            run.windows(2).all(|w| w[1] == w[0] + 1),
+            "{model}: inputs {run:?} are not one run"
+        );
         let good: Vec<f64> = (0..run.len()).map(|k| 0.1 * (k + 1) as f64).collect();
         for k in 0..run.len() {
             for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
