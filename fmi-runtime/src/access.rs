@@ -162,6 +162,7 @@ mod tests {
             get: |_, _| Value::Real(0.0),
             set: Some(|_, _, _| Ok(())),
             depends_on: Vec::new(),
+            initial_depends_on: None,
         }
     }
 

@@ -86,6 +86,8 @@ pub enum DescribeError {
     },
     #[error("variable `{name}` is not an output but lists dependencies")]
     DependenciesOnNonOutput { name: String },
+    #[error("variable `{name}` is not computed at initialization but lists initial dependencies")]
+    InitialDependenciesOnKnown { name: String },
     #[error(transparent)]
     Xml(#[from] md::Error),
 }
@@ -245,6 +247,7 @@ fn type_name(t: &VarType) -> &'static str {
 struct Row {
     scalar: md::ScalarVariable,
     depends_on: Vec<String>,
+    initial_depends_on: Option<Vec<String>>,
 }
 
 fn describe_rows<M: CoSimModel>() -> Result<Vec<Row>, DescribeError> {
@@ -272,6 +275,12 @@ fn describe_rows<M: CoSimModel>() -> Result<Vec<Row>, DescribeError> {
             return Err(DescribeError::DependenciesOnNonOutput { name });
         }
         let initial = initial_for(&name, var.causality, var.variability)?;
+        let initial_unknown = var.causality == Causality::CalculatedParameter
+            || (var.causality == Causality::Output
+                && matches!(initial, Some(md::Initial::Calculated | md::Initial::Approx)));
+        if var.initial_depends_on.is_some() && !initial_unknown {
+            return Err(DescribeError::InitialDependenciesOnKnown { name });
+        }
         let with_start = has_start(var.causality, initial);
         let value = (var.get)(&model, var.index);
         let mismatch = |value: &Value| DescribeError::StartTypeMismatch {
@@ -360,6 +369,7 @@ fn describe_rows<M: CoSimModel>() -> Result<Vec<Row>, DescribeError> {
                 kind,
             },
             depends_on: var.depends_on,
+            initial_depends_on: var.initial_depends_on,
         });
     }
     Ok(rows)
@@ -494,11 +504,44 @@ fn model_structure(rows: &[Row]) -> Result<md::ModelStructure, DescribeError> {
                 Some(md::Initial::Calculated | md::Initial::Approx)
             );
         if computed_output || v.causality == md::Causality::CalculatedParameter {
-            // No `dependencies`: an initial value may depend on any parameter or input, and
-            // the table does not say which.
+            let dependencies = row
+                .initial_depends_on
+                .as_ref()
+                .map(|on| {
+                    let mut deps = on
+                        .iter()
+                        .map(|dep| {
+                            let bad = |reason| DescribeError::BadDependency {
+                                output: v.name.clone(),
+                                dependency: dep.clone(),
+                                reason,
+                            };
+                            let &j = index_of
+                                .get(dep.as_str())
+                                .ok_or_else(|| bad("no such variable"))?;
+                            let known = &rows[j].scalar;
+                            let exact = known.initial.is_none()
+                                || known.initial == Some(md::Initial::Exact);
+                            if !(matches!(
+                                known.causality,
+                                md::Causality::Input | md::Causality::Independent
+                            ) || (known.causality == md::Causality::Parameter && exact))
+                            {
+                                return Err(bad(
+                                    "initial values can depend only on inputs and parameters",
+                                ));
+                            }
+                            Ok(one_based(j))
+                        })
+                        .collect::<Result<Vec<_>, _>>()?;
+                    deps.sort_unstable();
+                    deps.dedup();
+                    Ok::<_, DescribeError>(deps)
+                })
+                .transpose()?;
             initial_unknowns.push(md::Unknown {
                 index: one_based(i),
-                dependencies: None,
+                dependencies,
                 dependencies_kind: None,
             });
         }
@@ -823,6 +866,7 @@ mod tests {
             get,
             set: None,
             depends_on: Vec::new(),
+            initial_depends_on: None,
         }
     }
 
@@ -935,6 +979,9 @@ mod tests {
                 13 => rows[5].var_type = VarType::Boolean,
                 14 => rows[6].variability = Va::Continuous,
                 15 => rows[2].depends_on = vec!["nobody".to_owned()],
+                16 => rows[2].initial_depends_on = Some(vec!["u".to_owned(), "k".to_owned()]),
+                17 => rows[0].initial_depends_on = Some(vec!["u".to_owned()]),
+                18 => rows[2].initial_depends_on = Some(vec!["count".to_owned()]),
                 _ => {}
             }
             rows
@@ -1018,7 +1065,13 @@ mod tests {
     fn description_validates_against_the_fmi2_schema_and_reads_back() {
         let description = model_description::<Gain<0>>("2024-01-01T00:00:00Z");
         let xml = description.to_xml().unwrap();
-        if let Err(e) = md::xsd::validate_xml(&xml) {
+        let no_schema = || {
+            md::xsd::locate_schema().is_err()
+                && testkit::skip("the FMI 2.0 schema (fmpy in target/venv)")
+        };
+        if !(testkit::skip_without_xmllint() || no_schema())
+            && let Err(e) = md::xsd::validate_xml(&xml)
+        {
             panic!("{e}\n{xml}");
         }
         let back = md::ModelDescription::from_xml(&xml).unwrap();
@@ -1059,17 +1112,10 @@ mod tests {
     #[test]
     fn passes_fmpys_model_description_checks() {
         let xml = xml_of::<Gain<0>>();
-        // FMPY_PYTHON names a Python with fmpy installed; else the workspace venv.
-        let python = std::env::var_os("FMPY_PYTHON")
-            .map(std::path::PathBuf::from)
-            .unwrap_or_else(|| {
-                std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../target/venv/bin/python")
-            });
-        assert!(
-            python.exists(),
-            "{} is missing: python3 -m venv target/venv && target/venv/bin/pip install fmpy",
-            python.display()
-        );
+        let Some(python) = testkit::fmpy_python() else {
+            testkit::skip("fmpy (target/venv)");
+            return;
+        };
         let path = std::env::temp_dir().join(format!("describe-fmpy-{}.xml", std::process::id()));
         std::fs::write(&path, &xml).unwrap();
         let script = "import sys\n\
@@ -1277,6 +1323,19 @@ mod tests {
         assert!(e.contains("`on`") && e.contains("continuous"), "{e}");
         let e = err(try_model_description::<Gain<15>>("").unwrap_err());
         assert!(e.contains("nobody"), "{e}");
+        let e = err(try_model_description::<Gain<17>>("").unwrap_err());
+        assert!(e.contains("`k`") && e.contains("not computed at initialization"), "{e}");
+        let e = err(try_model_description::<Gain<18>>("").unwrap_err());
+        assert!(e.contains("only on inputs and parameters"), "{e}");
+    }
+
+    #[test]
+    fn stated_initial_dependencies_are_written_sorted_and_others_left_out() {
+        let xml = model_description::<Gain<16>>("").to_xml().unwrap();
+        let initial = &xml[xml.find("<InitialUnknowns>").unwrap()..];
+        // y (index 3) on k (1) and u (2); k2 and count state nothing: no attribute.
+        assert!(initial.contains("<Unknown index=\"3\" dependencies=\"1 2\"/>"), "{xml}");
+        assert!(initial.contains("<Unknown index=\"4\"/>"), "{xml}");
     }
 
     #[test]

@@ -93,6 +93,10 @@ pub struct Variable<M> {
     /// For outputs: the names of the inputs this output depends on directly (the
     /// ModelStructure dependencies; empty means it depends on no input).
     pub depends_on: Vec<String>,
+    /// For outputs computed at initialization: the inputs and parameters its value depends on
+    /// in Initialization Mode (the InitialUnknowns dependencies). `None` states nothing, which
+    /// FMI reads as "depends on every known": importers then see algebraic loops through it.
+    pub initial_depends_on: Option<Vec<String>>,
 }
 
 /// A declared type of Real variables (a TypeDefinitions entry), e.g. Angle in rad shown in deg.

@@ -63,6 +63,7 @@ pub fn write_all(dir: &Path) -> Result<Vec<PathBuf>> {
         let experiment = SspExperiment {
             start_time: Some(0.0),
             stop_time: Some(full.duration),
+            step_size: Some(full.step),
         };
         ssp::write(&full.system(&fmus)?, experiment, &path)
             .with_context(|| format!("cannot write {}", path.display()))?;

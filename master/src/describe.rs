@@ -14,8 +14,23 @@ pub enum VariableType {
     Integer,
     Boolean,
     String,
-    /// An enumeration, with its items as (name, value).
-    Enumeration(Vec<(String, i32)>),
+    /// An enumeration, with its declared type.
+    Enumeration(Enumeration),
+}
+
+/// A declared enumeration type: its name in the description's TypeDefinitions and its items.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Enumeration {
+    pub name: String,
+    /// (item name, value), in declaration order.
+    pub items: Vec<(String, i32)>,
+}
+
+impl Enumeration {
+    /// The value of the item named `name`.
+    pub fn value_of(&self, name: &str) -> Option<i32> {
+        self.items.iter().find(|(n, _)| n == name).map(|(_, v)| *v)
+    }
 }
 
 impl VariableType {
@@ -250,7 +265,10 @@ pub fn from_xml(
                     }
                 };
                 (
-                    VariableType::Enumeration(items),
+                    VariableType::Enumeration(Enumeration {
+                        name: v.declared_type.clone(),
+                        items,
+                    }),
                     v.start.map(|s| s.to_string()),
                 )
             }

@@ -285,10 +285,11 @@ pub fn parse_value(ty: &VariableType, text: &str) -> std::result::Result<Value, 
             _ => Err("not a boolean (true, false, 1 or 0)".to_owned()),
         },
         VariableType::String => Ok(Value::String(text.to_owned())),
-        VariableType::Enumeration(items) => {
-            if let Some((_, value)) = items.iter().find(|(name, _)| name == trimmed) {
-                return Ok(Value::Integer(*value));
+        VariableType::Enumeration(enumeration) => {
+            if let Some(value) = enumeration.value_of(trimmed) {
+                return Ok(Value::Integer(value));
             }
+            let items = &enumeration.items;
             match trimmed.parse::<i32>() {
                 Ok(number) if items.iter().any(|(_, v)| *v == number) => Ok(Value::Integer(number)),
                 _ => {

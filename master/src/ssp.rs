@@ -13,7 +13,7 @@ use std::sync::Arc;
 use serde::{Deserialize, Serialize};
 
 use crate::archive::{Unpacked, unsafe_name};
-use crate::describe::{Causality, VariableType};
+use crate::describe::{Causality, Enumeration, VariableType};
 use crate::error::{Error, Result};
 use crate::fmu::{Fmu, Value, parse_value};
 use crate::system::System;
@@ -21,6 +21,10 @@ use crate::system::System;
 const NS_SSD: &str = "http://ssp-standard.org/SSP1/SystemStructureDescription";
 const NS_SSC: &str = "http://ssp-standard.org/SSP1/SystemStructureCommon";
 const NS_SSV: &str = "http://ssp-standard.org/SSP1/SystemStructureParameterValues";
+/// OMSimulator's vendor namespace, for the annotation that carries the fixed step.
+const NS_OMS: &str =
+    "https://raw.githubusercontent.com/OpenModelica/OMSimulator/master/schema/oms.xsd";
+const OMS_ANNOTATION: &str = "org.openmodelica";
 const FMU_TYPE: &str = "application/x-fmu-sharedlibrary";
 const SSD_NAME: &str = "SystemStructure.ssd";
 
@@ -32,12 +36,20 @@ struct Ssd {
     xmlns_ssc: String,
     #[serde(rename = "@xmlns:ssv", default, skip_deserializing)]
     xmlns_ssv: String,
+    #[serde(rename = "@xmlns:oms", default, skip_deserializing)]
+    xmlns_oms: String,
     #[serde(rename = "@version")]
     version: String,
     #[serde(rename = "@name")]
     name: String,
     #[serde(rename(serialize = "ssd:System", deserialize = "System"))]
     system: SsdSystem,
+    #[serde(
+        rename(serialize = "ssd:Enumerations", deserialize = "Enumerations"),
+        default,
+        skip_serializing_if = "Option::is_none"
+    )]
+    enumerations: Option<Enumerations>,
     #[serde(
         rename(serialize = "ssd:DefaultExperiment", deserialize = "DefaultExperiment"),
         default,
@@ -62,6 +74,119 @@ struct SsdSystem {
         skip_serializing_if = "Option::is_none"
     )]
     connections: Option<Connections>,
+    #[serde(
+        rename(serialize = "ssd:Annotations", deserialize = "Annotations"),
+        default,
+        skip_serializing_if = "Option::is_none"
+    )]
+    annotations: Option<Annotations>,
+}
+
+/// `ssd:Annotations` of a system. Only OMSimulator's is read (for its fixed step); others are
+/// ignored.
+#[derive(Debug, Serialize, Deserialize)]
+struct Annotations {
+    #[serde(
+        rename(serialize = "ssc:Annotation", deserialize = "Annotation"),
+        default
+    )]
+    annotations: Vec<Annotation>,
+}
+
+#[derive(Debug, Serialize, Deserialize)]
+struct Annotation {
+    #[serde(rename = "@type")]
+    kind: String,
+    #[serde(
+        rename(serialize = "oms:Annotations", deserialize = "Annotations"),
+        default,
+        skip_serializing_if = "Option::is_none"
+    )]
+    oms: Option<OmsAnnotations>,
+}
+
+#[derive(Debug, Serialize, Deserialize)]
+struct OmsAnnotations {
+    #[serde(
+        rename(
+            serialize = "oms:SimulationInformation",
+            deserialize = "SimulationInformation"
+        ),
+        default,
+        skip_serializing_if = "Option::is_none"
+    )]
+    simulation: Option<OmsSimulationInformation>,
+}
+
+#[derive(Debug, Default, Serialize, Deserialize)]
+struct OmsSimulationInformation {
+    /// On the default experiment: OMSimulator's result file, when no `--resultFile` is given.
+    #[serde(
+        rename = "@resultFile",
+        default,
+        skip_serializing_if = "Option::is_none"
+    )]
+    result_file: Option<String>,
+    #[serde(
+        rename = "@loggingInterval",
+        default,
+        skip_serializing_if = "Option::is_none"
+    )]
+    logging_interval: Option<String>,
+    #[serde(
+        rename = "@bufferSize",
+        default,
+        skip_serializing_if = "Option::is_none"
+    )]
+    buffer_size: Option<String>,
+    /// `.*`: record every signal (an empty filter is refused as a missing resource).
+    #[serde(
+        rename = "@signalFilter",
+        default,
+        skip_serializing_if = "Option::is_none"
+    )]
+    signal_filter: Option<String>,
+    #[serde(
+        rename(serialize = "oms:FixedStepMaster", deserialize = "FixedStepMaster"),
+        default,
+        skip_serializing_if = "Option::is_none"
+    )]
+    fixed_step: Option<OmsFixedStepMaster>,
+}
+
+/// OMSimulator's weakly coupled master with a fixed communication step.
+#[derive(Debug, Serialize, Deserialize)]
+struct OmsFixedStepMaster {
+    #[serde(rename = "@description", default)]
+    description: String,
+    #[serde(rename = "@stepSize")]
+    step_size: String,
+}
+
+/// `ssd:Enumerations`: the enumeration types the connectors name.
+#[derive(Debug, Serialize, Deserialize)]
+struct Enumerations {
+    #[serde(
+        rename(serialize = "ssc:Enumeration", deserialize = "Enumeration"),
+        default
+    )]
+    enumerations: Vec<SscEnumeration>,
+}
+
+#[derive(Debug, PartialEq, Serialize, Deserialize)]
+struct SscEnumeration {
+    #[serde(rename = "@name")]
+    name: String,
+    #[serde(rename(serialize = "ssc:Item", deserialize = "Item"), default)]
+    items: Vec<SscItem>,
+}
+
+#[derive(Debug, PartialEq, Serialize, Deserialize)]
+struct SscItem {
+    #[serde(rename = "@name")]
+    name: String,
+    #[serde(rename = "@value")]
+    value: i32,
 }
 
 #[derive(Debug, Serialize, Deserialize)]
@@ -114,7 +239,7 @@ struct SsdConnector {
     ty: Option<ConnectorType>,
 }
 
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 enum ConnectorType {
     #[serde(rename(serialize = "ssc:Real", deserialize = "Real"))]
     Real,
@@ -124,6 +249,12 @@ enum ConnectorType {
     Boolean,
     #[serde(rename(serialize = "ssc:String", deserialize = "String"))]
     String,
+    /// Names an entry of `ssd:Enumerations`.
+    #[serde(rename(serialize = "ssc:Enumeration", deserialize = "Enumeration"))]
+    Enumeration {
+        #[serde(rename = "@name")]
+        name: String,
+    },
 }
 
 #[derive(Debug, Serialize, Deserialize)]
@@ -250,13 +381,22 @@ struct SsdDefaultExperiment {
     start_time: Option<String>,
     #[serde(rename = "@stopTime", default, skip_serializing_if = "Option::is_none")]
     stop_time: Option<String>,
+    #[serde(
+        rename(serialize = "ssd:Annotations", deserialize = "Annotations"),
+        default,
+        skip_serializing_if = "Option::is_none"
+    )]
+    annotations: Option<Annotations>,
 }
 
-/// The default experiment of an SSP file (SSP 1.0 has no step size), seconds.
+/// The default experiment of an SSP file, seconds. SSP 1.0 has no step size: it travels in
+/// OMSimulator's annotation on the system (`oms:FixedStepMaster stepSize`), which OMSimulator
+/// needs to run the file at all and which we read back.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct SspExperiment {
     pub start_time: Option<f64>,
     pub stop_time: Option<f64>,
+    pub step_size: Option<f64>,
 }
 
 /// A system read from an `.ssp` file.
@@ -305,37 +445,70 @@ fn resource_names(system: &System) -> Result<Vec<String>> {
     Ok(names)
 }
 
-fn connector_type(ty: &VariableType) -> Option<ConnectorType> {
+/// The name an enumeration type has in the SSD: the unit's type name, qualified by the unit so
+/// that two units' types of one name do not collide.
+fn enumeration_name(unit: &str, enumeration: &Enumeration) -> String {
+    format!("{unit}.{}", enumeration.name)
+}
+
+/// The connector's type. OMSimulator needs one on every connector (it refuses a connector
+/// without); an enumeration names its entry in `ssd:Enumerations`.
+fn connector_type(unit: &str, ty: &VariableType) -> ConnectorType {
     match ty {
-        VariableType::Real => Some(ConnectorType::Real),
-        VariableType::Integer => Some(ConnectorType::Integer),
-        VariableType::Boolean => Some(ConnectorType::Boolean),
-        VariableType::String => Some(ConnectorType::String),
-        // ssc:Enumeration needs an ssd:Enumerations entry; leaving the type out is allowed
-        // ("determined from the underlying variable").
-        VariableType::Enumeration(_) => None,
+        VariableType::Real => ConnectorType::Real,
+        VariableType::Integer => ConnectorType::Integer,
+        VariableType::Boolean => ConnectorType::Boolean,
+        VariableType::String => ConnectorType::String,
+        VariableType::Enumeration(e) => ConnectorType::Enumeration {
+            name: enumeration_name(unit, e),
+        },
     }
 }
 
-fn parameter_value(ty: &VariableType, value: &Value) -> SsvValue {
-    match (ty, value) {
-        (VariableType::Enumeration(items), Value::Integer(v)) => SsvValue::Enumeration {
-            value: items
-                .iter()
-                .find(|(_, item)| item == v)
-                .map(|(name, _)| name.clone())
-                .unwrap_or_else(|| v.to_string()),
-        },
-        (_, Value::Real(v)) => SsvValue::Real {
+/// Every enumeration type the components' connectors name, each once.
+fn enumerations(system: &System) -> Vec<SscEnumeration> {
+    let mut out: Vec<SscEnumeration> = Vec::new();
+    for (_, fmu) in system.elements() {
+        let info = fmu.info();
+        for v in &info.variables {
+            let VariableType::Enumeration(e) = &v.ty else {
+                continue;
+            };
+            let entry = SscEnumeration {
+                name: enumeration_name(&info.model_identifier, e),
+                items: e
+                    .items
+                    .iter()
+                    .map(|(name, value)| SscItem {
+                        name: name.clone(),
+                        value: *value,
+                    })
+                    .collect(),
+            };
+            if !out.contains(&entry) {
+                out.push(entry);
+            }
+        }
+    }
+    out
+}
+
+/// An enumeration value is written as `ssv:Integer` with the item's value, not as
+/// `ssv:Enumeration` with its name: OMSimulator 3.0 applies only Real, Integer and Boolean
+/// parameter values (it logs "Unknown ParameterBinding-type" for the others and drops them),
+/// and fmpy sets an enumeration variable from `int(value)`. Both apply the integer.
+fn parameter_value(value: &Value) -> SsvValue {
+    match value {
+        Value::Real(v) => SsvValue::Real {
             value: model_description::format_double(*v),
         },
-        (_, Value::Integer(v)) => SsvValue::Integer {
+        Value::Integer(v) => SsvValue::Integer {
             value: v.to_string(),
         },
-        (_, Value::Boolean(v)) => SsvValue::Boolean {
+        Value::Boolean(v) => SsvValue::Boolean {
             value: v.to_string(),
         },
-        (_, Value::String(v)) => SsvValue::String { value: v.clone() },
+        Value::String(v) => SsvValue::String { value: v.clone() },
     }
 }
 
@@ -356,7 +529,7 @@ fn component(system: &System, index: usize, source: String) -> Result<SsdCompone
             Some(SsdConnector {
                 name: v.name.clone(),
                 kind: kind.to_owned(),
-                ty: connector_type(&v.ty),
+                ty: Some(connector_type(&info.model_identifier, &v.ty)),
             })
         })
         .collect::<Vec<_>>();
@@ -388,7 +561,7 @@ fn component(system: &System, index: usize, source: String) -> Result<SsdCompone
         }
         parameters.push(SsvParameter {
             name: variable.name.clone(),
-            value: parameter_value(&variable.ty, &value),
+            value: parameter_value(&value),
         });
     }
     let parameter_bindings = (!parameters.is_empty()).then(|| ParameterBindings {
@@ -413,6 +586,56 @@ fn component(system: &System, index: usize, source: String) -> Result<SsdCompone
     })
 }
 
+fn oms_annotation(simulation: OmsSimulationInformation) -> Annotations {
+    Annotations {
+        annotations: vec![Annotation {
+            kind: OMS_ANNOTATION.into(),
+            oms: Some(OmsAnnotations {
+                simulation: Some(simulation),
+            }),
+        }],
+    }
+}
+
+/// OMSimulator's annotation for a weakly coupled system stepped at `step_size`: without it,
+/// OMSimulator 3.0 cannot tell the system's type and refuses the file.
+fn oms_system_annotations(step_size: f64) -> Annotations {
+    oms_annotation(OmsSimulationInformation {
+        fixed_step: Some(OmsFixedStepMaster {
+            description: "oms-ma".into(),
+            step_size: model_description::format_double(step_size),
+        }),
+        ..OmsSimulationInformation::default()
+    })
+}
+
+/// OMSimulator's annotation on the default experiment: OMSimulator 3.0 warns ("wrong/deprecated
+/// content") about a default experiment without one.
+fn oms_experiment_annotations(system: &str) -> Annotations {
+    oms_annotation(OmsSimulationInformation {
+        result_file: Some(format!("{system}_res.csv")),
+        logging_interval: Some("0".into()),
+        buffer_size: Some("1".into()),
+        signal_filter: Some(".*".into()),
+        ..OmsSimulationInformation::default()
+    })
+}
+
+/// The fixed step of OMSimulator's annotation on the system, if there is one.
+fn oms_step_size(path: &Path, system: &SsdSystem) -> Result<Option<f64>> {
+    let step = system
+        .annotations
+        .iter()
+        .flat_map(|a| &a.annotations)
+        .filter(|a| a.kind == OMS_ANNOTATION)
+        .find_map(|a| a.oms.as_ref()?.simulation.as_ref()?.fixed_step.as_ref());
+    step.map(|s| {
+        model_description::parse_double(&s.step_size)
+            .map_err(|e| ssp_error(path, format!("oms:FixedStepMaster stepSize: {e}")))
+    })
+    .transpose()
+}
+
 /// The `SystemStructure.ssd` text of `system`.
 pub fn system_structure(system: &System, experiment: SspExperiment) -> Result<String> {
     let sources = resource_names(system)?;
@@ -421,6 +644,7 @@ pub fn system_structure(system: &System, experiment: SspExperiment) -> Result<St
         .enumerate()
         .map(|(i, source)| component(system, i, source))
         .collect::<Result<Vec<_>>>()?;
+    let enumerations = enumerations(system);
     let connections: Vec<SsdConnection> = system
         .connections()
         .iter()
@@ -435,17 +659,21 @@ pub fn system_structure(system: &System, experiment: SspExperiment) -> Result<St
         xmlns_ssd: NS_SSD.into(),
         xmlns_ssc: NS_SSC.into(),
         xmlns_ssv: NS_SSV.into(),
+        xmlns_oms: NS_OMS.into(),
         version: "1.0".into(),
         name: system.name.clone(),
         system: SsdSystem {
             name: system.name.clone(),
             elements: (!components.is_empty()).then_some(Elements { components }),
             connections: (!connections.is_empty()).then_some(Connections { connections }),
+            annotations: experiment.step_size.map(oms_system_annotations),
         },
+        enumerations: (!enumerations.is_empty()).then_some(Enumerations { enumerations }),
         default_experiment: (experiment.start_time.is_some() || experiment.stop_time.is_some())
             .then(|| SsdDefaultExperiment {
                 start_time: experiment.start_time.map(model_description::format_double),
                 stop_time: experiment.stop_time.map(model_description::format_double),
+                annotations: Some(oms_experiment_annotations(&system.name)),
             }),
     };
     let mut body = String::new();
@@ -517,6 +745,7 @@ pub fn read(path: &Path) -> Result<SspSystem> {
     })?;
     let ssd: Ssd =
         quick_xml::de::from_str(&xml).map_err(|e| ssp_error(path, format!("{SSD_NAME}: {e}")))?;
+    let step_size = oms_step_size(path, &ssd.system)?;
     let mut system = System::new(&ssd.system.name);
     let components = ssd
         .system
@@ -606,8 +835,12 @@ pub fn read(path: &Path) -> Result<SspSystem> {
         Some(d) => SspExperiment {
             start_time: parse_time(path, d.start_time.as_deref())?,
             stop_time: parse_time(path, d.stop_time.as_deref())?,
+            step_size,
         },
-        None => SspExperiment::default(),
+        None => SspExperiment {
+            step_size,
+            ..SspExperiment::default()
+        },
     };
     Ok(SspSystem { system, experiment })
 }

@@ -9,27 +9,20 @@ use common::build_fmu;
 use fmi_master::ssp::{self, SspExperiment};
 use fmi_master::{Error, Experiment, Fmu, InstanceOptions, RunOptions, System};
 
-/// The SSP 1.0 schemas shipped by fmpy: `SSP_SCHEMA_DIR`, else found through `FMPY_PYTHON`
-/// (set by tools/test.sh), else the project's venv.
-fn schema_dir() -> PathBuf {
+/// The SSP 1.0 schemas: `SSP_SCHEMA_DIR`, else fmpy's, else the copy beside OMSimulator in the
+/// third-party tools; `None` when there is none of them.
+fn schema_dir() -> Option<PathBuf> {
     if let Ok(dir) = std::env::var("SSP_SCHEMA_DIR") {
-        return PathBuf::from(dir);
+        return Some(PathBuf::from(dir));
     }
-    let python = std::env::var("FMPY_PYTHON").unwrap_or_else(|_| {
-        concat!(env!("CARGO_MANIFEST_DIR"), "/../target/venv/bin/python").to_owned()
+    let fmpy = testkit::fmpy_python().and_then(|python| {
+        let script =
+            "import fmpy, os; print(os.path.join(os.path.dirname(fmpy.__file__), 'ssp', 'schema'))";
+        let out = Command::new(python).args(["-c", script]).output().ok()?;
+        Some(PathBuf::from(String::from_utf8_lossy(&out.stdout).trim()))
     });
-    let output = Command::new(&python)
-        .args([
-            "-c",
-            "import fmpy, os; print(os.path.join(os.path.dirname(fmpy.__file__), 'ssp', 'schema'))",
-        ])
-        .output()
-        .unwrap_or_else(|e| panic!("{python}: {e}; install fmpy (see tools/test.sh)"));
-    assert!(
-        output.status.success(),
-        "fmpy is not importable with {python}"
-    );
-    PathBuf::from(String::from_utf8(output.stdout).unwrap().trim())
+    let oms = testkit::checkers_dir().join("omsimulator/share/OMSimulator/schema/ssp");
+    fmpy.or_else(|| oms.is_dir().then_some(oms))
 }
 
 fn system(dir: &std::path::Path) -> System {
@@ -49,6 +42,7 @@ fn system(dir: &std::path::Path) -> System {
 const EXPERIMENT: SspExperiment = SspExperiment {
     start_time: Some(0.0),
     stop_time: Some(2.0),
+    step_size: Some(1e-3),
 };
 
 #[test]
@@ -57,8 +51,21 @@ fn system_structure_validates_against_the_ssp_1_0_schema() {
     let system = system(dir.path());
     let ssd = ssp::system_structure(&system, EXPERIMENT).unwrap();
     assert!(ssd.contains("<ssv:Real value=\"0.5\"/>"), "{ssd}");
+    // Enumerations: bound by their item's value, which OMSimulator and fmpy both apply; the
+    // connector names its type, listed once in ssd:Enumerations.
+    assert!(ssd.contains("<ssv:Integer value=\"2\"/>"), "{ssd}");
     assert!(
-        ssd.contains("<ssv:Enumeration value=\"negated\"/>"),
+        ssd.contains("<ssc:Enumeration name=\"Gain.Mode\"/>"),
+        "{ssd}"
+    );
+    assert_eq!(
+        ssd.matches("<ssc:Enumeration name=\"Gain.Mode\">").count(),
+        1,
+        "{ssd}"
+    );
+    // OMSimulator's system type and fixed step.
+    assert!(
+        ssd.contains("<oms:FixedStepMaster description=\"oms-ma\" stepSize=\"0.001\"/>"),
         "{ssd}"
     );
     assert!(
@@ -66,16 +73,23 @@ fn system_structure_validates_against_the_ssp_1_0_schema() {
         "defaults are not written: {ssd}"
     );
     assert!(ssd.contains("source=\"resources/Gain.fmu\""), "{ssd}");
+    let Some(schemas) = schema_dir() else {
+        testkit::skip("the SSP 1.0 schemas (fmpy in target/venv)");
+        return;
+    };
     let path = dir.path().join("SystemStructure.ssd");
     std::fs::write(&path, &ssd).unwrap();
-    let schema = schema_dir().join("SystemStructureDescription.xsd");
-    let output = Command::new("xmllint")
+    let schema = schemas.join("SystemStructureDescription.xsd");
+    let Ok(output) = Command::new("xmllint")
         .arg("--noout")
         .arg("--schema")
         .arg(&schema)
         .arg(&path)
         .output()
-        .expect("xmllint (Debian libxml2-utils) is needed");
+    else {
+        testkit::skip("xmllint (Debian libxml2-utils)");
+        return;
+    };
     assert!(
         output.status.success(),
         "{}\n{ssd}",
@@ -112,7 +126,7 @@ fn ssp_round_trip_keeps_wiring_and_parameters_and_runs_the_same() {
         .iter()
         .map(|p| format!("{}={}", p.target, p.value))
         .collect();
-    assert_eq!(bound, ["ctrl.k=0.5", "ctrl.mode=negated"]);
+    assert_eq!(bound, ["ctrl.k=0.5", "ctrl.mode=2"]);
 
     let experiment = Experiment {
         start_time: 0.0,

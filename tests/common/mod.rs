@@ -1,8 +1,8 @@
 //! Helpers shared by the third-party importer tests (`fmi_rs_import`, `fmi_crate_import`): where
 //! the built FMUs are, the in-process plant reference they are compared with, and the comparison.
 //!
-//! A missing FMU fails the test with the folder named: these tests prove that the built units
-//! work in foreign importers, so "nothing built" must never pass.
+//! Without the built units a test skips and says so (a plain `cargo test` on a fresh clone);
+//! under the test command, which builds them, it fails instead (`testkit`).
 
 // Each test crate uses a different subset of these helpers.
 #![allow(dead_code)]
@@ -26,9 +26,13 @@ pub const TOL: f64 = 1e-12;
 
 /// The folder with the built FMUs: `FMU_DIR`, else `<repo>/target/fmu`.
 pub fn fmu_dir() -> PathBuf {
-    std::env::var_os("FMU_DIR")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("target/fmu"))
+    testkit::fmu_dir()
+}
+
+/// Whether the built units are missing, reported as a skip (a failure under the test
+/// command): `if common::units_missing() { return; }` opens every test that loads them.
+pub fn units_missing() -> bool {
+    testkit::skip_without_fmus(&MODELS)
 }
 
 /// `<FMU_DIR>/<model>.fmu`; panics, naming FMU_DIR, when it is not there.

@@ -180,11 +180,27 @@ pub fn reference_enum() -> EnumType {
     }
 }
 
+/// Variables a controller output depends on: `per_joint` families (`Kv` means `Kv[i]` for
+/// the output of joint i) and `shared` scalars.
+#[derive(Clone, Copy)]
+pub struct TauTerms {
+    pub per_joint: &'static [&'static str],
+    pub shared: &'static [&'static str],
+}
+
 /// The input rows (q, dq, qd, dqd, ddqd) and the output rows tau, e, r and, if `with_fhat`,
 /// fhat, with their true per-joint dependencies: `e[i]` on `q[i]`, `qd[i]`; `r[i]` on `q[i]`,
 /// `dq[i]`, `qd[i]`, `dqd[i]`; `fhat[i]` on all five inputs of joint i; `tau[i]` on
 /// `tau_depends_on` (input family names) of joint i.
-pub fn io_rows<M: ControllerUnit>(with_fhat: bool, tau_depends_on: &[&str]) -> Vec<Variable<M>> {
+///
+/// At initialization (the InitialUnknowns dependencies) W is zero, so fhat depends on nothing;
+/// e and r depend on their inputs and on the reference settings, r also on Lambda; tau on what
+/// r does, on Kv and on `tau_initial` (the unit's own terms of the law).
+pub fn io_rows<M: ControllerUnit>(
+    with_fhat: bool,
+    tau_depends_on: &[&str],
+    tau_initial: TauTerms,
+) -> Vec<Variable<M>> {
     use Causality::{Input, Output};
     use Variability::Continuous;
     let mut v: Vec<Variable<M>> = Vec::new();
@@ -318,6 +334,38 @@ pub fn io_rows<M: ControllerUnit>(with_fhat: bool, tau_depends_on: &[&str]) -> V
             _ => &INPUT_FAMILIES,
         };
         out.depends_on = on.iter().map(|b| elem(b, i).to_string()).collect();
+        const E: TauTerms = TauTerms {
+            per_joint: &["q", "qd"],
+            shared: &["reference"],
+        };
+        const R: TauTerms = TauTerms {
+            per_joint: &["q", "qd", "dq", "dqd", "A", "Lambda"],
+            shared: &["reference", "omega"],
+        };
+        let terms: &[TauTerms] = match out.name.split('[').next().unwrap_or_default() {
+            "tau" => &[
+                R,
+                TauTerms {
+                    per_joint: &["Kv"],
+                    shared: &[],
+                },
+                tau_initial,
+            ],
+            "e" => &[E],
+            "r" => &[R],
+            _ => &[],
+        };
+        out.initial_depends_on = Some(
+            terms
+                .iter()
+                .flat_map(|t| {
+                    t.per_joint
+                        .iter()
+                        .map(move |b| elem(b, i).to_string())
+                        .chain(t.shared.iter().map(|s| s.to_string()))
+                })
+                .collect(),
+        );
     }
     debug_assert_eq!(v.len(), N_INPUT_ROWS + 3 * M::OUTPUT_FAMILIES);
     v

@@ -9,8 +9,8 @@
 //! `dq[i]`, `qd[i]`, `dqd[i]` (not `ddqd[i]`).
 
 use crate::controller::{
-    ControllerUnit, DQ, Io, Q, controller_model_items, gain_rows, impl_controller_unit, io_rows,
-    reference_enum, reference_rows,
+    ControllerUnit, DQ, Io, Q, TauTerms, controller_model_items, gain_rows, impl_controller_unit,
+    io_rows, reference_enum, reference_rows,
 };
 use crate::table::{NON_NEGATIVE, POSITIVE, bounded, elem, per_joint, real_in, row};
 use fmi_runtime::{Causality, CoSimModel, EnumType, StepOutcome, Value, Variability, Variable};
@@ -60,7 +60,14 @@ impl CoSimModel for FuzzySmc {
     fn variables() -> Vec<Variable<Self>> {
         use Causality::Parameter;
         use Variability::Tunable;
-        let mut v: Vec<Row> = io_rows(false, &["q", "dq", "qd", "dqd"]);
+        let mut v: Vec<Row> = io_rows(
+            false,
+            &["q", "dq", "qd", "dqd"],
+            TauTerms {
+                per_joint: &["Kf"],
+                shared: &["Phi_s"],
+            },
+        );
         v.extend(gain_rows());
         per_joint(
             &mut v,

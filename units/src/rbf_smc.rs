@@ -13,8 +13,8 @@
 //! network's parameters and its doStep.
 
 use crate::controller::{
-    ControllerUnit, DQ, DQD, INPUT_FAMILIES, Io, Q, QD, controller_model_items, finite_output,
-    gain_rows, impl_controller_unit, io_rows, reference_enum, reference_rows,
+    ControllerUnit, DQ, DQD, INPUT_FAMILIES, Io, Q, QD, TauTerms, controller_model_items,
+    finite_output, gain_rows, impl_controller_unit, io_rows, reference_enum, reference_rows,
 };
 use crate::table::{
     NON_NEGATIVE, POSITIVE, bounded, elem, finite_real, integer, real_in, real_type, row,
@@ -179,7 +179,14 @@ impl CoSimModel for RbfSmc {
     fn variables() -> Vec<Variable<Self>> {
         use Causality::Parameter;
         use Variability::{Fixed, Tunable};
-        let mut v: Vec<Row> = io_rows(true, &INPUT_FAMILIES);
+        let mut v: Vec<Row> = io_rows(
+            true,
+            &INPUT_FAMILIES,
+            TauTerms {
+                per_joint: &[],
+                shared: &["epsN", "bd", "robust", "phi"],
+            },
+        );
         v.extend(gain_rows());
         let scalars: [ScalarRow; 3] = [
             (

@@ -211,6 +211,11 @@ impl CoSimModel for RobotArm3 {
             |s, i| Value::Real(s.dq_out(i)),
             None,
         );
+        // At initialization the state is its start parameters: q[i] = q0[i], dq[i] = dq0[i].
+        for out in v.iter_mut().filter(|r| r.causality == Output) {
+            let start = format!("{}0", out.name.split('[').next().unwrap_or_default());
+            out.initial_depends_on = Some(vec![elem(&start, out.index).to_string()]);
+        }
         v.push(row(
             "model".into(),
             "Arm model: 1 paper (default), 2 planar, 3 elbow [-]".into(),

@@ -124,6 +124,7 @@ pub fn row<M>(
         get,
         set,
         depends_on: Vec::new(),
+        initial_depends_on: None,
     }
 }
 

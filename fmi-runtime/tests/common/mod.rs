@@ -95,6 +95,7 @@ fn var(
         } else {
             vec![]
         },
+        initial_depends_on: None,
     }
 }
 
