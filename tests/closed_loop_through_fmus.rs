@@ -91,6 +91,9 @@ fn max_difference(rec: &Recording, unit: &str, trace: &Trace) -> f64 {
 
 #[test]
 fn improved_rbf_loop_through_fmus_equals_in_process_to_1e_12() {
+    if common::units_missing() {
+        return;
+    }
     let rec = closed_loop("RbfSmc", &[])
         .run(&experiment(), &quiet())
         .unwrap();
@@ -109,6 +112,9 @@ fn improved_rbf_loop_through_fmus_equals_in_process_to_1e_12() {
 
 #[test]
 fn plain_baseline_set_through_fmu_variables_equals_in_process_baseline() {
+    if common::units_missing() {
+        return;
+    }
     let set = CentreSet::plain_baseline();
     let mut bindings = vec![
         ("RbfSmc.nodes".to_string(), set.nodes.to_string()),
@@ -138,6 +144,9 @@ fn plain_baseline_set_through_fmu_variables_equals_in_process_baseline() {
 
 #[test]
 fn fuzzy_loop_through_fmus_equals_in_process_to_1e_12() {
+    if common::units_missing() {
+        return;
+    }
     let rec = closed_loop("FuzzySmc", &[])
         .run(&experiment(), &quiet())
         .unwrap();
@@ -152,6 +161,9 @@ fn fuzzy_loop_through_fmus_equals_in_process_to_1e_12() {
 
 #[test]
 fn generated_ssp_runs_to_the_same_result_as_the_fmu_list() {
+    if common::units_missing() {
+        return;
+    }
     let path = fmu_dir().join("RobotArm3_RbfSmc.ssp");
     assert!(
         path.exists(),

@@ -100,6 +100,9 @@ fn init(inst: &mut InstanceCS, set: impl FnOnce(&mut InstanceCS)) {
 
 #[test]
 fn strict_schema_reads_every_model_description() {
+    if common::units_missing() {
+        return;
+    }
     for model in MODELS {
         let imp = import(model);
         let md = imp.model_description();
@@ -128,6 +131,9 @@ fn strict_schema_reads_every_model_description() {
 
 #[test]
 fn every_unit_instantiates_steps_and_logs_no_warning() {
+    if common::units_missing() {
+        return;
+    }
     for model in MODELS {
         let imp = import(model);
         let name = format!("{model}-steps");
@@ -157,6 +163,9 @@ fn every_unit_instantiates_steps_and_logs_no_warning() {
 
 #[test]
 fn an_illegal_call_is_refused_and_logged_as_an_error() {
+    if common::units_missing() {
+        return;
+    }
     for model in MODELS {
         let imp = import(model);
         let name = format!("{model}-illegal");
@@ -214,6 +223,9 @@ fn plant_through_fmi_crate(case: &PlantCase, name: &str) -> Vec<[f64; 6]> {
 
 #[test]
 fn plant_matches_the_in_process_arm_to_1e_12() {
+    if common::units_missing() {
+        return;
+    }
     for (case, name) in [
         (PlantCase::paper(), "arm-paper"),
         (PlantCase::planar(), "arm-planar"),
@@ -229,6 +241,9 @@ fn plant_matches_the_in_process_arm_to_1e_12() {
 
 #[test]
 fn rbf_smc_check_value_and_fmu_state_round_trip() {
+    if common::units_missing() {
+        return;
+    }
     let imp = import("RbfSmc");
     let mut inst = instantiate(&imp, "rbf-state");
     let (q, dq, tau) = (vr3(&imp, "q"), vr3(&imp, "dq"), vr3(&imp, "tau"));

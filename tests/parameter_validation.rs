@@ -31,6 +31,9 @@ fn refusal(fmu: &Fmu, name: &str, value: &str) -> (Status, String) {
 
 #[test]
 fn bad_values_are_refused_with_fmi2error_and_a_message_naming_the_variable() {
+    if common::units_missing() {
+        return;
+    }
     let cases: &[(&str, &[(&str, &str)])] = &[
         (
             "RobotArm3",
@@ -80,6 +83,9 @@ fn bad_values_are_refused_with_fmi2error_and_a_message_naming_the_variable() {
 
 #[test]
 fn a_good_value_is_accepted_and_read_back() {
+    if common::units_missing() {
+        return;
+    }
     let fmu = load("RbfSmc");
     let options = InstanceOptions {
         echo_log: false,

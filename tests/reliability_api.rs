@@ -1082,17 +1082,26 @@ fn cases(default: u32) -> u32 {
 
 #[test]
 fn generated_misuse_never_crashes_and_every_answer_is_allowed() {
+    if reliability_common::units_missing() {
+        return;
+    }
     run(cases(150), "short");
 }
 
 #[test]
 #[ignore = "long: about 20000 sequences per unit"]
 fn generated_misuse_long() {
+    if reliability_common::units_missing() {
+        return;
+    }
     run(cases(20_000), "long");
 }
 
 #[test]
 fn rbfsmc_reference_torque_at_t0() {
+    if reliability_common::units_missing() {
+        return;
+    }
     let u = Unit::load("RbfSmc");
     let inst = u.instance("t0", false);
     inst.init();

@@ -43,6 +43,9 @@ fn runs_read_as_their_rows(u: &Unit, inst: &Inst<'_>, when: &str) {
 
 #[test]
 fn every_run_of_reals_reads_what_its_rows_read() {
+    if reliability_common::units_missing() {
+        return;
+    }
     for model in MODELS {
         let u = Unit::load(model);
         let inst = u.instance("runs", false);
@@ -69,6 +72,9 @@ fn every_run_of_reals_reads_what_its_rows_read() {
 /// outputs, and after a step the same state, bit for bit.
 #[test]
 fn a_run_set_at_once_acts_as_its_values_set_one_by_one() {
+    if reliability_common::units_missing() {
+        return;
+    }
     for model in MODELS {
         let u = Unit::load(model);
         let inputs = u.with_causality(model_description::Causality::Input);
@@ -108,6 +114,9 @@ fn holding<'u>(u: &'u Unit, run: &[Vr], values: &[f64]) -> Inst<'u> {
 /// names the row, and not one of the run's values written (read back in the Error state).
 #[test]
 fn a_refused_value_anywhere_in_a_run_writes_nothing() {
+    if reliability_common::units_missing() {
+        return;
+    }
     for model in ["RbfSmc", "FuzzySmc", "RobotArm3"] {
         let u = Unit::load(model);
         // Every input of the unit, one run (the controllers' 15, the plant's tau and tau_ext).
@@ -140,6 +149,9 @@ fn a_refused_value_anywhere_in_a_run_writes_nothing() {
 /// initialization), or whose rows have a range a value leaves, is refused and writes nothing.
 #[test]
 fn a_run_into_rows_that_refuse_writes_nothing() {
+    if reliability_common::units_missing() {
+        return;
+    }
     let u = Unit::load("RbfSmc");
     // ddqd[1..3] (inputs, 12..15) then tau[1], tau[2] (outputs).
     let ddqd: Vec<Vr> = (12..15).collect();
@@ -171,6 +183,9 @@ fn a_run_into_rows_that_refuse_writes_nothing() {
 /// the count, so the order must be checked on every call.
 #[test]
 fn a_run_out_of_order_goes_value_by_value() {
+    if reliability_common::units_missing() {
+        return;
+    }
     let u = Unit::load("RbfSmc");
     let inst = u.instance("order", false);
     inst.init();
@@ -195,6 +210,9 @@ fn a_run_out_of_order_goes_value_by_value() {
 /// naming the first such output.
 #[test]
 fn a_block_with_a_non_finite_output_is_refused_naming_it() {
+    if reliability_common::units_missing() {
+        return;
+    }
     let u = Unit::load("RbfSmc");
     let inst = u.instance("overflow", true);
     inst.init();

@@ -95,6 +95,9 @@ fn step_until_discard(inst: &Inst<'_>, outs: &[Vr], h: f64, max: usize) -> f64 {
 /// Gamma = 1e12 gives, is not refused: the controllers have no physical torque bound.)
 #[test]
 fn rbfsmc_with_an_absurd_gamma_discards_and_keeps_the_last_good_state() {
+    if reliability_common::units_missing() {
+        return;
+    }
     let u = Unit::load("RbfSmc");
     let inst = u.instance("gamma", true);
     assert_eq!(inst.set_reals(&[u.vr("Gamma")], &[f64::MAX]), OK);
@@ -108,6 +111,9 @@ fn rbfsmc_with_an_absurd_gamma_discards_and_keeps_the_last_good_state() {
 
 #[test]
 fn rbfsmc_with_gamma_1e12_never_gives_non_finite_outputs() {
+    if reliability_common::units_missing() {
+        return;
+    }
     let u = Unit::load("RbfSmc");
     let inst = u.instance("gamma12", true);
     assert_eq!(inst.set_reals(&[u.vr("Gamma")], &[1e12]), OK);
@@ -134,6 +140,9 @@ fn rbfsmc_with_gamma_1e12_never_gives_non_finite_outputs() {
 
 #[test]
 fn robotarm3_with_a_huge_torque_discards_and_keeps_the_last_good_state() {
+    if reliability_common::units_missing() {
+        return;
+    }
     let u = Unit::load("RobotArm3");
     let inst = u.instance("tau", true);
     inst.init();
@@ -161,6 +170,9 @@ fn robotarm3_with_a_huge_torque_discards_and_keeps_the_last_good_state() {
 
 #[test]
 fn robotarm3_diverging_parameters_discard() {
+    if reliability_common::units_missing() {
+        return;
+    }
     // A featherweight arm with a large disturbance: the state leaves |x| <= 1000.
     let u = Unit::load("RobotArm3");
     let inst = u.instance("light", true);
@@ -177,6 +189,9 @@ fn robotarm3_diverging_parameters_discard() {
 /// finite, each step is OK or Discard (never Error or Fatal, never NaN with OK).
 #[test]
 fn huge_finite_inputs_never_give_non_finite_outputs_with_ok() {
+    if reliability_common::units_missing() {
+        return;
+    }
     let mut rng = Rng(0x5eed);
     let mut faults = 0;
     for model in MODELS {
@@ -228,6 +243,9 @@ fn huge_finite_inputs_never_give_non_finite_outputs_with_ok() {
 
 #[test]
 fn overflowing_exact_directional_derivatives_are_errors() {
+    if reliability_common::units_missing() {
+        return;
+    }
     for model in ["RbfSmc", "FuzzySmc"] {
         let u = Unit::load(model);
         let inst = u.instance("dd", false);
@@ -284,6 +302,9 @@ fn refused(u: &Unit, bytes: &[u8], what: &str) {
 
 #[test]
 fn truncated_flipped_foreign_and_oversized_states_are_refused() {
+    if reliability_common::units_missing() {
+        return;
+    }
     let units: Vec<Unit> = MODELS.iter().map(|m| Unit::load(m)).collect();
     for (k, u) in units.iter().enumerate() {
         let (inst, bytes) = state_bytes(u);
@@ -497,11 +518,17 @@ fn mutation_loop(iterations: usize, seed: u64) {
 
 #[test]
 fn resealed_payload_mutations_never_crash_or_give_nan_with_ok() {
+    if reliability_common::units_missing() {
+        return;
+    }
     mutation_loop(3000, 0xfeed);
 }
 
 #[test]
 #[ignore = "long: 100000 mutations per unit"]
 fn resealed_payload_mutations_long() {
+    if reliability_common::units_missing() {
+        return;
+    }
     mutation_loop(100_000, 0xbeef);
 }

@@ -31,6 +31,9 @@ const QUIET: InstanceOptions = InstanceOptions {
 
 #[test]
 fn a_discarding_plant_stops_the_run_keeping_partial_rows() {
+    if reliability_common::units_missing() {
+        return;
+    }
     let _serial = serial();
     let mut system = System::new("diverging");
     system
@@ -121,6 +124,9 @@ fn rewrite(
 
 #[test]
 fn a_guid_mismatch_in_a_real_fmu_is_refused_at_instantiation() {
+    if reliability_common::units_missing() {
+        return;
+    }
     let _serial = serial();
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("RbfSmc.fmu");
@@ -146,6 +152,9 @@ fn a_guid_mismatch_in_a_real_fmu_is_refused_at_instantiation() {
 
 #[test]
 fn hostile_entries_in_a_real_fmu_refuse_it_and_write_nothing_outside() {
+    if reliability_common::units_missing() {
+        return;
+    }
     let _serial = serial();
     let dir = tempfile::tempdir().unwrap();
     let canary = dir.path().join("escaped.txt");
@@ -237,6 +246,9 @@ fn many_instances(rounds: usize) {
 
 #[test]
 fn instantiate_step_free_many_times() {
+    if reliability_common::units_missing() {
+        return;
+    }
     let _serial = serial();
     many_instances(50);
 }
@@ -244,6 +256,9 @@ fn instantiate_step_free_many_times() {
 #[test]
 #[ignore = "for valgrind: 1000 rounds per unit (REPEAT overrides)"]
 fn instantiate_step_free_1000_times() {
+    if reliability_common::units_missing() {
+        return;
+    }
     let _serial = serial();
     let rounds = std::env::var("REPEAT")
         .ok()

@@ -116,12 +116,18 @@ fn mutation_loop(iterations: usize, seed: u64) -> (usize, usize) {
 
 #[test]
 fn mutated_descriptions_never_panic_the_reader() {
+    if reliability_common::units_missing() {
+        return;
+    }
     let (tried, parsed) = mutation_loop(700, 0x0123);
     eprintln!("modelDescription mutations: {tried} tried, {parsed} still parsed");
 }
 
 #[test]
 fn deep_nesting_and_huge_attributes_do_not_crash_the_reader() {
+    if reliability_common::units_missing() {
+        return;
+    }
     let xml = String::from_utf8(description("RobotArm3")).unwrap();
     let at = xml.find("<ModelVariables>").unwrap() + "<ModelVariables>".len();
     for depth in [1_000, 100_000] {
@@ -145,6 +151,9 @@ fn deep_nesting_and_huge_attributes_do_not_crash_the_reader() {
 #[test]
 #[ignore = "long: 50000 mutations per description"]
 fn mutated_descriptions_long() {
+    if reliability_common::units_missing() {
+        return;
+    }
     let (tried, parsed) = mutation_loop(50_000, 0x4567);
     eprintln!("modelDescription mutations: {tried} tried, {parsed} still parsed");
 }

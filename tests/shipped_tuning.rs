@@ -27,6 +27,9 @@ fn default_centre_set_is_the_recorded_tuner_best() {
 
 #[test]
 fn built_rbf_smc_fmu_ships_the_record_and_the_tuned_start_values() {
+    if common::units_missing() {
+        return;
+    }
     let path = common::fmu_path("RbfSmc");
     let file = std::fs::File::open(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
     let mut zip = zip::ZipArchive::new(file).unwrap();

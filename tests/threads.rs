@@ -35,6 +35,9 @@ fn run(k: usize) -> Recording {
 
 #[test]
 fn eight_threads_with_their_own_instances_reproduce_their_single_threaded_results() {
+    if common::units_missing() {
+        return;
+    }
     let alone: Vec<Recording> = (0..8).map(run).collect();
     for (k, a) in alone.iter().enumerate().skip(1) {
         assert_ne!(

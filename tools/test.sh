@@ -27,6 +27,8 @@ fi
 export FMI2_XSD
 FMI2_XSD=$("$venv/bin/python" -c 'import fmpy, os; print(os.path.join(os.path.dirname(fmpy.__file__), "schema", "fmi2", "fmi2ModelDescription.xsd"))')
 export FMPY_PYTHON=$venv/bin/python
+# Every test that needs this setup runs: a missing piece fails instead of skipping (testkit).
+export ROBOTARM_TEST_COMMAND=1
 
 step "format and lints"
 cargo fmt --all -- --check

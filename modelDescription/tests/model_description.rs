@@ -337,6 +337,9 @@ fn multiple_set_flag_is_read_but_never_written() {
 
 #[test]
 fn written_xml_validates_against_the_fmi2_schema() {
+    if skip_schema_check() {
+        return;
+    }
     let xml = sample().to_xml().unwrap();
     if let Err(e) = xsd::validate_xml(&xml) {
         panic!("{e}\n{xml}");
@@ -345,6 +348,9 @@ fn written_xml_validates_against_the_fmi2_schema() {
 
 #[test]
 fn schema_check_rejects_an_invalid_description() {
+    if skip_schema_check() {
+        return;
+    }
     // Proves the validation is real: an unknown causality must fail.
     let xml = sample()
         .to_xml()
@@ -499,7 +505,9 @@ fn reads_a_third_party_description() {
     // What we read, we can write, and the result is schema-valid.
     let xml = md.to_xml().unwrap();
     assert!(!xml.contains("Annotations") && !xml.contains("canHandleMultipleSetPerTimeInstant"));
-    xsd::validate_xml(&xml).unwrap();
+    if !skip_schema_check() {
+        xsd::validate_xml(&xml).unwrap();
+    }
 }
 
 #[test]
@@ -556,4 +564,12 @@ fn rejects_bad_documents() {
     let mut md = sample();
     md.model_variables[1].name = "u".into();
     assert!(md.validate().is_err(), "duplicate name");
+}
+
+/// Whether the XSD checks cannot run here (no FMI 2.0 schema or no xmllint): reported as a
+/// skip, or a failure under the test command.
+fn skip_schema_check() -> bool {
+    testkit::skip_without_xmllint()
+        || (xsd::locate_schema().is_err()
+            && testkit::skip("the FMI 2.0 schema (fmpy in target/venv)"))
 }
