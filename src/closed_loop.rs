@@ -173,9 +173,9 @@ pub enum LoopError {
     Controller(#[from] crate::control::ParamError),
 }
 
-/// The true dynamics the RBF network approximates, at one point: MODEL.md's f, less the
-/// external torque `tau_ext` the plant receives besides the controller's (which the controller
-/// then need not supply).
+/// The true dynamics the RBF network approximates, at one point: the f of docs/MODEL.md
+/// section 2a, less the external torque `tau_ext` the plant receives besides the controller's
+/// (which the controller then need not supply).
 pub fn true_f(
     params: &ArmParams,
     t: f64,

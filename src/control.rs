@@ -1,4 +1,4 @@
-//! Sampled controllers of MODEL.md section 2 and their reference trajectory.
+//! Sampled controllers of docs/MODEL.md section 2 and their reference trajectory.
 //!
 //! * [`reference`]: the internal sine reference `q_d,i = A_i sin(w t)` or external values.
 //! * [`rbf`]: the RBF neural-network adaptive sliding-mode controller ([`RbfSmc`], 2a).

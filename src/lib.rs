@@ -5,7 +5,7 @@
 //! * [`control`]: the RBF-NN adaptive sliding-mode controller and the fuzzy sliding-mode
 //!   controller, with their reference trajectory.
 //! * [`closed_loop`]: plant + controller simulated in-process (sample = step).
-//! * [`metrics`]: tracking, effort and chattering measures of MODEL.md section 4.
+//! * [`metrics`]: tracking, effort and chattering measures of docs/MODEL.md section 4.
 //! * [`tuner`]: particle swarm optimisation of the RBF centres and widths.
 
 pub mod closed_loop;

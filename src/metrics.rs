@@ -1,4 +1,4 @@
-//! Tracking, effort and chattering measures of MODEL.md section 4.
+//! Tracking, effort and chattering measures of docs/MODEL.md section 4.
 //!
 //! The building blocks work on plain sample slices with a uniform step `h`; [`RunMetrics`]
 //! applies them to a [`Trace`] per joint. Conventions (used everywhere, including the tuner):

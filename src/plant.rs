@@ -1,4 +1,4 @@
-//! The 3-joint arm plant of MODEL.md section 1: three models of the rigid-body dynamics
+//! The 3-joint arm plant of docs/MODEL.md section 1: three models of the rigid-body dynamics
 //!
 //! ```text
 //! M(q) ddq + C(q, dq) dq + G(q) + F(dq) + tau_d(t) = tau + tau_ext
@@ -26,7 +26,7 @@ mod tests;
 
 /// Bound on every state component (|q_i| in rad, |dq_i| in rad/s). A step whose result would
 /// leave `[-STATE_LIMIT, STATE_LIMIT]` (or turn non-finite) is refused and the state is kept.
-/// It is the divergence criterion of MODEL.md section 3, so the tuner and the FMU agree.
+/// It is the divergence criterion of docs/MODEL.md section 3, so the tuner and the FMU agree.
 pub const STATE_LIMIT: f64 = 1e3;
 
 /// Largest accepted number of RK4 substeps per step.
@@ -72,7 +72,7 @@ pub enum PlantError {
     UnknownDisturbance(String),
 }
 
-/// Which equations of MODEL.md section 1 the plant uses.
+/// Which equations of docs/MODEL.md section 1 the plant uses.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum ArmModel {
@@ -115,7 +115,7 @@ impl FromStr for ArmModel {
     }
 }
 
-/// The disturbance presets of MODEL.md section 1 (values of alpha and beta).
+/// The disturbance presets of docs/MODEL.md section 1 (values of alpha and beta).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum DisturbancePreset {

@@ -1,4 +1,4 @@
-//! Particle swarm optimisation of the RBF centres and widths (MODEL.md section 3).
+//! Particle swarm optimisation of the RBF centres and widths (docs/MODEL.md section 3).
 //!
 //! Decision vector for `m` nodes: the `5 m` centres (`x[d m + j] = c_{d,j}`) followed by the `m`
 //! values `log10 b_j`. Fitness of a candidate: closed loops of `horizon` seconds with the paper
@@ -29,7 +29,7 @@ use rand_chacha::rand_core::{RngCore, SeedableRng};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-/// Every setting of the tuner; `Default` is MODEL.md section 3.
+/// Every setting of the tuner; `Default` is docs/MODEL.md section 3.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct TunerSettings {
     /// Hidden nodes m, 1..=CAPACITY.
@@ -345,7 +345,7 @@ impl Observer for FitnessAccumulator {
     }
 }
 
-/// J of one network (MODEL.md section 3), or the divergence penalty.
+/// J of one network (docs/MODEL.md section 3), or the divergence penalty.
 pub fn fitness(settings: &TunerSettings, set: &CentreSet) -> Result<f64, TunerError> {
     let mut params = settings.controller;
     params.set_centre_set(set);

@@ -5,9 +5,9 @@
 //! values, h <= 0, out-of-order times, foreign and bogus FMU states, mutated state bytes,
 //! instantiation with a wrong GUID, empty name, no callbacks or Model Exchange) on two
 //! instances at once, one of which is freed and re-created along the way. The test keeps its
-//! own model of the FMI 2.0 state machine (FMI.md) and checks each answer against it: nothing
-//! crashes, no fmi2Fatal (that would mean a caught panic), a call outside its states is an
-//! fmi2Error, every fmi2Error comes with a logged message, valid reads are fmi2OK, and
+//! own model of the FMI 2.0 state machine (docs/FMI.md section 4) and checks each answer against
+//! it: nothing crashes, no fmi2Fatal (that would mean a caught panic), a call outside its states
+//! is an fmi2Error, every fmi2Error comes with a logged message, valid reads are fmi2OK, and
 //! fmi2LastSuccessfulTime is the model's time. Afterwards a fresh instance reproduces the
 //! reference run bit for bit.
 //!

@@ -1,5 +1,5 @@
 //! The FMI 2.0 co-simulation state machine: the states and, per function, the set of states in
-//! which a call is allowed (the table of FMI.md, one bitmask per function).
+//! which a call is allowed (the table of docs/FMI.md section 4, one bitmask per function).
 
 /// States of a co-simulation slave.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]

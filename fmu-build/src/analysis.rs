@@ -130,8 +130,9 @@ pub struct Analysis {
     pub metrics: RunMetrics,
 }
 
-/// The trace and the metrics (MODEL.md section 4) of `scenario`'s recorded run. The metrics'
-/// window is t >= 5 s, or the whole run when it is shorter than that (the summary states which).
+/// The trace and the metrics (docs/MODEL.md section 4) of `scenario`'s recorded run. The
+/// metrics' window is t >= 5 s, or the whole run when it is shorter than that (the summary states
+/// which).
 pub fn analyse(rec: &Recording, scenario: &Scenario, fmus: &FmuSet) -> Result<Analysis> {
     let settings = LoopSettings::of(scenario, fmus)?;
     let trace = trace(rec, scenario.controller.unit(), &settings)?;
@@ -158,9 +159,9 @@ fn at(cols: &[Vec<f64>; 3], k: usize) -> Vector3<f64> {
 }
 
 /// The trace of a recorded run of `RobotArm3` + `controller`, with the reference and the true f
-/// computed from the recorded state for the run's `settings`: the f of MODEL.md less the
-/// external torque the plant also receives. A controller without an `fhat` output (the fuzzy
-/// SMC) gets fhat = 0.
+/// computed from the recorded state for the run's `settings`: the f of docs/MODEL.md section 2a
+/// less the external torque the plant also receives. A controller without an `fhat` output (the
+/// fuzzy SMC) gets fhat = 0.
 fn trace(rec: &Recording, controller: &str, settings: &LoopSettings) -> Result<Trace> {
     let q = joints(rec, "RobotArm3", "q")?;
     let dq = joints(rec, "RobotArm3", "dq")?;

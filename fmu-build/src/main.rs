@@ -35,7 +35,7 @@ enum Command {
     Main(MainArgs),
     /// Run one closed loop (arm + a controller) through the FMUs with the master.
     Run(RunArgs),
-    /// Tune the RBF centres and widths by particle swarm optimisation (MODEL.md section 3).
+    /// Tune the RBF centres and widths by particle swarm optimisation (docs/MODEL.md section 3).
     Tune(tune::TuneArgs),
     /// Run the paper's experiments E1..E5 through the FMUs (docs/EXPERIMENTS.md).
     Experiment(experiments::ExperimentArgs),

@@ -11,7 +11,7 @@ use std::time::Instant;
 pub enum ControllerKind {
     /// The improved, PSO-tuned RBF-NN adaptive SMC (RbfSmc with its defaults).
     Rbf,
-    /// The plain RBF-NN SMC baseline: RbfSmc with the hand-set parameters of MODEL.md 2a.
+    /// The plain RBF-NN SMC baseline: RbfSmc with the hand-set parameters of docs/MODEL.md 2a.
     RbfPlain,
     /// The fuzzy SMC (FuzzySmc with its defaults).
     Fuzzy,

@@ -1,6 +1,6 @@
-//! `fmu-build tune`: the particle swarm of MODEL.md section 3 with every setting on the command
-//! line, a progress bar, the history and best set as JSON/CSV, and optionally the result written
-//! into the RbfSmc defaults (with its record shipped in the unit's resources/).
+//! `fmu-build tune`: the particle swarm of docs/MODEL.md section 3 with every setting on the
+//! command line, a progress bar, the history and best set as JSON/CSV, and optionally the result
+//! written into the RbfSmc defaults (with its record shipped in the unit's resources/).
 
 use crate::cargo_build::workspace_root;
 use anyhow::{Context, Result};

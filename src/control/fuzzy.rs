@@ -1,4 +1,4 @@
-//! Fuzzy sliding-mode control (MODEL.md section 2b), model-free.
+//! Fuzzy sliding-mode control (docs/MODEL.md section 2b), model-free.
 //!
 //! ```text
 //! rdot_k = (r_k - r_{k-1}) / h,   rdot_0 = 0

@@ -1,4 +1,4 @@
-//! RBF neural-network adaptive sliding-mode control (MODEL.md section 2a).
+//! RBF neural-network adaptive sliding-mode control (docs/MODEL.md section 2a).
 //!
 //! One network per joint with `m` Gaussian nodes whose centres and widths all joints share:
 //!
@@ -75,7 +75,8 @@ pub struct CentreSet {
     pub widths: [f64; CAPACITY],
 }
 
-/// The half-ranges of the centres, per input `[e, de, q_d, dq_d, ddq_d]` (MODEL.md section 3).
+/// The half-ranges of the centres, per input `[e, de, q_d, dq_d, ddq_d]` (docs/MODEL.md
+/// section 3).
 pub const CENTRE_BOUNDS: [f64; INPUTS] = [0.5, 2.0, 0.3, 0.3, 0.3];
 /// The width of every node of the untuned grid.
 pub const GRID_WIDTH: f64 = 1.0;
@@ -125,9 +126,9 @@ impl CentreSet {
 }
 
 /// Where the improved method's default centres and widths live: the PSO tuner's best set
-/// (MODEL.md section 3), as JSON of a [`CentreSet`]. `fmu-build tune --write-defaults` rewrites
-/// it; the shipped one is the default run (20 particles x 30 iterations, 2 x 10 s, seed 1),
-/// J = 213.2 against 372.4 for the untuned 9-node grid.
+/// (docs/MODEL.md section 3), as JSON of a [`CentreSet`]. `fmu-build tune --write-defaults`
+/// rewrites it; the shipped one is the default run (20 particles x 30 iterations, 2 x 10 s,
+/// seed 1), J = 213.2 against 372.4 for the untuned 9-node grid.
 pub const IMPROVED_CENTRES_JSON: &str = include_str!("improved_centres.json");
 
 /// THE default centre/width set of the improved method (m = 9): the tuned set of
@@ -555,7 +556,8 @@ mod tests {
 
     #[test]
     fn check_value_at_t0() {
-        // MODEL.md 2a: t = 0, q = dq = 0, W = 0 -> r_i = 0.2, tau_i = 50 * 0.2 + 0.4 = 10.4.
+        // docs/MODEL.md section 2a: t = 0, q = dq = 0, W = 0 -> r_i = 0.2,
+        // tau_i = 50 * 0.2 + 0.4 = 10.4.
         for params in [RbfParams::default(), RbfParams::plain_baseline()] {
             let c = RbfSmc::new(params).unwrap();
             let rf = SineReference::default().at(0.0);

@@ -1,4 +1,4 @@
-//! The reference trajectory (MODEL.md section 2).
+//! The reference trajectory (docs/MODEL.md section 2).
 
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};

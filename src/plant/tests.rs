@@ -50,7 +50,7 @@ fn assert_vec_close(name: &str, got: &Vector3<f64>, want: [f64; 3], tol: f64) {
 
 // Point of the hand checks: q = (0.3, -0.7, 1.1), dq = (0.5, -1.2, 0.8), default parameters.
 // The expected numbers were evaluated separately (a short Python script typing in the formulas of
-// MODEL.md section 1 term by term), not with this code.
+// docs/MODEL.md section 1 term by term), not with this code.
 const HQ: [f64; 3] = [0.3, -0.7, 1.1];
 const HDQ: [f64; 3] = [0.5, -1.2, 0.8];
 

@@ -1,6 +1,6 @@
 """RobotArm3 + RbfSmc in a closed loop driven by fmpy's low-level FMU2Slave, as a third-party master
-would wire them (FMI.md names only), compared with the project's own master
-(`fmu-build run --controller rbf`)."""
+would wire them (by the names of docs/FMI.md section 1 only), compared with the project's own
+master (`fmu-build run --controller rbf`)."""
 
 import csv
 import math

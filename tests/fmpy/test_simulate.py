@@ -60,7 +60,8 @@ def controller_alone(model, stop=0.01, **start):
 
 
 def test_rbf_smc_check_value_at_t0_is_10_4():
-    """MODEL.md: at t = 0 with q = dq = 0 and W = 0, r_i = 0.2 and tau_i = 50 * 0.2 + 0.4 = 10.4."""
+    """docs/MODEL.md section 2a: at t = 0 with q = dq = 0 and W = 0, r_i = 0.2 and
+    tau_i = 50 * 0.2 + 0.4 = 10.4."""
     md = read_md("RbfSmc")
     start = {}
     assert variables(md)["reference"].type == "Enumeration"

@@ -1,4 +1,4 @@
-"""The modelDescription.xml of every FMU, as fmpy and xmllint read it (FMI.md, "modelDescription.xml"),
+"""The modelDescription.xml of every FMU, as fmpy and xmllint read it (docs/FMI.md section 2),
 and the capability flags it declares, each checked against what the binary really does."""
 
 import math
@@ -79,8 +79,9 @@ def test_units_and_types_are_declared(model):
 
 
 def test_xml_uses_only_attributes_every_importer_accepts(model):
-    """FMI.md: no canHandleMultipleSetPerTimeInstant, no Annotations in a ScalarVariable, no
-    xmlns:xsi on the root, doubles spelt as the XSD spells them (INF, not inf/nan)."""
+    """docs/FMI.md section 2: no canHandleMultipleSetPerTimeInstant, no Annotations in a
+    ScalarVariable, no xmlns:xsi on the root, doubles spelt as the XSD spells them (INF, not
+    inf/nan)."""
     text = model_description_xml(model).decode("utf-8")
     assert "canHandleMultipleSetPerTimeInstant" not in text
     assert "xmlns:xsi" not in text

@@ -1,5 +1,5 @@
 //! The FuzzySmc unit: the fuzzy sliding-mode controller of [`robotarm::control::fuzzy`]
-//! (MODEL.md section 2b) as an FMI 2.0 co-simulation unit.
+//! (docs/MODEL.md section 2b) as an FMI 2.0 co-simulation unit.
 //!
 //! Inputs, reference, `Kv` and `Lambda` as every controller unit ([`crate::controller`]); outputs `tau[i]`, `e[i]`, `r[i]`, a pure
 //! function of the state and the current inputs, computed in `calculate`. The state is `r` of
@@ -114,7 +114,7 @@ impl CoSimModel for FuzzySmc {
     fn documentation_html() -> String {
         concat!(
             "<h2>FuzzySmc: fuzzy sliding-mode control</h2>\n",
-            "<p>Per joint i, at each communication point t<sub>k</sub> (MODEL.md 2b), model-free:</p>\n",
+            "<p>Per joint i, at each communication point t<sub>k</sub> (docs/MODEL.md 2b), model-free:</p>\n",
             "<pre>e_i     = q_d,i - q_i,   r_i = (dq_d,i - dq_i) + Lambda_i e_i\n",
             "rdot_i  = (r_i,k - r_i,k-1) / h,   rdot_0 = 0   (h: the length of the previous step)\n",
             "sigma   = clip(r_i / Phi_s, -1, 1),   delta = clip(rdot_i / Phi_d,i, -1, 1)\n",
@@ -261,7 +261,7 @@ mod tests {
 
     #[test]
     fn rule_values_through_the_table() {
-        // Hand values of MODEL.md 2b with an external reference at rest (q_d = 0).
+        // Hand values of docs/MODEL.md section 2b with an external reference at rest (q_d = 0).
         let mut m = FuzzySmc::new(None);
         set(&mut m, "reference", Value::Integer(2)).unwrap();
         m.exit_initialization(0.0).unwrap();

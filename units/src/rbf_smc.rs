@@ -1,5 +1,5 @@
 //! The RbfSmc unit: the RBF neural-network adaptive sliding-mode controller of
-//! [`robotarm::control::rbf`] (MODEL.md section 2a) as an FMI 2.0 co-simulation unit.
+//! [`robotarm::control::rbf`] (docs/MODEL.md section 2a) as an FMI 2.0 co-simulation unit.
 //!
 //! Inputs `q[i]`, `dq[i]` and, with `reference = 2` (external), `qd[i]`, `dqd[i]`, `ddqd[i]`;
 //! outputs `tau[i]`, `e[i]`, `r[i]`, `fhat[i]`, a pure function of the weights W and the current
@@ -349,7 +349,7 @@ impl CoSimModel for RbfSmc {
     fn documentation_html() -> String {
         concat!(
             "<h2>RbfSmc: RBF neural-network adaptive sliding-mode control</h2>\n",
-            "<p>Per joint i, at each communication point t<sub>k</sub> (MODEL.md 2a):</p>\n",
+            "<p>Per joint i, at each communication point t<sub>k</sub> (docs/MODEL.md 2a):</p>\n",
             "<pre>e_i    = q_d,i - q_i,   de_i = dq_d,i - dq_i,   r_i = de_i + Lambda_i e_i\n",
             "x_i    = [e_i, de_i, q_d,i, dq_d,i, ddq_d,i]\n",
             "phi_ij = exp(-||x_i - c_j||^2 / b_j^2),   j = 1..nodes\n",
@@ -608,7 +608,8 @@ mod tests {
 
     #[test]
     fn check_value_through_the_table() {
-        // MODEL.md 2a: t = 0, q = dq = 0, W = 0 -> r_i = 0.2, tau_i = 50 * 0.2 + 0.4 = 10.4.
+        // docs/MODEL.md section 2a: t = 0, q = dq = 0, W = 0 -> r_i = 0.2,
+        // tau_i = 50 * 0.2 + 0.4 = 10.4.
         let mut m = RbfSmc::new(None);
         m.exit_initialization(0.0).unwrap();
         for i in 0..3 {
@@ -629,8 +630,8 @@ mod tests {
         set(&mut m, "nodes", Value::Integer(7)).unwrap();
         set(&mut m, "Gamma", Value::Real(15.0)).unwrap();
         for j in 1..=CAPACITY {
-            // MODEL.md: c_{d,j} = 0.1 (-1.5 + 0.5 (j-1)) for j = 1..7; the library's unused
-            // slots repeat node 7, and so do these.
+            // docs/MODEL.md section 2a: c_{d,j} = 0.1 (-1.5 + 0.5 (j-1)) for j = 1..7; the
+            // library's unused slots repeat node 7, and so do these.
             let c = 0.1 * (-1.5 + 0.5 * (j.min(7) - 1) as f64);
             for d in 1..=INPUTS {
                 set(&mut m, &format!("c[{d},{j}]"), Value::Real(c)).unwrap();

@@ -1,5 +1,5 @@
-//! The RobotArm3 unit: the 3-joint arm plant of [`robotarm::plant`] (MODEL.md section 1) as an
-//! FMI 2.0 co-simulation unit.
+//! The RobotArm3 unit: the 3-joint arm plant of [`robotarm::plant`] (docs/MODEL.md section 1) as
+//! an FMI 2.0 co-simulation unit.
 //!
 //! Inputs `tau[i]`, `tau_ext[i]` [N.m] are held over each communication step; outputs `q[i]`
 //! [rad], `dq[i]` [rad/s] are the state at the communication point (no direct feedthrough).
@@ -42,17 +42,17 @@ const MODEL_ITEMS: &[EnumItem] = &[
     EnumItem {
         value: 1,
         name: "paper",
-        description: "the paper's equations as printed (MODEL.md 1a)",
+        description: "the paper's equations as printed (docs/MODEL.md 1a)",
     },
     EnumItem {
         value: 2,
         name: "planar",
-        description: "consistent vertical-plane 3R arm with point masses (MODEL.md 1b)",
+        description: "consistent vertical-plane 3R arm with point masses (docs/MODEL.md 1b)",
     },
     EnumItem {
         value: 3,
         name: "elbow",
-        description: "consistent spatial elbow arm: base yaw, shoulder and elbow pitch (MODEL.md 1c)",
+        description: "consistent spatial elbow arm: base yaw, shoulder and elbow pitch (docs/MODEL.md 1c)",
     },
 ];
 

@@ -3,8 +3,7 @@
 //! errors and refuses late changes of fixed parameters the same way).
 //!
 //! Error messages always start with the variable's name and say the allowed range, as
-//! FMI.md asks ("Unknown or out-of-range values are refused ... with a message that names the
-//! variable and the allowed range").
+//! docs/FMI.md section 1 ("Refused values") promises.
 
 use fmi_runtime::{Causality, Getter, Setter, Value, VarType, Variability, Variable};
 

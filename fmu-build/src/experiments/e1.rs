@@ -159,7 +159,7 @@ pub fn run(ctx: &Context) -> Result<Outcome> {
             "Paper plant, general disturbance alpha = (0.8, 4.5, 4.5), beta = 1; q_d = 0.2 sin t; \
              {} s at h = 1 ms through RobotArm3.fmu + RbfSmc.fmu / FuzzySmc.fmu with fmi-master. \
              Controllers: FuzzySmc at its defaults (Kf = (150, 250, 180), Phi_d = Kf); plain \
-             RBF-NN SMC = RbfSmc with m = 7, flat centres, b = 10, Gamma = 15 (MODEL.md 2a); \
+             RBF-NN SMC = RbfSmc with m = 7, flat centres, b = 10, Gamma = 15 (docs/MODEL.md 2a); \
              improved = RbfSmc at its defaults (shipped PSO-tuned 9-node set, Gamma = 100, sgn). \
              Kv = 50 and Lambda = 5 for all three.",
             ctx.duration()
@@ -167,7 +167,7 @@ pub fn run(ctx: &Context) -> Result<Outcome> {
     );
     text.push_str("## Claims\n\n");
     text.push_str(&report::claims_markdown(&claims));
-    text.push_str("\n## Metrics (MODEL.md section 4; RMS/max/TV/HF/flips/R on t >= 5 s, IAE over the run)\n\n");
+    text.push_str("\n## Metrics (docs/MODEL.md section 4; RMS/max/TV/HF/flips/R on t >= 5 s, IAE over the run)\n\n");
     text.push_str(&report::metrics_markdown(&refs));
     text.push_str(
         "\n## Files\n\n- `fuzzy.csv`, `rbf_plain.csv`, `rbf_improved.csv`: every output of both \

@@ -31,7 +31,7 @@ pub const PAPER_TABLE_1: [(usize, f64, f64, f64); 9] = [
     (12, 0.7115, 0.7423, 0.7134),
 ];
 
-/// Adaptation gain of every run (the paper gives none; MODEL.md 2a's default).
+/// Adaptation gain of every run (the paper gives none; the default of docs/MODEL.md section 2a).
 pub const GAMMA: f64 = 100.0;
 
 /// The seed of run `k` (1-based) with `m` nodes: distinct for every (m, k).
@@ -368,7 +368,7 @@ pub fn run(ctx: &Context) -> Result<Outcome> {
              |c_d| <= (0.5, 2, 0.3, 0.3, 0.3), widths log-uniform in [0.05, 10]), seed = 100 m + k \
              for run k = 1..{runs_per_m}. RbfSmc law with **Gamma = {GAMMA}**, sgn robust term, Kv = 50, \
              Lambda = 5; paper plant, general disturbance, {} s at h = 1 ms. R = Pearson(f_i, fhat_i) \
-             on t >= 5 s per joint (f from MODEL.md 2a incl. tau_d), averaged over the joints; min / \
+             on t >= 5 s per joint (f from docs/MODEL.md 2a incl. tau_d), averaged over the joints; min / \
              max / mean over the runs. The {} runs ran in-process ({} diverged) in {sweep_seconds:.1} s.",
             ctx.duration(),
             rows.len(),

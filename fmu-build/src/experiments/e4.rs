@@ -1,5 +1,6 @@
-//! E4: PSO tuning of the centres and widths (MODEL.md section 3): convergence history, the tuned
-//! set, and the closed loop before (untuned 9-node grid) and after (tuned) through the FMUs.
+//! E4: PSO tuning of the centres and widths (docs/MODEL.md section 3): convergence history, the
+//! tuned set, and the closed loop before (untuned 9-node grid) and after (tuned) through the
+//! FMUs.
 
 use super::report::{self, Claim, Outcome, Quantity, joints3, num, per_joint};
 use super::{Context, FmuRun, network_parameters};
@@ -182,7 +183,7 @@ pub fn run(ctx: &Context) -> Result<Outcome> {
     let claims = vec![
         Claim {
             id: "E4.a".into(),
-            paper: "PSO-optimised c and b \"are close to the optimal value\" (MODEL.md 3: a good run reaches J ~ 200-250, the grid far worse)".into(),
+            paper: "PSO-optimised c and b \"are close to the optimal value\" (docs/MODEL.md 3: a good run reaches J ~ 200-250, the grid far worse)".into(),
             ours: format!(
                 "best J = {} after {} evaluations; untuned grid J = {}",
                 num(result.best_j),
@@ -232,7 +233,7 @@ pub fn run(ctx: &Context) -> Result<Outcome> {
         "E4",
         "PSO tuning of the RBF centres and widths",
         &format!(
-            "`robotarm::tuner::tune` with the settings of MODEL.md section 3{}: seed {}, {} \
+            "`robotarm::tuner::tune` with the settings of docs/MODEL.md section 3{}: seed {}, {} \
              particles, {} iterations, m = {}, fitness runs 2 x {} s (general + large) at h = 1 ms \
              with Gamma = {}, sgn; inertia {} -> {}, c1 = c2 = {}, |v| <= {} span. Tuning took \
              {tune_seconds:.1} s in-process. Before/after: RbfSmc.fmu with the untuned grid \

@@ -166,7 +166,7 @@ pub fn run(ctx: &Context) -> Result<Outcome> {
         },
         Claim {
             id: "E5.d".into(),
-            paper: "(not the paper's: MODEL.md 2a) the boundary layer sat(r / 0.05) removes the sgn term's chattering".into(),
+            paper: "(not the paper's: docs/MODEL.md 2a) the boundary layer sat(r / 0.05) removes the sgn term's chattering".into(),
             ours: format!(
                 "TV sat {} vs sgn {}; HF sat {} vs sgn {}; RMS e sat {} vs sgn {}",
                 joints3(tv(sat)),

@@ -1,6 +1,6 @@
-//! `fmu-build experiment <e1|e2|e3|e4|e5|all>`: the paper's experiments as listed in
-//! `shared/spec/EXPERIMENTS.md`, run through the built FMUs with the project's master (E3 and the
-//! PSO of E4 also in-process, for speed, with a cross-check against the FMU path).
+//! `fmu-build experiment <e1|e2|e3|e4|e5|all>`: the paper's experiments as docs/EXPERIMENTS.md
+//! describes them, run through the built FMUs with the project's master (E3 and the PSO of E4
+//! also in-process, for speed, with a cross-check against the FMU path).
 //!
 //! Each experiment writes under `<out>/<id>/`: the CSV of every FMU run (as the master writes it,
 //! header = `time` + `Instance.variable`), `metrics.json` and `metrics.csv`, SVG figures and a

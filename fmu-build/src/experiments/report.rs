@@ -114,8 +114,8 @@ fn metric_values(j: &JointMetrics) -> [Option<f64>; 9] {
     ]
 }
 
-/// `metrics.json` (one entry per run, MODEL.md section 4 per joint) and `metrics.csv` (one row
-/// per run and joint).
+/// `metrics.json` (one entry per run, docs/MODEL.md section 4 per joint) and `metrics.csv` (one
+/// row per run and joint).
 pub fn write_metrics(dir: &Path, runs: &[&FmuRun]) -> Result<()> {
     let entries: Vec<MetricsEntry> = runs
         .iter()
@@ -319,8 +319,8 @@ pub fn write_joined(ctx: &Context, outcomes: &[Outcome], wall: f64) -> Result<Pa
     );
     let _ = writeln!(
         s,
-        "Setup (shared/spec/EXPERIMENTS.md): paper plant, q(0) = dq(0) = 0, q_d = 0.2 sin t, {} s \
-         at h = 1 ms, RK4 with one substep; metrics of MODEL.md section 4 on t >= 5 s. Every \
+        "Setup (docs/EXPERIMENTS.md): paper plant, q(0) = dq(0) = 0, q_d = 0.2 sin t, {} s \
+         at h = 1 ms, RK4 with one substep; metrics of docs/MODEL.md section 4 on t >= 5 s. Every \
          verdict below is computed from the measured numbers by the test stated next to it.\n",
         ctx.duration()
     );
