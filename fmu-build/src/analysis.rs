@@ -2,7 +2,7 @@
 //! FMU path and the in-process path are measured by the same metric code.
 //!
 //! The trace needs what the recording does not hold: the plant's parameters and external
-//! torque (for the true f), the controller's Lambda and its reference. [`LoopSettings::of`]
+//! torque (for the true f), the controller's Lambda and its reference. [`LoopSettings::of_bindings`]
 //! takes them from the units' own declarations with the run's parameter bindings applied, so
 //! that a run with `--set RobotArm3.disturbance=large` or `--set RbfSmc.A[1]=0.3` is analysed
 //! with those values.
@@ -38,20 +38,25 @@ pub struct LoopSettings {
 }
 
 impl LoopSettings {
-    /// The settings of `scenario`'s run through `fmus`: the units' declarations, created
-    /// in-process, take the bindings of their instance through their variable tables (each
-    /// value parsed as the master parses it for the run, by the loaded unit's own model
-    /// description) and are initialized, as the FMUs of the run were. Bindings of other
-    /// instances are left to the master, which refuses unknown ones.
-    pub fn of(scenario: &Scenario, fmus: &FmuSet) -> Result<Self> {
-        let bindings = scenario.bindings();
+    /// The settings of a run of RobotArm3 and the controller unit `controller` (instances
+    /// named after their units) with `bindings` (`Instance.variable`, value) applied: the
+    /// units' declarations, created in-process, take the bindings of their instance through
+    /// their variable tables (each value parsed as the master parses it for the run, by the
+    /// loaded unit's own model description) and are initialized, as the FMUs of the run were.
+    /// Bindings of other instances are left to the master, which refuses unknown ones.
+    pub fn of_bindings(
+        controller: &str,
+        bindings: &[(String, String)],
+        fmus: &FmuSet,
+    ) -> Result<Self> {
         let mut arm = RobotArm3::new(None);
-        configure(&mut arm, fmus, &bindings)?;
+        configure(&mut arm, fmus, bindings)?;
         let tau_ext = std::array::from_fn(|i| real_of(&arm, &format!("tau_ext[{}]", i + 1)));
         let plant = arm.arm().params().clone();
-        let (lambda, io) = match scenario.controller.unit() {
-            "FuzzySmc" => controller_settings::<FuzzySmc>(fmus, &bindings)?,
-            _ => controller_settings::<RbfSmc>(fmus, &bindings)?,
+        let (lambda, io) = match controller {
+            "FuzzySmc" => controller_settings::<FuzzySmc>(fmus, bindings)?,
+            "RbfSmc" => controller_settings::<RbfSmc>(fmus, bindings)?,
+            other => return Err(anyhow!("{other} is not one of this project's controllers")),
         };
         Ok(Self {
             plant,
@@ -134,8 +139,19 @@ pub struct Analysis {
 /// metrics' window is t >= 5 s, or the whole run when it is shorter than that (the summary states
 /// which).
 pub fn analyse(rec: &Recording, scenario: &Scenario, fmus: &FmuSet) -> Result<Analysis> {
-    let settings = LoopSettings::of(scenario, fmus)?;
-    let trace = trace(rec, scenario.controller.unit(), &settings)?;
+    analyse_bound(rec, scenario.controller.unit(), &scenario.bindings(), fmus)
+}
+
+/// As [`analyse`], for a run of RobotArm3 and `controller` with `bindings` applied (a system
+/// read from an SSP).
+pub fn analyse_bound(
+    rec: &Recording,
+    controller: &str,
+    bindings: &[(String, String)],
+    fmus: &FmuSet,
+) -> Result<Analysis> {
+    let settings = LoopSettings::of_bindings(controller, bindings, fmus)?;
+    let trace = trace(rec, controller, &settings)?;
     let mut window = MetricSettings::default();
     if rec.time.last().is_none_or(|t| *t < window.window_start) {
         window.window_start = rec.time.first().copied().unwrap_or(0.0);
@@ -212,6 +228,10 @@ mod tests {
     use robotarm::plant::DisturbancePreset;
 
     /// The built units (`bash tools/test.sh` builds them before the tests).
+    fn settings_of(scenario: &Scenario, fmus: &FmuSet) -> Result<LoopSettings> {
+        LoopSettings::of_bindings(scenario.controller.unit(), &scenario.bindings(), fmus)
+    }
+
     fn fmus() -> FmuSet {
         FmuSet::load(&crate::cargo_build::target_dir().join("fmu")).unwrap()
     }
@@ -232,8 +252,7 @@ mod tests {
             ControllerKind::RbfPlain,
             ControllerKind::Fuzzy,
         ] {
-            let s =
-                LoopSettings::of(&Scenario::paper(kind, Disturbance::General), &fmus()).unwrap();
+            let s = settings_of(&Scenario::paper(kind, Disturbance::General), &fmus()).unwrap();
             assert_eq!(
                 s.plant,
                 ArmParams::default().with_disturbance(DisturbancePreset::General)
@@ -247,7 +266,7 @@ mod tests {
 
     #[test]
     fn bindings_reach_the_analysis() {
-        let s = LoopSettings::of(
+        let s = settings_of(
             &scenario(
                 ControllerKind::Rbf,
                 &[
@@ -278,7 +297,7 @@ mod tests {
         assert_eq!(s.io.ref_point_at(0.7).qd, want.qd);
         assert_eq!(s.io.ref_point_at(0.7).ddqd, want.ddqd);
         // An external reference is the unit's inputs (unconnected in these runs: their starts).
-        let ext = LoopSettings::of(
+        let ext = settings_of(
             &scenario(
                 ControllerKind::Fuzzy,
                 &[
@@ -323,7 +342,7 @@ mod tests {
             ("RobotArm3.substeps", "0", "substeps = 0 is out of range"),
         ] {
             let fmus = fmus();
-            let err = LoopSettings::of(&scenario(ControllerKind::Rbf, &[(target, value)]), &fmus)
+            let err = settings_of(&scenario(ControllerKind::Rbf, &[(target, value)]), &fmus)
                 .unwrap_err()
                 .to_string();
             assert!(err.contains(says), "{target} = {value}: {err}");

@@ -157,7 +157,7 @@ impl Scenario {
 /// folder of built `.fmu` files and shared by every system made from them (`Fmu` is a shared
 /// handle).
 pub struct FmuSet {
-    units: Vec<(&'static str, Fmu)>,
+    units: Vec<(String, Fmu)>,
     /// Wall time of loading them [s].
     pub load_seconds: f64,
 }
@@ -178,13 +178,25 @@ impl FmuSet {
                 }
                 let fmu =
                     Fmu::load(&path).with_context(|| format!("cannot load {}", path.display()))?;
-                Ok((id, fmu))
+                Ok((id.to_owned(), fmu))
             })
             .collect::<Result<_>>()?;
         Ok(Self {
             units,
             load_seconds: started.elapsed().as_secs_f64(),
         })
+    }
+
+    /// The units of a system already loaded (from an SSP), by model identifier.
+    pub fn of_system(system: &System) -> Self {
+        Self {
+            units: system
+                .elements()
+                .iter()
+                .map(|(_, fmu)| (fmu.model_identifier().to_owned(), fmu.clone()))
+                .collect(),
+            load_seconds: 0.0,
+        }
     }
 
     /// The unit whose model identifier is `id`.

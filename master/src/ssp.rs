@@ -2,8 +2,7 @@
 //!
 //! Written and read through serde + quick-xml. Each instance becomes an `ssd:Component` with
 //! connectors for its inputs, outputs and parameters, connections become `ssd:Connection`s, and
-//! parameter bindings that differ from the unit's start values become an inline
-//! `ssv:ParameterSet`. Element names are written with the conventional `ssd:`/`ssc:`/`ssv:`
+//! the system's parameter bindings become an inline `ssv:ParameterSet`. Element names are written with the conventional `ssd:`/`ssc:`/`ssv:`
 //! prefixes; on reading, prefixes are ignored (quick-xml matches local names).
 
 use std::io::Write;
@@ -551,14 +550,9 @@ fn component(system: &System, index: usize, source: String) -> Result<SsdCompone
             value: binding.value.clone(),
             reason,
         };
+        // Every binding is written, one equal to the start value too: the file states what
+        // the run was given.
         let value = parse_value(&variable.ty, &binding.value).map_err(bad)?;
-        let default = variable
-            .start
-            .as_deref()
-            .and_then(|s| parse_value(&variable.ty, s).ok());
-        if default.as_ref() == Some(&value) {
-            continue;
-        }
         parameters.push(SsvParameter {
             name: variable.name.clone(),
             value: parameter_value(&value),

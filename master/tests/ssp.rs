@@ -35,7 +35,7 @@ fn system(dir: &std::path::Path) -> System {
     system.connect("ctrl.y", "plant.u").unwrap();
     system.set_parameter("ctrl.k", "0.5").unwrap();
     system.set_parameter("ctrl.mode", "negated").unwrap();
-    system.set_parameter("plant.x0", "1").unwrap(); // the default: not written
+    system.set_parameter("plant.x0", "1").unwrap(); // the default
     system
 }
 
@@ -68,10 +68,8 @@ fn system_structure_validates_against_the_ssp_1_0_schema() {
         ssd.contains("<oms:FixedStepMaster description=\"oms-ma\" stepSize=\"0.001\"/>"),
         "{ssd}"
     );
-    assert!(
-        !ssd.contains("x0\"><ssv"),
-        "defaults are not written: {ssd}"
-    );
+    // A binding equal to the start value is written too: the file states the run's values.
+    assert!(ssd.contains("<ssv:Parameter name=\"x0\">"), "{ssd}");
     assert!(ssd.contains("source=\"resources/Gain.fmu\""), "{ssd}");
     let Some(schemas) = schema_dir() else {
         testkit::skip("the SSP 1.0 schemas (fmpy in target/venv)");
@@ -126,7 +124,7 @@ fn ssp_round_trip_keeps_wiring_and_parameters_and_runs_the_same() {
         .iter()
         .map(|p| format!("{}={}", p.target, p.value))
         .collect();
-    assert_eq!(bound, ["ctrl.k=0.5", "ctrl.mode=2"]);
+    assert_eq!(bound, ["ctrl.k=0.5", "ctrl.mode=2", "plant.x0=1"]);
 
     let experiment = Experiment {
         start_time: 0.0,
