@@ -106,3 +106,139 @@ pub fn skip_without_xmllint() -> bool {
         .is_ok_and(|o| o.status.success());
     !runs && skip("xmllint (Debian libxml2-utils)")
 }
+
+/// The Modelica Association's fmusim.
+pub fn fmusim() -> Option<PathBuf> {
+    tool("FMUSIM", "bin/fmusim")
+}
+
+/// The FMI Compliance Checker.
+pub fn fmu_check() -> Option<PathBuf> {
+    tool("FMU_CHECK", "bin/fmuCheck.linux64")
+}
+
+/// OpenModelica's OMSimulator (keep its `share/` beside its `bin/`: it reads its schemas there).
+pub fn omsimulator() -> Option<PathBuf> {
+    tool("OMSIMULATOR", "omsimulator/bin/OMSimulator")
+}
+
+/// Runs OMSimulator with `args` (its temp folder inside `dir`) and returns what it printed,
+/// after checking that it logged nothing: exit 0, no `error:` or `warning:` line, no algebraic
+/// loop, and `info: N warnings` / `info: N errors` (printed only when not zero) absent or 0.
+/// Its exit code hides errors, so the log is what is read.
+pub fn omsimulator_clean(oms: &Path, args: &[&str], dir: &Path) -> String {
+    let out = std::process::Command::new(oms)
+        .args(args)
+        .arg(format!("--tempDir={}", dir.join("oms-temp").display()))
+        .current_dir(dir)
+        .output()
+        .unwrap_or_else(|e| panic!("cannot run {}: {e}", oms.display()));
+    let log = format!(
+        "{}{}",
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(
+        out.status.success(),
+        "OMSimulator {args:?}: {}\n{log}",
+        out.status
+    );
+    let noisy = |line: &str| {
+        let line = line.trim_start();
+        line.starts_with("error:")
+            || line.starts_with("warning:")
+            || line.contains("Alg. loop")
+            || ((line.ends_with(" warnings") || line.ends_with(" errors")) && !line.contains(" 0 "))
+    };
+    assert!(
+        !log.lines().any(noisy),
+        "OMSimulator {args:?} logged:\n{log}"
+    );
+    log
+}
+
+/// A numeric CSV table (header of names, rows of numbers), as the FMI tools write them: names
+/// unquoted and trimmed.
+pub struct Table {
+    pub names: Vec<String>,
+    pub rows: Vec<Vec<f64>>,
+}
+
+impl Table {
+    pub fn read(path: &Path) -> Self {
+        let text = std::fs::read_to_string(path)
+            .unwrap_or_else(|e| panic!("cannot read {}: {e}", path.display()));
+        let mut lines = text.lines().filter(|l| !l.trim().is_empty());
+        let names = lines
+            .next()
+            .unwrap_or_default()
+            .split(',')
+            .map(|n| n.trim().trim_matches('"').to_owned())
+            .collect();
+        let rows = lines
+            .map(|l| {
+                l.split(',')
+                    .map(|x| {
+                        x.trim()
+                            .parse()
+                            .unwrap_or_else(|_| panic!("{}: `{x}` is not a number", path.display()))
+                    })
+                    .collect()
+            })
+            .collect();
+        Self { names, rows }
+    }
+
+    /// The column named `name`.
+    pub fn column(&self, name: &str) -> Vec<f64> {
+        let k = self
+            .names
+            .iter()
+            .position(|n| n == name)
+            .unwrap_or_else(|| panic!("no column {name} in {:?}", self.names));
+        self.rows.iter().map(|r| r[k]).collect()
+    }
+
+    /// The last row of each time (OMSimulator writes a communication point twice: before and
+    /// after the exchange).
+    pub fn last_per_time(mut self) -> Self {
+        let mut rows: Vec<Vec<f64>> = Vec::with_capacity(self.rows.len());
+        for row in self.rows.drain(..) {
+            match rows.last_mut() {
+                Some(last) if last[0] == row[0] => *last = row,
+                _ => rows.push(row),
+            }
+        }
+        self.rows = rows;
+        self
+    }
+
+    /// Names with `prefix` taken off (OMSimulator prefixes each signal with its model and
+    /// system).
+    pub fn strip_prefix(mut self, prefix: &str) -> Self {
+        for n in &mut self.names {
+            if let Some(rest) = n.strip_prefix(prefix) {
+                *n = rest.to_owned();
+            }
+        }
+        self
+    }
+}
+
+/// The largest |a - b| over the columns `names` of two tables of the same times.
+pub fn max_difference(a: &Table, b: &Table, names: &[String]) -> f64 {
+    assert_eq!(a.rows.len(), b.rows.len(), "different numbers of rows");
+    let (ta, tb) = (a.column(&a.names[0]), b.column(&b.names[0]));
+    for (x, y) in ta.iter().zip(&tb) {
+        assert!((x - y).abs() < 1e-9, "times differ: {x} vs {y}");
+    }
+    names
+        .iter()
+        .flat_map(|n| {
+            a.column(n)
+                .into_iter()
+                .zip(b.column(n))
+                .map(|(x, y)| (x - y).abs())
+        })
+        .fold(0.0, f64::max)
+}

@@ -1,0 +1,246 @@
+//! The built units and SSPs under third-party FMI tools no one here wrote: fmusim (validate,
+//! and the cross-check input against `<Id>_ref.csv`), the FMI Compliance Checker (`-k cs`: 0
+//! errors, 0 warnings, read from its log, since its exit code hides them) and OMSimulator (each
+//! unit alone and each SSP: nothing logged, no algebraic loop, the SSPs' trajectories equal to
+//! our master's run of the same file).
+//!
+//! The tools come from `../shared/tools/fmi-checkers` or the paths in `FMUSIM`, `FMU_CHECK`,
+//! `OMSIMULATOR`; a machine without them skips these tests and says so.
+
+mod common;
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use common::MODELS;
+use fmi_master::ssp;
+use fmi_master::{Experiment, RunOptions};
+use testkit::{Table, max_difference};
+
+const SYSTEMS: [&str; 2] = ["RobotArm3_RbfSmc.ssp", "RobotArm3_FuzzySmc.ssp"];
+
+fn built(name: &str) -> PathBuf {
+    common::fmu_dir().join(name)
+}
+
+/// The cross-check run's stop time and step, from `<Id>_ref.opt`.
+fn options(model: &str) -> (f64, f64) {
+    let text = std::fs::read_to_string(built(&format!("{model}_ref.opt"))).unwrap();
+    let value = |key: &str| -> f64 {
+        text.lines()
+            .find_map(|l| l.strip_prefix(key))
+            .and_then(|rest| rest.trim_start_matches(',').trim().parse().ok())
+            .unwrap_or_else(|| panic!("{model}_ref.opt has no {key}"))
+    };
+    (value("StopTime"), value("StepSize"))
+}
+
+/// The output columns of `<Id>_ref.csv`.
+fn reference(model: &str) -> Table {
+    Table::read(&built(&format!("{model}_ref.csv")))
+}
+
+fn run(tool: &Path, args: &[&str]) -> String {
+    let out = Command::new(tool)
+        .args(args)
+        .output()
+        .unwrap_or_else(|e| panic!("cannot run {}: {e}", tool.display()));
+    let text = format!(
+        "{}{}",
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(
+        out.status.success(),
+        "{} {args:?}: {}\n{text}",
+        tool.display(),
+        out.status
+    );
+    text
+}
+
+#[test]
+fn fmusim_validates_each_unit_and_reproduces_the_cross_check_reference() {
+    if common::units_missing() {
+        return;
+    }
+    let Some(fmusim) = testkit::fmusim() else {
+        testkit::skip_tool("fmusim");
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    for model in MODELS {
+        let fmu = built(&format!("{model}.fmu"));
+        run(&fmusim, &["validate", fmu.to_str().unwrap()]);
+        let (stop, step) = options(model);
+        let out = dir.path().join(format!("{model}.csv"));
+        let input = built(&format!("{model}_in.csv"));
+        run(
+            &fmusim,
+            &[
+                "simulate",
+                "--interface-type",
+                "cs",
+                "--stop-time",
+                &stop.to_string(),
+                "--output-interval",
+                &step.to_string(),
+                "--input-file",
+                input.to_str().unwrap(),
+                "--output-file",
+                out.to_str().unwrap(),
+                fmu.to_str().unwrap(),
+            ],
+        );
+        let reference = reference(model);
+        let outputs = reference.names[1..].to_vec();
+        let d = max_difference(&Table::read(&out), &reference, &outputs);
+        assert!(d <= 1e-12, "{model} under fmusim differs by {d:e}");
+    }
+}
+
+#[test]
+fn the_compliance_checker_reports_no_error_and_no_warning_for_each_unit() {
+    if common::units_missing() {
+        return;
+    }
+    let Some(checker) = testkit::fmu_check() else {
+        testkit::skip_tool("the FMI Compliance Checker");
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    for model in MODELS {
+        let (stop, step) = options(model);
+        let log = dir.path().join(format!("{model}.log"));
+        let out = dir.path().join(format!("{model}.csv"));
+        let input = built(&format!("{model}_in.csv"));
+        let fmu = built(&format!("{model}.fmu"));
+        let printed = run(
+            &checker,
+            &[
+                "-k",
+                "cs",
+                "-l",
+                "3",
+                // Every step in the output (its default keeps 500 points), unpacked in our
+                // temporary folder.
+                "-n",
+                "0",
+                "-t",
+                dir.path().to_str().unwrap(),
+                "-s",
+                &stop.to_string(),
+                "-h",
+                &step.to_string(),
+                "-i",
+                input.to_str().unwrap(),
+                "-o",
+                out.to_str().unwrap(),
+                "-e",
+                log.to_str().unwrap(),
+                fmu.to_str().unwrap(),
+            ],
+        );
+        let log = std::fs::read_to_string(&log).unwrap();
+        for counted in ["0 Warning(s)", "0 Error(s)"] {
+            assert!(
+                log.lines().any(|l| l.trim() == counted),
+                "{model}: no `{counted}` in the checker's log:\n{log}\n{printed}"
+            );
+        }
+        assert!(!log.contains("Fatal"), "{model}:\n{log}");
+        // Its own simulation with the cross-check input follows our reference.
+        let reference = reference(model);
+        let d = max_difference(&Table::read(&out), &reference, &reference.names[1..]);
+        assert!(d <= 1e-9, "{model} under the checker differs by {d:e}");
+    }
+}
+
+#[test]
+fn omsimulator_runs_each_unit_alone_with_nothing_logged() {
+    if common::units_missing() {
+        return;
+    }
+    let Some(oms) = testkit::omsimulator() else {
+        testkit::skip_tool("OMSimulator");
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    for model in MODELS {
+        let fmu = built(&format!("{model}.fmu"));
+        let result = format!("--resultFile={model}.csv");
+        testkit::omsimulator_clean(
+            &oms,
+            &[
+                "--mode=cs",
+                "--stopTime=2",
+                "--stepSize=0.001",
+                &result,
+                fmu.to_str().unwrap(),
+            ],
+            dir.path(),
+        );
+        let rows = Table::read(&dir.path().join(format!("{model}.csv"))).last_per_time();
+        assert_eq!(rows.rows.len(), 2001, "{model}");
+        assert!(rows.rows.iter().flatten().all(|x| x.is_finite()), "{model}");
+    }
+}
+
+#[test]
+fn omsimulator_runs_each_ssp_cleanly_and_equals_our_master() {
+    if common::units_missing() {
+        return;
+    }
+    let Some(oms) = testkit::omsimulator() else {
+        testkit::skip_tool("OMSimulator");
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    for name in SYSTEMS {
+        let path = built(name);
+        let read = ssp::read(&path).unwrap();
+        let (stop, step) = (
+            read.experiment.stop_time.unwrap(),
+            read.experiment.step_size.unwrap(),
+        );
+        // OMSimulator's command line stops at its own --stopTime (1 s unless given), whatever
+        // the SSP's default experiment says; the step it takes from the file's annotation.
+        let result = format!("--resultFile={name}.csv");
+        testkit::omsimulator_clean(
+            &oms,
+            &[
+                &format!("--stopTime={stop}"),
+                &result,
+                path.to_str().unwrap(),
+            ],
+            dir.path(),
+        );
+        let system = &read.system.name;
+        let theirs = Table::read(&dir.path().join(format!("{name}.csv")))
+            .last_per_time()
+            .strip_prefix(&format!("{system}.{system}."));
+        let ours_csv = dir.path().join(format!("{name}.ours.csv"));
+        let experiment = Experiment {
+            start_time: 0.0,
+            stop_time: stop,
+            step_size: step,
+            tolerance: None,
+        };
+        let options = RunOptions {
+            csv: Some(ours_csv.clone()),
+            ..RunOptions::default()
+        };
+        read.system.run(&experiment, &options).unwrap();
+        let ours = Table::read(&ours_csv);
+        let states: Vec<String> = ["q", "dq"]
+            .iter()
+            .flat_map(|v| (1..=3).map(move |i| format!("RobotArm3.{v}[{i}]")))
+            .collect();
+        let d = max_difference(&ours, &theirs, &states);
+        // OMSimulator prints 12 significant digits.
+        assert!(
+            d <= 1e-9,
+            "{name}: OMSimulator and our master differ by {d:e}"
+        );
+    }
+}
