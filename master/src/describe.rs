@@ -201,10 +201,10 @@ impl UnitInfo {
     }
 }
 
-/// Reads `modelDescription.xml` text (of the unit at `path`, named in errors) into the master's
-/// view and the full description.
-pub fn from_xml(
-    xml: &str,
+/// Reads the bytes of `modelDescription.xml` (of the unit at `path`, named in errors) into the
+/// master's view and the full description.
+pub fn from_bytes(
+    bytes: &[u8],
     path: &std::path::Path,
 ) -> crate::error::Result<(UnitInfo, model_description::ModelDescription)> {
     use crate::error::Error;
@@ -214,7 +214,9 @@ pub fn from_xml(
         path: path.to_owned(),
         message,
     };
-    let description = md::ModelDescription::from_xml(xml).map_err(|e| malformed(e.to_string()))?;
+    let description = md::utf8_text(bytes)
+        .and_then(md::ModelDescription::from_xml)
+        .map_err(|e| malformed(e.to_string()))?;
     description
         .validate()
         .map_err(|e| malformed(e.to_string()))?;
@@ -224,6 +226,15 @@ pub fn from_xml(
             unit: description.model_name.clone(),
         });
     };
+    // The identifier names the binary, binaries/linux64/<modelIdentifier>.so: it must be a plain
+    // file name, or the messages would name no unit and a hostile one could load a library
+    // outside the FMU.
+    let identifier = co_simulation.model_identifier.as_str();
+    if identifier.is_empty() || identifier.contains(['/', '\\', '\0']) {
+        return Err(malformed(format!(
+            "CoSimulation modelIdentifier `{identifier}` is not a plain file name"
+        )));
+    }
 
     let mut variables = Vec::with_capacity(description.model_variables.len());
     for variable in &description.model_variables {

@@ -78,7 +78,7 @@ impl Fmu {
                 ),
             });
         }
-        let xml = match std::fs::read_to_string(&description_path) {
+        let xml = match std::fs::read(&description_path) {
             Ok(xml) => xml,
             Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
                 return Err(Error::MissingModelDescription {
@@ -92,7 +92,7 @@ impl Fmu {
                 });
             }
         };
-        let (info, description) = crate::describe::from_xml(&xml, path)?;
+        let (info, description) = crate::describe::from_bytes(&xml, path)?;
         let binary = files
             .root()
             .join("binaries")

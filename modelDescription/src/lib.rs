@@ -28,14 +28,21 @@ pub enum Error {
     Xml(#[from] quick_xml::Error),
     #[error("the root element is <{0}>, not <fmiModelDescription>")]
     WrongRoot(String),
+    #[error("modelDescription.xml holds no element: it must have the root <fmiModelDescription>")]
+    NoRoot,
+    #[error("modelDescription.xml is not UTF-8 (at byte {offset}): {reason}")]
+    NotUtf8 { offset: usize, reason: &'static str },
     #[error("fmiVersion is \"{0}\"; only FMI 2.0 is supported")]
     UnsupportedVersion(String),
     #[error("ModelStructure refers to variable index {index}, but there are {count} variables")]
     BadIndex { index: u32, count: usize },
     #[error("invalid model description: {0}")]
     Invalid(String),
-    #[error("{0}")]
-    Io(#[from] std::io::Error),
+    #[error("{path}: {source}")]
+    Io {
+        path: std::path::PathBuf,
+        source: std::io::Error,
+    },
     #[error("XSD validation failed: {0}")]
     Schema(String),
 }
@@ -1082,7 +1089,11 @@ impl ModelDescription {
 
     /// Reads `path` with [`Self::from_xml`].
     pub fn from_file(path: &std::path::Path) -> Result<Self, Error> {
-        Self::from_xml(&std::fs::read_to_string(path)?)
+        let bytes = std::fs::read(path).map_err(|source| Error::Io {
+            path: path.to_owned(),
+            source,
+        })?;
+        Self::from_xml(utf8_text(&bytes)?)
     }
 
     /// Writes the description: an XML declaration, then the document indented by two spaces.
@@ -1091,7 +1102,9 @@ impl ModelDescription {
         use quick_xml::events::{BytesDecl, Event};
 
         let mut writer = Writer::new_with_indent(Vec::new(), b' ', 2);
-        writer.write_event(Event::Decl(BytesDecl::new("1.0", Some("UTF-8"), None)))?;
+        writer
+            .write_event(Event::Decl(BytesDecl::new("1.0", Some("UTF-8"), None)))
+            .map_err(|e| Error::Invalid(format!("cannot write the XML declaration: {e}")))?;
         writer.write_serializable("fmiModelDescription", self)?;
         let mut bytes = writer.into_inner();
         bytes.push(b'\n');
@@ -1260,6 +1273,21 @@ impl ModelDescription {
     }
 }
 
+/// The text of a description file: FMI 2.0 requires UTF-8 (a UTF-8 byte-order mark is allowed).
+/// The error says where the first bad byte is and, for a UTF-16 file, that it is one.
+pub fn utf8_text(bytes: &[u8]) -> Result<&str, Error> {
+    std::str::from_utf8(bytes).map_err(|e| Error::NotUtf8 {
+        offset: e.valid_up_to(),
+        reason: if bytes.starts_with(&[0xff, 0xfe]) || bytes.starts_with(&[0xfe, 0xff]) {
+            "it starts with a UTF-16 byte-order mark (FMI 2.0 requires UTF-8)"
+        } else if e.error_len().is_none() {
+            "the text ends inside a multi-byte character"
+        } else {
+            "invalid byte sequence"
+        },
+    })
+}
+
 /// Rejects documents whose root is not `<fmiModelDescription>` (quick-xml's deserializer does
 /// not look at the root's name).
 fn check_root(xml: &str) -> Result<(), Error> {
@@ -1275,7 +1303,7 @@ fn check_root(xml: &str) -> Result<(), Error> {
                     Err(Error::WrongRoot(name))
                 };
             }
-            Event::Eof => return Err(Error::WrongRoot(String::new())),
+            Event::Eof => return Err(Error::NoRoot),
             _ => {}
         }
     }

@@ -65,14 +65,22 @@ pub fn validate_file(path: &Path, schema: &Path) -> Result<(), Error> {
             ))
         })?;
     if output.status.success() {
-        Ok(())
-    } else {
-        Err(Error::Schema(format!(
-            "{}{}",
-            String::from_utf8_lossy(&output.stderr),
-            String::from_utf8_lossy(&output.stdout)
-        )))
+        return Ok(());
     }
+    let printed = format!(
+        "{}{}",
+        String::from_utf8_lossy(&output.stderr),
+        String::from_utf8_lossy(&output.stdout)
+    );
+    Err(Error::Schema(if printed.trim().is_empty() {
+        format!(
+            "{}: xmllint failed ({}) and printed nothing",
+            path.display(),
+            output.status
+        )
+    } else {
+        printed.trim_end().to_owned()
+    }))
 }
 
 /// Writes `xml` to a temporary file and validates it against the located schema.
@@ -84,7 +92,10 @@ pub fn validate_xml(xml: &str) -> Result<(), Error> {
         std::process::id(),
         COUNTER.fetch_add(1, Ordering::Relaxed)
     ));
-    std::fs::write(&path, xml)?;
+    std::fs::write(&path, xml).map_err(|source| Error::Io {
+        path: path.clone(),
+        source,
+    })?;
     let result = validate_file(&path, &schema);
     let _ = std::fs::remove_file(&path);
     result
