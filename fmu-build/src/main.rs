@@ -18,6 +18,7 @@ use anyhow::{Context, Result, anyhow};
 use clap::{Parser, Subcommand};
 use scenario::{ControllerKind, Disturbance, FmuSet, Scenario};
 use std::path::{Path, PathBuf};
+use std::process::ExitCode;
 
 #[derive(Parser)]
 #[command(version, about = "Build, package and run the robot-arm FMUs")]
@@ -90,11 +91,43 @@ struct RunArgs {
     metrics: Option<PathBuf>,
 }
 
-fn main() -> Result<()> {
-    match Cli::parse()
-        .command
-        .unwrap_or(Command::Build(BuildArgs::default()))
-    {
+/// A user error (a bad file, value or refused call: anything returned as an `Err`) is printed as
+/// `error: <message>` and one `  caused by: <cause>` line per cause, and exits with 1 whatever
+/// `RUST_BACKTRACE` says; only an internal fault, a panic, shows a backtrace (Rust's own).
+fn main() -> ExitCode {
+    match run_command(Cli::parse()) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(error) => {
+            eprint!("{}", report(&error));
+            ExitCode::from(1)
+        }
+    }
+}
+
+/// The chain of `error`'s causes, one line each. A cause whose text ends the line before is not
+/// repeated (the master's errors show their source and also return it as `source()`); a
+/// message of several lines keeps them, indented under its own; an empty one (a bug) shows its
+/// Debug form rather than nothing.
+fn report(error: &anyhow::Error) -> String {
+    use std::fmt::Write as _;
+    let mut out = String::new();
+    let mut previous = String::new();
+    for (depth, cause) in error.chain().enumerate() {
+        let mut text = cause.to_string();
+        if text.trim().is_empty() {
+            text = format!("(empty message) {cause:?}");
+        } else if depth > 0 && previous.ends_with(text.as_str()) {
+            continue;
+        }
+        let label = if depth == 0 { "error" } else { "  caused by" };
+        let _ = writeln!(out, "{label}: {}", text.replace('\n', "\n    "));
+        previous = text;
+    }
+    out
+}
+
+fn run_command(cli: Cli) -> Result<()> {
+    match cli.command.unwrap_or(Command::Build(BuildArgs::default())) {
         Command::Build(args) => {
             build(&args)?;
         }
@@ -192,4 +225,29 @@ fn run(args: &RunArgs) -> Result<()> {
 fn write_json(path: &Path, value: &impl serde::Serialize) -> Result<()> {
     let text = serde_json::to_string_pretty(value)?;
     std::fs::write(path, text + "\n").with_context(|| format!("cannot write {}", path.display()))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn report_lists_each_cause_once() {
+        let io = std::io::Error::other("stream did not contain valid UTF-8");
+        let master = fmi_master::Error::Io {
+            path: "RobotArm3.fmu".into(),
+            source: io,
+        };
+        let error = anyhow::Error::new(master).context("cannot load RobotArm3.fmu");
+        assert_eq!(
+            report(&error),
+            "error: cannot load RobotArm3.fmu\n  \
+             caused by: RobotArm3.fmu: stream did not contain valid UTF-8\n"
+        );
+        let plain = anyhow!("first line\nsecond line").context("outer");
+        assert_eq!(
+            report(&plain),
+            "error: outer\n  caused by: first line\n    second line\n"
+        );
+    }
 }
