@@ -1,9 +1,12 @@
 //! Opening an `.fmu`: a zip unpacked into a fresh temporary folder (removed on drop), refusing
-//! entries that would escape it, symlinks and oversized entries; or a folder already unpacked.
+//! entries that would escape it, symlinks, oversized entries and entries that inflate far more
+//! than real files do; or a folder already unpacked.
 
+use std::cell::Cell;
 use std::fs;
-use std::io::{self, Read};
+use std::io::{self, Read, Seek, Write};
 use std::path::{Component, Path, PathBuf};
+use std::rc::Rc;
 
 use crate::error::{Error, Result};
 
@@ -16,7 +19,24 @@ pub struct Limits {
     pub max_total_bytes: u64,
     /// Most entries.
     pub max_entries: usize,
+    /// Most bytes an entry may unpack to per compressed byte read for it, past its first
+    /// [`RATIO_FREE_BYTES`]; the same bound holds for the archive's entries together, past their
+    /// first [`ARCHIVE_RATIO_FREE_BYTES`]. Checked
+    /// while inflating, against the compressed bytes actually read (a header's sizes may lie), so
+    /// a small file cannot cost much disk: with the default, a 1.4 MB file holding 1 GiB of
+    /// zeros is refused after writing about 1 MiB.
+    pub max_ratio: u64,
 }
+
+/// How much of an entry may unpack regardless of [`Limits::max_ratio`]: 1 MiB. A small file may
+/// compress as well as it likes (a description of repeated elements, a table of zeros) without
+/// risk, and the ratio of a few bytes says little.
+pub const RATIO_FREE_BYTES: u64 = 1 << 20;
+
+/// How much the entries together may unpack regardless of [`Limits::max_ratio`]: 16 MiB, room
+/// for many small files each using its free MiB, while thousands of them (a bomb made of small
+/// entries) still stop there.
+pub const ARCHIVE_RATIO_FREE_BYTES: u64 = 16 << 20;
 
 impl Default for Limits {
     fn default() -> Self {
@@ -24,6 +44,12 @@ impl Default for Limits {
             max_entry_bytes: 1 << 30,
             max_total_bytes: 4 << 30,
             max_entries: 100_000,
+            // 100: no entry of a real FMU comes near it. The project's own units inflate 2.5
+            // times (binaries) to 9.4 times (descriptions), their SSPs' SystemStructure.ssd 14.5
+            // times, the Modelica Reference FMUs' sources at most 10.9 times; a deflated run of
+            // zeros, the plain zip bomb, about 1000 times. 100 is also the bound Apache POI's
+            // ZipSecureFile applies by default for the same purpose.
+            max_ratio: 100,
         }
     }
 }
@@ -122,6 +148,39 @@ pub(crate) fn unsafe_name(name: &str) -> Option<&'static str> {
     None
 }
 
+/// Counts the bytes read through it: the compressed bytes an entry really consumed.
+struct Counting<R> {
+    inner: R,
+    read: Rc<Cell<u64>>,
+}
+
+impl<R: Read> Read for Counting<R> {
+    fn read(&mut self, buf: &mut [u8]) -> io::Result<usize> {
+        let n = self.inner.read(buf)?;
+        self.read.set(self.read.get() + n as u64);
+        Ok(n)
+    }
+}
+
+impl<R: Seek> Seek for Counting<R> {
+    fn seek(&mut self, pos: io::SeekFrom) -> io::Result<u64> {
+        self.inner.seek(pos)
+    }
+}
+
+/// Bytes unpacked against compressed bytes read, for one entry or the whole archive.
+#[derive(Default, Clone, Copy)]
+struct Inflation {
+    unpacked: u64,
+    compressed: u64,
+}
+
+impl Inflation {
+    fn exceeds(self, max_ratio: u64, free_bytes: u64) -> bool {
+        self.unpacked > free_bytes && self.unpacked > self.compressed.saturating_mul(max_ratio)
+    }
+}
+
 fn extract(archive_path: &Path, destination: &Path, limits: Limits) -> Result<()> {
     let io_error = |path: &Path| {
         let path = path.to_owned();
@@ -132,14 +191,20 @@ fn extract(archive_path: &Path, destination: &Path, limits: Limits) -> Result<()
         source,
     };
     let file = fs::File::open(archive_path).map_err(io_error(archive_path))?;
-    let mut archive = zip::ZipArchive::new(io::BufReader::new(file)).map_err(zip_error)?;
+    let read = Rc::new(Cell::new(0));
+    let reader = Counting {
+        inner: io::BufReader::new(file),
+        read: Rc::clone(&read),
+    };
+    let mut archive = zip::ZipArchive::new(reader).map_err(zip_error)?;
     if archive.len() > limits.max_entries {
         return Err(Error::TooManyEntries {
             archive: archive_path.to_owned(),
             limit: limits.max_entries,
         });
     }
-    let mut total: u64 = 0;
+    let mut total = Inflation::default();
+    let mut buffer = vec![0; 64 << 10];
     for index in 0..archive.len() {
         let mut entry = archive.by_index(index).map_err(zip_error)?;
         let name = entry.name().to_owned();
@@ -172,19 +237,50 @@ fn extract(archive_path: &Path, destination: &Path, limits: Limits) -> Result<()
         }
         // `create_new`: a repeated name must not overwrite (or write through) an earlier entry.
         let mut out = fs::File::create_new(&target).map_err(io_error(&target))?;
-        // The declared size may lie: cap what is actually inflated.
-        let written = io::copy(&mut (&mut entry).take(limits.max_entry_bytes + 1), &mut out)
-            .map_err(io_error(&target))?;
-        if written > limits.max_entry_bytes {
-            return Err(oversized());
+        // The declared sizes may lie: what is actually inflated, and read, is what counts. Each
+        // chunk is checked before it is written.
+        let start = read.get();
+        let mut this = Inflation::default();
+        loop {
+            let n = entry.read(&mut buffer).map_err(io_error(&target))?;
+            if n == 0 {
+                break;
+            }
+            this.unpacked += n as u64;
+            this.compressed = read.get() - start;
+            let all = Inflation {
+                unpacked: total.unpacked + this.unpacked,
+                compressed: total.compressed + this.compressed,
+            };
+            if this.unpacked > limits.max_entry_bytes {
+                return Err(oversized());
+            }
+            if all.unpacked > limits.max_total_bytes {
+                return Err(Error::OversizedArchive {
+                    archive: archive_path.to_owned(),
+                    limit: limits.max_total_bytes,
+                });
+            }
+            for (inflation, free_bytes, whole_archive) in [
+                (this, RATIO_FREE_BYTES, false),
+                (all, ARCHIVE_RATIO_FREE_BYTES, true),
+            ] {
+                if inflation.exceeds(limits.max_ratio, free_bytes) {
+                    return Err(Error::CompressionRatio {
+                        archive: archive_path.to_owned(),
+                        entry: name.clone(),
+                        whole_archive,
+                        max_ratio: limits.max_ratio,
+                        free_bytes,
+                        unpacked: inflation.unpacked,
+                        compressed: inflation.compressed,
+                    });
+                }
+            }
+            out.write_all(&buffer[..n]).map_err(io_error(&target))?;
         }
-        total += written;
-        if total > limits.max_total_bytes {
-            return Err(Error::OversizedArchive {
-                archive: archive_path.to_owned(),
-                limit: limits.max_total_bytes,
-            });
-        }
+        total.unpacked += this.unpacked;
+        total.compressed += this.compressed;
     }
     Ok(())
 }

@@ -42,16 +42,36 @@ pub enum Error {
         entry: String,
         reason: &'static str,
     },
-    #[error("{archive}: entry `{entry}` is larger than the limit of {limit} bytes")]
+    #[error(
+        "{archive}: entry `{entry}` is larger than the limit of {limit} bytes \
+         (Limits::max_entry_bytes)"
+    )]
     OversizedEntry {
         archive: PathBuf,
         entry: String,
         limit: u64,
     },
-    #[error("{archive}: unpacks to more than the limit of {limit} bytes")]
+    #[error("{archive}: unpacks to more than the limit of {limit} bytes (Limits::max_total_bytes)")]
     OversizedArchive { archive: PathBuf, limit: u64 },
-    #[error("{archive}: more than the limit of {limit} entries")]
+    #[error("{archive}: more than the limit of {limit} entries (Limits::max_entries)")]
     TooManyEntries { archive: PathBuf, limit: usize },
+    #[error(
+        "{archive}: entry `{entry}` refused: {} unpacks to more than {max_ratio} times the \
+         compressed bytes read ({unpacked} bytes from {compressed}), as a zip bomb does; only \
+         the first {free_bytes} bytes are free of this bound: raise Limits::max_ratio to accept it",
+        if *whole_archive { "the archive up to it" } else { "it" }
+    )]
+    CompressionRatio {
+        archive: PathBuf,
+        entry: String,
+        /// The bound was passed by the entries together, not by this one alone.
+        whole_archive: bool,
+        max_ratio: u64,
+        /// What unpacks free of the bound (for the entry, or for the archive).
+        free_bytes: u64,
+        unpacked: u64,
+        compressed: u64,
+    },
     #[error("{path}: no modelDescription.xml")]
     MissingModelDescription { path: PathBuf },
     #[error("{path}: malformed modelDescription.xml: {message}")]

@@ -169,3 +169,155 @@ fn temporary_folder_is_removed_on_drop_and_a_folder_is_used_in_place() {
     drop(unpacked);
     assert!(folder.is_dir());
 }
+
+/// A name no other test or process uses, for an entry whose leftovers are looked for.
+fn unique_name(what: &str) -> String {
+    let nanos = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .unwrap()
+        .as_nanos();
+    format!("resources/{what}-{}-{nanos}.bin", std::process::id())
+}
+
+/// The master's unpack folders in the temp dir that hold `entry` (there should be none once
+/// the archive was refused or its owner dropped).
+fn unpack_folders_holding(entry: &str) -> Vec<std::path::PathBuf> {
+    std::fs::read_dir(std::env::temp_dir())
+        .unwrap()
+        .filter_map(Result::ok)
+        .filter(|e| e.file_name().to_string_lossy().starts_with("fmi-master-"))
+        .map(|e| e.path())
+        .filter(|folder| folder.join(entry).exists())
+        .collect()
+}
+
+/// A folder holding `bomb.fmu`, whose entry (named uniquely after `what`, returned) is 64 MiB of
+/// zeros: they deflate to about 64 KiB, a ratio near 1000 as in a 1 GiB zip bomb.
+fn bomb(what: &str) -> (tempfile::TempDir, std::path::PathBuf, String) {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("bomb.fmu");
+    let entry = unique_name(what);
+    let zeros = vec![0u8; 64 << 20];
+    write_zip(
+        &path,
+        &[
+            Entry::File("modelDescription.xml", b"<fmiModelDescription/>"),
+            Entry::File(&entry, &zeros),
+        ],
+    );
+    (dir, path, entry)
+}
+
+#[test]
+fn zip_bomb_is_refused_early_naming_the_entry_and_the_bound_leaving_nothing() {
+    let (_dir, path, entry) = bomb("bomb");
+    let started = std::time::Instant::now();
+    let error = Unpacked::open(&path).unwrap_err();
+    let seconds = started.elapsed().as_secs_f64();
+    let Error::CompressionRatio {
+        entry: refused,
+        whole_archive: false,
+        max_ratio: 100,
+        unpacked,
+        ..
+    } = &error
+    else {
+        panic!("not refused for its ratio: {error}");
+    };
+    assert_eq!(refused, &entry);
+    // Stopped within a few MiB of the free first MiB, not after inflating the 64.
+    assert!(*unpacked < 8 << 20, "{error}");
+    assert!(seconds < 5.0, "took {seconds} s");
+    let text = error.to_string();
+    for named in ["bomb.fmu", entry.as_str(), "100 times", "Limits::max_ratio"] {
+        assert!(text.contains(named), "`{text}` does not name {named}");
+    }
+    assert_eq!(
+        unpack_folders_holding(&entry),
+        Vec::<std::path::PathBuf>::new()
+    );
+    // Through Fmu::load too (the unit's loader uses the same limits).
+    assert!(matches!(
+        Fmu::load(&path),
+        Err(Error::CompressionRatio { .. })
+    ));
+    assert_eq!(
+        unpack_folders_holding(&entry),
+        Vec::<std::path::PathBuf>::new()
+    );
+}
+
+#[test]
+fn many_small_entries_that_inflate_like_a_bomb_are_refused_together() {
+    // Each entry stays within its free first MiB; together they inflate about 1000 times, and
+    // pass the 16 MiB the archive may unpack free of the ratio.
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("many.fmu");
+    let zeros = vec![0u8; 1 << 20];
+    let names: Vec<String> = (0..40).map(|i| format!("resources/zeros{i}.bin")).collect();
+    let entries: Vec<Entry<'_>> = names.iter().map(|n| Entry::File(n, &zeros)).collect();
+    write_zip(&path, &entries);
+    let error = Unpacked::open(&path).unwrap_err();
+    assert!(
+        matches!(&error, Error::CompressionRatio { whole_archive: true, unpacked, .. }
+            if *unpacked < 20 << 20),
+        "{error}"
+    );
+    assert!(
+        error.to_string().contains("the archive up to it"),
+        "{error}"
+    );
+}
+
+#[test]
+fn ordinary_archives_open_with_the_default_ratio() {
+    let dir = tempfile::tempdir().unwrap();
+    // A fixture unit, as real FMUs are built.
+    let fmu = build_fmu(dir.path(), "Gain", &[]);
+    assert!(Fmu::load(&fmu).is_ok());
+    // A small entry of zeros (within the free first MiB, ratio ~500) and 8 MiB of table text
+    // (compressing like real resources do, a few times).
+    let zeros = vec![0u8; 512 << 10];
+    let mut table = String::new();
+    let mut x: u64 = 1;
+    while table.len() < 8 << 20 {
+        x = x
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        table.push_str(&format!(
+            "{:.6},{:.6}\n",
+            (x >> 40) as f64 / 1e5,
+            (x >> 20 & 0xfffff) as f64 / 1e3
+        ));
+    }
+    let path = dir.path().join("resources.fmu");
+    write_zip(
+        &path,
+        &[
+            Entry::File("resources/zeros.bin", &zeros),
+            Entry::File("resources/table.csv", table.as_bytes()),
+        ],
+    );
+    let unpacked = Unpacked::open(&path).unwrap();
+    let written = std::fs::read(unpacked.root().join("resources/table.csv")).unwrap();
+    assert_eq!(written, table.as_bytes());
+}
+
+#[test]
+fn a_raised_ratio_accepts_the_bomb() {
+    let (_dir, path, entry) = bomb("accepted-bomb");
+    let limits = Limits {
+        max_ratio: 2_000,
+        ..Limits::default()
+    };
+    let unpacked = Unpacked::open_with(&path, limits).unwrap();
+    let size = std::fs::metadata(unpacked.root().join(&entry))
+        .unwrap()
+        .len();
+    assert_eq!(size, 64 << 20);
+    drop(unpacked);
+    assert_eq!(
+        unpack_folders_holding(&entry),
+        Vec::<std::path::PathBuf>::new()
+    );
+}

@@ -66,6 +66,15 @@ fn master_samples() -> Vec<Error> {
             archive: fmu_path(),
             limit: 100_000,
         },
+        Error::CompressionRatio {
+            archive: fmu_path(),
+            entry: "resources/zeros.bin".into(),
+            whole_archive: false,
+            max_ratio: 100,
+            free_bytes: 1 << 20,
+            unpacked: 1_114_112,
+            compressed: 9_000,
+        },
         Error::MissingModelDescription { path: fmu_path() },
         Error::ModelDescription {
             path: fmu_path(),
@@ -184,6 +193,17 @@ fn master_concerns(error: &Error) -> Vec<String> {
         Error::OversizedArchive { archive, .. } | Error::TooManyEntries { archive, .. } => {
             vec![shown(archive)]
         }
+        Error::CompressionRatio {
+            archive,
+            entry,
+            max_ratio,
+            ..
+        } => vec![
+            shown(archive),
+            format!("`{entry}`"),
+            format!("{max_ratio} times"),
+            "Limits::max_ratio".into(),
+        ],
         Error::ModelDescription { path, .. } => vec![shown(path), "modelDescription.xml".into()],
         Error::NotCoSimulation { path, unit } => vec![shown(path), format!("`{unit}`")],
         Error::MissingBinary { unit, path }
