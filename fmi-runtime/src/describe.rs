@@ -1324,7 +1324,10 @@ mod tests {
         let e = err(try_model_description::<Gain<15>>("").unwrap_err());
         assert!(e.contains("nobody"), "{e}");
         let e = err(try_model_description::<Gain<17>>("").unwrap_err());
-        assert!(e.contains("`k`") && e.contains("not computed at initialization"), "{e}");
+        assert!(
+            e.contains("`k`") && e.contains("not computed at initialization"),
+            "{e}"
+        );
         let e = err(try_model_description::<Gain<18>>("").unwrap_err());
         assert!(e.contains("only on inputs and parameters"), "{e}");
     }
@@ -1334,7 +1337,10 @@ mod tests {
         let xml = model_description::<Gain<16>>("").to_xml().unwrap();
         let initial = &xml[xml.find("<InitialUnknowns>").unwrap()..];
         // y (index 3) on k (1) and u (2); k2 and count state nothing: no attribute.
-        assert!(initial.contains("<Unknown index=\"3\" dependencies=\"1 2\"/>"), "{xml}");
+        assert!(
+            initial.contains("<Unknown index=\"3\" dependencies=\"1 2\"/>"),
+            "{xml}"
+        );
         assert!(initial.contains("<Unknown index=\"4\"/>"), "{xml}");
     }
 
