@@ -30,15 +30,33 @@ def slave(model, name):
     return md, fmu, unzipdir
 
 
-def closed_loop(duration=DURATION, h=H):
+def set_text(md, fmu, name, text):
+    """Sets the variable `name` from its text, by the variable's type (an enumeration by number)."""
+    v = variables(md)[name]
+    if v.type == "Real":
+        fmu.setReal([v.valueReference], [float(text)])
+    elif v.type in ("Integer", "Enumeration"):
+        fmu.setInteger([v.valueReference], [int(text)])
+    elif v.type == "Boolean":
+        fmu.setBoolean([v.valueReference], [text in ("true", "1")])
+    else:
+        fmu.setString([v.valueReference], [text])
+
+
+def closed_loop(duration=DURATION, h=H, bindings=None):
     """Columns `<instance>.<variable>` sampled at t_k = k h, k = 0..n, each row after the exchange at
-    t_k: plant q, dq -> controller inputs -> controller tau -> plant tau; then doStep both."""
+    t_k: plant q, dq -> controller inputs -> controller tau -> plant tau; then doStep both.
+    `bindings` maps an instance name to (variable, text) pairs set before initialization."""
+    bindings = bindings or {}
     pmd, plant, pdir = slave("RobotArm3", "RobotArm3")
     cmd, ctrl, cdir = slave("RbfSmc", "RbfSmc")
     try:
         p_q, p_dq, p_tau = vrs(pmd, "q"), vrs(pmd, "dq"), vrs(pmd, "tau")
         c_q, c_dq = vrs(cmd, "q"), vrs(cmd, "dq")
         c_out = [vr for base in CTRL_OUT for vr in vrs(cmd, base)]
+        for name, md, fmu in (("RobotArm3", pmd, plant), ("RbfSmc", cmd, ctrl)):
+            for variable, text in bindings.get(name, []):
+                set_text(md, fmu, variable, text)
         for fmu in (plant, ctrl):
             fmu.setupExperiment(startTime=0.0, stopTime=duration)
             fmu.enterInitializationMode()
@@ -98,17 +116,22 @@ def compare_to_reference(ours, ref, tol=1e-12):
     return shared
 
 
-def project_reference(tmp_path):
-    """The project's master on the same loop (`fmu-build run`)."""
-    out = tmp_path / "closed_loop_rbf.csv"
+def fmu_build_run(*args):
+    """`fmu-build run ARGS` with the built units; fails the test if it fails."""
     cargo = shutil.which("cargo") or os.path.expanduser("~/.cargo/bin/cargo")
-    cmd = [cargo, "run", "--release", "-q", "-p", "fmu-build", "--", "run", "--controller", "rbf",
-           "--duration", str(DURATION), "--step", str(H), "--disturbance", "general",
-           "--fmu-dir", str(fmu_dir()), "--out", str(out)]
+    cmd = [cargo, "run", "--release", "-q", "-p", "fmu-build", "--", "run",
+           "--fmu-dir", str(fmu_dir()), *map(str, args)]
     run = subprocess.run(cmd, cwd=REPO, capture_output=True, text=True, timeout=1800)
     if run.returncode != 0:
         pytest.fail(f"{' '.join(cmd)} failed ({run.returncode}):\n{run.stderr[-3000:]}")
-    assert out.is_file(), f"{' '.join(cmd)} wrote no {out}"
+
+
+def project_reference(tmp_path):
+    """The project's master on the same loop (`fmu-build run`)."""
+    out = tmp_path / "closed_loop_rbf.csv"
+    fmu_build_run("--controller", "rbf", "--duration", DURATION, "--step", H,
+                  "--disturbance", "general", "--out", out)
+    assert out.is_file(), f"fmu-build run wrote no {out}"
     return read_columns(out)
 
 
@@ -162,3 +185,25 @@ def test_comparison_detects_a_difference(loop):
     with pytest.raises(pytest.fail.Exception, match=r"RobotArm3.q\[2\] at t=0.7"):
         compare_to_reference(loop, ref)
     assert math.isclose(loop["time"][700], 0.7)
+
+
+def test_bindings_of_a_written_ssp_as_fmpy_reads_them_take_effect(loop, tmp_path):
+    """`fmu-build run --write-ssp` states a configured run; fmpy reads its bindings (schema-valid)
+    and, applied to this loop, they reproduce our master's run of those flags."""
+    from fmpy.ssp.ssd import read_ssd
+
+    ssp, ours = tmp_path / "x.ssp", tmp_path / "ours.csv"
+    fmu_build_run("--controller", "rbf", "--disturbance", "large", "--set", "RbfSmc.Gamma=50",
+                  "--duration", DURATION, "--write-ssp", ssp, "--out", ours)
+    ssd = read_ssd(str(ssp), validate=True)
+    bindings = {
+        c.name: [(p.name, p.value) for b in c.parameterBindings for s in b.parameterValues
+                 for p in s.parameters]
+        for c in ssd.system.elements
+    }
+    assert ("Gamma", "50") in bindings["RbfSmc"], bindings
+    assert ("disturbance", "3") in bindings["RobotArm3"], bindings
+    configured = closed_loop(bindings=bindings)
+    compare_to_reference(configured, read_columns(ours))
+    moved = np.max(np.abs(configured["RobotArm3.q[1]"] - loop["RobotArm3.q[1]"]))
+    assert moved > 1e-3, f"the bindings changed q[1] by only {moved}"
