@@ -45,6 +45,13 @@ pub fn build_cdylibs(packages: &[&str], profile: &str) -> Result<PathBuf> {
     for p in packages {
         cmd.args(["-p", p]);
     }
+    // Built on their own, the cdylibs resolve their shared dependencies (serde, nalgebra, the
+    // runtime, the models) with fewer features than this command did, and cargo compiles all of
+    // them a second time. Built beside this command's own package, they resolve to the features
+    // already compiled: nothing is rebuilt but the cdylibs themselves (this binary is fresh).
+    if profile == own_profile() {
+        cmd.args(["-p", env!("CARGO_PKG_NAME")]);
+    }
     let status = cmd
         .status()
         .context("cannot run cargo to build the units")?;
