@@ -244,3 +244,56 @@ fn omsimulator_runs_each_ssp_cleanly_and_equals_our_master() {
         );
     }
 }
+
+#[test]
+fn the_omsimulator_lua_example_wires_the_paper_loop_like_our_master() {
+    if common::units_missing() {
+        return;
+    }
+    let Some(oms) = testkit::omsimulator() else {
+        testkit::skip_tool("OMSimulator");
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let script = testkit::workspace().join("examples/omsimulator/closed_loop.lua");
+    let out = Command::new(&oms)
+        .arg(&script)
+        .env("FMU_DIR", common::fmu_dir())
+        .env("RESULT_FILE", "lua.csv")
+        .env("OMS_TEMP", "oms-temp")
+        .current_dir(dir.path())
+        .output()
+        .unwrap();
+    let log =
+        String::from_utf8_lossy(&out.stdout).into_owned() + &String::from_utf8_lossy(&out.stderr);
+    assert!(
+        out.status.success() && !log.contains("error") && !log.contains("warning"),
+        "{log}"
+    );
+    assert!(!log.contains("Alg. loop"), "{log}");
+    let theirs = Table::read(&dir.path().join("lua.csv"))
+        .last_per_time()
+        .strip_prefix("paper.loop.");
+    let ours_csv = dir.path().join("ours.csv");
+    let system = common::closed_loop(
+        "RbfSmc",
+        &[("RobotArm3.disturbance".into(), "general".into())],
+    );
+    let experiment = Experiment {
+        start_time: 0.0,
+        stop_time: 20.0,
+        step_size: 1e-3,
+        tolerance: None,
+    };
+    let options = RunOptions {
+        csv: Some(ours_csv.clone()),
+        ..RunOptions::default()
+    };
+    system.run(&experiment, &options).unwrap();
+    let states: Vec<String> = ["q", "dq"]
+        .iter()
+        .flat_map(|v| (1..=3).map(move |i| format!("RobotArm3.{v}[{i}]")))
+        .collect();
+    let d = max_difference(&Table::read(&ours_csv), &theirs, &states);
+    assert!(d <= 1e-9, "the Lua example and our master differ by {d:e}");
+}

@@ -30,6 +30,20 @@ export FMPY_PYTHON=$venv/bin/python
 # Every test that needs this setup runs: a missing piece fails instead of skipping (testkit).
 export ROBOTARM_TEST_COMMAND=1
 
+step "third-party FMI tools (fmusim, the FMI Compliance Checker, OMSimulator)"
+# Prebuilt, from beside the repository (no registry offers them); FMI_CHECKERS, FMUSIM,
+# FMU_CHECK and OMSIMULATOR override where. Without them their tests skip and say so.
+checkers=${FMI_CHECKERS:-$root/../shared/tools/fmi-checkers}
+for tool in "FMUSIM:bin/fmusim" "FMU_CHECK:bin/fmuCheck.linux64" "OMSIMULATOR:omsimulator/bin/OMSimulator"; do
+  var=${tool%%:*}
+  path=${!var:-$checkers/${tool#*:}}
+  if [ -x "$path" ]; then
+    echo "using $path"
+  else
+    echo "SKIPPED: $path not found: the tests against it are skipped (set $var or FMI_CHECKERS)"
+  fi
+done
+
 step "format and lints"
 cargo fmt --all -- --check
 cargo clippy --release --workspace --all-targets -- -D warnings
