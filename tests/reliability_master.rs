@@ -206,7 +206,18 @@ fn hostile_entries_in_a_real_fmu_refuse_it_and_write_nothing_outside() {
         },
         &[],
     );
-    match Fmu::load(&path) {
+    // Padding deflates about 1000:1, so the default limits refuse it as a zip bomb first; with
+    // the ratio bound lifted, the description's own size limit refuses it.
+    let error = Fmu::load(&path).unwrap_err();
+    assert!(
+        matches!(error, Error::CompressionRatio { .. }),
+        "oversized description, default limits: unexpected {error}"
+    );
+    let no_ratio = fmi_master::Limits {
+        max_ratio: u64::MAX,
+        ..fmi_master::Limits::default()
+    };
+    match Fmu::load_with(&path, no_ratio) {
         Err(e @ Error::ModelDescription { .. }) => {
             assert!(e.to_string().contains("more than the limit"), "{e}")
         }

@@ -95,7 +95,7 @@ fn fmusim_validates_each_unit_and_reproduces_the_cross_check_reference() {
         let reference = reference(model);
         let outputs = reference.names[1..].to_vec();
         let d = max_difference(&Table::read(&out), &reference, &outputs);
-        assert!(d <= 1e-12, "{model} under fmusim differs by {d:e}");
+        assert!(d.value <= 1e-12, "{model} under fmusim differs by {d}");
     }
 }
 
@@ -152,12 +152,12 @@ fn the_compliance_checker_reports_no_error_and_no_warning_for_each_unit() {
         // Its own simulation with the cross-check input follows our reference.
         let reference = reference(model);
         let d = max_difference(&Table::read(&out), &reference, &reference.names[1..]);
-        assert!(d <= 1e-9, "{model} under the checker differs by {d:e}");
+        assert!(d.value <= 1e-9, "{model} under the checker differs by {d}");
     }
 }
 
 #[test]
-fn omsimulator_runs_each_unit_alone_with_nothing_logged() {
+fn omsimulator_runs_each_unit_alone_with_nothing_logged_like_our_master() {
     if common::units_missing() {
         return;
     }
@@ -180,9 +180,30 @@ fn omsimulator_runs_each_unit_alone_with_nothing_logged() {
             ],
             dir.path(),
         );
-        let rows = Table::read(&dir.path().join(format!("{model}.csv"))).last_per_time();
-        assert_eq!(rows.rows.len(), 2001, "{model}");
-        assert!(rows.rows.iter().flatten().all(|x| x.is_finite()), "{model}");
+        let theirs = Table::read(&dir.path().join(format!("{model}.csv"))).first_per_time();
+        assert_eq!(theirs.rows.len(), 2001, "{model}");
+        // Our master runs the unit alone the same way (inputs at their start values).
+        let mut system = fmi_master::System::new(model);
+        system.add_instance(model, common::load(model)).unwrap();
+        let ours_csv = dir.path().join(format!("{model}.ours.csv"));
+        let experiment = Experiment {
+            start_time: 0.0,
+            stop_time: 2.0,
+            step_size: 1e-3,
+            tolerance: None,
+        };
+        let options = RunOptions {
+            csv: Some(ours_csv.clone()),
+            ..RunOptions::default()
+        };
+        system.run(&experiment, &options).unwrap();
+        let ours = Table::read(&ours_csv).strip_prefix(&format!("{model}."));
+        let outputs = ours.names[1..].to_vec();
+        let d = max_difference(&ours, &theirs, &outputs);
+        assert!(
+            d.value <= 1e-9,
+            "{model} alone: OMSimulator and our master differ by {d}"
+        );
     }
 }
 
@@ -239,8 +260,8 @@ fn omsimulator_runs_each_ssp_cleanly_and_equals_our_master() {
         let d = max_difference(&ours, &theirs, &states);
         // OMSimulator prints 12 significant digits.
         assert!(
-            d <= 1e-9,
-            "{name}: OMSimulator and our master differ by {d:e}"
+            d.value <= 1e-9,
+            "{name}: OMSimulator and our master differ by {d}"
         );
     }
 }
@@ -295,5 +316,8 @@ fn the_omsimulator_lua_example_wires_the_paper_loop_like_our_master() {
         .flat_map(|v| (1..=3).map(move |i| format!("RobotArm3.{v}[{i}]")))
         .collect();
     let d = max_difference(&Table::read(&ours_csv), &theirs, &states);
-    assert!(d <= 1e-9, "the Lua example and our master differ by {d:e}");
+    assert!(
+        d.value <= 1e-9,
+        "the Lua example and our master differ by {d}"
+    );
 }

@@ -132,10 +132,10 @@ fn omsimulator_runs_a_written_ssp_like_our_master_and_unlike_the_default() {
         .strip_prefix("RobotArm3_RbfSmc.RobotArm3_RbfSmc.");
     let ours = Table::read(Path::new(&ours));
     let d = max_difference(&ours, &theirs, &states());
-    assert!(d <= 1e-9, "OMSimulator and our master differ by {d:e}");
+    assert!(d.value <= 1e-9, "OMSimulator and our master differ by {d}");
     let from_default = max_difference(&Table::read(Path::new(&default)), &theirs, &states());
     assert!(
-        from_default > 1e-3,
-        "the bindings did not take effect in OMSimulator ({from_default:e} from the default run)"
+        from_default.value > 1e-3,
+        "the bindings did not take effect in OMSimulator ({from_default} from the default run)"
     );
 }

@@ -199,13 +199,28 @@ impl Table {
         self.rows.iter().map(|r| r[k]).collect()
     }
 
-    /// The last row of each time (OMSimulator writes a communication point twice: before and
-    /// after the exchange).
-    pub fn last_per_time(mut self) -> Self {
+    /// The last row of each time (OMSimulator writes a communication point of a system twice:
+    /// before and after the exchange).
+    pub fn last_per_time(self) -> Self {
+        self.one_per_time(true)
+    }
+
+    /// The first row of each time. OMSimulator ends a run of one unit with an extra step of the
+    /// float remainder of its accumulated time (printed as the stop time again); the rows
+    /// after the regular last step come first.
+    pub fn first_per_time(self) -> Self {
+        self.one_per_time(false)
+    }
+
+    fn one_per_time(mut self, keep_last: bool) -> Self {
         let mut rows: Vec<Vec<f64>> = Vec::with_capacity(self.rows.len());
         for row in self.rows.drain(..) {
             match rows.last_mut() {
-                Some(last) if last[0] == row[0] => *last = row,
+                Some(last) if last[0] == row[0] => {
+                    if keep_last {
+                        *last = row;
+                    }
+                }
                 _ => rows.push(row),
             }
         }
@@ -225,20 +240,45 @@ impl Table {
     }
 }
 
-/// The largest |a - b| over the columns `names` of two tables of the same times.
-pub fn max_difference(a: &Table, b: &Table, names: &[String]) -> f64 {
+/// Where two tables differ most: the scaled difference, its column and time.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Difference {
+    pub value: f64,
+    pub column: String,
+    pub time: f64,
+}
+
+impl std::fmt::Display for Difference {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{:e} ({} at t = {})", self.value, self.column, self.time)
+    }
+}
+
+/// The largest difference over the columns `names` of two tables of the same times, each
+/// |a - b| scaled by max(1, |b|): an absolute difference for values below 1 (angles, rates), a
+/// relative one above (torques of hundreds of N m, which the tools print to 12 digits).
+pub fn max_difference(a: &Table, b: &Table, names: &[String]) -> Difference {
     assert_eq!(a.rows.len(), b.rows.len(), "different numbers of rows");
     let (ta, tb) = (a.column(&a.names[0]), b.column(&b.names[0]));
     for (x, y) in ta.iter().zip(&tb) {
         assert!((x - y).abs() < 1e-9, "times differ: {x} vs {y}");
     }
-    names
-        .iter()
-        .flat_map(|n| {
-            a.column(n)
-                .into_iter()
-                .zip(b.column(n))
-                .map(|(x, y)| (x - y).abs())
-        })
-        .fold(0.0, f64::max)
+    let mut worst = Difference {
+        value: 0.0,
+        column: String::new(),
+        time: f64::NAN,
+    };
+    for n in names {
+        for (k, (x, y)) in a.column(n).into_iter().zip(b.column(n)).enumerate() {
+            let d = (x - y).abs() / y.abs().max(1.0);
+            if d > worst.value || worst.column.is_empty() {
+                worst = Difference {
+                    value: d,
+                    column: n.clone(),
+                    time: ta[k],
+                };
+            }
+        }
+    }
+    worst
 }
