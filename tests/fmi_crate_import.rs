@@ -8,7 +8,7 @@ mod common;
 
 use std::sync::{Mutex, OnceLock};
 
-use common::{H, MODELS, PlantCase, STEPS, TOL, assert_close, fmu_path, names3};
+use common::{H, PlantCase, STEPS, TOL, assert_close, fmu_path, models, names3};
 use fmi::fmi2::import::Fmi2Import;
 use fmi::fmi2::instance::{CoSimulation, Common, InstanceCS};
 use fmi::traits::{FmiImport, FmiStatus};
@@ -103,7 +103,7 @@ fn strict_schema_reads_every_model_description() {
     if common::units_missing() {
         return;
     }
-    for model in MODELS {
+    for model in models() {
         let imp = import(model);
         let md = imp.model_description();
         assert_eq!(md.fmi_version, "2.0");
@@ -134,7 +134,7 @@ fn every_unit_instantiates_steps_and_logs_no_warning() {
     if common::units_missing() {
         return;
     }
-    for model in MODELS {
+    for model in models() {
         let imp = import(model);
         let name = format!("{model}-steps");
         let mut inst = instantiate(&imp, &name);
@@ -166,7 +166,7 @@ fn an_illegal_call_is_refused_and_logged_as_an_error() {
     if common::units_missing() {
         return;
     }
-    for model in MODELS {
+    for model in models() {
         let imp = import(model);
         let name = format!("{model}-illegal");
         // Logging off: errors must be logged all the same.

@@ -9,7 +9,7 @@ mod common;
 use std::io::Cursor;
 use std::sync::{Arc, Mutex};
 
-use common::{H, MODELS, PlantCase, STEPS, TOL, assert_close, fmu_path, names3};
+use common::{H, PlantCase, STEPS, TOL, assert_close, fmu_path, models, names3};
 use fmi_rs::fmi2::builder::FMU2Builder;
 use fmi_rs::fmi2::log::Logger;
 use fmi_rs::fmi2::types::{fmi2Status, fmi2True};
@@ -93,7 +93,7 @@ fn model_descriptions_pass_fmi_rs_validation() {
     if common::units_missing() {
         return;
     }
-    for model in MODELS {
+    for model in models() {
         let md = load(model).model_description;
         let problems: Vec<String> = md.validate().into_iter().map(|p| p.message).collect();
         assert!(problems.is_empty(), "{model}: {problems:#?}");
@@ -116,7 +116,7 @@ fn every_unit_loads_every_symbol_and_steps_without_a_warning() {
     if common::units_missing() {
         return;
     }
-    for model in MODELS {
+    for model in models() {
         let b = load(model);
         let (fmu, log) = instantiate(&b, model);
         assert_eq!(fmu.getVersion(), "2.0");
@@ -138,7 +138,7 @@ fn an_illegal_call_is_refused_and_logged_as_an_error() {
     if common::units_missing() {
         return;
     }
-    for model in MODELS {
+    for model in models() {
         let b = load(model);
         let (fmu, log) = instantiate(&b, model);
         ok(fmu.setupExperiment(None, 0.0, None), "setupExperiment");

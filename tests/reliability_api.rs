@@ -292,7 +292,7 @@ static CALLS: AtomicUsize = AtomicUsize::new(0);
 
 fn units() -> &'static [Unit] {
     static U: OnceLock<Vec<Unit>> = OnceLock::new();
-    U.get_or_init(|| MODELS.iter().map(|m| Unit::load(m)).collect())
+    U.get_or_init(|| models().iter().map(|m| Unit::load(m)).collect())
 }
 
 /// The reference of each unit, taken before any misuse.

@@ -46,7 +46,7 @@ fn every_run_of_reals_reads_what_its_rows_read() {
     if reliability_common::units_missing() {
         return;
     }
-    for model in MODELS {
+    for model in models() {
         let u = Unit::load(model);
         let inst = u.instance("runs", false);
         assert_eq!(inst.setup(0.0), OK);
@@ -75,7 +75,7 @@ fn a_run_set_at_once_acts_as_its_values_set_one_by_one() {
     if reliability_common::units_missing() {
         return;
     }
-    for model in MODELS {
+    for model in models() {
         let u = Unit::load(model);
         let inputs = u.with_causality(model_description::Causality::Input);
         let values: Vec<f64> = (0..inputs.len()).map(|k| 0.3 - 0.05 * k as f64).collect();

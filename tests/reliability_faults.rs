@@ -194,7 +194,7 @@ fn huge_finite_inputs_never_give_non_finite_outputs_with_ok() {
     }
     let mut rng = Rng(0x5eed);
     let mut faults = 0;
-    for model in MODELS {
+    for model in models() {
         let u = Unit::load(model);
         let inputs = u.with_causality(model_description::Causality::Input);
         let outs = outputs(&u);
@@ -305,7 +305,7 @@ fn truncated_flipped_foreign_and_oversized_states_are_refused() {
     if reliability_common::units_missing() {
         return;
     }
-    let units: Vec<Unit> = MODELS.iter().map(|m| Unit::load(m)).collect();
+    let units: Vec<Unit> = models().iter().map(|m| Unit::load(m)).collect();
     for (k, u) in units.iter().enumerate() {
         let (inst, bytes) = state_bytes(u);
         // The intact bytes restore.
@@ -497,7 +497,7 @@ fn exercise(u: &Unit, bytes: &[u8], outs: &[Vr]) -> (bool, bool) {
 fn mutation_loop(iterations: usize, seed: u64) {
     let mut accepted = 0;
     let mut stepped = 0;
-    for (k, model) in MODELS.iter().enumerate() {
+    for (k, model) in models().iter().enumerate() {
         let u = Unit::load(model);
         let outs = outputs(&u);
         let (_inst, bytes) = state_bytes(&u);

@@ -239,7 +239,7 @@ fn temp_entries() -> usize {
 /// the master: the run `valgrind --tool=memcheck --leak-check=full --error-exitcode=1` checks
 /// (see the report of issue 5 for the command). In the normal suite with 50 rounds.
 fn many_instances(rounds: usize) {
-    for model in reliability_common::MODELS {
+    for model in reliability_common::models() {
         let fmu = Fmu::load(fmu_path(model)).unwrap();
         for k in 0..rounds {
             let mut inst = fmu.instantiate(&format!("i{k}"), &QUIET).unwrap();

@@ -6,7 +6,7 @@
 mod reliability_common;
 
 use model_description::ModelDescription;
-use reliability_common::{MODELS, fmu_path};
+use reliability_common::{fmu_path, models};
 use std::io::Read;
 
 struct Rng(u64);
@@ -102,7 +102,7 @@ fn read(bytes: &[u8]) -> bool {
 fn mutation_loop(iterations: usize, seed: u64) -> (usize, usize) {
     let mut tried = 0;
     let mut parsed = 0;
-    for (k, model) in MODELS.iter().enumerate() {
+    for (k, model) in models().iter().enumerate() {
         let xml = description(model);
         assert!(read(&xml), "{model}: the real description must parse");
         let mut rng = Rng(seed ^ (k as u64) << 32);

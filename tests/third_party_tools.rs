@@ -12,12 +12,10 @@ mod common;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-use common::MODELS;
+use common::models;
 use fmi_master::ssp;
 use fmi_master::{Experiment, RunOptions};
 use testkit::{Table, max_difference};
-
-const SYSTEMS: [&str; 2] = ["RobotArm3_RbfSmc.ssp", "RobotArm3_FuzzySmc.ssp"];
 
 fn built(name: &str) -> PathBuf {
     common::fmu_dir().join(name)
@@ -69,7 +67,7 @@ fn fmusim_validates_each_unit_and_reproduces_the_cross_check_reference() {
         return;
     };
     let dir = tempfile::tempdir().unwrap();
-    for model in MODELS {
+    for model in models() {
         let fmu = built(&format!("{model}.fmu"));
         run(&fmusim, &["validate", fmu.to_str().unwrap()]);
         let (stop, step) = options(model);
@@ -109,7 +107,7 @@ fn the_compliance_checker_reports_no_error_and_no_warning_for_each_unit() {
         return;
     };
     let dir = tempfile::tempdir().unwrap();
-    for model in MODELS {
+    for model in models() {
         let (stop, step) = options(model);
         let log = dir.path().join(format!("{model}.log"));
         let out = dir.path().join(format!("{model}.csv"));
@@ -166,7 +164,7 @@ fn omsimulator_runs_each_unit_alone_with_nothing_logged_like_our_master() {
         return;
     };
     let dir = tempfile::tempdir().unwrap();
-    for model in MODELS {
+    for model in models() {
         let fmu = built(&format!("{model}.fmu"));
         let result = format!("--resultFile={model}.csv");
         testkit::omsimulator_clean(
@@ -217,7 +215,7 @@ fn omsimulator_runs_each_ssp_cleanly_and_equals_our_master() {
         return;
     };
     let dir = tempfile::tempdir().unwrap();
-    for name in SYSTEMS {
+    for name in testkit::manifest().unwrap().systems {
         let path = built(name);
         let read = ssp::read(&path).unwrap();
         let (stop, step) = (

@@ -21,6 +21,24 @@ fn fmu_dir() -> PathBuf {
     target.join("fmu")
 }
 
+/// The units the build's manifest lists.
+fn built_units() -> Vec<String> {
+    let path = fmu_dir().join("manifest.json");
+    let text = std::fs::read_to_string(&path).unwrap_or_else(|e| {
+        panic!(
+            "{}: {e} (build the units first: cargo run --release -p fmu-build)",
+            path.display()
+        )
+    });
+    let json: serde_json::Value = serde_json::from_str(&text).unwrap();
+    json["units"]
+        .as_array()
+        .expect("a units list")
+        .iter()
+        .map(|u| u.as_str().expect("a name").to_owned())
+        .collect()
+}
+
 fn load(id: &str) -> Fmu {
     let path = fmu_dir().join(format!("{id}.fmu"));
     Fmu::load(&path).unwrap_or_else(|e| {
@@ -60,13 +78,13 @@ const Q_DQ: [&str; 6] = ["q[1]", "q[2]", "q[3]", "dq[1]", "dq[2]", "dq[3]"];
 
 fn do_step(c: &mut Criterion) {
     let mut group = c.benchmark_group("fmi2DoStep");
-    for id in ["RobotArm3", "RbfSmc", "FuzzySmc"] {
-        let fmu = load(id);
+    for id in built_units() {
+        let fmu = load(&id);
         // One instance steps on for the whole measurement (no stop time): the arm swings
         // under gravity with friction, the controllers see constant inputs; all stay finite.
         let mut inst = instance(&fmu, "bench");
         let mut t = 0.0f64;
-        group.bench_function(id, |b| {
+        group.bench_function(&id, |b| {
             b.iter(|| {
                 inst.do_step(t, H).unwrap();
                 t += H;

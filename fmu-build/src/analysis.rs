@@ -233,7 +233,12 @@ mod tests {
     }
 
     fn fmus() -> FmuSet {
-        FmuSet::load(&crate::cargo_build::target_dir().join("fmu")).unwrap()
+        FmuSet::load(&testkit::fmu_dir()).unwrap()
+    }
+
+    /// Whether the built units are missing (reported as a skip).
+    fn units_missing() -> bool {
+        testkit::skip_without_fmus(&crate::units::ids())
     }
 
     fn scenario(kind: ControllerKind, extra: &[(&str, &str)]) -> Scenario {
@@ -247,6 +252,9 @@ mod tests {
 
     #[test]
     fn paper_run_settings_are_the_model_defaults() {
+        if units_missing() {
+            return;
+        }
         for kind in [
             ControllerKind::Rbf,
             ControllerKind::RbfPlain,
@@ -266,6 +274,9 @@ mod tests {
 
     #[test]
     fn bindings_reach_the_analysis() {
+        if units_missing() {
+            return;
+        }
         let s = settings_of(
             &scenario(
                 ControllerKind::Rbf,
@@ -313,6 +324,9 @@ mod tests {
 
     #[test]
     fn bad_bindings_are_refused_by_name_and_reason() {
+        if units_missing() {
+            return;
+        }
         for (target, value, says) in [
             ("RbfSmc.nosuch", "1", "RbfSmc has no variable nosuch"),
             ("RbfSmc.tau[1]", "1", "RbfSmc.tau[1] cannot be set"),

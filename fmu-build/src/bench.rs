@@ -799,7 +799,7 @@ fn memory_in_fresh_process(fmu_dir: &Path, count: usize) -> Result<(f64, f64)> {
 /// Instantiates and initialises `count` instances of each unit, keeps them alive, and returns
 /// the growth of the resident set (MB) and per instance (kB).
 fn memory_of_instances(fmus: &FmuSet, count: usize) -> Result<(f64, f64)> {
-    let units: Vec<Fmu> = ["RobotArm3", "RbfSmc", "FuzzySmc"]
+    let units: Vec<Fmu> = crate::units::ids()
         .iter()
         .map(|id| fmus.get(id))
         .collect::<Result<_>>()?;

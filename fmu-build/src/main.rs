@@ -144,9 +144,15 @@ fn build(args: &BuildArgs) -> Result<PathBuf> {
     for path in fmu::build_all(&out, profile)? {
         println!("wrote {}", path.display());
     }
-    for path in crosscheck::write_all(&out)? {
+    let checks = crosscheck::write_all(&out)?;
+    for path in &checks {
         println!("wrote {}", path.display());
     }
+    let systems: Vec<PathBuf> = checks
+        .into_iter()
+        .filter(|p| p.extension().is_some_and(|e| e == "ssp"))
+        .collect();
+    println!("wrote {}", units::write_manifest(&out, &systems)?.display());
     Ok(out)
 }
 

@@ -163,10 +163,10 @@ pub struct FmuSet {
 }
 
 impl FmuSet {
-    /// Loads `RobotArm3`, `RbfSmc` and `FuzzySmc` from `folder`.
+    /// Loads every unit of the registry ([`crate::units::all`]) from `folder`.
     pub fn load(folder: &Path) -> Result<Self> {
         let started = Instant::now();
-        let units = ["RobotArm3", "RbfSmc", "FuzzySmc"]
+        let units = crate::units::ids()
             .into_iter()
             .map(|id| {
                 let path = folder.join(format!("{id}.fmu"));

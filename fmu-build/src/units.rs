@@ -49,3 +49,41 @@ pub fn all() -> Vec<Unit> {
         },
     ]
 }
+
+/// The name of the registry `build` writes beside the FMUs.
+pub const MANIFEST: &str = "manifest.json";
+
+/// What a folder of built units holds, for everything outside this command that iterates over
+/// the units (the Rust tests, the bench's per-call benchmark, the pytest suite): `units` by
+/// model identifier (`<id>.fmu`), in build order, and the SSP files beside them.
+#[derive(serde::Serialize)]
+struct Manifest<'a> {
+    units: Vec<&'a str>,
+    systems: Vec<String>,
+}
+
+/// Writes `<dir>/manifest.json`: every unit of [`all`] and the `systems` (SSP files in `dir`).
+pub fn write_manifest(
+    dir: &std::path::Path,
+    systems: &[std::path::PathBuf],
+) -> anyhow::Result<std::path::PathBuf> {
+    let units = all();
+    let manifest = Manifest {
+        units: units.iter().map(|u| u.id).collect(),
+        systems: systems
+            .iter()
+            .filter_map(|p| p.file_name())
+            .map(|n| n.to_string_lossy().into_owned())
+            .collect(),
+    };
+    let path = dir.join(MANIFEST);
+    let text = serde_json::to_string_pretty(&manifest)? + "\n";
+    std::fs::write(&path, text)
+        .map_err(|e| anyhow::anyhow!("cannot write {}: {e}", path.display()))?;
+    Ok(path)
+}
+
+/// The model identifiers of every unit, in build order.
+pub fn ids() -> Vec<&'static str> {
+    all().iter().map(|u| u.id).collect()
+}

@@ -53,12 +53,75 @@ pub fn fmu_dir() -> PathBuf {
         .unwrap_or_else(|| workspace().join("target/fmu"))
 }
 
+/// What `fmu-build build` wrote into [`fmu_dir`]: the units (model identifiers) and the SSP
+/// files, from its `manifest.json`, the one registry of units outside the build itself.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Manifest {
+    pub units: Vec<&'static str>,
+    pub systems: Vec<&'static str>,
+}
+
+/// The manifest of [`fmu_dir`], or why there is none.
+pub fn manifest() -> Result<Manifest, String> {
+    let path = fmu_dir().join("manifest.json");
+    let text = std::fs::read_to_string(&path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let json: serde_json::Value =
+        serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?;
+    // Leaked once per test process: the names live as long as the tests that iterate them.
+    let names = |key: &str| -> Result<Vec<&'static str>, String> {
+        json[key]
+            .as_array()
+            .ok_or_else(|| format!("{}: no `{key}` list", path.display()))?
+            .iter()
+            .map(|v| {
+                v.as_str()
+                    .map(|s| &*Box::leak(s.to_owned().into_boxed_str()))
+                    .ok_or_else(|| format!("{}: `{key}` holds a non-string", path.display()))
+            })
+            .collect()
+    };
+    Ok(Manifest {
+        units: names("units")?,
+        systems: names("systems")?,
+    })
+}
+
+/// The built units, by model identifier (panics without a manifest: test
+/// [`skip_without_built_units`] first).
+pub fn built_units() -> Vec<&'static str> {
+    manifest().unwrap_or_else(|e| panic!("{e}")).units
+}
+
+/// `true` (after reporting the skip) when [`fmu_dir`] has no manifest or misses a unit or an
+/// SSP file it lists.
+pub fn skip_without_built_units() -> bool {
+    match manifest() {
+        Ok(m) => {
+            let files: Vec<String> = m.units.iter().map(|u| format!("{u}.fmu")).collect();
+            let files: Vec<&str> = files
+                .iter()
+                .map(String::as_str)
+                .chain(m.systems.iter().copied())
+                .collect();
+            skip_without_files(&files)
+        }
+        Err(why) => skip(&format!(
+            "the built units ({why}; `cargo run --release -p fmu-build -- build` writes them)"
+        )),
+    }
+}
+
 /// `true` (after reporting the skip) when one of the built `models` is not in [`fmu_dir`].
 pub fn skip_without_fmus(models: &[&str]) -> bool {
+    let files: Vec<String> = models.iter().map(|m| format!("{m}.fmu")).collect();
+    skip_without_files(&files.iter().map(String::as_str).collect::<Vec<_>>())
+}
+
+fn skip_without_files(files: &[&str]) -> bool {
     let dir = fmu_dir();
-    let missing: Vec<String> = models
+    let missing: Vec<String> = files
         .iter()
-        .map(|m| dir.join(format!("{m}.fmu")))
+        .map(|f| dir.join(f))
         .filter(|p| !p.is_file())
         .map(|p| p.display().to_string())
         .collect();

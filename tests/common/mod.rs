@@ -12,8 +12,10 @@ use std::path::PathBuf;
 use nalgebra::Vector3;
 use robotarm::plant::{Arm, ArmParams};
 
-/// The three units, by modelIdentifier.
-pub const MODELS: [&str; 3] = ["RobotArm3", "RbfSmc", "FuzzySmc"];
+/// The built units, by modelIdentifier, as the build's manifest lists them.
+pub fn models() -> Vec<&'static str> {
+    testkit::built_units()
+}
 
 /// Communication step of the comparisons [s].
 pub const H: f64 = 1e-3;
@@ -32,7 +34,7 @@ pub fn fmu_dir() -> PathBuf {
 /// Whether the built units are missing, reported as a skip (a failure under the test
 /// command): `if common::units_missing() { return; }` opens every test that loads them.
 pub fn units_missing() -> bool {
-    testkit::skip_without_fmus(&MODELS)
+    testkit::skip_without_built_units()
 }
 
 /// `<FMU_DIR>/<model>.fmu`; panics, naming FMU_DIR, when it is not there.

@@ -5,6 +5,7 @@ holds them (default: <repo>/target/fmu). A missing FMU is a test failure, never 
 exist to prove that the built units work in a third-party importer.
 """
 
+import json
 import os
 import zipfile
 from pathlib import Path
@@ -15,13 +16,25 @@ import pytest
 from fmpy import read_model_description
 
 REPO = Path(__file__).resolve().parents[2]
-MODELS = ["RobotArm3", "RbfSmc", "FuzzySmc"]
 CONTROLLERS = ["RbfSmc", "FuzzySmc"]
 JOINTS = [1, 2, 3]
 
 
 def fmu_dir() -> Path:
     return Path(os.environ.get("FMU_DIR", REPO / "target" / "fmu"))
+
+
+def manifest() -> dict:
+    """The registry `fmu-build build` writes beside the units: `units` and `systems` (SSP files)."""
+    path = fmu_dir() / "manifest.json"
+    if not path.is_file():
+        raise pytest.UsageError(f"{path} does not exist: build the units first "
+                                f"(cargo run --release -p fmu-build -- build); FMU_DIR={fmu_dir()}")
+    return json.loads(path.read_text())
+
+
+MODELS = manifest()["units"]
+SYSTEMS = manifest()["systems"]
 
 
 def fmu_path(model: str) -> str:

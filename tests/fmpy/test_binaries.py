@@ -6,8 +6,9 @@ import zipfile
 
 import pytest
 
-FMU_DIR = os.environ.get("FMU_DIR", os.path.join(os.path.dirname(__file__), "..", "..", "target", "fmu"))
-UNITS = ["RobotArm3", "RbfSmc", "FuzzySmc"]
+from conftest import MODELS as UNITS, fmu_dir
+
+FMU_DIR = str(fmu_dir())
 # Every function of the FMI 2.0 common and co-simulation API.
 FMI2_FUNCTIONS = {
     "fmi2GetTypesPlatform", "fmi2GetVersion", "fmi2SetDebugLogging", "fmi2Instantiate",

@@ -14,8 +14,9 @@ import pytest
 from fmpy.ssp.ssd import read_ssd
 from fmpy.ssp.simulation import simulate_ssp
 
-FMU_DIR = os.environ.get("FMU_DIR", os.path.join(os.path.dirname(__file__), "..", "..", "target", "fmu"))
-SYSTEMS = ["RobotArm3_RbfSmc.ssp", "RobotArm3_FuzzySmc.ssp"]
+from conftest import SYSTEMS, fmu_dir
+
+FMU_DIR = str(fmu_dir())
 
 
 def path(name):

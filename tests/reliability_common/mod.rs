@@ -27,7 +27,7 @@ pub const CO_SIMULATION: c_int = 1;
 
 #[path = "../common/mod.rs"]
 mod common;
-pub use common::{MODELS, fmu_path, units_missing};
+pub use common::{fmu_path, models, units_missing};
 
 type LoggerFn =
     unsafe extern "C" fn(*mut c_void, *const c_char, c_int, *const c_char, *const c_char, ...);

@@ -261,16 +261,10 @@ mod tests {
     /// E5 in quick mode through the built FMUs: every file is written and holds finite numbers.
     #[test]
     fn e5_quick_writes_finite_results() {
-        let fmu_dir = crate::cargo_build::target_dir().join("fmu");
-        for id in ["RobotArm3", "RbfSmc", "FuzzySmc"] {
-            let p = fmu_dir.join(format!("{id}.fmu"));
-            assert!(
-                p.is_file(),
-                "{} is missing: this test runs the built FMUs; build them first with \
-                 `cargo run --release -p fmu-build -- build`",
-                p.display()
-            );
+        if testkit::skip_without_fmus(&crate::units::ids()) {
+            return;
         }
+        let fmu_dir = testkit::fmu_dir();
         let out = std::env::temp_dir().join(format!("fmu-build-e5-quick-{}", std::process::id()));
         let _ = std::fs::remove_dir_all(&out);
         let args = ExperimentArgs {
