@@ -8,12 +8,13 @@
 //! lengths that API documents (arrays of `nvr` elements that outlive the call, a component the
 //! library itself returned and that has not been freed).
 
-use std::ffi::{CStr, CString, c_char, c_int, c_uint, c_void};
+use std::ffi::{CStr, CString, c_char, c_int, c_void};
 use std::path::Path;
 use std::sync::{Arc, Mutex};
 
 use crate::error::Error;
 use crate::log::{LogMessage, LogSink};
+use crate::status::{Status, StatusKind};
 
 /// `fmi2Real`.
 pub type Real = f64;
@@ -21,8 +22,7 @@ pub type Real = f64;
 pub type Integer = c_int;
 /// `fmi2Boolean` (0 = false, 1 = true).
 pub type Boolean = c_int;
-/// `fmi2ValueReference`.
-pub type ValueReference = c_uint;
+use crate::status::ValueReference;
 
 type Component_ = *mut c_void;
 type StatePtr = *mut c_void;
@@ -44,65 +44,6 @@ fn booleans<'a>(
         heap.resize(n, 0);
         heap
     }
-}
-
-/// `fmi2Status`, plus a catch-all for a value no FMI 2.0 library may return.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Status {
-    Ok,
-    Warning,
-    Discard,
-    Error,
-    Fatal,
-    Pending,
-    /// A value outside the `fmi2Status` enumeration.
-    Invalid(i32),
-}
-
-impl Status {
-    /// Whether the call did its work: fmi2OK, or fmi2Warning (the unit's message, if any, is in
-    /// the log sink).
-    #[inline]
-    pub fn is_success(self) -> bool {
-        matches!(self, Self::Ok | Self::Warning)
-    }
-
-    #[inline]
-    fn from_raw(raw: RawStatus) -> Self {
-        match raw {
-            0 => Self::Ok,
-            1 => Self::Warning,
-            2 => Self::Discard,
-            3 => Self::Error,
-            4 => Self::Fatal,
-            5 => Self::Pending,
-            other => Self::Invalid(other),
-        }
-    }
-}
-
-impl std::fmt::Display for Status {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match self {
-            Self::Ok => f.write_str("fmi2OK"),
-            Self::Warning => f.write_str("fmi2Warning"),
-            Self::Discard => f.write_str("fmi2Discard"),
-            Self::Error => f.write_str("fmi2Error"),
-            Self::Fatal => f.write_str("fmi2Fatal"),
-            Self::Pending => f.write_str("fmi2Pending"),
-            Self::Invalid(v) => write!(f, "invalid status {v}"),
-        }
-    }
-}
-
-/// `fmi2StatusKind`.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-#[repr(i32)]
-pub enum StatusKind {
-    DoStepStatus = 0,
-    PendingStatus = 1,
-    LastSuccessfulTime = 2,
-    Terminated = 3,
 }
 
 type LoggerFn =

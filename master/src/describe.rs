@@ -5,7 +5,7 @@
 use std::collections::HashMap;
 use std::fmt;
 
-use crate::binding::ValueReference;
+use crate::status::ValueReference;
 
 /// The base type of a variable.
 #[derive(Debug, Clone, PartialEq)]

@@ -3,9 +3,9 @@
 use std::fmt;
 use std::path::PathBuf;
 
-use crate::binding::Status;
 use crate::log::LogMessage;
 use crate::record::Recording;
+use crate::status::Status;
 
 /// The unit's messages, appended to an error's text (one per line).
 pub struct Messages<'a>(pub &'a [LogMessage]);

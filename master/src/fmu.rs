@@ -7,12 +7,11 @@ use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{Arc, Mutex};
 
 use crate::archive::{Limits, Unpacked};
-use crate::binding::{
-    Component, InstantiateArgs, Library, RawState, Status, StatusKind, ValueReference,
-};
+use crate::binding::{Component, InstantiateArgs, Library, RawState};
 use crate::describe::{UnitInfo, VariableType};
 use crate::error::{Error, Result};
 use crate::log::{LogMessage, LogSink};
+use crate::status::{Status, StatusKind, ValueReference};
 
 /// How many earlier messages an error carries when the unit logged nothing during the failing
 /// call itself (an earlier warning often explains a later error).

@@ -14,14 +14,16 @@ mod error;
 pub mod fmu;
 pub mod log;
 pub mod record;
+mod record_csv;
 pub mod ssp;
+pub mod status;
 pub mod system;
 
 pub use archive::{Limits, Unpacked};
-pub use binding::Status;
 pub use describe::{Causality, UnitInfo, Variable, VariableType};
 pub use error::{Error, Messages, Result};
 pub use fmu::{Fmu, FmuState, Instance, InstanceOptions, Phase, Value};
 pub use log::LogMessage;
 pub use record::Recording;
+pub use status::{Status, ValueReference};
 pub use system::{Connection, Endpoint, Experiment, ParameterBinding, RunOptions, System};

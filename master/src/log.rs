@@ -5,7 +5,7 @@ use std::fmt;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicU64, Ordering};
 
-use crate::binding::Status;
+use crate::status::Status;
 
 /// One message logged by a unit through the FMI logger callback.
 #[derive(Debug, Clone, PartialEq)]

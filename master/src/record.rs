@@ -1,9 +1,5 @@
 //! Results of a run: one row per communication point, one column per recorded variable, kept in
-//! memory and written as CSV (`time` first, then `instance.variable` columns).
-
-use std::path::Path;
-
-use crate::error::{Error, Result};
+//! memory (written and read as CSV by [`crate::record_csv`]).
 
 /// Recorded trajectories. Integers, enumerations and booleans are stored as numbers (booleans
 /// as 0 / 1).
@@ -85,82 +81,18 @@ impl Recording {
         let i = self.columns.iter().position(|c| c == name)?;
         Some(self.rows().map(|row| row[i]).collect())
     }
-
-    /// Writes the CSV file: header `time,instance.variable,...`, then one row per point with
-    /// shortest round-trip numbers.
-    pub fn write_csv(&self, path: &Path) -> Result<()> {
-        let csv_error = |source| Error::Csv {
-            path: path.to_owned(),
-            source,
-        };
-        let mut writer = csv::Writer::from_path(path).map_err(csv_error)?;
-        writer
-            .write_record(std::iter::once("time").chain(self.columns.iter().map(String::as_str)))
-            .map_err(csv_error)?;
-        for (time, row) in self.time.iter().zip(self.rows()) {
-            writer
-                .write_record(std::iter::once(time).chain(row).map(|v| v.to_string()))
-                .map_err(csv_error)?;
-        }
-        writer.flush().map_err(|source| Error::Io {
-            path: path.to_owned(),
-            source,
-        })
-    }
-
-    /// Reads a CSV written by [`Recording::write_csv`] (or any CSV with a `time` first column
-    /// and numeric cells).
-    pub fn read_csv(path: &Path) -> Result<Self> {
-        let csv_error = |source| Error::Csv {
-            path: path.to_owned(),
-            source,
-        };
-        let mut reader = csv::Reader::from_path(path).map_err(csv_error)?;
-        let header = reader.headers().map_err(csv_error)?.clone();
-        let bad = |message: String| Error::Io {
-            path: path.to_owned(),
-            source: std::io::Error::new(std::io::ErrorKind::InvalidData, message),
-        };
-        if header.get(0) != Some("time") {
-            return Err(bad("the first column is not `time`".into()));
-        }
-        let mut recording = Self::new(header.iter().skip(1).map(str::to_owned).collect());
-        for (line, record) in reader.records().enumerate() {
-            let record = record.map_err(csv_error)?;
-            let values = record
-                .iter()
-                .map(|cell| cell.trim().parse::<f64>())
-                .collect::<std::result::Result<Vec<f64>, _>>()
-                .map_err(|e| bad(format!("row {}: {e}", line + 2)))?;
-            recording.push(values[0], &values[1..]);
-        }
-        Ok(recording)
-    }
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
 
-    fn sample() -> Recording {
+    pub(crate) fn sample() -> Recording {
         let mut r = Recording::new(vec!["plant.q[1]".into(), "ctrl.tau[1]".into()]);
         r.push(0.0, vec![0.0, 1.5]);
         r.push(0.001, vec![1e-7, -2.25]);
         r.push(0.002, vec![0.1 + 0.2, f64::INFINITY]);
         r
-    }
-
-    #[test]
-    fn csv_has_time_then_instance_variable_columns_and_round_trips() {
-        let dir = tempfile::tempdir().unwrap();
-        let path = dir.path().join("out.csv");
-        let recording = sample();
-        recording.write_csv(&path).unwrap();
-        let text = std::fs::read_to_string(&path).unwrap();
-        assert_eq!(text.lines().next(), Some("time,plant.q[1],ctrl.tau[1]"));
-        assert_eq!(text.lines().count(), 4);
-        let back = Recording::read_csv(&path).unwrap();
-        assert_eq!(back, recording);
     }
 
     #[test]

@@ -14,11 +14,11 @@ use std::num::NonZeroUsize;
 use std::path::PathBuf;
 use std::str::FromStr;
 
-use crate::binding::ValueReference;
 use crate::describe::{Causality, UnitInfo, VariableType};
 use crate::error::{Error, Result};
 use crate::fmu::{Fmu, Instance, InstanceOptions, parse_value};
 use crate::record::Recording;
+use crate::status::ValueReference;
 
 /// `instance.variable`; the instance name ends at the first dot (variable names may hold dots).
 #[derive(Debug, Clone, PartialEq, Eq, Hash, PartialOrd, Ord)]
