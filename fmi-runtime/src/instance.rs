@@ -970,6 +970,9 @@ impl<T: CoSimModel> Instance<T> {
         self.calculate_if_dirty();
         self.model
             .directional_derivative(&u, &k, dv_known, dv_unknown)
+            .unwrap_or_else(|| {
+                crate::derivative::central_difference(&self.model, &u, &k, dv_known, dv_unknown)
+            })
     }
 
     // ---- FMU states ----

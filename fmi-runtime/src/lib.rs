@@ -21,6 +21,8 @@
 //! | [`describe`] | the table -> modelDescription.xml generator, GUID, log categories |
 pub mod model;
 pub use model::*;
+mod fast_paths;
+pub use fast_paths::check_real_fast_paths;
 mod access;
 pub mod c_types;
 pub mod derivative;

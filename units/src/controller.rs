@@ -698,8 +698,10 @@ macro_rules! controller_model_items {
             knowns: &[usize],
             dv_known: &[f64],
             dv_unknown: &mut [f64],
-        ) -> Result<(), String> {
-            $crate::controller::directional(self, unknowns, knowns, dv_known, dv_unknown)
+        ) -> Option<Result<(), String>> {
+            Some($crate::controller::directional(
+                self, unknowns, knowns, dv_known, dv_unknown,
+            ))
         }
     };
 }

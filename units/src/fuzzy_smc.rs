@@ -403,9 +403,11 @@ mod tests {
                 let mut dv = [0.0; 2];
                 let tau = vr(&elem("tau", i));
                 m.directional_derivative(&[tau, tau], &[i, 3 + i], &[1.0, 0.0], &mut dv)
+                    .expect("an exact derivative")
                     .unwrap();
                 assert_eq!(dv[0], jq[(i, i)]);
                 m.directional_derivative(&[tau], &[3 + i], &[1.0], &mut dv[1..])
+                    .expect("an exact derivative")
                     .unwrap();
                 assert_eq!(dv[1], jdq[(i, i)]);
                 assert!(jdq[(i, i)].abs() > 100.0, "joint {i}: {}", jdq[(i, i)]);

@@ -1020,14 +1020,17 @@ mod tests {
                 let mut dv = [0.0; 2];
                 let tau = vr(&elem("tau", i));
                 m.directional_derivative(&[tau], &[i], &[1.0], &mut dv[..1])
+                    .expect("an exact derivative")
                     .unwrap();
                 m.directional_derivative(&[tau], &[3 + i], &[1.0], &mut dv[1..])
+                    .expect("an exact derivative")
                     .unwrap();
                 assert_eq!(dv, [jq[(i, i)], jdq[(i, i)]]);
             }
             // a combined seed is the weighted sum
             let mut both = [0.0; 1];
             m.directional_derivative(&[15], &[0, 3], &[2.0, -1.0], &mut both)
+                .expect("an exact derivative")
                 .unwrap();
             assert!((both[0] - (2.0 * jq[(0, 0)] - jdq[(0, 0)])).abs() < 1e-12);
             assert!(jq[(0, 0)] < -200.0, "d tau / d q is about -Kv Lambda");
@@ -1041,16 +1044,19 @@ mod tests {
         let mut dv = [9.0; 2];
         // d r[1] / d q[1] = -Lambda[1] = -5, exactly; d e[1] / d q[1] = -1.
         m.directional_derivative(&[vr("r[1]"), vr("e[1]")], &[0], &[1.0], &mut dv)
+            .expect("an exact derivative")
             .unwrap();
         assert_eq!(dv, [-5.0, -1.0]);
         for (unknowns, knowns) in [(vec![vr("Gamma")], vec![0]), (vec![15], vec![vr("Kv[1]")])] {
             let err = m
                 .directional_derivative(&unknowns, &knowns, &[1.0], &mut [0.0])
+                .expect("an exact derivative")
                 .unwrap_err();
             assert!(err.contains("is not an"), "{err}");
         }
         assert!(
             m.directional_derivative(&[15], &[0], &[1.0, 2.0], &mut [0.0])
+                .expect("an exact derivative")
                 .is_err()
         );
     }

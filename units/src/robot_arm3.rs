@@ -623,10 +623,12 @@ impl CoSimModel for RobotArm3 {
         knowns: &[usize],
         dv_known: &[f64],
         dv_unknown: &mut [f64],
-    ) -> Result<(), String> {
-        check_derivative_lengths(unknowns, knowns, dv_known, dv_unknown)?;
-        dv_unknown.fill(0.0);
-        Ok(())
+    ) -> Option<Result<(), String>> {
+        Some(
+            check_derivative_lengths(unknowns, knowns, dv_known, dv_unknown).map(|()| {
+                dv_unknown.fill(0.0);
+            }),
+        )
     }
 }
 
@@ -879,10 +881,12 @@ mod tests {
         let m = RobotArm3::new(None);
         let mut out = [7.0; 6];
         m.directional_derivative(&[6, 7, 8, 9, 10, 11], &[0, 3], &[1.0, 1.0], &mut out)
+            .expect("an exact derivative")
             .unwrap();
         assert_eq!(out, [0.0; 6]);
         assert!(
             m.directional_derivative(&[6], &[0], &[1.0, 2.0], &mut [0.0])
+                .expect("an exact derivative")
                 .is_err()
         );
     }

@@ -109,6 +109,7 @@ pub fn directional_matches_central_difference<M: crate::controller::ControllerUn
     for known in 0..N_INPUT_ROWS {
         let mut dv = vec![0.0; outs.len()];
         m.directional_derivative(outs, &[known], &[1.0], &mut dv)
+            .expect("an exact derivative")
             .unwrap();
         let shifted = |sg: f64| {
             let mut mm = m.clone();
