@@ -8,6 +8,8 @@
 //! * [`metrics`]: tracking, effort and chattering measures of docs/MODEL.md section 4.
 //! * [`tuner`]: particle swarm optimisation of the RBF centres and widths.
 
+#![forbid(unsafe_code)]
+
 pub mod closed_loop;
 pub mod control;
 pub mod metrics;

@@ -10,6 +10,8 @@
 //! `ScalarVariable`. The root carries no `xmlns:xsi`. Doubles are written as `xs:double` spells
 //! them (`INF`, `-INF`, `NaN`) and round-trip exactly.
 
+#![forbid(unsafe_code)]
+
 use serde::{Deserialize, Serialize};
 
 pub mod xsd;

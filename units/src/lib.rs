@@ -3,6 +3,8 @@
 //! the one `export_fmu!` line that turns a declaration into an FMU binary; `fmu-build` reads the
 //! same declarations to write modelDescription.xml and the documentation.
 
+#![forbid(unsafe_code)]
+
 pub mod common;
 pub mod controller;
 pub mod fuzzy_smc;
