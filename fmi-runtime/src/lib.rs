@@ -22,7 +22,9 @@
 pub mod model;
 pub use model::*;
 mod fast_paths;
+mod session;
 pub use fast_paths::check_real_fast_paths;
+pub use session::Session;
 mod access;
 pub mod c_types;
 pub mod derivative;

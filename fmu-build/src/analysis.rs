@@ -11,8 +11,7 @@ use crate::scenario::{FmuSet, Scenario};
 use anyhow::{Context, Result, anyhow};
 use fmi_master::Recording;
 use fmi_master::fmu::{Value as Text, parse_value};
-use fmi_runtime::table::table;
-use fmi_runtime::{CoSimModel, Value};
+use fmi_runtime::{CoSimModel, Session, Value};
 use fmu_units::controller::{ControllerUnit, Io};
 use fmu_units::fuzzy_smc::FuzzySmc;
 use fmu_units::rbf_smc::RbfSmc;
@@ -49,10 +48,16 @@ impl LoopSettings {
         bindings: &[(String, String)],
         fmus: &FmuSet,
     ) -> Result<Self> {
-        let mut arm = RobotArm3::new(None);
-        configure(&mut arm, fmus, bindings)?;
-        let tau_ext = std::array::from_fn(|i| real_of(&arm, &format!("tau_ext[{}]", i + 1)));
-        let plant = arm.arm().params().clone();
+        let mut arm = configured::<RobotArm3>(fmus, bindings)?;
+        let mut tau_ext = [0.0; 3];
+        for (i, t) in tau_ext.iter_mut().enumerate() {
+            let name = format!("tau_ext[{}]", i + 1);
+            *t = match arm.get(&name).map_err(|why| anyhow!(why))? {
+                Value::Real(x) => x,
+                other => return Err(anyhow!("RobotArm3.{name} reads {other:?}")),
+            };
+        }
+        let plant = arm.model().arm().params().clone();
         let (lambda, io) = match controller {
             "FuzzySmc" => controller_settings::<FuzzySmc>(fmus, bindings)?,
             "RbfSmc" => controller_settings::<RbfSmc>(fmus, bindings)?,
@@ -71,35 +76,31 @@ fn controller_settings<M: ControllerUnit>(
     fmus: &FmuSet,
     bindings: &[(String, String)],
 ) -> Result<([f64; 3], Io)> {
-    let mut unit = M::new(None);
-    configure(&mut unit, fmus, bindings)?;
+    let session = configured::<M>(fmus, bindings)?;
+    let unit = session.model();
     Ok((*unit.gains().1, unit.io().clone()))
 }
 
-/// The Real variable `name` of `model`, read through its table (NaN if there is none).
-fn real_of<M: CoSimModel>(model: &M, name: &str) -> f64 {
-    table::<M>()
-        .variables
-        .iter()
-        .find(|row| row.name == name)
-        .map_or(f64::NAN, |row| match (row.get)(model, row.index) {
-            Value::Real(x) => x,
-            _ => f64::NAN,
-        })
-}
-
-/// Applies the bindings of the instance named after `M` to `model` through its variable table,
-/// then initializes it (exitInitializationMode at t = 0, which validates the whole set).
-fn configure<M: CoSimModel>(
-    model: &mut M,
-    fmus: &FmuSet,
-    bindings: &[(String, String)],
-) -> Result<()> {
+/// The unit `M` in process, through the same calls the run made on its FMU: instantiated,
+/// set up at t = 0, given the bindings of the instance named after it (each value parsed as the
+/// master parses it, by the loaded unit's own model description), initialized. Every rule the
+/// FMU enforces applies (a [`Session`]). Bindings of other instances are left to the master,
+/// which refuses unknown ones.
+fn configured<M: CoSimModel>(fmus: &FmuSet, bindings: &[(String, String)]) -> Result<Session<M>> {
     let instance = M::MODEL_IDENTIFIER;
     let prefix = format!("{instance}.");
     let fmu = fmus.get(instance)?;
     let info = fmu.info();
-    let rows = table::<M>();
+    if info.guid != fmi_runtime::describe::guid::<M>() {
+        return Err(anyhow!(
+            "{}: the loaded {instance} is not this build's (its GUID differs)",
+            fmu.source().display()
+        ));
+    }
+    let mut session = Session::<M>::new(instance, None);
+    let refused = |why: String| anyhow!(why);
+    session.setup_experiment(0.0, None).map_err(refused)?;
+    session.enter_initialization_mode().map_err(refused)?;
     for (target, text) in bindings {
         let Some(name) = target.strip_prefix(&prefix) else {
             continue;
@@ -107,14 +108,6 @@ fn configure<M: CoSimModel>(
         let var = info
             .variable(name)
             .ok_or_else(|| anyhow!("{instance} has no variable {name}"))?;
-        // The runtime's rows are indexed by value reference.
-        let row = rows
-            .variable(var.value_reference as usize)
-            .filter(|row| row.name == name)
-            .ok_or_else(|| anyhow!("{target}: the loaded {instance} is not this build's"))?;
-        let set = row
-            .set
-            .ok_or_else(|| anyhow!("{target} cannot be set (an output or calculated value)"))?;
         let value = match parse_value(&var.ty, text) {
             Ok(Text::Real(x)) => Value::Real(x),
             Ok(Text::Integer(n)) => Value::Integer(n),
@@ -122,11 +115,12 @@ fn configure<M: CoSimModel>(
             Ok(Text::String(s)) => Value::String(s),
             Err(why) => return Err(anyhow!("{target} = {text}: {why}")),
         };
-        set(model, row.index, value).map_err(|why| anyhow!("{target} = {text}: {why}"))?;
+        session
+            .set(name, value)
+            .map_err(|why| anyhow!("{target} = {text}: {why}"))?;
     }
-    model
-        .exit_initialization(0.0)
-        .map_err(|why| anyhow!("{instance}: {why}"))
+    session.exit_initialization_mode().map_err(refused)?;
+    Ok(session)
 }
 
 /// What one recorded run gives: its trace and its metrics.
@@ -329,7 +323,13 @@ mod tests {
         }
         for (target, value, says) in [
             ("RbfSmc.nosuch", "1", "RbfSmc has no variable nosuch"),
-            ("RbfSmc.tau[1]", "1", "RbfSmc.tau[1] cannot be set"),
+            // Refused by the unit's own rules, in its own words (the analysis meets them through a
+            // Session, as the run met them through the C ABI).
+            (
+                "RbfSmc.tau[1]",
+                "1",
+                "fmi2SetReal: variable tau[1] (vr 15) has causality Output and cannot be set",
+            ),
             (
                 "RbfSmc.Gamma",
                 "fast",
@@ -338,7 +338,7 @@ mod tests {
             (
                 "RbfSmc.Gamma",
                 "-1",
-                "Gamma = -1 is out of range: must be >= 0",
+                "variable Gamma (vr 33): value -1 is outside the allowed range [0, inf]",
             ),
             ("RbfSmc.b[2]", "1e-200", "b^2 neither 0 nor infinite"),
             (
@@ -353,7 +353,11 @@ mod tests {
                 "9",
                 "not an item of the enumeration",
             ),
-            ("RobotArm3.substeps", "0", "substeps = 0 is out of range"),
+            (
+                "RobotArm3.substeps",
+                "0",
+                "variable substeps (vr 14): value 0 is outside the allowed range [1, 1000]",
+            ),
         ] {
             let fmus = fmus();
             let err = settings_of(&scenario(ControllerKind::Rbf, &[(target, value)]), &fmus)

@@ -1,0 +1,170 @@
+//! One door for in-process callers: a [`Session`] drives a unit's declaration through the same
+//! instance logic the C ABI drives (state machine, permissions, fixed after initialization,
+//! ranges, enumeration items, finiteness, the step's arguments), with no C in between. Tools and
+//! tests that run a unit in-process use it, so they meet every rule a foreign importer meets.
+//!
+//! Variables are addressed by name. A refused call answers `Err` with the message an importer
+//! would have been logged, and leaves the instance as fmi2Error leaves it (only the calls FMI
+//! allows after an error remain). No logger callback is attached: messages other than the
+//! refusals are not kept.
+
+use std::path::Path;
+
+use crate::access::Kind;
+use crate::c_types::{fmi2CallbackFunctions, fmi2ValueReference};
+use crate::instance::{Fail, Instance, Res};
+use crate::logging::Logger;
+use crate::model::{CoSimModel, Value};
+use crate::state::{Func, State};
+
+/// An instance of the unit `M`, in process.
+pub struct Session<M: CoSimModel> {
+    instance: Instance<M>,
+}
+
+impl<M: CoSimModel> Session<M> {
+    /// fmi2Instantiate: the model's start values, its resources folder if any.
+    pub fn new(name: &str, resources: Option<&Path>) -> Self {
+        let callbacks = fmi2CallbackFunctions {
+            logger: None,
+            allocateMemory: None,
+            freeMemory: None,
+            stepFinished: None,
+            componentEnvironment: std::ptr::null_mut(),
+        };
+        let logger = Logger::new(callbacks, name, false);
+        let model = M::new(resources);
+        Self {
+            instance: Instance::new(name, logger, resources.map(Path::to_path_buf), model),
+        }
+    }
+
+    /// The model, as the instance holds it (read-only: changes go through the calls).
+    pub fn model(&self) -> &M {
+        self.instance.model()
+    }
+
+    /// Where the instance is in its life cycle.
+    pub fn state(&self) -> State {
+        self.instance.state()
+    }
+
+    /// fmi2SetupExperiment.
+    pub fn setup_experiment(&mut self, start: f64, stop: Option<f64>) -> Result<(), String> {
+        self.call(Func::SetupExperiment, |i| {
+            i.setup_experiment(None, start, stop)
+        })
+    }
+
+    /// fmi2EnterInitializationMode.
+    pub fn enter_initialization_mode(&mut self) -> Result<(), String> {
+        self.call(Func::EnterInitializationMode, |i| {
+            i.enter_initialization_mode()
+        })
+    }
+
+    /// fmi2ExitInitializationMode: the whole parameter set is validated here.
+    pub fn exit_initialization_mode(&mut self) -> Result<(), String> {
+        self.call(Func::ExitInitializationMode, |i| {
+            i.exit_initialization_mode()
+        })
+    }
+
+    /// fmi2DoStep from `t` by `h`.
+    pub fn do_step(&mut self, t: f64, h: f64) -> Result<(), String> {
+        self.call(Func::DoStep, |i| i.do_step(t, h))
+    }
+
+    /// fmi2Set<Type> of the variable `name`; the value's type picks the call (an enumeration
+    /// is set as an Integer).
+    pub fn set(&mut self, name: &str, value: Value) -> Result<(), String> {
+        let kind = kind_of(&value);
+        let func = match kind {
+            Kind::Real => Func::SetReal,
+            Kind::Integer => Func::SetInteger,
+            Kind::Boolean => Func::SetBoolean,
+            Kind::String => Func::SetString,
+        };
+        let vr = self.reference(name)?;
+        self.call(func, |i| {
+            i.set_values(&[vr], kind, vec![value])
+                .map(|()| crate::c_types::fmi2OK)
+                .map_err(Fail::Error)
+        })
+    }
+
+    /// fmi2Get<Type> of the variable `name`, as the type of its declaration reads it.
+    pub fn get(&mut self, name: &str) -> Result<Value, String> {
+        let vr = self.reference(name)?;
+        let kind = match &self.instance.table.variables[vr as usize].var_type {
+            crate::model::VarType::Real { .. } => Kind::Real,
+            crate::model::VarType::Integer { .. } | crate::model::VarType::Enumeration { .. } => {
+                Kind::Integer
+            }
+            crate::model::VarType::Boolean => Kind::Boolean,
+            crate::model::VarType::String => Kind::String,
+        };
+        let func = match kind {
+            Kind::Real => Func::GetReal,
+            Kind::Integer => Func::GetInteger,
+            Kind::Boolean => Func::GetBoolean,
+            Kind::String => Func::GetString,
+        };
+        let mut read = None;
+        self.call(func, |i| {
+            i.get_values(&[vr], kind, |_, v| read = Some(v))
+                .map(|()| crate::c_types::fmi2OK)
+                .map_err(Fail::Error)
+        })?;
+        read.ok_or_else(|| format!("{name}: nothing was read"))
+    }
+
+    /// The value reference of `name`.
+    fn reference(&self, name: &str) -> Result<fmi2ValueReference, String> {
+        self.instance
+            .table
+            .variables
+            .iter()
+            .position(|v| v.name == name)
+            .map(|vr| vr as fmi2ValueReference)
+            .ok_or_else(|| format!("{} has no variable {name}", M::MODEL_IDENTIFIER))
+    }
+
+    /// A call as the C ABI makes it: allowed in this state, then its logic; a refusal is
+    /// recorded on the instance as fmi2Error records it.
+    fn call(
+        &mut self,
+        func: Func,
+        body: impl FnOnce(&mut Instance<M>) -> Res,
+    ) -> Result<(), String> {
+        let result = self
+            .instance
+            .check_state(func)
+            .and_then(|()| body(&mut self.instance));
+        match result {
+            Ok(_) => Ok(()),
+            Err(Fail::Error(msg)) => {
+                self.instance.fail(func, &msg);
+                Err(self.last_error(func, &msg))
+            }
+            Err(Fail::Fatal) => Err(self.last_error(func, "the instance is in the Fatal state")),
+        }
+    }
+
+    fn last_error(&self, func: Func, fallback: &str) -> String {
+        let message = self
+            .instance
+            .last_error()
+            .map_or_else(|| format!("{}: {fallback}", func.name()), str::to_owned);
+        format!("{}: {message}", M::MODEL_IDENTIFIER)
+    }
+}
+
+fn kind_of(value: &Value) -> Kind {
+    match value {
+        Value::Real(_) => Kind::Real,
+        Value::Integer(_) => Kind::Integer,
+        Value::Boolean(_) => Kind::Boolean,
+        Value::String(_) => Kind::String,
+    }
+}
