@@ -64,16 +64,6 @@ fn value_is(kind: Kind, v: &Value) -> bool {
     )
 }
 
-fn type_name(t: &VarType) -> &'static str {
-    match t {
-        VarType::Real { .. } => "Real",
-        VarType::Integer { .. } => "Integer",
-        VarType::Boolean => "Boolean",
-        VarType::String => "String",
-        VarType::Enumeration { .. } => "Enumeration",
-    }
-}
-
 /// The run settings of fmi2SetupExperiment.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub(crate) struct Experiment {
@@ -386,7 +376,7 @@ impl<T: CoSimModel> Instance<T> {
             Some(var) => format!(
                 "variable {} (vr {vr}) is of type {}, not {}",
                 var.name,
-                type_name(&var.var_type),
+                var.var_type.type_name(),
                 kind.name()
             ),
         }

@@ -29,6 +29,7 @@ mod access;
 pub mod c_types;
 pub mod derivative;
 pub mod describe;
+pub mod documentation;
 pub mod envelope;
 pub mod export;
 pub mod ffi;

@@ -59,6 +59,19 @@ pub enum VarType {
     },
 }
 
+impl VarType {
+    /// The FMI element name of the type (`Real`, `Integer`, ...).
+    pub fn type_name(&self) -> &'static str {
+        match self {
+            VarType::Real { .. } => "Real",
+            VarType::Integer { .. } => "Integer",
+            VarType::Boolean => "Boolean",
+            VarType::String => "String",
+            VarType::Enumeration { .. } => "Enumeration",
+        }
+    }
+}
+
 /// A value crossing the boundary, typed as FMI types it.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Value {

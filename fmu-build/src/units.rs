@@ -2,7 +2,7 @@
 //! model description, documentation and resources are produced (all from its declaration).
 
 use fmi_runtime::CoSimModel;
-use fmi_runtime::describe;
+use fmi_runtime::{describe, documentation};
 use fmu_units::{fuzzy_smc::FuzzySmc, rbf_smc::RbfSmc, robot_arm3::RobotArm3};
 
 /// One FMU of the project. Its resources/ are the files under `units/<id>/resources/`.
@@ -31,21 +31,21 @@ pub fn all() -> Vec<Unit> {
             package: "robotarm3-fmu",
             lib_name: "robotarm3",
             model_description: model_description::<RobotArm3>,
-            documentation: describe::documentation_html::<RobotArm3>,
+            documentation: documentation::documentation_html::<RobotArm3>,
         },
         Unit {
             id: RbfSmc::MODEL_IDENTIFIER,
             package: "rbfsmc-fmu",
             lib_name: "rbfsmc",
             model_description: model_description::<RbfSmc>,
-            documentation: describe::documentation_html::<RbfSmc>,
+            documentation: documentation::documentation_html::<RbfSmc>,
         },
         Unit {
             id: FuzzySmc::MODEL_IDENTIFIER,
             package: "fuzzysmc-fmu",
             lib_name: "fuzzysmc",
             model_description: model_description::<FuzzySmc>,
-            documentation: describe::documentation_html::<FuzzySmc>,
+            documentation: documentation::documentation_html::<FuzzySmc>,
         },
     ]
 }
