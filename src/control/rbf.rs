@@ -440,6 +440,33 @@ impl RbfSmc {
         Ok(())
     }
 
+    /// `bounds` on `sum_j |W_ij|` grown by the most one adaptation by `h` from a sample with
+    /// sliding variable `r` can add: with `0 <= phi <= 1` (every width is usable:
+    /// [`usable_width`]) each used weight moves by at most `|h Gamma r_i|`. Each new weight is
+    /// rounded on its own, which can take the sum past `bounds + n |h Gamma r_i|` by a few
+    /// roundings: a relative margin of 4 eps covers them (and the rounding of the bound itself),
+    /// so the result is an upper bound again. A caller keeping bounds from step to step so
+    /// learns that W stays finite without a pass over it.
+    #[inline]
+    pub fn grown_weight_bounds(&self, bounds: [f64; 3], h: f64, r: &Vector3<f64>) -> [f64; 3] {
+        // |fl(w + d)| <= (|w| + |d|)(1 + eps/2) per weight; the bound's sum, product and this
+        // multiplication add at most 3 roundings of eps/2 more.
+        const GROWTH_MARGIN: f64 = 1.0 + 4.0 * f64::EPSILON;
+        let n = self.params.nodes as f64;
+        std::array::from_fn(|i| {
+            (bounds[i] + n * (h * self.params.gamma * r[i]).abs()) * GROWTH_MARGIN
+        })
+    }
+
+    /// Upper bounds on `|tau_i|` for weights whose row sums `sum_j |W_ij|` are at most `w_sums`
+    /// and a sliding variable with `|r_i| <= r_max[i]`: with `0 <= phi <= 1`,
+    /// `|tau_i| <= sum_j |W_ij| + Kv_i |r_i| + epsN + bd`.
+    #[inline]
+    pub fn torque_bounds(&self, w_sums: &[f64; 3], r_max: &[f64; 3]) -> [f64; 3] {
+        let p = &self.params;
+        std::array::from_fn(|i| w_sums[i] + p.kv[i] * r_max[i] + (p.eps_n + p.bd))
+    }
+
     /// Whether every used weight is finite.
     pub fn weights_finite(&self) -> bool {
         let n = self.params.nodes;
@@ -552,6 +579,43 @@ mod tests {
 
     fn zero() -> Vector3<f64> {
         Vector3::zeros()
+    }
+
+    /// Grown weight bounds never fall below the exact sums, even when every weight rounds up.
+    #[test]
+    fn grown_weight_bounds_stay_above_the_sum_when_every_weight_rounds_up() {
+        // phi = 1 on 3 nodes, W = 1 and a step of 0.51 ulp(1) per weight: each weight rounds
+        // up to 1 + ulp(1), while 3 + 3 * 0.51 ulp(1) rounds down to 3 + 2 ulp(1).
+        let mut c = RbfSmc::new(RbfParams::default()).unwrap();
+        c.params.nodes = 3;
+        c.params.gamma = 1.0;
+        c.weights = [[1.0; CAPACITY]; 3];
+        let h = 1e-3;
+        let r = Vector3::from([0.51 * f64::EPSILON / h; 3]);
+        let basis = [[1.0; CAPACITY]; 3];
+        let grown = c.grown_weight_bounds([3.0; 3], h, &r);
+        c.adapt_in_place(h, &r, &basis).unwrap();
+        for (row, bound) in c.weights.iter().zip(grown) {
+            let sum: f64 = row[..3].iter().map(|w| w.abs()).sum();
+            assert!(sum > 3.0 + 1.53 * f64::EPSILON, "the case is tight: {sum}");
+            assert!(bound >= sum, "bound {bound} < sum {sum}");
+        }
+    }
+
+    #[test]
+    fn torque_bounds_hold_the_law_s_torque() {
+        // At t = 0, q = dq = 0, W = 0: |tau_i| = 10.4 <= 0 + Kv 0.2 + epsN + bd = 10.4.
+        let c = RbfSmc::new(RbfParams::default()).unwrap();
+        let out = c.output(&zero(), &zero(), &SineReference::default().at(0.0));
+        let bounds = c.torque_bounds(&[0.0; 3], &[0.2; 3]);
+        for i in 0..3 {
+            assert!(
+                out.tau[i].abs() <= bounds[i] + 1e-12,
+                "{} > {}",
+                out.tau[i],
+                bounds[i]
+            );
+        }
     }
 
     #[test]

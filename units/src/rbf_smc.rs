@@ -115,44 +115,27 @@ impl RbfSmc {
 
     /// True when the outputs with weights whose row sums `sum_j |W_ij|` are `w_sums`, the
     /// current inputs and any reference point the step can lead to are certainly finite, from
-    /// bounds that need no network evaluation:
-    /// `0 <= phi <= 1` (every width is usable: [`usable_width`], checked when set and when a
-    /// state is restored), `|q_d| <= |A|`, `|dq_d| <= |A omega|` (internal reference;
-    /// external: the inputs), so `|tau_i| <= sum_j |W_ij| + Kv_i |r|max + epsN + bd`. False
+    /// the controller's torque bounds ([`Controller::torque_bounds`], which need every width
+    /// usable: [`usable_width`], checked when set and when a state is restored) with
+    /// `|q_d| <= |A|`, `|dq_d| <= |A omega|` (internal reference; external: the inputs). False
     /// means "evaluate to know".
     fn outputs_surely_finite(&self, w_sums: &[f64; 3]) -> bool {
         const LIMIT: f64 = 1e300;
-        let p = &self.ctrl.params;
         let io = &self.io;
-        let k_rob = p.eps_n + p.bd;
-        (0..3).all(|i| {
+        let lambda = &self.ctrl.params.lambda;
+        let r_max: [f64; 3] = std::array::from_fn(|i| {
             let (qd, dqd) = if io.external() {
                 (io.inputs[QD][i].abs(), io.inputs[DQD][i].abs())
             } else {
                 let a = io.amplitude[i].abs();
                 (a, a * io.omega.abs())
             };
-            let r_max = (dqd + io.inputs[DQ][i].abs()) + p.lambda[i] * (qd + io.inputs[Q][i].abs());
-            let bound = w_sums[i] + p.kv[i] * r_max + k_rob;
-            bound < LIMIT
-        })
-    }
-
-    /// `bounds` on `sum_j |W_ij|` grown by the most one adaptation by `h` from the current
-    /// sample can add: with `0 <= phi <= 1` (every width is usable: [`usable_width`]) each used
-    /// weight moves by at most `|h Gamma r_i|`. Each new weight is rounded on its own, which can
-    /// take the sum past `bounds + n |h Gamma r_i|` by a few roundings: the relative margin of
-    /// `GROWTH_MARGIN` covers them (and the rounding of the bound itself), so the result is an
-    /// upper bound again.
-    fn grown_bounds(&self, bounds: [f64; 3], h: f64) -> [f64; 3] {
-        // |fl(w + d)| <= (|w| + |d|)(1 + eps/2) per weight; the bound's sum, product and this
-        // multiplication add at most 3 roundings of eps/2 more.
-        const GROWTH_MARGIN: f64 = 1.0 + 4.0 * f64::EPSILON;
-        let p = &self.ctrl.params;
-        let n = p.nodes as f64;
-        std::array::from_fn(|i| {
-            (bounds[i] + n * (h * p.gamma * self.out.r[i]).abs()) * GROWTH_MARGIN
-        })
+            (dqd + io.inputs[DQ][i].abs()) + lambda[i] * (qd + io.inputs[Q][i].abs())
+        });
+        self.ctrl
+            .torque_bounds(w_sums, &r_max)
+            .iter()
+            .all(|b| *b < LIMIT)
     }
 
     fn params(&mut self) -> &mut RbfParams {
@@ -437,7 +420,7 @@ impl CoSimModel for RbfSmc {
         // The usual case: the bounds kept from earlier steps, grown by this step, show that W
         // and the outputs stay finite, so W is adapted in place with no copy and no sums.
         if let Some(bounds) = self.w_bounds {
-            let grown = self.grown_bounds(bounds, h);
+            let grown = self.ctrl.grown_weight_bounds(bounds, h, &self.out.r);
             if self.outputs_surely_finite(&grown) {
                 self.ctrl
                     .adapt_in_place(h, &self.out.r, &self.basis)
@@ -911,29 +894,8 @@ mod tests {
         assert_eq!(m.controller(), &kept);
     }
 
-    /// The bounds doStep keeps on `sum_j |W_ij|` never fall below the exact sums, and the steps
-    /// they let skip the exact pass (all but the first) leave W, bit for bit, as the exact path
-    /// does; a parameter write keeps them.
-    #[test]
-    fn grown_bounds_stay_above_the_sum_when_every_weight_rounds_up() {
-        // phi = 1 on 3 nodes, W = 1 and a step of 0.51 ulp(1) per weight: each weight rounds
-        // up to 1 + ulp(1), while 3 + 3 * 0.51 ulp(1) rounds down to 3 + 2 ulp(1).
-        let mut m = RbfSmc::new(None);
-        m.ctrl.params.nodes = 3;
-        m.ctrl.params.gamma = 1.0;
-        m.ctrl.weights = [[1.0; CAPACITY]; 3];
-        let h = 1e-3;
-        m.out.r = [0.51 * f64::EPSILON / h; 3].into();
-        let basis = [[1.0; CAPACITY]; 3];
-        let grown = m.grown_bounds([3.0; 3], h);
-        m.ctrl.adapt_in_place(h, &m.out.r.clone(), &basis).unwrap();
-        for (row, bound) in m.ctrl.weights.iter().zip(grown) {
-            let sum: f64 = row[..3].iter().map(|w| w.abs()).sum();
-            assert!(sum > 3.0 + 1.53 * f64::EPSILON, "the case is tight: {sum}");
-            assert!(bound >= sum, "bound {bound} < sum {sum}");
-        }
-    }
-
+    /// The steps the kept bounds on `sum_j |W_ij|` let skip the exact pass (all but the first)
+    /// leave W, bit for bit, as the exact path does; a parameter write keeps them.
     #[test]
     fn kept_weight_bounds_hold_and_change_nothing() {
         let mut quick = RbfSmc::new(None);
