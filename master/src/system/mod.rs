@@ -1,0 +1,505 @@
+//! A co-simulation system: named instances of units, connections `instance.var -> instance.var`
+//! and parameter bindings `instance.var = value`, run with a fixed communication step.
+//!
+//! Ordering (Gauss–Seidel within a macro step): an output that depends directly on an input
+//! (direct feedthrough, from `ModelStructure/Outputs`) is read only after that input has been set
+//! from its producer's already-updated output. So at `t_k` every output is read, and every input
+//! set, in dependency order, then every unit steps from `t_k` to `t_k + h`: a controller's torque
+//! at `t_k` uses the plant's `q(t_k)` with no one-step delay. A cycle through feedthrough
+//! dependencies is an algebraic loop, which this master refuses.
+
+use std::fmt;
+use std::num::NonZeroUsize;
+use std::path::PathBuf;
+use std::str::FromStr;
+
+use crate::describe::{Causality, UnitInfo, VariableType};
+use crate::error::{Error, Result};
+use crate::fmu::{Fmu, Instance, InstanceOptions, parse_value};
+use crate::record::Recording;
+
+mod plan;
+mod program;
+#[cfg(test)]
+mod tests;
+
+pub use plan::{Action, Link, plan};
+use program::Program;
+
+/// `instance.variable`; the instance name ends at the first dot (variable names may hold dots).
+#[derive(Debug, Clone, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct Endpoint {
+    pub instance: String,
+    pub variable: String,
+}
+
+impl Endpoint {
+    /// Builds an endpoint from its parts.
+    pub fn new(instance: &str, variable: &str) -> Self {
+        Self {
+            instance: instance.to_owned(),
+            variable: variable.to_owned(),
+        }
+    }
+}
+
+impl FromStr for Endpoint {
+    type Err = Error;
+
+    fn from_str(text: &str) -> Result<Self> {
+        match text.split_once('.') {
+            Some((instance, variable)) if !instance.is_empty() && !variable.is_empty() => {
+                Ok(Self::new(instance, variable))
+            }
+            _ => Err(Error::BadEndpoint(text.to_owned())),
+        }
+    }
+}
+
+impl fmt::Display for Endpoint {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}.{}", self.instance, self.variable)
+    }
+}
+
+/// A connection from an output to an input.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Connection {
+    pub from: Endpoint,
+    pub to: Endpoint,
+}
+
+/// A parameter binding: `target` gets `value` (text, parsed per the variable's type) before
+/// initialization.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct ParameterBinding {
+    pub target: Endpoint,
+    pub value: String,
+}
+
+/// The experiment: times in seconds.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Experiment {
+    pub start_time: f64,
+    pub stop_time: f64,
+    /// Fixed communication step, seconds.
+    pub step_size: f64,
+    /// Passed to fmi2SetupExperiment when given.
+    pub tolerance: Option<f64>,
+}
+
+impl Experiment {
+    fn check(&self) -> Result<usize> {
+        let Experiment {
+            start_time,
+            stop_time,
+            step_size,
+            ..
+        } = *self;
+        if !(start_time.is_finite() && stop_time.is_finite() && step_size.is_finite()) {
+            return Err(Error::BadExperiment("times must be finite".into()));
+        }
+        if step_size <= 0.0 {
+            return Err(Error::BadExperiment(format!(
+                "communication step {step_size} s must be positive"
+            )));
+        }
+        if stop_time < start_time {
+            return Err(Error::BadExperiment(format!(
+                "stop time {stop_time} s is before start time {start_time} s"
+            )));
+        }
+        // A last step shorter than 1e-9 of a step is rounding, not a step.
+        Ok(((stop_time - start_time) / step_size - 1e-9)
+            .ceil()
+            .max(0.0) as usize)
+    }
+}
+
+/// At most this many recorded values, times included, are reserved before a run (256 MiB).
+const MAX_RESERVED_VALUES: usize = 1 << 25;
+
+/// What to record and where.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct RunOptions {
+    /// Variables to record; `None` records every output of every instance.
+    pub record: Option<Vec<Endpoint>>,
+    /// Also write the recording (even a partial one) to this CSV file.
+    pub csv: Option<PathBuf>,
+    /// Record every k-th communication point (counted from the start, which is always
+    /// recorded) and the stop point; `None` records every point. A parameter study that wants
+    /// end values, or a coarser output grid than the communication step, records only those
+    /// rows: a skipped point makes no read of its own (outputs the exchange reads anyway are
+    /// still read by it). A run that stops early ends its rows at the last recorded point; the
+    /// error says where it stopped.
+    pub record_every: Option<NonZeroUsize>,
+    /// How instances are created (logging).
+    pub instance: InstanceOptions,
+}
+
+/// A system of named instances, connections and parameter bindings.
+#[derive(Debug, Clone, Default)]
+pub struct System {
+    pub name: String,
+    elements: Vec<(String, Fmu)>,
+    connections: Vec<Connection>,
+    parameters: Vec<ParameterBinding>,
+}
+
+impl System {
+    /// An empty system.
+    pub fn new(name: &str) -> Self {
+        Self {
+            name: name.to_owned(),
+            ..Self::default()
+        }
+    }
+
+    /// Adds instance `name` of `fmu`.
+    pub fn add_instance(&mut self, name: &str, fmu: Fmu) -> Result<()> {
+        if name.is_empty() || name.contains('.') {
+            return Err(Error::BadEndpoint(name.to_owned()));
+        }
+        if self.elements.iter().any(|(n, _)| n == name) {
+            return Err(Error::DuplicateInstance(name.to_owned()));
+        }
+        self.elements.push((name.to_owned(), fmu));
+        Ok(())
+    }
+
+    /// The instances, in the order they were added.
+    pub fn elements(&self) -> &[(String, Fmu)] {
+        &self.elements
+    }
+
+    /// The connections.
+    pub fn connections(&self) -> &[Connection] {
+        &self.connections
+    }
+
+    /// The parameter bindings.
+    pub fn parameters(&self) -> &[ParameterBinding] {
+        &self.parameters
+    }
+
+    fn instance_index(&self, name: &str) -> Result<usize> {
+        self.elements
+            .iter()
+            .position(|(n, _)| n == name)
+            .ok_or_else(|| Error::UnknownInstance(name.to_owned()))
+    }
+
+    fn resolve(&self, endpoint: &Endpoint) -> Result<(usize, usize)> {
+        let instance = self.instance_index(&endpoint.instance)?;
+        let info = self.elements[instance].1.info();
+        let variable = info
+            .index_of(&endpoint.variable)
+            .ok_or_else(|| Error::UnknownVariable {
+                unit: format!("{} ({})", info.model_identifier, endpoint.instance),
+                name: endpoint.variable.clone(),
+            })?;
+        Ok((instance, variable))
+    }
+
+    fn info(&self, instance: usize) -> &UnitInfo {
+        self.elements[instance].1.info()
+    }
+
+    /// Connects output `from` to input `to` (both `instance.variable`), checking causalities
+    /// and types.
+    pub fn connect(&mut self, from: &str, to: &str) -> Result<()> {
+        let connection = Connection {
+            from: from.parse()?,
+            to: to.parse()?,
+        };
+        self.check_connection(&connection)?;
+        self.connections.push(connection);
+        Ok(())
+    }
+
+    fn check_connection(&self, connection: &Connection) -> Result<Link> {
+        let bad = |reason: String| Error::BadConnection {
+            from: connection.from.to_string(),
+            to: connection.to.to_string(),
+            reason,
+        };
+        let from = self.resolve(&connection.from)?;
+        let to = self.resolve(&connection.to)?;
+        let source = &self.info(from.0).variables[from.1];
+        let target = &self.info(to.0).variables[to.1];
+        if source.causality != Causality::Output {
+            return Err(bad(format!(
+                "the source is {}, not output",
+                source.causality
+            )));
+        }
+        if target.causality != Causality::Input {
+            return Err(bad(format!(
+                "the target is {}, not input",
+                target.causality
+            )));
+        }
+        if !source.ty.connectable_to(&target.ty) {
+            return Err(bad(format!(
+                "a {} output cannot drive a {} input",
+                source.ty.name(),
+                target.ty.name()
+            )));
+        }
+        if self
+            .connections
+            .iter()
+            .any(|c| c.to == connection.to && c != connection)
+        {
+            return Err(Error::InputConnectedTwice(connection.to.to_string()));
+        }
+        if self.connections.contains(connection) {
+            return Err(Error::InputConnectedTwice(connection.to.to_string()));
+        }
+        Ok(Link { from, to })
+    }
+
+    /// Binds parameter (or any settable start value) `target` (`instance.variable`) to `value`,
+    /// text parsed per the variable's type.
+    pub fn set_parameter(&mut self, target: &str, value: &str) -> Result<()> {
+        let target: Endpoint = target.parse()?;
+        let (instance, variable) = self.resolve(&target)?;
+        let info = self.info(instance);
+        let var = &info.variables[variable];
+        if matches!(
+            var.causality,
+            Causality::CalculatedParameter | Causality::Output | Causality::Independent
+        ) || var.variability == "constant"
+        {
+            return Err(Error::BadValue {
+                unit: info.model_identifier.clone(),
+                name: var.name.clone(),
+                value: value.to_owned(),
+                reason: format!(
+                    "a {} {} variable cannot be set",
+                    var.variability, var.causality
+                ),
+            });
+        }
+        parse_value(&var.ty, value).map_err(|reason| Error::BadValue {
+            unit: info.model_identifier.clone(),
+            name: var.name.clone(),
+            value: value.to_owned(),
+            reason,
+        })?;
+        self.parameters.retain(|p| p.target != target);
+        self.parameters.push(ParameterBinding {
+            target,
+            value: value.to_owned(),
+        });
+        Ok(())
+    }
+
+    fn links(&self) -> Result<Vec<Link>> {
+        let mut links = Vec::with_capacity(self.connections.len());
+        for (i, c) in self.connections.iter().enumerate() {
+            if self.connections[..i]
+                .iter()
+                .any(|earlier| earlier.to == c.to)
+            {
+                return Err(Error::InputConnectedTwice(c.to.to_string()));
+            }
+            let from = self.resolve(&c.from)?;
+            let to = self.resolve(&c.to)?;
+            links.push(Link { from, to });
+        }
+        Ok(links)
+    }
+
+    /// The evaluation plan of one macro step (fails on an algebraic loop).
+    pub fn plan(&self) -> Result<Vec<Action>> {
+        let units: Vec<(&str, &UnitInfo)> = self
+            .elements
+            .iter()
+            .map(|(n, f)| (n.as_str(), f.info()))
+            .collect();
+        plan(&units, &self.links()?)
+    }
+
+    /// The instance names in the order their outputs are first read in a macro step (units
+    /// without connected outputs last).
+    pub fn evaluation_order(&self) -> Result<Vec<String>> {
+        let mut order: Vec<String> = Vec::new();
+        for action in self.plan()? {
+            if let Action::Get { instance, .. } = action {
+                let name = &self.elements[instance].0;
+                if !order.contains(name) {
+                    order.push(name.clone());
+                }
+            }
+        }
+        for (name, _) in &self.elements {
+            if !order.contains(name) {
+                order.push(name.clone());
+            }
+        }
+        Ok(order)
+    }
+
+    fn recorded(&self, options: &RunOptions) -> Result<Vec<(usize, usize)>> {
+        match &options.record {
+            Some(list) => list
+                .iter()
+                .map(|endpoint| {
+                    let (instance, variable) = self.resolve(endpoint)?;
+                    let var = &self.info(instance).variables[variable];
+                    if var.ty == VariableType::String {
+                        return Err(Error::WrongType {
+                            unit: self.info(instance).model_identifier.clone(),
+                            name: var.name.clone(),
+                            actual: "String",
+                            expected: "a number to record",
+                        });
+                    }
+                    Ok((instance, variable))
+                })
+                .collect(),
+            None => Ok((0..self.elements.len())
+                .flat_map(|i| {
+                    let info = self.info(i);
+                    info.output_indices()
+                        .into_iter()
+                        .filter(|&v| info.variables[v].ty != VariableType::String)
+                        .map(move |v| (i, v))
+                })
+                .collect()),
+        }
+    }
+
+    /// Runs the system from `start_time` to `stop_time` with a fixed step and records every
+    /// communication point (including the start and the stop), or every
+    /// [`RunOptions::record_every`]-th and the stop. On a status worse than fmi2Warning the run stops, every instance is freed, and the error is
+    /// [`Error::RunStopped`] carrying the rows recorded so far (marked partial) and the unit's
+    /// messages; the CSV, if asked for, holds those rows too.
+    pub fn run(&self, experiment: &Experiment, options: &RunOptions) -> Result<Recording> {
+        let steps = experiment.check()?;
+        let links = self.links()?;
+        let actions = self.plan()?;
+        let recorded = self.recorded(options)?;
+        let columns = recorded
+            .iter()
+            .map(|&(i, v)| format!("{}.{}", self.elements[i].0, self.info(i).variables[v].name))
+            .collect();
+        // Room for every row up front (bounded, so a huge step count cannot reserve unbounded
+        // memory: a longer run grows as it goes).
+        let every = options.record_every.map_or(1, NonZeroUsize::get);
+        let rows = (steps / every)
+            .saturating_add(2)
+            .min(MAX_RESERVED_VALUES / (recorded.len() + 1));
+        let mut recording = Recording::with_capacity(columns, rows);
+        let mut time = experiment.start_time;
+        let outcome = self.simulate(
+            experiment,
+            steps,
+            options,
+            &links,
+            &actions,
+            &recorded,
+            &mut recording,
+            &mut time,
+        );
+        if let Err(cause) = outcome {
+            recording.partial = true;
+            if let Some(path) = &options.csv {
+                // The run's own error matters more than a failure to save what it produced.
+                let _ = recording.write_csv(path);
+            }
+            return Err(Error::RunStopped {
+                time,
+                cause: Box::new(cause),
+                partial: Box::new(recording),
+            });
+        }
+        if let Some(path) = &options.csv {
+            recording.write_csv(path)?;
+        }
+        Ok(recording)
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn simulate(
+        &self,
+        experiment: &Experiment,
+        steps: usize,
+        options: &RunOptions,
+        links: &[Link],
+        actions: &[Action],
+        recorded: &[(usize, usize)],
+        recording: &mut Recording,
+        time: &mut f64,
+    ) -> Result<()> {
+        // Names resolved to value references and calls batched once, before any instance
+        // exists: the loop below only indexes preallocated buffers.
+        let mut program = Program::compile(
+            &self
+                .elements
+                .iter()
+                .map(|(_, f)| f.info())
+                .collect::<Vec<_>>(),
+            links,
+            actions,
+            recorded,
+        );
+
+        // Dropped on every path out of here: each instance is terminated (if stepping) and freed.
+        let mut instances: Vec<Instance> = Vec::with_capacity(self.elements.len());
+        for (name, fmu) in &self.elements {
+            instances.push(fmu.instantiate(name, &options.instance)?);
+        }
+        for instance in &mut instances {
+            instance.setup_experiment(
+                experiment.tolerance,
+                experiment.start_time,
+                Some(experiment.stop_time),
+            )?;
+        }
+        for binding in &self.parameters {
+            let index = self.instance_index(&binding.target.instance)?;
+            instances[index].set_from_str(&binding.target.variable, &binding.value)?;
+        }
+        for instance in &mut instances {
+            instance.enter_initialization_mode()?;
+        }
+        for instance in &mut instances {
+            instance.exit_initialization_mode()?;
+        }
+
+        // Communication point `k` (each computed once: a step ends where the next begins).
+        let at = |k: usize| {
+            if k == steps {
+                experiment.stop_time
+            } else {
+                experiment.start_time + k as f64 * experiment.step_size
+            }
+        };
+        let every = options.record_every.map_or(1, NonZeroUsize::get);
+        // Points until the next recorded one (a countdown: no division per step).
+        let mut until_recorded = 0;
+        let mut now = at(0);
+        for k in 0..=steps {
+            *time = now;
+            program.exchange(&mut instances)?;
+            if until_recorded == 0 || k == steps {
+                program.record(&mut instances, recording, now)?;
+                until_recorded = every;
+            }
+            until_recorded -= 1;
+            if k < steps {
+                let next = at(k + 1);
+                for instance in &mut instances {
+                    instance.do_step(now, next - now)?;
+                }
+                now = next;
+            }
+        }
+        for instance in &mut instances {
+            instance.terminate()?;
+        }
+        Ok(())
+    }
+}
