@@ -156,10 +156,6 @@ impl<T: CoSimModel> Instance<T> {
         &self.model
     }
 
-    pub fn time(&self) -> f64 {
-        self.time
-    }
-
     // ---- logging and state checks ----
 
     pub(crate) fn log(&self, status: fmi2Status, category: &str, msg: &str) {

@@ -10,15 +10,21 @@
 //! | [`c_types`] | the FMI 2.0 C types, as the headers spell them |
 //! | [`export`] | `export_fmu!` |
 //! | [`ffi`] | the generic bodies of the exported functions: pointers, panics, state checks |
-//! | [`instance`] | one instance and the logic of every call, safe Rust |
+//! | `instance` | one instance and the logic of every call, safe Rust |
+//! | [`session`](Session) | the same logic for in-process callers, by variable name |
 //! | [`state`] | the state machine: states and where each function is allowed |
 //! | [`logging`] | logging through the master's callback, by category |
-//! | [`resources`] | fmuResourceLocation to a path |
+//! | `resources` | fmuResourceLocation to a path |
 //! | [`envelope`] | the versioned, checked serialized FMU state |
 //! | [`table`] | the per-model table cache |
 //! | `access` | the per-row facts the hot get/set checks read, packed when the table is built |
-//! | [`derivative`] | finite-difference directional derivatives |
+//! | `derivative` | finite-difference directional derivatives |
+//! | `fast_paths` | the check of a unit's optional fast paths against its table |
 //! | [`describe`] | the table -> modelDescription.xml generator, GUID, log categories |
+//! | [`documentation`] | the table -> documentation/index.html |
+//!
+//! The modules without a link are internal: a unit and its tools see the contract, the
+//! generators, the session and what `export_fmu!` needs.
 pub mod model;
 pub use model::*;
 mod fast_paths;
@@ -27,14 +33,14 @@ pub use fast_paths::check_real_fast_paths;
 pub use session::Session;
 mod access;
 pub mod c_types;
-pub mod derivative;
+mod derivative;
 pub mod describe;
 pub mod documentation;
 pub mod envelope;
 pub mod export;
 pub mod ffi;
-pub mod instance;
+mod instance;
 pub mod logging;
-pub mod resources;
+mod resources;
 pub mod state;
 pub mod table;
