@@ -8,21 +8,7 @@ mod reliability_common;
 use model_description::ModelDescription;
 use reliability_common::{MODELS, fmu_path};
 use std::io::Read;
-
-struct Rng(u64);
-
-impl Rng {
-    fn next(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-    fn below(&mut self, n: usize) -> usize {
-        (self.next() % n.max(1) as u64) as usize
-    }
-}
+use testkit::mutate::{Rng, mutate_xml};
 
 fn description(model: &str) -> Vec<u8> {
     let mut zip = zip::ZipArchive::new(std::fs::File::open(fmu_path(model)).unwrap()).unwrap();
@@ -34,19 +20,8 @@ fn description(model: &str) -> Vec<u8> {
     xml
 }
 
+/// Beside the XML snippets every reader gets: what strains a model description.
 const SNIPPETS: &[&str] = &[
-    "<",
-    ">",
-    "\"",
-    "&amp;",
-    "&#0;",
-    "&#xFFFFFFFF;",
-    "&unknown;",
-    "<![CDATA[",
-    "]]>",
-    "<!--",
-    "-->",
-    "<?xml version=\"1.0\"?>",
     "<ScalarVariable>",
     "</ScalarVariable>",
     "<Real/>",
@@ -59,38 +34,10 @@ const SNIPPETS: &[&str] = &[
     "<Unknown index=\"0\"/>",
     "<Unknown index=\"999\"/>",
     "dependencies=\"1 2 x\"",
-    "\u{0}",
-    "\u{FFFD}",
-    "<!DOCTYPE x [<!ENTITY a \"aaaa\">]>",
 ];
 
 fn mutate(rng: &mut Rng, xml: &[u8]) -> Vec<u8> {
-    let mut b = xml.to_vec();
-    for _ in 0..1 + rng.below(5) {
-        if b.is_empty() {
-            b.push(b'<');
-        }
-        let i = rng.below(b.len());
-        match rng.below(6) {
-            0 => b[i] ^= 1 << rng.below(8),
-            1 => b.truncate(i),
-            2 => {
-                let n = rng.below(200).min(b.len() - i);
-                b.drain(i..i + n);
-            }
-            3 => {
-                let n = rng.below(400).min(b.len() - i);
-                let span = b[i..i + n].to_vec();
-                let j = rng.below(b.len());
-                b.splice(j..j, span);
-            }
-            _ => {
-                let s = SNIPPETS[rng.below(SNIPPETS.len())].as_bytes();
-                b.splice(i..i, s.iter().copied());
-            }
-        }
-    }
-    b
+    mutate_xml(rng, xml, SNIPPETS)
 }
 
 fn read(bytes: &[u8]) -> bool {

@@ -7,8 +7,12 @@
 //! tools are the exception: they come from beside the repository (`../shared/tools`, or the
 //! paths in `FMUSIM`, `FMU_CHECK`, `OMSIMULATOR`), and where a machine has none of them the
 //! test command itself says so and the tests that use them skip.
+//!
+//! [`mutate`]: the seeded mutations the reader fuzz tests share.
 
 use std::path::{Path, PathBuf};
+
+pub mod mutate;
 
 /// The workspace root.
 pub fn workspace() -> &'static Path {
