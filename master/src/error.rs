@@ -172,6 +172,15 @@ pub enum Error {
     Csv { path: PathBuf, source: csv::Error },
     #[error("{path}: invalid SSP: {message}")]
     Ssp { path: PathBuf, message: String },
+    /// An error about one element of an SSP file (a component, connector, connection or
+    /// parameter), such as its unit's refusal of a connection or a value.
+    #[error("{path}: {element}: {cause}")]
+    SspElement {
+        path: PathBuf,
+        /// How the SSD names it: ``component `ctrl` ``, ``connection `a.y -> b.u` ``.
+        element: String,
+        cause: Box<Error>,
+    },
 }
 
 /// Results of the master.

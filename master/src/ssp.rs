@@ -2,20 +2,26 @@
 //!
 //! Written and read through serde + quick-xml. Each instance becomes an `ssd:Component` with
 //! connectors for its inputs, outputs and parameters, connections become `ssd:Connection`s, and
-//! the system's parameter bindings become an inline `ssv:ParameterSet`. Element names are written with the conventional `ssd:`/`ssc:`/`ssv:`
-//! prefixes; on reading, prefixes are ignored (quick-xml matches local names).
+//! the system's parameter bindings become an inline `ssv:ParameterSet`. Element names are
+//! written with the conventional `ssd:`/`ssc:`/`ssv:` prefixes; on reading, prefixes are ignored
+//! (quick-xml matches local names).
+//!
+//! [`read`] takes files from anyone, our own and other tools' (OMSimulator's export): what it
+//! refuses, naming the file and the element, and what it ignores is told in `reader`.
+
+mod reader;
 
 use std::io::Write;
 use std::path::Path;
-use std::sync::Arc;
 
 use serde::{Deserialize, Serialize};
 
-use crate::archive::{Unpacked, unsafe_name};
 use crate::describe::{Causality, Enumeration, VariableType};
 use crate::error::{Error, Result};
-use crate::fmu::{Fmu, Value, parse_value};
+use crate::fmu::{Value, parse_value};
 use crate::system::System;
+
+pub use reader::read;
 
 const NS_SSD: &str = "http://ssp-standard.org/SSP1/SystemStructureDescription";
 const NS_SSC: &str = "http://ssp-standard.org/SSP1/SystemStructureCommon";
@@ -37,15 +43,23 @@ struct Ssd {
     xmlns_ssv: String,
     #[serde(rename = "@xmlns:oms", default, skip_deserializing)]
     xmlns_oms: String,
-    #[serde(rename = "@version")]
+    // Required attributes and elements are read as defaults and checked by `reader::check`, whose
+    // messages say which is missing where.
+    #[serde(rename = "@version", default)]
     version: String,
-    #[serde(rename = "@name")]
+    #[serde(rename = "@name", default)]
     name: String,
-    #[serde(rename(serialize = "ssd:System", deserialize = "System"))]
-    system: SsdSystem,
+    #[serde(
+        rename(serialize = "ssd:System", deserialize = "System"),
+        default,
+        skip_serializing_if = "Option::is_none"
+    )]
+    system: Option<SsdSystem>,
+    /// Written for the connectors' types; not read (the units' descriptions have them).
     #[serde(
         rename(serialize = "ssd:Enumerations", deserialize = "Enumerations"),
         default,
+        skip_deserializing,
         skip_serializing_if = "Option::is_none"
     )]
     enumerations: Option<Enumerations>,
@@ -59,7 +73,7 @@ struct Ssd {
 
 #[derive(Debug, Serialize, Deserialize)]
 struct SsdSystem {
-    #[serde(rename = "@name")]
+    #[serde(rename = "@name", default)]
     name: String,
     #[serde(
         rename(serialize = "ssd:Elements", deserialize = "Elements"),
@@ -94,7 +108,7 @@ struct Annotations {
 
 #[derive(Debug, Serialize, Deserialize)]
 struct Annotation {
-    #[serde(rename = "@type")]
+    #[serde(rename = "@type", default)]
     kind: String,
     #[serde(
         rename(serialize = "oms:Annotations", deserialize = "Annotations"),
@@ -188,22 +202,36 @@ struct SscItem {
     value: i32,
 }
 
+/// `ssd:Elements`: read as one list, since the standard lets components, nested systems and
+/// signal dictionary references alternate.
 #[derive(Debug, Serialize, Deserialize)]
 struct Elements {
-    #[serde(
-        rename(serialize = "ssd:Component", deserialize = "Component"),
-        default
-    )]
-    components: Vec<SsdComponent>,
+    #[serde(rename = "$value", default)]
+    elements: Vec<Element>,
+}
+
+#[derive(Debug, Serialize, Deserialize)]
+enum Element {
+    #[serde(rename(serialize = "ssd:Component", deserialize = "Component"))]
+    Component(SsdComponent),
+    /// A nested system: refused when read.
+    #[serde(rename = "System", skip_serializing)]
+    System {
+        #[serde(rename = "@name", default)]
+        name: String,
+    },
+    /// `ssd:SignalDictionaryReference`, or anything else: ignored.
+    #[serde(other, skip_serializing)]
+    Other,
 }
 
 #[derive(Debug, Serialize, Deserialize)]
 struct SsdComponent {
-    #[serde(rename = "@name")]
+    #[serde(rename = "@name", default)]
     name: String,
     #[serde(rename = "@type", default, skip_serializing_if = "Option::is_none")]
     kind: Option<String>,
-    #[serde(rename = "@source")]
+    #[serde(rename = "@source", default)]
     source: String,
     #[serde(
         rename(serialize = "ssd:Connectors", deserialize = "Connectors"),
@@ -230,12 +258,15 @@ struct Connectors {
 
 #[derive(Debug, Serialize, Deserialize)]
 struct SsdConnector {
-    #[serde(rename = "@name")]
+    #[serde(rename = "@name", default)]
     name: String,
-    #[serde(rename = "@kind")]
+    /// Not read: the unit's causality is what counts.
+    #[serde(rename = "@kind", default)]
     kind: String,
-    #[serde(rename = "$value", default, skip_serializing_if = "Option::is_none")]
-    ty: Option<ConnectorType>,
+    /// The type child, and whatever stands beside it (`ssd:ConnectorGeometry`,
+    /// `ssd:Annotations`: ignored).
+    #[serde(rename = "$value", default)]
+    children: Vec<ConnectorType>,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -251,9 +282,15 @@ enum ConnectorType {
     /// Names an entry of `ssd:Enumerations`.
     #[serde(rename(serialize = "ssc:Enumeration", deserialize = "Enumeration"))]
     Enumeration {
-        #[serde(rename = "@name")]
+        #[serde(rename = "@name", default)]
         name: String,
     },
+    /// Refused when read: FMI 2.0 has no binary variables.
+    #[serde(rename = "Binary", skip_serializing)]
+    Binary,
+    /// Not a type: geometry, annotations, anything else.
+    #[serde(other, skip_serializing)]
+    Other,
 }
 
 #[derive(Debug, Serialize, Deserialize)]
@@ -273,7 +310,7 @@ struct SsdConnection {
         skip_serializing_if = "Option::is_none"
     )]
     start_element: Option<String>,
-    #[serde(rename = "@startConnector")]
+    #[serde(rename = "@startConnector", default)]
     start_connector: String,
     #[serde(
         rename = "@endElement",
@@ -281,7 +318,7 @@ struct SsdConnection {
         skip_serializing_if = "Option::is_none"
     )]
     end_element: Option<String>,
-    #[serde(rename = "@endConnector")]
+    #[serde(rename = "@endConnector", default)]
     end_connector: String,
 }
 
@@ -320,11 +357,14 @@ struct ParameterSet {
     version: String,
     #[serde(rename = "@name")]
     name: String,
-    #[serde(rename(serialize = "ssv:Parameters", deserialize = "Parameters"))]
+    #[serde(
+        rename(serialize = "ssv:Parameters", deserialize = "Parameters"),
+        default
+    )]
     parameters: Parameters,
 }
 
-#[derive(Debug, Serialize, Deserialize)]
+#[derive(Debug, Default, Serialize, Deserialize)]
 struct Parameters {
     #[serde(
         rename(serialize = "ssv:Parameter", deserialize = "Parameter"),
@@ -335,39 +375,46 @@ struct Parameters {
 
 #[derive(Debug, Serialize, Deserialize)]
 struct SsvParameter {
-    #[serde(rename = "@name")]
+    #[serde(rename = "@name", default)]
     name: String,
-    #[serde(rename = "$value")]
-    value: SsvValue,
+    /// The value, and whatever stands beside it (`ssd:Annotations`: ignored).
+    #[serde(rename = "$value", default)]
+    children: Vec<SsvValue>,
 }
 
 #[derive(Debug, Serialize, Deserialize)]
 enum SsvValue {
     #[serde(rename(serialize = "ssv:Real", deserialize = "Real"))]
     Real {
-        #[serde(rename = "@value")]
-        value: String,
+        #[serde(rename = "@value", default, skip_serializing_if = "Option::is_none")]
+        value: Option<String>,
     },
     #[serde(rename(serialize = "ssv:Integer", deserialize = "Integer"))]
     Integer {
-        #[serde(rename = "@value")]
-        value: String,
+        #[serde(rename = "@value", default, skip_serializing_if = "Option::is_none")]
+        value: Option<String>,
     },
     #[serde(rename(serialize = "ssv:Boolean", deserialize = "Boolean"))]
     Boolean {
-        #[serde(rename = "@value")]
-        value: String,
+        #[serde(rename = "@value", default, skip_serializing_if = "Option::is_none")]
+        value: Option<String>,
     },
     #[serde(rename(serialize = "ssv:String", deserialize = "String"))]
     String {
-        #[serde(rename = "@value")]
-        value: String,
+        #[serde(rename = "@value", default, skip_serializing_if = "Option::is_none")]
+        value: Option<String>,
     },
     #[serde(rename(serialize = "ssv:Enumeration", deserialize = "Enumeration"))]
     Enumeration {
-        #[serde(rename = "@value")]
-        value: String,
+        #[serde(rename = "@value", default, skip_serializing_if = "Option::is_none")]
+        value: Option<String>,
     },
+    /// Refused when read.
+    #[serde(rename = "Binary", skip_serializing)]
+    Binary,
+    /// Not a value: annotations, anything else.
+    #[serde(other, skip_serializing)]
+    Other,
 }
 
 #[derive(Debug, Serialize, Deserialize)]
@@ -380,9 +427,11 @@ struct SsdDefaultExperiment {
     start_time: Option<String>,
     #[serde(rename = "@stopTime", default, skip_serializing_if = "Option::is_none")]
     stop_time: Option<String>,
+    /// Written for OMSimulator; not read.
     #[serde(
         rename(serialize = "ssd:Annotations", deserialize = "Annotations"),
         default,
+        skip_deserializing,
         skip_serializing_if = "Option::is_none"
     )]
     annotations: Option<Annotations>,
@@ -499,15 +548,17 @@ fn enumerations(system: &System) -> Vec<SscEnumeration> {
 fn parameter_value(value: &Value) -> SsvValue {
     match value {
         Value::Real(v) => SsvValue::Real {
-            value: model_description::format_double(*v),
+            value: Some(model_description::format_double(*v)),
         },
         Value::Integer(v) => SsvValue::Integer {
-            value: v.to_string(),
+            value: Some(v.to_string()),
         },
         Value::Boolean(v) => SsvValue::Boolean {
-            value: v.to_string(),
+            value: Some(v.to_string()),
         },
-        Value::String(v) => SsvValue::String { value: v.clone() },
+        Value::String(v) => SsvValue::String {
+            value: Some(v.clone()),
+        },
     }
 }
 
@@ -528,7 +579,7 @@ fn component(system: &System, index: usize, source: String) -> Result<SsdCompone
             Some(SsdConnector {
                 name: v.name.clone(),
                 kind: kind.to_owned(),
-                ty: Some(connector_type(&info.model_identifier, &v.ty)),
+                children: vec![connector_type(&info.model_identifier, &v.ty)],
             })
         })
         .collect::<Vec<_>>();
@@ -555,7 +606,7 @@ fn component(system: &System, index: usize, source: String) -> Result<SsdCompone
         let value = parse_value(&variable.ty, &binding.value).map_err(bad)?;
         parameters.push(SsvParameter {
             name: variable.name.clone(),
-            value: parameter_value(&value),
+            children: vec![parameter_value(&value)],
         });
     }
     let parameter_bindings = (!parameters.is_empty()).then(|| ParameterBindings {
@@ -656,12 +707,14 @@ pub fn system_structure(system: &System, experiment: SspExperiment) -> Result<St
         xmlns_oms: NS_OMS.into(),
         version: "1.0".into(),
         name: system.name.clone(),
-        system: SsdSystem {
+        system: Some(SsdSystem {
             name: system.name.clone(),
-            elements: (!components.is_empty()).then_some(Elements { components }),
+            elements: (!components.is_empty()).then(|| Elements {
+                elements: components.into_iter().map(Element::Component).collect(),
+            }),
             connections: (!connections.is_empty()).then_some(Connections { connections }),
             annotations: experiment.step_size.map(oms_system_annotations),
-        },
+        }),
         enumerations: (!enumerations.is_empty()).then_some(Enumerations { enumerations }),
         default_experiment: (experiment.start_time.is_some() || experiment.stop_time.is_some())
             .then(|| SsdDefaultExperiment {
@@ -716,125 +769,4 @@ pub fn write(system: &System, experiment: SspExperiment, path: &Path) -> Result<
     }
     zip.finish().map_err(zip_error)?;
     Ok(())
-}
-
-fn parse_time(path: &Path, text: Option<&str>) -> Result<Option<f64>> {
-    text.map(|t| {
-        model_description::parse_double(t)
-            .map_err(|e| ssp_error(path, format!("DefaultExperiment: {e}")))
-    })
-    .transpose()
-}
-
-/// Reads an `.ssp` file (or an unpacked folder): loads every component's unit, wires the
-/// connections and binds the inline parameter values.
-pub fn read(path: &Path) -> Result<SspSystem> {
-    // Each unit's source file is in the unpacked `.ssp`: every unit loaded from it keeps it
-    // (messages name those files, and `write` packs them again).
-    let files = Arc::new(Unpacked::open(path)?);
-    let ssd_path = files.root().join(SSD_NAME);
-    let xml = std::fs::read_to_string(&ssd_path).map_err(|source| Error::Io {
-        path: ssd_path.clone(),
-        source,
-    })?;
-    let ssd: Ssd =
-        quick_xml::de::from_str(&xml).map_err(|e| ssp_error(path, format!("{SSD_NAME}: {e}")))?;
-    let step_size = oms_step_size(path, &ssd.system)?;
-    let mut system = System::new(&ssd.system.name);
-    let components = ssd
-        .system
-        .elements
-        .map(|e| e.components)
-        .unwrap_or_default();
-    for component in &components {
-        if let Some(kind) = &component.kind
-            && kind != FMU_TYPE
-        {
-            return Err(ssp_error(
-                path,
-                format!(
-                    "component `{}` has type `{kind}`, not {FMU_TYPE}",
-                    component.name
-                ),
-            ));
-        }
-        if let Some(reason) = unsafe_name(&component.source) {
-            return Err(ssp_error(
-                path,
-                format!(
-                    "component `{}`: source `{}` refused: {reason}",
-                    component.name, component.source
-                ),
-            ));
-        }
-        let fmu = Fmu::load_within(&files.root().join(&component.source), Arc::clone(&files))?;
-        system.add_instance(&component.name, fmu)?;
-    }
-    for connection in ssd
-        .system
-        .connections
-        .map(|c| c.connections)
-        .unwrap_or_default()
-    {
-        let (Some(start), Some(end)) = (&connection.start_element, &connection.end_element) else {
-            return Err(ssp_error(
-                path,
-                format!(
-                    "connection {} -> {}: connectors of the system itself are not supported",
-                    connection.start_connector, connection.end_connector
-                ),
-            ));
-        };
-        system.connect(
-            &format!("{start}.{}", connection.start_connector),
-            &format!("{end}.{}", connection.end_connector),
-        )?;
-    }
-    for component in &components {
-        for binding in component
-            .parameter_bindings
-            .iter()
-            .flat_map(|b| &b.bindings)
-        {
-            if binding.source.is_some() {
-                return Err(ssp_error(
-                    path,
-                    format!(
-                        "component `{}`: parameter files (ssd:ParameterBinding source) are not supported",
-                        component.name
-                    ),
-                ));
-            }
-            let prefix = binding.prefix.as_deref().unwrap_or("");
-            for parameter in binding
-                .values
-                .iter()
-                .flat_map(|v| &v.set.parameters.parameters)
-            {
-                let Some(variable) = parameter.name.strip_prefix(prefix) else {
-                    continue;
-                };
-                let value = match &parameter.value {
-                    SsvValue::Real { value }
-                    | SsvValue::Integer { value }
-                    | SsvValue::Boolean { value }
-                    | SsvValue::String { value }
-                    | SsvValue::Enumeration { value } => value,
-                };
-                system.set_parameter(&format!("{}.{variable}", component.name), value)?;
-            }
-        }
-    }
-    let experiment = match &ssd.default_experiment {
-        Some(d) => SspExperiment {
-            start_time: parse_time(path, d.start_time.as_deref())?,
-            stop_time: parse_time(path, d.stop_time.as_deref())?,
-            step_size,
-        },
-        None => SspExperiment {
-            step_size,
-            ..SspExperiment::default()
-        },
-    };
-    Ok(SspSystem { system, experiment })
 }

@@ -2,7 +2,7 @@
 
 mod common;
 
-use common::{Entry, build_fmu, write_zip};
+use common::{Entry, build_fmu, unique_name, unpack_folders_holding, write_zip};
 use fmi_master::{Error, Fmu, Limits, Unpacked};
 
 fn refused(entries: &[Entry<'_>]) -> Error {
@@ -168,27 +168,6 @@ fn temporary_folder_is_removed_on_drop_and_a_folder_is_used_in_place() {
     assert_eq!(unpacked.root(), std::fs::canonicalize(&folder).unwrap());
     drop(unpacked);
     assert!(folder.is_dir());
-}
-
-/// A name no other test or process uses, for an entry whose leftovers are looked for.
-fn unique_name(what: &str) -> String {
-    let nanos = std::time::SystemTime::now()
-        .duration_since(std::time::UNIX_EPOCH)
-        .unwrap()
-        .as_nanos();
-    format!("resources/{what}-{}-{nanos}.bin", std::process::id())
-}
-
-/// The master's unpack folders in the temp dir that hold `entry` (there should be none once
-/// the archive was refused or its owner dropped).
-fn unpack_folders_holding(entry: &str) -> Vec<std::path::PathBuf> {
-    std::fs::read_dir(std::env::temp_dir())
-        .unwrap()
-        .filter_map(Result::ok)
-        .filter(|e| e.file_name().to_string_lossy().starts_with("fmi-master-"))
-        .map(|e| e.path())
-        .filter(|folder| folder.join(entry).exists())
-        .collect()
 }
 
 /// A folder holding `bomb.fmu`, whose entry (named uniquely after `what`, returned) is 64 MiB of

@@ -174,6 +174,14 @@ fn master_samples() -> Vec<Error> {
             path: PathBuf::from("/data/RobotArm3_RbfSmc.ssp"),
             message: "no SystemStructure.ssd".into(),
         },
+        Error::SspElement {
+            path: PathBuf::from("/data/RobotArm3_RbfSmc.ssp"),
+            element: "connection `RbfSmc.tau1 -> RobotArm3.gripper`".into(),
+            cause: Box::new(Error::UnknownVariable {
+                unit: "RobotArm3 (RobotArm3)".into(),
+                name: "gripper".into(),
+            }),
+        },
     ]
 }
 
@@ -226,6 +234,11 @@ fn master_concerns(error: &Error) -> Vec<String> {
         Error::AlgebraicLoop(cycle) => cycle.clone(),
         Error::BadExperiment(_) => vec!["system".into()],
         Error::RunStopped { cause, .. } => master_concerns(cause),
+        Error::SspElement {
+            path,
+            element,
+            cause,
+        } => [vec![shown(path), element.clone()], master_concerns(cause)].concat(),
     }
 }
 

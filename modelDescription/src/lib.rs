@@ -30,7 +30,9 @@ pub enum Error {
     WrongRoot(String),
     #[error("modelDescription.xml holds no element: it must have the root <fmiModelDescription>")]
     NoRoot,
-    #[error("modelDescription.xml is not UTF-8 (at byte {offset}): {reason}")]
+    #[error(
+        "modelDescription.xml is not UTF-8 (at byte {offset}): {reason}; FMI 2.0 requires UTF-8"
+    )]
     NotUtf8 { offset: usize, reason: &'static str },
     #[error("fmiVersion is \"{0}\"; only FMI 2.0 is supported")]
     UnsupportedVersion(String),
@@ -1274,12 +1276,13 @@ impl ModelDescription {
 }
 
 /// The text of a description file: FMI 2.0 requires UTF-8 (a UTF-8 byte-order mark is allowed).
-/// The error says where the first bad byte is and, for a UTF-16 file, that it is one.
+/// The error says where the first bad byte is and, for a UTF-16 file, that it is one; its
+/// `reason` names no standard, so readers of other UTF-8 files (an SSP's SSD) use it too.
 pub fn utf8_text(bytes: &[u8]) -> Result<&str, Error> {
     std::str::from_utf8(bytes).map_err(|e| Error::NotUtf8 {
         offset: e.valid_up_to(),
         reason: if bytes.starts_with(&[0xff, 0xfe]) || bytes.starts_with(&[0xfe, 0xff]) {
-            "it starts with a UTF-16 byte-order mark (FMI 2.0 requires UTF-8)"
+            "it starts with a UTF-16 byte-order mark"
         } else if e.error_len().is_none() {
             "the text ends inside a multi-byte character"
         } else {

@@ -69,3 +69,24 @@ pub fn build_fmu(dir: &Path, unit: &str, defines: &[&str]) -> PathBuf {
     );
     fmu
 }
+
+/// A name no other test or process uses, for an entry whose leftovers are looked for.
+pub fn unique_name(what: &str) -> String {
+    let nanos = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .unwrap()
+        .as_nanos();
+    format!("resources/{what}-{}-{nanos}.bin", std::process::id())
+}
+
+/// The master's unpack folders in the temp dir that hold `entry` (there should be none once
+/// the archive was refused or its owner dropped).
+pub fn unpack_folders_holding(entry: &str) -> Vec<std::path::PathBuf> {
+    std::fs::read_dir(std::env::temp_dir())
+        .unwrap()
+        .filter_map(Result::ok)
+        .filter(|e| e.file_name().to_string_lossy().starts_with("fmi-master-"))
+        .map(|e| e.path())
+        .filter(|folder| folder.join(entry).exists())
+        .collect()
+}
