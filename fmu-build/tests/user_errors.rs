@@ -34,16 +34,18 @@ fn assert_user_error(output: &Output) -> String {
     stderr
 }
 
+/// Writes a zip at `path` holding the one entry `name` with `bytes`.
+fn write_zip(path: &Path, name: &str, bytes: &[u8]) {
+    let mut zip = zip::ZipWriter::new(std::fs::File::create(path).unwrap());
+    zip.start_file(name, zip::write::SimpleFileOptions::default())
+        .unwrap();
+    zip.write_all(bytes).unwrap();
+    zip.finish().unwrap();
+}
+
 /// Writes an `.fmu` holding only a modelDescription.xml of `description`.
 fn write_fmu(path: &Path, description: &[u8]) {
-    let mut zip = zip::ZipWriter::new(std::fs::File::create(path).unwrap());
-    zip.start_file(
-        "modelDescription.xml",
-        zip::write::SimpleFileOptions::default(),
-    )
-    .unwrap();
-    zip.write_all(description).unwrap();
-    zip.finish().unwrap();
+    write_zip(path, "modelDescription.xml", description);
 }
 
 #[test]
@@ -62,6 +64,25 @@ fn a_hostile_fmu_is_reported_as_a_chain_of_causes() {
         cause.starts_with("  caused by: ")
             && cause.contains("RobotArm3.fmu")
             && cause.contains("not UTF-8"),
+        "{stderr}"
+    );
+}
+
+#[test]
+fn a_hostile_ssp_is_refused_naming_the_file_and_the_component() {
+    let dir = tempfile::tempdir().unwrap();
+    let ssp = dir.path().join("hostile.ssp");
+    let ssd = br#"<ssd:SystemStructureDescription version="1.0" name="s"><ssd:System name="s">
+        <ssd:Elements><ssd:Component name="arm" source="../RobotArm3.fmu"/></ssd:Elements>
+        </ssd:System></ssd:SystemStructureDescription>"#;
+    write_zip(&ssp, "SystemStructure.ssd", ssd);
+    let output = fmu_build(&["run", "--ssp", ssp.to_str().unwrap()]);
+    let stderr = assert_user_error(&output);
+    let cause = stderr.lines().nth(1).unwrap_or_default();
+    assert!(
+        cause.contains("hostile.ssp")
+            && cause.contains("component `arm`")
+            && cause.contains("source `../RobotArm3.fmu` refused"),
         "{stderr}"
     );
 }
