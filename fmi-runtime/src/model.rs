@@ -223,7 +223,7 @@ pub trait CoSimModel: Clone + Send + Serialize + DeserializeOwned + 'static {
     /// getter of its row returns it, without the [`Value`] round trip. `None` (the default, and
     /// for any row a unit leaves out) makes the runtime call the row's getter. The runtime has
     /// checked that `vr` is a Real row; the table stays the description of every variable, and
-    /// [`check_real_fast_paths`] tests that the two paths agree.
+    /// [`crate::check_real_fast_paths`] tests that the two paths agree.
     #[inline]
     fn get_real_fast(&self, vr: usize) -> Option<f64> {
         let _ = vr;
@@ -247,7 +247,7 @@ pub trait CoSimModel: Clone + Send + Serialize + DeserializeOwned + 'static {
     /// model's own storage (`None`, the default, when it does not hold them so). The runtime
     /// uses it only for rows it has checked are all Real, and copies the slice out; each value
     /// must be what [`Self::get_real_fast`] (or the row's getter) returns, which
-    /// [`check_real_fast_paths`] tests.
+    /// [`crate::check_real_fast_paths`] tests.
     #[inline]
     fn real_block(&self, first: usize, len: usize) -> Option<&[f64]> {
         let _ = (first, len);
