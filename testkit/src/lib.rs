@@ -65,29 +65,40 @@ pub struct Manifest {
     pub systems: Vec<&'static str>,
 }
 
-/// The manifest of [`fmu_dir`], or why there is none.
+/// The manifest of [`fmu_dir`], or why there is none. Read once per test process (the names
+/// then live in a static, as long as the tests that iterate them).
 pub fn manifest() -> Result<Manifest, String> {
+    static READ: std::sync::OnceLock<Result<(Vec<String>, Vec<String>), String>> =
+        std::sync::OnceLock::new();
+    let (units, systems) = READ
+        .get_or_init(read_manifest)
+        .as_ref()
+        .map_err(Clone::clone)?;
+    let names = |list: &'static [String]| list.iter().map(String::as_str).collect();
+    Ok(Manifest {
+        units: names(units),
+        systems: names(systems),
+    })
+}
+
+fn read_manifest() -> Result<(Vec<String>, Vec<String>), String> {
     let path = fmu_dir().join("manifest.json");
     let text = std::fs::read_to_string(&path).map_err(|e| format!("{}: {e}", path.display()))?;
     let json: serde_json::Value =
         serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?;
-    // Leaked once per test process: the names live as long as the tests that iterate them.
-    let names = |key: &str| -> Result<Vec<&'static str>, String> {
+    let names = |key: &str| -> Result<Vec<String>, String> {
         json[key]
             .as_array()
             .ok_or_else(|| format!("{}: no `{key}` list", path.display()))?
             .iter()
             .map(|v| {
                 v.as_str()
-                    .map(|s| &*Box::leak(s.to_owned().into_boxed_str()))
+                    .map(str::to_owned)
                     .ok_or_else(|| format!("{}: `{key}` holds a non-string", path.display()))
             })
             .collect()
     };
-    Ok(Manifest {
-        units: names("units")?,
-        systems: names("systems")?,
-    })
+    Ok((names("units")?, names("systems")?))
 }
 
 /// The built units, by model identifier (panics without a manifest: test
