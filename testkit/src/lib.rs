@@ -68,8 +68,7 @@ pub struct Manifest {
 /// The manifest of [`fmu_dir`], or why there is none. Read once per test process (the names
 /// then live in a static, as long as the tests that iterate them).
 pub fn manifest() -> Result<Manifest, String> {
-    static READ: std::sync::OnceLock<Result<(Vec<String>, Vec<String>), String>> =
-        std::sync::OnceLock::new();
+    static READ: std::sync::OnceLock<Result<Lists, String>> = std::sync::OnceLock::new();
     let (units, systems) = READ
         .get_or_init(read_manifest)
         .as_ref()
@@ -81,7 +80,10 @@ pub fn manifest() -> Result<Manifest, String> {
     })
 }
 
-fn read_manifest() -> Result<(Vec<String>, Vec<String>), String> {
+/// The manifest's (units, systems).
+type Lists = (Vec<String>, Vec<String>);
+
+fn read_manifest() -> Result<Lists, String> {
     let path = fmu_dir().join("manifest.json");
     let text = std::fs::read_to_string(&path).map_err(|e| format!("{}: {e}", path.display()))?;
     let json: serde_json::Value =
