@@ -121,9 +121,10 @@ fn strict_schema_reads_every_model_description() {
         assert_eq!(cs.can_handle_variable_communication_step_size, Some(true));
         assert_ne!(cs.can_be_instantiated_only_once_per_process, Some(true));
         let de = md.default_experiment.as_ref().expect("DefaultExperiment");
-        assert_eq!(
-            (de.start_time, de.stop_time, de.step_size),
-            (Some(0.0), Some(20.0), Some(1e-3))
+        assert_eq!((de.start_time, de.stop_time), (Some(0.0), Some(20.0)));
+        assert!(
+            de.step_size.is_some_and(|h| h > 0.0),
+            "{model}: no step size"
         );
         assert!(md.log_categories.is_some(), "{model}: no LogCategories");
     }

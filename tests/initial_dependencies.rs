@@ -228,3 +228,8 @@ fn rbf_smc_declares_its_initial_dependencies_exactly() {
 fn fuzzy_smc_declares_its_initial_dependencies_exactly() {
     check("FuzzySmc");
 }
+
+#[test]
+fn van_der_pol_declares_its_initial_dependencies_exactly() {
+    check("VanDerPol");
+}

@@ -33,6 +33,12 @@ fn options(model: &str) -> (f64, f64) {
     (value("StopTime"), value("StepSize"))
 }
 
+/// `<Id>_in.csv`, written for every unit with inputs.
+fn input_file(model: &str) -> Option<String> {
+    let path = built(&format!("{model}_in.csv"));
+    path.is_file().then(|| path.to_str().unwrap().to_owned())
+}
+
 /// The output columns of `<Id>_ref.csv`.
 fn reference(model: &str) -> Table {
     Table::read(&built(&format!("{model}_ref.csv")))
@@ -72,24 +78,27 @@ fn fmusim_validates_each_unit_and_reproduces_the_cross_check_reference() {
         run(&fmusim, &["validate", fmu.to_str().unwrap()]);
         let (stop, step) = options(model);
         let out = dir.path().join(format!("{model}.csv"));
-        let input = built(&format!("{model}_in.csv"));
-        run(
-            &fmusim,
-            &[
-                "simulate",
-                "--interface-type",
-                "cs",
-                "--stop-time",
-                &stop.to_string(),
-                "--output-interval",
-                &step.to_string(),
-                "--input-file",
-                input.to_str().unwrap(),
-                "--output-file",
-                out.to_str().unwrap(),
-                fmu.to_str().unwrap(),
-            ],
-        );
+        let (stop, step) = (stop.to_string(), step.to_string());
+        let mut args = vec![
+            "simulate",
+            "--interface-type",
+            "cs",
+            "--stop-time",
+            &stop,
+            "--output-interval",
+            &step,
+        ];
+        // A unit with no inputs has no input file.
+        let input = input_file(model);
+        if let Some(input) = &input {
+            args.extend(["--input-file", input.as_str()]);
+        }
+        args.extend([
+            "--output-file",
+            out.to_str().unwrap(),
+            fmu.to_str().unwrap(),
+        ]);
+        run(&fmusim, &args);
         let reference = reference(model);
         let outputs = reference.names[1..].to_vec();
         let d = max_difference(&Table::read(&out), &reference, &outputs);
@@ -111,34 +120,36 @@ fn the_compliance_checker_reports_no_error_and_no_warning_for_each_unit() {
         let (stop, step) = options(model);
         let log = dir.path().join(format!("{model}.log"));
         let out = dir.path().join(format!("{model}.csv"));
-        let input = built(&format!("{model}_in.csv"));
         let fmu = built(&format!("{model}.fmu"));
-        let printed = run(
-            &checker,
-            &[
-                "-k",
-                "cs",
-                "-l",
-                "3",
-                // Every step in the output (its default keeps 500 points), unpacked in our
-                // temporary folder.
-                "-n",
-                "0",
-                "-t",
-                dir.path().to_str().unwrap(),
-                "-s",
-                &stop.to_string(),
-                "-h",
-                &step.to_string(),
-                "-i",
-                input.to_str().unwrap(),
-                "-o",
-                out.to_str().unwrap(),
-                "-e",
-                log.to_str().unwrap(),
-                fmu.to_str().unwrap(),
-            ],
-        );
+        let (stop, step) = (stop.to_string(), step.to_string());
+        // Every step in the output (its default keeps 500 points), unpacked in our temporary
+        // folder.
+        let mut args = vec![
+            "-k",
+            "cs",
+            "-l",
+            "3",
+            "-n",
+            "0",
+            "-t",
+            dir.path().to_str().unwrap(),
+            "-s",
+            &stop,
+            "-h",
+            &step,
+        ];
+        let input = input_file(model);
+        if let Some(input) = &input {
+            args.extend(["-i", input.as_str()]);
+        }
+        args.extend([
+            "-o",
+            out.to_str().unwrap(),
+            "-e",
+            log.to_str().unwrap(),
+            fmu.to_str().unwrap(),
+        ]);
+        let printed = run(&checker, &args);
         let log = std::fs::read_to_string(&log).unwrap();
         for counted in ["0 Warning(s)", "0 Error(s)"] {
             assert!(
@@ -167,19 +178,29 @@ fn omsimulator_runs_each_unit_alone_with_nothing_logged_like_our_master() {
     for model in models() {
         let fmu = built(&format!("{model}.fmu"));
         let result = format!("--resultFile={model}.csv");
+        // 2 s at the unit's own step (OMSimulator writes its results at it).
+        let step = common::load(model)
+            .info()
+            .default_experiment
+            .step_size
+            .unwrap();
         testkit::omsimulator_clean(
             &oms,
             &[
                 "--mode=cs",
                 "--stopTime=2",
-                "--stepSize=0.001",
+                &format!("--stepSize={step}"),
                 &result,
                 fmu.to_str().unwrap(),
             ],
             dir.path(),
         );
         let theirs = Table::read(&dir.path().join(format!("{model}.csv"))).first_per_time();
-        assert_eq!(theirs.rows.len(), 2001, "{model}");
+        assert_eq!(
+            theirs.rows.len(),
+            (2.0 / step).round() as usize + 1,
+            "{model}"
+        );
         // Our master runs the unit alone the same way (inputs at their start values).
         let mut system = fmi_master::System::new(model);
         system.add_instance(model, common::load(model)).unwrap();
@@ -187,7 +208,7 @@ fn omsimulator_runs_each_unit_alone_with_nothing_logged_like_our_master() {
         let experiment = Experiment {
             start_time: 0.0,
             stop_time: 2.0,
-            step_size: 1e-3,
+            step_size: step,
             tolerance: None,
         };
         let options = RunOptions {

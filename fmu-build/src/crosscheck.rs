@@ -12,7 +12,7 @@
 use crate::scenario::{ControllerKind, Disturbance, FmuSet, Scenario};
 use anyhow::{Context, Result, anyhow};
 use fmi_master::ssp::{self, SspExperiment};
-use fmi_master::{Fmu, InstanceOptions, Recording};
+use fmi_master::{Causality, Fmu, InstanceOptions, Recording};
 use robotarm::control::SineReference;
 use std::path::{Path, PathBuf};
 
@@ -45,7 +45,7 @@ pub fn write_all(dir: &Path) -> Result<Vec<PathBuf>> {
                 dir,
                 &fmus.get("RobotArm3")?,
                 inputs,
-                &["q", "dq"],
+                &per_joint_names(&["q", "dq"]),
             )?);
         }
         let mut inputs = renamed(
@@ -57,7 +57,12 @@ pub fn write_all(dir: &Path) -> Result<Vec<PathBuf>> {
             ControllerKind::Fuzzy => &["tau", "e", "r"],
             _ => &["tau", "e", "r", "fhat"],
         };
-        written.extend(unit_files(dir, &fmus.get(unit)?, inputs, outputs)?);
+        written.extend(unit_files(
+            dir,
+            &fmus.get(unit)?,
+            inputs,
+            &per_joint_names(outputs),
+        )?);
         let full = Scenario::paper(controller, Disturbance::General);
         let path = dir.join(format!("RobotArm3_{unit}.ssp"));
         let experiment = SspExperiment {
@@ -69,7 +74,49 @@ pub fn write_all(dir: &Path) -> Result<Vec<PathBuf>> {
             .with_context(|| format!("cannot write {}", path.display()))?;
         written.push(path);
     }
+    // The units outside the paper loop, which have no inputs, run on their own.
+    for id in crate::units::ids() {
+        let fmu = fmus.get(id)?;
+        let free = !fmu
+            .info()
+            .variables
+            .iter()
+            .any(|v| v.causality == Causality::Input);
+        if free {
+            written.extend(free_running_files(dir, &fmu)?);
+        }
+    }
     Ok(written)
+}
+
+/// `base[1..3]` of each base name.
+fn per_joint_names(bases: &[&str]) -> Vec<String> {
+    bases
+        .iter()
+        .flat_map(|b| (1..=3).map(move |i| format!("{b}[{i}]")))
+        .collect()
+}
+
+/// The files of a unit with no inputs (VanDerPol): a run of its own default experiment,
+/// every output recorded.
+fn free_running_files(dir: &Path, fmu: &Fmu) -> Result<Vec<PathBuf>> {
+    let info = fmu.info();
+    let de = info.default_experiment;
+    let (stop, step) = (
+        de.stop_time.unwrap_or(DURATION),
+        de.step_size.unwrap_or(STEP),
+    );
+    let n = (stop / step).round() as usize;
+    let inputs = Table {
+        time: (0..=n).map(|k| k as f64 * step).collect(),
+        columns: Vec::new(),
+    };
+    let outputs: Vec<String> = info
+        .output_indices()
+        .into_iter()
+        .map(|i| info.variables[i].name.clone())
+        .collect();
+    unit_files(dir, fmu, inputs, &outputs)
 }
 
 /// (recording column, unit variable) for the three joints of `instance.base[i]`.
@@ -118,8 +165,9 @@ fn reference_columns(time: &[f64]) -> Vec<(String, Vec<f64>)> {
     columns
 }
 
-/// Runs `fmu` alone on the `inputs` table and writes its three cross-check files.
-fn unit_files(dir: &Path, fmu: &Fmu, inputs: Table, outputs: &[&str]) -> Result<Vec<PathBuf>> {
+/// Runs `fmu` alone on the `inputs` table (over its time grid) and writes its cross-check
+/// files: `_in.csv` (only when the unit has inputs), `_ref.csv` and `_ref.opt`.
+fn unit_files(dir: &Path, fmu: &Fmu, inputs: Table, outputs: &[String]) -> Result<Vec<PathBuf>> {
     let id = fmu.model_identifier().to_string();
     let reference = standalone(fmu, &inputs, outputs)?;
     let (in_path, ref_path, opt_path) = (
@@ -127,18 +175,28 @@ fn unit_files(dir: &Path, fmu: &Fmu, inputs: Table, outputs: &[&str]) -> Result<
         dir.join(format!("{id}_ref.csv")),
         dir.join(format!("{id}_ref.opt")),
     );
-    write_table(&in_path, &inputs)?;
+    let mut written = Vec::new();
+    if !inputs.columns.is_empty() {
+        write_table(&in_path, &inputs)?;
+        written.push(in_path);
+    }
     write_table(&ref_path, &reference)?;
+    let stop = inputs.time.last().copied().unwrap_or(0.0);
+    let step = match inputs.time.as_slice() {
+        [t0, t1, ..] => t1 - t0,
+        _ => STEP,
+    };
     let opt = format!(
-        "StartTime,    0.0\nStopTime,     {DURATION:?}\nStepSize,     {STEP:?}\nRelTol,       1e-6\n"
+        "StartTime,    0.0\nStopTime,     {stop:?}\nStepSize,     {step:?}\nRelTol,       1e-6\n"
     );
     std::fs::write(&opt_path, opt)
         .with_context(|| format!("cannot write {}", opt_path.display()))?;
-    Ok(vec![in_path, ref_path, opt_path])
+    written.extend([ref_path, opt_path]);
+    Ok(written)
 }
 
 /// The unit's outputs over the input table's grid, with the replaying importers' timing.
-fn standalone(fmu: &Fmu, inputs: &Table, outputs: &[&str]) -> Result<Table> {
+fn standalone(fmu: &Fmu, inputs: &Table, outputs: &[String]) -> Result<Table> {
     let info = fmu.info();
     let vr = |name: &str| {
         info.variable(name)
@@ -150,10 +208,7 @@ fn standalone(fmu: &Fmu, inputs: &Table, outputs: &[&str]) -> Result<Table> {
         .iter()
         .map(|(n, _)| vr(n))
         .collect::<Result<Vec<_>>>()?;
-    let out_names: Vec<String> = outputs
-        .iter()
-        .flat_map(|b| (1..=3).map(move |i| format!("{b}[{i}]")))
-        .collect();
+    let out_names = outputs.to_vec();
     let out_vrs = out_names
         .iter()
         .map(|n| vr(n))
@@ -170,7 +225,7 @@ fn standalone(fmu: &Fmu, inputs: &Table, outputs: &[&str]) -> Result<Table> {
             .map(|(_, v)| v[k])
             .collect::<Vec<f64>>()
     };
-    inst.setup_experiment(None, 0.0, Some(DURATION))?;
+    inst.setup_experiment(None, 0.0, inputs.time.last().copied())?;
     inst.set_real(&in_vrs, &row(0))?;
     inst.enter_initialization_mode()?;
     inst.exit_initialization_mode()?;

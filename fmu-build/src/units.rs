@@ -3,7 +3,9 @@
 
 use fmi_runtime::CoSimModel;
 use fmi_runtime::{describe, documentation};
-use fmu_units::{fuzzy_smc::FuzzySmc, rbf_smc::RbfSmc, robot_arm3::RobotArm3};
+use fmu_units::{
+    fuzzy_smc::FuzzySmc, rbf_smc::RbfSmc, robot_arm3::RobotArm3, van_der_pol::VanDerPol,
+};
 
 /// One FMU of the project. Its resources/ are the files under `units/<id>/resources/`.
 pub struct Unit {
@@ -46,6 +48,13 @@ pub fn all() -> Vec<Unit> {
             lib_name: "fuzzysmc",
             model_description: model_description::<FuzzySmc>,
             documentation: documentation::documentation_html::<FuzzySmc>,
+        },
+        Unit {
+            id: VanDerPol::MODEL_IDENTIFIER,
+            package: "vanderpol-fmu",
+            lib_name: "vanderpol",
+            model_description: model_description::<VanDerPol>,
+            documentation: documentation::documentation_html::<VanDerPol>,
         },
     ]
 }

@@ -37,6 +37,7 @@ MODELS = manifest()["units"]
 SYSTEMS = manifest()["systems"]
 
 
+
 def fmu_path(model: str) -> str:
     """Path of <model>.fmu in FMU_DIR; fails the test (with the folder named) when it is missing."""
     path = fmu_dir() / f"{model}.fmu"
@@ -47,6 +48,15 @@ def fmu_path(model: str) -> str:
             pytrace=False,
         )
     return str(path)
+
+
+def _variable_names(model: str) -> set:
+    return {v.name for v in read_model_description(fmu_path(model), validate=False).modelVariables}
+
+
+# The units of the paper's loop (they carry the joint angles q), for the tests of its documented
+# interface; VanDerPol, outside the robot domain, is in MODELS only.
+PAPER_UNITS = [m for m in MODELS if "q[1]" in _variable_names(m)]
 
 
 def fmi2_xsd() -> str:

@@ -106,14 +106,16 @@ def test_cross_check_input_reproduces_the_reference(model):
     base = fmu_dir() / model
     ref_csv, in_csv, opt = (f"{base}_ref.csv", f"{base}_in.csv", f"{base}_ref.opt")
     fmu = fmu_path(model)
-    # The build writes all three for every unit: a missing one is a failure.
-    for f in (ref_csv, in_csv, opt):
+    # The build writes the reference of every unit, and the input file of every unit with
+    # inputs: a missing one is a failure.
+    has_inputs = any(v.causality == "input" for v in read_md(model).modelVariables)
+    for f in (ref_csv, opt) + ((in_csv,) if has_inputs else ()):
         assert os.path.isfile(f), f"{f} is missing: `fmu-build build` writes it"
     ref = read_csv(ref_csv)
     opts = read_opt(opt)
     stop = opts["StopTime"]
     step = opts["StepSize"]
-    inputs = read_csv(in_csv)
+    inputs = read_csv(in_csv) if has_inputs else None
     outputs = [n for n in ref.dtype.names[1:]]
     result = simulate_fmu(fmu, fmi_type="CoSimulation", input=inputs, output=outputs,
                           start_time=opts.get("StartTime", 0.0), stop_time=stop,
@@ -142,8 +144,10 @@ def run_logged(model, stop=0.2):
     if model == "RobotArm3":
         inputs = constant_input({"tau[1]": 5.0, "tau[2]": 1.0, "tau[3]": -1.0, "tau_ext[1]": 0.0,
                                  "tau_ext[2]": 0.0, "tau_ext[3]": 0.0}, stop)
-    else:
+    elif model in CONTROLLERS:
         inputs = constant_input({n: 0.0 for n in CONTROLLER_INPUTS}, stop)
+    else:
+        inputs = None  # a unit with no inputs
     result = simulate_fmu(fmu_path(model), fmi_type="CoSimulation", input=inputs,
                           output_interval=1e-3, stop_time=stop, validate=True,
                           debug_logging=True, logger=logger, fmi_call_logger=calls.append)

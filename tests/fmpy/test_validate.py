@@ -15,6 +15,7 @@ from fmpy.validation import validate_fmu
 
 from conftest import (
     CONTROLLERS,
+    PAPER_UNITS,
     JOINTS,
     fmi2_xsd,
     fmu_path,
@@ -55,12 +56,15 @@ def test_read_model_description_with_full_validation(model):
     assert md.guid and md.generationTool and md.generationDateAndTime
     de = md.defaultExperiment
     assert de is not None, "no DefaultExperiment"
-    assert (float(de.startTime), float(de.stopTime), float(de.stepSize)) == (0.0, 20.0, 1e-3)
+    assert (float(de.startTime), float(de.stopTime)) == (0.0, 20.0)
+    # The paper's units sample at its 1 ms; any other unit states a step of its own.
+    assert float(de.stepSize) == 1e-3 if model in PAPER_UNITS else float(de.stepSize) > 0
     assert md.logCategories, "no LogCategories"
     missing = [v.name for v in md.modelVariables if not v.description]
     assert missing == [], f"variables without a description: {missing}"
 
 
+@pytest.mark.parametrize("model", PAPER_UNITS)
 def test_units_and_types_are_declared(model):
     md = read_md(model)
     units = {u.name for u in md.unitDefinitions}
@@ -105,6 +109,7 @@ def unit_of(v):
     return v.unit or (v.declaredType.unit if v.declaredType else None)
 
 
+@pytest.mark.parametrize("model", PAPER_UNITS)
 def test_inputs_and_outputs_are_the_documented_names(model):
     md = read_md(model)
     vs = variables(md)
@@ -125,6 +130,7 @@ def test_inputs_and_outputs_are_the_documented_names(model):
                if v.causality == "parameter"), "a parameter that is neither fixed nor tunable"
 
 
+@pytest.mark.parametrize("model", PAPER_UNITS)
 def test_model_structure_lists_true_output_dependencies(model):
     md = read_md(model)
     deps = {u.variable.name: {d.name for d in (u.dependencies or [])} for u in md.outputs}
@@ -215,6 +221,7 @@ def steps(s, t0, n, h):
     return t
 
 
+@pytest.mark.parametrize("model", PAPER_UNITS)
 def test_fmu_state_get_set_restores_the_trajectory(model):
     s = Slave(model, start=drive(model))
     try:
@@ -230,6 +237,7 @@ def test_fmu_state_get_set_restores_the_trajectory(model):
         s.close()
 
 
+@pytest.mark.parametrize("model", PAPER_UNITS)
 def test_serialized_fmu_state_round_trips_into_another_instance(model):
     a = Slave(model, "a", start=drive(model))
     b = Slave(model, "b", start=drive(model))
@@ -251,6 +259,7 @@ def test_serialized_fmu_state_round_trips_into_another_instance(model):
         b.close()
 
 
+@pytest.mark.parametrize("model", PAPER_UNITS)
 def test_directional_derivatives_are_zero_for_the_plant_and_not_for_controllers(model):
     s = Slave(model, start=drive(model))
     try:
@@ -276,6 +285,7 @@ def test_directional_derivatives_are_zero_for_the_plant_and_not_for_controllers(
         s.close()
 
 
+@pytest.mark.parametrize("model", PAPER_UNITS)
 def test_variable_communication_step_size_gives_the_same_end_state_as_fixed_steps(model):
     """The plant integrates with RK4 per step, so differing step sizes give results close to,
     not equal to, the fixed-step ones; a controller samples once per step. The point proven: the
@@ -298,6 +308,7 @@ def test_variable_communication_step_size_gives_the_same_end_state_as_fixed_step
         b.close()
 
 
+@pytest.mark.parametrize("model", PAPER_UNITS)
 def test_instances_side_by_side_share_nothing(model):
     a = Slave(model, "one", start=drive(model))
     b = Slave(model, "two")

@@ -13,3 +13,4 @@ pub mod robot_arm3;
 pub mod table;
 #[cfg(test)]
 pub(crate) mod test_support;
+pub mod van_der_pol;

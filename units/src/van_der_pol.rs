@@ -1,0 +1,175 @@
+//! VanDerPol: the Van der Pol oscillator of the Modelica Reference FMUs, a unit outside the
+//! robot domain (docs/UNITS.md writes it step by step). Its co-simulation integrates with
+//! forward Euler at a fixed internal step, as the Reference FMU does, so the two agree exactly.
+
+use crate::table::{real_type, row};
+use fmi_runtime::{
+    Causality, CoSimModel, DefaultExperiment, StepOutcome, Value, Variability, Variable,
+};
+use serde::{Deserialize, Serialize};
+
+/// The internal step of forward Euler [s].
+const SOLVER_STEP: f64 = 1e-2;
+
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct VanDerPol {
+    mu: f64,
+    x: [f64; 2],
+    /// Solver steps taken since `start_time`: the solver time is on the grid they count.
+    steps: u64,
+    start_time: f64,
+}
+
+/// `der(x0) = x1`, `der(x1) = mu ((1 - x0^2) x1) - x0`.
+pub fn derivatives(mu: f64, [x0, x1]: [f64; 2]) -> [f64; 2] {
+    [x1, mu * ((1.0 - x0 * x0) * x1) - x0]
+}
+
+impl CoSimModel for VanDerPol {
+    const MODEL_IDENTIFIER: &'static str = "VanDerPol";
+    const DESCRIPTION: &'static str = "Van der Pol oscillator (the Modelica Reference FMU's model)";
+
+    fn variables() -> Vec<Variable<Self>> {
+        use Causality::{Output, Parameter};
+        let state = |name: &str, i: usize| {
+            let doc = format!("State {name} (start {})", Self::new(None).x[i]);
+            let mut v: Variable<Self> = row(
+                name.into(),
+                doc,
+                Output,
+                Variability::Continuous,
+                real_type(None, None),
+                i,
+                |m: &Self, i| Value::Real(m.x[i]),
+                None,
+            );
+            v.initial_depends_on = Some(Vec::new()); // its start value, not a parameter
+            v
+        };
+        let mu = row(
+            "mu".into(),
+            "Damping mu (fixed)".into(),
+            Parameter,
+            Variability::Fixed,
+            real_type(None, None),
+            0,
+            |m, _| Value::Real(m.mu),
+            Some(|m: &mut Self, _, v| {
+                // The runtime has checked the type, finiteness and that mu may still be set.
+                if let Value::Real(x) = v {
+                    m.mu = x;
+                }
+                Ok(())
+            }),
+        );
+        vec![state("x0", 0), state("x1", 1), mu]
+    }
+
+    fn default_experiment() -> DefaultExperiment {
+        DefaultExperiment {
+            step_size: 1e-2,
+            ..DefaultExperiment::default()
+        }
+    }
+
+    fn new(_resources: Option<&std::path::Path>) -> Self {
+        Self {
+            mu: 1.0,
+            x: [2.0, 0.0],
+            steps: 0,
+            start_time: 0.0,
+        }
+    }
+
+    fn exit_initialization(&mut self, start_time: f64) -> Result<(), String> {
+        self.start_time = start_time;
+        Ok(())
+    }
+
+    /// A restored state: finite values, a start time and a step count that put the solver time
+    /// on a grid the run can have reached.
+    fn check_restored(&self) -> Result<(), String> {
+        let finite = self
+            .x
+            .iter()
+            .chain([&self.mu, &self.start_time])
+            .all(|v| v.is_finite());
+        (finite && self.steps < 1 << 52)
+            .then_some(())
+            .ok_or_else(|| "the state is not finite".to_owned())
+    }
+
+    /// Solver steps while the next solver time does not pass `t + h` (within the Reference
+    /// FMU's tolerance of 1e-5, absolute or relative); a step that would leave the state
+    /// non-finite is discarded and the state kept. A solver time more than a step behind `t`
+    /// (a restored state from another run) is refused rather than caught up.
+    fn do_step(&mut self, t: f64, h: f64) -> Result<StepOutcome, String> {
+        let next = t + h;
+        let close = |a: f64, b: f64| (a - b).abs() <= 1e-5 * a.abs().max(b.abs()).max(1.0);
+        let (mut x, mut steps) = (self.x, self.steps);
+        let most = (h / SOLVER_STEP).ceil() + 1.0;
+        for taken in 0u64.. {
+            let solver_time = self.start_time + steps as f64 * SOLVER_STEP + SOLVER_STEP;
+            if solver_time > next && !close(solver_time, next) {
+                break;
+            }
+            if taken as f64 > most {
+                return Err(format!(
+                    "the solver time {solver_time} is far behind t = {t}"
+                ));
+            }
+            let dx = derivatives(self.mu, x);
+            x = [x[0] + SOLVER_STEP * dx[0], x[1] + SOLVER_STEP * dx[1]];
+            steps += 1;
+        }
+        if !x.iter().all(|v| v.is_finite()) {
+            return Ok(StepOutcome::Discard(format!(
+                "the state would not be finite at t = {next}"
+            )));
+        }
+        (self.x, self.steps) = (x, steps);
+        Ok(StepOutcome::Ok)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn stepped(h: f64, n: usize) -> VanDerPol {
+        let mut m = VanDerPol::new(None);
+        m.exit_initialization(0.0).unwrap();
+        for k in 0..n {
+            assert_eq!(m.do_step(k as f64 * h, h), Ok(StepOutcome::Ok));
+        }
+        m
+    }
+
+    #[test]
+    fn forward_euler_on_the_solver_grid() {
+        // One communication step of 0.01 is one Euler step from (2, 0): x1 += 0.01 * (-2).
+        assert_eq!(stepped(0.01, 1).x, [2.0, -0.02]);
+        // Ten of 0.01 and one of 0.1 take the same ten steps; 0.005 takes none, two take one.
+        assert_eq!(stepped(0.1, 1).x, stepped(0.01, 10).x);
+        assert_eq!(stepped(0.005, 1).x, [2.0, 0.0]);
+        assert_eq!(stepped(0.005, 2).x, stepped(0.01, 1).x);
+    }
+
+    #[test]
+    fn a_solver_time_far_behind_is_refused_not_caught_up() {
+        let mut m = stepped(0.01, 1);
+        m.start_time = -1e30;
+        assert!(m.do_step(0.01, 0.01).unwrap_err().contains("far behind"));
+        assert_eq!(m.x, stepped(0.01, 1).x);
+    }
+
+    #[test]
+    fn a_step_to_a_non_finite_state_is_discarded_keeping_the_state() {
+        let mut m = VanDerPol::new(None);
+        m.mu = 1e308;
+        m.x = [2.0, 1.0];
+        m.exit_initialization(0.0).unwrap();
+        assert!(matches!(m.do_step(0.0, 0.1), Ok(StepOutcome::Discard(_))));
+        assert_eq!((m.x, m.steps), ([2.0, 1.0], 0));
+    }
+}
