@@ -527,7 +527,10 @@ pub fn run(args: &BenchArgs) -> Result<()> {
     );
     let (rss_mb, per_instance) = memory_in_fresh_process(&fmu_dir, 1000)?;
     report.row(
-        "resident memory of 1000 live instances of each of the 3 units",
+        &format!(
+            "resident memory of 1000 live instances of each of the {} units",
+            crate::units::ids().len()
+        ),
         format!("{rss_mb:.1} MB ({per_instance:.1} kB per instance)"),
         "< 100 MB",
         verdict(rss_mb < 100.0),
