@@ -2,8 +2,10 @@
 //! schema (hard-xml, unknown attributes and elements refused), its bindgen loader and its typed
 //! CS instance, with the FMU's log messages captured through the `log` crate it forwards them to.
 //!
-//! Needs the FMUs in FMU_DIR (default `target/fmu`); a missing one fails the test.
+//! Needs the FMUs in FMU_DIR (default `target/fmu`): without them it skips, under the test
+//! command it fails.
 
+#[path = "../../tests/common/mod.rs"]
 mod common;
 
 use std::sync::{Mutex, OnceLock};
