@@ -96,14 +96,7 @@ impl<M: CoSimModel> Session<M> {
     /// fmi2Get<Type> of the variable `name`, as the type of its declaration reads it.
     pub fn get(&mut self, name: &str) -> Result<Value, String> {
         let vr = self.reference(name)?;
-        let kind = match &self.instance.table.variables[vr as usize].var_type {
-            crate::model::VarType::Real { .. } => Kind::Real,
-            crate::model::VarType::Integer { .. } | crate::model::VarType::Enumeration { .. } => {
-                Kind::Integer
-            }
-            crate::model::VarType::Boolean => Kind::Boolean,
-            crate::model::VarType::String => Kind::String,
-        };
+        let kind = Kind::of(&self.instance.table.variables[vr as usize].var_type);
         let func = match kind {
             Kind::Real => Func::GetReal,
             Kind::Integer => Func::GetInteger,
