@@ -24,7 +24,7 @@
 //! [`reference_enum`]), built by [`reference_rows`].
 
 use crate::table::{
-    NON_NEGATIVE, bounded, check_derivative_lengths, elem, finite_real, fixed, integer, per_joint,
+    NON_NEGATIVE, bounded, check_derivative_lengths, elem, finite_real, integer, per_joint,
     real_in, real_type, row,
 };
 use fmi_runtime::{
@@ -102,11 +102,6 @@ impl Io {
     /// The reference point at the current communication point.
     pub fn ref_point(&self) -> RefPoint {
         self.ref_point_at(self.t)
-    }
-
-    /// Refuses a change of a fixed parameter once the run is prepared.
-    pub fn fixed(&self, name: impl std::fmt::Display) -> Result<(), String> {
-        fixed(self.initialized, name)
     }
 }
 
@@ -518,7 +513,6 @@ pub fn reference_rows<M: ControllerUnit>() -> Vec<Variable<M>> {
         0,
         |s, _| Value::Integer(s.io().reference),
         Some(|s, _, x| {
-            s.io().fixed("reference")?;
             let n = integer("reference", x)?;
             if !(REFERENCE_INTERNAL..=REFERENCE_EXTERNAL).contains(&n) {
                 return Err(format!(

@@ -205,7 +205,8 @@ mod tests {
     use crate::controller::N_INPUT_ROWS;
     use crate::test_support::{
         check_declared_types, check_declared_types_exist, check_rows_are_described, elem, get,
-        names, per_joint_names, real, set_and_calculate as set, set_inputs,
+        names, per_joint_names, real, refused_after_initialization, set_and_calculate as set,
+        set_inputs,
     };
     use robotarm::control::SineReference;
 
@@ -350,8 +351,8 @@ mod tests {
         }
         assert_eq!(m.controller(), &before);
         m.exit_initialization(0.0).unwrap();
-        let err = set(&mut m, "reference", Value::Integer(2)).unwrap_err();
-        assert!(err.contains("fixed"), "{err}");
+        let err = refused_after_initialization::<FuzzySmc>("reference", Value::Integer(2));
+        assert!(err.contains("Fixed parameter"), "{err}");
         assert!(m.do_step(0.0, -1.0).is_err());
         assert_eq!(m.controller().previous, None);
         // the whole set is validated at exitInitializationMode

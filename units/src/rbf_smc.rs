@@ -262,7 +262,6 @@ impl CoSimModel for RbfSmc {
             0,
             |s, _| Value::Integer(s.ctrl.params.nodes as i32),
             Some(|s, _, x| {
-                s.io.fixed("nodes")?;
                 let n = integer("nodes", x)?;
                 match usize::try_from(n) {
                     Ok(u) if (1..=CAPACITY).contains(&u) => {
@@ -293,7 +292,6 @@ impl CoSimModel for RbfSmc {
                     |s, k| Value::Real(s.ctrl.params.centers[k / CAPACITY][k % CAPACITY]),
                     Some(|s, k, x| {
                         let name = format!("c[{},{}]", k / CAPACITY + 1, k % CAPACITY + 1);
-                        s.io.fixed(&name)?;
                         s.params().centers[k / CAPACITY][k % CAPACITY] = finite_real(&name, x)?;
                         Ok(())
                     }),
@@ -315,7 +313,6 @@ impl CoSimModel for RbfSmc {
                 |s, j| Value::Real(s.ctrl.params.widths[j]),
                 Some(|s, j, x| {
                     let name = elem("b", j);
-                    s.io.fixed(name)?;
                     s.params().widths[j] = real_in(name, x, usable_width, WIDTH_RULE)?;
                     Ok(())
                 }),
@@ -474,8 +471,8 @@ mod tests {
     use crate::controller::N_INPUT_ROWS;
     use crate::test_support::{
         check_declared_types, check_declared_types_exist, check_rows_are_described,
-        check_variabilities, elem, get, names, per_joint_names, real, set_and_calculate as set,
-        set_inputs,
+        check_variabilities, elem, get, names, per_joint_names, real, refused_after_initialization,
+        set_and_calculate as set, set_inputs,
     };
     use robotarm::control::SineReference;
 
@@ -746,8 +743,11 @@ mod tests {
         assert!((real(&m, "r[1]") - 0.55).abs() < 1e-15);
         assert!((real(&m, "tau[1]") - 27.9).abs() < 1e-12);
         assert_eq!(real(&m, "tau[2]"), 0.0);
-        let err = set(&mut m, "reference", Value::Integer(1)).unwrap_err();
-        assert!(err.contains("reference") && err.contains("fixed"), "{err}");
+        let err = refused_after_initialization::<RbfSmc>("reference", Value::Integer(1));
+        assert!(
+            err.contains("reference") && err.contains("Fixed parameter"),
+            "{err}"
+        );
         // the internal reference ignores these inputs
         let mut n = RbfSmc::new(None);
         n.exit_initialization(0.0).unwrap();
@@ -814,8 +814,11 @@ mod tests {
             ("c[3,2]", Value::Real(0.0)),
             ("reference", Value::Integer(2)),
         ] {
-            let err = set(&mut m, name, x).unwrap_err();
-            assert!(err.contains(name) && err.contains("fixed"), "{err}");
+            let err = refused_after_initialization::<RbfSmc>(name, x);
+            assert!(
+                err.contains(name) && err.contains("Fixed parameter"),
+                "{err}"
+            );
         }
         let tau = real(&m, "tau[1]");
         set(&mut m, "Gamma", Value::Real(20.0)).unwrap();

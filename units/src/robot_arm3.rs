@@ -20,7 +20,7 @@ use robotarm::plant::{
 use serde::{Deserialize, Serialize};
 
 use crate::table::{
-    NON_NEGATIVE, POSITIVE, bounded, check_derivative_lengths, elem, finite_real, fixed, integer,
+    NON_NEGATIVE, POSITIVE, bounded, check_derivative_lengths, elem, finite_real, integer,
     per_joint, real_in, real_type, row,
 };
 
@@ -107,11 +107,6 @@ fn preset_from_value(v: i32) -> Option<Option<DisturbancePreset>> {
 }
 
 impl RobotArm3 {
-    /// Refuses a change of a fixed parameter once the run is prepared.
-    fn fixed(&self, name: impl std::fmt::Display) -> Result<(), String> {
-        fixed(self.initialized, name)
-    }
-
     /// Applies a tunable parameter change: before initialization it is only recorded; after,
     /// the plant takes it at once (validated; nothing changes on error).
     fn tune(&mut self, edit: impl FnOnce(&mut ArmParams)) -> Result<(), String> {
@@ -227,7 +222,6 @@ impl CoSimModel for RobotArm3 {
             0,
             |s, _| Value::Integer(model_value(s.params.model)),
             Some(|s, _, x| {
-                s.fixed("model")?;
                 let n = integer("model", x)?;
                 s.params.model = model_from_value(n).ok_or_else(|| {
                     format!(
@@ -248,7 +242,6 @@ impl CoSimModel for RobotArm3 {
             0,
             |s, _| Value::Integer(s.disturbance),
             Some(|s, _, x| {
-                s.fixed("disturbance")?;
                 let n = integer("disturbance", x)?;
                 if preset_from_value(n).is_none() {
                     return Err(format!(
@@ -271,7 +264,6 @@ impl CoSimModel for RobotArm3 {
             0,
             |s, _| Value::Integer(s.params.substeps as i32),
             Some(|s, _, x| {
-                s.fixed("substeps")?;
                 let n = integer("substeps", x)?;
                 match u32::try_from(n) {
                     Ok(u) if (1..=MAX_SUBSTEPS).contains(&u) => {
@@ -295,7 +287,6 @@ impl CoSimModel for RobotArm3 {
             |s, i| Value::Real(s.params.m[i]),
             Some(|s, i, x| {
                 let name = elem("m", i);
-                s.fixed(name)?;
                 s.params.m[i] = real_in(name, x, |x| x > 0.0, POSITIVE)?;
                 Ok(())
             }),
@@ -311,7 +302,6 @@ impl CoSimModel for RobotArm3 {
             |s, i| Value::Real(s.params.l[i]),
             Some(|s, i, x| {
                 let name = elem("l", i);
-                s.fixed(name)?;
                 s.params.l[i] = real_in(name, x, |x| x > 0.0, POSITIVE)?;
                 Ok(())
             }),
@@ -327,7 +317,6 @@ impl CoSimModel for RobotArm3 {
             |s, i| Value::Real(s.params.j[i]),
             Some(|s, i, x| {
                 let name = elem("J", i);
-                s.fixed(name)?;
                 s.params.j[i] = real_in(name, x, |x| x > 0.0, POSITIVE)?;
                 Ok(())
             }),
@@ -412,7 +401,6 @@ impl CoSimModel for RobotArm3 {
             |s, i| Value::Real(s.params.q0[i]),
             Some(|s, i, x| {
                 let name = elem("q0", i);
-                s.fixed(name)?;
                 s.params.q0[i] = real_in(name, x, |x| x.abs() <= STATE_LIMIT, STATE_RANGE)?;
                 Ok(())
             }),
@@ -433,7 +421,6 @@ impl CoSimModel for RobotArm3 {
             |s, i| Value::Real(s.params.dq0[i]),
             Some(|s, i, x| {
                 let name = elem("dq0", i);
-                s.fixed(name)?;
                 s.params.dq0[i] = real_in(name, x, |x| x.abs() <= STATE_LIMIT, STATE_RANGE)?;
                 Ok(())
             }),
@@ -637,7 +624,8 @@ mod tests {
     use super::*;
     use crate::test_support::{
         check_declared_types, check_declared_types_exist, check_rows_are_described,
-        check_variabilities, find, int, names, per_joint_names, real, set,
+        check_variabilities, find, int, names, per_joint_names, real, refused_after_initialization,
+        set,
     };
 
     fn table() -> Vec<Row> {
@@ -844,8 +832,11 @@ mod tests {
             ("q0[1]", Value::Real(0.1)),
             ("disturbance", Value::Integer(2)),
         ] {
-            let err = set(&mut m, name, x).unwrap_err();
-            assert!(err.contains(name) && err.contains("fixed"), "{err}");
+            let err = refused_after_initialization::<RobotArm3>(name, x);
+            assert!(
+                err.contains(name) && err.contains("Fixed parameter"),
+                "{err}"
+            );
         }
         let mut a = m.clone();
         set(&mut a, "fv[1]", Value::Real(0.0)).unwrap();

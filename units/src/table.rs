@@ -67,18 +67,6 @@ pub fn integer(name: impl std::fmt::Display, v: Value) -> Result<i32, String> {
     }
 }
 
-/// Refuses a change of the fixed parameter `name` once the run is prepared (`initialized`, i.e.
-/// after exitInitializationMode).
-pub fn fixed(initialized: bool, name: impl std::fmt::Display) -> Result<(), String> {
-    if initialized {
-        Err(format!(
-            "{name} has variability fixed: it can only be set before exitInitializationMode"
-        ))
-    } else {
-        Ok(())
-    }
-}
-
 /// A Real type without bounds: `declared` names a declared type (e.g. "Angle"), `unit` is the
 /// variable's own unit when it has none.
 pub fn real_type(declared: Option<&'static str>, unit: Option<&'static str>) -> VarType {
@@ -209,8 +197,6 @@ mod tests {
                 .unwrap_err()
                 .contains("Integer")
         );
-        assert_eq!(fixed(false, "n"), Ok(()));
-        assert!(fixed(true, "n").unwrap_err().contains("fixed"));
         assert!(check_derivative_lengths(&[1], &[2], &[1.0], &[0.0]).is_ok());
         assert!(check_derivative_lengths(&[1], &[2], &[1.0, 2.0], &[0.0]).is_err());
         assert!(check_derivative_lengths(&[1, 2], &[2], &[1.0], &[0.0]).is_err());

@@ -205,3 +205,15 @@ pub fn check_declared_types<M>(t: &[Variable<M>], want: &[(&str, &str)]) {
         );
     }
 }
+
+/// The refusal a caller meets setting `name` to `value` on an initialized `M`: through a
+/// [`fmi_runtime::Session`], the rules every caller meets (the fixed parameters' freeze is the
+/// runtime's, not the unit's).
+pub fn refused_after_initialization<M: CoSimModel>(name: &str, value: Value) -> String {
+    let mut s = fmi_runtime::Session::<M>::new("refused", None);
+    s.setup_experiment(0.0, None).unwrap();
+    s.enter_initialization_mode().unwrap();
+    s.exit_initialization_mode().unwrap();
+    s.set(name, value)
+        .expect_err("a set the runtime lets through")
+}
