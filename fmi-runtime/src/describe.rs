@@ -243,10 +243,9 @@ fn describe_rows<M: CoSimModel>() -> Result<Vec<Row>, DescribeError> {
             return Err(DescribeError::DependenciesOnNonOutput { name });
         }
         let initial = initial_for(&name, var.causality, var.variability)?;
-        let initial_unknown = var.causality == Causality::CalculatedParameter
-            || (var.causality == Causality::Output
-                && matches!(initial, Some(md::Initial::Calculated | md::Initial::Approx)));
-        if var.initial_depends_on.is_some() && !initial_unknown {
+        if var.initial_depends_on.is_some()
+            && !is_initial_unknown(causality(var.causality), initial)
+        {
             return Err(DescribeError::InitialDependenciesOnKnown { name });
         }
         let with_start = has_start(var.causality, initial);
@@ -427,7 +426,62 @@ fn type_definitions(
     Ok(out)
 }
 
-/// Outputs (with their direct input dependencies) and InitialUnknowns.
+/// Whether a variable is an InitialUnknown: an output computed at initialization, or a
+/// calculated parameter.
+fn is_initial_unknown(causality: md::Causality, initial: Option<md::Initial>) -> bool {
+    causality == md::Causality::CalculatedParameter
+        || (causality == md::Causality::Output
+            && matches!(initial, Some(md::Initial::Calculated | md::Initial::Approx)))
+}
+
+/// The sorted 1-based indices of `deps`, the dependencies of `rows[of]`; each must name a row
+/// that `allowed` accepts, else the error says `reason`.
+fn dependency_indices(
+    rows: &[Row],
+    index_of: &HashMap<&str, usize>,
+    of: usize,
+    deps: &[String],
+    allowed: fn(&md::ScalarVariable) -> bool,
+    reason: &'static str,
+) -> Result<Vec<u32>, DescribeError> {
+    let mut indices = deps
+        .iter()
+        .map(|dep| {
+            let bad = |reason| DescribeError::BadDependency {
+                output: rows[of].scalar.name.clone(),
+                dependency: dep.clone(),
+                reason,
+            };
+            let &j = index_of
+                .get(dep.as_str())
+                .ok_or_else(|| bad("no such variable"))?;
+            if !allowed(&rows[j].scalar) {
+                return Err(bad(reason));
+            }
+            Ok(u32::try_from(j + 1).expect("fewer than 2^32 variables"))
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    indices.sort_unstable();
+    indices.dedup();
+    Ok(indices)
+}
+
+fn is_input(v: &md::ScalarVariable) -> bool {
+    matches!(
+        v.causality,
+        md::Causality::Input | md::Causality::Independent
+    )
+}
+
+/// A known of Initialization Mode: an input, or a parameter with an exact start value.
+fn is_initial_known(v: &md::ScalarVariable) -> bool {
+    is_input(v)
+        || (v.causality == md::Causality::Parameter
+            && matches!(v.initial, None | Some(md::Initial::Exact)))
+}
+
+/// Outputs (with their direct input dependencies) and InitialUnknowns (with theirs, where the
+/// row states them).
 fn model_structure(rows: &[Row]) -> Result<md::ModelStructure, DescribeError> {
     let index_of: HashMap<&str, usize> = rows
         .iter()
@@ -440,71 +494,33 @@ fn model_structure(rows: &[Row]) -> Result<md::ModelStructure, DescribeError> {
     for (i, row) in rows.iter().enumerate() {
         let v = &row.scalar;
         if v.causality == md::Causality::Output {
-            let mut deps = Vec::new();
-            for dep in &row.depends_on {
-                let bad = |reason| DescribeError::BadDependency {
-                    output: v.name.clone(),
-                    dependency: dep.clone(),
-                    reason,
-                };
-                let &j = index_of
-                    .get(dep.as_str())
-                    .ok_or_else(|| bad("no such variable"))?;
-                if !matches!(
-                    rows[j].scalar.causality,
-                    md::Causality::Input | md::Causality::Independent
-                ) {
-                    return Err(bad("outputs can depend directly only on inputs"));
-                }
-                deps.push(one_based(j));
-            }
-            deps.sort_unstable();
-            deps.dedup();
+            let deps = dependency_indices(
+                rows,
+                &index_of,
+                i,
+                &row.depends_on,
+                is_input,
+                "outputs can depend directly only on inputs",
+            )?;
             outputs.push(md::Unknown {
                 index: one_based(i),
                 dependencies: Some(deps),
                 dependencies_kind: None,
             });
         }
-        let computed_output = v.causality == md::Causality::Output
-            && matches!(
-                v.initial,
-                Some(md::Initial::Calculated | md::Initial::Approx)
-            );
-        if computed_output || v.causality == md::Causality::CalculatedParameter {
+        if is_initial_unknown(v.causality, v.initial) {
             let dependencies = row
                 .initial_depends_on
-                .as_ref()
+                .as_deref()
                 .map(|on| {
-                    let mut deps = on
-                        .iter()
-                        .map(|dep| {
-                            let bad = |reason| DescribeError::BadDependency {
-                                output: v.name.clone(),
-                                dependency: dep.clone(),
-                                reason,
-                            };
-                            let &j = index_of
-                                .get(dep.as_str())
-                                .ok_or_else(|| bad("no such variable"))?;
-                            let known = &rows[j].scalar;
-                            let exact = known.initial.is_none()
-                                || known.initial == Some(md::Initial::Exact);
-                            if !(matches!(
-                                known.causality,
-                                md::Causality::Input | md::Causality::Independent
-                            ) || (known.causality == md::Causality::Parameter && exact))
-                            {
-                                return Err(bad(
-                                    "initial values can depend only on inputs and parameters",
-                                ));
-                            }
-                            Ok(one_based(j))
-                        })
-                        .collect::<Result<Vec<_>, _>>()?;
-                    deps.sort_unstable();
-                    deps.dedup();
-                    Ok::<_, DescribeError>(deps)
+                    dependency_indices(
+                        rows,
+                        &index_of,
+                        i,
+                        on,
+                        is_initial_known,
+                        "initial values can depend only on inputs and parameters",
+                    )
                 })
                 .transpose()?;
             initial_unknowns.push(md::Unknown {
