@@ -45,22 +45,32 @@ fn reference(model: &str) -> Table {
 }
 
 fn run(tool: &Path, args: &[&str]) -> String {
-    let out = Command::new(tool)
-        .args(args)
-        .output()
-        .unwrap_or_else(|e| panic!("cannot run {}: {e}", tool.display()));
-    let text = format!(
-        "{}{}",
-        String::from_utf8_lossy(&out.stdout),
-        String::from_utf8_lossy(&out.stderr)
-    );
-    assert!(
-        out.status.success(),
-        "{} {args:?}: {}\n{text}",
-        tool.display(),
-        out.status
-    );
-    text
+    testkit::run(Command::new(tool).args(args))
+}
+
+/// Our master's run of `system` from 0 to `stop` by `step`, as a table (via its CSV in `dir`).
+fn ours(system: &fmi_master::System, stop: f64, step: f64, dir: &Path, name: &str) -> Table {
+    let csv = dir.join(format!("{name}.ours.csv"));
+    let experiment = Experiment {
+        start_time: 0.0,
+        stop_time: stop,
+        step_size: step,
+        tolerance: None,
+    };
+    let options = RunOptions {
+        csv: Some(csv.clone()),
+        ..RunOptions::default()
+    };
+    system.run(&experiment, &options).unwrap();
+    Table::read(&csv)
+}
+
+/// The arm's state columns of a paper-loop recording.
+fn arm_states() -> Vec<String> {
+    ["q", "dq"]
+        .iter()
+        .flat_map(|v| (1..=3).map(move |i| format!("RobotArm3.{v}[{i}]")))
+        .collect()
 }
 
 #[test]
@@ -204,19 +214,7 @@ fn omsimulator_runs_each_unit_alone_with_nothing_logged_like_our_master() {
         // Our master runs the unit alone the same way (inputs at their start values).
         let mut system = fmi_master::System::new(model);
         system.add_instance(model, common::load(model)).unwrap();
-        let ours_csv = dir.path().join(format!("{model}.ours.csv"));
-        let experiment = Experiment {
-            start_time: 0.0,
-            stop_time: 2.0,
-            step_size: step,
-            tolerance: None,
-        };
-        let options = RunOptions {
-            csv: Some(ours_csv.clone()),
-            ..RunOptions::default()
-        };
-        system.run(&experiment, &options).unwrap();
-        let ours = Table::read(&ours_csv).strip_prefix(&format!("{model}."));
+        let ours = ours(&system, 2.0, step, dir.path(), model).strip_prefix(&format!("{model}."));
         let outputs = ours.names[1..].to_vec();
         let d = max_difference(&ours, &theirs, &outputs);
         assert!(
@@ -259,24 +257,8 @@ fn omsimulator_runs_each_ssp_cleanly_and_equals_our_master() {
         let theirs = Table::read(&dir.path().join(format!("{name}.csv")))
             .last_per_time()
             .strip_prefix(&format!("{system}.{system}."));
-        let ours_csv = dir.path().join(format!("{name}.ours.csv"));
-        let experiment = Experiment {
-            start_time: 0.0,
-            stop_time: stop,
-            step_size: step,
-            tolerance: None,
-        };
-        let options = RunOptions {
-            csv: Some(ours_csv.clone()),
-            ..RunOptions::default()
-        };
-        read.system.run(&experiment, &options).unwrap();
-        let ours = Table::read(&ours_csv);
-        let states: Vec<String> = ["q", "dq"]
-            .iter()
-            .flat_map(|v| (1..=3).map(move |i| format!("RobotArm3.{v}[{i}]")))
-            .collect();
-        let d = max_difference(&ours, &theirs, &states);
+        let ours = ours(&read.system, stop, step, dir.path(), name);
+        let d = max_difference(&ours, &theirs, &arm_states());
         // OMSimulator prints 12 significant digits.
         assert!(
             d.value <= 1e-9,
@@ -296,45 +278,23 @@ fn the_omsimulator_lua_example_wires_the_paper_loop_like_our_master() {
     };
     let dir = tempfile::tempdir().unwrap();
     let script = testkit::workspace().join("examples/omsimulator/closed_loop.lua");
-    let out = Command::new(&oms)
-        .arg(&script)
-        .env("FMU_DIR", common::fmu_dir())
-        .env("RESULT_FILE", "lua.csv")
-        .env("OMS_TEMP", "oms-temp")
-        .current_dir(dir.path())
-        .output()
-        .unwrap();
-    let log =
-        String::from_utf8_lossy(&out.stdout).into_owned() + &String::from_utf8_lossy(&out.stderr);
-    assert!(
-        out.status.success() && !log.contains("error") && !log.contains("warning"),
-        "{log}"
+    testkit::omsimulator_clean_run(
+        Command::new(&oms)
+            .arg(&script)
+            .env("FMU_DIR", common::fmu_dir())
+            .env("RESULT_FILE", "lua.csv")
+            .env("OMS_TEMP", "oms-temp")
+            .current_dir(dir.path()),
     );
-    assert!(!log.contains("Alg. loop"), "{log}");
     let theirs = Table::read(&dir.path().join("lua.csv"))
         .last_per_time()
         .strip_prefix("paper.loop.");
-    let ours_csv = dir.path().join("ours.csv");
     let system = common::closed_loop(
         "RbfSmc",
         &[("RobotArm3.disturbance".into(), "general".into())],
     );
-    let experiment = Experiment {
-        start_time: 0.0,
-        stop_time: 20.0,
-        step_size: 1e-3,
-        tolerance: None,
-    };
-    let options = RunOptions {
-        csv: Some(ours_csv.clone()),
-        ..RunOptions::default()
-    };
-    system.run(&experiment, &options).unwrap();
-    let states: Vec<String> = ["q", "dq"]
-        .iter()
-        .flat_map(|v| (1..=3).map(move |i| format!("RobotArm3.{v}[{i}]")))
-        .collect();
-    let d = max_difference(&Table::read(&ours_csv), &theirs, &states);
+    let ours = ours(&system, 20.0, 1e-3, dir.path(), "lua");
+    let d = max_difference(&ours, &theirs, &arm_states());
     assert!(
         d.value <= 1e-9,
         "the Lua example and our master differ by {d}"

@@ -202,27 +202,38 @@ pub fn omsimulator() -> Option<PathBuf> {
     tool("OMSIMULATOR", "omsimulator/bin/OMSimulator")
 }
 
-/// Runs OMSimulator with `args` (its temp folder inside `dir`) and returns what it printed,
-/// after checking that it logged nothing: exit 0, no `error:` or `warning:` line, no algebraic
-/// loop, and `info: N warnings` / `info: N errors` (printed only when not zero) absent or 0.
-/// Its exit code hides errors, so the log is what is read.
-pub fn omsimulator_clean(oms: &Path, args: &[&str], dir: &Path) -> String {
-    let out = std::process::Command::new(oms)
-        .args(args)
-        .arg(format!("--tempDir={}", dir.join("oms-temp").display()))
-        .current_dir(dir)
+/// Runs `command` and returns what it printed (stdout, then stderr), after checking it exited
+/// with 0.
+pub fn run(command: &mut std::process::Command) -> String {
+    let out = command
         .output()
-        .unwrap_or_else(|e| panic!("cannot run {}: {e}", oms.display()));
+        .unwrap_or_else(|e| panic!("cannot run {command:?}: {e}"));
     let log = format!(
         "{}{}",
         String::from_utf8_lossy(&out.stdout),
         String::from_utf8_lossy(&out.stderr)
     );
-    assert!(
-        out.status.success(),
-        "OMSimulator {args:?}: {}\n{log}",
-        out.status
-    );
+    assert!(out.status.success(), "{command:?}: {}\n{log}", out.status);
+    log
+}
+
+/// Runs OMSimulator with `args` (its temp folder inside `dir`) and returns what it printed,
+/// after checking that it logged nothing ([`omsimulator_clean_run`]).
+pub fn omsimulator_clean(oms: &Path, args: &[&str], dir: &Path) -> String {
+    omsimulator_clean_run(
+        std::process::Command::new(oms)
+            .args(args)
+            .arg(format!("--tempDir={}", dir.join("oms-temp").display()))
+            .current_dir(dir),
+    )
+}
+
+/// Runs an OMSimulator `command` and returns what it printed, after checking that it logged
+/// nothing: exit 0, no `error:` or `warning:` line, no algebraic loop, and `info: N warnings` /
+/// `info: N errors` (printed only when not zero) absent or 0. Its exit code hides errors, so the
+/// log is what is read.
+pub fn omsimulator_clean_run(command: &mut std::process::Command) -> String {
+    let log = run(command);
     let noisy = |line: &str| {
         let line = line.trim_start();
         line.starts_with("error:")
@@ -230,10 +241,7 @@ pub fn omsimulator_clean(oms: &Path, args: &[&str], dir: &Path) -> String {
             || line.contains("Alg. loop")
             || ((line.ends_with(" warnings") || line.ends_with(" errors")) && !line.contains(" 0 "))
     };
-    assert!(
-        !log.lines().any(noisy),
-        "OMSimulator {args:?} logged:\n{log}"
-    );
+    assert!(!log.lines().any(noisy), "{command:?} logged:\n{log}");
     log
 }
 
