@@ -94,9 +94,13 @@ impl CoSimModel for VanDerPol {
             .iter()
             .chain([&self.mu, &self.start_time])
             .all(|v| v.is_finite());
-        (finite && self.steps < 1 << 52)
-            .then_some(())
-            .ok_or_else(|| "the state is not finite".to_owned())
+        if !finite {
+            return Err("the state is not finite".into());
+        }
+        if self.steps >= 1 << 52 {
+            return Err(format!("{} solver steps is past any run", self.steps));
+        }
+        Ok(())
     }
 
     /// Solver steps while the next solver time does not pass `t + h` (within the Reference
