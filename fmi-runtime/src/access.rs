@@ -64,6 +64,11 @@ pub(crate) fn may_set_in(
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(crate) struct Access {
     pub kind: Kind,
+    /// The declaration the row came from: consecutive rows of one family are consecutive
+    /// elements of its storage.
+    pub family: u32,
+    /// A parameter (a set of it during the run goes through [`crate::CoSimModel::tuned`]).
+    pub parameter: bool,
     /// The states ([`State::bit`]) in which the row may be set; 0 when it never may.
     pub settable_in: u16,
     /// A Real value is accepted when `lo <= x && x <= hi`: the row's `min`/`max` clamped to the
@@ -71,9 +76,10 @@ pub(crate) struct Access {
     /// as "finite and not below min and not above max" does. Unused for other types.
     pub lo: f64,
     pub hi: f64,
-    /// The end (exclusive) of the run of consecutive rows from this one that have the same
-    /// type, permission and bounds: a call on consecutive references inside it is checked
-    /// once for the type and permission, then value by value for the bounds only.
+    /// The end (exclusive) of the run of consecutive rows from this one that come from the same
+    /// declaration (so have the same type, permission and bounds, and consecutive storage): a
+    /// call on consecutive references inside it is checked once for the type and permission,
+    /// then value by value for the bounds only, and moves its values with one copy.
     pub alike_until: u32,
 }
 
@@ -94,18 +100,29 @@ impl Access {
     pub(crate) fn of<M>(var: &Variable<M>) -> Access {
         let settable_in = State::ALL
             .iter()
-            .filter(|s| may_set_in(var.causality, var.variability, var.set.is_some(), **s))
+            .filter(|s| may_set_in(var.causality, var.variability, var.writable(), **s))
             .fold(0, |mask, s| mask | s.bit());
         let (lo, hi) = match var.var_type {
             // `f64::max`/`min` ignore a NaN bound, as the comparisons with one do.
-            VarType::Real { min, max, .. } => (
-                min.map_or(-f64::MAX, |m| m.max(-f64::MAX)),
+            // An exclusive `min` is the next double up: `x >= next_up(m)` is `x > m`.
+            VarType::Real {
+                min,
+                max,
+                min_exclusive,
+                ..
+            } => (
+                min.map_or(-f64::MAX, |m| {
+                    let m = m.max(-f64::MAX);
+                    if min_exclusive { m.next_up() } else { m }
+                }),
                 max.map_or(f64::MAX, |m| m.min(f64::MAX)),
             ),
             _ => (f64::NAN, f64::NAN),
         };
         Access {
             kind: Kind::of(&var.var_type),
+            family: var.family,
+            parameter: var.causality == Causality::Parameter,
             settable_in,
             lo,
             hi,
@@ -115,7 +132,9 @@ impl Access {
 
     /// Whether the checks of a get/set call answer the same for both rows.
     fn checks_like(&self, other: &Access) -> bool {
-        self.kind == other.kind
+        self.family == other.family
+            && self.parameter == other.parameter
+            && self.kind == other.kind
             && self.settable_in == other.settable_in
             && self.lo.to_bits() == other.lo.to_bits()
             && self.hi.to_bits() == other.hi.to_bits()
@@ -144,7 +163,7 @@ impl Access {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::model::Value;
+    use crate::model::Place;
 
     fn row(min: Option<f64>, max: Option<f64>) -> Variable<()> {
         Variable {
@@ -157,10 +176,14 @@ mod tests {
                 unit: None,
                 min,
                 max,
+                min_exclusive: false,
             },
             index: 0,
-            get: |_, _| Value::Real(0.0),
-            set: Some(|_, _, _| Ok(())),
+            place: Place::Real {
+                read: |_| &0.0,
+                write: Some(|_| unreachable!("the tests only read the packed rows")),
+            },
+            family: 0,
             depends_on: Vec::new(),
             initial_depends_on: None,
         }
@@ -210,6 +233,22 @@ mod tests {
         }
     }
 
+    /// An exclusive `min` refuses the bound itself and nothing above it.
+    #[test]
+    fn an_exclusive_min_refuses_the_bound_only() {
+        let mut var = row(Some(0.0), None);
+        var.var_type = VarType::Real {
+            declared_type: None,
+            unit: None,
+            min: Some(0.0),
+            max: None,
+            min_exclusive: true,
+        };
+        let a = Access::of(&var);
+        assert!(!a.accepts(0.0) && !a.accepts(-0.0) && !a.accepts(-1.0));
+        assert!(a.accepts(f64::from_bits(1)) && a.accepts(1.0) && !a.accepts(f64::NAN));
+    }
+
     #[test]
     fn runs_of_alike_rows_end_where_a_check_differs() {
         let mut rows: Vec<Variable<()>> = (0..7).map(|_| row(None, None)).collect();
@@ -218,13 +257,20 @@ mod tests {
             unit: None,
             min: Some(0.0),
             max: None,
+            min_exclusive: false,
         };
         rows[5].causality = Causality::Output;
+        rows[6].family = 1;
         let ends: Vec<u32> = pack(&rows).iter().map(|a| a.alike_until).collect();
         assert_eq!(ends, [2, 2, 3, 5, 5, 6, 7]);
         let packed = pack(&rows);
         assert!(packed[3].covers(3, 2) && !packed[3].covers(3, 3));
         assert!(packed[0].covers(0, 2) && !packed[0].covers(0, 3));
+        // Another declaration starts a run of its own, even when its checks are the same.
+        rows[4].family = 1;
+        rows[6].family = 0;
+        let ends: Vec<u32> = pack(&rows).iter().map(|a| a.alike_until).collect();
+        assert_eq!(ends, [2, 2, 3, 4, 5, 6, 7]);
     }
 
     #[test]
@@ -235,7 +281,10 @@ mod tests {
         let a = Access::of(&var);
         assert!(a.settable(State::Instantiated) && a.settable(State::InitializationMode));
         assert!(!a.settable(State::StepComplete) && !a.settable(State::Error));
-        var.set = None;
+        var.place = Place::Real {
+            read: |_| &0.0,
+            write: None,
+        };
         assert_eq!(Access::of(&var).settable_in, 0);
     }
 }

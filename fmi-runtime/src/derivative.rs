@@ -17,7 +17,7 @@ fn real_of<M>(var: &Variable<M>, v: Value) -> Result<f64, String> {
     }
 }
 
-/// The unknowns of a copy of `model` with `known` set to `x`, or `None` when the setter refuses
+/// The unknowns of a copy of `model` with `known` set to `x`, or `None` when the row refuses
 /// the value (e.g. it lies outside the variable's range).
 fn evaluate<M: CoSimModel>(
     model: &M,
@@ -27,17 +27,20 @@ fn evaluate<M: CoSimModel>(
 ) -> Result<Option<Vec<f64>>, String> {
     let mut m = model.clone();
     if let Some(x) = x {
-        let Some(set) = known.set else {
+        if !known.writable() {
             return Err(format!("{} has no setter", known.name));
-        };
-        if set(&mut m, known.index, Value::Real(x)).is_err() {
+        }
+        if crate::table::table::<M>()
+            .set(&mut m, &known.name, Value::Real(x))
+            .is_err()
+        {
             return Ok(None);
         }
     }
     m.calculate();
     unknowns
         .iter()
-        .map(|u| real_of(u, (u.get)(&m, u.index)))
+        .map(|u| real_of(u, u.get(&m)))
         .collect::<Result<Vec<_>, _>>()
         .map(Some)
 }
@@ -81,7 +84,7 @@ pub fn central_difference<M: CoSimModel>(
             continue;
         }
         let known = var(k)?;
-        let x = real_of(known, (known.get)(model, known.index))?;
+        let x = real_of(known, known.get(model))?;
         let h = step(x);
         let (xp, xm) = (x + h, x - h);
         let plus = evaluate(model, known, Some(xp), &unknown_vars)?;

@@ -73,6 +73,8 @@ pub enum DescribeError {
         "display unit `{display}` is not known for unit `{unit}`; add it to describe::display_unit"
     )]
     UnknownDisplayUnit { display: String, unit: String },
+    #[error("variable `{name}`: its element lies past the end of the slice it is declared in")]
+    OutsideItsSlice { name: String },
     #[error("two variables are called `{0}`")]
     DuplicateName(String),
     #[error("two types are called `{0}`")]
@@ -249,7 +251,12 @@ fn describe_rows<M: CoSimModel>() -> Result<Vec<Row>, DescribeError> {
             return Err(DescribeError::InitialDependenciesOnKnown { name });
         }
         let with_start = has_start(var.causality, initial);
-        let value = (var.get)(&model, var.index);
+        if let crate::model::Place::Reals { read, .. } = var.place
+            && read(&model).len() <= var.index
+        {
+            return Err(DescribeError::OutsideItsSlice { name });
+        }
+        let value = var.get(&model);
         let mismatch = |value: &Value| DescribeError::StartTypeMismatch {
             name: name.clone(),
             expected: var.var_type.type_name(),
@@ -262,6 +269,7 @@ fn describe_rows<M: CoSimModel>() -> Result<Vec<Row>, DescribeError> {
                     unit,
                     min,
                     max,
+                    ..
                 },
                 Value::Real(x),
             ) => {
@@ -642,7 +650,7 @@ pub fn guid<M: CoSimModel>() -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::model::{DefaultExperiment, EnumItem, StepOutcome, Variable};
+    use crate::model::{DefaultExperiment, EnumItem, Place, StepOutcome, Variable};
     use serde::{Deserialize, Serialize};
 
     /// A gain block `y = k * u`, with one of each kind of variable. `V` selects a variant of the
@@ -650,6 +658,7 @@ mod tests {
     #[derive(Clone, Serialize, Deserialize)]
     struct Gain<const V: u8> {
         k: f64,
+        k2: f64,
         u: f64,
         y: f64,
         mode: i32,
@@ -671,31 +680,12 @@ mod tests {
         },
     ];
 
-    fn real(v: &Gain<0>, i: usize) -> Value {
-        Value::Real([v.k, v.u, v.y, 2.0 * v.k][i])
-    }
-
-    impl<const V: u8> Gain<V> {
-        fn reference(&self) -> Gain<0> {
-            Gain {
-                k: self.k,
-                u: self.u,
-                y: self.y,
-                mode: self.mode,
-                n: self.n,
-                on: self.on,
-                label: self.label.clone(),
-            }
-        }
-    }
-
     fn row<M>(
         name: &str,
         causality: Causality,
         variability: Variability,
         var_type: VarType,
-        index: usize,
-        get: fn(&M, usize) -> Value,
+        place: Place<M>,
     ) -> Variable<M> {
         Variable {
             name: name.to_owned(),
@@ -703,12 +693,16 @@ mod tests {
             causality,
             variability,
             var_type,
-            index,
-            get,
-            set: None,
+            index: 0,
+            place,
+            family: 0,
             depends_on: Vec::new(),
             initial_depends_on: None,
         }
+    }
+
+    fn real<M>(read: fn(&M) -> &f64) -> Place<M> {
+        Place::Real { read, write: None }
     }
 
     impl<const V: u8> CoSimModel for Gain<V> {
@@ -723,40 +717,38 @@ mod tests {
                 unit,
                 min: None,
                 max,
+                min_exclusive: false,
             };
-            let get_real: fn(&Self, usize) -> Value = |m, i| real(&m.reference(), i);
+            let int = |read: fn(&Self, usize) -> i32| Place::Integer { read, write: None };
+            let real = real::<Self>;
             let mut rows = vec![
                 row(
                     "k",
                     C::Parameter,
                     Va::Tunable,
                     r(None, Some("N.m/rad"), None),
-                    0,
-                    get_real,
+                    real(|m| &m.k),
                 ),
                 row(
                     "u",
                     C::Input,
                     Va::Continuous,
                     r(Some("Angle"), None, None),
-                    1,
-                    get_real,
+                    real(|m| &m.u),
                 ),
                 row(
                     "y",
                     C::Output,
                     Va::Continuous,
                     r(Some("Torque"), None, Some(f64::INFINITY)),
-                    2,
-                    get_real,
+                    real(|m| &m.y),
                 ),
                 row(
                     "k2",
                     C::CalculatedParameter,
                     Va::Tunable,
                     r(None, Some("N.m/rad"), None),
-                    3,
-                    get_real,
+                    real(|m| &m.k2),
                 ),
                 row(
                     "mode",
@@ -765,8 +757,7 @@ mod tests {
                     VarType::Enumeration {
                         declared_type: "Mode",
                     },
-                    0,
-                    |m, _| Value::Integer(m.mode),
+                    int(|m, _| m.mode),
                 ),
                 row(
                     "n",
@@ -776,19 +767,27 @@ mod tests {
                         min: Some(1),
                         max: Some(8),
                     },
-                    0,
-                    |m, _| Value::Integer(m.n),
+                    int(|m, _| m.n),
                 ),
-                row("on", C::Input, Va::Discrete, VarType::Boolean, 0, |m, _| {
-                    Value::Boolean(m.on)
-                }),
+                row(
+                    "on",
+                    C::Input,
+                    Va::Discrete,
+                    VarType::Boolean,
+                    Place::Boolean {
+                        read: |m, _| m.on,
+                        write: None,
+                    },
+                ),
                 row(
                     "label",
                     C::Parameter,
                     Va::Fixed,
                     VarType::String,
-                    0,
-                    |m, _| Value::String(m.label.clone()),
+                    Place::String {
+                        read: |m| &m.label,
+                        write: None,
+                    },
                 ),
                 row(
                     "count",
@@ -798,16 +797,14 @@ mod tests {
                         min: None,
                         max: None,
                     },
-                    0,
-                    |m, _| Value::Integer(m.n),
+                    int(|m, _| m.n),
                 ),
                 row(
                     "t",
                     C::Local,
                     Va::Continuous,
                     r(Some("Time"), None, None),
-                    1,
-                    get_real,
+                    real(|m| &m.u),
                 ),
             ];
             rows[2].depends_on = vec!["u".to_owned()];
@@ -871,8 +868,10 @@ mod tests {
         }
 
         fn new(_resources: Option<&std::path::Path>) -> Self {
+            let k = if V == 2 { 2.5 } else { 0.1 + 0.2 };
             Gain {
-                k: if V == 2 { 2.5 } else { 0.1 + 0.2 },
+                k,
+                k2: 2.0 * k,
                 u: 0.0,
                 y: 0.0,
                 mode: 2,

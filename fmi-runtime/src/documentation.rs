@@ -128,7 +128,7 @@ pub fn documentation_html<M: CoSimModel>() -> String {
             .ok()
             .flatten();
         let start = if has_start(var.causality, initial) {
-            show_value(&(var.get)(&model, var.index), &var.var_type, &enum_types)
+            show_value(&var.get(&model), &var.var_type, &enum_types)
         } else {
             "(calculated)".to_owned()
         };

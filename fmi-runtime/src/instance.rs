@@ -5,7 +5,7 @@ use crate::access::{Access, may_set_in};
 use crate::c_types::*;
 use crate::envelope;
 use crate::logging::{self, Logger};
-use crate::model::{Causality, CoSimModel, StepOutcome, Value, VarType, Variability, Variable};
+use crate::model::{Causality, CoSimModel, Place, StepOutcome, Value, Variability, Variable};
 use crate::state::{Func, State};
 use crate::table::{self, Table};
 use serde::{Deserialize, Serialize};
@@ -393,7 +393,7 @@ impl<T: CoSimModel> Instance<T> {
         self.calculate_if_dirty();
         for (i, vr) in vrs.iter().enumerate() {
             let var = self.lookup(*vr, kind)?;
-            let v = (var.get)(&self.model, var.index);
+            let v = var.get(&self.model);
             if !value_is(kind, &v) {
                 return Err(getter_mismatch(var, &v, kind));
             }
@@ -402,9 +402,8 @@ impl<T: CoSimModel> Instance<T> {
         Ok(())
     }
 
-    /// fmi2GetReal's path: reads the Real variables `vrs` into `out` (same length) through the
-    /// model's [`CoSimModel::get_real_fast`] where it answers, else the row's getter. No
-    /// allocation, no [`Value`] on the fast path. A reference that is not a Real row ends the
+    /// fmi2GetReal's path: reads the Real variables `vrs` into `out` (same length) from their
+    /// places. No allocation, no [`Value`]. A reference that is not a Real row ends the
     /// call with its error (what `out` holds then is unspecified, as FMI leaves it). The first
     /// non-finite value read, if any, is returned with its reference (the caller refuses it).
     #[inline]
@@ -427,10 +426,7 @@ impl<T: CoSimModel> Instance<T> {
             {
                 return Err(self.lookup_error(vr, Kind::Real));
             }
-            let x = match self.model.get_real_fast(vr as usize) {
-                Some(x) => x,
-                None => self.get_real_by_row(vr)?,
-            };
+            let x = table.variables[vr as usize].real(&self.model);
             all_finite &= x.is_finite();
             *o = x;
         }
@@ -474,15 +470,16 @@ impl<T: CoSimModel> Instance<T> {
         true
     }
 
-    /// The model's storage of the Real rows `vrs[0]..vrs[0] + vrs.len()` when they are alike
-    /// (all Real) and the model holds them as one block ([`CoSimModel::real_block`]). Whether
-    /// `vrs` are those references is for the caller to check.
+    /// The model's storage of the Real rows `vrs[0]..vrs[0] + vrs.len()` when they are one run
+    /// of one declared slice. Whether `vrs` are those references is for the caller to check.
     #[inline]
     fn real_block(&self, vrs: &[fmi2ValueReference]) -> Option<&[f64]> {
         let (first, _) = self.alike_span(vrs, Kind::Real)?;
-        self.model
-            .real_block(first, vrs.len())
-            .filter(|b| b.len() == vrs.len())
+        let var = &self.table.variables[first];
+        match var.place {
+            Place::Reals { read, .. } => read(&self.model).get(var.index..var.index + vrs.len()),
+            _ => None,
+        }
     }
 
     /// `vrs[0]` and its packed row when `vrs` has at least two references and the rows
@@ -499,22 +496,11 @@ impl<T: CoSimModel> Instance<T> {
         (access.kind == kind && access.covers(first, vrs.len())).then_some((first, access))
     }
 
-    /// A Real value the model leaves to its table's getter (out of line: units answer their hot
-    /// rows through [`CoSimModel::get_real_fast`]).
-    #[inline(never)]
-    fn get_real_by_row(&self, vr: fmi2ValueReference) -> Result<f64, String> {
-        let var = self.lookup(vr, Kind::Real)?;
-        match (var.get)(&self.model, var.index) {
-            Value::Real(x) => Ok(x),
-            v => Err(getter_mismatch(var, &v, Kind::Real)),
-        }
-    }
-
     /// fmi2SetReal's path: writes `values` to the Real variables `vrs` (same length). Every
     /// reference, permission and value (finite, within the row's range) is checked before the
     /// first write, from the packed [`crate::access::Access`] of each row (every refusal
-    /// worded from the row, out of line); then each goes through [`CoSimModel::set_real_fast`] where it answers, else
-    /// the row's setter. No allocation, no [`Value`] on the fast path.
+    /// worded from the row, out of line); then each is stored in its place. A tunable parameter
+    /// set during the run passes the model's [`CoSimModel::tuned`] or is undone.
     #[inline]
     pub(crate) fn set_reals(
         &mut self,
@@ -536,14 +522,70 @@ impl<T: CoSimModel> Instance<T> {
         if vrs.is_empty() {
             return Ok(());
         }
+        if self.tunes(vrs) {
+            let values: Vec<Value> = values.iter().map(|x| Value::Real(*x)).collect();
+            return self.tune(vrs, Kind::Real, values);
+        }
         self.dirty = true;
         for (&x, &vr) in values.iter().zip(vrs) {
-            let r = match self.model.set_real_fast(vr as usize, x) {
-                Some(r) => r,
-                None => self.set_real_by_row(vr, x),
-            };
-            if let Err(msg) = r {
-                return Err(self.set_refused(vr, msg));
+            match table.variables[vr as usize].place {
+                Place::Reals { write: Some(w), .. } => {
+                    w(&mut self.model)[table.variables[vr as usize].index] = x
+                }
+                Place::Real { write: Some(w), .. } => *w(&mut self.model) = x,
+                _ => return Err(self.set_real_refusal(vr, x)),
+            }
+        }
+        Ok(())
+    }
+
+    /// Whether setting `vrs` now changes a parameter of a prepared run (which
+    /// [`CoSimModel::tuned`] must accept).
+    fn tunes(&self, vrs: &[fmi2ValueReference]) -> bool {
+        self.state == State::StepComplete
+            && vrs.iter().any(|vr| {
+                self.table
+                    .variable(*vr as usize)
+                    .is_some_and(|v| v.causality == Causality::Parameter)
+            })
+    }
+
+    /// Stores checked `values` of a set that changes parameters mid-run, then lets the model
+    /// accept the new set; if it refuses, every value is put back and the call refused.
+    #[cold]
+    #[inline(never)]
+    fn tune(
+        &mut self,
+        vrs: &[fmi2ValueReference],
+        kind: Kind,
+        values: Vec<Value>,
+    ) -> Result<(), String> {
+        let mut before = Vec::with_capacity(vrs.len());
+        for vr in vrs {
+            before.push(self.lookup(*vr, kind)?.get(&self.model));
+        }
+        self.store_all(vrs, kind, &values)?;
+        if let Err(msg) = self.model.tuned() {
+            self.store_all(vrs, kind, &before)?;
+            return Err(format!(
+                "the parameters are refused: {msg}; nothing changed"
+            ));
+        }
+        Ok(())
+    }
+
+    /// Stores values already checked, in order.
+    fn store_all(
+        &mut self,
+        vrs: &[fmi2ValueReference],
+        kind: Kind,
+        values: &[Value],
+    ) -> Result<(), String> {
+        self.dirty = true;
+        for (v, vr) in values.iter().zip(vrs) {
+            let var = self.lookup(*vr, kind)?;
+            if !var.store(&mut self.model, v) {
+                return Err(format!("variable {} cannot be set", var.name));
             }
         }
         Ok(())
@@ -565,26 +607,19 @@ impl<T: CoSimModel> Instance<T> {
         let state = self.state;
         if let Some((first, access)) = self.alike_span(vrs, Kind::Real)
             && access.settable(state)
+            && !(access.parameter && state == State::StepComplete)
             && consecutive_and_accepted(vrs, values, access)
-            && let Some(block) = self.model.real_block_mut(first, vrs.len())
-            && block.len() == values.len()
         {
-            block.copy_from_slice(values);
-            self.dirty = true;
-            return true;
+            let var = &self.table.variables[first];
+            if let Place::Reals { write: Some(w), .. } = var.place
+                && let Some(block) = w(&mut self.model).get_mut(var.index..var.index + vrs.len())
+            {
+                block.copy_from_slice(values);
+                self.dirty = true;
+                return true;
+            }
         }
         false
-    }
-
-    /// A Real value the model leaves to its table's setter (out of line, as
-    /// [`Self::get_real_by_row`]).
-    #[inline(never)]
-    fn set_real_by_row(&mut self, vr: fmi2ValueReference, x: f64) -> Result<(), String> {
-        let var = self.lookup(vr, Kind::Real)?;
-        match var.set {
-            Some(set) => set(&mut self.model, var.index, Value::Real(x)),
-            None => Err(format!("variable {} cannot be set", var.name)),
-        }
     }
 
     /// Why fmi2SetReal refuses `x` for `vr`: the reference, the permission or the value, worded
@@ -599,19 +634,9 @@ impl<T: CoSimModel> Instance<T> {
         if let Err(e) = self.may_set(vr, var) {
             return e;
         }
-        match self.check_value(vr, var, &Value::Real(x)) {
+        match self.table.check_value(vr, var, &Value::Real(x)) {
             Err(e) => e,
             Ok(()) => format!("variable {} (vr {vr}): value {x} is refused", var.name),
-        }
-    }
-
-    /// The text of a refusal by a setter (out of line: the error path only).
-    #[cold]
-    #[inline(never)]
-    fn set_refused(&self, vr: fmi2ValueReference, msg: String) -> String {
-        match self.lookup(vr, Kind::Real) {
-            Ok(var) => format!("variable {} (vr {vr}): {msg}", var.name),
-            Err(e) => e,
         }
     }
 
@@ -619,12 +644,7 @@ impl<T: CoSimModel> Instance<T> {
     /// [`may_set_in`] decides; [`Self::may_set_slow`] only words the refusal.
     #[inline]
     fn may_set(&self, vr: fmi2ValueReference, var: &Variable<T>) -> Result<(), String> {
-        if may_set_in(
-            var.causality,
-            var.variability,
-            var.set.is_some(),
-            self.state,
-        ) {
+        if may_set_in(var.causality, var.variability, var.writable(), self.state) {
             Ok(())
         } else {
             self.may_set_slow(vr, var)
@@ -649,7 +669,7 @@ impl<T: CoSimModel> Instance<T> {
                 ));
             }
         }
-        if var.set.is_none() {
+        if !var.writable() {
             return Err(format!("{} cannot be set", who()));
         }
         match self.state {
@@ -668,56 +688,6 @@ impl<T: CoSimModel> Instance<T> {
         }
     }
 
-    fn check_value(
-        &self,
-        vr: fmi2ValueReference,
-        var: &Variable<T>,
-        v: &Value,
-    ) -> Result<(), String> {
-        let who = || format!("variable {} (vr {vr})", var.name);
-        match (&var.var_type, v) {
-            (VarType::Real { min, max, .. }, Value::Real(x)) => {
-                if !x.is_finite() {
-                    return Err(format!("{}: value {x} is not finite", who()));
-                }
-                if min.is_some_and(|m| *x < m) || max.is_some_and(|m| *x > m) {
-                    return Err(format!(
-                        "{}: value {x} is outside the allowed range {}",
-                        who(),
-                        range(min, max)
-                    ));
-                }
-            }
-            (VarType::Integer { min, max }, Value::Integer(x))
-                if min.is_some_and(|m| *x < m) || max.is_some_and(|m| *x > m) =>
-            {
-                return Err(format!(
-                    "{}: value {x} is outside the allowed range {}",
-                    who(),
-                    range(min, max)
-                ));
-            }
-            (VarType::Enumeration { declared_type }, Value::Integer(x)) => {
-                if let Some(e) = self.table.enum_type(var)
-                    && !e.items.iter().any(|it| it.value == *x)
-                {
-                    let allowed: Vec<String> = e
-                        .items
-                        .iter()
-                        .map(|it| format!("{} ({})", it.value, it.name))
-                        .collect();
-                    return Err(format!(
-                        "{}: {x} is not an item of {declared_type}; allowed: {}",
-                        who(),
-                        allowed.join(", ")
-                    ));
-                }
-            }
-            _ => {}
-        }
-        Ok(())
-    }
-
     /// Writes `values` (already of `kind`) to `vrs`. Every reference, permission and value is
     /// checked before the first write.
     pub(crate) fn set_values(
@@ -729,19 +699,12 @@ impl<T: CoSimModel> Instance<T> {
         for (vr, v) in vrs.iter().zip(&values) {
             let var = self.lookup(*vr, kind)?;
             self.may_set(*vr, var)?;
-            self.check_value(*vr, var, v)?;
+            self.table.check_value(*vr, var, v)?;
         }
-        // Looked up again rather than collected: no allocation per call.
-        for (v, vr) in values.into_iter().zip(vrs) {
-            let var = self.lookup(*vr, kind)?;
-            let Some(set) = var.set else {
-                return Err(format!("variable {} cannot be set", var.name));
-            };
-            self.dirty = true;
-            set(&mut self.model, var.index, v)
-                .map_err(|msg| format!("variable {} (vr {vr}): {msg}", var.name))?;
+        if self.tunes(vrs) {
+            return self.tune(vrs, kind, values);
         }
-        Ok(())
+        self.store_all(vrs, kind, &values)
     }
 
     // ---- stepping ----
@@ -953,6 +916,20 @@ impl<T: CoSimModel> Instance<T> {
             }
             k.push(*vr as usize);
         }
+        // What the declaration says: an output that lists none of the knowns among its direct
+        // dependencies has derivative 0 with respect to them, exactly.
+        let table = self.table;
+        let independent = u.iter().all(|&o| {
+            k.iter().all(|&i| {
+                !table.variables[o]
+                    .depends_on
+                    .contains(&table.variables[i].name)
+            })
+        });
+        if independent {
+            dv_unknown.fill(0.0);
+            return Ok(());
+        }
         self.calculate_if_dirty();
         self.model
             .directional_derivative(&u, &k, dv_known, dv_unknown)
@@ -1013,7 +990,9 @@ impl<T: CoSimModel> Instance<T> {
         self.time = data.time;
         self.experiment = data.experiment;
         self.state = state;
-        self.dirty = data.dirty;
+        // Recalculated before the next read or step, whatever the state says: what a model
+        // skips when serialized (a cache of its last calculation) is rebuilt.
+        self.dirty = true;
         self.last_step_discarded = data.last_step_discarded;
         Ok(fmi2OK)
     }
@@ -1068,12 +1047,6 @@ impl<T: CoSimModel> Instance<T> {
         }
         Ok(self.adopt(data))
     }
-}
-
-fn range<X: std::fmt::Display>(min: &Option<X>, max: &Option<X>) -> String {
-    let lo = min.as_ref().map_or("-inf".to_string(), |m| m.to_string());
-    let hi = max.as_ref().map_or("inf".to_string(), |m| m.to_string());
-    format!("[{lo}, {hi}]")
 }
 
 /// Whether `vrs` are `vrs[0], vrs[0] + 1, ...` and `access` accepts every value.

@@ -7,6 +7,7 @@
 //! | module | what |
 //! |---|---|
 //! | [`model`] | the contract a unit implements (variable table, life cycle, stepping) |
+//! | [`declaration`](Declaration) | how a unit declares its variables, a family per statement |
 //! | [`c_types`] | the FMI 2.0 C types, as the headers spell them |
 //! | [`export`] | `export_fmu!` |
 //! | [`ffi`] | the generic bodies of the exported functions: pointers, panics, state checks |
@@ -19,7 +20,6 @@
 //! | [`table`] | the per-model table cache |
 //! | `access` | the per-row facts the hot get/set checks read, packed when the table is built |
 //! | `derivative` | finite-difference directional derivatives |
-//! | `fast_paths` | the check of a unit's optional fast paths against its table |
 //! | [`describe`] | the table -> modelDescription.xml generator, GUID, log categories |
 //! | [`documentation`] | the table -> documentation/index.html |
 //!
@@ -27,9 +27,9 @@
 //! generators, the session and what `export_fmu!` needs.
 pub mod model;
 pub use model::*;
-mod fast_paths;
+mod declaration;
+pub use declaration::{Declaration, Family};
 mod session;
-pub use fast_paths::check_real_fast_paths;
 pub use session::Session;
 mod access;
 pub mod c_types;

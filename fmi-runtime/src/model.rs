@@ -36,6 +36,16 @@ pub struct EnumItem {
     pub description: &'static str,
 }
 
+impl EnumItem {
+    pub const fn new(value: i32, name: &'static str, description: &'static str) -> Self {
+        Self {
+            value,
+            name,
+            description,
+        }
+    }
+}
+
 /// The type of a variable, with what the model description says about its values.
 #[derive(Clone, Debug, PartialEq)]
 pub enum VarType {
@@ -46,6 +56,9 @@ pub enum VarType {
         unit: Option<&'static str>,
         min: Option<f64>,
         max: Option<f64>,
+        /// `min` itself is refused (a value must be above it); FMI's `min` is inclusive, so the
+        /// description still states `min` and the runtime refuses it.
+        min_exclusive: bool,
     },
     Integer {
         min: Option<i32>,
@@ -81,13 +94,45 @@ pub enum Value {
     String(String),
 }
 
-/// Reads a variable; `index` is the [`Variable::index`] of the row, so one function serves a whole
-/// array of variables (`q[1]`, `q[2]`, `q[3]` share one getter).
-pub type Getter<M> = fn(&M, usize) -> Value;
-/// Writes a variable; an `Err` carries the reason shown to the user (name the allowed range).
-pub type Setter<M> = fn(&mut M, usize, Value) -> Result<(), String>;
+/// Where the value of a variable lives in the model: the declaration names the storage, and the
+/// runtime reads and writes it (a consecutive run of one family is one slice copy).
+///
+/// A writer receives only values the runtime has checked (type, finite, range, enumeration
+/// item, permission), so it cannot fail.
+pub enum Place<M> {
+    /// Element `index` of a slice of Reals; `write` is absent for values the master only reads.
+    Reals {
+        read: fn(&M) -> &[f64],
+        write: Option<fn(&mut M) -> &mut [f64]>,
+    },
+    /// One Real.
+    Real {
+        read: fn(&M) -> &f64,
+        write: Option<fn(&mut M) -> &mut f64>,
+    },
+    /// An Integer or Enumeration (stored however the model likes; `index` is passed on).
+    Integer {
+        read: fn(&M, usize) -> i32,
+        write: Option<fn(&mut M, usize, i32)>,
+    },
+    Boolean {
+        read: fn(&M, usize) -> bool,
+        write: Option<fn(&mut M, usize, bool)>,
+    },
+    String {
+        read: fn(&M) -> &str,
+        write: Option<fn(&mut M) -> &mut String>,
+    },
+}
 
-/// One row of a unit's variable table.
+impl<M> Clone for Place<M> {
+    fn clone(&self) -> Self {
+        *self
+    }
+}
+impl<M> Copy for Place<M> {}
+
+/// One row of a unit's variable table, as [`crate::Declaration`] builds it.
 ///
 /// The value reference of a row is its position in the table returned by
 /// [`CoSimModel::variables`]; keep the order stable, since tools and SSP files store them.
@@ -98,11 +143,12 @@ pub struct Variable<M> {
     pub causality: Causality,
     pub variability: Variability,
     pub var_type: VarType,
-    /// Passed to [`Variable::get`] and [`Variable::set`].
+    /// The element of the [`Place`] this row is (0 for scalars).
     pub index: usize,
-    pub get: Getter<M>,
-    /// `None` for outputs and calculated values, which the master can only read.
-    pub set: Option<Setter<M>>,
+    pub place: Place<M>,
+    /// The declaration this row came from: rows of one family with consecutive indices are
+    /// consecutive elements of one slice.
+    pub family: u32,
     /// For outputs: the names of the inputs this output depends on directly (the
     /// ModelStructure dependencies; empty means it depends on no input).
     pub depends_on: Vec<String>,
@@ -110,6 +156,55 @@ pub struct Variable<M> {
     /// in Initialization Mode (the InitialUnknowns dependencies). `None` states nothing, which
     /// FMI reads as "depends on every known": importers then see algebraic loops through it.
     pub initial_depends_on: Option<Vec<String>>,
+}
+
+impl<M> Variable<M> {
+    /// The value now.
+    pub fn get(&self, m: &M) -> Value {
+        match self.place {
+            Place::Reals { read, .. } => Value::Real(read(m)[self.index]),
+            Place::Real { read, .. } => Value::Real(*read(m)),
+            Place::Integer { read, .. } => Value::Integer(read(m, self.index)),
+            Place::Boolean { read, .. } => Value::Boolean(read(m, self.index)),
+            Place::String { read, .. } => Value::String(read(m).to_owned()),
+        }
+    }
+
+    /// A Real row's value (`NaN` for other rows, which the callers have excluded).
+    #[inline]
+    pub fn real(&self, m: &M) -> f64 {
+        match self.place {
+            Place::Reals { read, .. } => read(m)[self.index],
+            Place::Real { read, .. } => *read(m),
+            _ => f64::NAN,
+        }
+    }
+
+    /// Whether the declaration gives the row a writer (the master may set it in some state).
+    pub fn writable(&self) -> bool {
+        match self.place {
+            Place::Reals { write, .. } => write.is_some(),
+            Place::Real { write, .. } => write.is_some(),
+            Place::Integer { write, .. } => write.is_some(),
+            Place::Boolean { write, .. } => write.is_some(),
+            Place::String { write, .. } => write.is_some(),
+        }
+    }
+
+    /// Stores a value of the row's type that the caller has checked (see
+    /// [`crate::table::Table::check_value`]); `false` when the row has no writer or the value
+    /// is of another type.
+    pub(crate) fn store(&self, m: &mut M, v: &Value) -> bool {
+        match (self.place, v) {
+            (Place::Reals { write: Some(w), .. }, Value::Real(x)) => w(m)[self.index] = *x,
+            (Place::Real { write: Some(w), .. }, Value::Real(x)) => *w(m) = *x,
+            (Place::Integer { write: Some(w), .. }, Value::Integer(x)) => w(m, self.index, *x),
+            (Place::Boolean { write: Some(w), .. }, Value::Boolean(x)) => w(m, self.index, *x),
+            (Place::String { write: Some(w), .. }, Value::String(x)) => x.clone_into(w(m)),
+            _ => return false,
+        }
+        true
+    }
 }
 
 /// A declared type of Real variables (a TypeDefinitions entry), e.g. Angle in rad shown in deg.
@@ -211,58 +306,19 @@ pub trait CoSimModel: Clone + Send + Serialize + DeserializeOwned + 'static {
     /// Recomputes outputs from the state and the current inputs.
     fn calculate(&mut self) {}
 
+    /// Called after the master changed tunable parameters once the run is prepared (after
+    /// exitInitializationMode): validate the set as a whole and apply it. On `Err` the runtime
+    /// restores the previous values and refuses the call with the message.
+    fn tuned(&mut self) -> Result<(), String> {
+        Ok(())
+    }
+
     /// Checks a model read back from a serialized FMU state (fmi2DeSerializeFMUstate): the
     /// bytes passed the envelope's checks but come from outside, so every invariant the model's
     /// code relies on (counts within capacities, finite state, valid parameters) is checked
     /// here; an `Err` refuses the state with fmi2Error. The default accepts everything.
     fn check_restored(&self) -> Result<(), String> {
         Ok(())
-    }
-
-    /// Optional fast path of fmi2GetReal: the value of the Real variable `vr` exactly as the
-    /// getter of its row returns it, without the [`Value`] round trip. `None` (the default, and
-    /// for any row a unit leaves out) makes the runtime call the row's getter. The runtime has
-    /// checked that `vr` is a Real row; the table stays the description of every variable, and
-    /// [`crate::check_real_fast_paths`] tests that the two paths agree.
-    #[inline]
-    fn get_real_fast(&self, vr: usize) -> Option<f64> {
-        let _ = vr;
-        None
-    }
-
-    /// Optional fast path of fmi2SetReal: writes `x` to the Real variable `vr` with the same
-    /// effect and the same answer as the setter of its row, without the [`Value`] round trip.
-    /// `None` (the default) makes the runtime call the row's setter. The runtime has already
-    /// checked the reference, the permission (state, causality, variability), finiteness and the
-    /// row's `min`/`max`, and calls it only with a value that passed: a fast setter need not
-    /// check those again (a check the table's row does not declare, it must still make).
-    #[inline]
-    fn set_real_fast(&mut self, vr: usize, x: f64) -> Option<Result<(), String>> {
-        let _ = (vr, x);
-        None
-    }
-
-    /// Optional block path of fmi2GetReal for a call whose value references are consecutive,
-    /// `first..first + len`: the values of those rows, in that order, as one slice of the
-    /// model's own storage (`None`, the default, when it does not hold them so). The runtime
-    /// uses it only for rows it has checked are all Real, and copies the slice out; each value
-    /// must be what [`Self::get_real_fast`] (or the row's getter) returns, which
-    /// [`crate::check_real_fast_paths`] tests.
-    #[inline]
-    fn real_block(&self, first: usize, len: usize) -> Option<&[f64]> {
-        let _ = (first, len);
-        None
-    }
-
-    /// Optional block path of fmi2SetReal, as [`Self::real_block`]: the storage of the rows
-    /// `first..first + len`, which the runtime overwrites with the call's values. Only for
-    /// rows whose setter is that store and nothing else; the runtime has checked the
-    /// references, the permission and every value (finite, within the row's `min`/`max`), as
-    /// for [`Self::set_real_fast`], and marks the outputs for recalculation.
-    #[inline]
-    fn real_block_mut(&mut self, first: usize, len: usize) -> Option<&mut [f64]> {
-        let _ = (first, len);
-        None
     }
 
     /// Advances from `t` to `t + h`. On `Discard` or `Err` the model must keep its last good

@@ -112,6 +112,24 @@ impl<M: CoSimModel> Session<M> {
         read.ok_or_else(|| format!("{name}: nothing was read"))
     }
 
+    /// fmi2GetDirectionalDerivative: `dv_unknown = J dv_known` for the value references given.
+    pub fn directional_derivative(
+        &mut self,
+        unknowns: &[fmi2ValueReference],
+        knowns: &[fmi2ValueReference],
+        dv_known: &[f64],
+        dv_unknown: &mut [f64],
+    ) -> Result<(), String> {
+        if unknowns.len() != dv_unknown.len() || knowns.len() != dv_known.len() {
+            return Err("directional derivative: each reference needs one value".into());
+        }
+        self.call(Func::GetDirectionalDerivative, |i| {
+            i.directional_derivative(unknowns, knowns, dv_known, dv_unknown)
+                .map(|()| crate::c_types::fmi2OK)
+                .map_err(Fail::Error)
+        })
+    }
+
     /// The value reference of `name`.
     fn reference(&self, name: &str) -> Result<fmi2ValueReference, String> {
         self.instance

@@ -7,7 +7,7 @@
 //! library is unloaded, when the tables are freed.
 
 use crate::access::{Access, pack};
-use crate::model::{CoSimModel, EnumType, VarType, Variable};
+use crate::model::{CoSimModel, EnumType, Value, VarType, Variable};
 use std::any::{Any, TypeId};
 use std::collections::HashMap;
 use std::sync::{Mutex, OnceLock};
@@ -46,6 +46,119 @@ impl<M: CoSimModel> Table<M> {
             }
             _ => None,
         }
+    }
+}
+
+impl<M: CoSimModel> Table<M> {
+    /// Whether `v` is a value the row `var` (value reference `vr`) accepts: of its type,
+    /// finite, within its range, an item of its enumeration. The one check of every value set,
+    /// whoever sets it; the refusal names the variable and what it allows.
+    pub fn check_value(&self, vr: u32, var: &Variable<M>, v: &Value) -> Result<(), String> {
+        let who = || format!("variable {} (vr {vr})", var.name);
+        match (&var.var_type, v) {
+            (
+                VarType::Real {
+                    min,
+                    max,
+                    min_exclusive,
+                    ..
+                },
+                Value::Real(x),
+            ) => {
+                if !x.is_finite() {
+                    return Err(format!("{}: value {x} is not finite", who()));
+                }
+                let low = min.is_some_and(|m| *x < m || (*min_exclusive && *x <= m));
+                if low || max.is_some_and(|m| *x > m) {
+                    let (lo, hi) = (min.map(short), max.map(short));
+                    let rule = match (lo, hi) {
+                        (Some(lo), Some(hi)) if *min_exclusive => format!("in ({lo}, {hi}]"),
+                        (Some(lo), Some(hi)) => format!("in [{lo}, {hi}]"),
+                        (Some(lo), None) if *min_exclusive => format!("> {lo}"),
+                        (Some(lo), None) => format!(">= {lo}"),
+                        (None, Some(hi)) => format!("<= {hi}"),
+                        (None, None) => "finite".to_owned(),
+                    };
+                    return Err(format!(
+                        "{}: value {} is out of range: must be {rule}",
+                        who(),
+                        short(*x)
+                    ));
+                }
+            }
+            (VarType::Real { .. }, _) => {
+                return Err(format!("{} is a Real variable, got {v:?}", who()));
+            }
+            (VarType::Integer { min, max }, Value::Integer(x)) => {
+                if min.is_some_and(|m| *x < m) || max.is_some_and(|m| *x > m) {
+                    let bound = |b: &Option<i32>| b.map_or(String::new(), |b| b.to_string());
+                    return Err(format!(
+                        "{}: value {x} is out of range: must be an integer in {}..={}",
+                        who(),
+                        bound(min),
+                        bound(max)
+                    ));
+                }
+            }
+            (VarType::Enumeration { declared_type }, Value::Integer(x)) => {
+                if let Some(e) = self.enum_type(var)
+                    && !e.items.iter().any(|it| it.value == *x)
+                {
+                    let allowed: Vec<String> = e
+                        .items
+                        .iter()
+                        .map(|it| format!("{} ({})", it.value, it.name))
+                        .collect();
+                    return Err(format!(
+                        "{}: {x} is not an item of {declared_type}; allowed: {}",
+                        who(),
+                        allowed.join(", ")
+                    ));
+                }
+            }
+            (VarType::Boolean, Value::Boolean(_)) | (VarType::String, Value::String(_)) => {}
+            (VarType::Enumeration { .. }, _) => {
+                return Err(format!(
+                    "{} is an Enumeration (Integer) variable, got {v:?}",
+                    who()
+                ));
+            }
+            (t, _) => {
+                return Err(format!(
+                    "{} is a {} variable, got {v:?}",
+                    who(),
+                    t.type_name()
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// Checks `v` as [`Self::check_value`] does and stores it in the model: what a set does
+    /// apart from the instance's permissions (state, causality, variability), for in-process
+    /// callers that hold a bare model (tests, tools).
+    pub fn set(&self, model: &mut M, name: &str, v: Value) -> Result<(), String> {
+        let (vr, var) = self
+            .variables
+            .iter()
+            .enumerate()
+            .find(|(_, var)| var.name == name)
+            .ok_or_else(|| format!("no variable called {name}"))?;
+        self.check_value(vr as u32, var, &v)?;
+        if var.store(model, &v) {
+            Ok(())
+        } else {
+            Err(format!("variable {name} cannot be set"))
+        }
+    }
+}
+
+/// A bound as a reader wants it: `0`, `1000`, `1.5717277847026288e-162`.
+fn short(x: f64) -> String {
+    if x.fract() == 0.0 && x.abs() < 1e15 {
+        format!("{x}")
+    } else {
+        format!("{x:?}")
     }
 }
 

@@ -671,7 +671,7 @@ fn illegal_sequences_and_bad_arguments() {
             Pre::Running,
             |f| f.set_r(GAIN, 100.0),
             fmi2Error,
-            "fmi2SetReal: variable gain (vr 1): gain 100 is outside [-10, 10]",
+            "fmi2SetReal: the parameters are refused: gain 100 is outside [-10, 10]; nothing changed",
         ),
         (
             "enum item",
@@ -685,7 +685,7 @@ fn illegal_sequences_and_bad_arguments() {
             Pre::Instantiated,
             |f| f.set_i(LIMIT, 101),
             fmi2Error,
-            "variable limit (vr 11): value 101 is outside the allowed range [0, 100]",
+            "variable limit (vr 11): value 101 is out of range: must be an integer in 0..=100",
         ),
         // ---- stepping ----
         (
@@ -757,7 +757,7 @@ fn illegal_sequences_and_bad_arguments() {
                 f.exit()
             },
             fmi2Error,
-            "fmi2ExitInitializationMode: label 'bad' is refused at initialization",
+            "fmi2ExitInitializationMode: label \"bad\" is refused at initialization",
         ),
         (
             "stop before start",
@@ -1267,7 +1267,8 @@ fn a_panic_in_a_read_answers_fatal_on_either_path() {
 fn a_percent_in_a_message_is_never_a_format() {
     let f = prepared(Pre::Init);
     let nasty = "100%s%n%d%x%%";
-    assert_eq!(f.set_s(LABEL, nasty), fmi2Error);
+    assert_eq!(f.set_s(LABEL, nasty), fmi2OK);
+    assert_eq!(f.exit(), fmi2Error);
     let last = f.env.last().unwrap();
     assert_eq!(last.format, "%s");
     assert!(last.message.contains("100%s%n%d%x%%"), "{}", last.message);

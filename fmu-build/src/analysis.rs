@@ -78,7 +78,7 @@ fn controller_settings<M: ControllerUnit>(
 ) -> Result<([f64; 3], Io)> {
     let session = configured::<M>(fmus, bindings)?;
     let unit = session.model();
-    Ok((*unit.gains().1, unit.io().clone()))
+    Ok((*unit.gains()[1], unit.io().clone()))
 }
 
 /// The unit `M` in process, through the same calls the run made on its FMU: instantiated,
@@ -338,9 +338,9 @@ mod tests {
             (
                 "RbfSmc.Gamma",
                 "-1",
-                "variable Gamma (vr 33): value -1 is outside the allowed range [0, inf]",
+                "variable Gamma (vr 33): value -1 is out of range: must be >= 0",
             ),
-            ("RbfSmc.b[2]", "1e-200", "b^2 neither 0 nor infinite"),
+            ("RbfSmc.b[2]", "1e-200", "value 1e-200 is out of range: must be in [1.57"),
             (
                 "RbfSmc.reference",
                 "sideways",
@@ -356,7 +356,7 @@ mod tests {
             (
                 "RobotArm3.substeps",
                 "0",
-                "variable substeps (vr 14): value 0 is outside the allowed range [1, 1000]",
+                "variable substeps (vr 14): value 0 is out of range: must be an integer in 1..=1000",
             ),
         ] {
             let fmus = fmus();

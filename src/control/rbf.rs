@@ -261,17 +261,22 @@ impl RbfParams {
     }
 }
 
+/// The smallest width whose square does not underflow to 0.
+pub const WIDTH_MIN: f64 = 1.5717277847026288e-162;
+/// The largest width whose square does not overflow.
+pub const WIDTH_MAX: f64 = 1.3407807929942596e154;
+
 /// Whether `b` can be a node width: phi = exp(-||x - c||^2 / b^2) needs b^2 positive and
-/// finite. A width whose square underflows to 0 (b below about 2.2e-162) makes phi NaN at
-/// x = c; one whose square overflows makes it NaN where ||x - c||^2 overflows. With a usable
-/// width every phi lies in [0, 1] for finite inputs.
+/// finite, which is `WIDTH_MIN <= b <= WIDTH_MAX`. A width whose square underflows to 0 makes
+/// phi NaN at x = c; one whose square overflows makes it NaN where ||x - c||^2 overflows. With
+/// a usable width every phi lies in [0, 1] for finite inputs.
 pub fn usable_width(b: f64) -> bool {
-    let b2 = b * b;
-    b > 0.0 && b2 > 0.0 && b2 < f64::INFINITY
+    (WIDTH_MIN..=WIDTH_MAX).contains(&b)
 }
 
 /// The rule of [`usable_width`], as error messages state it.
-pub const WIDTH_RULE: &str = "> 0 with b^2 neither 0 nor infinite (about 2.2e-162 <= b < 1.3e154)";
+pub const WIDTH_RULE: &str =
+    "in [1.5717277847026288e-162, 1.3407807929942596e154], so that b^2 is neither 0 nor infinite";
 
 /// `w[i][j] += h * gamma * r[i] * basis[i][j]` for the first `n` nodes of each joint: the one
 /// adaptation kernel, whether W is updated in place or a copy is formed. With `SUMS` it also
@@ -741,6 +746,13 @@ mod tests {
         assert!(usable_width(tiny) && usable_width(huge));
         assert!(!usable_width(tiny / 4.0) && !usable_width(huge * 1.01));
         assert!(!usable_width(0.0) && !usable_width(-1.0) && !usable_width(f64::NAN));
+        // The bounds are exact: their squares are positive and finite, their outer neighbours'
+        // are not.
+        let (lo, hi) = (WIDTH_MIN, WIDTH_MAX);
+        assert!(lo * lo > 0.0 && (hi * hi).is_finite());
+        assert!(
+            lo.next_down() * lo.next_down() == 0.0 && (hi.next_up() * hi.next_up()).is_infinite()
+        );
         // A network whose first node sits at x = 0, with trained (non-zero) weights: phi at the
         // centre (distance 0) and at a distance whose square overflows.
         let rf = RefPoint {

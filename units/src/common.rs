@@ -2,56 +2,29 @@
 
 use fmi_runtime::RealType;
 
+/// A declared type whose quantity is its name.
+const fn real(name: &'static str, unit: &'static str) -> RealType {
+    RealType {
+        name,
+        quantity: name,
+        unit,
+        display_unit: None,
+    }
+}
+
 /// The Real types of the arm and its controllers (TypeDefinitions of every unit).
 pub fn real_types() -> Vec<RealType> {
     vec![
         RealType {
-            name: "Angle",
-            quantity: "Angle",
-            unit: "rad",
             display_unit: Some("deg"),
+            ..real("Angle", "rad")
         },
-        RealType {
-            name: "AngularVelocity",
-            quantity: "AngularVelocity",
-            unit: "rad/s",
-            display_unit: None,
-        },
-        RealType {
-            name: "AngularAcceleration",
-            quantity: "AngularAcceleration",
-            unit: "rad/s2",
-            display_unit: None,
-        },
-        RealType {
-            name: "Torque",
-            quantity: "Torque",
-            unit: "N.m",
-            display_unit: None,
-        },
-        RealType {
-            name: "Mass",
-            quantity: "Mass",
-            unit: "kg",
-            display_unit: None,
-        },
-        RealType {
-            name: "Length",
-            quantity: "Length",
-            unit: "m",
-            display_unit: None,
-        },
-        RealType {
-            name: "MomentOfInertia",
-            quantity: "MomentOfInertia",
-            unit: "kg.m2",
-            display_unit: None,
-        },
-        RealType {
-            name: "Time",
-            quantity: "Time",
-            unit: "s",
-            display_unit: None,
-        },
+        real("AngularVelocity", "rad/s"),
+        real("AngularAcceleration", "rad/s2"),
+        real("Torque", "N.m"),
+        real("Mass", "kg"),
+        real("Length", "m"),
+        real("MomentOfInertia", "kg.m2"),
+        real("Time", "s"),
     ]
 }

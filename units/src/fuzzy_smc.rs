@@ -1,19 +1,17 @@
 //! The FuzzySmc unit: the fuzzy sliding-mode controller of [`robotarm::control::fuzzy`]
 //! (docs/MODEL.md section 2b) as an FMI 2.0 co-simulation unit.
 //!
-//! Inputs, reference, `Kv` and `Lambda` as every controller unit ([`crate::controller`]); outputs `tau[i]`, `e[i]`, `r[i]`, a pure
-//! function of the state and the current inputs, computed in `calculate`. The state is `r` of
-//! the previous communication point and the length of the step since then (for
-//! `rdot = (r_k - r_{k-1}) / h`, `rdot_0 = 0`); it changes only in doStep. Since `r_{k-1}` is
-//! state, `tau[i]` depends directly on the inputs of joint i that enter `r_i` only: `q[i]`,
-//! `dq[i]`, `qd[i]`, `dqd[i]` (not `ddqd[i]`).
+//! Inputs, reference, `Kv` and `Lambda` as every controller unit ([`crate::controller`]);
+//! outputs `tau[i]`, `e[i]`, `r[i]`, computed in `calculate`. The state is `r` of the previous
+//! communication point and the length of the step since then (for `rdot = (r_k - r_{k-1}) / h`,
+//! `rdot_0 = 0`); since `r_{k-1}` is state, `tau[i]` depends directly on the inputs of joint i
+//! that enter `r_i` only: `q[i]`, `dq[i]`, `qd[i]`, `dqd[i]` (not `ddqd[i]`).
 
 use crate::controller::{
-    ControllerUnit, DQ, Io, Q, TauTerms, controller_model_items, gain_rows, impl_controller_unit,
-    io_rows, reference_enum, reference_rows,
+    ControllerUnit, DQ, Io, Q, controller_model_items, declare_io, declare_reference,
+    impl_controller_unit, reference_enum,
 };
-use crate::table::{NON_NEGATIVE, POSITIVE, bounded, elem, per_joint, real_in, row};
-use fmi_runtime::{Causality, CoSimModel, EnumType, StepOutcome, Value, Variability, Variable};
+use fmi_runtime::{CoSimModel, Declaration, EnumType, StepOutcome, Variable};
 use robotarm::control::{ControlOutput, FuzzyParams, FuzzySmc as Controller};
 use serde::{Deserialize, Serialize};
 
@@ -24,11 +22,6 @@ pub struct FuzzySmc {
     io: Io,
     /// The outputs at the current state, inputs and time (set by `calculate`).
     out: ControlOutput,
-    /// `out` belongs to the current state, parameters, inputs and communication point: set by
-    /// `calculate`, cleared by every write through the table ([`FuzzySmc::params`],
-    /// [`ControllerUnit::io_mut`]) and by doStep (not serialized; recalculated when needed).
-    #[serde(skip)]
-    fresh: bool,
 }
 
 impl_controller_unit!(FuzzySmc, 3);
@@ -38,19 +31,7 @@ impl FuzzySmc {
     pub fn controller(&self) -> &Controller {
         &self.ctrl
     }
-
-    /// The current communication point [s].
-    pub fn time(&self) -> f64 {
-        self.io.t
-    }
-
-    fn params(&mut self) -> &mut FuzzyParams {
-        self.fresh = false;
-        &mut self.ctrl.params
-    }
 }
-
-type Row = Variable<FuzzySmc>;
 
 impl CoSimModel for FuzzySmc {
     const MODEL_IDENTIFIER: &'static str = "FuzzySmc";
@@ -58,60 +39,29 @@ impl CoSimModel for FuzzySmc {
         "Fuzzy sliding-mode controller (model-free, 7x7 rule table) for a 3-joint arm";
 
     fn variables() -> Vec<Variable<Self>> {
-        use Causality::Parameter;
-        use Variability::Tunable;
-        let mut v: Vec<Row> = io_rows(
-            false,
-            &["q", "dq", "qd", "dqd"],
-            TauTerms {
-                per_joint: &["Kf"],
-                shared: &["Phi_s"],
-            },
-        );
-        v.extend(gain_rows());
-        per_joint(
-            &mut v,
-            "Kf",
-            "Fuzzy output gain Kf, tau = Kv r + Kf u_f (tunable)",
-            "N.m, >= 0",
-            Parameter,
-            Tunable,
-            bounded(Some("Torque"), None, Some(0.0), None),
-            |s, i| Value::Real(s.ctrl.params.kf[i]),
-            Some(|s, i, x| {
-                s.params().kf[i] = real_in(elem("Kf", i), x, |x| x >= 0.0, NON_NEGATIVE)?;
-                Ok(())
-            }),
-        );
-        v.push(row(
-            "Phi_s".into(),
-            "Scale of r: sigma = clip(r / Phi_s, -1, 1) (tunable) [rad/s, > 0]".into(),
-            Parameter,
-            Tunable,
-            bounded(Some("AngularVelocity"), None, Some(0.0), None),
-            0,
-            |s, _| Value::Real(s.ctrl.params.phi_s),
-            Some(|s, _, x| {
-                s.params().phi_s = real_in("Phi_s", x, |x| x > 0.0, POSITIVE)?;
-                Ok(())
-            }),
-        ));
-        per_joint(
-            &mut v,
-            "Phi_d",
-            "Scale of rdot: delta = clip(rdot / Phi_d, -1, 1) (tunable)",
-            "rad/s2, > 0",
-            Parameter,
-            Tunable,
-            bounded(Some("AngularAcceleration"), None, Some(0.0), None),
-            |s, i| Value::Real(s.ctrl.params.phi_d[i]),
-            Some(|s, i, x| {
-                s.params().phi_d[i] = real_in(elem("Phi_d", i), x, |x| x > 0.0, POSITIVE)?;
-                Ok(())
-            }),
-        );
-        v.extend(reference_rows());
-        v
+        let mut d = Declaration::<Self>::new();
+        let tau_on = ["q[i]", "dq[i]", "qd[i]", "dqd[i]"];
+        declare_io(&mut d, false, &tau_on, &["Kf[i]", "Phi_s"]);
+        d.tunable(
+            "Kf[3]",
+            "Fuzzy output gain Kf of joint {i}, tau = Kv r + Kf u_f",
+        )
+        .of("Torque")
+        .min(0.0)
+        .slice(|s| &s.ctrl.params.kf, |s| &mut s.ctrl.params.kf);
+        d.tunable("Phi_s", "Scale of r: sigma = clip(r / Phi_s, -1, 1)")
+            .of("AngularVelocity")
+            .above(0.0)
+            .scalar(|s| &s.ctrl.params.phi_s, |s| &mut s.ctrl.params.phi_s);
+        d.tunable(
+            "Phi_d[3]",
+            "Scale of rdot of joint {i}: delta = clip(rdot / Phi_d, -1, 1)",
+        )
+        .of("AngularAcceleration")
+        .above(0.0)
+        .slice(|s| &s.ctrl.params.phi_d, |s| &mut s.ctrl.params.phi_d);
+        declare_reference(&mut d);
+        d.rows()
     }
 
     fn enum_types() -> Vec<EnumType> {
@@ -119,28 +69,7 @@ impl CoSimModel for FuzzySmc {
     }
 
     fn documentation_html() -> String {
-        concat!(
-            "<h2>FuzzySmc: fuzzy sliding-mode control</h2>\n",
-            "<p>Per joint i, at each communication point t<sub>k</sub> (docs/MODEL.md 2b), model-free:</p>\n",
-            "<pre>e_i     = q_d,i - q_i,   r_i = (dq_d,i - dq_i) + Lambda_i e_i\n",
-            "rdot_i  = (r_i,k - r_i,k-1) / h,   rdot_0 = 0   (h: the length of the previous step)\n",
-            "sigma   = clip(r_i / Phi_s, -1, 1),   delta = clip(rdot_i / Phi_d,i, -1, 1)\n",
-            "mu_a(z) = max(0, 1 - 3 |z - a/3|),   a = -3..3   (7 uniform triangles)\n",
-            "u_f     = sum_a sum_b mu_a(sigma) mu_b(delta) clamp(a + b, -3, 3) / 3\n",
-            "          / sum_a sum_b mu_a(sigma) mu_b(delta)\n",
-            "tau_i   = Kv_i r_i + Kf_i u_f</pre>\n",
-            "<p>The reference is internal, <code>q_d,i = A_i sin(omega t)</code> at the current ",
-            "communication point, or with <code>reference</code> = 2 the inputs <code>qd</code>, ",
-            "<code>dqd</code>, <code>ddqd</code> (ddq_d does not enter this law).</p>\n",
-            "<p>The outputs are a pure function of r<sub>k-1</sub> and the current inputs; doStep ",
-            "stores r<sub>k</sub> and h. The directional derivatives are exact inside each rule cell ",
-            "(one-sided on a cell edge or where a clip engages).</p>\n",
-            "<p>Defaults: Kv = 50, Lambda = 5, Kf = (150, 250, 180) N.m, Phi_s = 0.1 rad/s, ",
-            "Phi_d = Kf (smooth). Phi_d = 50 reproduces the paper's chattering at a 1 ms step.</p>\n",
-            "<p>Example: at t = 0 with q = dq = 0, r = 0.2 so sigma = 1, delta = 0 and u_f = 1: ",
-            "tau = 50 * 0.2 + Kf = (160, 260, 190) N.m.</p>\n",
-        )
-        .to_string()
+        include_str!("../doc/FuzzySmc.html").into()
     }
 
     fn new(_resources: Option<&std::path::Path>) -> Self {
@@ -148,21 +77,14 @@ impl CoSimModel for FuzzySmc {
             Controller::new(FuzzyParams::default()).expect("the default parameters are valid");
         let io = Io::default();
         let out = ctrl.output(&io.inputs[Q].into(), &io.inputs[DQ].into(), &io.ref_point());
-        Self {
-            ctrl,
-            io,
-            out,
-            fresh: true,
-        }
+        Self { ctrl, io, out }
     }
 
     fn calculate(&mut self) {
-        self.out = self.ctrl.output(
-            &self.io.inputs[Q].into(),
-            &self.io.inputs[DQ].into(),
-            &self.io.ref_point(),
-        );
-        self.fresh = true;
+        let io = &self.io;
+        self.out = self
+            .ctrl
+            .output(&io.inputs[Q].into(), &io.inputs[DQ].into(), &io.ref_point());
     }
 
     /// A restored state: valid parameters and inputs, a finite previous sample.
@@ -177,22 +99,16 @@ impl CoSimModel for FuzzySmc {
         Ok(())
     }
 
-    /// The sample is taken at the model's communication point (which the runtime has checked
-    /// `t` against), so the state stored is that of the `tau` the master read. It is the output
-    /// of the last `calculate` when nothing changed since (the runtime calculates before every
-    /// step): its `r` is stored for the next `rdot`, with no
-    /// evaluation and no copy of the controller. The parameters are checked when set (the whole
-    /// set at exitInitializationMode and on restore), not here; the outputs at `t + h` are
-    /// calculated when next read, with the inputs of that point.
+    /// The runtime calculates before every step, so `out` is the sample of the communication
+    /// point `t`: its `r` is stored for the next `rdot`, with no evaluation.
     fn do_step(&mut self, t: f64, h: f64) -> Result<StepOutcome, String> {
-        if let Some(discard) = self.step_sample()? {
+        if let Some(discard) = self.unusable_sample() {
             return Ok(discard);
         }
         self.ctrl
             .advance_from_r(h, &self.out.r)
             .map_err(|e| e.to_string())?;
         self.io.t = t + h;
-        self.fresh = false;
         Ok(StepOutcome::Ok)
     }
 
@@ -202,6 +118,9 @@ impl CoSimModel for FuzzySmc {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::test_support::Drive;
+    use fmi_runtime::{Value, Variability};
+    type Row = Variable<FuzzySmc>;
     use crate::controller::N_INPUT_ROWS;
     use crate::test_support::{
         check_declared_types, check_declared_types_exist, check_rows_are_described, elem, get,
@@ -261,7 +180,7 @@ mod tests {
         assert_eq!(m.controller().params, d);
         // t = 0: r = 0.2 -> sigma = 1, delta = 0 -> u_f = 1: tau = 50 * 0.2 + Kf
         let mut m = m;
-        m.exit_initialization(0.0).unwrap();
+        m.exit(0.0).unwrap();
         for i in 0..3 {
             assert!((real(&m, &elem("tau", i)) - (10.0 + d.kf[i])).abs() < 1e-12);
         }
@@ -272,14 +191,14 @@ mod tests {
         // Hand values of docs/MODEL.md section 2b with an external reference at rest (q_d = 0).
         let mut m = FuzzySmc::new(None);
         set(&mut m, "reference", Value::Integer(2)).unwrap();
-        m.exit_initialization(0.0).unwrap();
+        m.exit(0.0).unwrap();
         // r_0 = 0.01 on joint 1: sigma = 0.1 (mu_0 = 0.7, mu_1 = 0.3), rdot_0 = 0 (delta = 0):
         // u_f = 0.3 / 3 = 0.1, tau = 50 * 0.01 + 150 * 0.1 = 15.5
         set_inputs(&mut m, [0.0; 3], [-0.01, 0.0, 0.0]);
         assert!((real(&m, "r[1]") - 0.01).abs() < 1e-15);
         assert!((real(&m, "tau[1]") - 15.5).abs() < 1e-12);
         assert_eq!(real(&m, "tau[2]"), 0.0);
-        m.do_step(0.0, 1e-3).unwrap();
+        m.step(0.0, 1e-3).unwrap();
         // r_1 = 0.04: rdot = 30, delta = 30 / 150 = 0.2 (mu_0 = 0.4, mu_1 = 0.6), sigma = 0.4
         // (mu_1 = 0.8, mu_2 = 0.2): u_f = 0.6, tau = 50 * 0.04 + 150 * 0.6 = 92
         set(&mut m, "dq[1]", Value::Real(-0.04)).unwrap();
@@ -300,12 +219,12 @@ mod tests {
     #[test]
     fn steps_equal_library_output_plus_advance() {
         let mut m = FuzzySmc::new(None);
-        m.exit_initialization(0.0).unwrap();
+        m.exit(0.0).unwrap();
         let mut c = Controller::new(FuzzyParams::default()).unwrap();
         let sr = SineReference::default();
         let h = 1e-3;
         for k in 0..30 {
-            let t = m.time();
+            let t = m.io.t;
             let q = [0.001 * k as f64, 0.0, -0.0005 * k as f64];
             let dq = [0.0, 0.01 * (k % 3) as f64, 0.0];
             set_inputs(&mut m, q, dq);
@@ -319,12 +238,12 @@ mod tests {
             set_inputs(&mut m, [0.3, 0.2, 0.1], [0.0; 3]);
             set_inputs(&mut m, q, dq);
             assert_eq!(real(&m, "tau[2]"), want.tau[1]);
-            assert_eq!(m.do_step(t, h), Ok(StepOutcome::Ok));
+            assert_eq!(m.step(t, h), Ok(StepOutcome::Ok));
             c.advance(h, &q.into(), &dq.into(), &sr.at(t)).unwrap();
             assert_eq!(m.controller(), &c);
         }
         assert!(m.controller().previous.is_some());
-        assert!((m.time() - 30.0 * h).abs() < 1e-12);
+        assert!((m.io.t - 30.0 * h).abs() < 1e-12);
     }
 
     #[test]
@@ -344,21 +263,18 @@ mod tests {
             ("omega", Value::Real(f64::NAN), "finite"),
         ] {
             let err = set(&mut m, name, x).unwrap_err();
-            assert!(
-                err.starts_with(name) && err.contains(needle),
-                "{name}: {err}"
-            );
+            assert!(err.contains(name) && err.contains(needle), "{name}: {err}");
         }
         assert_eq!(m.controller(), &before);
-        m.exit_initialization(0.0).unwrap();
+        m.exit(0.0).unwrap();
         let err = refused_after_initialization::<FuzzySmc>("reference", Value::Integer(2));
         assert!(err.contains("Fixed parameter"), "{err}");
-        assert!(m.do_step(0.0, -1.0).is_err());
+        assert!(m.step(0.0, -1.0).is_err());
         assert_eq!(m.controller().previous, None);
         // the whole set is validated at exitInitializationMode
         let mut n = FuzzySmc::new(None);
         n.ctrl.params.phi_d[2] = 0.0;
-        assert!(n.exit_initialization(0.0).unwrap_err().contains("Phi_d[3]"));
+        assert!(n.exit(0.0).unwrap_err().contains("Phi_d[3]"));
     }
 
     #[test]
@@ -368,7 +284,7 @@ mod tests {
         for reference in [2, 1] {
             let mut m = FuzzySmc::new(None);
             set(&mut m, "reference", Value::Integer(reference)).unwrap();
-            m.exit_initialization(0.0).unwrap();
+            m.exit(0.0).unwrap();
             let mut inputs = [
                 0.1, 0.2, -0.1, 0.02, -0.13, 0.21, 0.1, 0.2, -0.1, 0.05, -0.1, 0.2, -0.1, -0.2, 0.1,
             ];
@@ -379,7 +295,7 @@ mod tests {
             for (k, &x) in inputs.iter().enumerate() {
                 set(&mut m, &t[k].name, Value::Real(x)).unwrap();
             }
-            m.do_step(0.0, 1e-3).unwrap();
+            m.step(0.0, 1e-3).unwrap();
             // small moves: sigma and delta interior and off the cell edges
             let moved = [1.3e-3, -0.7e-3, 0.4e-3, 0.004, -0.011, 0.017];
             for (k, dx) in moved.iter().enumerate() {
@@ -426,10 +342,5 @@ mod tests {
         ] {
             assert!(html.contains(needle), "{needle}");
         }
-    }
-    /// The fast fmi2GetReal/SetReal paths answer as the table's getters and setters.
-    #[test]
-    fn fast_real_paths_agree_with_the_table() {
-        crate::test_support::fast_real_paths_agree_with_the_table::<FuzzySmc>();
     }
 }

@@ -10,7 +10,6 @@ pub mod controller;
 pub mod fuzzy_smc;
 pub mod rbf_smc;
 pub mod robot_arm3;
-pub mod table;
 #[cfg(test)]
 pub(crate) mod test_support;
 pub mod van_der_pol;

@@ -13,18 +13,13 @@
 //! network's parameters and its doStep.
 
 use crate::controller::{
-    ControllerUnit, DQ, DQD, INPUT_FAMILIES, Io, Q, QD, TauTerms, controller_model_items,
-    finite_output, gain_rows, impl_controller_unit, io_rows, reference_enum, reference_rows,
+    ALL_INPUTS, ControllerUnit, DQ, DQD, Io, Q, QD, controller_model_items, declare_io,
+    declare_reference, finite_output, impl_controller_unit, reference_enum,
 };
-use crate::table::{
-    NON_NEGATIVE, POSITIVE, bounded, elem, finite_real, integer, real_in, real_type, row,
-};
-use fmi_runtime::{
-    Causality, CoSimModel, EnumItem, EnumType, StepOutcome, Value, VarType, Variability, Variable,
-};
-use robotarm::control::rbf::{WIDTH_RULE, usable_width};
+use fmi_runtime::{CoSimModel, Declaration, EnumItem, EnumType, StepOutcome, Variable};
+use robotarm::control::rbf::{WIDTH_MAX, WIDTH_MIN};
 use robotarm::control::{
-    Basis, CAPACITY, ControlOutput, INPUTS, RbfParams, RbfSmc as Controller, RobustTerm,
+    Basis, CAPACITY, ControlOutput, RbfParams, RbfSmc as Controller, RobustTerm,
 };
 use serde::{Deserialize, Serialize};
 
@@ -36,14 +31,10 @@ pub struct RbfSmc {
     /// The outputs at the current state, inputs and time (set by `calculate`).
     out: ControlOutput,
     /// The basis `out` was formed from, so that doStep adapts W without evaluating the network
-    /// again (valid while `fresh`; not part of the serialized state, rebuilt when needed).
+    /// again (the runtime calculates before every step; not part of the serialized state,
+    /// which is recalculated when restored).
     #[serde(skip)]
     basis: Basis,
-    /// `out` and `basis` belong to the current W, parameters, inputs and communication point:
-    /// set by `calculate`, cleared by every write through the table ([`RbfSmc::params`],
-    /// [`ControllerUnit::io_mut`]) and by doStep.
-    #[serde(skip)]
-    fresh: bool,
     /// Upper bounds on `sum_j |W_ij|` over the used nodes, per joint, for the current W: doStep
     /// grows them by the most a step can add and so bounds the outputs without a pass over W
     /// or a copy of it ([`RbfSmc::grown_bounds`]). Only doStep changes W, and `nodes` is fixed
@@ -56,49 +47,25 @@ pub struct RbfSmc {
 }
 
 const ROBUST_ITEMS: &[EnumItem] = &[
-    EnumItem {
-        value: 1,
-        name: "sign",
-        description: "(epsN + bd) sgn(r): the paper's choice",
-    },
-    EnumItem {
-        value: 2,
-        name: "sat",
-        description: "(epsN + bd) sat(r / phi): boundary layer of half-width phi",
-    },
-    EnumItem {
-        value: 3,
-        name: "none",
-        description: "no robust term",
-    },
+    EnumItem::new(1, "sign", "(epsN + bd) sgn(r): the paper's choice"),
+    EnumItem::new(
+        2,
+        "sat",
+        "(epsN + bd) sat(r / phi): boundary layer of half-width phi",
+    ),
+    EnumItem::new(3, "none", "no robust term"),
 ];
+/// The robust terms in the order of their items (value = position + 1).
+const ROBUST: [RobustTerm; 3] = [RobustTerm::Sign, RobustTerm::Saturation, RobustTerm::None];
 
-fn robust_value(r: RobustTerm) -> i32 {
-    match r {
-        RobustTerm::Sign => 1,
-        RobustTerm::Saturation => 2,
-        RobustTerm::None => 3,
-    }
-}
-
-fn robust_from_value(v: i32) -> Option<RobustTerm> {
-    match v {
-        1 => Some(RobustTerm::Sign),
-        2 => Some(RobustTerm::Saturation),
-        3 => Some(RobustTerm::None),
-        _ => None,
-    }
-}
-
-/// Network inputs d = 1..5: name and declared type (which carries the unit).
-const NETWORK_INPUTS: [(&str, &str); INPUTS] = [
+/// The network inputs d = 1..5 as the descriptions of the centres name them, with their type.
+const NETWORK_INPUTS: [(&str, &str); 5] = [
     ("e", "Angle"),
     ("de", "AngularVelocity"),
     ("q_d", "Angle"),
     ("dq_d", "AngularVelocity"),
     ("ddq_d", "AngularAcceleration"),
 ];
-const NETWORK_UNITS: [&str; INPUTS] = ["rad", "rad/s", "rad", "rad/s", "rad/s2"];
 
 impl_controller_unit!(RbfSmc, 4);
 
@@ -106,11 +73,6 @@ impl RbfSmc {
     /// The controller (parameters and weights), for in-process users and tests.
     pub fn controller(&self) -> &Controller {
         &self.ctrl
-    }
-
-    /// The current communication point [s].
-    pub fn time(&self) -> f64 {
-        self.io.t
     }
 
     /// True when the outputs with weights whose row sums `sum_j |W_ij|` are `w_sums`, the
@@ -137,189 +99,86 @@ impl RbfSmc {
             .iter()
             .all(|b| *b < LIMIT)
     }
-
-    fn params(&mut self) -> &mut RbfParams {
-        self.fresh = false;
-        &mut self.ctrl.params
-    }
 }
-
-type Row = Variable<RbfSmc>;
-
-/// Name, description, unit, getter and setter of a scalar Real parameter (all >= 0).
-type ScalarRow = (
-    &'static str,
-    &'static str,
-    &'static str,
-    fmi_runtime::Getter<RbfSmc>,
-    fmi_runtime::Setter<RbfSmc>,
-);
 
 impl CoSimModel for RbfSmc {
     const MODEL_IDENTIFIER: &'static str = "RbfSmc";
     const DESCRIPTION: &'static str = "RBF neural-network adaptive sliding-mode controller for a 3-joint arm (the improved method: PSO-tuned centres and widths by default)";
 
     fn variables() -> Vec<Variable<Self>> {
-        use Causality::Parameter;
-        use Variability::{Fixed, Tunable};
-        let mut v: Vec<Row> = io_rows(
-            true,
-            &INPUT_FAMILIES,
-            TauTerms {
-                per_joint: &[],
-                shared: &["epsN", "bd", "robust", "phi"],
+        let mut d = Declaration::<Self>::new();
+        declare_io(&mut d, true, &ALL_INPUTS, &["epsN", "bd", "robust", "phi"]);
+        d.tunable("Gamma", "Adaptation gain Gamma of W <- W + h Gamma phi r")
+            .unit("N.m/rad")
+            .min(0.0)
+            .scalar(|s| &s.ctrl.params.gamma, |s| &mut s.ctrl.params.gamma);
+        d.tunable(
+            "epsN",
+            "Robust gain epsN, the robust torque is (epsN + bd) s(r)",
+        )
+        .unit("N.m")
+        .min(0.0)
+        .scalar(|s| &s.ctrl.params.eps_n, |s| &mut s.ctrl.params.eps_n);
+        d.tunable(
+            "bd",
+            "Disturbance bound bd, the robust torque is (epsN + bd) s(r)",
+        )
+        .unit("N.m")
+        .min(0.0)
+        .scalar(|s| &s.ctrl.params.bd, |s| &mut s.ctrl.params.bd);
+        d.tunable(
+            "robust",
+            "Robust term s(r): 1 sign, 2 sat (boundary layer phi), 3 none",
+        )
+        .enumeration("RobustTerm")
+        .ints(
+            |s, _| {
+                ROBUST
+                    .iter()
+                    .position(|r| *r == s.ctrl.params.robust)
+                    .map_or(0, |p| p as i32 + 1)
             },
+            |s, _, v| s.ctrl.params.robust = ROBUST[(v - 1) as usize],
         );
-        v.extend(gain_rows());
-        let scalars: [ScalarRow; 3] = [
-            (
-                "Gamma",
-                "Adaptation gain Gamma of W <- W + h Gamma phi r (tunable) [N.m/rad, >= 0]",
-                "N.m/rad",
-                |s, _| Value::Real(s.ctrl.params.gamma),
-                |s, _, x| {
-                    s.params().gamma = real_in("Gamma", x, |x| x >= 0.0, NON_NEGATIVE)?;
-                    Ok(())
-                },
-            ),
-            (
-                "epsN",
-                "Robust gain epsN, the robust torque is (epsN + bd) s(r) (tunable) [N.m, >= 0]",
-                "N.m",
-                |s, _| Value::Real(s.ctrl.params.eps_n),
-                |s, _, x| {
-                    s.params().eps_n = real_in("epsN", x, |x| x >= 0.0, NON_NEGATIVE)?;
-                    Ok(())
-                },
-            ),
-            (
-                "bd",
-                "Disturbance bound bd, the robust torque is (epsN + bd) s(r) (tunable) [N.m, >= 0]",
-                "N.m",
-                |s, _| Value::Real(s.ctrl.params.bd),
-                |s, _, x| {
-                    s.params().bd = real_in("bd", x, |x| x >= 0.0, NON_NEGATIVE)?;
-                    Ok(())
-                },
-            ),
-        ];
-        for (name, desc, unit, get, set) in scalars {
-            v.push(row(
-                name.into(),
-                desc.into(),
-                Parameter,
-                Tunable,
-                bounded(None, Some(unit), Some(0.0), None),
-                0,
-                get,
-                Some(set),
-            ));
-        }
-        v.push(row(
-            "robust".into(),
-            "Robust term s(r): 1 sign (default), 2 sat (boundary layer phi), 3 none (tunable) [-]"
-                .into(),
-            Parameter,
-            Tunable,
-            VarType::Enumeration {
-                declared_type: "RobustTerm",
-            },
-            0,
-            |s, _| Value::Integer(robust_value(s.ctrl.params.robust)),
-            Some(|s, _, x| {
-                let n = integer("robust", x)?;
-                s.params().robust = robust_from_value(n).ok_or_else(|| {
-                    format!("robust = {n} is out of range: must be 1 (sign), 2 (sat) or 3 (none)")
-                })?;
-                Ok(())
-            }),
-        ));
-        v.push(row(
-            "phi".into(),
-            "Boundary-layer half-width of robust = 2 (sat): s(r) = sat(r / phi) (tunable) [rad/s, > 0]"
-                .into(),
-            Parameter,
-            Tunable,
-            bounded(Some("AngularVelocity"), None, Some(0.0), None),
-            0,
-            |s, _| Value::Real(s.ctrl.params.phi),
-            Some(|s, _, x| {
-                s.params().phi = real_in("phi", x, |x| x > 0.0, POSITIVE)?;
-                Ok(())
-            }),
-        ));
-        v.push(row(
-            "nodes".into(),
+        d.tunable(
+            "phi",
+            "Boundary-layer half-width of robust = 2 (sat): s(r) = sat(r / phi)",
+        )
+        .of("AngularVelocity")
+        .above(0.0)
+        .scalar(|s| &s.ctrl.params.phi, |s| &mut s.ctrl.params.phi);
+        d.fixed(
+            "nodes",
+            "Hidden nodes in use: the first `nodes` slots of c and b",
+        )
+        .integer(1, CAPACITY as i32)
+        .ints(
+            |s, _| s.ctrl.params.nodes as i32,
+            |s, _, v| s.ctrl.params.nodes = v as usize,
+        );
+        // One row of c per network input, each with the input's type: one slice of 5 x 16.
+        let centre = |input| {
             format!(
-                "Hidden nodes in use, 1..{CAPACITY}: the first `nodes` slots of c and b (fixed) [-]"
-            ),
-            Parameter,
-            Fixed,
-            VarType::Integer {
-                min: Some(1),
-                max: Some(CAPACITY as i32),
-            },
-            0,
-            |s, _| Value::Integer(s.ctrl.params.nodes as i32),
-            Some(|s, _, x| {
-                let n = integer("nodes", x)?;
-                match usize::try_from(n) {
-                    Ok(u) if (1..=CAPACITY).contains(&u) => {
-                        s.params().nodes = u;
-                        Ok(())
-                    }
-                    _ => Err(format!(
-                        "nodes = {n} is out of range: must be an integer in 1..={CAPACITY}"
-                    )),
-                }
-            }),
-        ));
-        for (d, (input, declared)) in NETWORK_INPUTS.iter().enumerate() {
-            for j in 0..CAPACITY {
-                v.push(row(
-                    format!("c[{},{}]", d + 1, j + 1),
-                    format!(
-                        "Centre of node {} on network input {} ({input}); used when nodes >= {} (fixed) [{}]",
-                        j + 1,
-                        d + 1,
-                        j + 1,
-                        NETWORK_UNITS[d]
-                    ),
-                    Parameter,
-                    Fixed,
-                    real_type(Some(declared), None),
-                    d * CAPACITY + j,
-                    |s, k| Value::Real(s.ctrl.params.centers[k / CAPACITY][k % CAPACITY]),
-                    Some(|s, k, x| {
-                        let name = format!("c[{},{}]", k / CAPACITY + 1, k % CAPACITY + 1);
-                        s.params().centers[k / CAPACITY][k % CAPACITY] = finite_real(&name, x)?;
-                        Ok(())
-                    }),
-                ));
-            }
+                "Centre of node {{j}} on network input {{i}} ({input}); used when nodes >= {{j}}"
+            )
+        };
+        let [first, rest @ ..] = NETWORK_INPUTS;
+        let mut c = d.fixed("c[1,16]", &centre(first.0)).of(first.1);
+        for (input, declared) in rest {
+            c = c.and("c[1,16]", &centre(input)).of(declared);
         }
-        for j in 0..CAPACITY {
-            v.push(row(
-                elem("b", j).to_string(),
-                format!(
-                    "Width of node {} in phi = exp(-||x - c||^2 / b^2); used when nodes >= {} (fixed) [units of the network inputs x, {WIDTH_RULE}]",
-                    j + 1,
-                    j + 1
-                ),
-                Parameter,
-                Fixed,
-                bounded(None, None, Some(0.0), None),
-                j,
-                |s, j| Value::Real(s.ctrl.params.widths[j]),
-                Some(|s, j, x| {
-                    let name = elem("b", j);
-                    s.params().widths[j] = real_in(name, x, usable_width, WIDTH_RULE)?;
-                    Ok(())
-                }),
-            ));
-        }
-        v.extend(reference_rows());
-        v
+        c.slice(
+            |s| s.ctrl.params.centers.as_flattened(),
+            |s| s.ctrl.params.centers.as_flattened_mut(),
+        );
+        d.fixed(
+            "b[16]",
+            "Width of node {i} in phi = exp(-||x - c||^2 / b^2); used when nodes >= {i}",
+        )
+        .within(WIDTH_MIN, WIDTH_MAX)
+        .slice(|s| &s.ctrl.params.widths, |s| &mut s.ctrl.params.widths);
+        declare_reference(&mut d);
+        d.rows()
     }
 
     fn enum_types() -> Vec<EnumType> {
@@ -334,32 +193,7 @@ impl CoSimModel for RbfSmc {
     }
 
     fn documentation_html() -> String {
-        concat!(
-            "<h2>RbfSmc: RBF neural-network adaptive sliding-mode control</h2>\n",
-            "<p>Per joint i, at each communication point t<sub>k</sub> (docs/MODEL.md 2a):</p>\n",
-            "<pre>e_i    = q_d,i - q_i,   de_i = dq_d,i - dq_i,   r_i = de_i + Lambda_i e_i\n",
-            "x_i    = [e_i, de_i, q_d,i, dq_d,i, ddq_d,i]\n",
-            "phi_ij = exp(-||x_i - c_j||^2 / b_j^2),   j = 1..nodes\n",
-            "fhat_i = sum_j W_ij phi_ij\n",
-            "tau_i  = fhat_i + Kv_i r_i + (epsN + bd) s(r_i),   s = sgn | sat(r / phi) | 0  (robust = 1 | 2 | 3)\n",
-            "doStep(t, h):  W_ij &lt;- W_ij + h Gamma phi_ij r_i   (after tau is formed),   W(0) = 0</pre>\n",
-            "<p>The reference is internal, <code>q_d,i = A_i sin(omega t)</code>, ",
-            "<code>dq_d,i = A_i omega cos(omega t)</code>, <code>ddq_d,i = -A_i omega<sup>2</sup> sin(omega t)</code> ",
-            "at the current communication point, or with <code>reference</code> = 2 the inputs ",
-            "<code>qd</code>, <code>dqd</code>, <code>ddqd</code>.</p>\n",
-            "<p>The outputs are a pure function of W and the current inputs (direct feedthrough from ",
-            "q and dq): setting inputs and reading outputs several times at one communication point ",
-            "always gives the same answer. W changes only in doStep; a step after which W or the ",
-            "outputs would not be finite is discarded and the state kept. The directional derivatives ",
-            "of the outputs with respect to the inputs are exact (the sgn term contributes 0).</p>\n",
-            "<p>Defaults (the paper's improved method): 9 nodes with centres and widths tuned by ",
-            "particle swarm optimisation, Gamma = 100, Kv = 50, Lambda = 5, epsN = 0.3, bd = 0.1, ",
-            "sgn, phi = 0.05, A = 0.2 rad, omega = 1 rad/s. The plain baseline is nodes = 7, ",
-            "c[d,j] = 0.1 (-1.5 + 0.5 (j-1)), b = 10, Gamma = 15.</p>\n",
-            "<p>Example check value: at t = 0 with q = dq = 0 and W = 0, r_i = 0.2 and ",
-            "tau_i = 50 * 0.2 + 0.4 = 10.4 N.m.</p>\n",
-        )
-        .to_string()
+        include_str!("../doc/RbfSmc.html").into()
     }
 
     fn new(_resources: Option<&std::path::Path>) -> Self {
@@ -372,7 +206,6 @@ impl CoSimModel for RbfSmc {
             io,
             out,
             basis,
-            fresh: true,
             w_bounds: None,
         }
     }
@@ -384,7 +217,6 @@ impl CoSimModel for RbfSmc {
             &self.io.ref_point(),
             &mut self.basis,
         );
-        self.fresh = true;
     }
 
     fn check_restored(&self) -> Result<(), String> {
@@ -411,7 +243,7 @@ impl CoSimModel for RbfSmc {
     /// with the inputs of that point; here they are only bounded (and evaluated if the bound is
     /// not conclusive), so that a step after which they would not be finite is still discarded.
     fn do_step(&mut self, t: f64, h: f64) -> Result<StepOutcome, String> {
-        if let Some(discard) = self.step_sample()? {
+        if let Some(discard) = self.unusable_sample() {
             return Ok(discard);
         }
         // The usual case: the bounds kept from earlier steps, grown by this step, show that W
@@ -424,7 +256,6 @@ impl CoSimModel for RbfSmc {
                     .map_err(|e| e.to_string())?;
                 self.w_bounds = Some(grown);
                 self.io.t = t + h;
-                self.fresh = false;
                 return Ok(StepOutcome::Ok);
             }
         }
@@ -458,7 +289,6 @@ impl CoSimModel for RbfSmc {
         // The exact sums are the next steps' bounds (when they did not overflow).
         self.w_bounds = w_sums.iter().all(|s| s.is_finite()).then_some(w_sums);
         self.io.t = t + h;
-        self.fresh = false;
         Ok(StepOutcome::Ok)
     }
 
@@ -469,10 +299,13 @@ impl CoSimModel for RbfSmc {
 mod tests {
     use super::*;
     use crate::controller::N_INPUT_ROWS;
+    use crate::test_support::Drive;
+    use fmi_runtime::{Causality, Value, Variability};
+    type Row = Variable<RbfSmc>;
     use crate::test_support::{
         check_declared_types, check_declared_types_exist, check_rows_are_described,
-        check_variabilities, elem, get, names, per_joint_names, real, refused_after_initialization,
-        set_and_calculate as set, set_inputs,
+        check_variabilities, elem, get, int, names, per_joint_names, real,
+        refused_after_initialization, set_and_calculate as set, set_inputs,
     };
     use robotarm::control::SineReference;
 
@@ -546,13 +379,15 @@ mod tests {
         );
         check_declared_types_exist::<RbfSmc>();
         let robust = &RbfSmc::enum_types()[0];
-        for item in robust.items {
+        let mut m = RbfSmc::new(None);
+        for (item, term) in robust.items.iter().zip(ROBUST) {
+            set(&mut m, "robust", Value::Integer(item.value)).unwrap();
             assert_eq!(
-                robust_value(robust_from_value(item.value).unwrap()),
-                item.value
+                (m.ctrl.params.robust, int(&m, "robust")),
+                (term, item.value)
             );
         }
-        assert!(robust_from_value(0).is_none() && robust_from_value(4).is_none());
+        assert_eq!(robust.items.len(), ROBUST.len());
     }
 
     #[test]
@@ -562,7 +397,7 @@ mod tests {
         let set = robotarm::control::improved_centre_set();
         assert_eq!(d.centre_set(), set);
         assert_eq!(get(&m, "nodes"), Value::Integer(set.nodes as i32));
-        for dd in 0..INPUTS {
+        for dd in 0..robotarm::control::INPUTS {
             for j in 0..CAPACITY {
                 // every slot, also those past `nodes`, carries the default's value
                 assert_eq!(
@@ -587,7 +422,10 @@ mod tests {
         assert_eq!(real(&m, "bd"), d.bd);
         assert_eq!(real(&m, "phi"), d.phi);
         assert_eq!(real(&m, "omega"), SineReference::default().omega);
-        assert_eq!(get(&m, "robust"), Value::Integer(robust_value(d.robust)));
+        assert_eq!(
+            get(&m, "robust"),
+            Value::Integer(ROBUST.iter().position(|r| *r == d.robust).unwrap() as i32 + 1)
+        );
         assert_eq!(get(&m, "reference"), Value::Integer(1));
         assert_eq!(m.controller().params, d);
         assert_eq!(m.controller().weights, [[0.0; CAPACITY]; 3]);
@@ -598,7 +436,7 @@ mod tests {
         // docs/MODEL.md section 2a: t = 0, q = dq = 0, W = 0 -> r_i = 0.2,
         // tau_i = 50 * 0.2 + 0.4 = 10.4.
         let mut m = RbfSmc::new(None);
-        m.exit_initialization(0.0).unwrap();
+        m.exit(0.0).unwrap();
         for i in 0..3 {
             assert!((real(&m, &elem("tau", i)) - 10.4).abs() < 1e-12);
             assert!((real(&m, &elem("r", i)) - 0.2).abs() < 1e-15);
@@ -607,7 +445,7 @@ mod tests {
         }
         // the start time is the model's time: at t = pi/2 the reference is at its peak
         let mut m = RbfSmc::new(None);
-        m.exit_initialization(std::f64::consts::FRAC_PI_2).unwrap();
+        m.exit(std::f64::consts::FRAC_PI_2).unwrap();
         assert!((real(&m, "e[1]") - 0.2).abs() < 1e-15);
     }
 
@@ -620,7 +458,7 @@ mod tests {
             // docs/MODEL.md section 2a: c_{d,j} = 0.1 (-1.5 + 0.5 (j-1)) for j = 1..7; the
             // library's unused slots repeat node 7, and so do these.
             let c = 0.1 * (-1.5 + 0.5 * (j.min(7) - 1) as f64);
-            for d in 1..=INPUTS {
+            for d in 1..=robotarm::control::INPUTS {
                 set(&mut m, &format!("c[{d},{j}]"), Value::Real(c)).unwrap();
             }
             set(&mut m, &format!("b[{j}]"), Value::Real(10.0)).unwrap();
@@ -632,19 +470,19 @@ mod tests {
         set(&mut n, "Gamma", Value::Real(15.0)).unwrap();
         for j in 1..=7 {
             let c = 0.1 * (-1.5 + 0.5 * (j - 1) as f64);
-            for d in 1..=INPUTS {
+            for d in 1..=robotarm::control::INPUTS {
                 set(&mut n, &format!("c[{d},{j}]"), Value::Real(c)).unwrap();
             }
             set(&mut n, &format!("b[{j}]"), Value::Real(10.0)).unwrap();
         }
-        m.exit_initialization(0.0).unwrap();
-        n.exit_initialization(0.0).unwrap();
+        m.exit(0.0).unwrap();
+        n.exit(0.0).unwrap();
         for k in 0..10 {
-            let t = m.time();
+            let t = m.io.t;
             set_inputs(&mut m, [0.01 * k as f64, 0.0, -0.02], [0.0, 0.1, 0.0]);
             set_inputs(&mut n, [0.01 * k as f64, 0.0, -0.02], [0.0, 0.1, 0.0]);
-            m.do_step(t, 1e-2).unwrap();
-            n.do_step(t, 1e-2).unwrap();
+            m.step(t, 1e-2).unwrap();
+            n.step(t, 1e-2).unwrap();
         }
         assert_eq!(m.controller().weights, n.controller().weights);
         assert!(m.controller().weights[0][0] != 0.0);
@@ -654,7 +492,7 @@ mod tests {
     fn steps_equal_library_output_plus_advance() {
         let mut m = RbfSmc::new(None);
         set(&mut m, "robust", Value::Integer(2)).unwrap();
-        m.exit_initialization(0.0).unwrap();
+        m.exit(0.0).unwrap();
         let mut c = Controller::new(RbfParams {
             robust: RobustTerm::Saturation,
             ..RbfParams::default()
@@ -663,7 +501,7 @@ mod tests {
         let sr = SineReference::default();
         let h = 1e-3;
         for k in 0..40 {
-            let t = m.time();
+            let t = m.io.t;
             assert!(
                 (t - k as f64 * h).abs() < 1e-12,
                 "time is kept by the model"
@@ -679,7 +517,7 @@ mod tests {
                 assert_eq!(real(&m, &elem("r", i)), want.r[i]);
                 assert_eq!(real(&m, &elem("fhat", i)), want.fhat[i]);
             }
-            assert_eq!(m.do_step(t, h), Ok(StepOutcome::Ok));
+            assert_eq!(m.step(t, h), Ok(StepOutcome::Ok));
             c.advance(h, &q.into(), &dq.into(), &rf).unwrap();
             assert_eq!(m.controller(), &c);
         }
@@ -690,7 +528,7 @@ mod tests {
         let want = c.output(
             &m.io.inputs[Q].into(),
             &m.io.inputs[DQ].into(),
-            &sr.at(m.time()),
+            &sr.at(m.io.t),
         );
         assert_eq!(real(&m, "tau[2]"), want.tau[1]);
     }
@@ -698,16 +536,16 @@ mod tests {
     #[test]
     fn outputs_are_repeatable_between_sets_at_one_time_point() {
         let mut m = RbfSmc::new(None);
-        m.exit_initialization(0.0).unwrap();
+        m.exit(0.0).unwrap();
         for k in 0..5 {
             set_inputs(&mut m, [0.02 * k as f64, 0.0, 0.1], [0.0, -0.1, 0.05]);
-            m.do_step(m.time(), 1e-2).unwrap();
+            m.step(m.io.t, 1e-2).unwrap();
         }
         let read = |m: &RbfSmc| -> Vec<f64> {
             table()
                 .iter()
                 .filter(|v| v.causality == Causality::Output)
-                .map(|v| match (v.get)(m, v.index) {
+                .map(|v| match v.get(m) {
                     Value::Real(x) => x,
                     other => panic!("{other:?}"),
                 })
@@ -736,7 +574,7 @@ mod tests {
     fn external_reference_uses_the_inputs() {
         let mut m = RbfSmc::new(None);
         set(&mut m, "reference", Value::Integer(2)).unwrap();
-        m.exit_initialization(3.0).unwrap();
+        m.exit(3.0).unwrap();
         set(&mut m, "qd[1]", Value::Real(0.1)).unwrap();
         set(&mut m, "dqd[1]", Value::Real(0.05)).unwrap();
         // r = 0.05 + 5 * 0.1 = 0.55, tau = 50 * 0.55 + 0.4 (W = 0)
@@ -750,7 +588,7 @@ mod tests {
         );
         // the internal reference ignores these inputs
         let mut n = RbfSmc::new(None);
-        n.exit_initialization(0.0).unwrap();
+        n.exit(0.0).unwrap();
         let before = real(&n, "tau[1]");
         set(&mut n, "qd[1]", Value::Real(0.1)).unwrap();
         assert_eq!(real(&n, "tau[1]"), before);
@@ -764,11 +602,11 @@ mod tests {
             ("nodes", Value::Integer(0), "1..=16"),
             ("nodes", Value::Integer(17), "1..=16"),
             ("nodes", Value::Integer(-3), "1..=16"),
-            ("b[4]", Value::Real(0.0), "> 0"),
-            ("b[16]", Value::Real(-0.5), "> 0"),
+            ("b[4]", Value::Real(0.0), "1.5717277847026288e-162"),
+            ("b[16]", Value::Real(-0.5), "1.3407807929942596e154]"),
             ("b[1]", Value::Real(f64::NAN), "finite"),
-            ("b[2]", Value::Real(1e-200), "b^2 neither 0 nor infinite"),
-            ("b[3]", Value::Real(1e200), "b^2 neither 0 nor infinite"),
+            ("b[2]", Value::Real(1e-200), "1.5717277847026288e-162"),
+            ("b[3]", Value::Real(1e200), "1.3407807929942596e154"),
             ("Kv[2]", Value::Real(f64::NAN), "finite"),
             ("Kv[3]", Value::Real(-1.0), ">= 0"),
             ("Lambda[1]", Value::Real(f64::INFINITY), "finite"),
@@ -781,11 +619,7 @@ mod tests {
             ("c[5,16]", Value::Real(f64::NAN), "finite"),
             ("robust", Value::Integer(0), "1 (sign)"),
             ("robust", Value::Integer(4), "3 (none)"),
-            (
-                "reference",
-                Value::Integer(3),
-                "1 (internal) or 2 (external)",
-            ),
+            ("reference", Value::Integer(3), "1 (internal), 2 (external)"),
             ("q[1]", Value::Real(f64::NAN), "finite"),
             ("ddqd[3]", Value::Real(f64::INFINITY), "finite"),
             ("A[2]", Value::Real(f64::NAN), "finite"),
@@ -793,10 +627,7 @@ mod tests {
             ("nodes", Value::Real(9.0), "Integer"),
         ] {
             let err = set(&mut m, name, x).unwrap_err();
-            assert!(
-                err.starts_with(name) && err.contains(needle),
-                "{name}: {err}"
-            );
+            assert!(err.contains(name) && err.contains(needle), "{name}: {err}");
         }
         assert_eq!(m.controller(), &before, "nothing changed");
         assert_eq!(m.io, Io::default());
@@ -806,7 +637,7 @@ mod tests {
     fn fixed_parameters_are_frozen_and_tunables_take_effect() {
         let mut m = RbfSmc::new(None);
         set(&mut m, "nodes", Value::Integer(16)).unwrap();
-        m.exit_initialization(0.0).unwrap();
+        m.exit(0.0).unwrap();
         assert_eq!(m.controller().params.nodes, 16);
         for (name, x) in [
             ("nodes", Value::Integer(4)),
@@ -836,16 +667,10 @@ mod tests {
         // setter accepts, but the setters accept no b <= 0, so force one in directly.
         let mut m = RbfSmc::new(None);
         m.ctrl.params.widths[2] = 0.0;
-        let err = m.exit_initialization(0.0).unwrap_err();
+        let err = m.exit(0.0).unwrap_err();
         assert!(err.contains("b[3]"), "{err}");
-        assert!(!m.io.initialized);
         m.ctrl.params.widths[2] = 1.0;
-        m.exit_initialization(0.0).unwrap();
-        assert!(m.io.initialized);
-        assert!(
-            RbfSmc::new(None).do_step(0.0, 1e-3).is_err(),
-            "doStep first"
-        );
+        m.exit(0.0).unwrap();
     }
 
     #[test]
@@ -856,19 +681,19 @@ mod tests {
             // wide nodes: phi is about 1 wherever the inputs are
             set(&mut m, &format!("b[{j}]"), Value::Real(1e3)).unwrap();
         }
-        m.exit_initialization(0.0).unwrap();
+        m.exit(0.0).unwrap();
         // r = 0.2: W = 1e308 * 1e-3 * phi * 0.2, large but finite
-        assert_eq!(m.do_step(0.0, 1e-3), Ok(StepOutcome::Ok));
+        assert_eq!(m.step(0.0, 1e-3), Ok(StepOutcome::Ok));
         assert!(m.controller().weights[0][0] > 1e304);
         // r = 10.2 over a step of 1 s: W would overflow
         set(&mut m, "dq[1]", Value::Real(-10.0)).unwrap();
         let before = m.clone();
-        match m.do_step(m.time(), 1.0) {
+        match m.step(m.io.t, 1.0) {
             Ok(StepOutcome::Discard(msg)) => assert!(msg.contains("state kept"), "{msg}"),
             other => panic!("expected a discard, got {other:?}"),
         }
         assert_eq!(m.controller(), before.controller(), "weights kept");
-        assert_eq!(m.time(), before.time(), "time kept");
+        assert_eq!(m.io.t, before.io.t, "time kept");
         assert_eq!(m.out, before.out, "outputs kept");
         // finite weights whose sum overflows: the outputs after the step would be infinite
         let mut n = RbfSmc::new(None);
@@ -876,11 +701,11 @@ mod tests {
         for j in 1..=CAPACITY {
             set(&mut n, &format!("b[{j}]"), Value::Real(1e3)).unwrap();
         }
-        n.exit_initialization(0.0).unwrap();
+        n.exit(0.0).unwrap();
         set(&mut n, "dq[1]", Value::Real(-0.8)).unwrap();
         // r = 1: W_1j = 1e308 * phi_j each; 9 of them sum past f64::MAX
         let before = n.clone();
-        match n.do_step(0.0, 1.0) {
+        match n.step(0.0, 1.0) {
             Ok(StepOutcome::Discard(msg)) => {
                 assert!(
                     msg.contains("outputs") && msg.contains("state kept"),
@@ -892,8 +717,8 @@ mod tests {
         assert_eq!(n.controller(), before.controller());
         // caller errors: a bad step size
         let kept = m.controller().clone();
-        assert!(m.do_step(m.time(), 0.0).is_err());
-        assert!(m.do_step(m.time(), f64::NAN).is_err());
+        assert!(m.step(m.io.t, 0.0).is_err());
+        assert!(m.step(m.io.t, f64::NAN).is_err());
         assert_eq!(m.controller(), &kept);
     }
 
@@ -903,7 +728,7 @@ mod tests {
     fn kept_weight_bounds_hold_and_change_nothing() {
         let mut quick = RbfSmc::new(None);
         set(&mut quick, "Gamma", Value::Real(1e4)).unwrap();
-        quick.exit_initialization(0.0).unwrap();
+        quick.exit(0.0).unwrap();
         let mut exact = quick.clone();
         let bits = |m: &RbfSmc| -> Vec<u64> {
             m.ctrl
@@ -922,8 +747,8 @@ mod tests {
             }
             exact.w_bounds = None;
             quick_steps += usize::from(quick.w_bounds.is_some());
-            assert_eq!(quick.do_step(quick.time(), 1e-3), Ok(StepOutcome::Ok));
-            assert_eq!(exact.do_step(exact.time(), 1e-3), Ok(StepOutcome::Ok));
+            assert_eq!(quick.step(quick.io.t, 1e-3), Ok(StepOutcome::Ok));
+            assert_eq!(exact.step(exact.io.t, 1e-3), Ok(StepOutcome::Ok));
             assert_eq!(bits(&quick), bits(&exact), "step {k}");
             let bounds = quick.w_bounds.expect("kept");
             let n = quick.ctrl.params.nodes;
@@ -955,7 +780,7 @@ mod tests {
             set(&mut m, "robust", Value::Integer(robust)).unwrap();
             set(&mut m, "phi", Value::Real(1.0)).unwrap();
             set(&mut m, "reference", Value::Integer(reference)).unwrap();
-            m.exit_initialization(0.0).unwrap();
+            m.exit(0.0).unwrap();
             let inputs = [
                 0.05, -0.02, 0.01, 0.3, 0.1, -0.2, 0.1, 0.15, -0.1, 0.2, 0.1, 0.05, -0.1, 0.2, 0.0,
             ];
@@ -963,7 +788,7 @@ mod tests {
                 set(&mut m, &t[k].name, Value::Real(x)).unwrap();
             }
             for _ in 0..50 {
-                m.do_step(m.time(), 1e-2).unwrap();
+                m.step(m.io.t, 1e-2).unwrap();
             }
             assert!(real(&m, "fhat[1]").abs() > 1e-3, "the weights matter");
             // exactly zero off the joint, and for an unused reference input
@@ -1003,27 +828,15 @@ mod tests {
     }
 
     #[test]
-    fn directional_derivative_refuses_what_is_not_output_by_input() {
+    fn directional_derivative_is_exact_for_the_surface() {
         let mut m = RbfSmc::new(None);
-        m.exit_initialization(0.0).unwrap();
+        m.exit(0.0).unwrap();
         let mut dv = [9.0; 2];
         // d r[1] / d q[1] = -Lambda[1] = -5, exactly; d e[1] / d q[1] = -1.
         m.directional_derivative(&[vr("r[1]"), vr("e[1]")], &[0], &[1.0], &mut dv)
             .expect("an exact derivative")
             .unwrap();
         assert_eq!(dv, [-5.0, -1.0]);
-        for (unknowns, knowns) in [(vec![vr("Gamma")], vec![0]), (vec![15], vec![vr("Kv[1]")])] {
-            let err = m
-                .directional_derivative(&unknowns, &knowns, &[1.0], &mut [0.0])
-                .expect("an exact derivative")
-                .unwrap_err();
-            assert!(err.contains("is not an"), "{err}");
-        }
-        assert!(
-            m.directional_derivative(&[15], &[0], &[1.0, 2.0], &mut [0.0])
-                .expect("an exact derivative")
-                .is_err()
-        );
     }
 
     #[test]
@@ -1033,25 +846,24 @@ mod tests {
             assert!(html.contains(needle), "{needle}");
         }
     }
-    /// The fast fmi2GetReal/SetReal paths answer as the table's getters and setters.
-    #[test]
-    fn fast_real_paths_agree_with_the_table() {
-        crate::test_support::fast_real_paths_agree_with_the_table::<RbfSmc>();
-    }
-
-    /// The runs a master moves in the paper's loop are blocks: the inputs q, dq as one, tau
-    /// (and every output family) as one; the outputs across families are not.
+    /// The runs a master moves in the paper's loop are one slice each: the inputs q .. ddqd
+    /// as one, tau (and every output family) as one.
     #[test]
     fn the_loops_runs_are_blocks() {
-        let mut m = RbfSmc::new(None);
-        assert_eq!(m.real_block_mut(0, 15).map(|b| b.len()), Some(15));
-        m.exit_initialization(0.0).unwrap();
-        m.calculate();
-        assert_eq!(m.real_block_mut(0, 6).map(|b| b.len()), Some(6));
-        for family in 0..4 {
-            assert_eq!(m.real_block(15 + 3 * family, 3).map(|b| b.len()), Some(3));
-        }
-        assert!(m.real_block(15, 4).is_none() && m.real_block(26, 2).is_none());
-        assert!(m.real_block_mut(14, 2).is_none() && m.real_block_mut(15, 1).is_none());
+        let f = crate::test_support::families::<RbfSmc>();
+        assert_eq!(f[0], ("q[1]".to_owned(), 0..15));
+        let outputs: Vec<_> = f[1..5]
+            .iter()
+            .map(|(n, r)| (n.as_str(), r.clone()))
+            .collect();
+        assert_eq!(
+            outputs,
+            [
+                ("tau[1]", 15..18),
+                ("e[1]", 18..21),
+                ("r[1]", 21..24),
+                ("fhat[1]", 24..27)
+            ]
+        );
     }
 }

@@ -1,12 +1,11 @@
 //! Helpers shared by the tests of every unit (compiled for tests only): a unit's variables
-//! read and written by name through its table, as the runtime does by value reference, and
-//! the check that its fast fmi2GetReal/SetReal paths agree with that table.
+//! read and written by name through its table, with the runtime's checks of each value.
 
-use fmi_runtime::{Causality, CoSimModel, StepOutcome, Value, VarType, Variability, Variable};
+use fmi_runtime::{Causality, CoSimModel, Value, VarType, Variability, Variable};
 
 /// The name `base[i + 1]` as a String, as the tests compare and look up names.
 pub fn elem(base: &str, i: usize) -> String {
-    crate::table::elem(base, i).to_string()
+    format!("{base}[{}]", i + 1)
 }
 
 /// The row called `name` of a table.
@@ -27,15 +26,13 @@ pub fn vr<M: CoSimModel>(name: &str) -> usize {
 /// The value of the variable called `name`, through its getter.
 pub fn get<M: CoSimModel>(m: &M, name: &str) -> Value {
     let t = M::variables();
-    let v = find(&t, name);
-    (v.get)(m, v.index)
+    find(&t, name).get(m)
 }
 
-/// Sets the variable called `name` through its setter (nothing else).
+/// Sets the variable called `name` as the runtime does, apart from the instance's permissions:
+/// the value checked against the declaration, then stored.
 pub fn set<M: CoSimModel>(m: &mut M, name: &str, x: Value) -> Result<(), String> {
-    let t = M::variables();
-    let v = find(&t, name);
-    (v.set.unwrap_or_else(|| panic!("{name} has no setter")))(m, v.index, x)
+    fmi_runtime::table::table::<M>().set(m, name, x)
 }
 
 /// Sets through the table and recalculates, as the runtime does before the next read.
@@ -67,28 +64,6 @@ pub fn set_inputs<M: CoSimModel>(m: &mut M, q: [f64; 3], dq: [f64; 3]) {
         set_and_calculate(m, &elem("q", i), Value::Real(q[i])).unwrap();
         set_and_calculate(m, &elem("dq", i), Value::Real(dq[i])).unwrap();
     }
-}
-
-/// The fast fmi2GetReal/SetReal paths answer as the table's getters and setters, before
-/// and after initialisation, for every Real row (and they do answer for the inputs).
-pub fn fast_real_paths_agree_with_the_table<M: CoSimModel>() {
-    let probes = [0.0, -0.0, 0.25, -1.5, 1e300, f64::NAN, f64::INFINITY];
-    let mut m = M::new(None);
-    fmi_runtime::check_real_fast_paths(&m, &probes).unwrap();
-    for (vr, var) in M::variables().iter().enumerate() {
-        if var.causality == Causality::Input {
-            let set = var.set.expect("inputs have setters");
-            set(&mut m, var.index, Value::Real(0.01 * (vr + 1) as f64)).unwrap();
-            assert!(m.get_real_fast(vr).is_some(), "{}", var.name);
-            assert!(m.clone().set_real_fast(vr, 1.0).is_some(), "{}", var.name);
-        }
-    }
-    m.calculate();
-    fmi_runtime::check_real_fast_paths(&m, &probes).unwrap();
-    m.exit_initialization(0.0).unwrap();
-    assert_eq!(m.do_step(0.0, 1e-3).unwrap(), StepOutcome::Ok);
-    m.calculate();
-    fmi_runtime::check_real_fast_paths(&m, &probes).unwrap();
 }
 
 /// The directional derivative of a controller unit's outputs `outs` with respect to each of
@@ -149,20 +124,15 @@ pub fn names<M>(t: &[Variable<M>]) -> Vec<String> {
     t.iter().map(|v| v.name.clone()).collect()
 }
 
-/// Every row's description ends with its unit in brackets; an output has no setter, every
-/// other row has one and depends on no input.
+/// Every row is described; an output has no writer, every other row has one and depends on
+/// no input.
 pub fn check_rows_are_described<M>(t: &[Variable<M>]) {
     for v in t {
-        assert!(
-            v.description.contains('[') && v.description.ends_with(']'),
-            "{}: description without unit: {}",
-            v.name,
-            v.description
-        );
+        assert!(v.description.len() > 3, "{}: no description", v.name);
         match v.causality {
-            Causality::Output => assert!(v.set.is_none(), "{}", v.name),
+            Causality::Output => assert!(!v.writable(), "{}", v.name),
             _ => {
-                assert!(v.set.is_some(), "{}", v.name);
+                assert!(v.writable(), "{}", v.name);
                 assert!(v.depends_on.is_empty(), "{}", v.name);
             }
         }
@@ -217,3 +187,37 @@ pub fn refused_after_initialization<M: CoSimModel>(name: &str, value: Value) -> 
     s.set(name, value)
         .expect_err("a set the runtime lets through")
 }
+
+/// The value references of each family of `M`'s table, by the first row's name: the runs a
+/// get or set moves with one copy.
+pub fn families<M: CoSimModel>() -> Vec<(String, std::ops::Range<usize>)> {
+    let t = M::variables();
+    let mut out: Vec<(String, std::ops::Range<usize>)> = Vec::new();
+    for (vr, v) in t.iter().enumerate() {
+        match out.last_mut() {
+            Some((_, r)) if t[r.start].family == v.family => r.end = vr + 1,
+            _ => out.push((v.name.clone(), vr..vr + 1)),
+        }
+    }
+    out
+}
+
+/// A bare model driven as the runtime drives an instance: outputs calculated before a step and
+/// after any change (the runtime calculates before the next read), so that a test may read
+/// them straight from the model.
+pub trait Drive: CoSimModel {
+    fn exit(&mut self, start_time: f64) -> Result<(), String> {
+        self.exit_initialization(start_time)?;
+        self.calculate();
+        Ok(())
+    }
+
+    fn step(&mut self, t: f64, h: f64) -> Result<fmi_runtime::StepOutcome, String> {
+        self.calculate();
+        let outcome = self.do_step(t, h);
+        self.calculate();
+        outcome
+    }
+}
+
+impl<M: CoSimModel> Drive for M {}

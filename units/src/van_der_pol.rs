@@ -2,10 +2,7 @@
 //! robot domain (docs/UNITS.md writes it step by step). Its co-simulation integrates with
 //! forward Euler at a fixed internal step, as the Reference FMU does, so the two agree exactly.
 
-use crate::table::{real_type, row};
-use fmi_runtime::{
-    Causality, CoSimModel, DefaultExperiment, StepOutcome, Value, Variability, Variable,
-};
+use fmi_runtime::{CoSimModel, Declaration, DefaultExperiment, StepOutcome, Variable};
 use serde::{Deserialize, Serialize};
 
 /// The internal step of forward Euler [s].
@@ -30,39 +27,14 @@ impl CoSimModel for VanDerPol {
     const DESCRIPTION: &'static str = "Van der Pol oscillator (the Modelica Reference FMU's model)";
 
     fn variables() -> Vec<Variable<Self>> {
-        use Causality::{Output, Parameter};
-        let state = |name: &str, i: usize| {
-            let doc = format!("State {name} (start {})", Self::new(None).x[i]);
-            let mut v: Variable<Self> = row(
-                name.into(),
-                doc,
-                Output,
-                Variability::Continuous,
-                real_type(None, None),
-                i,
-                |m: &Self, i| Value::Real(m.x[i]),
-                None,
-            );
-            v.initial_depends_on = Some(Vec::new()); // its start value, not a parameter
-            v
-        };
-        let mu = row(
-            "mu".into(),
-            "Damping mu (fixed)".into(),
-            Parameter,
-            Variability::Fixed,
-            real_type(None, None),
-            0,
-            |m, _| Value::Real(m.mu),
-            Some(|m: &mut Self, _, v| {
-                // The runtime has checked the type, finiteness and that mu may still be set.
-                if let Value::Real(x) = v {
-                    m.mu = x;
-                }
-                Ok(())
-            }),
-        );
-        vec![state("x0", 0), state("x1", 1), mu]
+        let mut d = Declaration::<Self>::new();
+        // At initialization the states are their start values, which depend on no parameter.
+        d.output("x0", "State x0 (start 2)")
+            .initially(&[])
+            .and("x1", "State x1 (start 0)")
+            .view(|m| &m.x);
+        d.fixed("mu", "Damping mu").scalar(|m| &m.mu, |m| &mut m.mu);
+        d.rows()
     }
 
     fn default_experiment() -> DefaultExperiment {

@@ -11,7 +11,7 @@
 
 use fmi_runtime::c_types::*;
 use fmi_runtime::{
-    Causality, CoSimModel, EnumItem, EnumType, StepOutcome, Value, VarType, Variability, Variable,
+    Causality, CoSimModel, EnumItem, EnumType, Place, StepOutcome, VarType, Variability, Variable,
 };
 use serde::{Deserialize, Serialize};
 use std::ffi::{CStr, CString, c_char, c_void};
@@ -53,24 +53,9 @@ pub struct Toy {
     pub resources: String,
 }
 
-fn real(v: Value) -> f64 {
-    match v {
-        Value::Real(x) => x,
-        _ => unreachable!("the runtime checks types"),
-    }
-}
-
 static MODES: [EnumItem; 2] = [
-    EnumItem {
-        value: 1,
-        name: "slow",
-        description: "slow mode",
-    },
-    EnumItem {
-        value: 2,
-        name: "fast",
-        description: "fast mode",
-    },
+    EnumItem::new(1, "slow", "slow mode"),
+    EnumItem::new(2, "fast", "fast mode"),
 ];
 
 fn var(
@@ -78,8 +63,7 @@ fn var(
     causality: Causality,
     variability: Variability,
     var_type: VarType,
-    get: fmi_runtime::Getter<Toy>,
-    set: Option<fmi_runtime::Setter<Toy>>,
+    place: Place<Toy>,
 ) -> Variable<Toy> {
     Variable {
         name: name.into(),
@@ -88,8 +72,8 @@ fn var(
         variability,
         var_type,
         index: 0,
-        get,
-        set,
+        place,
+        family: 0,
         depends_on: if name == "y" {
             vec!["u".into()]
         } else {
@@ -105,6 +89,22 @@ fn real_t() -> VarType {
         unit: None,
         min: None,
         max: None,
+        min_exclusive: false,
+    }
+}
+
+fn real(read: fn(&Toy) -> &f64, write: Option<fn(&mut Toy) -> &mut f64>) -> Place<Toy> {
+    Place::Real { read, write }
+}
+
+fn int(read: fn(&Toy, usize) -> i32, write: Option<fn(&mut Toy, usize, i32)>) -> Place<Toy> {
+    Place::Integer { read, write }
+}
+
+fn boolean(read: fn(&Toy, usize) -> bool, write: fn(&mut Toy, usize, bool)) -> Place<Toy> {
+    Place::Boolean {
+        read,
+        write: Some(write),
     }
 }
 
@@ -115,59 +115,41 @@ impl CoSimModel for Toy {
     fn variables() -> Vec<Variable<Self>> {
         use Causality as C;
         use Variability as V;
-        vec![
+        let mut rows = vec![
             var(
                 "x0",
                 C::Parameter,
                 V::Fixed,
                 real_t(),
-                |m, _| Value::Real(m.x0),
-                Some(|m, _, v| {
-                    m.x0 = real(v);
-                    Ok(())
-                }),
+                real(|m| &m.x0, Some(|m| &mut m.x0)),
             ),
             var(
                 "gain",
                 C::Parameter,
                 V::Tunable,
                 real_t(),
-                |m, _| Value::Real(m.gain),
-                Some(|m, _, v| {
-                    let g = real(v);
-                    if g.abs() > 10.0 {
-                        return Err(format!("gain {g} is outside [-10, 10]"));
-                    }
-                    m.gain = g;
-                    Ok(())
-                }),
+                real(|m| &m.gain, Some(|m| &mut m.gain)),
             ),
             var(
                 "u",
                 C::Input,
                 V::Continuous,
                 real_t(),
-                |m, _| Value::Real(m.u),
-                Some(|m, _, v| {
-                    m.u = real(v);
-                    Ok(())
-                }),
+                real(|m| &m.u, Some(|m| &mut m.u)),
             ),
             var(
                 "y",
                 C::Output,
                 V::Continuous,
                 real_t(),
-                |m, _| Value::Real(m.y),
-                None,
+                real(|m| &m.y, None),
             ),
             var(
                 "x",
                 C::Output,
                 V::Continuous,
                 real_t(),
-                |m, _| Value::Real(m.x),
-                None,
+                real(|m| &m.x, None),
             ),
             var(
                 "steps",
@@ -177,8 +159,7 @@ impl CoSimModel for Toy {
                     min: None,
                     max: None,
                 },
-                |m, _| Value::Integer(m.steps),
-                None,
+                int(|m, _| m.steps, None),
             ),
             var(
                 "mode",
@@ -187,67 +168,38 @@ impl CoSimModel for Toy {
                 VarType::Enumeration {
                     declared_type: "Mode",
                 },
-                |m, _| Value::Integer(m.mode),
-                Some(|m, _, v| match v {
-                    Value::Integer(i) => {
-                        m.mode = i;
-                        Ok(())
-                    }
-                    _ => Err("not an integer".into()),
-                }),
+                int(|m, _| m.mode, Some(|m, _, v| m.mode = v)),
             ),
             var(
                 "enabled",
                 C::Parameter,
                 V::Tunable,
                 VarType::Boolean,
-                |m, _| Value::Boolean(m.enabled),
-                Some(|m, _, v| match v {
-                    Value::Boolean(b) => {
-                        m.enabled = b;
-                        Ok(())
-                    }
-                    _ => Err("not a boolean".into()),
-                }),
+                boolean(|m, _| m.enabled, |m, _, v| m.enabled = v),
             ),
             var(
                 "label",
                 C::Parameter,
                 V::Fixed,
                 VarType::String,
-                |m, _| Value::String(m.label.clone()),
-                Some(|m, _, v| match v {
-                    Value::String(s) if s.contains("%n") => {
-                        Err(format!("label {s:?} refused: '%n' is not allowed"))
-                    }
-                    Value::String(s) => {
-                        m.label = s;
-                        Ok(())
-                    }
-                    _ => Err("not a string".into()),
-                }),
+                Place::String {
+                    read: |m| &m.label,
+                    write: Some(|m| &mut m.label),
+                },
             ),
             var(
                 "explode",
                 C::Parameter,
                 V::Tunable,
                 VarType::Boolean,
-                |m, _| Value::Boolean(m.explode),
-                Some(|m, _, v| {
-                    m.explode = v == Value::Boolean(true);
-                    Ok(())
-                }),
+                boolean(|m, _| m.explode, |m, _, v| m.explode = v),
             ),
             var(
                 "discard",
                 C::Parameter,
                 V::Tunable,
                 VarType::Boolean,
-                |m, _| Value::Boolean(m.discard),
-                Some(|m, _, v| {
-                    m.discard = v == Value::Boolean(true);
-                    Ok(())
-                }),
+                boolean(|m, _| m.discard, |m, _, v| m.discard = v),
             ),
             var(
                 "limit",
@@ -257,24 +209,23 @@ impl CoSimModel for Toy {
                     min: Some(0),
                     max: Some(100),
                 },
-                |m, _| Value::Integer(m.limit),
-                Some(|m, _, v| match v {
-                    Value::Integer(i) => {
-                        m.limit = i;
-                        Ok(())
-                    }
-                    _ => Err("not an integer".into()),
-                }),
+                int(|m, _| m.limit, Some(|m, _, v| m.limit = v)),
             ),
             var(
                 "resources",
                 C::Output,
                 V::Discrete,
                 VarType::String,
-                |m, _| Value::String(m.resources.clone()),
-                None,
+                Place::String {
+                    read: |m| &m.resources,
+                    write: None,
+                },
             ),
-        ]
+        ];
+        for (family, row) in rows.iter_mut().enumerate() {
+            row.family = family as u32;
+        }
+        rows
     }
 
     fn enum_types() -> Vec<EnumType> {
@@ -304,10 +255,21 @@ impl CoSimModel for Toy {
     }
 
     fn exit_initialization(&mut self, _start_time: f64) -> Result<(), String> {
-        if self.label == "bad" {
-            return Err("label 'bad' is refused at initialization".into());
+        if self.label == "bad" || self.label.contains("%n") {
+            return Err(format!(
+                "label {:?} is refused at initialization",
+                self.label
+            ));
         }
         self.x = self.x0;
+        Ok(())
+    }
+
+    /// A gain change during the run is refused outside [-10, 10] (and undone by the runtime).
+    fn tuned(&mut self) -> Result<(), String> {
+        if self.gain.abs() > 10.0 {
+            return Err(format!("gain {} is outside [-10, 10]", self.gain));
+        }
         Ok(())
     }
 
