@@ -959,11 +959,13 @@ pub unsafe fn de_serialize_fmu_state<T: CoSimModel>(
         // SAFETY: the master's buffer holds size bytes (FMI contract).
         let bytes = unsafe { slice(serialized_state.cast::<u8>(), size, "serializedState") }?;
         let p = inst.deserialize(bytes)?;
-        // The payload decoded, but it is foreign data: the model checks its invariants.
+        // The payload decoded, but it is foreign data: every declared value is checked as a set
+        // would be, then the model checks its other invariants.
+        let table = inst.table;
         let checked = inst
             .snapshots
             .get(&p)
-            .map_or(Ok(()), |snap| snap.data.model.check_restored());
+            .map_or(Ok(()), |snap| table.check_restored(&snap.data.model));
         if let Err(msg) = checked {
             inst.snapshots.remove(&p);
             return Err(format!("serialized state refused: {msg}").into());

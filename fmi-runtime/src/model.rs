@@ -233,6 +233,18 @@ pub struct DefaultExperiment {
     pub step_size: f64,
 }
 
+impl DefaultExperiment {
+    /// The default experiment with another step size.
+    pub const fn with_step(step_size: f64) -> Self {
+        Self {
+            start_time: 0.0,
+            stop_time: 20.0,
+            tolerance: None,
+            step_size,
+        }
+    }
+}
+
 impl Default for DefaultExperiment {
     fn default() -> Self {
         Self {
@@ -314,9 +326,10 @@ pub trait CoSimModel: Clone + Send + Serialize + DeserializeOwned + 'static {
     }
 
     /// Checks a model read back from a serialized FMU state (fmi2DeSerializeFMUstate): the
-    /// bytes passed the envelope's checks but come from outside, so every invariant the model's
-    /// code relies on (counts within capacities, finite state, valid parameters) is checked
-    /// here; an `Err` refuses the state with fmi2Error. The default accepts everything.
+    /// bytes passed the envelope's checks but come from outside. The runtime has checked every
+    /// declared value as a set would (range, items, finite outputs); here the model checks the
+    /// invariants its code relies on that no row states (state it keeps apart, counts within
+    /// capacities, parameters as a whole); an `Err` refuses the state with fmi2Error.
     fn check_restored(&self) -> Result<(), String> {
         Ok(())
     }

@@ -7,7 +7,7 @@
 //! library is unloaded, when the tables are freed.
 
 use crate::access::{Access, pack};
-use crate::model::{CoSimModel, EnumType, Value, VarType, Variable};
+use crate::model::{Causality, CoSimModel, EnumType, Value, VarType, Variable};
 use std::any::{Any, TypeId};
 use std::collections::HashMap;
 use std::sync::{Mutex, OnceLock};
@@ -132,6 +132,25 @@ impl<M: CoSimModel> Table<M> {
             }
         }
         Ok(())
+    }
+
+    /// Whether a model read back from a serialized FMU state holds only values its declaration
+    /// allows: every parameter and input as [`Self::check_value`] checks a set, every Real
+    /// output finite. The model's own [`CoSimModel::check_restored`] checks the rest.
+    pub fn check_restored(&self, model: &M) -> Result<(), String> {
+        for (vr, var) in self.variables.iter().enumerate() {
+            let v = var.get(model);
+            match (&var.causality, &v) {
+                (Causality::Parameter | Causality::Input, _) => {
+                    self.check_value(vr as u32, var, &v)?
+                }
+                (_, Value::Real(x)) if !x.is_finite() => {
+                    return Err(format!("variable {} holds {x}", var.name));
+                }
+                _ => {}
+            }
+        }
+        model.check_restored()
     }
 
     /// Checks `v` as [`Self::check_value`] does and stores it in the model: what a set does

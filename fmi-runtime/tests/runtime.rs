@@ -1169,6 +1169,20 @@ fn corrupted_serialized_states_are_refused() {
         fmi_runtime::envelope::seal("Toy", &guid, &[0xff; 9]).unwrap(),
         "payload cannot be read",
     ));
+    // Well-formed states whose values no set could have made: the declaration refuses them.
+    // The payload starts with the Toy's fields in order, postcard's f64 being 8 bytes LE.
+    for (at, x, says) in [
+        (16, f64::NAN, "variable u (vr 2): value NaN is not finite"),
+        (8, f64::INFINITY, "variable gain"),
+    ] {
+        let mut forged = payload.clone();
+        forged[at..at + 8].copy_from_slice(&x.to_le_bytes());
+        bad.push((
+            format!("field at {at} = {x}"),
+            fmi_runtime::envelope::seal("Toy", &guid, &forged).unwrap(),
+            says,
+        ));
+    }
     for (what, bytes, text) in bad {
         let g = prepared(Pre::Running);
         let (st, p) = g.deserialize(&bytes);

@@ -340,7 +340,11 @@ mod tests {
                 "-1",
                 "variable Gamma (vr 33): value -1 is out of range: must be >= 0",
             ),
-            ("RbfSmc.b[2]", "1e-200", "value 1e-200 is out of range: must be in [1.57"),
+            (
+                "RbfSmc.b[2]",
+                "1e-200",
+                "value 1e-200 is out of range: must be in [1.57",
+            ),
             (
                 "RbfSmc.reference",
                 "sideways",

@@ -274,23 +274,14 @@ pub fn directional<M: ControllerUnit>(
     }
 }
 
-/// The checks of a restored controller's inputs and reference settings (every value the
-/// declaration would have refused is refused).
+/// What the runtime's check of a restored controller's declared values leaves: the
+/// communication point, which no row holds.
 pub fn check_io(io: &Io) -> Result<(), String> {
-    if io
-        .inputs
-        .iter()
-        .chain([&io.amplitude])
-        .flatten()
-        .chain([&io.omega, &io.t])
-        .any(|x| !x.is_finite())
-    {
-        return Err("an input or reference value is not finite".into());
+    if io.t.is_finite() {
+        Ok(())
+    } else {
+        Err(format!("the communication point {} is not finite", io.t))
     }
-    if !matches!(io.reference, 1 | 2) {
-        return Err(format!("reference = {} is not 1 or 2", io.reference));
-    }
-    Ok(())
 }
 
 /// Whether every entry of an output is finite.

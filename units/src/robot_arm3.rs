@@ -236,22 +236,10 @@ impl CoSimModel for RobotArm3 {
         if self.initialized && self.arm.params() != &self.params {
             return Err("the parameters and the plant's parameters differ".into());
         }
-        if !(0..=3).contains(&self.disturbance) {
-            return Err(format!(
-                "disturbance = {} is out of range",
-                self.disturbance
-            ));
-        }
         let x = self.arm.state();
-        if x.iter()
-            .chain(&self.tau)
-            .chain(&self.tau_ext)
-            .chain(&self.start)
-            .any(|v| !v.is_finite())
-            || x.iter().chain(&self.start).any(|v| v.abs() > STATE_LIMIT)
-            || !self.arm.time().is_finite()
+        if x.iter().any(|v| !v.is_finite() || v.abs() > STATE_LIMIT) || !self.arm.time().is_finite()
         {
-            return Err("the plant state or an input is not finite or out of bounds".into());
+            return Err("the plant state is not finite or out of bounds".into());
         }
         Ok(())
     }

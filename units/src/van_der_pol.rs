@@ -38,10 +38,7 @@ impl CoSimModel for VanDerPol {
     }
 
     fn default_experiment() -> DefaultExperiment {
-        DefaultExperiment {
-            step_size: 1e-2,
-            ..DefaultExperiment::default()
-        }
+        DefaultExperiment::with_step(SOLVER_STEP)
     }
 
     fn new(_resources: Option<&std::path::Path>) -> Self {
@@ -58,53 +55,27 @@ impl CoSimModel for VanDerPol {
         Ok(())
     }
 
-    /// A restored state: finite values, a start time and a step count that put the solver time
-    /// on a grid the run can have reached.
-    fn check_restored(&self) -> Result<(), String> {
-        let finite = self
-            .x
-            .iter()
-            .chain([&self.mu, &self.start_time])
-            .all(|v| v.is_finite());
-        if !finite {
-            return Err("the state is not finite".into());
-        }
-        if self.steps >= 1 << 52 {
-            return Err(format!("{} solver steps is past any run", self.steps));
-        }
-        Ok(())
-    }
-
-    /// Solver steps while the next solver time does not pass `t + h` (within the Reference
-    /// FMU's tolerance of 1e-5, absolute or relative); a step that would leave the state
-    /// non-finite is discarded and the state kept. A solver time more than a step behind `t`
-    /// (a restored state from another run) is refused rather than caught up.
+    /// Euler steps while the next solver time does not pass `t + h` (within the Reference
+    /// FMU's tolerance of 1e-5, absolute or relative); a non-finite result is discarded. At most
+    /// one step more than `h` holds: a solver grid far behind `t` (a restored state of another
+    /// run, whose x and mu the runtime has checked) is refused, not caught up.
     fn do_step(&mut self, t: f64, h: f64) -> Result<StepOutcome, String> {
-        let next = t + h;
-        let close = |a: f64, b: f64| (a - b).abs() <= 1e-5 * a.abs().max(b.abs()).max(1.0);
-        let (mut x, mut steps) = (self.x, self.steps);
-        let most = (h / SOLVER_STEP).ceil() + 1.0;
-        for taken in 0u64.. {
-            let solver_time = self.start_time + steps as f64 * SOLVER_STEP + SOLVER_STEP;
-            if solver_time > next && !close(solver_time, next) {
-                break;
-            }
-            if taken as f64 > most {
-                return Err(format!(
-                    "the solver time {solver_time} is far behind t = {t}"
-                ));
+        let end = t + h;
+        let passes = |s: f64| s > end && (s - end).abs() > 1e-5 * s.abs().max(end.abs()).max(1.0);
+        let mut x = self.x;
+        for taken in 0..=(h / SOLVER_STEP).ceil() as u64 + 2 {
+            let steps = self.steps + taken;
+            if passes(self.start_time + steps as f64 * SOLVER_STEP + SOLVER_STEP) {
+                if !x.iter().all(|v| v.is_finite()) {
+                    return Ok(StepOutcome::Discard("the state would not be finite".into()));
+                }
+                (self.x, self.steps) = (x, steps);
+                return Ok(StepOutcome::Ok);
             }
             let dx = derivatives(self.mu, x);
             x = [x[0] + SOLVER_STEP * dx[0], x[1] + SOLVER_STEP * dx[1]];
-            steps += 1;
         }
-        if !x.iter().all(|v| v.is_finite()) {
-            return Ok(StepOutcome::Discard(format!(
-                "the state would not be finite at t = {next}"
-            )));
-        }
-        (self.x, self.steps) = (x, steps);
-        Ok(StepOutcome::Ok)
+        Err(format!("the solver time is far behind t = {t}"))
     }
 }
 
