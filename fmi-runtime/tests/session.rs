@@ -59,6 +59,15 @@ fn every_rule_of_the_c_abi_holds_in_a_session() {
             assert!(s.do_step(0.0, 0.1).is_err());
         }
     }
+    // A tunable set the model's `tuned` refuses is undone: the old value is back.
+    let mut s = initialized();
+    let gain = s.model().gain;
+    assert!(
+        s.set("gain", Value::Real(11.0))
+            .unwrap_err()
+            .contains("nothing changed")
+    );
+    assert_eq!(s.model().gain, gain);
     let mut s = Session::<Toy>::new("toy", None);
     assert!(s.do_step(0.0, 0.1).unwrap_err().contains("fmi2DoStep"));
     // An enumeration value that is no item, while the fixed parameter may still be set.
