@@ -50,8 +50,12 @@ pub(crate) fn may_set_in(
     variability != Variability::Constant
         && has_setter
         && match (causality, state) {
-            (Causality::Input, State::StepComplete) => true,
-            (Causality::Parameter, State::StepComplete) => variability == Variability::Tunable,
+            (Causality::Input, State::StepComplete | State::EventMode) => true,
+            (Causality::Parameter, State::StepComplete | State::EventMode) => {
+                variability == Variability::Tunable
+            }
+            // Model Exchange, while the importer integrates: continuous inputs only.
+            (Causality::Input, State::ContinuousTimeMode) => variability == Variability::Continuous,
             (
                 Causality::Parameter | Causality::Input,
                 State::Instantiated | State::InitializationMode,

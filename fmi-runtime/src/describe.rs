@@ -212,8 +212,8 @@ pub(crate) fn has_start(c: Causality, initial: Option<md::Initial>) -> bool {
 }
 
 /// Everything the description needs about one row, checked.
-struct Row {
-    scalar: md::ScalarVariable,
+pub(crate) struct Row {
+    pub(crate) scalar: md::ScalarVariable,
     depends_on: Vec<String>,
     initial_depends_on: Option<Vec<String>>,
 }
@@ -224,7 +224,10 @@ fn describe_rows<M: CoSimModel>() -> Result<Vec<Row>, DescribeError> {
     let model = M::new(None);
     let mut names = std::collections::HashSet::new();
     let mut rows = Vec::new();
-    for (vr, var) in M::variables().into_iter().enumerate() {
+    let all = crate::model_exchange::all_rows::<M>();
+    // The derivative rows the runtime appends for Model Exchange come last.
+    let own = all.len() - M::model_exchange().map_or(0, |me| me.states.len());
+    for (vr, var) in all.into_iter().enumerate() {
         let name = var.name.clone();
         if !names.insert(name.clone()) {
             return Err(DescribeError::DuplicateName(name));
@@ -245,6 +248,7 @@ fn describe_rows<M: CoSimModel>() -> Result<Vec<Row>, DescribeError> {
         let initial = initial_for(&name, var.causality, var.variability)?;
         if var.initial_depends_on.is_some()
             && !is_initial_unknown(causality(var.causality), initial)
+            && vr < own
         {
             return Err(DescribeError::InitialDependenciesOnKnown { name });
         }
@@ -339,6 +343,7 @@ fn describe_rows<M: CoSimModel>() -> Result<Vec<Row>, DescribeError> {
             initial_depends_on: var.initial_depends_on,
         });
     }
+    crate::describe_me::link_derivatives::<M>(&mut rows)?;
     Ok(rows)
 }
 
@@ -436,7 +441,7 @@ fn is_initial_unknown(causality: md::Causality, initial: Option<md::Initial>) ->
 
 /// The sorted 1-based indices of `deps`, the dependencies of `rows[of]`; each must name a row
 /// that `allowed` accepts, else the error says `reason`.
-fn dependency_indices(
+pub(crate) fn dependency_indices(
     rows: &[Row],
     index_of: &HashMap<&str, usize>,
     of: usize,
@@ -466,7 +471,7 @@ fn dependency_indices(
     Ok(indices)
 }
 
-fn is_input(v: &md::ScalarVariable) -> bool {
+pub(crate) fn is_input(v: &md::ScalarVariable) -> bool {
     matches!(
         v.causality,
         md::Causality::Input | md::Causality::Independent
@@ -482,7 +487,7 @@ fn is_initial_known(v: &md::ScalarVariable) -> bool {
 
 /// Outputs (with their direct input dependencies) and InitialUnknowns (with theirs, where the
 /// row states them).
-fn model_structure(rows: &[Row]) -> Result<md::ModelStructure, DescribeError> {
+fn model_structure<M: CoSimModel>(rows: &[Row]) -> Result<md::ModelStructure, DescribeError> {
     let index_of: HashMap<&str, usize> = rows
         .iter()
         .enumerate()
@@ -508,7 +513,9 @@ fn model_structure(rows: &[Row]) -> Result<md::ModelStructure, DescribeError> {
                 dependencies_kind: None,
             });
         }
-        if is_initial_unknown(v.causality, v.initial) {
+        if is_initial_unknown(v.causality, v.initial)
+            || crate::describe_me::is_calculated_derivative(v)
+        {
             let dependencies = row
                 .initial_depends_on
                 .as_deref()
@@ -532,7 +539,7 @@ fn model_structure(rows: &[Row]) -> Result<md::ModelStructure, DescribeError> {
     }
     Ok(md::ModelStructure {
         outputs,
-        derivatives: Vec::new(),
+        derivatives: crate::describe_me::derivatives::<M>(rows, &index_of)?,
         initial_unknowns,
     })
 }
@@ -555,8 +562,8 @@ fn content<M: CoSimModel>() -> Result<md::ModelDescription, DescribeError> {
         generation_tool: Some(GENERATION_TOOL.to_owned()),
         generation_date_and_time: None,
         variable_naming_convention: Some(md::VariableNamingConvention::Structured),
-        number_of_event_indicators: None,
-        model_exchange: None,
+        number_of_event_indicators: crate::describe_me::number_of_event_indicators::<M>(),
+        model_exchange: crate::describe_me::model_exchange::<M>(),
         co_simulation: Some(md::CoSimulation {
             model_identifier: M::MODEL_IDENTIFIER.to_owned(),
             needs_execution_tool: false,
@@ -586,7 +593,7 @@ fn content<M: CoSimModel>() -> Result<md::ModelDescription, DescribeError> {
             tolerance: experiment.tolerance,
             step_size: Some(experiment.step_size),
         }),
-        model_structure: model_structure(&rows)?,
+        model_structure: model_structure::<M>(&rows)?,
         model_variables: rows.into_iter().map(|r| r.scalar).collect(),
     })
 }

@@ -8,8 +8,19 @@
 /// ```ignore
 /// fmi_runtime::export_fmu!(fmu_units::robot_arm3::RobotArm3);
 /// ```
+///
+/// A unit that also implements [`crate::ModelExchange`] exports the Model Exchange functions
+/// from the same binary as well:
+///
+/// ```ignore
+/// fmi_runtime::export_fmu!(fmu_units::robot_arm3::RobotArm3, model_exchange);
+/// ```
 #[macro_export]
 macro_rules! export_fmu {
+    ($model:ty, model_exchange) => {
+        $crate::export_fmu!($model);
+        $crate::__export_model_exchange!($model);
+    };
     ($model:ty) => {
         // Every function forwards its arguments unchanged; the caller (the master) upholds the
         // FMI 2.0 contract of the function, which is exactly what the forwarded-to function

@@ -32,7 +32,7 @@ use std::panic::{AssertUnwindSafe, catch_unwind};
 /// When `n > 0` and `p` is not NULL, `p` points to `n` initialised elements that stay valid and
 /// unaliased by writes for `'a`.
 #[inline]
-unsafe fn slice<'a, X>(p: *const X, n: usize, what: &str) -> Result<&'a [X], String> {
+pub(crate) unsafe fn slice<'a, X>(p: *const X, n: usize, what: &str) -> Result<&'a [X], String> {
     if n == 0 {
         return Ok(&[]);
     }
@@ -46,7 +46,11 @@ unsafe fn slice<'a, X>(p: *const X, n: usize, what: &str) -> Result<&'a [X], Str
 /// # Safety
 /// As [`slice`], and the elements are writable and not otherwise referenced for `'a`.
 #[inline]
-unsafe fn slice_mut<'a, X>(p: *mut X, n: usize, what: &str) -> Result<&'a mut [X], String> {
+pub(crate) unsafe fn slice_mut<'a, X>(
+    p: *mut X,
+    n: usize,
+    what: &str,
+) -> Result<&'a mut [X], String> {
     if n == 0 {
         return Ok(&mut []);
     }
@@ -82,7 +86,7 @@ unsafe fn c_str<'a>(p: *const c_char) -> Option<&'a CStr> {
 
 /// # Safety
 /// `p` is NULL or valid for one write of `X`.
-unsafe fn write_out<X>(p: *mut X, v: X, what: &str) -> Result<(), String> {
+pub(crate) unsafe fn write_out<X>(p: *mut X, v: X, what: &str) -> Result<(), String> {
     if p.is_null() {
         return Err(format!("{what} is NULL"));
     }
@@ -126,7 +130,7 @@ fn panic_text(payload: &(dyn std::any::Any + Send)) -> String {
 ///
 /// # Safety
 /// See [`instance`].
-unsafe fn with<T: CoSimModel>(
+pub(crate) unsafe fn with<T: CoSimModel>(
     c: fmi2Component,
     func: Func,
     args: impl FnOnce() -> String,
@@ -327,11 +331,19 @@ pub unsafe fn instantiate<T: CoSimModel>(
             Some(n) if n.is_empty() => return refuse("instanceName is empty".into()),
             Some(n) => n,
         };
-        if fmu_type != fmi2CoSimulation {
+        let model_exchange = T::model_exchange().is_some();
+        if fmu_type == fmi2ModelExchange && !model_exchange {
             return refuse(format!(
                 "fmuType {} requested, but {} supports Co-Simulation (fmi2CoSimulation = 1) only",
                 fmu_type.0,
                 T::MODEL_IDENTIFIER
+            ));
+        }
+        if fmu_type != fmi2CoSimulation && fmu_type != fmi2ModelExchange {
+            return refuse(format!(
+                "fmuType {} requested, but that is neither fmi2ModelExchange (0) nor \
+                 fmi2CoSimulation (1)",
+                fmu_type.0
             ));
         }
         let table = table::table::<T>();
@@ -386,7 +398,8 @@ pub unsafe fn instantiate<T: CoSimModel>(
                 return std::ptr::null_mut();
             }
         };
-        let inst = Instance::new(&name, logger, resources, model);
+        let mut inst = Instance::new(&name, logger, resources, model);
+        inst.model_exchange = fmu_type == fmi2ModelExchange;
         inst.trace(Func::Instantiate, || {
             format!(
                 "instanceName=\"{name}\", fmuResourceLocation={}, loggingOn={logging_on}",
@@ -1142,6 +1155,9 @@ unsafe fn status_query<T: CoSimModel, X>(
     query: impl FnOnce(&Instance<T>) -> Result<(fmi2Status, Option<X>), Fail>,
 ) -> fmi2Status {
     let body = |inst: &mut Instance<T>| -> Res {
+        if inst.model_exchange {
+            return Err(crate::model_exchange::NOT_CO_SIMULATION.into());
+        }
         if value.is_null() {
             return Err("value is NULL".into());
         }

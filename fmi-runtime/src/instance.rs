@@ -122,6 +122,8 @@ pub struct Instance<T: CoSimModel> {
     /// Live FMU states, by the address handed out.
     pub(crate) snapshots: HashMap<usize, Box<Snapshot<T>>>,
     pub(crate) last_error: Option<String>,
+    /// Instantiated as fmi2ModelExchange (the logic is in [`crate::model_exchange`]).
+    pub(crate) model_exchange: bool,
 }
 
 impl<T: CoSimModel> Instance<T> {
@@ -141,6 +143,7 @@ impl<T: CoSimModel> Instance<T> {
             strings: Vec::new(),
             snapshots: HashMap::new(),
             last_error: None,
+            model_exchange: false,
         }
     }
 
@@ -294,6 +297,7 @@ impl<T: CoSimModel> Instance<T> {
             tolerance,
         };
         self.time = start;
+        self.me_set_model_time(start);
         Ok(fmi2OK)
     }
 
@@ -310,7 +314,12 @@ impl<T: CoSimModel> Instance<T> {
         self.dirty = true;
         self.calculate_if_dirty();
         self.last_step_discarded = false;
-        self.state = State::StepComplete;
+        self.state = if self.model_exchange {
+            self.me_set_model_time(start);
+            State::EventMode
+        } else {
+            State::StepComplete
+        };
         self.event(|| format!("initialized at t = {start}"));
         Ok(fmi2OK)
     }
@@ -338,6 +347,28 @@ impl<T: CoSimModel> Instance<T> {
             self.model.calculate();
             self.dirty = false;
         }
+    }
+
+    /// Model Exchange: the time the model's equations are evaluated at (a co-simulation
+    /// instance's model sees it too, so its derivative rows read at the start time).
+    fn me_set_model_time(&mut self, t: f64) {
+        if let Some(me) = T::model_exchange() {
+            (me.set_time)(&mut self.model, t);
+            self.dirty = true;
+        }
+    }
+
+    /// A restored state must be one this instance's interface reaches.
+    fn me_check_restorable(&self, s: State) -> Result<(), String> {
+        if (self.model_exchange && s.is_co_simulation_only())
+            || (!self.model_exchange && s.is_model_exchange_only())
+        {
+            return Err(format!(
+                "serialized state holds state {s}, which an instance of the other interface \
+                 (Co-Simulation / Model Exchange) reaches, not this one"
+            ));
+        }
+        Ok(())
     }
 
     // ---- get / set ----
@@ -1059,6 +1090,9 @@ impl<T: CoSimModel> Instance<T> {
                 "serialized state holds state code {}, which cannot be restored",
                 data.state
             ));
+        }
+        if let Some(s) = state {
+            self.me_check_restorable(s)?;
         }
         if !data.time.is_finite() {
             return Err(format!(

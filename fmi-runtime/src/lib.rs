@@ -7,6 +7,9 @@
 //! | module | what |
 //! |---|---|
 //! | [`model`] | the contract a unit implements (variable table, life cycle, stepping) |
+//! | [`model_exchange`] | the Model Exchange contract of a unit (states, derivative function) |
+//! | [`ffi_me`] | the Model Exchange functions: their state machine, checks and bodies |
+//! | `describe_me` | the Model Exchange part of modelDescription.xml |
 //! | [`c_types`] | the FMI 2.0 C types, as the headers spell them |
 //! | [`export`] | `export_fmu!` |
 //! | [`ffi`] | the generic bodies of the exported functions: pointers, panics, state checks |
@@ -27,7 +30,11 @@
 //! generators, the session and what `export_fmu!` needs.
 pub mod model;
 pub use model::*;
+pub mod model_exchange;
+pub use model_exchange::{ModelExchange, StateDerivative};
+mod describe_me;
 mod fast_paths;
+pub mod ffi_me;
 mod session;
 pub use fast_paths::check_real_fast_paths;
 pub use session::Session;
@@ -38,6 +45,7 @@ pub mod describe;
 pub mod documentation;
 pub mod envelope;
 pub mod export;
+mod export_me;
 pub mod ffi;
 mod instance;
 pub mod logging;

@@ -159,6 +159,31 @@ pub enum StepOutcome {
     Discard(String),
 }
 
+/// The Model Exchange side of a unit, as the runtime calls it: plain function pointers, made
+/// by [`crate::model_exchange::hooks`] from a unit's [`crate::ModelExchange`] declaration and
+/// handed out by [`CoSimModel::model_exchange`]. `states` names the rows of the continuous
+/// states, in the order of the state vector.
+pub struct ModelExchangeHooks<M> {
+    pub states: &'static [&'static str],
+    /// The rows `der(<state>)` the runtime appends to the table (value references after it).
+    pub derivative_rows: fn() -> Vec<Variable<M>>,
+    /// Per state, the states and inputs its derivative depends on (ModelStructure/Derivatives).
+    pub derivative_dependencies: fn() -> Vec<Vec<String>>,
+    pub nominals: fn(&mut [f64]),
+    pub set_time: fn(&mut M, f64),
+    pub get_states: fn(&M, &mut [f64]),
+    pub set_states: fn(&mut M, &[f64]) -> Result<(), String>,
+    pub derivatives: fn(&M, &mut [f64]) -> Result<(), String>,
+}
+
+impl<M> Clone for ModelExchangeHooks<M> {
+    fn clone(&self) -> Self {
+        *self
+    }
+}
+
+impl<M> Copy for ModelExchangeHooks<M> {}
+
 /// A co-simulation model, as the runtime sees it.
 ///
 /// Life of an instance: [`CoSimModel::new`] sets every start value; the master sets parameters
@@ -268,6 +293,13 @@ pub trait CoSimModel: Clone + Send + Serialize + DeserializeOwned + 'static {
     /// Advances from `t` to `t + h`. On `Discard` or `Err` the model must keep its last good
     /// state.
     fn do_step(&mut self, t: f64, h: f64) -> Result<StepOutcome, String>;
+
+    /// The Model Exchange side of the unit: `None` (the default) for a co-simulation-only
+    /// unit. A unit that implements [`crate::ModelExchange`] answers
+    /// `Some(fmi_runtime::model_exchange::hooks::<Self>())`.
+    fn model_exchange() -> Option<ModelExchangeHooks<Self>> {
+        None
+    }
 
     /// d(output)/d(input) for the value references given, at the current point:
     /// `dv_unknown[i] = sum_j d unknown_i / d known_j * dv_known[j]`, where the model knows it

@@ -1,5 +1,9 @@
-//! The FMI 2.0 co-simulation state machine: the states and, per function, the set of states in
-//! which a call is allowed (the table of docs/FMI.md section 4, one bitmask per function).
+//! The FMI 2.0 state machines of co-simulation and Model Exchange: the states and, per function,
+//! the set of states in which a call is allowed (the tables of docs/FMI.md sections 4 and 4a,
+//! one bitmask per function). The two interfaces share Instantiated, InitializationMode,
+//! Terminated, Error and Fatal; EventMode and ContinuousTimeMode are Model Exchange's own, the
+//! step states co-simulation's, so a function of one interface is never allowed in a state only
+//! the other reaches (the shared states are told apart by the instance's interface).
 
 /// States of a co-simulation slave.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -17,10 +21,14 @@ pub enum State {
     Terminated = 7,
     Error = 8,
     Fatal = 9,
+    /// Model Exchange: after fmi2ExitInitializationMode and fmi2EnterEventMode.
+    EventMode = 10,
+    /// Model Exchange: after fmi2EnterContinuousTimeMode, while the importer integrates.
+    ContinuousTimeMode = 11,
 }
 
 impl State {
-    pub const ALL: [State; 10] = [
+    pub const ALL: [State; 12] = [
         State::StartAndEnd,
         State::Instantiated,
         State::InitializationMode,
@@ -31,7 +39,22 @@ impl State {
         State::Terminated,
         State::Error,
         State::Fatal,
+        State::EventMode,
+        State::ContinuousTimeMode,
     ];
+
+    /// Whether only a Model Exchange instance reaches the state.
+    pub const fn is_model_exchange_only(self) -> bool {
+        matches!(self, State::EventMode | State::ContinuousTimeMode)
+    }
+
+    /// Whether only a co-simulation instance reaches the state.
+    pub const fn is_co_simulation_only(self) -> bool {
+        matches!(
+            self,
+            State::StepComplete | State::StepInProgress | State::StepFailed | State::StepCanceled
+        )
+    }
 
     #[inline]
     pub const fn bit(self) -> u16 {
@@ -54,6 +77,8 @@ impl State {
             State::Terminated => "Terminated",
             State::Error => "Error",
             State::Fatal => "Fatal",
+            State::EventMode => "EventMode",
+            State::ContinuousTimeMode => "ContinuousTimeMode",
         }
     }
 }
@@ -85,6 +110,8 @@ const LIVE: u16 = mask(&[
     StepCanceled,
     Terminated,
     Error,
+    EventMode,
+    ContinuousTimeMode,
 ]);
 const READABLE: u16 = mask(&[
     InitializationMode,
@@ -93,8 +120,24 @@ const READABLE: u16 = mask(&[
     StepCanceled,
     Terminated,
     Error,
+    EventMode,
+    ContinuousTimeMode,
 ]);
-const SETTABLE: u16 = mask(&[Instantiated, InitializationMode, StepComplete]);
+const SETTABLE: u16 = mask(&[
+    Instantiated,
+    InitializationMode,
+    StepComplete,
+    EventMode,
+    ContinuousTimeMode,
+]);
+/// Model Exchange: where the model's equations may be evaluated (derivatives, states).
+const EVALUABLE: u16 = mask(&[
+    InitializationMode,
+    EventMode,
+    ContinuousTimeMode,
+    Terminated,
+    Error,
+]);
 const STATUS: u16 = mask(&[StepComplete, StepInProgress, StepFailed, Terminated]);
 
 /// Every function of the FMI 2.0 co-simulation interface.
@@ -134,10 +177,21 @@ pub enum Func {
     GetIntegerStatus,
     GetBooleanStatus,
     GetStringStatus,
+    // Model Exchange
+    SetTime,
+    SetContinuousStates,
+    GetDerivatives,
+    GetEventIndicators,
+    GetContinuousStates,
+    GetNominalsOfContinuousStates,
+    EnterEventMode,
+    NewDiscreteStates,
+    EnterContinuousTimeMode,
+    CompletedIntegratorStep,
 }
 
 impl Func {
-    pub const ALL: [Func; 34] = [
+    pub const ALL: [Func; 44] = [
         Func::GetTypesPlatform,
         Func::GetVersion,
         Func::SetDebugLogging,
@@ -172,7 +226,50 @@ impl Func {
         Func::GetIntegerStatus,
         Func::GetBooleanStatus,
         Func::GetStringStatus,
+        Func::SetTime,
+        Func::SetContinuousStates,
+        Func::GetDerivatives,
+        Func::GetEventIndicators,
+        Func::GetContinuousStates,
+        Func::GetNominalsOfContinuousStates,
+        Func::EnterEventMode,
+        Func::NewDiscreteStates,
+        Func::EnterContinuousTimeMode,
+        Func::CompletedIntegratorStep,
     ];
+
+    /// The functions of the Model Exchange interface only.
+    pub const fn is_model_exchange_only(self) -> bool {
+        matches!(
+            self,
+            Func::SetTime
+                | Func::SetContinuousStates
+                | Func::GetDerivatives
+                | Func::GetEventIndicators
+                | Func::GetContinuousStates
+                | Func::GetNominalsOfContinuousStates
+                | Func::EnterEventMode
+                | Func::NewDiscreteStates
+                | Func::EnterContinuousTimeMode
+                | Func::CompletedIntegratorStep
+        )
+    }
+
+    /// The functions of the co-simulation interface only.
+    pub const fn is_co_simulation_only(self) -> bool {
+        matches!(
+            self,
+            Func::SetRealInputDerivatives
+                | Func::GetRealOutputDerivatives
+                | Func::DoStep
+                | Func::CancelStep
+                | Func::GetStatus
+                | Func::GetRealStatus
+                | Func::GetIntegerStatus
+                | Func::GetBooleanStatus
+                | Func::GetStringStatus
+        )
+    }
 
     /// The C name, e.g. "fmi2DoStep".
     pub fn name(self) -> &'static str {
@@ -211,6 +308,16 @@ impl Func {
             Func::GetIntegerStatus => "fmi2GetIntegerStatus",
             Func::GetBooleanStatus => "fmi2GetBooleanStatus",
             Func::GetStringStatus => "fmi2GetStringStatus",
+            Func::SetTime => "fmi2SetTime",
+            Func::SetContinuousStates => "fmi2SetContinuousStates",
+            Func::GetDerivatives => "fmi2GetDerivatives",
+            Func::GetEventIndicators => "fmi2GetEventIndicators",
+            Func::GetContinuousStates => "fmi2GetContinuousStates",
+            Func::GetNominalsOfContinuousStates => "fmi2GetNominalsOfContinuousStates",
+            Func::EnterEventMode => "fmi2EnterEventMode",
+            Func::NewDiscreteStates => "fmi2NewDiscreteStates",
+            Func::EnterContinuousTimeMode => "fmi2EnterContinuousTimeMode",
+            Func::CompletedIntegratorStep => "fmi2CompletedIntegratorStep",
         }
     }
 
@@ -231,14 +338,16 @@ impl Func {
             | Func::DeSerializeFMUstate => LIVE,
             Func::SetupExperiment | Func::EnterInitializationMode => Instantiated.bit(),
             Func::ExitInitializationMode => InitializationMode.bit(),
-            Func::Terminate => mask(&[StepComplete, StepFailed]),
+            Func::Terminate => mask(&[StepComplete, StepFailed, EventMode, ContinuousTimeMode]),
             Func::GetReal
             | Func::GetInteger
             | Func::GetBoolean
             | Func::GetString
             | Func::GetDirectionalDerivative => READABLE,
             Func::SetReal | Func::SetInteger | Func::SetBoolean | Func::SetString => SETTABLE,
-            Func::SetRealInputDerivatives => SETTABLE,
+            Func::SetRealInputDerivatives => {
+                mask(&[Instantiated, InitializationMode, StepComplete])
+            }
             Func::GetRealOutputDerivatives => {
                 mask(&[StepComplete, StepFailed, StepCanceled, Terminated, Error])
             }
@@ -249,6 +358,15 @@ impl Func {
             | Func::GetIntegerStatus
             | Func::GetBooleanStatus
             | Func::GetStringStatus => STATUS,
+            Func::SetTime => mask(&[EventMode, ContinuousTimeMode]),
+            Func::SetContinuousStates => ContinuousTimeMode.bit(),
+            Func::GetDerivatives | Func::GetEventIndicators | Func::GetContinuousStates => {
+                EVALUABLE
+            }
+            Func::GetNominalsOfContinuousStates => EVALUABLE | Instantiated.bit(),
+            Func::EnterEventMode => mask(&[EventMode, ContinuousTimeMode]),
+            Func::NewDiscreteStates | Func::EnterContinuousTimeMode => EventMode.bit(),
+            Func::CompletedIntegratorStep => ContinuousTimeMode.bit(),
         }
     }
 
@@ -286,6 +404,20 @@ mod tests {
         for (i, s) in State::ALL.iter().enumerate() {
             assert_eq!(State::from_u8(i as u8), Some(*s));
         }
-        assert_eq!(State::from_u8(10), None);
+        assert_eq!(State::from_u8(12), None);
+        // A function of one interface is never allowed in a state only the other reaches.
+        for f in Func::ALL {
+            for s in State::ALL {
+                if f.is_allowed_in(s) && f.is_model_exchange_only() {
+                    assert!(!s.is_co_simulation_only(), "{} in {s}", f.name());
+                }
+                if f.is_allowed_in(s) && f.is_co_simulation_only() {
+                    assert!(!s.is_model_exchange_only(), "{} in {s}", f.name());
+                }
+            }
+        }
+        assert!(Func::GetDerivatives.is_allowed_in(ContinuousTimeMode));
+        assert!(!Func::SetContinuousStates.is_allowed_in(EventMode));
+        assert!(!Func::DoStep.is_allowed_in(EventMode));
     }
 }

@@ -91,7 +91,7 @@ pub fn table<M: CoSimModel>() -> &'static Table<M> {
         None => {
             // Built without the lock held: `M::variables()` is the unit's code. Two threads may
             // race to build; the first insert wins and the other copy is dropped.
-            let variables = M::variables();
+            let variables = crate::model_exchange::all_rows::<M>();
             let access = pack(&variables);
             let built: Box<dyn Any + Send + Sync> = Box::new(Table::<M> {
                 variables,

@@ -1,0 +1,342 @@
+//! The Model Exchange functions (docs/FMI.md section 4a): the logic of each call on an
+//! [`Instance`] in safe Rust, and the generic bodies the exported `fmi2*` functions of
+//! [`crate::export_fmu!`]`(Model, model_exchange)` forward to, with the pointer handling,
+//! state checks and panic catching every function of [`crate::ffi`] has.
+//!
+//! A Model Exchange function on an instance made for Co-Simulation is an fmi2Error, as is any
+//! call outside the states of `crate::state` (illegal call sequence), a count that is not the
+//! number of states (`nx`) or of event indicators (0), a NULL array or output, and a non-finite
+//! time or state. A state the model refuses (outside its domain) or a derivative it cannot
+//! evaluate is fmi2Discard, leaving the instance as it was.
+//!
+//! # Safety (all functions)
+//!
+//! As [`crate::ffi`]: the caller upholds the FMI 2.0 contract of the function of the same name.
+
+use crate::c_types::*;
+use crate::ffi::{slice, slice_mut, with, write_out};
+use crate::instance::{Fail, Instance, Res};
+use crate::logging;
+use crate::model::{CoSimModel, ModelExchangeHooks};
+use crate::model_exchange::{NOT_MODEL_EXCHANGE, derivative_name};
+use crate::state::{Func, State};
+
+impl<T: CoSimModel> Instance<T> {
+    /// The Model Exchange side of the model, when this instance was made for it.
+    fn me(&self) -> Result<ModelExchangeHooks<T>, Fail> {
+        if !self.model_exchange {
+            return Err(NOT_MODEL_EXCHANGE.into());
+        }
+        T::model_exchange().ok_or_else(|| "internal error: the model has no Model Exchange".into())
+    }
+
+    /// `n` must be the number of continuous states.
+    fn me_count(&self, what: &str, n: usize) -> Result<ModelExchangeHooks<T>, Fail> {
+        let me = self.me()?;
+        if n != me.states.len() {
+            return Err(format!(
+                "{what} = {n}, but this FMU has {} continuous states",
+                me.states.len()
+            )
+            .into());
+        }
+        Ok(me)
+    }
+
+    fn me_discard(&self, func: Func, msg: &str) -> Res {
+        self.log(
+            fmi2Discard,
+            logging::LOG_STATUS_DISCARD,
+            &format!("{}: {msg}", func.name()),
+        );
+        Ok(fmi2Discard)
+    }
+
+    pub(crate) fn me_set_time(&mut self, t: f64) -> Res {
+        let me = self.me()?;
+        if !t.is_finite() {
+            return Err(format!("time {t} is not finite").into());
+        }
+        self.time = t;
+        (me.set_time)(&mut self.model, t);
+        self.dirty = true;
+        Ok(fmi2OK)
+    }
+
+    pub(crate) fn me_set_continuous_states(&mut self, x: &[f64]) -> Res {
+        let me = self.me()?;
+        if let Some((i, v)) = x.iter().enumerate().find(|(_, v)| !v.is_finite()) {
+            return Err(format!("x[{i}] ({}) = {v} is not finite", me.states[i]).into());
+        }
+        match (me.set_states)(&mut self.model, x) {
+            Ok(()) => {
+                self.dirty = true;
+                Ok(fmi2OK)
+            }
+            Err(msg) => self.me_discard(
+                Func::SetContinuousStates,
+                &format!("states refused, the FMU keeps its states: {msg}"),
+            ),
+        }
+    }
+
+    pub(crate) fn me_get_derivatives(&mut self, dx: &mut [f64]) -> Res {
+        let me = self.me()?;
+        self.calculate_if_dirty();
+        if let Err(msg) = (me.derivatives)(&self.model, dx) {
+            return self.me_discard(
+                Func::GetDerivatives,
+                &format!(
+                    "the derivatives cannot be evaluated at t = {}: {msg}",
+                    self.time
+                ),
+            );
+        }
+        if let Some((k, v)) = dx.iter().enumerate().find(|(_, v)| !v.is_finite()) {
+            return self.me_discard(
+                Func::GetDerivatives,
+                &format!(
+                    "{} evaluates to {v} at t = {}",
+                    derivative_name(me.states[k]),
+                    self.time
+                ),
+            );
+        }
+        Ok(fmi2OK)
+    }
+
+    pub(crate) fn me_get_continuous_states(&mut self, x: &mut [f64]) -> Res {
+        let me = self.me()?;
+        (me.get_states)(&self.model, x);
+        Ok(fmi2OK)
+    }
+
+    pub(crate) fn me_get_nominals(&mut self, x: &mut [f64]) -> Res {
+        let me = self.me()?;
+        (me.nominals)(x);
+        Ok(fmi2OK)
+    }
+
+    pub(crate) fn me_mode(&mut self, to: State) -> Res {
+        self.me()?;
+        self.state = to;
+        Ok(fmi2OK)
+    }
+}
+
+/// # Safety
+/// See the module documentation.
+pub unsafe fn set_time<T: CoSimModel>(c: fmi2Component, time: fmi2Real) -> fmi2Status {
+    // SAFETY: forwarded from the caller.
+    unsafe {
+        with::<T>(
+            c,
+            Func::SetTime,
+            || format!("time={time}"),
+            |i| i.me_set_time(time),
+        )
+    }
+}
+
+/// # Safety
+/// See the module documentation; `x` holds `nx` values.
+pub unsafe fn set_continuous_states<T: CoSimModel>(
+    c: fmi2Component,
+    x: *const fmi2Real,
+    nx: usize,
+) -> fmi2Status {
+    let body = |inst: &mut Instance<T>| -> Res {
+        inst.me_count("nx", nx)?;
+        // SAFETY: the master passes nx values (FMI contract).
+        let x = unsafe { slice(x, nx, "x") }?;
+        inst.me_set_continuous_states(x)
+    };
+    // SAFETY: forwarded from the caller.
+    unsafe { with::<T>(c, Func::SetContinuousStates, || format!("nx={nx}"), body) }
+}
+
+/// The body of a function that fills an array of `nx` values.
+///
+/// # Safety
+/// See the module documentation; `out` has room for `n` values.
+unsafe fn fill<T: CoSimModel>(
+    c: fmi2Component,
+    func: Func,
+    what: &'static str,
+    out: *mut fmi2Real,
+    n: usize,
+    logic: fn(&mut Instance<T>, &mut [f64]) -> Res,
+) -> fmi2Status {
+    let body = |inst: &mut Instance<T>| -> Res {
+        inst.me_count(if what == "x" { "nx" } else { "n" }, n)?;
+        // SAFETY: the master passes room for n values (FMI contract).
+        let out = unsafe { slice_mut(out, n, what) }?;
+        logic(inst, out)
+    };
+    // SAFETY: forwarded from the caller.
+    unsafe { with::<T>(c, func, || format!("n={n}"), body) }
+}
+
+/// # Safety
+/// See the module documentation; `derivatives` has room for `nx` values.
+pub unsafe fn get_derivatives<T: CoSimModel>(
+    c: fmi2Component,
+    derivatives: *mut fmi2Real,
+    nx: usize,
+) -> fmi2Status {
+    // SAFETY: forwarded from the caller.
+    unsafe {
+        fill::<T>(
+            c,
+            Func::GetDerivatives,
+            "derivatives",
+            derivatives,
+            nx,
+            Instance::me_get_derivatives,
+        )
+    }
+}
+
+/// # Safety
+/// See the module documentation; `x` has room for `nx` values.
+pub unsafe fn get_continuous_states<T: CoSimModel>(
+    c: fmi2Component,
+    x: *mut fmi2Real,
+    nx: usize,
+) -> fmi2Status {
+    // SAFETY: forwarded from the caller.
+    unsafe {
+        fill::<T>(
+            c,
+            Func::GetContinuousStates,
+            "x",
+            x,
+            nx,
+            Instance::me_get_continuous_states,
+        )
+    }
+}
+
+/// # Safety
+/// See the module documentation; `x_nominal` has room for `nx` values.
+pub unsafe fn get_nominals_of_continuous_states<T: CoSimModel>(
+    c: fmi2Component,
+    x_nominal: *mut fmi2Real,
+    nx: usize,
+) -> fmi2Status {
+    // SAFETY: forwarded from the caller.
+    unsafe {
+        fill::<T>(
+            c,
+            Func::GetNominalsOfContinuousStates,
+            "x_nominal",
+            x_nominal,
+            nx,
+            Instance::me_get_nominals,
+        )
+    }
+}
+
+/// These units have no event indicators: `ni` must be 0 (the array is not touched).
+///
+/// # Safety
+/// See the module documentation.
+pub unsafe fn get_event_indicators<T: CoSimModel>(
+    c: fmi2Component,
+    _event_indicators: *mut fmi2Real,
+    ni: usize,
+) -> fmi2Status {
+    let body = |inst: &mut Instance<T>| -> Res {
+        inst.me()?;
+        if ni != 0 {
+            return Err(format!("ni = {ni}, but this FMU has no event indicators (0)").into());
+        }
+        Ok(fmi2OK)
+    };
+    // SAFETY: forwarded from the caller.
+    unsafe { with::<T>(c, Func::GetEventIndicators, || format!("ni={ni}"), body) }
+}
+
+/// # Safety
+/// See the module documentation.
+pub unsafe fn enter_event_mode<T: CoSimModel>(c: fmi2Component) -> fmi2Status {
+    // SAFETY: forwarded from the caller.
+    unsafe {
+        with::<T>(c, Func::EnterEventMode, String::new, |i| {
+            i.me_mode(State::EventMode)
+        })
+    }
+}
+
+/// # Safety
+/// See the module documentation.
+pub unsafe fn enter_continuous_time_mode<T: CoSimModel>(c: fmi2Component) -> fmi2Status {
+    // SAFETY: forwarded from the caller.
+    unsafe {
+        with::<T>(c, Func::EnterContinuousTimeMode, String::new, |i| {
+            i.me_mode(State::ContinuousTimeMode)
+        })
+    }
+}
+
+/// No discrete states, no time events: every flag false.
+///
+/// # Safety
+/// See the module documentation; `event_info` is writable.
+pub unsafe fn new_discrete_states<T: CoSimModel>(
+    c: fmi2Component,
+    event_info: *mut fmi2EventInfo,
+) -> fmi2Status {
+    let body = |inst: &mut Instance<T>| -> Res {
+        inst.me()?;
+        let info = fmi2EventInfo {
+            newDiscreteStatesNeeded: fmi2False,
+            terminateSimulation: fmi2False,
+            nominalsOfContinuousStatesChanged: fmi2False,
+            valuesOfContinuousStatesChanged: fmi2False,
+            nextEventTimeDefined: fmi2False,
+            nextEventTime: 0.0,
+        };
+        // SAFETY: NULL (refused) or writable (FMI contract).
+        unsafe { write_out(event_info, info, "fmi2EventInfo") }?;
+        Ok(fmi2OK)
+    };
+    // SAFETY: forwarded from the caller.
+    unsafe { with::<T>(c, Func::NewDiscreteStates, String::new, body) }
+}
+
+/// No step event and no request to terminate.
+///
+/// # Safety
+/// See the module documentation; both outputs are writable.
+pub unsafe fn completed_integrator_step<T: CoSimModel>(
+    c: fmi2Component,
+    no_set_fmu_state_prior_to_current_point: fmi2Boolean,
+    enter_event_mode: *mut fmi2Boolean,
+    terminate_simulation: *mut fmi2Boolean,
+) -> fmi2Status {
+    let body = |inst: &mut Instance<T>| -> Res {
+        inst.me()?;
+        if enter_event_mode.is_null() || terminate_simulation.is_null() {
+            return Err("enterEventMode or terminateSimulation is NULL".into());
+        }
+        // SAFETY: non-NULL and writable (FMI contract).
+        unsafe { write_out(enter_event_mode, fmi2False, "enterEventMode") }?;
+        // SAFETY: as above.
+        unsafe { write_out(terminate_simulation, fmi2False, "terminateSimulation") }?;
+        Ok(fmi2OK)
+    };
+    // SAFETY: forwarded from the caller.
+    unsafe {
+        with::<T>(
+            c,
+            Func::CompletedIntegratorStep,
+            || {
+                format!(
+                    "noSetFMUStatePriorToCurrentPoint={no_set_fmu_state_prior_to_current_point}"
+                )
+            },
+            body,
+        )
+    }
+}

@@ -1,0 +1,136 @@
+//! The Model Exchange contract (docs/FMI.md section 4a): what a unit declares so that the same
+//! binary is also an FMI 2.0 Model Exchange FMU, whose importer integrates it.
+//!
+//! A unit names its continuous states (rows of its variable table, in the order of the state
+//! vector) and gives the derivative function: at the time set last ([`ModelExchange::set_time`]),
+//! the states set last and the inputs held, `der(x)`. The runtime derives everything else from
+//! that: the rows `der(<state>)` (value references after the unit's own rows, `derivative=`
+//! pointing at the state), `ModelStructure/Derivatives`, the `<ModelExchange>` element, the ME
+//! state machine and every ME function. There are no event indicators (`nz = 0`) and no
+//! discrete states. Like [`crate::model`], this module holds no C and no `unsafe`.
+
+use crate::model::{
+    Causality, CoSimModel, ModelExchangeHooks, Value, VarType, Variability, Variable,
+};
+
+/// The message of a co-simulation call on a Model Exchange instance.
+pub const NOT_CO_SIMULATION: &str =
+    "the instance was instantiated for Model Exchange; this is a co-simulation function";
+/// The message of a Model Exchange call on a co-simulation instance.
+pub const NOT_MODEL_EXCHANGE: &str =
+    "the instance was instantiated for Co-Simulation; this is a Model Exchange function";
+
+/// What the description says about the derivative of one continuous state.
+#[derive(Clone, Debug, PartialEq)]
+pub struct StateDerivative {
+    /// The description of the row `der(<state>)`.
+    pub description: String,
+    /// Its type (declared type, unit).
+    pub var_type: VarType,
+    /// The states and inputs it depends on (ModelStructure/Derivatives), by name.
+    pub depends_on: Vec<String>,
+    /// The inputs and parameters its value depends on in Initialization Mode (its
+    /// InitialUnknowns entry), by name.
+    pub initial_depends_on: Vec<String>,
+}
+
+/// A unit that is also a Model Exchange FMU. The derivative function must be the model code the
+/// co-simulation step integrates, evaluated at the time and states given.
+pub trait ModelExchange: CoSimModel {
+    /// The rows of the continuous states, in the order of the state vector (e.g. `q[1]`, ...).
+    /// Each must be a continuous Real output or local of [`CoSimModel::variables`].
+    const STATES: &'static [&'static str];
+
+    /// One entry per state of [`Self::STATES`], in that order.
+    fn state_derivatives() -> Vec<StateDerivative>;
+
+    /// The nominal value of each state (fmi2GetNominalsOfContinuousStates); 1 by default.
+    fn nominals(nominals: &mut [f64]) {
+        nominals.fill(1.0);
+    }
+
+    /// The time the next derivative is evaluated at (fmi2SetTime, and the start time).
+    fn set_time(&mut self, t: f64) {
+        let _ = t;
+    }
+
+    /// The current states (`x.len()` is the number of states).
+    fn continuous_states(&self, x: &mut [f64]);
+
+    /// Takes new states; the runtime has checked the count and that every value is finite. An
+    /// `Err` (a state outside the model's domain) keeps the old states and is answered
+    /// fmi2Discard with the message.
+    fn set_continuous_states(&mut self, x: &[f64]) -> Result<(), String>;
+
+    /// The derivatives of the states at the current time, states and held inputs. An `Err` (the
+    /// model cannot be evaluated there) is answered fmi2Discard with the message.
+    fn derivatives(&self, dx: &mut [f64]) -> Result<(), String>;
+}
+
+/// The function pointers the runtime drives a [`ModelExchange`] unit through.
+pub fn hooks<M: ModelExchange>() -> ModelExchangeHooks<M> {
+    ModelExchangeHooks {
+        states: M::STATES,
+        derivative_rows: derivative_rows::<M>,
+        derivative_dependencies: || {
+            M::state_derivatives()
+                .into_iter()
+                .map(|d| d.depends_on)
+                .collect()
+        },
+        nominals: M::nominals,
+        set_time: M::set_time,
+        get_states: M::continuous_states,
+        set_states: M::set_continuous_states,
+        derivatives: M::derivatives,
+    }
+}
+
+/// The derivative of state `k` as a row's getter reads it (NaN when the model cannot evaluate
+/// it: fmi2GetReal then refuses the value with its message).
+fn derivative_value<M: CoSimModel>(model: &M, k: usize) -> Value {
+    let Some(me) = M::model_exchange() else {
+        return Value::Real(f64::NAN);
+    };
+    let mut dx = vec![0.0; me.states.len()];
+    match (me.derivatives)(model, &mut dx) {
+        Ok(()) => Value::Real(dx.get(k).copied().unwrap_or(f64::NAN)),
+        Err(_) => Value::Real(f64::NAN),
+    }
+}
+
+/// The rows `der(<state>)` of a [`ModelExchange`] unit, computed from its declaration.
+fn derivative_rows<M: ModelExchange>() -> Vec<Variable<M>> {
+    M::STATES
+        .iter()
+        .zip(M::state_derivatives())
+        .enumerate()
+        .map(|(k, (state, d))| Variable {
+            name: derivative_name(state),
+            description: d.description,
+            causality: Causality::Local,
+            variability: Variability::Continuous,
+            var_type: d.var_type,
+            index: k,
+            get: derivative_value::<M>,
+            set: None,
+            depends_on: Vec::new(),
+            initial_depends_on: Some(d.initial_depends_on),
+        })
+        .collect()
+}
+
+/// `der(q[1])` for `q[1]`.
+pub fn derivative_name(state: &str) -> String {
+    format!("der({state})")
+}
+
+/// Every row of `M`: the unit's own ([`CoSimModel::variables`]), then, for a Model Exchange
+/// unit, the derivative rows. The table and the description are built from this list.
+pub fn all_rows<M: CoSimModel>() -> Vec<Variable<M>> {
+    let mut rows = M::variables();
+    if let Some(me) = M::model_exchange() {
+        rows.extend((me.derivative_rows)());
+    }
+    rows
+}
