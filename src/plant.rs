@@ -727,6 +727,28 @@ impl Arm {
         Ok(())
     }
 
+    /// Sets the time the next [`Arm::derivatives`] is evaluated at, keeping the state (a Model
+    /// Exchange importer's clock). Ignores a non-finite `t` (the caller refuses it).
+    pub fn set_time(&mut self, t: f64) {
+        if t.is_finite() {
+            self.t = t;
+        }
+    }
+
+    /// The state derivative `[dq, ddq]` at the arm's time and state with `tau + tau_ext` held:
+    /// the function every RK4 stage of [`Arm::step`] evaluates (friction and tau_d at that time
+    /// and state, `M ddq` solved by Cholesky). Errs when M(q) is not positive definite.
+    pub fn derivatives(
+        &self,
+        tau: &Vector3<f64>,
+        tau_ext: &Vector3<f64>,
+    ) -> Result<[f64; 6], PlantError> {
+        let u = tau + tau_ext;
+        let (q, dq) = (self.q(), self.dq());
+        let ddq = self.params.acceleration(self.t, &q, &dq, &u)?;
+        Ok([dq[0], dq[1], dq[2], ddq[0], ddq[1], ddq[2]])
+    }
+
     /// Advances from `t` to `t + h` with the torque `tau + tau_ext` held (ZOH), by `substeps`
     /// classic RK4 substeps; friction and tau_d are evaluated at every stage's time and state.
     ///

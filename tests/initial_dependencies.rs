@@ -7,7 +7,8 @@
 //!
 //! A dependency can hide at one point (W = 0 hides the RBF centres, the `sign` robust term hides
 //! `phi`, t = 0 hides the reference amplitude in e), so every base point is probed: two input
-//! magnitudes, two start times, and every combination of the enumeration parameters' items.
+//! magnitudes, two start times, every combination of the enumeration parameters' items, and
+//! with the Real parameters that start at 0 (the arm's start at rest) kept there or moved off.
 
 mod common;
 
@@ -16,11 +17,13 @@ use std::collections::{BTreeMap, BTreeSet};
 use fmi_master::describe::{Causality, VariableType};
 use fmi_master::fmu::{Instance, InstanceOptions, Value};
 
-/// One base point: a start time, an input magnitude and parameter overrides.
+/// One base point: a start time, an input magnitude, parameter overrides, and whether the Real
+/// parameters that start at 0 are moved off it (a start at rest, `dq0 = 0`, hides friction).
 struct Base {
     start_time: f64,
     input_scale: f64,
     overrides: Vec<(String, i32)>,
+    off_zero: bool,
 }
 
 /// A value of the known `name` other than `value`, inside the variable's range.
@@ -115,11 +118,14 @@ fn observed(model: &str) -> BTreeMap<String, BTreeSet<String>> {
     for start_time in [0.0, 0.37] {
         for input_scale in [1e-3, 0.3] {
             for overrides in &combinations {
-                bases.push(Base {
-                    start_time,
-                    input_scale,
-                    overrides: overrides.clone(),
-                });
+                for off_zero in [false, true] {
+                    bases.push(Base {
+                        start_time,
+                        input_scale,
+                        overrides: overrides.clone(),
+                        off_zero,
+                    });
+                }
             }
         }
     }
@@ -143,6 +149,18 @@ fn observed(model: &str) -> BTreeMap<String, BTreeSet<String>> {
         instance.enter_initialization_mode().unwrap();
         for (name, item) in &base.overrides {
             instance.set_value(name, &Value::Integer(*item)).unwrap();
+        }
+        if base.off_zero {
+            for known in knowns
+                .iter()
+                .filter(|v| v.causality == Causality::Parameter)
+            {
+                let value = instance.get_value(&known.name).unwrap();
+                if value == Value::Real(0.0) {
+                    let other = moved(&fmu, &known.name, &value);
+                    instance.set_value(&known.name, &other).unwrap();
+                }
+            }
         }
         // Inputs at a generic point: every one different, none zero.
         for (k, v) in knowns

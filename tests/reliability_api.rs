@@ -974,7 +974,14 @@ fn run_op<'u>(
                     &*cb,
                 ),
                 3 => (name.as_ptr(), CO_SIMULATION, null(), null(), &*cb),
-                4 => (name.as_ptr(), 0, u.guid.as_ptr(), null(), &*cb),
+                // Model Exchange where the unit has none, else a type that is neither.
+                4 => (
+                    name.as_ptr(),
+                    if u.model_exchange { 2 } else { 0 },
+                    u.guid.as_ptr(),
+                    null(),
+                    &*cb,
+                ),
                 5 => (
                     name.as_ptr(),
                     CO_SIMULATION,

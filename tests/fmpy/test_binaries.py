@@ -5,6 +5,7 @@ import subprocess
 import zipfile
 
 import pytest
+from fmpy import read_model_description
 
 from conftest import MODELS as UNITS, fmu_dir
 
@@ -20,6 +21,13 @@ FMI2_FUNCTIONS = {
     "fmi2GetDirectionalDerivative", "fmi2SetRealInputDerivatives", "fmi2GetRealOutputDerivatives",
     "fmi2DoStep", "fmi2CancelStep", "fmi2GetStatus", "fmi2GetRealStatus", "fmi2GetIntegerStatus",
     "fmi2GetBooleanStatus", "fmi2GetStringStatus",
+}
+# Every function of the FMI 2.0 Model Exchange API, exported besides by the units whose model
+# description has a <ModelExchange> element (one binary for both interfaces).
+FMI2_ME_FUNCTIONS = {
+    "fmi2SetTime", "fmi2SetContinuousStates", "fmi2GetDerivatives", "fmi2GetEventIndicators",
+    "fmi2GetContinuousStates", "fmi2GetNominalsOfContinuousStates", "fmi2EnterEventMode",
+    "fmi2NewDiscreteStates", "fmi2EnterContinuousTimeMode", "fmi2CompletedIntegratorStep",
 }
 # The C runtime, and libgcc_s (Rust's unwinder, which glibc itself needs): see the README.
 ALLOWED_LIBRARIES = {"libc.so.6", "libm.so.6", "libpthread.so.0", "libdl.so.2", "libgcc_s.so.1",
@@ -39,7 +47,8 @@ def test_only_and_all_fmi2_functions_are_exported(unit, tmp_path):
     out = subprocess.run(["nm", "-D", "--defined-only", binary(unit, tmp_path)],
                          check=True, capture_output=True, text=True).stdout
     symbols = {line.split()[-1] for line in out.splitlines() if line.strip()}
-    assert symbols == FMI2_FUNCTIONS
+    model_exchange = read_model_description(os.path.join(FMU_DIR, f"{unit}.fmu")).modelExchange
+    assert symbols == FMI2_FUNCTIONS | (FMI2_ME_FUNCTIONS if model_exchange else set())
 
 
 @pytest.mark.parametrize("unit", UNITS)

@@ -206,6 +206,8 @@ pub struct Unit {
     pub guid: CString,
     pub vars: Vec<Var>,
     pub categories: Vec<String>,
+    /// The description has `<ModelExchange>`: fmuType 0 is a valid instantiation.
+    pub model_exchange: bool,
     _lib: libloading::Library,
 }
 
@@ -250,6 +252,7 @@ impl Unit {
             guid: CString::new(md.guid.clone()).unwrap(),
             vars,
             categories: md.log_categories.iter().map(|c| c.name.clone()).collect(),
+            model_exchange: md.model_exchange.is_some(),
             _lib: lib,
         }
     }

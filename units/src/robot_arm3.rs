@@ -617,6 +617,96 @@ impl CoSimModel for RobotArm3 {
             }),
         )
     }
+
+    fn model_exchange() -> Option<fmi_runtime::ModelExchangeHooks<Self>> {
+        Some(fmi_runtime::model_exchange::hooks::<Self>())
+    }
+}
+
+/// Model Exchange (docs/FMI.md section 4a): the states are `q`, `dq`; their derivatives are
+/// [`Arm::derivatives`], the function each RK4 stage of the co-simulation step evaluates, at
+/// the time and state the importer set, with `tau + tau_ext` as set (held).
+impl fmi_runtime::ModelExchange for RobotArm3 {
+    const STATES: &'static [&'static str] = &["q[1]", "q[2]", "q[3]", "dq[1]", "dq[2]", "dq[3]"];
+
+    fn state_derivatives() -> Vec<fmi_runtime::StateDerivative> {
+        let joints = |family: &'static str| (0..3).map(move |i| elem(family, i).to_string());
+        let all: Vec<String> = ["q", "dq", "tau", "tau_ext"]
+            .iter()
+            .flat_map(|f| joints(f))
+            .collect();
+        // At initialization ddq is computed from the start state and every parameter of the
+        // equations (the presets set alpha and beta, `substeps` plays no part).
+        let mut initial: Vec<String> = ["q0", "dq0", "tau", "tau_ext", "m", "l", "J"]
+            .iter()
+            .chain(&["fv", "fc", "alpha", "beta"])
+            .flat_map(|f| joints(f))
+            .collect();
+        initial.extend(["g", "model", "disturbance"].map(String::from));
+        let velocity = (0..3).map(|i| fmi_runtime::StateDerivative {
+            description: format!(
+                "Derivative of q[{}]: the angular velocity dq[{}]",
+                i + 1,
+                i + 1
+            ),
+            var_type: real_type(Some("AngularVelocity"), None),
+            depends_on: vec![elem("dq", i).to_string()],
+            initial_depends_on: vec![elem("dq0", i).to_string()],
+        });
+        let acceleration = (0..3).map(|i| fmi_runtime::StateDerivative {
+            description: format!(
+                "Derivative of dq[{}]: the angular acceleration from M ddq = tau + tau_ext - C dq - G - F - tau_d(t)",
+                i + 1
+            ),
+            var_type: real_type(Some("AngularAcceleration"), None),
+            depends_on: all.clone(),
+            initial_depends_on: initial.clone(),
+        });
+        velocity.chain(acceleration).collect()
+    }
+
+    fn set_time(&mut self, t: f64) {
+        self.arm.set_time(t);
+    }
+
+    fn continuous_states(&self, x: &mut [f64]) {
+        for (i, v) in x.iter_mut().enumerate().take(3) {
+            *v = self.q_out(i);
+        }
+        for (i, v) in x.iter_mut().skip(3).enumerate() {
+            *v = self.dq_out(i);
+        }
+    }
+
+    fn set_continuous_states(&mut self, x: &[f64]) -> Result<(), String> {
+        let x: [f64; 6] = x
+            .try_into()
+            .map_err(|_| format!("{} states given, the arm has 6", x.len()))?;
+        let t = self.arm.time();
+        self.arm.set_state(x, t).map_err(|e| e.to_string())
+    }
+
+    fn derivatives(&self, dx: &mut [f64]) -> Result<(), String> {
+        let (tau, tau_ext) = (self.tau.into(), self.tau_ext.into());
+        let d = if self.initialized {
+            self.arm.derivatives(&tau, &tau_ext)
+        } else {
+            // Initialization Mode: the start state and the parameters as the run will take
+            // them (the disturbance preset applied), at the start time.
+            let mut params = self.params.clone();
+            if let Some(Some(p)) = preset_from_value(self.disturbance) {
+                params = params.with_disturbance(p);
+            }
+            let mut arm = Arm::new(params).map_err(|e| e.to_string())?;
+            arm.set_time(self.arm.time());
+            arm.derivatives(&tau, &tau_ext)
+        };
+        let d = d.map_err(|e| e.to_string())?;
+        for (o, v) in dx.iter_mut().zip(d) {
+            *o = v;
+        }
+        Ok(())
+    }
 }
 
 #[cfg(test)]

@@ -134,6 +134,52 @@ impl CoSimModel for VanDerPol {
         (self.x, self.steps) = (x, steps);
         Ok(StepOutcome::Ok)
     }
+
+    fn model_exchange() -> Option<fmi_runtime::ModelExchangeHooks<Self>> {
+        Some(fmi_runtime::model_exchange::hooks::<Self>())
+    }
+}
+
+/// Model Exchange (docs/FMI.md section 4a, docs/UNITS.md section 6): the states `x0`, `x1`
+/// and [`derivatives`], the function the co-simulation's Euler steps take.
+impl fmi_runtime::ModelExchange for VanDerPol {
+    const STATES: &'static [&'static str] = &["x0", "x1"];
+
+    fn state_derivatives() -> Vec<fmi_runtime::StateDerivative> {
+        let real = real_type(None, None);
+        vec![
+            fmi_runtime::StateDerivative {
+                description: "Derivative of x0: x1".into(),
+                var_type: real.clone(),
+                depends_on: vec!["x1".into()],
+                // From the fixed start values (2, 0) alone.
+                initial_depends_on: Vec::new(),
+            },
+            fmi_runtime::StateDerivative {
+                description: "Derivative of x1: mu ((1 - x0^2) x1) - x0".into(),
+                var_type: real,
+                depends_on: vec!["x0".into(), "x1".into()],
+                // mu multiplies x1, which starts at 0: the start value is -x0 = -2 for any mu.
+                initial_depends_on: Vec::new(),
+            },
+        ]
+    }
+
+    fn continuous_states(&self, x: &mut [f64]) {
+        x.copy_from_slice(&self.x);
+    }
+
+    fn set_continuous_states(&mut self, x: &[f64]) -> Result<(), String> {
+        self.x = x
+            .try_into()
+            .map_err(|_| format!("{} states given, VanDerPol has 2", x.len()))?;
+        Ok(())
+    }
+
+    fn derivatives(&self, dx: &mut [f64]) -> Result<(), String> {
+        dx.copy_from_slice(&derivatives(self.mu, self.x));
+        Ok(())
+    }
 }
 
 #[cfg(test)]
