@@ -1,6 +1,7 @@
 //! The paper's closed loop through the built FMUs with the project's master equals the same loop
 //! in-process (plant + controller from `robotarm`) to 1e-12, and the generated SSP file runs to
-//! the same result as the explicit FMU list.
+//! the same result as the explicit FMU list; the plant run through its Model Exchange interface
+//! (integrated by the master) gives the co-simulation q, dq to 1e-12.
 //!
 //! Needs the built units: the README's test command builds them into `FMU_DIR` (default
 //! `target/fmu`) before running the tests.
@@ -181,4 +182,64 @@ fn generated_ssp_runs_to_the_same_result_as_the_fmu_list() {
         via_ssp.values, listed.values,
         "the SSP run differs from the FMU-list run"
     );
+}
+
+/// The largest difference of q and dq between two recordings of one grid.
+fn max_state_difference(a: &Recording, b: &Recording) -> f64 {
+    assert_eq!(a.time, b.time, "the time grids differ");
+    ["q", "dq"]
+        .iter()
+        .flat_map(|name| {
+            column3(a, "RobotArm3", name)
+                .into_iter()
+                .zip(column3(b, "RobotArm3", name))
+                .map(|(x, y)| (x - y).amax())
+        })
+        .fold(0.0, f64::max)
+}
+
+/// The plant through its Model Exchange interface, integrated by our master with the same
+/// fixed-step RK4 (inputs held), gives the co-simulation loop's q and dq: the 20 s paper loop,
+/// and a 2 s loop with the large disturbance and 4 substeps per step.
+#[test]
+fn plant_through_model_exchange_equals_the_co_simulation_loop_to_1e_12() {
+    if common::units_missing() {
+        return;
+    }
+    let cases: [(f64, &[(&str, &str)]); 2] = [
+        (20.0, &[("RobotArm3.disturbance", "general")]),
+        (
+            DURATION,
+            &[
+                ("RobotArm3.disturbance", "large"),
+                ("RobotArm3.substeps", "4"),
+            ],
+        ),
+    ];
+    for (duration, bindings) in cases {
+        let bindings: Vec<(String, String)> = bindings
+            .iter()
+            .map(|(k, v)| (k.to_string(), v.to_string()))
+            .collect();
+        let substeps = bindings
+            .iter()
+            .find(|(k, _)| k == "RobotArm3.substeps")
+            .map_or(1, |(_, v)| v.parse().unwrap());
+        let experiment = Experiment {
+            stop_time: duration,
+            ..experiment()
+        };
+        let cs = closed_loop("RbfSmc", &bindings)
+            .run(&experiment, &quiet())
+            .unwrap();
+        let mut system = closed_loop("RbfSmc", &bindings);
+        system.use_model_exchange("RobotArm3", substeps).unwrap();
+        let me = system.run(&experiment, &quiet()).unwrap();
+        assert!(!me.partial && me.len() == cs.len());
+        let d = max_state_difference(&cs, &me);
+        assert!(
+            d <= 1e-12,
+            "{bindings:?}: ME and CS plants differ by {d:e} rad"
+        );
+    }
 }

@@ -114,6 +114,7 @@ fn run_command(cli: Cli) -> Result<()> {
                 ssp: None,
                 write_ssp: None,
                 set: Vec::new(),
+                plant_interface: Default::default(),
                 fmu_dir: Some(fmu_dir),
                 out: Some(args.out.join("closed_loop.csv")),
                 plot: Some(args.out.join("closed_loop.svg")),

@@ -1,7 +1,7 @@
 //! `fmu-build run`: one closed loop through the FMUs with our master, configured by flags or
 //! read from an SSP file, and optionally written to one.
 
-use crate::scenario::{ControllerKind, Disturbance, FmuSet, Scenario};
+use crate::scenario::{ControllerKind, Disturbance, FmuSet, PlantInterface, Scenario};
 use crate::{analysis, cargo_build, closed_loop_report, write_json};
 use anyhow::{Context, Result, anyhow, bail};
 use fmi_master::ssp::{self, SspExperiment};
@@ -32,6 +32,10 @@ pub struct RunArgs {
     /// `RobotArm3.model=planar`); repeatable.
     #[arg(long = "set", value_name = "INSTANCE.VAR=VALUE")]
     pub set: Vec<String>,
+    /// The plant's interface: `cs` (its own RK4 in fmi2DoStep) or `me` (Model Exchange,
+    /// integrated by the master with the same fixed-step RK4, inputs held over the step).
+    #[arg(long, value_enum, default_value = "cs", conflicts_with = "ssp")]
+    pub plant_interface: PlantInterface,
     /// Folder of the .fmu files [default: <target>/fmu].
     #[arg(long)]
     pub fmu_dir: Option<PathBuf>,
@@ -65,6 +69,7 @@ pub fn run(args: &RunArgs) -> Result<()> {
         duration: args.duration.unwrap_or(20.0),
         step: args.step.unwrap_or(1e-3),
         parameters,
+        plant_interface: args.plant_interface,
     };
     let fmus = FmuSet::load(
         &args

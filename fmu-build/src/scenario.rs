@@ -75,6 +75,17 @@ impl Disturbance {
     }
 }
 
+/// Which interface of RobotArm3 the master runs.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum)]
+pub enum PlantInterface {
+    /// Co-simulation: the unit's own RK4 (fmi2DoStep).
+    #[default]
+    Cs,
+    /// Model Exchange: the master's fixed-step RK4 over the unit's states and derivatives,
+    /// with as many substeps as the plant's `substeps` binding (default 1), inputs held.
+    Me,
+}
+
 /// One closed-loop run through the FMUs.
 #[derive(Clone, Debug)]
 pub struct Scenario {
@@ -84,6 +95,7 @@ pub struct Scenario {
     pub step: f64,
     /// Extra `Instance.variable = value` bindings, applied after the controller's own.
     pub parameters: Vec<(String, String)>,
+    pub plant_interface: PlantInterface,
 }
 
 impl Scenario {
@@ -95,6 +107,7 @@ impl Scenario {
             duration: 20.0,
             step: 1e-3,
             parameters: Vec::new(),
+            plant_interface: PlantInterface::Cs,
         }
     }
 
@@ -130,6 +143,17 @@ impl Scenario {
             system
                 .set_parameter(&target, &value)
                 .with_context(|| format!("parameter {target} = {value}"))?;
+        }
+        if self.plant_interface == PlantInterface::Me {
+            // The plant's RK4 substeps per communication step, as the CS unit would take them.
+            let substeps = self
+                .bindings()
+                .iter()
+                .rev()
+                .find(|(target, _)| target == "RobotArm3.substeps")
+                .map_or(Ok(1), |(_, v)| v.parse::<u32>())
+                .context("RobotArm3.substeps")?;
+            system.use_model_exchange("RobotArm3", substeps)?;
         }
         Ok(system)
     }

@@ -212,9 +212,60 @@ fmi2_functions! {
         unsafe extern "C" fn(Component_, c_int, *mut *const c_char) -> RawStatus,
 }
 
+/// The FMI 2.0 Model Exchange functions this master calls (fmi2GetEventIndicators and the
+/// nominals are not: it integrates with a fixed step and handles no state events).
+struct MeFunctions {
+    set_time: unsafe extern "C" fn(Component_, Real) -> RawStatus,
+    set_continuous_states: unsafe extern "C" fn(Component_, *const Real, usize) -> RawStatus,
+    get_derivatives: unsafe extern "C" fn(Component_, *mut Real, usize) -> RawStatus,
+    get_continuous_states: unsafe extern "C" fn(Component_, *mut Real, usize) -> RawStatus,
+    enter_event_mode: unsafe extern "C" fn(Component_) -> RawStatus,
+    new_discrete_states: unsafe extern "C" fn(Component_, *mut EventInfo) -> RawStatus,
+    enter_continuous_time_mode: unsafe extern "C" fn(Component_) -> RawStatus,
+    completed_integrator_step:
+        unsafe extern "C" fn(Component_, Boolean, *mut Boolean, *mut Boolean) -> RawStatus,
+}
+
+/// `fmi2EventInfo`.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default)]
+pub struct EventInfo {
+    pub new_discrete_states_needed: Boolean,
+    pub terminate_simulation: Boolean,
+    pub nominals_of_continuous_states_changed: Boolean,
+    pub values_of_continuous_states_changed: Boolean,
+    pub next_event_time_defined: Boolean,
+    pub next_event_time: Real,
+}
+
+impl MeFunctions {
+    /// Every symbol, or `None` when the library lacks one (a co-simulation-only binary).
+    fn resolve(library: &libloading::Library) -> Option<Self> {
+        macro_rules! symbol {
+            ($name:literal) => {
+                // SAFETY: the FMI 2.0 headers declare the symbol with the field's type; the
+                // copied pointer is only used while the owning `Library` is loaded.
+                *unsafe { library.get(concat!($name, "\0").as_bytes()) }.ok()?
+            };
+        }
+        Some(Self {
+            set_time: symbol!("fmi2SetTime"),
+            set_continuous_states: symbol!("fmi2SetContinuousStates"),
+            get_derivatives: symbol!("fmi2GetDerivatives"),
+            get_continuous_states: symbol!("fmi2GetContinuousStates"),
+            enter_event_mode: symbol!("fmi2EnterEventMode"),
+            new_discrete_states: symbol!("fmi2NewDiscreteStates"),
+            enter_continuous_time_mode: symbol!("fmi2EnterContinuousTimeMode"),
+            completed_integrator_step: symbol!("fmi2CompletedIntegratorStep"),
+        })
+    }
+}
+
 /// A loaded FMU binary with every FMI 2.0 co-simulation function resolved.
 pub struct Library {
     functions: Functions,
+    /// The Model Exchange functions, when the binary exports them all.
+    me: Option<MeFunctions>,
     // Declared after `functions` so the pointers never outlive the mapping.
     _library: libloading::Library,
 }
@@ -237,8 +288,10 @@ impl Library {
             source,
         })?;
         let functions = Functions::resolve(&library, unit, path)?;
+        let me = MeFunctions::resolve(&library);
         Ok(Self {
             functions,
+            me,
             _library: library,
         })
     }
@@ -263,6 +316,8 @@ pub struct InstantiateArgs<'a> {
     pub resource_location: &'a str,
     pub visible: bool,
     pub logging_on: bool,
+    /// `fmi2ModelExchange` instead of `fmi2CoSimulation`.
+    pub model_exchange: bool,
 }
 
 /// One instantiated co-simulation component (`fmi2Component`), freed by [`Component::free`] or
@@ -314,13 +369,21 @@ impl Component {
             component_environment: (&*environment as *const LogEnvironment).cast_mut().cast(),
         });
         const CO_SIMULATION: c_int = 1;
+        const MODEL_EXCHANGE: c_int = 0;
+        if args.model_exchange && library.me.is_none() {
+            return None;
+        }
         // SAFETY: every string is NUL-terminated and outlives the call; `callbacks` and the
         // environment it points to are boxed and owned by the returned `Component`, so they stay
         // valid as long as the FMU may call back (until fmi2FreeInstance returns).
         let raw = unsafe {
             (library.functions.instantiate)(
                 name.as_ptr(),
-                CO_SIMULATION,
+                if args.model_exchange {
+                    MODEL_EXCHANGE
+                } else {
+                    CO_SIMULATION
+                },
                 guid.as_ptr(),
                 resources.as_ptr(),
                 &*callbacks,
@@ -514,6 +577,83 @@ impl Component {
         Status::from_raw(unsafe {
             (self.f().do_step)(self.raw, current, step, Boolean::from(no_set_prior))
         })
+    }
+
+    /// The Model Exchange functions (instantiate refuses an ME instance without them).
+    fn me(&self) -> &MeFunctions {
+        self.library
+            .me
+            .as_ref()
+            .expect("a Model Exchange component has the ME functions")
+    }
+
+    /// `fmi2SetTime` (Model Exchange).
+    #[inline]
+    pub fn set_time(&mut self, time: f64) -> Status {
+        // SAFETY: live component, plain-value argument.
+        Status::from_raw(unsafe { (self.me().set_time)(self.raw, time) })
+    }
+
+    /// `fmi2SetContinuousStates` (Model Exchange).
+    #[inline]
+    pub fn set_continuous_states(&mut self, x: &[Real]) -> Status {
+        // SAFETY: live component; `x` holds `x.len()` values.
+        Status::from_raw(unsafe {
+            (self.me().set_continuous_states)(self.raw, x.as_ptr(), x.len())
+        })
+    }
+
+    /// `fmi2GetDerivatives` (Model Exchange).
+    #[inline]
+    pub fn get_derivatives(&mut self, dx: &mut [Real]) -> Status {
+        // SAFETY: live component; `dx` has room for `dx.len()` values.
+        Status::from_raw(unsafe {
+            (self.me().get_derivatives)(self.raw, dx.as_mut_ptr(), dx.len())
+        })
+    }
+
+    /// `fmi2GetContinuousStates` (Model Exchange).
+    pub fn get_continuous_states(&mut self, x: &mut [Real]) -> Status {
+        // SAFETY: live component; `x` has room for `x.len()` values.
+        Status::from_raw(unsafe {
+            (self.me().get_continuous_states)(self.raw, x.as_mut_ptr(), x.len())
+        })
+    }
+
+    /// `fmi2EnterEventMode` (Model Exchange).
+    pub fn enter_event_mode(&mut self) -> Status {
+        // SAFETY: live component.
+        Status::from_raw(unsafe { (self.me().enter_event_mode)(self.raw) })
+    }
+
+    /// `fmi2NewDiscreteStates` (Model Exchange).
+    pub fn new_discrete_states(&mut self) -> (Status, EventInfo) {
+        let mut info = EventInfo::default();
+        // SAFETY: live component; `info` is a valid out pointer.
+        let status = unsafe { (self.me().new_discrete_states)(self.raw, &mut info) };
+        (Status::from_raw(status), info)
+    }
+
+    /// `fmi2EnterContinuousTimeMode` (Model Exchange).
+    pub fn enter_continuous_time_mode(&mut self) -> Status {
+        // SAFETY: live component.
+        Status::from_raw(unsafe { (self.me().enter_continuous_time_mode)(self.raw) })
+    }
+
+    /// `fmi2CompletedIntegratorStep` (Model Exchange): the status and whether the unit asks
+    /// for event mode and to terminate.
+    pub fn completed_integrator_step(&mut self, no_set_prior: bool) -> (Status, bool, bool) {
+        let (mut enter, mut stop): (Boolean, Boolean) = (0, 0);
+        // SAFETY: live component; both out pointers are valid.
+        let status = unsafe {
+            (self.me().completed_integrator_step)(
+                self.raw,
+                Boolean::from(no_set_prior),
+                &mut enter,
+                &mut stop,
+            )
+        };
+        (Status::from_raw(status), enter != 0, stop != 0)
     }
 
     /// `fmi2CancelStep`.

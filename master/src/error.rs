@@ -78,6 +78,10 @@ pub enum Error {
     ModelDescription { path: PathBuf, message: String },
     #[error("{path}: unit `{unit}` declares no <CoSimulation> interface")]
     NotCoSimulation { path: PathBuf, unit: String },
+    #[error(
+        "{path}: unit `{unit}` declares no <ModelExchange> interface (or its binary lacks the functions)"
+    )]
+    NotModelExchange { path: PathBuf, unit: String },
     #[error("{unit}: binary {path} is missing from the FMU")]
     MissingBinary { unit: String, path: PathBuf },
     #[error("{unit}: cannot load {path}: {source}")]

@@ -159,6 +159,33 @@ impl Fmu {
 
     /// Instantiates the unit as `instance_name` (`fmi2Instantiate`, co-simulation, not visible).
     pub fn instantiate(&self, instance_name: &str, options: &InstanceOptions) -> Result<Instance> {
+        self.instantiate_as(instance_name, options, None)
+    }
+
+    /// Instantiates the unit for Model Exchange (`fmi2ModelExchange`): the instance steps by
+    /// integrating the unit's states with `substeps` classic RK4 steps per [`Instance::do_step`],
+    /// its inputs held over the step ([`crate::me`]). An error when the unit has no
+    /// `<ModelExchange>` or its binary lacks the functions.
+    pub fn instantiate_model_exchange(
+        &self,
+        instance_name: &str,
+        options: &InstanceOptions,
+        substeps: u32,
+    ) -> Result<Instance> {
+        let nx = crate::me::state_count(self)?;
+        self.instantiate_as(
+            instance_name,
+            options,
+            Some(crate::me::Integrator::new(nx, substeps)),
+        )
+    }
+
+    fn instantiate_as(
+        &self,
+        instance_name: &str,
+        options: &InstanceOptions,
+        me: Option<crate::me::Integrator>,
+    ) -> Result<Instance> {
         let unit = self.model_identifier().to_owned();
         let sink = Arc::new(Mutex::new(LogSink::new(&unit, options.echo_log)));
         let resources = self.resource_uri();
@@ -168,6 +195,7 @@ impl Fmu {
             resource_location: &resources,
             visible: false,
             logging_on: options.debug_logging,
+            model_exchange: me.is_some(),
         };
         let logged = lock(&sink).counter();
         match Component::instantiate(self.loaded.library.clone(), &args, sink.clone()) {
@@ -177,6 +205,7 @@ impl Fmu {
                 component: Some(component),
                 phase: Phase::Instantiated,
                 logged,
+                me: me.map(Box::new),
             }),
             None => Err(Error::Instantiate {
                 unit,
@@ -321,6 +350,8 @@ pub struct Instance {
     /// The message count of the component's log sink ([`LogSink::counter`]): the mark taken
     /// before each call, without locking the sink.
     logged: Arc<AtomicU64>,
+    /// A Model Exchange instance's integrator (taken out while it steps).
+    pub(crate) me: Option<Box<crate::me::Integrator>>,
 }
 
 impl std::fmt::Debug for Instance {
@@ -364,7 +395,7 @@ impl Instance {
     /// messages. Inlined into each wrapper: the call itself is a few instructions; refusing it
     /// and wording an error are out of line.
     #[inline]
-    fn call<T>(
+    pub(crate) fn call<T>(
         &mut self,
         function: &'static str,
         run: impl FnOnce(&mut Component) -> (Status, T),
@@ -426,7 +457,7 @@ impl Instance {
     }
 
     #[inline]
-    fn status_only(
+    pub(crate) fn status_only(
         &mut self,
         function: &'static str,
         run: impl FnOnce(&mut Component) -> Status,
@@ -468,12 +499,18 @@ impl Instance {
             c.exit_initialization_mode()
         })?;
         self.phase = Phase::StepComplete;
+        if self.me.is_some() {
+            crate::me::enter_continuous_time_mode(self)?;
+        }
         Ok(())
     }
 
     /// `fmi2DoStep` from `current_time` over `step` seconds.
     #[inline]
     pub fn do_step(&mut self, current_time: f64, step: f64) -> Result<()> {
+        if self.me.is_some() {
+            return crate::me::step(self, current_time, step);
+        }
         self.status_only("fmi2DoStep", |c| c.do_step(current_time, step, true))
     }
 

@@ -13,6 +13,7 @@ pub mod describe;
 mod error;
 pub mod fmu;
 pub mod log;
+pub mod me;
 pub mod record;
 mod record_csv;
 pub mod ssp;

@@ -84,6 +84,10 @@ fn master_samples() -> Vec<Error> {
             path: fmu_path(),
             unit: unit(),
         },
+        Error::NotModelExchange {
+            path: fmu_path(),
+            unit: unit(),
+        },
         Error::MissingBinary {
             unit: unit(),
             path: PathBuf::from("/tmp/fmi-master-x/binaries/linux64/RobotArm3.so"),
@@ -213,7 +217,9 @@ fn master_concerns(error: &Error) -> Vec<String> {
             "Limits::max_ratio".into(),
         ],
         Error::ModelDescription { path, .. } => vec![shown(path), "modelDescription.xml".into()],
-        Error::NotCoSimulation { path, unit } => vec![shown(path), format!("`{unit}`")],
+        Error::NotCoSimulation { path, unit } | Error::NotModelExchange { path, unit } => {
+            vec![shown(path), format!("`{unit}`")]
+        }
         Error::MissingBinary { unit, path }
         | Error::Load { unit, path, .. }
         | Error::MissingSymbol { unit, path, .. } => vec![unit.clone(), shown(path)],

@@ -125,6 +125,7 @@ impl Context {
             duration: self.duration(),
             step: self.step(),
             parameters,
+            plant_interface: Default::default(),
         }
     }
 

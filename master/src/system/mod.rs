@@ -144,6 +144,8 @@ pub struct System {
     elements: Vec<(String, Fmu)>,
     connections: Vec<Connection>,
     parameters: Vec<ParameterBinding>,
+    /// Instances run through their Model Exchange interface, with their RK4 substeps.
+    model_exchange: Vec<(String, u32)>,
 }
 
 impl System {
@@ -164,6 +166,17 @@ impl System {
             return Err(Error::DuplicateInstance(name.to_owned()));
         }
         self.elements.push((name.to_owned(), fmu));
+        Ok(())
+    }
+
+    /// Runs instance `name` through its Model Exchange interface: the master integrates its
+    /// states with `substeps` classic RK4 steps per communication step, inputs held
+    /// ([`crate::me`]). The unit must declare `<ModelExchange>`.
+    pub fn use_model_exchange(&mut self, name: &str, substeps: u32) -> Result<()> {
+        let index = self.instance_index(name)?;
+        crate::me::state_count(&self.elements[index].1)?;
+        self.model_exchange.retain(|(n, _)| n != name);
+        self.model_exchange.push((name.to_owned(), substeps));
         Ok(())
     }
 
@@ -449,7 +462,12 @@ impl System {
         // Dropped on every path out of here: each instance is terminated (if stepping) and freed.
         let mut instances: Vec<Instance> = Vec::with_capacity(self.elements.len());
         for (name, fmu) in &self.elements {
-            instances.push(fmu.instantiate(name, &options.instance)?);
+            instances.push(match self.model_exchange.iter().find(|(n, _)| n == name) {
+                Some((_, substeps)) => {
+                    fmu.instantiate_model_exchange(name, &options.instance, *substeps)?
+                }
+                None => fmu.instantiate(name, &options.instance)?,
+            });
         }
         for instance in &mut instances {
             instance.setup_experiment(

@@ -1,0 +1,131 @@
+//! Model Exchange in our master: a unit instantiated with `fmi2ModelExchange` steps like a
+//! co-simulation unit, by fixed-step classic RK4 over its continuous states, its inputs held
+//! over the step (as set at the communication point).
+//!
+//! Each of the `substeps` RK4 steps of length `dt = h / substeps` from `(ts, x)` evaluates
+//! `fmi2GetDerivatives` at `(ts, x)`, `(ts + dt/2, x + dt/2 k1)`, `(ts + dt/2, x + dt/2 k2)`
+//! and `(ts + dt, x + dt k3)` and takes `x + (k1 + 2 (k2 + k3) + k4) dt/6`, each operation in the
+//! order the co-simulation plant (`robotarm::plant::Arm::step`) does it, so that the same
+//! derivative function gives the same states to the last bit. The end state is set at
+//! `t + h`, then `fmi2CompletedIntegratorStep`; a unit asking for event mode gets its event
+//! iteration (it cannot be located inside the step: fixed steps, no event indicators).
+
+use crate::error::{Error, Result};
+use crate::fmu::{Fmu, Instance};
+
+/// The number of continuous states of `fmu` (its `ModelStructure/Derivatives`), or why it
+/// cannot be integrated here.
+pub fn state_count(fmu: &Fmu) -> Result<usize> {
+    let md = fmu.model_description();
+    if md.model_exchange.is_none() {
+        return Err(Error::NotModelExchange {
+            path: fmu.source().to_owned(),
+            unit: fmu.model_identifier().to_owned(),
+        });
+    }
+    Ok(md.model_structure.derivatives.len())
+}
+
+/// The integrator's buffers, allocated once per instance.
+#[derive(Debug, Clone)]
+pub struct Integrator {
+    substeps: u32,
+    x: Vec<f64>,
+    stage: Vec<f64>,
+    k: [Vec<f64>; 4],
+}
+
+impl Integrator {
+    pub fn new(nx: usize, substeps: u32) -> Self {
+        Self {
+            substeps: substeps.max(1),
+            x: vec![0.0; nx],
+            stage: vec![0.0; nx],
+            k: std::array::from_fn(|_| vec![0.0; nx]),
+        }
+    }
+}
+
+/// After fmi2ExitInitializationMode: the event iteration, then Continuous-Time Mode.
+pub(crate) fn enter_continuous_time_mode(instance: &mut Instance) -> Result<()> {
+    event_iteration(instance)?;
+    instance.status_only("fmi2EnterContinuousTimeMode", |c| {
+        c.enter_continuous_time_mode()
+    })
+}
+
+fn event_iteration(instance: &mut Instance) -> Result<()> {
+    // A bound, so that a unit that always asks for another iteration cannot hang the run.
+    for _ in 0..1000 {
+        let info = instance.call("fmi2NewDiscreteStates", |c| c.new_discrete_states())?;
+        if info.new_discrete_states_needed == 0 {
+            return Ok(());
+        }
+    }
+    Ok(())
+}
+
+/// One communication step from `t` by `h`.
+pub(crate) fn step(instance: &mut Instance, t: f64, h: f64) -> Result<()> {
+    let Some(mut rk) = instance.me.take() else {
+        return Ok(());
+    };
+    let result = integrate(instance, &mut rk, t, h);
+    instance.me = Some(rk);
+    result
+}
+
+/// `k = der(x)` at `(t, x)`.
+fn derivatives(instance: &mut Instance, t: f64, x: &[f64], k: &mut [f64]) -> Result<()> {
+    instance.status_only("fmi2SetTime", |c| c.set_time(t))?;
+    instance.status_only("fmi2SetContinuousStates", |c| c.set_continuous_states(x))?;
+    instance.status_only("fmi2GetDerivatives", |c| c.get_derivatives(k))
+}
+
+fn integrate(instance: &mut Instance, rk: &mut Integrator, t: f64, h: f64) -> Result<()> {
+    let Integrator {
+        substeps,
+        x,
+        stage,
+        k: [k1, k2, k3, k4],
+    } = rk;
+    instance.status_only("fmi2GetContinuousStates", |c| c.get_continuous_states(x))?;
+    let n = *substeps;
+    let dt = h / f64::from(n);
+    // The start of each substep is the end of the one before, as the plant counts it.
+    let mut start = t;
+    for j in 0..n {
+        let ts = t + dt * f64::from(j);
+        let (mid, end) = (ts + 0.5 * dt, ts + dt);
+        derivatives(instance, start, x, k1)?;
+        for ((s, x), k) in stage.iter_mut().zip(x.iter()).zip(k1.iter()) {
+            *s = x + k * (0.5 * dt);
+        }
+        derivatives(instance, mid, stage, k2)?;
+        for ((s, x), k) in stage.iter_mut().zip(x.iter()).zip(k2.iter()) {
+            *s = x + k * (0.5 * dt);
+        }
+        derivatives(instance, mid, stage, k3)?;
+        for ((s, x), k) in stage.iter_mut().zip(x.iter()).zip(k3.iter()) {
+            *s = x + k * dt;
+        }
+        derivatives(instance, end, stage, k4)?;
+        let w = dt / 6.0;
+        for (i, x) in x.iter_mut().enumerate() {
+            *x += (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i]) * w;
+        }
+        start = end;
+    }
+    let end = t + h;
+    instance.status_only("fmi2SetTime", |c| c.set_time(end))?;
+    instance.status_only("fmi2SetContinuousStates", |c| c.set_continuous_states(x))?;
+    let (enter_event_mode, _terminate) = instance.call("fmi2CompletedIntegratorStep", |c| {
+        let (status, enter, stop) = c.completed_integrator_step(true);
+        (status, (enter, stop))
+    })?;
+    if enter_event_mode {
+        instance.status_only("fmi2EnterEventMode", |c| c.enter_event_mode())?;
+        enter_continuous_time_mode(instance)?;
+    }
+    Ok(())
+}
