@@ -2,7 +2,9 @@
 //! and the cross-check input against `<Id>_ref.csv`), the FMI Compliance Checker (`-k cs`: 0
 //! errors, 0 warnings, read from its log, since its exit code hides them) and OMSimulator (each
 //! unit alone and each SSP: nothing logged, no algebraic loop, the SSPs' trajectories equal to
-//! our master's run of the same file).
+//! our master's run of the same file). The units with Model Exchange also run that way:
+//! `fmuCheck -k me` (0 errors, 0 warnings), `fmusim --interface-type me` and
+//! `OMSimulator --mode=me` (nothing logged).
 //!
 //! The tools come from `../shared/tools/fmi-checkers` or the paths in `FMUSIM`, `FMU_CHECK`,
 //! `OMSIMULATOR`; a machine without them skips these tests and says so.
@@ -73,6 +75,51 @@ fn arm_states() -> Vec<String> {
         .collect()
 }
 
+/// fmusim's `simulate` of `model` through `interface` (`cs`, `me`) from 0 to `stop`, output
+/// every `step`, with the cross-check input where the unit has inputs: its output, and what it
+/// printed and logged (the log file holds the unit's messages: no call log is asked for).
+fn fmusim_simulate(fmusim: &Path, model: &str, interface: &str, stop: f64, step: f64) -> Run {
+    let dir = tempfile::tempdir().unwrap();
+    let fmu = built(&format!("{model}.fmu"));
+    let out = dir.path().join(format!("{model}.csv"));
+    let log = dir.path().join(format!("{model}.log"));
+    let (stop, step) = (stop.to_string(), step.to_string());
+    let mut args = vec![
+        "simulate",
+        "--interface-type",
+        interface,
+        "--stop-time",
+        &stop,
+        "--output-interval",
+        &step,
+    ];
+    // A unit with no inputs has no input file.
+    let input = input_file(model);
+    if let Some(input) = &input {
+        args.extend(["--input-file", input.as_str()]);
+    }
+    args.extend([
+        "--output-file",
+        out.to_str().unwrap(),
+        "--log-file",
+        log.to_str().unwrap(),
+        fmu.to_str().unwrap(),
+    ]);
+    let printed = run(fmusim, &args);
+    Run {
+        table: Table::read(&out),
+        printed,
+        logged: std::fs::read_to_string(&log).unwrap_or_default(),
+    }
+}
+
+/// What a tool's run gave.
+struct Run {
+    table: Table,
+    printed: String,
+    logged: String,
+}
+
 #[test]
 fn fmusim_validates_each_unit_and_reproduces_the_cross_check_reference() {
     if common::units_missing() {
@@ -82,38 +129,64 @@ fn fmusim_validates_each_unit_and_reproduces_the_cross_check_reference() {
         testkit::skip_tool("fmusim");
         return;
     };
-    let dir = tempfile::tempdir().unwrap();
     for model in models() {
         let fmu = built(&format!("{model}.fmu"));
         run(&fmusim, &["validate", fmu.to_str().unwrap()]);
         let (stop, step) = options(model);
-        let out = dir.path().join(format!("{model}.csv"));
-        let (stop, step) = (stop.to_string(), step.to_string());
-        let mut args = vec![
-            "simulate",
-            "--interface-type",
-            "cs",
-            "--stop-time",
-            &stop,
-            "--output-interval",
-            &step,
-        ];
-        // A unit with no inputs has no input file.
-        let input = input_file(model);
-        if let Some(input) = &input {
-            args.extend(["--input-file", input.as_str()]);
-        }
-        args.extend([
-            "--output-file",
-            out.to_str().unwrap(),
-            fmu.to_str().unwrap(),
-        ]);
-        run(&fmusim, &args);
+        let out = fmusim_simulate(&fmusim, model, "cs", stop, step).table;
         let reference = reference(model);
         let outputs = reference.names[1..].to_vec();
-        let d = max_difference(&Table::read(&out), &reference, &outputs);
+        let d = max_difference(&out, &reference, &outputs);
         assert!(d.value <= 1e-12, "{model} under fmusim differs by {d}");
     }
+}
+
+/// The FMI Compliance Checker on `model` with `-k kind` from 0 to `stop` by `step` (every step
+/// in the output, the cross-check input where the unit has inputs): its log must count 0
+/// errors and 0 warnings and hold no fatal error. Returns its output.
+fn compliance_check(checker: &Path, model: &str, kind: &str, stop: f64, step: f64) -> Table {
+    let dir = tempfile::tempdir().unwrap();
+    let log = dir.path().join(format!("{model}.log"));
+    let out = dir.path().join(format!("{model}.csv"));
+    let fmu = built(&format!("{model}.fmu"));
+    let (stop, step) = (stop.to_string(), step.to_string());
+    // Every step in the output (its default keeps 500 points), unpacked in our temporary
+    // folder.
+    let mut args = vec![
+        "-k",
+        kind,
+        "-l",
+        "3",
+        "-n",
+        "0",
+        "-t",
+        dir.path().to_str().unwrap(),
+        "-s",
+        &stop,
+        "-h",
+        &step,
+    ];
+    let input = input_file(model);
+    if let Some(input) = &input {
+        args.extend(["-i", input.as_str()]);
+    }
+    args.extend([
+        "-o",
+        out.to_str().unwrap(),
+        "-e",
+        log.to_str().unwrap(),
+        fmu.to_str().unwrap(),
+    ]);
+    let printed = run(checker, &args);
+    let log = std::fs::read_to_string(&log).unwrap();
+    for counted in ["0 Warning(s)", "0 Error(s)"] {
+        assert!(
+            log.lines().any(|l| l.trim() == counted),
+            "{model} -k {kind}: no `{counted}` in the checker's log:\n{log}\n{printed}"
+        );
+    }
+    assert!(!log.contains("Fatal"), "{model} -k {kind}:\n{log}");
+    Table::read(&out)
 }
 
 #[test]
@@ -125,53 +198,70 @@ fn the_compliance_checker_reports_no_error_and_no_warning_for_each_unit() {
         testkit::skip_tool("the FMI Compliance Checker");
         return;
     };
-    let dir = tempfile::tempdir().unwrap();
     for model in models() {
         let (stop, step) = options(model);
-        let log = dir.path().join(format!("{model}.log"));
-        let out = dir.path().join(format!("{model}.csv"));
-        let fmu = built(&format!("{model}.fmu"));
-        let (stop, step) = (stop.to_string(), step.to_string());
-        // Every step in the output (its default keeps 500 points), unpacked in our temporary
-        // folder.
-        let mut args = vec![
-            "-k",
-            "cs",
-            "-l",
-            "3",
-            "-n",
-            "0",
-            "-t",
-            dir.path().to_str().unwrap(),
-            "-s",
-            &stop,
-            "-h",
-            &step,
-        ];
-        let input = input_file(model);
-        if let Some(input) = &input {
-            args.extend(["-i", input.as_str()]);
-        }
-        args.extend([
-            "-o",
-            out.to_str().unwrap(),
-            "-e",
-            log.to_str().unwrap(),
-            fmu.to_str().unwrap(),
-        ]);
-        let printed = run(&checker, &args);
-        let log = std::fs::read_to_string(&log).unwrap();
-        for counted in ["0 Warning(s)", "0 Error(s)"] {
-            assert!(
-                log.lines().any(|l| l.trim() == counted),
-                "{model}: no `{counted}` in the checker's log:\n{log}\n{printed}"
-            );
-        }
-        assert!(!log.contains("Fatal"), "{model}:\n{log}");
+        let out = compliance_check(&checker, model, "cs", stop, step);
         // Its own simulation with the cross-check input follows our reference.
         let reference = reference(model);
-        let d = max_difference(&Table::read(&out), &reference, &reference.names[1..]);
+        let d = max_difference(&out, &reference, &reference.names[1..]);
         assert!(d.value <= 1e-9, "{model} under the checker differs by {d}");
+    }
+}
+
+/// The units whose description has `<ModelExchange>` (RobotArm3, VanDerPol).
+fn model_exchange_units() -> Vec<&'static str> {
+    let units: Vec<&'static str> = models()
+        .into_iter()
+        .filter(|m| common::load(m).model_description().model_exchange.is_some())
+        .collect();
+    assert_eq!(units, ["RobotArm3", "VanDerPol"], "the units with ME");
+    units
+}
+
+#[test]
+fn the_compliance_checker_reports_no_error_and_no_warning_for_model_exchange() {
+    if common::units_missing() {
+        return;
+    }
+    let Some(checker) = testkit::fmu_check() else {
+        testkit::skip_tool("the FMI Compliance Checker");
+        return;
+    };
+    for model in model_exchange_units() {
+        // Its own forward Euler at 1 ms, 2 s (with the cross-check input for the arm).
+        let out = compliance_check(&checker, model, "me", 2.0, 1e-3);
+        // Every step (it may write the last point twice), all finite.
+        assert!(out.rows.len() >= 2001, "{model}: {} rows", out.rows.len());
+        assert!(out.rows.iter().flatten().all(|v| v.is_finite()), "{model}");
+    }
+}
+
+#[test]
+fn fmusim_runs_each_model_exchange_unit_with_nothing_logged() {
+    if common::units_missing() {
+        return;
+    }
+    let Some(fmusim) = testkit::fmusim() else {
+        testkit::skip_tool("fmusim");
+        return;
+    };
+    for model in model_exchange_units() {
+        let run = fmusim_simulate(&fmusim, model, "me", 2.0, 1e-3);
+        let noisy = |l: &str| {
+            let l = l.to_ascii_lowercase();
+            l.contains("error") || l.contains("warning") || l.contains("discard")
+        };
+        assert!(!run.printed.lines().any(noisy), "{model}:\n{}", run.printed);
+        assert!(
+            run.logged.trim().is_empty(),
+            "{model} logged:\n{}",
+            run.logged
+        );
+        assert_eq!(run.table.rows.len(), 2001, "{model}: its ME run to 2 s");
+        assert!(
+            run.table.rows.iter().flatten().all(|v| v.is_finite()),
+            "{model}"
+        );
     }
 }
 
@@ -220,6 +310,53 @@ fn omsimulator_runs_each_unit_alone_with_nothing_logged_like_our_master() {
         assert!(
             d.value <= 1e-9,
             "{model} alone: OMSimulator and our master differ by {d}"
+        );
+    }
+}
+
+#[test]
+fn omsimulator_runs_each_model_exchange_unit_cleanly_close_to_our_co_simulation() {
+    if common::units_missing() {
+        return;
+    }
+    let Some(oms) = testkit::omsimulator() else {
+        testkit::skip_tool("OMSimulator");
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    for model in model_exchange_units() {
+        let fmu = built(&format!("{model}.fmu"));
+        let step = common::load(model)
+            .info()
+            .default_experiment
+            .step_size
+            .unwrap();
+        let result = format!("--resultFile={model}.me.csv");
+        testkit::omsimulator_clean(
+            &oms,
+            &[
+                "--mode=me",
+                "--stopTime=2",
+                &format!("--stepSize={step}"),
+                &result,
+                fmu.to_str().unwrap(),
+            ],
+            dir.path(),
+        );
+        let theirs = Table::read(&dir.path().join(format!("{model}.me.csv"))).first_per_time();
+        // Our master's co-simulation of the unit alone (inputs at their start values).
+        let mut system = fmi_master::System::new(model);
+        system.add_instance(model, common::load(model)).unwrap();
+        let ours = ours(&system, 2.0, step, dir.path(), model).strip_prefix(&format!("{model}."));
+        let d = max_difference(&ours, &theirs, &ours.names[1..]);
+        // OMSimulator's CVODE at its default tolerance against the unit's own solver: RK4 at
+        // 1 ms for the arm (it falls from rest; each dq crossing 0 switches the Coulomb term,
+        // which neither solver locates; measured 9.4e-4), forward Euler at 10 ms for VanDerPol
+        // (the Reference FMU's method, first order; measured 1.1e-2).
+        let bound = if model == "VanDerPol" { 5e-2 } else { 2e-3 };
+        assert!(
+            d.value <= bound,
+            "{model}: OMSimulator ME and our CS differ by {d}"
         );
     }
 }

@@ -189,6 +189,58 @@ functions! {
         unsafe extern "C" fn(Comp, c_int, *mut *const c_char) -> c_int,
 }
 
+/// The FMI 2.0 Model Exchange functions.
+#[derive(Clone, Copy)]
+pub struct MeFns {
+    pub set_time: unsafe extern "C" fn(Comp, f64) -> c_int,
+    pub set_continuous_states: unsafe extern "C" fn(Comp, *const f64, usize) -> c_int,
+    pub get_derivatives: unsafe extern "C" fn(Comp, *mut f64, usize) -> c_int,
+    pub get_event_indicators: unsafe extern "C" fn(Comp, *mut f64, usize) -> c_int,
+    pub get_continuous_states: unsafe extern "C" fn(Comp, *mut f64, usize) -> c_int,
+    pub get_nominals: unsafe extern "C" fn(Comp, *mut f64, usize) -> c_int,
+    pub enter_event_mode: unsafe extern "C" fn(Comp) -> c_int,
+    pub new_discrete_states: unsafe extern "C" fn(Comp, *mut EventInfo) -> c_int,
+    pub enter_continuous_time_mode: unsafe extern "C" fn(Comp) -> c_int,
+    pub completed_integrator_step:
+        unsafe extern "C" fn(Comp, c_int, *mut c_int, *mut c_int) -> c_int,
+}
+
+/// `fmi2EventInfo`.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default)]
+pub struct EventInfo {
+    pub new_discrete_states_needed: c_int,
+    pub terminate_simulation: c_int,
+    pub nominals_changed: c_int,
+    pub values_changed: c_int,
+    pub next_event_time_defined: c_int,
+    pub next_event_time: f64,
+}
+
+impl MeFns {
+    fn resolve(lib: &libloading::Library) -> Option<MeFns> {
+        macro_rules! sym {
+            ($name:literal) => {
+                // SAFETY: the FMI 2.0 headers declare the symbol with the field's type; used
+                // only while the library (owned beside it) is loaded.
+                *unsafe { lib.get(concat!($name, "\0").as_bytes()) }.ok()?
+            };
+        }
+        Some(MeFns {
+            set_time: sym!("fmi2SetTime"),
+            set_continuous_states: sym!("fmi2SetContinuousStates"),
+            get_derivatives: sym!("fmi2GetDerivatives"),
+            get_event_indicators: sym!("fmi2GetEventIndicators"),
+            get_continuous_states: sym!("fmi2GetContinuousStates"),
+            get_nominals: sym!("fmi2GetNominalsOfContinuousStates"),
+            enter_event_mode: sym!("fmi2EnterEventMode"),
+            new_discrete_states: sym!("fmi2NewDiscreteStates"),
+            enter_continuous_time_mode: sym!("fmi2EnterContinuousTimeMode"),
+            completed_integrator_step: sym!("fmi2CompletedIntegratorStep"),
+        })
+    }
+}
+
 /// A variable of the model description: name, value reference, FMI type and causality.
 #[derive(Clone, Debug)]
 pub struct Var {
@@ -208,6 +260,8 @@ pub struct Unit {
     pub categories: Vec<String>,
     /// The description has `<ModelExchange>`: fmuType 0 is a valid instantiation.
     pub model_exchange: bool,
+    /// The Model Exchange functions, when the binary exports them.
+    pub me: Option<MeFns>,
     _lib: libloading::Library,
 }
 
@@ -226,6 +280,7 @@ impl Unit {
         // SAFETY: loading our own unit binary (trusted code, as for any FMI importer).
         let lib = unsafe { libloading::Library::new(&so) }.unwrap();
         let f = Fns::resolve(&lib);
+        let me = MeFns::resolve(&lib);
         // The unpacked folder goes now: the loaded binary stays mapped, and nothing else in it is
         // read again (these tests pass no resource location). A unit kept in a `static` is never
         // dropped, so a folder kept with it would outlive the test run.
@@ -253,6 +308,7 @@ impl Unit {
             vars,
             categories: md.log_categories.iter().map(|c| c.name.clone()).collect(),
             model_exchange: md.model_exchange.is_some(),
+            me,
             _lib: lib,
         }
     }
@@ -289,6 +345,16 @@ impl Unit {
     }
 
     pub fn try_instance(&self, name: &str, logging_on: bool) -> Result<Inst<'_>, Vec<Msg>> {
+        self.try_instance_as(name, logging_on, CO_SIMULATION)
+    }
+
+    /// An instance for `fmu_type` (0 Model Exchange, 1 co-simulation).
+    pub fn try_instance_as(
+        &self,
+        name: &str,
+        logging_on: bool,
+        fmu_type: c_int,
+    ) -> Result<Inst<'_>, Vec<Msg>> {
         let log: Box<Log> = Box::new(Mutex::new(Vec::new()));
         let cb = callbacks(&log);
         let cname = CString::new(name).unwrap();
@@ -296,7 +362,7 @@ impl Unit {
         let c = unsafe {
             (self.f.instantiate)(
                 cname.as_ptr(),
-                CO_SIMULATION,
+                fmu_type,
                 self.guid.as_ptr(),
                 std::ptr::null(),
                 &*cb,

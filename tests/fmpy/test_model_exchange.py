@@ -1,0 +1,92 @@
+"""The Model Exchange side of RobotArm3 and VanDerPol under fmpy's own integrators.
+
+- both validate, declare `<ModelExchange>` beside `<CoSimulation>` (same modelIdentifier) with no
+  event indicators and one derivative per state;
+- RobotArm3 integrated by CVODE (relative tolerance 1e-8) with the cross-check input held over
+  each 1 ms step (as the co-simulation holds it: a step function, so fmpy restarts CVODE at each
+  jump) follows the co-simulation run of the same unit. The run is without Coulomb friction
+  (`fc = 0`): with it a joint that sticks (`dq = 0` while the torque is below `fc`) makes the
+  right-hand side switch sign at every evaluation, and CVODE, which has no event indicator to
+  locate the switch, stops with "mxstep steps taken" within the first millisecond (docs/FMI.md
+  section 4a);
+- VanDerPol under fmpy's forward Euler (step 1e-3) equals the Modelica Reference FMU run the same
+  way.
+"""
+import os
+from pathlib import Path
+
+import numpy as np
+import pytest
+from fmpy import read_model_description, simulate_fmu
+from fmpy.util import read_csv
+from fmpy.validation import validate_fmu
+
+from conftest import REPO, fmu_dir, fmu_path
+
+ME_UNITS = ["RobotArm3", "VanDerPol"]
+CHECKERS = Path(os.environ.get("FMI_CHECKERS", REPO.parent / "shared" / "tools" / "fmi-checkers"))
+REFERENCE_VDP = CHECKERS / "reference-fmus" / "VanDerPol.fmu"
+
+
+@pytest.mark.parametrize("model", ME_UNITS)
+def test_model_exchange_is_declared_and_validates(model):
+    assert validate_fmu(fmu_path(model)) == []
+    md = read_model_description(fmu_path(model))
+    assert md.modelExchange is not None and md.coSimulation is not None
+    assert md.modelExchange.modelIdentifier == md.coSimulation.modelIdentifier == model
+    assert md.numberOfEventIndicators == 0
+    states = [d.variable.derivative for d in md.derivatives]
+    assert len(states) == len(set(states)) > 0
+    for d in md.derivatives:
+        assert d.variable.name == f"der({d.variable.derivative.name})"
+
+
+def first_per_time(result):
+    """fmpy records both sides of an event: keep the first row of each time."""
+    _, first = np.unique(result["time"], return_index=True)
+    return result[first]
+
+
+def held(inputs):
+    """The cross-check input as the co-simulation applies it: row k from t_k until t_{k+1}, where
+    it jumps (a repeated time is a discontinuity to fmpy)."""
+    rows = []
+    for k in range(len(inputs)):
+        if k > 0:
+            rows.append((inputs["time"][k],) + tuple(inputs[k - 1])[1:])
+        rows.append(tuple(inputs[k]))
+    return np.array(rows, dtype=inputs.dtype)
+
+
+def test_robot_arm3_under_cvode_follows_the_co_simulation_unit():
+    base = fmu_dir() / "RobotArm3"
+    inputs = read_csv(f"{base}_in.csv")
+    outputs = list(read_csv(f"{base}_ref.csv").dtype.names[1:])
+    no_coulomb = {f"fc[{i}]": 0.0 for i in (1, 2, 3)}
+    common = dict(output=outputs, stop_time=2.0, output_interval=1e-3, start_values=no_coulomb)
+    cs = simulate_fmu(fmu_path("RobotArm3"), fmi_type="CoSimulation", input=inputs, **common)
+    me = first_per_time(simulate_fmu(fmu_path("RobotArm3"), fmi_type="ModelExchange", solver="CVode",
+                                     relative_tolerance=1e-8, input=held(inputs), validate=True,
+                                     **common))
+    assert len(me) == len(cs) == 2001
+    np.testing.assert_array_equal(me["time"], cs["time"])
+    # Measured: q within 1.3e-5 rad, dq within 2.0e-5 rad/s (the CVODE error at this tolerance:
+    # 3e-7 at 1e-10).
+    for name in outputs:
+        worst = np.max(np.abs(me[name] - cs[name]))
+        assert worst <= (2e-5 if name.startswith("q") else 3e-5), f"{name} differs by {worst}"
+    assert max(np.max(np.abs(cs[f"q[{i}]"])) for i in (1, 2, 3)) > 0.1, "the arm must move"
+
+
+def test_van_der_pol_under_euler_equals_the_reference_fmu():
+    if not REFERENCE_VDP.is_file():
+        pytest.skip(f"the Reference FMUs are not here ({REFERENCE_VDP}): a third-party tool")
+    ours, theirs = [simulate_fmu(str(path), fmi_type="ModelExchange", solver="Euler", step_size=1e-3,
+                                 stop_time=20.0, output_interval=1e-2, output=["x0", "x1"])
+                    for path in (fmu_path("VanDerPol"), REFERENCE_VDP)]
+    assert len(ours) == len(theirs) == 2001
+    np.testing.assert_array_equal(ours["time"], theirs["time"])
+    for name in ("x0", "x1"):
+        worst = np.max(np.abs(ours[name] - theirs[name]))
+        assert worst <= 1e-12, f"{name} differs by {worst}"
+    assert np.min(ours["x0"]) < -1.0 < 1.0 < np.max(ours["x0"])

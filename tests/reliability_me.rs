@@ -1,0 +1,421 @@
+//! The Model Exchange calls of the built units that declare it, through their C ABI: every ME
+//! function in every state an ME instance reaches (allowed where docs/FMI.md section 4a says,
+//! else fmi2Error with "illegal call sequence"), ME functions on a co-simulation instance and
+//! co-simulation functions on an ME instance, NULL, wrongly counted and non-finite arguments
+//! (fmi2Error with a message, the instance then recoverable by fmi2Reset), states outside the
+//! model's domain (fmi2Discard, states kept), and FMU states get/set/serialize on the ME side.
+#![cfg(all(
+    target_os = "linux",
+    any(target_arch = "x86_64", target_arch = "aarch64")
+))]
+
+mod reliability_common;
+
+use reliability_common::*;
+use std::ptr::{null, null_mut};
+
+const MODEL_EXCHANGE: i32 = 0;
+
+/// The states an ME instance is driven to.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Mode {
+    Instantiated,
+    Initialization,
+    Event,
+    ContinuousTime,
+    Terminated,
+}
+
+const MODES: [Mode; 5] = [
+    Mode::Instantiated,
+    Mode::Initialization,
+    Mode::Event,
+    Mode::ContinuousTime,
+    Mode::Terminated,
+];
+
+/// The ME functions, each called with valid arguments.
+#[derive(Clone, Copy, Debug)]
+enum Call {
+    SetTime,
+    SetContinuousStates,
+    GetDerivatives,
+    GetEventIndicators,
+    GetContinuousStates,
+    GetNominals,
+    EnterEventMode,
+    NewDiscreteStates,
+    EnterContinuousTimeMode,
+    CompletedIntegratorStep,
+}
+
+const CALLS: [Call; 10] = [
+    Call::SetTime,
+    Call::SetContinuousStates,
+    Call::GetDerivatives,
+    Call::GetEventIndicators,
+    Call::GetContinuousStates,
+    Call::GetNominals,
+    Call::EnterEventMode,
+    Call::NewDiscreteStates,
+    Call::EnterContinuousTimeMode,
+    Call::CompletedIntegratorStep,
+];
+
+/// Where FMI 2.0 (and docs/FMI.md section 4a) allows each call.
+fn allowed(call: Call, mode: Mode) -> bool {
+    use Mode::*;
+    match call {
+        Call::SetTime | Call::EnterEventMode => matches!(mode, Event | ContinuousTime),
+        Call::SetContinuousStates | Call::CompletedIntegratorStep => mode == ContinuousTime,
+        Call::GetDerivatives | Call::GetEventIndicators | Call::GetContinuousStates => {
+            mode != Instantiated
+        }
+        Call::GetNominals => true,
+        Call::NewDiscreteStates | Call::EnterContinuousTimeMode => mode == Event,
+    }
+}
+
+fn me_units() -> Vec<Unit> {
+    models()
+        .into_iter()
+        .map(Unit::load)
+        .filter(|u| u.model_exchange)
+        .collect()
+}
+
+fn me(u: &Unit) -> MeFns {
+    u.me.unwrap_or_else(|| panic!("{}: declares ME but lacks the functions", u.model))
+}
+
+/// The number of continuous states (the derivative rows `der(...)`).
+fn nx(u: &Unit) -> usize {
+    u.vars.iter().filter(|v| v.name.starts_with("der(")).count()
+}
+
+fn instance<'u>(u: &'u Unit, mode: Mode) -> Inst<'u> {
+    let inst = u
+        .try_instance_as("me", false, MODEL_EXCHANGE)
+        .unwrap_or_else(|log| panic!("{}: ME instantiate failed: {log:?}", u.model));
+    let f = me(u);
+    if mode == Mode::Instantiated {
+        return inst;
+    }
+    assert_eq!(inst.setup(0.0), OK);
+    assert_eq!(inst.enter(), OK);
+    if mode == Mode::Initialization {
+        return inst;
+    }
+    assert_eq!(inst.exit(), OK, "{}: {:?}", u.model, inst.take_log());
+    if mode == Mode::Event {
+        return inst;
+    }
+    // SAFETY: live component.
+    assert_eq!(unsafe { (f.enter_continuous_time_mode)(inst.c) }, OK);
+    if mode == Mode::ContinuousTime {
+        return inst;
+    }
+    // SAFETY: live component.
+    assert_eq!(unsafe { (u.f.terminate)(inst.c) }, OK);
+    inst
+}
+
+/// Calls `call` with valid arguments.
+fn call(u: &Unit, inst: &Inst, call: Call) -> i32 {
+    let f = me(u);
+    let n = nx(u);
+    let mut x = vec![0.0; n];
+    let mut info = EventInfo::default();
+    let (mut enter, mut stop) = (0, 0);
+    // SAFETY: a live component and arrays of the counts given.
+    unsafe {
+        match call {
+            Call::SetTime => (f.set_time)(inst.c, 0.0),
+            Call::SetContinuousStates => (f.set_continuous_states)(inst.c, x.as_ptr(), n),
+            Call::GetDerivatives => (f.get_derivatives)(inst.c, x.as_mut_ptr(), n),
+            Call::GetEventIndicators => (f.get_event_indicators)(inst.c, null_mut(), 0),
+            Call::GetContinuousStates => (f.get_continuous_states)(inst.c, x.as_mut_ptr(), n),
+            Call::GetNominals => (f.get_nominals)(inst.c, x.as_mut_ptr(), n),
+            Call::EnterEventMode => (f.enter_event_mode)(inst.c),
+            Call::NewDiscreteStates => (f.new_discrete_states)(inst.c, &mut info),
+            Call::EnterContinuousTimeMode => (f.enter_continuous_time_mode)(inst.c),
+            Call::CompletedIntegratorStep => {
+                (f.completed_integrator_step)(inst.c, 1, &mut enter, &mut stop)
+            }
+        }
+    }
+}
+
+fn logged(inst: &Inst, needle: &str) -> bool {
+    inst.take_log()
+        .iter()
+        .any(|m| m.status == ERROR && m.text.contains(needle))
+}
+
+#[test]
+fn every_model_exchange_call_is_allowed_exactly_where_fmi_says() {
+    if units_missing() {
+        return;
+    }
+    let units = me_units();
+    assert_eq!(units.len(), 2, "RobotArm3 and VanDerPol declare ME");
+    for u in &units {
+        for mode in MODES {
+            for c in CALLS {
+                let inst = instance(u, mode);
+                let status = call(u, &inst, c);
+                if allowed(c, mode) {
+                    assert_eq!(
+                        status,
+                        OK,
+                        "{} {c:?} in {mode:?}: {:?}",
+                        u.model,
+                        inst.take_log()
+                    );
+                } else {
+                    assert_eq!(status, ERROR, "{} {c:?} in {mode:?}", u.model);
+                    assert!(
+                        logged(&inst, "illegal call sequence"),
+                        "{} {c:?} in {mode:?}: no message",
+                        u.model
+                    );
+                }
+            }
+            // Co-simulation calls are not part of an ME instance's life.
+            let inst = instance(u, mode);
+            // SAFETY: live component.
+            assert_eq!(unsafe { (u.f.do_step)(inst.c, 0.0, 1e-3, 1) }, ERROR);
+            let inst = instance(u, mode);
+            let mut status = OK;
+            // SAFETY: live component, valid out pointer.
+            let answer = unsafe { (u.f.get_status)(inst.c, 0, &mut status) };
+            assert_eq!(answer, ERROR, "{} fmi2GetStatus in {mode:?}", u.model);
+        }
+    }
+}
+
+#[test]
+fn model_exchange_calls_on_a_co_simulation_instance_are_refused() {
+    if units_missing() {
+        return;
+    }
+    for u in &me_units() {
+        // In a state both interfaces share, the interface is what refuses.
+        let inst = u.instance("cs", false);
+        assert_eq!(inst.setup(0.0), OK);
+        assert_eq!(inst.enter(), OK);
+        assert_eq!(call(u, &inst, Call::GetDerivatives), ERROR);
+        assert!(
+            logged(&inst, "instantiated for Co-Simulation"),
+            "{}",
+            u.model
+        );
+        // After initialization, the state machine.
+        let inst = u.instance("cs", false);
+        inst.init();
+        assert_eq!(call(u, &inst, Call::SetTime), ERROR);
+        assert!(logged(&inst, "illegal call sequence"), "{}", u.model);
+    }
+}
+
+#[test]
+fn null_wrongly_counted_and_non_finite_arguments_are_refused() {
+    if units_missing() {
+        return;
+    }
+    for u in &me_units() {
+        let f = me(u);
+        let n = nx(u);
+        let good = vec![0.1; n];
+        let mut out = vec![0.0; n + 1];
+        type Bad = Box<dyn Fn(&Inst) -> i32>;
+        let cases: Vec<(&str, &str, Bad)> = vec![
+            // SAFETY (every case): a live component; the arrays hold what the count says
+            // unless the case is about a NULL array.
+            (
+                "SetTime NaN",
+                "not finite",
+                Box::new(move |i| unsafe { (f.set_time)(i.c, f64::NAN) }),
+            ),
+            (
+                "SetTime inf",
+                "not finite",
+                Box::new(move |i| unsafe { (f.set_time)(i.c, f64::INFINITY) }),
+            ),
+            (
+                "SetContinuousStates NULL",
+                "NULL",
+                Box::new(move |i| unsafe { (f.set_continuous_states)(i.c, null(), n) }),
+            ),
+            ("SetContinuousStates nx + 1", "continuous states", {
+                let x = vec![0.0; n + 1];
+                Box::new(move |i| unsafe { (f.set_continuous_states)(i.c, x.as_ptr(), n + 1) })
+            }),
+            ("SetContinuousStates NaN", "not finite", {
+                let mut x = good.clone();
+                x[n - 1] = f64::NAN;
+                Box::new(move |i| unsafe { (f.set_continuous_states)(i.c, x.as_ptr(), n) })
+            }),
+            ("SetContinuousStates -inf", "not finite", {
+                let mut x = good.clone();
+                x[0] = f64::NEG_INFINITY;
+                Box::new(move |i| unsafe { (f.set_continuous_states)(i.c, x.as_ptr(), n) })
+            }),
+            (
+                "GetDerivatives NULL",
+                "NULL",
+                Box::new(move |i| unsafe { (f.get_derivatives)(i.c, null_mut(), n) }),
+            ),
+            (
+                "GetDerivatives nx 0",
+                "continuous states",
+                Box::new(move |i| unsafe { (f.get_derivatives)(i.c, null_mut(), 0) }),
+            ),
+            (
+                "GetContinuousStates NULL",
+                "NULL",
+                Box::new(move |i| unsafe { (f.get_continuous_states)(i.c, null_mut(), n) }),
+            ),
+            (
+                "GetNominals nx - 1",
+                "continuous states",
+                Box::new(move |i| {
+                    let mut x = vec![0.0; n];
+                    unsafe { (f.get_nominals)(i.c, x.as_mut_ptr(), n - 1) }
+                }),
+            ),
+            (
+                "GetEventIndicators ni 1",
+                "no event indicators",
+                Box::new(move |i| {
+                    let mut z = [0.0];
+                    unsafe { (f.get_event_indicators)(i.c, z.as_mut_ptr(), 1) }
+                }),
+            ),
+            (
+                "CompletedIntegratorStep NULL",
+                "NULL",
+                Box::new(move |i| unsafe {
+                    (f.completed_integrator_step)(i.c, 1, null_mut(), null_mut())
+                }),
+            ),
+        ];
+        for (what, needle, bad) in &cases {
+            let inst = instance(u, Mode::ContinuousTime);
+            assert_eq!(bad(&inst), ERROR, "{} {what}", u.model);
+            assert!(
+                logged(&inst, needle),
+                "{} {what}: no message naming `{needle}`",
+                u.model
+            );
+            // Error state: only the recovery functions; fmi2Reset starts over.
+            assert_eq!(call(u, &inst, Call::SetTime), ERROR, "{} {what}", u.model);
+            // SAFETY: live component.
+            assert_eq!(unsafe { (u.f.reset)(inst.c) }, OK, "{} {what}", u.model);
+            assert_eq!(call(u, &inst, Call::GetNominals), OK);
+        }
+        let inst = instance(u, Mode::Event);
+        // SAFETY: a live component; the NULL event info is the case.
+        assert_eq!(
+            unsafe { (f.new_discrete_states)(inst.c, null_mut()) },
+            ERROR
+        );
+        assert!(logged(&inst, "NULL"), "{}", u.model);
+        // A NULL or freed component.
+        // SAFETY: NULL is answered without being dereferenced.
+        assert_eq!(unsafe { (f.set_time)(null_mut(), 0.0) }, ERROR);
+        // SAFETY: as above.
+        assert_eq!(
+            unsafe { (f.get_derivatives)(null_mut(), out.as_mut_ptr(), n) },
+            ERROR
+        );
+    }
+}
+
+fn states(u: &Unit, inst: &Inst) -> Vec<f64> {
+    let mut x = vec![0.0; nx(u)];
+    // SAFETY: live component, `x` holds nx values.
+    assert_eq!(
+        unsafe { (me(u).get_continuous_states)(inst.c, x.as_mut_ptr(), x.len()) },
+        OK
+    );
+    x
+}
+
+fn derivatives(u: &Unit, inst: &Inst) -> Vec<f64> {
+    let mut dx = vec![0.0; nx(u)];
+    // SAFETY: live component, `dx` holds nx values.
+    let status = unsafe { (me(u).get_derivatives)(inst.c, dx.as_mut_ptr(), dx.len()) };
+    assert_eq!(status, OK, "{}: {:?}", u.model, inst.take_log());
+    dx
+}
+
+fn set(u: &Unit, inst: &Inst, t: f64, x: &[f64]) {
+    let f = me(u);
+    // SAFETY: live component, `x` holds nx values.
+    unsafe {
+        assert_eq!((f.set_time)(inst.c, t), OK);
+        assert_eq!((f.set_continuous_states)(inst.c, x.as_ptr(), x.len()), OK);
+    }
+}
+
+#[test]
+fn states_outside_the_domain_are_discarded_and_the_states_kept() {
+    if units_missing() {
+        return;
+    }
+    let arm = Unit::load("RobotArm3");
+    let inst = instance(&arm, Mode::ContinuousTime);
+    let before = states(&arm, &inst);
+    let far = vec![2000.0; nx(&arm)];
+    // SAFETY: live component, `far` holds nx values.
+    let status = unsafe { (me(&arm).set_continuous_states)(inst.c, far.as_ptr(), far.len()) };
+    assert_eq!(status, DISCARD);
+    assert!(inst.take_log().iter().any(|m| m.status == DISCARD));
+    assert_eq!(states(&arm, &inst), before);
+    // The instance goes on.
+    derivatives(&arm, &inst);
+}
+
+#[test]
+fn fmu_states_restore_the_model_exchange_time_and_states() {
+    if units_missing() {
+        return;
+    }
+    for u in &me_units() {
+        let inst = instance(u, Mode::ContinuousTime);
+        let x1: Vec<f64> = (0..nx(u)).map(|k| 0.1 + 0.05 * k as f64).collect();
+        set(u, &inst, 0.37, &x1);
+        let d1 = derivatives(u, &inst);
+        let saved = inst.get_state();
+        let bytes = inst.serialize(saved);
+        let x2: Vec<f64> = x1.iter().map(|v| -v).collect();
+        set(u, &inst, 1.5, &x2);
+        assert_ne!(states(u, &inst), x1);
+        assert_eq!(inst.set_state(saved), OK);
+        assert_eq!(states(u, &inst), x1, "{}", u.model);
+        assert_eq!(
+            derivatives(u, &inst),
+            d1,
+            "{}: time or inputs not restored",
+            u.model
+        );
+        // Still in Continuous-Time Mode.
+        set(u, &inst, 0.4, &x1);
+        assert_eq!(inst.free_state(saved), OK);
+        // Serialized: into a fresh ME instance, before initialization.
+        let other = instance(u, Mode::Instantiated);
+        let (status, p) = other.deserialize(&bytes);
+        assert_eq!(status, OK, "{}: {:?}", u.model, other.take_log());
+        assert_eq!(other.set_state(p), OK);
+        assert_eq!(states(u, &other), x1);
+        assert_eq!(derivatives(u, &other), d1, "{}", u.model);
+        set(u, &other, 0.5, &x2);
+        assert_eq!(other.free_state(p), OK);
+        // Not into a co-simulation instance: the state is one only ME reaches.
+        let cs = u.instance("cs", false);
+        let (status, _) = cs.deserialize(&bytes);
+        assert_eq!(status, ERROR, "{}", u.model);
+        assert!(logged(&cs, "other interface"), "{}", u.model);
+    }
+}
