@@ -104,7 +104,8 @@ pub fn documentation_html<M: CoSimModel>() -> String {
         "\n<h2>Variables</h2>\n<table>\n<tr><th>name</th><th>causality</th><th>variability</th>\
          <th>type</th><th>unit</th><th>start</th><th>range</th><th>description</th></tr>\n",
     );
-    for var in M::variables() {
+    // With the derivative rows `der(...)` of a Model Exchange unit, as the description has them.
+    for var in crate::model_exchange::all_rows::<M>() {
         let (ty, unit) = match &var.var_type {
             VarType::Real {
                 declared_type,
