@@ -100,10 +100,16 @@ fn model_descriptions_pass_fmi_rs_validation() {
         assert_eq!(md.modelName, model);
         let cs = md.coSimulation.as_ref().expect("CoSimulation");
         assert_eq!(cs.modelIdentifier, model);
-        assert!(
-            md.modelExchange.is_none(),
-            "{model} declares Model Exchange"
+        // The arm and VanDerPol are Model Exchange FMUs too, from the same binary.
+        let me = md.modelExchange.as_ref();
+        assert_eq!(
+            me.is_some(),
+            matches!(model, "RobotArm3" | "VanDerPol"),
+            "{model}: Model Exchange"
         );
+        if let Some(me) = me {
+            assert_eq!(me.modelIdentifier, model);
+        }
         assert!(cs.canHandleVariableCommunicationStepSize && cs.canGetAndSetFMUstate);
         assert!(cs.canSerializeFMUstate && cs.providesDirectionalDerivative);
         assert!(cs.canNotUseMemoryManagementFunctions);

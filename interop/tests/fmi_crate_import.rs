@@ -113,10 +113,16 @@ fn strict_schema_reads_every_model_description() {
         assert_eq!(md.variable_naming_convention.as_deref(), Some("structured"));
         let cs = md.co_simulation.as_ref().expect("CoSimulation");
         assert_eq!(cs.model_identifier, model);
-        assert!(
-            md.model_exchange.is_none(),
-            "{model} declares Model Exchange"
+        // The arm and VanDerPol are Model Exchange FMUs too, from the same binary.
+        let me = md.model_exchange.as_ref();
+        assert_eq!(
+            me.is_some(),
+            matches!(model, "RobotArm3" | "VanDerPol"),
+            "{model}: Model Exchange"
         );
+        if let Some(me) = me {
+            assert_eq!(me.model_identifier, model);
+        }
         assert_eq!(cs.can_get_and_set_fmu_state, Some(true));
         assert_eq!(cs.can_serialize_fmu_state, Some(true));
         assert_eq!(cs.provides_directional_derivative, Some(true));

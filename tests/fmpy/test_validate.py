@@ -51,7 +51,11 @@ def test_read_model_description_with_full_validation(model):
     assert md.fmiVersion == "2.0"
     assert md.modelName == model
     assert md.coSimulation is not None and md.coSimulation.modelIdentifier == model
-    assert md.modelExchange is None, "the units are Co-Simulation only"
+    # The arm and VanDerPol are Model Exchange FMUs too (same identifier, same binary).
+    if model in ("RobotArm3", "VanDerPol"):
+        assert md.modelExchange is not None and md.modelExchange.modelIdentifier == model
+    else:
+        assert md.modelExchange is None, f"{model} is Co-Simulation only"
     assert md.variableNamingConvention == "structured"
     assert md.guid and md.generationTool and md.generationDateAndTime
     de = md.defaultExperiment
