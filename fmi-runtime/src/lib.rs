@@ -8,6 +8,9 @@
 //! |---|---|
 //! | [`model`] | the contract a unit implements (variable table, life cycle, stepping) |
 //! | [`declaration`](Declaration) | how a unit declares its variables, a family per statement |
+//! | [`model_exchange`] | the Model Exchange contract of a unit (states, derivative function) |
+//! | [`ffi_me`] | the Model Exchange functions: their state machine, checks and bodies |
+//! | `describe_me` | the Model Exchange part of modelDescription.xml |
 //! | [`c_types`] | the FMI 2.0 C types, as the headers spell them |
 //! | [`export`] | `export_fmu!` |
 //! | [`ffi`] | the generic bodies of the exported functions: pointers, panics, state checks |
@@ -29,6 +32,10 @@ pub mod model;
 pub use model::*;
 mod declaration;
 pub use declaration::{Declaration, Family};
+pub mod model_exchange;
+pub use model_exchange::{ModelExchange, StateDerivative};
+mod describe_me;
+pub mod ffi_me;
 mod session;
 pub use session::Session;
 mod access;
@@ -38,6 +45,7 @@ pub mod describe;
 pub mod documentation;
 pub mod envelope;
 pub mod export;
+mod export_me;
 pub mod ffi;
 mod instance;
 pub mod logging;

@@ -73,6 +73,28 @@ pub enum VarType {
 }
 
 impl VarType {
+    /// A Real with no declared type, unit or bounds.
+    pub const fn real() -> VarType {
+        VarType::Real {
+            declared_type: None,
+            unit: None,
+            min: None,
+            max: None,
+            min_exclusive: false,
+        }
+    }
+
+    /// A Real of the declared type `name`, with no bounds of its own.
+    pub const fn declared(name: &'static str) -> VarType {
+        VarType::Real {
+            declared_type: Some(name),
+            unit: None,
+            min: None,
+            max: None,
+            min_exclusive: false,
+        }
+    }
+
     /// The FMI element name of the type (`Real`, `Integer`, ...).
     pub fn type_name(&self) -> &'static str {
         match self {
@@ -123,6 +145,9 @@ pub enum Place<M> {
         read: fn(&M) -> &str,
         write: Option<fn(&mut M) -> &mut String>,
     },
+    /// A Real the model computes when read (element `index` of what `read` computes), e.g. a
+    /// derivative of a Model Exchange unit; never set.
+    Computed { read: fn(&M, usize) -> f64 },
 }
 
 impl<M> Clone for Place<M> {
@@ -167,6 +192,7 @@ impl<M> Variable<M> {
             Place::Integer { read, .. } => Value::Integer(read(m, self.index)),
             Place::Boolean { read, .. } => Value::Boolean(read(m, self.index)),
             Place::String { read, .. } => Value::String(read(m).to_owned()),
+            Place::Computed { read } => Value::Real(read(m, self.index)),
         }
     }
 
@@ -176,6 +202,7 @@ impl<M> Variable<M> {
         match self.place {
             Place::Reals { read, .. } => read(m)[self.index],
             Place::Real { read, .. } => *read(m),
+            Place::Computed { read } => read(m, self.index),
             _ => f64::NAN,
         }
     }
@@ -188,6 +215,7 @@ impl<M> Variable<M> {
             Place::Integer { write, .. } => write.is_some(),
             Place::Boolean { write, .. } => write.is_some(),
             Place::String { write, .. } => write.is_some(),
+            Place::Computed { .. } => false,
         }
     }
 
@@ -266,6 +294,31 @@ pub enum StepOutcome {
     Discard(String),
 }
 
+/// The Model Exchange side of a unit, as the runtime calls it: plain function pointers, made
+/// by [`crate::model_exchange::hooks`] from a unit's [`crate::ModelExchange`] declaration and
+/// handed out by [`CoSimModel::model_exchange`]. `states` names the rows of the continuous
+/// states, in the order of the state vector.
+pub struct ModelExchangeHooks<M> {
+    pub states: &'static [&'static str],
+    /// The rows `der(<state>)` the runtime appends to the table (value references after it).
+    pub derivative_rows: fn() -> Vec<Variable<M>>,
+    /// Per state, the states and inputs its derivative depends on (ModelStructure/Derivatives).
+    pub derivative_dependencies: fn() -> Vec<Vec<String>>,
+    pub nominals: fn(&mut [f64]),
+    pub set_time: fn(&mut M, f64),
+    pub get_states: fn(&M, &mut [f64]),
+    pub set_states: fn(&mut M, &[f64]) -> Result<(), String>,
+    pub derivatives: fn(&M, &mut [f64]) -> Result<(), String>,
+}
+
+impl<M> Clone for ModelExchangeHooks<M> {
+    fn clone(&self) -> Self {
+        *self
+    }
+}
+
+impl<M> Copy for ModelExchangeHooks<M> {}
+
 /// A co-simulation model, as the runtime sees it.
 ///
 /// Life of an instance: [`CoSimModel::new`] sets every start value; the master sets parameters
@@ -337,6 +390,13 @@ pub trait CoSimModel: Clone + Send + Serialize + DeserializeOwned + 'static {
     /// Advances from `t` to `t + h`. On `Discard` or `Err` the model must keep its last good
     /// state.
     fn do_step(&mut self, t: f64, h: f64) -> Result<StepOutcome, String>;
+
+    /// The Model Exchange side of the unit: `None` (the default) for a co-simulation-only
+    /// unit. A unit that implements [`crate::ModelExchange`] answers
+    /// `Some(fmi_runtime::model_exchange::hooks::<Self>())`.
+    fn model_exchange() -> Option<ModelExchangeHooks<Self>> {
+        None
+    }
 
     /// d(output)/d(input) for the value references given, at the current point:
     /// `dv_unknown[i] = sum_j d unknown_i / d known_j * dv_known[j]`, where the model knows it

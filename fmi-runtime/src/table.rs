@@ -7,7 +7,7 @@
 //! library is unloaded, when the tables are freed.
 
 use crate::access::{Access, pack};
-use crate::model::{Causality, CoSimModel, EnumType, Value, VarType, Variable};
+use crate::model::{Causality, CoSimModel, EnumType, Place, Value, VarType, Variable};
 use std::any::{Any, TypeId};
 use std::collections::HashMap;
 use std::sync::{Mutex, OnceLock};
@@ -139,6 +139,9 @@ impl<M: CoSimModel> Table<M> {
     /// output finite. The model's own [`CoSimModel::check_restored`] checks the rest.
     pub fn check_restored(&self, model: &M) -> Result<(), String> {
         for (vr, var) in self.variables.iter().enumerate() {
+            if matches!(var.place, Place::Computed { .. }) {
+                continue; // not state: computed from what the other rows hold
+            }
             let v = var.get(model);
             match (&var.causality, &v) {
                 (Causality::Parameter | Causality::Input, _) => {
@@ -223,7 +226,7 @@ pub fn table<M: CoSimModel>() -> &'static Table<M> {
         None => {
             // Built without the lock held: `M::variables()` is the unit's code. Two threads may
             // race to build; the first insert wins and the other copy is dropped.
-            let variables = M::variables();
+            let variables = crate::model_exchange::all_rows::<M>();
             let access = pack(&variables);
             let built: Box<dyn Any + Send + Sync> = Box::new(Table::<M> {
                 variables,

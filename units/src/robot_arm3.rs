@@ -10,7 +10,9 @@
 //! exitInitializationMode: 0 (custom) keeps `alpha`/`beta` as set, 1-3 overwrite them with the
 //! preset none/general/large. The start of `alpha`/`beta` is the general preset.
 
-use fmi_runtime::{CoSimModel, Declaration, EnumItem, EnumType, RealType, StepOutcome, Variable};
+use fmi_runtime::{
+    CoSimModel, Declaration, EnumItem, EnumType, RealType, StepOutcome, VarType, Variable,
+};
 use robotarm::plant::{
     Arm, ArmModel, ArmParams, DisturbancePreset, MAX_SUBSTEPS, PlantError, STATE_LIMIT,
 };
@@ -70,6 +72,21 @@ impl RobotArm3 {
     /// The plant, for in-process users and tests.
     pub fn arm(&self) -> &Arm {
         &self.arm
+    }
+
+    /// The parameters the run takes: as set, with the start state and the disturbance preset.
+    fn prepared(&self) -> ArmParams {
+        let mut params = self.params.clone();
+        params.q0.copy_from_slice(&self.start[..3]);
+        params.dq0.copy_from_slice(&self.start[3..]);
+        match self
+            .disturbance
+            .checked_sub(1)
+            .and_then(|k| PRESETS.get(k as usize))
+        {
+            Some(preset) => params.with_disturbance(*preset),
+            None => params,
+        }
     }
 
     /// `[q, dq]`: the start values before the run is prepared, the plant state after.
@@ -204,16 +221,7 @@ impl CoSimModel for RobotArm3 {
     }
 
     fn exit_initialization(&mut self, _start_time: f64) -> Result<(), String> {
-        let mut params = self.params.clone();
-        params.q0.copy_from_slice(&self.start[..3]);
-        params.dq0.copy_from_slice(&self.start[3..]);
-        if let Some(preset) = self
-            .disturbance
-            .checked_sub(1)
-            .and_then(|k| PRESETS.get(k as usize))
-        {
-            params = params.with_disturbance(*preset);
-        }
+        let params = self.prepared();
         self.arm = Arm::new(params.clone()).map_err(|e| e.to_string())?;
         self.params = params;
         self.initialized = true;
@@ -254,6 +262,82 @@ impl CoSimModel for RobotArm3 {
             // The plant could not take the step; it kept its state: fmi2Discard.
             Err(e) => Ok(StepOutcome::Discard(e.to_string())),
         }
+    }
+
+    fn model_exchange() -> Option<fmi_runtime::ModelExchangeHooks<Self>> {
+        Some(fmi_runtime::model_exchange::hooks::<Self>())
+    }
+}
+
+/// Model Exchange (docs/FMI.md section 4a): the states are `q`, `dq`; their derivatives are
+/// [`Arm::derivatives`], the function each RK4 stage of the co-simulation step evaluates, at
+/// the time and state the importer set, with `tau + tau_ext` as set (held).
+impl fmi_runtime::ModelExchange for RobotArm3 {
+    const STATES: &'static [&'static str] = &["q[1]", "q[2]", "q[3]", "dq[1]", "dq[2]", "dq[3]"];
+
+    fn state_derivatives() -> Vec<fmi_runtime::StateDerivative> {
+        let joints = |family: &'static str| (1..=3).map(move |i| format!("{family}[{i}]"));
+        let all: Vec<String> = ["q", "dq", "tau", "tau_ext"]
+            .iter()
+            .flat_map(|f| joints(f))
+            .collect();
+        // At initialization ddq is computed from the start state and every parameter of the
+        // equations (the presets set alpha and beta, `substeps` plays no part).
+        let mut initial: Vec<String> = ["q0", "dq0", "tau", "tau_ext", "m", "l", "J"]
+            .iter()
+            .chain(&["fv", "fc", "alpha", "beta"])
+            .flat_map(|f| joints(f))
+            .collect();
+        initial.extend(["g", "model", "disturbance"].map(String::from));
+        let velocity = (1..=3).map(|i| fmi_runtime::StateDerivative {
+            description: format!("Derivative of q[{i}]: the angular velocity dq[{i}]"),
+            var_type: VarType::declared("AngularVelocity"),
+            depends_on: vec![format!("dq[{i}]")],
+            initial_depends_on: vec![format!("dq0[{i}]")],
+        });
+        let acceleration = (1..=3).map(|i| fmi_runtime::StateDerivative {
+            description: format!(
+                "Derivative of dq[{i}]: the angular acceleration from M ddq = tau + tau_ext - C dq - G - F - tau_d(t)"
+            ),
+            var_type: VarType::declared("AngularAcceleration"),
+            depends_on: all.clone(),
+            initial_depends_on: initial.clone(),
+        });
+        velocity.chain(acceleration).collect()
+    }
+
+    fn set_time(&mut self, t: f64) {
+        self.arm.set_time(t);
+    }
+
+    fn continuous_states(&self, x: &mut [f64]) {
+        x.copy_from_slice(self.state());
+    }
+
+    fn set_continuous_states(&mut self, x: &[f64]) -> Result<(), String> {
+        let x: [f64; 6] = x
+            .try_into()
+            .map_err(|_| format!("{} states given, the arm has 6", x.len()))?;
+        let t = self.arm.time();
+        self.arm.set_state(x, t).map_err(|e| e.to_string())
+    }
+
+    fn derivatives(&self, dx: &mut [f64]) -> Result<(), String> {
+        let (tau, tau_ext) = (self.tau.into(), self.tau_ext.into());
+        let d = if self.initialized {
+            self.arm.derivatives(&tau, &tau_ext)
+        } else {
+            // Initialization Mode: the start state and the parameters as the run will take
+            // them (the disturbance preset applied), at the start time.
+            let mut arm = Arm::new(self.prepared()).map_err(|e| e.to_string())?;
+            arm.set_time(self.arm.time());
+            arm.derivatives(&tau, &tau_ext)
+        };
+        let d = d.map_err(|e| e.to_string())?;
+        for (o, v) in dx.iter_mut().zip(d) {
+            *o = v;
+        }
+        Ok(())
     }
 }
 
