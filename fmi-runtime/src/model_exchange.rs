@@ -34,6 +34,20 @@ pub struct StateDerivative {
     pub initial_depends_on: Vec<String>,
 }
 
+impl StateDerivative {
+    /// A derivative with no declared type or unit of its own, depending on `depends_on` (states
+    /// and inputs) and, in Initialization Mode, on `initially`.
+    pub fn new(description: &str, depends_on: &[&str], initially: &[&str]) -> Self {
+        let names = |v: &[&str]| v.iter().map(|s| (*s).to_owned()).collect();
+        Self {
+            description: description.to_owned(),
+            var_type: VarType::real(),
+            depends_on: names(depends_on),
+            initial_depends_on: names(initially),
+        }
+    }
+}
+
 /// A unit that is also a Model Exchange FMU. The derivative function must be the model code the
 /// co-simulation step integrates, evaluated at the time and states given.
 pub trait ModelExchange: CoSimModel {
@@ -54,8 +68,17 @@ pub trait ModelExchange: CoSimModel {
         let _ = t;
     }
 
-    /// The current states (`x.len()` is the number of states).
-    fn continuous_states(&self, x: &mut [f64]);
+    /// The current states (`x.len()` is the number of states): by default the values of the
+    /// rows [`Self::STATES`] names.
+    fn continuous_states(&self, x: &mut [f64]) {
+        let rows = &crate::table::table::<Self>().variables;
+        for (x, name) in x.iter_mut().zip(Self::STATES) {
+            *x = rows
+                .iter()
+                .find(|v| v.name == *name)
+                .map_or(f64::NAN, |v| v.real(self));
+        }
+    }
 
     /// Takes new states; the runtime has checked the count and that every value is finite. An
     /// `Err` (a state outside the model's domain) keeps the old states and is answered

@@ -2,7 +2,9 @@
 //! robot domain (docs/UNITS.md writes it step by step). Its co-simulation integrates with
 //! forward Euler at a fixed internal step, as the Reference FMU does, so the two agree exactly.
 
-use fmi_runtime::{CoSimModel, Declaration, DefaultExperiment, StepOutcome, VarType, Variable};
+use fmi_runtime::{
+    CoSimModel, Declaration, DefaultExperiment, StateDerivative, StepOutcome, Variable,
+};
 use serde::{Deserialize, Serialize};
 
 /// The internal step of forward Euler [s].
@@ -88,34 +90,22 @@ impl CoSimModel for VanDerPol {
 impl fmi_runtime::ModelExchange for VanDerPol {
     const STATES: &'static [&'static str] = &["x0", "x1"];
 
-    fn state_derivatives() -> Vec<fmi_runtime::StateDerivative> {
-        let real = VarType::real();
+    /// At initialization both follow from the fixed start values (2, 0) alone: mu multiplies
+    /// x1, which starts at 0.
+    fn state_derivatives() -> Vec<StateDerivative> {
         vec![
-            fmi_runtime::StateDerivative {
-                description: "Derivative of x0: x1".into(),
-                var_type: real.clone(),
-                depends_on: vec!["x1".into()],
-                // From the fixed start values (2, 0) alone.
-                initial_depends_on: Vec::new(),
-            },
-            fmi_runtime::StateDerivative {
-                description: "Derivative of x1: mu ((1 - x0^2) x1) - x0".into(),
-                var_type: real,
-                depends_on: vec!["x0".into(), "x1".into()],
-                // mu multiplies x1, which starts at 0: the start value is -x0 = -2 for any mu.
-                initial_depends_on: Vec::new(),
-            },
+            StateDerivative::new("Derivative of x0: x1", &["x1"], &[]),
+            StateDerivative::new(
+                "Derivative of x1: mu ((1 - x0^2) x1) - x0",
+                &["x0", "x1"],
+                &[],
+            ),
         ]
     }
 
-    fn continuous_states(&self, x: &mut [f64]) {
-        x.copy_from_slice(&self.x);
-    }
-
+    /// The runtime has checked the count and that every value is finite.
     fn set_continuous_states(&mut self, x: &[f64]) -> Result<(), String> {
-        self.x = x
-            .try_into()
-            .map_err(|_| format!("{} states given, VanDerPol has 2", x.len()))?;
+        self.x.copy_from_slice(x);
         Ok(())
     }
 
