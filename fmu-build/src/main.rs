@@ -1,24 +1,20 @@
 //! `fmu-build`: the project's command. With no subcommand it builds and packages every FMU.
 
-mod analysis;
 mod bench;
-mod cargo_build;
-mod closed_loop_report;
 mod crosscheck;
 mod experiments;
 mod fmu;
 mod package;
-mod plot;
-mod run;
-mod scenario;
 mod timestamp;
 mod tune;
-mod units;
+
+// The modules the Python package shares live in the library (src/lib.rs).
+use fmu_build::{analysis, cargo_build, plot, run, scenario, units, write_json};
 
 use anyhow::{Context, Result};
 use clap::{Parser, Subcommand};
 use scenario::{ControllerKind, Disturbance};
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::process::ExitCode;
 
 #[derive(Parser)]
@@ -154,11 +150,6 @@ fn build(args: &BuildArgs) -> Result<PathBuf> {
         .collect();
     println!("wrote {}", units::write_manifest(&out, &systems)?.display());
     Ok(out)
-}
-
-pub(crate) fn write_json(path: &Path, value: &impl serde::Serialize) -> Result<()> {
-    let text = serde_json::to_string_pretty(value)?;
-    std::fs::write(path, text + "\n").with_context(|| format!("cannot write {}", path.display()))
 }
 
 #[cfg(test)]
