@@ -46,16 +46,19 @@ pub struct RunArgs {
     pub metrics: Option<PathBuf>,
 }
 
-pub fn run(args: &RunArgs) -> Result<()> {
-    let parameters = args
-        .set
-        .iter()
+/// The `--set INSTANCE.VAR=VALUE` flags as (target, value) pairs.
+pub fn parse_sets(set: &[String]) -> Result<Vec<(String, String)>> {
+    set.iter()
         .map(|s| {
             s.split_once('=')
                 .map(|(k, v)| (k.trim().to_string(), v.trim().to_string()))
                 .ok_or_else(|| anyhow!("--set {s}: expected INSTANCE.VAR=VALUE"))
         })
-        .collect::<Result<Vec<_>>>()?;
+        .collect()
+}
+
+pub fn run(args: &RunArgs) -> Result<()> {
+    let parameters = parse_sets(&args.set)?;
     if let Some(path) = &args.ssp {
         return run_ssp(path, parameters, args);
     }
@@ -93,37 +96,54 @@ pub fn run(args: &RunArgs) -> Result<()> {
     write_outputs(&title, &rec, &analysis, args)
 }
 
-/// `run --ssp`: the system of an SSP file, with the command line's overrides.
-fn run_ssp(path: &Path, parameters: Vec<(String, String)>, args: &RunArgs) -> Result<()> {
+/// The system of an SSP file with `parameters` bound over its own bindings, and its experiment:
+/// the file's default experiment, `duration` and `step` overriding it (`run --ssp`, `study --ssp`).
+pub fn ssp_system(
+    path: &Path,
+    parameters: &[(String, String)],
+    duration: Option<f64>,
+    step: Option<f64>,
+) -> Result<(System, Experiment)> {
     let read = ssp::read(path).with_context(|| format!("cannot read {}", path.display()))?;
     let mut system = read.system;
-    for (target, value) in &parameters {
+    for (target, value) in parameters {
         system
             .set_parameter(target, value)
             .with_context(|| format!("--set {target}={value}"))?;
     }
     let start = read.experiment.start_time.unwrap_or(0.0);
-    let stop = match (args.duration, read.experiment.stop_time) {
+    let stop = match (duration, read.experiment.stop_time) {
         (Some(d), _) => start + d,
         (None, Some(stop)) => stop,
         (None, None) => bail!("{} has no stop time: pass --duration", path.display()),
     };
-    let step = args.step.or(read.experiment.step_size).ok_or_else(|| {
+    let step = step.or(read.experiment.step_size).ok_or_else(|| {
         anyhow!(
             "{} gives no step size (SSP 1.0 has none; ours carry it in OMSimulator's \
              annotation): pass --step",
             path.display()
         )
     })?;
-    if let Some(out) = &args.write_ssp {
-        write_ssp(&system, start, stop - start, step, out)?;
-    }
     let experiment = Experiment {
         start_time: start,
         stop_time: stop,
         step_size: step,
         tolerance: None,
     };
+    Ok((system, experiment))
+}
+
+/// `run --ssp`: the system of an SSP file, with the command line's overrides.
+fn run_ssp(path: &Path, parameters: Vec<(String, String)>, args: &RunArgs) -> Result<()> {
+    let (system, experiment) = ssp_system(path, &parameters, args.duration, args.step)?;
+    let (start, stop, step) = (
+        experiment.start_time,
+        experiment.stop_time,
+        experiment.step_size,
+    );
+    if let Some(out) = &args.write_ssp {
+        write_ssp(&system, start, stop - start, step, out)?;
+    }
     let options = RunOptions {
         csv: args.out.clone(),
         ..RunOptions::default()
@@ -137,11 +157,7 @@ fn run_ssp(path: &Path, parameters: Vec<(String, String)>, args: &RunArgs) -> Re
     );
     match paper_loop_controller(&system) {
         Ok(controller) => {
-            let bindings: Vec<(String, String)> = system
-                .parameters()
-                .iter()
-                .map(|p| (p.target.to_string(), p.value.clone()))
-                .collect();
+            let bindings = bindings_of(&system);
             let fmus = FmuSet::of_system(&system);
             let analysis = analysis::analyse_bound(&rec, &controller, &bindings, &fmus)?;
             write_outputs(&title, &rec, &analysis, args)
@@ -158,10 +174,19 @@ fn run_ssp(path: &Path, parameters: Vec<(String, String)>, args: &RunArgs) -> Re
     }
 }
 
+/// Every parameter binding of `system`, as (`Instance.variable`, value).
+pub fn bindings_of(system: &System) -> Vec<(String, String)> {
+    system
+        .parameters()
+        .iter()
+        .map(|p| (p.target.to_string(), p.value.clone()))
+        .collect()
+}
+
 /// The controller unit of a paper loop: an instance `RobotArm3` of RobotArm3 and one
 /// instance of a controller unit named after it (the analysis reads the recording by those
 /// names).
-fn paper_loop_controller(system: &System) -> Result<String> {
+pub fn paper_loop_controller(system: &System) -> Result<String> {
     let elements = system.elements();
     let named_after_unit = |name: &str| {
         elements
