@@ -103,14 +103,12 @@ fn run_command(cli: Cli) -> Result<()> {
             std::fs::create_dir_all(&args.out)
                 .with_context(|| format!("cannot create {}", args.out.display()))?;
             run::run(&run::RunArgs {
-                controller: ControllerKind::Rbf,
-                disturbance: Disturbance::General,
-                duration: None,
-                step: None,
-                ssp: None,
+                system: run::SystemArgs::paper(
+                    ControllerKind::Rbf,
+                    Disturbance::General,
+                    Some(fmu_dir),
+                ),
                 write_ssp: None,
-                set: Vec::new(),
-                fmu_dir: Some(fmu_dir),
                 out: Some(args.out.join("closed_loop.csv")),
                 plot: Some(args.out.join("closed_loop.svg")),
                 metrics: Some(args.out.join("metrics.json")),

@@ -8,8 +8,9 @@ use fmi_master::ssp::{self, SspExperiment};
 use fmi_master::{Experiment, Recording, RunOptions, System};
 use std::path::{Path, PathBuf};
 
-#[derive(clap::Args)]
-pub struct RunArgs {
+/// The system a run or a study starts from: the paper loop the flags configure, or an SSP file.
+#[derive(clap::Args, Clone, Debug)]
+pub struct SystemArgs {
     #[arg(long, value_enum, default_value = "rbf", conflicts_with = "ssp")]
     pub controller: ControllerKind,
     #[arg(long, value_enum, default_value = "general", conflicts_with = "ssp")]
@@ -24,10 +25,6 @@ pub struct RunArgs {
     /// of the paper loop the flags configure; --set, --duration and --step override it.
     #[arg(long, value_name = "FILE", conflicts_with = "fmu_dir")]
     pub ssp: Option<PathBuf>,
-    /// Also write the configured run (units, wiring, every binding, duration and step) as an
-    /// SSP file, for OMSimulator, fmpy or `run --ssp`.
-    #[arg(long, value_name = "FILE")]
-    pub write_ssp: Option<PathBuf>,
     /// A parameter of a unit, `Instance.variable=value` (e.g. `RbfSmc.Gamma=50`,
     /// `RobotArm3.model=planar`); repeatable.
     #[arg(long = "set", value_name = "INSTANCE.VAR=VALUE")]
@@ -35,6 +32,56 @@ pub struct RunArgs {
     /// Folder of the .fmu files [default: <target>/fmu].
     #[arg(long)]
     pub fmu_dir: Option<PathBuf>,
+}
+
+impl SystemArgs {
+    /// The paper loop of `controller` under `disturbance`, 20 s at 1 ms, units from `fmu_dir`.
+    pub fn paper(
+        controller: ControllerKind,
+        disturbance: Disturbance,
+        fmu_dir: Option<PathBuf>,
+    ) -> Self {
+        Self {
+            controller,
+            disturbance,
+            duration: None,
+            step: None,
+            ssp: None,
+            set: Vec::new(),
+            fmu_dir,
+        }
+    }
+
+    /// The paper loop the flags configure (with `--set` as its extra parameters).
+    pub fn scenario(&self) -> Result<Scenario> {
+        Ok(Scenario {
+            controller: self.controller,
+            disturbance: self.disturbance,
+            duration: self.duration.unwrap_or(20.0),
+            step: self.step.unwrap_or(1e-3),
+            parameters: parse_sets(&self.set)?,
+        })
+    }
+
+    /// The units of `--fmu-dir` (default: <target>/fmu), each loaded once.
+    pub fn fmus(&self) -> Result<FmuSet> {
+        FmuSet::load(
+            &self
+                .fmu_dir
+                .clone()
+                .unwrap_or_else(|| cargo_build::target_dir().join("fmu")),
+        )
+    }
+}
+
+#[derive(clap::Args)]
+pub struct RunArgs {
+    #[command(flatten)]
+    pub system: SystemArgs,
+    /// Also write the configured run (units, wiring, every binding, duration and step) as an
+    /// SSP file, for OMSimulator, fmpy or `run --ssp`.
+    #[arg(long, value_name = "FILE")]
+    pub write_ssp: Option<PathBuf>,
     /// CSV of every output of both units.
     #[arg(long)]
     pub out: Option<PathBuf>,
@@ -58,23 +105,11 @@ pub fn parse_sets(set: &[String]) -> Result<Vec<(String, String)>> {
 }
 
 pub fn run(args: &RunArgs) -> Result<()> {
-    let parameters = parse_sets(&args.set)?;
-    if let Some(path) = &args.ssp {
-        return run_ssp(path, parameters, args);
+    if let Some(path) = &args.system.ssp {
+        return run_ssp(path, parse_sets(&args.system.set)?, args);
     }
-    let scenario = Scenario {
-        controller: args.controller,
-        disturbance: args.disturbance,
-        duration: args.duration.unwrap_or(20.0),
-        step: args.step.unwrap_or(1e-3),
-        parameters,
-    };
-    let fmus = FmuSet::load(
-        &args
-            .fmu_dir
-            .clone()
-            .unwrap_or_else(|| cargo_build::target_dir().join("fmu")),
-    )?;
+    let scenario = args.system.scenario()?;
+    let fmus = args.system.fmus()?;
     if let Some(path) = &args.write_ssp {
         write_ssp(
             &scenario.system(&fmus)?,
@@ -87,8 +122,8 @@ pub fn run(args: &RunArgs) -> Result<()> {
     let rec = scenario.run(&fmus, args.out.as_deref())?;
     let title = format!(
         "{} + RobotArm3, {:?} disturbance, {} s at h = {} s (FMUs, fmi-master)",
-        args.controller.label(),
-        args.disturbance,
+        scenario.controller.label(),
+        scenario.disturbance,
         scenario.duration,
         scenario.step
     );
@@ -135,7 +170,8 @@ pub fn ssp_system(
 
 /// `run --ssp`: the system of an SSP file, with the command line's overrides.
 fn run_ssp(path: &Path, parameters: Vec<(String, String)>, args: &RunArgs) -> Result<()> {
-    let (system, experiment) = ssp_system(path, &parameters, args.duration, args.step)?;
+    let (system, experiment) =
+        ssp_system(path, &parameters, args.system.duration, args.system.step)?;
     let (start, stop, step) = (
         experiment.start_time,
         experiment.stop_time,
