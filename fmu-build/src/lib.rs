@@ -8,6 +8,7 @@ pub mod closed_loop_report;
 pub mod plot;
 pub mod run;
 pub mod scenario;
+pub mod study;
 pub mod units;
 
 use anyhow::{Context, Result};

@@ -39,6 +39,8 @@ enum Command {
     Experiment(experiments::ExperimentArgs),
     /// Measure the performance figures of issue 6 (ratios from interleaved rounds).
     Bench(bench::BenchArgs),
+    /// Run a base system once per row of a parameter table, in parallel (docs/STUDIES.md).
+    Study(fmu_build::study::StudyArgs),
 }
 
 #[derive(clap::Args, Default)]
@@ -122,6 +124,7 @@ fn run_command(cli: Cli) -> Result<()> {
             experiments::run(&args)?;
         }
         Command::Bench(args) => bench::run(&args)?,
+        Command::Study(args) => fmu_build::study::run(&args)?,
     }
     Ok(())
 }

@@ -134,16 +134,21 @@ impl Scenario {
         Ok(system)
     }
 
-    /// Runs the closed loop with the master and returns every output of both units; a run
-    /// that stops early is an error.
-    pub fn run(&self, fmus: &FmuSet, csv: Option<&Path>) -> Result<Recording> {
-        let system = self.system(fmus)?;
-        let experiment = Experiment {
+    /// The run's experiment: `duration` from t = 0 at the fixed `step`.
+    pub fn experiment(&self) -> Experiment {
+        Experiment {
             start_time: 0.0,
             stop_time: self.duration,
             step_size: self.step,
             tolerance: None,
-        };
+        }
+    }
+
+    /// Runs the closed loop with the master and returns every output of both units; a run
+    /// that stops early is an error.
+    pub fn run(&self, fmus: &FmuSet, csv: Option<&Path>) -> Result<Recording> {
+        let system = self.system(fmus)?;
+        let experiment = self.experiment();
         let options = RunOptions {
             csv: csv.map(Path::to_path_buf),
             ..RunOptions::default()
