@@ -161,6 +161,7 @@ impl Scenario {
 /// The units this project ships, each loaded (unzipped, described, dlopen'ed) once from a
 /// folder of built `.fmu` files and shared by every system made from them (`Fmu` is a shared
 /// handle).
+#[derive(Clone)]
 pub struct FmuSet {
     units: Vec<(String, Fmu)>,
     /// Wall time of loading them [s].

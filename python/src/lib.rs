@@ -1,0 +1,234 @@
+//! `robotarm_fmu._native`: the project's FMI master and study, for the Python package
+//! `robotarm_fmu` (python/robotarm_fmu/__init__.py wraps these functions and makes NumPy arrays
+//! of the bytes they return).
+//!
+//! Every run goes through the same Rust code as the command line: a system of
+//! `fmi_master` and `fmu_build::study`. Units are loaded once per process (per `.fmu` path, and
+//! per folder for the paper loop) and the GIL is released while the runs go.
+
+use anyhow::{Context, Result};
+use clap::ValueEnum;
+use fmi_master::{Experiment, Fmu, InstanceOptions, RunOptions, System};
+use fmu_build::run::{SystemArgs, ssp_system};
+use fmu_build::scenario::{ControllerKind, Disturbance, FmuSet};
+use fmu_build::study::{Base, Options, Table, run_study};
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+use pyo3::types::PyBytes;
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+
+/// An error as Python sees it: a ValueError with every cause on one line.
+fn py_error(e: anyhow::Error) -> PyErr {
+    PyValueError::new_err(format!("{e:#}"))
+}
+
+/// The value of `key` in a process-wide cache, made by `load` the first time.
+fn cached<T: Clone>(
+    cache: &Mutex<Vec<(PathBuf, T)>>,
+    key: &Path,
+    load: impl FnOnce(&Path) -> Result<T>,
+) -> Result<T> {
+    let mut entries = cache.lock().unwrap_or_else(|p| p.into_inner());
+    if let Some((_, value)) = entries.iter().find(|(k, _)| k == key) {
+        return Ok(value.clone());
+    }
+    let value = load(key)?;
+    entries.push((key.to_owned(), value.clone()));
+    Ok(value)
+}
+
+fn fmu(path: &str) -> Result<Fmu> {
+    static FMUS: Mutex<Vec<(PathBuf, Fmu)>> = Mutex::new(Vec::new());
+    cached(&FMUS, Path::new(path), |p| {
+        Fmu::load(p).with_context(|| format!("cannot load {}", p.display()))
+    })
+}
+
+fn fmu_set(dir: &Path) -> Result<FmuSet> {
+    static SETS: Mutex<Vec<(PathBuf, FmuSet)>> = Mutex::new(Vec::new());
+    cached(&SETS, dir, FmuSet::load)
+}
+
+fn f64_bytes<'py>(py: Python<'py>, values: &[f64]) -> Bound<'py, PyBytes> {
+    let bytes: Vec<u8> = values.iter().flat_map(|x| x.to_ne_bytes()).collect();
+    PyBytes::new(py, &bytes)
+}
+
+/// The recorded columns, the time points and the row-major values of one run.
+type Recorded<'py> = (Vec<String>, Bound<'py, PyBytes>, Bound<'py, PyBytes>);
+
+/// Runs a system with the master: the system of `ssp`, or the instances `fmus` ((name, path
+/// of the .fmu)) wired by `connections` ((from, to) as `instance.variable`); `bindings`
+/// ((`instance.variable`, text)) over it. Every output of every instance is recorded.
+#[pyfunction]
+#[pyo3(signature = (fmus, connections, bindings, ssp=None, start=0.0, duration=None, step=None))]
+#[allow(clippy::too_many_arguments)]
+fn simulate<'py>(
+    py: Python<'py>,
+    fmus: Vec<(String, String)>,
+    connections: Vec<(String, String)>,
+    bindings: Vec<(String, String)>,
+    ssp: Option<PathBuf>,
+    start: f64,
+    duration: Option<f64>,
+    step: Option<f64>,
+) -> PyResult<Recorded<'py>> {
+    let (system, experiment) = match ssp {
+        Some(path) => ssp_system(&path, &bindings, duration, step).map_err(py_error)?,
+        None => {
+            let system = (|| -> Result<System> {
+                let mut system = System::new("simulate");
+                for (name, path) in &fmus {
+                    system.add_instance(name, fmu(path)?)?;
+                }
+                for (from, to) in &connections {
+                    system.connect(from, to)?;
+                }
+                for (target, value) in &bindings {
+                    system
+                        .set_parameter(target, value)
+                        .with_context(|| format!("binding {target} = {value}"))?;
+                }
+                Ok(system)
+            })()
+            .map_err(py_error)?;
+            let (Some(duration), Some(step)) = (duration, step) else {
+                return Err(PyValueError::new_err(
+                    "a system of FMUs needs duration and step",
+                ));
+            };
+            let experiment = Experiment {
+                start_time: start,
+                stop_time: start + duration,
+                step_size: step,
+                tolerance: None,
+            };
+            (system, experiment)
+        }
+    };
+    let options = RunOptions {
+        instance: InstanceOptions {
+            echo_log: false,
+            ..InstanceOptions::default()
+        },
+        ..RunOptions::default()
+    };
+    let rec = py
+        .allow_threads(|| system.run(&experiment, &options))
+        .map_err(|e| py_error(e.into()))?;
+    Ok((
+        rec.columns.clone(),
+        f64_bytes(py, &rec.time),
+        f64_bytes(py, &rec.values),
+    ))
+}
+
+/// The base system of a study, as `fmu-build study` takes it from its flags.
+fn base(
+    controller: &str,
+    disturbance: &str,
+    duration: Option<f64>,
+    step: Option<f64>,
+    ssp: Option<PathBuf>,
+    set: &[(String, String)],
+    fmu_dir: Option<PathBuf>,
+) -> Result<Base> {
+    let args = SystemArgs {
+        controller: ControllerKind::from_str(controller, true)
+            .map_err(|e| anyhow::anyhow!("controller {controller:?}: {e}"))?,
+        disturbance: Disturbance::from_str(disturbance, true)
+            .map_err(|e| anyhow::anyhow!("disturbance {disturbance:?}: {e}"))?,
+        duration,
+        step,
+        ssp,
+        set: set.iter().map(|(k, v)| format!("{k}={v}")).collect(),
+        fmu_dir,
+    };
+    if args.ssp.is_some() {
+        return Base::of_args(&args);
+    }
+    let dir = args
+        .fmu_dir
+        .clone()
+        .unwrap_or_else(|| fmu_build::cargo_build::target_dir().join("fmu"));
+    Base::paper(&args.scenario()?, fmu_set(&dir)?)
+}
+
+/// What one study returns: the value columns, then per run its number, whether it completed,
+/// the reason it was refused (empty if not), and the row-major values (NaN where refused).
+type StudyRows<'py> = (
+    Vec<String>,
+    Vec<usize>,
+    Vec<bool>,
+    Vec<String>,
+    Bound<'py, PyBytes>,
+);
+
+/// Runs the parameter table (`columns`, `rows` of text) on the base system with
+/// `fmu_build::study` (the code of `fmu-build study`).
+#[pyfunction]
+#[pyo3(signature = (columns, rows, controller="rbf", disturbance="general", duration=None,
+    step=None, ssp=None, set=Vec::new(), fmu_dir=None, threads=None, first_run=1,
+    trajectories=None, progress=false, check_only=false))]
+#[allow(clippy::too_many_arguments)]
+fn study<'py>(
+    py: Python<'py>,
+    columns: Vec<String>,
+    rows: Vec<Vec<String>>,
+    controller: &str,
+    disturbance: &str,
+    duration: Option<f64>,
+    step: Option<f64>,
+    ssp: Option<PathBuf>,
+    set: Vec<(String, String)>,
+    fmu_dir: Option<PathBuf>,
+    threads: Option<usize>,
+    first_run: usize,
+    trajectories: Option<PathBuf>,
+    progress: bool,
+    check_only: bool,
+) -> PyResult<StudyRows<'py>> {
+    let base =
+        base(controller, disturbance, duration, step, ssp, &set, fmu_dir).map_err(py_error)?;
+    let table = Table::new("table", columns, rows).map_err(py_error)?;
+    let value_columns = base.value_columns().map_err(py_error)?;
+    if check_only {
+        base.check(&table).map_err(py_error)?;
+        return Ok((value_columns, vec![], vec![], vec![], f64_bytes(py, &[])));
+    }
+    let options = Options {
+        threads,
+        trajectories,
+        progress,
+        first_run,
+    };
+    let results = py
+        .allow_threads(|| run_study(&base, &table, &options))
+        .map_err(py_error)?;
+    let width = results.columns.len();
+    let mut values = Vec::with_capacity(results.runs.len() * width);
+    let (mut runs, mut ok, mut reasons) = (Vec::new(), Vec::new(), Vec::new());
+    for r in &results.runs {
+        runs.push(r.run);
+        ok.push(r.values.is_ok());
+        match &r.values {
+            Ok(v) => {
+                values.extend_from_slice(v);
+                reasons.push(String::new());
+            }
+            Err(why) => {
+                values.extend(std::iter::repeat_n(f64::NAN, width));
+                reasons.push(why.clone());
+            }
+        }
+    }
+    Ok((results.columns, runs, ok, reasons, f64_bytes(py, &values)))
+}
+
+#[pymodule]
+fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_function(wrap_pyfunction!(simulate, m)?)?;
+    m.add_function(wrap_pyfunction!(study, m)?)?;
+    Ok(())
+}
