@@ -56,6 +56,14 @@ export FMU_DIR=$root/target/fmu
 cargo run --release -p fmu-build -- build --out target/fmu-again >/dev/null
 export FMU_DIR_AGAIN=$root/target/fmu-again
 
+step "Python package robotarm_fmu (python/: a maturin wheel into target/venv)"
+"$venv/bin/python" -c 'import maturin, numpy, dask, distributed' 2>/dev/null ||
+  "$venv/bin/python" -m pip install -q maturin numpy dask distributed
+# The same target folder as cargo's: the wheel's release build reuses every compiled dependency.
+CARGO_TARGET_DIR=$root/target "$venv/bin/maturin" build --release -q -m python/Cargo.toml \
+  -o target/wheels -i "$venv/bin/python"
+"$venv/bin/python" -m pip install -q --force-reinstall --no-deps target/wheels/robotarm_fmu-0.1.0-*.whl
+
 step "Rust tests (release)"
 cargo test --release --workspace --no-fail-fast
 
@@ -65,5 +73,5 @@ step "valgrind memcheck: each unit instantiated, stepped and freed 1000 times th
 REPEAT=1000 CARGO_TARGET_X86_64_UNKNOWN_LINUX_GNU_RUNNER="valgrind --quiet --tool=memcheck --leak-check=full --show-leak-kinds=definite,indirect --errors-for-leak-kinds=definite,indirect --error-exitcode=1" \
   cargo test --release --test reliability_master -- instantiate_step_free_1000_times --ignored --test-threads 1
 
-step "fmpy tests"
+step "fmpy tests (and robotarm_fmu's, tests/fmpy/test_robotarm_fmu.py)"
 "$venv/bin/python" -m pytest -q tests/fmpy

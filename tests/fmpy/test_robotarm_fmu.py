@@ -1,0 +1,164 @@
+"""The Python package `robotarm_fmu` (python/, built by maturin into the test venv): its
+`simulate` against fmpy's FMU2Slave loop (1e-12) and `fmu-build run` (bitwise), its `study`
+against `fmu-build study` (bitwise), and the Dask path on a 2-process LocalCluster against the
+local study (bitwise). Without the package a plain pytest run skips these tests; under the test
+command (ROBOTARM_TEST_COMMAND=1, which builds the wheel) a missing package fails them."""
+
+import os
+import shutil
+import subprocess
+
+import numpy as np
+import pytest
+
+from conftest import JOINTS, REPO, close, fmu_dir
+from test_closed_loop import DURATION, H, closed_loop, fmu_build_run, read_columns
+
+if os.environ.get("ROBOTARM_TEST_COMMAND") == "1":
+    import robotarm_fmu  # the test command built and installed it: a failure here is a failure
+else:
+    robotarm_fmu = pytest.importorskip(
+        "robotarm_fmu", reason="robotarm_fmu missing; `bash tools/test.sh` builds it")
+
+BINDINGS = {"RobotArm3": [("m[2]", "3.3"), ("disturbance", "3")], "RbfSmc": [("Gamma", "60")]}
+
+
+def paper(bindings=None, duration=DURATION):
+    fmus, connections = robotarm_fmu.paper_loop(fmu_dir())
+    return robotarm_fmu.simulate(fmus, connections=connections, bindings=bindings,
+                                 duration=duration, step=H)
+
+
+def test_simulate_equals_the_fmpy_loop_to_1e_12():
+    theirs = closed_loop(bindings=BINDINGS)
+    ours = paper({f"{i}.{v}": t for i, pairs in BINDINGS.items() for v, t in pairs})
+    assert len(ours["time"]) == len(theirs["time"]) == int(round(DURATION / H)) + 1
+    shared = [c for c in theirs if c in ours]
+    assert len(shared) == 1 + 6 + 12, shared
+    for c in shared:
+        ok = close(ours[c], theirs[c], 1e-12)
+        assert ok.all(), f"{c}: first mismatch at t = {ours['time'][np.argmin(ok)]}"
+    # The comparison can fail: another binding gives another loop.
+    other = paper({"RobotArm3.m[2]": 3.4, "RobotArm3.disturbance": "large", "RbfSmc.Gamma": 60})
+    assert not close(other["RobotArm3.q[2]"], theirs["RobotArm3.q[2]"], 1e-12).all()
+
+
+def test_simulate_equals_fmu_build_run_bitwise(tmp_path):
+    out = tmp_path / "run.csv"
+    fmu_build_run("--controller", "rbf", "--disturbance", "large", "--set", "RobotArm3.m[1]=2.5",
+                  "--duration", DURATION, "--step", H, "--out", out)
+    theirs = read_columns(out)
+    ours = paper({"RobotArm3.disturbance": "large", "RobotArm3.m[1]": 2.5})
+    assert sorted(ours) == sorted(theirs)
+    for c in theirs:
+        assert np.array_equal(ours[c], theirs[c]), c
+    # The same system read from an SSP file that `run --write-ssp` writes, bit for bit too.
+    ssp = tmp_path / "x.ssp"
+    fmu_build_run("--controller", "rbf", "--disturbance", "large", "--set", "RobotArm3.m[1]=2.5",
+                  "--duration", DURATION, "--step", H, "--write-ssp", ssp)
+    from_ssp = robotarm_fmu.simulate(ssp=ssp)
+    for c in theirs:
+        assert np.array_equal(from_ssp[c], theirs[c]), c
+
+
+def test_simulate_refuses_bad_systems_by_name():
+    fmus, connections = robotarm_fmu.paper_loop(fmu_dir())
+    with pytest.raises(ValueError, match=r"RobotArm3.*no variable.*mass|mass"):
+        robotarm_fmu.simulate(fmus, connections=connections, bindings={"RobotArm3.mass": 1},
+                              duration=0.1, step=H)
+    with pytest.raises(ValueError, match=r"m\[1\].*outside the allowed range"):
+        robotarm_fmu.simulate(fmus, connections=connections, bindings={"RobotArm3.m[1]": -1},
+                              duration=0.1, step=H)
+    with pytest.raises(ValueError, match="needs duration and step"):
+        robotarm_fmu.simulate(fmus, connections=connections)
+
+
+def fmu_build_study(*args):
+    """`fmu-build study ARGS` with the built units; fails the test if it fails."""
+    cargo = shutil.which("cargo") or os.path.expanduser("~/.cargo/bin/cargo")
+    cmd = [cargo, "run", "--release", "-q", "-p", "fmu-build", "--", "study",
+           "--fmu-dir", str(fmu_dir()), *map(str, args)]
+    run = subprocess.run(cmd, cwd=REPO, capture_output=True, text=True, timeout=1800)
+    assert run.returncode == 0, f"{' '.join(cmd)} failed:\n{run.stderr[-3000:]}"
+
+
+TABLE = {"RobotArm3.m[2]": [2.1, 3.0, 3.9, -1.0, 2.5, 3.5],
+         "RobotArm3.disturbance": ["none", "general", "large", "general", "large", "none"]}
+
+
+def results_csv(path):
+    """The CLI's results table: {column: list of text}."""
+    import csv
+    with open(path, newline="") as f:
+        rows = list(csv.DictReader(f))
+    return {c: [r[c] for r in rows] for c in rows[0]}
+
+
+def same_numbers(texts, values):
+    """Text cells (empty = refused) equal the float64 values bit for bit (NaN for refused)."""
+    want = np.array([float(t) if t else np.nan for t in texts])
+    return np.array_equal(want, values, equal_nan=True)
+
+
+def test_study_equals_fmu_build_study_bitwise(tmp_path):
+    table = tmp_path / "table.csv"
+    with open(table, "w") as f:
+        f.write(",".join(TABLE) + "\n")
+        for row in zip(*TABLE.values()):
+            f.write(",".join(map(str, row)) + "\n")
+    out = tmp_path / "results.csv"
+    fmu_build_study("--table", table, "--duration", DURATION, "--out", out, "--threads", 2)
+    cli = results_csv(out)
+    ours = robotarm_fmu.study(table, duration=DURATION, fmu_dir=fmu_dir(), threads=1)
+    assert list(ours["status"]) == cli["status"] == ["ok", "ok", "ok", "refused", "ok", "ok"]
+    assert ours["reason"] == cli["reason"] and "m[2]" in ours["reason"][3]
+    metrics = [c for c in cli if c.startswith(("rms_e[", "tv_tau[", "corr_f_fhat["))]
+    assert len(metrics) == 9
+    for c in cli:
+        if c not in ("status", "reason", "RobotArm3.disturbance"):
+            assert same_numbers(cli[c], ours[c]), c
+    # The same study from a dict, on 2 threads: the same numbers.
+    again = robotarm_fmu.study(TABLE, duration=DURATION, fmu_dir=fmu_dir(), threads=2)
+    for c in metrics:
+        assert np.array_equal(again[c], ours[c], equal_nan=True), c
+    # A different table gives different metrics (the comparison can fail).
+    moved = robotarm_fmu.study({"RobotArm3.m[2]": [2.2]}, duration=DURATION, fmu_dir=fmu_dir())
+    assert moved["rms_e[1]"][0] != ours["rms_e[1]"][0]
+
+
+def test_study_refuses_a_bad_table_by_name(tmp_path):
+    with pytest.raises(ValueError, match=r"column RobotArm3\.mass is no variable"):
+        robotarm_fmu.study({"RobotArm3.mass": [1.0]}, fmu_dir=fmu_dir())
+    with pytest.raises(ValueError, match=r"row 2, column RobotArm3\.m\[1\].*not a real number"):
+        robotarm_fmu.study({"RobotArm3.m[1]": [1.0, "heavy"]}, fmu_dir=fmu_dir())
+    bad = tmp_path / "bad.csv"
+    bad.write_text("RobotArm3.m[1],RobotArm3.m[2]\n1,2\n3\n")
+    with pytest.raises(ValueError, match=r"bad\.csv: line 3: 1 values for 2 columns"):
+        robotarm_fmu.study(bad, fmu_dir=fmu_dir())
+    with pytest.raises(ValueError, match="differ in length"):
+        robotarm_fmu.study({"RobotArm3.m[1]": [1.0, 2.0], "RobotArm3.m[2]": [1.0]})
+
+
+def test_study_on_a_local_dask_cluster_equals_the_local_study():
+    if os.environ.get("ROBOTARM_TEST_COMMAND") == "1":
+        import distributed
+    else:
+        distributed = pytest.importorskip("distributed")
+    table = {"RobotArm3.m[1]": list(np.linspace(1.4, 2.6, 9)) * 2 + [-1.0],
+             "RbfSmc.Gamma": [50.0] * 9 + [150.0] * 9 + [100.0]}
+    local = robotarm_fmu.study(table, duration=1.0, fmu_dir=fmu_dir())
+    with distributed.LocalCluster(n_workers=2, processes=True, threads_per_worker=1,
+                                  dashboard_address=None) as cluster, \
+            distributed.Client(cluster) as client:
+        remote = robotarm_fmu.study(table, duration=1.0, fmu_dir=fmu_dir(), client=client,
+                                    chunks=5)
+        workers = client.run(os.getpid)
+    assert len(set(workers.values())) == 2 and os.getpid() not in workers.values()
+    assert list(remote) == list(local)
+    assert list(remote["run"]) == list(range(1, 20))
+    for c, v in local.items():
+        if isinstance(v, np.ndarray) and v.dtype == np.float64:
+            assert v.tobytes() == remote[c].tobytes(), c
+        else:
+            assert list(v) == list(remote[c]), c
+    assert remote["status"][-1] == "refused" and (local["status"][:-1] == "ok").all()
