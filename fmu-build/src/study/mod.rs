@@ -65,6 +65,13 @@ pub struct StudyArgs {
     /// Worker threads [default: all cores].
     #[arg(long)]
     pub threads: Option<usize>,
+    /// An SVG figure: the joints' mean RMS e (log10) against the table's first column (paper
+    /// loop).
+    #[arg(long, value_name = "FILE")]
+    pub plot: Option<PathBuf>,
+    /// With --plot: one curve per value of this column of the table.
+    #[arg(long, value_name = "COLUMN", requires = "plot")]
+    pub plot_by: Option<String>,
 }
 
 /// The system every run starts from, with the units it was made of.
@@ -413,6 +420,64 @@ impl Results {
     }
 }
 
+impl Results {
+    /// The joints' mean RMS e (log10) of every completed run against the table's first column (a
+    /// number), one curve per value of the column `by` (all runs in one curve without it).
+    pub fn plot(&self, path: &Path, by: Option<&str>) -> Result<()> {
+        let column = |name: &str| {
+            self.table
+                .columns
+                .iter()
+                .position(|c| c == name)
+                .ok_or_else(|| anyhow!("--plot-by {name}: no such column in {}", self.table.source))
+        };
+        let by = by.map(column).transpose()?;
+        let rms: Vec<usize> = (1..=3)
+            .map(|i| {
+                let name = format!("rms_e[{i}]");
+                self.columns
+                    .iter()
+                    .position(|c| *c == name)
+                    .ok_or_else(|| anyhow!("--plot needs the paper loop's metrics (no {name})"))
+            })
+            .collect::<Result<_>>()?;
+        let x_name = &self.table.columns[0];
+        let mut curves: Vec<(String, Vec<(f64, f64)>)> = Vec::new();
+        for (r, row) in self.runs.iter().zip(&self.table.rows) {
+            let Ok(values) = &r.values else { continue };
+            let x: f64 = row[0].parse().map_err(|_| {
+                anyhow!(
+                    "--plot: {x_name} = {} (run {}) is not a number",
+                    row[0],
+                    r.run
+                )
+            })?;
+            // Log scale: the presets' errors lie decades apart.
+            let y = (rms.iter().map(|&c| values[c]).sum::<f64>() / 3.0).log10();
+            let label = by.map_or_else(
+                || "all runs".to_owned(),
+                |c| format!("{} = {}", self.table.columns[c], row[c]),
+            );
+            match curves.iter_mut().find(|(l, _)| *l == label) {
+                Some((_, points)) => points.push((x, y)),
+                None => curves.push((label, vec![(x, y)])),
+            }
+        }
+        if curves.is_empty() {
+            bail!("--plot: no run completed");
+        }
+        for (_, points) in &mut curves {
+            points.sort_by(|a, b| a.0.total_cmp(&b.0));
+        }
+        crate::plot::line_chart(
+            path,
+            &format!("mean RMS e over the joints ({} runs)", self.runs.len()),
+            (x_name, "log10 of RMS e, mean of the 3 joints [rad]"),
+            &curves,
+        )
+    }
+}
+
 /// What a study's summary file holds (no timings: the same study gives the same bytes).
 #[derive(Serialize, Debug)]
 pub struct Summary {
@@ -501,6 +566,10 @@ pub fn run(args: &StudyArgs) -> Result<()> {
     println!("wrote {}", summary_path.display());
     if let Some(dir) = &args.trajectories {
         println!("wrote {}/run_<n>.csv", dir.display());
+    }
+    if let Some(path) = &args.plot {
+        results.plot(path, args.plot_by.as_deref())?;
+        println!("wrote {}", path.display());
     }
     Ok(())
 }

@@ -221,3 +221,37 @@ fn another_system_gets_its_final_outputs() {
     );
     assert!(results.summary().best.is_none());
 }
+
+#[test]
+fn the_figure_draws_a_curve_per_value_and_names_a_bad_column() {
+    if units_missing() {
+        return;
+    }
+    let base = Base::paper(&paper(ControllerKind::Rbf), fmus()).unwrap();
+    let t = table(
+        &["RobotArm3.m[1]", "RobotArm3.disturbance"],
+        &[
+            &["1.8", "none"],
+            &["2.2", "none"],
+            &["1.8", "large"],
+            &["2.2", "large"],
+        ],
+    );
+    let results = run_study(&base, &t, &options(2)).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let svg = dir.path().join("rms.svg");
+    results.plot(&svg, Some("RobotArm3.disturbance")).unwrap();
+    let text = std::fs::read_to_string(&svg).unwrap();
+    for label in [
+        "RobotArm3.disturbance = none",
+        "RobotArm3.disturbance = large",
+    ] {
+        assert!(text.contains(label), "{label} missing from the figure");
+    }
+    let err = results.plot(&svg, Some("RobotArm3.m[9]")).unwrap_err();
+    assert!(
+        err.to_string()
+            .contains("--plot-by RobotArm3.m[9]: no such column"),
+        "{err}"
+    );
+}
