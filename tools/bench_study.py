@@ -1,0 +1,124 @@
+"""The study benchmark (docs/STUDIES.md, "Speed"): in one run,
+
+1. study throughput of the paper loop on 1 and 2 threads (robotarm_fmu.study, which is the code
+   of `fmu-build study`), goal >= 1.8x;
+2. the Dask path's overhead against the local study (2 threads) for 1000 runs on a LocalCluster
+   of 2 worker processes of 1 thread each, goal <= 15 %;
+3. robotarm_fmu.simulate (every output recorded, returned as NumPy arrays) against fmpy's
+   FMU2Slave loop over the same FMUs (tests/fmpy/test_closed_loop.py's loop, recording the same
+   outputs), goal >= 25x.
+
+Rounds of A and B are interleaved and the bests compared (this machine's speed jumps between
+levels). Run it with the test command's venv, after `bash tools/test.sh` (or the build of the
+FMUs and the wheel):
+
+    target/venv/bin/python tools/bench_study.py [--rounds 3] [--dask-runs 1000]
+
+It prints a Markdown table and writes it to target/bench/study.md (and study.json).
+"""
+
+import argparse
+import json
+import os
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+REPO = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(REPO / "tests" / "fmpy"))
+os.environ.setdefault("FMU_DIR", str(REPO / "target" / "fmu"))
+
+import robotarm_fmu  # noqa: E402
+from test_closed_loop import closed_loop  # noqa: E402  (the fmpy FMU2Slave loop of the tests)
+
+
+def best_of(rounds, *runs):
+    """Each of `runs` `rounds` times, interleaved; the best wall time of each [s]."""
+    best = [float("inf")] * len(runs)
+    for _ in range(rounds):
+        for i, run in enumerate(runs):
+            start = time.perf_counter()
+            run()
+            best[i] = min(best[i], time.perf_counter() - start)
+    return best
+
+
+def table(n, seed=1):
+    """n parameter sets: plant masses +-30 % and the adaptation gain, a seeded uniform draw."""
+    rng = np.random.default_rng(seed)
+    return {"RobotArm3.m[1]": rng.uniform(1.4, 2.6, n), "RobotArm3.m[2]": rng.uniform(2.1, 3.9, n),
+            "RbfSmc.Gamma": rng.uniform(50, 150, n)}
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--rounds", type=int, default=3)
+    parser.add_argument("--throughput-runs", type=int, default=100)
+    parser.add_argument("--dask-runs", type=int, default=1000)
+    parser.add_argument("--dask-rounds", type=int, default=2)
+    parser.add_argument("--duration", type=float, default=20.0)
+    args = parser.parse_args()
+    fmu_dir = Path(os.environ["FMU_DIR"])
+    rows, figures = [], {}
+
+    # 1. Threads.
+    t = table(args.throughput_runs)
+    study = lambda threads, t=t: robotarm_fmu.study(t, duration=args.duration, fmu_dir=fmu_dir,
+                                                    threads=threads)
+    one, two = study(1), study(2)
+    assert all(one[c].tobytes() == two[c].tobytes() for c in one if isinstance(one[c], np.ndarray)
+               and one[c].dtype == np.float64), "1 and 2 threads differ"
+    t1, t2 = best_of(args.rounds, lambda: study(1), lambda: study(2))
+    n = args.throughput_runs
+    figures.update(runs_per_s_1=n / t1, runs_per_s_2=n / t2, speedup=t1 / t2)
+    rows.append((f"study of {n} x {args.duration:g} s paper loops, 1 thread", f"{n / t1:.1f} runs/s",
+                 "reported"))
+    rows.append(("the same, 2 threads", f"{n / t2:.1f} runs/s ({t1 / t2:.2f}x)",
+                 f">= 1.8x: {'met' if t1 / t2 >= 1.8 else 'missed'}"))
+
+    # 2. Dask.
+    from distributed import Client, LocalCluster
+    t = table(args.dask_runs, seed=2)
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                      dashboard_address=None) as cluster, Client(cluster) as client:
+        # Warm: the workers import robotarm_fmu and load the units before anything is timed.
+        robotarm_fmu.study(table(4), duration=0.1, fmu_dir=fmu_dir, client=client)
+        local = lambda: robotarm_fmu.study(t, duration=args.duration, fmu_dir=fmu_dir, threads=2)
+        remote = lambda: robotarm_fmu.study(t, duration=args.duration, fmu_dir=fmu_dir,
+                                            client=client)
+        a, b = local(), remote()
+        assert all(a[c].tobytes() == b[c].tobytes() for c in a if isinstance(a[c], np.ndarray)
+                   and a[c].dtype == np.float64), "the Dask study differs from the local one"
+        tl, td = best_of(args.dask_rounds, local, remote)
+    overhead = td / tl - 1
+    figures.update(local_s=tl, dask_s=td, dask_overhead=overhead)
+    rows.append((f"{args.dask_runs} runs: local study (2 threads) / Dask LocalCluster (2 worker "
+                 "processes x 1 thread)", f"{tl:.2f} s / {td:.2f} s: overhead {100 * overhead:+.1f} %",
+                 f"<= 15 %: {'met' if overhead <= 0.15 else 'missed'}"))
+
+    # 3. simulate vs fmpy.
+    fmus, connections = robotarm_fmu.paper_loop(fmu_dir)
+    sim = lambda: robotarm_fmu.simulate(fmus, connections=connections, duration=args.duration,
+                                        step=1e-3)
+    ours, theirs = sim(), closed_loop(duration=args.duration)
+    assert np.abs(ours["RobotArm3.q[1]"] - theirs["RobotArm3.q[1]"]).max() < 1e-9
+    ts, tf = best_of(args.rounds, sim, lambda: closed_loop(duration=args.duration))
+    figures.update(simulate_s=ts, fmpy_s=tf, simulate_speedup=tf / ts)
+    rows.append((f"{args.duration:g} s paper loop: robotarm_fmu.simulate / fmpy FMU2Slave loop",
+                 f"{1e3 * ts:.2f} ms / {1e3 * tf:.0f} ms: {tf / ts:.1f}x faster",
+                 f">= 25x: {'met' if tf / ts >= 25 else 'missed'}"))
+
+    text = "| figure | measured | goal |\n|---|---|---|\n" + "".join(
+        f"| {a} | {b} | {c} |\n" for a, b, c in rows)
+    print(text)
+    out = REPO / "target" / "bench"
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "study.md").write_text(text)
+    (out / "study.json").write_text(json.dumps(figures, indent=2) + "\n")
+    print(f"wrote {out / 'study.md'} and study.json")
+
+
+if __name__ == "__main__":
+    main()
