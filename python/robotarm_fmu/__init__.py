@@ -6,7 +6,6 @@ parameter table with the Rust code of `fmu-build study`, on this machine's cores
 `dask.distributed.Client`, in chunks on the cluster's workers. See docs/STUDIES.md.
 """
 
-import csv
 import os
 from pathlib import Path
 
@@ -79,29 +78,16 @@ def simulate(fmus=None, *, ssp=None, connections=(), bindings=None, duration=Non
 
 def read_table(path):
     """A parameter table from a CSV file (header: "Instance.variable" names, one row per run) as
-    (columns, rows of text); errors name the file and the line."""
-    path = os.fspath(path)
-    with open(path, newline="") as f:
-        reader = csv.reader(f)
-        try:
-            columns = [c.strip() for c in next(reader)]
-        except StopIteration:
-            raise ValueError(f"{path}: empty file") from None
-        rows = []
-        for row in reader:
-            if not row:
-                continue
-            if len(row) != len(columns):
-                raise ValueError(f"{path}: line {reader.line_num}: {len(row)} values for "
-                                 f"{len(columns)} columns")
-            rows.append([v.strip() for v in row])
-    return columns, rows
+    (columns, rows of text), read by the Rust code of `fmu-build study --table`; errors name
+    the file, the row and its line."""
+    return _native.read_table(os.fspath(path))
 
 
 def _table(table):
-    """(columns, rows of text) from a dict column -> values, a CSV path, or (columns, rows)."""
+    """(source, columns, rows of text) from a dict column -> values, a CSV path, or (columns,
+    rows)."""
     if isinstance(table, (str, os.PathLike)):
-        return read_table(table)
+        return (os.fspath(table), *read_table(table))
     if hasattr(table, "items"):
         columns = [str(c) for c in table]
         values = [list(v) for v in table.values()]
@@ -109,9 +95,10 @@ def _table(table):
         if len(lengths) > 1:
             raise ValueError(f"table columns differ in length: "
                              f"{dict(zip(columns, map(len, values)))}")
-        return columns, [[_text(v[k]) for v in values] for k in range(lengths.pop() if values else 0)]
+        rows = [[_text(v[k]) for v in values] for k in range(lengths.pop() if values else 0)]
+        return "table", columns, rows
     columns, rows = table
-    return [str(c) for c in columns], [[_text(v) for v in row] for row in rows]
+    return "table", [str(c) for c in columns], [[_text(v) for v in row] for row in rows]
 
 
 def _run_chunk(columns, rows, first_run, base):
@@ -145,8 +132,8 @@ def study(table, *, controller="rbf", disturbance="general", duration=None, step
 
     Returns {"run": int array, each table column, "status": "ok"/"refused" array, "reason":
     list, each value column: float64 array (NaN where refused)}."""
-    columns, rows = _table(table)
-    base = dict(controller=controller, disturbance=disturbance,
+    source, columns, rows = _table(table)
+    base = dict(source=source, controller=controller, disturbance=disturbance,
                 duration=None if duration is None else float(duration),
                 step=None if step is None else float(step),
                 ssp=None if ssp is None else os.path.abspath(os.fspath(ssp)), set=_pairs(set),

@@ -165,12 +165,12 @@ type StudyRows<'py> = (
     Bound<'py, PyBytes>,
 );
 
-/// Runs the parameter table (`columns`, `rows` of text) on the base system with
-/// `fmu_build::study` (the code of `fmu-build study`).
+/// Runs the parameter table (`columns`, `rows` of text; `source` names it in errors) on the base
+/// system with `fmu_build::study` (the code of `fmu-build study`).
 #[pyfunction]
 #[pyo3(signature = (columns, rows, controller="rbf", disturbance="general", duration=None,
     step=None, ssp=None, set=Vec::new(), fmu_dir=None, threads=None, first_run=1,
-    trajectories=None, progress=false, check_only=false))]
+    trajectories=None, progress=false, check_only=false, source="table"))]
 #[allow(clippy::too_many_arguments)]
 fn study<'py>(
     py: Python<'py>,
@@ -188,10 +188,11 @@ fn study<'py>(
     trajectories: Option<PathBuf>,
     progress: bool,
     check_only: bool,
+    source: &str,
 ) -> PyResult<StudyRows<'py>> {
     let base =
         base(controller, disturbance, duration, step, ssp, &set, fmu_dir).map_err(py_error)?;
-    let table = Table::new("table", columns, rows).map_err(py_error)?;
+    let table = Table::new(source, columns, rows).map_err(py_error)?;
     let value_columns = base.value_columns().map_err(py_error)?;
     if check_only {
         base.check(&table).map_err(py_error)?;
@@ -226,9 +227,18 @@ fn study<'py>(
     Ok((results.columns, runs, ok, reasons, f64_bytes(py, &values)))
 }
 
+/// A parameter table from a CSV file, read as `fmu-build study --table` reads it: (columns,
+/// rows of text); errors name the file, the row and its line.
+#[pyfunction]
+fn read_table(path: PathBuf) -> PyResult<(Vec<String>, Vec<Vec<String>>)> {
+    let table = Table::read_csv(&path).map_err(py_error)?;
+    Ok((table.columns, table.rows))
+}
+
 #[pymodule]
 fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
     m.add_function(wrap_pyfunction!(study, m)?)?;
+    m.add_function(wrap_pyfunction!(read_table, m)?)?;
     Ok(())
 }

@@ -127,14 +127,18 @@ def test_study_equals_fmu_build_study_bitwise(tmp_path):
 
 
 def test_study_refuses_a_bad_table_by_name(tmp_path):
-    with pytest.raises(ValueError, match=r"column RobotArm3\.mass is no variable"):
+    with pytest.raises(ValueError, match=r"^table: column RobotArm3\.mass is no variable"):
         robotarm_fmu.study({"RobotArm3.mass": [1.0]}, fmu_dir=fmu_dir())
     with pytest.raises(ValueError, match=r"row 2, column RobotArm3\.m\[1\].*not a real number"):
         robotarm_fmu.study({"RobotArm3.m[1]": [1.0, "heavy"]}, fmu_dir=fmu_dir())
     bad = tmp_path / "bad.csv"
     bad.write_text("RobotArm3.m[1],RobotArm3.m[2]\n1,2\n3\n")
-    with pytest.raises(ValueError, match=r"bad\.csv: line 3: 1 values for 2 columns"):
+    with pytest.raises(ValueError, match=r"bad\.csv: row 2 \(line 3\): malformed CSV"):
         robotarm_fmu.study(bad, fmu_dir=fmu_dir())
+    heavy = tmp_path / "heavy.csv"
+    heavy.write_text("RobotArm3.m[1]\n1\nheavy\n")
+    with pytest.raises(ValueError, match=r"heavy\.csv: row 2 \(line 3\), column RobotArm3\.m\[1\]"):
+        robotarm_fmu.study(heavy, fmu_dir=fmu_dir())
     with pytest.raises(ValueError, match="differ in length"):
         robotarm_fmu.study({"RobotArm3.m[1]": [1.0, 2.0], "RobotArm3.m[2]": [1.0]})
 
