@@ -64,16 +64,13 @@ def simulate(fmus=None, *, ssp=None, connections=(), bindings=None, duration=Non
         units = [(str(name), os.fspath(path)) for name, path in items]
     else:
         units = []
-    columns, time, values = _native.simulate(
+    columns, data = _native.simulate(
         units, [(str(a), str(b)) for a, b in connections], _pairs(bindings),
         None if ssp is None else os.fspath(ssp), float(start),
         None if duration is None else float(duration), None if step is None else float(step))
-    t = np.frombuffer(time, dtype=np.float64)
-    data = np.frombuffer(values, dtype=np.float64).reshape(len(t), len(columns))
-    out = {"time": t.copy()}
-    for j, name in enumerate(columns):
-        out[name] = np.ascontiguousarray(data[:, j])
-    return out
+    # Column-major: each array is a contiguous, writable view of the one buffer.
+    data = np.frombuffer(data, dtype=np.float64).reshape(len(columns) + 1, -1)
+    return dict(zip(["time", *columns], data))
 
 
 def read_table(path):

@@ -14,7 +14,7 @@ use fmu_build::scenario::{ControllerKind, Disturbance, FmuSet};
 use fmu_build::study::{Base, Options, Table, run_study};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
-use pyo3::types::PyBytes;
+use pyo3::types::PyByteArray;
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 
@@ -50,13 +50,23 @@ fn fmu_set(dir: &Path) -> Result<FmuSet> {
     cached(&SETS, dir, FmuSet::load)
 }
 
-fn f64_bytes<'py>(py: Python<'py>, values: &[f64]) -> Bound<'py, PyBytes> {
-    let bytes: Vec<u8> = values.iter().flat_map(|x| x.to_ne_bytes()).collect();
-    PyBytes::new(py, &bytes)
+/// `values` as the bytes of a float64 array, written once into a (writable) bytearray that
+/// NumPy then views without a copy.
+fn f64_array<'py>(
+    py: Python<'py>,
+    len: usize,
+    values: impl Iterator<Item = f64>,
+) -> PyResult<Bound<'py, PyByteArray>> {
+    PyByteArray::new_with(py, len * 8, |bytes| {
+        for (chunk, x) in bytes.chunks_exact_mut(8).zip(values) {
+            chunk.copy_from_slice(&x.to_ne_bytes());
+        }
+        Ok(())
+    })
 }
 
-/// The recorded columns, the time points and the row-major values of one run.
-type Recorded<'py> = (Vec<String>, Bound<'py, PyBytes>, Bound<'py, PyBytes>);
+/// The recorded columns, and the time points followed by each column (column-major).
+type Recorded<'py> = (Vec<String>, Bound<'py, PyByteArray>);
 
 /// Runs a system with the master: the system of `ssp`, or the instances `fmus` ((name, path
 /// of the .fmu)) wired by `connections` ((from, to) as `instance.variable`); `bindings`
@@ -117,11 +127,13 @@ fn simulate<'py>(
     let rec = py
         .allow_threads(|| system.run(&experiment, &options))
         .map_err(|e| py_error(e.into()))?;
-    Ok((
-        rec.columns.clone(),
-        f64_bytes(py, &rec.time),
-        f64_bytes(py, &rec.values),
-    ))
+    let columns = (0..rec.width()).flat_map(|c| rec.rows().map(move |row| row[c]));
+    let data = f64_array(
+        py,
+        rec.time.len() + rec.values.len(),
+        rec.time.iter().copied().chain(columns),
+    )?;
+    Ok((rec.columns.clone(), data))
 }
 
 /// The base system of a study, as `fmu-build study` takes it from its flags.
@@ -162,7 +174,7 @@ type StudyRows<'py> = (
     Vec<usize>,
     Vec<bool>,
     Vec<String>,
-    Bound<'py, PyBytes>,
+    Bound<'py, PyByteArray>,
 );
 
 /// Runs the parameter table (`columns`, `rows` of text; `source` names it in errors) on the base
@@ -196,7 +208,13 @@ fn study<'py>(
     let value_columns = base.value_columns().map_err(py_error)?;
     if check_only {
         base.check(&table).map_err(py_error)?;
-        return Ok((value_columns, vec![], vec![], vec![], f64_bytes(py, &[])));
+        return Ok((
+            value_columns,
+            vec![],
+            vec![],
+            vec![],
+            f64_array(py, 0, std::iter::empty())?,
+        ));
     }
     let options = Options {
         threads,
@@ -224,7 +242,8 @@ fn study<'py>(
             }
         }
     }
-    Ok((results.columns, runs, ok, reasons, f64_bytes(py, &values)))
+    let data = f64_array(py, values.len(), values.into_iter())?;
+    Ok((results.columns, runs, ok, reasons, data))
 }
 
 /// A parameter table from a CSV file, read as `fmu-build study --table` reads it: (columns,
