@@ -123,7 +123,7 @@ def study(table, *, controller="rbf", disturbance="general", duration=None, step
     (default: the build's target/fmu).
 
     With `client` (a dask.distributed.Client) the rows are split into `chunks` pieces (default:
-    4 per worker thread) that the workers run (one thread each unless `threads`), reading the
+    16 per worker thread) that the workers run (one thread each unless `threads`), reading the
     units from `fmu_dir`, which must be a path every worker sees; the result is the same, bit
     for bit, as the local study.
 
@@ -142,7 +142,9 @@ def study(table, *, controller="rbf", disturbance="general", duration=None, step
         # The whole table is checked here, so that an error names its row in the table.
         _native.study(columns, rows, check_only=True, **base)
         if chunks is None:
-            chunks = 4 * max(1, sum(client.nthreads().values()))
+            # Small chunks keep the workers evenly busy to the end: 1000 runs on 2 worker threads
+            # are 32 chunks of about 31 runs, 0.7 s each, far above Dask's cost per task.
+            chunks = 16 * max(1, sum(client.nthreads().values()))
         n = max(1, min(int(chunks), len(rows)))
         bounds = [round(k * len(rows) / n) for k in range(n + 1)]
         base["threads"] = 1 if threads is None else threads
