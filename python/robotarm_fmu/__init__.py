@@ -111,6 +111,24 @@ def _column(texts):
         return list(texts)
 
 
+def _trim_threshold():
+    return os.environ.get("MALLOC_TRIM_THRESHOLD_")
+
+
+def _warn_about_trimming(client):
+    """Warns when a worker runs with a small MALLOC_TRIM_THRESHOLD_ (the Dask Nanny's default
+    of 65536): glibc then returns freed memory to the system at once and maps it again for the
+    next run, which made studies 30-40 % slower here (docs/STUDIES.md section 4)."""
+    small = {w: v for w, v in client.run(_trim_threshold).items()
+             if v is not None and int(v) < (32 << 20)}
+    if small:
+        import warnings
+        warnings.warn(f"{len(small)} Dask worker(s) run with MALLOC_TRIM_THRESHOLD_="
+                      f"{next(iter(small.values()))}: studies run 30-40 % slower; start them "
+                      "with distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_ set to "
+                      "None (docs/STUDIES.md section 4)", RuntimeWarning, stacklevel=3)
+
+
 def study(table, *, controller="rbf", disturbance="general", duration=None, step=None, ssp=None,
           set=None, fmu_dir=None, threads=None, trajectories=None, progress=False, client=None,
           chunks=None) -> dict:
@@ -139,6 +157,7 @@ def study(table, *, controller="rbf", disturbance="general", duration=None, step
     if client is None:
         parts = [_native.study(columns, rows, threads=threads, progress=progress, **base)]
     else:
+        _warn_about_trimming(client)
         # The whole table is checked here, so that an error names its row in the table.
         _native.study(columns, rows, check_only=True, **base)
         if chunks is None:

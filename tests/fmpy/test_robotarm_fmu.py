@@ -154,8 +154,10 @@ def test_study_on_a_local_dask_cluster_equals_the_local_study():
     with distributed.LocalCluster(n_workers=2, processes=True, threads_per_worker=1,
                                   dashboard_address=None) as cluster, \
             distributed.Client(cluster) as client:
-        remote = robotarm_fmu.study(table, duration=1.0, fmu_dir=fmu_dir(), client=client,
-                                    chunks=5)
+        # The Nanny's default MALLOC_TRIM_THRESHOLD_ slows the runs: the study says so.
+        with pytest.warns(RuntimeWarning, match="MALLOC_TRIM_THRESHOLD_=65536"):
+            remote = robotarm_fmu.study(table, duration=1.0, fmu_dir=fmu_dir(), client=client,
+                                        chunks=5)
         workers = client.run(os.getpid)
     assert len(set(workers.values())) == 2 and os.getpid() not in workers.values()
     assert list(remote) == list(local)
