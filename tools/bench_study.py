@@ -3,7 +3,9 @@
 1. study throughput of the paper loop on 1 and 2 threads (robotarm_fmu.study, which is the code
    of `fmu-build study`), goal >= 1.8x;
 2. the Dask path's overhead against the local study (2 threads) for 1000 runs on a LocalCluster
-   of 2 worker processes of 1 thread each, goal <= 15 %;
+   of 2 worker processes of 1 thread each, goal <= 15 %: with Dask's default environment for
+   the workers, and with MALLOC_TRIM_THRESHOLD_ unset (docs/STUDIES.md section 4); and Dask's
+   own share, its wall time against its busiest worker's compute time (task stream);
 3. robotarm_fmu.simulate (every output recorded, returned as NumPy arrays) against fmpy's
    FMU2Slave loop over the same FMUs (tests/fmpy/test_closed_loop.py's loop, recording the same
    outputs), goal >= 25x.
@@ -45,6 +47,23 @@ def best_of(rounds, *runs):
     return best
 
 
+def dask_own_overhead(client, remote):
+    """One more Dask study, its wall time against the compute time of its busiest worker (from
+    Dask's task stream) less one: what Dask itself adds (scheduling, transfers, the idle tail),
+    whatever else the machine runs meanwhile."""
+    from distributed import get_task_stream
+    with get_task_stream(client) as stream:
+        start = time.perf_counter()
+        remote()
+        wall = time.perf_counter() - start
+    busy = {}
+    for task in stream.data:
+        for span in task["startstops"]:
+            if span["action"] == "compute":
+                busy[task["worker"]] = busy.get(task["worker"], 0.0) + span["stop"] - span["start"]
+    return wall / max(busy.values()) - 1
+
+
 def table(n, seed=1):
     """n parameter sets: plant masses +-30 % and the adaptation gain, a seeded uniform draw."""
     rng = np.random.default_rng(seed)
@@ -57,7 +76,7 @@ def main():
     parser.add_argument("--rounds", type=int, default=3)
     parser.add_argument("--throughput-runs", type=int, default=100)
     parser.add_argument("--dask-runs", type=int, default=1000)
-    parser.add_argument("--dask-rounds", type=int, default=2)
+    parser.add_argument("--dask-rounds", type=int, default=3)
     parser.add_argument("--duration", type=float, default=20.0)
     args = parser.parse_args()
     fmu_dir = Path(os.environ["FMU_DIR"])
@@ -78,25 +97,40 @@ def main():
     rows.append(("the same, 2 threads", f"{n / t2:.1f} runs/s ({t1 / t2:.2f}x)",
                  f">= 1.8x: {'met' if t1 / t2 >= 1.8 else 'missed'}"))
 
-    # 2. Dask.
+    # 2. Dask: with the workers' allocator as the Nanny sets it (MALLOC_TRIM_THRESHOLD_=65536),
+    # then as glibc sets it (docs/STUDIES.md section 4).
+    import dask
+    import warnings
     from distributed import Client, LocalCluster
     t = table(args.dask_runs, seed=2)
-    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
-                      dashboard_address=None) as cluster, Client(cluster) as client:
-        # Warm: the workers import robotarm_fmu and load the units before anything is timed.
-        robotarm_fmu.study(table(4), duration=0.1, fmu_dir=fmu_dir, client=client)
-        local = lambda: robotarm_fmu.study(t, duration=args.duration, fmu_dir=fmu_dir, threads=2)
-        remote = lambda: robotarm_fmu.study(t, duration=args.duration, fmu_dir=fmu_dir,
-                                            client=client)
-        a, b = local(), remote()
-        assert all(a[c].tobytes() == b[c].tobytes() for c in a if isinstance(a[c], np.ndarray)
-                   and a[c].dtype == np.float64), "the Dask study differs from the local one"
-        tl, td = best_of(args.dask_rounds, local, remote)
-    overhead = td / tl - 1
-    figures.update(local_s=tl, dask_s=td, dask_overhead=overhead)
-    rows.append((f"{args.dask_runs} runs: local study (2 threads) / Dask LocalCluster (2 worker "
-                 "processes x 1 thread)", f"{tl:.2f} s / {td:.2f} s: overhead {100 * overhead:+.1f} %",
-                 f"<= 15 %: {'met' if overhead <= 0.15 else 'missed'}"))
+    for trim, label in ((65536, "Dask's default MALLOC_TRIM_THRESHOLD_=65536"),
+                        (None, "MALLOC_TRIM_THRESHOLD_ unset")):
+        with dask.config.set({"distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": trim}), \
+                LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                             dashboard_address=None) as cluster, Client(cluster) as client, \
+                warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            # Warm: the workers import robotarm_fmu and load the units before anything is timed.
+            robotarm_fmu.study(table(4), duration=0.1, fmu_dir=fmu_dir, client=client)
+            local = lambda: robotarm_fmu.study(t, duration=args.duration, fmu_dir=fmu_dir,
+                                               threads=2)
+            remote = lambda: robotarm_fmu.study(t, duration=args.duration, fmu_dir=fmu_dir,
+                                                client=client)
+            a, b = local(), remote()
+            assert all(a[c].tobytes() == b[c].tobytes() for c in a
+                       if isinstance(a[c], np.ndarray) and a[c].dtype == np.float64), \
+                "the Dask study differs from the local one"
+            tl, td = best_of(args.dask_rounds, local, remote)
+            own = dask_own_overhead(client, remote)
+        overhead = td / tl - 1
+        key = "default" if trim else "trim_unset"
+        figures.update({f"local_s_{key}": tl, f"dask_s_{key}": td, f"dask_overhead_{key}": overhead,
+                        f"dask_own_overhead_{key}": own})
+        rows.append((f"{args.dask_runs} runs: local study (2 threads) / Dask LocalCluster (2 worker "
+                     f"processes x 1 thread), {label}",
+                     f"{tl:.2f} s / {td:.2f} s: overhead {100 * overhead:+.1f} % (Dask's own: "
+                     f"{100 * own:+.1f} %)",
+                     f"<= 15 %: {'met' if overhead <= 0.15 else 'missed'}"))
 
     # 3. simulate vs fmpy.
     fmus, connections = robotarm_fmu.paper_loop(fmu_dir)
@@ -110,6 +144,8 @@ def main():
                  f"{1e3 * ts:.2f} ms / {1e3 * tf:.0f} ms: {tf / ts:.1f}x faster",
                  f">= 25x: {'met' if tf / ts >= 25 else 'missed'}"))
 
+    load = " / ".join(f"{x:.1f}" for x in os.getloadavg())
+    rows.append(("load average at the end (1 / 5 / 15 min; other work on the machine)", load, ""))
     text = "| figure | measured | goal |\n|---|---|---|\n" + "".join(
         f"| {a} | {b} | {c} |\n" for a, b, c in rows)
     print(text)
