@@ -5,7 +5,8 @@
 2. the Dask path's overhead against the local study (2 threads) for 1000 runs on a LocalCluster
    of 2 worker processes of 1 thread each, goal <= 15 %: with Dask's default environment for
    the workers, and with MALLOC_TRIM_THRESHOLD_ unset (docs/STUDIES.md section 4); and Dask's
-   own share, its wall time against its busiest worker's compute time (task stream);
+   own share, its wall time against its busiest worker's compute time (task stream), and the
+   CPU time of each side (this process; with Dask also the workers and the scheduler);
 3. robotarm_fmu.simulate (every output recorded, returned as NumPy arrays) against fmpy's
    FMU2Slave loop over the same FMUs (tests/fmpy/test_closed_loop.py's loop, recording the same
    outputs), goal >= 25x.
@@ -62,6 +63,20 @@ def dask_own_overhead(client, remote):
             if span["action"] == "compute":
                 busy[task["worker"]] = busy.get(task["worker"], 0.0) + span["stop"] - span["start"]
     return wall / max(busy.values()) - 1
+
+
+def cpu_seconds(client, run):
+    """The CPU time [s] `run` costs: of this process, and with a client, of every worker and the
+    scheduler too (what other work on the machine changes far less than wall time)."""
+    def clocks():
+        here = time.process_time()
+        if client is None:
+            return here
+        workers = client.run(time.process_time)
+        return here + sum(workers.values()) + client.run_on_scheduler(time.process_time)
+    before = clocks()
+    run()
+    return clocks() - before
 
 
 def table(n, seed=1):
@@ -122,14 +137,19 @@ def main():
                 "the Dask study differs from the local one"
             tl, td = best_of(args.dask_rounds, local, remote)
             own = dask_own_overhead(client, remote)
+            cpu_local = min(cpu_seconds(None, local) for _ in range(2))
+            cpu_dask = min(cpu_seconds(client, remote) for _ in range(2))
         overhead = td / tl - 1
+        cpu = cpu_dask / cpu_local - 1
         key = "default" if trim else "trim_unset"
         figures.update({f"local_s_{key}": tl, f"dask_s_{key}": td, f"dask_overhead_{key}": overhead,
-                        f"dask_own_overhead_{key}": own})
+                        f"dask_own_overhead_{key}": own, f"cpu_local_s_{key}": cpu_local,
+                        f"cpu_dask_s_{key}": cpu_dask, f"cpu_overhead_{key}": cpu})
         rows.append((f"{args.dask_runs} runs: local study (2 threads) / Dask LocalCluster (2 worker "
                      f"processes x 1 thread), {label}",
-                     f"{tl:.2f} s / {td:.2f} s: overhead {100 * overhead:+.1f} % (Dask's own: "
-                     f"{100 * own:+.1f} %)",
+                     f"wall {tl:.2f} s / {td:.2f} s: {100 * overhead:+.1f} %; CPU {cpu_local:.2f} s / "
+                     f"{cpu_dask:.2f} s: {100 * cpu:+.1f} %; Dask's own (wall / busiest worker): "
+                     f"{100 * own:+.1f} %",
                      f"<= 15 %: {'met' if overhead <= 0.15 else 'missed'}"))
 
     # 3. simulate vs fmpy.
