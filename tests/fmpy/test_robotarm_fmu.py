@@ -151,10 +151,13 @@ def test_study_on_a_local_dask_cluster_equals_the_local_study():
     table = {"RobotArm3.m[1]": list(np.linspace(1.4, 2.6, 9)) * 2 + [-1.0],
              "RbfSmc.Gamma": [50.0] * 9 + [150.0] * 9 + [100.0]}
     local = robotarm_fmu.study(table, duration=1.0, fmu_dir=fmu_dir())
-    with distributed.LocalCluster(n_workers=2, processes=True, threads_per_worker=1,
-                                  dashboard_address=None) as cluster, \
+    import dask
+    # The Nanny's default trim threshold (set here whatever a later Dask defaults to): the
+    # study warns about it.
+    with dask.config.set({"distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": 65536}), \
+            distributed.LocalCluster(n_workers=2, processes=True, threads_per_worker=1,
+                                     dashboard_address=None) as cluster, \
             distributed.Client(cluster) as client:
-        # The Nanny's default MALLOC_TRIM_THRESHOLD_ slows the runs: the study says so.
         with pytest.warns(RuntimeWarning, match="MALLOC_TRIM_THRESHOLD_=65536"):
             remote = robotarm_fmu.study(table, duration=1.0, fmu_dir=fmu_dir(), client=client,
                                         chunks=5)
