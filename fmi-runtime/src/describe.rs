@@ -73,6 +73,8 @@ pub enum DescribeError {
         "display unit `{display}` is not known for unit `{unit}`; add it to describe::display_unit"
     )]
     UnknownDisplayUnit { display: String, unit: String },
+    #[error("variable `{name}`: its element lies past the end of the slice it is declared in")]
+    OutsideItsSlice { name: String },
     #[error("two variables are called `{0}`")]
     DuplicateName(String),
     #[error("two types are called `{0}`")]
@@ -212,8 +214,8 @@ pub(crate) fn has_start(c: Causality, initial: Option<md::Initial>) -> bool {
 }
 
 /// Everything the description needs about one row, checked.
-struct Row {
-    scalar: md::ScalarVariable,
+pub(crate) struct Row {
+    pub(crate) scalar: md::ScalarVariable,
     depends_on: Vec<String>,
     initial_depends_on: Option<Vec<String>>,
 }
@@ -224,7 +226,10 @@ fn describe_rows<M: CoSimModel>() -> Result<Vec<Row>, DescribeError> {
     let model = M::new(None);
     let mut names = std::collections::HashSet::new();
     let mut rows = Vec::new();
-    for (vr, var) in M::variables().into_iter().enumerate() {
+    let all = crate::model_exchange::all_rows::<M>();
+    // The derivative rows the runtime appends for Model Exchange come last.
+    let own = all.len() - M::model_exchange().map_or(0, |me| me.states.len());
+    for (vr, var) in all.into_iter().enumerate() {
         let name = var.name.clone();
         if !names.insert(name.clone()) {
             return Err(DescribeError::DuplicateName(name));
@@ -245,11 +250,17 @@ fn describe_rows<M: CoSimModel>() -> Result<Vec<Row>, DescribeError> {
         let initial = initial_for(&name, var.causality, var.variability)?;
         if var.initial_depends_on.is_some()
             && !is_initial_unknown(causality(var.causality), initial)
+            && vr < own
         {
             return Err(DescribeError::InitialDependenciesOnKnown { name });
         }
         let with_start = has_start(var.causality, initial);
-        let value = (var.get)(&model, var.index);
+        if let crate::model::Place::Reals { read, .. } = var.place
+            && read(&model).len() <= var.index
+        {
+            return Err(DescribeError::OutsideItsSlice { name });
+        }
+        let value = var.get(&model);
         let mismatch = |value: &Value| DescribeError::StartTypeMismatch {
             name: name.clone(),
             expected: var.var_type.type_name(),
@@ -262,6 +273,7 @@ fn describe_rows<M: CoSimModel>() -> Result<Vec<Row>, DescribeError> {
                     unit,
                     min,
                     max,
+                    ..
                 },
                 Value::Real(x),
             ) => {
@@ -339,6 +351,7 @@ fn describe_rows<M: CoSimModel>() -> Result<Vec<Row>, DescribeError> {
             initial_depends_on: var.initial_depends_on,
         });
     }
+    crate::describe_me::link_derivatives::<M>(&mut rows)?;
     Ok(rows)
 }
 
@@ -436,7 +449,7 @@ fn is_initial_unknown(causality: md::Causality, initial: Option<md::Initial>) ->
 
 /// The sorted 1-based indices of `deps`, the dependencies of `rows[of]`; each must name a row
 /// that `allowed` accepts, else the error says `reason`.
-fn dependency_indices(
+pub(crate) fn dependency_indices(
     rows: &[Row],
     index_of: &HashMap<&str, usize>,
     of: usize,
@@ -466,7 +479,7 @@ fn dependency_indices(
     Ok(indices)
 }
 
-fn is_input(v: &md::ScalarVariable) -> bool {
+pub(crate) fn is_input(v: &md::ScalarVariable) -> bool {
     matches!(
         v.causality,
         md::Causality::Input | md::Causality::Independent
@@ -482,7 +495,7 @@ fn is_initial_known(v: &md::ScalarVariable) -> bool {
 
 /// Outputs (with their direct input dependencies) and InitialUnknowns (with theirs, where the
 /// row states them).
-fn model_structure(rows: &[Row]) -> Result<md::ModelStructure, DescribeError> {
+fn model_structure<M: CoSimModel>(rows: &[Row]) -> Result<md::ModelStructure, DescribeError> {
     let index_of: HashMap<&str, usize> = rows
         .iter()
         .enumerate()
@@ -508,7 +521,9 @@ fn model_structure(rows: &[Row]) -> Result<md::ModelStructure, DescribeError> {
                 dependencies_kind: None,
             });
         }
-        if is_initial_unknown(v.causality, v.initial) {
+        if is_initial_unknown(v.causality, v.initial)
+            || crate::describe_me::is_calculated_derivative(v)
+        {
             let dependencies = row
                 .initial_depends_on
                 .as_deref()
@@ -532,7 +547,7 @@ fn model_structure(rows: &[Row]) -> Result<md::ModelStructure, DescribeError> {
     }
     Ok(md::ModelStructure {
         outputs,
-        derivatives: Vec::new(),
+        derivatives: crate::describe_me::derivatives::<M>(rows, &index_of)?,
         initial_unknowns,
     })
 }
@@ -555,8 +570,8 @@ fn content<M: CoSimModel>() -> Result<md::ModelDescription, DescribeError> {
         generation_tool: Some(GENERATION_TOOL.to_owned()),
         generation_date_and_time: None,
         variable_naming_convention: Some(md::VariableNamingConvention::Structured),
-        number_of_event_indicators: None,
-        model_exchange: None,
+        number_of_event_indicators: crate::describe_me::number_of_event_indicators::<M>(),
+        model_exchange: crate::describe_me::model_exchange::<M>(),
         co_simulation: Some(md::CoSimulation {
             model_identifier: M::MODEL_IDENTIFIER.to_owned(),
             needs_execution_tool: false,
@@ -586,7 +601,7 @@ fn content<M: CoSimModel>() -> Result<md::ModelDescription, DescribeError> {
             tolerance: experiment.tolerance,
             step_size: Some(experiment.step_size),
         }),
-        model_structure: model_structure(&rows)?,
+        model_structure: model_structure::<M>(&rows)?,
         model_variables: rows.into_iter().map(|r| r.scalar).collect(),
     })
 }
@@ -642,7 +657,7 @@ pub fn guid<M: CoSimModel>() -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::model::{DefaultExperiment, EnumItem, StepOutcome, Variable};
+    use crate::model::{DefaultExperiment, EnumItem, Place, StepOutcome, Variable};
     use serde::{Deserialize, Serialize};
 
     /// A gain block `y = k * u`, with one of each kind of variable. `V` selects a variant of the
@@ -650,6 +665,7 @@ mod tests {
     #[derive(Clone, Serialize, Deserialize)]
     struct Gain<const V: u8> {
         k: f64,
+        k2: f64,
         u: f64,
         y: f64,
         mode: i32,
@@ -671,31 +687,12 @@ mod tests {
         },
     ];
 
-    fn real(v: &Gain<0>, i: usize) -> Value {
-        Value::Real([v.k, v.u, v.y, 2.0 * v.k][i])
-    }
-
-    impl<const V: u8> Gain<V> {
-        fn reference(&self) -> Gain<0> {
-            Gain {
-                k: self.k,
-                u: self.u,
-                y: self.y,
-                mode: self.mode,
-                n: self.n,
-                on: self.on,
-                label: self.label.clone(),
-            }
-        }
-    }
-
     fn row<M>(
         name: &str,
         causality: Causality,
         variability: Variability,
         var_type: VarType,
-        index: usize,
-        get: fn(&M, usize) -> Value,
+        place: Place<M>,
     ) -> Variable<M> {
         Variable {
             name: name.to_owned(),
@@ -703,12 +700,16 @@ mod tests {
             causality,
             variability,
             var_type,
-            index,
-            get,
-            set: None,
+            index: 0,
+            place,
+            family: 0,
             depends_on: Vec::new(),
             initial_depends_on: None,
         }
+    }
+
+    fn real<M>(read: fn(&M) -> &f64) -> Place<M> {
+        Place::Real { read, write: None }
     }
 
     impl<const V: u8> CoSimModel for Gain<V> {
@@ -723,40 +724,38 @@ mod tests {
                 unit,
                 min: None,
                 max,
+                min_exclusive: false,
             };
-            let get_real: fn(&Self, usize) -> Value = |m, i| real(&m.reference(), i);
+            let int = |read: fn(&Self, usize) -> i32| Place::Integer { read, write: None };
+            let real = real::<Self>;
             let mut rows = vec![
                 row(
                     "k",
                     C::Parameter,
                     Va::Tunable,
                     r(None, Some("N.m/rad"), None),
-                    0,
-                    get_real,
+                    real(|m| &m.k),
                 ),
                 row(
                     "u",
                     C::Input,
                     Va::Continuous,
                     r(Some("Angle"), None, None),
-                    1,
-                    get_real,
+                    real(|m| &m.u),
                 ),
                 row(
                     "y",
                     C::Output,
                     Va::Continuous,
                     r(Some("Torque"), None, Some(f64::INFINITY)),
-                    2,
-                    get_real,
+                    real(|m| &m.y),
                 ),
                 row(
                     "k2",
                     C::CalculatedParameter,
                     Va::Tunable,
                     r(None, Some("N.m/rad"), None),
-                    3,
-                    get_real,
+                    real(|m| &m.k2),
                 ),
                 row(
                     "mode",
@@ -765,8 +764,7 @@ mod tests {
                     VarType::Enumeration {
                         declared_type: "Mode",
                     },
-                    0,
-                    |m, _| Value::Integer(m.mode),
+                    int(|m, _| m.mode),
                 ),
                 row(
                     "n",
@@ -776,19 +774,27 @@ mod tests {
                         min: Some(1),
                         max: Some(8),
                     },
-                    0,
-                    |m, _| Value::Integer(m.n),
+                    int(|m, _| m.n),
                 ),
-                row("on", C::Input, Va::Discrete, VarType::Boolean, 0, |m, _| {
-                    Value::Boolean(m.on)
-                }),
+                row(
+                    "on",
+                    C::Input,
+                    Va::Discrete,
+                    VarType::Boolean,
+                    Place::Boolean {
+                        read: |m, _| m.on,
+                        write: None,
+                    },
+                ),
                 row(
                     "label",
                     C::Parameter,
                     Va::Fixed,
                     VarType::String,
-                    0,
-                    |m, _| Value::String(m.label.clone()),
+                    Place::String {
+                        read: |m| &m.label,
+                        write: None,
+                    },
                 ),
                 row(
                     "count",
@@ -798,16 +804,14 @@ mod tests {
                         min: None,
                         max: None,
                     },
-                    0,
-                    |m, _| Value::Integer(m.n),
+                    int(|m, _| m.n),
                 ),
                 row(
                     "t",
                     C::Local,
                     Va::Continuous,
                     r(Some("Time"), None, None),
-                    1,
-                    get_real,
+                    real(|m| &m.u),
                 ),
             ];
             rows[2].depends_on = vec!["u".to_owned()];
@@ -871,8 +875,10 @@ mod tests {
         }
 
         fn new(_resources: Option<&std::path::Path>) -> Self {
+            let k = if V == 2 { 2.5 } else { 0.1 + 0.2 };
             Gain {
-                k: if V == 2 { 2.5 } else { 0.1 + 0.2 },
+                k,
+                k2: 2.0 * k,
                 u: 0.0,
                 y: 0.0,
                 mode: 2,

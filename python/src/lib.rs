@@ -155,6 +155,7 @@ fn base(
         step,
         ssp,
         set: set.iter().map(|(k, v)| format!("{k}={v}")).collect(),
+        plant_interface: Default::default(),
         fmu_dir,
     };
     if args.ssp.is_some() {

@@ -2,10 +2,7 @@
 //! robot domain (docs/UNITS.md writes it step by step). Its co-simulation integrates with
 //! forward Euler at a fixed internal step, as the Reference FMU does, so the two agree exactly.
 
-use crate::table::{real_type, row};
-use fmi_runtime::{
-    Causality, CoSimModel, DefaultExperiment, StepOutcome, Value, Variability, Variable,
-};
+use fmi_runtime::{CoSimModel, Declaration, DefaultExperiment, StepOutcome, VarType, Variable};
 use serde::{Deserialize, Serialize};
 
 /// The internal step of forward Euler [s].
@@ -30,46 +27,18 @@ impl CoSimModel for VanDerPol {
     const DESCRIPTION: &'static str = "Van der Pol oscillator (the Modelica Reference FMU's model)";
 
     fn variables() -> Vec<Variable<Self>> {
-        use Causality::{Output, Parameter};
-        let state = |name: &str, i: usize| {
-            let doc = format!("State {name} (start {})", Self::new(None).x[i]);
-            let mut v: Variable<Self> = row(
-                name.into(),
-                doc,
-                Output,
-                Variability::Continuous,
-                real_type(None, None),
-                i,
-                |m: &Self, i| Value::Real(m.x[i]),
-                None,
-            );
-            v.initial_depends_on = Some(Vec::new()); // its start value, not a parameter
-            v
-        };
-        let mu = row(
-            "mu".into(),
-            "Damping mu (fixed)".into(),
-            Parameter,
-            Variability::Fixed,
-            real_type(None, None),
-            0,
-            |m, _| Value::Real(m.mu),
-            Some(|m: &mut Self, _, v| {
-                // The runtime has checked the type, finiteness and that mu may still be set.
-                if let Value::Real(x) = v {
-                    m.mu = x;
-                }
-                Ok(())
-            }),
-        );
-        vec![state("x0", 0), state("x1", 1), mu]
+        let mut d = Declaration::<Self>::new();
+        // At initialization the states are their start values, which depend on no parameter.
+        d.output("x0", "State x0 (start 2)")
+            .initially(&[])
+            .and("x1", "State x1 (start 0)")
+            .view(|m| &m.x);
+        d.fixed("mu", "Damping mu").scalar(|m| &m.mu, |m| &mut m.mu);
+        d.rows()
     }
 
     fn default_experiment() -> DefaultExperiment {
-        DefaultExperiment {
-            step_size: 1e-2,
-            ..DefaultExperiment::default()
-        }
+        DefaultExperiment::with_step(SOLVER_STEP)
     }
 
     fn new(_resources: Option<&std::path::Path>) -> Self {
@@ -86,53 +55,73 @@ impl CoSimModel for VanDerPol {
         Ok(())
     }
 
-    /// A restored state: finite values, a start time and a step count that put the solver time
-    /// on a grid the run can have reached.
-    fn check_restored(&self) -> Result<(), String> {
-        let finite = self
-            .x
-            .iter()
-            .chain([&self.mu, &self.start_time])
-            .all(|v| v.is_finite());
-        if !finite {
-            return Err("the state is not finite".into());
-        }
-        if self.steps >= 1 << 52 {
-            return Err(format!("{} solver steps is past any run", self.steps));
-        }
-        Ok(())
-    }
-
-    /// Solver steps while the next solver time does not pass `t + h` (within the Reference
-    /// FMU's tolerance of 1e-5, absolute or relative); a step that would leave the state
-    /// non-finite is discarded and the state kept. A solver time more than a step behind `t`
-    /// (a restored state from another run) is refused rather than caught up.
+    /// Euler steps while the next solver time does not pass `t + h` (within the Reference
+    /// FMU's tolerance of 1e-5, absolute or relative); a non-finite result is discarded. At most
+    /// one step more than `h` holds: a solver grid far behind `t` (a restored state of another
+    /// run, whose x and mu the runtime has checked) is refused, not caught up.
     fn do_step(&mut self, t: f64, h: f64) -> Result<StepOutcome, String> {
-        let next = t + h;
-        let close = |a: f64, b: f64| (a - b).abs() <= 1e-5 * a.abs().max(b.abs()).max(1.0);
-        let (mut x, mut steps) = (self.x, self.steps);
-        let most = (h / SOLVER_STEP).ceil() + 1.0;
-        for taken in 0u64.. {
-            let solver_time = self.start_time + steps as f64 * SOLVER_STEP + SOLVER_STEP;
-            if solver_time > next && !close(solver_time, next) {
-                break;
-            }
-            if taken as f64 > most {
-                return Err(format!(
-                    "the solver time {solver_time} is far behind t = {t}"
-                ));
+        let end = t + h;
+        let passes = |s: f64| s > end && (s - end).abs() > 1e-5 * s.abs().max(end.abs()).max(1.0);
+        let mut x = self.x;
+        for taken in 0..=(h / SOLVER_STEP).ceil() as u64 + 2 {
+            let steps = self.steps + taken;
+            if passes(self.start_time + steps as f64 * SOLVER_STEP + SOLVER_STEP) {
+                if !x.iter().all(|v| v.is_finite()) {
+                    return Ok(StepOutcome::Discard("the state would not be finite".into()));
+                }
+                (self.x, self.steps) = (x, steps);
+                return Ok(StepOutcome::Ok);
             }
             let dx = derivatives(self.mu, x);
             x = [x[0] + SOLVER_STEP * dx[0], x[1] + SOLVER_STEP * dx[1]];
-            steps += 1;
         }
-        if !x.iter().all(|v| v.is_finite()) {
-            return Ok(StepOutcome::Discard(format!(
-                "the state would not be finite at t = {next}"
-            )));
-        }
-        (self.x, self.steps) = (x, steps);
-        Ok(StepOutcome::Ok)
+        Err(format!("the solver time is far behind t = {t}"))
+    }
+
+    fn model_exchange() -> Option<fmi_runtime::ModelExchangeHooks<Self>> {
+        Some(fmi_runtime::model_exchange::hooks::<Self>())
+    }
+}
+
+/// Model Exchange (docs/FMI.md section 4a, docs/UNITS.md section 6): the states `x0`, `x1`
+/// and [`derivatives`], the function the co-simulation's Euler steps take.
+impl fmi_runtime::ModelExchange for VanDerPol {
+    const STATES: &'static [&'static str] = &["x0", "x1"];
+
+    fn state_derivatives() -> Vec<fmi_runtime::StateDerivative> {
+        let real = VarType::real();
+        vec![
+            fmi_runtime::StateDerivative {
+                description: "Derivative of x0: x1".into(),
+                var_type: real.clone(),
+                depends_on: vec!["x1".into()],
+                // From the fixed start values (2, 0) alone.
+                initial_depends_on: Vec::new(),
+            },
+            fmi_runtime::StateDerivative {
+                description: "Derivative of x1: mu ((1 - x0^2) x1) - x0".into(),
+                var_type: real,
+                depends_on: vec!["x0".into(), "x1".into()],
+                // mu multiplies x1, which starts at 0: the start value is -x0 = -2 for any mu.
+                initial_depends_on: Vec::new(),
+            },
+        ]
+    }
+
+    fn continuous_states(&self, x: &mut [f64]) {
+        x.copy_from_slice(&self.x);
+    }
+
+    fn set_continuous_states(&mut self, x: &[f64]) -> Result<(), String> {
+        self.x = x
+            .try_into()
+            .map_err(|_| format!("{} states given, VanDerPol has 2", x.len()))?;
+        Ok(())
+    }
+
+    fn derivatives(&self, dx: &mut [f64]) -> Result<(), String> {
+        dx.copy_from_slice(&derivatives(self.mu, self.x));
+        Ok(())
     }
 }
 
