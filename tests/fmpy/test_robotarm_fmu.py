@@ -66,7 +66,7 @@ def test_simulate_refuses_bad_systems_by_name():
     with pytest.raises(ValueError, match=r"RobotArm3.*no variable.*mass|mass"):
         robotarm_fmu.simulate(fmus, connections=connections, bindings={"RobotArm3.mass": 1},
                               duration=0.1, step=H)
-    with pytest.raises(ValueError, match=r"m\[1\].*outside the allowed range"):
+    with pytest.raises(ValueError, match=r"m\[1\].*value -1 is out"):
         robotarm_fmu.simulate(fmus, connections=connections, bindings={"RobotArm3.m[1]": -1},
                               duration=0.1, step=H)
     with pytest.raises(ValueError, match="needs duration and step"):

@@ -140,7 +140,7 @@ fn refused_runs_are_recorded_and_the_study_goes_on() {
     assert_eq!(status, [true, false, false, true]);
     let reason = |k: usize| results.runs[k].values.clone().unwrap_err();
     assert!(
-        reason(1).contains("m[1]") && reason(1).contains("outside the allowed range"),
+        reason(1).contains("m[1]") && reason(1).contains("value -1 is out"),
         "{}",
         reason(1)
     );
