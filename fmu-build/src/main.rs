@@ -1,24 +1,20 @@
 //! `fmu-build`: the project's command. With no subcommand it builds and packages every FMU.
 
-mod analysis;
 mod bench;
-mod cargo_build;
-mod closed_loop_report;
 mod crosscheck;
 mod experiments;
 mod fmu;
 mod package;
-mod plot;
-mod run;
-mod scenario;
 mod timestamp;
 mod tune;
-mod units;
+
+// The modules the Python package shares live in the library (src/lib.rs).
+use fmu_build::{analysis, cargo_build, plot, run, scenario, units, write_json};
 
 use anyhow::{Context, Result};
 use clap::{Parser, Subcommand};
 use scenario::{ControllerKind, Disturbance};
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::process::ExitCode;
 
 #[derive(Parser)]
@@ -43,6 +39,8 @@ enum Command {
     Experiment(experiments::ExperimentArgs),
     /// Measure the performance figures of issue 6 (ratios from interleaved rounds).
     Bench(bench::BenchArgs),
+    /// Run a base system once per row of a parameter table, in parallel (docs/STUDIES.md).
+    Study(fmu_build::study::StudyArgs),
 }
 
 #[derive(clap::Args, Default)]
@@ -107,15 +105,12 @@ fn run_command(cli: Cli) -> Result<()> {
             std::fs::create_dir_all(&args.out)
                 .with_context(|| format!("cannot create {}", args.out.display()))?;
             run::run(&run::RunArgs {
-                controller: ControllerKind::Rbf,
-                disturbance: Disturbance::General,
-                duration: None,
-                step: None,
-                ssp: None,
+                system: run::SystemArgs::paper(
+                    ControllerKind::Rbf,
+                    Disturbance::General,
+                    Some(fmu_dir),
+                ),
                 write_ssp: None,
-                set: Vec::new(),
-                plant_interface: Default::default(),
-                fmu_dir: Some(fmu_dir),
                 out: Some(args.out.join("closed_loop.csv")),
                 plot: Some(args.out.join("closed_loop.svg")),
                 metrics: Some(args.out.join("metrics.json")),
@@ -129,6 +124,7 @@ fn run_command(cli: Cli) -> Result<()> {
             experiments::run(&args)?;
         }
         Command::Bench(args) => bench::run(&args)?,
+        Command::Study(args) => fmu_build::study::run(&args)?,
     }
     Ok(())
 }
@@ -155,11 +151,6 @@ fn build(args: &BuildArgs) -> Result<PathBuf> {
         .collect();
     println!("wrote {}", units::write_manifest(&out, &systems)?.display());
     Ok(out)
-}
-
-pub(crate) fn write_json(path: &Path, value: &impl serde::Serialize) -> Result<()> {
-    let text = serde_json::to_string_pretty(value)?;
-    std::fs::write(path, text + "\n").with_context(|| format!("cannot write {}", path.display()))
 }
 
 #[cfg(test)]

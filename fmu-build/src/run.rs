@@ -8,8 +8,9 @@ use fmi_master::ssp::{self, SspExperiment};
 use fmi_master::{Experiment, Recording, RunOptions, System};
 use std::path::{Path, PathBuf};
 
-#[derive(clap::Args)]
-pub struct RunArgs {
+/// The system a run or a study starts from: the paper loop the flags configure, or an SSP file.
+#[derive(clap::Args, Clone, Debug)]
+pub struct SystemArgs {
     #[arg(long, value_enum, default_value = "rbf", conflicts_with = "ssp")]
     pub controller: ControllerKind,
     #[arg(long, value_enum, default_value = "general", conflicts_with = "ssp")]
@@ -24,10 +25,6 @@ pub struct RunArgs {
     /// of the paper loop the flags configure; --set, --duration and --step override it.
     #[arg(long, value_name = "FILE", conflicts_with = "fmu_dir")]
     pub ssp: Option<PathBuf>,
-    /// Also write the configured run (units, wiring, every binding, duration and step) as an
-    /// SSP file, for OMSimulator, fmpy or `run --ssp`.
-    #[arg(long, value_name = "FILE")]
-    pub write_ssp: Option<PathBuf>,
     /// A parameter of a unit, `Instance.variable=value` (e.g. `RbfSmc.Gamma=50`,
     /// `RobotArm3.model=planar`); repeatable.
     #[arg(long = "set", value_name = "INSTANCE.VAR=VALUE")]
@@ -39,6 +36,58 @@ pub struct RunArgs {
     /// Folder of the .fmu files [default: <target>/fmu].
     #[arg(long)]
     pub fmu_dir: Option<PathBuf>,
+}
+
+impl SystemArgs {
+    /// The paper loop of `controller` under `disturbance`, 20 s at 1 ms, units from `fmu_dir`.
+    pub fn paper(
+        controller: ControllerKind,
+        disturbance: Disturbance,
+        fmu_dir: Option<PathBuf>,
+    ) -> Self {
+        Self {
+            controller,
+            disturbance,
+            duration: None,
+            step: None,
+            ssp: None,
+            set: Vec::new(),
+            plant_interface: PlantInterface::default(),
+            fmu_dir,
+        }
+    }
+
+    /// The paper loop the flags configure (with `--set` as its extra parameters).
+    pub fn scenario(&self) -> Result<Scenario> {
+        Ok(Scenario {
+            controller: self.controller,
+            disturbance: self.disturbance,
+            duration: self.duration.unwrap_or(20.0),
+            step: self.step.unwrap_or(1e-3),
+            parameters: parse_sets(&self.set)?,
+            plant_interface: self.plant_interface,
+        })
+    }
+
+    /// The units of `--fmu-dir` (default: <target>/fmu), each loaded once.
+    pub fn fmus(&self) -> Result<FmuSet> {
+        FmuSet::load(
+            &self
+                .fmu_dir
+                .clone()
+                .unwrap_or_else(|| cargo_build::target_dir().join("fmu")),
+        )
+    }
+}
+
+#[derive(clap::Args)]
+pub struct RunArgs {
+    #[command(flatten)]
+    pub system: SystemArgs,
+    /// Also write the configured run (units, wiring, every binding, duration and step) as an
+    /// SSP file, for OMSimulator, fmpy or `run --ssp`.
+    #[arg(long, value_name = "FILE")]
+    pub write_ssp: Option<PathBuf>,
     /// CSV of every output of both units.
     #[arg(long)]
     pub out: Option<PathBuf>,
@@ -50,33 +99,23 @@ pub struct RunArgs {
     pub metrics: Option<PathBuf>,
 }
 
-pub fn run(args: &RunArgs) -> Result<()> {
-    let parameters = args
-        .set
-        .iter()
+/// The `--set INSTANCE.VAR=VALUE` flags as (target, value) pairs.
+pub fn parse_sets(set: &[String]) -> Result<Vec<(String, String)>> {
+    set.iter()
         .map(|s| {
             s.split_once('=')
                 .map(|(k, v)| (k.trim().to_string(), v.trim().to_string()))
                 .ok_or_else(|| anyhow!("--set {s}: expected INSTANCE.VAR=VALUE"))
         })
-        .collect::<Result<Vec<_>>>()?;
-    if let Some(path) = &args.ssp {
-        return run_ssp(path, parameters, args);
+        .collect()
+}
+
+pub fn run(args: &RunArgs) -> Result<()> {
+    if let Some(path) = &args.system.ssp {
+        return run_ssp(path, parse_sets(&args.system.set)?, args);
     }
-    let scenario = Scenario {
-        controller: args.controller,
-        disturbance: args.disturbance,
-        duration: args.duration.unwrap_or(20.0),
-        step: args.step.unwrap_or(1e-3),
-        parameters,
-        plant_interface: args.plant_interface,
-    };
-    let fmus = FmuSet::load(
-        &args
-            .fmu_dir
-            .clone()
-            .unwrap_or_else(|| cargo_build::target_dir().join("fmu")),
-    )?;
+    let scenario = args.system.scenario()?;
+    let fmus = args.system.fmus()?;
     if let Some(path) = &args.write_ssp {
         write_ssp(
             &scenario.system(&fmus)?,
@@ -89,8 +128,8 @@ pub fn run(args: &RunArgs) -> Result<()> {
     let rec = scenario.run(&fmus, args.out.as_deref())?;
     let title = format!(
         "{} + RobotArm3, {:?} disturbance, {} s at h = {} s (FMUs, fmi-master)",
-        args.controller.label(),
-        args.disturbance,
+        scenario.controller.label(),
+        scenario.disturbance,
         scenario.duration,
         scenario.step
     );
@@ -98,37 +137,55 @@ pub fn run(args: &RunArgs) -> Result<()> {
     write_outputs(&title, &rec, &analysis, args)
 }
 
-/// `run --ssp`: the system of an SSP file, with the command line's overrides.
-fn run_ssp(path: &Path, parameters: Vec<(String, String)>, args: &RunArgs) -> Result<()> {
+/// The system of an SSP file with `parameters` bound over its own bindings, and its experiment:
+/// the file's default experiment, `duration` and `step` overriding it (`run --ssp`, `study --ssp`).
+pub fn ssp_system(
+    path: &Path,
+    parameters: &[(String, String)],
+    duration: Option<f64>,
+    step: Option<f64>,
+) -> Result<(System, Experiment)> {
     let read = ssp::read(path).with_context(|| format!("cannot read {}", path.display()))?;
     let mut system = read.system;
-    for (target, value) in &parameters {
+    for (target, value) in parameters {
         system
             .set_parameter(target, value)
             .with_context(|| format!("--set {target}={value}"))?;
     }
     let start = read.experiment.start_time.unwrap_or(0.0);
-    let stop = match (args.duration, read.experiment.stop_time) {
+    let stop = match (duration, read.experiment.stop_time) {
         (Some(d), _) => start + d,
         (None, Some(stop)) => stop,
         (None, None) => bail!("{} has no stop time: pass --duration", path.display()),
     };
-    let step = args.step.or(read.experiment.step_size).ok_or_else(|| {
+    let step = step.or(read.experiment.step_size).ok_or_else(|| {
         anyhow!(
             "{} gives no step size (SSP 1.0 has none; ours carry it in OMSimulator's \
              annotation): pass --step",
             path.display()
         )
     })?;
-    if let Some(out) = &args.write_ssp {
-        write_ssp(&system, start, stop - start, step, out)?;
-    }
     let experiment = Experiment {
         start_time: start,
         stop_time: stop,
         step_size: step,
         tolerance: None,
     };
+    Ok((system, experiment))
+}
+
+/// `run --ssp`: the system of an SSP file, with the command line's overrides.
+fn run_ssp(path: &Path, parameters: Vec<(String, String)>, args: &RunArgs) -> Result<()> {
+    let (system, experiment) =
+        ssp_system(path, &parameters, args.system.duration, args.system.step)?;
+    let (start, stop, step) = (
+        experiment.start_time,
+        experiment.stop_time,
+        experiment.step_size,
+    );
+    if let Some(out) = &args.write_ssp {
+        write_ssp(&system, start, stop - start, step, out)?;
+    }
     let options = RunOptions {
         csv: args.out.clone(),
         ..RunOptions::default()
@@ -142,11 +199,7 @@ fn run_ssp(path: &Path, parameters: Vec<(String, String)>, args: &RunArgs) -> Re
     );
     match paper_loop_controller(&system) {
         Ok(controller) => {
-            let bindings: Vec<(String, String)> = system
-                .parameters()
-                .iter()
-                .map(|p| (p.target.to_string(), p.value.clone()))
-                .collect();
+            let bindings = bindings_of(&system);
             let fmus = FmuSet::of_system(&system);
             let analysis = analysis::analyse_bound(&rec, &controller, &bindings, &fmus)?;
             write_outputs(&title, &rec, &analysis, args)
@@ -163,10 +216,19 @@ fn run_ssp(path: &Path, parameters: Vec<(String, String)>, args: &RunArgs) -> Re
     }
 }
 
+/// Every parameter binding of `system`, as (`Instance.variable`, value).
+pub fn bindings_of(system: &System) -> Vec<(String, String)> {
+    system
+        .parameters()
+        .iter()
+        .map(|p| (p.target.to_string(), p.value.clone()))
+        .collect()
+}
+
 /// The controller unit of a paper loop: an instance `RobotArm3` of RobotArm3 and one
 /// instance of a controller unit named after it (the analysis reads the recording by those
 /// names).
-fn paper_loop_controller(system: &System) -> Result<String> {
+pub fn paper_loop_controller(system: &System) -> Result<String> {
     let elements = system.elements();
     let named_after_unit = |name: &str| {
         elements

@@ -158,16 +158,21 @@ impl Scenario {
         Ok(system)
     }
 
-    /// Runs the closed loop with the master and returns every output of both units; a run
-    /// that stops early is an error.
-    pub fn run(&self, fmus: &FmuSet, csv: Option<&Path>) -> Result<Recording> {
-        let system = self.system(fmus)?;
-        let experiment = Experiment {
+    /// The run's experiment: `duration` from t = 0 at the fixed `step`.
+    pub fn experiment(&self) -> Experiment {
+        Experiment {
             start_time: 0.0,
             stop_time: self.duration,
             step_size: self.step,
             tolerance: None,
-        };
+        }
+    }
+
+    /// Runs the closed loop with the master and returns every output of both units; a run
+    /// that stops early is an error.
+    pub fn run(&self, fmus: &FmuSet, csv: Option<&Path>) -> Result<Recording> {
+        let system = self.system(fmus)?;
+        let experiment = self.experiment();
         let options = RunOptions {
             csv: csv.map(Path::to_path_buf),
             ..RunOptions::default()
@@ -180,6 +185,7 @@ impl Scenario {
 /// The units this project ships, each loaded (unzipped, described, dlopen'ed) once from a
 /// folder of built `.fmu` files and shared by every system made from them (`Fmu` is a shared
 /// handle).
+#[derive(Clone)]
 pub struct FmuSet {
     units: Vec<(String, Fmu)>,
     /// Wall time of loading them [s].
