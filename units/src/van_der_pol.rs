@@ -94,12 +94,8 @@ impl fmi_runtime::ModelExchange for VanDerPol {
     /// x1, which starts at 0.
     fn state_derivatives() -> Vec<StateDerivative> {
         vec![
-            StateDerivative::new("Derivative of x0: x1", &["x1"], &[]),
-            StateDerivative::new(
-                "Derivative of x1: mu ((1 - x0^2) x1) - x0",
-                &["x0", "x1"],
-                &[],
-            ),
+            StateDerivative::new("der(x0) = x1", &["x1"], &[]),
+            StateDerivative::new("der(x1) = mu ((1 - x0^2) x1) - x0", &["x0", "x1"], &[]),
         ]
     }
 
