@@ -72,16 +72,9 @@ impl<M> Declaration<M> {
         causality: Causality,
         variability: Variability,
     ) -> Family<'_, M> {
-        let real = VarType::Real {
-            declared_type: None,
-            unit: None,
-            min: None,
-            max: None,
-            min_exclusive: false,
-        };
         Family {
             decl: self,
-            parts: vec![Part::new(name, description, real)],
+            parts: vec![Part::new(name, description, VarType::real())],
             causality,
             variability,
         }

@@ -21,7 +21,7 @@ fn real_of<M>(var: &Variable<M>, v: Value) -> Result<f64, String> {
 /// the value (e.g. it lies outside the variable's range).
 fn evaluate<M: CoSimModel>(
     model: &M,
-    known: &Variable<M>,
+    (known_vr, known): (usize, &Variable<M>),
     x: Option<f64>,
     unknowns: &[&Variable<M>],
 ) -> Result<Option<Vec<f64>>, String> {
@@ -31,7 +31,7 @@ fn evaluate<M: CoSimModel>(
             return Err(format!("{} has no setter", known.name));
         }
         if crate::table::table::<M>()
-            .set(&mut m, &known.name, Value::Real(x))
+            .set(&mut m, known_vr, Value::Real(x))
             .is_err()
         {
             return Ok(None);
@@ -87,11 +87,11 @@ pub fn central_difference<M: CoSimModel>(
         let x = real_of(known, known.get(model))?;
         let h = step(x);
         let (xp, xm) = (x + h, x - h);
-        let plus = evaluate(model, known, Some(xp), &unknown_vars)?;
-        let minus = evaluate(model, known, Some(xm), &unknown_vars)?;
+        let plus = evaluate(model, (k, known), Some(xp), &unknown_vars)?;
+        let minus = evaluate(model, (k, known), Some(xm), &unknown_vars)?;
         let mut base_values = || -> Result<Vec<f64>, String> {
             if base.is_none() {
-                base = evaluate(model, known, None, &unknown_vars)?;
+                base = evaluate(model, (k, known), None, &unknown_vars)?;
             }
             base.clone()
                 .ok_or_else(|| "the model cannot be evaluated".to_string())

@@ -275,12 +275,7 @@ impl DefaultExperiment {
 
 impl Default for DefaultExperiment {
     fn default() -> Self {
-        Self {
-            start_time: 0.0,
-            stop_time: 20.0,
-            tolerance: None,
-            step_size: 1e-3,
-        }
+        Self::with_step(1e-3)
     }
 }
 

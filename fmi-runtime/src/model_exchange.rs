@@ -71,12 +71,9 @@ pub trait ModelExchange: CoSimModel {
     /// The current states (`x.len()` is the number of states): by default the values of the
     /// rows [`Self::STATES`] names.
     fn continuous_states(&self, x: &mut [f64]) {
-        let rows = &crate::table::table::<Self>().variables;
-        for (x, name) in x.iter_mut().zip(Self::STATES) {
-            *x = rows
-                .iter()
-                .find(|v| v.name == *name)
-                .map_or(f64::NAN, |v| v.real(self));
+        let table = crate::table::table::<Self>();
+        for (x, &row) in x.iter_mut().zip(&table.states) {
+            *x = table.variables.get(row).map_or(f64::NAN, |v| v.real(self));
         }
     }
 

@@ -18,6 +18,8 @@ pub struct Table<M: CoSimModel> {
     pub enum_types: Vec<EnumType>,
     /// One entry per row of `variables`: what the hot get/set checks read.
     pub(crate) access: Vec<Access>,
+    /// For a Model Exchange unit, the row of each continuous state, in state-vector order.
+    pub(crate) states: Vec<usize>,
     guid: OnceLock<String>,
 }
 
@@ -156,21 +158,24 @@ impl<M: CoSimModel> Table<M> {
         model.check_restored()
     }
 
-    /// Checks `v` as [`Self::check_value`] does and stores it in the model: what a set does
-    /// apart from the instance's permissions (state, causality, variability), for in-process
-    /// callers that hold a bare model (tests, tools).
-    pub fn set(&self, model: &mut M, name: &str, v: Value) -> Result<(), String> {
-        let (vr, var) = self
+    /// The value reference of the variable called `name`.
+    pub fn reference(&self, name: &str) -> Option<usize> {
+        self.variables.iter().position(|v| v.name == name)
+    }
+
+    /// Checks `v` as [`Self::check_value`] does and stores it in the row `vr` of the model: what
+    /// a set does apart from the instance's permissions (state, causality, variability), for
+    /// in-process callers that hold a bare model (tests, the finite differences).
+    pub fn set(&self, model: &mut M, vr: usize, v: Value) -> Result<(), String> {
+        let var = self
             .variables
-            .iter()
-            .enumerate()
-            .find(|(_, var)| var.name == name)
-            .ok_or_else(|| format!("no variable called {name}"))?;
+            .get(vr)
+            .ok_or_else(|| format!("unknown value reference {vr}"))?;
         self.check_value(vr as u32, var, &v)?;
         if var.store(model, &v) {
             Ok(())
         } else {
-            Err(format!("variable {name} cannot be set"))
+            Err(format!("variable {} cannot be set", var.name))
         }
     }
 }
@@ -228,9 +233,19 @@ pub fn table<M: CoSimModel>() -> &'static Table<M> {
             // race to build; the first insert wins and the other copy is dropped.
             let variables = crate::model_exchange::all_rows::<M>();
             let access = pack(&variables);
+            let states = M::model_exchange()
+                .map(|me| {
+                    let row = |name: &&str| variables.iter().position(|v| v.name == *name);
+                    me.states
+                        .iter()
+                        .map(|s| row(s).unwrap_or(usize::MAX))
+                        .collect()
+                })
+                .unwrap_or_default();
             let built: Box<dyn Any + Send + Sync> = Box::new(Table::<M> {
                 variables,
                 access,
+                states,
                 enum_types: M::enum_types(),
                 guid: OnceLock::new(),
             });

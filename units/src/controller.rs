@@ -276,7 +276,7 @@ pub fn directional<M: ControllerUnit>(
 
 /// What the runtime's check of a restored controller's declared values leaves: the
 /// communication point, which no row holds.
-pub fn check_io(io: &Io) -> Result<(), String> {
+pub fn check_time(io: &Io) -> Result<(), String> {
     if io.t.is_finite() {
         Ok(())
     } else {

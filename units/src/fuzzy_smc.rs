@@ -90,7 +90,7 @@ impl CoSimModel for FuzzySmc {
     /// A restored state: valid parameters and inputs, a finite previous sample.
     fn check_restored(&self) -> Result<(), String> {
         self.ctrl.params.validate().map_err(|e| e.to_string())?;
-        crate::controller::check_io(&self.io)?;
+        crate::controller::check_time(&self.io)?;
         if let Some((r, h)) = self.ctrl.previous
             && (r.iter().any(|x| !x.is_finite()) || !(h.is_finite() && h > 0.0))
         {

@@ -221,7 +221,7 @@ impl CoSimModel for RbfSmc {
 
     fn check_restored(&self) -> Result<(), String> {
         self.ctrl.params.validate().map_err(|e| e.to_string())?;
-        crate::controller::check_io(&self.io)?;
+        crate::controller::check_time(&self.io)?;
         if self.ctrl.weights.iter().flatten().any(|w| !w.is_finite()) {
             return Err("the network weights are not finite".into());
         }

@@ -32,7 +32,11 @@ pub fn get<M: CoSimModel>(m: &M, name: &str) -> Value {
 /// Sets the variable called `name` as the runtime does, apart from the instance's permissions:
 /// the value checked against the declaration, then stored.
 pub fn set<M: CoSimModel>(m: &mut M, name: &str, x: Value) -> Result<(), String> {
-    fmi_runtime::table::table::<M>().set(m, name, x)
+    let table = fmi_runtime::table::table::<M>();
+    let vr = table
+        .reference(name)
+        .unwrap_or_else(|| panic!("no variable {name}"));
+    table.set(m, vr, x)
 }
 
 /// Sets through the table and recalculates, as the runtime does before the next read.

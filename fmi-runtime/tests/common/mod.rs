@@ -83,16 +83,6 @@ fn var(
     }
 }
 
-fn real_t() -> VarType {
-    VarType::Real {
-        declared_type: None,
-        unit: None,
-        min: None,
-        max: None,
-        min_exclusive: false,
-    }
-}
-
 fn real(read: fn(&Toy) -> &f64, write: Option<fn(&mut Toy) -> &mut f64>) -> Place<Toy> {
     Place::Real { read, write }
 }
@@ -120,35 +110,35 @@ impl CoSimModel for Toy {
                 "x0",
                 C::Parameter,
                 V::Fixed,
-                real_t(),
+                VarType::real(),
                 real(|m| &m.x0, Some(|m| &mut m.x0)),
             ),
             var(
                 "gain",
                 C::Parameter,
                 V::Tunable,
-                real_t(),
+                VarType::real(),
                 real(|m| &m.gain, Some(|m| &mut m.gain)),
             ),
             var(
                 "u",
                 C::Input,
                 V::Continuous,
-                real_t(),
+                VarType::real(),
                 real(|m| &m.u, Some(|m| &mut m.u)),
             ),
             var(
                 "y",
                 C::Output,
                 V::Continuous,
-                real_t(),
+                VarType::real(),
                 real(|m| &m.y, None),
             ),
             var(
                 "x",
                 C::Output,
                 V::Continuous,
-                real_t(),
+                VarType::real(),
                 real(|m| &m.x, None),
             ),
             var(
