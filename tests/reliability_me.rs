@@ -419,3 +419,37 @@ fn fmu_states_restore_the_model_exchange_time_and_states() {
         assert!(logged(&cs, "other interface"), "{}", u.model);
     }
 }
+
+/// A tunable parameter set in Event Mode reaches the derivatives, as a set between
+/// co-simulation steps reaches the next step (the runtime calls the model's `tuned`): RobotArm3
+/// with g = 0 set after initialization has the derivatives of one initialized with g = 0.
+#[test]
+fn a_tunable_set_in_event_mode_reaches_the_derivatives() {
+    let Some(u) = me_units().into_iter().find(|u| u.model == "RobotArm3") else {
+        return; // the skip is said by models()
+    };
+    let f = me(&u);
+    let derivatives = |inst: &Inst| {
+        let mut dx = vec![0.0; nx(&u)];
+        // SAFETY: live component, dx holds nx values.
+        assert_eq!(
+            unsafe { (f.get_derivatives)(inst.c, dx.as_mut_ptr(), dx.len()) },
+            OK
+        );
+        dx
+    };
+    let g = u.vr("g");
+    let late = instance(&u, Mode::Event);
+    let before = derivatives(&late);
+    assert_eq!(late.set_reals(&[g], &[0.0]), OK, "{:?}", late.take_log());
+    let after = derivatives(&late);
+    let early = u
+        .try_instance_as("me", false, MODEL_EXCHANGE)
+        .unwrap_or_else(|log| panic!("ME instantiate failed: {log:?}"));
+    assert_eq!(early.setup(0.0), OK);
+    assert_eq!(early.set_reals(&[g], &[0.0]), OK);
+    assert_eq!(early.enter(), OK);
+    assert_eq!(early.exit(), OK);
+    assert_ne!(before, after, "g enters the accelerations");
+    assert_eq!(after, derivatives(&early));
+}

@@ -573,7 +573,7 @@ impl<T: CoSimModel> Instance<T> {
     /// Whether setting `vrs` now changes a parameter of a prepared run (which
     /// [`CoSimModel::tuned`] must accept).
     fn tunes(&self, vrs: &[fmi2ValueReference]) -> bool {
-        self.state == State::StepComplete
+        self.state.is_running()
             && vrs.iter().any(|vr| {
                 self.table
                     .variable(*vr as usize)
@@ -638,7 +638,7 @@ impl<T: CoSimModel> Instance<T> {
         let state = self.state;
         if let Some((first, access)) = self.alike_span(vrs, Kind::Real)
             && access.settable(state)
-            && !(access.parameter && state == State::StepComplete)
+            && !(access.parameter && state.is_running())
             && consecutive_and_accepted(vrs, values, access)
         {
             let var = &self.table.variables[first];

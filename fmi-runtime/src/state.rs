@@ -28,6 +28,15 @@ pub enum State {
 }
 
 impl State {
+    /// After exitInitializationMode, while the run goes on (co-simulation steps, or Model
+    /// Exchange's event and continuous-time modes): a parameter set now changes a prepared run.
+    pub fn is_running(self) -> bool {
+        matches!(
+            self,
+            State::StepComplete | State::EventMode | State::ContinuousTimeMode
+        )
+    }
+
     pub const ALL: [State; 12] = [
         State::StartAndEnd,
         State::Instantiated,
