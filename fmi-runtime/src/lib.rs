@@ -10,6 +10,7 @@
 //! | [`declaration`](Declaration) | how a unit declares its variables, a family per statement |
 //! | [`model_exchange`] | the Model Exchange contract of a unit (states, derivative function) |
 //! | [`ffi_me`] | the Model Exchange functions: their state machine, checks and bodies |
+//! | [`fixed_step`](forward_euler) | a co-simulation step derived from the Model Exchange equations |
 //! | `describe_me` | the Model Exchange part of modelDescription.xml |
 //! | [`c_types`] | the FMI 2.0 C types, as the headers spell them |
 //! | [`export`] | `export_fmu!` |
@@ -35,6 +36,8 @@ pub use declaration::{Declaration, Family};
 pub mod model_exchange;
 pub use model_exchange::{ModelExchange, StateDerivative};
 mod describe_me;
+mod fixed_step;
+pub use fixed_step::{SolverGrid, forward_euler};
 pub mod ffi_me;
 mod session;
 pub use session::Session;

@@ -79,8 +79,24 @@ pub trait ModelExchange: CoSimModel {
 
     /// Takes new states; the runtime has checked the count and that every value is finite. An
     /// `Err` (a state outside the model's domain) keeps the old states and is answered
-    /// fmi2Discard with the message.
-    fn set_continuous_states(&mut self, x: &[f64]) -> Result<(), String>;
+    /// fmi2Discard with the message. By default each value goes through the writer the
+    /// declaration gives the row of its state (an output declared with `.slice(read, write)`:
+    /// the master still cannot set it, only the integrator through this function).
+    fn set_continuous_states(&mut self, x: &[f64]) -> Result<(), String> {
+        let table = crate::table::table::<Self>();
+        let rows = || table.states.iter().map(|&row| &table.variables[row]);
+        if let Some(fixed) = rows().find(|v| !v.writable()) {
+            return Err(format!(
+                "the state {} is declared without a writer, so the unit must implement \
+                 set_continuous_states",
+                fixed.name
+            ));
+        }
+        for (&x, var) in x.iter().zip(rows()) {
+            var.store(self, &crate::model::Value::Real(x));
+        }
+        Ok(())
+    }
 
     /// The derivatives of the states at the current time, states and held inputs. An `Err` (the
     /// model cannot be evaluated there) is answered fmi2Discard with the message.

@@ -1,9 +1,11 @@
 //! VanDerPol: the Van der Pol oscillator of the Modelica Reference FMUs, a unit outside the
-//! robot domain (docs/UNITS.md writes it step by step). Its co-simulation integrates with
-//! forward Euler at a fixed internal step, as the Reference FMU does, so the two agree exactly.
+//! robot domain (docs/UNITS.md writes it step by step). It declares its variables and its Model
+//! Exchange equations; its co-simulation is the runtime's forward Euler over those equations at
+//! a fixed internal step, as the Reference FMU steps, so the two agree exactly.
 
 use fmi_runtime::{
-    CoSimModel, Declaration, DefaultExperiment, StateDerivative, StepOutcome, Variable,
+    CoSimModel, Declaration, DefaultExperiment, ModelExchange, SolverGrid, StateDerivative,
+    StepOutcome, Variable,
 };
 use serde::{Deserialize, Serialize};
 
@@ -14,14 +16,7 @@ const SOLVER_STEP: f64 = 1e-2;
 pub struct VanDerPol {
     mu: f64,
     x: [f64; 2],
-    /// Solver steps taken since `start_time`: the solver time is on the grid they count.
-    steps: u64,
-    start_time: f64,
-}
-
-/// `der(x0) = x1`, `der(x1) = mu ((1 - x0^2) x1) - x0`.
-pub fn derivatives(mu: f64, [x0, x1]: [f64; 2]) -> [f64; 2] {
-    [x1, mu * ((1.0 - x0 * x0) * x1) - x0]
+    grid: SolverGrid,
 }
 
 impl CoSimModel for VanDerPol {
@@ -31,10 +26,11 @@ impl CoSimModel for VanDerPol {
     fn variables() -> Vec<Variable<Self>> {
         let mut d = Declaration::<Self>::new();
         // At initialization the states are their start values, which depend on no parameter.
+        // The writer serves fmi2SetContinuousStates; outputs are never the master's to set.
         d.output("x0", "State x0 (start 2)")
             .initially(&[])
             .and("x1", "State x1 (start 0)")
-            .view(|m| &m.x);
+            .slice(|m| &m.x, |m| &mut m.x);
         d.fixed("mu", "Damping mu").scalar(|m| &m.mu, |m| &mut m.mu);
         d.rows()
     }
@@ -44,40 +40,21 @@ impl CoSimModel for VanDerPol {
     }
 
     fn new(_resources: Option<&std::path::Path>) -> Self {
+        let grid = SolverGrid::new(SOLVER_STEP);
         Self {
             mu: 1.0,
             x: [2.0, 0.0],
-            steps: 0,
-            start_time: 0.0,
+            grid,
         }
     }
 
     fn exit_initialization(&mut self, start_time: f64) -> Result<(), String> {
-        self.start_time = start_time;
+        self.grid.start_at(start_time);
         Ok(())
     }
 
-    /// Euler steps while the next solver time does not pass `t + h` (within the Reference
-    /// FMU's tolerance of 1e-5, absolute or relative); a non-finite result is discarded. At most
-    /// one step more than `h` holds: a solver grid far behind `t` (a restored state of another
-    /// run, whose x and mu the runtime has checked) is refused, not caught up.
     fn do_step(&mut self, t: f64, h: f64) -> Result<StepOutcome, String> {
-        let end = t + h;
-        let passes = |s: f64| s > end && (s - end).abs() > 1e-5 * s.abs().max(end.abs()).max(1.0);
-        let mut x = self.x;
-        for taken in 0..=(h / SOLVER_STEP).ceil() as u64 + 2 {
-            let steps = self.steps + taken;
-            if passes(self.start_time + steps as f64 * SOLVER_STEP + SOLVER_STEP) {
-                if !x.iter().all(|v| v.is_finite()) {
-                    return Ok(StepOutcome::Discard("the state would not be finite".into()));
-                }
-                (self.x, self.steps) = (x, steps);
-                return Ok(StepOutcome::Ok);
-            }
-            let dx = derivatives(self.mu, x);
-            x = [x[0] + SOLVER_STEP * dx[0], x[1] + SOLVER_STEP * dx[1]];
-        }
-        Err(format!("the solver time is far behind t = {t}"))
+        fmi_runtime::forward_euler(self, |m| (&mut m.x, &mut m.grid), t, h)
     }
 
     fn model_exchange() -> Option<fmi_runtime::ModelExchangeHooks<Self>> {
@@ -86,8 +63,8 @@ impl CoSimModel for VanDerPol {
 }
 
 /// Model Exchange (docs/FMI.md section 4a, docs/UNITS.md section 6): the states `x0`, `x1`
-/// and [`derivatives`], the function the co-simulation's Euler steps take.
-impl fmi_runtime::ModelExchange for VanDerPol {
+/// and their derivatives, which the co-simulation's Euler steps take too.
+impl ModelExchange for VanDerPol {
     const STATES: &'static [&'static str] = &["x0", "x1"];
 
     /// At initialization both follow from the fixed start values (2, 0) alone: mu multiplies
@@ -99,14 +76,9 @@ impl fmi_runtime::ModelExchange for VanDerPol {
         ]
     }
 
-    /// The runtime has checked the count and that every value is finite.
-    fn set_continuous_states(&mut self, x: &[f64]) -> Result<(), String> {
-        self.x.copy_from_slice(x);
-        Ok(())
-    }
-
     fn derivatives(&self, dx: &mut [f64]) -> Result<(), String> {
-        dx.copy_from_slice(&derivatives(self.mu, self.x));
+        let (mu, [x0, x1]) = (self.mu, self.x);
+        dx.copy_from_slice(&[x1, mu * ((1.0 - x0 * x0) * x1) - x0]);
         Ok(())
     }
 }
@@ -137,7 +109,7 @@ mod tests {
     #[test]
     fn a_solver_time_far_behind_is_refused_not_caught_up() {
         let mut m = stepped(0.01, 1);
-        m.start_time = -1e30;
+        m.grid.start_at(-1e30);
         assert!(m.do_step(0.01, 0.01).unwrap_err().contains("far behind"));
         assert_eq!(m.x, stepped(0.01, 1).x);
     }
@@ -149,6 +121,6 @@ mod tests {
         m.x = [2.0, 1.0];
         m.exit_initialization(0.0).unwrap();
         assert!(matches!(m.do_step(0.0, 0.1), Ok(StepOutcome::Discard(_))));
-        assert_eq!((m.x, m.steps), ([2.0, 1.0], 0));
+        assert_eq!((m.x, m.grid.taken()), ([2.0, 1.0], 0));
     }
 }
