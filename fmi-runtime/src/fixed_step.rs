@@ -8,25 +8,16 @@ use serde::{Deserialize, Serialize};
 
 use crate::{ModelExchange, StepOutcome};
 
-/// Where the solver stands: solver steps of `step` seconds taken since `start`. The solver time
-/// is always on this grid (counted, not summed, so it does not drift).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+/// Where the solver stands: solver steps taken since `start`. The solver time is always on
+/// this grid (counted, not summed, so it does not drift). The step size is the unit's constant,
+/// not part of the state: a restored state cannot change it.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct SolverGrid {
-    step: f64,
     start: f64,
     taken: u64,
 }
 
 impl SolverGrid {
-    /// A grid of `step` seconds starting at 0.
-    pub const fn new(step: f64) -> Self {
-        Self {
-            step,
-            start: 0.0,
-            taken: 0,
-        }
-    }
-
     /// Restarts the grid at `t` (the start time exitInitializationMode gives).
     pub fn start_at(&mut self, t: f64) {
         (self.start, self.taken) = (t, 0);
@@ -37,12 +28,13 @@ impl SolverGrid {
         self.taken
     }
 
-    fn time(&self, steps: u64) -> f64 {
-        self.start + steps as f64 * self.step
+    fn time(&self, step: f64, steps: u64) -> f64 {
+        self.start + steps as f64 * step
     }
 }
 
-/// One communication step from `t` by `h`: forward Euler steps of the grid's size while the next
+/// One communication step from `t` by `h`: forward Euler steps of `step` seconds (a positive
+/// constant of the unit) while the next
 /// solver time does not pass `t + h` (within the Reference FMUs' tolerance of 1e-5, absolute or
 /// relative). `parts` hands out the model's state vector (the rows `M::STATES` name, in order)
 /// and its grid. Each step evaluates `M::derivatives` at the solver time (set through
@@ -53,6 +45,7 @@ impl SolverGrid {
 /// (a restored state of another run) is refused, not caught up.
 pub fn forward_euler<M: ModelExchange, const N: usize>(
     model: &mut M,
+    step: f64,
     parts: fn(&mut M) -> (&mut [f64; N], &mut SolverGrid),
     t: f64,
     h: f64,
@@ -62,9 +55,9 @@ pub fn forward_euler<M: ModelExchange, const N: usize>(
     let (x, grid) = parts(model);
     let (before, grid) = (*x, grid.clone());
     let mut dx = [0.0; N];
-    for extra in 0..=(h / grid.step).ceil() as u64 + 2 {
+    for extra in 0..=((h / step).ceil() as u64).saturating_add(2) {
         let steps = grid.taken + extra;
-        if passes(grid.time(steps) + grid.step) {
+        if passes(grid.time(step, steps) + step) {
             let (x, kept) = parts(model);
             if !x.iter().all(|v| v.is_finite()) {
                 *x = before;
@@ -73,13 +66,13 @@ pub fn forward_euler<M: ModelExchange, const N: usize>(
             kept.taken = steps;
             return Ok(StepOutcome::Ok);
         }
-        model.set_time(grid.time(steps));
+        model.set_time(grid.time(step, steps));
         if let Err(e) = model.derivatives(&mut dx) {
             *parts(model).0 = before;
             return Ok(StepOutcome::Discard(e));
         }
         for (x, d) in parts(model).0.iter_mut().zip(&dx) {
-            *x += grid.step * d;
+            *x += step * d;
         }
     }
     *parts(model).0 = before;

@@ -40,11 +40,10 @@ impl CoSimModel for VanDerPol {
     }
 
     fn new(_resources: Option<&std::path::Path>) -> Self {
-        let grid = SolverGrid::new(SOLVER_STEP);
         Self {
             mu: 1.0,
             x: [2.0, 0.0],
-            grid,
+            grid: SolverGrid::default(),
         }
     }
 
@@ -54,7 +53,7 @@ impl CoSimModel for VanDerPol {
     }
 
     fn do_step(&mut self, t: f64, h: f64) -> Result<StepOutcome, String> {
-        fmi_runtime::forward_euler(self, |m| (&mut m.x, &mut m.grid), t, h)
+        fmi_runtime::forward_euler(self, SOLVER_STEP, |m| (&mut m.x, &mut m.grid), t, h)
     }
 
     fn model_exchange() -> Option<fmi_runtime::ModelExchangeHooks<Self>> {
