@@ -1,5 +1,5 @@
 //! The Model Exchange part of the generated modelDescription.xml (docs/FMI.md section 4a): the
-//! `<ModelExchange>` element, `numberOfEventIndicators="0"`, the `derivative=` attribute of the
+//! `<ModelExchange>` element, `numberOfEventIndicators` (as the unit declares), the `derivative=` attribute of the
 //! rows `der(<state>)` and `ModelStructure/Derivatives`. Nothing here for a co-simulation-only
 //! unit.
 
@@ -24,9 +24,9 @@ pub(crate) fn model_exchange<M: CoSimModel>() -> Option<md::ModelExchange> {
     })
 }
 
-/// `0` for a Model Exchange unit (it has no events), absent otherwise.
+/// The number of event indicators a Model Exchange unit declares, absent otherwise.
 pub(crate) fn number_of_event_indicators<M: CoSimModel>() -> Option<u32> {
-    M::model_exchange().map(|_| 0)
+    M::model_exchange().map(|me| u32::try_from(me.event_indicators).expect("fewer than 2^32"))
 }
 
 /// Whether `v` is a derivative computed at initialization (an InitialUnknown in ME).

@@ -5,9 +5,10 @@
 //!
 //! A Model Exchange function on an instance made for Co-Simulation is an fmi2Error, as is any
 //! call outside the states of `crate::state` (illegal call sequence), a count that is not the
-//! number of states (`nx`) or of event indicators (0), a NULL array or output, and a non-finite
-//! time or state. A state the model refuses (outside its domain) or a derivative it cannot
-//! evaluate is fmi2Discard, leaving the instance as it was.
+//! number of states (`nx`) or of event indicators (`ni`, as the unit declares), a NULL array or
+//! output, and a non-finite time or state. A state the model refuses (outside its domain) or a
+//! derivative or event indicator it cannot evaluate is fmi2Discard, leaving the instance as it
+//! was.
 //!
 //! # Safety (all functions)
 //!
@@ -18,7 +19,7 @@ use crate::ffi::{slice, slice_mut, with, write_out};
 use crate::instance::{Fail, Instance, Res};
 use crate::logging;
 use crate::model::{CoSimModel, ModelExchangeHooks};
-use crate::model_exchange::{NOT_MODEL_EXCHANGE, derivative_name};
+use crate::model_exchange::{EventUpdate, NOT_MODEL_EXCHANGE, derivative_name};
 use crate::state::{Func, State};
 
 impl<T: CoSimModel> Instance<T> {
@@ -103,6 +104,56 @@ impl<T: CoSimModel> Instance<T> {
             );
         }
         Ok(fmi2OK)
+    }
+
+    /// `z` has the declared number of event indicators (checked by the caller).
+    pub(crate) fn me_get_event_indicators(&mut self, z: &mut [f64]) -> Res {
+        let me = self.me()?;
+        self.calculate_if_dirty();
+        if let Err(msg) = (me.get_event_indicators)(&self.model, z) {
+            return self.me_discard(
+                Func::GetEventIndicators,
+                &format!(
+                    "the event indicators cannot be evaluated at t = {}: {msg}",
+                    self.time
+                ),
+            );
+        }
+        if let Some((k, v)) = z.iter().enumerate().find(|(_, v)| !v.is_finite()) {
+            return self.me_discard(
+                Func::GetEventIndicators,
+                &format!("event indicator {k} evaluates to {v} at t = {}", self.time),
+            );
+        }
+        Ok(fmi2OK)
+    }
+
+    /// The event update of fmi2NewDiscreteStates: the unit's, and whether it changed the
+    /// continuous states (compared bit for bit before and after).
+    pub(crate) fn me_new_discrete_states(&mut self) -> Result<fmi2EventInfo, Fail> {
+        let me = self.me()?;
+        let n = me.states.len();
+        let mut before = vec![0.0; n];
+        (me.get_states)(&self.model, &mut before);
+        let update: EventUpdate = (me.event_update)(&mut self.model)
+            .map_err(|msg| Fail::from(format!("the event update failed: {msg}")))?;
+        let mut after = vec![0.0; n];
+        (me.get_states)(&self.model, &mut after);
+        let states_changed = before
+            .iter()
+            .zip(&after)
+            .any(|(a, b)| a.to_bits() != b.to_bits());
+        self.dirty = true;
+        let flag = |b: bool| if b { fmi2True } else { fmi2False };
+        let next = update.next_event_time.filter(|t| t.is_finite());
+        Ok(fmi2EventInfo {
+            newDiscreteStatesNeeded: flag(update.new_discrete_states_needed),
+            terminateSimulation: flag(update.terminate_simulation),
+            nominalsOfContinuousStatesChanged: flag(update.nominals_changed),
+            valuesOfContinuousStatesChanged: flag(states_changed),
+            nextEventTimeDefined: flag(next.is_some()),
+            nextEventTime: next.unwrap_or(0.0),
+        })
     }
 
     pub(crate) fn me_get_continuous_states(&mut self, x: &mut [f64]) -> Res {
@@ -237,21 +288,25 @@ pub unsafe fn get_nominals_of_continuous_states<T: CoSimModel>(
     }
 }
 
-/// These units have no event indicators: `ni` must be 0 (the array is not touched).
-///
 /// # Safety
-/// See the module documentation.
+/// See the module documentation; `event_indicators` has room for `ni` values.
 pub unsafe fn get_event_indicators<T: CoSimModel>(
     c: fmi2Component,
-    _event_indicators: *mut fmi2Real,
+    event_indicators: *mut fmi2Real,
     ni: usize,
 ) -> fmi2Status {
     let body = |inst: &mut Instance<T>| -> Res {
-        inst.me()?;
-        if ni != 0 {
-            return Err(format!("ni = {ni}, but this FMU has no event indicators (0)").into());
+        let me = inst.me()?;
+        if ni != me.event_indicators {
+            return Err(format!(
+                "ni = {ni}, but this FMU has {} event indicators",
+                me.event_indicators
+            )
+            .into());
         }
-        Ok(fmi2OK)
+        // SAFETY: the master passes room for ni values (FMI contract).
+        let z = unsafe { slice_mut(event_indicators, ni, "eventIndicators") }?;
+        inst.me_get_event_indicators(z)
     };
     // SAFETY: forwarded from the caller.
     unsafe { with::<T>(c, Func::GetEventIndicators, || format!("ni={ni}"), body) }
@@ -279,7 +334,8 @@ pub unsafe fn enter_continuous_time_mode<T: CoSimModel>(c: fmi2Component) -> fmi
     }
 }
 
-/// No discrete states, no time events: every flag false.
+/// The unit's event update ([`crate::ModelExchange::event_update`]; by default nothing
+/// changes and every flag is false).
 ///
 /// # Safety
 /// See the module documentation; `event_info` is writable.
@@ -289,15 +345,11 @@ pub unsafe fn new_discrete_states<T: CoSimModel>(
 ) -> fmi2Status {
     let body = |inst: &mut Instance<T>| -> Res {
         inst.me()?;
-        let info = fmi2EventInfo {
-            newDiscreteStatesNeeded: fmi2False,
-            terminateSimulation: fmi2False,
-            nominalsOfContinuousStatesChanged: fmi2False,
-            valuesOfContinuousStatesChanged: fmi2False,
-            nextEventTimeDefined: fmi2False,
-            nextEventTime: 0.0,
-        };
-        // SAFETY: NULL (refused) or writable (FMI contract).
+        if event_info.is_null() {
+            return Err("fmi2EventInfo is NULL".into());
+        }
+        let info = inst.me_new_discrete_states()?;
+        // SAFETY: non-NULL and writable (FMI contract).
         unsafe { write_out(event_info, info, "fmi2EventInfo") }?;
         Ok(fmi2OK)
     };

@@ -34,7 +34,7 @@ pub use model::*;
 mod declaration;
 pub use declaration::{Declaration, Family};
 pub mod model_exchange;
-pub use model_exchange::{ModelExchange, StateDerivative};
+pub use model_exchange::{EventUpdate, ModelExchange, StateDerivative};
 mod describe_me;
 mod fixed_step;
 pub use fixed_step::{SolverGrid, forward_euler};

@@ -304,6 +304,12 @@ pub struct ModelExchangeHooks<M> {
     pub get_states: fn(&M, &mut [f64]),
     pub set_states: fn(&mut M, &[f64]) -> Result<(), String>,
     pub derivatives: fn(&M, &mut [f64]) -> Result<(), String>,
+    /// The number of event indicators (`numberOfEventIndicators`).
+    pub event_indicators: usize,
+    /// The event indicators at the current time, states and inputs.
+    pub get_event_indicators: fn(&M, &mut [f64]) -> Result<(), String>,
+    /// The event update of fmi2NewDiscreteStates.
+    pub event_update: fn(&mut M) -> Result<crate::model_exchange::EventUpdate, String>,
 }
 
 impl<M> Clone for ModelExchangeHooks<M> {

@@ -6,8 +6,11 @@
 //! the states set last and the inputs held, `der(x)`. The runtime derives everything else from
 //! that: the rows `der(<state>)` (value references after the unit's own rows, `derivative=`
 //! pointing at the state), `ModelStructure/Derivatives`, the `<ModelExchange>` element, the ME
-//! state machine and every ME function. There are no event indicators (`nz = 0`) and no
-//! discrete states. Like [`crate::model`], this module holds no C and no `unsafe`.
+//! state machine and every ME function. A unit whose equations switch (a sign, a mode) declares
+//! event indicators ([`ModelExchange::EVENT_INDICATORS`], [`ModelExchange::event_indicators`]):
+//! the importer locates their zero crossings and calls fmi2NewDiscreteStates there, which runs
+//! [`ModelExchange::event_update`]; by default a unit has none (`nz = 0`) and no discrete
+//! states. Like [`crate::model`], this module holds no C and no `unsafe`.
 
 use crate::model::{
     Causality, CoSimModel, ModelExchangeHooks, Place, VarType, Variability, Variable,
@@ -46,6 +49,21 @@ impl StateDerivative {
             initial_depends_on: names(initially),
         }
     }
+}
+
+/// What an event update ([`ModelExchange::event_update`]) asks of the importer, besides what the
+/// runtime finds itself (whether the continuous states changed: it compares them before and
+/// after the update, for `valuesOfContinuousStatesChanged`).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct EventUpdate {
+    /// Another fmi2NewDiscreteStates at the same time instant is needed (event iteration).
+    pub new_discrete_states_needed: bool,
+    /// The simulation should end here.
+    pub terminate_simulation: bool,
+    /// The nominals of the continuous states changed.
+    pub nominals_changed: bool,
+    /// The time of the next time event, if any.
+    pub next_event_time: Option<f64>,
 }
 
 /// A unit that is also a Model Exchange FMU. The derivative function must be the model code the
@@ -101,6 +119,25 @@ pub trait ModelExchange: CoSimModel {
     /// The derivatives of the states at the current time, states and held inputs. An `Err` (the
     /// model cannot be evaluated there) is answered fmi2Discard with the message.
     fn derivatives(&self, dx: &mut [f64]) -> Result<(), String>;
+
+    /// The number of event indicators (`numberOfEventIndicators`); 0 by default.
+    const EVENT_INDICATORS: usize = 0;
+
+    /// The event indicators at the current time, states and held inputs (`z.len()` is
+    /// [`Self::EVENT_INDICATORS`]): functions whose sign changes where the equations switch,
+    /// so that the importer can locate the switch and enter Event Mode there. An `Err`, or a
+    /// non-finite value, is answered fmi2Discard with the message. Nothing by default.
+    fn event_indicators(&self, z: &mut [f64]) -> Result<(), String> {
+        let _ = z;
+        Ok(())
+    }
+
+    /// fmi2NewDiscreteStates in Event Mode (after initialization and at every event): update
+    /// the discrete state (a mode the equations hold between events), possibly the continuous
+    /// states. An `Err` is answered fmi2Error with the message. By default nothing changes.
+    fn event_update(&mut self) -> Result<EventUpdate, String> {
+        Ok(EventUpdate::default())
+    }
 }
 
 /// The function pointers the runtime drives a [`ModelExchange`] unit through.
@@ -119,6 +156,9 @@ pub fn hooks<M: ModelExchange>() -> ModelExchangeHooks<M> {
         get_states: M::continuous_states,
         set_states: M::set_continuous_states,
         derivatives: M::derivatives,
+        event_indicators: M::EVENT_INDICATORS,
+        get_event_indicators: M::event_indicators,
+        event_update: M::event_update,
     }
 }
 
