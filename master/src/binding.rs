@@ -212,12 +212,13 @@ fmi2_functions! {
         unsafe extern "C" fn(Component_, c_int, *mut *const c_char) -> RawStatus,
 }
 
-/// The FMI 2.0 Model Exchange functions this master calls (fmi2GetEventIndicators and the
-/// nominals are not: it integrates with a fixed step and handles no state events).
+/// The FMI 2.0 Model Exchange functions this master calls (the nominals are not: it integrates
+/// with a fixed step).
 struct MeFunctions {
     set_time: unsafe extern "C" fn(Component_, Real) -> RawStatus,
     set_continuous_states: unsafe extern "C" fn(Component_, *const Real, usize) -> RawStatus,
     get_derivatives: unsafe extern "C" fn(Component_, *mut Real, usize) -> RawStatus,
+    get_event_indicators: unsafe extern "C" fn(Component_, *mut Real, usize) -> RawStatus,
     get_continuous_states: unsafe extern "C" fn(Component_, *mut Real, usize) -> RawStatus,
     enter_event_mode: unsafe extern "C" fn(Component_) -> RawStatus,
     new_discrete_states: unsafe extern "C" fn(Component_, *mut EventInfo) -> RawStatus,
@@ -252,6 +253,7 @@ impl MeFunctions {
             set_time: symbol!("fmi2SetTime"),
             set_continuous_states: symbol!("fmi2SetContinuousStates"),
             get_derivatives: symbol!("fmi2GetDerivatives"),
+            get_event_indicators: symbol!("fmi2GetEventIndicators"),
             get_continuous_states: symbol!("fmi2GetContinuousStates"),
             enter_event_mode: symbol!("fmi2EnterEventMode"),
             new_discrete_states: symbol!("fmi2NewDiscreteStates"),
@@ -609,6 +611,14 @@ impl Component {
         // SAFETY: live component; `dx` has room for `dx.len()` values.
         Status::from_raw(unsafe {
             (self.me().get_derivatives)(self.raw, dx.as_mut_ptr(), dx.len())
+        })
+    }
+
+    /// `fmi2GetEventIndicators` (Model Exchange).
+    pub fn get_event_indicators(&mut self, z: &mut [Real]) -> Status {
+        // SAFETY: live component; `z` has room for `z.len()` values.
+        Status::from_raw(unsafe {
+            (self.me().get_event_indicators)(self.raw, z.as_mut_ptr(), z.len())
         })
     }
 

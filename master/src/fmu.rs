@@ -173,10 +173,11 @@ impl Fmu {
         substeps: u32,
     ) -> Result<Instance> {
         let nx = crate::me::state_count(self)?;
+        let nz = crate::me::event_indicator_count(self);
         self.instantiate_as(
             instance_name,
             options,
-            Some(crate::me::Integrator::new(nx, substeps)),
+            Some(crate::me::Integrator::new(nx, nz, substeps)),
         )
     }
 

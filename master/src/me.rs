@@ -7,8 +7,12 @@
 //! and `(ts + dt, x + dt k3)` and takes `x + (k1 + 2 (k2 + k3) + k4) dt/6`, each operation in the
 //! order the co-simulation plant (`robotarm::plant::Arm::step`) does it, so that the same
 //! derivative function gives the same states to the last bit. The end state is set at
-//! `t + h`, then `fmi2CompletedIntegratorStep`; a unit asking for event mode gets its event
-//! iteration (it cannot be located inside the step: fixed steps, no event indicators).
+//! `t + h`, then `fmi2CompletedIntegratorStep`, then the event indicators are read: a unit that
+//! asks for Event Mode, an indicator that changed its domain (`z > 0` to `z <= 0` or back,
+//! FMI 2.0 section 3.1) or a time event the step reached gets its event at `t + h`
+//! (fmi2EnterEventMode, fmi2NewDiscreteStates until no new discrete states are needed,
+//! fmi2EnterContinuousTimeMode). A fixed step does not locate an event inside the step; the
+//! next step starts from the states as the event left them (fmi2GetContinuousStates).
 
 use crate::error::{Error, Result};
 use crate::fmu::{Fmu, Instance};
@@ -26,53 +30,93 @@ pub fn state_count(fmu: &Fmu) -> Result<usize> {
     Ok(md.model_structure.derivatives.len())
 }
 
-/// The integrator's buffers, allocated once per instance.
+/// The number of event indicators of `fmu` (`numberOfEventIndicators`, 0 when absent).
+pub fn event_indicator_count(fmu: &Fmu) -> usize {
+    let n = fmu.model_description().number_of_event_indicators;
+    n.map_or(0, |n| n as usize)
+}
+
+/// The integrator's buffers, allocated once per instance, and what the event handling keeps
+/// between steps.
 #[derive(Debug, Clone)]
 pub struct Integrator {
     substeps: u32,
     x: Vec<f64>,
     stage: Vec<f64>,
     k: [Vec<f64>; 4],
+    /// The event indicators after the last step or event, and at the end of the step.
+    z: Vec<f64>,
+    z_end: Vec<f64>,
+    /// The next time event the unit announced.
+    next_event_time: Option<f64>,
 }
 
 impl Integrator {
-    pub fn new(nx: usize, substeps: u32) -> Self {
+    pub fn new(nx: usize, nz: usize, substeps: u32) -> Self {
         Self {
             substeps: substeps.max(1),
             x: vec![0.0; nx],
             stage: vec![0.0; nx],
             k: std::array::from_fn(|_| vec![0.0; nx]),
+            z: vec![0.0; nz],
+            z_end: vec![0.0; nz],
+            next_event_time: None,
         }
     }
 }
 
 /// After fmi2ExitInitializationMode: the event iteration, then Continuous-Time Mode.
 pub(crate) fn enter_continuous_time_mode(instance: &mut Instance) -> Result<()> {
-    event_iteration(instance)?;
-    instance.status_only("fmi2EnterContinuousTimeMode", |c| {
-        c.enter_continuous_time_mode()
-    })
+    with_integrator(instance, event)
 }
 
-fn event_iteration(instance: &mut Instance) -> Result<()> {
+/// Event Mode at the current time: the event iteration, Continuous-Time Mode, and the event
+/// indicators there (the reference the next step's are compared with).
+fn event(instance: &mut Instance, rk: &mut Integrator) -> Result<()> {
+    rk.next_event_time = None;
     // A bound, so that a unit that always asks for another iteration cannot hang the run.
     for _ in 0..1000 {
         let info = instance.call("fmi2NewDiscreteStates", |c| c.new_discrete_states())?;
+        rk.next_event_time = (info.next_event_time_defined != 0).then_some(info.next_event_time);
         if info.new_discrete_states_needed == 0 {
-            return Ok(());
+            break;
         }
+    }
+    instance.status_only("fmi2EnterContinuousTimeMode", |c| {
+        c.enter_continuous_time_mode()
+    })?;
+    if !rk.z.is_empty() {
+        instance.status_only("fmi2GetEventIndicators", |c| {
+            c.get_event_indicators(&mut rk.z)
+        })?;
     }
     Ok(())
 }
 
-/// One communication step from `t` by `h`.
-pub(crate) fn step(instance: &mut Instance, t: f64, h: f64) -> Result<()> {
+/// Runs `f` with the instance's integrator taken out of it.
+fn with_integrator(
+    instance: &mut Instance,
+    f: impl FnOnce(&mut Instance, &mut Integrator) -> Result<()>,
+) -> Result<()> {
     let Some(mut rk) = instance.me.take() else {
         return Ok(());
     };
-    let result = integrate(instance, &mut rk, t, h);
+    let result = f(instance, &mut rk);
     instance.me = Some(rk);
     result
+}
+
+/// One communication step from `t` by `h`.
+pub(crate) fn step(instance: &mut Instance, t: f64, h: f64) -> Result<()> {
+    with_integrator(instance, |instance, rk| integrate(instance, rk, t, h))
+}
+
+/// Whether an event indicator left its domain: `z > 0` before and `z <= 0` after, or back.
+fn crossed(before: &[f64], after: &[f64]) -> bool {
+    before
+        .iter()
+        .zip(after)
+        .any(|(b, a)| (*b > 0.0) != (*a > 0.0))
 }
 
 /// `k = der(x)` at `(t, x)`.
@@ -88,6 +132,7 @@ fn integrate(instance: &mut Instance, rk: &mut Integrator, t: f64, h: f64) -> Re
         x,
         stage,
         k: [k1, k2, k3, k4],
+        ..
     } = rk;
     instance.status_only("fmi2GetContinuousStates", |c| c.get_continuous_states(x))?;
     let n = *substeps;
@@ -123,9 +168,18 @@ fn integrate(instance: &mut Instance, rk: &mut Integrator, t: f64, h: f64) -> Re
         let (status, enter, stop) = c.completed_integrator_step(true);
         (status, (enter, stop))
     })?;
-    if enter_event_mode {
+    let mut state_event = false;
+    if !rk.z.is_empty() {
+        instance.status_only("fmi2GetEventIndicators", |c| {
+            c.get_event_indicators(&mut rk.z_end)
+        })?;
+        state_event = crossed(&rk.z, &rk.z_end);
+        rk.z.copy_from_slice(&rk.z_end);
+    }
+    let time_event = rk.next_event_time.is_some_and(|te| te <= end);
+    if enter_event_mode || state_event || time_event {
         instance.status_only("fmi2EnterEventMode", |c| c.enter_event_mode())?;
-        enter_continuous_time_mode(instance)?;
+        event(instance, rk)?;
     }
     Ok(())
 }
