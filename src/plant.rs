@@ -749,6 +749,12 @@ impl Arm {
         Ok([dq[0], dq[1], dq[2], ddq[0], ddq[1], ddq[2]])
     }
 
+    /// The functions whose sign change switches the equations: the Coulomb friction
+    /// `fc_i sgn(dq_i)` switches where `dq_i` crosses 0, so they are the velocities `dq_i`.
+    pub fn switching_functions(&self) -> [f64; 3] {
+        [self.x[3], self.x[4], self.x[5]]
+    }
+
     /// Advances from `t` to `t + h` with the torque `tau + tau_ext` held (ZOH), by `substeps`
     /// classic RK4 substeps; friction and tau_d are evaluated at every stage's time and state.
     ///

@@ -3,7 +3,9 @@
 //! else fmi2Error with "illegal call sequence"), ME functions on a co-simulation instance and
 //! co-simulation functions on an ME instance, NULL, wrongly counted and non-finite arguments
 //! (fmi2Error with a message, the instance then recoverable by fmi2Reset), states outside the
-//! model's domain (fmi2Discard, states kept), and FMU states get/set/serialize on the ME side.
+//! model's domain (fmi2Discard, states kept), FMU states get/set/serialize on the ME side, and
+//! the event indicators (their count as declared, their values where the model switches) and
+//! the event update fmi2NewDiscreteStates reports.
 #![cfg(all(
     target_os = "linux",
     any(target_arch = "x86_64", target_arch = "aarch64")
@@ -125,6 +127,7 @@ fn call(u: &Unit, inst: &Inst, call: Call) -> i32 {
     let f = me(u);
     let n = nx(u);
     let mut x = vec![0.0; n];
+    let mut z = vec![0.0; u.event_indicators];
     let mut info = EventInfo::default();
     let (mut enter, mut stop) = (0, 0);
     // SAFETY: a live component and arrays of the counts given.
@@ -133,7 +136,9 @@ fn call(u: &Unit, inst: &Inst, call: Call) -> i32 {
             Call::SetTime => (f.set_time)(inst.c, 0.0),
             Call::SetContinuousStates => (f.set_continuous_states)(inst.c, x.as_ptr(), n),
             Call::GetDerivatives => (f.get_derivatives)(inst.c, x.as_mut_ptr(), n),
-            Call::GetEventIndicators => (f.get_event_indicators)(inst.c, null_mut(), 0),
+            Call::GetEventIndicators => {
+                (f.get_event_indicators)(inst.c, z.as_mut_ptr(), u.event_indicators)
+            }
             Call::GetContinuousStates => (f.get_continuous_states)(inst.c, x.as_mut_ptr(), n),
             Call::GetNominals => (f.get_nominals)(inst.c, x.as_mut_ptr(), n),
             Call::EnterEventMode => (f.enter_event_mode)(inst.c),
@@ -284,14 +289,13 @@ fn null_wrongly_counted_and_non_finite_arguments_are_refused() {
                     unsafe { (f.get_nominals)(i.c, x.as_mut_ptr(), n - 1) }
                 }),
             ),
-            (
-                "GetEventIndicators ni 1",
-                "no event indicators",
+            ("GetEventIndicators ni + 1", "event indicators", {
+                let nz = u.event_indicators;
                 Box::new(move |i| {
-                    let mut z = [0.0];
-                    unsafe { (f.get_event_indicators)(i.c, z.as_mut_ptr(), 1) }
-                }),
-            ),
+                    let mut z = vec![0.0; nz + 1];
+                    unsafe { (f.get_event_indicators)(i.c, z.as_mut_ptr(), nz + 1) }
+                })
+            }),
             (
                 "CompletedIntegratorStep NULL",
                 "NULL",
@@ -313,6 +317,27 @@ fn null_wrongly_counted_and_non_finite_arguments_are_refused() {
             // SAFETY: live component.
             assert_eq!(unsafe { (u.f.reset)(inst.c) }, OK, "{} {what}", u.model);
             assert_eq!(call(u, &inst, Call::GetNominals), OK);
+        }
+        if u.event_indicators > 0 {
+            let nz = u.event_indicators;
+            for (what, status) in [
+                // SAFETY: a live component; the NULL array is the case.
+                ("NULL", unsafe {
+                    let inst = instance(u, Mode::ContinuousTime);
+                    let s = (f.get_event_indicators)(inst.c, null_mut(), nz);
+                    assert!(logged(&inst, "NULL"), "{} GetEventIndicators NULL", u.model);
+                    s
+                }),
+                // SAFETY: a live component; the count 0 is the case (NULL allowed then).
+                ("ni 0", unsafe {
+                    let inst = instance(u, Mode::ContinuousTime);
+                    let s = (f.get_event_indicators)(inst.c, null_mut(), 0);
+                    assert!(logged(&inst, "event indicators"), "{} ni 0", u.model);
+                    s
+                }),
+            ] {
+                assert_eq!(status, ERROR, "{} GetEventIndicators {what}", u.model);
+            }
         }
         let inst = instance(u, Mode::Event);
         // SAFETY: a live component; the NULL event info is the case.
@@ -452,4 +477,74 @@ fn a_tunable_set_in_event_mode_reaches_the_derivatives() {
     assert_eq!(early.exit(), OK);
     assert_ne!(before, after, "g enters the accelerations");
     assert_eq!(after, derivatives(&early));
+}
+
+fn event_indicators(u: &Unit, inst: &Inst) -> Vec<f64> {
+    let mut z = vec![0.0; u.event_indicators];
+    // SAFETY: live component, `z` holds ni values.
+    let status = unsafe { (me(u).get_event_indicators)(inst.c, z.as_mut_ptr(), z.len()) };
+    assert_eq!(status, OK, "{}: {:?}", u.model, inst.take_log());
+    z
+}
+
+/// The declared number of event indicators: RobotArm3 one per joint, where its Coulomb
+/// friction `fc sgn(dq)` switches (the indicator is `dq[i]`); VanDerPol, whose equations do
+/// not switch, none. An event at a zero crossing is a plain event update: nothing changes, no
+/// flag is raised, the states stay as they were.
+#[test]
+fn event_indicators_are_declared_and_mark_the_friction_switch() {
+    if units_missing() {
+        return;
+    }
+    for u in &me_units() {
+        let expected = if u.model == "RobotArm3" { 3 } else { 0 };
+        assert_eq!(u.event_indicators, expected, "{}", u.model);
+        let inst = instance(u, Mode::Initialization);
+        let z0 = event_indicators(u, &inst);
+        assert!(z0.iter().all(|z| *z == 0.0), "{}: at rest: {z0:?}", u.model);
+        let inst = instance(u, Mode::ContinuousTime);
+        let mut x = states(u, &inst);
+        let n = x.len();
+        if expected == 3 {
+            x[n - 3..].copy_from_slice(&[0.3, -0.2, 0.0]);
+        }
+        set(u, &inst, 0.25, &x);
+        let z = event_indicators(u, &inst);
+        assert_eq!(z, x[n - expected..].to_vec(), "{}", u.model);
+        // The crossing located: Event Mode, one update, nothing changed.
+        let f = me(u);
+        let mut info = EventInfo {
+            values_changed: 7,
+            ..EventInfo::default()
+        };
+        // SAFETY: live component, valid out pointer.
+        unsafe {
+            assert_eq!((f.enter_event_mode)(inst.c), OK);
+            assert_eq!((f.new_discrete_states)(inst.c, &mut info), OK);
+        }
+        assert_eq!(
+            (
+                info.new_discrete_states_needed,
+                info.terminate_simulation,
+                info.nominals_changed,
+                info.values_changed,
+                info.next_event_time_defined
+            ),
+            (0, 0, 0, 0, 0),
+            "{}",
+            u.model
+        );
+        assert_eq!(states(u, &inst), x, "{}", u.model);
+        assert_eq!(event_indicators(u, &inst), z, "{}", u.model);
+        // Saved and restored with the states.
+        let saved = inst.get_state();
+        // SAFETY: live component.
+        assert_eq!(unsafe { (f.enter_continuous_time_mode)(inst.c) }, OK);
+        let y: Vec<f64> = x.iter().map(|v| -v).collect();
+        set(u, &inst, 0.5, &y);
+        assert_eq!(event_indicators(u, &inst), y[n - expected..].to_vec());
+        assert_eq!(inst.set_state(saved), OK);
+        assert_eq!(event_indicators(u, &inst), z, "{}", u.model);
+        assert_eq!(inst.free_state(saved), OK);
+    }
 }

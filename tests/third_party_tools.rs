@@ -257,7 +257,14 @@ fn fmusim_runs_each_model_exchange_unit_with_nothing_logged() {
             "{model} logged:\n{}",
             run.logged
         );
-        assert_eq!(run.table.rows.len(), 2001, "{model}: its ME run to 2 s");
+        // Every output point; a unit with event indicators (the arm's friction switch) also
+        // has a row on each side of each event fmusim's CVODE locates.
+        let on_grid = |t: f64| ((t * 1e3).round() - t * 1e3).abs() < 1e-6;
+        let grid = run.table.rows.iter().filter(|r| on_grid(r[0])).count();
+        assert!(
+            grid >= 2001,
+            "{model}: its ME run to 2 s ({grid} output points)"
+        );
         assert!(
             run.table.rows.iter().flatten().all(|v| v.is_finite()),
             "{model}"

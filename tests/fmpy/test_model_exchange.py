@@ -1,14 +1,15 @@
 """The Model Exchange side of RobotArm3 and VanDerPol under fmpy's own integrators.
 
-- both validate, declare `<ModelExchange>` beside `<CoSimulation>` (same modelIdentifier) with no
-  event indicators and one derivative per state;
+- both validate, declare `<ModelExchange>` beside `<CoSimulation>` (same modelIdentifier) with one
+  derivative per state, RobotArm3 with one event indicator per joint (`dq[i]`, where its Coulomb
+  friction switches), VanDerPol with none;
 - RobotArm3 integrated by CVODE (relative tolerance 1e-8) with the cross-check input held over
   each 1 ms step (as the co-simulation holds it: a step function, so fmpy restarts CVODE at each
   jump) follows the co-simulation run of the same unit. The run is without Coulomb friction
   (`fc = 0`): with it a joint that sticks (`dq = 0` while the torque is below `fc`) makes the
-  right-hand side switch sign at every evaluation, and CVODE, which has no event indicator to
-  locate the switch, stops with "mxstep steps taken" within the first millisecond (docs/FMI.md
-  section 4a);
+  right-hand side switch sign at every evaluation; the indicators locate each switch, but the
+  switches follow each other some 1e-10 s apart and CVODE does not get past the first
+  microsecond (docs/FMI.md section 4a);
 - VanDerPol under fmpy's forward Euler (step 1e-3) equals the Modelica Reference FMU run the same
   way.
 """
@@ -34,17 +35,19 @@ def test_model_exchange_is_declared_and_validates(model):
     md = read_model_description(fmu_path(model))
     assert md.modelExchange is not None and md.coSimulation is not None
     assert md.modelExchange.modelIdentifier == md.coSimulation.modelIdentifier == model
-    assert md.numberOfEventIndicators == 0
+    assert md.numberOfEventIndicators == (3 if model == "RobotArm3" else 0)
     states = [d.variable.derivative for d in md.derivatives]
     assert len(states) == len(set(states)) > 0
     for d in md.derivatives:
         assert d.variable.name == f"der({d.variable.derivative.name})"
 
 
-def first_per_time(result):
-    """fmpy records both sides of an event: keep the first row of each time."""
+def on_grid(result, times):
+    """fmpy records both sides of every event (input jumps, indicator crossings): keep the first
+    row at each output time."""
     _, first = np.unique(result["time"], return_index=True)
-    return result[first]
+    result = result[first]
+    return result[np.isin(result["time"], times)]
 
 
 def held(inputs):
@@ -65,9 +68,9 @@ def test_robot_arm3_under_cvode_follows_the_co_simulation_unit():
     no_coulomb = {f"fc[{i}]": 0.0 for i in (1, 2, 3)}
     common = dict(output=outputs, stop_time=2.0, output_interval=1e-3, start_values=no_coulomb)
     cs = simulate_fmu(fmu_path("RobotArm3"), fmi_type="CoSimulation", input=inputs, **common)
-    me = first_per_time(simulate_fmu(fmu_path("RobotArm3"), fmi_type="ModelExchange", solver="CVode",
+    me = on_grid(simulate_fmu(fmu_path("RobotArm3"), fmi_type="ModelExchange", solver="CVode",
                                      relative_tolerance=1e-8, input=held(inputs), validate=True,
-                                     **common))
+                                     **common), cs["time"])
     assert len(me) == len(cs) == 2001
     np.testing.assert_array_equal(me["time"], cs["time"])
     # Measured: q within 1.3e-5 rad, dq within 2.0e-5 rad/s (the CVODE error at this tolerance:

@@ -260,6 +260,8 @@ pub struct Unit {
     pub categories: Vec<String>,
     /// The description has `<ModelExchange>`: fmuType 0 is a valid instantiation.
     pub model_exchange: bool,
+    /// `numberOfEventIndicators` (0 when absent).
+    pub event_indicators: usize,
     /// The Model Exchange functions, when the binary exports them.
     pub me: Option<MeFns>,
     _lib: libloading::Library,
@@ -308,6 +310,7 @@ impl Unit {
             vars,
             categories: md.log_categories.iter().map(|c| c.name.clone()).collect(),
             model_exchange: md.model_exchange.is_some(),
+            event_indicators: md.number_of_event_indicators.unwrap_or(0) as usize,
             me,
             _lib: lib,
         }

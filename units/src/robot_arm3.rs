@@ -322,6 +322,24 @@ impl fmi_runtime::ModelExchange for RobotArm3 {
         self.arm.set_state(x, t).map_err(|e| e.to_string())
     }
 
+    /// One per joint, where its Coulomb friction `fc sgn(dq)` switches
+    /// ([`Arm::switching_functions`]: `dq[i]`). The derivative function stays the one the
+    /// co-simulation's RK4 stages evaluate, sgn taken at the state given.
+    const EVENT_INDICATORS: usize = 3;
+
+    fn event_indicators(&self, z: &mut [f64]) -> Result<(), String> {
+        let s = if self.initialized {
+            self.arm.switching_functions()
+        } else {
+            // Initialization Mode: at the start state, as `derivatives` evaluates.
+            Arm::new(self.prepared())
+                .map_err(|e| e.to_string())?
+                .switching_functions()
+        };
+        z.copy_from_slice(&s);
+        Ok(())
+    }
+
     fn derivatives(&self, dx: &mut [f64]) -> Result<(), String> {
         let (tau, tau_ext) = (self.tau.into(), self.tau_ext.into());
         let d = if self.initialized {
