@@ -240,6 +240,12 @@ impl<M> Family<'_, M> {
         self
     }
 
+    /// A Boolean (stored with [`Self::bools`]).
+    pub fn boolean(mut self) -> Self {
+        *self.last() = VarType::Boolean;
+        self
+    }
+
     /// For an output: the inputs it depends on directly (`"q[i]"`: the same index).
     pub fn on(mut self, inputs: &[&str]) -> Self {
         self.part().depends_on = inputs.iter().map(|s| (*s).to_owned()).collect();
@@ -276,6 +282,14 @@ impl<M> Family<'_, M> {
     /// Integer or enumeration rows (after [`Self::integer`] or [`Self::enumeration`]).
     pub fn ints(self, read: fn(&M, usize) -> i32, write: fn(&mut M, usize, i32)) -> usize {
         self.push(Place::Integer {
+            read,
+            write: Some(write),
+        })
+    }
+
+    /// Boolean rows (after [`Self::boolean`]).
+    pub fn bools(self, read: fn(&M, usize) -> bool, write: fn(&mut M, usize, bool)) -> usize {
+        self.push(Place::Boolean {
             read,
             write: Some(write),
         })
