@@ -543,6 +543,63 @@ impl ArmParams {
         Vector3::from_fn(|i, _| self.fv[i] * dq[i] + self.fc[i] * sgn(dq[i]))
     }
 
+    /// Friction with the Coulomb sign held: `fv_i dq_i + fc_i s_i` for a sliding joint
+    /// (`modes[i]` = +-1), 0 for a stuck one (its friction is what holds it: see
+    /// [`ArmParams::acceleration_in_modes`]).
+    fn friction_in_modes(&self, dq: &Vector3<f64>, modes: &FrictionModes) -> Vector3<f64> {
+        Vector3::from_fn(|i, _| match modes[i] {
+            0 => 0.0,
+            s => self.fv[i] * dq[i] + self.fc[i] * f64::from(s),
+        })
+    }
+
+    /// ddq with the friction modes held (docs/MODEL.md section 1): a sliding joint's Coulomb
+    /// term has the sign of its mode, a stuck joint does not accelerate (ddq_i = 0) and its
+    /// friction supplies whatever torque holds it. Returns ddq and, per joint, that holding
+    /// torque (0 for a sliding joint): the stuck joints' rows of `M ddq = rhs - f` with the
+    /// sliding joints solved from the others (`M_FF ddq_F = rhs_F`, by Cholesky).
+    pub fn acceleration_in_modes(
+        &self,
+        t: f64,
+        q: &Vector3<f64>,
+        dq: &Vector3<f64>,
+        tau_total: &Vector3<f64>,
+        modes: &FrictionModes,
+    ) -> Result<(Vector3<f64>, Vector3<f64>), PlantError> {
+        let trig = Trig::new(q);
+        let m = self.mass_matrix_t(&trig);
+        let rhs = tau_total
+            - self.coriolis_t(&trig, dq) * dq
+            - self.gravity_t(&trig)
+            - self.friction_in_modes(dq, modes)
+            - self.disturbance(t);
+        // The stuck rows and columns replaced by the identity (rhs 0): ddq_stuck = 0 and
+        // M_FF ddq_F = rhs_F.
+        let mut reduced = m;
+        let mut b = rhs;
+        for i in (0..3).filter(|&i| modes[i] == 0) {
+            for j in 0..3 {
+                reduced[(i, j)] = 0.0;
+                reduced[(j, i)] = 0.0;
+            }
+            reduced[(i, i)] = 1.0;
+            b[i] = 0.0;
+        }
+        let ddq = cholesky_solve3(&reduced, &b).ok_or(PlantError::NotPositiveDefinite {
+            model: self.model,
+            q: [q[0], q[1], q[2]],
+        })?;
+        let inertial = m * ddq;
+        let hold = Vector3::from_fn(|i, _| {
+            if modes[i] == 0 {
+                rhs[i] - inertial[i]
+            } else {
+                0.0
+            }
+        });
+        Ok((ddq, hold))
+    }
+
     /// Disturbance tau_d,i(t) = alpha_i sin(beta_i pi t).
     pub fn disturbance(&self, t: f64) -> Vector3<f64> {
         let pi_t = std::f64::consts::PI * t;
@@ -616,6 +673,11 @@ pub fn potential_energy(params: &ArmParams, q: &Vector3<f64>) -> Option<f64> {
 pub fn total_energy(params: &ArmParams, q: &Vector3<f64>, dq: &Vector3<f64>) -> Option<f64> {
     potential_energy(params, q).map(|v| v + kinetic_energy(params, q, dq))
 }
+
+/// Per joint, how its Coulomb friction acts between two events of an integration that
+/// locates them: +1 or -1 sliding with that sign held, 0 stuck (dq_i = 0 held, the friction
+/// holding the joint while the torque it needs stays within fc_i).
+pub type FrictionModes = [i8; 3];
 
 /// The arm: parameters and state x = [q, dq].
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -753,6 +815,108 @@ impl Arm {
     /// `fc_i sgn(dq_i)` switches where `dq_i` crosses 0, so they are the velocities `dq_i`.
     pub fn switching_functions(&self) -> [f64; 3] {
         [self.x[3], self.x[4], self.x[5]]
+    }
+
+    /// [`Arm::derivatives`] with the friction modes held ([`ArmParams::acceleration_in_modes`]).
+    pub fn derivatives_in_modes(
+        &self,
+        tau: &Vector3<f64>,
+        tau_ext: &Vector3<f64>,
+        modes: &FrictionModes,
+    ) -> Result<[f64; 6], PlantError> {
+        let u = tau + tau_ext;
+        let (q, dq) = (self.q(), self.dq());
+        let (ddq, _) = self
+            .params
+            .acceleration_in_modes(self.t, &q, &dq, &u, modes)?;
+        let v = |i: usize| if modes[i] == 0 { 0.0 } else { dq[i] };
+        Ok([v(0), v(1), v(2), ddq[0], ddq[1], ddq[2]])
+    }
+
+    /// Where the held modes stop being valid, one function per joint, each positive while its
+    /// mode holds: a sliding joint's velocity in the direction of its mode (`s_i dq_i`,
+    /// reaching 0 when the joint stops), a stuck joint's friction reserve `fc_i - |f_i|` (0
+    /// when the holding torque reaches the static limit).
+    pub fn mode_switching_functions(
+        &self,
+        tau: &Vector3<f64>,
+        tau_ext: &Vector3<f64>,
+        modes: &FrictionModes,
+    ) -> Result<[f64; 3], PlantError> {
+        let u = tau + tau_ext;
+        let (q, dq) = (self.q(), self.dq());
+        let (_, hold) = self
+            .params
+            .acceleration_in_modes(self.t, &q, &dq, &u, modes)?;
+        Ok(std::array::from_fn(|i| match modes[i] {
+            0 => self.params.fc[i] - hold[i].abs(),
+            s => f64::from(s) * dq[i],
+        }))
+    }
+
+    /// The modes at the current time and state (an event): a joint whose mode no longer holds
+    /// sticks if its friction can hold it (its velocity is then set to 0), else slides in the
+    /// direction the torque drives it; `None` modes (the first event) are found from the
+    /// state, a moving joint sliding with its velocity. Repeated until every mode holds (a
+    /// joint that sticks changes the torque the others need). Returns whether the state
+    /// changed (a velocity set to 0).
+    pub fn update_modes(
+        &mut self,
+        tau: &Vector3<f64>,
+        tau_ext: &Vector3<f64>,
+        modes: &mut Option<FrictionModes>,
+    ) -> Result<bool, PlantError> {
+        let u = tau + tau_ext;
+        let sgn_i8 = |v: f64| {
+            if v > 0.0 {
+                1
+            } else if v < 0.0 {
+                -1
+            } else {
+                0
+            }
+        };
+        let mut m: FrictionModes = match modes {
+            Some(m) => *m,
+            None => std::array::from_fn(|i| sgn_i8(self.x[3 + i])),
+        };
+        let mut changed = false;
+        // A joint's decision changes the torque the others need: until nothing changes (a
+        // bound, each joint settling at most twice).
+        for _ in 0..7 {
+            let mut settled = true;
+            for i in 0..3 {
+                if m[i] != 0 && f64::from(m[i]) * self.x[3 + i] > 0.0 {
+                    continue; // sliding on in the direction of its mode
+                }
+                // Stopped or stuck: the torque that holds it, the others as they are.
+                let mut stuck = m;
+                stuck[i] = 0;
+                let (q, mut dq) = (self.q(), self.dq());
+                dq[i] = 0.0;
+                let (_, hold) = self
+                    .params
+                    .acceleration_in_modes(self.t, &q, &dq, &u, &stuck)?;
+                let new = if hold[i].abs() <= self.params.fc[i] {
+                    0
+                } else {
+                    sgn_i8(hold[i])
+                };
+                if new != m[i] {
+                    m[i] = new;
+                    settled = false;
+                }
+                if f64::from(new) * self.x[3 + i] <= 0.0 && self.x[3 + i] != 0.0 {
+                    self.x[3 + i] = 0.0;
+                    changed = true;
+                }
+            }
+            if settled {
+                break;
+            }
+        }
+        *modes = Some(m);
+        Ok(changed)
     }
 
     /// Advances from `t` to `t + h` with the torque `tau + tau_ext` held (ZOH), by `substeps`

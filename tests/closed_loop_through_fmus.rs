@@ -198,21 +198,29 @@ fn max_state_difference(a: &Recording, b: &Recording) -> f64 {
         .fold(0.0, f64::max)
 }
 
-/// The plant through its Model Exchange interface, integrated by our master with the same
-/// fixed-step RK4 (inputs held), gives the co-simulation loop's q and dq: the 20 s paper loop,
-/// and a 2 s loop with the large disturbance and 4 substeps per step.
+/// The plant through its Model Exchange interface with `friction_events = false` (sgn(dq) at
+/// every evaluation, no events), integrated by our master with the same fixed-step RK4 (inputs
+/// held), gives the co-simulation loop's q and dq: the 20 s paper loop, and a 2 s loop with the
+/// large disturbance and 4 substeps per step.
 #[test]
 fn plant_through_model_exchange_equals_the_co_simulation_loop_to_1e_12() {
     if common::units_missing() {
         return;
     }
     let cases: [(f64, &[(&str, &str)]); 2] = [
-        (20.0, &[("RobotArm3.disturbance", "general")]),
+        (
+            20.0,
+            &[
+                ("RobotArm3.disturbance", "general"),
+                ("RobotArm3.friction_events", "false"),
+            ],
+        ),
         (
             DURATION,
             &[
                 ("RobotArm3.disturbance", "large"),
                 ("RobotArm3.substeps", "4"),
+                ("RobotArm3.friction_events", "false"),
             ],
         ),
     ];
@@ -237,9 +245,53 @@ fn plant_through_model_exchange_equals_the_co_simulation_loop_to_1e_12() {
         let me = system.run(&experiment, &quiet()).unwrap();
         assert!(!me.partial && me.len() == cs.len());
         let d = max_state_difference(&cs, &me);
+        println!("{bindings:?}: ME vs CS q, dq {d:e}");
         assert!(
             d <= 1e-12,
             "{bindings:?}: ME and CS plants differ by {d:e} rad"
         );
     }
+}
+
+/// The default `friction_events = true` (friction sign held between events, stick-slip): our
+/// master's fixed-step RK4 with the event iteration completes the 20 s paper loop and stays
+/// near the co-simulation run (which takes sgn(dq) in every stage). Measured: 9.5e-5 rad in q,
+/// 6.5e-4 rad/s in dq; the bounds are about 2x that.
+#[test]
+fn plant_through_model_exchange_with_friction_events_stays_near_the_co_simulation_loop() {
+    if common::units_missing() {
+        return;
+    }
+    let bindings = vec![("RobotArm3.disturbance".to_string(), "general".to_string())];
+    let experiment = Experiment {
+        stop_time: 20.0,
+        ..experiment()
+    };
+    let cs = closed_loop("RbfSmc", &bindings)
+        .run(&experiment, &quiet())
+        .unwrap();
+    let mut system = closed_loop("RbfSmc", &bindings);
+    system.use_model_exchange("RobotArm3", 1).unwrap();
+    let me = system.run(&experiment, &quiet()).unwrap();
+    assert!(!me.partial && me.len() == cs.len());
+    let dq = column_difference(&cs, &me, "q");
+    let ddq = column_difference(&cs, &me, "dq");
+    println!("friction events: ME vs CS q {dq:e} rad, dq {ddq:e} rad/s");
+    assert!(
+        dq > 0.0 && dq <= 2e-4,
+        "ME (events) and CS differ by {dq:e} rad in q"
+    );
+    assert!(
+        ddq <= 1.3e-3,
+        "ME (events) and CS differ by {ddq:e} rad/s in dq"
+    );
+}
+
+/// The largest difference of the plant's `name[1..3]` between two runs.
+fn column_difference(a: &Recording, b: &Recording, name: &str) -> f64 {
+    column3(a, "RobotArm3", name)
+        .into_iter()
+        .zip(column3(b, "RobotArm3", name))
+        .map(|(x, y)| (x - y).amax())
+        .fold(0.0, f64::max)
 }

@@ -354,28 +354,6 @@ fn truncated_flipped_foreign_and_oversized_states_are_refused() {
     eprintln!("hostile states: {}", HOSTILE.load(Ordering::Relaxed));
 }
 
-/// Rewrites the trailing CRC-32 of an envelope.
-fn reseal(b: &mut [u8]) {
-    let n = b.len();
-    let crc = crc32(&b[..n - 4]);
-    b[n - 4..].copy_from_slice(&crc.to_le_bytes());
-}
-
-fn crc32(data: &[u8]) -> u32 {
-    let mut crc = 0xFFFF_FFFFu32;
-    for &byte in data {
-        crc ^= byte as u32;
-        for _ in 0..8 {
-            crc = if crc & 1 != 0 {
-                (crc >> 1) ^ 0xEDB8_8320
-            } else {
-                crc >> 1
-            };
-        }
-    }
-    !crc
-}
-
 /// Where the payload starts and ends in an envelope (see fmi_runtime::envelope).
 fn payload_range(b: &[u8]) -> std::ops::Range<usize> {
     let mut at = 12;

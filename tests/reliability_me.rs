@@ -487,12 +487,12 @@ fn event_indicators(u: &Unit, inst: &Inst) -> Vec<f64> {
     z
 }
 
-/// The declared number of event indicators: RobotArm3 one per joint, where its Coulomb
-/// friction `fc sgn(dq)` switches (the indicator is `dq[i]`); VanDerPol, whose equations do
-/// not switch, none. An event at a zero crossing is a plain event update: nothing changes, no
-/// flag is raised, the states stay as they were.
+/// The declared number of event indicators: RobotArm3 one per joint, VanDerPol, whose
+/// equations do not switch, none. In Initialization Mode the arm's are its velocities (0 at
+/// rest); an event update there at rest without gravity and disturbance leaves every joint
+/// stuck and raises no flag.
 #[test]
-fn event_indicators_are_declared_and_mark_the_friction_switch() {
+fn event_indicators_are_declared_and_an_event_update_at_rest_changes_nothing() {
     if units_missing() {
         return;
     }
@@ -502,49 +502,144 @@ fn event_indicators_are_declared_and_mark_the_friction_switch() {
         let inst = instance(u, Mode::Initialization);
         let z0 = event_indicators(u, &inst);
         assert!(z0.iter().all(|z| *z == 0.0), "{}: at rest: {z0:?}", u.model);
-        let inst = instance(u, Mode::ContinuousTime);
-        let mut x = states(u, &inst);
-        let n = x.len();
+        let inst = instance(u, Mode::Event);
+        let x = states(u, &inst);
         if expected == 3 {
-            x[n - 3..].copy_from_slice(&[0.3, -0.2, 0.0]);
+            unforced(u, &inst);
         }
-        set(u, &inst, 0.25, &x);
-        let z = event_indicators(u, &inst);
-        assert_eq!(z, x[n - expected..].to_vec(), "{}", u.model);
-        // The crossing located: Event Mode, one update, nothing changed.
-        let f = me(u);
-        let mut info = EventInfo {
-            values_changed: 7,
-            ..EventInfo::default()
-        };
-        // SAFETY: live component, valid out pointer.
-        unsafe {
-            assert_eq!((f.enter_event_mode)(inst.c), OK);
-            assert_eq!((f.new_discrete_states)(inst.c, &mut info), OK);
-        }
-        assert_eq!(
-            (
-                info.new_discrete_states_needed,
-                info.terminate_simulation,
-                info.nominals_changed,
-                info.values_changed,
-                info.next_event_time_defined
-            ),
-            (0, 0, 0, 0, 0),
-            "{}",
-            u.model
-        );
+        assert_eq!(new_discrete_states(u, &inst), [0; 5], "{}", u.model);
         assert_eq!(states(u, &inst), x, "{}", u.model);
-        assert_eq!(event_indicators(u, &inst), z, "{}", u.model);
-        // Saved and restored with the states.
-        let saved = inst.get_state();
-        // SAFETY: live component.
-        assert_eq!(unsafe { (f.enter_continuous_time_mode)(inst.c) }, OK);
-        let y: Vec<f64> = x.iter().map(|v| -v).collect();
-        set(u, &inst, 0.5, &y);
-        assert_eq!(event_indicators(u, &inst), y[n - expected..].to_vec());
-        assert_eq!(inst.set_state(saved), OK);
-        assert_eq!(event_indicators(u, &inst), z, "{}", u.model);
-        assert_eq!(inst.free_state(saved), OK);
+        if expected == 3 {
+            assert_eq!(
+                event_indicators(u, &inst),
+                [3.0; 3],
+                "stuck: fc - |holding torque|"
+            );
+        }
+    }
+}
+
+/// RobotArm3 without gravity and disturbance (tunables set in Event Mode).
+fn unforced(u: &Unit, inst: &Inst) {
+    let vrs: Vec<Vr> = ["g", "alpha[1]", "alpha[2]", "alpha[3]"]
+        .iter()
+        .map(|n| u.vr(n))
+        .collect();
+    assert_eq!(inst.set_reals(&vrs, &[0.0; 4]), OK, "{:?}", inst.take_log());
+}
+
+/// fmi2EnterEventMode (where not in it) and one fmi2NewDiscreteStates: its flags (discrete
+/// states needed, terminate, nominals changed, values changed, next event time defined).
+fn new_discrete_states(u: &Unit, inst: &Inst) -> [i32; 5] {
+    let f = me(u);
+    let mut info = EventInfo {
+        values_changed: 7,
+        ..EventInfo::default()
+    };
+    // SAFETY: live component, valid out pointer.
+    unsafe {
+        assert_eq!((f.enter_event_mode)(inst.c), OK);
+        assert_eq!((f.new_discrete_states)(inst.c, &mut info), OK);
+    }
+    [
+        info.new_discrete_states_needed,
+        info.terminate_simulation,
+        info.nominals_changed,
+        info.values_changed,
+        info.next_event_time_defined,
+    ]
+}
+
+fn continuous_time(u: &Unit, inst: &Inst) {
+    // SAFETY: live component.
+    assert_eq!(unsafe { (me(u).enter_continuous_time_mode)(inst.c) }, OK);
+}
+
+/// RobotArm3's friction events (docs/MODEL.md section 1, docs/FMI.md section 4a): a stuck
+/// joint's indicator is its friction reserve `fc - |holding torque|`; past it the joint breaks
+/// away in the direction of the torque; a sliding joint's indicator is its velocity in the
+/// direction of its mode; where it crosses 0 with a torque the friction can hold, the joint
+/// sticks and the update sets its velocity to 0 (valuesOfContinuousStatesChanged). The modes
+/// are in the FMU state: restored by fmi2SetFMUstate and through a serialized state, and a
+/// serialized state with impossible modes is refused.
+#[test]
+fn friction_modes_stick_break_away_and_survive_fmu_states() {
+    let Some(u) = me_units().into_iter().find(|u| u.model == "RobotArm3") else {
+        return; // the skip is said by models()
+    };
+    let u = &u;
+    let tau3 = u.vr("tau[3]");
+    let inst = instance(u, Mode::Event);
+    unforced(u, &inst);
+    assert_eq!(new_discrete_states(u, &inst), [0; 5]);
+    continuous_time(u, &inst);
+    // Stuck, 4 N m on joint 3 (fc = 3): its indicator goes negative, it does not move yet.
+    assert_eq!(inst.set_reals(&[tau3], &[4.0]), OK);
+    assert_eq!(event_indicators(u, &inst), [3.0, 3.0, -1.0]);
+    assert_eq!(derivatives(u, &inst), [0.0; 6]);
+    // The event: joint 3 breaks away forwards, at dq = 0 (its new indicator 0).
+    assert_eq!(new_discrete_states(u, &inst), [0; 5]);
+    let z = event_indicators(u, &inst);
+    assert_eq!(z[2], 0.0);
+    assert!(z[0] > 0.0 && z[1] > 0.0, "{z:?}");
+    let d = derivatives(u, &inst);
+    assert!(d[5] > 0.0 && d[3] == 0.0 && d[4] == 0.0, "{d:?}");
+    continuous_time(u, &inst);
+    let mut x = states(u, &inst);
+    x[5] = 0.2;
+    set(u, &inst, 0.1, &x);
+    assert_eq!(event_indicators(u, &inst)[2], 0.2);
+    let (saved_z, saved_d) = (event_indicators(u, &inst), derivatives(u, &inst));
+    let saved = inst.get_state();
+    let bytes = inst.serialize(saved);
+    // It slows to a stop against 1 N m forwards... and sticks: dq[3] set to 0.
+    assert_eq!(inst.set_reals(&[tau3], &[1.0]), OK);
+    let mut y = x.clone();
+    y[5] = -1e-9;
+    set(u, &inst, 0.2, &y);
+    assert!(event_indicators(u, &inst)[2] < 0.0);
+    assert_eq!(new_discrete_states(u, &inst), [0, 0, 0, 1, 0]);
+    y[5] = 0.0;
+    assert_eq!(states(u, &inst), y);
+    assert_eq!(event_indicators(u, &inst)[2], 2.0, "stuck, holding 1 N m");
+    // fmi2SetFMUstate brings back the sliding mode (and the input).
+    assert_eq!(inst.set_state(saved), OK);
+    assert_eq!(
+        (event_indicators(u, &inst), derivatives(u, &inst)),
+        (saved_z.clone(), saved_d.clone())
+    );
+    assert_eq!(inst.free_state(saved), OK);
+    // So does a serialized state, in a fresh instance.
+    let other = instance(u, Mode::Instantiated);
+    let (status, p) = other.deserialize(&bytes);
+    assert_eq!(status, OK, "{:?}", other.take_log());
+    assert_eq!(other.set_state(p), OK);
+    assert_eq!(
+        (event_indicators(u, &other), derivatives(u, &other)),
+        (saved_z, saved_d)
+    );
+    assert_eq!(other.free_state(p), OK);
+    // The modes [0, 0, 1] (postcard: Some, three i8) and friction_events = true, once in the
+    // payload: altered and resealed, they are refused.
+    let modes = [1u8, 0, 0, 1, 1];
+    let at: Vec<usize> = (0..bytes.len() - 5)
+        .filter(|&i| bytes[i..i + 5] == modes)
+        .collect();
+    assert_eq!(at.len(), 1, "the modes are not found once in the state");
+    for (with, needle) in [
+        ([1u8, 0, 0, 5, 1], "each must be -1, 0 or 1"),
+        ([1, 0, 0, 0, 1], "joint 3 is stuck but dq[3] = 0.2"),
+        ([1, 0, 0, 1, 0], "without a run with friction_events"),
+    ] {
+        let mut b = bytes.clone();
+        b[at[0]..at[0] + 5].copy_from_slice(&with);
+        reseal(&mut b);
+        let victim = instance(u, Mode::Instantiated);
+        let (status, _) = victim.deserialize(&b);
+        assert_eq!(status, ERROR, "{with:?} accepted");
+        assert!(
+            logged(&victim, needle),
+            "{with:?}: no message with {needle:?}"
+        );
     }
 }

@@ -867,3 +867,112 @@ fn acceleration_solves_equation_of_motion_all_models() {
         );
     }
 }
+
+/// Friction modes (the Model Exchange event treatment, docs/MODEL.md section 1): every joint
+/// sliding in the direction of its velocity gives the plain derivatives.
+#[test]
+fn derivatives_in_modes_equal_the_plain_derivatives_when_every_joint_slides_with_its_velocity() {
+    for model in ArmModel::ALL {
+        let mut arm = Arm::new(params(model)).unwrap();
+        arm.set_state([HQ[0], HQ[1], HQ[2], HDQ[0], HDQ[1], HDQ[2]], 0.37)
+            .unwrap();
+        let (tau, tau_ext) = (v3(12.0, -7.0, 3.0), v3(0.5, 0.0, -1.0));
+        let modes: FrictionModes = [1, -1, 1];
+        let plain = arm.derivatives(&tau, &tau_ext).unwrap();
+        let held = arm.derivatives_in_modes(&tau, &tau_ext, &modes).unwrap();
+        for k in 0..6 {
+            assert!(
+                (plain[k] - held[k]).abs() <= 1e-12 * (1.0 + plain[k].abs()),
+                "{model}: component {k}: {} held, {} plain",
+                held[k],
+                plain[k]
+            );
+        }
+        // Sliding on: each indicator is the velocity in the direction of its mode, positive.
+        let z = arm
+            .mode_switching_functions(&tau, &tau_ext, &modes)
+            .unwrap();
+        assert_eq!(z, [HDQ[0], -HDQ[1], HDQ[2]]);
+        let mut m = Some(modes);
+        assert!(!arm.update_modes(&tau, &tau_ext, &mut m).unwrap());
+        assert_eq!(m, Some(modes), "{model}: a sliding joint keeps its mode");
+    }
+}
+
+/// At rest without gravity or disturbance, the holding torque of a stuck joint is the torque
+/// applied to it: a stuck joint stays (dq_i' = q_i' = 0) while that is within fc_i, and its
+/// friction balances the equation of motion.
+#[test]
+fn a_stuck_joint_does_not_move_and_its_friction_holds_it() {
+    let p = ArmParams {
+        g: 0.0,
+        ..ArmParams::default()
+    }
+    .with_disturbance(DisturbancePreset::None);
+    let mut arm = Arm::new(p.clone()).unwrap();
+    arm.set_state([HQ[0], HQ[1], HQ[2], 0.0, 0.0, 0.0], 0.0)
+        .unwrap();
+    let tau = v3(0.0, 1.0, 2.0);
+    let zero = Vector3::zeros();
+    let stuck: FrictionModes = [0, 0, 0];
+    let d = arm.derivatives_in_modes(&tau, &zero, &stuck).unwrap();
+    assert_eq!(d, [0.0; 6]);
+    let z = arm.mode_switching_functions(&tau, &zero, &stuck).unwrap();
+    assert_eq!(z, [3.0, 2.0, 1.0], "fc - |holding torque|");
+    // Joint 1 sliding, 2 and 3 stuck: joint 1 accelerates against its friction, the others
+    // hold, and M ddq + C dq + G + F + hold = tau.
+    let modes: FrictionModes = [-1, 0, 0];
+    let (q, dq) = (arm.q(), arm.dq());
+    let (ddq, hold) = p.acceleration_in_modes(0.0, &q, &dq, &tau, &modes).unwrap();
+    assert!(ddq[0] > 0.0 && ddq[1] == 0.0 && ddq[2] == 0.0, "{ddq}");
+    assert_eq!(hold[0], 0.0);
+    let f = v3(-p.fc[0], 0.0, 0.0) + hold;
+    let residual = p.mass_matrix(&q) * ddq + f - tau;
+    assert!(residual.abs().max() < 1e-12, "{residual}");
+}
+
+/// The event update: a joint that stopped sticks where its friction can hold it (its velocity
+/// set to exactly 0) and breaks away in the direction of the torque where it cannot.
+#[test]
+fn update_modes_sticks_a_stopped_joint_and_breaks_away_past_fc() {
+    let p = ArmParams {
+        g: 0.0,
+        ..ArmParams::default()
+    }
+    .with_disturbance(DisturbancePreset::None);
+    let mut arm = Arm::new(p).unwrap();
+    let zero = Vector3::zeros();
+    // The first update at rest with a small torque: every joint sticks.
+    let mut modes = None;
+    assert!(
+        !arm.update_modes(&v3(1.0, -2.0, 0.5), &zero, &mut modes)
+            .unwrap()
+    );
+    assert_eq!(modes, Some([0, 0, 0]));
+    // Joint 3 sliding forward has just crossed dq = 0 (its indicator crossed 0): with 1 N m
+    // on it, it sticks and its velocity is set to 0.
+    arm.set_state([0.0, 0.0, 0.0, 0.0, 0.0, -1e-9], 0.0)
+        .unwrap();
+    let mut modes = Some([0, 0, 1]);
+    assert!(
+        arm.update_modes(&v3(0.0, 0.0, 1.0), &zero, &mut modes)
+            .unwrap()
+    );
+    assert_eq!((modes, arm.dq()[2]), (Some([0, 0, 0]), 0.0));
+    // Stuck, the torque on joint 3 rises past fc = 3: the indicator fc - |hold| is negative
+    // and the update lets it slide backwards, the way the torque drives it.
+    let tau = v3(0.0, 0.0, -3.5);
+    let stuck = modes.unwrap();
+    let z = arm.mode_switching_functions(&tau, &zero, &stuck).unwrap();
+    assert!(z[2] < 0.0 && z[0] > 0.0 && z[1] > 0.0, "{z:?}");
+    assert!(!arm.update_modes(&tau, &zero, &mut modes).unwrap());
+    assert_eq!(modes, Some([0, 0, -1]));
+    let d = arm
+        .derivatives_in_modes(&tau, &zero, &modes.unwrap())
+        .unwrap();
+    assert!(d[5] < 0.0 && d[2] == 0.0, "{d:?}");
+    let z = arm
+        .mode_switching_functions(&tau, &zero, &modes.unwrap())
+        .unwrap();
+    assert_eq!(z[2], 0.0, "the new mode starts at its boundary, dq = 0");
+}

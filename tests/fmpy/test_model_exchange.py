@@ -1,15 +1,14 @@
 """The Model Exchange side of RobotArm3 and VanDerPol under fmpy's own integrators.
 
 - both validate, declare `<ModelExchange>` beside `<CoSimulation>` (same modelIdentifier) with one
-  derivative per state, RobotArm3 with one event indicator per joint (`dq[i]`, where its Coulomb
-  friction switches), VanDerPol with none;
-- RobotArm3 integrated by CVODE (relative tolerance 1e-8) with the cross-check input held over
-  each 1 ms step (as the co-simulation holds it: a step function, so fmpy restarts CVODE at each
-  jump) follows the co-simulation run of the same unit. The run is without Coulomb friction
-  (`fc = 0`): with it a joint that sticks (`dq = 0` while the torque is below `fc`) makes the
-  right-hand side switch sign at every evaluation; the indicators locate each switch, but the
-  switches follow each other some 1e-10 s apart and CVODE does not get past the first
-  microsecond (docs/FMI.md section 4a);
+  derivative per state, RobotArm3 with one event indicator per joint (where its friction mode
+  stops holding), VanDerPol with none;
+- the shipped RobotArm3 (`fc = 3`, `friction_events` true: the Coulomb sign held between events,
+  a stuck joint held at `dq = 0` while its friction can hold it) integrated by CVODE (relative
+  tolerance 1e-8) with the cross-check input held over each 1 ms step (as the co-simulation holds
+  it: a step function, so fmpy restarts CVODE at each jump) follows the converged co-simulation
+  run (1000 RK4 substeps per step) to 1e-5 rad; joint 3 sticks from 0 to 0.043 s;
+- without Coulomb friction (`fc = 0`) it follows the co-simulation run at its default 1 substep;
 - VanDerPol under fmpy's forward Euler (step 1e-3) equals the Modelica Reference FMU run the same
   way.
 """
@@ -61,7 +60,7 @@ def held(inputs):
     return np.array(rows, dtype=inputs.dtype)
 
 
-def test_robot_arm3_under_cvode_follows_the_co_simulation_unit():
+def test_robot_arm3_without_coulomb_friction_under_cvode_follows_the_co_simulation_unit():
     base = fmu_dir() / "RobotArm3"
     inputs = read_csv(f"{base}_in.csv")
     outputs = list(read_csv(f"{base}_ref.csv").dtype.names[1:])
@@ -79,6 +78,44 @@ def test_robot_arm3_under_cvode_follows_the_co_simulation_unit():
         worst = np.max(np.abs(me[name] - cs[name]))
         assert worst <= (2e-5 if name.startswith("q") else 3e-5), f"{name} differs by {worst}"
     assert max(np.max(np.abs(cs[f"q[{i}]"])) for i in (1, 2, 3)) > 0.1, "the arm must move"
+
+
+def test_shipped_robot_arm3_under_cvode_follows_the_converged_co_simulation():
+    """The issue's CVODE check on the shipped unit. The reference is the co-simulation at 1000
+    RK4 substeps per 1 ms step; its own error, estimated by its distance to 500 substeps (the
+    convergence is about first order with the Coulomb sgn), is checked to be small beside the
+    1e-5 rad bound. `RobotArm3_ref.csv` (RK4 at 1 substep) carries an integration error of
+    about 3.5e-4 rad itself (docs/MODEL.md section 1): the distance to it is printed, not
+    bounded."""
+    base = fmu_dir() / "RobotArm3"
+    inputs = read_csv(f"{base}_in.csv")
+    ref = read_csv(f"{base}_ref.csv")
+    outputs = list(ref.dtype.names[1:])
+    common = dict(output=outputs, stop_time=2.0, output_interval=1e-3)
+    cs = {n: simulate_fmu(fmu_path("RobotArm3"), fmi_type="CoSimulation", input=inputs,
+                          start_values={"substeps": n}, **common) for n in (500, 1000)}
+    me = on_grid(simulate_fmu(fmu_path("RobotArm3"), fmi_type="ModelExchange", solver="CVode",
+                              relative_tolerance=1e-8, input=held(inputs), validate=True,
+                              **common), cs[1000]["time"])
+    assert len(me) == len(cs[1000]) == len(ref) == 2001
+    np.testing.assert_array_equal(me["time"], cs[1000]["time"])
+
+    def worst(a, b, family):
+        return max(np.max(np.abs(a[f"{family}[{i}]"] - b[f"{family}[{i}]"])) for i in (1, 2, 3))
+
+    for family, bound, converged in (("q", 1e-5, 1e-6), ("dq", 1e-5, 2e-6)):
+        # Measured: the CS at 500 vs 1000 substeps 5.7e-7 rad in q, 1.0e-6 rad/s in dq; CVODE
+        # vs the CS at 1000: 4.1e-6 rad, 3.0e-6 rad/s; vs RobotArm3_ref.csv: 3.5e-4 rad,
+        # 6.3e-4 rad/s.
+        own = worst(cs[500], cs[1000], family)
+        d = worst(me, cs[1000], family)
+        print(f"{family}: CVODE vs CS(1000) {d:.2e}, CS(500) vs CS(1000) {own:.2e}, "
+              f"CVODE vs RobotArm3_ref.csv {worst(me, ref, family):.2e}")
+        assert own <= converged, f"the CS reference is not converged in {family}: {own}"
+        assert d <= bound, f"{family} differs from the converged CS run by {d}"
+    stuck = (cs[1000]["time"] > 0.005) & (cs[1000]["time"] < 0.04)
+    assert np.all(me["dq[3]"][stuck] == 0.0), "joint 3 sticks (held at dq = 0) early on"
+    assert max(np.max(np.abs(cs[1000][f"q[{i}]"])) for i in (1, 2, 3)) > 0.1, "the arm must move"
 
 
 def test_van_der_pol_under_euler_equals_the_reference_fmu():

@@ -555,3 +555,25 @@ pub fn reference_run(u: &Unit, params: &[(&str, f64)], steps: usize) -> Vec<u64>
     trace.extend(y.iter().map(|x| x.to_bits()));
     trace
 }
+
+/// Rewrites the trailing CRC-32 of an envelope.
+pub fn reseal(b: &mut [u8]) {
+    let n = b.len();
+    let crc = crc32(&b[..n - 4]);
+    b[n - 4..].copy_from_slice(&crc.to_le_bytes());
+}
+
+pub fn crc32(data: &[u8]) -> u32 {
+    let mut crc = 0xFFFF_FFFFu32;
+    for &byte in data {
+        crc ^= byte as u32;
+        for _ in 0..8 {
+            crc = if crc & 1 != 0 {
+                (crc >> 1) ^ 0xEDB8_8320
+            } else {
+                crc >> 1
+            };
+        }
+    }
+    !crc
+}

@@ -14,7 +14,8 @@ use fmi_runtime::{
     CoSimModel, Declaration, EnumItem, EnumType, RealType, StepOutcome, VarType, Variable,
 };
 use robotarm::plant::{
-    Arm, ArmModel, ArmParams, DisturbancePreset, MAX_SUBSTEPS, PlantError, STATE_LIMIT,
+    Arm, ArmModel, ArmParams, DisturbancePreset, FrictionModes, MAX_SUBSTEPS, PlantError,
+    STATE_LIMIT,
 };
 use serde::{Deserialize, Serialize};
 
@@ -33,6 +34,14 @@ pub struct RobotArm3 {
     tau_ext: [f64; 3],
     /// True after exit_initialization: the outputs come from `arm`.
     initialized: bool,
+    /// Model Exchange: the friction modes held between events, set by the first event update
+    /// (fmi2NewDiscreteStates after initialization) when `friction_events`; `None` before it,
+    /// without `friction_events` and in co-simulation, where every evaluation takes `sgn(dq)`
+    /// as it is.
+    modes: Option<FrictionModes>,
+    /// Model Exchange only: Coulomb friction by events (modes held between them, stick-slip)
+    /// if true; `sgn(dq)` at every evaluation and no events if false.
+    friction_events: bool,
 }
 
 const MODEL_ITEMS: &[EnumItem] = &[
@@ -177,6 +186,9 @@ impl CoSimModel for RobotArm3 {
             .and("dq0[3]", "Initial angular velocity of joint {i}")
             .of("AngularVelocity")
             .slice(|s| &s.start, |s| &mut s.start);
+        d.fixed("friction_events", "Model Exchange: Coulomb friction by events (its sign held between events, stick-slip), for variable-step solvers; false: sgn(dq) at every evaluation, as the co-simulation RK4 stages take it, and no events. Co-simulation ignores it (always sgn(dq) in every RK4 stage)")
+            .boolean()
+            .bools(|s, _| s.friction_events, |s, _, v| s.friction_events = v);
         d.rows()
     }
 
@@ -217,6 +229,8 @@ impl CoSimModel for RobotArm3 {
             tau: [0.0; 3],
             tau_ext: [0.0; 3],
             initialized: false,
+            modes: None,
+            friction_events: true,
         }
     }
 
@@ -225,6 +239,7 @@ impl CoSimModel for RobotArm3 {
         self.arm = Arm::new(params.clone()).map_err(|e| e.to_string())?;
         self.params = params;
         self.initialized = true;
+        self.modes = None;
         Ok(())
     }
 
@@ -248,6 +263,25 @@ impl CoSimModel for RobotArm3 {
         if x.iter().any(|v| !v.is_finite() || v.abs() > STATE_LIMIT) || !self.arm.time().is_finite()
         {
             return Err("the plant state is not finite or out of bounds".into());
+        }
+        // Friction modes come from an event update of a run with friction events.
+        if let Some(modes) = self.modes {
+            if !self.initialized || !self.friction_events {
+                return Err(format!(
+                    "friction modes {modes:?} without a run with friction_events"
+                ));
+            }
+            if modes.iter().any(|m| !(-1..=1).contains(m)) {
+                return Err(format!("friction modes {modes:?}: each must be -1, 0 or 1"));
+            }
+            if let Some(i) = (0..3).find(|&i| modes[i] == 0 && x[3 + i] != 0.0) {
+                return Err(format!(
+                    "joint {} is stuck but dq[{}] = {}",
+                    i + 1,
+                    i + 1,
+                    x[3 + i]
+                ));
+            }
         }
         Ok(())
     }
@@ -322,13 +356,22 @@ impl fmi_runtime::ModelExchange for RobotArm3 {
         self.arm.set_state(x, t).map_err(|e| e.to_string())
     }
 
-    /// One per joint, where its Coulomb friction `fc sgn(dq)` switches
-    /// ([`Arm::switching_functions`]: `dq[i]`). The derivative function stays the one the
-    /// co-simulation's RK4 stages evaluate, sgn taken at the state given.
+    /// One per joint. With `friction_events`: where its friction mode stops holding
+    /// ([`Arm::mode_switching_functions`]), before the first event update where its Coulomb
+    /// friction switches (`dq[i]`). Without: 1, never crossing (no events).
     const EVENT_INDICATORS: usize = 3;
 
     fn event_indicators(&self, z: &mut [f64]) -> Result<(), String> {
-        let s = if self.initialized {
+        if !self.friction_events {
+            z.fill(1.0);
+            return Ok(());
+        }
+        let (tau, tau_ext) = (self.tau.into(), self.tau_ext.into());
+        let s = if let (true, Some(modes)) = (self.initialized, &self.modes) {
+            self.arm
+                .mode_switching_functions(&tau, &tau_ext, modes)
+                .map_err(|e| e.to_string())?
+        } else if self.initialized {
             self.arm.switching_functions()
         } else {
             // Initialization Mode: at the start state, as `derivatives` evaluates.
@@ -342,7 +385,9 @@ impl fmi_runtime::ModelExchange for RobotArm3 {
 
     fn derivatives(&self, dx: &mut [f64]) -> Result<(), String> {
         let (tau, tau_ext) = (self.tau.into(), self.tau_ext.into());
-        let d = if self.initialized {
+        let d = if let (true, Some(modes)) = (self.initialized, &self.modes) {
+            self.arm.derivatives_in_modes(&tau, &tau_ext, modes)
+        } else if self.initialized {
             self.arm.derivatives(&tau, &tau_ext)
         } else {
             // Initialization Mode: the start state and the parameters as the run will take
@@ -356,6 +401,20 @@ impl fmi_runtime::ModelExchange for RobotArm3 {
             *o = v;
         }
         Ok(())
+    }
+
+    /// With `friction_events`, the friction modes at the event ([`Arm::update_modes`]): a
+    /// joint that stops sticks if its friction holds it (its velocity set to 0), one whose
+    /// holding torque passes fc breaks away. Without, nothing.
+    fn event_update(&mut self) -> Result<fmi_runtime::EventUpdate, String> {
+        if !self.friction_events {
+            return Ok(fmi_runtime::EventUpdate::default());
+        }
+        let (tau, tau_ext) = (self.tau.into(), self.tau_ext.into());
+        self.arm
+            .update_modes(&tau, &tau_ext, &mut self.modes)
+            .map_err(|e| e.to_string())?;
+        Ok(fmi_runtime::EventUpdate::default())
     }
 }
 
@@ -400,6 +459,7 @@ mod tests {
         want.extend(per_joint_names(&["m", "l", "J"]));
         want.push("g".into());
         want.extend(per_joint_names(&["fv", "fc", "alpha", "beta", "q0", "dq0"]));
+        want.push("friction_events".into());
         assert_eq!(names(&t), want);
         check_rows_are_described(&t);
         for v in &t {
@@ -427,8 +487,10 @@ mod tests {
                 ("fv[1]", Variability::Tunable),
                 ("alpha[3]", Variability::Tunable),
                 ("g", Variability::Tunable),
+                ("friction_events", Variability::Fixed),
             ],
         );
+        assert_eq!(find(&t, "friction_events").var_type, VarType::Boolean);
         check_declared_types_exist::<RobotArm3>();
     }
 
@@ -456,6 +518,76 @@ mod tests {
         assert_eq!(int(&m, "model"), 1);
         assert_eq!(int(&m, "disturbance"), 0);
         assert_eq!(int(&m, "substeps"), 1);
+        let t = table();
+        assert_eq!(find(&t, "friction_events").get(&m), Value::Boolean(true));
+    }
+
+    /// Model Exchange with `friction_events = false`: the plain derivatives, indicators that
+    /// never cross, and an event update that changes nothing; with the default, the first
+    /// update sets the modes and the derivatives then hold them.
+    #[test]
+    fn friction_events_choose_the_model_exchange_friction() {
+        use fmi_runtime::ModelExchange;
+        for events in [false, true] {
+            let mut m = RobotArm3::new(None);
+            m.friction_events = events;
+            m.start[3..].copy_from_slice(&[0.5, -0.2, 1e-3]);
+            m.tau = [10.0, 40.0, -5.0];
+            m.exit(0.0).unwrap();
+            m.event_update().unwrap();
+            assert_eq!(m.modes.is_some(), events);
+            let (mut dx, mut z) = ([0.0; 6], [0.0; 3]);
+            m.derivatives(&mut dx).unwrap();
+            m.event_indicators(&mut z).unwrap();
+            let (tau, zero) = (m.tau.into(), [0.0; 3].into());
+            let plain = m.arm.derivatives(&tau, &zero).unwrap();
+            if events {
+                let modes = m.modes.unwrap();
+                assert_eq!(modes, [1, -1, 1]);
+                assert_eq!(dx, m.arm.derivatives_in_modes(&tau, &zero, &modes).unwrap());
+                assert_eq!(z, [0.5, 0.2, 1e-3]);
+            } else {
+                assert_eq!((dx, z), (plain, [1.0; 3]));
+            }
+            assert_eq!(m.check_restored(), Ok(()));
+        }
+    }
+
+    /// A restored state whose modes could not come from a run is refused.
+    #[test]
+    fn a_restored_state_with_impossible_friction_modes_is_refused() {
+        use fmi_runtime::ModelExchange;
+        let mut m = RobotArm3::new(None);
+        m.exit(0.0).unwrap();
+        m.event_update().unwrap();
+        assert_eq!(
+            m.modes,
+            Some([-1, -1, -1]),
+            "at rest, gravity breaks every joint away"
+        );
+        assert_eq!(m.check_restored(), Ok(()));
+        for (modes, x, events, needle) in [
+            ([2, 0, 0], [0.0; 6], true, "each must be -1, 0 or 1"),
+            (
+                [0, 0, 0],
+                [0.0, 0.0, 0.0, 0.0, 0.3, 0.0],
+                true,
+                "joint 2 is stuck",
+            ),
+            (
+                [1, 0, 0],
+                [0.0; 6],
+                false,
+                "without a run with friction_events",
+            ),
+        ] {
+            let mut bad = m.clone();
+            bad.modes = Some(modes);
+            bad.friction_events = events;
+            bad.arm.set_state(x, 0.0).unwrap();
+            let e = bad.check_restored().unwrap_err();
+            assert!(e.contains(needle), "{modes:?} {x:?} {events}: {e}");
+        }
     }
 
     #[test]
