@@ -3,7 +3,9 @@
 //! else fmi2Error with "illegal call sequence"), ME functions on a co-simulation instance and
 //! co-simulation functions on an ME instance, NULL, wrongly counted and non-finite arguments
 //! (fmi2Error with a message, the instance then recoverable by fmi2Reset), states outside the
-//! model's domain (fmi2Discard, states kept), and FMU states get/set/serialize on the ME side.
+//! model's domain (fmi2Discard, states kept), FMU states get/set/serialize on the ME side, and
+//! the event indicators (their count as declared, their values where the model switches) and
+//! the event update fmi2NewDiscreteStates reports.
 #![cfg(all(
     target_os = "linux",
     any(target_arch = "x86_64", target_arch = "aarch64")
@@ -125,6 +127,7 @@ fn call(u: &Unit, inst: &Inst, call: Call) -> i32 {
     let f = me(u);
     let n = nx(u);
     let mut x = vec![0.0; n];
+    let mut z = vec![0.0; u.event_indicators];
     let mut info = EventInfo::default();
     let (mut enter, mut stop) = (0, 0);
     // SAFETY: a live component and arrays of the counts given.
@@ -133,7 +136,9 @@ fn call(u: &Unit, inst: &Inst, call: Call) -> i32 {
             Call::SetTime => (f.set_time)(inst.c, 0.0),
             Call::SetContinuousStates => (f.set_continuous_states)(inst.c, x.as_ptr(), n),
             Call::GetDerivatives => (f.get_derivatives)(inst.c, x.as_mut_ptr(), n),
-            Call::GetEventIndicators => (f.get_event_indicators)(inst.c, null_mut(), 0),
+            Call::GetEventIndicators => {
+                (f.get_event_indicators)(inst.c, z.as_mut_ptr(), u.event_indicators)
+            }
             Call::GetContinuousStates => (f.get_continuous_states)(inst.c, x.as_mut_ptr(), n),
             Call::GetNominals => (f.get_nominals)(inst.c, x.as_mut_ptr(), n),
             Call::EnterEventMode => (f.enter_event_mode)(inst.c),
@@ -284,14 +289,13 @@ fn null_wrongly_counted_and_non_finite_arguments_are_refused() {
                     unsafe { (f.get_nominals)(i.c, x.as_mut_ptr(), n - 1) }
                 }),
             ),
-            (
-                "GetEventIndicators ni 1",
-                "no event indicators",
+            ("GetEventIndicators ni + 1", "event indicators", {
+                let nz = u.event_indicators;
                 Box::new(move |i| {
-                    let mut z = [0.0];
-                    unsafe { (f.get_event_indicators)(i.c, z.as_mut_ptr(), 1) }
-                }),
-            ),
+                    let mut z = vec![0.0; nz + 1];
+                    unsafe { (f.get_event_indicators)(i.c, z.as_mut_ptr(), nz + 1) }
+                })
+            }),
             (
                 "CompletedIntegratorStep NULL",
                 "NULL",
@@ -313,6 +317,27 @@ fn null_wrongly_counted_and_non_finite_arguments_are_refused() {
             // SAFETY: live component.
             assert_eq!(unsafe { (u.f.reset)(inst.c) }, OK, "{} {what}", u.model);
             assert_eq!(call(u, &inst, Call::GetNominals), OK);
+        }
+        if u.event_indicators > 0 {
+            let nz = u.event_indicators;
+            for (what, status) in [
+                // SAFETY: a live component; the NULL array is the case.
+                ("NULL", unsafe {
+                    let inst = instance(u, Mode::ContinuousTime);
+                    let s = (f.get_event_indicators)(inst.c, null_mut(), nz);
+                    assert!(logged(&inst, "NULL"), "{} GetEventIndicators NULL", u.model);
+                    s
+                }),
+                // SAFETY: a live component; the count 0 is the case (NULL allowed then).
+                ("ni 0", unsafe {
+                    let inst = instance(u, Mode::ContinuousTime);
+                    let s = (f.get_event_indicators)(inst.c, null_mut(), 0);
+                    assert!(logged(&inst, "event indicators"), "{} ni 0", u.model);
+                    s
+                }),
+            ] {
+                assert_eq!(status, ERROR, "{} GetEventIndicators {what}", u.model);
+            }
         }
         let inst = instance(u, Mode::Event);
         // SAFETY: a live component; the NULL event info is the case.
@@ -452,4 +477,169 @@ fn a_tunable_set_in_event_mode_reaches_the_derivatives() {
     assert_eq!(early.exit(), OK);
     assert_ne!(before, after, "g enters the accelerations");
     assert_eq!(after, derivatives(&early));
+}
+
+fn event_indicators(u: &Unit, inst: &Inst) -> Vec<f64> {
+    let mut z = vec![0.0; u.event_indicators];
+    // SAFETY: live component, `z` holds ni values.
+    let status = unsafe { (me(u).get_event_indicators)(inst.c, z.as_mut_ptr(), z.len()) };
+    assert_eq!(status, OK, "{}: {:?}", u.model, inst.take_log());
+    z
+}
+
+/// The declared number of event indicators: RobotArm3 one per joint, VanDerPol, whose
+/// equations do not switch, none. In Initialization Mode the arm's are its velocities (0 at
+/// rest); an event update there at rest without gravity and disturbance leaves every joint
+/// stuck and raises no flag.
+#[test]
+fn event_indicators_are_declared_and_an_event_update_at_rest_changes_nothing() {
+    if units_missing() {
+        return;
+    }
+    for u in &me_units() {
+        let expected = if u.model == "RobotArm3" { 3 } else { 0 };
+        assert_eq!(u.event_indicators, expected, "{}", u.model);
+        let inst = instance(u, Mode::Initialization);
+        let z0 = event_indicators(u, &inst);
+        assert!(z0.iter().all(|z| *z == 0.0), "{}: at rest: {z0:?}", u.model);
+        let inst = instance(u, Mode::Event);
+        let x = states(u, &inst);
+        if expected == 3 {
+            unforced(u, &inst);
+        }
+        assert_eq!(new_discrete_states(u, &inst), [0; 5], "{}", u.model);
+        assert_eq!(states(u, &inst), x, "{}", u.model);
+        if expected == 3 {
+            assert_eq!(
+                event_indicators(u, &inst),
+                [3.0; 3],
+                "stuck: fc - |holding torque|"
+            );
+        }
+    }
+}
+
+/// RobotArm3 without gravity and disturbance (tunables set in Event Mode).
+fn unforced(u: &Unit, inst: &Inst) {
+    let vrs: Vec<Vr> = ["g", "alpha[1]", "alpha[2]", "alpha[3]"]
+        .iter()
+        .map(|n| u.vr(n))
+        .collect();
+    assert_eq!(inst.set_reals(&vrs, &[0.0; 4]), OK, "{:?}", inst.take_log());
+}
+
+/// fmi2EnterEventMode (where not in it) and one fmi2NewDiscreteStates: its flags (discrete
+/// states needed, terminate, nominals changed, values changed, next event time defined).
+fn new_discrete_states(u: &Unit, inst: &Inst) -> [i32; 5] {
+    let f = me(u);
+    let mut info = EventInfo {
+        values_changed: 7,
+        ..EventInfo::default()
+    };
+    // SAFETY: live component, valid out pointer.
+    unsafe {
+        assert_eq!((f.enter_event_mode)(inst.c), OK);
+        assert_eq!((f.new_discrete_states)(inst.c, &mut info), OK);
+    }
+    [
+        info.new_discrete_states_needed,
+        info.terminate_simulation,
+        info.nominals_changed,
+        info.values_changed,
+        info.next_event_time_defined,
+    ]
+}
+
+fn continuous_time(u: &Unit, inst: &Inst) {
+    // SAFETY: live component.
+    assert_eq!(unsafe { (me(u).enter_continuous_time_mode)(inst.c) }, OK);
+}
+
+/// RobotArm3's friction events (docs/MODEL.md section 1, docs/FMI.md section 4a): a stuck
+/// joint's indicator is its friction reserve `fc - |holding torque|`; past it the joint breaks
+/// away in the direction of the torque; a sliding joint's indicator is its velocity in the
+/// direction of its mode; where it crosses 0 with a torque the friction can hold, the joint
+/// sticks and the update sets its velocity to 0 (valuesOfContinuousStatesChanged). The modes
+/// are in the FMU state: restored by fmi2SetFMUstate and through a serialized state, and a
+/// serialized state with impossible modes is refused.
+#[test]
+fn friction_modes_stick_break_away_and_survive_fmu_states() {
+    let Some(u) = me_units().into_iter().find(|u| u.model == "RobotArm3") else {
+        return; // the skip is said by models()
+    };
+    let u = &u;
+    let tau3 = u.vr("tau[3]");
+    let inst = instance(u, Mode::Event);
+    unforced(u, &inst);
+    assert_eq!(new_discrete_states(u, &inst), [0; 5]);
+    continuous_time(u, &inst);
+    // Stuck, 4 N m on joint 3 (fc = 3): its indicator goes negative, it does not move yet.
+    assert_eq!(inst.set_reals(&[tau3], &[4.0]), OK);
+    assert_eq!(event_indicators(u, &inst), [3.0, 3.0, -1.0]);
+    assert_eq!(derivatives(u, &inst), [0.0; 6]);
+    // The event: joint 3 breaks away forwards, at dq = 0 (its new indicator 0).
+    assert_eq!(new_discrete_states(u, &inst), [0; 5]);
+    let z = event_indicators(u, &inst);
+    assert_eq!(z[2], 0.0);
+    assert!(z[0] > 0.0 && z[1] > 0.0, "{z:?}");
+    let d = derivatives(u, &inst);
+    assert!(d[5] > 0.0 && d[3] == 0.0 && d[4] == 0.0, "{d:?}");
+    continuous_time(u, &inst);
+    let mut x = states(u, &inst);
+    x[5] = 0.2;
+    set(u, &inst, 0.1, &x);
+    assert_eq!(event_indicators(u, &inst)[2], 0.2);
+    let (saved_z, saved_d) = (event_indicators(u, &inst), derivatives(u, &inst));
+    let saved = inst.get_state();
+    let bytes = inst.serialize(saved);
+    // It slows to a stop against 1 N m forwards... and sticks: dq[3] set to 0.
+    assert_eq!(inst.set_reals(&[tau3], &[1.0]), OK);
+    let mut y = x.clone();
+    y[5] = -1e-9;
+    set(u, &inst, 0.2, &y);
+    assert!(event_indicators(u, &inst)[2] < 0.0);
+    assert_eq!(new_discrete_states(u, &inst), [0, 0, 0, 1, 0]);
+    y[5] = 0.0;
+    assert_eq!(states(u, &inst), y);
+    assert_eq!(event_indicators(u, &inst)[2], 2.0, "stuck, holding 1 N m");
+    // fmi2SetFMUstate brings back the sliding mode (and the input).
+    assert_eq!(inst.set_state(saved), OK);
+    assert_eq!(
+        (event_indicators(u, &inst), derivatives(u, &inst)),
+        (saved_z.clone(), saved_d.clone())
+    );
+    assert_eq!(inst.free_state(saved), OK);
+    // So does a serialized state, in a fresh instance.
+    let other = instance(u, Mode::Instantiated);
+    let (status, p) = other.deserialize(&bytes);
+    assert_eq!(status, OK, "{:?}", other.take_log());
+    assert_eq!(other.set_state(p), OK);
+    assert_eq!(
+        (event_indicators(u, &other), derivatives(u, &other)),
+        (saved_z, saved_d)
+    );
+    assert_eq!(other.free_state(p), OK);
+    // The modes [0, 0, 1] (postcard: Some, three i8) and friction_events = true, once in the
+    // payload: altered and resealed, they are refused.
+    let modes = [1u8, 0, 0, 1, 1];
+    let at: Vec<usize> = (0..bytes.len() - 5)
+        .filter(|&i| bytes[i..i + 5] == modes)
+        .collect();
+    assert_eq!(at.len(), 1, "the modes are not found once in the state");
+    for (with, needle) in [
+        ([1u8, 0, 0, 5, 1], "each must be -1, 0 or 1"),
+        ([1, 0, 0, 0, 1], "joint 3 is stuck but dq[3] = 0.2"),
+        ([1, 0, 0, 1, 0], "without a run with friction_events"),
+    ] {
+        let mut b = bytes.clone();
+        b[at[0]..at[0] + 5].copy_from_slice(&with);
+        reseal(&mut b);
+        let victim = instance(u, Mode::Instantiated);
+        let (status, _) = victim.deserialize(&b);
+        assert_eq!(status, ERROR, "{with:?} accepted");
+        assert!(
+            logged(&victim, needle),
+            "{with:?}: no message with {needle:?}"
+        );
+    }
 }

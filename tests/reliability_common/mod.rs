@@ -260,6 +260,8 @@ pub struct Unit {
     pub categories: Vec<String>,
     /// The description has `<ModelExchange>`: fmuType 0 is a valid instantiation.
     pub model_exchange: bool,
+    /// `numberOfEventIndicators` (0 when absent).
+    pub event_indicators: usize,
     /// The Model Exchange functions, when the binary exports them.
     pub me: Option<MeFns>,
     _lib: libloading::Library,
@@ -308,6 +310,7 @@ impl Unit {
             vars,
             categories: md.log_categories.iter().map(|c| c.name.clone()).collect(),
             model_exchange: md.model_exchange.is_some(),
+            event_indicators: md.number_of_event_indicators.unwrap_or(0) as usize,
             me,
             _lib: lib,
         }
@@ -551,4 +554,26 @@ pub fn reference_run(u: &Unit, params: &[(&str, f64)], steps: usize) -> Vec<u64>
     assert_eq!(inst.get_reals(&outs, &mut y), OK);
     trace.extend(y.iter().map(|x| x.to_bits()));
     trace
+}
+
+/// Rewrites the trailing CRC-32 of an envelope.
+pub fn reseal(b: &mut [u8]) {
+    let n = b.len();
+    let crc = crc32(&b[..n - 4]);
+    b[n - 4..].copy_from_slice(&crc.to_le_bytes());
+}
+
+pub fn crc32(data: &[u8]) -> u32 {
+    let mut crc = 0xFFFF_FFFFu32;
+    for &byte in data {
+        crc ^= byte as u32;
+        for _ in 0..8 {
+            crc = if crc & 1 != 0 {
+                (crc >> 1) ^ 0xEDB8_8320
+            } else {
+                crc >> 1
+            };
+        }
+    }
+    !crc
 }
