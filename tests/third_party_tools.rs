@@ -67,14 +67,6 @@ fn ours(system: &fmi_master::System, stop: f64, step: f64, dir: &Path, name: &st
     Table::read(&csv)
 }
 
-/// The arm's state columns of a paper-loop recording.
-fn arm_states() -> Vec<String> {
-    ["q", "dq"]
-        .iter()
-        .flat_map(|v| (1..=3).map(move |i| format!("RobotArm3.{v}[{i}]")))
-        .collect()
-}
-
 /// fmusim's `simulate` of `model` through `interface` (`cs`, `me`) from 0 to `stop`, output
 /// every `step`, with the cross-check input where the unit has inputs: its output, and what it
 /// printed and logged (the log file holds the unit's messages: no call log is asked for).
@@ -402,7 +394,7 @@ fn omsimulator_runs_each_ssp_cleanly_and_equals_our_master() {
             .last_per_time()
             .strip_prefix(&format!("{system}.{system}."));
         let ours = ours(&read.system, stop, step, dir.path(), name);
-        let d = max_difference(&ours, &theirs, &arm_states());
+        let d = max_difference(&ours, &theirs, &testkit::arm_states());
         // OMSimulator prints 12 significant digits.
         assert!(
             d.value <= 1e-9,
@@ -438,7 +430,7 @@ fn the_omsimulator_lua_example_wires_the_paper_loop_like_our_master() {
         &[("RobotArm3.disturbance".into(), "general".into())],
     );
     let ours = ours(&system, 20.0, 1e-3, dir.path(), "lua");
-    let d = max_difference(&ours, &theirs, &arm_states());
+    let d = max_difference(&ours, &theirs, &testkit::arm_states());
     assert!(
         d.value <= 1e-9,
         "the Lua example and our master differ by {d}"

@@ -82,7 +82,10 @@ pub enum PlantInterface {
     #[default]
     Cs,
     /// Model Exchange: the master's fixed-step RK4 over the unit's states and derivatives,
-    /// with as many substeps as the plant's `substeps` binding (default 1), inputs held.
+    /// with as many substeps as the plant's `substeps` binding (default 1), inputs held. The
+    /// plant is bound `friction_events = false` (a `--set` may say otherwise), so that every
+    /// stage takes sgn(dq) as the co-simulation's RK4 stages do: the same stage formula, the
+    /// same q and dq. Its default, friction by events, is for variable-step importers.
     Me,
 }
 
@@ -124,6 +127,9 @@ impl Scenario {
                 .into_iter()
                 .map(|(k, v)| (format!("{unit}.{k}"), v)),
         );
+        if self.plant_interface == PlantInterface::Me {
+            all.push(("RobotArm3.friction_events".into(), "false".into()));
+        }
         all.extend(self.parameters.iter().cloned());
         all
     }

@@ -35,13 +35,6 @@ fn path(dir: &Path, name: &str) -> String {
     dir.join(name).to_str().unwrap().to_owned()
 }
 
-fn states() -> Vec<String> {
-    ["q", "dq"]
-        .iter()
-        .flat_map(|v| (1..=3).map(move |i| format!("RobotArm3.{v}[{i}]")))
-        .collect()
-}
-
 #[test]
 fn a_written_ssp_runs_again_to_the_same_bytes_and_states_every_binding() {
     if testkit::skip_without_fmus(&["RobotArm3", "RbfSmc"]) {
@@ -131,9 +124,13 @@ fn omsimulator_runs_a_written_ssp_like_our_master_and_unlike_the_default() {
         .last_per_time()
         .strip_prefix("RobotArm3_RbfSmc.RobotArm3_RbfSmc.");
     let ours = Table::read(Path::new(&ours));
-    let d = max_difference(&ours, &theirs, &states());
+    let d = max_difference(&ours, &theirs, &testkit::arm_states());
     assert!(d.value <= 1e-9, "OMSimulator and our master differ by {d}");
-    let from_default = max_difference(&Table::read(Path::new(&default)), &theirs, &states());
+    let from_default = max_difference(
+        &Table::read(Path::new(&default)),
+        &theirs,
+        &testkit::arm_states(),
+    );
     assert!(
         from_default.value > 1e-3,
         "the bindings did not take effect in OMSimulator ({from_default} from the default run)"

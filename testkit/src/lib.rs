@@ -342,6 +342,14 @@ impl std::fmt::Display for Difference {
     }
 }
 
+/// The arm's state columns of a paper-loop recording: `RobotArm3.q[1..3]`, `RobotArm3.dq[1..3]`.
+pub fn arm_states() -> Vec<String> {
+    ["q", "dq"]
+        .iter()
+        .flat_map(|v| (1..=3).map(move |i| format!("RobotArm3.{v}[{i}]")))
+        .collect()
+}
+
 /// The largest difference over the columns `names` of two tables of the same times, each
 /// |a - b| scaled by max(1, |b|): an absolute difference for values below 1 (angles, rates), a
 /// relative one above (torques of hundreds of N m, which the tools print to 12 digits).
