@@ -8,7 +8,7 @@
 
 use anyhow::{Context, Result};
 use clap::ValueEnum;
-use fmi_master::{Experiment, Fmu, InstanceOptions, RunOptions, System};
+use fmi_master::{Experiment, Fmu, InstanceOptions, Recording, RunOptions, System};
 use fmu_build::run::{SystemArgs, ssp_system};
 use fmu_build::scenario::{ControllerKind, Disturbance, FmuSet};
 use fmu_build::study::{Base, Options, Table, run_study};
@@ -127,13 +127,40 @@ fn simulate<'py>(
     let rec = py
         .allow_threads(|| system.run(&experiment, &options))
         .map_err(|e| py_error(e.into()))?;
-    let columns = (0..rec.width()).flat_map(|c| rec.rows().map(move |row| row[c]));
-    let data = f64_array(
-        py,
-        rec.time.len() + rec.values.len(),
-        rec.time.iter().copied().chain(columns),
-    )?;
+    let data = column_major(py, &rec)?;
     Ok((rec.columns.clone(), data))
+}
+
+/// Rows per block of [`column_major`]: a block of the row-major values (256 rows of the paper
+/// loop's 18 columns are 36 KiB) stays in the core's cache while each column's part of it is
+/// written out as one contiguous run.
+const TRANSPOSE_ROWS: usize = 256;
+
+/// The recording as the bytes of one float64 array, column-major: the time points, then each
+/// column. Reading the row-major values column by column strides through the whole recording
+/// once per column; block by block, every value is read once from cache and written in order.
+fn column_major<'py>(py: Python<'py>, rec: &Recording) -> PyResult<Bound<'py, PyByteArray>> {
+    let (n, width) = (rec.len(), rec.width());
+    PyByteArray::new_with(py, (width + 1) * n * 8, |bytes| {
+        let (time, columns) = bytes.split_at_mut(n * 8);
+        for (out, t) in time.chunks_exact_mut(8).zip(&rec.time) {
+            out.copy_from_slice(&t.to_ne_bytes());
+        }
+        if width == 0 {
+            return Ok(());
+        }
+        for start in (0..n).step_by(TRANSPOSE_ROWS) {
+            let end = (start + TRANSPOSE_ROWS).min(n);
+            let block = &rec.values[start * width..end * width];
+            for c in 0..width {
+                let out = &mut columns[(c * n + start) * 8..(c * n + end) * 8];
+                for (out, row) in out.chunks_exact_mut(8).zip(block.chunks_exact(width)) {
+                    out.copy_from_slice(&row[c].to_ne_bytes());
+                }
+            }
+        }
+        Ok(())
+    })
 }
 
 /// The base system of a study, as `fmu-build study` takes it from its flags.
