@@ -4,7 +4,8 @@
 //!
 //! Every run goes through the same Rust code as the command line: a system of
 //! `fmi_master` and `fmu_build::study`. Units are loaded once per process (per `.fmu` path, and
-//! per folder for the paper loop) and the GIL is released while the runs go.
+//! per folder for the paper loop; again when a file's size or modification time changes) and
+//! the GIL is released while the runs go.
 
 use anyhow::{Context, Result};
 use clap::ValueEnum;
@@ -23,31 +24,76 @@ fn py_error(e: anyhow::Error) -> PyErr {
     PyValueError::new_err(format!("{e:#}"))
 }
 
-/// The value of `key` in a process-wide cache, made by `load` the first time.
+/// What a cached unit was loaded from: its path and, per file it was read from, the size and
+/// modification time. A file rewritten since (a rebuilt unit) no longer matches, and is loaded
+/// anew.
+#[derive(Clone, Debug, PartialEq, Eq)]
+struct Stamp {
+    path: PathBuf,
+    files: Vec<Option<(u64, std::time::SystemTime)>>,
+}
+
+impl Stamp {
+    /// The stamp of `path` made of `files` as they are now (a missing file stamps as `None`,
+    /// and its load then fails with the loader's own message).
+    fn of(path: &Path, files: impl IntoIterator<Item = PathBuf>) -> Self {
+        let files = files
+            .into_iter()
+            .map(|f| {
+                let meta = std::fs::metadata(f).ok()?;
+                Some((meta.len(), meta.modified().ok()?))
+            })
+            .collect();
+        Self {
+            path: path.to_owned(),
+            files,
+        }
+    }
+}
+
+/// The value loaded from `stamp.path` in a process-wide cache: loaded by `load` when the cache
+/// holds none, or one of files that have changed since (which it then replaces, so a path
+/// keeps one entry). The lock is held while loading, so concurrent callers of one path load it
+/// once; every caller gets a clone of the one value (`Fmu` and `FmuSet` are shared handles, and
+/// each system makes its own instances of them).
 fn cached<T: Clone>(
-    cache: &Mutex<Vec<(PathBuf, T)>>,
-    key: &Path,
+    cache: &Mutex<Vec<(Stamp, T)>>,
+    stamp: Stamp,
     load: impl FnOnce(&Path) -> Result<T>,
 ) -> Result<T> {
     let mut entries = cache.lock().unwrap_or_else(|p| p.into_inner());
-    if let Some((_, value)) = entries.iter().find(|(k, _)| k == key) {
-        return Ok(value.clone());
+    let slot = entries.iter().position(|(s, _)| s.path == stamp.path);
+    if let Some(k) = slot
+        && entries[k].0 == stamp
+    {
+        return Ok(entries[k].1.clone());
     }
-    let value = load(key)?;
-    entries.push((key.to_owned(), value.clone()));
+    let value = load(&stamp.path)?;
+    match slot {
+        Some(k) => entries[k] = (stamp, value.clone()),
+        None => entries.push((stamp, value.clone())),
+    }
     Ok(value)
 }
 
+/// The unit at `path`, loaded (unpacked, described, dlopen'ed) once per process and again only
+/// when the file changes.
 fn fmu(path: &str) -> Result<Fmu> {
-    static FMUS: Mutex<Vec<(PathBuf, Fmu)>> = Mutex::new(Vec::new());
-    cached(&FMUS, Path::new(path), |p| {
+    static FMUS: Mutex<Vec<(Stamp, Fmu)>> = Mutex::new(Vec::new());
+    let path = Path::new(path);
+    cached(&FMUS, Stamp::of(path, [path.to_owned()]), |p| {
         Fmu::load(p).with_context(|| format!("cannot load {}", p.display()))
     })
 }
 
+/// The project's units in `dir` (the paper loop's), loaded once per process and again when one
+/// of their files changes.
 fn fmu_set(dir: &Path) -> Result<FmuSet> {
-    static SETS: Mutex<Vec<(PathBuf, FmuSet)>> = Mutex::new(Vec::new());
-    cached(&SETS, dir, FmuSet::load)
+    static SETS: Mutex<Vec<(Stamp, FmuSet)>> = Mutex::new(Vec::new());
+    let files = fmu_build::units::ids()
+        .into_iter()
+        .map(|id| dir.join(format!("{id}.fmu")));
+    cached(&SETS, Stamp::of(dir, files), FmuSet::load)
 }
 
 /// `values` as the bytes of a float64 array, written once into a (writable) bytearray that

@@ -171,3 +171,42 @@ def test_study_on_a_local_dask_cluster_equals_the_local_study():
         else:
             assert list(v) == list(remote[c]), c
     assert remote["status"][-1] == "refused" and (local["status"][:-1] == "ok").all()
+
+
+def vdp(fmus, bindings=None):
+    return robotarm_fmu.simulate(fmus, bindings=bindings, duration=1.0, step=0.01)
+
+
+def test_a_unit_rewritten_in_place_is_loaded_again(tmp_path):
+    """Units are loaded once per process, keyed by path, size and modification time: a file
+    rewritten at the same path (a rebuilt unit) is loaded anew, never run from the old copy."""
+    path = tmp_path / "u.fmu"
+    shutil.copy(fmu_dir() / "VanDerPol.fmu", path)
+    first = vdp({"u": path})
+    assert "u.x0" in first and "u.q[1]" not in first
+    shutil.copy(fmu_dir() / "RobotArm3.fmu", path)
+    other = vdp({"u": path})
+    assert "u.q[1]" in other and "u.x0" not in other
+    shutil.copy(fmu_dir() / "VanDerPol.fmu", path)
+    again = vdp({"u": path})
+    assert list(again) == list(first)
+    for c in first:
+        assert first[c].tobytes() == again[c].tobytes(), c
+
+
+def test_one_loaded_unit_runs_several_instances_at_once():
+    """Two instances of one cached unit in one system, and systems run from several threads at
+    once (the runs release the GIL), each give what the unit gives alone."""
+    from concurrent.futures import ThreadPoolExecutor
+    path = fmu_dir() / "VanDerPol.fmu"
+    alone = {mu: vdp({"u": path}, {"u.mu": mu}) for mu in (0.5, 2.0)}
+    assert alone[0.5]["u.x0"].tobytes() != alone[2.0]["u.x0"].tobytes()
+    both = vdp({"a": path, "b": path}, {"a.mu": 0.5, "b.mu": 2.0})
+    for name, mu in (("a", 0.5), ("b", 2.0)):
+        for v in ("x0", "x1"):
+            assert both[f"{name}.{v}"].tobytes() == alone[mu][f"u.{v}"].tobytes(), (name, v)
+    with ThreadPoolExecutor(4) as pool:
+        runs = list(pool.map(lambda mu: (mu, vdp({"u": path}, {"u.mu": mu})), [0.5, 2.0] * 4))
+    for mu, out in runs:
+        for c in out:
+            assert out[c].tobytes() == alone[mu][c].tobytes(), (mu, c)
