@@ -9,7 +9,9 @@
    CPU time of each side (this process; with Dask also the workers and the scheduler);
 3. robotarm_fmu.simulate (every output recorded, returned as NumPy arrays) against fmpy's
    FMU2Slave loop over the same FMUs (tests/fmpy/test_closed_loop.py's loop, recording the same
-   outputs), goal >= 25x.
+   outputs), goal >= 25x. Both sides have their units loaded before the timing (ours in
+   robotarm_fmu's per-process cache, fmpy's described, unpacked and dlopen'ed once), and both
+   time the same run: instantiate, initialize, 20 000 steps, free, the arrays returned.
 
 Rounds of A and B are interleaved and the bests compared (this machine's speed jumps between
 levels). Run it with the test command's venv, after `bash tools/test.sh` (or the build of the
@@ -34,7 +36,7 @@ sys.path.insert(0, str(REPO / "tests" / "fmpy"))
 os.environ.setdefault("FMU_DIR", str(REPO / "target" / "fmu"))
 
 import robotarm_fmu  # noqa: E402
-from test_closed_loop import closed_loop  # noqa: E402  (the fmpy FMU2Slave loop of the tests)
+from test_closed_loop import load_loop, run_loop, unload_loop  # noqa: E402  (the tests' fmpy loop)
 
 
 def best_of(rounds, *runs):
@@ -67,13 +69,15 @@ def dask_own_overhead(client, remote):
 
 def cpu_seconds(client, run):
     """The CPU time [s] `run` costs: of this process, and with a client, of every worker and the
-    scheduler too (what other work on the machine changes far less than wall time)."""
+    scheduler too (what other work on the machine changes far less than wall time). A
+    LocalCluster's scheduler runs in this process: it is counted once."""
     def clocks():
         here = time.process_time()
         if client is None:
             return here
         workers = client.run(time.process_time)
-        return here + sum(workers.values()) + client.run_on_scheduler(time.process_time)
+        scheduler = client.run_on_scheduler(lambda: (os.getpid(), time.process_time()))
+        return here + sum(workers.values()) + (scheduler[1] if scheduler[0] != os.getpid() else 0)
     before = clocks()
     run()
     return clocks() - before
@@ -120,11 +124,18 @@ def main():
     t = table(args.dask_runs, seed=2)
     for trim, label in ((65536, "Dask's default MALLOC_TRIM_THRESHOLD_=65536"),
                         (None, "MALLOC_TRIM_THRESHOLD_ unset")):
+        # A Nanny writes its pre-spawn environment into this process's os.environ, where the
+        # next cluster's workers would inherit it (and an inherited MALLOC_TRIM_THRESHOLD_ wins
+        # over the config's None): each cluster starts from this process's own environment.
+        environ = dict(os.environ)
         with dask.config.set({"distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": trim}), \
                 LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
                              dashboard_address=None) as cluster, Client(cluster) as client, \
                 warnings.catch_warnings():
             warnings.simplefilter("ignore")
+            trims = set(client.run(robotarm_fmu._trim_threshold).values())
+            assert trims == {None if trim is None else str(trim)}, \
+                f"the workers run with MALLOC_TRIM_THRESHOLD_ {trims}, not {trim}"
             # Warm: the workers import robotarm_fmu and load the units before anything is timed.
             robotarm_fmu.study(table(4), duration=0.1, fmu_dir=fmu_dir, client=client)
             local = lambda: robotarm_fmu.study(t, duration=args.duration, fmu_dir=fmu_dir,
@@ -139,6 +150,8 @@ def main():
             own = dask_own_overhead(client, remote)
             cpu_local = min(cpu_seconds(None, local) for _ in range(2))
             cpu_dask = min(cpu_seconds(client, remote) for _ in range(2))
+        os.environ.clear()
+        os.environ.update(environ)
         overhead = td / tl - 1
         cpu = cpu_dask / cpu_local - 1
         key = "default" if trim else "trim_unset"
@@ -152,13 +165,19 @@ def main():
                      f"{100 * own:+.1f} %",
                      f"<= 15 %: {'met' if overhead <= 0.15 else 'missed'}"))
 
-    # 3. simulate vs fmpy.
+    # 3. simulate vs fmpy, each with its units loaded once, before the timing.
     fmus, connections = robotarm_fmu.paper_loop(fmu_dir)
     sim = lambda: robotarm_fmu.simulate(fmus, connections=connections, duration=args.duration,
                                         step=1e-3)
-    ours, theirs = sim(), closed_loop(duration=args.duration)
-    assert np.abs(ours["RobotArm3.q[1]"] - theirs["RobotArm3.q[1]"]).max() < 1e-9
-    ts, tf = best_of(args.rounds, sim, lambda: closed_loop(duration=args.duration))
+    units = load_loop()
+    try:
+        fmpy = lambda: run_loop(units, duration=args.duration)
+        ours, theirs = sim(), fmpy()
+        assert all(np.abs(ours[c] - theirs[c]).max() < 1e-9 for c in theirs), \
+            "simulate and the fmpy loop differ"
+        ts, tf = best_of(args.rounds, sim, fmpy)
+    finally:
+        unload_loop(units)
     figures.update(simulate_s=ts, fmpy_s=tf, simulate_speedup=tf / ts)
     rows.append((f"{args.duration:g} s paper loop: robotarm_fmu.simulate / fmpy FMU2Slave loop",
                  f"{1e3 * ts:.2f} ms / {1e3 * tf:.0f} ms: {tf / ts:.1f}x faster",

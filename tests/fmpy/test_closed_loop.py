@@ -22,11 +22,12 @@ CTRL_OUT = ["tau", "e", "r", "fhat"]
 
 
 def slave(model, name):
+    """The unit as fmpy loads it: its model description, the archive unpacked, FMU2Slave (the
+    library dlopen'ed); not instantiated."""
     md = read_md(model)
     unzipdir = extract(fmu_path(model))
     fmu = FMU2Slave(guid=md.guid, unzipDirectory=unzipdir,
                     modelIdentifier=md.coSimulation.modelIdentifier, instanceName=name)
-    fmu.instantiate()
     return md, fmu, unzipdir
 
 
@@ -43,48 +44,69 @@ def set_text(md, fmu, name, text):
         fmu.setString([v.valueReference], [text])
 
 
-def closed_loop(duration=DURATION, h=H, bindings=None):
-    """Columns `<instance>.<variable>` sampled at t_k = k h, k = 0..n, each row after the exchange at
-    t_k: plant q, dq -> controller inputs -> controller tau -> plant tau; then doStep both.
-    `bindings` maps an instance name to (variable, text) pairs set before initialization."""
-    bindings = bindings or {}
+def load_loop():
+    """The loop's two units loaded by fmpy: ((plant md, FMU2Slave), (controller md, FMU2Slave)),
+    each runnable by `run_loop` any number of times; `unload_loop` frees them."""
     pmd, plant, pdir = slave("RobotArm3", "RobotArm3")
     cmd, ctrl, cdir = slave("RbfSmc", "RbfSmc")
-    try:
-        p_q, p_dq, p_tau = vrs(pmd, "q"), vrs(pmd, "dq"), vrs(pmd, "tau")
-        c_q, c_dq = vrs(cmd, "q"), vrs(cmd, "dq")
-        c_out = [vr for base in CTRL_OUT for vr in vrs(cmd, base)]
-        for name, md, fmu in (("RobotArm3", pmd, plant), ("RbfSmc", cmd, ctrl)):
-            for variable, text in bindings.get(name, []):
-                set_text(md, fmu, variable, text)
-        for fmu in (plant, ctrl):
-            fmu.setupExperiment(startTime=0.0, stopTime=duration)
-            fmu.enterInitializationMode()
-        for fmu in (plant, ctrl):
-            fmu.exitInitializationMode()
-        n = int(round(duration / h))
-        rows = []
-        for k in range(n + 1):
-            t = k * h
-            x = plant.getReal(p_q + p_dq)
-            ctrl.setReal(c_q + c_dq, x)
-            y = ctrl.getReal(c_out)
-            plant.setReal(p_tau, y[:3])
-            rows.append([t] + x + y)
-            if k == n:
-                break
-            plant.doStep(t, h)
-            ctrl.doStep(t, h)
-        for fmu in (plant, ctrl):
-            fmu.terminate()
-            fmu.freeInstance()
-    finally:
-        shutil.rmtree(pdir, ignore_errors=True)
-        shutil.rmtree(cdir, ignore_errors=True)
+    return (pmd, plant, pdir), (cmd, ctrl, cdir)
+
+
+def unload_loop(units):
+    for _, fmu, unzipdir in units:
+        fmu.freeLibrary()
+        shutil.rmtree(unzipdir, ignore_errors=True)
+
+
+def run_loop(units, duration=DURATION, h=H, bindings=None):
+    """One run of the loaded units (instantiated, run, freed again). Columns
+    `<instance>.<variable>` sampled at t_k = k h, k = 0..n, each row after the exchange at t_k:
+    plant q, dq -> controller inputs -> controller tau -> plant tau; then doStep both.
+    `bindings` maps an instance name to (variable, text) pairs set before initialization."""
+    bindings = bindings or {}
+    (pmd, plant, _), (cmd, ctrl, _) = units
+    for fmu in (plant, ctrl):
+        fmu.instantiate()
+    p_q, p_dq, p_tau = vrs(pmd, "q"), vrs(pmd, "dq"), vrs(pmd, "tau")
+    c_q, c_dq = vrs(cmd, "q"), vrs(cmd, "dq")
+    c_out = [vr for base in CTRL_OUT for vr in vrs(cmd, base)]
+    for name, md, fmu in (("RobotArm3", pmd, plant), ("RbfSmc", cmd, ctrl)):
+        for variable, text in bindings.get(name, []):
+            set_text(md, fmu, variable, text)
+    for fmu in (plant, ctrl):
+        fmu.setupExperiment(startTime=0.0, stopTime=duration)
+        fmu.enterInitializationMode()
+    for fmu in (plant, ctrl):
+        fmu.exitInitializationMode()
+    n = int(round(duration / h))
+    rows = []
+    for k in range(n + 1):
+        t = k * h
+        x = plant.getReal(p_q + p_dq)
+        ctrl.setReal(c_q + c_dq, x)
+        y = ctrl.getReal(c_out)
+        plant.setReal(p_tau, y[:3])
+        rows.append([t] + x + y)
+        if k == n:
+            break
+        plant.doStep(t, h)
+        ctrl.doStep(t, h)
+    for fmu in (plant, ctrl):
+        fmu.terminate()
+        fmu.freeInstance()
     names = (["time"] + [f"RobotArm3.{b}[{i}]" for b in PLANT_OUT for i in JOINTS]
              + [f"RbfSmc.{b}[{i}]" for b in CTRL_OUT for i in JOINTS])
     data = np.array(rows)
     return {name: data[:, j] for j, name in enumerate(names)}
+
+
+def closed_loop(duration=DURATION, h=H, bindings=None):
+    """`run_loop` once on units loaded for it (and unloaded after)."""
+    units = load_loop()
+    try:
+        return run_loop(units, duration, h, bindings)
+    finally:
+        unload_loop(units)
 
 
 def read_columns(path):
