@@ -53,13 +53,14 @@ def load_loop():
 
 
 def unload_loop(units):
+    """Unloads the libraries and removes the unpacked archives."""
     for _, fmu, unzipdir in units:
         fmu.freeLibrary()
         shutil.rmtree(unzipdir, ignore_errors=True)
 
 
 def run_loop(units, duration=DURATION, h=H, bindings=None):
-    """One run of the loaded units (instantiated, run, freed again). Columns
+    """One run of the loaded units (instantiated, run, their instances freed). Columns
     `<instance>.<variable>` sampled at t_k = k h, k = 0..n, each row after the exchange at t_k:
     plant q, dq -> controller inputs -> controller tau -> plant tau; then doStep both.
     `bindings` maps an instance name to (variable, text) pairs set before initialization."""
@@ -93,7 +94,8 @@ def run_loop(units, duration=DURATION, h=H, bindings=None):
         ctrl.doStep(t, h)
     for fmu in (plant, ctrl):
         fmu.terminate()
-        fmu.freeInstance()
+        # fmpy's freeInstance also unloads the library; the loop's units stay loaded.
+        fmu.fmi2FreeInstance(fmu.component)
     names = (["time"] + [f"RobotArm3.{b}[{i}]" for b in PLANT_OUT for i in JOINTS]
              + [f"RbfSmc.{b}[{i}]" for b in CTRL_OUT for i in JOINTS])
     data = np.array(rows)
