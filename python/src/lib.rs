@@ -170,12 +170,26 @@ fn simulate<'py>(
         },
         ..RunOptions::default()
     };
-    let rec = py
-        .allow_threads(|| system.run(&experiment, &options))
+    let mut rec = RECORDINGS
+        .lock()
+        .unwrap_or_else(|p| p.into_inner())
+        .pop()
+        .unwrap_or_default();
+    py.allow_threads(|| system.run_into(&experiment, &options, &mut rec))
         .map_err(|e| py_error(e.into()))?;
     let data = column_major(py, &rec)?;
-    Ok((rec.columns.clone(), data))
+    let columns = rec.columns.clone();
+    RECORDINGS
+        .lock()
+        .unwrap_or_else(|p| p.into_inner())
+        .push(rec);
+    Ok((columns, data))
 }
+
+/// The recordings of finished `simulate` calls, whose buffers the next calls record into (one
+/// per call running at once): a 20 s paper loop records 3 MB, which the allocator would
+/// otherwise map and fault in afresh on many calls (about 2 ms of a 15 ms call, measured).
+static RECORDINGS: Mutex<Vec<Recording>> = Mutex::new(Vec::new());
 
 /// Rows per block of [`column_major`]: a block of the row-major values (256 rows of the paper
 /// loop's 18 columns are 36 KiB) stays in the core's cache while each column's part of it is

@@ -390,31 +390,48 @@ impl System {
     /// [`Error::RunStopped`] carrying the rows recorded so far (marked partial) and the unit's
     /// messages; the CSV, if asked for, holds those rows too.
     pub fn run(&self, experiment: &Experiment, options: &RunOptions) -> Result<Recording> {
+        let mut recording = Recording::default();
+        self.run_into(experiment, options, &mut recording)?;
+        Ok(recording)
+    }
+
+    /// As [`System::run`], recording into `recording`, whose rows are replaced and whose
+    /// buffers are reused: a caller running many systems one after another keeps one
+    /// recording's memory instead of allocating (and the allocator mapping) it anew for each
+    /// run. On an error the partial rows go into the error, as from `run`, and `recording` is
+    /// left empty.
+    pub fn run_into(
+        &self,
+        experiment: &Experiment,
+        options: &RunOptions,
+        recording: &mut Recording,
+    ) -> Result<()> {
         let steps = experiment.check()?;
         let links = self.links()?;
         let actions = self.plan()?;
         let recorded = self.recorded(options)?;
-        let columns = recorded
-            .iter()
-            .map(|&(i, v)| format!("{}.{}", self.elements[i].0, self.info(i).variables[v].name))
-            .collect();
+        recording.columns.clear();
+        recording.columns.extend(
+            recorded.iter().map(|&(i, v)| {
+                format!("{}.{}", self.elements[i].0, self.info(i).variables[v].name)
+            }),
+        );
         // Room for every row up front (bounded, so a huge step count cannot reserve unbounded
         // memory: a longer run grows as it goes).
         let every = options.record_every.map_or(1, NonZeroUsize::get);
         let rows = (steps / every)
             .saturating_add(2)
             .min(MAX_RESERVED_VALUES / (recorded.len() + 1));
-        let mut recording = Recording::with_capacity(columns, rows);
+        recording.time.clear();
+        recording.values.clear();
+        recording.partial = false;
+        recording.time.reserve(rows);
+        recording
+            .values
+            .reserve(rows.saturating_mul(recorded.len()));
         let mut time = experiment.start_time;
         let outcome = self.simulate(
-            experiment,
-            steps,
-            options,
-            &links,
-            &actions,
-            &recorded,
-            &mut recording,
-            &mut time,
+            experiment, steps, options, &links, &actions, &recorded, recording, &mut time,
         );
         if let Err(cause) = outcome {
             recording.partial = true;
@@ -425,13 +442,13 @@ impl System {
             return Err(Error::RunStopped {
                 time,
                 cause: Box::new(cause),
-                partial: Box::new(recording),
+                partial: Box::new(std::mem::take(recording)),
             });
         }
         if let Some(path) = &options.csv {
             recording.write_csv(path)?;
         }
-        Ok(recording)
+        Ok(())
     }
 
     #[allow(clippy::too_many_arguments)]
