@@ -103,6 +103,18 @@ def _run_chunk(columns, rows, first_run, base):
     return _native.study(columns, rows, first_run=first_run, **base)
 
 
+def _chunk_bounds(n_rows, chunks):
+    """Where the `chunks` pieces of a table of `n_rows` rows start and end: sizes falling in
+    proportion to chunks, chunks - 1, ..., 1 (Dask hands them out in that order), so that the
+    workers stay evenly busy to the end, the last pieces being a run or two long. 1000 runs on 2
+    worker threads: 32 chunks from 61 runs (about 1.3 s) down to 2, far above Dask's cost per
+    task. Empty pieces are left out (an empty table is one empty piece)."""
+    n = max(1, min(chunks, n_rows))
+    total = n * (n + 1) // 2
+    bounds = [round(n_rows * (k * n - k * (k - 1) // 2) / total) for k in range(n + 1)]
+    return sorted(set(bounds)) if n_rows else [0, 0]
+
+
 def _column(texts):
     """A parameter column: float64 when every value is a number, else the texts."""
     try:
@@ -141,7 +153,7 @@ def study(table, *, controller="rbf", disturbance="general", duration=None, step
     (default: the build's target/fmu).
 
     With `client` (a dask.distributed.Client) the rows are split into `chunks` pieces (default:
-    16 per worker thread) that the workers run (one thread each unless `threads`), reading the
+    16 per worker thread, the first largest, the last a run or two) that the workers run (one thread each unless `threads`), reading the
     units from `fmu_dir`, which must be a path every worker sees; the result is the same, bit
     for bit, as the local study.
 
@@ -161,11 +173,8 @@ def study(table, *, controller="rbf", disturbance="general", duration=None, step
         # The whole table is checked here, so that an error names its row in the table.
         _native.study(columns, rows, check_only=True, **base)
         if chunks is None:
-            # Small chunks keep the workers evenly busy to the end: 1000 runs on 2 worker threads
-            # are 32 chunks of about 31 runs, 0.7 s each, far above Dask's cost per task.
             chunks = 16 * max(1, sum(client.nthreads().values()))
-        n = max(1, min(int(chunks), len(rows)))
-        bounds = [round(k * len(rows) / n) for k in range(n + 1)]
+        bounds = _chunk_bounds(len(rows), int(chunks))
         base["threads"] = 1 if threads is None else threads
         futures = [client.submit(_run_chunk, columns, rows[a:b], a + 1, base, pure=False)
                    for a, b in zip(bounds, bounds[1:])]
