@@ -4,11 +4,12 @@
 //!
 //! Every run goes through the same Rust code as the command line: a system of
 //! `fmi_master` and `fmu_build::study`. Units are loaded once per process (per `.fmu` path, and
-//! per folder for the paper loop) and the GIL is released while the runs go.
+//! per folder for the paper loop; again when a file's size or modification time changes) and
+//! the GIL is released while the runs go.
 
 use anyhow::{Context, Result};
 use clap::ValueEnum;
-use fmi_master::{Experiment, Fmu, InstanceOptions, RunOptions, System};
+use fmi_master::{Experiment, Fmu, InstanceOptions, Recording, RunOptions, System};
 use fmu_build::run::{SystemArgs, ssp_system};
 use fmu_build::scenario::{ControllerKind, Disturbance, FmuSet};
 use fmu_build::study::{Base, Options, Table, run_study};
@@ -23,31 +24,76 @@ fn py_error(e: anyhow::Error) -> PyErr {
     PyValueError::new_err(format!("{e:#}"))
 }
 
-/// The value of `key` in a process-wide cache, made by `load` the first time.
+/// What a cached unit was loaded from: its path and, per file it was read from, the size and
+/// modification time. A file rewritten since (a rebuilt unit) no longer matches, and is loaded
+/// anew.
+#[derive(Clone, Debug, PartialEq, Eq)]
+struct Stamp {
+    path: PathBuf,
+    files: Vec<Option<(u64, std::time::SystemTime)>>,
+}
+
+impl Stamp {
+    /// The stamp of `path` made of `files` as they are now (a missing file stamps as `None`,
+    /// and its load then fails with the loader's own message).
+    fn of(path: &Path, files: impl IntoIterator<Item = PathBuf>) -> Self {
+        let files = files
+            .into_iter()
+            .map(|f| {
+                let meta = std::fs::metadata(f).ok()?;
+                Some((meta.len(), meta.modified().ok()?))
+            })
+            .collect();
+        Self {
+            path: path.to_owned(),
+            files,
+        }
+    }
+}
+
+/// The value loaded from `stamp.path` in a process-wide cache: loaded by `load` when the cache
+/// holds none, or one of files that have changed since (which it then replaces, so a path
+/// keeps one entry). The lock is held while loading, so concurrent callers of one path load it
+/// once; every caller gets a clone of the one value (`Fmu` and `FmuSet` are shared handles, and
+/// each system makes its own instances of them).
 fn cached<T: Clone>(
-    cache: &Mutex<Vec<(PathBuf, T)>>,
-    key: &Path,
+    cache: &Mutex<Vec<(Stamp, T)>>,
+    stamp: Stamp,
     load: impl FnOnce(&Path) -> Result<T>,
 ) -> Result<T> {
     let mut entries = cache.lock().unwrap_or_else(|p| p.into_inner());
-    if let Some((_, value)) = entries.iter().find(|(k, _)| k == key) {
-        return Ok(value.clone());
+    let slot = entries.iter().position(|(s, _)| s.path == stamp.path);
+    if let Some(k) = slot
+        && entries[k].0 == stamp
+    {
+        return Ok(entries[k].1.clone());
     }
-    let value = load(key)?;
-    entries.push((key.to_owned(), value.clone()));
+    let value = load(&stamp.path)?;
+    match slot {
+        Some(k) => entries[k] = (stamp, value.clone()),
+        None => entries.push((stamp, value.clone())),
+    }
     Ok(value)
 }
 
+/// The unit at `path`, loaded (unpacked, described, dlopen'ed) once per process and again only
+/// when the file changes.
 fn fmu(path: &str) -> Result<Fmu> {
-    static FMUS: Mutex<Vec<(PathBuf, Fmu)>> = Mutex::new(Vec::new());
-    cached(&FMUS, Path::new(path), |p| {
+    static FMUS: Mutex<Vec<(Stamp, Fmu)>> = Mutex::new(Vec::new());
+    let path = Path::new(path);
+    cached(&FMUS, Stamp::of(path, [path.to_owned()]), |p| {
         Fmu::load(p).with_context(|| format!("cannot load {}", p.display()))
     })
 }
 
+/// The project's units in `dir` (the paper loop's), loaded once per process and again when one
+/// of their files changes.
 fn fmu_set(dir: &Path) -> Result<FmuSet> {
-    static SETS: Mutex<Vec<(PathBuf, FmuSet)>> = Mutex::new(Vec::new());
-    cached(&SETS, dir, FmuSet::load)
+    static SETS: Mutex<Vec<(Stamp, FmuSet)>> = Mutex::new(Vec::new());
+    let files = fmu_build::units::ids()
+        .into_iter()
+        .map(|id| dir.join(format!("{id}.fmu")));
+    cached(&SETS, Stamp::of(dir, files), FmuSet::load)
 }
 
 /// `values` as the bytes of a float64 array, written once into a (writable) bytearray that
@@ -124,16 +170,57 @@ fn simulate<'py>(
         },
         ..RunOptions::default()
     };
-    let rec = py
-        .allow_threads(|| system.run(&experiment, &options))
+    let mut rec = RECORDINGS
+        .lock()
+        .unwrap_or_else(|p| p.into_inner())
+        .pop()
+        .unwrap_or_default();
+    py.allow_threads(|| system.run_into(&experiment, &options, &mut rec))
         .map_err(|e| py_error(e.into()))?;
-    let columns = (0..rec.width()).flat_map(|c| rec.rows().map(move |row| row[c]));
-    let data = f64_array(
-        py,
-        rec.time.len() + rec.values.len(),
-        rec.time.iter().copied().chain(columns),
-    )?;
-    Ok((rec.columns.clone(), data))
+    let data = column_major(py, &rec)?;
+    let columns = rec.columns.clone();
+    RECORDINGS
+        .lock()
+        .unwrap_or_else(|p| p.into_inner())
+        .push(rec);
+    Ok((columns, data))
+}
+
+/// The recordings of finished `simulate` calls, whose buffers the next calls record into (one
+/// per call running at once): a 20 s paper loop records 3 MB, which the allocator would
+/// otherwise map and fault in afresh on many calls (about 2 ms of a 15 ms call, measured).
+static RECORDINGS: Mutex<Vec<Recording>> = Mutex::new(Vec::new());
+
+/// Rows per block of [`column_major`]: a block of the row-major values (256 rows of the paper
+/// loop's 18 columns are 36 KiB) stays in the core's cache while each column's part of it is
+/// written out as one contiguous run.
+const TRANSPOSE_ROWS: usize = 256;
+
+/// The recording as the bytes of one float64 array, column-major: the time points, then each
+/// column. Reading the row-major values column by column strides through the whole recording
+/// once per column; block by block, every value is read once from cache and written in order.
+fn column_major<'py>(py: Python<'py>, rec: &Recording) -> PyResult<Bound<'py, PyByteArray>> {
+    let (n, width) = (rec.len(), rec.width());
+    PyByteArray::new_with(py, (width + 1) * n * 8, |bytes| {
+        let (time, columns) = bytes.split_at_mut(n * 8);
+        for (out, t) in time.chunks_exact_mut(8).zip(&rec.time) {
+            out.copy_from_slice(&t.to_ne_bytes());
+        }
+        if width == 0 {
+            return Ok(());
+        }
+        for start in (0..n).step_by(TRANSPOSE_ROWS) {
+            let end = (start + TRANSPOSE_ROWS).min(n);
+            let block = &rec.values[start * width..end * width];
+            for c in 0..width {
+                let out = &mut columns[(c * n + start) * 8..(c * n + end) * 8];
+                for (out, row) in out.chunks_exact_mut(8).zip(block.chunks_exact(width)) {
+                    out.copy_from_slice(&row[c].to_ne_bytes());
+                }
+            }
+        }
+        Ok(())
+    })
 }
 
 /// The base system of a study, as `fmu-build study` takes it from its flags.
