@@ -479,24 +479,30 @@ impl<T: CoSimModel> Instance<T> {
         self.read_block(vrs, out)
     }
 
-    /// Reads `vrs` into `out` when they are a block the model holds and every value is finite:
-    /// `true`. Otherwise `false` (and `out` holds anything): value by value then, which also
-    /// finds and reports a non-finite value.
+    /// Reads `vrs` into `out` when they are consecutive Real rows the model holds in declared
+    /// slices (one run, or several runs back to back: a unit's output families one after
+    /// another) and every value is finite: `true`. Otherwise `false` (and `out` holds
+    /// anything): value by value then, which also finds and reports a non-finite value.
     #[inline]
     fn read_block(&self, vrs: &[fmi2ValueReference], out: &mut [f64]) -> bool {
-        let Some(block) = self.real_block(vrs) else {
-            return false;
-        };
-        // The block was asked for by the first reference and the count alone: the order is
-        // checked with the values, in the copy (a loop that stops early, cheaper than a call
-        // to memcpy for the few values of a block).
-        let mut next = vrs[0];
-        for ((o, &x), &vr) in out.iter_mut().zip(block).zip(vrs) {
-            if vr != next || !x.is_finite() {
+        match self.real_block(vrs) {
+            Some(block) => copy_finite(vrs, block, out),
+            None => vrs.len() >= 2 && self.read_runs(vrs, out),
+        }
+    }
+
+    /// [`Self::read_block`] over several runs (out of line: the one-run case stays small).
+    #[inline(never)]
+    fn read_runs(&self, vrs: &[fmi2ValueReference], out: &mut [f64]) -> bool {
+        let (mut vrs, mut out) = (vrs, out);
+        while let Some(&first) = vrs.first() {
+            let Some((block, n)) = self.real_run(first as usize, vrs.len()) else {
+                return false;
+            };
+            if !copy_finite(&vrs[..n], block, &mut out[..n]) {
                 return false;
             }
-            *o = x;
-            next = next.wrapping_add(1);
+            (vrs, out) = (&vrs[n..], &mut out[n..]);
         }
         true
     }
@@ -509,6 +515,30 @@ impl<T: CoSimModel> Instance<T> {
         let var = &self.table.variables[first];
         match var.place {
             Place::Reals { read, .. } => read(&self.model).get(var.index..var.index + vrs.len()),
+            _ => None,
+        }
+    }
+
+    /// The model's storage of the Real rows from `first` to the end of their run of one
+    /// declared slice, at most `left` of them, and how many that is. Whether the references
+    /// asked for are those rows is for the caller to check.
+    #[inline]
+    fn real_run(&self, first: usize, left: usize) -> Option<(&[f64], usize)> {
+        let access = self.table.access(first)?;
+        if access.kind != Kind::Real {
+            return None;
+        }
+        let n = (access.alike_until as usize)
+            .saturating_sub(first)
+            .min(left);
+        if n == 0 {
+            return None;
+        }
+        let var = &self.table.variables[first];
+        match var.place {
+            Place::Reals { read, .. } => {
+                Some((read(&self.model).get(var.index..var.index + n)?, n))
+            }
             _ => None,
         }
     }
@@ -1081,6 +1111,23 @@ impl<T: CoSimModel> Instance<T> {
         }
         Ok(self.adopt(data))
     }
+}
+
+/// Copies `block` into `out` while `vrs` count up from `vrs[0]` (not empty) and every value is
+/// finite: `false` at the first that does not. The run was found from its first reference and
+/// the count alone, so the order is checked with the values, in the copy (a loop that stops
+/// early, cheaper than a call to memcpy for the few values of a run).
+#[inline]
+fn copy_finite(vrs: &[fmi2ValueReference], block: &[f64], out: &mut [f64]) -> bool {
+    let mut next = vrs[0];
+    for ((o, &x), &vr) in out.iter_mut().zip(block).zip(vrs) {
+        if vr != next || !x.is_finite() {
+            return false;
+        }
+        *o = x;
+        next = next.wrapping_add(1);
+    }
+    true
 }
 
 /// Whether `vrs` are `vrs[0], vrs[0] + 1, ...` and `access` accepts every value.
