@@ -824,11 +824,7 @@ impl Arm {
         tau_ext: &Vector3<f64>,
         modes: &FrictionModes,
     ) -> Result<[f64; 6], PlantError> {
-        let u = tau + tau_ext;
-        let (q, dq) = (self.q(), self.dq());
-        let (ddq, _) = self
-            .params
-            .acceleration_in_modes(self.t, &q, &dq, &u, modes)?;
+        let [dq, ddq, _] = self.in_modes(tau, tau_ext, modes)?;
         let v = |i: usize| if modes[i] == 0 { 0.0 } else { dq[i] };
         Ok([v(0), v(1), v(2), ddq[0], ddq[1], ddq[2]])
     }
@@ -843,15 +839,26 @@ impl Arm {
         tau_ext: &Vector3<f64>,
         modes: &FrictionModes,
     ) -> Result<[f64; 3], PlantError> {
-        let u = tau + tau_ext;
-        let (q, dq) = (self.q(), self.dq());
-        let (_, hold) = self
-            .params
-            .acceleration_in_modes(self.t, &q, &dq, &u, modes)?;
+        let [dq, _, hold] = self.in_modes(tau, tau_ext, modes)?;
         Ok(std::array::from_fn(|i| match modes[i] {
             0 => self.params.fc[i] - hold[i].abs(),
             s => f64::from(s) * dq[i],
         }))
+    }
+
+    /// `[dq, ddq, hold]` at the current time and state with `modes` held (`hold`: the
+    /// holding torques of the stuck joints).
+    fn in_modes(
+        &self,
+        tau: &Vector3<f64>,
+        tau_ext: &Vector3<f64>,
+        modes: &FrictionModes,
+    ) -> Result<[Vector3<f64>; 3], PlantError> {
+        let dq = self.dq();
+        let (ddq, hold) =
+            self.params
+                .acceleration_in_modes(self.t, &self.q(), &dq, &(tau + tau_ext), modes)?;
+        Ok([dq, ddq, hold])
     }
 
     /// The modes at the current time and state (an event): a joint whose mode no longer holds
@@ -867,15 +874,7 @@ impl Arm {
         modes: &mut Option<FrictionModes>,
     ) -> Result<bool, PlantError> {
         let u = tau + tau_ext;
-        let sgn_i8 = |v: f64| {
-            if v > 0.0 {
-                1
-            } else if v < 0.0 {
-                -1
-            } else {
-                0
-            }
-        };
+        let sgn_i8 = |v: f64| sgn(v) as i8;
         let mut m: FrictionModes = match modes {
             Some(m) => *m,
             None => std::array::from_fn(|i| sgn_i8(self.x[3 + i])),
