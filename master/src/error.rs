@@ -125,6 +125,16 @@ pub enum Error {
         function: &'static str,
         after: &'static str,
     },
+    #[error(
+        "{unit} ({instance}): the event iteration {when} still asks for new discrete states \
+         after {iterations} fmi2NewDiscreteStates calls"
+    )]
+    EventIterationUnsettled {
+        unit: String,
+        instance: String,
+        when: String,
+        iterations: u32,
+    },
     #[error("{unit}: no variable named `{name}`")]
     UnknownVariable { unit: String, name: String },
     #[error("{unit}: variable `{name}` is {actual}, not {expected}")]

@@ -67,15 +67,28 @@ impl Integrator {
 
 /// After fmi2ExitInitializationMode: the event iteration, then Continuous-Time Mode.
 pub(crate) fn enter_continuous_time_mode(instance: &mut Instance) -> Result<()> {
-    with_integrator(instance, event)
+    with_integrator(instance, |instance, rk| event(instance, rk, None))
 }
 
-/// Event Mode at the current time: the event iteration, Continuous-Time Mode, and the event
-/// indicators there (the reference the next step's are compared with).
-fn event(instance: &mut Instance, rk: &mut Integrator) -> Result<()> {
+/// How many fmi2NewDiscreteStates calls one event may take before the run stops: a unit that
+/// keeps asking for another iteration is refused, not followed forever.
+const MAX_EVENT_ITERATIONS: u32 = 1000;
+
+/// Event Mode at time `t` (`None`: after initialization): the event iteration, Continuous-Time
+/// Mode, and the event indicators there (the reference the next step's are compared with).
+fn event(instance: &mut Instance, rk: &mut Integrator, t: Option<f64>) -> Result<()> {
     rk.next_event_time = None;
-    // A bound, so that a unit that always asks for another iteration cannot hang the run.
-    for _ in 0..1000 {
+    let mut iterations = 0;
+    loop {
+        if iterations == MAX_EVENT_ITERATIONS {
+            return Err(Error::EventIterationUnsettled {
+                unit: instance.fmu().model_identifier().to_owned(),
+                instance: instance.name().to_owned(),
+                when: t.map_or("after initialization".into(), |t| format!("at t = {t}")),
+                iterations,
+            });
+        }
+        iterations += 1;
         let info = instance.call("fmi2NewDiscreteStates", |c| c.new_discrete_states())?;
         rk.next_event_time = (info.next_event_time_defined != 0).then_some(info.next_event_time);
         if info.new_discrete_states_needed == 0 {
@@ -179,7 +192,7 @@ fn integrate(instance: &mut Instance, rk: &mut Integrator, t: f64, h: f64) -> Re
     let time_event = rk.next_event_time.is_some_and(|te| te <= end);
     if enter_event_mode || state_event || time_event {
         instance.status_only("fmi2EnterEventMode", |c| c.enter_event_mode())?;
-        event(instance, rk)?;
+        event(instance, rk, Some(end))?;
     }
     Ok(())
 }

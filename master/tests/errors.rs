@@ -124,6 +124,12 @@ fn master_samples() -> Vec<Error> {
             function: "fmi2DoStep",
             after: "fmi2Terminate",
         },
+        Error::EventIterationUnsettled {
+            unit: unit(),
+            instance: instance(),
+            when: "at t = 0.5".into(),
+            iterations: 1000,
+        },
         Error::UnknownVariable {
             unit: unit(),
             name: "q9".into(),
@@ -228,6 +234,12 @@ fn master_concerns(error: &Error) -> Vec<String> {
         | Error::Call { unit, instance, .. }
         | Error::IllegalCall { unit, instance, .. }
         | Error::ForeignState { unit, instance } => vec![unit.clone(), instance.clone()],
+        Error::EventIterationUnsettled {
+            unit,
+            instance,
+            when,
+            ..
+        } => vec![unit.clone(), instance.clone(), when.clone()],
         Error::UnknownVariable { unit, name }
         | Error::WrongType { unit, name, .. }
         | Error::BadValue { unit, name, .. }
