@@ -48,7 +48,6 @@ pub mod describe;
 pub mod documentation;
 pub mod envelope;
 pub mod export;
-mod export_me;
 pub mod ffi;
 mod instance;
 pub mod logging;
