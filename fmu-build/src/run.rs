@@ -146,6 +146,18 @@ pub fn ssp_system(
     step: Option<f64>,
 ) -> Result<(System, Experiment)> {
     let read = ssp::read(path).with_context(|| format!("cannot read {}", path.display()))?;
+    bind_ssp(read, path, parameters, duration, step)
+}
+
+/// [`ssp_system`] of an SSP file read already (from `path`, which the messages name): for
+/// callers that keep files read once.
+pub fn bind_ssp(
+    read: ssp::SspSystem,
+    path: &Path,
+    parameters: &[(String, String)],
+    duration: Option<f64>,
+    step: Option<f64>,
+) -> Result<(System, Experiment)> {
     let mut system = read.system;
     for (target, value) in parameters {
         system

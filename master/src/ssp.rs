@@ -447,8 +447,8 @@ pub struct SspExperiment {
     pub step_size: Option<f64>,
 }
 
-/// A system read from an `.ssp` file.
-#[derive(Debug)]
+/// A system read from an `.ssp` file (cheap to clone: the units are shared).
+#[derive(Debug, Clone)]
 pub struct SspSystem {
     pub system: System,
     pub experiment: SspExperiment,

@@ -3,14 +3,16 @@
 //! of the bytes they return).
 //!
 //! Every run goes through the same Rust code as the command line: a system of
-//! `fmi_master` and `fmu_build::study`. Units are loaded once per process (per `.fmu` path, and
-//! per folder for the paper loop; again when a file's size or modification time changes) and
+//! `fmi_master` and `fmu_build::study`. Units are loaded once per process (per `.fmu` path, per
+//! `.ssp` file, and per folder for the paper loop; again when a file's size or modification
+//! time changes) and
 //! the GIL is released while the runs go.
 
 use anyhow::{Context, Result};
 use clap::ValueEnum;
+use fmi_master::ssp::SspSystem;
 use fmi_master::{Experiment, Fmu, InstanceOptions, Recording, RunOptions, System};
-use fmu_build::run::{SystemArgs, ssp_system};
+use fmu_build::run::{SystemArgs, bind_ssp};
 use fmu_build::scenario::{ControllerKind, Disturbance, FmuSet};
 use fmu_build::study::{Base, Options, Table, run_study};
 use pyo3::exceptions::PyValueError;
@@ -86,6 +88,15 @@ fn fmu(path: &str) -> Result<Fmu> {
     })
 }
 
+/// The SSP file at `path`, read (its units unpacked and loaded) once per process and again
+/// only when the file changes: `simulate(ssp=...)` then costs the run alone.
+fn ssp_file(path: &Path) -> Result<SspSystem> {
+    static SSPS: Mutex<Vec<(Stamp, SspSystem)>> = Mutex::new(Vec::new());
+    cached(&SSPS, Stamp::of(path, [path.to_owned()]), |p| {
+        fmi_master::ssp::read(p).with_context(|| format!("cannot read {}", p.display()))
+    })
+}
+
 /// The project's units in `dir` (the paper loop's), loaded once per process and again when one
 /// of their files changes.
 fn fmu_set(dir: &Path) -> Result<FmuSet> {
@@ -131,7 +142,14 @@ fn simulate<'py>(
     step: Option<f64>,
 ) -> PyResult<Recorded<'py>> {
     let (system, experiment) = match ssp {
-        Some(path) => ssp_system(&path, &bindings, duration, step).map_err(py_error)?,
+        Some(path) => bind_ssp(
+            ssp_file(&path).map_err(py_error)?,
+            &path,
+            &bindings,
+            duration,
+            step,
+        )
+        .map_err(py_error)?,
         None => {
             let system = (|| -> Result<System> {
                 let mut system = System::new("simulate");

@@ -194,6 +194,22 @@ def test_a_unit_rewritten_in_place_is_loaded_again(tmp_path):
         assert first[c].tobytes() == again[c].tobytes(), c
 
 
+def test_an_ssp_file_is_read_once_and_again_when_rewritten(tmp_path):
+    """`simulate(ssp=...)` reads a file (unpacking and loading its units) once per process,
+    keyed by path, size and modification time, as units are: the same file gives the same run,
+    a file rewritten at the same path is read anew."""
+    path = tmp_path / "loop.ssp"
+    shutil.copy(fmu_dir() / "RobotArm3_RbfSmc.ssp", path)
+    first = robotarm_fmu.simulate(ssp=path, duration=0.2)
+    again = robotarm_fmu.simulate(ssp=path, duration=0.2)
+    assert "RbfSmc.tau[1]" in first and list(again) == list(first)
+    for c in first:
+        assert first[c].tobytes() == again[c].tobytes(), c
+    shutil.copy(fmu_dir() / "RobotArm3_FuzzySmc.ssp", path)
+    other = robotarm_fmu.simulate(ssp=path, duration=0.2)
+    assert "FuzzySmc.tau[1]" in other and "RbfSmc.tau[1]" not in other
+
+
 def test_one_loaded_unit_runs_several_instances_at_once():
     """Two instances of one cached unit in one system, and systems run from several threads at
     once (the runs release the GIL), each give what the unit gives alone."""
