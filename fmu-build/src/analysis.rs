@@ -91,7 +91,7 @@ fn configured<M: CoSimModel>(fmus: &FmuSet, bindings: &[(String, String)]) -> Re
     let prefix = format!("{instance}.");
     let fmu = fmus.get(instance)?;
     let info = fmu.info();
-    if info.guid != fmi_runtime::describe::guid::<M>() {
+    if info.guid != fmi_runtime::table::table::<M>().guid() {
         return Err(anyhow!(
             "{}: the loaded {instance} is not this build's (its GUID differs)",
             fmu.source().display()
@@ -264,6 +264,52 @@ mod tests {
             let got = s.io.ref_point_at(1.25);
             assert_eq!((got.qd, got.dqd, got.ddqd), (want.qd, want.dqd, want.ddqd));
         }
+    }
+
+    /// A unit whose model description is not this build's (another GUID) is refused before
+    /// the analysis reads its settings in-process.
+    #[test]
+    fn a_unit_of_another_build_is_refused() {
+        if units_missing() {
+            return;
+        }
+        let dir = tempfile::tempdir().unwrap();
+        for id in crate::units::ids() {
+            let from = testkit::fmu_dir().join(format!("{id}.fmu"));
+            let to = dir.path().join(format!("{id}.fmu"));
+            if id != "RobotArm3" {
+                std::fs::copy(&from, &to).unwrap();
+                continue;
+            }
+            // The same unit, its description's GUID changed by one character.
+            let mut archive = zip::ZipArchive::new(std::fs::File::open(&from).unwrap()).unwrap();
+            let mut out = zip::ZipWriter::new(std::fs::File::create(&to).unwrap());
+            for k in 0..archive.len() {
+                let mut entry = archive.by_index(k).unwrap();
+                let mut bytes = Vec::new();
+                std::io::Read::read_to_end(&mut entry, &mut bytes).unwrap();
+                if entry.name() == "modelDescription.xml" {
+                    let text = String::from_utf8(bytes).unwrap();
+                    let at = text.find("guid=\"{").unwrap() + 7;
+                    let swapped = if &text[at..at + 1] == "0" { "1" } else { "0" };
+                    bytes = format!("{}{swapped}{}", &text[..at], &text[at + 1..]).into_bytes();
+                }
+                out.start_file(entry.name(), zip::write::SimpleFileOptions::default())
+                    .unwrap();
+                std::io::Write::write_all(&mut out, &bytes).unwrap();
+            }
+            out.finish().unwrap();
+        }
+        let fmus = FmuSet::load(dir.path()).unwrap();
+        let err = settings_of(
+            &Scenario::paper(ControllerKind::Rbf, Disturbance::General),
+            &fmus,
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(err.contains("RobotArm3 is not this build's"), "{err}");
+        // The unchanged copies pass the same check.
+        assert!(configured::<RbfSmc>(&fmus, &[]).is_ok());
     }
 
     #[test]
