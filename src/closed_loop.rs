@@ -188,9 +188,10 @@ pub fn true_f(
     let lam = Vector3::from(*lambda);
     let e = rf.qd - q;
     let de = rf.dqd - dq;
-    params.mass_matrix(q) * (rf.ddqd + lam.component_mul(&de))
-        + params.coriolis(q, dq) * (rf.dqd + lam.component_mul(&e))
-        + params.gravity(q)
+    let (m, c, g) = params.mass_coriolis_gravity(q, dq);
+    m * (rf.ddqd + lam.component_mul(&de))
+        + c * (rf.dqd + lam.component_mul(&e))
+        + g
         + params.friction(dq)
         + params.disturbance(t)
         - tau_ext

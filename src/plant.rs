@@ -538,6 +538,21 @@ impl ArmParams {
         self.gravity_t(&Trig::new(q))
     }
 
+    /// M(q), C(q, dq) and G(q) of one state, from one evaluation of their sines and cosines
+    /// (each equal to what [`Self::mass_matrix`], [`Self::coriolis`], [`Self::gravity`] give).
+    pub fn mass_coriolis_gravity(
+        &self,
+        q: &Vector3<f64>,
+        dq: &Vector3<f64>,
+    ) -> (Matrix3<f64>, Matrix3<f64>, Vector3<f64>) {
+        let t = Trig::new(q);
+        (
+            self.mass_matrix_t(&t),
+            self.coriolis_t(&t, dq),
+            self.gravity_t(&t),
+        )
+    }
+
     /// Friction F_i = fv_i dq_i + fc_i sgn(dq_i), with sgn(0) = 0.
     pub fn friction(&self, dq: &Vector3<f64>) -> Vector3<f64> {
         Vector3::from_fn(|i, _| self.fv[i] * dq[i] + self.fc[i] * sgn(dq[i]))

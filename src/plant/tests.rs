@@ -87,6 +87,18 @@ fn paper_m_c_g_match_hand_computed_values() {
 }
 
 #[test]
+fn m_c_g_together_equal_each_alone_bitwise() {
+    let (q, dq) = (Vector3::from(HQ), Vector3::from(HDQ));
+    for model in [ArmModel::Paper, ArmModel::Planar, ArmModel::Elbow] {
+        let p = params(model);
+        let (m, c, g) = p.mass_coriolis_gravity(&q, &dq);
+        assert_eq!(m, p.mass_matrix(&q), "{model:?}");
+        assert_eq!(c, p.coriolis(&q, &dq), "{model:?}");
+        assert_eq!(g, p.gravity(&q), "{model:?}");
+    }
+}
+
+#[test]
 fn planar_m_c_g_match_hand_computed_values() {
     let p = params(ArmModel::Planar);
     let (q, dq) = (Vector3::from(HQ), Vector3::from(HDQ));
