@@ -154,14 +154,18 @@ pub fn analyse_bound(
     Ok(Analysis { trace, metrics })
 }
 
-/// The three columns `instance.name[1..3]` of a recording.
-fn joints(rec: &Recording, instance: &str, name: &str) -> Result<[Vec<f64>; 3]> {
-    let col = |i: usize| {
-        let c = format!("{instance}.{name}[{i}]");
-        rec.column(&c)
-            .ok_or_else(|| anyhow!("the recording has no column {c}"))
-    };
-    Ok([col(1)?, col(2)?, col(3)?])
+/// The three columns `instance.name[1..3]` of each of `families`, read in one pass.
+fn joints(rec: &Recording, families: &[(&str, &str)]) -> Result<Vec<[Vec<f64>; 3]>> {
+    let names: Vec<String> = families
+        .iter()
+        .flat_map(|(instance, name)| (1..=3).map(move |i| format!("{instance}.{name}[{i}]")))
+        .collect();
+    let mut columns = rec
+        .select(&names)
+        .map_err(|c| anyhow!("the recording has no column {c}"))?
+        .into_iter();
+    let mut next = || columns.next().expect("three columns per family");
+    Ok(families.iter().map(|_| [next(), next(), next()]).collect())
 }
 
 fn at(cols: &[Vec<f64>; 3], k: usize) -> Vector3<f64> {
@@ -173,12 +177,21 @@ fn at(cols: &[Vec<f64>; 3], k: usize) -> Vector3<f64> {
 /// less the external torque the plant also receives. A controller without an `fhat` output (the
 /// fuzzy SMC) gets fhat = 0.
 fn trace(rec: &Recording, controller: &str, settings: &LoopSettings) -> Result<Trace> {
-    let q = joints(rec, "RobotArm3", "q")?;
-    let dq = joints(rec, "RobotArm3", "dq")?;
-    let tau = joints(rec, controller, "tau")?;
-    let e = joints(rec, controller, "e")?;
-    let r = joints(rec, controller, "r")?;
-    let fhat = joints(rec, controller, "fhat").ok();
+    let mut families = vec![
+        ("RobotArm3", "q"),
+        ("RobotArm3", "dq"),
+        (controller, "tau"),
+        (controller, "e"),
+        (controller, "r"),
+    ];
+    let with_fhat = (1..=3).all(|i| rec.columns.contains(&format!("{controller}.fhat[{i}]")));
+    if with_fhat {
+        families.push((controller, "fhat"));
+    }
+    let mut read = joints(rec, &families)?.into_iter();
+    let mut family = || read.next().expect("one per family");
+    let (q, dq, tau, e, r) = (family(), family(), family(), family(), family());
+    let fhat = with_fhat.then(family);
     let h = match rec.time.as_slice() {
         [t0, t1, ..] => t1 - t0,
         _ => return Err(anyhow!("a recording of fewer than two points has no step")),
