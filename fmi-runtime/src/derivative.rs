@@ -21,6 +21,7 @@ fn real_of<M>(var: &Variable<M>, v: Value) -> Result<f64, String> {
 /// the value (e.g. it lies outside the variable's range).
 fn evaluate<M: CoSimModel>(
     model: &M,
+    t: f64,
     (known_vr, known): (usize, &Variable<M>),
     x: Option<f64>,
     unknowns: &[&Variable<M>],
@@ -37,7 +38,7 @@ fn evaluate<M: CoSimModel>(
             return Ok(None);
         }
     }
-    m.calculate();
+    m.calculate(t);
     unknowns
         .iter()
         .map(|u| real_of(u, u.get(&m)))
@@ -53,6 +54,7 @@ fn evaluate<M: CoSimModel>(
 /// `unknowns` and `knowns` are value references (table positions) of Real variables.
 pub fn central_difference<M: CoSimModel>(
     model: &M,
+    t: f64,
     unknowns: &[usize],
     knowns: &[usize],
     dv_known: &[f64],
@@ -87,11 +89,11 @@ pub fn central_difference<M: CoSimModel>(
         let x = real_of(known, known.get(model))?;
         let h = step(x);
         let (xp, xm) = (x + h, x - h);
-        let plus = evaluate(model, (k, known), Some(xp), &unknown_vars)?;
-        let minus = evaluate(model, (k, known), Some(xm), &unknown_vars)?;
+        let plus = evaluate(model, t, (k, known), Some(xp), &unknown_vars)?;
+        let minus = evaluate(model, t, (k, known), Some(xm), &unknown_vars)?;
         let mut base_values = || -> Result<Vec<f64>, String> {
             if base.is_none() {
-                base = evaluate(model, (k, known), None, &unknown_vars)?;
+                base = evaluate(model, t, (k, known), None, &unknown_vars)?;
             }
             base.clone()
                 .ok_or_else(|| "the model cannot be evaluated".to_string())

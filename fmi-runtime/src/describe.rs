@@ -892,12 +892,12 @@ mod tests {
             Ok(())
         }
 
-        fn calculate(&mut self) {
+        fn calculate(&mut self, _t: f64) {
             self.y = self.k * self.u;
         }
 
-        fn do_step(&mut self, _t: f64, _h: f64) -> Result<StepOutcome, String> {
-            self.calculate();
+        fn do_step(&mut self, t: f64, _h: f64) -> Result<StepOutcome, String> {
+            self.calculate(t);
             Ok(StepOutcome::Ok)
         }
     }

@@ -344,7 +344,7 @@ impl<T: CoSimModel> Instance<T> {
 
     pub(crate) fn calculate_if_dirty(&mut self) {
         if self.dirty {
-            self.model.calculate();
+            self.model.calculate(self.time);
             self.dirty = false;
         }
     }
@@ -992,10 +992,11 @@ impl<T: CoSimModel> Instance<T> {
             return Ok(());
         }
         self.calculate_if_dirty();
+        let t = self.time;
         self.model
-            .directional_derivative(&u, &k, dv_known, dv_unknown)
+            .directional_derivative(t, &u, &k, dv_known, dv_unknown)
             .unwrap_or_else(|| {
-                crate::derivative::central_difference(&self.model, &u, &k, dv_known, dv_unknown)
+                crate::derivative::central_difference(&self.model, t, &u, &k, dv_known, dv_unknown)
             })
     }
 

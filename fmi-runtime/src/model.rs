@@ -369,8 +369,12 @@ pub trait CoSimModel: Clone + Send + Serialize + DeserializeOwned + 'static {
     /// An `Err` is reported as fmi2Error with its message.
     fn exit_initialization(&mut self, start_time: f64) -> Result<(), String>;
 
-    /// Recomputes outputs from the state and the current inputs.
-    fn calculate(&mut self) {}
+    /// Recomputes outputs from the state and the current inputs at `t`, the instance's current
+    /// time: the start time until the first step, then the last communication point (the
+    /// runtime keeps it, so a model need not).
+    fn calculate(&mut self, t: f64) {
+        let _ = t;
+    }
 
     /// Called after the master changed tunable parameters once the run is prepared (after
     /// exitInitializationMode): validate the set as a whole and apply it. On `Err` the runtime
@@ -399,7 +403,8 @@ pub trait CoSimModel: Clone + Send + Serialize + DeserializeOwned + 'static {
         None
     }
 
-    /// d(output)/d(input) for the value references given, at the current point:
+    /// d(output)/d(input) for the value references given, at the current point (state, inputs
+    /// and the instance's current time `t`, as [`Self::calculate`] takes it):
     /// `dv_unknown[i] = sum_j d unknown_i / d known_j * dv_known[j]`, where the model knows it
     /// exactly.
     ///
@@ -408,12 +413,13 @@ pub trait CoSimModel: Clone + Send + Serialize + DeserializeOwned + 'static {
     /// are pure functions of state and inputs.
     fn directional_derivative(
         &self,
+        t: f64,
         unknowns: &[usize],
         knowns: &[usize],
         dv_known: &[f64],
         dv_unknown: &mut [f64],
     ) -> Option<Result<(), String>> {
-        let _ = (unknowns, knowns, dv_known, dv_unknown);
+        let _ = (t, unknowns, knowns, dv_known, dv_unknown);
         None
     }
 }

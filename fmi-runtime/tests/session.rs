@@ -31,6 +31,26 @@ fn a_session_steps_the_model_and_reads_its_outputs_by_name() {
     assert_eq!(s.state(), State::StepComplete);
 }
 
+/// The runtime keeps the time and passes it to `calculate`: the start time until the first
+/// step, then each communication point the steps reach.
+#[test]
+fn outputs_are_calculated_at_the_instance_time() {
+    let mut s = Session::<Toy>::new("toy", None);
+    s.setup_experiment(2.5, None).unwrap();
+    s.enter_initialization_mode().unwrap();
+    s.set("u", Value::Real(1.0)).unwrap();
+    s.get("y").unwrap();
+    assert_eq!(s.model().calculated_at, 2.5);
+    s.exit_initialization_mode().unwrap();
+    for k in 0..3 {
+        let t = 2.5 + 0.25 * f64::from(k);
+        s.do_step(t, 0.25).unwrap();
+        s.set("u", Value::Real(2.0)).unwrap();
+        s.get("y").unwrap();
+        assert_eq!(s.model().calculated_at, t + 0.25);
+    }
+}
+
 #[test]
 fn every_rule_of_the_c_abi_holds_in_a_session() {
     let refused: [(&str, Value, &str); 6] = [

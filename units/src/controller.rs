@@ -18,7 +18,8 @@ use fmi_runtime::{Declaration, EnumItem, EnumType, StepOutcome};
 use robotarm::control::{ControlOutput, JointSensitivity, RefPoint, SineReference};
 use serde::{Deserialize, Serialize};
 
-/// Inputs, reference settings and the current communication point of a controller unit.
+/// Inputs and reference settings of a controller unit (the time is the runtime's: it passes
+/// it to `calculate` and `do_step`).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Io {
     /// The inputs q, dq, qd, dqd, ddqd (index with [`Q`] ... [`DDQD`]), in the order of their
@@ -30,9 +31,6 @@ pub struct Io {
     pub omega: f64,
     /// The `reference` enumeration: 1 internal, 2 external.
     pub reference: i32,
-    /// The current communication point [s]: the start time from exitInitializationMode on,
-    /// advanced by every completed doStep (the internal reference is taken at it).
-    pub t: f64,
 }
 
 impl Default for Io {
@@ -43,7 +41,6 @@ impl Default for Io {
             amplitude: s.amplitude,
             omega: s.omega,
             reference: REFERENCE_INTERNAL,
-            t: 0.0,
         }
     }
 }
@@ -78,11 +75,6 @@ impl Io {
             .at(t)
         }
     }
-
-    /// The reference point at the current communication point.
-    pub fn ref_point(&self) -> RefPoint {
-        self.ref_point_at(self.t)
-    }
 }
 
 /// What the shared rows and the directional derivative need from a controller unit.
@@ -95,21 +87,18 @@ pub trait ControllerUnit: fmi_runtime::CoSimModel {
     /// The outputs as the last `calculate` computed them.
     fn outputs(&self) -> &ControlOutput;
     /// Per-joint sensitivities of `[tau, e, r, fhat]` to `[q, dq, qd, dqd, ddqd]` at the current
-    /// state, inputs and communication point.
-    fn sensitivities(&self) -> [JointSensitivity; 3];
+    /// state and inputs, at time `t`.
+    fn sensitivities(&self, t: f64) -> [JointSensitivity; 3];
     /// The sliding-surface gains `(Kv, Lambda)`.
     fn gains(&self) -> [&[f64; 3]; 2];
     fn gains_mut(&mut self) -> [&mut [f64; 3]; 2];
 
-    /// `Some(discard)` when the outputs of the current communication point, the sample a step
+    /// `Some(discard)` when the outputs of the communication point `t`, the sample a step
     /// uses, are not finite: the step is discarded and the state kept.
     #[inline]
-    fn unusable_sample(&self) -> Option<StepOutcome> {
+    fn unusable_sample(&self, t: f64) -> Option<StepOutcome> {
         (!finite_output(self.outputs())).then(|| {
-            StepOutcome::Discard(format!(
-                "the outputs at t = {} are not finite; state kept",
-                self.io().t
-            ))
+            StepOutcome::Discard(format!("the outputs at t = {t} are not finite; state kept"))
         })
     }
 }
@@ -169,7 +158,8 @@ pub fn declare_io<M: ControllerUnit>(
             |s| s.io().inputs.as_flattened(),
             |s| s.io_mut().inputs.as_flattened_mut(),
         );
-    let e_init = ["q[i]", "qd[i]", "reference"];
+    // At a start time t0 > 0 the internal reference A sin(omega t0) enters e as well.
+    let e_init = ["q[i]", "qd[i]", "A[i]", "reference", "omega"];
     let r_init = [
         "q[i]",
         "qd[i]",
@@ -255,12 +245,13 @@ pub fn declare_reference<M: ControllerUnit>(d: &mut Declaration<M>) {
 /// the internal reference the reference inputs have no effect.
 pub fn directional<M: ControllerUnit>(
     m: &M,
+    t: f64,
     unknowns: &[usize],
     knowns: &[usize],
     dv_known: &[f64],
     dv_unknown: &mut [f64],
 ) {
-    let s = m.sensitivities();
+    let s = m.sensitivities(t);
     let external = m.io().external();
     for (slot, &u) in dv_unknown.iter_mut().zip(unknowns) {
         *slot = 0.0;
@@ -271,16 +262,6 @@ pub fn directional<M: ControllerUnit>(
                 *slot += s[joint][family][column] * dv;
             }
         }
-    }
-}
-
-/// What the runtime's check of a restored controller's declared values leaves: the
-/// communication point, which no row holds.
-pub fn check_time(io: &Io) -> Result<(), String> {
-    if io.t.is_finite() {
-        Ok(())
-    } else {
-        Err(format!("the communication point {} is not finite", io.t))
     }
 }
 
@@ -313,11 +294,11 @@ macro_rules! impl_controller_unit {
             fn outputs(&self) -> &::robotarm::control::ControlOutput {
                 &self.out
             }
-            fn sensitivities(&self) -> [::robotarm::control::JointSensitivity; 3] {
+            fn sensitivities(&self, t: f64) -> [::robotarm::control::JointSensitivity; 3] {
                 use $crate::controller::{DQ, Q};
                 let io = &self.io;
                 let (q, dq) = (io.inputs[Q].into(), io.inputs[DQ].into());
-                self.ctrl.sensitivities(&q, &dq, &io.ref_point())
+                self.ctrl.sensitivities(&q, &dq, &io.ref_point_at(t))
             }
             fn gains(&self) -> [&[f64; 3]; 2] {
                 [&self.ctrl.params.kv, &self.ctrl.params.lambda]
@@ -332,28 +313,28 @@ pub(crate) use impl_controller_unit;
 
 /// The [`fmi_runtime::CoSimModel`] items every controller unit implements alike, inside its
 /// `impl CoSimModel` block: `real_types`, `exit_initialization` (validate the whole parameter
-/// set, reset the law's state, take the start time) and the exact [`directional`] derivative.
+/// set, reset the law's state) and the exact [`directional`] derivative.
 macro_rules! controller_model_items {
     () => {
         fn real_types() -> Vec<::fmi_runtime::RealType> {
             $crate::common::real_types()
         }
 
-        fn exit_initialization(&mut self, start_time: f64) -> Result<(), String> {
+        fn exit_initialization(&mut self, _start_time: f64) -> Result<(), String> {
             self.ctrl.params.validate().map_err(|e| e.to_string())?;
             self.ctrl.reset();
-            self.io.t = start_time;
             Ok(())
         }
 
         fn directional_derivative(
             &self,
+            t: f64,
             unknowns: &[usize],
             knowns: &[usize],
             dv_known: &[f64],
             dv_unknown: &mut [f64],
         ) -> Option<Result<(), String>> {
-            $crate::controller::directional(self, unknowns, knowns, dv_known, dv_unknown);
+            $crate::controller::directional(self, t, unknowns, knowns, dv_known, dv_unknown);
             Some(Ok(()))
         }
     };

@@ -76,21 +76,26 @@ impl CoSimModel for FuzzySmc {
         let ctrl =
             Controller::new(FuzzyParams::default()).expect("the default parameters are valid");
         let io = Io::default();
-        let out = ctrl.output(&io.inputs[Q].into(), &io.inputs[DQ].into(), &io.ref_point());
+        let out = ctrl.output(
+            &io.inputs[Q].into(),
+            &io.inputs[DQ].into(),
+            &io.ref_point_at(0.0),
+        );
         Self { ctrl, io, out }
     }
 
-    fn calculate(&mut self) {
+    fn calculate(&mut self, t: f64) {
         let io = &self.io;
-        self.out = self
-            .ctrl
-            .output(&io.inputs[Q].into(), &io.inputs[DQ].into(), &io.ref_point());
+        self.out = self.ctrl.output(
+            &io.inputs[Q].into(),
+            &io.inputs[DQ].into(),
+            &io.ref_point_at(t),
+        );
     }
 
     /// A restored state: valid parameters and inputs, a finite previous sample.
     fn check_restored(&self) -> Result<(), String> {
         self.ctrl.params.validate().map_err(|e| e.to_string())?;
-        crate::controller::check_time(&self.io)?;
         if let Some((r, h)) = self.ctrl.previous
             && (r.iter().any(|x| !x.is_finite()) || !(h.is_finite() && h > 0.0))
         {
@@ -102,13 +107,12 @@ impl CoSimModel for FuzzySmc {
     /// The runtime calculates before every step, so `out` is the sample of the communication
     /// point `t`: its `r` is stored for the next `rdot`, with no evaluation.
     fn do_step(&mut self, t: f64, h: f64) -> Result<StepOutcome, String> {
-        if let Some(discard) = self.unusable_sample() {
+        if let Some(discard) = self.unusable_sample(t) {
             return Ok(discard);
         }
         self.ctrl
             .advance_from_r(h, &self.out.r)
             .map_err(|e| e.to_string())?;
-        self.io.t = t + h;
         Ok(StepOutcome::Ok)
     }
 
@@ -125,7 +129,7 @@ mod tests {
     use crate::test_support::{
         check_declared_types, check_declared_types_exist, check_rows_are_described, elem, get,
         names, per_joint_names, real, refused_after_initialization, set_and_calculate as set,
-        set_inputs,
+        set_inputs, set_inputs_at,
     };
     use robotarm::control::SineReference;
 
@@ -223,11 +227,11 @@ mod tests {
         let mut c = Controller::new(FuzzyParams::default()).unwrap();
         let sr = SineReference::default();
         let h = 1e-3;
+        let mut t = 0.0;
         for k in 0..30 {
-            let t = m.io.t;
             let q = [0.001 * k as f64, 0.0, -0.0005 * k as f64];
             let dq = [0.0, 0.01 * (k % 3) as f64, 0.0];
-            set_inputs(&mut m, q, dq);
+            set_inputs_at(&mut m, t, q, dq);
             let want = c.output(&q.into(), &dq.into(), &sr.at(t));
             for i in 0..3 {
                 assert_eq!(real(&m, &elem("tau", i)), want.tau[i]);
@@ -235,15 +239,15 @@ mod tests {
                 assert_eq!(real(&m, &elem("r", i)), want.r[i]);
             }
             // repeatable at one time point
-            set_inputs(&mut m, [0.3, 0.2, 0.1], [0.0; 3]);
-            set_inputs(&mut m, q, dq);
+            set_inputs_at(&mut m, t, [0.3, 0.2, 0.1], [0.0; 3]);
+            set_inputs_at(&mut m, t, q, dq);
             assert_eq!(real(&m, "tau[2]"), want.tau[1]);
             assert_eq!(m.step(t, h), Ok(StepOutcome::Ok));
             c.advance(h, &q.into(), &dq.into(), &sr.at(t)).unwrap();
             assert_eq!(m.controller(), &c);
+            t += h;
         }
         assert!(m.controller().previous.is_some());
-        assert!((m.io.t - 30.0 * h).abs() < 1e-12);
     }
 
     #[test]
@@ -304,6 +308,7 @@ mod tests {
             }
             crate::test_support::directional_matches_central_difference(
                 &m,
+                0.0,
                 &outs,
                 &inputs,
                 (1e-8, 1e-4),
@@ -314,16 +319,16 @@ mod tests {
             let (jq, jdq) = robotarm::control::tau_jacobians(&m.controller().sensitivities(
                 &m.io.inputs[Q].into(),
                 &m.io.inputs[DQ].into(),
-                &m.io.ref_point(),
+                &m.io.ref_point_at(0.0),
             ));
             for i in 0..3 {
                 let mut dv = [0.0; 2];
                 let tau = vr(&elem("tau", i));
-                m.directional_derivative(&[tau, tau], &[i, 3 + i], &[1.0, 0.0], &mut dv)
+                m.directional_derivative(0.0, &[tau, tau], &[i, 3 + i], &[1.0, 0.0], &mut dv)
                     .expect("an exact derivative")
                     .unwrap();
                 assert_eq!(dv[0], jq[(i, i)]);
-                m.directional_derivative(&[tau], &[3 + i], &[1.0], &mut dv[1..])
+                m.directional_derivative(0.0, &[tau], &[3 + i], &[1.0], &mut dv[1..])
                     .expect("an exact derivative")
                     .unwrap();
                 assert_eq!(dv[1], jdq[(i, i)]);

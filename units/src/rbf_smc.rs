@@ -199,8 +199,11 @@ impl CoSimModel for RbfSmc {
     fn new(_resources: Option<&std::path::Path>) -> Self {
         let ctrl = Controller::new(RbfParams::default()).expect("the default parameters are valid");
         let io = Io::default();
-        let (out, basis) =
-            ctrl.output_with_basis(&io.inputs[Q].into(), &io.inputs[DQ].into(), &io.ref_point());
+        let (out, basis) = ctrl.output_with_basis(
+            &io.inputs[Q].into(),
+            &io.inputs[DQ].into(),
+            &io.ref_point_at(0.0),
+        );
         Self {
             ctrl,
             io,
@@ -210,18 +213,17 @@ impl CoSimModel for RbfSmc {
         }
     }
 
-    fn calculate(&mut self) {
+    fn calculate(&mut self, t: f64) {
         self.out = self.ctrl.output_into(
             &self.io.inputs[Q].into(),
             &self.io.inputs[DQ].into(),
-            &self.io.ref_point(),
+            &self.io.ref_point_at(t),
             &mut self.basis,
         );
     }
 
     fn check_restored(&self) -> Result<(), String> {
         self.ctrl.params.validate().map_err(|e| e.to_string())?;
-        crate::controller::check_time(&self.io)?;
         if self.ctrl.weights.iter().flatten().any(|w| !w.is_finite()) {
             return Err("the network weights are not finite".into());
         }
@@ -243,7 +245,7 @@ impl CoSimModel for RbfSmc {
     /// with the inputs of that point; here they are only bounded (and evaluated if the bound is
     /// not conclusive), so that a step after which they would not be finite is still discarded.
     fn do_step(&mut self, t: f64, h: f64) -> Result<StepOutcome, String> {
-        if let Some(discard) = self.unusable_sample() {
+        if let Some(discard) = self.unusable_sample(t) {
             return Ok(discard);
         }
         // The usual case: the bounds kept from earlier steps, grown by this step, show that W
@@ -255,7 +257,6 @@ impl CoSimModel for RbfSmc {
                     .adapt_in_place(h, &self.out.r, &self.basis)
                     .map_err(|e| e.to_string())?;
                 self.w_bounds = Some(grown);
-                self.io.t = t + h;
                 return Ok(StepOutcome::Ok);
             }
         }
@@ -288,7 +289,6 @@ impl CoSimModel for RbfSmc {
         }
         // The exact sums are the next steps' bounds (when they did not overflow).
         self.w_bounds = w_sums.iter().all(|s| s.is_finite()).then_some(w_sums);
-        self.io.t = t + h;
         Ok(StepOutcome::Ok)
     }
 
@@ -305,7 +305,8 @@ mod tests {
     use crate::test_support::{
         check_declared_types, check_declared_types_exist, check_rows_are_described,
         check_variabilities, elem, get, int, names, per_joint_names, real,
-        refused_after_initialization, set_and_calculate as set, set_inputs,
+        refused_after_initialization, set_and_calculate as set, set_and_calculate_at, set_inputs,
+        set_inputs_at,
     };
     use robotarm::control::SineReference;
 
@@ -478,9 +479,9 @@ mod tests {
         m.exit(0.0).unwrap();
         n.exit(0.0).unwrap();
         for k in 0..10 {
-            let t = m.io.t;
-            set_inputs(&mut m, [0.01 * k as f64, 0.0, -0.02], [0.0, 0.1, 0.0]);
-            set_inputs(&mut n, [0.01 * k as f64, 0.0, -0.02], [0.0, 0.1, 0.0]);
+            let t = 1e-2 * k as f64;
+            set_inputs_at(&mut m, t, [0.01 * k as f64, 0.0, -0.02], [0.0, 0.1, 0.0]);
+            set_inputs_at(&mut n, t, [0.01 * k as f64, 0.0, -0.02], [0.0, 0.1, 0.0]);
             m.step(t, 1e-2).unwrap();
             n.step(t, 1e-2).unwrap();
         }
@@ -500,15 +501,11 @@ mod tests {
         .unwrap();
         let sr = SineReference::default();
         let h = 1e-3;
+        let mut t = 0.0;
         for k in 0..40 {
-            let t = m.io.t;
-            assert!(
-                (t - k as f64 * h).abs() < 1e-12,
-                "time is kept by the model"
-            );
             let q = [0.01 * k as f64, -0.002 * k as f64, 0.0];
             let dq = [0.1, 0.0, -0.05 * (k % 4) as f64];
-            set_inputs(&mut m, q, dq);
+            set_inputs_at(&mut m, t, q, dq);
             let rf = sr.at(t);
             let want = c.output(&q.into(), &dq.into(), &rf);
             for i in 0..3 {
@@ -520,16 +517,13 @@ mod tests {
             assert_eq!(m.step(t, h), Ok(StepOutcome::Ok));
             c.advance(h, &q.into(), &dq.into(), &rf).unwrap();
             assert_eq!(m.controller(), &c);
+            t += h;
         }
         assert!(real(&m, "fhat[1]").abs() > 0.0, "the network has learnt");
         // the outputs after the step, calculated as the runtime does before the next read, are
         // those of the new time and weights
-        m.calculate();
-        let want = c.output(
-            &m.io.inputs[Q].into(),
-            &m.io.inputs[DQ].into(),
-            &sr.at(m.io.t),
-        );
+        m.calculate(t);
+        let want = c.output(&m.io.inputs[Q].into(), &m.io.inputs[DQ].into(), &sr.at(t));
         assert_eq!(real(&m, "tau[2]"), want.tau[1]);
     }
 
@@ -537,9 +531,15 @@ mod tests {
     fn outputs_are_repeatable_between_sets_at_one_time_point() {
         let mut m = RbfSmc::new(None);
         m.exit(0.0).unwrap();
+        let t = 5e-2;
         for k in 0..5 {
-            set_inputs(&mut m, [0.02 * k as f64, 0.0, 0.1], [0.0, -0.1, 0.05]);
-            m.step(m.io.t, 1e-2).unwrap();
+            set_inputs_at(
+                &mut m,
+                1e-2 * k as f64,
+                [0.02 * k as f64, 0.0, 0.1],
+                [0.0, -0.1, 0.05],
+            );
+            m.step(1e-2 * k as f64, 1e-2).unwrap();
         }
         let read = |m: &RbfSmc| -> Vec<f64> {
             table()
@@ -552,16 +552,16 @@ mod tests {
                 .collect()
         };
         let (a, b) = ([0.05, -0.01, 0.2], [0.3, 0.2, -0.1]);
-        set_inputs(&mut m, a, b);
+        set_inputs_at(&mut m, t, a, b);
         let first = read(&m);
         let weights = m.controller().weights;
-        set_inputs(&mut m, b, a);
+        set_inputs_at(&mut m, t, b, a);
         let other = read(&m);
         assert_ne!(first, other);
-        set_inputs(&mut m, a, b);
+        set_inputs_at(&mut m, t, a, b);
         assert_eq!(read(&m), first);
-        m.calculate();
-        m.calculate();
+        m.calculate(t);
+        m.calculate(t);
         assert_eq!(read(&m), first);
         assert_eq!(
             m.controller().weights,
@@ -686,14 +686,13 @@ mod tests {
         assert_eq!(m.step(0.0, 1e-3), Ok(StepOutcome::Ok));
         assert!(m.controller().weights[0][0] > 1e304);
         // r = 10.2 over a step of 1 s: W would overflow
-        set(&mut m, "dq[1]", Value::Real(-10.0)).unwrap();
+        set_and_calculate_at(&mut m, 1e-3, "dq[1]", Value::Real(-10.0)).unwrap();
         let before = m.clone();
-        match m.step(m.io.t, 1.0) {
+        match m.step(1e-3, 1.0) {
             Ok(StepOutcome::Discard(msg)) => assert!(msg.contains("state kept"), "{msg}"),
             other => panic!("expected a discard, got {other:?}"),
         }
         assert_eq!(m.controller(), before.controller(), "weights kept");
-        assert_eq!(m.io.t, before.io.t, "time kept");
         assert_eq!(m.out, before.out, "outputs kept");
         // finite weights whose sum overflows: the outputs after the step would be infinite
         let mut n = RbfSmc::new(None);
@@ -717,8 +716,8 @@ mod tests {
         assert_eq!(n.controller(), before.controller());
         // caller errors: a bad step size
         let kept = m.controller().clone();
-        assert!(m.step(m.io.t, 0.0).is_err());
-        assert!(m.step(m.io.t, f64::NAN).is_err());
+        assert!(m.step(1e-3, 0.0).is_err());
+        assert!(m.step(1e-3, f64::NAN).is_err());
         assert_eq!(m.controller(), &kept);
     }
 
@@ -747,8 +746,9 @@ mod tests {
             }
             exact.w_bounds = None;
             quick_steps += usize::from(quick.w_bounds.is_some());
-            assert_eq!(quick.step(quick.io.t, 1e-3), Ok(StepOutcome::Ok));
-            assert_eq!(exact.step(exact.io.t, 1e-3), Ok(StepOutcome::Ok));
+            let t = 1e-3 * k as f64;
+            assert_eq!(quick.step(t, 1e-3), Ok(StepOutcome::Ok));
+            assert_eq!(exact.step(t, 1e-3), Ok(StepOutcome::Ok));
             assert_eq!(bits(&quick), bits(&exact), "step {k}");
             let bounds = quick.w_bounds.expect("kept");
             let n = quick.ctrl.params.nodes;
@@ -787,13 +787,15 @@ mod tests {
             for (k, &x) in inputs.iter().enumerate() {
                 set(&mut m, &t[k].name, Value::Real(x)).unwrap();
             }
-            for _ in 0..50 {
-                m.step(m.io.t, 1e-2).unwrap();
+            for k in 0..50 {
+                m.step(1e-2 * k as f64, 1e-2).unwrap();
             }
+            let now = 0.5;
             assert!(real(&m, "fhat[1]").abs() > 1e-3, "the weights matter");
             // exactly zero off the joint, and for an unused reference input
             crate::test_support::directional_matches_central_difference(
                 &m,
+                now,
                 &outs,
                 &inputs,
                 (1e-6, 1e-5),
@@ -804,22 +806,22 @@ mod tests {
             let (jq, jdq) = robotarm::control::tau_jacobians(&m.controller().sensitivities(
                 &m.io.inputs[Q].into(),
                 &m.io.inputs[DQ].into(),
-                &m.io.ref_point(),
+                &m.io.ref_point_at(now),
             ));
             for i in 0..3 {
                 let mut dv = [0.0; 2];
                 let tau = vr(&elem("tau", i));
-                m.directional_derivative(&[tau], &[i], &[1.0], &mut dv[..1])
+                m.directional_derivative(now, &[tau], &[i], &[1.0], &mut dv[..1])
                     .expect("an exact derivative")
                     .unwrap();
-                m.directional_derivative(&[tau], &[3 + i], &[1.0], &mut dv[1..])
+                m.directional_derivative(now, &[tau], &[3 + i], &[1.0], &mut dv[1..])
                     .expect("an exact derivative")
                     .unwrap();
                 assert_eq!(dv, [jq[(i, i)], jdq[(i, i)]]);
             }
             // a combined seed is the weighted sum
             let mut both = [0.0; 1];
-            m.directional_derivative(&[15], &[0, 3], &[2.0, -1.0], &mut both)
+            m.directional_derivative(now, &[15], &[0, 3], &[2.0, -1.0], &mut both)
                 .expect("an exact derivative")
                 .unwrap();
             assert!((both[0] - (2.0 * jq[(0, 0)] - jdq[(0, 0)])).abs() < 1e-12);
@@ -833,7 +835,7 @@ mod tests {
         m.exit(0.0).unwrap();
         let mut dv = [9.0; 2];
         // d r[1] / d q[1] = -Lambda[1] = -5, exactly; d e[1] / d q[1] = -1.
-        m.directional_derivative(&[vr("r[1]"), vr("e[1]")], &[0], &[1.0], &mut dv)
+        m.directional_derivative(0.0, &[vr("r[1]"), vr("e[1]")], &[0], &[1.0], &mut dv)
             .expect("an exact derivative")
             .unwrap();
         assert_eq!(dv, [-5.0, -1.0]);

@@ -39,11 +39,22 @@ pub fn set<M: CoSimModel>(m: &mut M, name: &str, x: Value) -> Result<(), String>
     table.set(m, vr, x)
 }
 
-/// Sets through the table and recalculates, as the runtime does before the next read.
-pub fn set_and_calculate<M: CoSimModel>(m: &mut M, name: &str, x: Value) -> Result<(), String> {
+/// Sets through the table and recalculates at time `t`, as the runtime does before the next
+/// read.
+pub fn set_and_calculate_at<M: CoSimModel>(
+    m: &mut M,
+    t: f64,
+    name: &str,
+    x: Value,
+) -> Result<(), String> {
     let r = set(m, name, x);
-    m.calculate();
+    m.calculate(t);
     r
+}
+
+/// [`set_and_calculate_at`] the tests' start time, 0.
+pub fn set_and_calculate<M: CoSimModel>(m: &mut M, name: &str, x: Value) -> Result<(), String> {
+    set_and_calculate_at(m, 0.0, name, x)
 }
 
 /// The value of the Real variable called `name`.
@@ -62,21 +73,28 @@ pub fn int<M: CoSimModel>(m: &M, name: &str) -> i32 {
     }
 }
 
-/// Sets the measured inputs `q[i]`, `dq[i]` of a controller unit ([`set_and_calculate`]).
-pub fn set_inputs<M: CoSimModel>(m: &mut M, q: [f64; 3], dq: [f64; 3]) {
+/// Sets the measured inputs `q[i]`, `dq[i]` of a controller unit at time `t`
+/// ([`set_and_calculate_at`]).
+pub fn set_inputs_at<M: CoSimModel>(m: &mut M, t: f64, q: [f64; 3], dq: [f64; 3]) {
     for i in 0..3 {
-        set_and_calculate(m, &elem("q", i), Value::Real(q[i])).unwrap();
-        set_and_calculate(m, &elem("dq", i), Value::Real(dq[i])).unwrap();
+        set_and_calculate_at(m, t, &elem("q", i), Value::Real(q[i])).unwrap();
+        set_and_calculate_at(m, t, &elem("dq", i), Value::Real(dq[i])).unwrap();
     }
 }
 
+/// [`set_inputs_at`] the tests' start time, 0.
+pub fn set_inputs<M: CoSimModel>(m: &mut M, q: [f64; 3], dq: [f64; 3]) {
+    set_inputs_at(m, 0.0, q, dq)
+}
+
 /// The directional derivative of a controller unit's outputs `outs` with respect to each of
-/// its inputs (value references `0..N_INPUT_ROWS`, at the values `inputs`), against a central
+/// its inputs (value references `0..N_INPUT_ROWS`, at the values `inputs`, at time `now`), against a central
 /// difference of step `d` through the table (relative tolerance `tol`); exactly 0 for an
 /// output of another joint and for an input `unused` says does not enter the law. `context`
 /// starts every failure message.
 pub fn directional_matches_central_difference<M: crate::controller::ControllerUnit>(
     m: &M,
+    now: f64,
     outs: &[usize],
     inputs: &[f64],
     (d, tol): (f64, f64),
@@ -87,13 +105,18 @@ pub fn directional_matches_central_difference<M: crate::controller::ControllerUn
     let t = M::variables();
     for known in 0..N_INPUT_ROWS {
         let mut dv = vec![0.0; outs.len()];
-        m.directional_derivative(outs, &[known], &[1.0], &mut dv)
+        m.directional_derivative(now, outs, &[known], &[1.0], &mut dv)
             .expect("an exact derivative")
             .unwrap();
         let shifted = |sg: f64| {
             let mut mm = m.clone();
-            set_and_calculate(&mut mm, &t[known].name, Value::Real(inputs[known] + sg * d))
-                .unwrap();
+            set_and_calculate_at(
+                &mut mm,
+                now,
+                &t[known].name,
+                Value::Real(inputs[known] + sg * d),
+            )
+            .unwrap();
             outs.iter()
                 .map(|&o| real(&mm, &t[o].name))
                 .collect::<Vec<_>>()
@@ -207,19 +230,21 @@ pub fn families<M: CoSimModel>() -> Vec<(String, std::ops::Range<usize>)> {
 }
 
 /// A bare model driven as the runtime drives an instance: outputs calculated before a step and
-/// after any change (the runtime calculates before the next read), so that a test may read
-/// them straight from the model.
+/// after any change (the runtime calculates before the next read), at the time the runtime
+/// would pass (the start, then `t + h` after a completed step, `t` after any other outcome),
+/// so that a test may read them straight from the model.
 pub trait Drive: CoSimModel {
     fn exit(&mut self, start_time: f64) -> Result<(), String> {
         self.exit_initialization(start_time)?;
-        self.calculate();
+        self.calculate(start_time);
         Ok(())
     }
 
     fn step(&mut self, t: f64, h: f64) -> Result<fmi_runtime::StepOutcome, String> {
-        self.calculate();
+        self.calculate(t);
         let outcome = self.do_step(t, h);
-        self.calculate();
+        let completed = outcome == Ok(fmi_runtime::StepOutcome::Ok);
+        self.calculate(if completed { t + h } else { t });
         outcome
     }
 }

@@ -51,6 +51,8 @@ pub struct Toy {
     pub discard: bool,
     pub limit: i32,
     pub resources: String,
+    /// The time the runtime passed to the last `calculate`.
+    pub calculated_at: f64,
 }
 
 static MODES: [EnumItem; 2] = [
@@ -241,6 +243,7 @@ impl CoSimModel for Toy {
             discard: false,
             limit: 10,
             resources: resources.map_or(String::new(), |p| p.display().to_string()),
+            calculated_at: f64::NAN,
         }
     }
 
@@ -263,11 +266,12 @@ impl CoSimModel for Toy {
         Ok(())
     }
 
-    fn calculate(&mut self) {
+    fn calculate(&mut self, t: f64) {
         if self.label == PANIC_IN_CALCULATE {
             panic!("toy calculation exploded");
         }
         self.y = self.x + self.gain * self.u;
+        self.calculated_at = t;
     }
 
     fn do_step(&mut self, t: f64, h: f64) -> Result<StepOutcome, String> {
