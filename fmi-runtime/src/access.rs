@@ -6,7 +6,7 @@
 //! state bitmask and two finite bounds. The rule is written once here ([`may_set_in`]); the
 //! instance words every refusal from the row itself, out of line.
 
-use crate::model::{Causality, VarType, Variability, Variable};
+use crate::model::{Causality, Place, VarType, Variability, Variable};
 use crate::state::State;
 
 /// The FMI type of a get/set call.
@@ -64,35 +64,46 @@ pub(crate) fn may_set_in(
         }
 }
 
-/// One row, as the hot checks see it.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub(crate) struct Access {
+/// One row, as the hot checks see it (and, for a row in a slice of Reals, where its value is:
+/// the quick paths of fmi2GetReal/fmi2SetReal then never touch the wide [`Variable`] row).
+pub(crate) struct Access<M> {
     pub kind: Kind,
-    /// The declaration the row came from: consecutive rows of one family are consecutive
-    /// elements of its storage.
-    pub family: u32,
     /// A parameter (a set of it during the run goes through [`crate::CoSimModel::tuned`]).
     pub parameter: bool,
     /// The states ([`State::bit`]) in which the row may be set; 0 when it never may.
     pub settable_in: u16,
-    /// A Real value is accepted when `lo <= x && x <= hi`: the row's `min`/`max` clamped to the
-    /// finite doubles, so that NaN and both infinities fail the same two comparisons, exactly
-    /// as "finite and not below min and not above max" does. Unused for other types.
-    pub lo: f64,
-    pub hi: f64,
+    /// The states in which the quick path of fmi2SetReal may write the row: `settable_in`,
+    /// less the running states for a parameter (whose set then goes through `tuned`).
+    pub quick_set_in: u16,
     /// The end (exclusive) of the run of consecutive rows from this one that come from the same
     /// declaration (so have the same type, permission and bounds, and consecutive storage): a
     /// call on consecutive references inside it is checked once for the type and permission,
     /// then value by value for the bounds only, and moves its values with one copy.
     pub alike_until: u32,
+    /// The row's element of the slice `read`/`write` give (`Variable::index`; a row whose
+    /// index does not fit in a `u32` has neither).
+    pub index: u32,
+    /// A Real value is accepted when `lo <= x && x <= hi`: the row's `min`/`max` clamped to the
+    /// finite doubles, so that NaN and both infinities fail the same two comparisons, exactly
+    /// as "finite and not below min and not above max" does. Unused for other types.
+    pub lo: f64,
+    pub hi: f64,
+    /// The slice of a Real row held in [`Place::Reals`]; `None` for every other row.
+    pub read: Option<fn(&M) -> &[f64]>,
+    /// Its writer, when the declaration gives one.
+    pub write: Option<fn(&mut M) -> &mut [f64]>,
 }
 
-/// The packed rows of a table, with their runs of alike rows.
-pub(crate) fn pack<M>(variables: &[Variable<M>]) -> Vec<Access> {
-    let mut access: Vec<Access> = variables.iter().map(Access::of).collect();
+/// The packed rows of a table, with their runs of alike rows (the rows of one declaration
+/// whose checks answer the same).
+pub(crate) fn pack<M>(variables: &[Variable<M>]) -> Vec<Access<M>> {
+    let mut access: Vec<Access<M>> = variables.iter().map(Access::of).collect();
     let mut end = access.len();
     for i in (0..access.len()).rev() {
-        if i + 1 < access.len() && !access[i].checks_like(&access[i + 1]) {
+        if i + 1 < access.len()
+            && !(variables[i].family == variables[i + 1].family
+                && access[i].checks_like(&access[i + 1]))
+        {
             end = i + 1;
         }
         access[i].alike_until = u32::try_from(end).unwrap_or(u32::MAX);
@@ -100,11 +111,16 @@ pub(crate) fn pack<M>(variables: &[Variable<M>]) -> Vec<Access> {
     access
 }
 
-impl Access {
-    pub(crate) fn of<M>(var: &Variable<M>) -> Access {
+impl<M> Access<M> {
+    pub(crate) fn of(var: &Variable<M>) -> Access<M> {
         let settable_in = State::ALL
             .iter()
             .filter(|s| may_set_in(var.causality, var.variability, var.writable(), **s))
+            .fold(0, |mask, s| mask | s.bit());
+        let parameter = var.causality == Causality::Parameter;
+        let running = State::ALL
+            .iter()
+            .filter(|s| s.is_running())
             .fold(0, |mask, s| mask | s.bit());
         let (lo, hi) = match var.var_type {
             // `f64::max`/`min` ignore a NaN bound, as the comparisons with one do.
@@ -123,21 +139,33 @@ impl Access {
             ),
             _ => (f64::NAN, f64::NAN),
         };
+        let kind = Kind::of(&var.var_type);
+        let index = u32::try_from(var.index).ok();
+        let (read, write) = match (var.place, index) {
+            (Place::Reals { read, write }, Some(_)) if kind == Kind::Real => (Some(read), write),
+            _ => (None, None),
+        };
         Access {
-            kind: Kind::of(&var.var_type),
-            family: var.family,
-            parameter: var.causality == Causality::Parameter,
+            kind,
+            parameter,
             settable_in,
+            quick_set_in: if parameter {
+                settable_in & !running
+            } else {
+                settable_in
+            },
+            alike_until: 0,
+            index: index.unwrap_or(0),
             lo,
             hi,
-            alike_until: 0,
+            read,
+            write,
         }
     }
 
     /// Whether the checks of a get/set call answer the same for both rows.
-    fn checks_like(&self, other: &Access) -> bool {
-        self.family == other.family
-            && self.parameter == other.parameter
+    fn checks_like(&self, other: &Access<M>) -> bool {
+        self.parameter == other.parameter
             && self.kind == other.kind
             && self.settable_in == other.settable_in
             && self.lo.to_bits() == other.lo.to_bits()
@@ -167,7 +195,6 @@ impl Access {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::model::Place;
 
     fn row(min: Option<f64>, max: Option<f64>) -> Variable<()> {
         Variable {

@@ -485,76 +485,64 @@ impl<T: CoSimModel> Instance<T> {
     /// anything): value by value then, which also finds and reports a non-finite value.
     #[inline]
     fn read_block(&self, vrs: &[fmi2ValueReference], out: &mut [f64]) -> bool {
-        match self.real_block(vrs) {
-            Some(block) => copy_finite(vrs, block, out),
-            None => vrs.len() >= 2 && self.read_runs(vrs, out),
+        let table: &'static Table<T> = self.table;
+        let Some(&first) = vrs.first() else {
+            return false;
+        };
+        let Some(access) = table.access(first as usize) else {
+            return false;
+        };
+        let Some(read) = access.read else {
+            return false;
+        };
+        if !access.covers(first as usize, vrs.len()) {
+            return self.read_runs(vrs, out);
+        }
+        let start = access.index as usize;
+        match read(&self.model).get(start..start + vrs.len()) {
+            Some(block) => copy_counted_finite(first, vrs, block, out),
+            None => false,
         }
     }
 
-    /// [`Self::read_block`] over several runs (out of line: the one-run case stays small).
+    /// [`Self::read_block`] over several runs (out of line: the one-run case stays small). The
+    /// references are checked to count up once, first; each run then starts at the row after
+    /// the last one read (a reference past `u32::MAX` is no row).
     #[inline(never)]
     fn read_runs(&self, vrs: &[fmi2ValueReference], out: &mut [f64]) -> bool {
-        let (mut vrs, mut out) = (vrs, out);
-        while let Some(&first) = vrs.first() {
-            let Some((block, n)) = self.real_run(first as usize, vrs.len()) else {
+        let Some(&first) = vrs.first() else {
+            return false;
+        };
+        if vrs.len() != out.len() || !counts_up(vrs, first) {
+            return false;
+        }
+        let (mut row, mut out) = (first as usize, out);
+        while !out.is_empty() {
+            let Some(access) = self.table.access(row) else {
                 return false;
             };
-            if !copy_finite(&vrs[..n], block, &mut out[..n]) {
+            let Some(read) = access.read else {
+                return false;
+            };
+            // The rest of the run from `row`: never empty, a run ends after its first row
+            // (`pack` gives every row an end past it; a row at `u32::MAX` would get 0 here).
+            let n = (access.alike_until as usize)
+                .wrapping_sub(row)
+                .min(out.len());
+            if n == 0 {
                 return false;
             }
-            (vrs, out) = (&vrs[n..], &mut out[n..]);
+            let start = access.index as usize;
+            let Some(block) = read(&self.model).get(start..start + n) else {
+                return false;
+            };
+            let (head, rest) = std::mem::take(&mut out).split_at_mut(n);
+            if !copy_finite(block, head) {
+                return false;
+            }
+            (row, out) = (row + n, rest);
         }
         true
-    }
-
-    /// The model's storage of the Real rows `vrs[0]..vrs[0] + vrs.len()` when they are one run
-    /// of one declared slice. Whether `vrs` are those references is for the caller to check.
-    #[inline]
-    fn real_block(&self, vrs: &[fmi2ValueReference]) -> Option<&[f64]> {
-        let (first, _) = self.alike_span(vrs, Kind::Real)?;
-        let var = &self.table.variables[first];
-        match var.place {
-            Place::Reals { read, .. } => read(&self.model).get(var.index..var.index + vrs.len()),
-            _ => None,
-        }
-    }
-
-    /// The model's storage of the Real rows from `first` to the end of their run of one
-    /// declared slice, at most `left` of them, and how many that is. Whether the references
-    /// asked for are those rows is for the caller to check.
-    #[inline]
-    fn real_run(&self, first: usize, left: usize) -> Option<(&[f64], usize)> {
-        let access = self.table.access(first)?;
-        if access.kind != Kind::Real {
-            return None;
-        }
-        let n = (access.alike_until as usize)
-            .saturating_sub(first)
-            .min(left);
-        if n == 0 {
-            return None;
-        }
-        let var = &self.table.variables[first];
-        match var.place {
-            Place::Reals { read, .. } => {
-                Some((read(&self.model).get(var.index..var.index + n)?, n))
-            }
-            _ => None,
-        }
-    }
-
-    /// `vrs[0]` and its packed row when `vrs` has at least two references and the rows
-    /// `vrs[0]..vrs[0] + vrs.len()` lie within one run of alike rows of type `kind`: if `vrs`
-    /// are those rows (the caller checks, in its own pass over them), one check of the packed
-    /// row stands for every row.
-    #[inline]
-    fn alike_span(&self, vrs: &[fmi2ValueReference], kind: Kind) -> Option<(usize, &Access)> {
-        if vrs.len() < 2 {
-            return None;
-        }
-        let first = vrs[0] as usize;
-        let access = self.table.access(first)?;
-        (access.kind == kind && access.covers(first, vrs.len())).then_some((first, access))
     }
 
     /// fmi2SetReal's path: writes `values` to the Real variables `vrs` (same length). Every
@@ -665,20 +653,23 @@ impl<T: CoSimModel> Instance<T> {
     /// in this state, and every value is accepted: `true`; else `false`, nothing written.
     #[inline]
     fn write_block(&mut self, vrs: &[fmi2ValueReference], values: &[f64]) -> bool {
-        let state = self.state;
-        if let Some((first, access)) = self.alike_span(vrs, Kind::Real)
-            && access.settable(state)
-            && !(access.parameter && state.is_running())
+        let table: &'static Table<T> = self.table;
+        let Some(&first) = vrs.first() else {
+            return false;
+        };
+        let Some(access) = table.access(first as usize) else {
+            return false;
+        };
+        if let Some(write) = access.write
+            && access.covers(first as usize, vrs.len())
+            && access.quick_set_in & self.state.bit() != 0
             && consecutive_and_accepted(vrs, values, access)
+            && let start = access.index as usize
+            && let Some(block) = write(&mut self.model).get_mut(start..start + vrs.len())
         {
-            let var = &self.table.variables[first];
-            if let Place::Reals { write: Some(w), .. } = var.place
-                && let Some(block) = w(&mut self.model).get_mut(var.index..var.index + vrs.len())
-            {
-                block.copy_from_slice(values);
-                self.dirty = true;
-                return true;
-            }
+            block.copy_from_slice(values);
+            self.dirty = true;
+            return true;
         }
         false
     }
@@ -1113,13 +1104,18 @@ impl<T: CoSimModel> Instance<T> {
     }
 }
 
-/// Copies `block` into `out` while `vrs` count up from `vrs[0]` (not empty) and every value is
-/// finite: `false` at the first that does not. The run was found from its first reference and
-/// the count alone, so the order is checked with the values, in the copy (a loop that stops
-/// early, cheaper than a call to memcpy for the few values of a run).
+/// Copies `block` into `out` while `vrs` count up from `first` and every value is finite:
+/// `false` at the first that does not. The run was found from its first reference and the count
+/// alone, so the order is checked with the values, in the copy (a loop that stops early,
+/// cheaper than a call to memcpy for the few values of a run).
 #[inline]
-fn copy_finite(vrs: &[fmi2ValueReference], block: &[f64], out: &mut [f64]) -> bool {
-    let mut next = vrs[0];
+fn copy_counted_finite(
+    first: fmi2ValueReference,
+    vrs: &[fmi2ValueReference],
+    block: &[f64],
+    out: &mut [f64],
+) -> bool {
+    let mut next = first;
     for ((o, &x), &vr) in out.iter_mut().zip(block).zip(vrs) {
         if vr != next || !x.is_finite() {
             return false;
@@ -1130,9 +1126,39 @@ fn copy_finite(vrs: &[fmi2ValueReference], block: &[f64], out: &mut [f64]) -> bo
     true
 }
 
+/// Whether `vrs` are `first, first + 1, ...` (counting on past `u32::MAX` to 0).
+#[inline]
+fn counts_up(vrs: &[fmi2ValueReference], first: fmi2ValueReference) -> bool {
+    let mut next = first;
+    for &vr in vrs {
+        if vr != next {
+            return false;
+        }
+        next = next.wrapping_add(1);
+    }
+    true
+}
+
+/// Copies `block` into `out` while every value is finite: `false` at the first that is not (a
+/// loop that stops early, cheaper than a call to memcpy for the few values of a run).
+#[inline]
+fn copy_finite(block: &[f64], out: &mut [f64]) -> bool {
+    for (o, &x) in out.iter_mut().zip(block) {
+        if !x.is_finite() {
+            return false;
+        }
+        *o = x;
+    }
+    true
+}
+
 /// Whether `vrs` are `vrs[0], vrs[0] + 1, ...` and `access` accepts every value.
 #[inline]
-fn consecutive_and_accepted(vrs: &[fmi2ValueReference], values: &[f64], access: &Access) -> bool {
+fn consecutive_and_accepted<M>(
+    vrs: &[fmi2ValueReference],
+    values: &[f64],
+    access: &Access<M>,
+) -> bool {
     // A plain loop that stops at the first failure: for the few values of a block it is
     // cheaper than the vector code a branch-free one becomes.
     let mut next = vrs[0];

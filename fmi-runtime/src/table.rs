@@ -17,7 +17,7 @@ pub struct Table<M: CoSimModel> {
     pub variables: Vec<Variable<M>>,
     pub enum_types: Vec<EnumType>,
     /// One entry per row of `variables`: what the hot get/set checks read.
-    pub(crate) access: Vec<Access>,
+    pub(crate) access: Vec<Access<M>>,
     /// For a Model Exchange unit, the row of each continuous state, in state-vector order.
     pub(crate) states: Vec<usize>,
     guid: OnceLock<String>,
@@ -30,7 +30,7 @@ impl<M: CoSimModel> Table<M> {
     }
 
     #[inline]
-    pub(crate) fn access(&self, vr: usize) -> Option<&Access> {
+    pub(crate) fn access(&self, vr: usize) -> Option<&Access<M>> {
         self.access.get(vr)
     }
 
