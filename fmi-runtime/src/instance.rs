@@ -1104,10 +1104,11 @@ impl<T: CoSimModel> Instance<T> {
     }
 }
 
-/// Copies `block` into `out` while `vrs` count up from `first` and every value is finite:
-/// `false` at the first that does not. The run was found from its first reference and the count
-/// alone, so the order is checked with the values, in the copy (a loop that stops early,
-/// cheaper than a call to memcpy for the few values of a run).
+/// Copies `block` into `out` while every value is finite, and whether `vrs` count up from
+/// `first` too: `false` at the first value that is not finite, or at the end when a reference
+/// is out of order. The run was found from its first reference and the count alone, so the
+/// order is checked with the values, in the copy (a loop that stops early, cheaper than a call
+/// to memcpy for the few values of a run; the order is collected without a branch).
 #[inline]
 fn copy_counted_finite(
     first: fmi2ValueReference,
@@ -1115,15 +1116,15 @@ fn copy_counted_finite(
     block: &[f64],
     out: &mut [f64],
 ) -> bool {
-    let mut next = first;
-    for ((o, &x), &vr) in out.iter_mut().zip(block).zip(vrs) {
-        if vr != next || !x.is_finite() {
+    let mut gaps = 0;
+    for (i, ((o, &x), &vr)) in out.iter_mut().zip(block).zip(vrs).enumerate() {
+        if !x.is_finite() {
             return false;
         }
+        gaps |= vr ^ first.wrapping_add(i as u32);
         *o = x;
-        next = next.wrapping_add(1);
     }
-    true
+    gaps == 0
 }
 
 /// Whether `vrs` are `first, first + 1, ...` (counting on past `u32::MAX` to 0).
