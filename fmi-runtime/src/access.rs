@@ -185,6 +185,12 @@ impl<M> Access<M> {
         self.settable_in & state.bit() != 0
     }
 
+    /// Whether the quick path of fmi2SetReal may write the row in `state` (a bit test).
+    #[inline]
+    pub(crate) fn quick_settable(&self, state: State) -> bool {
+        (self.quick_set_in >> state as u8) & 1 != 0
+    }
+
     /// Whether `x` is an acceptable value of this Real row (finite, within `min`/`max`).
     #[inline]
     pub(crate) fn accepts(&self, x: f64) -> bool {

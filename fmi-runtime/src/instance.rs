@@ -196,7 +196,10 @@ impl<T: CoSimModel> Instance<T> {
     /// Whether `func` may be called in the current state.
     #[inline]
     fn allows(&self, func: Func) -> bool {
-        self.state != State::Fatal && func.is_allowed_in(self.state)
+        // A function whose states leave Fatal out (most) needs no compare with it: for a known
+        // `func` the second test folds away.
+        func.is_allowed_in(self.state)
+            && (func.allowed() & State::Fatal.bit() == 0 || self.state != State::Fatal)
     }
 
     /// Whether a call of `func` may take a quick path: it is allowed now and not traced (a
@@ -662,7 +665,7 @@ impl<T: CoSimModel> Instance<T> {
         };
         if let Some(write) = access.write
             && access.covers(first as usize, vrs.len())
-            && access.quick_set_in & self.state.bit() != 0
+            && access.quick_settable(self.state)
             && consecutive_and_accepted(vrs, values, access)
             && let start = access.index as usize
             && let Some(block) = write(&mut self.model).get_mut(start..start + vrs.len())
