@@ -192,19 +192,28 @@ impl Base {
             },
             ..RunOptions::default()
         };
-        let rec = system
-            .run(&self.experiment, &options)
-            .map_err(|e| refused(e.into()))?;
-        match &self.controller {
-            Some(controller) => {
-                let analysis =
-                    analysis::analyse_bound(&rec, controller, &bindings_of(&system), &self.fmus)
-                        .map_err(refused)?;
-                Ok(metric_values(&analysis.metrics))
+        KEPT_RECORDING.with_borrow_mut(|rec| {
+            system
+                .run_into(&self.experiment, &options, rec)
+                .map_err(|e| refused(e.into()))?;
+            match &self.controller {
+                Some(controller) => {
+                    let analysis =
+                        analysis::analyse_bound(rec, controller, &bindings_of(&system), &self.fmus)
+                            .map_err(refused)?;
+                    Ok(metric_values(&analysis.metrics))
+                }
+                None => Ok(rec.row(rec.len() - 1).to_vec()),
             }
-            None => Ok(rec.row(rec.len() - 1).to_vec()),
-        }
+        })
     }
+}
+
+thread_local! {
+    /// Each worker thread's recording, reused by its runs: a run then writes into memory the
+    /// previous one faulted in, instead of the allocator mapping (and the kernel zeroing) a
+    /// fresh 3 MB for every 20 s run.
+    static KEPT_RECORDING: std::cell::RefCell<fmi_master::Recording> = Default::default();
 }
 
 /// What a study does besides running: threads, trajectories, a progress bar.
