@@ -84,22 +84,78 @@ pub fn sign_flips_per_second(x: &[f64], h: f64) -> f64 {
 
 /// RMS of the content of `x` at or above `cutoff_hz` (mean removed, lower bins zeroed).
 pub fn high_frequency_rms(x: &[f64], h: f64, cutoff_hz: f64) -> f64 {
-    let n = x.len();
-    if n < 2 {
-        return 0.0;
+    Spectrum::default().high_frequency_rms(x, h, cutoff_hz)
+}
+
+/// The FFT plans and buffers of [`high_frequency_rms`], kept by a caller that takes many
+/// spectra (the plan of a length is made once, and nothing is allocated after the first).
+pub struct Spectrum {
+    planner: FftPlanner<f64>,
+    bins: Vec<Complex<f64>>,
+    scratch: Vec<Complex<f64>>,
+}
+
+impl Default for Spectrum {
+    fn default() -> Self {
+        Self {
+            planner: FftPlanner::new(),
+            bins: Vec::new(),
+            scratch: Vec::new(),
+        }
     }
-    let mean = x.iter().sum::<f64>() / n as f64;
-    let mut buf: Vec<Complex<f64>> = x.iter().map(|&v| Complex::new(v - mean, 0.0)).collect();
-    FftPlanner::new().plan_fft_forward(n).process(&mut buf);
-    let df = 1.0 / (n as f64 * h);
-    let power: f64 = buf
-        .iter()
-        .enumerate()
-        .filter(|(k, _)| (*k).min(n - k) as f64 * df >= cutoff_hz)
-        .map(|(_, c)| c.norm_sqr())
-        .sum();
-    // Parseval: sum x^2 = (1/N) sum |X_k|^2, so RMS^2 = sum |X_k|^2 / N^2.
-    (power).sqrt() / n as f64
+}
+
+impl Spectrum {
+    /// [`high_frequency_rms`] with this spectrum's plans and buffers.
+    pub fn high_frequency_rms(&mut self, x: &[f64], h: f64, cutoff_hz: f64) -> f64 {
+        let n = x.len();
+        if n < 2 {
+            return 0.0;
+        }
+        let mean = x.iter().sum::<f64>() / n as f64;
+        self.bins.clear();
+        self.bins
+            .extend(x.iter().map(|&v| Complex::new(v - mean, 0.0)));
+        let fft = self.planner.plan_fft_forward(n);
+        // Zeroed, as `process` gives it: the same bits whatever a plan does with its scratch.
+        self.scratch.clear();
+        self.scratch
+            .resize(fft.get_inplace_scratch_len(), Complex::default());
+        fft.process_with_scratch(&mut self.bins, &mut self.scratch);
+        let df = 1.0 / (n as f64 * h);
+        let power: f64 = self
+            .bins
+            .iter()
+            .enumerate()
+            .filter(|(k, _)| (*k).min(n - k) as f64 * df >= cutoff_hz)
+            .map(|(_, c)| c.norm_sqr())
+            .sum();
+        // Parseval: sum x^2 = (1/N) sum |X_k|^2, so RMS^2 = sum |X_k|^2 / N^2.
+        (power).sqrt() / n as f64
+    }
+}
+
+/// The buffers of [`RunMetrics::compute_with`]: kept by a caller that computes the metrics of
+/// many runs, so that after the first a run's metrics allocate nothing.
+#[derive(Default)]
+pub struct MetricsScratch {
+    e: Vec<f64>,
+    tau: Vec<f64>,
+    r: Vec<f64>,
+    f: Vec<f64>,
+    fhat: Vec<f64>,
+    spectrum: Spectrum,
+}
+
+/// `column` filled with `value` of each of `samples`.
+fn fill<'a>(
+    column: &'a mut Vec<f64>,
+    samples: &[Sample],
+    value: impl Fn(&Sample) -> f64,
+) -> &'a [f64] {
+    column.clear();
+    column.extend(samples.iter().map(value));
+    column
 }
 
 /// Pearson correlation; `None` when either signal is constant or there are fewer than 2 points.
@@ -185,6 +241,15 @@ pub fn before_window(t: f64, window_start: f64, h: f64) -> bool {
 
 impl RunMetrics {
     pub fn compute(trace: &Trace, settings: MetricSettings) -> Result<Self, MetricsError> {
+        Self::compute_with(trace, settings, &mut MetricsScratch::default())
+    }
+
+    /// [`RunMetrics::compute`] in `scratch`'s buffers.
+    pub fn compute_with(
+        trace: &Trace,
+        settings: MetricSettings,
+        scratch: &mut MetricsScratch,
+    ) -> Result<Self, MetricsError> {
         let h = trace.h;
         if !(h.is_finite() && h > 0.0) {
             return Err(MetricsError::StepSize(h));
@@ -195,24 +260,31 @@ impl RunMetrics {
         if win.is_empty() {
             return Err(MetricsError::EmptyWindow(settings.window_start));
         }
-        let col = |s: &[Sample], f: &dyn Fn(&Sample) -> f64| s.iter().map(f).collect::<Vec<_>>();
-        let joint = |i: usize| {
-            let e_all = col(all, &|s| s.e[i]);
+        let mut joint = |i: usize| {
+            let MetricsScratch {
+                e,
+                tau,
+                r,
+                f,
+                fhat,
+                spectrum,
+            } = &mut *scratch;
+            let e_all = fill(e, all, |s| s.e[i]);
             let e = &e_all[start..];
-            let tau = col(win, &|s| s.tau[i]);
-            let r = col(win, &|s| s.r[i]);
-            let f = col(win, &|s| s.f[i]);
-            let fhat = col(win, &|s| s.fhat[i]);
+            let tau = fill(tau, win, |s| s.tau[i]);
+            let r = fill(r, win, |s| s.r[i]);
+            let f = fill(f, win, |s| s.f[i]);
+            let fhat = fill(fhat, win, |s| s.fhat[i]);
             JointMetrics {
                 rms_e: rms(e),
                 max_abs_e: max_abs(e),
-                iae: iae(&e_all, h),
-                ise: ise(&e_all, h),
-                rms_tau: rms(&tau),
-                tv_tau: total_variation_per_second(&tau, h),
-                hf_tau: high_frequency_rms(&tau, h, settings.hf_cutoff),
-                r_flips: sign_flips_per_second(&r, h),
-                corr_f_fhat: pearson(&f, &fhat),
+                iae: iae(e_all, h),
+                ise: ise(e_all, h),
+                rms_tau: rms(tau),
+                tv_tau: total_variation_per_second(tau, h),
+                hf_tau: spectrum.high_frequency_rms(tau, h, settings.hf_cutoff),
+                r_flips: sign_flips_per_second(r, h),
+                corr_f_fhat: pearson(f, fhat),
             }
         };
         Ok(Self {
