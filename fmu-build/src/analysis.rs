@@ -18,7 +18,7 @@ use fmu_units::rbf_smc::RbfSmc;
 use fmu_units::robot_arm3::RobotArm3;
 use nalgebra::Vector3;
 use robotarm::closed_loop::{Sample, Trace, true_f};
-use robotarm::metrics::{MetricSettings, RunMetrics};
+use robotarm::metrics::{MetricSettings, MetricsScratch, RunMetrics};
 use robotarm::plant::ArmParams;
 
 /// The parameters of a run that its analysis needs, as the units hold them after
@@ -144,74 +144,92 @@ pub fn analyse_bound(
     bindings: &[(String, String)],
     fmus: &FmuSet,
 ) -> Result<Analysis> {
+    let mut scratch = Scratch::default();
+    let metrics = metrics_bound(rec, controller, bindings, fmus, &mut scratch)?;
+    Ok(Analysis {
+        trace: scratch.trace,
+        metrics,
+    })
+}
+
+/// The buffers of [`metrics_bound`]: kept by a caller that analyses many runs (a study's
+/// worker), so that a run's analysis allocates no large buffer after the first.
+#[derive(Default)]
+pub struct Scratch {
+    trace: Trace,
+    metrics: MetricsScratch,
+}
+
+/// The metrics of [`analyse_bound`] alone, its trace built in `scratch`.
+pub fn metrics_bound(
+    rec: &Recording,
+    controller: &str,
+    bindings: &[(String, String)],
+    fmus: &FmuSet,
+    scratch: &mut Scratch,
+) -> Result<RunMetrics> {
     let settings = LoopSettings::of_bindings(controller, bindings, fmus)?;
-    let trace = trace(rec, controller, &settings)?;
+    trace_into(rec, controller, &settings, &mut scratch.trace)?;
     let mut window = MetricSettings::default();
     if rec.time.last().is_none_or(|t| *t < window.window_start) {
         window.window_start = rec.time.first().copied().unwrap_or(0.0);
     }
-    let metrics = RunMetrics::compute(&trace, window).context("metrics of the run")?;
-    Ok(Analysis { trace, metrics })
+    RunMetrics::compute_with(&scratch.trace, window, &mut scratch.metrics)
+        .context("metrics of the run")
 }
 
-/// The three columns `instance.name[1..3]` of each of `families`, read in one pass.
-fn joints(rec: &Recording, families: &[(&str, &str)]) -> Result<Vec<[Vec<f64>; 3]>> {
-    let names: Vec<String> = families
-        .iter()
-        .flat_map(|(instance, name)| (1..=3).map(move |i| format!("{instance}.{name}[{i}]")))
-        .collect();
-    let mut columns = rec
-        .select(&names)
-        .map_err(|c| anyhow!("the recording has no column {c}"))?
-        .into_iter();
-    let mut next = || columns.next().expect("three columns per family");
-    Ok(families.iter().map(|_| [next(), next(), next()]).collect())
-}
-
-fn at(cols: &[Vec<f64>; 3], k: usize) -> Vector3<f64> {
-    Vector3::new(cols[0][k], cols[1][k], cols[2][k])
-}
-
-/// The trace of a recorded run of `RobotArm3` + `controller`, with the reference and the true f
-/// computed from the recorded state for the run's `settings`: the f of docs/MODEL.md section 2a
-/// less the external torque the plant also receives. A controller without an `fhat` output (the
-/// fuzzy SMC) gets fhat = 0.
-fn trace(rec: &Recording, controller: &str, settings: &LoopSettings) -> Result<Trace> {
-    let mut families = vec![
-        ("RobotArm3", "q"),
-        ("RobotArm3", "dq"),
-        (controller, "tau"),
-        (controller, "e"),
-        (controller, "r"),
-    ];
-    let with_fhat = (1..=3).all(|i| rec.columns.contains(&format!("{controller}.fhat[{i}]")));
-    if with_fhat {
-        families.push((controller, "fhat"));
+/// Where the columns `instance.name[1..3]` are in a recording's rows.
+fn joint_columns(rec: &Recording, instance: &str, name: &str) -> Result<[usize; 3]> {
+    let mut at = [0; 3];
+    for (i, slot) in at.iter_mut().enumerate() {
+        let c = format!("{instance}.{name}[{}]", i + 1);
+        *slot = rec
+            .columns
+            .iter()
+            .position(|n| *n == c)
+            .ok_or_else(|| anyhow!("the recording has no column {c}"))?;
     }
-    let mut read = joints(rec, &families)?.into_iter();
-    let mut family = || read.next().expect("one per family");
-    let (q, dq, tau, e, r) = (family(), family(), family(), family(), family());
-    let fhat = with_fhat.then(family);
-    let h = match rec.time.as_slice() {
+    Ok(at)
+}
+
+/// The trace of a recorded run of `RobotArm3` + `controller` into `trace`, with the reference
+/// and the true f computed from the recorded state for the run's `settings`: the f of
+/// docs/MODEL.md section 2a less the external torque the plant also receives. A controller
+/// without an `fhat` output (the fuzzy SMC) gets fhat = 0. The rows are read in one pass.
+fn trace_into(
+    rec: &Recording,
+    controller: &str,
+    settings: &LoopSettings,
+    trace: &mut Trace,
+) -> Result<()> {
+    let q = joint_columns(rec, "RobotArm3", "q")?;
+    let dq = joint_columns(rec, "RobotArm3", "dq")?;
+    let tau = joint_columns(rec, controller, "tau")?;
+    let e = joint_columns(rec, controller, "e")?;
+    let r = joint_columns(rec, controller, "r")?;
+    let fhat = joint_columns(rec, controller, "fhat").ok();
+    trace.h = match rec.time.as_slice() {
         [t0, t1, ..] => t1 - t0,
         _ => return Err(anyhow!("a recording of fewer than two points has no step")),
     };
     let tau_ext = Vector3::from(settings.tau_ext);
-    let samples = (0..rec.len())
-        .map(|k| {
-            let t = rec.time[k];
+    trace.samples.clear();
+    trace
+        .samples
+        .extend(rec.rows().zip(&rec.time).map(|(row, &t)| {
+            let at = |c: &[usize; 3]| Vector3::new(row[c[0]], row[c[1]], row[c[2]]);
             let rf = settings.io.ref_point_at(t);
-            let (qk, dqk) = (at(&q, k), at(&dq, k));
+            let (qk, dqk) = (at(&q), at(&dq));
             Sample {
                 t,
                 q: qk,
                 dq: dqk,
                 qd: rf.qd,
                 dqd: rf.dqd,
-                tau: at(&tau, k),
-                e: at(&e, k),
-                r: at(&r, k),
-                fhat: fhat.as_ref().map_or(Vector3::zeros(), |f| at(f, k)),
+                tau: at(&tau),
+                e: at(&e),
+                r: at(&r),
+                fhat: fhat.as_ref().map_or(Vector3::zeros(), at),
                 f: true_f(
                     &settings.plant,
                     t,
@@ -222,9 +240,8 @@ fn trace(rec: &Recording, controller: &str, settings: &LoopSettings) -> Result<T
                     &tau_ext,
                 ),
             }
-        })
-        .collect();
-    Ok(Trace { h, samples })
+        }));
+    Ok(())
 }
 
 #[cfg(test)]

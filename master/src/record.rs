@@ -76,26 +76,6 @@ impl Recording {
         (0..self.len()).map(|k| self.row(k))
     }
 
-    /// The trajectories of the columns `names`, in one pass over the rows (reading the
-    /// columns one by one strides through the whole recording once each). `Err` is the first
-    /// name the recording has no column of.
-    pub fn select<'n>(&self, names: &'n [String]) -> Result<Vec<Vec<f64>>, &'n str> {
-        let index = names
-            .iter()
-            .map(|n| self.columns.iter().position(|c| c == n).ok_or(n.as_str()))
-            .collect::<Result<Vec<_>, _>>()?;
-        let mut out: Vec<Vec<f64>> = index
-            .iter()
-            .map(|_| Vec::with_capacity(self.len()))
-            .collect();
-        for row in self.rows() {
-            for (column, &i) in out.iter_mut().zip(&index) {
-                column.push(row[i]);
-            }
-        }
-        Ok(out)
-    }
-
     /// The trajectory of column `name` (`instance.variable`).
     pub fn column(&self, name: &str) -> Option<Vec<f64>> {
         let i = self.columns.iter().position(|c| c == name)?;
@@ -121,17 +101,6 @@ pub(crate) mod tests {
         assert_eq!(recording.column("ctrl.tau[1]").unwrap()[..2], [1.5, -2.25]);
         assert_eq!(recording.column("nope"), None);
         assert_eq!(recording.len(), 3);
-    }
-
-    #[test]
-    fn select_reads_named_columns_in_their_order() {
-        let recording = sample();
-        let names = ["ctrl.tau[1]".to_string(), "plant.q[1]".to_string()];
-        let got = recording.select(&names).unwrap();
-        assert_eq!(got[0], recording.column("ctrl.tau[1]").unwrap());
-        assert_eq!(got[1], recording.column("plant.q[1]").unwrap());
-        let missing = ["plant.q[1]".to_string(), "nope".to_string()];
-        assert_eq!(recording.select(&missing), Err("nope"));
     }
 
     #[test]

@@ -192,16 +192,17 @@ impl Base {
             },
             ..RunOptions::default()
         };
-        KEPT_RECORDING.with_borrow_mut(|rec| {
+        KEPT.with_borrow_mut(|(rec, scratch)| {
             system
                 .run_into(&self.experiment, &options, rec)
                 .map_err(|e| refused(e.into()))?;
             match &self.controller {
                 Some(controller) => {
-                    let analysis =
-                        analysis::analyse_bound(rec, controller, &bindings_of(&system), &self.fmus)
+                    let bindings = bindings_of(&system);
+                    let metrics =
+                        analysis::metrics_bound(rec, controller, &bindings, &self.fmus, scratch)
                             .map_err(refused)?;
-                    Ok(metric_values(&analysis.metrics))
+                    Ok(metric_values(&metrics))
                 }
                 None => Ok(rec.row(rec.len() - 1).to_vec()),
             }
@@ -210,10 +211,11 @@ impl Base {
 }
 
 thread_local! {
-    /// Each worker thread's recording, reused by its runs: a run then writes into memory the
-    /// previous one faulted in, instead of the allocator mapping (and the kernel zeroing) a
-    /// fresh 3 MB for every 20 s run.
-    static KEPT_RECORDING: std::cell::RefCell<fmi_master::Recording> = Default::default();
+    /// Each worker thread's recording and analysis buffers, reused by its runs: a run then
+    /// writes into memory the previous one faulted in, instead of the allocator mapping (and
+    /// the kernel zeroing) about 10 MB afresh for every 20 s run.
+    static KEPT: std::cell::RefCell<(fmi_master::Recording, analysis::Scratch)> =
+        Default::default();
 }
 
 /// What a study does besides running: threads, trajectories, a progress bar.

@@ -70,16 +70,22 @@ fn results_do_not_depend_on_threads_or_row_order() {
     assert_ne!(one.runs[0].values, one.runs[1].values);
 }
 
+/// Every row, the later ones too (one worker thread runs them all, in the recording and the
+/// analysis buffers the earlier rows left), equals `fmu-build run` of its binding bitwise.
 #[test]
 fn a_study_row_equals_the_run_command_bitwise() {
     if units_missing() {
         return;
     }
     let fmus = fmus();
-    for (controller, column, value) in [
-        (ControllerKind::Rbf, "RobotArm3.m[1]", "2.6"),
-        (ControllerKind::Fuzzy, "FuzzySmc.Kv[2]", "35"),
-        (ControllerKind::RbfPlain, "RobotArm3.disturbance", "large"),
+    for (controller, column, values) in [
+        (ControllerKind::Rbf, "RobotArm3.m[1]", ["2.6", "1.9"]),
+        (ControllerKind::Fuzzy, "FuzzySmc.Kv[2]", ["35", "20"]),
+        (
+            ControllerKind::RbfPlain,
+            "RobotArm3.disturbance",
+            ["large", "none"],
+        ),
     ] {
         let mut scenario = paper(controller);
         let base = Base::paper(
@@ -87,20 +93,23 @@ fn a_study_row_equals_the_run_command_bitwise() {
             FmuSet::of_system(&scenario.system(&fmus).unwrap()),
         )
         .unwrap();
-        let results = run_study(&base, &table(&[column], &[&[value]]), &options(1)).unwrap();
-        // What `fmu-build run --set column=value` computes.
-        scenario.parameters = vec![(column.to_string(), value.to_string())];
-        let rec = scenario.run(&fmus, None).unwrap();
-        let metrics = analysis::analyse(&rec, &scenario, &fmus).unwrap().metrics;
-        let want = metric_values(&metrics);
-        let got = results.runs[0].values.as_ref().unwrap();
-        assert_eq!(got.len(), metric_columns().len());
-        assert!(
-            got.iter()
-                .zip(&want)
-                .all(|(a, b)| a.to_bits() == b.to_bits()),
-            "{controller:?} {column}={value}: {got:?} != {want:?}"
-        );
+        let rows = [&values[..1], &values[1..]];
+        let results = run_study(&base, &table(&[column], &rows), &options(1)).unwrap();
+        for (run, value) in results.runs.iter().zip(values) {
+            // What `fmu-build run --set column=value` computes.
+            scenario.parameters = vec![(column.to_string(), value.to_string())];
+            let rec = scenario.run(&fmus, None).unwrap();
+            let metrics = analysis::analyse(&rec, &scenario, &fmus).unwrap().metrics;
+            let want = metric_values(&metrics);
+            let got = run.values.as_ref().unwrap();
+            assert_eq!(got.len(), metric_columns().len());
+            assert!(
+                got.iter()
+                    .zip(&want)
+                    .all(|(a, b)| a.to_bits() == b.to_bits()),
+                "{controller:?} {column}={value}: {got:?} != {want:?}"
+            );
+        }
     }
 }
 
