@@ -193,9 +193,13 @@ impl Base {
             ..RunOptions::default()
         };
         KEPT.with_borrow_mut(|(rec, scratch)| {
-            system
-                .run_into(&self.experiment, &options, rec)
-                .map_err(|e| refused(e.into()))?;
+            let mut outcome = system.run_into(&self.experiment, &options, rec);
+            // A stopped run takes the recording into its error: its values' buffer comes back
+            // (the time points stay, for the message's row count), for the thread's next run.
+            if let Err(fmi_master::Error::RunStopped { partial, .. }) = outcome.as_mut() {
+                std::mem::swap(&mut rec.values, &mut partial.values);
+            }
+            outcome.map_err(|e| refused(e.into()))?;
             match &self.controller {
                 Some(controller) => {
                     let bindings = bindings_of(&system);
