@@ -26,13 +26,13 @@ fn py_error(e: anyhow::Error) -> PyErr {
     PyValueError::new_err(format!("{e:#}"))
 }
 
-/// What a cached unit was loaded from: its path and, per file it was read from, the size and
-/// modification time. A file rewritten since (a rebuilt unit) no longer matches, and is loaded
-/// anew.
+/// What a cached unit was loaded from: its path and, per file it was read from, the file, its
+/// size and modification time. A file rewritten since (a rebuilt unit) no longer matches, and
+/// is loaded anew.
 #[derive(Clone, Debug, PartialEq, Eq)]
 struct Stamp {
     path: PathBuf,
-    files: Vec<Option<(u64, std::time::SystemTime)>>,
+    files: Vec<(PathBuf, Option<(u64, std::time::SystemTime)>)>,
 }
 
 impl Stamp {
@@ -42,14 +42,39 @@ impl Stamp {
         let files = files
             .into_iter()
             .map(|f| {
-                let meta = std::fs::metadata(f).ok()?;
-                Some((meta.len(), meta.modified().ok()?))
+                let meta = std::fs::metadata(&f).ok();
+                let stamp = meta.and_then(|m| Some((m.len(), m.modified().ok()?)));
+                (f, stamp)
             })
             .collect();
         Self {
             path: path.to_owned(),
             files,
         }
+    }
+
+    /// The stamp of a file, or of an unpacked folder by every file below it (a folder's own
+    /// time does not change when a file inside is rewritten).
+    fn of_path(path: &Path) -> Self {
+        let mut files = Vec::new();
+        let mut folders = vec![path.to_owned()];
+        while let Some(p) = folders.pop() {
+            match std::fs::read_dir(&p) {
+                Ok(entries) => {
+                    for entry in entries.flatten() {
+                        let child = entry.path();
+                        if child.is_dir() {
+                            folders.push(child);
+                        } else {
+                            files.push(child);
+                        }
+                    }
+                }
+                Err(_) => files.push(p),
+            }
+        }
+        files.sort();
+        Self::of(path, files)
     }
 }
 
@@ -83,7 +108,7 @@ fn cached<T: Clone>(
 fn fmu(path: &str) -> Result<Fmu> {
     static FMUS: Mutex<Vec<(Stamp, Fmu)>> = Mutex::new(Vec::new());
     let path = Path::new(path);
-    cached(&FMUS, Stamp::of(path, [path.to_owned()]), |p| {
+    cached(&FMUS, Stamp::of_path(path), |p| {
         Fmu::load(p).with_context(|| format!("cannot load {}", p.display()))
     })
 }
@@ -92,7 +117,7 @@ fn fmu(path: &str) -> Result<Fmu> {
 /// only when the file changes: `simulate(ssp=...)` then costs the run alone.
 fn ssp_file(path: &Path) -> Result<SspSystem> {
     static SSPS: Mutex<Vec<(Stamp, SspSystem)>> = Mutex::new(Vec::new());
-    cached(&SSPS, Stamp::of(path, [path.to_owned()]), |p| {
+    cached(&SSPS, Stamp::of_path(path), |p| {
         fmi_master::ssp::read(p).with_context(|| format!("cannot read {}", p.display()))
     })
 }

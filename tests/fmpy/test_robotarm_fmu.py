@@ -208,6 +208,14 @@ def test_an_ssp_file_is_read_once_and_again_when_rewritten(tmp_path):
     shutil.copy(fmu_dir() / "RobotArm3_FuzzySmc.ssp", path)
     other = robotarm_fmu.simulate(ssp=path, duration=0.2)
     assert "FuzzySmc.tau[1]" in other and "RbfSmc.tau[1]" not in other
+    # An unpacked SSP folder is stamped by the files in it: a description rewritten inside
+    # (the folder's own time unchanged) is read anew too.
+    import zipfile
+    folder = tmp_path / "unpacked"
+    zipfile.ZipFile(fmu_dir() / "RobotArm3_RbfSmc.ssp").extractall(folder)
+    assert "RbfSmc.tau[1]" in robotarm_fmu.simulate(ssp=folder, duration=0.2)
+    zipfile.ZipFile(fmu_dir() / "RobotArm3_FuzzySmc.ssp").extractall(folder)
+    assert "FuzzySmc.tau[1]" in robotarm_fmu.simulate(ssp=folder, duration=0.2)
 
 
 def test_one_loaded_unit_runs_several_instances_at_once():
