@@ -68,8 +68,6 @@ pub(crate) fn may_set_in(
 /// the quick paths of fmi2GetReal/fmi2SetReal then never touch the wide [`Variable`] row).
 pub(crate) struct Access<M> {
     pub kind: Kind,
-    /// A parameter (a set of it during the run goes through [`crate::CoSimModel::tuned`]).
-    pub parameter: bool,
     /// The states ([`State::bit`]) in which the row may be set; 0 when it never may.
     pub settable_in: u16,
     /// The states in which the quick path of fmi2SetReal may write the row: `settable_in`,
@@ -147,7 +145,6 @@ impl<M> Access<M> {
         };
         Access {
             kind,
-            parameter,
             settable_in,
             quick_set_in: if parameter {
                 settable_in & !running
@@ -165,9 +162,9 @@ impl<M> Access<M> {
 
     /// Whether the checks of a get/set call answer the same for both rows.
     fn checks_like(&self, other: &Access<M>) -> bool {
-        self.parameter == other.parameter
-            && self.kind == other.kind
+        self.kind == other.kind
             && self.settable_in == other.settable_in
+            && self.quick_set_in == other.quick_set_in
             && self.lo.to_bits() == other.lo.to_bits()
             && self.hi.to_bits() == other.hi.to_bits()
     }
