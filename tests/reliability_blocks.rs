@@ -1,7 +1,7 @@
 //! Calls on consecutive value references, through the C ABI of the three built units.
 //!
 //! The runtime moves such a run as one block when the rows are alike and the unit stores them
-//! together (`CoSimModel::real_block`); these tests hold that path to the same answers as the
+//! together (`Instance::read_block` / `write_block` in the runtime); these tests hold that path to the same answers as the
 //! value-by-value one: every run of Real rows reads what its rows read one at a time, and a
 //! run with one refused value (not finite, out of range, not settable now) is an fmi2Error
 //! naming that row that writes nothing.

@@ -370,8 +370,9 @@ pub trait CoSimModel: Clone + Send + Serialize + DeserializeOwned + 'static {
     fn exit_initialization(&mut self, start_time: f64) -> Result<(), String>;
 
     /// Recomputes outputs from the state and the current inputs at `t`, the instance's current
-    /// time: the start time until the first step, then the last communication point (the
-    /// runtime keeps it, so a model need not).
+    /// time, which the runtime keeps so that a model need not: in co-simulation the start time
+    /// until the first step, then the last communication point (0 again after fmi2Reset); in
+    /// Model Exchange the time fmi2SetTime set.
     fn calculate(&mut self, t: f64) {
         let _ = t;
     }
@@ -410,7 +411,7 @@ pub trait CoSimModel: Clone + Send + Serialize + DeserializeOwned + 'static {
     ///
     /// `None` (the default): the model has no derivative of its own, and the runtime takes a
     /// central finite difference through the table, which is right for any model whose outputs
-    /// are pure functions of state and inputs.
+    /// are pure functions of state, inputs and `t`.
     fn directional_derivative(
         &self,
         t: f64,

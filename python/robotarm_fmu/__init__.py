@@ -130,13 +130,13 @@ def _trim_threshold():
 def _warn_about_trimming(client):
     """Warns when a worker runs with a small MALLOC_TRIM_THRESHOLD_ (the Dask Nanny's default
     of 65536): glibc then returns freed memory to the system at once and maps it again, which
-    cost studies here up to 10 % of their time and 10 % more CPU (docs/STUDIES.md section 4)."""
+    cost studies here up to 15 % of their time and 10 % more CPU (docs/STUDIES.md section 4)."""
     small = {w: v for w, v in client.run(_trim_threshold).items()
              if v is not None and int(v) < (32 << 20)}
     if small:
         import warnings
         warnings.warn(f"{len(small)} Dask worker(s) run with MALLOC_TRIM_THRESHOLD_="
-                      f"{next(iter(small.values()))}: studies may run up to 10 % slower; start them "
+                      f"{next(iter(small.values()))}: studies may run up to 15 % slower; start them "
                       "with distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_ set to "
                       "None (docs/STUDIES.md section 4)", RuntimeWarning, stacklevel=3)
 

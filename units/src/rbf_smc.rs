@@ -5,8 +5,8 @@
 //! outputs `tau[i]`, `e[i]`, `r[i]`, `fhat[i]`, a pure function of the weights W and the current
 //! inputs (direct feedthrough), computed in `calculate`. W changes only in doStep:
 //! `W <- W + h Gamma phi r` with phi and r of the communication point the step starts from.
-//! With `reference = 1` (internal) the reference is `q_d,i = A_i sin(omega t)` at the model's
-//! current communication point and the reference inputs are ignored.
+//! With `reference = 1` (internal) the reference is `q_d,i = A_i sin(omega t)` at the instance
+//! time the runtime passes and the reference inputs are ignored.
 //!
 //! The inputs, reference, output and gain rows, the fast paths and the directional derivatives
 //! are those every controller unit shares, in [`crate::controller`]; this file adds the
@@ -230,8 +230,8 @@ impl CoSimModel for RbfSmc {
         Ok(())
     }
 
-    /// The sample is taken at the model's communication point (which the runtime has checked
-    /// `t` against), so the torque formed here is the `tau` the master read.
+    /// The sample is the outputs the runtime calculated at the communication point `t` (it
+    /// calculates before every step), so the torque formed here is the `tau` the master read.
     ///
     /// One network evaluation per step at most: the outputs and basis of the last `calculate`
     /// are the sample when nothing changed since (the runtime calculates before every step), and
