@@ -1144,8 +1144,8 @@ pub unsafe fn cancel_step<T: CoSimModel>(c: fmi2Component) -> fmi2Status {
     }
 }
 
-/// Answers a status query: `query` gives the function status and, when it is fmi2OK, the
-/// value written to `value`.
+/// Answers a status query: `value_of` gives the value of a kind this FMU reports (written to
+/// `value` with fmi2OK); any other kind is fmi2Discard.
 ///
 /// # Safety
 /// See the module documentation.
@@ -1154,7 +1154,7 @@ unsafe fn status_query<T: CoSimModel, X>(
     func: Func,
     s: fmi2StatusKind,
     value: *mut X,
-    query: impl FnOnce(&Instance<T>) -> Result<(fmi2Status, Option<X>), Fail>,
+    value_of: impl FnOnce(&Instance<T>) -> Option<X>,
 ) -> fmi2Status {
     let body = |inst: &mut Instance<T>| -> Res {
         if inst.model_exchange {
@@ -1163,17 +1163,19 @@ unsafe fn status_query<T: CoSimModel, X>(
         if value.is_null() {
             return Err("value is NULL".into());
         }
-        let (status, v) = query(inst)?;
-        if let (true, Some(v)) = (status == fmi2OK, v) {
-            // SAFETY: non-NULL and writable (FMI contract).
-            unsafe { write_out(value, v, "value") }?;
-        }
-        Ok(status)
+        let Some(v) = value_of(inst) else {
+            return inst.no_status(func, s);
+        };
+        // SAFETY: non-NULL and writable (FMI contract).
+        unsafe { write_out(value, v, "value") }?;
+        Ok(fmi2OK)
     };
     // SAFETY: forwarded from the caller.
     unsafe { with::<T>(c, func, || s.name().into(), body) }
 }
 
+/// fmi2DoStepStatus: the status of the last fmi2DoStep (steps are never asynchronous).
+///
 /// # Safety
 /// See the module documentation.
 pub unsafe fn get_status<T: CoSimModel>(
@@ -1181,11 +1183,19 @@ pub unsafe fn get_status<T: CoSimModel>(
     s: fmi2StatusKind,
     value: *mut fmi2Status,
 ) -> fmi2Status {
-    let q = |inst: &Instance<T>| inst.get_status(s).map(|(st, v)| (st, Some(v)));
+    let q = |i: &Instance<T>| {
+        (s == fmi2DoStepStatus).then_some(if i.last_step_discarded {
+            fmi2Discard
+        } else {
+            fmi2OK
+        })
+    };
     // SAFETY: forwarded from the caller.
     unsafe { status_query(c, Func::GetStatus, s, value, q) }
 }
 
+/// fmi2LastSuccessfulTime: the end of the last completed step.
+///
 /// # Safety
 /// See the module documentation.
 pub unsafe fn get_real_status<T: CoSimModel>(
@@ -1193,7 +1203,7 @@ pub unsafe fn get_real_status<T: CoSimModel>(
     s: fmi2StatusKind,
     value: *mut fmi2Real,
 ) -> fmi2Status {
-    let q = |inst: &Instance<T>| inst.get_real_status(s).map(|(st, v)| (st, Some(v)));
+    let q = |i: &Instance<T>| (s == fmi2LastSuccessfulTime).then_some(i.time);
     // SAFETY: forwarded from the caller.
     unsafe { status_query(c, Func::GetRealStatus, s, value, q) }
 }
@@ -1207,11 +1217,13 @@ pub unsafe fn get_integer_status<T: CoSimModel>(
     s: fmi2StatusKind,
     value: *mut fmi2Integer,
 ) -> fmi2Status {
-    let q = |inst: &Instance<T>| inst.get_integer_status(s).map(|st| (st, None));
     // SAFETY: forwarded from the caller.
-    unsafe { status_query(c, Func::GetIntegerStatus, s, value, q) }
+    unsafe { status_query(c, Func::GetIntegerStatus, s, value, |_: &Instance<T>| None) }
 }
 
+/// fmi2Terminated: true after fmi2Terminate only (the slave never asks to end the simulation
+/// by itself: a discarded step can be retried with a smaller step).
+///
 /// # Safety
 /// See the module documentation.
 pub unsafe fn get_boolean_status<T: CoSimModel>(
@@ -1219,9 +1231,12 @@ pub unsafe fn get_boolean_status<T: CoSimModel>(
     s: fmi2StatusKind,
     value: *mut fmi2Boolean,
 ) -> fmi2Status {
-    let q = |inst: &Instance<T>| {
-        inst.get_boolean_status(s)
-            .map(|(st, v)| (st, Some(if v { fmi2True } else { fmi2False })))
+    let q = |i: &Instance<T>| {
+        (s == fmi2Terminated).then_some(if i.state == State::Terminated {
+            fmi2True
+        } else {
+            fmi2False
+        })
     };
     // SAFETY: forwarded from the caller.
     unsafe { status_query(c, Func::GetBooleanStatus, s, value, q) }
@@ -1236,7 +1251,6 @@ pub unsafe fn get_string_status<T: CoSimModel>(
     s: fmi2StatusKind,
     value: *mut fmi2String,
 ) -> fmi2Status {
-    let q = |inst: &Instance<T>| inst.get_string_status(s).map(|st| (st, None));
     // SAFETY: forwarded from the caller.
-    unsafe { status_query(c, Func::GetStringStatus, s, value, q) }
+    unsafe { status_query(c, Func::GetStringStatus, s, value, |_: &Instance<T>| None) }
 }

@@ -17,7 +17,6 @@
 use crate::c_types::*;
 use crate::ffi::{slice, slice_mut, with, write_out};
 use crate::instance::{Fail, Instance, Res};
-use crate::logging;
 use crate::model::{CoSimModel, ModelExchangeHooks};
 use crate::model_exchange::{EventUpdate, NOT_MODEL_EXCHANGE, derivative_name};
 use crate::state::{Func, State};
@@ -44,15 +43,6 @@ impl<T: CoSimModel> Instance<T> {
         Ok(me)
     }
 
-    fn me_discard(&self, func: Func, msg: &str) -> Res {
-        self.log(
-            fmi2Discard,
-            logging::LOG_STATUS_DISCARD,
-            &format!("{}: {msg}", func.name()),
-        );
-        Ok(fmi2Discard)
-    }
-
     pub(crate) fn me_set_time(&mut self, t: f64) -> Res {
         let me = self.me()?;
         if !t.is_finite() {
@@ -74,7 +64,7 @@ impl<T: CoSimModel> Instance<T> {
                 self.dirty = true;
                 Ok(fmi2OK)
             }
-            Err(msg) => self.me_discard(
+            Err(msg) => self.discard(
                 Func::SetContinuousStates,
                 &format!("states refused, the FMU keeps its states: {msg}"),
             ),
@@ -85,7 +75,7 @@ impl<T: CoSimModel> Instance<T> {
         let me = self.me()?;
         self.calculate_if_dirty();
         if let Err(msg) = (me.derivatives)(&self.model, dx) {
-            return self.me_discard(
+            return self.discard(
                 Func::GetDerivatives,
                 &format!(
                     "the derivatives cannot be evaluated at t = {}: {msg}",
@@ -94,7 +84,7 @@ impl<T: CoSimModel> Instance<T> {
             );
         }
         if let Some((k, v)) = dx.iter().enumerate().find(|(_, v)| !v.is_finite()) {
-            return self.me_discard(
+            return self.discard(
                 Func::GetDerivatives,
                 &format!(
                     "{} evaluates to {v} at t = {}",
@@ -111,7 +101,7 @@ impl<T: CoSimModel> Instance<T> {
         let me = self.me()?;
         self.calculate_if_dirty();
         if let Err(msg) = (me.get_event_indicators)(&self.model, z) {
-            return self.me_discard(
+            return self.discard(
                 Func::GetEventIndicators,
                 &format!(
                     "the event indicators cannot be evaluated at t = {}: {msg}",
@@ -120,7 +110,7 @@ impl<T: CoSimModel> Instance<T> {
             );
         }
         if let Some((k, v)) = z.iter().enumerate().find(|(_, v)| !v.is_finite()) {
-            return self.me_discard(
+            return self.discard(
                 Func::GetEventIndicators,
                 &format!("event indicator {k} evaluates to {v} at t = {}", self.time),
             );

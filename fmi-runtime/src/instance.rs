@@ -253,7 +253,7 @@ impl<T: CoSimModel> Instance<T> {
         self.state = State::Fatal;
     }
 
-    fn discard(&self, func: Func, msg: &str) -> Res {
+    pub(crate) fn discard(&self, func: Func, msg: &str) -> Res {
         self.log(
             fmi2Discard,
             logging::LOG_STATUS_DISCARD,
@@ -852,84 +852,17 @@ impl<T: CoSimModel> Instance<T> {
 
     // ---- status queries ----
 
-    #[allow(non_upper_case_globals)]
-    pub(crate) fn get_status(
-        &self,
-        kind: fmi2StatusKind,
-    ) -> Result<(fmi2Status, fmi2Status), Fail> {
-        match kind {
-            // The status of the last fmi2DoStep (steps are never asynchronous).
-            fmi2DoStepStatus => Ok((
-                fmi2OK,
-                if self.last_step_discarded {
-                    fmi2Discard
-                } else {
-                    fmi2OK
-                },
-            )),
-            fmi2PendingStatus => self
-                .discard(
-                    Func::GetStatus,
-                    "fmi2PendingStatus: no step is pending (this FMU never answers fmi2Pending)",
-                )
-                .map(|s| (s, fmi2OK)),
-            k => self
-                .discard(
-                    Func::GetStatus,
-                    &format!(
-                        "status kind {} is not available through fmi2GetStatus",
-                        k.name()
-                    ),
-                )
-                .map(|s| (s, fmi2OK)),
-        }
-    }
-
-    #[allow(non_upper_case_globals)]
-    pub(crate) fn get_real_status(&self, kind: fmi2StatusKind) -> Result<(fmi2Status, f64), Fail> {
-        match kind {
-            fmi2LastSuccessfulTime => Ok((fmi2OK, self.time)),
-            k => self
-                .discard(
-                    Func::GetRealStatus,
-                    &format!("status kind {} is not a Real status", k.name()),
-                )
-                .map(|s| (s, 0.0)),
-        }
-    }
-
-    pub(crate) fn get_integer_status(&self, kind: fmi2StatusKind) -> Res {
+    /// The answer of a status query for a `kind` it has no value for (FMI 2.0 gives each query
+    /// only one or two kinds, some of which these units never report): fmi2Discard, logged.
+    pub(crate) fn no_status(&self, func: Func, kind: fmi2StatusKind) -> Res {
+        let why = if kind == fmi2PendingStatus {
+            ": steps are synchronous, none is ever pending"
+        } else {
+            ""
+        };
         self.discard(
-            Func::GetIntegerStatus,
-            &format!("status kind {} is not an Integer status", kind.name()),
-        )
-    }
-
-    #[allow(non_upper_case_globals)]
-    pub(crate) fn get_boolean_status(
-        &self,
-        kind: fmi2StatusKind,
-    ) -> Result<(fmi2Status, bool), Fail> {
-        match kind {
-            // The slave never asks to end the simulation by itself: a discarded step can be
-            // retried with a smaller step. After fmi2Terminate the answer is true.
-            fmi2Terminated => Ok((fmi2OK, self.state == State::Terminated)),
-            k => self
-                .discard(
-                    Func::GetBooleanStatus,
-                    &format!("status kind {} is not a Boolean status", k.name()),
-                )
-                .map(|s| (s, false)),
-        }
-    }
-
-    pub(crate) fn get_string_status(&self, kind: fmi2StatusKind) -> Res {
-        self.discard(
-            Func::GetStringStatus,
-            &format!(
-                "status kind {} is not available (no step is ever pending)",
-                kind.name()
-            ),
+            func,
+            &format!("status kind {} has no value here{why}", kind.name()),
         )
     }
 
