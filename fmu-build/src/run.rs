@@ -203,6 +203,9 @@ fn run_ssp(path: &Path, parameters: Vec<(String, String)>, args: &RunArgs) -> Re
         ..RunOptions::default()
     };
     let rec = system.run(&experiment, &options)?;
+    if let Some(end) = &rec.ended_by {
+        println!("{end}: the run ends there, before its stop time");
+    }
     let title = format!(
         "{} ({}), {} s at h = {step} s (FMUs, fmi-master)",
         system.name,

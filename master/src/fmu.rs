@@ -11,6 +11,7 @@ use crate::binding::{Component, InstantiateArgs, Library, RawState};
 use crate::describe::{UnitInfo, VariableType};
 use crate::error::{Error, Result};
 use crate::log::{LogMessage, LogSink};
+use crate::record::EndRequest;
 use crate::status::{Status, StatusKind, ValueReference};
 
 /// How many earlier messages an error carries when the unit logged nothing during the failing
@@ -207,6 +208,7 @@ impl Fmu {
                 phase: Phase::Instantiated,
                 logged,
                 me: me.map(Box::new),
+                ended: None,
             }),
             None => Err(Error::Instantiate {
                 unit,
@@ -267,6 +269,8 @@ pub enum Phase {
     Terminated,
     /// The unit answered fmi2Error (or fmi2Discard on a step).
     Error,
+    /// The unit discarded a step to end the simulation: fmi2Terminate is still due.
+    Ended,
     /// The unit answered fmi2Fatal: no further call is allowed, not even fmi2FreeInstance.
     Fatal,
 }
@@ -353,6 +357,8 @@ pub struct Instance {
     logged: Arc<AtomicU64>,
     /// A Model Exchange instance's integrator (taken out while it steps).
     pub(crate) me: Option<Box<crate::me::Integrator>>,
+    /// The unit asked to end the simulation: where, and whether its last step completed.
+    pub(crate) ended: Option<(f64, bool)>,
 }
 
 impl std::fmt::Debug for Instance {
@@ -480,6 +486,9 @@ impl Instance {
         start_time: f64,
         stop_time: Option<f64>,
     ) -> Result<()> {
+        if let Some(rk) = self.me.as_mut() {
+            rk.start_time = start_time;
+        }
         self.status_only("fmi2SetupExperiment", |c| {
             c.setup_experiment(tolerance, start_time, stop_time)
         })
@@ -506,13 +515,57 @@ impl Instance {
         Ok(())
     }
 
-    /// `fmi2DoStep` from `current_time` over `step` seconds.
+    /// `fmi2DoStep` from `current_time` over `step` seconds. A unit that discards the step
+    /// may be ending the simulation (FMI 2.0 section 4.2.3): [`Instance::step_refused`] tells.
     #[inline]
     pub fn do_step(&mut self, current_time: f64, step: f64) -> Result<()> {
         if self.me.is_some() {
             return crate::me::step(self, current_time, step);
         }
         self.status_only("fmi2DoStep", |c| c.do_step(current_time, step, true))
+    }
+
+    /// A refused [`Instance::do_step`]: `Ok` when the unit discarded the step to end the
+    /// simulation (then [`Instance::end_request`] says so), else the error.
+    #[cold]
+    #[inline(never)]
+    pub fn step_refused(&mut self, error: Error) -> Result<()> {
+        let discarded = matches!(
+            error,
+            Error::Call {
+                status: Status::Discard,
+                ..
+            }
+        );
+        // Asked in the state the discard left (fmi2Discard made the phase Error).
+        if discarded && self.terminated_status().unwrap_or(false) {
+            let time = self.last_successful_time()?;
+            self.ended = Some((time, false));
+            self.phase = Phase::Ended;
+            return Ok(());
+        }
+        Err(error)
+    }
+
+    /// Whether the unit asked to end the simulation (the per-step test: no allocation).
+    #[inline]
+    pub fn has_ended(&self) -> bool {
+        self.ended.is_some()
+    }
+
+    /// Whether the unit ended the simulation by discarding its last step (co-simulation).
+    pub fn discarded_to_end(&self) -> bool {
+        self.ended.is_some_and(|(_, completed)| !completed)
+    }
+
+    /// The unit's request to end the simulation, once it made one.
+    pub fn end_request(&self) -> Option<EndRequest> {
+        self.ended.map(|(time, step_completed)| EndRequest {
+            unit: self.fmu.model_identifier().to_owned(),
+            instance: self.name.clone(),
+            time,
+            step_completed,
+        })
     }
 
     /// `fmi2Terminate`.
@@ -789,7 +842,7 @@ impl Drop for Instance {
         };
         match self.phase {
             Phase::Fatal => component.abandon(),
-            Phase::StepComplete => {
+            Phase::StepComplete | Phase::Ended => {
                 // Terminate before freeing, as the life cycle wants; the status no longer matters.
                 let _ = component.terminate();
                 component.free();

@@ -25,6 +25,6 @@ pub use describe::{Causality, UnitInfo, Variable, VariableType};
 pub use error::{Error, Messages, Result};
 pub use fmu::{Fmu, FmuState, Instance, InstanceOptions, Phase, Value};
 pub use log::LogMessage;
-pub use record::Recording;
+pub use record::{EndRequest, Recording};
 pub use status::{Status, ValueReference};
 pub use system::{Connection, Endpoint, Experiment, ParameterBinding, RunOptions, System};

@@ -49,6 +49,8 @@ pub struct Integrator {
     z_end: Vec<f64>,
     /// The next time event the unit announced.
     next_event_time: Option<f64>,
+    /// The experiment's start time (where the event after initialization happens).
+    pub(crate) start_time: f64,
 }
 
 impl Integrator {
@@ -61,6 +63,7 @@ impl Integrator {
             z: vec![0.0; nz],
             z_end: vec![0.0; nz],
             next_event_time: None,
+            start_time: 0.0,
         }
     }
 }
@@ -91,6 +94,11 @@ fn event(instance: &mut Instance, rk: &mut Integrator, t: Option<f64>) -> Result
         iterations += 1;
         let info = instance.call("fmi2NewDiscreteStates", |c| c.new_discrete_states())?;
         rk.next_event_time = (info.next_event_time_defined != 0).then_some(info.next_event_time);
+        if info.terminate_simulation != 0 {
+            // The unit ends the simulation here: no Continuous-Time Mode follows.
+            instance.ended = Some((t.unwrap_or(rk.start_time), true));
+            return Ok(());
+        }
         if info.new_discrete_states_needed == 0 {
             break;
         }
@@ -177,10 +185,14 @@ fn integrate(instance: &mut Instance, rk: &mut Integrator, t: f64, h: f64) -> Re
     let end = t + h;
     instance.status_only("fmi2SetTime", |c| c.set_time(end))?;
     instance.status_only("fmi2SetContinuousStates", |c| c.set_continuous_states(x))?;
-    let (enter_event_mode, _terminate) = instance.call("fmi2CompletedIntegratorStep", |c| {
+    let (enter_event_mode, terminate) = instance.call("fmi2CompletedIntegratorStep", |c| {
         let (status, enter, stop) = c.completed_integrator_step(true);
         (status, (enter, stop))
     })?;
+    if terminate {
+        instance.ended = Some((end, true));
+        return Ok(());
+    }
     let mut state_event = false;
     if !rk.z.is_empty() {
         instance.status_only("fmi2GetEventIndicators", |c| {

@@ -16,8 +16,35 @@ pub struct Recording {
     /// Row-major values: row `k` is `values[k * width .. (k + 1) * width]` with
     /// `width = columns.len()`; see [`Recording::row`] and [`Recording::rows`].
     pub values: Vec<f64>,
-    /// The run stopped early: rows end before the stop time.
+    /// The run stopped early on an error: rows end before the stop time.
     pub partial: bool,
+    /// A unit ended the run before its stop time, as FMI lets a unit do; the rows end there.
+    pub ended_by: Option<EndRequest>,
+}
+
+/// A unit's request to end the simulation: fmi2Discard with fmi2GetBooleanStatus(fmi2Terminated)
+/// true from fmi2DoStep (co-simulation), or terminateSimulation from fmi2NewDiscreteStates or
+/// fmi2CompletedIntegratorStep (Model Exchange).
+#[derive(Debug, Clone, PartialEq)]
+pub struct EndRequest {
+    pub unit: String,
+    pub instance: String,
+    /// Where the unit ended: its last successful time (co-simulation) or the end of the step
+    /// its event happened at (Model Exchange).
+    pub time: f64,
+    /// The step that led to the request completed (Model Exchange: its end is recorded); a
+    /// co-simulation unit discarded it, so the rows end at the step's start.
+    pub step_completed: bool,
+}
+
+impl std::fmt::Display for EndRequest {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "{} ({}) ended the simulation at t = {} s",
+            self.unit, self.instance, self.time
+        )
+    }
 }
 
 impl Recording {
@@ -36,7 +63,7 @@ impl Recording {
             columns,
             time: Vec::with_capacity(rows),
             values: Vec::with_capacity(rows.saturating_mul(width)),
-            partial: false,
+            ..Self::default()
         }
     }
 

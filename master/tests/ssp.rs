@@ -7,7 +7,7 @@ use std::process::Command;
 
 use common::build_fmu;
 use fmi_master::ssp::{self, SspExperiment};
-use fmi_master::{Error, Experiment, Fmu, InstanceOptions, RunOptions, System};
+use fmi_master::{Error, Experiment, Fmu, System};
 
 /// The SSP 1.0 schemas: `SSP_SCHEMA_DIR`, else fmpy's, else the copy beside OMSimulator in the
 /// third-party tools; `None` when there is none of them.
@@ -132,13 +132,7 @@ fn ssp_round_trip_keeps_wiring_and_parameters_and_runs_the_same() {
         step_size: 0.01,
         tolerance: None,
     };
-    let options = RunOptions {
-        instance: InstanceOptions {
-            debug_logging: false,
-            echo_log: false,
-        },
-        ..RunOptions::default()
-    };
+    let options = common::quiet();
     let a = original.run(&experiment, &options).unwrap();
     let b = system.run(&experiment, &options).unwrap();
     assert_eq!(a, b);

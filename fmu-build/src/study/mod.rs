@@ -200,6 +200,10 @@ impl Base {
                 std::mem::swap(&mut rec.values, &mut partial.values);
             }
             outcome.map_err(|e| refused(e.into()))?;
+            // Metrics or final values of a shorter run would not compare with the others'.
+            if let Some(end) = &rec.ended_by {
+                return Err(format!("{end}, before the stop time"));
+            }
             match &self.controller {
                 Some(controller) => {
                     let bindings = bindings_of(&system);

@@ -388,7 +388,8 @@ impl System {
     /// communication point (including the start and the stop), or every
     /// [`RunOptions::record_every`]-th and the stop. On a status worse than fmi2Warning the run stops, every instance is freed, and the error is
     /// [`Error::RunStopped`] carrying the rows recorded so far (marked partial) and the unit's
-    /// messages; the CSV, if asked for, holds those rows too.
+    /// messages; the CSV, if asked for, holds those rows too. A unit that ends the simulation
+    /// (FMI 2.0 lets it) ends the run there without an error: [`Recording::ended_by`].
     pub fn run(&self, experiment: &Experiment, options: &RunOptions) -> Result<Recording> {
         let mut recording = Recording::default();
         self.run_into(experiment, options, &mut recording)?;
@@ -425,6 +426,7 @@ impl System {
         recording.time.clear();
         recording.values.clear();
         recording.partial = false;
+        recording.ended_by = None;
         recording.time.reserve(rows);
         recording
             .values
@@ -516,22 +518,32 @@ impl System {
         // Points until the next recorded one (a countdown: no division per step).
         let mut until_recorded = 0;
         let mut now = at(0);
+        // A unit may end the simulation early (Model Exchange: already at its initial event).
+        let mut ending = instances.iter().any(Instance::has_ended);
         for k in 0..=steps {
             *time = now;
             program.exchange(&mut instances)?;
-            if until_recorded == 0 || k == steps {
+            if until_recorded == 0 || k == steps || ending {
                 program.record(&mut instances, recording, now)?;
                 until_recorded = every;
             }
             until_recorded -= 1;
-            if k < steps {
+            if k < steps && !ending {
                 let next = at(k + 1);
                 for instance in &mut instances {
-                    instance.do_step(now, next - now)?;
+                    if let Err(e) = instance.do_step(now, next - now) {
+                        instance.step_refused(e)?;
+                    }
+                    ending |= instance.has_ended();
+                }
+                // A discarded step leaves nothing to exchange or record at its end.
+                if ending && instances.iter().any(Instance::discarded_to_end) {
+                    break;
                 }
                 now = next;
             }
         }
+        recording.ended_by = instances.iter().find_map(Instance::end_request);
         for instance in &mut instances {
             instance.terminate()?;
         }

@@ -90,3 +90,14 @@ pub fn unpack_folders_holding(entry: &str) -> Vec<std::path::PathBuf> {
         .filter(|folder| folder.join(entry).exists())
         .collect()
 }
+
+/// Run options that keep the units' messages without echoing them to stderr.
+pub fn quiet() -> fmi_master::RunOptions {
+    fmi_master::RunOptions {
+        instance: fmi_master::InstanceOptions {
+            debug_logging: false,
+            echo_log: false,
+        },
+        ..fmi_master::RunOptions::default()
+    }
+}
