@@ -218,64 +218,26 @@ unsafe fn fill<T: CoSimModel>(
     unsafe { with::<T>(c, func, || format!("n={n}"), body) }
 }
 
-/// # Safety
-/// See the module documentation; `derivatives` has room for `nx` values.
-pub unsafe fn get_derivatives<T: CoSimModel>(
-    c: fmi2Component,
-    derivatives: *mut fmi2Real,
-    nx: usize,
-) -> fmi2Status {
-    // SAFETY: forwarded from the caller.
-    unsafe {
-        fill::<T>(
-            c,
-            Func::GetDerivatives,
-            "derivatives",
-            derivatives,
-            nx,
-            Instance::me_get_derivatives,
-        )
-    }
+/// The functions that fill an array of `nx` values: `name(array) = Func, logic`.
+macro_rules! fills {
+    ($($name:ident($out:ident) = $func:ident, $logic:ident;)*) => {$(
+        /// # Safety
+        /// See the module documentation; the array has room for `nx` values.
+        pub unsafe fn $name<T: CoSimModel>(
+            c: fmi2Component,
+            $out: *mut fmi2Real,
+            nx: usize,
+        ) -> fmi2Status {
+            // SAFETY: forwarded from the caller.
+            unsafe { fill::<T>(c, Func::$func, stringify!($out), $out, nx, Instance::$logic) }
+        }
+    )*};
 }
 
-/// # Safety
-/// See the module documentation; `x` has room for `nx` values.
-pub unsafe fn get_continuous_states<T: CoSimModel>(
-    c: fmi2Component,
-    x: *mut fmi2Real,
-    nx: usize,
-) -> fmi2Status {
-    // SAFETY: forwarded from the caller.
-    unsafe {
-        fill::<T>(
-            c,
-            Func::GetContinuousStates,
-            "x",
-            x,
-            nx,
-            Instance::me_get_continuous_states,
-        )
-    }
-}
-
-/// # Safety
-/// See the module documentation; `x_nominal` has room for `nx` values.
-pub unsafe fn get_nominals_of_continuous_states<T: CoSimModel>(
-    c: fmi2Component,
-    x_nominal: *mut fmi2Real,
-    nx: usize,
-) -> fmi2Status {
-    // SAFETY: forwarded from the caller.
-    unsafe {
-        fill::<T>(
-            c,
-            Func::GetNominalsOfContinuousStates,
-            "x_nominal",
-            x_nominal,
-            nx,
-            Instance::me_get_nominals,
-        )
-    }
+fills! {
+    get_derivatives(derivatives) = GetDerivatives, me_get_derivatives;
+    get_continuous_states(x) = GetContinuousStates, me_get_continuous_states;
+    get_nominals_of_continuous_states(x_nominal) = GetNominalsOfContinuousStates, me_get_nominals;
 }
 
 /// # Safety
