@@ -65,14 +65,14 @@ pub(crate) fn may_set_in(
 }
 
 /// One row, as the hot checks see it (and, for a row in a slice of Reals, where its value is:
-/// the quick paths of fmi2GetReal/fmi2SetReal then never touch the wide [`Variable`] row).
+/// the block paths of fmi2GetReal/fmi2SetReal then never touch the wide [`Variable`] row).
 pub(crate) struct Access<M> {
     pub kind: Kind,
     /// The states ([`State::bit`]) in which the row may be set; 0 when it never may.
     pub settable_in: u16,
-    /// The states in which the quick path of fmi2SetReal may write the row: `settable_in`,
+    /// The states in which the block path of fmi2SetReal may write the row: `settable_in`,
     /// less the running states for a parameter (whose set then goes through `tuned`).
-    pub quick_set_in: u16,
+    pub block_set_in: u16,
     /// The end (exclusive) of the run of consecutive rows from this one that come from the same
     /// declaration (so have the same type, permission and bounds, and consecutive storage): a
     /// call on consecutive references inside it is checked once for the type and permission,
@@ -146,7 +146,7 @@ impl<M> Access<M> {
         Access {
             kind,
             settable_in,
-            quick_set_in: if parameter {
+            block_set_in: if parameter {
                 settable_in & !running
             } else {
                 settable_in
@@ -164,7 +164,7 @@ impl<M> Access<M> {
     fn checks_like(&self, other: &Access<M>) -> bool {
         self.kind == other.kind
             && self.settable_in == other.settable_in
-            && self.quick_set_in == other.quick_set_in
+            && self.block_set_in == other.block_set_in
             && self.lo.to_bits() == other.lo.to_bits()
             && self.hi.to_bits() == other.hi.to_bits()
     }
@@ -182,10 +182,10 @@ impl<M> Access<M> {
         self.settable_in & state.bit() != 0
     }
 
-    /// Whether the quick path of fmi2SetReal may write the row in `state` (a bit test).
+    /// Whether the block path of fmi2SetReal may write the row in `state` (a bit test).
     #[inline]
-    pub(crate) fn quick_settable(&self, state: State) -> bool {
-        (self.quick_set_in >> state as u8) & 1 != 0
+    pub(crate) fn block_settable(&self, state: State) -> bool {
+        (self.block_set_in >> state as u8) & 1 != 0
     }
 
     /// Whether `x` is an acceptable value of this Real row (finite, within `min`/`max`).

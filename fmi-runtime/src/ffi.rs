@@ -62,6 +62,50 @@ pub(crate) unsafe fn slice_mut<'a, X>(
     Ok(unsafe { std::slice::from_raw_parts_mut(p, n) })
 }
 
+/// Checks the two arrays of a get or set of `n` values, the value references and the values,
+/// together: each NULL only when `n == 0`, one size test for both. Then [`parts`] and
+/// [`parts_mut`] take them as `n` elements.
+#[inline]
+fn check_transfer<Y>(
+    vr: *const fmi2ValueReference,
+    values: *const Y,
+    n: usize,
+) -> Result<(), String> {
+    let widest = size_of::<fmi2ValueReference>().max(size_of::<Y>());
+    if n == 0 || !(vr.is_null() || values.is_null() || n > isize::MAX as usize / widest) {
+        return Ok(());
+    }
+    Err(if vr.is_null() {
+        bad_array(true, n, "vr")
+    } else {
+        bad_array(values.is_null(), n, "value")
+    })
+}
+
+/// `n` elements at `p`, checked by [`check_transfer`].
+///
+/// # Safety
+/// `p` passed [`check_transfer`] with `n`, and holds `n` elements valid for `'a`.
+#[inline]
+unsafe fn parts<'a, X>(p: *const X, n: usize) -> &'a [X] {
+    if n == 0 {
+        return &[];
+    }
+    // SAFETY: non-NULL with a size that fits (checked), n elements by the caller's guarantee.
+    unsafe { std::slice::from_raw_parts(p, n) }
+}
+
+/// # Safety
+/// As [`parts`], and the elements are writable and not otherwise referenced for `'a`.
+#[inline]
+unsafe fn parts_mut<'a, X>(p: *mut X, n: usize) -> &'a mut [X] {
+    if n == 0 {
+        return &mut [];
+    }
+    // SAFETY: as in `parts`; nothing else refers to the elements during the call.
+    unsafe { std::slice::from_raw_parts_mut(p, n) }
+}
+
 /// Why an array argument is refused (out of line: the error path only).
 #[cold]
 #[inline(never)]
@@ -140,28 +184,25 @@ pub(crate) unsafe fn with<T: CoSimModel>(
     let Some(inst) = (unsafe { instance::<T>(c) }) else {
         return fmi2Error;
     };
-    let result = catch_unwind(AssertUnwindSafe(|| {
+    // The outcome leaves the closure as a status (a refusal is reported inside): no wider
+    // result crosses the unwinding boundary on the hot path.
+    let outcome = catch_unwind(AssertUnwindSafe(|| {
         inst.trace(func, args);
-        inst.check_state(func)?;
-        body(inst)
+        match inst.check_state(func).and_then(|()| body(inst)) {
+            Ok(status) => status,
+            Err(fail) => refused(inst, func, fail),
+        }
     }));
-    answer(inst, func, result)
+    outcome.unwrap_or_else(|payload| panicked(inst, func, payload))
 }
 
-/// The status for the outcome of a call's body, reporting an error or a caught panic on the
-/// instance. A panic while reporting (e.g. inside a Drop of the model's leftovers) still never
-/// crosses the C boundary.
-#[inline]
-fn answer<T: CoSimModel>(
-    inst: &mut Instance<T>,
-    func: Func,
-    result: std::thread::Result<Res>,
-) -> fmi2Status {
-    match result {
-        Ok(Ok(status)) => status,
-        Ok(Err(Fail::Error(msg))) => failed(inst, func, &msg),
-        Ok(Err(Fail::Fatal)) => fmi2Fatal,
-        Err(payload) => panicked(inst, func, payload),
+/// The status of a refused call: an fmi2Error's message is recorded on the instance.
+#[cold]
+#[inline(never)]
+fn refused<T: CoSimModel>(inst: &mut Instance<T>, func: Func, fail: Fail) -> fmi2Status {
+    match fail {
+        Fail::Error(msg) => failed(inst, func, &msg),
+        Fail::Fatal => fmi2Fatal,
     }
 }
 
@@ -170,32 +211,6 @@ fn answer<T: CoSimModel>(
 #[inline(never)]
 fn failed<T: CoSimModel>(inst: &mut Instance<T>, func: Func, msg: &str) -> fmi2Status {
     catch_unwind(AssertUnwindSafe(|| inst.fail(func, msg))).map_or(fmi2Fatal, |()| fmi2Error)
-}
-
-/// The quick path of a hot call: `quick` on the instance behind `c`, its outcome (or a panic in
-/// it) answered as [`with`] answers one. `None` (the instance is not valid, or `quick` declines)
-/// leaves the call to the general path, which checks and reports everything; a quick path
-/// declines before changing anything the call would be refused for (it may have calculated
-/// stale outputs, which the general path would do too, or written into the caller's output
-/// array, which the general path overwrites). A quick path declines every case whose refusal
-/// needs wording; what it answers itself is fmi2OK, a step's own outcome (fmi2DoStep), or
-/// fmi2Fatal for a panic.
-///
-/// # Safety
-/// See [`instance`].
-#[inline]
-unsafe fn quick<T: CoSimModel>(
-    c: fmi2Component,
-    func: Func,
-    quick: impl FnOnce(&mut Instance<T>) -> Option<Res>,
-) -> Option<fmi2Status> {
-    // SAFETY: forwarded from the caller.
-    let inst = unsafe { instance::<T>(c) }?;
-    match catch_unwind(AssertUnwindSafe(|| quick(&mut *inst))) {
-        Ok(None) => None,
-        Ok(Some(res)) => Some(answer(inst, func, Ok(res))),
-        Err(payload) => Some(panicked(inst, func, payload)),
-    }
 }
 
 /// Records a caught panic as the instance's fatal error. The payload is dropped in here too:
@@ -212,25 +227,6 @@ fn panicked<T: CoSimModel>(
         drop(payload);
     }));
     fmi2Fatal
-}
-
-/// The value references of a quick call, when both arrays are non-NULL and hold `n` (at least
-/// 2) elements whose sizes fit in isize; else `None`, for the general path to check and word.
-///
-/// # Safety
-/// The master passes `n` elements in each array (FMI contract).
-#[inline]
-unsafe fn quick_refs<'a, Y>(
-    vr: *const fmi2ValueReference,
-    values: *const Y,
-    n: usize,
-) -> Option<&'a [fmi2ValueReference]> {
-    let widest = size_of::<fmi2ValueReference>().max(size_of::<Y>());
-    if n < 2 || vr.is_null() || values.is_null() || n > isize::MAX as usize / widest {
-        return None;
-    }
-    // SAFETY: non-NULL, the size fits in isize, n elements by the caller's guarantee.
-    Some(unsafe { std::slice::from_raw_parts(vr, n) })
 }
 
 #[inline]
@@ -531,7 +527,7 @@ unsafe fn get_any<T: CoSimModel, X>(
 }
 
 /// fmi2GetReal: straight into the caller's array through [`Instance::get_reals`] (no
-/// allocation, no `Value` where the model has a fast getter).
+/// allocation; a block of one declared slice is one check pass and one copy).
 ///
 /// # Safety
 /// See the module documentation.
@@ -541,42 +537,13 @@ pub unsafe fn get_real<T: CoSimModel>(
     nvr: usize,
     value: *mut fmi2Real,
 ) -> fmi2Status {
-    // SAFETY: the master passes nvr value references and room for nvr values (FMI contract).
-    if let Some(vrs) = unsafe { quick_refs(vr, value, nvr) } {
-        // SAFETY: as above (checked by quick_refs); nothing else refers to the values.
-        let out = unsafe { std::slice::from_raw_parts_mut(value, nvr) };
-        // SAFETY: forwarded from the caller.
-        let quick = unsafe {
-            quick::<T>(c, Func::GetReal, |i| {
-                i.get_reals_quick(vrs, out).then_some(Ok(fmi2OK))
-            })
-        };
-        if let Some(status) = quick {
-            return status;
-        }
-    }
-    // SAFETY: forwarded from the caller.
-    unsafe { get_real_general::<T>(c, vr, nvr, value) }
-}
-
-/// The general path of fmi2GetReal: every check, every message (out of line, so that the quick
-/// path above keeps a small frame).
-///
-/// # Safety
-/// See the module documentation.
-#[inline(never)]
-unsafe fn get_real_general<T: CoSimModel>(
-    c: fmi2Component,
-    vr: *const fmi2ValueReference,
-    nvr: usize,
-    value: *mut fmi2Real,
-) -> fmi2Status {
     // SAFETY (both slices): the master passes nvr value references and room for nvr values
     // (FMI contract). The references are read again for the call log only when it is on.
     let args = || vr_list(unsafe { slice(vr, nvr, "vr") }.as_deref().unwrap_or(&[]));
     let body = |inst: &mut Instance<T>| -> Res {
-        let vrs = unsafe { slice(vr, nvr, "vr") }?;
-        let out = unsafe { slice_mut(value, nvr, "value") }?;
+        check_transfer(vr, value, nvr)?;
+        // SAFETY: checked; the master passes nvr references and room for nvr values.
+        let (vrs, out) = unsafe { (parts(vr, nvr), parts_mut(value, nvr)) };
         match inst.get_reals(vrs, out)? {
             None => Ok(fmi2OK),
             Some((vr, x)) => Err(non_finite_output(inst, vr, x).into()),
@@ -719,7 +686,7 @@ unsafe fn set_any<T: CoSimModel, X: Copy>(
 }
 
 /// fmi2SetReal: straight from the caller's array through [`Instance::set_reals`] (no
-/// allocation, no `Value` where the model has a fast setter).
+/// allocation; a block of one declared slice is one check pass and one copy).
 ///
 /// # Safety
 /// See the module documentation.
@@ -729,42 +696,13 @@ pub unsafe fn set_real<T: CoSimModel>(
     nvr: usize,
     value: *const fmi2Real,
 ) -> fmi2Status {
-    // SAFETY: the master passes nvr value references and nvr values (FMI contract).
-    if let Some(vrs) = unsafe { quick_refs(vr, value, nvr) } {
-        // SAFETY: as above (checked by quick_refs).
-        let values = unsafe { std::slice::from_raw_parts(value, nvr) };
-        // SAFETY: forwarded from the caller.
-        let quick = unsafe {
-            quick::<T>(c, Func::SetReal, |i| {
-                i.set_reals_quick(vrs, values).then_some(Ok(fmi2OK))
-            })
-        };
-        if let Some(status) = quick {
-            return status;
-        }
-    }
-    // SAFETY: forwarded from the caller.
-    unsafe { set_real_general::<T>(c, vr, nvr, value) }
-}
-
-/// The general path of fmi2SetReal: every check, every message (out of line, so that the quick
-/// path above keeps a small frame).
-///
-/// # Safety
-/// See the module documentation.
-#[inline(never)]
-unsafe fn set_real_general<T: CoSimModel>(
-    c: fmi2Component,
-    vr: *const fmi2ValueReference,
-    nvr: usize,
-    value: *const fmi2Real,
-) -> fmi2Status {
     // SAFETY (both slices): the master passes nvr value references and nvr values (FMI
     // contract). The references are read again for the call log only when it is on.
     let args = || vr_list(unsafe { slice(vr, nvr, "vr") }.as_deref().unwrap_or(&[]));
     let body = |inst: &mut Instance<T>| -> Res {
-        let vrs = unsafe { slice(vr, nvr, "vr") }?;
-        let values = unsafe { slice(value, nvr, "value") }?;
+        check_transfer(vr, value, nvr)?;
+        // SAFETY: checked; the master passes nvr references and nvr values.
+        let (vrs, values) = unsafe { (parts(vr, nvr), parts(value, nvr)) };
         ok(inst.set_reals(vrs, values))
     };
     // SAFETY: forwarded from the caller.
@@ -1088,26 +1026,6 @@ pub unsafe fn get_real_output_derivatives<T: CoSimModel>(
 /// # Safety
 /// See the module documentation.
 pub unsafe fn do_step<T: CoSimModel>(
-    c: fmi2Component,
-    current_communication_point: fmi2Real,
-    communication_step_size: fmi2Real,
-    no_set_fmu_state_prior_to_current_point: fmi2Boolean,
-) -> fmi2Status {
-    let (t, h) = (current_communication_point, communication_step_size);
-    // SAFETY: forwarded from the caller.
-    if let Some(status) = unsafe { quick::<T>(c, Func::DoStep, |i| i.do_step_quick(t, h)) } {
-        return status;
-    }
-    // SAFETY: forwarded from the caller.
-    unsafe { do_step_general::<T>(c, t, h, no_set_fmu_state_prior_to_current_point) }
-}
-
-/// The general path of fmi2DoStep (out of line, as [`get_real_general`]).
-///
-/// # Safety
-/// See the module documentation.
-#[inline(never)]
-unsafe fn do_step_general<T: CoSimModel>(
     c: fmi2Component,
     current_communication_point: fmi2Real,
     communication_step_size: fmi2Real,

@@ -170,8 +170,16 @@ impl<T: CoSimModel> Instance<T> {
     #[inline]
     pub(crate) fn trace(&self, func: Func, args: impl FnOnce() -> String) {
         if self.logger.calls_enabled() {
-            self.trace_call(func, args());
+            self.trace_with(func, args);
         }
+    }
+
+    /// The traced call (out of line with its arguments' formatting: the hot path only tests
+    /// the flag).
+    #[cold]
+    #[inline(never)]
+    fn trace_with(&self, func: Func, args: impl FnOnce() -> String) {
+        self.trace_call(func, args());
     }
 
     #[cold]
@@ -200,13 +208,6 @@ impl<T: CoSimModel> Instance<T> {
         // `func` the second test folds away.
         func.is_allowed_in(self.state)
             && (func.allowed() & State::Fatal.bit() == 0 || self.state != State::Fatal)
-    }
-
-    /// Whether a call of `func` may take a quick path: it is allowed now and not traced (a
-    /// traced call, like any call the quick path declines, goes the general way).
-    #[inline]
-    fn quiet_allows(&self, func: Func) -> bool {
-        !self.logger.calls_enabled() && self.allows(func)
     }
 
     #[cold]
@@ -450,8 +451,11 @@ impl<T: CoSimModel> Instance<T> {
         // calculation, and the outputs are a pure function of state and inputs, so nothing else
         // changes.
         self.calculate_if_dirty();
+        if self.read_block(vrs, out) {
+            return Ok(None);
+        }
         let table: &'static Table<T> = self.table;
-        // One flag on the hot path; the first non-finite value is looked for only if there is one.
+        // One flag; the first non-finite value is looked for only if there is one.
         let mut all_finite = true;
         for (o, &vr) in out.iter_mut().zip(vrs) {
             if !table
@@ -468,18 +472,6 @@ impl<T: CoSimModel> Instance<T> {
             return Ok(None);
         }
         Ok(first_non_finite(vrs, out))
-    }
-
-    /// fmi2GetReal's quick path: `true` when the call is allowed, not traced, `vrs` are a block
-    /// the model holds (read into `out`) and every value is finite. Otherwise `false`, and the
-    /// general path ([`Self::get_reals`]) takes the call, with its checks and messages.
-    #[inline]
-    pub(crate) fn get_reals_quick(&mut self, vrs: &[fmi2ValueReference], out: &mut [f64]) -> bool {
-        if !self.quiet_allows(Func::GetReal) {
-            return false;
-        }
-        self.calculate_if_dirty();
-        self.read_block(vrs, out)
     }
 
     /// Reads `vrs` into `out` when they are consecutive Real rows the model holds in declared
@@ -559,10 +551,12 @@ impl<T: CoSimModel> Instance<T> {
         vrs: &[fmi2ValueReference],
         values: &[f64],
     ) -> Result<(), String> {
+        if self.write_block(vrs, values) {
+            return Ok(());
+        }
         let table: &'static Table<T> = self.table;
         let state = self.state;
-        // Value by value (blocks take the quick path, `set_reals_quick`), every refusal found
-        // and worded here.
+        // Value by value, every refusal found and worded here.
         for (&vr, &x) in vrs.iter().zip(values) {
             let accepted = table
                 .access(vr as usize)
@@ -643,15 +637,6 @@ impl<T: CoSimModel> Instance<T> {
         Ok(())
     }
 
-    /// fmi2SetReal's quick path, as [`Self::get_reals_quick`]: `true` when the call is allowed,
-    /// not traced, and `vrs` are a block of rows that may be set now which the model holds,
-    /// with every value accepted (then written). Otherwise `false`, nothing written, and the
-    /// general path ([`Self::set_reals`]) takes the call.
-    #[inline]
-    pub(crate) fn set_reals_quick(&mut self, vrs: &[fmi2ValueReference], values: &[f64]) -> bool {
-        self.quiet_allows(Func::SetReal) && self.write_block(vrs, values)
-    }
-
     /// Writes `values` to `vrs` when they are a block of alike rows the model holds, settable
     /// in this state, and every value is accepted: `true`; else `false`, nothing written.
     #[inline]
@@ -665,7 +650,7 @@ impl<T: CoSimModel> Instance<T> {
         };
         if let Some(write) = access.write
             && access.covers(first as usize, vrs.len())
-            && access.quick_settable(self.state)
+            && access.block_settable(self.state)
             && consecutive_and_accepted(vrs, values, access)
             && let start = access.index as usize
             && let Some(block) = write(&mut self.model).get_mut(start..start + vrs.len())
@@ -764,22 +749,12 @@ impl<T: CoSimModel> Instance<T> {
 
     // ---- stepping ----
 
+    #[inline]
     pub(crate) fn do_step(&mut self, t: f64, h: f64) -> Res {
         if let Err(bad) = self.check_step(t, h) {
             return Err(self.step_refusal(bad, t, h).into());
         }
         self.take_step(t, h)
-    }
-
-    /// fmi2DoStep's quick path: `None` when the call is traced, not allowed now, or its
-    /// arguments are refused (the general path, [`Self::do_step`], then takes it and words the
-    /// refusal); otherwise the step is taken and answered exactly as the general path does.
-    #[inline]
-    pub(crate) fn do_step_quick(&mut self, t: f64, h: f64) -> Option<Res> {
-        if !self.quiet_allows(Func::DoStep) || self.check_step(t, h).is_err() {
-            return None;
-        }
-        Some(self.take_step(t, h))
     }
 
     /// The arguments of a step from `t` by `h`: finite, `h > 0`, `t` the end of the previous
