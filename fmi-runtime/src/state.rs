@@ -5,26 +5,54 @@
 //! step states co-simulation's, so a function of one interface is never allowed in a state only
 //! the other reaches (the shared states are told apart by the instance's interface).
 
-/// States of a co-simulation slave.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-#[repr(u8)]
-pub enum State {
-    StartAndEnd = 0,
-    Instantiated = 1,
-    InitializationMode = 2,
-    StepComplete = 3,
-    /// Asynchronous steps only: these units never enter it.
-    StepInProgress = 4,
-    /// After fmi2DoStep answered fmi2Discard.
-    StepFailed = 5,
-    StepCanceled = 6,
-    Terminated = 7,
-    Error = 8,
-    Fatal = 9,
-    /// Model Exchange: after fmi2ExitInitializationMode and fmi2EnterEventMode.
-    EventMode = 10,
-    /// Model Exchange: after fmi2EnterContinuousTimeMode, while the importer integrates.
-    ContinuousTimeMode = 11,
+/// Declares a fieldless enum from one list of its variants, with `ALL` (every variant, in
+/// order) and `name()` (the variant's name after `prefix`: the name FMI writes).
+macro_rules! listed_enum {
+    ($(#[$meta:meta])* pub enum $name:ident, prefix $prefix:literal {
+        $($(#[$vmeta:meta])* $variant:ident,)*
+    }) => {
+        $(#[$meta])*
+        pub enum $name {
+            $($(#[$vmeta])* $variant,)*
+        }
+
+        impl $name {
+            /// Every variant, in the order of the list.
+            pub const ALL: [$name; [$(stringify!($variant)),*].len()] = [$($name::$variant),*];
+
+            /// The name FMI writes, e.g. `fmi2DoStep` or `StepComplete`.
+            pub fn name(self) -> &'static str {
+                match self {
+                    $($name::$variant => concat!($prefix, stringify!($variant)),)*
+                }
+            }
+        }
+    };
+}
+
+listed_enum! {
+    /// States of a co-simulation slave.
+    #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+    #[repr(u8)]
+    pub enum State, prefix "" {
+        // In the order of their discriminants (0, 1, ...): `from_u8` reads `ALL`.
+        StartAndEnd,
+        Instantiated,
+        InitializationMode,
+        StepComplete,
+        /// Asynchronous steps only: these units never enter it.
+        StepInProgress,
+        /// After fmi2DoStep answered fmi2Discard.
+        StepFailed,
+        StepCanceled,
+        Terminated,
+        Error,
+        Fatal,
+        /// Model Exchange: after fmi2ExitInitializationMode and fmi2EnterEventMode.
+        EventMode,
+        /// Model Exchange: after fmi2EnterContinuousTimeMode, while the importer integrates.
+        ContinuousTimeMode,
+    }
 }
 
 impl State {
@@ -36,21 +64,6 @@ impl State {
             State::StepComplete | State::EventMode | State::ContinuousTimeMode
         )
     }
-
-    pub const ALL: [State; 12] = [
-        State::StartAndEnd,
-        State::Instantiated,
-        State::InitializationMode,
-        State::StepComplete,
-        State::StepInProgress,
-        State::StepFailed,
-        State::StepCanceled,
-        State::Terminated,
-        State::Error,
-        State::Fatal,
-        State::EventMode,
-        State::ContinuousTimeMode,
-    ];
 
     /// Whether only a Model Exchange instance reaches the state.
     pub const fn is_model_exchange_only(self) -> bool {
@@ -72,23 +85,6 @@ impl State {
 
     pub fn from_u8(v: u8) -> Option<State> {
         State::ALL.get(v as usize).copied()
-    }
-
-    pub fn name(self) -> &'static str {
-        match self {
-            State::StartAndEnd => "StartAndEnd",
-            State::Instantiated => "Instantiated",
-            State::InitializationMode => "InitializationMode",
-            State::StepComplete => "StepComplete",
-            State::StepInProgress => "StepInProgress",
-            State::StepFailed => "StepFailed",
-            State::StepCanceled => "StepCanceled",
-            State::Terminated => "Terminated",
-            State::Error => "Error",
-            State::Fatal => "Fatal",
-            State::EventMode => "EventMode",
-            State::ContinuousTimeMode => "ContinuousTimeMode",
-        }
     }
 }
 
@@ -149,104 +145,59 @@ const EVALUABLE: u16 = mask(&[
 ]);
 const STATUS: u16 = mask(&[StepComplete, StepInProgress, StepFailed, Terminated]);
 
-/// Every function of the FMI 2.0 co-simulation interface.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub enum Func {
-    GetTypesPlatform,
-    GetVersion,
-    SetDebugLogging,
-    Instantiate,
-    FreeInstance,
-    SetupExperiment,
-    EnterInitializationMode,
-    ExitInitializationMode,
-    Terminate,
-    Reset,
-    GetReal,
-    GetInteger,
-    GetBoolean,
-    GetString,
-    SetReal,
-    SetInteger,
-    SetBoolean,
-    SetString,
-    GetFMUstate,
-    SetFMUstate,
-    FreeFMUstate,
-    SerializedFMUstateSize,
-    SerializeFMUstate,
-    DeSerializeFMUstate,
-    GetDirectionalDerivative,
-    SetRealInputDerivatives,
-    GetRealOutputDerivatives,
-    DoStep,
-    CancelStep,
-    GetStatus,
-    GetRealStatus,
-    GetIntegerStatus,
-    GetBooleanStatus,
-    GetStringStatus,
-    // Model Exchange
-    SetTime,
-    SetContinuousStates,
-    GetDerivatives,
-    GetEventIndicators,
-    GetContinuousStates,
-    GetNominalsOfContinuousStates,
-    EnterEventMode,
-    NewDiscreteStates,
-    EnterContinuousTimeMode,
-    CompletedIntegratorStep,
+listed_enum! {
+    /// Every function of the FMI 2.0 co-simulation and Model Exchange interfaces.
+    #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+    pub enum Func, prefix "fmi2" {
+        GetTypesPlatform,
+        GetVersion,
+        SetDebugLogging,
+        Instantiate,
+        FreeInstance,
+        SetupExperiment,
+        EnterInitializationMode,
+        ExitInitializationMode,
+        Terminate,
+        Reset,
+        GetReal,
+        GetInteger,
+        GetBoolean,
+        GetString,
+        SetReal,
+        SetInteger,
+        SetBoolean,
+        SetString,
+        GetFMUstate,
+        SetFMUstate,
+        FreeFMUstate,
+        SerializedFMUstateSize,
+        SerializeFMUstate,
+        DeSerializeFMUstate,
+        GetDirectionalDerivative,
+        SetRealInputDerivatives,
+        GetRealOutputDerivatives,
+        DoStep,
+        CancelStep,
+        GetStatus,
+        GetRealStatus,
+        GetIntegerStatus,
+        GetBooleanStatus,
+        GetStringStatus,
+        // Model Exchange
+        SetTime,
+        SetContinuousStates,
+        GetDerivatives,
+        GetEventIndicators,
+        GetContinuousStates,
+        GetNominalsOfContinuousStates,
+        EnterEventMode,
+        NewDiscreteStates,
+        EnterContinuousTimeMode,
+        CompletedIntegratorStep,
+    }
 }
 
 impl Func {
-    pub const ALL: [Func; 44] = [
-        Func::GetTypesPlatform,
-        Func::GetVersion,
-        Func::SetDebugLogging,
-        Func::Instantiate,
-        Func::FreeInstance,
-        Func::SetupExperiment,
-        Func::EnterInitializationMode,
-        Func::ExitInitializationMode,
-        Func::Terminate,
-        Func::Reset,
-        Func::GetReal,
-        Func::GetInteger,
-        Func::GetBoolean,
-        Func::GetString,
-        Func::SetReal,
-        Func::SetInteger,
-        Func::SetBoolean,
-        Func::SetString,
-        Func::GetFMUstate,
-        Func::SetFMUstate,
-        Func::FreeFMUstate,
-        Func::SerializedFMUstateSize,
-        Func::SerializeFMUstate,
-        Func::DeSerializeFMUstate,
-        Func::GetDirectionalDerivative,
-        Func::SetRealInputDerivatives,
-        Func::GetRealOutputDerivatives,
-        Func::DoStep,
-        Func::CancelStep,
-        Func::GetStatus,
-        Func::GetRealStatus,
-        Func::GetIntegerStatus,
-        Func::GetBooleanStatus,
-        Func::GetStringStatus,
-        Func::SetTime,
-        Func::SetContinuousStates,
-        Func::GetDerivatives,
-        Func::GetEventIndicators,
-        Func::GetContinuousStates,
-        Func::GetNominalsOfContinuousStates,
-        Func::EnterEventMode,
-        Func::NewDiscreteStates,
-        Func::EnterContinuousTimeMode,
-        Func::CompletedIntegratorStep,
-    ];
-
     /// The functions of the Model Exchange interface only.
     pub const fn is_model_exchange_only(self) -> bool {
         matches!(
@@ -278,56 +229,6 @@ impl Func {
                 | Func::GetBooleanStatus
                 | Func::GetStringStatus
         )
-    }
-
-    /// The C name, e.g. "fmi2DoStep".
-    pub fn name(self) -> &'static str {
-        match self {
-            Func::GetTypesPlatform => "fmi2GetTypesPlatform",
-            Func::GetVersion => "fmi2GetVersion",
-            Func::SetDebugLogging => "fmi2SetDebugLogging",
-            Func::Instantiate => "fmi2Instantiate",
-            Func::FreeInstance => "fmi2FreeInstance",
-            Func::SetupExperiment => "fmi2SetupExperiment",
-            Func::EnterInitializationMode => "fmi2EnterInitializationMode",
-            Func::ExitInitializationMode => "fmi2ExitInitializationMode",
-            Func::Terminate => "fmi2Terminate",
-            Func::Reset => "fmi2Reset",
-            Func::GetReal => "fmi2GetReal",
-            Func::GetInteger => "fmi2GetInteger",
-            Func::GetBoolean => "fmi2GetBoolean",
-            Func::GetString => "fmi2GetString",
-            Func::SetReal => "fmi2SetReal",
-            Func::SetInteger => "fmi2SetInteger",
-            Func::SetBoolean => "fmi2SetBoolean",
-            Func::SetString => "fmi2SetString",
-            Func::GetFMUstate => "fmi2GetFMUstate",
-            Func::SetFMUstate => "fmi2SetFMUstate",
-            Func::FreeFMUstate => "fmi2FreeFMUstate",
-            Func::SerializedFMUstateSize => "fmi2SerializedFMUstateSize",
-            Func::SerializeFMUstate => "fmi2SerializeFMUstate",
-            Func::DeSerializeFMUstate => "fmi2DeSerializeFMUstate",
-            Func::GetDirectionalDerivative => "fmi2GetDirectionalDerivative",
-            Func::SetRealInputDerivatives => "fmi2SetRealInputDerivatives",
-            Func::GetRealOutputDerivatives => "fmi2GetRealOutputDerivatives",
-            Func::DoStep => "fmi2DoStep",
-            Func::CancelStep => "fmi2CancelStep",
-            Func::GetStatus => "fmi2GetStatus",
-            Func::GetRealStatus => "fmi2GetRealStatus",
-            Func::GetIntegerStatus => "fmi2GetIntegerStatus",
-            Func::GetBooleanStatus => "fmi2GetBooleanStatus",
-            Func::GetStringStatus => "fmi2GetStringStatus",
-            Func::SetTime => "fmi2SetTime",
-            Func::SetContinuousStates => "fmi2SetContinuousStates",
-            Func::GetDerivatives => "fmi2GetDerivatives",
-            Func::GetEventIndicators => "fmi2GetEventIndicators",
-            Func::GetContinuousStates => "fmi2GetContinuousStates",
-            Func::GetNominalsOfContinuousStates => "fmi2GetNominalsOfContinuousStates",
-            Func::EnterEventMode => "fmi2EnterEventMode",
-            Func::NewDiscreteStates => "fmi2NewDiscreteStates",
-            Func::EnterContinuousTimeMode => "fmi2EnterContinuousTimeMode",
-            Func::CompletedIntegratorStep => "fmi2CompletedIntegratorStep",
-        }
     }
 
     /// The states in which the function may be called, as a bitmask of [`State::bit`].
