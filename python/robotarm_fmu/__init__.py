@@ -7,6 +7,7 @@ parameter table with the Rust code of `fmu-build study`, on this machine's cores
 """
 
 import os
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -56,7 +57,9 @@ def simulate(fmus=None, *, ssp=None, connections=(), bindings=None, duration=Non
     `connections` ((from, to) pairs of "instance.variable"). `bindings` maps "instance.variable"
     to a value (a number, a bool, or text such as an enumeration item).
 
-    Returns {"time": array, "instance.variable": array, ...} (float64)."""
+    Returns {"time": array, "instance.variable": array, ...} (float64). A unit may end the
+    simulation before the stop time (FMI 2.0 lets it): the arrays end there, with a
+    RuntimeWarning naming the unit and the time."""
     if ssp is None:
         if fmus is None:
             raise ValueError("simulate needs fmus (a list or dict of .fmu paths) or ssp")
@@ -64,10 +67,13 @@ def simulate(fmus=None, *, ssp=None, connections=(), bindings=None, duration=Non
         units = [(str(name), os.fspath(path)) for name, path in items]
     else:
         units = []
-    columns, data = _native.simulate(
+    columns, data, ended = _native.simulate(
         units, [(str(a), str(b)) for a, b in connections], _pairs(bindings),
         None if ssp is None else os.fspath(ssp), float(start),
         None if duration is None else float(duration), None if step is None else float(step))
+    if ended is not None:
+        warnings.warn(f"{ended}: the arrays end there, before the stop time", RuntimeWarning,
+                      stacklevel=2)
     # Column-major: each array is a contiguous, writable view of the one buffer.
     data = np.frombuffer(data, dtype=np.float64).reshape(len(columns) + 1, -1)
     return dict(zip(["time", *columns], data))

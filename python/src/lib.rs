@@ -147,8 +147,9 @@ fn f64_array<'py>(
     })
 }
 
-/// The recorded columns, and the time points followed by each column (column-major).
-type Recorded<'py> = (Vec<String>, Bound<'py, PyByteArray>);
+/// The recorded columns, the time points followed by each column (column-major), and which
+/// unit ended the run before its stop time, if one did.
+type Recorded<'py> = (Vec<String>, Bound<'py, PyByteArray>, Option<String>);
 
 /// Runs a system with the master: the system of `ssp`, or the instances `fmus` ((name, path
 /// of the .fmu)) wired by `connections` ((from, to) as `instance.variable`); `bindings`
@@ -222,11 +223,12 @@ fn simulate<'py>(
         .map_err(|e| py_error(e.into()))?;
     let data = column_major(py, &rec)?;
     let columns = rec.columns.clone();
+    let ended = rec.ended_by.as_ref().map(ToString::to_string);
     RECORDINGS
         .lock()
         .unwrap_or_else(|p| p.into_inner())
         .push(rec);
-    Ok((columns, data))
+    Ok((columns, data, ended))
 }
 
 /// The recordings of finished `simulate` calls, whose buffers the next calls record into (one

@@ -16,6 +16,8 @@ import pytest
 from fmpy import read_model_description
 
 REPO = Path(__file__).resolve().parents[2]
+# The third-party tools folder (fmusim, the Compliance Checker, the Reference FMUs).
+CHECKERS = Path(os.environ.get("FMI_CHECKERS", REPO.parent / "shared" / "tools" / "fmi-checkers"))
 CONTROLLERS = ["RbfSmc", "FuzzySmc"]
 JOINTS = [1, 2, 3]
 

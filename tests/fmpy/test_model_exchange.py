@@ -12,8 +12,6 @@
 - VanDerPol under fmpy's forward Euler (step 1e-3) equals the Modelica Reference FMU run the same
   way.
 """
-import os
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -21,10 +19,9 @@ from fmpy import read_model_description, simulate_fmu
 from fmpy.util import read_csv
 from fmpy.validation import validate_fmu
 
-from conftest import REPO, fmu_dir, fmu_path
+from conftest import CHECKERS, fmu_dir, fmu_path
 
 ME_UNITS = ["RobotArm3", "VanDerPol"]
-CHECKERS = Path(os.environ.get("FMI_CHECKERS", REPO.parent / "shared" / "tools" / "fmi-checkers"))
 REFERENCE_VDP = CHECKERS / "reference-fmus" / "VanDerPol.fmu"
 
 

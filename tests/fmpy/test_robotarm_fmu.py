@@ -11,7 +11,7 @@ import subprocess
 import numpy as np
 import pytest
 
-from conftest import JOINTS, REPO, close, fmu_dir
+from conftest import CHECKERS, JOINTS, REPO, close, fmu_dir
 from test_closed_loop import DURATION, H, closed_loop, fmu_build_run, read_columns
 
 if os.environ.get("ROBOTARM_TEST_COMMAND") == "1":
@@ -59,6 +59,19 @@ def test_simulate_equals_fmu_build_run_bitwise(tmp_path):
     from_ssp = robotarm_fmu.simulate(ssp=ssp)
     for c in theirs:
         assert np.array_equal(from_ssp[c], theirs[c]), c
+
+
+def test_a_unit_that_ends_the_simulation_ends_the_arrays_with_a_warning():
+    """The Reference FMU Stair counts the seconds and ends the simulation at t = 9 s (it
+    discards the step to 9 s and answers fmi2Terminated): the arrays end at 8.8 s, the last
+    communication point reached, and a warning says who ended the run and when."""
+    stair = CHECKERS / "reference-fmus" / "Stair.fmu"
+    if not stair.is_file():
+        pytest.skip(f"the Reference FMUs are not here ({stair}): a third-party tool")
+    with pytest.warns(RuntimeWarning, match=r"Stair \(Stair\) ended the simulation at t = 9 s"):
+        run = robotarm_fmu.simulate([stair], duration=20.0, step=0.2)
+    assert abs(run["time"][-1] - 8.8) < 1e-9
+    np.testing.assert_array_equal(run["Stair.counter"], np.floor(run["time"] + 1e-9) + 1)
 
 
 def test_simulate_refuses_bad_systems_by_name():

@@ -1,16 +1,13 @@
 """VanDerPol, the fourth unit, against the Modelica Reference FMU of the same model under fmpy: the
 same x0 and x1 at every output point, for output intervals of 0.1 s (ten internal Euler steps per
 communication step) and 0.01 s (one)."""
-import os
-from pathlib import Path
 
 import numpy as np
 import pytest
 from fmpy import simulate_fmu
 
-from conftest import REPO, fmu_path
+from conftest import CHECKERS, fmu_path
 
-CHECKERS = Path(os.environ.get("FMI_CHECKERS", REPO.parent / "shared" / "tools" / "fmi-checkers"))
 REFERENCE = CHECKERS / "reference-fmus" / "VanDerPol.fmu"
 
 
