@@ -15,9 +15,10 @@ pub mod reference;
 
 pub use fuzzy::{FuzzyParams, FuzzySmc};
 pub use rbf::{
-    Basis, CAPACITY, CentreSet, INPUTS, RbfParams, RbfSmc, RobustTerm, improved_centre_set,
+    Basis, CAPACITY, CentreSet, Divergence, INPUTS, RbfParams, RbfSmc, RobustTerm, WeightBounds,
+    improved_centre_set,
 };
-pub use reference::{RefPoint, Reference, SineReference};
+pub use reference::{ControlInputs, RefPoint, Reference, ReferenceSource, SineReference};
 
 use nalgebra::{Matrix3, Vector3};
 use serde::{Deserialize, Serialize};
@@ -33,6 +34,23 @@ pub struct ControlOutput {
     pub r: Vector3<f64>,
     /// The network's estimate of the unknown dynamics (zero for a model-free controller) [N m].
     pub fhat: Vector3<f64>,
+}
+
+impl ControlOutput {
+    /// Whether every entry is finite.
+    #[inline]
+    pub fn is_finite(&self) -> bool {
+        // `x * 0.0` is exactly (+/-) 0 for a finite x and NaN for an infinite or NaN one, so the
+        // sum is 0 exactly when every entry is finite: one test per call instead of a branch per
+        // entry.
+        let mut acc = 0.0;
+        for v in [&self.tau, &self.e, &self.r, &self.fhat] {
+            for x in v.iter() {
+                acc += x * 0.0;
+            }
+        }
+        acc == 0.0
+    }
 }
 
 /// Sensitivity of the outputs of one joint to the inputs of the same joint.
@@ -181,6 +199,32 @@ impl Controller for AnyController {
         match self {
             Self::Rbf(c) => Controller::step(c, h, q, dq, rf),
             Self::Fuzzy(c) => Controller::step(c, h, q, dq, rf),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Every entry is tested: one infinite or NaN entry anywhere makes the output not finite;
+    /// the largest finite values and signed zeros do not.
+    #[test]
+    fn is_finite_looks_at_every_entry() {
+        let base = ControlOutput {
+            tau: [f64::MAX, -0.0, 1.0].into(),
+            e: [-f64::MAX, 0.0, f64::MIN_POSITIVE].into(),
+            r: [1e300, -1e300, 5e-324].into(),
+            fhat: [0.5, -2.0, 3.0].into(),
+        };
+        assert!(base.is_finite());
+        for k in 0..12 {
+            for bad in [f64::INFINITY, f64::NEG_INFINITY, f64::NAN] {
+                let mut o = base;
+                let family = [&mut o.tau, &mut o.e, &mut o.r, &mut o.fhat];
+                family.into_iter().nth(k / 3).unwrap()[k % 3] = bad;
+                assert!(!o.is_finite(), "entry {k} = {bad}");
+            }
         }
     }
 }

@@ -12,12 +12,13 @@ use anyhow::{Context, Result, anyhow};
 use fmi_master::Recording;
 use fmi_master::fmu::{Value as Text, parse_value};
 use fmi_runtime::{CoSimModel, Session, Value};
-use fmu_units::controller::{ControllerUnit, Io};
+use fmu_units::controller::ControllerUnit;
 use fmu_units::fuzzy_smc::FuzzySmc;
 use fmu_units::rbf_smc::RbfSmc;
 use fmu_units::robot_arm3::RobotArm3;
 use nalgebra::Vector3;
 use robotarm::closed_loop::{Sample, Trace, true_f};
+use robotarm::control::ControlInputs;
 use robotarm::metrics::{MetricSettings, MetricsScratch, RunMetrics};
 use robotarm::plant::ArmParams;
 
@@ -33,7 +34,7 @@ pub struct LoopSettings {
     /// The controller's sliding-surface gain Lambda.
     pub lambda: [f64; 3],
     /// The controller's reference settings and inputs (its reference point at any t).
-    pub io: Io,
+    pub io: ControlInputs,
 }
 
 impl LoopSettings {
@@ -75,7 +76,7 @@ impl LoopSettings {
 fn controller_settings<M: ControllerUnit>(
     fmus: &FmuSet,
     bindings: &[(String, String)],
-) -> Result<([f64; 3], Io)> {
+) -> Result<([f64; 3], ControlInputs)> {
     let session = configured::<M>(fmus, bindings)?;
     let unit = session.model();
     Ok((*unit.gains()[1], unit.io().clone()))

@@ -14,8 +14,8 @@
 #![allow(clippy::needless_range_loop)]
 
 use super::{
-    ControlOutput, Controller, InputError, JointSensitivity, ParamError, RefPoint, check, check_h,
-    sens,
+    ControlInputs, ControlOutput, Controller, InputError, JointSensitivity, ParamError, RefPoint,
+    check, check_h, sens,
 };
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
@@ -315,6 +315,25 @@ pub struct RbfSmc {
 /// Basis values of one sample: `phi[i][j]` (slots past `nodes` are 0).
 pub type Basis = [[f64; CAPACITY]; 3];
 
+/// What [`RbfSmc::adapt_bounded`] keeps from one step to the next besides W: upper bounds on
+/// `sum_j |W_ij|` over the used nodes, per joint, for the current W. Each step grows them by the
+/// most it can add ([`RbfSmc::grown_weight_bounds`]) and so bounds the outputs without a pass
+/// over W or a copy of it. They stay valid while only [`RbfSmc::adapt_bounded`] changes W and
+/// `nodes` stays as it was; a parameter that changes between steps (Gamma, the gains) does not
+/// invalidate them, since each step grows them with the parameters of that step. `None` when
+/// not known (before the first step, a step whose sums overflowed): the next step sums W
+/// exactly.
+pub type WeightBounds = Option<[f64; 3]>;
+
+/// Why [`RbfSmc::adapt_bounded`] refused a step (W is as it was).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, thiserror::Error)]
+pub enum Divergence {
+    #[error("the network weights would become non-finite")]
+    Weights,
+    #[error("the outputs would become non-finite")]
+    Outputs,
+}
+
 impl RbfSmc {
     /// A controller with W = 0, after validating the parameters.
     pub fn new(params: RbfParams) -> Result<Self, ParamError> {
@@ -478,6 +497,76 @@ impl RbfSmc {
         self.weights
             .iter()
             .all(|row| row[..n].iter().all(|w| w.is_finite()))
+    }
+
+    /// True when the outputs with weights whose row sums `sum_j |W_ij|` are `w_sums`, the
+    /// inputs `io` and any reference point they can give are certainly finite, from
+    /// [`Self::torque_bounds`] (which need every width usable: [`usable_width`], as
+    /// [`RbfParams::validate`] checks) with `|q_d| <= |A|`, `|dq_d| <= |A omega|` (internal
+    /// reference; external: the inputs). False means "evaluate to know".
+    #[inline]
+    fn outputs_surely_finite(&self, w_sums: &[f64; 3], io: &ControlInputs) -> bool {
+        const LIMIT: f64 = 1e300;
+        let lambda = &self.params.lambda;
+        let r_max: [f64; 3] = std::array::from_fn(|i| {
+            let (qd, dqd) = if io.external() {
+                (io.inputs[sens::QD][i].abs(), io.inputs[sens::DQD][i].abs())
+            } else {
+                let a = io.amplitude[i].abs();
+                (a, a * io.omega.abs())
+            };
+            (dqd + io.inputs[sens::DQ][i].abs()) + lambda[i] * (qd + io.inputs[sens::Q][i].abs())
+        });
+        self.torque_bounds(w_sums, &r_max)
+            .iter()
+            .all(|b| *b < LIMIT)
+    }
+
+    /// The adaptation of one step of length `h` from the sample with sliding variable `r` and
+    /// basis `basis` ([`Self::output_into`]), committed only if W and the outputs after the
+    /// step stay finite: `Ok(Err(_))` refuses the step and leaves W as it was. The outputs
+    /// after the step are those at the inputs `io`, held, and time `t_next`.
+    ///
+    /// Usually the kept `bounds`, grown by this step, already show that W and the outputs stay
+    /// finite, and W is adapted in place with no copy and no sums. Otherwise W is adapted in
+    /// the pass that also sums |W| exactly, and a copy taken first is put back when the step is
+    /// refused; when even the exact sums do not settle it (huge weights or gains), the outputs
+    /// at `t_next` are evaluated. The exact sums are the next steps' bounds (when they did not
+    /// overflow). The parameters are not validated here.
+    #[inline]
+    pub fn adapt_bounded(
+        &mut self,
+        h: f64,
+        r: &Vector3<f64>,
+        basis: &Basis,
+        bounds: &mut WeightBounds,
+        io: &ControlInputs,
+        t_next: f64,
+    ) -> Result<Result<(), Divergence>, InputError> {
+        if let Some(kept) = *bounds {
+            let grown = self.grown_weight_bounds(kept, h, r);
+            if self.outputs_surely_finite(&grown, io) {
+                self.adapt_in_place(h, r, basis)?;
+                *bounds = Some(grown);
+                return Ok(Ok(()));
+            }
+        }
+        let before = self.weights;
+        let w_sums = self.adapt_from(h, r, basis)?;
+        if !(w_sums.iter().all(|s| s.is_finite()) || self.weights_finite()) {
+            self.weights = before;
+            return Ok(Err(Divergence::Weights));
+        }
+        // Rare (huge weights or gains): evaluate the outputs at `t_next` exactly.
+        let (q, dq) = (io.inputs[sens::Q].into(), io.inputs[sens::DQ].into());
+        if !self.outputs_surely_finite(&w_sums, io)
+            && !self.output(&q, &dq, &io.ref_point_at(t_next)).is_finite()
+        {
+            self.weights = before;
+            return Ok(Err(Divergence::Outputs));
+        }
+        *bounds = w_sums.iter().all(|s| s.is_finite()).then_some(w_sums);
+        Ok(Ok(()))
     }
 
     /// [`Self::output_with_basis`] writing the basis into `basis` (every slot: those past
@@ -1083,5 +1172,97 @@ mod tests {
         assert_eq!(CentreSet::grid(1).centres[0][0], 0.0);
         assert_eq!(CentreSet::grid(0).nodes, 1);
         assert_eq!(CentreSet::grid(99).nodes, CAPACITY);
+    }
+
+    /// One bounded step from `(q, dq)` with the internal reference at `t`, as a caller keeping
+    /// the bounds in `bounds` takes it.
+    fn bounded_step(
+        c: &mut RbfSmc,
+        bounds: &mut WeightBounds,
+        (q, dq): (Vector3<f64>, Vector3<f64>),
+        t: f64,
+        h: f64,
+    ) -> Result<(), Divergence> {
+        let mut io = ControlInputs::default();
+        io.inputs[sens::Q] = q.into();
+        io.inputs[sens::DQ] = dq.into();
+        let (out, basis) = c.output_with_basis(&q, &dq, &io.ref_point_at(t));
+        c.adapt_bounded(h, &out.r, &basis, bounds, &io, t + h)
+            .unwrap()
+    }
+
+    /// The steps the kept bounds on `sum_j |W_ij|` let skip the exact pass (all but the first)
+    /// leave W, bit for bit, as the exact path does, and the bounds hold.
+    #[test]
+    fn kept_weight_bounds_hold_and_change_nothing() {
+        let mut quick = RbfSmc::new(RbfParams {
+            gamma: 1e4,
+            ..RbfParams::default()
+        })
+        .unwrap();
+        let mut exact = quick.clone();
+        let mut kept = None;
+        let mut quick_steps = 0;
+        for k in 0..2000 {
+            let x = 0.3 * (k as f64 * 0.01).sin();
+            let v = 0.5 * (k as f64 * 0.013).cos();
+            let inputs = (Vector3::new(x, -x, 0.5 * x), Vector3::new(v, -0.2 * v, x));
+            quick_steps += usize::from(kept.is_some());
+            let t = 1e-3 * k as f64;
+            assert_eq!(bounded_step(&mut quick, &mut kept, inputs, t, 1e-3), Ok(()));
+            assert_eq!(bounded_step(&mut exact, &mut None, inputs, t, 1e-3), Ok(()));
+            assert_eq!(quick, exact, "step {k}");
+            let bounds = kept.expect("kept");
+            for (i, row) in quick.weights.iter().enumerate() {
+                let sum: f64 = row[..quick.params.nodes].iter().map(|w| w.abs()).sum();
+                assert!(
+                    bounds[i] >= sum,
+                    "step {k} joint {i}: {} < {sum}",
+                    bounds[i]
+                );
+            }
+        }
+        assert_eq!(quick_steps, 1999);
+        assert!(quick.weights[0][0] != 0.0);
+    }
+
+    /// A step after which a weight or an output would not be finite is refused with W kept.
+    #[test]
+    fn diverging_steps_are_refused_with_the_weights_kept() {
+        // wide nodes: phi is about 1 wherever the inputs are
+        let params = RbfParams {
+            gamma: 1e308,
+            widths: [1e3; CAPACITY],
+            ..RbfParams::default()
+        };
+        let mut c = RbfSmc::new(params).unwrap();
+        let mut bounds = None;
+        // r = 0.2: W = 1e308 * 1e-3 * phi * 0.2, large but finite
+        let still = (zero(), zero());
+        assert_eq!(bounded_step(&mut c, &mut bounds, still, 0.0, 1e-3), Ok(()));
+        assert!(c.weights[0][0] > 1e304);
+        // r = 10.2 over a step of 1 s: W would overflow
+        let before = c.clone();
+        let fast = (zero(), Vector3::new(-10.0, 0.0, 0.0));
+        let refused = bounded_step(&mut c, &mut bounds, fast, 1e-3, 1.0);
+        assert_eq!(refused, Err(Divergence::Weights));
+        assert_eq!(c, before);
+        // finite weights whose sum overflows: r = 1, W_1j = 1e308 * phi_j each, 9 of them sum
+        // past f64::MAX, so the outputs after the step would be infinite
+        let mut n = RbfSmc::new(params).unwrap();
+        let moving = (zero(), Vector3::new(-0.8, 0.0, 0.0));
+        let refused = bounded_step(&mut n, &mut None, moving, 0.0, 1.0);
+        assert_eq!(refused, Err(Divergence::Outputs));
+        assert_eq!(n.weights, [[0.0; CAPACITY]; 3]);
+        // a bad step size is the caller's error, with W kept
+        let io = ControlInputs::default();
+        for h in [0.0, f64::NAN] {
+            let basis = [[1.0; CAPACITY]; 3];
+            assert!(
+                c.adapt_bounded(h, &zero(), &basis, &mut bounds, &io, h)
+                    .is_err()
+            );
+        }
+        assert_eq!(c, before);
     }
 }

@@ -1,5 +1,6 @@
 //! The reference trajectory (docs/MODEL.md section 2).
 
+use super::sens::{DDQD, DQD, QD};
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
@@ -63,6 +64,69 @@ impl Reference {
         match self {
             Self::Internal(s) => s.at(t),
             Self::External(p) => *p,
+        }
+    }
+}
+
+/// Which reference [`ControlInputs`] gives its controller.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub enum ReferenceSource {
+    /// The sine `q_d,i = A_i sin(omega t)`.
+    #[default]
+    Internal,
+    /// The reference inputs `qd`, `dqd`, `ddqd`.
+    External,
+}
+
+/// What a controller is given at a sample besides its own state: the measured and the desired
+/// joint values and the settings of the internal reference (the time comes with each call).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ControlInputs {
+    /// The inputs q, dq, qd, dqd, ddqd (index with [`Q`] ... [`DDQD`]), the columns of the
+    /// controllers' sensitivities, in one array: a caller holding them in that order moves them
+    /// with one copy.
+    pub inputs: [[f64; 3]; 5],
+    /// A[i] of the internal reference [rad].
+    pub amplitude: [f64; 3],
+    /// omega of the internal reference [rad/s].
+    pub omega: f64,
+    /// Where the reference comes from.
+    pub reference: ReferenceSource,
+}
+
+impl Default for ControlInputs {
+    fn default() -> Self {
+        let s = SineReference::default();
+        Self {
+            inputs: [[0.0; 3]; 5],
+            amplitude: s.amplitude,
+            omega: s.omega,
+            reference: ReferenceSource::Internal,
+        }
+    }
+}
+
+impl ControlInputs {
+    #[inline]
+    pub fn external(&self) -> bool {
+        self.reference == ReferenceSource::External
+    }
+
+    /// The reference point at time `t`: the inputs (external) or the sine (internal).
+    #[inline]
+    pub fn ref_point_at(&self, t: f64) -> RefPoint {
+        if self.external() {
+            RefPoint {
+                qd: self.inputs[QD].into(),
+                dqd: self.inputs[DQD].into(),
+                ddqd: self.inputs[DDQD].into(),
+            }
+        } else {
+            SineReference {
+                amplitude: self.amplitude,
+                omega: self.omega,
+            }
+            .at(t)
         }
     }
 }

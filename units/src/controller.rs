@@ -3,7 +3,7 @@
 //!
 //! A *controller unit* wraps one sliding-mode control law of [`robotarm::control`] for the
 //! 3-joint arm: a struct with the fields `ctrl` (the law's controller, whose `params` carry `kv`
-//! and `lambda`), `io` ([`Io`]) and `out` (the [`ControlOutput`] of the last `calculate`).
+//! and `lambda`), `io` ([`ControlInputs`]) and `out` (the [`ControlOutput`] of the last `calculate`).
 //! [`impl_controller_unit!`] implements [`ControllerUnit`] for it; [`controller_model_items!`]
 //! adds the [`fmi_runtime::CoSimModel`] items every controller implements alike. The outputs
 //! are a pure function of the law's state and the current inputs; the state changes only in
@@ -15,37 +15,9 @@
 //! `A`, `omega` and `reference` ([`declare_reference`]).
 
 use fmi_runtime::{Declaration, EnumItem, EnumType, StepOutcome};
-use robotarm::control::{ControlOutput, JointSensitivity, RefPoint, SineReference};
-use serde::{Deserialize, Serialize};
+use robotarm::control::{ControlInputs, ControlOutput, JointSensitivity, ReferenceSource};
 
-/// Inputs and reference settings of a controller unit (the time is the runtime's: it passes
-/// it to `calculate` and `do_step`).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct Io {
-    /// The inputs q, dq, qd, dqd, ddqd (index with [`Q`] ... [`DDQD`]), in the order of their
-    /// rows: one slice, so that a call on consecutive references moves them with one copy.
-    pub inputs: [[f64; 3]; 5],
-    /// A[i] of the internal reference [rad].
-    pub amplitude: [f64; 3],
-    /// omega of the internal reference [rad/s].
-    pub omega: f64,
-    /// The `reference` enumeration: 1 internal, 2 external.
-    pub reference: i32,
-}
-
-impl Default for Io {
-    fn default() -> Self {
-        let s = SineReference::default();
-        Self {
-            inputs: [[0.0; 3]; 5],
-            amplitude: s.amplitude,
-            omega: s.omega,
-            reference: REFERENCE_INTERNAL,
-        }
-    }
-}
-
-/// The families of [`Io::inputs`]: the model's own column indices, so that the directional
+/// The families of the inputs: the model's own column indices, so that the directional
 /// derivative's sensitivities and the inputs share one numbering.
 pub use robotarm::control::sens::{DDQD, DQ, DQD, Q, QD};
 
@@ -54,36 +26,13 @@ pub const REFERENCE_INTERNAL: i32 = 1;
 /// `reference` = external.
 pub const REFERENCE_EXTERNAL: i32 = 2;
 
-impl Io {
-    pub fn external(&self) -> bool {
-        self.reference == REFERENCE_EXTERNAL
-    }
-
-    /// The reference point at time `t`: the inputs (external) or the sine (internal).
-    pub fn ref_point_at(&self, t: f64) -> RefPoint {
-        if self.external() {
-            RefPoint {
-                qd: self.inputs[QD].into(),
-                dqd: self.inputs[DQD].into(),
-                ddqd: self.inputs[DDQD].into(),
-            }
-        } else {
-            SineReference {
-                amplitude: self.amplitude,
-                omega: self.omega,
-            }
-            .at(t)
-        }
-    }
-}
-
 /// What the shared rows and the directional derivative need from a controller unit.
 pub trait ControllerUnit: fmi_runtime::CoSimModel {
     /// Output families in the table, in the order tau, e, r[, fhat] (the rows of
     /// [`JointSensitivity`]).
     const OUTPUT_FAMILIES: usize;
-    fn io(&self) -> &Io;
-    fn io_mut(&mut self) -> &mut Io;
+    fn io(&self) -> &ControlInputs;
+    fn io_mut(&mut self) -> &mut ControlInputs;
     /// The outputs as the last `calculate` computed them.
     fn outputs(&self) -> &ControlOutput;
     /// Per-joint sensitivities of `[tau, e, r, fhat]` to `[q, dq, qd, dqd, ddqd]` at the current
@@ -97,7 +46,7 @@ pub trait ControllerUnit: fmi_runtime::CoSimModel {
     /// uses, are not finite: the step is discarded and the state kept.
     #[inline]
     fn unusable_sample(&self, t: f64) -> Option<StepOutcome> {
-        (!finite_output(self.outputs())).then(|| {
+        (!self.outputs().is_finite()).then(|| {
             StepOutcome::Discard(format!("the outputs at t = {t} are not finite; state kept"))
         })
     }
@@ -236,7 +185,18 @@ pub fn declare_reference<M: ControllerUnit>(d: &mut Declaration<M>) {
         "Reference source: 1 internal (A sin(omega t)), 2 external (inputs qd, dqd, ddqd)",
     )
     .enumeration("ReferenceSource")
-    .ints(|s, _| s.io().reference, |s, _, v| s.io_mut().reference = v);
+    .ints(
+        |s, _| match s.io().reference {
+            ReferenceSource::Internal => REFERENCE_INTERNAL,
+            ReferenceSource::External => REFERENCE_EXTERNAL,
+        },
+        |s, _, v| {
+            s.io_mut().reference = match v {
+                REFERENCE_EXTERNAL => ReferenceSource::External,
+                _ => ReferenceSource::Internal,
+            }
+        },
+    );
 }
 
 /// Directional derivative of a controller unit's outputs with respect to its inputs (the
@@ -265,30 +225,16 @@ pub fn directional<M: ControllerUnit>(
     }
 }
 
-/// Whether every entry of an output is finite.
-#[inline]
-pub fn finite_output(o: &ControlOutput) -> bool {
-    // `x * 0.0` is exactly (+/-) 0 for a finite x and NaN for an infinite or NaN one, so the sum
-    // is 0 exactly when every entry is finite: one test per call instead of a branch per entry.
-    let mut acc = 0.0;
-    for v in [&o.tau, &o.e, &o.r, &o.fhat] {
-        for x in v.iter() {
-            acc += x * 0.0;
-        }
-    }
-    acc == 0.0
-}
-
 /// Implements [`ControllerUnit`] for a controller unit struct (fields `ctrl`, `io`, `out`)
 /// with `$families` output families (3: tau, e, r; 4: also fhat).
 macro_rules! impl_controller_unit {
     ($unit:ty, $families:expr) => {
         impl $crate::controller::ControllerUnit for $unit {
             const OUTPUT_FAMILIES: usize = $families;
-            fn io(&self) -> &$crate::controller::Io {
+            fn io(&self) -> &::robotarm::control::ControlInputs {
                 &self.io
             }
-            fn io_mut(&mut self) -> &mut $crate::controller::Io {
+            fn io_mut(&mut self) -> &mut ::robotarm::control::ControlInputs {
                 &mut self.io
             }
             fn outputs(&self) -> &::robotarm::control::ControlOutput {
@@ -340,29 +286,3 @@ macro_rules! controller_model_items {
     };
 }
 pub(crate) use controller_model_items;
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    /// Every entry is tested: one infinite or NaN entry anywhere makes the output not finite;
-    /// the largest finite values and signed zeros do not.
-    #[test]
-    fn finite_output_looks_at_every_entry() {
-        let base = ControlOutput {
-            tau: [f64::MAX, -0.0, 1.0].into(),
-            e: [-f64::MAX, 0.0, f64::MIN_POSITIVE].into(),
-            r: [1e300, -1e300, 5e-324].into(),
-            fhat: [0.5, -2.0, 3.0].into(),
-        };
-        assert!(finite_output(&base));
-        for k in 0..12 {
-            for bad in [f64::INFINITY, f64::NEG_INFINITY, f64::NAN] {
-                let mut o = base;
-                let family = [&mut o.tau, &mut o.e, &mut o.r, &mut o.fhat];
-                family.into_iter().nth(k / 3).unwrap()[k % 3] = bad;
-                assert!(!finite_output(&o), "entry {k} = {bad}");
-            }
-        }
-    }
-}

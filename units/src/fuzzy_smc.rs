@@ -8,18 +8,18 @@
 //! that enter `r_i` only: `q[i]`, `dq[i]`, `qd[i]`, `dqd[i]` (not `ddqd[i]`).
 
 use crate::controller::{
-    ControllerUnit, DQ, Io, Q, controller_model_items, declare_io, declare_reference,
+    ControllerUnit, DQ, Q, controller_model_items, declare_io, declare_reference,
     impl_controller_unit, reference_enum,
 };
 use fmi_runtime::{CoSimModel, Declaration, EnumType, StepOutcome, Variable};
-use robotarm::control::{ControlOutput, FuzzyParams, FuzzySmc as Controller};
+use robotarm::control::{ControlInputs, ControlOutput, FuzzyParams, FuzzySmc as Controller};
 use serde::{Deserialize, Serialize};
 
 /// The fuzzy SMC unit: the controller (parameters + previous r), its inputs and its outputs.
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct FuzzySmc {
     ctrl: Controller,
-    io: Io,
+    io: ControlInputs,
     /// The outputs at the current state, inputs and time (set by `calculate`).
     out: ControlOutput,
 }
@@ -75,7 +75,7 @@ impl CoSimModel for FuzzySmc {
     fn new(_resources: Option<&std::path::Path>) -> Self {
         let ctrl =
             Controller::new(FuzzyParams::default()).expect("the default parameters are valid");
-        let io = Io::default();
+        let io = ControlInputs::default();
         let out = ctrl.output(
             &io.inputs[Q].into(),
             &io.inputs[DQ].into(),

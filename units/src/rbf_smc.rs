@@ -13,13 +13,14 @@
 //! network's parameters and its doStep.
 
 use crate::controller::{
-    ALL_INPUTS, ControllerUnit, DQ, DQD, Io, Q, QD, controller_model_items, declare_io,
-    declare_reference, finite_output, impl_controller_unit, reference_enum,
+    ALL_INPUTS, ControllerUnit, DQ, Q, controller_model_items, declare_io, declare_reference,
+    impl_controller_unit, reference_enum,
 };
 use fmi_runtime::{CoSimModel, Declaration, EnumItem, EnumType, StepOutcome, Variable};
 use robotarm::control::rbf::{WIDTH_MAX, WIDTH_MIN};
 use robotarm::control::{
-    Basis, CAPACITY, ControlOutput, RbfParams, RbfSmc as Controller, RobustTerm,
+    Basis, CAPACITY, ControlInputs, ControlOutput, RbfParams, RbfSmc as Controller, RobustTerm,
+    WeightBounds,
 };
 use serde::{Deserialize, Serialize};
 
@@ -27,7 +28,7 @@ use serde::{Deserialize, Serialize};
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct RbfSmc {
     ctrl: Controller,
-    io: Io,
+    io: ControlInputs,
     /// The outputs at the current state, inputs and time (set by `calculate`).
     out: ControlOutput,
     /// The basis `out` was formed from, so that doStep adapts W without evaluating the network
@@ -35,15 +36,10 @@ pub struct RbfSmc {
     /// which is recalculated when restored).
     #[serde(skip)]
     basis: Basis,
-    /// Upper bounds on `sum_j |W_ij|` over the used nodes, per joint, for the current W: doStep
-    /// grows them by the most a step can add and so bounds the outputs without a pass over W
-    /// or a copy of it ([`RbfSmc::grown_bounds`]). Only doStep changes W, and `nodes` is fixed
-    /// once the run (and so the bounds) exists, so no parameter write invalidates them; each
-    /// step grows them with the Gamma of that step. `None` when not known (before the first
-    /// step, a restored state, a step whose sums overflowed): the next step sums W exactly.
-    /// Not part of the serialized state.
+    /// The bounds on `sum_j |W_ij|` doStep keeps ([`WeightBounds`]): only doStep changes W,
+    /// and `nodes` is fixed once the run exists. Not part of the serialized state.
     #[serde(skip)]
-    w_bounds: Option<[f64; 3]>,
+    w_bounds: WeightBounds,
 }
 
 const ROBUST_ITEMS: &[EnumItem] = &[
@@ -73,31 +69,6 @@ impl RbfSmc {
     /// The controller (parameters and weights), for in-process users and tests.
     pub fn controller(&self) -> &Controller {
         &self.ctrl
-    }
-
-    /// True when the outputs with weights whose row sums `sum_j |W_ij|` are `w_sums`, the
-    /// current inputs and any reference point the step can lead to are certainly finite, from
-    /// the controller's torque bounds ([`Controller::torque_bounds`], which need every width
-    /// usable: [`usable_width`], checked when set and when a state is restored) with
-    /// `|q_d| <= |A|`, `|dq_d| <= |A omega|` (internal reference; external: the inputs). False
-    /// means "evaluate to know".
-    fn outputs_surely_finite(&self, w_sums: &[f64; 3]) -> bool {
-        const LIMIT: f64 = 1e300;
-        let io = &self.io;
-        let lambda = &self.ctrl.params.lambda;
-        let r_max: [f64; 3] = std::array::from_fn(|i| {
-            let (qd, dqd) = if io.external() {
-                (io.inputs[QD][i].abs(), io.inputs[DQD][i].abs())
-            } else {
-                let a = io.amplitude[i].abs();
-                (a, a * io.omega.abs())
-            };
-            (dqd + io.inputs[DQ][i].abs()) + lambda[i] * (qd + io.inputs[Q][i].abs())
-        });
-        self.ctrl
-            .torque_bounds(w_sums, &r_max)
-            .iter()
-            .all(|b| *b < LIMIT)
     }
 }
 
@@ -198,7 +169,7 @@ impl CoSimModel for RbfSmc {
 
     fn new(_resources: Option<&std::path::Path>) -> Self {
         let ctrl = Controller::new(RbfParams::default()).expect("the default parameters are valid");
-        let io = Io::default();
+        let io = ControlInputs::default();
         let (out, basis) = ctrl.output_with_basis(
             &io.inputs[Q].into(),
             &io.inputs[DQ].into(),
@@ -231,65 +202,28 @@ impl CoSimModel for RbfSmc {
     }
 
     /// The sample is the outputs the runtime calculated at the communication point `t` (it
-    /// calculates before every step), so the torque formed here is the `tau` the master read.
-    ///
-    /// One network evaluation per step at most: the outputs and basis of the last `calculate`
-    /// are the sample when nothing changed since (the runtime calculates before every step), and
-    /// W is adapted from them in place. Usually the kept bounds on `sum_j |W_ij|`, grown by this
-    /// step, already show that W and the outputs stay finite; otherwise W is adapted in the pass
-    /// that also sums |W| exactly, and a copy taken first is put back when the step is
-    /// discarded, so the state is kept. The
-    /// parameters are not validated here: each is checked when set, the fixed ones (nodes, c,
-    /// b) are frozen after exitInitializationMode validated the whole set, and a restored state
-    /// is checked by `check_restored`. The outputs at `t + h` are calculated when next read,
-    /// with the inputs of that point; here they are only bounded (and evaluated if the bound is
-    /// not conclusive), so that a step after which they would not be finite is still discarded.
+    /// calculates before every step), so the torque formed here is the `tau` the master read,
+    /// and W is adapted from their `r` and basis without evaluating the network again
+    /// ([`Controller::adapt_bounded`]): a step after which W or the outputs at `t + h`, with
+    /// the inputs held, would not be finite is discarded with the state kept. The parameters
+    /// are not validated here: each is checked when set, the fixed ones (nodes, c, b) are
+    /// frozen after exitInitializationMode validated the whole set, and a restored state is
+    /// checked by `check_restored`. The outputs at `t + h` are calculated when next read.
     fn do_step(&mut self, t: f64, h: f64) -> Result<StepOutcome, String> {
         if let Some(discard) = self.unusable_sample(t) {
             return Ok(discard);
         }
-        // The usual case: the bounds kept from earlier steps, grown by this step, show that W
-        // and the outputs stay finite, so W is adapted in place with no copy and no sums.
-        if let Some(bounds) = self.w_bounds {
-            let grown = self.ctrl.grown_weight_bounds(bounds, h, &self.out.r);
-            if self.outputs_surely_finite(&grown) {
-                self.ctrl
-                    .adapt_in_place(h, &self.out.r, &self.basis)
-                    .map_err(|e| e.to_string())?;
-                self.w_bounds = Some(grown);
-                return Ok(StepOutcome::Ok);
-            }
-        }
-        // Otherwise: adapt with the exact sums, keeping a copy of W to put back on a discard.
-        let before = self.ctrl.weights;
-        let w_sums = self
+        let (r, bounds) = (&self.out.r, &mut self.w_bounds);
+        match self
             .ctrl
-            .adapt_from(h, &self.out.r, &self.basis)
-            .map_err(|e| e.to_string())?;
-        if !(w_sums.iter().all(|s| s.is_finite()) || self.ctrl.weights_finite()) {
-            self.ctrl.weights = before;
-            return Ok(StepOutcome::Discard(format!(
-                "the network weights would become non-finite in the step from t = {t} by {h}; state kept"
-            )));
+            .adapt_bounded(h, r, &self.basis, bounds, &self.io, t + h)
+            .map_err(|e| e.to_string())?
+        {
+            Ok(()) => Ok(StepOutcome::Ok),
+            Err(divergence) => Ok(StepOutcome::Discard(format!(
+                "{divergence} in the step from t = {t} by {h}; state kept"
+            ))),
         }
-        if !self.outputs_surely_finite(&w_sums) {
-            // Rare (huge weights or gains): evaluate the outputs at t + h exactly, as a step
-            // after which they would not be finite is discarded.
-            let out = self.ctrl.output(
-                &self.io.inputs[Q].into(),
-                &self.io.inputs[DQ].into(),
-                &self.io.ref_point_at(t + h),
-            );
-            if !finite_output(&out) {
-                self.ctrl.weights = before;
-                return Ok(StepOutcome::Discard(format!(
-                    "the outputs would become non-finite in the step from t = {t} by {h}; state kept"
-                )));
-            }
-        }
-        // The exact sums are the next steps' bounds (when they did not overflow).
-        self.w_bounds = w_sums.iter().all(|s| s.is_finite()).then_some(w_sums);
-        Ok(StepOutcome::Ok)
     }
 
     controller_model_items!();
@@ -630,7 +564,7 @@ mod tests {
             assert!(err.contains(name) && err.contains(needle), "{name}: {err}");
         }
         assert_eq!(m.controller(), &before, "nothing changed");
-        assert_eq!(m.io, Io::default());
+        assert_eq!(m.io, ControlInputs::default());
     }
 
     #[test]
