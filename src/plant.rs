@@ -64,6 +64,12 @@ pub enum PlantError {
     /// A state given to [`Arm::set_state`] is non-finite or beyond [`STATE_LIMIT`].
     #[error("state component x[{index}] = {value} is out of range: must be finite with |x| <= 1e3")]
     InvalidState { index: usize, value: f64 },
+    /// Friction modes other than -1, 0 and 1 ([`Arm::check_modes`]).
+    #[error("friction modes {0:?}: each must be -1, 0 or 1")]
+    InvalidModes(FrictionModes),
+    /// A joint held stuck (friction mode 0) whose velocity is not 0 ([`Arm::check_modes`]).
+    #[error("joint {joint} is stuck but dq[{joint}] = {dq}")]
+    StuckButMoving { joint: usize, dq: f64 },
     /// An unknown model name.
     #[error("unknown arm model `{0}`: expected paper, planar or elbow")]
     UnknownModel(String),
@@ -729,6 +735,40 @@ impl Arm {
         &self.params
     }
 
+    /// Checks an arm read back from outside (a saved state): its parameters valid, its state
+    /// finite with |x_i| <= [`STATE_LIMIT`], its time finite.
+    pub fn check(&self) -> Result<(), PlantError> {
+        self.params.validate()?;
+        let bad = |v: &f64| !(v.is_finite() && v.abs() <= STATE_LIMIT);
+        if let Some(index) = self.x.iter().position(bad) {
+            let value = self.x[index];
+            return Err(PlantError::InvalidState { index, value });
+        }
+        if !self.t.is_finite() {
+            return Err(PlantError::InvalidInput {
+                name: "t".into(),
+                value: self.t,
+                allowed: "must be finite [s]",
+            });
+        }
+        Ok(())
+    }
+
+    /// Checks friction modes held for the current state (read back from outside): each is -1,
+    /// 0 or 1, and a stuck joint (0) is at rest.
+    pub fn check_modes(&self, modes: &FrictionModes) -> Result<(), PlantError> {
+        if modes.iter().any(|m| !(-1..=1).contains(m)) {
+            return Err(PlantError::InvalidModes(*modes));
+        }
+        match (0..3).find(|&i| modes[i] == 0 && self.x[3 + i] != 0.0) {
+            Some(i) => Err(PlantError::StuckButMoving {
+                joint: i + 1,
+                dq: self.x[3 + i],
+            }),
+            None => Ok(()),
+        }
+    }
+
     /// Replaces the parameters (e.g. tunable friction or disturbance between steps), keeping the
     /// state. Validates them, and checks M at the current state; on error nothing changes.
     pub fn set_params(&mut self, params: ArmParams) -> Result<(), PlantError> {
@@ -830,6 +870,35 @@ impl Arm {
     /// `fc_i sgn(dq_i)` switches where `dq_i` crosses 0, so they are the velocities `dq_i`.
     pub fn switching_functions(&self) -> [f64; 3] {
         [self.x[3], self.x[4], self.x[5]]
+    }
+
+    /// The state derivative with the friction modes held when there are any
+    /// ([`Arm::derivatives_in_modes`]), with `sgn(dq)` as it is when not ([`Arm::derivatives`]).
+    pub fn derivatives_with(
+        &self,
+        tau: &Vector3<f64>,
+        tau_ext: &Vector3<f64>,
+        modes: Option<&FrictionModes>,
+    ) -> Result<[f64; 6], PlantError> {
+        match modes {
+            Some(modes) => self.derivatives_in_modes(tau, tau_ext, modes),
+            None => self.derivatives(tau, tau_ext),
+        }
+    }
+
+    /// The functions whose zeros are the events of [`Arm::derivatives_with`]: where the held
+    /// modes stop holding ([`Arm::mode_switching_functions`]), without modes where the Coulomb
+    /// friction switches ([`Arm::switching_functions`]).
+    pub fn event_functions(
+        &self,
+        tau: &Vector3<f64>,
+        tau_ext: &Vector3<f64>,
+        modes: Option<&FrictionModes>,
+    ) -> Result<[f64; 3], PlantError> {
+        match modes {
+            Some(modes) => self.mode_switching_functions(tau, tau_ext, modes),
+            None => Ok(self.switching_functions()),
+        }
     }
 
     /// [`Arm::derivatives`] with the friction modes held ([`ArmParams::acceleration_in_modes`]).

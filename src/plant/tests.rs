@@ -988,3 +988,67 @@ fn update_modes_sticks_a_stopped_joint_and_breaks_away_past_fc() {
         .unwrap();
     assert_eq!(z[2], 0.0, "the new mode starts at its boundary, dq = 0");
 }
+
+#[test]
+fn check_refuses_a_state_or_time_that_set_state_would_refuse() {
+    let mut arm = Arm::new(ArmParams::default()).unwrap();
+    assert_eq!(arm.check(), Ok(()));
+    arm.x[4] = f64::NAN;
+    assert!(matches!(
+        arm.check(),
+        Err(PlantError::InvalidState { index: 4, .. })
+    ));
+    arm.x[4] = 2e3;
+    assert!(matches!(
+        arm.check(),
+        Err(PlantError::InvalidState { index: 4, .. })
+    ));
+    arm.x[4] = 0.0;
+    arm.t = f64::INFINITY;
+    assert!(matches!(arm.check(), Err(PlantError::InvalidInput { .. })));
+    arm.t = 0.0;
+    arm.params.m[0] = -1.0;
+    assert!(matches!(
+        arm.check(),
+        Err(PlantError::InvalidParameter { .. })
+    ));
+}
+
+#[test]
+fn check_modes_wants_known_modes_and_stuck_joints_at_rest() {
+    let mut arm = Arm::new(ArmParams::default()).unwrap();
+    assert_eq!(arm.check_modes(&[1, 0, -1]), Ok(()));
+    assert_eq!(
+        arm.check_modes(&[2, 0, 0]),
+        Err(PlantError::InvalidModes([2, 0, 0]))
+    );
+    arm.set_state([0.0, 0.0, 0.0, 0.0, 0.3, 0.0], 0.0).unwrap();
+    let e = arm.check_modes(&[1, 0, 1]).unwrap_err();
+    assert_eq!(e, PlantError::StuckButMoving { joint: 2, dq: 0.3 });
+    assert_eq!(e.to_string(), "joint 2 is stuck but dq[2] = 0.3");
+}
+
+#[test]
+fn derivatives_and_event_functions_with_modes_or_without() {
+    let mut arm = Arm::new(ArmParams::default()).unwrap();
+    arm.set_state([0.1, -0.2, 0.3, 0.5, -0.2, 1e-3], 0.4)
+        .unwrap();
+    let (tau, zero) = (v3(1.0, -2.0, 0.5), Vector3::zeros());
+    let modes = [1, -1, 1];
+    assert_eq!(
+        arm.derivatives_with(&tau, &zero, None),
+        arm.derivatives(&tau, &zero)
+    );
+    assert_eq!(
+        arm.derivatives_with(&tau, &zero, Some(&modes)),
+        arm.derivatives_in_modes(&tau, &zero, &modes)
+    );
+    assert_eq!(
+        arm.event_functions(&tau, &zero, None),
+        Ok(arm.switching_functions())
+    );
+    assert_eq!(
+        arm.event_functions(&tau, &zero, Some(&modes)),
+        arm.mode_switching_functions(&tau, &zero, &modes)
+    );
+}

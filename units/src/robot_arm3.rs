@@ -18,6 +18,7 @@ use robotarm::plant::{
     STATE_LIMIT,
 };
 use serde::{Deserialize, Serialize};
+use std::borrow::Cow;
 
 /// The plant unit: parameters as set through the table, the plant, and the held inputs.
 #[derive(Clone, Debug, Serialize, Deserialize)]
@@ -96,6 +97,19 @@ impl RobotArm3 {
             Some(preset) => params.with_disturbance(*preset),
             None => params,
         }
+    }
+
+    /// The plant the Model Exchange functions evaluate and the friction modes it holds: the
+    /// run's after exitInitializationMode; in Initialization Mode one from the start state and
+    /// the parameters as the run will take them (the disturbance preset applied), at the start
+    /// time, with no modes.
+    fn evaluated(&self) -> Result<(Cow<'_, Arm>, Option<&FrictionModes>), String> {
+        if self.initialized {
+            return Ok((Cow::Borrowed(&self.arm), self.modes.as_ref()));
+        }
+        let mut arm = Arm::new(self.prepared()).map_err(|e| e.to_string())?;
+        arm.set_time(self.arm.time());
+        Ok((Cow::Owned(arm), None))
     }
 
     /// `[q, dq]`: the start values before the run is prepared, the plant state after.
@@ -252,36 +266,21 @@ impl CoSimModel for RobotArm3 {
 
     fn check_restored(&self) -> Result<(), String> {
         self.params.validate().map_err(|e| e.to_string())?;
-        // Arm::new checks the plant's own parameters; the state must be finite and in bounds.
-        Arm::new(self.arm.params().clone()).map_err(|e| e.to_string())?;
+        // The plant's own parameters, its state and time.
+        self.arm.check().map_err(|e| e.to_string())?;
         // After exitInitializationMode the plant runs on the table's parameters (`tuned` keeps
         // them equal); before it, the plant is rebuilt from the table then.
         if self.initialized && self.arm.params() != &self.params {
             return Err("the parameters and the plant's parameters differ".into());
         }
-        let x = self.arm.state();
-        if x.iter().any(|v| !v.is_finite() || v.abs() > STATE_LIMIT) || !self.arm.time().is_finite()
-        {
-            return Err("the plant state is not finite or out of bounds".into());
-        }
         // Friction modes come from an event update of a run with friction events.
-        if let Some(modes) = self.modes {
+        if let Some(modes) = &self.modes {
             if !self.initialized || !self.friction_events {
                 return Err(format!(
                     "friction modes {modes:?} without a run with friction_events"
                 ));
             }
-            if modes.iter().any(|m| !(-1..=1).contains(m)) {
-                return Err(format!("friction modes {modes:?}: each must be -1, 0 or 1"));
-            }
-            if let Some(i) = (0..3).find(|&i| modes[i] == 0 && x[3 + i] != 0.0) {
-                return Err(format!(
-                    "joint {} is stuck but dq[{}] = {}",
-                    i + 1,
-                    i + 1,
-                    x[3 + i]
-                ));
-            }
+            self.arm.check_modes(modes).map_err(|e| e.to_string())?;
         }
         Ok(())
     }
@@ -366,37 +365,19 @@ impl fmi_runtime::ModelExchange for RobotArm3 {
             z.fill(1.0);
             return Ok(());
         }
-        let (tau, tau_ext) = (self.tau.into(), self.tau_ext.into());
-        let s = if let (true, Some(modes)) = (self.initialized, &self.modes) {
-            self.arm
-                .mode_switching_functions(&tau, &tau_ext, modes)
-                .map_err(|e| e.to_string())?
-        } else if self.initialized {
-            self.arm.switching_functions()
-        } else {
-            // Initialization Mode: at the start state, as `derivatives` evaluates.
-            Arm::new(self.prepared())
-                .map_err(|e| e.to_string())?
-                .switching_functions()
-        };
+        let (arm, modes) = self.evaluated()?;
+        let s = arm
+            .event_functions(&self.tau.into(), &self.tau_ext.into(), modes)
+            .map_err(|e| e.to_string())?;
         z.copy_from_slice(&s);
         Ok(())
     }
 
     fn derivatives(&self, dx: &mut [f64]) -> Result<(), String> {
-        let (tau, tau_ext) = (self.tau.into(), self.tau_ext.into());
-        let d = if let (true, Some(modes)) = (self.initialized, &self.modes) {
-            self.arm.derivatives_in_modes(&tau, &tau_ext, modes)
-        } else if self.initialized {
-            self.arm.derivatives(&tau, &tau_ext)
-        } else {
-            // Initialization Mode: the start state and the parameters as the run will take
-            // them (the disturbance preset applied), at the start time.
-            let mut arm = Arm::new(self.prepared()).map_err(|e| e.to_string())?;
-            arm.set_time(self.arm.time());
-            arm.derivatives(&tau, &tau_ext)
-        };
-        let d = d.map_err(|e| e.to_string())?;
+        let (arm, modes) = self.evaluated()?;
+        let d = arm
+            .derivatives_with(&self.tau.into(), &self.tau_ext.into(), modes)
+            .map_err(|e| e.to_string())?;
         for (o, v) in dx.iter_mut().zip(d) {
             *o = v;
         }
