@@ -13,7 +13,8 @@
 //! `max`, `within`), the enumeration items, finiteness, the permissions of causality and
 //! variability: the runtime enforces all of them from this declaration, before a writer runs.
 
-use crate::model::{Causality, Place, VarType, Variability, Variable};
+use crate::model::{Causality, EnumBinding, Enumeration, Place, VarType, Variability, Variable};
+use std::any::Any;
 
 /// The rows of a unit's table, in value-reference order.
 pub struct Declaration<M> {
@@ -90,7 +91,7 @@ impl<M> Declaration<M> {
 /// or (with [`Family::and`]) several arrays stored one after the other in one slice; a part
 /// with the name of the one before continues it (`c[1,16]` then `c[1,16]` declare `c[1,j]`
 /// and `c[2,j]`).
-#[must_use = "a family is declared by its last call (slice, view, scalar or ints)"]
+#[must_use = "a family is declared by its last call (slice, view, scalar, ints, ...)"]
 pub struct Family<'a, M> {
     decl: &'a mut Declaration<M>,
     parts: Vec<Part>,
@@ -234,7 +235,8 @@ impl<M> Family<'_, M> {
         self
     }
 
-    /// An item of the declared enumeration type (one of [`crate::CoSimModel::enum_types`]).
+    /// An item of the declared enumeration type (one of [`crate::CoSimModel::enum_types`]),
+    /// stored as an Integer with [`Self::ints`]; [`Self::enumerated`] binds a Rust value instead.
     pub fn enumeration(mut self, declared_type: &'static str) -> Self {
         *self.last() = VarType::Enumeration { declared_type };
         self
@@ -284,6 +286,26 @@ impl<M> Family<'_, M> {
         self.push(Place::Integer {
             read,
             write: Some(write),
+        })
+    }
+
+    /// An enumeration row of the type `ty`, held in a field of its Rust type: `read` and
+    /// `write` give the field (`|s| &s.model`, `|s| &mut s.model`). The runtime reads and writes
+    /// the item's value, and the type definition comes with the table.
+    pub fn enumerated<E: Copy + PartialEq + Sync + 'static, const N: usize>(
+        mut self,
+        ty: &'static Enumeration<E, N>,
+        read: fn(&M) -> &dyn Any,
+        write: fn(&mut M) -> &mut dyn Any,
+    ) -> usize {
+        *self.last() = VarType::Enumeration {
+            declared_type: ty.name,
+        };
+        let binding: &'static dyn EnumBinding = ty;
+        self.push(Place::Bound {
+            read,
+            write: Some(write),
+            binding,
         })
     }
 
@@ -411,5 +433,52 @@ mod tests {
                 ..
             }
         ));
+    }
+
+    #[derive(Clone, Copy, Debug, PartialEq)]
+    enum Speed {
+        Slow,
+        Fast,
+    }
+
+    static SPEED: Enumeration<Speed, 2> = Enumeration::new(
+        "Speed",
+        "how fast",
+        [
+            (1, "slow", "slow mode", Speed::Slow),
+            (5, "fast", "fast mode", Speed::Fast),
+        ],
+    );
+
+    /// A bound enumeration reads and writes the field as its item values, and carries its
+    /// type definition.
+    #[test]
+    fn an_enumeration_is_bound_to_a_rust_field() {
+        let mut d = Declaration::<(Speed, f64)>::new();
+        d.fixed("speed", "the speed")
+            .enumerated(&SPEED, |m| &m.0, |m| &mut m.0);
+        let rows = d.rows();
+        let mut m = (Speed::Slow, 0.0);
+        assert_eq!(rows[0].get(&m), Value::Integer(1));
+        assert!(rows[0].store(&mut m, &Value::Integer(5)));
+        assert_eq!((m.0, rows[0].get(&m)), (Speed::Fast, Value::Integer(5)));
+        assert_eq!(
+            rows[0].var_type,
+            VarType::Enumeration {
+                declared_type: "Speed"
+            }
+        );
+        let Place::Bound { binding, .. } = rows[0].place else {
+            panic!("not bound")
+        };
+        let t = binding.enum_type();
+        assert_eq!(
+            (t.name, t.description, t.items.len()),
+            ("Speed", "how fast", 2)
+        );
+        assert_eq!(
+            t.items[1],
+            crate::model::EnumItem::new(5, "fast", "fast mode")
+        );
     }
 }

@@ -6,6 +6,7 @@
 //! read and what the unit does at run time cannot drift apart.
 
 use serde::{Serialize, de::DeserializeOwned};
+use std::any::Any;
 
 /// FMI 2.0 causality of a variable.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -45,6 +46,81 @@ impl EnumItem {
         }
     }
 }
+
+/// An enumeration type bound to the Rust type `E`: each of its `N` items states its FMI value,
+/// name and description and the Rust value it stands for, once. A unit declares it as a
+/// `static` and binds a field of type `E` to a row with [`crate::Family::enumerated`]; the
+/// runtime then reads and writes the field as the item's value, and the type definition comes
+/// with the table (the default [`CoSimModel::enum_types`]).
+pub struct Enumeration<E: 'static, const N: usize> {
+    pub name: &'static str,
+    pub description: &'static str,
+    items: [EnumItem; N],
+    values: [E; N],
+}
+
+impl<E: Copy, const N: usize> Enumeration<E, N> {
+    /// The type `name` with its items `(value, name, description, Rust value)`, in the order
+    /// the model description lists them (at least one).
+    pub const fn new(
+        name: &'static str,
+        description: &'static str,
+        items: [(i32, &'static str, &'static str, E); N],
+    ) -> Self {
+        let mut listed = [EnumItem::new(0, "", ""); N];
+        let mut values = [items[0].3; N];
+        let mut k = 0;
+        while k < N {
+            let (value, name, description, rust) = items[k];
+            listed[k] = EnumItem::new(value, name, description);
+            values[k] = rust;
+            k += 1;
+        }
+        Self {
+            name,
+            description,
+            items: listed,
+            values,
+        }
+    }
+}
+
+/// What the runtime needs of an [`Enumeration`] to read and write a field bound to it, with the
+/// field's type erased.
+pub trait EnumBinding: Sync {
+    /// The type definition (a TypeDefinitions entry).
+    fn enum_type(&'static self) -> EnumType;
+    /// The item value of the field `x` (0 for a value no item lists).
+    fn value_of(&self, x: &dyn Any) -> i32;
+    /// Stores in the field `x` the Rust value of the item `value` (one the runtime has checked).
+    fn store(&self, x: &mut dyn Any, value: i32);
+}
+
+impl<E: Copy + PartialEq + Sync + 'static, const N: usize> EnumBinding for Enumeration<E, N> {
+    fn enum_type(&'static self) -> EnumType {
+        EnumType {
+            name: self.name,
+            description: self.description,
+            items: &self.items,
+        }
+    }
+
+    fn value_of(&self, x: &dyn Any) -> i32 {
+        let x: &E = x.downcast_ref().expect(OWN_TYPE);
+        let k = self.values.iter().position(|v| v == x);
+        k.map_or(0, |k| self.items[k].value)
+    }
+
+    fn store(&self, x: &mut dyn Any, value: i32) {
+        let x: &mut E = x.downcast_mut().expect(OWN_TYPE);
+        if let Some(k) = self.items.iter().position(|item| item.value == value) {
+            *x = self.values[k];
+        }
+    }
+}
+
+/// Why a field bound to an [`Enumeration`] is of its Rust type ([`crate::Family::enumerated`]).
+const OWN_TYPE: &str = "an enumeration is bound to a field of its Rust type";
 
 /// The type of a variable, with what the model description says about its values.
 #[derive(Clone, Debug, PartialEq)]
@@ -148,6 +224,13 @@ pub enum Place<M> {
     /// A Real the model computes when read (element `index` of what `read` computes), e.g. a
     /// derivative of a Model Exchange unit; never set.
     Computed { read: fn(&M, usize) -> f64 },
+    /// An Enumeration held in a field of the Rust type `binding` lists the items of (an
+    /// [`Enumeration`]): `read`/`write` give the field.
+    Bound {
+        read: fn(&M) -> &dyn Any,
+        write: Option<fn(&mut M) -> &mut dyn Any>,
+        binding: &'static dyn EnumBinding,
+    },
 }
 
 impl<M> Clone for Place<M> {
@@ -193,6 +276,7 @@ impl<M> Variable<M> {
             Place::Boolean { read, .. } => Value::Boolean(read(m, self.index)),
             Place::String { read, .. } => Value::String(read(m).to_owned()),
             Place::Computed { read } => Value::Real(read(m, self.index)),
+            Place::Bound { read, binding, .. } => Value::Integer(binding.value_of(read(m))),
         }
     }
 
@@ -216,6 +300,7 @@ impl<M> Variable<M> {
             Place::Boolean { write, .. } => write.is_some(),
             Place::String { write, .. } => write.is_some(),
             Place::Computed { .. } => false,
+            Place::Bound { write, .. } => write.is_some(),
         }
     }
 
@@ -229,6 +314,14 @@ impl<M> Variable<M> {
             (Place::Integer { write: Some(w), .. }, Value::Integer(x)) => w(m, self.index, *x),
             (Place::Boolean { write: Some(w), .. }, Value::Boolean(x)) => w(m, self.index, *x),
             (Place::String { write: Some(w), .. }, Value::String(x)) => x.clone_into(w(m)),
+            (
+                Place::Bound {
+                    write: Some(w),
+                    binding,
+                    ..
+                },
+                Value::Integer(x),
+            ) => binding.store(w(m), *x),
             _ => return false,
         }
         true
@@ -346,9 +439,19 @@ pub trait CoSimModel: Clone + Send + Serialize + DeserializeOwned + 'static {
         Vec::new()
     }
 
-    /// Declared enumeration types the table refers to.
+    /// Declared enumeration types the table refers to. The default: the types of the rows
+    /// declared with [`crate::Family::enumerated`], in the order of their first rows.
     fn enum_types() -> Vec<EnumType> {
-        Vec::new()
+        let mut types: Vec<EnumType> = Vec::new();
+        for var in Self::variables() {
+            if let Place::Bound { binding, .. } = var.place {
+                let t = binding.enum_type();
+                if types.iter().all(|known| known.name != t.name) {
+                    types.push(t);
+                }
+            }
+        }
+        types
     }
 
     fn default_experiment() -> DefaultExperiment {

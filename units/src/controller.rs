@@ -14,17 +14,12 @@
 //! `Kv`, `Lambda` ([`declare_io`]); then the law's own parameters; it ends with the reference
 //! `A`, `omega` and `reference` ([`declare_reference`]).
 
-use fmi_runtime::{Declaration, EnumItem, EnumType, StepOutcome};
+use fmi_runtime::{Declaration, Enumeration, StepOutcome};
 use robotarm::control::{ControlInputs, ControlOutput, JointSensitivity, ReferenceSource};
 
 /// The families of the inputs: the model's own column indices, so that the directional
 /// derivative's sensitivities and the inputs share one numbering.
 pub use robotarm::control::sens::{DDQD, DQ, DQD, Q, QD};
-
-/// `reference` = internal.
-pub const REFERENCE_INTERNAL: i32 = 1;
-/// `reference` = external.
-pub const REFERENCE_EXTERNAL: i32 = 2;
 
 /// What the shared rows and the directional derivative need from a controller unit.
 pub trait ControllerUnit: fmi_runtime::CoSimModel {
@@ -57,23 +52,24 @@ pub const N_INPUT_ROWS: usize = 15;
 /// The direct dependencies of `fhat[i]`: every input of joint i.
 pub const ALL_INPUTS: [&str; 5] = ["q[i]", "dq[i]", "qd[i]", "dqd[i]", "ddqd[i]"];
 
-pub const REFERENCE_ITEMS: &[EnumItem] = &[
-    EnumItem::new(REFERENCE_INTERNAL, "internal", "q_d,i = A_i sin(omega t)"),
-    EnumItem::new(
-        REFERENCE_EXTERNAL,
-        "external",
-        "q_d, dq_d, ddq_d from the inputs qd, dqd, ddqd",
-    ),
-];
-
-/// The `ReferenceSource` enumeration type.
-pub fn reference_enum() -> EnumType {
-    EnumType {
-        name: "ReferenceSource",
-        description: "Where the controller takes its reference trajectory from",
-        items: REFERENCE_ITEMS,
-    }
-}
+static REFERENCE: Enumeration<ReferenceSource, 2> = Enumeration::new(
+    "ReferenceSource",
+    "Where the controller takes its reference trajectory from",
+    [
+        (
+            1,
+            "internal",
+            "q_d,i = A_i sin(omega t)",
+            ReferenceSource::Internal,
+        ),
+        (
+            2,
+            "external",
+            "q_d, dq_d, ddq_d from the inputs qd, dqd, ddqd",
+            ReferenceSource::External,
+        ),
+    ],
+);
 
 /// The inputs, the outputs tau, e, r and (`with_fhat`) fhat, and the gains. `tau_on`: the
 /// inputs `tau[i]` depends on directly; `tau_initially`: the law's own terms of tau at
@@ -184,18 +180,10 @@ pub fn declare_reference<M: ControllerUnit>(d: &mut Declaration<M>) {
         "reference",
         "Reference source: 1 internal (A sin(omega t)), 2 external (inputs qd, dqd, ddqd)",
     )
-    .enumeration("ReferenceSource")
-    .ints(
-        |s, _| match s.io().reference {
-            ReferenceSource::Internal => REFERENCE_INTERNAL,
-            ReferenceSource::External => REFERENCE_EXTERNAL,
-        },
-        |s, _, v| {
-            s.io_mut().reference = match v {
-                REFERENCE_EXTERNAL => ReferenceSource::External,
-                _ => ReferenceSource::Internal,
-            }
-        },
+    .enumerated(
+        &REFERENCE,
+        |s| &s.io().reference,
+        |s| &mut s.io_mut().reference,
     );
 }
 

@@ -9,9 +9,9 @@
 
 use crate::controller::{
     ControllerUnit, DQ, Q, controller_model_items, declare_io, declare_reference,
-    impl_controller_unit, reference_enum,
+    impl_controller_unit,
 };
-use fmi_runtime::{CoSimModel, Declaration, EnumType, StepOutcome, Variable};
+use fmi_runtime::{CoSimModel, Declaration, StepOutcome, Variable};
 use robotarm::control::{ControlInputs, ControlOutput, FuzzyParams, FuzzySmc as Controller};
 use serde::{Deserialize, Serialize};
 
@@ -62,10 +62,6 @@ impl CoSimModel for FuzzySmc {
         .slice(|s| &s.ctrl.params.phi_d, |s| &mut s.ctrl.params.phi_d);
         declare_reference(&mut d);
         d.rows()
-    }
-
-    fn enum_types() -> Vec<EnumType> {
-        vec![reference_enum()]
     }
 
     fn documentation_html() -> String {

@@ -14,9 +14,9 @@
 
 use crate::controller::{
     ALL_INPUTS, ControllerUnit, DQ, Q, controller_model_items, declare_io, declare_reference,
-    impl_controller_unit, reference_enum,
+    impl_controller_unit,
 };
-use fmi_runtime::{CoSimModel, Declaration, EnumItem, EnumType, StepOutcome, Variable};
+use fmi_runtime::{CoSimModel, Declaration, Enumeration, StepOutcome, Variable};
 use robotarm::control::rbf::{WIDTH_MAX, WIDTH_MIN};
 use robotarm::control::{
     Basis, CAPACITY, ControlInputs, ControlOutput, RbfParams, RbfSmc as Controller, RobustTerm,
@@ -42,17 +42,25 @@ pub struct RbfSmc {
     w_bounds: WeightBounds,
 }
 
-const ROBUST_ITEMS: &[EnumItem] = &[
-    EnumItem::new(1, "sign", "(epsN + bd) sgn(r): the paper's choice"),
-    EnumItem::new(
-        2,
-        "sat",
-        "(epsN + bd) sat(r / phi): boundary layer of half-width phi",
-    ),
-    EnumItem::new(3, "none", "no robust term"),
-];
-/// The robust terms in the order of their items (value = position + 1).
-const ROBUST: [RobustTerm; 3] = [RobustTerm::Sign, RobustTerm::Saturation, RobustTerm::None];
+static ROBUST: Enumeration<RobustTerm, 3> = Enumeration::new(
+    "RobustTerm",
+    "The robust (switching) term of the control law",
+    [
+        (
+            1,
+            "sign",
+            "(epsN + bd) sgn(r): the paper's choice",
+            RobustTerm::Sign,
+        ),
+        (
+            2,
+            "sat",
+            "(epsN + bd) sat(r / phi): boundary layer of half-width phi",
+            RobustTerm::Saturation,
+        ),
+        (3, "none", "no robust term", RobustTerm::None),
+    ],
+);
 
 /// The network inputs d = 1..5 as the descriptions of the centres name them, with their type.
 const NETWORK_INPUTS: [(&str, &str); 5] = [
@@ -101,15 +109,10 @@ impl CoSimModel for RbfSmc {
             "robust",
             "Robust term s(r): 1 sign, 2 sat (boundary layer phi), 3 none",
         )
-        .enumeration("RobustTerm")
-        .ints(
-            |s, _| {
-                ROBUST
-                    .iter()
-                    .position(|r| *r == s.ctrl.params.robust)
-                    .map_or(0, |p| p as i32 + 1)
-            },
-            |s, _, v| s.ctrl.params.robust = ROBUST[(v - 1) as usize],
+        .enumerated(
+            &ROBUST,
+            |s| &s.ctrl.params.robust,
+            |s| &mut s.ctrl.params.robust,
         );
         d.tunable(
             "phi",
@@ -150,17 +153,6 @@ impl CoSimModel for RbfSmc {
         .slice(|s| &s.ctrl.params.widths, |s| &mut s.ctrl.params.widths);
         declare_reference(&mut d);
         d.rows()
-    }
-
-    fn enum_types() -> Vec<EnumType> {
-        vec![
-            EnumType {
-                name: "RobustTerm",
-                description: "The robust (switching) term of the control law",
-                items: ROBUST_ITEMS,
-            },
-            reference_enum(),
-        ]
     }
 
     fn documentation_html() -> String {
@@ -315,14 +307,15 @@ mod tests {
         check_declared_types_exist::<RbfSmc>();
         let robust = &RbfSmc::enum_types()[0];
         let mut m = RbfSmc::new(None);
-        for (item, term) in robust.items.iter().zip(ROBUST) {
+        let terms = [RobustTerm::Sign, RobustTerm::Saturation, RobustTerm::None];
+        for (item, term) in robust.items.iter().zip(terms) {
             set(&mut m, "robust", Value::Integer(item.value)).unwrap();
             assert_eq!(
                 (m.ctrl.params.robust, int(&m, "robust")),
                 (term, item.value)
             );
         }
-        assert_eq!(robust.items.len(), ROBUST.len());
+        assert_eq!(robust.items.len(), terms.len());
     }
 
     #[test]
@@ -357,10 +350,8 @@ mod tests {
         assert_eq!(real(&m, "bd"), d.bd);
         assert_eq!(real(&m, "phi"), d.phi);
         assert_eq!(real(&m, "omega"), SineReference::default().omega);
-        assert_eq!(
-            get(&m, "robust"),
-            Value::Integer(ROBUST.iter().position(|r| *r == d.robust).unwrap() as i32 + 1)
-        );
+        assert_eq!(d.robust, RobustTerm::Sign);
+        assert_eq!(get(&m, "robust"), Value::Integer(1));
         assert_eq!(get(&m, "reference"), Value::Integer(1));
         assert_eq!(m.controller().params, d);
         assert_eq!(m.controller().weights, [[0.0; CAPACITY]; 3]);

@@ -10,9 +10,7 @@
 //! exitInitializationMode: 0 (custom) keeps `alpha`/`beta` as set, 1-3 overwrite them with the
 //! preset none/general/large. The start of `alpha`/`beta` is the general preset.
 
-use fmi_runtime::{
-    CoSimModel, Declaration, EnumItem, EnumType, RealType, StepOutcome, VarType, Variable,
-};
+use fmi_runtime::{CoSimModel, Declaration, Enumeration, RealType, StepOutcome, VarType, Variable};
 use robotarm::plant::{
     Arm, ArmModel, ArmParams, DisturbancePreset, FrictionModes, MAX_SUBSTEPS, PlantError,
     STATE_LIMIT,
@@ -28,8 +26,8 @@ pub struct RobotArm3 {
     params: ArmParams,
     /// `[q0, dq0]` as set: the outputs q, dq until the run is prepared.
     start: [f64; 6],
-    /// The `disturbance` enumeration value: 0 custom, 1 none, 2 general, 3 large.
-    disturbance: i32,
+    /// The `disturbance` preset; `None`: custom.
+    disturbance: Option<DisturbancePreset>,
     arm: Arm,
     tau: [f64; 3],
     tau_ext: [f64; 3],
@@ -45,38 +43,52 @@ pub struct RobotArm3 {
     friction_events: bool,
 }
 
-const MODEL_ITEMS: &[EnumItem] = &[
-    EnumItem::new(
-        1,
-        "paper",
-        "the paper's equations as printed (docs/MODEL.md 1a)",
-    ),
-    EnumItem::new(
-        2,
-        "planar",
-        "consistent vertical-plane 3R arm with point masses (docs/MODEL.md 1b)",
-    ),
-    EnumItem::new(
-        3,
-        "elbow",
-        "consistent spatial elbow arm: base yaw, shoulder and elbow pitch (docs/MODEL.md 1c)",
-    ),
-];
-/// The models in the order of their items (value = position + 1).
-const MODELS: [ArmModel; 3] = [ArmModel::Paper, ArmModel::Planar, ArmModel::Elbow];
+static ARM_MODEL: Enumeration<ArmModel, 3> = Enumeration::new(
+    "ArmModel",
+    "Which equations of the arm the plant uses",
+    [
+        (
+            1,
+            "paper",
+            "the paper's equations as printed (docs/MODEL.md 1a)",
+            ArmModel::Paper,
+        ),
+        (
+            2,
+            "planar",
+            "consistent vertical-plane 3R arm with point masses (docs/MODEL.md 1b)",
+            ArmModel::Planar,
+        ),
+        (
+            3,
+            "elbow",
+            "consistent spatial elbow arm: base yaw, shoulder and elbow pitch (docs/MODEL.md 1c)",
+            ArmModel::Elbow,
+        ),
+    ],
+);
 
-const DISTURBANCE_ITEMS: &[EnumItem] = &[
-    EnumItem::new(0, "custom", "use alpha and beta as set"),
-    EnumItem::new(1, "none", "alpha = 0"),
-    EnumItem::new(2, "general", "alpha = (0.8, 4.5, 4.5) N.m, beta = 1"),
-    EnumItem::new(3, "large", "alpha = (37, 118, 118) N.m, beta = 1"),
-];
-/// The presets of the items 1..=3 (0 is custom).
-const PRESETS: [DisturbancePreset; 3] = [
-    DisturbancePreset::None,
-    DisturbancePreset::General,
-    DisturbancePreset::Large,
-];
+/// The presets, and custom (`None`): alpha and beta as set.
+static DISTURBANCE: Enumeration<Option<DisturbancePreset>, 4> = Enumeration::new(
+    "DisturbancePreset",
+    "Disturbance preset applied to alpha and beta at initialization",
+    [
+        (0, "custom", "use alpha and beta as set", None),
+        (1, "none", "alpha = 0", Some(DisturbancePreset::None)),
+        (
+            2,
+            "general",
+            "alpha = (0.8, 4.5, 4.5) N.m, beta = 1",
+            Some(DisturbancePreset::General),
+        ),
+        (
+            3,
+            "large",
+            "alpha = (37, 118, 118) N.m, beta = 1",
+            Some(DisturbancePreset::Large),
+        ),
+    ],
+);
 
 impl RobotArm3 {
     /// The plant, for in-process users and tests.
@@ -89,12 +101,8 @@ impl RobotArm3 {
         let mut params = self.params.clone();
         params.q0.copy_from_slice(&self.start[..3]);
         params.dq0.copy_from_slice(&self.start[3..]);
-        match self
-            .disturbance
-            .checked_sub(1)
-            .and_then(|k| PRESETS.get(k as usize))
-        {
-            Some(preset) => params.with_disturbance(*preset),
+        match self.disturbance {
+            Some(preset) => params.with_disturbance(preset),
             None => params,
         }
     }
@@ -145,19 +153,9 @@ impl CoSimModel for RobotArm3 {
             .initially(&["dq0[i]"])
             .view(Self::state);
         d.fixed("model", "Arm model: 1 paper (default), 2 planar, 3 elbow")
-            .enumeration("ArmModel")
-            .ints(
-                |s, _| {
-                    MODELS
-                        .iter()
-                        .position(|m| *m == s.params.model)
-                        .map_or(0, |p| p as i32 + 1)
-                },
-                |s, _, v| s.params.model = MODELS[(v - 1) as usize],
-            );
+            .enumerated(&ARM_MODEL, |s| &s.params.model, |s| &mut s.params.model);
         d.fixed("disturbance", "Disturbance preset applied at initialization: 0 custom (alpha, beta as set), 1 none, 2 general, 3 large")
-            .enumeration("DisturbancePreset")
-            .ints(|s, _| s.disturbance, |s, _, v| s.disturbance = v);
+            .enumerated(&DISTURBANCE, |s| &s.disturbance, |s| &mut s.disturbance);
         d.fixed("substeps", "RK4 substeps per communication step")
             .integer(1, MAX_SUBSTEPS as i32)
             .ints(
@@ -210,21 +208,6 @@ impl CoSimModel for RobotArm3 {
         crate::common::real_types()
     }
 
-    fn enum_types() -> Vec<EnumType> {
-        vec![
-            EnumType {
-                name: "ArmModel",
-                description: "Which equations of the arm the plant uses",
-                items: MODEL_ITEMS,
-            },
-            EnumType {
-                name: "DisturbancePreset",
-                description: "Disturbance preset applied to alpha and beta at initialization",
-                items: DISTURBANCE_ITEMS,
-            },
-        ]
-    }
-
     fn documentation_html() -> String {
         include_str!("../doc/RobotArm3.html").into()
     }
@@ -238,7 +221,7 @@ impl CoSimModel for RobotArm3 {
         RobotArm3 {
             params,
             start,
-            disturbance: 0,
+            disturbance: None,
             arm,
             tau: [0.0; 3],
             tau_ext: [0.0; 3],
@@ -601,7 +584,10 @@ mod tests {
             assert!(err.contains(name) && err.contains(needle), "{name}: {err}");
         }
         assert_eq!(m.params, before);
-        assert_eq!((m.tau, m.tau_ext, m.disturbance), ([0.0; 3], [0.0; 3], 0));
+        assert_eq!(
+            (m.tau, m.tau_ext, m.disturbance),
+            ([0.0; 3], [0.0; 3], None)
+        );
     }
 
     #[test]
@@ -746,7 +732,7 @@ mod tests {
         let values: Vec<i32> = model.items.iter().map(|i| i.value).collect();
         assert_eq!(values, [1, 2, 3]);
         let mut m = RobotArm3::new(None);
-        for (item, model) in model.items.iter().zip(MODELS) {
+        for (item, model) in model.items.iter().zip(ArmModel::ALL) {
             assert_eq!(model.to_string(), item.name);
             set(&mut m, "model", Value::Integer(item.value)).unwrap();
             assert_eq!((m.params.model, int(&m, "model")), (model, item.value));
