@@ -222,7 +222,7 @@ pub(crate) struct Row {
 
 fn describe_rows<M: CoSimModel>() -> Result<Vec<Row>, DescribeError> {
     let real_types = M::real_types();
-    let enum_types = M::enum_types();
+    let enum_types = &crate::table::table::<M>().enum_types;
     let model = M::new(None);
     let mut names = std::collections::HashSet::new();
     let mut rows = Vec::new();
@@ -556,7 +556,7 @@ fn model_structure<M: CoSimModel>(rows: &[Row]) -> Result<md::ModelStructure, De
 fn content<M: CoSimModel>() -> Result<md::ModelDescription, DescribeError> {
     let rows = describe_rows::<M>()?;
     let real_types = M::real_types();
-    let enum_types = M::enum_types();
+    let enum_types = &crate::table::table::<M>().enum_types;
     let experiment = M::default_experiment();
     Ok(md::ModelDescription {
         fmi_version: "2.0".to_owned(),
@@ -587,7 +587,7 @@ fn content<M: CoSimModel>() -> Result<md::ModelDescription, DescribeError> {
             source_files: Vec::new(),
         }),
         unit_definitions: unit_definitions(&real_types, &rows)?,
-        type_definitions: type_definitions(&real_types, &enum_types)?,
+        type_definitions: type_definitions(&real_types, enum_types)?,
         log_categories: LOG_CATEGORIES
             .iter()
             .map(|(name, description)| md::Category {

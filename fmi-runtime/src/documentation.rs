@@ -84,7 +84,7 @@ fn show_range(var_type: &VarType) -> String {
 /// as written), then every variable and every enumeration type from the table.
 pub fn documentation_html<M: CoSimModel>() -> String {
     let real_types = M::real_types();
-    let enum_types = M::enum_types();
+    let enum_types = &crate::table::table::<M>().enum_types;
     let model = M::new(None);
     let id = escape_html(M::MODEL_IDENTIFIER);
     let mut html = String::new();
@@ -129,7 +129,7 @@ pub fn documentation_html<M: CoSimModel>() -> String {
             .ok()
             .flatten();
         let start = if has_start(var.causality, initial) {
-            show_value(&var.get(&model), &var.var_type, &enum_types)
+            show_value(&var.get(&model), &var.var_type, enum_types)
         } else {
             "(calculated)".to_owned()
         };
@@ -150,7 +150,7 @@ pub fn documentation_html<M: CoSimModel>() -> String {
     html.push_str("</table>\n");
     if !enum_types.is_empty() {
         html.push_str("<h2>Enumerations</h2>\n");
-        for t in &enum_types {
+        for t in enum_types {
             let _ = write!(
                 html,
                 "<h3><code>{}</code></h3>\n<p>{}</p>\n<table>\n\

@@ -51,7 +51,7 @@ impl EnumItem {
 /// name and description and the Rust value it stands for, once. A unit declares it as a
 /// `static` and binds a field of type `E` to a row with [`crate::Family::enumerated`]; the
 /// runtime then reads and writes the field as the item's value, and the type definition comes
-/// with the table (the default [`CoSimModel::enum_types`]).
+/// with the table ([`crate::table::Table::enum_types`]).
 pub struct Enumeration<E: 'static, const N: usize> {
     pub name: &'static str,
     pub description: &'static str,
@@ -439,19 +439,11 @@ pub trait CoSimModel: Clone + Send + Serialize + DeserializeOwned + 'static {
         Vec::new()
     }
 
-    /// Declared enumeration types the table refers to. The default: the types of the rows
-    /// declared with [`crate::Family::enumerated`], in the order of their first rows.
+    /// Declared enumeration types the table refers to besides those of the rows declared with
+    /// [`crate::Family::enumerated`], which the table adds after these
+    /// ([`crate::table::Table::enum_types`]).
     fn enum_types() -> Vec<EnumType> {
-        let mut types: Vec<EnumType> = Vec::new();
-        for var in Self::variables() {
-            if let Place::Bound { binding, .. } = var.place {
-                let t = binding.enum_type();
-                if types.iter().all(|known| known.name != t.name) {
-                    types.push(t);
-                }
-            }
-        }
-        types
+        Vec::new()
     }
 
     fn default_experiment() -> DefaultExperiment {

@@ -15,6 +15,8 @@ use std::sync::{Mutex, OnceLock};
 /// What the runtime knows about a model type.
 pub struct Table<M: CoSimModel> {
     pub variables: Vec<Variable<M>>,
+    /// [`CoSimModel::enum_types`], then the types of the rows bound with
+    /// [`crate::Family::enumerated`], each once, in the order of their first rows.
     pub enum_types: Vec<EnumType>,
     /// One entry per row of `variables`: what the hot get/set checks read.
     pub(crate) access: Vec<Access<M>>,
@@ -189,6 +191,19 @@ fn short(x: f64) -> String {
     }
 }
 
+/// `types` followed by those of the rows bound to an [`crate::Enumeration`] it lacks.
+fn bound_enum_types<M>(mut types: Vec<EnumType>, variables: &[Variable<M>]) -> Vec<EnumType> {
+    for var in variables {
+        if let Place::Bound { binding, .. } = var.place {
+            let t = binding.enum_type();
+            if types.iter().all(|known| known.name != t.name) {
+                types.push(t);
+            }
+        }
+    }
+    types
+}
+
 fn model_guid<M: CoSimModel>() -> String {
     crate::describe::guid::<M>()
 }
@@ -233,6 +248,7 @@ pub fn table<M: CoSimModel>() -> &'static Table<M> {
             // race to build; the first insert wins and the other copy is dropped.
             let variables = crate::model_exchange::all_rows::<M>();
             let access = pack(&variables);
+            let enum_types = bound_enum_types(M::enum_types(), &variables);
             let states = M::model_exchange()
                 .map(|me| {
                     let row = |name: &&str| variables.iter().position(|v| v.name == *name);
@@ -246,7 +262,7 @@ pub fn table<M: CoSimModel>() -> &'static Table<M> {
                 variables,
                 access,
                 states,
-                enum_types: M::enum_types(),
+                enum_types,
                 guid: OnceLock::new(),
             });
             with_registry(|map| &**map.entry(id).or_insert(built) as *const (dyn Any + Send + Sync))

@@ -305,7 +305,7 @@ mod tests {
             ],
         );
         check_declared_types_exist::<RbfSmc>();
-        let robust = &RbfSmc::enum_types()[0];
+        let robust = &fmi_runtime::table::table::<RbfSmc>().enum_types[0];
         let mut m = RbfSmc::new(None);
         let terms = [RobustTerm::Sign, RobustTerm::Saturation, RobustTerm::None];
         for (item, term) in robust.items.iter().zip(terms) {

@@ -727,7 +727,7 @@ mod tests {
 
     #[test]
     fn enum_types_list_every_value_the_setters_accept() {
-        let types = RobotArm3::enum_types();
+        let types = &fmi_runtime::table::table::<RobotArm3>().enum_types;
         let model = types.iter().find(|e| e.name == "ArmModel").unwrap();
         let values: Vec<i32> = model.items.iter().map(|i| i.value).collect();
         assert_eq!(values, [1, 2, 3]);

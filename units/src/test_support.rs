@@ -177,7 +177,8 @@ pub fn check_variabilities<M>(t: &[Variable<M>], want: &[(&str, Variability)]) {
 /// describes as legal FMI 2.0.
 pub fn check_declared_types_exist<M: CoSimModel>() {
     let reals: Vec<&str> = M::real_types().iter().map(|r| r.name).collect();
-    let enums: Vec<&str> = M::enum_types().iter().map(|e| e.name).collect();
+    let table = fmi_runtime::table::table::<M>();
+    let enums: Vec<&str> = table.enum_types.iter().map(|e| e.name).collect();
     for v in &M::variables() {
         match &v.var_type {
             VarType::Real {
