@@ -10,14 +10,13 @@
 //! exitInitializationMode: 0 (custom) keeps `alpha`/`beta` as set, 1-3 overwrite them with the
 //! preset none/general/large. The start of `alpha`/`beta` is the general preset.
 
-use fmi_runtime::{
-    CoSimModel, Declaration, EnumItem, EnumType, RealType, StepOutcome, VarType, Variable,
-};
+use fmi_runtime::{CoSimModel, Declaration, Enumeration, RealType, StepOutcome, VarType, Variable};
 use robotarm::plant::{
     Arm, ArmModel, ArmParams, DisturbancePreset, FrictionModes, MAX_SUBSTEPS, PlantError,
     STATE_LIMIT,
 };
 use serde::{Deserialize, Serialize};
+use std::borrow::Cow;
 
 /// The plant unit: parameters as set through the table, the plant, and the held inputs.
 #[derive(Clone, Debug, Serialize, Deserialize)]
@@ -27,8 +26,8 @@ pub struct RobotArm3 {
     params: ArmParams,
     /// `[q0, dq0]` as set: the outputs q, dq until the run is prepared.
     start: [f64; 6],
-    /// The `disturbance` enumeration value: 0 custom, 1 none, 2 general, 3 large.
-    disturbance: i32,
+    /// The `disturbance` preset; `None`: custom.
+    disturbance: Option<DisturbancePreset>,
     arm: Arm,
     tau: [f64; 3],
     tau_ext: [f64; 3],
@@ -44,38 +43,52 @@ pub struct RobotArm3 {
     friction_events: bool,
 }
 
-const MODEL_ITEMS: &[EnumItem] = &[
-    EnumItem::new(
-        1,
-        "paper",
-        "the paper's equations as printed (docs/MODEL.md 1a)",
-    ),
-    EnumItem::new(
-        2,
-        "planar",
-        "consistent vertical-plane 3R arm with point masses (docs/MODEL.md 1b)",
-    ),
-    EnumItem::new(
-        3,
-        "elbow",
-        "consistent spatial elbow arm: base yaw, shoulder and elbow pitch (docs/MODEL.md 1c)",
-    ),
-];
-/// The models in the order of their items (value = position + 1).
-const MODELS: [ArmModel; 3] = [ArmModel::Paper, ArmModel::Planar, ArmModel::Elbow];
+static ARM_MODEL: Enumeration<ArmModel, 3> = Enumeration::new(
+    "ArmModel",
+    "Which equations of the arm the plant uses",
+    [
+        (
+            1,
+            "paper",
+            "the paper's equations as printed (docs/MODEL.md 1a)",
+            ArmModel::Paper,
+        ),
+        (
+            2,
+            "planar",
+            "consistent vertical-plane 3R arm with point masses (docs/MODEL.md 1b)",
+            ArmModel::Planar,
+        ),
+        (
+            3,
+            "elbow",
+            "consistent spatial elbow arm: base yaw, shoulder and elbow pitch (docs/MODEL.md 1c)",
+            ArmModel::Elbow,
+        ),
+    ],
+);
 
-const DISTURBANCE_ITEMS: &[EnumItem] = &[
-    EnumItem::new(0, "custom", "use alpha and beta as set"),
-    EnumItem::new(1, "none", "alpha = 0"),
-    EnumItem::new(2, "general", "alpha = (0.8, 4.5, 4.5) N.m, beta = 1"),
-    EnumItem::new(3, "large", "alpha = (37, 118, 118) N.m, beta = 1"),
-];
-/// The presets of the items 1..=3 (0 is custom).
-const PRESETS: [DisturbancePreset; 3] = [
-    DisturbancePreset::None,
-    DisturbancePreset::General,
-    DisturbancePreset::Large,
-];
+/// The presets, and custom (`None`): alpha and beta as set.
+static DISTURBANCE: Enumeration<Option<DisturbancePreset>, 4> = Enumeration::new(
+    "DisturbancePreset",
+    "Disturbance preset applied to alpha and beta at initialization",
+    [
+        (0, "custom", "use alpha and beta as set", None),
+        (1, "none", "alpha = 0", Some(DisturbancePreset::None)),
+        (
+            2,
+            "general",
+            "alpha = (0.8, 4.5, 4.5) N.m, beta = 1",
+            Some(DisturbancePreset::General),
+        ),
+        (
+            3,
+            "large",
+            "alpha = (37, 118, 118) N.m, beta = 1",
+            Some(DisturbancePreset::Large),
+        ),
+    ],
+);
 
 impl RobotArm3 {
     /// The plant, for in-process users and tests.
@@ -88,14 +101,23 @@ impl RobotArm3 {
         let mut params = self.params.clone();
         params.q0.copy_from_slice(&self.start[..3]);
         params.dq0.copy_from_slice(&self.start[3..]);
-        match self
-            .disturbance
-            .checked_sub(1)
-            .and_then(|k| PRESETS.get(k as usize))
-        {
-            Some(preset) => params.with_disturbance(*preset),
+        match self.disturbance {
+            Some(preset) => params.with_disturbance(preset),
             None => params,
         }
+    }
+
+    /// The plant the Model Exchange functions evaluate and the friction modes it holds: the
+    /// run's after exitInitializationMode; in Initialization Mode one from the start state and
+    /// the parameters as the run will take them (the disturbance preset applied), at the start
+    /// time, with no modes.
+    fn evaluated(&self) -> Result<(Cow<'_, Arm>, Option<&FrictionModes>), String> {
+        if self.initialized {
+            return Ok((Cow::Borrowed(&self.arm), self.modes.as_ref()));
+        }
+        let mut arm = Arm::new(self.prepared()).map_err(|e| e.to_string())?;
+        arm.set_time(self.arm.time());
+        Ok((Cow::Owned(arm), None))
     }
 
     /// `[q, dq]`: the start values before the run is prepared, the plant state after.
@@ -131,19 +153,9 @@ impl CoSimModel for RobotArm3 {
             .initially(&["dq0[i]"])
             .view(Self::state);
         d.fixed("model", "Arm model: 1 paper (default), 2 planar, 3 elbow")
-            .enumeration("ArmModel")
-            .ints(
-                |s, _| {
-                    MODELS
-                        .iter()
-                        .position(|m| *m == s.params.model)
-                        .map_or(0, |p| p as i32 + 1)
-                },
-                |s, _, v| s.params.model = MODELS[(v - 1) as usize],
-            );
+            .enumerated(&ARM_MODEL, |s| &s.params.model, |s| &mut s.params.model);
         d.fixed("disturbance", "Disturbance preset applied at initialization: 0 custom (alpha, beta as set), 1 none, 2 general, 3 large")
-            .enumeration("DisturbancePreset")
-            .ints(|s, _| s.disturbance, |s, _, v| s.disturbance = v);
+            .enumerated(&DISTURBANCE, |s| &s.disturbance, |s| &mut s.disturbance);
         d.fixed("substeps", "RK4 substeps per communication step")
             .integer(1, MAX_SUBSTEPS as i32)
             .ints(
@@ -196,21 +208,6 @@ impl CoSimModel for RobotArm3 {
         crate::common::real_types()
     }
 
-    fn enum_types() -> Vec<EnumType> {
-        vec![
-            EnumType {
-                name: "ArmModel",
-                description: "Which equations of the arm the plant uses",
-                items: MODEL_ITEMS,
-            },
-            EnumType {
-                name: "DisturbancePreset",
-                description: "Disturbance preset applied to alpha and beta at initialization",
-                items: DISTURBANCE_ITEMS,
-            },
-        ]
-    }
-
     fn documentation_html() -> String {
         include_str!("../doc/RobotArm3.html").into()
     }
@@ -224,7 +221,7 @@ impl CoSimModel for RobotArm3 {
         RobotArm3 {
             params,
             start,
-            disturbance: 0,
+            disturbance: None,
             arm,
             tau: [0.0; 3],
             tau_ext: [0.0; 3],
@@ -252,36 +249,21 @@ impl CoSimModel for RobotArm3 {
 
     fn check_restored(&self) -> Result<(), String> {
         self.params.validate().map_err(|e| e.to_string())?;
-        // Arm::new checks the plant's own parameters; the state must be finite and in bounds.
-        Arm::new(self.arm.params().clone()).map_err(|e| e.to_string())?;
+        // The plant's own parameters, its state and time.
+        self.arm.check().map_err(|e| e.to_string())?;
         // After exitInitializationMode the plant runs on the table's parameters (`tuned` keeps
         // them equal); before it, the plant is rebuilt from the table then.
         if self.initialized && self.arm.params() != &self.params {
             return Err("the parameters and the plant's parameters differ".into());
         }
-        let x = self.arm.state();
-        if x.iter().any(|v| !v.is_finite() || v.abs() > STATE_LIMIT) || !self.arm.time().is_finite()
-        {
-            return Err("the plant state is not finite or out of bounds".into());
-        }
         // Friction modes come from an event update of a run with friction events.
-        if let Some(modes) = self.modes {
+        if let Some(modes) = &self.modes {
             if !self.initialized || !self.friction_events {
                 return Err(format!(
                     "friction modes {modes:?} without a run with friction_events"
                 ));
             }
-            if modes.iter().any(|m| !(-1..=1).contains(m)) {
-                return Err(format!("friction modes {modes:?}: each must be -1, 0 or 1"));
-            }
-            if let Some(i) = (0..3).find(|&i| modes[i] == 0 && x[3 + i] != 0.0) {
-                return Err(format!(
-                    "joint {} is stuck but dq[{}] = {}",
-                    i + 1,
-                    i + 1,
-                    x[3 + i]
-                ));
-            }
+            self.arm.check_modes(modes).map_err(|e| e.to_string())?;
         }
         Ok(())
     }
@@ -366,37 +348,19 @@ impl fmi_runtime::ModelExchange for RobotArm3 {
             z.fill(1.0);
             return Ok(());
         }
-        let (tau, tau_ext) = (self.tau.into(), self.tau_ext.into());
-        let s = if let (true, Some(modes)) = (self.initialized, &self.modes) {
-            self.arm
-                .mode_switching_functions(&tau, &tau_ext, modes)
-                .map_err(|e| e.to_string())?
-        } else if self.initialized {
-            self.arm.switching_functions()
-        } else {
-            // Initialization Mode: at the start state, as `derivatives` evaluates.
-            Arm::new(self.prepared())
-                .map_err(|e| e.to_string())?
-                .switching_functions()
-        };
+        let (arm, modes) = self.evaluated()?;
+        let s = arm
+            .event_functions(&self.tau.into(), &self.tau_ext.into(), modes)
+            .map_err(|e| e.to_string())?;
         z.copy_from_slice(&s);
         Ok(())
     }
 
     fn derivatives(&self, dx: &mut [f64]) -> Result<(), String> {
-        let (tau, tau_ext) = (self.tau.into(), self.tau_ext.into());
-        let d = if let (true, Some(modes)) = (self.initialized, &self.modes) {
-            self.arm.derivatives_in_modes(&tau, &tau_ext, modes)
-        } else if self.initialized {
-            self.arm.derivatives(&tau, &tau_ext)
-        } else {
-            // Initialization Mode: the start state and the parameters as the run will take
-            // them (the disturbance preset applied), at the start time.
-            let mut arm = Arm::new(self.prepared()).map_err(|e| e.to_string())?;
-            arm.set_time(self.arm.time());
-            arm.derivatives(&tau, &tau_ext)
-        };
-        let d = d.map_err(|e| e.to_string())?;
+        let (arm, modes) = self.evaluated()?;
+        let d = arm
+            .derivatives_with(&self.tau.into(), &self.tau_ext.into(), modes)
+            .map_err(|e| e.to_string())?;
         for (o, v) in dx.iter_mut().zip(d) {
             *o = v;
         }
@@ -620,7 +584,10 @@ mod tests {
             assert!(err.contains(name) && err.contains(needle), "{name}: {err}");
         }
         assert_eq!(m.params, before);
-        assert_eq!((m.tau, m.tau_ext, m.disturbance), ([0.0; 3], [0.0; 3], 0));
+        assert_eq!(
+            (m.tau, m.tau_ext, m.disturbance),
+            ([0.0; 3], [0.0; 3], None)
+        );
     }
 
     #[test]
@@ -760,12 +727,12 @@ mod tests {
 
     #[test]
     fn enum_types_list_every_value_the_setters_accept() {
-        let types = RobotArm3::enum_types();
+        let types = &fmi_runtime::table::table::<RobotArm3>().enum_types;
         let model = types.iter().find(|e| e.name == "ArmModel").unwrap();
         let values: Vec<i32> = model.items.iter().map(|i| i.value).collect();
         assert_eq!(values, [1, 2, 3]);
         let mut m = RobotArm3::new(None);
-        for (item, model) in model.items.iter().zip(MODELS) {
+        for (item, model) in model.items.iter().zip(ArmModel::ALL) {
             assert_eq!(model.to_string(), item.name);
             set(&mut m, "model", Value::Integer(item.value)).unwrap();
             assert_eq!((m.params.model, int(&m, "model")), (model, item.value));
