@@ -6,8 +6,8 @@
 //! state bitmask and two finite bounds. The rule is written once here ([`may_set_in`]); the
 //! instance words every refusal from the row itself, out of line.
 
-use crate::model::{Causality, Place, VarType, Variability, Variable};
-use crate::state::State;
+use crate::model::{Causality, Place, Value, VarType, Variability, Variable};
+use crate::state::{Func, State};
 
 /// The FMI type of a get/set call.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -25,6 +25,26 @@ impl Kind {
             Kind::Integer => "Integer",
             Kind::Boolean => "Boolean",
             Kind::String => "String",
+        }
+    }
+
+    /// The kind of a value.
+    pub(crate) fn of_value(v: &Value) -> Kind {
+        match v {
+            Value::Real(_) => Kind::Real,
+            Value::Integer(_) => Kind::Integer,
+            Value::Boolean(_) => Kind::Boolean,
+            Value::String(_) => Kind::String,
+        }
+    }
+
+    /// fmi2Get<Kind> and fmi2Set<Kind>.
+    pub(crate) fn functions(self) -> (Func, Func) {
+        match self {
+            Kind::Real => (Func::GetReal, Func::SetReal),
+            Kind::Integer => (Func::GetInteger, Func::SetInteger),
+            Kind::Boolean => (Func::GetBoolean, Func::SetBoolean),
+            Kind::String => (Func::GetString, Func::SetString),
         }
     }
 

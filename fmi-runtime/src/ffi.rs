@@ -497,7 +497,6 @@ fn vr_list(vrs: &[fmi2ValueReference]) -> String {
 /// See the module documentation.
 unsafe fn get_any<T: CoSimModel, X>(
     c: fmi2Component,
-    func: Func,
     kind: Kind,
     vr: *const fmi2ValueReference,
     nvr: usize,
@@ -523,7 +522,7 @@ unsafe fn get_any<T: CoSimModel, X>(
         Ok(fmi2OK)
     };
     // SAFETY: forwarded from the caller.
-    unsafe { with::<T>(c, func, args, body) }
+    unsafe { with::<T>(c, kind.functions().0, args, body) }
 }
 
 /// fmi2GetReal: straight into the caller's array through [`Instance::get_reals`] (no
@@ -578,18 +577,10 @@ pub unsafe fn get_integer<T: CoSimModel>(
 ) -> fmi2Status {
     // SAFETY: forwarded from the caller.
     unsafe {
-        get_any::<T, _>(
-            c,
-            Func::GetInteger,
-            Kind::Integer,
-            vr,
-            nvr,
-            value,
-            |v, _| match v {
-                Value::Integer(x) => x,
-                _ => 0,
-            },
-        )
+        get_any::<T, _>(c, Kind::Integer, vr, nvr, value, |v, _| match v {
+            Value::Integer(x) => x,
+            _ => 0,
+        })
     }
 }
 
@@ -603,18 +594,10 @@ pub unsafe fn get_boolean<T: CoSimModel>(
 ) -> fmi2Status {
     // SAFETY: forwarded from the caller.
     unsafe {
-        get_any::<T, _>(
-            c,
-            Func::GetBoolean,
-            Kind::Boolean,
-            vr,
-            nvr,
-            value,
-            |v, _| match v {
-                Value::Boolean(true) => fmi2True,
-                _ => fmi2False,
-            },
-        )
+        get_any::<T, _>(c, Kind::Boolean, vr, nvr, value, |v, _| match v {
+            Value::Boolean(true) => fmi2True,
+            _ => fmi2False,
+        })
     }
 }
 
@@ -631,28 +614,20 @@ pub unsafe fn get_string<T: CoSimModel>(
 ) -> fmi2Status {
     // SAFETY: forwarded from the caller.
     unsafe {
-        get_any::<T, _>(
-            c,
-            Func::GetString,
-            Kind::String,
-            vr,
-            nvr,
-            value,
-            |v, strings| {
-                let s = match v {
-                    Value::String(s) => s,
-                    _ => String::new(),
-                };
-                // A string cannot carry NUL through C: cut at the first one.
-                let cut = s.split('\0').next().unwrap_or("").to_string();
-                let cs = logging::c_string(&cut);
-                // The CString's heap buffer does not move when the CString itself is moved into
-                // the vector, so the pointer stays valid while it is kept there.
-                let p = cs.as_ptr();
-                strings.push(cs);
-                p
-            },
-        )
+        get_any::<T, _>(c, Kind::String, vr, nvr, value, |v, strings| {
+            let s = match v {
+                Value::String(s) => s,
+                _ => String::new(),
+            };
+            // A string cannot carry NUL through C: cut at the first one.
+            let cut = s.split('\0').next().unwrap_or("").to_string();
+            let cs = logging::c_string(&cut);
+            // The CString's heap buffer does not move when the CString itself is moved into
+            // the vector, so the pointer stays valid while it is kept there.
+            let p = cs.as_ptr();
+            strings.push(cs);
+            p
+        })
     }
 }
 
@@ -660,7 +635,6 @@ pub unsafe fn get_string<T: CoSimModel>(
 /// See the module documentation.
 unsafe fn set_any<T: CoSimModel, X: Copy>(
     c: fmi2Component,
-    func: Func,
     kind: Kind,
     vr: *const fmi2ValueReference,
     nvr: usize,
@@ -682,7 +656,7 @@ unsafe fn set_any<T: CoSimModel, X: Copy>(
         ok(inst.set_values(vrs, kind, values))
     };
     // SAFETY: forwarded from the caller.
-    unsafe { with::<T>(c, func, args, body) }
+    unsafe { with::<T>(c, kind.functions().1, args, body) }
 }
 
 /// fmi2SetReal: straight from the caller's array through [`Instance::set_reals`] (no
@@ -719,15 +693,9 @@ pub unsafe fn set_integer<T: CoSimModel>(
 ) -> fmi2Status {
     // SAFETY: forwarded from the caller.
     unsafe {
-        set_any::<T, _>(
-            c,
-            Func::SetInteger,
-            Kind::Integer,
-            vr,
-            nvr,
-            value,
-            |_, x| Ok(Value::Integer(x)),
-        )
+        set_any::<T, _>(c, Kind::Integer, vr, nvr, value, |_, x| {
+            Ok(Value::Integer(x))
+        })
     }
 }
 
@@ -741,15 +709,9 @@ pub unsafe fn set_boolean<T: CoSimModel>(
 ) -> fmi2Status {
     // SAFETY: forwarded from the caller.
     unsafe {
-        set_any::<T, _>(
-            c,
-            Func::SetBoolean,
-            Kind::Boolean,
-            vr,
-            nvr,
-            value,
-            |_, x| Ok(Value::Boolean(x != fmi2False)),
-        )
+        set_any::<T, _>(c, Kind::Boolean, vr, nvr, value, |_, x| {
+            Ok(Value::Boolean(x != fmi2False))
+        })
     }
 }
 
@@ -770,7 +732,7 @@ pub unsafe fn set_string<T: CoSimModel>(
         Ok(Value::String(s.to_string()))
     };
     // SAFETY: forwarded from the caller.
-    unsafe { set_any::<T, _>(c, Func::SetString, Kind::String, vr, nvr, value, convert) }
+    unsafe { set_any::<T, _>(c, Kind::String, vr, nvr, value, convert) }
 }
 
 // ---- FMU states ----
@@ -976,49 +938,34 @@ pub unsafe fn get_directional_derivative<T: CoSimModel>(
     unsafe { with::<T>(c, Func::GetDirectionalDerivative, args, body) }
 }
 
-/// canInterpolateInputs is false: the standard allows this call only with that capability, so
-/// it is refused with fmi2Error (after the state check).
-///
-/// # Safety
-/// See the module documentation.
-pub unsafe fn set_real_input_derivatives<T: CoSimModel>(
-    c: fmi2Component,
-    _vr: *const fmi2ValueReference,
-    nvr: usize,
-    _order: *const fmi2Integer,
-    _value: *const fmi2Real,
-) -> fmi2Status {
-    // SAFETY: forwarded from the caller.
-    unsafe {
-        with::<T>(
-            c,
-            Func::SetRealInputDerivatives,
-            || format!("nvr={nvr}"),
-            |_| Err("not supported (canInterpolateInputs=false)".into()),
-        )
-    }
+/// The functions of capabilities these units do not declare: each refused with fmi2Error
+/// (after the state check).
+macro_rules! unsupported {
+    ($($(#[$doc:meta])* $name:ident($value:ty) = $func:ident, $why:literal;)*) => {$(
+        $(#[$doc])*
+        ///
+        /// # Safety
+        /// See the module documentation.
+        pub unsafe fn $name<T: CoSimModel>(
+            c: fmi2Component,
+            _vr: *const fmi2ValueReference,
+            nvr: usize,
+            _order: *const fmi2Integer,
+            _value: $value,
+        ) -> fmi2Status {
+            // SAFETY: forwarded from the caller.
+            unsafe { with::<T>(c, Func::$func, || format!("nvr={nvr}"), |_| Err($why.into())) }
+        }
+    )*};
 }
 
-/// maxOutputDerivativeOrder is 0: refused with fmi2Error (after the state check).
-///
-/// # Safety
-/// See the module documentation.
-pub unsafe fn get_real_output_derivatives<T: CoSimModel>(
-    c: fmi2Component,
-    _vr: *const fmi2ValueReference,
-    nvr: usize,
-    _order: *const fmi2Integer,
-    _value: *mut fmi2Real,
-) -> fmi2Status {
-    // SAFETY: forwarded from the caller.
-    unsafe {
-        with::<T>(
-            c,
-            Func::GetRealOutputDerivatives,
-            || format!("nvr={nvr}"),
-            |_| Err("not supported (maxOutputDerivativeOrder=0)".into()),
-        )
-    }
+unsupported! {
+    /// canInterpolateInputs is false: the standard allows this call only with that capability.
+    set_real_input_derivatives(*const fmi2Real) = SetRealInputDerivatives,
+        "not supported (canInterpolateInputs=false)";
+    /// maxOutputDerivativeOrder is 0.
+    get_real_output_derivatives(*mut fmi2Real) = GetRealOutputDerivatives,
+        "not supported (maxOutputDerivativeOrder=0)";
 }
 
 // ---- stepping ----

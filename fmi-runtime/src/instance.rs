@@ -53,17 +53,6 @@ enum BadStep {
 
 use crate::access::Kind;
 
-/// Whether a getter's value is of the type the call reads.
-fn value_is(kind: Kind, v: &Value) -> bool {
-    matches!(
-        (kind, v),
-        (Kind::Real, Value::Real(_))
-            | (Kind::Integer, Value::Integer(_))
-            | (Kind::Boolean, Value::Boolean(_))
-            | (Kind::String, Value::String(_))
-    )
-}
-
 /// The run settings of fmi2SetupExperiment.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub(crate) struct Experiment {
@@ -429,7 +418,7 @@ impl<T: CoSimModel> Instance<T> {
         for (i, vr) in vrs.iter().enumerate() {
             let var = self.lookup(*vr, kind)?;
             let v = var.get(&self.model);
-            if !value_is(kind, &v) {
+            if Kind::of_value(&v) != kind {
                 return Err(getter_mismatch(var, &v, kind));
             }
             put(i, v);

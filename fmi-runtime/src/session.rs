@@ -78,13 +78,8 @@ impl<M: CoSimModel> Session<M> {
     /// fmi2Set<Type> of the variable `name`; the value's type picks the call (an enumeration
     /// is set as an Integer).
     pub fn set(&mut self, name: &str, value: Value) -> Result<(), String> {
-        let kind = kind_of(&value);
-        let func = match kind {
-            Kind::Real => Func::SetReal,
-            Kind::Integer => Func::SetInteger,
-            Kind::Boolean => Func::SetBoolean,
-            Kind::String => Func::SetString,
-        };
+        let kind = Kind::of_value(&value);
+        let (_, func) = kind.functions();
         let vr = self.reference(name)?;
         self.call(func, |i| {
             i.set_values(&[vr], kind, vec![value])
@@ -97,12 +92,7 @@ impl<M: CoSimModel> Session<M> {
     pub fn get(&mut self, name: &str) -> Result<Value, String> {
         let vr = self.reference(name)?;
         let kind = Kind::of(&self.instance.table.variables[vr as usize].var_type);
-        let func = match kind {
-            Kind::Real => Func::GetReal,
-            Kind::Integer => Func::GetInteger,
-            Kind::Boolean => Func::GetBoolean,
-            Kind::String => Func::GetString,
-        };
+        let (func, _) = kind.functions();
         let mut read = None;
         self.call(func, |i| {
             i.get_values(&[vr], kind, |_, v| read = Some(v))
@@ -168,14 +158,5 @@ impl<M: CoSimModel> Session<M> {
             .last_error()
             .map_or_else(|| format!("{}: {fallback}", func.name()), str::to_owned);
         format!("{}: {message}", M::MODEL_IDENTIFIER)
-    }
-}
-
-fn kind_of(value: &Value) -> Kind {
-    match value {
-        Value::Real(_) => Kind::Real,
-        Value::Integer(_) => Kind::Integer,
-        Value::Boolean(_) => Kind::Boolean,
-        Value::String(_) => Kind::String,
     }
 }
