@@ -22,61 +22,26 @@ pub const MAX_SIZE: usize = 1 << 30;
 
 const FIXED: usize = 8 + 4 + 2 + 2 + 8 + 4;
 
-#[derive(Clone, Debug, PartialEq, Eq)]
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
 pub enum EnvelopeError {
+    #[error("serialized state of {0} bytes exceeds the limit of {MAX_SIZE} bytes")]
     TooLarge(usize),
+    #[error("serialized state truncated: at least {needed} bytes needed, {got} given")]
     Truncated { needed: usize, got: usize },
+    #[error("bytes are not a serialized FMU state of this runtime (bad magic)")]
     NotAState,
+    #[error("serialized state has format version {0}; this FMU reads version {FORMAT_VERSION}")]
     Version(u32),
+    #[error("serialized state declares a payload of {declared} bytes but {present} are present")]
     LengthMismatch { declared: u64, present: usize },
+    #[error("serialized state is corrupted: checksum {stored:08x} stored, {computed:08x} computed")]
     Checksum { stored: u32, computed: u32 },
+    #[error("serialized state belongs to model {identifier:?}, not to this FMU")]
     ForeignModel { identifier: String },
+    #[error("serialized state was made by a different build of this FMU (GUID {guid})")]
     ForeignGuid { guid: String },
+    #[error("serialized state header is not valid UTF-8")]
     BadText,
-}
-
-impl std::fmt::Display for EnvelopeError {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match self {
-            EnvelopeError::TooLarge(n) => {
-                write!(
-                    f,
-                    "serialized state of {n} bytes exceeds the limit of {MAX_SIZE} bytes"
-                )
-            }
-            EnvelopeError::Truncated { needed, got } => write!(
-                f,
-                "serialized state truncated: at least {needed} bytes needed, {got} given"
-            ),
-            EnvelopeError::NotAState => {
-                write!(
-                    f,
-                    "bytes are not a serialized FMU state of this runtime (bad magic)"
-                )
-            }
-            EnvelopeError::Version(v) => write!(
-                f,
-                "serialized state has format version {v}; this FMU reads version {FORMAT_VERSION}"
-            ),
-            EnvelopeError::LengthMismatch { declared, present } => write!(
-                f,
-                "serialized state declares a payload of {declared} bytes but {present} are present"
-            ),
-            EnvelopeError::Checksum { stored, computed } => write!(
-                f,
-                "serialized state is corrupted: checksum {stored:08x} stored, {computed:08x} computed"
-            ),
-            EnvelopeError::ForeignModel { identifier } => write!(
-                f,
-                "serialized state belongs to model {identifier:?}, not to this FMU"
-            ),
-            EnvelopeError::ForeignGuid { guid } => write!(
-                f,
-                "serialized state was made by a different build of this FMU (GUID {guid})"
-            ),
-            EnvelopeError::BadText => write!(f, "serialized state header is not valid UTF-8"),
-        }
-    }
 }
 
 /// Wraps `payload`.

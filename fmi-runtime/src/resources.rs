@@ -3,24 +3,17 @@
 use std::path::PathBuf;
 
 /// Why a resource location gives no path.
-#[derive(Clone, Debug, PartialEq, Eq)]
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
 pub enum LocationError {
     /// Not a `file:` URI (and not a plain absolute path either).
+    #[error("not a file: URI: {0:?}")]
     NotAFileUri(String),
     /// A `file://host/...` URI naming a host other than `localhost`.
+    #[error("file URI names a remote host: {0:?}")]
     RemoteHost(String),
     /// A `%` not followed by two hexadecimal digits.
+    #[error("bad percent encoding in {0:?}")]
     BadPercentEncoding(String),
-}
-
-impl std::fmt::Display for LocationError {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match self {
-            LocationError::NotAFileUri(s) => write!(f, "not a file: URI: {s:?}"),
-            LocationError::RemoteHost(s) => write!(f, "file URI names a remote host: {s:?}"),
-            LocationError::BadPercentEncoding(s) => write!(f, "bad percent encoding in {s:?}"),
-        }
-    }
 }
 
 /// Parses what a master passes as fmuResourceLocation:
