@@ -152,27 +152,6 @@ fn display_unit(name: &str, unit: &str) -> Option<md::DisplayUnit> {
     })
 }
 
-fn causality(c: Causality) -> md::Causality {
-    match c {
-        Causality::Parameter => md::Causality::Parameter,
-        Causality::CalculatedParameter => md::Causality::CalculatedParameter,
-        Causality::Input => md::Causality::Input,
-        Causality::Output => md::Causality::Output,
-        Causality::Local => md::Causality::Local,
-        Causality::Independent => md::Causality::Independent,
-    }
-}
-
-fn variability(v: Variability) -> md::Variability {
-    match v {
-        Variability::Constant => md::Variability::Constant,
-        Variability::Fixed => md::Variability::Fixed,
-        Variability::Tunable => md::Variability::Tunable,
-        Variability::Discrete => md::Variability::Discrete,
-        Variability::Continuous => md::Variability::Continuous,
-    }
-}
-
 /// The `initial` attribute for a legal causality/variability pair (FMI 2.0, section 2.2.7
 /// table), chosen so that every value the master may set before initialization has a start
 /// value and every computed one has none. `None` where the attribute must be absent.
@@ -249,7 +228,7 @@ fn describe_rows<M: CoSimModel>() -> Result<Vec<Row>, DescribeError> {
         }
         let initial = initial_for(&name, var.causality, var.variability)?;
         if var.initial_depends_on.is_some()
-            && !is_initial_unknown(causality(var.causality), initial)
+            && !is_initial_unknown(var.causality, initial)
             && vr < own
         {
             return Err(DescribeError::InitialDependenciesOnKnown { name });
@@ -341,8 +320,8 @@ fn describe_rows<M: CoSimModel>() -> Result<Vec<Row>, DescribeError> {
                 name,
                 value_reference: u32::try_from(vr).expect("fewer than 2^32 variables"),
                 description: Some(var.description.clone()),
-                causality: causality(var.causality),
-                variability: variability(var.variability),
+                causality: var.causality,
+                variability: var.variability,
                 initial,
                 can_handle_multiple_set_per_time_instant: None,
                 kind,

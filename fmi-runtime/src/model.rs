@@ -8,26 +8,9 @@
 use serde::{Serialize, de::DeserializeOwned};
 use std::any::Any;
 
-/// FMI 2.0 causality of a variable.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub enum Causality {
-    Parameter,
-    CalculatedParameter,
-    Input,
-    Output,
-    Local,
-    Independent,
-}
-
-/// FMI 2.0 variability of a variable.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub enum Variability {
-    Constant,
-    Fixed,
-    Tunable,
-    Discrete,
-    Continuous,
-}
+/// FMI 2.0 causality and variability of a variable: the model description's own types, so the
+/// description states a row's attributes as the table declares them.
+pub use model_description::{Causality, Variability};
 
 /// One item of an enumeration type: its FMI value and its name.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
