@@ -433,7 +433,7 @@ pub(crate) fn dependency_indices(
     index_of: &HashMap<&str, usize>,
     of: usize,
     deps: &[String],
-    allowed: fn(&md::ScalarVariable) -> bool,
+    allowed: &dyn Fn(&md::ScalarVariable) -> bool,
     reason: &'static str,
 ) -> Result<Vec<u32>, DescribeError> {
     let mut indices = deps
@@ -491,7 +491,7 @@ fn model_structure<M: CoSimModel>(rows: &[Row]) -> Result<md::ModelStructure, De
                 &index_of,
                 i,
                 &row.depends_on,
-                is_input,
+                &is_input,
                 "outputs can depend directly only on inputs",
             )?;
             outputs.push(md::Unknown {
@@ -512,7 +512,7 @@ fn model_structure<M: CoSimModel>(rows: &[Row]) -> Result<md::ModelStructure, De
                         &index_of,
                         i,
                         on,
-                        is_initial_known,
+                        &is_initial_known,
                         "initial values can depend only on inputs and parameters",
                     )
                 })

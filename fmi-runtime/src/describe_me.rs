@@ -82,32 +82,17 @@ pub(crate) fn derivatives<M: CoSimModel>(
         return Ok(Vec::new());
     };
     let first = rows.len() - me.states.len();
-    let states: Vec<&str> = me.states.to_vec();
-    let deps = (me.derivative_dependencies)();
-    let is_state_or_input = |v: &md::ScalarVariable| is_input(v) || is_continuous_real(v);
+    // Only states (of this unit's list, which link_derivatives checked) and inputs.
+    let is_state_or_input = |v: &md::ScalarVariable| is_input(v) || me.states.contains(&&*v.name);
     let mut out = Vec::new();
-    for (k, on) in deps.iter().enumerate() {
+    for (k, on) in (me.derivative_dependencies)().iter().enumerate() {
         let of = first + k;
-        for dep in on {
-            // Only states (of this unit's list) and inputs.
-            let known_state = states.contains(&dep.as_str());
-            let input = index_of
-                .get(dep.as_str())
-                .is_some_and(|&j| is_input(&rows[j].scalar));
-            if !(known_state || input) {
-                return Err(DescribeError::BadDependency {
-                    output: rows[of].scalar.name.clone(),
-                    dependency: dep.clone(),
-                    reason: "a derivative can depend only on states and inputs",
-                });
-            }
-        }
         let dependencies = dependency_indices(
             rows,
             index_of,
             of,
             on,
-            is_state_or_input,
+            &is_state_or_input,
             "a derivative can depend only on states and inputs",
         )?;
         out.push(md::Unknown {
