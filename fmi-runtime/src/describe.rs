@@ -206,8 +206,6 @@ fn describe_rows<M: CoSimModel>() -> Result<Vec<Row>, DescribeError> {
     let mut names = std::collections::HashSet::new();
     let mut rows = Vec::new();
     let all = crate::model_exchange::all_rows::<M>();
-    // The derivative rows the runtime appends for Model Exchange come last.
-    let own = all.len() - M::model_exchange().map_or(0, |me| me.states.len());
     for (vr, var) in all.into_iter().enumerate() {
         let name = var.name.clone();
         if !names.insert(name.clone()) {
@@ -227,12 +225,6 @@ fn describe_rows<M: CoSimModel>() -> Result<Vec<Row>, DescribeError> {
             return Err(DescribeError::DependenciesOnNonOutput { name });
         }
         let initial = initial_for(&name, var.causality, var.variability)?;
-        if var.initial_depends_on.is_some()
-            && !is_initial_unknown(var.causality, initial)
-            && vr < own
-        {
-            return Err(DescribeError::InitialDependenciesOnKnown { name });
-        }
         let with_start = has_start(var.causality, initial);
         if let crate::model::Place::Reals { read, .. } = var.place
             && read(&model).len() <= var.index
@@ -418,12 +410,16 @@ fn type_definitions(
     Ok(out)
 }
 
-/// Whether a variable is an InitialUnknown: an output computed at initialization, or a
-/// calculated parameter.
-fn is_initial_unknown(causality: md::Causality, initial: Option<md::Initial>) -> bool {
-    causality == md::Causality::CalculatedParameter
-        || (causality == md::Causality::Output
-            && matches!(initial, Some(md::Initial::Calculated | md::Initial::Approx)))
+/// Whether a variable is an InitialUnknown: an output or (Model Exchange) a derivative
+/// computed at initialization, or a calculated parameter.
+fn is_initial_unknown(v: &md::ScalarVariable) -> bool {
+    let derivative = matches!(&v.kind, md::VariableKind::Real(r) if r.derivative.is_some());
+    let calculated = matches!(
+        v.initial,
+        Some(md::Initial::Calculated | md::Initial::Approx)
+    );
+    v.causality == md::Causality::CalculatedParameter
+        || (calculated && (v.causality == md::Causality::Output || derivative))
 }
 
 /// The sorted 1-based indices of `deps`, the dependencies of `rows[of]`; each must name a row
@@ -473,7 +469,7 @@ fn is_initial_known(v: &md::ScalarVariable) -> bool {
 }
 
 /// Outputs (with their direct input dependencies) and InitialUnknowns (with theirs, where the
-/// row states them).
+/// row states them; no other row may state any).
 fn model_structure<M: CoSimModel>(rows: &[Row]) -> Result<md::ModelStructure, DescribeError> {
     let index_of: HashMap<&str, usize> = rows
         .iter()
@@ -500,9 +496,7 @@ fn model_structure<M: CoSimModel>(rows: &[Row]) -> Result<md::ModelStructure, De
                 dependencies_kind: None,
             });
         }
-        if is_initial_unknown(v.causality, v.initial)
-            || crate::describe_me::is_calculated_derivative(v)
-        {
+        if is_initial_unknown(v) {
             let dependencies = row
                 .initial_depends_on
                 .as_deref()
@@ -522,6 +516,9 @@ fn model_structure<M: CoSimModel>(rows: &[Row]) -> Result<md::ModelStructure, De
                 dependencies,
                 dependencies_kind: None,
             });
+        } else if row.initial_depends_on.is_some() {
+            let name = v.name.clone();
+            return Err(DescribeError::InitialDependenciesOnKnown { name });
         }
     }
     Ok(md::ModelStructure {

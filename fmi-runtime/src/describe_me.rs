@@ -29,15 +29,6 @@ pub(crate) fn number_of_event_indicators<M: CoSimModel>() -> Option<u32> {
     M::model_exchange().map(|me| u32::try_from(me.event_indicators).expect("fewer than 2^32"))
 }
 
-/// Whether `v` is a derivative computed at initialization (an InitialUnknown in ME).
-pub(crate) fn is_calculated_derivative(v: &md::ScalarVariable) -> bool {
-    matches!(&v.kind, md::VariableKind::Real(r) if r.derivative.is_some())
-        && matches!(
-            v.initial,
-            Some(md::Initial::Calculated | md::Initial::Approx)
-        )
-}
-
 fn is_continuous_real(v: &md::ScalarVariable) -> bool {
     v.variability == md::Variability::Continuous && matches!(v.kind, md::VariableKind::Real(_))
 }
