@@ -90,9 +90,6 @@ impl<M: CoSimModel> Table<M> {
                     ));
                 }
             }
-            (VarType::Real { .. }, _) => {
-                return Err(format!("{} is a Real variable, got {v:?}", who()));
-            }
             (VarType::Integer { min, max }, Value::Integer(x)) => {
                 if min.is_some_and(|m| *x < m) || max.is_some_and(|m| *x > m) {
                     let bound = |b: &Option<i32>| b.map_or(String::new(), |b| b.to_string());
