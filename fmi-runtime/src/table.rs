@@ -39,7 +39,7 @@ impl<M: CoSimModel> Table<M> {
     /// The GUID the model description carries (computed on first use, outside any lock, so the
     /// generator may itself read [`table`]).
     pub fn guid(&self) -> &str {
-        self.guid.get_or_init(model_guid::<M>)
+        self.guid.get_or_init(crate::describe::guid::<M>)
     }
 
     /// The items of an enumeration variable's declared type, if it has one the table declares.
@@ -199,10 +199,6 @@ fn bound_enum_types<M>(mut types: Vec<EnumType>, variables: &[Variable<M>]) -> V
         }
     }
     types
-}
-
-fn model_guid<M: CoSimModel>() -> String {
-    crate::describe::guid::<M>()
 }
 
 /// Every table built in this process (one per model type), owned here until the library is
