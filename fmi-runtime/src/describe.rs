@@ -45,8 +45,6 @@ pub enum DescribeError {
     },
     #[error("variable `{name}`: a {ty} variable cannot have variability continuous")]
     ContinuousNonReal { name: String, ty: &'static str },
-    #[error("variable `{name}`: independent variables must be Real")]
-    IndependentNotReal { name: String },
     #[error(
         "variable `{name}`: the getter returned {got:?}, but the variable is declared {expected}"
     )]
@@ -217,9 +215,6 @@ fn describe_rows<M: CoSimModel>() -> Result<Vec<Row>, DescribeError> {
                 name,
                 ty: var.var_type.type_name(),
             });
-        }
-        if var.causality == Causality::Independent && !is_real {
-            return Err(DescribeError::IndependentNotReal { name });
         }
         if var.causality != Causality::Output && !var.depends_on.is_empty() {
             return Err(DescribeError::DependenciesOnNonOutput { name });
