@@ -235,13 +235,6 @@ impl<M> Family<'_, M> {
         self
     }
 
-    /// An item of the declared enumeration type (one of [`crate::CoSimModel::enum_types`]),
-    /// stored as an Integer with [`Self::ints`]; [`Self::enumerated`] binds a Rust value instead.
-    pub fn enumeration(mut self, declared_type: &'static str) -> Self {
-        *self.last() = VarType::Enumeration { declared_type };
-        self
-    }
-
     /// A Boolean (stored with [`Self::bools`]).
     pub fn boolean(mut self) -> Self {
         *self.last() = VarType::Boolean;
@@ -281,7 +274,7 @@ impl<M> Family<'_, M> {
         })
     }
 
-    /// Integer or enumeration rows (after [`Self::integer`] or [`Self::enumeration`]).
+    /// Integer rows (after [`Self::integer`]).
     pub fn ints(self, read: fn(&M, usize) -> i32, write: fn(&mut M, usize, i32)) -> usize {
         self.push(Place::Integer {
             read,
