@@ -46,17 +46,14 @@ fn escape_html(text: &str) -> String {
     out
 }
 
-fn show_value(value: &Value, var_type: &VarType, enum_types: &[EnumType]) -> String {
-    match (value, var_type) {
-        (Value::Integer(i), VarType::Enumeration { declared_type }) => enum_types
-            .iter()
-            .find(|t| t.name == *declared_type)
+fn show_value(value: &Value, enum_type: Option<&EnumType>) -> String {
+    match value {
+        Value::Integer(i) => enum_type
             .and_then(|t| t.items.iter().find(|item| item.value == *i))
             .map_or_else(|| i.to_string(), |item| format!("{} ({i})", item.name)),
-        (Value::Real(x), _) => md::format_double(*x),
-        (Value::Integer(i), _) => i.to_string(),
-        (Value::Boolean(b), _) => b.to_string(),
-        (Value::String(s), _) => format!("\"{s}\""),
+        Value::Real(x) => md::format_double(*x),
+        Value::Boolean(b) => b.to_string(),
+        Value::String(s) => format!("\"{s}\""),
     }
 }
 
@@ -84,7 +81,7 @@ fn show_range(var_type: &VarType) -> String {
 /// as written), then every variable and every enumeration type from the table.
 pub fn documentation_html<M: CoSimModel>() -> String {
     let real_types = M::real_types();
-    let enum_types = &crate::table::table::<M>().enum_types;
+    let table = crate::table::table::<M>();
     let model = M::new(None);
     let id = escape_html(M::MODEL_IDENTIFIER);
     let mut html = String::new();
@@ -105,7 +102,7 @@ pub fn documentation_html<M: CoSimModel>() -> String {
          <th>type</th><th>unit</th><th>start</th><th>range</th><th>description</th></tr>\n",
     );
     // With the derivative rows `der(...)` of a Model Exchange unit, as the description has them.
-    for var in crate::model_exchange::all_rows::<M>() {
+    for var in &table.variables {
         let (ty, unit) = match &var.var_type {
             VarType::Real {
                 declared_type,
@@ -129,7 +126,7 @@ pub fn documentation_html<M: CoSimModel>() -> String {
             .ok()
             .flatten();
         let start = if has_start(var.causality, initial) {
-            show_value(&var.get(&model), &var.var_type, enum_types)
+            show_value(&var.get(&model), table.enum_type(var))
         } else {
             "(calculated)".to_owned()
         };
@@ -148,9 +145,9 @@ pub fn documentation_html<M: CoSimModel>() -> String {
         );
     }
     html.push_str("</table>\n");
-    if !enum_types.is_empty() {
+    if !table.enum_types.is_empty() {
         html.push_str("<h2>Enumerations</h2>\n");
-        for t in enum_types {
+        for t in &table.enum_types {
             let _ = write!(
                 html,
                 "<h3><code>{}</code></h3>\n<p>{}</p>\n<table>\n\
