@@ -45,8 +45,6 @@ pub enum DescribeError {
     },
     #[error("variable `{name}`: a {ty} variable cannot have variability continuous")]
     ContinuousNonReal { name: String, ty: &'static str },
-    #[error("variable `{name}`: independent variables must be Real")]
-    IndependentNotReal { name: String },
     #[error(
         "variable `{name}`: the getter returned {got:?}, but the variable is declared {expected}"
     )]
@@ -152,27 +150,6 @@ fn display_unit(name: &str, unit: &str) -> Option<md::DisplayUnit> {
     })
 }
 
-fn causality(c: Causality) -> md::Causality {
-    match c {
-        Causality::Parameter => md::Causality::Parameter,
-        Causality::CalculatedParameter => md::Causality::CalculatedParameter,
-        Causality::Input => md::Causality::Input,
-        Causality::Output => md::Causality::Output,
-        Causality::Local => md::Causality::Local,
-        Causality::Independent => md::Causality::Independent,
-    }
-}
-
-fn variability(v: Variability) -> md::Variability {
-    match v {
-        Variability::Constant => md::Variability::Constant,
-        Variability::Fixed => md::Variability::Fixed,
-        Variability::Tunable => md::Variability::Tunable,
-        Variability::Discrete => md::Variability::Discrete,
-        Variability::Continuous => md::Variability::Continuous,
-    }
-}
-
 /// The `initial` attribute for a legal causality/variability pair (FMI 2.0, section 2.2.7
 /// table), chosen so that every value the master may set before initialization has a start
 /// value and every computed one has none. `None` where the attribute must be absent.
@@ -227,8 +204,6 @@ fn describe_rows<M: CoSimModel>() -> Result<Vec<Row>, DescribeError> {
     let mut names = std::collections::HashSet::new();
     let mut rows = Vec::new();
     let all = crate::model_exchange::all_rows::<M>();
-    // The derivative rows the runtime appends for Model Exchange come last.
-    let own = all.len() - M::model_exchange().map_or(0, |me| me.states.len());
     for (vr, var) in all.into_iter().enumerate() {
         let name = var.name.clone();
         if !names.insert(name.clone()) {
@@ -241,19 +216,10 @@ fn describe_rows<M: CoSimModel>() -> Result<Vec<Row>, DescribeError> {
                 ty: var.var_type.type_name(),
             });
         }
-        if var.causality == Causality::Independent && !is_real {
-            return Err(DescribeError::IndependentNotReal { name });
-        }
         if var.causality != Causality::Output && !var.depends_on.is_empty() {
             return Err(DescribeError::DependenciesOnNonOutput { name });
         }
         let initial = initial_for(&name, var.causality, var.variability)?;
-        if var.initial_depends_on.is_some()
-            && !is_initial_unknown(causality(var.causality), initial)
-            && vr < own
-        {
-            return Err(DescribeError::InitialDependenciesOnKnown { name });
-        }
         let with_start = has_start(var.causality, initial);
         if let crate::model::Place::Reals { read, .. } = var.place
             && read(&model).len() <= var.index
@@ -341,8 +307,8 @@ fn describe_rows<M: CoSimModel>() -> Result<Vec<Row>, DescribeError> {
                 name,
                 value_reference: u32::try_from(vr).expect("fewer than 2^32 variables"),
                 description: Some(var.description.clone()),
-                causality: causality(var.causality),
-                variability: variability(var.variability),
+                causality: var.causality,
+                variability: var.variability,
                 initial,
                 can_handle_multiple_set_per_time_instant: None,
                 kind,
@@ -439,12 +405,16 @@ fn type_definitions(
     Ok(out)
 }
 
-/// Whether a variable is an InitialUnknown: an output computed at initialization, or a
-/// calculated parameter.
-fn is_initial_unknown(causality: md::Causality, initial: Option<md::Initial>) -> bool {
-    causality == md::Causality::CalculatedParameter
-        || (causality == md::Causality::Output
-            && matches!(initial, Some(md::Initial::Calculated | md::Initial::Approx)))
+/// Whether a variable is an InitialUnknown: an output or (Model Exchange) a derivative
+/// computed at initialization, or a calculated parameter.
+fn is_initial_unknown(v: &md::ScalarVariable) -> bool {
+    let derivative = matches!(&v.kind, md::VariableKind::Real(r) if r.derivative.is_some());
+    let calculated = matches!(
+        v.initial,
+        Some(md::Initial::Calculated | md::Initial::Approx)
+    );
+    v.causality == md::Causality::CalculatedParameter
+        || (calculated && (v.causality == md::Causality::Output || derivative))
 }
 
 /// The sorted 1-based indices of `deps`, the dependencies of `rows[of]`; each must name a row
@@ -454,7 +424,7 @@ pub(crate) fn dependency_indices(
     index_of: &HashMap<&str, usize>,
     of: usize,
     deps: &[String],
-    allowed: fn(&md::ScalarVariable) -> bool,
+    allowed: &dyn Fn(&md::ScalarVariable) -> bool,
     reason: &'static str,
 ) -> Result<Vec<u32>, DescribeError> {
     let mut indices = deps
@@ -494,7 +464,7 @@ fn is_initial_known(v: &md::ScalarVariable) -> bool {
 }
 
 /// Outputs (with their direct input dependencies) and InitialUnknowns (with theirs, where the
-/// row states them).
+/// row states them; no other row may state any).
 fn model_structure<M: CoSimModel>(rows: &[Row]) -> Result<md::ModelStructure, DescribeError> {
     let index_of: HashMap<&str, usize> = rows
         .iter()
@@ -512,7 +482,7 @@ fn model_structure<M: CoSimModel>(rows: &[Row]) -> Result<md::ModelStructure, De
                 &index_of,
                 i,
                 &row.depends_on,
-                is_input,
+                &is_input,
                 "outputs can depend directly only on inputs",
             )?;
             outputs.push(md::Unknown {
@@ -521,9 +491,7 @@ fn model_structure<M: CoSimModel>(rows: &[Row]) -> Result<md::ModelStructure, De
                 dependencies_kind: None,
             });
         }
-        if is_initial_unknown(v.causality, v.initial)
-            || crate::describe_me::is_calculated_derivative(v)
-        {
+        if is_initial_unknown(v) {
             let dependencies = row
                 .initial_depends_on
                 .as_deref()
@@ -533,7 +501,7 @@ fn model_structure<M: CoSimModel>(rows: &[Row]) -> Result<md::ModelStructure, De
                         &index_of,
                         i,
                         on,
-                        is_initial_known,
+                        &is_initial_known,
                         "initial values can depend only on inputs and parameters",
                     )
                 })
@@ -543,6 +511,9 @@ fn model_structure<M: CoSimModel>(rows: &[Row]) -> Result<md::ModelStructure, De
                 dependencies,
                 dependencies_kind: None,
             });
+        } else if row.initial_depends_on.is_some() {
+            let name = v.name.clone();
+            return Err(DescribeError::InitialDependenciesOnKnown { name });
         }
     }
     Ok(md::ModelStructure {

@@ -29,15 +29,6 @@ pub(crate) fn number_of_event_indicators<M: CoSimModel>() -> Option<u32> {
     M::model_exchange().map(|me| u32::try_from(me.event_indicators).expect("fewer than 2^32"))
 }
 
-/// Whether `v` is a derivative computed at initialization (an InitialUnknown in ME).
-pub(crate) fn is_calculated_derivative(v: &md::ScalarVariable) -> bool {
-    matches!(&v.kind, md::VariableKind::Real(r) if r.derivative.is_some())
-        && matches!(
-            v.initial,
-            Some(md::Initial::Calculated | md::Initial::Approx)
-        )
-}
-
 fn is_continuous_real(v: &md::ScalarVariable) -> bool {
     v.variability == md::Variability::Continuous && matches!(v.kind, md::VariableKind::Real(_))
 }
@@ -82,32 +73,17 @@ pub(crate) fn derivatives<M: CoSimModel>(
         return Ok(Vec::new());
     };
     let first = rows.len() - me.states.len();
-    let states: Vec<&str> = me.states.to_vec();
-    let deps = (me.derivative_dependencies)();
-    let is_state_or_input = |v: &md::ScalarVariable| is_input(v) || is_continuous_real(v);
+    // Only states (of this unit's list, which link_derivatives checked) and inputs.
+    let is_state_or_input = |v: &md::ScalarVariable| is_input(v) || me.states.contains(&&*v.name);
     let mut out = Vec::new();
-    for (k, on) in deps.iter().enumerate() {
+    for (k, on) in (me.derivative_dependencies)().iter().enumerate() {
         let of = first + k;
-        for dep in on {
-            // Only states (of this unit's list) and inputs.
-            let known_state = states.contains(&dep.as_str());
-            let input = index_of
-                .get(dep.as_str())
-                .is_some_and(|&j| is_input(&rows[j].scalar));
-            if !(known_state || input) {
-                return Err(DescribeError::BadDependency {
-                    output: rows[of].scalar.name.clone(),
-                    dependency: dep.clone(),
-                    reason: "a derivative can depend only on states and inputs",
-                });
-            }
-        }
         let dependencies = dependency_indices(
             rows,
             index_of,
             of,
             on,
-            is_state_or_input,
+            &is_state_or_input,
             "a derivative can depend only on states and inputs",
         )?;
         out.push(md::Unknown {
