@@ -459,30 +459,29 @@ pub unsafe fn setup_experiment<T: CoSimModel>(
     }
 }
 
+/// The functions with no argument but the instance: `name = Func, |instance| body;`.
 macro_rules! simple {
-    ($(#[$doc:meta])* $name:ident, $func:expr, $method:ident) => {
+    ($($(#[$doc:meta])* $name:ident = $func:ident, |$inst:ident| $body:expr;)*) => {$(
         $(#[$doc])*
         /// # Safety
         /// See the module documentation.
         pub unsafe fn $name<T: CoSimModel>(c: fmi2Component) -> fmi2Status {
             // SAFETY: forwarded from the caller.
-            unsafe { with::<T>(c, $func, String::new, |inst| inst.$method()) }
+            unsafe { with::<T>(c, Func::$func, String::new, |$inst| $body) }
         }
-    };
+    )*};
 }
+pub(crate) use simple;
 
-simple!(
-    enter_initialization_mode,
-    Func::EnterInitializationMode,
-    enter_initialization_mode
-);
-simple!(
-    exit_initialization_mode,
-    Func::ExitInitializationMode,
-    exit_initialization_mode
-);
-simple!(terminate, Func::Terminate, terminate);
-simple!(reset, Func::Reset, reset);
+simple! {
+    enter_initialization_mode = EnterInitializationMode, |i| i.enter_initialization_mode();
+    exit_initialization_mode = ExitInitializationMode, |i| i.exit_initialization_mode();
+    terminate = Terminate, |i| i.terminate();
+    reset = Reset, |i| i.reset();
+    /// Steps are synchronous, so the instance is never in StepInProgress and this call is
+    /// always an illegal call sequence.
+    cancel_step = CancelStep, |_i| Err("no asynchronous step is in progress".into());
+}
 
 fn vr_list(vrs: &[fmi2ValueReference]) -> String {
     const SHOWN: usize = 16;
@@ -567,38 +566,42 @@ fn non_finite_output<T: CoSimModel>(inst: &Instance<T>, vr: fmi2ValueReference, 
     )
 }
 
-/// # Safety
-/// See the module documentation.
-pub unsafe fn get_integer<T: CoSimModel>(
-    c: fmi2Component,
-    vr: *const fmi2ValueReference,
-    nvr: usize,
-    value: *mut fmi2Integer,
-) -> fmi2Status {
-    // SAFETY: forwarded from the caller.
-    unsafe {
-        get_any::<T, _>(c, Kind::Integer, vr, nvr, value, |v, _| match v {
-            Value::Integer(x) => x,
-            _ => 0,
-        })
-    }
+/// fmi2Get<Type> and fmi2Set<Type> of Integer and Boolean: `get, set: C type, kind, |value|
+/// its C value, |C value| its value;`.
+macro_rules! typed {
+    ($($get:ident, $set:ident: $c:ty, $kind:ident, |$v:ident| $to_c:expr, |$x:ident| $of_c:expr;)*) => {$(
+        /// # Safety
+        /// See the module documentation.
+        pub unsafe fn $get<T: CoSimModel>(
+            c: fmi2Component,
+            vr: *const fmi2ValueReference,
+            nvr: usize,
+            value: *mut $c,
+        ) -> fmi2Status {
+            // SAFETY: forwarded from the caller.
+            unsafe { get_any::<T, _>(c, Kind::$kind, vr, nvr, value, |$v, _| $to_c) }
+        }
+
+        /// # Safety
+        /// See the module documentation.
+        pub unsafe fn $set<T: CoSimModel>(
+            c: fmi2Component,
+            vr: *const fmi2ValueReference,
+            nvr: usize,
+            value: *const $c,
+        ) -> fmi2Status {
+            // SAFETY: forwarded from the caller.
+            unsafe { set_any::<T, _>(c, Kind::$kind, vr, nvr, value, |_, $x| Ok($of_c)) }
+        }
+    )*};
 }
 
-/// # Safety
-/// See the module documentation.
-pub unsafe fn get_boolean<T: CoSimModel>(
-    c: fmi2Component,
-    vr: *const fmi2ValueReference,
-    nvr: usize,
-    value: *mut fmi2Boolean,
-) -> fmi2Status {
-    // SAFETY: forwarded from the caller.
-    unsafe {
-        get_any::<T, _>(c, Kind::Boolean, vr, nvr, value, |v, _| match v {
-            Value::Boolean(true) => fmi2True,
-            _ => fmi2False,
-        })
-    }
+typed! {
+    get_integer, set_integer: fmi2Integer, Integer,
+        |v| if let Value::Integer(x) = v { x } else { 0 }, |x| Value::Integer(x);
+    get_boolean, set_boolean: fmi2Boolean, Boolean,
+        |v| if v == Value::Boolean(true) { fmi2True } else { fmi2False },
+        |x| Value::Boolean(x != fmi2False);
 }
 
 /// The returned strings stay valid until the next fmi2GetString on the instance (or its
@@ -681,38 +684,6 @@ pub unsafe fn set_real<T: CoSimModel>(
     };
     // SAFETY: forwarded from the caller.
     unsafe { with::<T>(c, Func::SetReal, args, body) }
-}
-
-/// # Safety
-/// See the module documentation.
-pub unsafe fn set_integer<T: CoSimModel>(
-    c: fmi2Component,
-    vr: *const fmi2ValueReference,
-    nvr: usize,
-    value: *const fmi2Integer,
-) -> fmi2Status {
-    // SAFETY: forwarded from the caller.
-    unsafe {
-        set_any::<T, _>(c, Kind::Integer, vr, nvr, value, |_, x| {
-            Ok(Value::Integer(x))
-        })
-    }
-}
-
-/// # Safety
-/// See the module documentation.
-pub unsafe fn set_boolean<T: CoSimModel>(
-    c: fmi2Component,
-    vr: *const fmi2ValueReference,
-    nvr: usize,
-    value: *const fmi2Boolean,
-) -> fmi2Status {
-    // SAFETY: forwarded from the caller.
-    unsafe {
-        set_any::<T, _>(c, Kind::Boolean, vr, nvr, value, |_, x| {
-            Ok(Value::Boolean(x != fmi2False))
-        })
-    }
 }
 
 /// # Safety
@@ -995,20 +966,6 @@ pub unsafe fn do_step<T: CoSimModel>(
     }
 }
 
-/// Steps are synchronous, so the instance is never in StepInProgress and this call is always
-/// an illegal call sequence.
-///
-/// # Safety
-/// See the module documentation.
-pub unsafe fn cancel_step<T: CoSimModel>(c: fmi2Component) -> fmi2Status {
-    // SAFETY: forwarded from the caller.
-    unsafe {
-        with::<T>(c, Func::CancelStep, String::new, |_| {
-            Err("no asynchronous step is in progress".into())
-        })
-    }
-}
-
 /// Answers a status query: `value_of` gives the value of a kind this FMU reports (written to
 /// `value` with fmi2OK); any other kind is fmi2Discard.
 ///
@@ -1039,83 +996,38 @@ unsafe fn status_query<T: CoSimModel, X>(
     unsafe { with::<T>(c, func, || s.name().into(), body) }
 }
 
-/// fmi2DoStepStatus: the status of the last fmi2DoStep (steps are never asynchronous).
-///
-/// # Safety
-/// See the module documentation.
-pub unsafe fn get_status<T: CoSimModel>(
-    c: fmi2Component,
-    s: fmi2StatusKind,
-    value: *mut fmi2Status,
-) -> fmi2Status {
-    let q = |i: &Instance<T>| {
-        (s == fmi2DoStepStatus).then_some(if i.last_step_discarded {
-            fmi2Discard
-        } else {
-            fmi2OK
-        })
-    };
-    // SAFETY: forwarded from the caller.
-    unsafe { status_query(c, Func::GetStatus, s, value, q) }
+/// The status queries: `name: C type = Func, |instance, kind| the value of the kinds it reports;`.
+macro_rules! status_queries {
+    ($($(#[$doc:meta])* $name:ident: $c:ty = $func:ident, |$i:ident, $s:ident| $value:expr;)*) => {$(
+        $(#[$doc])*
+        ///
+        /// # Safety
+        /// See the module documentation.
+        pub unsafe fn $name<T: CoSimModel>(
+            c: fmi2Component,
+            $s: fmi2StatusKind,
+            value: *mut $c,
+        ) -> fmi2Status {
+            let q = |$i: &Instance<T>| -> Option<$c> { $value };
+            // SAFETY: forwarded from the caller.
+            unsafe { status_query(c, Func::$func, $s, value, q) }
+        }
+    )*};
 }
 
-/// fmi2LastSuccessfulTime: the end of the last completed step.
-///
-/// # Safety
-/// See the module documentation.
-pub unsafe fn get_real_status<T: CoSimModel>(
-    c: fmi2Component,
-    s: fmi2StatusKind,
-    value: *mut fmi2Real,
-) -> fmi2Status {
-    let q = |i: &Instance<T>| (s == fmi2LastSuccessfulTime).then_some(i.time);
-    // SAFETY: forwarded from the caller.
-    unsafe { status_query(c, Func::GetRealStatus, s, value, q) }
-}
-
-/// No Integer status is defined by FMI 2.0: always fmi2Discard.
-///
-/// # Safety
-/// See the module documentation.
-pub unsafe fn get_integer_status<T: CoSimModel>(
-    c: fmi2Component,
-    s: fmi2StatusKind,
-    value: *mut fmi2Integer,
-) -> fmi2Status {
-    // SAFETY: forwarded from the caller.
-    unsafe { status_query(c, Func::GetIntegerStatus, s, value, |_: &Instance<T>| None) }
-}
-
-/// fmi2Terminated: true after fmi2Terminate only (the slave never asks to end the simulation
-/// by itself: a discarded step can be retried with a smaller step).
-///
-/// # Safety
-/// See the module documentation.
-pub unsafe fn get_boolean_status<T: CoSimModel>(
-    c: fmi2Component,
-    s: fmi2StatusKind,
-    value: *mut fmi2Boolean,
-) -> fmi2Status {
-    let q = |i: &Instance<T>| {
-        (s == fmi2Terminated).then_some(if i.state == State::Terminated {
-            fmi2True
-        } else {
-            fmi2False
-        })
-    };
-    // SAFETY: forwarded from the caller.
-    unsafe { status_query(c, Func::GetBooleanStatus, s, value, q) }
-}
-
-/// Only fmi2PendingStatus has a String status, and no step is ever pending: fmi2Discard.
-///
-/// # Safety
-/// See the module documentation.
-pub unsafe fn get_string_status<T: CoSimModel>(
-    c: fmi2Component,
-    s: fmi2StatusKind,
-    value: *mut fmi2String,
-) -> fmi2Status {
-    // SAFETY: forwarded from the caller.
-    unsafe { status_query(c, Func::GetStringStatus, s, value, |_: &Instance<T>| None) }
+status_queries! {
+    /// fmi2DoStepStatus: the status of the last fmi2DoStep (steps are never asynchronous).
+    get_status: fmi2Status = GetStatus, |i, s| (s == fmi2DoStepStatus)
+        .then_some(if i.last_step_discarded { fmi2Discard } else { fmi2OK });
+    /// fmi2LastSuccessfulTime: the end of the last completed step.
+    get_real_status: fmi2Real = GetRealStatus, |i, s| (s == fmi2LastSuccessfulTime)
+        .then_some(i.time);
+    /// No Integer status is defined by FMI 2.0: always fmi2Discard.
+    get_integer_status: fmi2Integer = GetIntegerStatus, |_i, _s| None;
+    /// fmi2Terminated: true after fmi2Terminate only (the slave never asks to end the
+    /// simulation by itself: a discarded step can be retried with a smaller step).
+    get_boolean_status: fmi2Boolean = GetBooleanStatus, |i, s| (s == fmi2Terminated)
+        .then_some(if i.state == State::Terminated { fmi2True } else { fmi2False });
+    /// Only fmi2PendingStatus has a String status, and no step is ever pending: fmi2Discard.
+    get_string_status: fmi2String = GetStringStatus, |_i, _s| None;
 }

@@ -15,7 +15,7 @@
 //! As [`crate::ffi`]: the caller upholds the FMI 2.0 contract of the function of the same name.
 
 use crate::c_types::*;
-use crate::ffi::{slice, slice_mut, with, write_out};
+use crate::ffi::{simple, slice, slice_mut, with, write_out};
 use crate::instance::{Fail, Instance, Res};
 use crate::model::{CoSimModel, ModelExchangeHooks};
 use crate::model_exchange::{EventUpdate, NOT_MODEL_EXCHANGE, derivative_name};
@@ -264,26 +264,9 @@ pub unsafe fn get_event_indicators<T: CoSimModel>(
     unsafe { with::<T>(c, Func::GetEventIndicators, || format!("ni={ni}"), body) }
 }
 
-/// # Safety
-/// See the module documentation.
-pub unsafe fn enter_event_mode<T: CoSimModel>(c: fmi2Component) -> fmi2Status {
-    // SAFETY: forwarded from the caller.
-    unsafe {
-        with::<T>(c, Func::EnterEventMode, String::new, |i| {
-            i.me_mode(State::EventMode)
-        })
-    }
-}
-
-/// # Safety
-/// See the module documentation.
-pub unsafe fn enter_continuous_time_mode<T: CoSimModel>(c: fmi2Component) -> fmi2Status {
-    // SAFETY: forwarded from the caller.
-    unsafe {
-        with::<T>(c, Func::EnterContinuousTimeMode, String::new, |i| {
-            i.me_mode(State::ContinuousTimeMode)
-        })
-    }
+simple! {
+    enter_event_mode = EnterEventMode, |i| i.me_mode(State::EventMode);
+    enter_continuous_time_mode = EnterContinuousTimeMode, |i| i.me_mode(State::ContinuousTimeMode);
 }
 
 /// The unit's event update ([`crate::ModelExchange::event_update`]; by default nothing
