@@ -18,6 +18,7 @@
 
 mod reliability_common;
 
+use fmi_runtime::envelope::FORMAT_VERSION;
 use reliability_common::*;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use testkit::mutate::Rng;
@@ -324,13 +325,17 @@ fn truncated_flipped_foreign_and_oversized_states_are_refused() {
         HOSTILE.fetch_add(n, Ordering::Relaxed);
         drop(victim);
 
-        // A foreign format version, sealed with a valid checksum.
-        let mut v2 = bytes.clone();
-        v2[8..12].copy_from_slice(&2u32.to_le_bytes());
-        reseal(&mut v2);
-        let (s, log) = try_bytes(u, &v2);
-        assert_eq!(s, ERROR);
-        assert!(has(&log, ERROR, "format version 2"), "{log:?}");
+        // Another format version (the next one, and the one before: an older build's),
+        // sealed with a valid checksum.
+        for version in [FORMAT_VERSION + 1, FORMAT_VERSION - 1] {
+            let mut other = bytes.clone();
+            other[8..12].copy_from_slice(&version.to_le_bytes());
+            reseal(&mut other);
+            let (s, log) = try_bytes(u, &other);
+            assert_eq!(s, ERROR);
+            let says = format!("format version {version}");
+            assert!(has(&log, ERROR, &says), "{log:?}");
+        }
         // Another unit's state.
         let other = &units[(k + 1) % units.len()];
         let (_oi, foreign) = state_bytes(other);

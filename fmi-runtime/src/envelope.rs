@@ -16,7 +16,11 @@
 //! before looking at the payload, and the identifier and GUID against the receiving model.
 
 pub const MAGIC: [u8; 8] = *b"FMI2RTST";
-pub const FORMAT_VERSION: u32 = 1;
+/// The layout of the envelope and of the payload: raised whenever either changes, a unit's
+/// state type included (the GUID follows modelDescription.xml only, so it cannot tell two
+/// builds with different state types apart). 2: the controllers' `reference` and the plant's
+/// `disturbance` became enumerations.
+pub const FORMAT_VERSION: u32 = 2;
 /// Largest serialized state accepted (and produced): 1 GiB.
 pub const MAX_SIZE: usize = 1 << 30;
 
@@ -188,9 +192,14 @@ mod tests {
             open(&sealed, "Toy", "{h}"),
             Err(EnvelopeError::ForeignGuid { .. })
         ));
-        let mut v2 = sealed.clone();
-        v2[8] = 2;
-        assert_eq!(open(&v2, "Toy", "{g}"), Err(EnvelopeError::Version(2)));
+        for version in [FORMAT_VERSION + 1, FORMAT_VERSION - 1] {
+            let mut other = sealed.clone();
+            other[8..12].copy_from_slice(&version.to_le_bytes());
+            assert_eq!(
+                open(&other, "Toy", "{g}"),
+                Err(EnvelopeError::Version(version))
+            );
+        }
         // A huge declared payload length is caught before any allocation or slicing.
         let mut huge = sealed.clone();
         let at = 8 + 4 + 2 + 3 + 2 + 3;

@@ -10,6 +10,7 @@ mod common;
 
 use common::*;
 use fmi_runtime::c_types::*;
+use fmi_runtime::envelope::FORMAT_VERSION;
 use fmi_runtime::state::State;
 use std::ffi::{CStr, c_char};
 use std::ptr::{null, null_mut};
@@ -1121,7 +1122,7 @@ fn corrupted_serialized_states_are_refused() {
     let payload = fmi_runtime::envelope::open(&good, "Toy", &guid)
         .unwrap()
         .to_vec();
-    let mut bad: Vec<(String, Vec<u8>, &str)> = Vec::new();
+    let mut bad: Vec<(String, Vec<u8>, String)> = Vec::new();
     for n in [
         0,
         7,
@@ -1132,42 +1133,53 @@ fn corrupted_serialized_states_are_refused() {
         good.len() - 5,
         good.len() - 1,
     ] {
-        bad.push((format!("truncated to {n}"), good[..n].to_vec(), ""));
+        bad.push((
+            format!("truncated to {n}"),
+            good[..n].to_vec(),
+            String::new(),
+        ));
     }
     for i in [0, 9, 14, 40, good.len() / 2, good.len() - 6, good.len() - 1] {
         let mut b = good.clone();
         b[i] ^= 0x10;
-        bad.push((format!("bit flip at {i}"), b, ""));
+        bad.push((format!("bit flip at {i}"), b, String::new()));
     }
     let mut flipped = good.clone();
     let mid = good.len() - 8;
     flipped[mid] ^= 0x01;
-    bad.push(("payload bit flip".into(), flipped, "checksum"));
+    bad.push(("payload bit flip".into(), flipped, "checksum".into()));
     let mut long = good.clone();
     long.extend_from_slice(&[0; 16]);
-    bad.push(("trailing bytes".into(), long, "declares a payload of"));
+    bad.push((
+        "trailing bytes".into(),
+        long,
+        "declares a payload of".into(),
+    ));
     bad.push((
         "foreign model".into(),
         fmi_runtime::envelope::seal("Other", &guid, &payload).unwrap(),
-        "belongs to model \"Other\"",
+        "belongs to model \"Other\"".into(),
     ));
     bad.push((
         "foreign GUID".into(),
         fmi_runtime::envelope::seal("Toy", "{other}", &payload).unwrap(),
-        "different build",
+        "different build".into(),
     ));
-    // A future format version, with a valid checksum.
-    let mut v2 = good.clone();
-    v2[8..12].copy_from_slice(&2u32.to_le_bytes());
-    let n = v2.len();
-    let crc = crc32(&v2[..n - 4]);
-    v2[n - 4..].copy_from_slice(&crc.to_le_bytes());
-    bad.push(("version 2".into(), v2, "format version 2"));
+    // Another format version (the next one, and the one before), with a valid checksum.
+    for version in [FORMAT_VERSION + 1, FORMAT_VERSION - 1] {
+        let mut other = good.clone();
+        other[8..12].copy_from_slice(&version.to_le_bytes());
+        let n = other.len();
+        let crc = crc32(&other[..n - 4]);
+        other[n - 4..].copy_from_slice(&crc.to_le_bytes());
+        let text = format!("format version {version}");
+        bad.push((format!("version {version}"), other, text));
+    }
     // A valid envelope around a payload that is not a Toy state.
     bad.push((
         "garbage payload".into(),
         fmi_runtime::envelope::seal("Toy", &guid, &[0xff; 9]).unwrap(),
-        "payload cannot be read",
+        "payload cannot be read".into(),
     ));
     // Well-formed states whose values no set could have made: the declaration refuses them.
     // The payload starts with the Toy's fields in order, postcard's f64 being 8 bytes LE.
@@ -1180,7 +1192,7 @@ fn corrupted_serialized_states_are_refused() {
         bad.push((
             format!("field at {at} = {x}"),
             fmi_runtime::envelope::seal("Toy", &guid, &forged).unwrap(),
-            says,
+            says.into(),
         ));
     }
     for (what, bytes, text) in bad {
@@ -1192,7 +1204,7 @@ fn corrupted_serialized_states_are_refused() {
             g.last_error().starts_with("fmi2DeSerializeFMUstate: "),
             "{what}"
         );
-        assert!(g.last_error().contains(text), "{what}: {}", g.last_error());
+        assert!(g.last_error().contains(&text), "{what}: {}", g.last_error());
     }
     // Oversized: refused on the size alone, before the bytes are touched.
     let g = prepared(Pre::Running);
