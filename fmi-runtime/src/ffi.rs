@@ -26,45 +26,19 @@ use std::panic::{AssertUnwindSafe, catch_unwind};
 
 // ---- pointer helpers ----
 
-/// `n` elements at `p`; NULL is fine when `n == 0`.
-///
-/// # Safety
-/// When `n > 0` and `p` is not NULL, `p` points to `n` initialised elements that stay valid and
-/// unaliased by writes for `'a`.
+/// The rule for an array argument of `n` elements: NULL only when `n == 0`, and a size that
+/// fits in isize. [`parts`] and [`parts_mut`] then take it as `n` elements.
 #[inline]
-pub(crate) unsafe fn slice<'a, X>(p: *const X, n: usize, what: &str) -> Result<&'a [X], String> {
-    if n == 0 {
-        return Ok(&[]);
+fn check_array<X>(p: *const X, n: usize, what: &str) -> Result<(), String> {
+    if n == 0 || !(p.is_null() || n > isize::MAX as usize / size_of::<X>().max(1)) {
+        return Ok(());
     }
-    if p.is_null() || n > isize::MAX as usize / std::mem::size_of::<X>().max(1) {
-        return Err(bad_array(p.is_null(), n, what));
-    }
-    // SAFETY: p is non-NULL, the size fits in isize, and the caller guarantees n elements.
-    Ok(unsafe { std::slice::from_raw_parts(p, n) })
+    Err(bad_array(p.is_null(), n, what))
 }
 
-/// # Safety
-/// As [`slice`], and the elements are writable and not otherwise referenced for `'a`.
-#[inline]
-pub(crate) unsafe fn slice_mut<'a, X>(
-    p: *mut X,
-    n: usize,
-    what: &str,
-) -> Result<&'a mut [X], String> {
-    if n == 0 {
-        return Ok(&mut []);
-    }
-    if p.is_null() || n > isize::MAX as usize / std::mem::size_of::<X>().max(1) {
-        return Err(bad_array(p.is_null(), n, what));
-    }
-    // SAFETY: p is non-NULL, the size fits in isize, and the caller guarantees n writable
-    // elements that nothing else references during the call.
-    Ok(unsafe { std::slice::from_raw_parts_mut(p, n) })
-}
-
-/// Checks the two arrays of a get or set of `n` values, the value references and the values,
-/// together: each NULL only when `n == 0`, one size test for both. Then [`parts`] and
-/// [`parts_mut`] take them as `n` elements.
+/// [`check_array`] for the two arrays of a get or set of `n` values, the value references and
+/// the values, in one test (one size check, for the wider element): what each of the hot calls
+/// pays on every call.
 #[inline]
 fn check_transfer<Y>(
     vr: *const fmi2ValueReference,
@@ -75,17 +49,15 @@ fn check_transfer<Y>(
     if n == 0 || !(vr.is_null() || values.is_null() || n > isize::MAX as usize / widest) {
         return Ok(());
     }
-    Err(if vr.is_null() {
-        bad_array(true, n, "vr")
-    } else {
-        bad_array(values.is_null(), n, "value")
-    })
+    check_array(vr, n, "vr")?;
+    check_array(values, n, "value")
 }
 
-/// `n` elements at `p`, checked by [`check_transfer`].
+/// `n` elements at `p`, checked by [`check_array`].
 ///
 /// # Safety
-/// `p` passed [`check_transfer`] with `n`, and holds `n` elements valid for `'a`.
+/// `p` passed [`check_array`] with `n`, and holds `n` initialised elements that stay valid and
+/// unaliased by writes for `'a`.
 #[inline]
 unsafe fn parts<'a, X>(p: *const X, n: usize) -> &'a [X] {
     if n == 0 {
@@ -104,6 +76,30 @@ unsafe fn parts_mut<'a, X>(p: *mut X, n: usize) -> &'a mut [X] {
     }
     // SAFETY: as in `parts`; nothing else refers to the elements during the call.
     unsafe { std::slice::from_raw_parts_mut(p, n) }
+}
+
+/// `n` elements at `p` ([`check_array`], then [`parts`]).
+///
+/// # Safety
+/// As [`parts`] when `p` is not NULL.
+#[inline]
+pub(crate) unsafe fn slice<'a, X>(p: *const X, n: usize, what: &str) -> Result<&'a [X], String> {
+    check_array(p, n, what)?;
+    // SAFETY: checked; the rest is the caller's guarantee.
+    Ok(unsafe { parts(p, n) })
+}
+
+/// # Safety
+/// As [`parts_mut`] when `p` is not NULL.
+#[inline]
+pub(crate) unsafe fn slice_mut<'a, X>(
+    p: *mut X,
+    n: usize,
+    what: &str,
+) -> Result<&'a mut [X], String> {
+    check_array(p, n, what)?;
+    // SAFETY: checked; the rest is the caller's guarantee.
+    Ok(unsafe { parts_mut(p, n) })
 }
 
 /// Why an array argument is refused (out of line: the error path only).
