@@ -528,7 +528,11 @@ impl System {
                 until_recorded = every;
             }
             until_recorded -= 1;
-            if k < steps && !ending {
+            // A unit ended the simulation: this point, where it ended, is the last.
+            if ending {
+                break;
+            }
+            if k < steps {
                 let next = at(k + 1);
                 for instance in &mut instances {
                     if let Err(e) = instance.do_step(now, next - now) {
