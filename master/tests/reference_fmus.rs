@@ -80,7 +80,11 @@ fn a_unit_that_ends_the_simulation_ends_the_run_without_an_error() {
             assert_eq!(end.step_completed, me, "{what}");
             // One row per communication point reached, none repeated: 0, 0.2, ... to the end.
             assert_eq!(r.len(), if me { 46 } else { 45 }, "{what}");
-            assert!(r.time.windows(2).all(|w| w[1] > w[0]), "{what}: {:?}", r.time);
+            assert!(
+                r.time.windows(2).all(|w| w[1] > w[0]),
+                "{what}: {:?}",
+                r.time
+            );
             for (t, c) in r.time.iter().zip(r.column("stair.counter").unwrap()) {
                 assert_eq!(c, (t + 1e-9).floor() + 1.0, "{what}: counter at t = {t}");
             }
