@@ -1,12 +1,12 @@
-//! One FMU instance and the logic of every call, in safe Rust over slices. The C boundary
-//! (pointers, panics) is [`crate::ffi`].
+//! One FMU instance and the logic of every call, in safe Rust over slices, for both FMI
+//! versions. The C boundary (pointers, panics) is [`crate::abi`] and the version's ABI layer.
 
 use crate::access::{Access, may_set_in};
-use crate::c_types::*;
 use crate::envelope;
 use crate::logging::{self, Logger};
 use crate::model::{Causality, CoSimModel, Place, StepOutcome, Value, Variability, Variable};
-use crate::state::{Func, State};
+use crate::state::{Func, State, Version};
+use crate::status::{Status, Vr};
 use crate::table::{self, Table};
 use serde::{Deserialize, Serialize};
 use std::collections::HashMap;
@@ -20,7 +20,7 @@ pub(crate) const MAGIC: u64 = 0x464d_4932_5253_5431;
 /// max(1, |t_prev|)`.
 pub const TIME_TOLERANCE: f64 = 1e-9;
 
-/// Why a call failed: an fmi2Error with its message, or the instance is already Fatal (the
+/// Why a call failed: an Status::Error with its message, or the instance is already Fatal (the
 /// message was logged already).
 #[derive(Debug)]
 pub(crate) enum Fail {
@@ -40,7 +40,7 @@ impl From<&str> for Fail {
     }
 }
 
-pub(crate) type Res = Result<fmi2Status, Fail>;
+pub(crate) type Res = Result<Status, Fail>;
 
 /// Why the arguments of a doStep are refused ([`Instance::check_step`]).
 #[derive(Clone, Copy, Debug)]
@@ -111,12 +111,23 @@ pub struct Instance<T: CoSimModel> {
     /// Live FMU states, by the address handed out.
     pub(crate) snapshots: HashMap<usize, Box<Snapshot<T>>>,
     pub(crate) last_error: Option<String>,
-    /// Instantiated as fmi2ModelExchange (the logic is in [`crate::model_exchange`]).
+    /// Instantiated for Model Exchange (the logic is in `instance_me`).
     pub(crate) model_exchange: bool,
+    /// The FMI version the instance was made through (its functions' names, its rules).
+    pub(crate) version: Version,
+    /// FMI 3.0: the element values an array get or set expands to, kept so that a call
+    /// allocates nothing once the buffers have grown.
+    pub(crate) scratch: crate::arrays::Scratch,
 }
 
 impl<T: CoSimModel> Instance<T> {
-    pub(crate) fn new(name: &str, logger: Logger, resources: Option<PathBuf>, model: T) -> Self {
+    pub(crate) fn new(
+        name: &str,
+        logger: Logger,
+        resources: Option<PathBuf>,
+        model: T,
+        version: Version,
+    ) -> Self {
         Self {
             magic: MAGIC,
             table: table::table::<T>(),
@@ -133,6 +144,8 @@ impl<T: CoSimModel> Instance<T> {
             snapshots: HashMap::new(),
             last_error: None,
             model_exchange: false,
+            version,
+            scratch: Default::default(),
         }
     }
 
@@ -150,7 +163,7 @@ impl<T: CoSimModel> Instance<T> {
 
     // ---- logging and state checks ----
 
-    pub(crate) fn log(&self, status: fmi2Status, category: &str, msg: &str) {
+    pub(crate) fn log(&self, status: Status, category: &str, msg: &str) {
         self.logger.log(status, category, msg);
     }
 
@@ -175,9 +188,9 @@ impl<T: CoSimModel> Instance<T> {
     #[inline(never)]
     fn trace_call(&self, func: Func, args: String) {
         self.logger.emit(
-            fmi2OK,
+            Status::Ok,
             logging::LOG_CALLS,
-            &format!("{}({})", func.name(), args),
+            &format!("{}({})", func.name(self.version), args),
         );
     }
 
@@ -204,12 +217,13 @@ impl<T: CoSimModel> Instance<T> {
     fn state_refusal(&self, func: Func) -> Result<(), Fail> {
         if self.state == State::Fatal {
             self.logger.emit(
-                fmi2Fatal,
+                Status::Fatal,
                 logging::LOG_STATUS_FATAL,
                 &format!(
                     "{}: the instance is in state Fatal after an earlier fatal error; \
-                     only fmi2FreeInstance is possible",
-                    func.name()
+                     only {} is possible",
+                    func.name(self.version),
+                    Func::FreeInstance.name(self.version)
                 ),
             );
             return Err(Fail::Fatal);
@@ -223,11 +237,11 @@ impl<T: CoSimModel> Instance<T> {
         Ok(())
     }
 
-    /// An fmi2Error answer: log, remember, move to Error.
+    /// An Status::Error answer: log, remember, move to Error.
     pub(crate) fn fail(&mut self, func: Func, msg: &str) {
-        let full = format!("{}: {}", func.name(), msg);
+        let full = format!("{}: {}", func.name(self.version), msg);
         self.logger
-            .emit(fmi2Error, logging::LOG_STATUS_ERROR, &full);
+            .emit(Status::Error, logging::LOG_STATUS_ERROR, &full);
         self.last_error = Some(full);
         if self.state != State::Fatal {
             self.state = State::Error;
@@ -236,25 +250,29 @@ impl<T: CoSimModel> Instance<T> {
 
     /// A caught panic: log, remember, move to Fatal for good.
     pub(crate) fn fatal(&mut self, func: Func, msg: &str) {
-        let full = format!("{}: internal error (panic): {}", func.name(), msg);
+        let full = format!(
+            "{}: internal error (panic): {}",
+            func.name(self.version),
+            msg
+        );
         self.logger
-            .emit(fmi2Fatal, logging::LOG_STATUS_FATAL, &full);
+            .emit(Status::Fatal, logging::LOG_STATUS_FATAL, &full);
         self.last_error = Some(full);
         self.state = State::Fatal;
     }
 
     pub(crate) fn discard(&self, func: Func, msg: &str) -> Res {
         self.log(
-            fmi2Discard,
+            Status::Discard,
             logging::LOG_STATUS_DISCARD,
-            &format!("{}: {}", func.name(), msg),
+            &format!("{}: {}", func.name(self.version), msg),
         );
-        Ok(fmi2Discard)
+        Ok(Status::Discard)
     }
 
     fn event(&self, msg: impl FnOnce() -> String) {
         if self.logger.is_enabled(logging::LOG_EVENTS) {
-            self.logger.emit(fmi2OK, logging::LOG_EVENTS, &msg());
+            self.logger.emit(Status::Ok, logging::LOG_EVENTS, &msg());
         }
     }
 
@@ -262,7 +280,7 @@ impl<T: CoSimModel> Instance<T> {
 
     pub(crate) fn set_debug_logging(&mut self, on: bool, categories: &[&str]) -> Res {
         self.logger.set_debug_logging(on, categories)?;
-        Ok(fmi2OK)
+        Ok(Status::Ok)
     }
 
     pub(crate) fn setup_experiment(
@@ -291,13 +309,13 @@ impl<T: CoSimModel> Instance<T> {
         };
         self.time = start;
         self.me_set_model_time(start);
-        Ok(fmi2OK)
+        Ok(Status::Ok)
     }
 
     pub(crate) fn enter_initialization_mode(&mut self) -> Res {
         self.state = State::InitializationMode;
         self.event(|| "entered initialization mode".into());
-        Ok(fmi2OK)
+        Ok(Status::Ok)
     }
 
     pub(crate) fn exit_initialization_mode(&mut self) -> Res {
@@ -314,13 +332,13 @@ impl<T: CoSimModel> Instance<T> {
             State::StepComplete
         };
         self.event(|| format!("initialized at t = {start}"));
-        Ok(fmi2OK)
+        Ok(Status::Ok)
     }
 
     pub(crate) fn terminate(&mut self) -> Res {
         self.state = State::Terminated;
         self.event(|| format!("terminated at t = {}", self.time));
-        Ok(fmi2OK)
+        Ok(Status::Ok)
     }
 
     pub(crate) fn reset(&mut self) -> Res {
@@ -332,7 +350,7 @@ impl<T: CoSimModel> Instance<T> {
         self.strings.clear();
         self.state = State::Instantiated;
         self.event(|| "reset to the start values".into());
-        Ok(fmi2OK)
+        Ok(Status::Ok)
     }
 
     pub(crate) fn calculate_if_dirty(&mut self) {
@@ -368,7 +386,7 @@ impl<T: CoSimModel> Instance<T> {
 
     /// The row of `vr` when it exists and is of `kind`: the hot path, no formatting.
     #[inline]
-    fn row(&self, vr: fmi2ValueReference, kind: Kind) -> Option<&'static Variable<T>> {
+    fn row(&self, vr: Vr, kind: Kind) -> Option<&'static Variable<T>> {
         let table: &'static Table<T> = self.table;
         table
             .variable(vr as usize)
@@ -376,7 +394,7 @@ impl<T: CoSimModel> Instance<T> {
     }
 
     #[inline]
-    fn lookup(&self, vr: fmi2ValueReference, kind: Kind) -> Result<&'static Variable<T>, String> {
+    fn lookup(&self, vr: Vr, kind: Kind) -> Result<&'static Variable<T>, String> {
         match self.row(vr, kind) {
             Some(var) => Ok(var),
             None => Err(self.lookup_error(vr, kind)),
@@ -386,7 +404,7 @@ impl<T: CoSimModel> Instance<T> {
     /// Why `vr` is not a variable of `kind` (kept out of line: the error path only).
     #[cold]
     #[inline(never)]
-    fn lookup_error(&self, vr: fmi2ValueReference, kind: Kind) -> String {
+    fn lookup_error(&self, vr: Vr, kind: Kind) -> String {
         let table: &'static Table<T> = self.table;
         match table.variable(vr as usize) {
             None => format!(
@@ -405,7 +423,7 @@ impl<T: CoSimModel> Instance<T> {
     /// Reads the variables `vrs` as `kind`, handing each value to `put(position, value)`.
     pub(crate) fn get_values(
         &mut self,
-        vrs: &[fmi2ValueReference],
+        vrs: &[Vr],
         kind: Kind,
         mut put: impl FnMut(usize, Value),
     ) -> Result<(), String> {
@@ -433,9 +451,9 @@ impl<T: CoSimModel> Instance<T> {
     #[inline]
     pub(crate) fn get_reals(
         &mut self,
-        vrs: &[fmi2ValueReference],
+        vrs: &[Vr],
         out: &mut [f64],
-    ) -> Result<Option<(fmi2ValueReference, f64)>, String> {
+    ) -> Result<Option<(Vr, f64)>, String> {
         // Calculated before the references are checked: a refused call then costs one
         // calculation, and the outputs are a pure function of state and inputs, so nothing else
         // changes.
@@ -468,7 +486,7 @@ impl<T: CoSimModel> Instance<T> {
     /// another) and every value is finite: `true`. Otherwise `false` (and `out` holds
     /// anything): value by value then, which also finds and reports a non-finite value.
     #[inline]
-    fn read_block(&self, vrs: &[fmi2ValueReference], out: &mut [f64]) -> bool {
+    fn read_block(&self, vrs: &[Vr], out: &mut [f64]) -> bool {
         let table: &'static Table<T> = self.table;
         let Some(&first) = vrs.first() else {
             return false;
@@ -493,7 +511,7 @@ impl<T: CoSimModel> Instance<T> {
     /// references are checked to count up once, first; each run then starts at the row after
     /// the last one read (a reference past `u32::MAX` is no row).
     #[inline(never)]
-    fn read_runs(&self, vrs: &[fmi2ValueReference], out: &mut [f64]) -> bool {
+    fn read_runs(&self, vrs: &[Vr], out: &mut [f64]) -> bool {
         let Some(&first) = vrs.first() else {
             return false;
         };
@@ -537,7 +555,7 @@ impl<T: CoSimModel> Instance<T> {
     #[inline]
     pub(crate) fn set_reals(
         &mut self,
-        vrs: &[fmi2ValueReference],
+        vrs: &[Vr],
         values: &[f64],
     ) -> Result<(), String> {
         if self.write_block(vrs, values) {
@@ -576,7 +594,7 @@ impl<T: CoSimModel> Instance<T> {
 
     /// Whether setting `vrs` now changes a parameter of a prepared run (which
     /// [`CoSimModel::tuned`] must accept).
-    fn tunes(&self, vrs: &[fmi2ValueReference]) -> bool {
+    fn tunes(&self, vrs: &[Vr]) -> bool {
         self.state.is_running()
             && vrs.iter().any(|vr| {
                 self.table
@@ -591,7 +609,7 @@ impl<T: CoSimModel> Instance<T> {
     #[inline(never)]
     fn tune(
         &mut self,
-        vrs: &[fmi2ValueReference],
+        vrs: &[Vr],
         kind: Kind,
         values: Vec<Value>,
     ) -> Result<(), String> {
@@ -612,7 +630,7 @@ impl<T: CoSimModel> Instance<T> {
     /// Stores values already checked, in order.
     fn store_all(
         &mut self,
-        vrs: &[fmi2ValueReference],
+        vrs: &[Vr],
         kind: Kind,
         values: &[Value],
     ) -> Result<(), String> {
@@ -629,7 +647,7 @@ impl<T: CoSimModel> Instance<T> {
     /// Writes `values` to `vrs` when they are a block of alike rows the model holds, settable
     /// in this state, and every value is accepted: `true`; else `false`, nothing written.
     #[inline]
-    fn write_block(&mut self, vrs: &[fmi2ValueReference], values: &[f64]) -> bool {
+    fn write_block(&mut self, vrs: &[Vr], values: &[f64]) -> bool {
         let table: &'static Table<T> = self.table;
         let Some(&first) = vrs.first() else {
             return false;
@@ -655,7 +673,7 @@ impl<T: CoSimModel> Instance<T> {
     /// from the row (the error path only).
     #[cold]
     #[inline(never)]
-    fn set_real_refusal(&self, vr: fmi2ValueReference, x: f64) -> String {
+    fn set_real_refusal(&self, vr: Vr, x: f64) -> String {
         let var = match self.lookup(vr, Kind::Real) {
             Ok(var) => var,
             Err(e) => return e,
@@ -672,7 +690,7 @@ impl<T: CoSimModel> Instance<T> {
     /// Whether `var` may be set now (variability, causality, setter, state): the rule of
     /// [`may_set_in`] decides; [`Self::may_set_slow`] only words the refusal.
     #[inline]
-    fn may_set(&self, vr: fmi2ValueReference, var: &Variable<T>) -> Result<(), String> {
+    fn may_set(&self, vr: Vr, var: &Variable<T>) -> Result<(), String> {
         if may_set_in(var.causality, var.variability, var.writable(), self.state) {
             Ok(())
         } else {
@@ -684,7 +702,7 @@ impl<T: CoSimModel> Instance<T> {
     /// not decided again here).
     #[cold]
     #[inline(never)]
-    fn may_set_slow(&self, vr: fmi2ValueReference, var: &Variable<T>) -> Result<(), String> {
+    fn may_set_slow(&self, vr: Vr, var: &Variable<T>) -> Result<(), String> {
         let who = || format!("variable {} (vr {vr})", var.name);
         if var.variability == Variability::Constant {
             return Err(format!("{} is a constant and cannot be set", who()));
@@ -721,7 +739,7 @@ impl<T: CoSimModel> Instance<T> {
     /// checked before the first write.
     pub(crate) fn set_values(
         &mut self,
-        vrs: &[fmi2ValueReference],
+        vrs: &[Vr],
         kind: Kind,
         values: Vec<Value>,
     ) -> Result<(), String> {
@@ -798,7 +816,7 @@ impl<T: CoSimModel> Instance<T> {
                 // pay for two calculations per step, the first one thrown away.
                 self.dirty = true;
                 self.last_step_discarded = false;
-                Ok(fmi2OK)
+                Ok(Status::Ok)
             }
             StepOutcome::Discard(msg) => {
                 self.state = State::StepFailed;
@@ -814,28 +832,12 @@ impl<T: CoSimModel> Instance<T> {
         }
     }
 
-    // ---- status queries ----
-
-    /// The answer of a status query for a `kind` it has no value for (FMI 2.0 gives each query
-    /// only one or two kinds, some of which these units never report): fmi2Discard, logged.
-    pub(crate) fn no_status(&self, func: Func, kind: fmi2StatusKind) -> Res {
-        let why = if kind == fmi2PendingStatus {
-            ": steps are synchronous, none is ever pending"
-        } else {
-            ""
-        };
-        self.discard(
-            func,
-            &format!("status kind {} has no value here{why}", kind.name()),
-        )
-    }
-
     // ---- directional derivatives ----
 
     pub(crate) fn directional_derivative(
         &mut self,
-        unknowns: &[fmi2ValueReference],
-        knowns: &[fmi2ValueReference],
+        unknowns: &[Vr],
+        knowns: &[Vr],
         dv_known: &[f64],
         dv_unknown: &mut [f64],
     ) -> Result<(), String> {
@@ -947,11 +949,11 @@ impl<T: CoSimModel> Instance<T> {
         // skips when serialized (a cache of its last calculation) is rebuilt.
         self.dirty = true;
         self.last_step_discarded = data.last_step_discarded;
-        Ok(fmi2OK)
+        Ok(Status::Ok)
     }
 
     pub(crate) fn free_fmu_state(&mut self, p: usize) -> Res {
-        self.snapshots.remove(&p).map(|_| fmi2OK).ok_or_else(|| {
+        self.snapshots.remove(&p).map(|_| Status::Ok).ok_or_else(|| {
             format!("FMUstate {p:#x} is not a live FMU state of this instance").into()
         })
     }
@@ -1012,8 +1014,8 @@ impl<T: CoSimModel> Instance<T> {
 /// to memcpy for the few values of a run; the order is collected without a branch).
 #[inline]
 fn copy_counted_finite(
-    first: fmi2ValueReference,
-    vrs: &[fmi2ValueReference],
+    first: Vr,
+    vrs: &[Vr],
     block: &[f64],
     out: &mut [f64],
 ) -> bool {
@@ -1030,7 +1032,7 @@ fn copy_counted_finite(
 
 /// Whether `vrs` are `first, first + 1, ...` (counting on past `u32::MAX` to 0).
 #[inline]
-fn counts_up(vrs: &[fmi2ValueReference], first: fmi2ValueReference) -> bool {
+fn counts_up(vrs: &[Vr], first: Vr) -> bool {
     let mut next = first;
     for &vr in vrs {
         if vr != next {
@@ -1057,7 +1059,7 @@ fn copy_finite(block: &[f64], out: &mut [f64]) -> bool {
 /// Whether `vrs` are `vrs[0], vrs[0] + 1, ...` and `access` accepts every value.
 #[inline]
 fn consecutive_and_accepted<M>(
-    vrs: &[fmi2ValueReference],
+    vrs: &[Vr],
     values: &[f64],
     access: &Access<M>,
 ) -> bool {
@@ -1077,9 +1079,9 @@ fn consecutive_and_accepted<M>(
 #[cold]
 #[inline(never)]
 fn first_non_finite(
-    vrs: &[fmi2ValueReference],
+    vrs: &[Vr],
     values: &[f64],
-) -> Option<(fmi2ValueReference, f64)> {
+) -> Option<(Vr, f64)> {
     vrs.iter()
         .zip(values)
         .find(|(_, x)| !x.is_finite())

@@ -1,12 +1,11 @@
-//! Logging through the master's printf-style logger callback, by category, honouring
-//! fmi2SetDebugLogging.
+//! Logging through the master's callback, by category, honouring SetDebugLogging. The callback
+//! itself (FMI 2.0's printf-style logger, FMI 3.0's logMessage) is the ABI layer's [`Sink`].
 //!
-//! Rules: messages of status fmi2Discard, fmi2Error and fmi2Fatal are always passed on, whatever the debug
-//! logging settings; every other message only when its category is enabled. The text always
-//! travels as the single argument of the format `"%s"`, so a `%` in it is never interpreted.
+//! Rules: messages of status Discard, Error and Fatal are always passed on, whatever the debug
+//! logging settings; every other message only when its category is enabled.
 
-use crate::c_types::*;
-use std::ffi::CString;
+use crate::status::Status;
+use std::ffi::{CStr, CString};
 
 /// Log categories the runtime itself writes to. Every one of them is declared in the model
 /// description (`LogCategories`), see [`categories`].
@@ -26,15 +25,27 @@ pub fn categories() -> &'static [(&'static str, &'static str)] {
 }
 
 /// The category under which a message of this status is logged.
-#[allow(non_upper_case_globals)]
-pub fn category_of(status: fmi2Status) -> &'static str {
+pub fn category_of(status: Status) -> &'static str {
     match status {
-        fmi2Warning => LOG_STATUS_WARNING,
-        fmi2Discard => LOG_STATUS_DISCARD,
-        fmi2Error => LOG_STATUS_ERROR,
-        fmi2Fatal => LOG_STATUS_FATAL,
-        _ => LOG_EVENTS,
+        Status::Warning => LOG_STATUS_WARNING,
+        Status::Discard => LOG_STATUS_DISCARD,
+        Status::Error => LOG_STATUS_ERROR,
+        Status::Fatal => LOG_STATUS_FATAL,
+        Status::Ok => LOG_EVENTS,
     }
+}
+
+/// Where a message goes: the master's callback, called the way its FMI version calls it.
+pub trait Sink {
+    /// Hands one message to the master.
+    fn emit(&self, instance_name: &CStr, status: Status, category: &CStr, message: &CStr);
+}
+
+/// No callback: messages are dropped (an in-process [`crate::Session`]).
+pub struct Silent;
+
+impl Sink for Silent {
+    fn emit(&self, _: &CStr, _: Status, _: &CStr, _: &CStr) {}
 }
 
 /// Converts text to a C string, showing an interior NUL as `\0` instead of cutting the text.
@@ -45,9 +56,9 @@ pub(crate) fn c_string(s: &str) -> CString {
     }
 }
 
-/// The copied callbacks, the instance name and which categories are on.
+/// The master's callback, the instance name and which categories are on.
 pub struct Logger {
-    callbacks: fmi2CallbackFunctions,
+    sink: Box<dyn Sink>,
     instance_name: CString,
     /// Parallel to [`categories`].
     enabled: Vec<bool>,
@@ -56,19 +67,15 @@ pub struct Logger {
 }
 
 impl Logger {
-    pub fn new(callbacks: fmi2CallbackFunctions, instance_name: &str, logging_on: bool) -> Self {
+    pub fn new(sink: Box<dyn Sink>, instance_name: &str, logging_on: bool) -> Self {
         let mut logger = Self {
-            callbacks,
+            sink,
             instance_name: c_string(instance_name),
             enabled: vec![logging_on; categories().len()],
             calls: false,
         };
         logger.calls = logger.search_enabled(LOG_CALLS);
         logger
-    }
-
-    pub fn callbacks(&self) -> &fmi2CallbackFunctions {
-        &self.callbacks
     }
 
     /// fmi2SetDebugLogging: `names` empty → every category on or off; otherwise the named ones.
@@ -122,40 +129,25 @@ impl Logger {
     }
 
     /// Whether a message of this status and category reaches the master.
-    pub fn passes(&self, status: fmi2Status, category: &str) -> bool {
+    pub fn passes(&self, status: Status, category: &str) -> bool {
         // A discarded step is reported like an error: the master has to act on it.
-        status == fmi2Discard
-            || status == fmi2Error
-            || status == fmi2Fatal
+        matches!(status, Status::Discard | Status::Error | Status::Fatal)
             || self.is_enabled(category)
     }
 
-    pub fn log(&self, status: fmi2Status, category: &str, message: &str) {
+    pub fn log(&self, status: Status, category: &str, message: &str) {
         if self.passes(status, category) {
             self.emit(status, category, message);
         }
     }
 
     /// Calls the logger unconditionally.
-    pub fn emit(&self, status: fmi2Status, category: &str, message: &str) {
-        let Some(logger) = self.callbacks.logger else {
-            return;
-        };
-        let category = c_string(category);
-        let message = c_string(message);
-        // SAFETY: `logger` is the master's fmi2CallbackLogger, checked non-NULL at
-        // instantiation; every string argument is a live NUL-terminated C string for the
-        // duration of the call, and the format "%s" consumes exactly the one `char*` argument
-        // passed after it.
-        unsafe {
-            logger(
-                self.callbacks.componentEnvironment,
-                self.instance_name.as_ptr(),
-                status,
-                category.as_ptr(),
-                c"%s".as_ptr(),
-                message.as_ptr(),
-            );
-        }
+    pub fn emit(&self, status: Status, category: &str, message: &str) {
+        self.sink.emit(
+            &self.instance_name,
+            status,
+            &c_string(category),
+            &c_string(message),
+        );
     }
 }

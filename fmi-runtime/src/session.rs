@@ -11,11 +11,11 @@
 use std::path::Path;
 
 use crate::access::Kind;
-use crate::c_types::{fmi2CallbackFunctions, fmi2ValueReference};
 use crate::instance::{Fail, Instance, Res};
-use crate::logging::Logger;
+use crate::logging::{Logger, Silent};
 use crate::model::{CoSimModel, Value};
-use crate::state::{Func, State};
+use crate::state::{Func, State, Version};
+use crate::status::{Status, Vr};
 
 /// An instance of the unit `M`, in process.
 pub struct Session<M: CoSimModel> {
@@ -25,17 +25,11 @@ pub struct Session<M: CoSimModel> {
 impl<M: CoSimModel> Session<M> {
     /// fmi2Instantiate: the model's start values, its resources folder if any.
     pub fn new(name: &str, resources: Option<&Path>) -> Self {
-        let callbacks = fmi2CallbackFunctions {
-            logger: None,
-            allocateMemory: None,
-            freeMemory: None,
-            stepFinished: None,
-            componentEnvironment: std::ptr::null_mut(),
-        };
-        let logger = Logger::new(callbacks, name, false);
+        let logger = Logger::new(Box::new(Silent), name, false);
         let model = M::new(resources);
+        let resources = resources.map(Path::to_path_buf);
         Self {
-            instance: Instance::new(name, logger, resources.map(Path::to_path_buf), model),
+            instance: Instance::new(name, logger, resources, model, Version::Fmi2),
         }
     }
 
@@ -83,7 +77,7 @@ impl<M: CoSimModel> Session<M> {
         let vr = self.reference(name)?;
         self.call(func, |i| {
             i.set_values(&[vr], kind, vec![value])
-                .map(|()| crate::c_types::fmi2OK)
+                .map(|()| Status::Ok)
                 .map_err(Fail::Error)
         })
     }
@@ -96,7 +90,7 @@ impl<M: CoSimModel> Session<M> {
         let mut read = None;
         self.call(func, |i| {
             i.get_values(&[vr], kind, |_, v| read = Some(v))
-                .map(|()| crate::c_types::fmi2OK)
+                .map(|()| Status::Ok)
                 .map_err(Fail::Error)
         })?;
         read.ok_or_else(|| format!("{name}: nothing was read"))
@@ -105,8 +99,8 @@ impl<M: CoSimModel> Session<M> {
     /// fmi2GetDirectionalDerivative: `dv_unknown = J dv_known` for the value references given.
     pub fn directional_derivative(
         &mut self,
-        unknowns: &[fmi2ValueReference],
-        knowns: &[fmi2ValueReference],
+        unknowns: &[Vr],
+        knowns: &[Vr],
         dv_known: &[f64],
         dv_unknown: &mut [f64],
     ) -> Result<(), String> {
@@ -115,19 +109,19 @@ impl<M: CoSimModel> Session<M> {
         }
         self.call(Func::GetDirectionalDerivative, |i| {
             i.directional_derivative(unknowns, knowns, dv_known, dv_unknown)
-                .map(|()| crate::c_types::fmi2OK)
+                .map(|()| Status::Ok)
                 .map_err(Fail::Error)
         })
     }
 
     /// The value reference of `name`.
-    fn reference(&self, name: &str) -> Result<fmi2ValueReference, String> {
+    fn reference(&self, name: &str) -> Result<Vr, String> {
         self.instance
             .table
             .variables
             .iter()
             .position(|v| v.name == name)
-            .map(|vr| vr as fmi2ValueReference)
+            .map(|vr| vr as Vr)
             .ok_or_else(|| format!("{} has no variable {name}", M::MODEL_IDENTIFIER))
     }
 
@@ -156,7 +150,7 @@ impl<M: CoSimModel> Session<M> {
         let message = self
             .instance
             .last_error()
-            .map_or_else(|| format!("{}: {fallback}", func.name()), str::to_owned);
+            .map_or_else(|| format!("{}: {fallback}", func.name(Version::Fmi2)), str::to_owned);
         format!("{}: {message}", M::MODEL_IDENTIFIER)
     }
 }

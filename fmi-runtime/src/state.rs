@@ -20,7 +20,7 @@ macro_rules! listed_enum {
             /// Every variant, in the order of the list.
             pub const ALL: [$name; [$(stringify!($variant)),*].len()] = [$($name::$variant),*];
 
-            /// The name FMI writes, e.g. `fmi2DoStep` or `StepComplete`.
+            /// The name FMI writes, e.g. `StepComplete`.
             pub fn name(self) -> &'static str {
                 match self {
                     $($name::$variant => concat!($prefix, stringify!($variant)),)*
@@ -28,6 +28,47 @@ macro_rules! listed_enum {
             }
         }
     };
+}
+
+/// Declares [`Func`] from one list of the functions of both standards: `Variant` where the
+/// function is `fmi2Variant` and `fmi3Variant`, `Variant = "fmi3Name"` where FMI 3.0 spells it
+/// otherwise (`GetReal = "fmi3GetFloat64"`), `Variant = ""` where one version lacks it.
+macro_rules! functions {
+    ($(#[$meta:meta])* pub enum $name:ident {
+        $($(#[$vmeta:meta])* $variant:ident $(= $fmi2:literal, $fmi3:literal)?,)*
+    }) => {
+        $(#[$meta])*
+        pub enum $name {
+            $($(#[$vmeta])* $variant,)*
+        }
+
+        impl $name {
+            /// Every function, in the order of the list.
+            pub const ALL: [$name; [$(stringify!($variant)),*].len()] = [$($name::$variant),*];
+
+            /// The C name of the function in `version` (empty where that version lacks it).
+            pub fn name(self, version: Version) -> &'static str {
+                match (self, version) {
+                    $(
+                        ($name::$variant, Version::Fmi2) => functions!(@name fmi2, $variant $(, $fmi2)?),
+                        ($name::$variant, Version::Fmi3) => functions!(@name fmi3, $variant $(, $fmi3)?),
+                    )*
+                }
+            }
+        }
+    };
+    (@name fmi2, $variant:ident) => { concat!("fmi2", stringify!($variant)) };
+    (@name fmi3, $variant:ident) => { concat!("fmi3", stringify!($variant)) };
+    (@name $v:ident, $variant:ident, $given:literal) => { $given };
+}
+
+/// The FMI version an instance was made through: it names the functions in messages and picks
+/// the rules that differ (none of the state table's).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]
+pub enum Version {
+    #[default]
+    Fmi2,
+    Fmi3,
 }
 
 listed_enum! {
@@ -145,55 +186,99 @@ const EVALUABLE: u16 = mask(&[
 ]);
 const STATUS: u16 = mask(&[StepComplete, StepInProgress, StepFailed, Terminated]);
 
-listed_enum! {
-    /// Every function of the FMI 2.0 co-simulation and Model Exchange interfaces.
+functions! {
+    /// Every function of the FMI 2.0 and FMI 3.0 interfaces (co-simulation and Model Exchange):
+    /// the rows of the one state table. A row serves both versions where the two functions do
+    /// the same thing in the same states.
     #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-    pub enum Func, prefix "fmi2" {
-        GetTypesPlatform,
+    pub enum Func {
+        GetTypesPlatform = "fmi2GetTypesPlatform", "",
         GetVersion,
         SetDebugLogging,
-        Instantiate,
+        Instantiate = "fmi2Instantiate", "fmi3InstantiateCoSimulation",
         FreeInstance,
-        SetupExperiment,
+        SetupExperiment = "fmi2SetupExperiment", "",
         EnterInitializationMode,
         ExitInitializationMode,
         Terminate,
         Reset,
-        GetReal,
-        GetInteger,
+        GetReal = "fmi2GetReal", "fmi3GetFloat64",
+        GetInteger = "fmi2GetInteger", "fmi3GetInt32",
         GetBoolean,
         GetString,
-        SetReal,
-        SetInteger,
+        SetReal = "fmi2SetReal", "fmi3SetFloat64",
+        SetInteger = "fmi2SetInteger", "fmi3SetInt32",
         SetBoolean,
         SetString,
-        GetFMUstate,
-        SetFMUstate,
-        FreeFMUstate,
-        SerializedFMUstateSize,
-        SerializeFMUstate,
-        DeSerializeFMUstate,
+        GetFMUstate = "fmi2GetFMUstate", "fmi3GetFMUState",
+        SetFMUstate = "fmi2SetFMUstate", "fmi3SetFMUState",
+        FreeFMUstate = "fmi2FreeFMUstate", "fmi3FreeFMUState",
+        SerializedFMUstateSize = "fmi2SerializedFMUstateSize", "fmi3SerializedFMUStateSize",
+        SerializeFMUstate = "fmi2SerializeFMUstate", "fmi3SerializeFMUState",
+        DeSerializeFMUstate = "fmi2DeSerializeFMUstate", "fmi3DeserializeFMUState",
         GetDirectionalDerivative,
-        SetRealInputDerivatives,
-        GetRealOutputDerivatives,
+        SetRealInputDerivatives = "fmi2SetRealInputDerivatives", "",
+        GetRealOutputDerivatives = "fmi2GetRealOutputDerivatives", "fmi3GetOutputDerivatives",
         DoStep,
-        CancelStep,
-        GetStatus,
-        GetRealStatus,
-        GetIntegerStatus,
-        GetBooleanStatus,
-        GetStringStatus,
+        CancelStep = "fmi2CancelStep", "",
+        GetStatus = "fmi2GetStatus", "",
+        GetRealStatus = "fmi2GetRealStatus", "",
+        GetIntegerStatus = "fmi2GetIntegerStatus", "",
+        GetBooleanStatus = "fmi2GetBooleanStatus", "",
+        GetStringStatus = "fmi2GetStringStatus", "",
         // Model Exchange
         SetTime,
         SetContinuousStates,
-        GetDerivatives,
+        GetDerivatives = "fmi2GetDerivatives", "fmi3GetContinuousStateDerivatives",
         GetEventIndicators,
         GetContinuousStates,
         GetNominalsOfContinuousStates,
         EnterEventMode,
-        NewDiscreteStates,
+        NewDiscreteStates = "fmi2NewDiscreteStates", "fmi3UpdateDiscreteStates",
         EnterContinuousTimeMode,
         CompletedIntegratorStep,
+        // FMI 3.0 only
+        InstantiateModelExchange = "", "fmi3InstantiateModelExchange",
+        InstantiateScheduledExecution = "", "fmi3InstantiateScheduledExecution",
+        /// Enumerations travel as Int64 in FMI 3.0.
+        GetInt64 = "", "fmi3GetInt64",
+        SetInt64 = "", "fmi3SetInt64",
+        GetFloat32 = "", "fmi3GetFloat32",
+        SetFloat32 = "", "fmi3SetFloat32",
+        GetInt8 = "", "fmi3GetInt8",
+        SetInt8 = "", "fmi3SetInt8",
+        GetUInt8 = "", "fmi3GetUInt8",
+        SetUInt8 = "", "fmi3SetUInt8",
+        GetInt16 = "", "fmi3GetInt16",
+        SetInt16 = "", "fmi3SetInt16",
+        GetUInt16 = "", "fmi3GetUInt16",
+        SetUInt16 = "", "fmi3SetUInt16",
+        GetUInt32 = "", "fmi3GetUInt32",
+        SetUInt32 = "", "fmi3SetUInt32",
+        GetUInt64 = "", "fmi3GetUInt64",
+        SetUInt64 = "", "fmi3SetUInt64",
+        GetBinary = "", "fmi3GetBinary",
+        SetBinary = "", "fmi3SetBinary",
+        GetClock = "", "fmi3GetClock",
+        SetClock = "", "fmi3SetClock",
+        GetIntervalDecimal = "", "fmi3GetIntervalDecimal",
+        GetIntervalFraction = "", "fmi3GetIntervalFraction",
+        GetShiftDecimal = "", "fmi3GetShiftDecimal",
+        GetShiftFraction = "", "fmi3GetShiftFraction",
+        SetIntervalDecimal = "", "fmi3SetIntervalDecimal",
+        SetIntervalFraction = "", "fmi3SetIntervalFraction",
+        SetShiftDecimal = "", "fmi3SetShiftDecimal",
+        SetShiftFraction = "", "fmi3SetShiftFraction",
+        ActivateModelPartition = "", "fmi3ActivateModelPartition",
+        GetNumberOfVariableDependencies = "", "fmi3GetNumberOfVariableDependencies",
+        GetVariableDependencies = "", "fmi3GetVariableDependencies",
+        GetAdjointDerivative = "", "fmi3GetAdjointDerivative",
+        EnterConfigurationMode = "", "fmi3EnterConfigurationMode",
+        ExitConfigurationMode = "", "fmi3ExitConfigurationMode",
+        EvaluateDiscreteStates = "", "fmi3EvaluateDiscreteStates",
+        GetNumberOfEventIndicators = "", "fmi3GetNumberOfEventIndicators",
+        GetNumberOfContinuousStates = "", "fmi3GetNumberOfContinuousStates",
+        EnterStepMode = "", "fmi3EnterStepMode",
     }
 }
 
@@ -277,6 +362,48 @@ impl Func {
             Func::EnterEventMode => mask(&[EventMode, ContinuousTimeMode]),
             Func::NewDiscreteStates | Func::EnterContinuousTimeMode => EventMode.bit(),
             Func::CompletedIntegratorStep => ContinuousTimeMode.bit(),
+            Func::InstantiateModelExchange | Func::InstantiateScheduledExecution => {
+                StartAndEnd.bit()
+            }
+            Func::GetInt64
+            | Func::GetFloat32
+            | Func::GetInt8
+            | Func::GetUInt8
+            | Func::GetInt16
+            | Func::GetUInt16
+            | Func::GetUInt32
+            | Func::GetUInt64
+            | Func::GetBinary
+            | Func::GetAdjointDerivative => READABLE,
+            Func::SetInt64
+            | Func::SetFloat32
+            | Func::SetInt8
+            | Func::SetUInt8
+            | Func::SetInt16
+            | Func::SetUInt16
+            | Func::SetUInt32
+            | Func::SetUInt64
+            | Func::SetBinary => SETTABLE,
+            Func::GetClock
+            | Func::SetClock
+            | Func::GetIntervalDecimal
+            | Func::GetIntervalFraction
+            | Func::GetShiftDecimal
+            | Func::GetShiftFraction
+            | Func::SetIntervalDecimal
+            | Func::SetIntervalFraction
+            | Func::SetShiftDecimal
+            | Func::SetShiftFraction
+            | Func::ActivateModelPartition
+            | Func::GetNumberOfVariableDependencies
+            | Func::GetVariableDependencies
+            | Func::GetNumberOfEventIndicators
+            | Func::GetNumberOfContinuousStates => LIVE,
+            Func::EnterConfigurationMode => mask(&[Instantiated, StepComplete]),
+            // No unit enters Configuration Mode (none has a structural parameter).
+            Func::ExitConfigurationMode => 0,
+            Func::EvaluateDiscreteStates => mask(&[EventMode, ContinuousTimeMode, StepComplete]),
+            Func::EnterStepMode => EventMode.bit(),
         }
     }
 
@@ -306,10 +433,13 @@ mod tests {
         assert!(Func::Terminate.is_allowed_in(StepFailed));
         assert!(!Func::GetRealOutputDerivatives.is_allowed_in(InitializationMode));
         for f in Func::ALL {
-            assert!(f.name().starts_with("fmi2"));
+            let (two, three) = (f.name(Version::Fmi2), f.name(Version::Fmi3));
+            assert!(two.starts_with("fmi2") || three.starts_with("fmi3"));
+            assert!(two.is_empty() || two.starts_with("fmi2"), "{two}");
+            assert!(three.is_empty() || three.starts_with("fmi3"), "{three}");
             // Nothing but the version queries is allowed once Fatal.
             let every = matches!(f, Func::GetTypesPlatform | Func::GetVersion);
-            assert_eq!(f.is_allowed_in(Fatal), every, "{}", f.name());
+            assert_eq!(f.is_allowed_in(Fatal), every, "{}", f.name(Version::Fmi2));
         }
         for (i, s) in State::ALL.iter().enumerate() {
             assert_eq!(State::from_u8(i as u8), Some(*s));
@@ -319,10 +449,10 @@ mod tests {
         for f in Func::ALL {
             for s in State::ALL {
                 if f.is_allowed_in(s) && f.is_model_exchange_only() {
-                    assert!(!s.is_co_simulation_only(), "{} in {s}", f.name());
+                    assert!(!s.is_co_simulation_only(), "{} in {s}", f.name(Version::Fmi2));
                 }
                 if f.is_allowed_in(s) && f.is_co_simulation_only() {
-                    assert!(!s.is_model_exchange_only(), "{} in {s}", f.name());
+                    assert!(!s.is_model_exchange_only(), "{} in {s}", f.name(Version::Fmi2));
                 }
             }
         }

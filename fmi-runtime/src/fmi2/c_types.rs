@@ -60,6 +60,13 @@ impl fmi2Status {
     }
 }
 
+impl From<crate::status::Status> for fmi2Status {
+    #[inline]
+    fn from(s: crate::status::Status) -> Self {
+        fmi2Status(s.code())
+    }
+}
+
 /// `typedef enum { fmi2ModelExchange, fmi2CoSimulation } fmi2Type`.
 #[repr(transparent)]
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]

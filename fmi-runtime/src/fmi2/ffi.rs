@@ -13,163 +13,27 @@
 //! argument holds at least the number of elements its count says; strings are NUL-terminated;
 //! output pointers are writable; no two calls on one instance run at the same time.
 
+use super::c_types::*;
+use crate::abi::{
+    self, c_str, check_transfer, instance, ok, panic_text, parts, parts_mut, slice, slice_mut,
+    write_out,
+};
 use crate::access::Kind;
-use crate::c_types::*;
-use crate::instance::{Fail, Instance, MAGIC, Res};
+use crate::instance::{Instance, Res};
 use crate::logging::{self, Logger};
 use crate::model::{CoSimModel, Value};
 use crate::resources;
-use crate::state::{Func, State};
+use crate::state::{Func, State, Version};
+use crate::status::Status;
 use crate::table;
 use std::ffi::{CStr, c_char};
 use std::panic::{AssertUnwindSafe, catch_unwind};
 
-// ---- pointer helpers ----
-
-/// The rule for an array argument of `n` elements: NULL only when `n == 0`, and a size that
-/// fits in isize. [`parts`] and [`parts_mut`] then take it as `n` elements.
-#[inline]
-fn check_array<X>(p: *const X, n: usize, what: &str) -> Result<(), String> {
-    if n == 0 || !(p.is_null() || n > isize::MAX as usize / size_of::<X>().max(1)) {
-        return Ok(());
-    }
-    Err(bad_array(p.is_null(), n, what))
-}
-
-/// [`check_array`] for the two arrays of a get or set of `n` values, the value references and
-/// the values, in one test (one size check, for the wider element): what each of the hot calls
-/// pays on every call.
-#[inline]
-fn check_transfer<Y>(
-    vr: *const fmi2ValueReference,
-    values: *const Y,
-    n: usize,
-) -> Result<(), String> {
-    let widest = size_of::<fmi2ValueReference>().max(size_of::<Y>());
-    if n == 0 || !(vr.is_null() || values.is_null() || n > isize::MAX as usize / widest) {
-        return Ok(());
-    }
-    check_array(vr, n, "vr")?;
-    check_array(values, n, "value")
-}
-
-/// `n` elements at `p`, checked by [`check_array`].
+/// [`abi::with`] for an FMI 2.0 function.
 ///
 /// # Safety
-/// `p` passed [`check_array`] with `n`, and holds `n` initialised elements that stay valid and
-/// unaliased by writes for `'a`.
+/// See the module documentation.
 #[inline]
-unsafe fn parts<'a, X>(p: *const X, n: usize) -> &'a [X] {
-    if n == 0 {
-        return &[];
-    }
-    // SAFETY: non-NULL with a size that fits (checked), n elements by the caller's guarantee.
-    unsafe { std::slice::from_raw_parts(p, n) }
-}
-
-/// # Safety
-/// As [`parts`], and the elements are writable and not otherwise referenced for `'a`.
-#[inline]
-unsafe fn parts_mut<'a, X>(p: *mut X, n: usize) -> &'a mut [X] {
-    if n == 0 {
-        return &mut [];
-    }
-    // SAFETY: as in `parts`; nothing else refers to the elements during the call.
-    unsafe { std::slice::from_raw_parts_mut(p, n) }
-}
-
-/// `n` elements at `p` ([`check_array`], then [`parts`]).
-///
-/// # Safety
-/// As [`parts`] when `p` is not NULL.
-#[inline]
-pub(crate) unsafe fn slice<'a, X>(p: *const X, n: usize, what: &str) -> Result<&'a [X], String> {
-    check_array(p, n, what)?;
-    // SAFETY: checked; the rest is the caller's guarantee.
-    Ok(unsafe { parts(p, n) })
-}
-
-/// # Safety
-/// As [`parts_mut`] when `p` is not NULL.
-#[inline]
-pub(crate) unsafe fn slice_mut<'a, X>(
-    p: *mut X,
-    n: usize,
-    what: &str,
-) -> Result<&'a mut [X], String> {
-    check_array(p, n, what)?;
-    // SAFETY: checked; the rest is the caller's guarantee.
-    Ok(unsafe { parts_mut(p, n) })
-}
-
-/// Why an array argument is refused (out of line: the error path only).
-#[cold]
-#[inline(never)]
-fn bad_array(null: bool, n: usize, what: &str) -> String {
-    if null {
-        format!("{what} is NULL but {n} element(s) were announced")
-    } else {
-        format!("{what}: count {n} is impossibly large")
-    }
-}
-
-/// # Safety
-/// `p` is NULL or a NUL-terminated string valid for `'a`.
-unsafe fn c_str<'a>(p: *const c_char) -> Option<&'a CStr> {
-    if p.is_null() {
-        None
-    } else {
-        // SAFETY: non-NULL, and the caller guarantees NUL termination and validity.
-        Some(unsafe { CStr::from_ptr(p) })
-    }
-}
-
-/// # Safety
-/// `p` is NULL or valid for one write of `X`.
-pub(crate) unsafe fn write_out<X>(p: *mut X, v: X, what: &str) -> Result<(), String> {
-    if p.is_null() {
-        return Err(format!("{what} is NULL"));
-    }
-    // SAFETY: non-NULL and writable by the caller's guarantee.
-    unsafe { p.write(v) };
-    Ok(())
-}
-
-/// The instance behind `c`, if `c` is a live instance.
-///
-/// # Safety
-/// `c` is NULL or was returned by `instantiate::<T>` and not freed, and no other reference to
-/// the instance is live.
-unsafe fn instance<'a, T: CoSimModel>(c: fmi2Component) -> Option<&'a mut Instance<T>> {
-    if c.is_null() {
-        return None;
-    }
-    let p = c as *mut Instance<T>;
-    // SAFETY: `Instance` is repr(C) with the u64 magic first; the pointer came from a
-    // Box<Instance<T>>, so it is aligned and the field readable.
-    let magic = unsafe { std::ptr::addr_of!((*p).magic).read() };
-    if magic != MAGIC {
-        return None;
-    }
-    // SAFETY: a live instance (magic intact), exclusively ours for the duration of the call.
-    Some(unsafe { &mut *p })
-}
-
-fn panic_text(payload: &(dyn std::any::Any + Send)) -> String {
-    if let Some(s) = payload.downcast_ref::<&str>() {
-        (*s).to_string()
-    } else if let Some(s) = payload.downcast_ref::<String>() {
-        s.clone()
-    } else {
-        "panic with a non-text payload".to_string()
-    }
-}
-
-/// Runs `body` on the instance behind `c` with the state check, tracing, error and panic
-/// handling every function shares.
-///
-/// # Safety
-/// See [`instance`].
 pub(crate) unsafe fn with<T: CoSimModel>(
     c: fmi2Component,
     func: Func,
@@ -177,57 +41,33 @@ pub(crate) unsafe fn with<T: CoSimModel>(
     body: impl FnOnce(&mut Instance<T>) -> Res,
 ) -> fmi2Status {
     // SAFETY: forwarded from the caller.
-    let Some(inst) = (unsafe { instance::<T>(c) }) else {
-        return fmi2Error;
-    };
-    // The outcome leaves the closure as a status (a refusal is reported inside): no wider
-    // result crosses the unwinding boundary on the hot path.
-    let outcome = catch_unwind(AssertUnwindSafe(|| {
-        inst.trace(func, args);
-        match inst.check_state(func).and_then(|()| body(inst)) {
-            Ok(status) => status,
-            Err(fail) => refused(inst, func, fail),
+    fmi2Status::from(unsafe { abi::with::<T>(c, Version::Fmi2, func, args, body) })
+}
+
+/// The master's fmi2CallbackLogger, called printf-style: the text always travels as the single
+/// argument of the format `"%s"`, so a `%` in it is never interpreted.
+struct Fmi2Sink(fmi2CallbackFunctions);
+
+impl logging::Sink for Fmi2Sink {
+    fn emit(&self, instance_name: &CStr, status: Status, category: &CStr, message: &CStr) {
+        let Some(logger) = self.0.logger else {
+            return;
+        };
+        // SAFETY: `logger` is the master's fmi2CallbackLogger, checked non-NULL at
+        // instantiation; every string argument is a live NUL-terminated C string for the
+        // duration of the call, and the format "%s" consumes exactly the one `char*` argument
+        // passed after it.
+        unsafe {
+            logger(
+                self.0.componentEnvironment,
+                instance_name.as_ptr(),
+                fmi2Status::from(status),
+                category.as_ptr(),
+                c"%s".as_ptr(),
+                message.as_ptr(),
+            );
         }
-    }));
-    outcome.unwrap_or_else(|payload| panicked(inst, func, payload))
-}
-
-/// The status of a refused call: an fmi2Error's message is recorded on the instance.
-#[cold]
-#[inline(never)]
-fn refused<T: CoSimModel>(inst: &mut Instance<T>, func: Func, fail: Fail) -> fmi2Status {
-    match fail {
-        Fail::Error(msg) => failed(inst, func, &msg),
-        Fail::Fatal => fmi2Fatal,
     }
-}
-
-/// Records an fmi2Error answer's message on the instance (a panic while doing so is caught).
-#[cold]
-#[inline(never)]
-fn failed<T: CoSimModel>(inst: &mut Instance<T>, func: Func, msg: &str) -> fmi2Status {
-    catch_unwind(AssertUnwindSafe(|| inst.fail(func, msg))).map_or(fmi2Fatal, |()| fmi2Error)
-}
-
-/// Records a caught panic as the instance's fatal error. The payload is dropped in here too:
-/// a panic while reporting or in the payload's Drop is caught as well.
-#[cold]
-#[inline(never)]
-fn panicked<T: CoSimModel>(
-    inst: &mut Instance<T>,
-    func: Func,
-    payload: Box<dyn std::any::Any + Send>,
-) -> fmi2Status {
-    let _ = catch_unwind(AssertUnwindSafe(move || {
-        inst.fatal(func, &panic_text(&*payload));
-        drop(payload);
-    }));
-    fmi2Fatal
-}
-
-#[inline]
-fn ok(r: Result<(), String>) -> Res {
-    r.map(|()| fmi2OK).map_err(Fail::Error)
 }
 
 // ---- diagnostics for tests and tools ----
@@ -309,10 +149,14 @@ pub unsafe fn instantiate<T: CoSimModel>(
         }
         // SAFETY: NULL or a C string (FMI contract).
         let name = unsafe { c_str(instance_name) }.map(|s| s.to_string_lossy().into_owned());
-        let logger = Logger::new(callbacks, name.as_deref().unwrap_or(""), logging_on != 0);
+        let logger = Logger::new(
+            Box::new(Fmi2Sink(callbacks)),
+            name.as_deref().unwrap_or(""),
+            logging_on != 0,
+        );
         let refuse = |msg: String| -> fmi2Component {
             logger.emit(
-                fmi2Error,
+                Status::Error,
                 logging::LOG_STATUS_ERROR,
                 &format!("fmi2Instantiate: {msg}"),
             );
@@ -358,7 +202,7 @@ pub unsafe fn instantiate<T: CoSimModel>(
             None => None,
             Some(Err(_)) => {
                 logger.log(
-                    fmi2Warning,
+                    Status::Warning,
                     logging::LOG_STATUS_WARNING,
                     "fmi2Instantiate: fmuResourceLocation is not UTF-8; no resources",
                 );
@@ -368,7 +212,7 @@ pub unsafe fn instantiate<T: CoSimModel>(
                 Ok(p) => p,
                 Err(e) => {
                     logger.log(
-                        fmi2Warning,
+                        Status::Warning,
                         logging::LOG_STATUS_WARNING,
                         &format!("fmi2Instantiate: fmuResourceLocation ignored: {e}"),
                     );
@@ -380,7 +224,7 @@ pub unsafe fn instantiate<T: CoSimModel>(
             Ok(m) => m,
             Err(payload) => {
                 logger.emit(
-                    fmi2Fatal,
+                    Status::Fatal,
                     logging::LOG_STATUS_FATAL,
                     &format!(
                         "fmi2Instantiate: internal error (panic) creating the model: {}",
@@ -390,7 +234,7 @@ pub unsafe fn instantiate<T: CoSimModel>(
                 return std::ptr::null_mut();
             }
         };
-        let mut inst = Instance::new(&name, logger, resources, model);
+        let mut inst = Instance::new(&name, logger, resources, model, Version::Fmi2);
         inst.model_exchange = fmu_type == fmi2ModelExchange;
         inst.trace(Func::Instantiate, || {
             format!(
@@ -514,7 +358,7 @@ unsafe fn get_any<T: CoSimModel, X>(
         let read = inst.get_values(vrs, kind, |i, v| out[i] = convert(v, &mut strings));
         inst.strings = strings;
         read?;
-        Ok(fmi2OK)
+        Ok(Status::Ok)
     };
     // SAFETY: forwarded from the caller.
     unsafe { with::<T>(c, kind.functions().0, args, body) }
@@ -539,7 +383,7 @@ pub unsafe fn get_real<T: CoSimModel>(
         // SAFETY: checked; the master passes nvr references and room for nvr values.
         let (vrs, out) = unsafe { (parts(vr, nvr), parts_mut(value, nvr)) };
         match inst.get_reals(vrs, out)? {
-            None => Ok(fmi2OK),
+            None => Ok(Status::Ok),
             Some((vr, x)) => Err(non_finite_output(inst, vr, x).into()),
         }
     };
@@ -720,7 +564,7 @@ pub unsafe fn get_fmu_state<T: CoSimModel>(
         let p = inst.get_fmu_state(existing)?;
         // SAFETY: non-NULL and writable (FMI contract).
         unsafe { write_out(fmu_state, p as fmi2FMUstate, "FMUstate") }?;
-        Ok(fmi2OK)
+        Ok(Status::Ok)
     };
     // SAFETY: forwarded from the caller.
     unsafe { with::<T>(c, Func::GetFMUstate, String::new, body) }
@@ -756,12 +600,12 @@ pub unsafe fn free_fmu_state<T: CoSimModel>(
         // SAFETY: non-NULL and readable (FMI contract).
         let p = unsafe { fmu_state.read() };
         if p.is_null() {
-            return Ok(fmi2OK);
+            return Ok(Status::Ok);
         }
         inst.free_fmu_state(p as usize)?;
         // SAFETY: non-NULL and writable (FMI contract).
         unsafe { write_out(fmu_state, std::ptr::null_mut(), "FMUstate") }?;
-        Ok(fmi2OK)
+        Ok(Status::Ok)
     };
     // SAFETY: forwarded from the caller.
     unsafe { with::<T>(c, Func::FreeFMUstate, String::new, body) }
@@ -778,7 +622,7 @@ pub unsafe fn serialized_fmu_state_size<T: CoSimModel>(
         let n = inst.serialized(fmu_state as usize)?.len();
         // SAFETY: NULL (refused) or writable (FMI contract).
         unsafe { write_out(size, n, "size") }?;
-        Ok(fmi2OK)
+        Ok(Status::Ok)
     };
     // SAFETY: forwarded from the caller.
     unsafe { with::<T>(c, Func::SerializedFMUstateSize, String::new, body) }
@@ -811,7 +655,7 @@ pub unsafe fn serialize_fmu_state<T: CoSimModel>(
             )
         }?;
         out.copy_from_slice(bytes);
-        Ok(fmi2OK)
+        Ok(Status::Ok)
     };
     // SAFETY: forwarded from the caller.
     unsafe { with::<T>(c, Func::SerializeFMUstate, || format!("size={size}"), body) }
@@ -852,7 +696,7 @@ pub unsafe fn de_serialize_fmu_state<T: CoSimModel>(
         }
         // SAFETY: non-NULL and writable (FMI contract).
         unsafe { write_out(fmu_state, p as fmi2FMUstate, "FMUstate") }?;
-        Ok(fmi2OK)
+        Ok(Status::Ok)
     };
     // SAFETY: forwarded from the caller.
     unsafe {
@@ -898,7 +742,7 @@ pub unsafe fn get_directional_derivative<T: CoSimModel>(
             )
             .into());
         }
-        Ok(fmi2OK)
+        Ok(Status::Ok)
     };
     let args = || format!("nUnknown={n_unknown}, nKnown={n_known}");
     // SAFETY: forwarded from the caller.
@@ -982,14 +826,28 @@ unsafe fn status_query<T: CoSimModel, X>(
             return Err("value is NULL".into());
         }
         let Some(v) = value_of(inst) else {
-            return inst.no_status(func, s);
+            return no_status(inst, func, s);
         };
         // SAFETY: non-NULL and writable (FMI contract).
         unsafe { write_out(value, v, "value") }?;
-        Ok(fmi2OK)
+        Ok(Status::Ok)
     };
     // SAFETY: forwarded from the caller.
     unsafe { with::<T>(c, func, || s.name().into(), body) }
+}
+
+/// The answer of a status query for a `kind` it has no value for (FMI 2.0 gives each query
+/// only one or two kinds, some of which these units never report): fmi2Discard, logged.
+fn no_status<T: CoSimModel>(inst: &Instance<T>, func: Func, kind: fmi2StatusKind) -> Res {
+    let why = if kind == fmi2PendingStatus {
+        ": steps are synchronous, none is ever pending"
+    } else {
+        ""
+    };
+    inst.discard(
+        func,
+        &format!("status kind {} has no value here{why}", kind.name()),
+    )
 }
 
 /// The status queries: `name: C type = Func, |instance, kind| the value of the kinds it reports;`.

@@ -14,156 +14,13 @@
 //!
 //! As [`crate::ffi`]: the caller upholds the FMI 2.0 contract of the function of the same name.
 
-use crate::c_types::*;
-use crate::ffi::{simple, slice, slice_mut, with, write_out};
-use crate::instance::{Fail, Instance, Res};
-use crate::model::{CoSimModel, ModelExchangeHooks};
-use crate::model_exchange::{EventUpdate, NOT_MODEL_EXCHANGE, derivative_name};
+use super::c_types::*;
+use super::ffi::{simple, with};
+use crate::abi::{slice, slice_mut, write_out};
+use crate::instance::{Instance, Res};
+use crate::model::CoSimModel;
 use crate::state::{Func, State};
-
-impl<T: CoSimModel> Instance<T> {
-    /// The Model Exchange side of the model, when this instance was made for it.
-    fn me(&self) -> Result<ModelExchangeHooks<T>, Fail> {
-        if !self.model_exchange {
-            return Err(NOT_MODEL_EXCHANGE.into());
-        }
-        T::model_exchange().ok_or_else(|| "internal error: the model has no Model Exchange".into())
-    }
-
-    /// `n` must be the number of continuous states.
-    fn me_count(&self, what: &str, n: usize) -> Result<ModelExchangeHooks<T>, Fail> {
-        let me = self.me()?;
-        if n != me.states.len() {
-            return Err(format!(
-                "{what} = {n}, but this FMU has {} continuous states",
-                me.states.len()
-            )
-            .into());
-        }
-        Ok(me)
-    }
-
-    pub(crate) fn me_set_time(&mut self, t: f64) -> Res {
-        let me = self.me()?;
-        if !t.is_finite() {
-            return Err(format!("time {t} is not finite").into());
-        }
-        self.time = t;
-        (me.set_time)(&mut self.model, t);
-        self.dirty = true;
-        Ok(fmi2OK)
-    }
-
-    pub(crate) fn me_set_continuous_states(&mut self, x: &[f64]) -> Res {
-        let me = self.me()?;
-        if let Some((i, v)) = x.iter().enumerate().find(|(_, v)| !v.is_finite()) {
-            return Err(format!("x[{i}] ({}) = {v} is not finite", me.states[i]).into());
-        }
-        match (me.set_states)(&mut self.model, x) {
-            Ok(()) => {
-                self.dirty = true;
-                Ok(fmi2OK)
-            }
-            Err(msg) => self.discard(
-                Func::SetContinuousStates,
-                &format!("states refused, the FMU keeps its states: {msg}"),
-            ),
-        }
-    }
-
-    pub(crate) fn me_get_derivatives(&mut self, dx: &mut [f64]) -> Res {
-        let me = self.me()?;
-        self.calculate_if_dirty();
-        if let Err(msg) = (me.derivatives)(&self.model, dx) {
-            return self.discard(
-                Func::GetDerivatives,
-                &format!(
-                    "the derivatives cannot be evaluated at t = {}: {msg}",
-                    self.time
-                ),
-            );
-        }
-        if let Some((k, v)) = dx.iter().enumerate().find(|(_, v)| !v.is_finite()) {
-            return self.discard(
-                Func::GetDerivatives,
-                &format!(
-                    "{} evaluates to {v} at t = {}",
-                    derivative_name(me.states[k]),
-                    self.time
-                ),
-            );
-        }
-        Ok(fmi2OK)
-    }
-
-    /// `z` has the declared number of event indicators (checked by the caller).
-    pub(crate) fn me_get_event_indicators(&mut self, z: &mut [f64]) -> Res {
-        let me = self.me()?;
-        self.calculate_if_dirty();
-        if let Err(msg) = (me.get_event_indicators)(&self.model, z) {
-            return self.discard(
-                Func::GetEventIndicators,
-                &format!(
-                    "the event indicators cannot be evaluated at t = {}: {msg}",
-                    self.time
-                ),
-            );
-        }
-        if let Some((k, v)) = z.iter().enumerate().find(|(_, v)| !v.is_finite()) {
-            return self.discard(
-                Func::GetEventIndicators,
-                &format!("event indicator {k} evaluates to {v} at t = {}", self.time),
-            );
-        }
-        Ok(fmi2OK)
-    }
-
-    /// The event update of fmi2NewDiscreteStates: the unit's, and whether it changed the
-    /// continuous states (compared bit for bit before and after).
-    pub(crate) fn me_new_discrete_states(&mut self) -> Result<fmi2EventInfo, Fail> {
-        let me = self.me()?;
-        let n = me.states.len();
-        let mut before = vec![0.0; n];
-        (me.get_states)(&self.model, &mut before);
-        let update: EventUpdate = (me.event_update)(&mut self.model)
-            .map_err(|msg| Fail::from(format!("the event update failed: {msg}")))?;
-        let mut after = vec![0.0; n];
-        (me.get_states)(&self.model, &mut after);
-        let states_changed = before
-            .iter()
-            .zip(&after)
-            .any(|(a, b)| a.to_bits() != b.to_bits());
-        self.dirty = true;
-        let flag = |b: bool| if b { fmi2True } else { fmi2False };
-        let next = update.next_event_time.filter(|t| t.is_finite());
-        Ok(fmi2EventInfo {
-            newDiscreteStatesNeeded: flag(update.new_discrete_states_needed),
-            terminateSimulation: flag(update.terminate_simulation),
-            nominalsOfContinuousStatesChanged: flag(update.nominals_changed),
-            valuesOfContinuousStatesChanged: flag(states_changed),
-            nextEventTimeDefined: flag(next.is_some()),
-            nextEventTime: next.unwrap_or(0.0),
-        })
-    }
-
-    pub(crate) fn me_get_continuous_states(&mut self, x: &mut [f64]) -> Res {
-        let me = self.me()?;
-        (me.get_states)(&self.model, x);
-        Ok(fmi2OK)
-    }
-
-    pub(crate) fn me_get_nominals(&mut self, x: &mut [f64]) -> Res {
-        let me = self.me()?;
-        (me.nominals)(x);
-        Ok(fmi2OK)
-    }
-
-    pub(crate) fn me_mode(&mut self, to: State) -> Res {
-        self.me()?;
-        self.state = to;
-        Ok(fmi2OK)
-    }
-}
+use crate::status::Status;
 
 /// # Safety
 /// See the module documentation.
@@ -284,9 +141,19 @@ pub unsafe fn new_discrete_states<T: CoSimModel>(
             return Err("fmi2EventInfo is NULL".into());
         }
         let info = inst.me_new_discrete_states()?;
+        let flag = |b: bool| if b { fmi2True } else { fmi2False };
+        let next = info.update.next_event_time.filter(|t| t.is_finite());
+        let info = fmi2EventInfo {
+            newDiscreteStatesNeeded: flag(info.update.new_discrete_states_needed),
+            terminateSimulation: flag(info.update.terminate_simulation),
+            nominalsOfContinuousStatesChanged: flag(info.update.nominals_changed),
+            valuesOfContinuousStatesChanged: flag(info.states_changed),
+            nextEventTimeDefined: flag(next.is_some()),
+            nextEventTime: next.unwrap_or(0.0),
+        };
         // SAFETY: non-NULL and writable (FMI contract).
         unsafe { write_out(event_info, info, "fmi2EventInfo") }?;
-        Ok(fmi2OK)
+        Ok(Status::Ok)
     };
     // SAFETY: forwarded from the caller.
     unsafe { with::<T>(c, Func::NewDiscreteStates, String::new, body) }
@@ -311,7 +178,7 @@ pub unsafe fn completed_integrator_step<T: CoSimModel>(
         unsafe { write_out(enter_event_mode, fmi2False, "enterEventMode") }?;
         // SAFETY: as above.
         unsafe { write_out(terminate_simulation, fmi2False, "terminateSimulation") }?;
-        Ok(fmi2OK)
+        Ok(Status::Ok)
     };
     // SAFETY: forwarded from the caller.
     unsafe {

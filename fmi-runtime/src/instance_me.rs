@@ -1,0 +1,156 @@
+//! The Model Exchange logic of an instance, in safe Rust over slices, for both FMI versions:
+//! time, states, derivatives, event indicators, the event update and the mode changes. Each ABI
+//! layer checks its C arguments and counts, then calls these.
+
+use crate::instance::{Fail, Instance, Res};
+use crate::model::{CoSimModel, ModelExchangeHooks};
+use crate::model_exchange::{EventUpdate, NOT_MODEL_EXCHANGE, derivative_name};
+use crate::state::{Func, State};
+use crate::status::Status;
+
+/// What an event update answers: the unit's own flags, and whether the continuous states
+/// changed (the runtime compares them bit for bit before and after).
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct EventInfo {
+    pub update: EventUpdate,
+    pub states_changed: bool,
+}
+
+impl<T: CoSimModel> Instance<T> {
+    /// The Model Exchange side of the model, when this instance was made for it.
+    pub(crate) fn me(&self) -> Result<ModelExchangeHooks<T>, Fail> {
+        if !self.model_exchange {
+            return Err(NOT_MODEL_EXCHANGE.into());
+        }
+        T::model_exchange().ok_or_else(|| "internal error: the model has no Model Exchange".into())
+    }
+
+    /// `n` must be the number of continuous states.
+    pub(crate) fn me_count(&self, what: &str, n: usize) -> Result<ModelExchangeHooks<T>, Fail> {
+        let me = self.me()?;
+        if n != me.states.len() {
+            return Err(format!(
+                "{what} = {n}, but this FMU has {} continuous states",
+                me.states.len()
+            )
+            .into());
+        }
+        Ok(me)
+    }
+
+    pub(crate) fn me_set_time(&mut self, t: f64) -> Res {
+        let me = self.me()?;
+        if !t.is_finite() {
+            return Err(format!("time {t} is not finite").into());
+        }
+        self.time = t;
+        (me.set_time)(&mut self.model, t);
+        self.dirty = true;
+        Ok(Status::Ok)
+    }
+
+    pub(crate) fn me_set_continuous_states(&mut self, x: &[f64]) -> Res {
+        let me = self.me()?;
+        if let Some((i, v)) = x.iter().enumerate().find(|(_, v)| !v.is_finite()) {
+            return Err(format!("x[{i}] ({}) = {v} is not finite", me.states[i]).into());
+        }
+        match (me.set_states)(&mut self.model, x) {
+            Ok(()) => {
+                self.dirty = true;
+                Ok(Status::Ok)
+            }
+            Err(msg) => self.discard(
+                Func::SetContinuousStates,
+                &format!("states refused, the FMU keeps its states: {msg}"),
+            ),
+        }
+    }
+
+    pub(crate) fn me_get_derivatives(&mut self, dx: &mut [f64]) -> Res {
+        let me = self.me()?;
+        self.calculate_if_dirty();
+        if let Err(msg) = (me.derivatives)(&self.model, dx) {
+            return self.discard(
+                Func::GetDerivatives,
+                &format!(
+                    "the derivatives cannot be evaluated at t = {}: {msg}",
+                    self.time
+                ),
+            );
+        }
+        if let Some((k, v)) = dx.iter().enumerate().find(|(_, v)| !v.is_finite()) {
+            return self.discard(
+                Func::GetDerivatives,
+                &format!(
+                    "{} evaluates to {v} at t = {}",
+                    derivative_name(me.states[k]),
+                    self.time
+                ),
+            );
+        }
+        Ok(Status::Ok)
+    }
+
+    /// `z` has the declared number of event indicators (checked by the caller).
+    pub(crate) fn me_get_event_indicators(&mut self, z: &mut [f64]) -> Res {
+        let me = self.me()?;
+        self.calculate_if_dirty();
+        if let Err(msg) = (me.get_event_indicators)(&self.model, z) {
+            return self.discard(
+                Func::GetEventIndicators,
+                &format!(
+                    "the event indicators cannot be evaluated at t = {}: {msg}",
+                    self.time
+                ),
+            );
+        }
+        if let Some((k, v)) = z.iter().enumerate().find(|(_, v)| !v.is_finite()) {
+            return self.discard(
+                Func::GetEventIndicators,
+                &format!("event indicator {k} evaluates to {v} at t = {}", self.time),
+            );
+        }
+        Ok(Status::Ok)
+    }
+
+    /// The event update of fmi2NewDiscreteStates: the unit's, and whether it changed the
+    /// continuous states (compared bit for bit before and after).
+    pub(crate) fn me_new_discrete_states(&mut self) -> Result<EventInfo, Fail> {
+        let me = self.me()?;
+        let n = me.states.len();
+        let mut before = vec![0.0; n];
+        (me.get_states)(&self.model, &mut before);
+        let update: EventUpdate = (me.event_update)(&mut self.model)
+            .map_err(|msg| Fail::from(format!("the event update failed: {msg}")))?;
+        let mut after = vec![0.0; n];
+        (me.get_states)(&self.model, &mut after);
+        let states_changed = before
+            .iter()
+            .zip(&after)
+            .any(|(a, b)| a.to_bits() != b.to_bits());
+        self.dirty = true;
+        Ok(EventInfo {
+            update,
+            states_changed,
+        })
+    }
+
+    pub(crate) fn me_get_continuous_states(&mut self, x: &mut [f64]) -> Res {
+        let me = self.me()?;
+        (me.get_states)(&self.model, x);
+        Ok(Status::Ok)
+    }
+
+    pub(crate) fn me_get_nominals(&mut self, x: &mut [f64]) -> Res {
+        let me = self.me()?;
+        (me.nominals)(x);
+        Ok(Status::Ok)
+    }
+
+    pub(crate) fn me_mode(&mut self, to: State) -> Res {
+        self.me()?;
+        self.state = to;
+        Ok(Status::Ok)
+    }
+}
+

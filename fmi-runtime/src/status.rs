@@ -1,0 +1,23 @@
+//! The status of a call, as every FMI version numbers it (OK 0 .. Fatal 4): the core's own
+//! word for it, turned into `fmi2Status` or `fmi3Status` only at the C boundary.
+
+/// The outcome of a call.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[repr(i32)]
+pub enum Status {
+    Ok = 0,
+    Warning = 1,
+    Discard = 2,
+    Error = 3,
+    Fatal = 4,
+}
+
+impl Status {
+    /// The status of an integer a C caller passed back (the logger's own messages only).
+    pub fn code(self) -> i32 {
+        self as i32
+    }
+}
+
+/// A value reference as the core sees it: a row of the table (FMI 2.0's value reference).
+pub type Vr = u32;
