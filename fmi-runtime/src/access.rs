@@ -223,6 +223,7 @@ mod tests {
         Variable {
             name: "x".into(),
             description: String::new(),
+            template: String::new(),
             causality: Causality::Input,
             variability: Variability::Continuous,
             var_type: VarType::Real {

@@ -158,6 +158,13 @@ impl Part {
     }
 }
 
+/// The (name, description) of each row a family statement `name` declares, as the table
+/// would name them: for declarations outside the table (a unit's event indicators).
+pub(crate) fn expand(name: &str, description: &str) -> Vec<(String, String)> {
+    let part = Part::new(name, description, VarType::real());
+    part.rows(0, 0).map(|(n, d, _, _)| (n, d)).collect()
+}
+
 impl<M> Family<'_, M> {
     /// Another array stored right after the previous one in the same slice, with the same
     /// checks and dependencies (its declared type, unit or dependencies may differ).
@@ -328,6 +335,7 @@ impl<M> Family<'_, M> {
                 decl.rows.push(Variable {
                     name,
                     description,
+                    template: part.description.clone(),
                     causality: self.causality,
                     variability: self.variability,
                     var_type: part.var_type.clone(),

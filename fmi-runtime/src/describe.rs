@@ -668,6 +668,7 @@ mod tests {
         Variable {
             name: name.to_owned(),
             description: format!("the <{name}> & co"),
+            template: format!("the <{name}> & co"),
             causality,
             variability,
             var_type,

@@ -231,6 +231,9 @@ pub struct Variable<M> {
     /// Structured name, e.g. `q[1]`, `c[2,5]`, `Gamma`.
     pub name: String,
     pub description: String,
+    /// The description as its family declares it, before `{i}` and `{j}` are filled in: what
+    /// FMI 3.0 says of the whole array.
+    pub template: String,
     pub causality: Causality,
     pub variability: Variability,
     pub var_type: VarType,
@@ -382,6 +385,8 @@ pub struct ModelExchangeHooks<M> {
     pub derivatives: fn(&M, &mut [f64]) -> Result<(), String>,
     /// The number of event indicators (`numberOfEventIndicators`).
     pub event_indicators: usize,
+    /// Each event indicator's (name, description), in the order of the vector.
+    pub event_indicator_names: fn() -> Vec<(String, String)>,
     /// The event indicators at the current time, states and inputs.
     pub get_event_indicators: fn(&M, &mut [f64]) -> Result<(), String>,
     /// The event update of fmi2NewDiscreteStates.

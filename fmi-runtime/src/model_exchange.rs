@@ -120,11 +120,14 @@ pub trait ModelExchange: CoSimModel {
     /// model cannot be evaluated there) is answered fmi2Discard with the message.
     fn derivatives(&self, dx: &mut [f64]) -> Result<(), String>;
 
-    /// The number of event indicators (`numberOfEventIndicators`); 0 by default.
-    const EVENT_INDICATORS: usize = 0;
+    /// The event indicators, declared as the variable table declares a family: a name
+    /// (`s[3]` for three, `s` for one) and a description (`{i}` stands for the index). Their
+    /// number is `numberOfEventIndicators`; FMI 3.0 also describes each as a variable. None
+    /// by default.
+    const EVENT_INDICATORS: &'static [(&'static str, &'static str)] = &[];
 
-    /// The event indicators at the current time, states and held inputs (`z.len()` is
-    /// [`Self::EVENT_INDICATORS`]): functions whose sign changes where the equations switch,
+    /// The event indicators at the current time, states and held inputs (`z.len()` is the
+    /// number [`Self::EVENT_INDICATORS`] declares): functions whose sign changes where the equations switch,
     /// so that the importer can locate the switch and enter Event Mode there. An `Err`, or a
     /// non-finite value, is answered fmi2Discard with the message. Nothing by default.
     fn event_indicators(&self, z: &mut [f64]) -> Result<(), String> {
@@ -156,10 +159,19 @@ pub fn hooks<M: ModelExchange>() -> ModelExchangeHooks<M> {
         get_states: M::continuous_states,
         set_states: M::set_continuous_states,
         derivatives: M::derivatives,
-        event_indicators: M::EVENT_INDICATORS,
+        event_indicators: event_indicator_names::<M>().len(),
+        event_indicator_names: event_indicator_names::<M>,
         get_event_indicators: M::event_indicators,
         event_update: M::event_update,
     }
+}
+
+/// The event indicators' (name, description), one per indicator, in the order of `z`.
+fn event_indicator_names<M: ModelExchange>() -> Vec<(String, String)> {
+    M::EVENT_INDICATORS
+        .iter()
+        .flat_map(|(name, description)| crate::declaration::expand(name, description))
+        .collect()
 }
 
 /// The derivative of state `k` as its row reads it (NaN when the model cannot evaluate it:
@@ -183,6 +195,7 @@ fn derivative_rows<M: ModelExchange>() -> Vec<Variable<M>> {
         .enumerate()
         .map(|(k, (state, d))| Variable {
             name: derivative_name(state),
+            template: d.description.clone(),
             description: d.description,
             causality: Causality::Local,
             variability: Variability::Continuous,

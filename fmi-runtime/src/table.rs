@@ -22,6 +22,8 @@ pub struct Table<M: CoSimModel> {
     pub(crate) access: Vec<Access<M>>,
     /// For a Model Exchange unit, the row of each continuous state, in state-vector order.
     pub(crate) states: Vec<usize>,
+    /// The FMI 3.0 variables over the rows, or why the rows do not form them.
+    pub layout: Result<crate::arrays::Layout, String>,
     guid: OnceLock<String>,
 }
 
@@ -251,7 +253,12 @@ pub fn table<M: CoSimModel>() -> &'static Table<M> {
                         .collect()
                 })
                 .unwrap_or_default();
+            let indicators = M::model_exchange()
+                .map(|me| (me.event_indicator_names)())
+                .unwrap_or_default();
+            let layout = crate::arrays::Layout::new(&variables, &indicators);
             let built: Box<dyn Any + Send + Sync> = Box::new(Table::<M> {
+                layout,
                 variables,
                 access,
                 states,

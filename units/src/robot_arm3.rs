@@ -341,7 +341,11 @@ impl fmi_runtime::ModelExchange for RobotArm3 {
     /// One per joint. With `friction_events`: where its friction mode stops holding
     /// ([`Arm::mode_switching_functions`]), before the first event update where its Coulomb
     /// friction switches (`dq[i]`). Without: 1, never crossing (no events).
-    const EVENT_INDICATORS: usize = 3;
+    const EVENT_INDICATORS: &'static [(&'static str, &'static str)] = &[(
+        "friction_switch[3]",
+        "Friction event function of joint {i}: its sign changes where the friction mode of \
+         joint {i} switches (1, never crossing, without friction_events)",
+    )];
 
     fn event_indicators(&self, z: &mut [f64]) -> Result<(), String> {
         if !self.friction_events {

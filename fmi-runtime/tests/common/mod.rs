@@ -70,6 +70,7 @@ fn var(
     Variable {
         name: name.into(),
         description: format!("toy variable {name}"),
+        template: format!("toy variable {name}"),
         causality,
         variability,
         var_type,
