@@ -49,6 +49,7 @@ pub mod documentation;
 pub mod envelope;
 pub mod fmi2;
 pub use fmi2::{c_types, ffi, ffi_me};
+pub mod fmi3;
 mod instance;
 mod instance_arrays;
 mod instance_me;

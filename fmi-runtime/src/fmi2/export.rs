@@ -1,7 +1,10 @@
 //! [`export_fmu!`]: the only per-unit code.
 
-/// Emits every FMI 2.0 common and co-simulation function as an exported `extern "C"` symbol,
-/// each a one-line forward to the generic function of the same name in [`crate::ffi`].
+/// Emits every FMI 2.0 common and co-simulation function and every FMI 3.0 function as an
+/// exported `extern "C"` symbol, each a one-line forward to its generic body in
+/// [`crate::fmi2`] or [`crate::fmi3`]. FMI 3.0's Model Exchange functions are always there (a
+/// co-simulation-only unit refuses its Model Exchange instantiation), as importers load every
+/// `fmi3*` symbol of the standard.
 ///
 /// Use once per cdylib (the symbols are unmangled):
 ///
@@ -19,7 +22,20 @@
 macro_rules! export_fmu {
     ($model:ty, model_exchange) => {
         $crate::export_fmu!($model);
-        $crate::__forward!(mod __fmi2_model_exchange, $model, ffi_me;
+        $crate::__export_fmi2_model_exchange!($model);
+    };
+    ($model:ty) => {
+        $crate::__export_fmi2!($model);
+        $crate::__export_fmi3!($model);
+    };
+}
+
+/// Internal to [`export_fmu!`]: FMI 2.0's Model Exchange functions.
+#[doc(hidden)]
+#[macro_export]
+macro_rules! __export_fmi2_model_exchange {
+    ($model:ty) => {
+        $crate::__forward!(mod __fmi2_model_exchange, $model, fmi2::ffi_me, fmi2Status;
             fmi2SetTime = set_time(c: fmi2Component, time: fmi2Real);
             fmi2SetContinuousStates = set_continuous_states(c: fmi2Component, x: *const fmi2Real,
                 nx: usize);
@@ -40,22 +56,28 @@ macro_rules! export_fmu {
                 enter_event_mode: *mut fmi2Boolean, terminate_simulation: *mut fmi2Boolean);
         );
     };
+}
+
+/// Internal to [`export_fmu!`]: FMI 2.0's common and co-simulation functions.
+#[doc(hidden)]
+#[macro_export]
+macro_rules! __export_fmi2 {
     ($model:ty) => {
         /// FMI 2.0 `fmi2GetTypesPlatform`.
         #[unsafe(no_mangle)]
         #[allow(non_snake_case)]
         pub extern "C" fn fmi2GetTypesPlatform() -> *const ::std::ffi::c_char {
-            $crate::ffi::get_types_platform()
+            $crate::fmi2::ffi::get_types_platform()
         }
 
         /// FMI 2.0 `fmi2GetVersion`.
         #[unsafe(no_mangle)]
         #[allow(non_snake_case)]
         pub extern "C" fn fmi2GetVersion() -> *const ::std::ffi::c_char {
-            $crate::ffi::get_version()
+            $crate::fmi2::ffi::get_version()
         }
 
-        $crate::__forward!(mod __fmi2_common, $model, ffi;
+        $crate::__forward!(mod __fmi2_common, $model, fmi2::ffi, fmi2Status;
             fmi2SetDebugLogging = set_debug_logging(c: fmi2Component, logging_on: fmi2Boolean,
                 n_categories: usize, categories: *const fmi2String);
             fmi2Instantiate = instantiate(instance_name: fmi2String, fmu_type: fmi2Type,
@@ -125,37 +147,39 @@ macro_rules! export_fmu {
 
 /// Internal to [`export_fmu!`]: one exported `extern "C"` function per entry
 /// `C_NAME = generic(args) [-> type]`, each forwarding its arguments unchanged to
-/// `$crate::$module::generic::<$model>`. The caller (the master) upholds the FMI 2.0 contract
-/// of the function, which is exactly what the forwarded-to function requires. The result is
-/// fmi2Status unless stated. The functions live in a module that sees the FMI C types by their
-/// own names (and the unit crate's items, for the model's path); `no_mangle` exports them, and
-/// they are also re-exported where the macro is used, for Rust callers (the tests).
+/// `$crate::<module path>::generic::<$model>`. The caller (the importer) upholds the FMI
+/// contract of the function, which is exactly what the forwarded-to function requires. The
+/// result is the version's status type unless stated. The functions live in a module that sees
+/// both versions' C types by their own names (and the unit crate's items, for the model's
+/// path); `no_mangle` exports them, and they are also re-exported where the macro is used, for
+/// Rust callers (the tests).
 #[doc(hidden)]
 #[macro_export]
 macro_rules! __forward {
-    (mod $mod_name:ident, $model:ty, $module:ident;
+    (mod $mod_name:ident, $model:ty, $ver:ident::$module:ident, $status:ident;
         $($c_name:ident = $generic:ident($($arg:ident: $arg_ty:ty),* $(,)?) $(-> $ret:ty)?;)*) => {
         #[allow(unused_imports)]
         mod $mod_name {
             use super::*;
-            use $crate::c_types::*;
+            use $crate::fmi2::c_types::*;
+            use $crate::fmi3::c_types::*;
             $(
-                #[doc = concat!("FMI 2.0 `", stringify!($c_name), "`.")]
+                #[doc = concat!("`", stringify!($c_name), "` of the FMI standard.")]
                 ///
                 /// # Safety
-                /// The FMI 2.0 contract of the function.
+                /// The FMI contract of the function.
                 #[unsafe(no_mangle)]
-                #[allow(non_snake_case)]
+                #[allow(non_snake_case, clippy::too_many_arguments)]
                 pub unsafe extern "C" fn $c_name($($arg: $arg_ty),*)
-                    -> $crate::__forward!(@ret $($ret)?) {
+                    -> $crate::__forward!(@ret $status $($ret)?) {
                     // SAFETY: forwarded unchanged under the same FMI contract.
-                    unsafe { $crate::$module::$generic::<$model>($($arg),*) }
+                    unsafe { $crate::$ver::$module::$generic::<$model>($($arg),*) }
                 }
             )*
         }
         #[allow(unused_imports)]
         pub use $mod_name::*;
     };
-    (@ret) => { fmi2Status };
-    (@ret $ret:ty) => { $ret };
+    (@ret $status:ident) => { $status };
+    (@ret $status:ident $ret:ty) => { $ret };
 }

@@ -15,7 +15,7 @@
 
 use super::c_types::*;
 use crate::abi::{
-    self, c_str, check_transfer, instance, ok, panic_text, parts, parts_mut, slice, slice_mut,
+    self, c_str, check_transfer, instance, ok, parts, parts_mut, slice, slice_mut,
     write_out,
 };
 use crate::access::Kind;
@@ -98,33 +98,6 @@ pub fn get_types_platform() -> *const c_char {
 
 pub fn get_version() -> *const c_char {
     fmi2Version.as_ptr()
-}
-
-/// # Safety
-/// See the module documentation.
-pub unsafe fn set_debug_logging<T: CoSimModel>(
-    c: fmi2Component,
-    logging_on: fmi2Boolean,
-    n_categories: usize,
-    categories: *const fmi2String,
-) -> fmi2Status {
-    let body = |inst: &mut Instance<T>| -> Res {
-        // SAFETY: the master passes n_categories strings (FMI contract).
-        let ptrs = unsafe { slice(categories, n_categories, "categories") }?;
-        let mut names = Vec::with_capacity(ptrs.len());
-        for (i, p) in ptrs.iter().enumerate() {
-            // SAFETY: each element is NULL or a C string (FMI contract).
-            let s = unsafe { c_str(*p) }.ok_or_else(|| format!("categories[{i}] is NULL"))?;
-            names.push(
-                s.to_str()
-                    .map_err(|_| format!("categories[{i}] is not UTF-8"))?,
-            );
-        }
-        inst.set_debug_logging(logging_on != fmi2False, &names)
-    };
-    let args = || format!("loggingOn={logging_on}, nCategories={n_categories}");
-    // SAFETY: forwarded from the caller.
-    unsafe { with::<T>(c, Func::SetDebugLogging, args, body) }
 }
 
 /// # Safety
@@ -220,50 +193,76 @@ pub unsafe fn instantiate<T: CoSimModel>(
                 }
             },
         };
-        let model = match catch_unwind(AssertUnwindSafe(|| T::new(resources.as_deref()))) {
-            Ok(m) => m,
-            Err(payload) => {
-                logger.emit(
-                    Status::Fatal,
-                    logging::LOG_STATUS_FATAL,
-                    &format!(
-                        "fmi2Instantiate: internal error (panic) creating the model: {}",
-                        panic_text(&*payload)
-                    ),
-                );
-                return std::ptr::null_mut();
-            }
-        };
-        let mut inst = Instance::new(&name, logger, resources, model, Version::Fmi2);
-        inst.model_exchange = fmu_type == fmi2ModelExchange;
-        inst.trace(Func::Instantiate, || {
+        let args = || {
             format!(
                 "instanceName=\"{name}\", fmuResourceLocation={}, loggingOn={logging_on}",
                 location.map_or("NULL".into(), |l| format!("\"{}\"", l.to_string_lossy()))
             )
-        });
-        Box::into_raw(Box::new(inst)).cast()
+        };
+        let me = fmu_type == fmi2ModelExchange;
+        crate::abi::calls::create::<T>(
+            logger,
+            Func::Instantiate,
+            Version::Fmi2,
+            &name,
+            resources,
+            me,
+            args,
+        )
     }));
     r.unwrap_or(std::ptr::null_mut())
+}
+
+/// The functions whose bodies both versions share ([`crate::abi::calls`]): `name(args);`,
+/// each forwarded with this version, its arguments cast to the shared C types.
+macro_rules! shared {
+    ($($name:ident($($arg:ident: $ty:ty),*);)*) => {$(
+        /// # Safety
+        /// See the module documentation.
+        pub unsafe fn $name<T: $crate::CoSimModel>(c: fmi2Component, $($arg: $ty),*) -> fmi2Status {
+            // SAFETY: forwarded from the caller; the shared types are the same C types.
+            unsafe { crate::abi::calls::$name::<T>(c, $crate::state::Version::Fmi2, $($arg as _),*) }.into()
+        }
+    )*};
+}
+pub(crate) use shared;
+
+shared! {
+    get_fmu_state(fmu_state: *mut fmi2FMUstate);
+    set_fmu_state(fmu_state: fmi2FMUstate);
+    free_fmu_state(fmu_state: *mut fmi2FMUstate);
+    serialized_fmu_state_size(fmu_state: fmi2FMUstate, size: *mut usize);
+    serialize_fmu_state(fmu_state: fmi2FMUstate, serialized_state: *mut fmi2Byte, size: usize);
+    de_serialize_fmu_state(serialized_state: *const fmi2Byte, size: usize,
+        fmu_state: *mut fmi2FMUstate);
+}
+
+/// # Safety
+/// See the module documentation.
+pub unsafe fn set_debug_logging<T: CoSimModel>(
+    c: fmi2Component,
+    logging_on: fmi2Boolean,
+    n_categories: usize,
+    categories: *const fmi2String,
+) -> fmi2Status {
+    // SAFETY: forwarded from the caller.
+    unsafe {
+        crate::abi::calls::set_debug_logging::<T>(
+            c,
+            Version::Fmi2,
+            logging_on != fmi2False,
+            n_categories,
+            categories,
+        )
+    }
+    .into()
 }
 
 /// # Safety
 /// See the module documentation; `c` is not used afterwards.
 pub unsafe fn free_instance<T: CoSimModel>(c: fmi2Component) {
     // SAFETY: forwarded from the caller.
-    let Some(inst) = (unsafe { instance::<T>(c) }) else {
-        return;
-    };
-    let _ = catch_unwind(AssertUnwindSafe(|| {
-        inst.trace(Func::FreeInstance, String::new);
-        // FreeInstance is honoured in every state, Fatal included: refusing it would only
-        // leak the memory.
-        inst.magic = 0;
-    }));
-    // SAFETY: the pointer came from Box::into_raw in `instantiate` and the master frees an
-    // instance once; the reference above is no longer used.
-    let boxed = unsafe { Box::from_raw(c.cast::<Instance<T>>()) };
-    let _ = catch_unwind(AssertUnwindSafe(move || drop(boxed)));
+    unsafe { crate::abi::calls::free_instance::<T>(c) }
 }
 
 /// # Safety
@@ -311,7 +310,6 @@ macro_rules! simple {
         }
     )*};
 }
-pub(crate) use simple;
 
 simple! {
     enter_initialization_mode = EnterInitializationMode, |i| i.enter_initialization_mode();
@@ -544,169 +542,6 @@ pub unsafe fn set_string<T: CoSimModel>(
     };
     // SAFETY: forwarded from the caller.
     unsafe { set_any::<T, _>(c, Kind::String, vr, nvr, value, convert) }
-}
-
-// ---- FMU states ----
-
-/// # Safety
-/// See the module documentation; `fmu_state` points to NULL or to a state of this instance.
-pub unsafe fn get_fmu_state<T: CoSimModel>(
-    c: fmi2Component,
-    fmu_state: *mut fmi2FMUstate,
-) -> fmi2Status {
-    let body = |inst: &mut Instance<T>| -> Res {
-        if fmu_state.is_null() {
-            return Err("FMUstate is NULL".into());
-        }
-        // SAFETY: non-NULL and readable (FMI contract).
-        let existing = unsafe { fmu_state.read() };
-        let existing = (!existing.is_null()).then_some(existing as usize);
-        let p = inst.get_fmu_state(existing)?;
-        // SAFETY: non-NULL and writable (FMI contract).
-        unsafe { write_out(fmu_state, p as fmi2FMUstate, "FMUstate") }?;
-        Ok(Status::Ok)
-    };
-    // SAFETY: forwarded from the caller.
-    unsafe { with::<T>(c, Func::GetFMUstate, String::new, body) }
-}
-
-/// # Safety
-/// See the module documentation. The state is looked up among the instance's live states, so a
-/// foreign or freed pointer is refused, not dereferenced.
-pub unsafe fn set_fmu_state<T: CoSimModel>(
-    c: fmi2Component,
-    fmu_state: fmi2FMUstate,
-) -> fmi2Status {
-    let body = |inst: &mut Instance<T>| -> Res {
-        if fmu_state.is_null() {
-            return Err("FMUstate is NULL".into());
-        }
-        inst.set_fmu_state(fmu_state as usize)
-    };
-    // SAFETY: forwarded from the caller.
-    unsafe { with::<T>(c, Func::SetFMUstate, String::new, body) }
-}
-
-/// # Safety
-/// See the module documentation.
-pub unsafe fn free_fmu_state<T: CoSimModel>(
-    c: fmi2Component,
-    fmu_state: *mut fmi2FMUstate,
-) -> fmi2Status {
-    let body = |inst: &mut Instance<T>| -> Res {
-        if fmu_state.is_null() {
-            return Err("FMUstate is NULL".into());
-        }
-        // SAFETY: non-NULL and readable (FMI contract).
-        let p = unsafe { fmu_state.read() };
-        if p.is_null() {
-            return Ok(Status::Ok);
-        }
-        inst.free_fmu_state(p as usize)?;
-        // SAFETY: non-NULL and writable (FMI contract).
-        unsafe { write_out(fmu_state, std::ptr::null_mut(), "FMUstate") }?;
-        Ok(Status::Ok)
-    };
-    // SAFETY: forwarded from the caller.
-    unsafe { with::<T>(c, Func::FreeFMUstate, String::new, body) }
-}
-
-/// # Safety
-/// See the module documentation.
-pub unsafe fn serialized_fmu_state_size<T: CoSimModel>(
-    c: fmi2Component,
-    fmu_state: fmi2FMUstate,
-    size: *mut usize,
-) -> fmi2Status {
-    let body = |inst: &mut Instance<T>| -> Res {
-        let n = inst.serialized(fmu_state as usize)?.len();
-        // SAFETY: NULL (refused) or writable (FMI contract).
-        unsafe { write_out(size, n, "size") }?;
-        Ok(Status::Ok)
-    };
-    // SAFETY: forwarded from the caller.
-    unsafe { with::<T>(c, Func::SerializedFMUstateSize, String::new, body) }
-}
-
-/// # Safety
-/// See the module documentation; `serialized_state` has room for `size` bytes.
-pub unsafe fn serialize_fmu_state<T: CoSimModel>(
-    c: fmi2Component,
-    fmu_state: fmi2FMUstate,
-    serialized_state: *mut fmi2Byte,
-    size: usize,
-) -> fmi2Status {
-    let body = |inst: &mut Instance<T>| -> Res {
-        let bytes = inst.serialized(fmu_state as usize)?;
-        if size < bytes.len() {
-            return Err(format!(
-                "size {size} is too small: the state needs {} bytes \
-                 (see fmi2SerializedFMUstateSize)",
-                bytes.len()
-            )
-            .into());
-        }
-        // SAFETY: the master's buffer holds size >= bytes.len() bytes (FMI contract).
-        let out = unsafe {
-            slice_mut(
-                serialized_state.cast::<u8>(),
-                bytes.len(),
-                "serializedState",
-            )
-        }?;
-        out.copy_from_slice(bytes);
-        Ok(Status::Ok)
-    };
-    // SAFETY: forwarded from the caller.
-    unsafe { with::<T>(c, Func::SerializeFMUstate, || format!("size={size}"), body) }
-}
-
-/// # Safety
-/// See the module documentation; `serialized_state` holds `size` bytes.
-pub unsafe fn de_serialize_fmu_state<T: CoSimModel>(
-    c: fmi2Component,
-    serialized_state: *const fmi2Byte,
-    size: usize,
-    fmu_state: *mut fmi2FMUstate,
-) -> fmi2Status {
-    let body = |inst: &mut Instance<T>| -> Res {
-        if fmu_state.is_null() {
-            return Err("FMUstate is NULL".into());
-        }
-        if size > crate::envelope::MAX_SIZE {
-            return Err(format!(
-                "size {size} exceeds the limit of {} bytes",
-                crate::envelope::MAX_SIZE
-            )
-            .into());
-        }
-        // SAFETY: the master's buffer holds size bytes (FMI contract).
-        let bytes = unsafe { slice(serialized_state.cast::<u8>(), size, "serializedState") }?;
-        let p = inst.deserialize(bytes)?;
-        // The payload decoded, but it is foreign data: every declared value is checked as a set
-        // would be, then the model checks its other invariants.
-        let table = inst.table;
-        let checked = inst
-            .snapshots
-            .get(&p)
-            .map_or(Ok(()), |snap| table.check_restored(&snap.data.model));
-        if let Err(msg) = checked {
-            inst.snapshots.remove(&p);
-            return Err(format!("serialized state refused: {msg}").into());
-        }
-        // SAFETY: non-NULL and writable (FMI contract).
-        unsafe { write_out(fmu_state, p as fmi2FMUstate, "FMUstate") }?;
-        Ok(Status::Ok)
-    };
-    // SAFETY: forwarded from the caller.
-    unsafe {
-        with::<T>(
-            c,
-            Func::DeSerializeFMUstate,
-            || format!("size={size}"),
-            body,
-        )
-    }
 }
 
 // ---- derivatives ----

@@ -15,115 +15,22 @@
 //! As [`crate::ffi`]: the caller upholds the FMI 2.0 contract of the function of the same name.
 
 use super::c_types::*;
-use super::ffi::{simple, with};
-use crate::abi::{slice, slice_mut, write_out};
+use super::ffi::with;
+use crate::abi::write_out;
 use crate::instance::{Instance, Res};
 use crate::model::CoSimModel;
-use crate::state::{Func, State};
+use crate::state::Func;
 use crate::status::Status;
 
-/// # Safety
-/// See the module documentation.
-pub unsafe fn set_time<T: CoSimModel>(c: fmi2Component, time: fmi2Real) -> fmi2Status {
-    // SAFETY: forwarded from the caller.
-    unsafe {
-        with::<T>(
-            c,
-            Func::SetTime,
-            || format!("time={time}"),
-            |i| i.me_set_time(time),
-        )
-    }
-}
-
-/// # Safety
-/// See the module documentation; `x` holds `nx` values.
-pub unsafe fn set_continuous_states<T: CoSimModel>(
-    c: fmi2Component,
-    x: *const fmi2Real,
-    nx: usize,
-) -> fmi2Status {
-    let body = |inst: &mut Instance<T>| -> Res {
-        inst.me_count("nx", nx)?;
-        // SAFETY: the master passes nx values (FMI contract).
-        let x = unsafe { slice(x, nx, "x") }?;
-        inst.me_set_continuous_states(x)
-    };
-    // SAFETY: forwarded from the caller.
-    unsafe { with::<T>(c, Func::SetContinuousStates, || format!("nx={nx}"), body) }
-}
-
-/// The body of a function that fills an array of `nx` values.
-///
-/// # Safety
-/// See the module documentation; `out` has room for `n` values.
-unsafe fn fill<T: CoSimModel>(
-    c: fmi2Component,
-    func: Func,
-    what: &'static str,
-    out: *mut fmi2Real,
-    n: usize,
-    logic: fn(&mut Instance<T>, &mut [f64]) -> Res,
-) -> fmi2Status {
-    let body = |inst: &mut Instance<T>| -> Res {
-        inst.me_count(if what == "x" { "nx" } else { "n" }, n)?;
-        // SAFETY: the master passes room for n values (FMI contract).
-        let out = unsafe { slice_mut(out, n, what) }?;
-        logic(inst, out)
-    };
-    // SAFETY: forwarded from the caller.
-    unsafe { with::<T>(c, func, || format!("n={n}"), body) }
-}
-
-/// The functions that fill an array of `nx` values: `name(array) = Func, logic`.
-macro_rules! fills {
-    ($($name:ident($out:ident) = $func:ident, $logic:ident;)*) => {$(
-        /// # Safety
-        /// See the module documentation; the array has room for `nx` values.
-        pub unsafe fn $name<T: CoSimModel>(
-            c: fmi2Component,
-            $out: *mut fmi2Real,
-            nx: usize,
-        ) -> fmi2Status {
-            // SAFETY: forwarded from the caller.
-            unsafe { fill::<T>(c, Func::$func, stringify!($out), $out, nx, Instance::$logic) }
-        }
-    )*};
-}
-
-fills! {
-    get_derivatives(derivatives) = GetDerivatives, me_get_derivatives;
-    get_continuous_states(x) = GetContinuousStates, me_get_continuous_states;
-    get_nominals_of_continuous_states(x_nominal) = GetNominalsOfContinuousStates, me_get_nominals;
-}
-
-/// # Safety
-/// See the module documentation; `event_indicators` has room for `ni` values.
-pub unsafe fn get_event_indicators<T: CoSimModel>(
-    c: fmi2Component,
-    event_indicators: *mut fmi2Real,
-    ni: usize,
-) -> fmi2Status {
-    let body = |inst: &mut Instance<T>| -> Res {
-        let me = inst.me()?;
-        if ni != me.event_indicators {
-            return Err(format!(
-                "ni = {ni}, but this FMU has {} event indicators",
-                me.event_indicators
-            )
-            .into());
-        }
-        // SAFETY: the master passes room for ni values (FMI contract).
-        let z = unsafe { slice_mut(event_indicators, ni, "eventIndicators") }?;
-        inst.me_get_event_indicators(z)
-    };
-    // SAFETY: forwarded from the caller.
-    unsafe { with::<T>(c, Func::GetEventIndicators, || format!("ni={ni}"), body) }
-}
-
-simple! {
-    enter_event_mode = EnterEventMode, |i| i.me_mode(State::EventMode);
-    enter_continuous_time_mode = EnterContinuousTimeMode, |i| i.me_mode(State::ContinuousTimeMode);
+super::ffi::shared! {
+    set_time(time: fmi2Real);
+    set_continuous_states(x: *const fmi2Real, nx: usize);
+    get_derivatives(derivatives: *mut fmi2Real, nx: usize);
+    get_continuous_states(x: *mut fmi2Real, nx: usize);
+    get_nominals_of_continuous_states(x_nominal: *mut fmi2Real, nx: usize);
+    get_event_indicators(event_indicators: *mut fmi2Real, ni: usize);
+    enter_event_mode();
+    enter_continuous_time_mode();
 }
 
 /// The unit's event update ([`crate::ModelExchange::event_update`]; by default nothing

@@ -10,6 +10,8 @@
 //! at least the number of elements its count says; strings are NUL-terminated; output pointers
 //! are writable; no two calls on one instance run at the same time.
 
+pub(crate) mod calls;
+
 use crate::instance::{Fail, Instance, MAGIC, Res};
 use crate::model::CoSimModel;
 use crate::state::{Func, Version};
