@@ -109,10 +109,7 @@ fn array_description<'a>(templates: impl Iterator<Item = &'a str>) -> String {
             distinct.push(t);
         }
     }
-    distinct
-        .join("; ")
-        .replace("{i}", "i")
-        .replace("{j}", "j")
+    distinct.join("; ").replace("{i}", "i").replace("{j}", "j")
 }
 
 /// Groups named elements into variables: consecutive elements with one base name whose
@@ -159,7 +156,9 @@ impl Layout {
         for (name, first, dims) in group(&names)? {
             let count: usize = dims.iter().product();
             let description = array_description(
-                rows[first..first + count].iter().map(|r| r.template.as_str()),
+                rows[first..first + count]
+                    .iter()
+                    .map(|r| r.template.as_str()),
             );
             let description = if dims.is_empty() {
                 rows[first].description.clone()
@@ -304,8 +303,18 @@ mod tests {
     #[test]
     fn families_group_into_arrays_and_scalars_stay_scalars() {
         let names: Vec<String> = [
-            "q[1]", "q[2]", "q[3]", "g", "c[1,1]", "c[1,2]", "c[2,1]", "c[2,2]", "der(q[1])",
-            "der(q[2])", "der(q[3])", "x0",
+            "q[1]",
+            "q[2]",
+            "q[3]",
+            "g",
+            "c[1,1]",
+            "c[1,2]",
+            "c[2,1]",
+            "c[2,2]",
+            "der(q[1])",
+            "der(q[2])",
+            "der(q[3])",
+            "x0",
         ]
         .map(String::from)
         .to_vec();

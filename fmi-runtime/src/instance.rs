@@ -553,11 +553,7 @@ impl<T: CoSimModel> Instance<T> {
     /// worded from the row, out of line); then each is stored in its place. A tunable parameter
     /// set during the run passes the model's [`CoSimModel::tuned`] or is undone.
     #[inline]
-    pub(crate) fn set_reals(
-        &mut self,
-        vrs: &[Vr],
-        values: &[f64],
-    ) -> Result<(), String> {
+    pub(crate) fn set_reals(&mut self, vrs: &[Vr], values: &[f64]) -> Result<(), String> {
         if self.write_block(vrs, values) {
             return Ok(());
         }
@@ -607,12 +603,7 @@ impl<T: CoSimModel> Instance<T> {
     /// accept the new set; if it refuses, every value is put back and the call refused.
     #[cold]
     #[inline(never)]
-    fn tune(
-        &mut self,
-        vrs: &[Vr],
-        kind: Kind,
-        values: Vec<Value>,
-    ) -> Result<(), String> {
+    fn tune(&mut self, vrs: &[Vr], kind: Kind, values: Vec<Value>) -> Result<(), String> {
         let mut before = Vec::with_capacity(vrs.len());
         for vr in vrs {
             before.push(self.lookup(*vr, kind)?.get(&self.model));
@@ -628,12 +619,7 @@ impl<T: CoSimModel> Instance<T> {
     }
 
     /// Stores values already checked, in order.
-    fn store_all(
-        &mut self,
-        vrs: &[Vr],
-        kind: Kind,
-        values: &[Value],
-    ) -> Result<(), String> {
+    fn store_all(&mut self, vrs: &[Vr], kind: Kind, values: &[Value]) -> Result<(), String> {
         self.dirty = true;
         for (v, vr) in values.iter().zip(vrs) {
             let var = self.lookup(*vr, kind)?;
@@ -953,9 +939,12 @@ impl<T: CoSimModel> Instance<T> {
     }
 
     pub(crate) fn free_fmu_state(&mut self, p: usize) -> Res {
-        self.snapshots.remove(&p).map(|_| Status::Ok).ok_or_else(|| {
-            format!("FMUstate {p:#x} is not a live FMU state of this instance").into()
-        })
+        self.snapshots
+            .remove(&p)
+            .map(|_| Status::Ok)
+            .ok_or_else(|| {
+                format!("FMUstate {p:#x} is not a live FMU state of this instance").into()
+            })
     }
 
     /// The envelope of a state (made once per state).
@@ -1013,12 +1002,7 @@ impl<T: CoSimModel> Instance<T> {
 /// order is checked with the values, in the copy (a loop that stops early, cheaper than a call
 /// to memcpy for the few values of a run; the order is collected without a branch).
 #[inline]
-fn copy_counted_finite(
-    first: Vr,
-    vrs: &[Vr],
-    block: &[f64],
-    out: &mut [f64],
-) -> bool {
+fn copy_counted_finite(first: Vr, vrs: &[Vr], block: &[f64], out: &mut [f64]) -> bool {
     let mut gaps = 0;
     for (i, ((o, &x), &vr)) in out.iter_mut().zip(block).zip(vrs).enumerate() {
         if !x.is_finite() {
@@ -1058,11 +1042,7 @@ fn copy_finite(block: &[f64], out: &mut [f64]) -> bool {
 
 /// Whether `vrs` are `vrs[0], vrs[0] + 1, ...` and `access` accepts every value.
 #[inline]
-fn consecutive_and_accepted<M>(
-    vrs: &[Vr],
-    values: &[f64],
-    access: &Access<M>,
-) -> bool {
+fn consecutive_and_accepted<M>(vrs: &[Vr], values: &[f64], access: &Access<M>) -> bool {
     // A plain loop that stops at the first failure: for the few values of a block it is
     // cheaper than the vector code a branch-free one becomes.
     let mut next = vrs[0];
@@ -1078,10 +1058,7 @@ fn consecutive_and_accepted<M>(
 /// The first value of `values` that is not finite, with its reference (the error path only).
 #[cold]
 #[inline(never)]
-fn first_non_finite(
-    vrs: &[Vr],
-    values: &[f64],
-) -> Option<(Vr, f64)> {
+fn first_non_finite(vrs: &[Vr], values: &[f64]) -> Option<(Vr, f64)> {
     vrs.iter()
         .zip(values)
         .find(|(_, x)| !x.is_finite())

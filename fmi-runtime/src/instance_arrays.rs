@@ -292,5 +292,8 @@ impl<T: CoSimModel> Instance<T> {
 }
 
 fn not_of(typed: Typed) -> String {
-    format!("time and the event indicators are Float64 variables, not {}", typed.name())
+    format!(
+        "time and the event indicators are Float64 variables, not {}",
+        typed.name()
+    )
 }

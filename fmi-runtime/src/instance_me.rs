@@ -153,4 +153,3 @@ impl<T: CoSimModel> Instance<T> {
         Ok(Status::Ok)
     }
 }
-

@@ -368,6 +368,21 @@ pub enum StepOutcome {
     Discard(String),
 }
 
+/// What an event update (the unit's `ModelExchange::event_update`) asks of the importer, besides what the
+/// runtime finds itself (whether the continuous states changed: it compares them before and
+/// after the update, for `valuesOfContinuousStatesChanged`).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct EventUpdate {
+    /// Another fmi2NewDiscreteStates at the same time instant is needed (event iteration).
+    pub new_discrete_states_needed: bool,
+    /// The simulation should end here.
+    pub terminate_simulation: bool,
+    /// The nominals of the continuous states changed.
+    pub nominals_changed: bool,
+    /// The time of the next time event, if any.
+    pub next_event_time: Option<f64>,
+}
+
 /// The Model Exchange side of a unit, as the runtime calls it: plain function pointers, made
 /// by [`crate::model_exchange::hooks`] from a unit's [`crate::ModelExchange`] declaration and
 /// handed out by [`CoSimModel::model_exchange`]. `states` names the rows of the continuous
@@ -390,7 +405,7 @@ pub struct ModelExchangeHooks<M> {
     /// The event indicators at the current time, states and inputs.
     pub get_event_indicators: fn(&M, &mut [f64]) -> Result<(), String>,
     /// The event update of fmi2NewDiscreteStates.
-    pub event_update: fn(&mut M) -> Result<crate::model_exchange::EventUpdate, String>,
+    pub event_update: fn(&mut M) -> Result<EventUpdate, String>,
 }
 
 impl<M> Clone for ModelExchangeHooks<M> {

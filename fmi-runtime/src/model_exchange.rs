@@ -12,9 +12,11 @@
 //! [`ModelExchange::event_update`]; by default a unit has none (`nz = 0`) and no discrete
 //! states. Like [`crate::model`], this module holds no C and no `unsafe`.
 
+pub use crate::model::EventUpdate;
 use crate::model::{
     Causality, CoSimModel, ModelExchangeHooks, Place, VarType, Variability, Variable,
 };
+pub use crate::rows::{all_rows, derivative_name};
 
 /// The message of a co-simulation call on a Model Exchange instance.
 pub const NOT_CO_SIMULATION: &str =
@@ -49,21 +51,6 @@ impl StateDerivative {
             initial_depends_on: names(initially),
         }
     }
-}
-
-/// What an event update ([`ModelExchange::event_update`]) asks of the importer, besides what the
-/// runtime finds itself (whether the continuous states changed: it compares them before and
-/// after the update, for `valuesOfContinuousStatesChanged`).
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct EventUpdate {
-    /// Another fmi2NewDiscreteStates at the same time instant is needed (event iteration).
-    pub new_discrete_states_needed: bool,
-    /// The simulation should end here.
-    pub terminate_simulation: bool,
-    /// The nominals of the continuous states changed.
-    pub nominals_changed: bool,
-    /// The time of the next time event, if any.
-    pub next_event_time: Option<f64>,
 }
 
 /// A unit that is also a Model Exchange FMU. The derivative function must be the model code the
@@ -209,19 +196,4 @@ fn derivative_rows<M: ModelExchange>() -> Vec<Variable<M>> {
             initial_depends_on: Some(d.initial_depends_on),
         })
         .collect()
-}
-
-/// `der(q[1])` for `q[1]`.
-pub fn derivative_name(state: &str) -> String {
-    format!("der({state})")
-}
-
-/// Every row of `M`: the unit's own ([`CoSimModel::variables`]), then, for a Model Exchange
-/// unit, the derivative rows. The table and the description are built from this list.
-pub fn all_rows<M: CoSimModel>() -> Vec<Variable<M>> {
-    let mut rows = M::variables();
-    if let Some(me) = M::model_exchange() {
-        rows.extend((me.derivative_rows)());
-    }
-    rows
 }

@@ -147,10 +147,10 @@ impl<M: CoSimModel> Session<M> {
     }
 
     fn last_error(&self, func: Func, fallback: &str) -> String {
-        let message = self
-            .instance
-            .last_error()
-            .map_or_else(|| format!("{}: {fallback}", func.name(Version::Fmi2)), str::to_owned);
+        let message = self.instance.last_error().map_or_else(
+            || format!("{}: {fallback}", func.name(Version::Fmi2)),
+            str::to_owned,
+        );
         format!("{}: {message}", M::MODEL_IDENTIFIER)
     }
 }

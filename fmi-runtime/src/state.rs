@@ -449,10 +449,18 @@ mod tests {
         for f in Func::ALL {
             for s in State::ALL {
                 if f.is_allowed_in(s) && f.is_model_exchange_only() {
-                    assert!(!s.is_co_simulation_only(), "{} in {s}", f.name(Version::Fmi2));
+                    assert!(
+                        !s.is_co_simulation_only(),
+                        "{} in {s}",
+                        f.name(Version::Fmi2)
+                    );
                 }
                 if f.is_allowed_in(s) && f.is_co_simulation_only() {
-                    assert!(!s.is_model_exchange_only(), "{} in {s}", f.name(Version::Fmi2));
+                    assert!(
+                        !s.is_model_exchange_only(),
+                        "{} in {s}",
+                        f.name(Version::Fmi2)
+                    );
                 }
             }
         }

@@ -190,19 +190,6 @@ fn short(x: f64) -> String {
     }
 }
 
-/// `types` followed by those of the rows bound to an [`crate::Enumeration`] it lacks.
-fn bound_enum_types<M>(mut types: Vec<EnumType>, variables: &[Variable<M>]) -> Vec<EnumType> {
-    for var in variables {
-        if let Place::Bound { binding, .. } = var.place {
-            let t = binding.enum_type();
-            if types.iter().all(|known| known.name != t.name) {
-                types.push(t);
-            }
-        }
-    }
-    types
-}
-
 /// Every table built in this process (one per model type), owned here until the library is
 /// unloaded. Nothing in it allocates until the first table is built.
 static REGISTRY: Mutex<Option<HashMap<TypeId, Box<dyn Any + Send + Sync>>>> = Mutex::new(None);
@@ -241,9 +228,9 @@ pub fn table<M: CoSimModel>() -> &'static Table<M> {
         None => {
             // Built without the lock held: `M::variables()` is the unit's code. Two threads may
             // race to build; the first insert wins and the other copy is dropped.
-            let variables = crate::model_exchange::all_rows::<M>();
+            let variables = crate::rows::all_rows::<M>();
             let access = pack(&variables);
-            let enum_types = bound_enum_types(M::enum_types(), &variables);
+            let enum_types = crate::rows::bound_enum_types(M::enum_types(), &variables);
             let states = M::model_exchange()
                 .map(|me| {
                     let row = |name: &&str| variables.iter().position(|v| v.name == *name);

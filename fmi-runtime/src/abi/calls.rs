@@ -9,12 +9,12 @@
 use crate::abi::{c_str, instance, panic_text, slice, slice_mut, with, write_out};
 use crate::instance::{Instance, Res};
 use crate::logging::{self, Logger};
-use std::path::PathBuf;
 use crate::model::CoSimModel;
 use crate::state::{Func, State, Version};
 use crate::status::Status;
 use std::ffi::{c_char, c_void};
 use std::panic::{AssertUnwindSafe, catch_unwind};
+use std::path::PathBuf;
 
 /// The end of every instantiation, once the ABI layer has checked its arguments: the model
 /// with its start values (a panic there is logged as fatal and answers NULL) in a new
@@ -52,7 +52,8 @@ pub(crate) fn create<T: CoSimModel>(
 /// # Safety
 /// See the module documentation.
 pub unsafe fn set_debug_logging<T: CoSimModel>(
-    c: *mut c_void, v: Version,
+    c: *mut c_void,
+    v: Version,
     logging_on: bool,
     n_categories: usize,
     categories: *const *const c_char,
@@ -95,11 +96,11 @@ pub unsafe fn free_instance<T: CoSimModel>(c: *mut c_void) {
     let _ = catch_unwind(AssertUnwindSafe(move || drop(boxed)));
 }
 
-
 /// # Safety
 /// See the module documentation; `fmu_state` points to NULL or to a state of this instance.
 pub unsafe fn get_fmu_state<T: CoSimModel>(
-    c: *mut c_void, v: Version,
+    c: *mut c_void,
+    v: Version,
     fmu_state: *mut *mut c_void,
 ) -> Status {
     let body = |inst: &mut Instance<T>| -> Res {
@@ -122,7 +123,8 @@ pub unsafe fn get_fmu_state<T: CoSimModel>(
 /// See the module documentation. The state is looked up among the instance's live states, so a
 /// foreign or freed pointer is refused, not dereferenced.
 pub unsafe fn set_fmu_state<T: CoSimModel>(
-    c: *mut c_void, v: Version,
+    c: *mut c_void,
+    v: Version,
     fmu_state: *mut c_void,
 ) -> Status {
     let body = |inst: &mut Instance<T>| -> Res {
@@ -138,7 +140,8 @@ pub unsafe fn set_fmu_state<T: CoSimModel>(
 /// # Safety
 /// See the module documentation.
 pub unsafe fn free_fmu_state<T: CoSimModel>(
-    c: *mut c_void, v: Version,
+    c: *mut c_void,
+    v: Version,
     fmu_state: *mut *mut c_void,
 ) -> Status {
     let body = |inst: &mut Instance<T>| -> Res {
@@ -162,7 +165,8 @@ pub unsafe fn free_fmu_state<T: CoSimModel>(
 /// # Safety
 /// See the module documentation.
 pub unsafe fn serialized_fmu_state_size<T: CoSimModel>(
-    c: *mut c_void, v: Version,
+    c: *mut c_void,
+    v: Version,
     fmu_state: *mut c_void,
     size: *mut usize,
 ) -> Status {
@@ -179,7 +183,8 @@ pub unsafe fn serialized_fmu_state_size<T: CoSimModel>(
 /// # Safety
 /// See the module documentation; `serialized_state` has room for `size` bytes.
 pub unsafe fn serialize_fmu_state<T: CoSimModel>(
-    c: *mut c_void, v: Version,
+    c: *mut c_void,
+    v: Version,
     fmu_state: *mut c_void,
     serialized_state: *mut u8,
     size: usize,
@@ -206,13 +211,22 @@ pub unsafe fn serialize_fmu_state<T: CoSimModel>(
         Ok(Status::Ok)
     };
     // SAFETY: forwarded from the caller.
-    unsafe { with::<T>(c, v, Func::SerializeFMUstate, || format!("size={size}"), body) }
+    unsafe {
+        with::<T>(
+            c,
+            v,
+            Func::SerializeFMUstate,
+            || format!("size={size}"),
+            body,
+        )
+    }
 }
 
 /// # Safety
 /// See the module documentation; `serialized_state` holds `size` bytes.
 pub unsafe fn de_serialize_fmu_state<T: CoSimModel>(
-    c: *mut c_void, v: Version,
+    c: *mut c_void,
+    v: Version,
     serialized_state: *const u8,
     size: usize,
     fmu_state: *mut *mut c_void,
@@ -248,7 +262,9 @@ pub unsafe fn de_serialize_fmu_state<T: CoSimModel>(
     };
     // SAFETY: forwarded from the caller.
     unsafe {
-        with::<T>(c, v,
+        with::<T>(
+            c,
+            v,
             Func::DeSerializeFMUstate,
             || format!("size={size}"),
             body,
@@ -261,7 +277,9 @@ pub unsafe fn de_serialize_fmu_state<T: CoSimModel>(
 pub unsafe fn set_time<T: CoSimModel>(c: *mut c_void, v: Version, time: f64) -> Status {
     // SAFETY: forwarded from the caller.
     unsafe {
-        with::<T>(c, v,
+        with::<T>(
+            c,
+            v,
             Func::SetTime,
             || format!("time={time}"),
             |i| i.me_set_time(time),
@@ -272,7 +290,8 @@ pub unsafe fn set_time<T: CoSimModel>(c: *mut c_void, v: Version, time: f64) -> 
 /// # Safety
 /// See the module documentation; `x` holds `nx` values.
 pub unsafe fn set_continuous_states<T: CoSimModel>(
-    c: *mut c_void, v: Version,
+    c: *mut c_void,
+    v: Version,
     x: *const f64,
     nx: usize,
 ) -> Status {
@@ -335,7 +354,8 @@ fills! {
 /// # Safety
 /// See the module documentation; `event_indicators` has room for `ni` values.
 pub unsafe fn get_event_indicators<T: CoSimModel>(
-    c: *mut c_void, v: Version,
+    c: *mut c_void,
+    v: Version,
     event_indicators: *mut f64,
     ni: usize,
 ) -> Status {
@@ -356,14 +376,17 @@ pub unsafe fn get_event_indicators<T: CoSimModel>(
     unsafe { with::<T>(c, v, Func::GetEventIndicators, || format!("ni={ni}"), body) }
 }
 
-
 /// Enters Event Mode (Model Exchange).
 ///
 /// # Safety
 /// See the module documentation.
 pub unsafe fn enter_event_mode<T: CoSimModel>(c: *mut c_void, v: Version) -> Status {
     // SAFETY: forwarded from the caller.
-    unsafe { with::<T>(c, v, Func::EnterEventMode, String::new, |i| i.me_mode(State::EventMode)) }
+    unsafe {
+        with::<T>(c, v, Func::EnterEventMode, String::new, |i| {
+            i.me_mode(State::EventMode)
+        })
+    }
 }
 
 /// Enters Continuous-Time Mode (Model Exchange).

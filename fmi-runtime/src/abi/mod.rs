@@ -19,7 +19,6 @@ use crate::status::Status;
 use std::ffi::{CStr, c_char, c_void};
 use std::panic::{AssertUnwindSafe, catch_unwind};
 
-
 /// The rule for an array argument of `n` elements: NULL only when `n == 0`, and a size that
 /// fits in isize. [`parts`] and [`parts_mut`] then take it as `n` elements.
 #[inline]
@@ -34,11 +33,7 @@ fn check_array<X>(p: *const X, n: usize, what: &str) -> Result<(), String> {
 /// the values, in one test (one size check, for the wider element): what each of the hot calls
 /// pays on every call.
 #[inline]
-pub(crate) fn check_transfer<Y>(
-    vr: *const u32,
-    values: *const Y,
-    n: usize,
-) -> Result<(), String> {
+pub(crate) fn check_transfer<Y>(vr: *const u32, values: *const Y, n: usize) -> Result<(), String> {
     let widest = size_of::<u32>().max(size_of::<Y>());
     if n == 0 || !(vr.is_null() || values.is_null() || n > isize::MAX as usize / widest) {
         return Ok(());
@@ -222,7 +217,8 @@ fn refused<T: CoSimModel>(inst: &mut Instance<T>, func: Func, fail: Fail) -> Sta
 #[cold]
 #[inline(never)]
 fn failed<T: CoSimModel>(inst: &mut Instance<T>, func: Func, msg: &str) -> Status {
-    catch_unwind(AssertUnwindSafe(|| inst.fail(func, msg))).map_or(Status::Fatal, |()| Status::Error)
+    catch_unwind(AssertUnwindSafe(|| inst.fail(func, msg)))
+        .map_or(Status::Fatal, |()| Status::Error)
 }
 
 /// Records a caught panic as the instance's fatal error. The payload is dropped in here too:
@@ -245,4 +241,3 @@ fn panicked<T: CoSimModel>(
 pub(crate) fn ok(r: Result<(), String>) -> Res {
     r.map(|()| Status::Ok).map_err(Fail::Error)
 }
-

@@ -15,8 +15,7 @@
 
 use super::c_types::*;
 use crate::abi::{
-    self, c_str, check_transfer, instance, ok, parts, parts_mut, slice, slice_mut,
-    write_out,
+    self, c_str, check_transfer, instance, ok, parts, parts_mut, slice, slice_mut, write_out,
 };
 use crate::access::Kind;
 use crate::instance::{Instance, Res};

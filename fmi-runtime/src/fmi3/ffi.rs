@@ -165,11 +165,15 @@ pub unsafe fn instantiate_co_simulation<T: CoSimModel>(
             return std::ptr::null_mut();
         };
         let refusal = if event_mode_used != 0 {
-            Some("eventModeUsed = true, but this FMU has no Event Mode in co-simulation \
-                  (hasEventMode = false): it needs none")
+            Some(
+                "eventModeUsed = true, but this FMU has no Event Mode in co-simulation \
+                  (hasEventMode = false): it needs none",
+            )
         } else if n_required_intermediate_variables > 0 {
-            Some("requiredIntermediateVariables given, but this FMU provides no intermediate \
-                  update (providesIntermediateUpdate = false)")
+            Some(
+                "requiredIntermediateVariables given, but this FMU provides no intermediate \
+                  update (providesIntermediateUpdate = false)",
+            )
         } else {
             None
         };
@@ -391,7 +395,12 @@ fn vr_list(vrs: &[fmi3ValueReference], n_values: usize) -> String {
 /// `vr` holds `nvr` references when not NULL.
 unsafe fn args_of(vr: *const fmi3ValueReference, nvr: usize, n_values: usize) -> String {
     // SAFETY: as the caller guarantees.
-    vr_list(unsafe { slice(vr, nvr, "valueReferences") }.as_deref().unwrap_or(&[]), n_values)
+    vr_list(
+        unsafe { slice(vr, nvr, "valueReferences") }
+            .as_deref()
+            .unwrap_or(&[]),
+        n_values,
+    )
 }
 
 /// fmi3GetFloat64: straight into the caller's array (no allocation: arrays expand into the
@@ -481,7 +490,9 @@ unsafe fn get_typed<T: CoSimModel, X>(
         if typed == Typed::String {
             strings.clear();
         }
-        let read = inst.get_typed(vrs, n_values, typed, |i, v| out[i] = convert(v, &mut strings));
+        let read = inst.get_typed(vrs, n_values, typed, |i, v| {
+            out[i] = convert(v, &mut strings)
+        });
         inst.strings = strings;
         read?;
         Ok(Status::Ok)

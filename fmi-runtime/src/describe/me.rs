@@ -3,7 +3,7 @@
 //! rows `der(<state>)` and `ModelStructure/Derivatives`. Nothing here for a co-simulation-only
 //! unit.
 
-use crate::describe::{DescribeError, Row, dependency_indices, is_input};
+use super::common::{DescribeError, Row, dependency_indices, is_input};
 use crate::model::CoSimModel;
 use model_description as md;
 use std::collections::HashMap;
@@ -42,7 +42,7 @@ pub(crate) fn link_derivatives<M: CoSimModel>(rows: &mut [Row]) -> Result<(), De
     let first = rows.len() - me.states.len();
     for (k, state) in me.states.iter().enumerate() {
         let bad = |reason| DescribeError::BadDependency {
-            output: crate::model_exchange::derivative_name(state),
+            output: crate::rows::derivative_name(state),
             dependency: (*state).to_owned(),
             reason,
         };

@@ -1,0 +1,464 @@
+//! What both descriptions share: the log categories, the errors, each row checked and stated
+//! in the FMI 2.0 data model's terms (the common vocabulary: causality, variability, initial,
+//! start, type), the units and types they use, and the dependency rules.
+
+use std::collections::{BTreeMap, HashMap};
+
+use model_description as md;
+
+use crate::model::{Causality, CoSimModel, EnumType, RealType, Value, VarType, Variability};
+
+/// The log categories every unit declares, with their descriptions. The runtime logs under
+/// exactly these names.
+pub const LOG_CATEGORIES: &[(&str, &str)] = &[
+    (
+        "logEvents",
+        "Log events: initialization, mode changes, rejected steps",
+    ),
+    ("logStatusWarning", "Log messages with status fmi2Warning"),
+    ("logStatusDiscard", "Log messages with status fmi2Discard"),
+    ("logStatusError", "Log messages with status fmi2Error"),
+    ("logStatusFatal", "Log messages with status fmi2Fatal"),
+    ("logStatusPending", "Log messages with status fmi2Pending"),
+    ("logAll", "Log everything"),
+    (
+        "logCalls",
+        "Log every call of an fmi2 function with its arguments",
+    ),
+];
+
+/// The `generationTool` attribute.
+pub const GENERATION_TOOL: &str = concat!("fmi-runtime ", env!("CARGO_PKG_VERSION"), " (Rust)");
+
+/// A variable table that cannot be described as a legal FMI 2.0 model description.
+#[derive(Debug, thiserror::Error)]
+pub enum DescribeError {
+    #[error(
+        "variable `{name}`: causality {causality:?} with variability {variability:?} is not allowed by FMI 2.0"
+    )]
+    IllegalCombination {
+        name: String,
+        causality: Causality,
+        variability: Variability,
+    },
+    #[error("variable `{name}`: a {ty} variable cannot have variability continuous")]
+    ContinuousNonReal { name: String, ty: &'static str },
+    #[error(
+        "variable `{name}`: the getter returned {got:?}, but the variable is declared {expected}"
+    )]
+    StartTypeMismatch {
+        name: String,
+        expected: &'static str,
+        got: Value,
+    },
+    #[error("variable `{name}`: declared type `{declared}` is not among the unit's {kind} types")]
+    UnknownDeclaredType {
+        name: String,
+        declared: String,
+        kind: &'static str,
+    },
+    #[error("variable `{name}`: start value {start} is not an item of enumeration `{declared}`")]
+    StartNotAnItem {
+        name: String,
+        declared: String,
+        start: i32,
+    },
+    #[error("unit `{0}` has no SI definition here; add it to describe::si_unit")]
+    UnknownUnit(String),
+    #[error(
+        "display unit `{display}` is not known for unit `{unit}`; add it to describe::display_unit"
+    )]
+    UnknownDisplayUnit { display: String, unit: String },
+    #[error("variable `{name}`: its element lies past the end of the slice it is declared in")]
+    OutsideItsSlice { name: String },
+    #[error("two variables are called `{0}`")]
+    DuplicateName(String),
+    #[error("two types are called `{0}`")]
+    DuplicateType(String),
+    #[error("output `{output}` depends on `{dependency}`: {reason}")]
+    BadDependency {
+        output: String,
+        dependency: String,
+        reason: &'static str,
+    },
+    #[error("variable `{name}` is not an output but lists dependencies")]
+    DependenciesOnNonOutput { name: String },
+    #[error("variable `{name}` is not computed at initialization but lists initial dependencies")]
+    InitialDependenciesOnKnown { name: String },
+    #[error(transparent)]
+    Xml(#[from] md::Error),
+}
+
+/// SI decomposition of the units the units use: `value_SI = factor * value + offset`.
+pub(crate) fn si_unit(name: &str) -> Option<md::BaseUnit> {
+    let b = |kg, m, s, rad| md::BaseUnit {
+        kg,
+        m,
+        s,
+        rad,
+        ..md::BaseUnit::default()
+    };
+    Some(match name {
+        "1" => md::BaseUnit::default(),
+        "rad" => b(0, 0, 0, 1),
+        "rad/s" => b(0, 0, -1, 1),
+        "rad/s2" => b(0, 0, -2, 1),
+        "deg" => md::BaseUnit {
+            factor: std::f64::consts::PI / 180.0,
+            ..b(0, 0, 0, 1)
+        },
+        "N" => b(1, 1, -2, 0),
+        "N.m" => b(1, 2, -2, 0),
+        "N.m/rad" => b(1, 2, -2, -1),
+        "N.m.s/rad" => b(1, 2, -1, -1),
+        "N.m.s2/rad" => b(1, 2, 0, -1),
+        "N.s/m" => b(1, 0, -1, 0),
+        "kg" => b(1, 0, 0, 0),
+        "m" => b(0, 1, 0, 0),
+        "m/s" => b(0, 1, -1, 0),
+        "m/s2" => b(0, 1, -2, 0),
+        "kg.m2" => b(1, 2, 0, 0),
+        "s" => b(0, 0, 1, 0),
+        "1/s" | "Hz" => b(0, 0, -1, 0),
+        "1/s2" => b(0, 0, -2, 0),
+        "W" => b(1, 2, -3, 0),
+        "J" => b(1, 2, -2, 0),
+        _ => return None,
+    })
+}
+
+/// Display units: (name, unit it displays, factor, offset), `display = factor * value + offset`.
+fn display_unit(name: &str, unit: &str) -> Option<md::DisplayUnit> {
+    let deg_per_rad = 180.0 / std::f64::consts::PI;
+    let factor = match (name, unit) {
+        ("deg", "rad") => deg_per_rad,
+        ("deg/s", "rad/s") => deg_per_rad,
+        ("deg/s2", "rad/s2") => deg_per_rad,
+        ("rpm", "rad/s") => 60.0 / (2.0 * std::f64::consts::PI),
+        ("mm", "m") => 1000.0,
+        ("g", "kg") => 1000.0,
+        ("ms", "s") => 1000.0,
+        ("kN.m", "N.m") => 1e-3,
+        _ => return None,
+    };
+    Some(md::DisplayUnit {
+        name: name.to_owned(),
+        factor,
+        offset: 0.0,
+    })
+}
+
+/// The `initial` attribute for a legal causality/variability pair (FMI 2.0, section 2.2.7
+/// table), chosen so that every value the master may set before initialization has a start
+/// value and every computed one has none. `None` where the attribute must be absent.
+pub(crate) fn initial_for(
+    name: &str,
+    c: Causality,
+    v: Variability,
+) -> Result<Option<md::Initial>, DescribeError> {
+    use Causality as C;
+    use Variability as V;
+    let illegal = || DescribeError::IllegalCombination {
+        name: name.to_owned(),
+        causality: c,
+        variability: v,
+    };
+    Ok(match (c, v) {
+        (C::Parameter, V::Fixed | V::Tunable) => Some(md::Initial::Exact),
+        (C::Parameter, _) => return Err(illegal()),
+        (C::CalculatedParameter, V::Fixed | V::Tunable) => Some(md::Initial::Calculated),
+        (C::CalculatedParameter, _) => return Err(illegal()),
+        (C::Input, V::Discrete | V::Continuous) => None,
+        (C::Input, _) => return Err(illegal()),
+        (C::Output | C::Local, V::Constant) => Some(md::Initial::Exact),
+        (C::Output, V::Discrete | V::Continuous) => Some(md::Initial::Calculated),
+        (C::Output, _) => return Err(illegal()),
+        (C::Local, _) => Some(md::Initial::Calculated),
+        (C::Independent, V::Continuous) => None,
+        (C::Independent, _) => return Err(illegal()),
+    })
+}
+
+/// Whether a variable with this causality and `initial` carries a start value.
+pub(crate) fn has_start(c: Causality, initial: Option<md::Initial>) -> bool {
+    match c {
+        Causality::Input => true,
+        Causality::Independent => false,
+        _ => matches!(initial, Some(md::Initial::Exact | md::Initial::Approx)),
+    }
+}
+
+/// Everything the description needs about one row, checked.
+pub(crate) struct Row {
+    pub(crate) scalar: md::ScalarVariable,
+    pub(crate) depends_on: Vec<String>,
+    pub(crate) initial_depends_on: Option<Vec<String>>,
+}
+
+pub(crate) fn describe_rows<M: CoSimModel>() -> Result<Vec<Row>, DescribeError> {
+    let real_types = M::real_types();
+    let model = M::new(None);
+    let mut names = std::collections::HashSet::new();
+    let mut rows = Vec::new();
+    let all = crate::rows::all_rows::<M>();
+    let enum_types = &crate::rows::bound_enum_types(M::enum_types(), &all);
+    for (vr, var) in all.into_iter().enumerate() {
+        let name = var.name.clone();
+        if !names.insert(name.clone()) {
+            return Err(DescribeError::DuplicateName(name));
+        }
+        let is_real = matches!(var.var_type, VarType::Real { .. });
+        if var.variability == Variability::Continuous && !is_real {
+            return Err(DescribeError::ContinuousNonReal {
+                name,
+                ty: var.var_type.type_name(),
+            });
+        }
+        if var.causality != Causality::Output && !var.depends_on.is_empty() {
+            return Err(DescribeError::DependenciesOnNonOutput { name });
+        }
+        let initial = initial_for(&name, var.causality, var.variability)?;
+        let with_start = has_start(var.causality, initial);
+        if let crate::model::Place::Reals { read, .. } = var.place
+            && read(&model).len() <= var.index
+        {
+            return Err(DescribeError::OutsideItsSlice { name });
+        }
+        let value = var.get(&model);
+        let mismatch = |value: &Value| DescribeError::StartTypeMismatch {
+            name: name.clone(),
+            expected: var.var_type.type_name(),
+            got: value.clone(),
+        };
+        let kind = match (&var.var_type, &value) {
+            (
+                VarType::Real {
+                    declared_type,
+                    unit,
+                    min,
+                    max,
+                    ..
+                },
+                Value::Real(x),
+            ) => {
+                if let Some(t) = declared_type
+                    && !real_types.iter().any(|r| r.name == *t)
+                {
+                    return Err(DescribeError::UnknownDeclaredType {
+                        name,
+                        declared: (*t).to_owned(),
+                        kind: "Real",
+                    });
+                }
+                md::VariableKind::Real(md::RealVariable {
+                    declared_type: declared_type.map(str::to_owned),
+                    unit: unit.map(str::to_owned),
+                    min: *min,
+                    max: *max,
+                    start: with_start.then_some(*x),
+                    ..md::RealVariable::default()
+                })
+            }
+            (VarType::Integer { min, max }, Value::Integer(i)) => {
+                md::VariableKind::Integer(md::IntegerVariable {
+                    min: *min,
+                    max: *max,
+                    start: with_start.then_some(*i),
+                    ..md::IntegerVariable::default()
+                })
+            }
+            (VarType::Boolean, Value::Boolean(b)) => {
+                md::VariableKind::Boolean(md::BooleanVariable {
+                    declared_type: None,
+                    start: with_start.then_some(*b),
+                })
+            }
+            (VarType::String, Value::String(s)) => md::VariableKind::String(md::StringVariable {
+                declared_type: None,
+                start: with_start.then(|| s.clone()),
+            }),
+            (VarType::Enumeration { declared_type }, Value::Integer(i)) => {
+                let Some(t) = enum_types.iter().find(|e| e.name == *declared_type) else {
+                    return Err(DescribeError::UnknownDeclaredType {
+                        name,
+                        declared: (*declared_type).to_owned(),
+                        kind: "enumeration",
+                    });
+                };
+                if !t.items.iter().any(|item| item.value == *i) {
+                    return Err(DescribeError::StartNotAnItem {
+                        name,
+                        declared: (*declared_type).to_owned(),
+                        start: *i,
+                    });
+                }
+                md::VariableKind::Enumeration(md::EnumerationVariable {
+                    declared_type: (*declared_type).to_owned(),
+                    start: with_start.then_some(*i),
+                    ..md::EnumerationVariable::default()
+                })
+            }
+            (_, other) => return Err(mismatch(other)),
+        };
+        rows.push(Row {
+            scalar: md::ScalarVariable {
+                name,
+                value_reference: u32::try_from(vr).expect("fewer than 2^32 variables"),
+                description: Some(var.description.clone()),
+                causality: var.causality,
+                variability: var.variability,
+                initial,
+                can_handle_multiple_set_per_time_instant: None,
+                kind,
+            },
+            depends_on: var.depends_on,
+            initial_depends_on: var.initial_depends_on,
+        });
+    }
+    Ok(rows)
+}
+
+/// Every unit used by a declared type or a variable, with its SI decomposition and the display
+/// units the declared types ask for; sorted by name for stable output.
+pub(crate) fn unit_definitions(
+    real_types: &[RealType],
+    rows: &[Row],
+) -> Result<Vec<md::Unit>, DescribeError> {
+    let mut units: BTreeMap<String, Vec<md::DisplayUnit>> = BTreeMap::new();
+    for t in real_types {
+        let displays = units.entry(t.unit.to_owned()).or_default();
+        if let Some(d) = t.display_unit {
+            let display =
+                display_unit(d, t.unit).ok_or_else(|| DescribeError::UnknownDisplayUnit {
+                    display: d.to_owned(),
+                    unit: t.unit.to_owned(),
+                })?;
+            if !displays.iter().any(|x| x.name == display.name) {
+                displays.push(display);
+            }
+        }
+    }
+    for row in rows {
+        if let md::VariableKind::Real(md::RealVariable {
+            unit: Some(unit), ..
+        }) = &row.scalar.kind
+        {
+            units.entry(unit.clone()).or_default();
+        }
+    }
+    units
+        .into_iter()
+        .map(|(name, display_units)| {
+            let base = si_unit(&name).ok_or_else(|| DescribeError::UnknownUnit(name.clone()))?;
+            Ok(md::Unit {
+                name,
+                base_unit: Some(base),
+                display_units,
+            })
+        })
+        .collect()
+}
+
+pub(crate) fn type_definitions(
+    real_types: &[RealType],
+    enum_types: &[EnumType],
+) -> Result<Vec<md::SimpleType>, DescribeError> {
+    let mut seen = std::collections::HashSet::new();
+    let mut out = Vec::new();
+    for t in real_types {
+        if !seen.insert(t.name) {
+            return Err(DescribeError::DuplicateType(t.name.to_owned()));
+        }
+        out.push(md::SimpleType {
+            name: t.name.to_owned(),
+            description: None,
+            kind: md::SimpleTypeKind::Real(md::RealTypeDef {
+                quantity: Some(t.quantity.to_owned()),
+                unit: Some(t.unit.to_owned()),
+                display_unit: t.display_unit.map(str::to_owned),
+                ..md::RealTypeDef::default()
+            }),
+        });
+    }
+    for t in enum_types {
+        if !seen.insert(t.name) {
+            return Err(DescribeError::DuplicateType(t.name.to_owned()));
+        }
+        out.push(md::SimpleType {
+            name: t.name.to_owned(),
+            description: (!t.description.is_empty()).then(|| t.description.to_owned()),
+            kind: md::SimpleTypeKind::Enumeration(md::EnumerationTypeDef {
+                quantity: None,
+                items: t
+                    .items
+                    .iter()
+                    .map(|item| md::Item {
+                        name: item.name.to_owned(),
+                        value: item.value,
+                        description: (!item.description.is_empty())
+                            .then(|| item.description.to_owned()),
+                    })
+                    .collect(),
+            }),
+        });
+    }
+    Ok(out)
+}
+
+/// Whether a variable is an InitialUnknown: an output or (Model Exchange) a derivative
+/// computed at initialization, or a calculated parameter.
+pub(crate) fn is_initial_unknown(v: &md::ScalarVariable) -> bool {
+    let derivative = matches!(&v.kind, md::VariableKind::Real(r) if r.derivative.is_some());
+    let calculated = matches!(
+        v.initial,
+        Some(md::Initial::Calculated | md::Initial::Approx)
+    );
+    v.causality == md::Causality::CalculatedParameter
+        || (calculated && (v.causality == md::Causality::Output || derivative))
+}
+
+/// The sorted 1-based indices of `deps`, the dependencies of `rows[of]`; each must name a row
+/// that `allowed` accepts, else the error says `reason`.
+pub(crate) fn dependency_indices(
+    rows: &[Row],
+    index_of: &HashMap<&str, usize>,
+    of: usize,
+    deps: &[String],
+    allowed: &dyn Fn(&md::ScalarVariable) -> bool,
+    reason: &'static str,
+) -> Result<Vec<u32>, DescribeError> {
+    let mut indices = deps
+        .iter()
+        .map(|dep| {
+            let bad = |reason| DescribeError::BadDependency {
+                output: rows[of].scalar.name.clone(),
+                dependency: dep.clone(),
+                reason,
+            };
+            let &j = index_of
+                .get(dep.as_str())
+                .ok_or_else(|| bad("no such variable"))?;
+            if !allowed(&rows[j].scalar) {
+                return Err(bad(reason));
+            }
+            Ok(u32::try_from(j + 1).expect("fewer than 2^32 variables"))
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    indices.sort_unstable();
+    indices.dedup();
+    Ok(indices)
+}
+
+pub(crate) fn is_input(v: &md::ScalarVariable) -> bool {
+    matches!(
+        v.causality,
+        md::Causality::Input | md::Causality::Independent
+    )
+}
+
+/// A known of Initialization Mode: an input, or a parameter with an exact start value.
+pub(crate) fn is_initial_known(v: &md::ScalarVariable) -> bool {
+    is_input(v)
+        || (v.causality == md::Causality::Parameter
+            && matches!(v.initial, None | Some(md::Initial::Exact)))
+}
