@@ -32,9 +32,7 @@ pub enum Error {
     WrongRoot(String),
     #[error("modelDescription.xml holds no element: it must have the root <fmiModelDescription>")]
     NoRoot,
-    #[error(
-        "modelDescription.xml is not UTF-8 (at byte {offset}): {reason}; FMI 2.0 requires UTF-8"
-    )]
+    #[error("modelDescription.xml is not UTF-8 (at byte {offset}): {reason}; FMI requires UTF-8")]
     NotUtf8 { offset: usize, reason: &'static str },
     #[error("fmiVersion is \"{0}\"; only FMI 2.0 is supported")]
     UnsupportedVersion(String),
@@ -1277,7 +1275,8 @@ impl ModelDescription {
     }
 }
 
-/// The text of a description file: FMI 2.0 requires UTF-8 (a UTF-8 byte-order mark is allowed).
+/// The text of a description file: FMI 2.0 and 3.0 require UTF-8 (a UTF-8 byte-order mark is
+/// allowed).
 /// The error says where the first bad byte is and, for a UTF-16 file, that it is one; its
 /// `reason` names no standard, so readers of other UTF-8 files (an SSP's SSD) use it too.
 pub fn utf8_text(bytes: &[u8]) -> Result<&str, Error> {
