@@ -17,7 +17,7 @@ use serde::{Deserialize, Serialize};
 pub mod xsd;
 mod xsd_types;
 
-pub use xsd_types::{format_double, parse_double};
+pub use xsd_types::{format_double, format_float, parse_double, parse_float};
 
 /// Everything that can go wrong writing or reading a model description.
 #[derive(Debug, thiserror::Error)]

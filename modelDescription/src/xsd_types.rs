@@ -12,14 +12,69 @@ use serde::{Deserialize, Deserializer, Serializer};
 
 /// Formats a double as an `xs:double` literal that parses back to exactly the same value.
 pub fn format_double(value: f64) -> String {
+    format_ieee(value)
+}
+
+/// Parses an `xs:double` literal (`INF`, `-INF`, `+INF`, `NaN`, decimal or exponent form).
+pub fn parse_double(text: &str) -> Result<f64, String> {
+    parse_ieee(text, "xs:double")
+}
+
+/// Formats a single-precision value as an `xs:float` literal that parses back to exactly the
+/// same value (the shortest such literal, as for [`format_double`]).
+pub fn format_float(value: f32) -> String {
+    format_ieee(value)
+}
+
+/// Parses an `xs:float` literal, rounding to the nearest `f32` (spellings as [`parse_double`]).
+pub fn parse_float(text: &str) -> Result<f32, String> {
+    parse_ieee(text, "xs:float")
+}
+
+/// What `xs:double` and `xs:float` share: the two binary floating-point widths.
+trait Ieee:
+    Copy + PartialEq + std::fmt::Display + std::fmt::LowerExp + FromStr<Err = std::num::ParseFloatError>
+{
+    const INFINITY: Self;
+    const NEG_INFINITY: Self;
+    const NAN: Self;
+    fn is_nan(self) -> bool;
+    fn magnitude(self) -> f64;
+}
+
+impl Ieee for f64 {
+    const INFINITY: Self = f64::INFINITY;
+    const NEG_INFINITY: Self = f64::NEG_INFINITY;
+    const NAN: Self = f64::NAN;
+    fn is_nan(self) -> bool {
+        self.is_nan()
+    }
+    fn magnitude(self) -> f64 {
+        self.abs()
+    }
+}
+
+impl Ieee for f32 {
+    const INFINITY: Self = f32::INFINITY;
+    const NEG_INFINITY: Self = f32::NEG_INFINITY;
+    const NAN: Self = f32::NAN;
+    fn is_nan(self) -> bool {
+        self.is_nan()
+    }
+    fn magnitude(self) -> f64 {
+        f64::from(self.abs())
+    }
+}
+
+fn format_ieee<T: Ieee>(value: T) -> String {
     if value.is_nan() {
         "NaN".to_owned()
-    } else if value == f64::INFINITY {
+    } else if value == T::INFINITY {
         "INF".to_owned()
-    } else if value == f64::NEG_INFINITY {
+    } else if value == T::NEG_INFINITY {
         "-INF".to_owned()
     } else {
-        let magnitude = value.abs();
+        let magnitude = value.magnitude();
         // Both forms are shortest-round-trip; the exponent form keeps very large and very
         // small values short (`1e300` rather than 301 digits).
         if magnitude != 0.0 && !(1e-5..1e16).contains(&magnitude) {
@@ -30,18 +85,17 @@ pub fn format_double(value: f64) -> String {
     }
 }
 
-/// Parses an `xs:double` literal (`INF`, `-INF`, `+INF`, `NaN`, decimal or exponent form).
-pub fn parse_double(text: &str) -> Result<f64, String> {
+fn parse_ieee<T: Ieee>(text: &str, type_name: &str) -> Result<T, String> {
     let text = text.trim();
     match text {
-        "INF" | "+INF" => Ok(f64::INFINITY),
-        "-INF" => Ok(f64::NEG_INFINITY),
-        "NaN" => Ok(f64::NAN),
+        "INF" | "+INF" => Ok(T::INFINITY),
+        "-INF" => Ok(T::NEG_INFINITY),
+        "NaN" => Ok(T::NAN),
         _ => {
             // Rust also accepts "inf", "infinity" and "nan" in any case; xs:double does not, but
             // a lenient reader is what a master wants for third-party files.
-            text.parse::<f64>()
-                .map_err(|e| format!("`{text}` is not an xs:double: {e}"))
+            text.parse::<T>()
+                .map_err(|e| format!("`{text}` is not an {type_name}: {e}"))
         }
     }
 }
@@ -152,6 +206,36 @@ mod tests {
         assert_eq!(parse_double("-INF").unwrap(), f64::NEG_INFINITY);
         assert!(parse_double("NaN").unwrap().is_nan());
         assert!(parse_double("1.0.0").is_err());
+    }
+
+    #[test]
+    fn floats_round_trip_bit_for_bit_in_single_precision() {
+        let values = [
+            0.0,
+            -0.0,
+            0.1,
+            1.0 / 3.0,
+            f32::MIN_POSITIVE,
+            f32::MAX,
+            1e-45,
+            16777217.0,
+            -3.4e38,
+        ];
+        for v in values {
+            let text = format_float(v);
+            let back = parse_float(&text).unwrap();
+            assert_eq!(v.to_bits(), back.to_bits(), "{v} -> {text} -> {back}");
+        }
+        assert_eq!(
+            format_float(0.1),
+            "0.1",
+            "shortest for f32, not the f64 widening"
+        );
+        assert_eq!(format_float(f32::NEG_INFINITY), "-INF");
+        assert_eq!(format_float(f32::NAN), "NaN");
+        assert_eq!(parse_float("+INF").unwrap(), f32::INFINITY);
+        let err = parse_float("one").unwrap_err();
+        assert!(err.contains("xs:float"), "{err}");
     }
 
     #[test]
