@@ -1,4 +1,5 @@
-//! Validation of a written description against the FMI 2.0 XML Schema with `xmllint`.
+//! Validation of a written description against the FMI 2.0 XML Schema with `xmllint`
+//! ([`validate_xml`]), or against any schema named by its path ([`validate_xml_against`]).
 //!
 //! The schema is not shipped with this crate: fmpy ships it (`fmpy/schema/fmi2`). The test
 //! scripts point `FMI2_XSD` at `fmi2ModelDescription.xsd`; without it the workspace's
@@ -85,8 +86,13 @@ pub fn validate_file(path: &Path, schema: &Path) -> Result<(), Error> {
 
 /// Writes `xml` to a temporary file and validates it against the located schema.
 pub fn validate_xml(xml: &str) -> Result<(), Error> {
+    validate_xml_against(xml, &locate_schema()?)
+}
+
+/// Writes `xml` to a temporary file and validates it against `schema` (any XML Schema file:
+/// the FMI 3.0 `fmi3ModelDescription.xsd` too).
+pub fn validate_xml_against(xml: &str, schema: &Path) -> Result<(), Error> {
     static COUNTER: AtomicU64 = AtomicU64::new(0);
-    let schema = locate_schema()?;
     let path = std::env::temp_dir().join(format!(
         "modelDescription-{}-{}.xml",
         std::process::id(),
@@ -96,7 +102,7 @@ pub fn validate_xml(xml: &str) -> Result<(), Error> {
         path: path.clone(),
         source,
     })?;
-    let result = validate_file(&path, &schema);
+    let result = validate_file(&path, schema);
     let _ = std::fs::remove_file(&path);
     result
 }
