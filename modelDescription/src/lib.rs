@@ -1091,26 +1091,12 @@ impl ModelDescription {
 
     /// Reads `path` with [`Self::from_xml`].
     pub fn from_file(path: &std::path::Path) -> Result<Self, Error> {
-        let bytes = std::fs::read(path).map_err(|source| Error::Io {
-            path: path.to_owned(),
-            source,
-        })?;
-        Self::from_xml(utf8_text(&bytes)?)
+        Self::from_xml(utf8_text(&read_file(path)?)?)
     }
 
     /// Writes the description: an XML declaration, then the document indented by two spaces.
     pub fn to_xml(&self) -> Result<String, Error> {
-        use quick_xml::Writer;
-        use quick_xml::events::{BytesDecl, Event};
-
-        let mut writer = Writer::new_with_indent(Vec::new(), b' ', 2);
-        writer
-            .write_event(Event::Decl(BytesDecl::new("1.0", Some("UTF-8"), None)))
-            .map_err(|e| Error::Invalid(format!("cannot write the XML declaration: {e}")))?;
-        writer.write_serializable("fmiModelDescription", self)?;
-        let mut bytes = writer.into_inner();
-        bytes.push(b'\n');
-        String::from_utf8(bytes).map_err(|e| Error::Invalid(e.to_string()))
+        write_document(self)
     }
 
     /// The Co-Simulation modelIdentifier, or the Model-Exchange one when there is no
@@ -1290,6 +1276,30 @@ pub fn utf8_text(bytes: &[u8]) -> Result<&str, Error> {
             "invalid byte sequence"
         },
     })
+}
+
+/// The bytes of the file at `path`, an error naming it when it cannot be read.
+fn read_file(path: &std::path::Path) -> Result<Vec<u8>, Error> {
+    std::fs::read(path).map_err(|source| Error::Io {
+        path: path.to_owned(),
+        source,
+    })
+}
+
+/// Writes a description (of either version): an XML declaration, then `root` as
+/// `<fmiModelDescription>` indented by two spaces, and a final newline.
+fn write_document<T: Serialize>(root: &T) -> Result<String, Error> {
+    use quick_xml::Writer;
+    use quick_xml::events::{BytesDecl, Event};
+
+    let mut writer = Writer::new_with_indent(Vec::new(), b' ', 2);
+    writer
+        .write_event(Event::Decl(BytesDecl::new("1.0", Some("UTF-8"), None)))
+        .map_err(|e| Error::Invalid(format!("cannot write the XML declaration: {e}")))?;
+    writer.write_serializable("fmiModelDescription", root)?;
+    let mut bytes = writer.into_inner();
+    bytes.push(b'\n');
+    String::from_utf8(bytes).map_err(|e| Error::Invalid(e.to_string()))
 }
 
 /// Rejects documents whose root is not `<fmiModelDescription>` (quick-xml's deserializer does
