@@ -1080,10 +1080,17 @@ impl OutputDependencies<'_> {
 impl ModelDescription {
     /// Reads a model description. Unknown elements and attributes are ignored; the root must be
     /// `<fmiModelDescription>` with an FMI 2.x `fmiVersion`.
+    ///
+    /// The version is checked on the root before the rest is read, so an FMI 3.0 description
+    /// (no `guid`, other elements) is refused for its version, not for what it lacks.
     pub fn from_xml(xml: &str) -> Result<Self, Error> {
-        check_root(xml)?;
+        if let Some(version) = root_version(xml)?
+            && !is_fmi2(&version)
+        {
+            return Err(Error::UnsupportedVersion(version));
+        }
         let md: ModelDescription = quick_xml::de::from_str(xml)?;
-        if !(md.fmi_version == "2.0" || md.fmi_version.starts_with("2.0.")) {
+        if !is_fmi2(&md.fmi_version) {
             return Err(Error::UnsupportedVersion(md.fmi_version));
         }
         Ok(md)
@@ -1302,19 +1309,30 @@ fn write_document<T: Serialize>(root: &T) -> Result<String, Error> {
     String::from_utf8(bytes).map_err(|e| Error::Invalid(e.to_string()))
 }
 
-/// Rejects documents whose root is not `<fmiModelDescription>` (quick-xml's deserializer does
-/// not look at the root's name).
-fn check_root(xml: &str) -> Result<(), Error> {
+/// Whether the 2.0 reader reads `version`: "2.0" and its patch releases.
+fn is_fmi2(version: &str) -> bool {
+    version == "2.0" || version.starts_with("2.0.")
+}
+
+/// The `fmiVersion` of the root, after rejecting documents whose root is not
+/// `<fmiModelDescription>` (quick-xml's deserializer does not look at the root's name).
+/// `None` when the root has no `fmiVersion`: the deserializer then says it is missing.
+fn root_version(xml: &str) -> Result<Option<String>, Error> {
     use quick_xml::events::Event;
     let mut reader = quick_xml::Reader::from_str(xml);
     loop {
         match reader.read_event()? {
             Event::Start(e) | Event::Empty(e) => {
                 let name = String::from_utf8_lossy(e.name().as_ref()).into_owned();
-                return if name == "fmiModelDescription" {
-                    Ok(())
-                } else {
-                    Err(Error::WrongRoot(name))
+                if name != "fmiModelDescription" {
+                    return Err(Error::WrongRoot(name));
+                }
+                return match e
+                    .try_get_attribute("fmiVersion")
+                    .map_err(quick_xml::Error::from)?
+                {
+                    Some(attribute) => Ok(Some(attribute.unescape_value()?.into_owned())),
+                    None => Ok(None),
                 };
             }
             Event::Eof => return Err(Error::NoRoot),

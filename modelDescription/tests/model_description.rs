@@ -540,6 +540,14 @@ fn rejects_bad_documents() {
         ModelDescription::from_xml(&v3),
         Err(Error::UnsupportedVersion(_))
     ));
+    // An FMI 3.0 description has no guid: refused for its version all the same.
+    let fmi3 = r#"<fmiModelDescription fmiVersion="3.0" modelName="m" instantiationToken="t">
+      <ModelVariables><Float64 name="x" valueReference="0"/></ModelVariables>
+    </fmiModelDescription>"#;
+    assert!(matches!(
+        ModelDescription::from_xml(fmi3),
+        Err(Error::UnsupportedVersion(v)) if v == "3.0"
+    ));
     let two_types = THIRD_PARTY.replace("<Real start=\"0.7\"", "<Integer/><Real start=\"0.7\"");
     let err = ModelDescription::from_xml(&two_types).unwrap_err();
     assert!(err.to_string().contains("exactly one"), "{err}");
