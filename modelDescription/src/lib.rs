@@ -14,6 +14,7 @@
 
 use serde::{Deserialize, Serialize};
 
+pub mod fmi3;
 pub mod xsd;
 mod xsd_types;
 
@@ -194,6 +195,8 @@ macro_rules! wrapped_list {
         }
     };
 }
+
+pub(crate) use wrapped_list;
 
 wrapped_list!(unit_definitions, "Unit", Unit);
 wrapped_list!(type_definitions, "SimpleType", SimpleType);

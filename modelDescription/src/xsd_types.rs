@@ -100,6 +100,122 @@ fn parse_ieee<T: Ieee>(text: &str, type_name: &str) -> Result<T, String> {
     }
 }
 
+/// A value spelled as an XML Schema literal: the FMI 3.0 value types (`xs:double`, `xs:float`,
+/// the eight integer types, `xs:boolean`, `xs:string`, `xs:hexBinary` bytes). The FMI 3.0 model
+/// parses its start values and its type-dependent bounds through it.
+pub(crate) trait Literal: Sized {
+    fn to_literal(&self) -> String;
+    fn from_literal(text: &str) -> Result<Self, String>;
+}
+
+impl Literal for f64 {
+    fn to_literal(&self) -> String {
+        format_double(*self)
+    }
+    fn from_literal(text: &str) -> Result<Self, String> {
+        parse_double(text)
+    }
+}
+
+impl Literal for f32 {
+    fn to_literal(&self) -> String {
+        format_float(*self)
+    }
+    fn from_literal(text: &str) -> Result<Self, String> {
+        parse_float(text)
+    }
+}
+
+impl Literal for bool {
+    fn to_literal(&self) -> String {
+        self.to_string()
+    }
+    fn from_literal(text: &str) -> Result<Self, String> {
+        match text.trim() {
+            "true" | "1" => Ok(true),
+            "false" | "0" => Ok(false),
+            other => Err(format!("`{other}` is not an xs:boolean")),
+        }
+    }
+}
+
+impl Literal for String {
+    fn to_literal(&self) -> String {
+        self.clone()
+    }
+    fn from_literal(text: &str) -> Result<Self, String> {
+        Ok(text.to_owned())
+    }
+}
+
+/// `xs:hexBinary`: two hexadecimal digits a byte, either case; written in lower case.
+impl Literal for Vec<u8> {
+    fn to_literal(&self) -> String {
+        self.iter().map(|b| format!("{b:02x}")).collect()
+    }
+    fn from_literal(text: &str) -> Result<Self, String> {
+        let text = text.trim();
+        let digits = text.as_bytes();
+        if !digits.iter().all(u8::is_ascii_hexdigit) {
+            return Err(format!(
+                "`{text}` is not an xs:hexBinary: not all hexadecimal digits"
+            ));
+        }
+        if !digits.len().is_multiple_of(2) {
+            return Err(format!(
+                "`{text}` is not an xs:hexBinary: an odd number of digits"
+            ));
+        }
+        let value = |digit: u8| (digit as char).to_digit(16).unwrap_or(0) as u8;
+        Ok(digits
+            .chunks_exact(2)
+            .map(|pair| value(pair[0]) << 4 | value(pair[1]))
+            .collect())
+    }
+}
+
+macro_rules! integer_literal {
+    ($($ty:ty => $xsd:literal),* $(,)?) => {
+        $(
+            impl Literal for $ty {
+                fn to_literal(&self) -> String {
+                    self.to_string()
+                }
+                fn from_literal(text: &str) -> Result<Self, String> {
+                    let text = text.trim();
+                    text.parse()
+                        .map_err(|e| format!("`{text}` is not an {}: {e}", $xsd))
+                }
+            }
+        )*
+    };
+}
+
+integer_literal!(
+    i8 => "xs:byte",
+    u8 => "xs:unsignedByte",
+    i16 => "xs:short",
+    u16 => "xs:unsignedShort",
+    i32 => "xs:int",
+    u32 => "xs:unsignedInt",
+    i64 => "xs:long",
+    u64 => "xs:unsignedLong",
+);
+
+/// An `xs:list` of literals, space-separated.
+pub(crate) fn format_list<T: Literal>(items: &[T]) -> String {
+    items
+        .iter()
+        .map(Literal::to_literal)
+        .collect::<Vec<_>>()
+        .join(" ")
+}
+
+/// Reads an `xs:list` of literals (any XML whitespace between them).
+pub(crate) fn parse_list<T: Literal>(text: &str) -> Result<Vec<T>, String> {
+    text.split_whitespace().map(T::from_literal).collect()
+}
+
 pub mod double {
     use super::*;
 
@@ -236,6 +352,31 @@ mod tests {
         assert_eq!(parse_float("+INF").unwrap(), f32::INFINITY);
         let err = parse_float("one").unwrap_err();
         assert!(err.contains("xs:float"), "{err}");
+    }
+
+    #[test]
+    fn literals_read_what_the_schema_types_allow() {
+        assert_eq!(
+            parse_list::<bool>(" true 0\n1\tfalse ").unwrap(),
+            [true, false, true, false]
+        );
+        assert!(bool::from_literal("yes").is_err());
+        assert_eq!(u8::from_literal(" +7 ").unwrap(), 7);
+        assert!(
+            u8::from_literal("256")
+                .unwrap_err()
+                .contains("xs:unsignedByte")
+        );
+        assert!(i8::from_literal("-129").is_err());
+        assert_eq!(u64::from_literal("18446744073709551615").unwrap(), u64::MAX);
+        assert_eq!(Vec::<u8>::from_literal("666F6f").unwrap(), b"foo");
+        assert_eq!(b"\x00\xff".to_vec().to_literal(), "00ff");
+        for bad in ["6", "6g", "\u{e9}\u{e9}", "+1"] {
+            assert!(Vec::<u8>::from_literal(bad).is_err(), "{bad}");
+        }
+        assert_eq!(parse_list::<f64>("").unwrap(), Vec::<f64>::new());
+        assert_eq!(format_list(&[1.5, f64::INFINITY]), "1.5 INF");
+        assert!(parse_list::<f32>("1 x").is_err());
     }
 
     #[test]
