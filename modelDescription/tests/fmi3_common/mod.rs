@@ -1,8 +1,9 @@
 //! What the FMI 3.0 tests share: a sample description using every element the writer writes,
-//! and the FMI 3.0.2 schema from the third-party tools folder (`testkit::checkers_dir`),
-//! reported as a skip where absent.
+//! the FMI 3.0.2 schema and the Reference FMUs' descriptions from the third-party tools folder
+//! (`testkit::checkers_dir`), each reported as a skip where absent.
 #![allow(dead_code)]
 
+use std::io::Read;
 use std::path::PathBuf;
 
 use model_description::fmi3::*;
@@ -452,4 +453,36 @@ pub fn schema() -> Option<PathBuf> {
 /// The names of `variables`.
 pub fn names<'a>(variables: &[&'a Variable]) -> Vec<&'a str> {
     variables.iter().map(|v| v.name.as_str()).collect()
+}
+
+/// `modelDescription.xml` of each Reference FMU for FMI 3.0 (`reference-fmus-fmi3/*.fmu`), by
+/// model name, in name order; `None` (after reporting the skip) where the folder is absent.
+pub fn reference_descriptions() -> Option<Vec<(String, String)>> {
+    let dir = testkit::checkers_dir().join("reference-fmus-fmi3");
+    let Ok(entries) = std::fs::read_dir(&dir) else {
+        testkit::skip_tool(&format!("the FMI 3.0 Reference FMUs ({})", dir.display()));
+        return None;
+    };
+    let mut fmus: Vec<PathBuf> = entries
+        .filter_map(Result::ok)
+        .map(|e| e.path())
+        .filter(|p| p.extension().is_some_and(|x| x == "fmu"))
+        .collect();
+    fmus.sort();
+    assert!(!fmus.is_empty(), "{} holds no .fmu", dir.display());
+    Some(
+        fmus.iter()
+            .map(|path| {
+                let file = std::fs::File::open(path).unwrap();
+                let mut zip = zip::ZipArchive::new(file).unwrap();
+                let mut xml = String::new();
+                zip.by_name("modelDescription.xml")
+                    .unwrap()
+                    .read_to_string(&mut xml)
+                    .unwrap();
+                let name = path.file_stem().unwrap().to_string_lossy().into_owned();
+                (name, xml)
+            })
+            .collect(),
+    )
 }
