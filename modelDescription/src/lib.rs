@@ -14,10 +14,11 @@
 
 use serde::{Deserialize, Serialize};
 
+pub mod fmi3;
 pub mod xsd;
 mod xsd_types;
 
-pub use xsd_types::{format_double, parse_double};
+pub use xsd_types::{format_double, format_float, parse_double, parse_float};
 
 /// Everything that can go wrong writing or reading a model description.
 #[derive(Debug, thiserror::Error)]
@@ -32,9 +33,7 @@ pub enum Error {
     WrongRoot(String),
     #[error("modelDescription.xml holds no element: it must have the root <fmiModelDescription>")]
     NoRoot,
-    #[error(
-        "modelDescription.xml is not UTF-8 (at byte {offset}): {reason}; FMI 2.0 requires UTF-8"
-    )]
+    #[error("modelDescription.xml is not UTF-8 (at byte {offset}): {reason}; FMI requires UTF-8")]
     NotUtf8 { offset: usize, reason: &'static str },
     #[error("fmiVersion is \"{0}\"; only FMI 2.0 is supported")]
     UnsupportedVersion(String),
@@ -196,6 +195,8 @@ macro_rules! wrapped_list {
         }
     };
 }
+
+pub(crate) use wrapped_list;
 
 wrapped_list!(unit_definitions, "Unit", Unit);
 wrapped_list!(type_definitions, "SimpleType", SimpleType);
@@ -1082,10 +1083,17 @@ impl OutputDependencies<'_> {
 impl ModelDescription {
     /// Reads a model description. Unknown elements and attributes are ignored; the root must be
     /// `<fmiModelDescription>` with an FMI 2.x `fmiVersion`.
+    ///
+    /// The version is checked on the root before the rest is read, so an FMI 3.0 description
+    /// (no `guid`, other elements) is refused for its version, not for what it lacks.
     pub fn from_xml(xml: &str) -> Result<Self, Error> {
-        check_root(xml)?;
+        if let Some(version) = root_version(xml)?
+            && !is_fmi2(&version)
+        {
+            return Err(Error::UnsupportedVersion(version));
+        }
         let md: ModelDescription = quick_xml::de::from_str(xml)?;
-        if !(md.fmi_version == "2.0" || md.fmi_version.starts_with("2.0.")) {
+        if !is_fmi2(&md.fmi_version) {
             return Err(Error::UnsupportedVersion(md.fmi_version));
         }
         Ok(md)
@@ -1093,26 +1101,12 @@ impl ModelDescription {
 
     /// Reads `path` with [`Self::from_xml`].
     pub fn from_file(path: &std::path::Path) -> Result<Self, Error> {
-        let bytes = std::fs::read(path).map_err(|source| Error::Io {
-            path: path.to_owned(),
-            source,
-        })?;
-        Self::from_xml(utf8_text(&bytes)?)
+        Self::from_xml(utf8_text(&read_file(path)?)?)
     }
 
     /// Writes the description: an XML declaration, then the document indented by two spaces.
     pub fn to_xml(&self) -> Result<String, Error> {
-        use quick_xml::Writer;
-        use quick_xml::events::{BytesDecl, Event};
-
-        let mut writer = Writer::new_with_indent(Vec::new(), b' ', 2);
-        writer
-            .write_event(Event::Decl(BytesDecl::new("1.0", Some("UTF-8"), None)))
-            .map_err(|e| Error::Invalid(format!("cannot write the XML declaration: {e}")))?;
-        writer.write_serializable("fmiModelDescription", self)?;
-        let mut bytes = writer.into_inner();
-        bytes.push(b'\n');
-        String::from_utf8(bytes).map_err(|e| Error::Invalid(e.to_string()))
+        write_document(self)
     }
 
     /// The Co-Simulation modelIdentifier, or the Model-Exchange one when there is no
@@ -1277,7 +1271,8 @@ impl ModelDescription {
     }
 }
 
-/// The text of a description file: FMI 2.0 requires UTF-8 (a UTF-8 byte-order mark is allowed).
+/// The text of a description file: FMI 2.0 and 3.0 require UTF-8 (a UTF-8 byte-order mark is
+/// allowed).
 /// The error says where the first bad byte is and, for a UTF-16 file, that it is one; its
 /// `reason` names no standard, so readers of other UTF-8 files (an SSP's SSD) use it too.
 pub fn utf8_text(bytes: &[u8]) -> Result<&str, Error> {
@@ -1293,19 +1288,54 @@ pub fn utf8_text(bytes: &[u8]) -> Result<&str, Error> {
     })
 }
 
-/// Rejects documents whose root is not `<fmiModelDescription>` (quick-xml's deserializer does
-/// not look at the root's name).
-fn check_root(xml: &str) -> Result<(), Error> {
+/// The bytes of the file at `path`, an error naming it when it cannot be read.
+fn read_file(path: &std::path::Path) -> Result<Vec<u8>, Error> {
+    std::fs::read(path).map_err(|source| Error::Io {
+        path: path.to_owned(),
+        source,
+    })
+}
+
+/// Writes a description (of either version): an XML declaration, then `root` as
+/// `<fmiModelDescription>` indented by two spaces, and a final newline.
+fn write_document<T: Serialize>(root: &T) -> Result<String, Error> {
+    use quick_xml::Writer;
+    use quick_xml::events::{BytesDecl, Event};
+
+    let mut writer = Writer::new_with_indent(Vec::new(), b' ', 2);
+    writer
+        .write_event(Event::Decl(BytesDecl::new("1.0", Some("UTF-8"), None)))
+        .map_err(|e| Error::Invalid(format!("cannot write the XML declaration: {e}")))?;
+    writer.write_serializable("fmiModelDescription", root)?;
+    let mut bytes = writer.into_inner();
+    bytes.push(b'\n');
+    String::from_utf8(bytes).map_err(|e| Error::Invalid(e.to_string()))
+}
+
+/// Whether the 2.0 reader reads `version`: "2.0" and its patch releases.
+fn is_fmi2(version: &str) -> bool {
+    version == "2.0" || version.starts_with("2.0.")
+}
+
+/// The `fmiVersion` of the root, after rejecting documents whose root is not
+/// `<fmiModelDescription>` (quick-xml's deserializer does not look at the root's name).
+/// `None` when the root has no `fmiVersion`: the deserializer then says it is missing.
+fn root_version(xml: &str) -> Result<Option<String>, Error> {
     use quick_xml::events::Event;
     let mut reader = quick_xml::Reader::from_str(xml);
     loop {
         match reader.read_event()? {
             Event::Start(e) | Event::Empty(e) => {
                 let name = String::from_utf8_lossy(e.name().as_ref()).into_owned();
-                return if name == "fmiModelDescription" {
-                    Ok(())
-                } else {
-                    Err(Error::WrongRoot(name))
+                if name != "fmiModelDescription" {
+                    return Err(Error::WrongRoot(name));
+                }
+                return match e
+                    .try_get_attribute("fmiVersion")
+                    .map_err(quick_xml::Error::from)?
+                {
+                    Some(attribute) => Ok(Some(attribute.unescape_value()?.into_owned())),
+                    None => Ok(None),
                 };
             }
             Event::Eof => return Err(Error::NoRoot),
