@@ -35,7 +35,8 @@ pub enum Error {
     NoRoot,
     #[error("modelDescription.xml is not UTF-8 (at byte {offset}): {reason}; FMI requires UTF-8")]
     NotUtf8 { offset: usize, reason: &'static str },
-    #[error("fmiVersion is \"{0}\"; only FMI 2.0 is supported")]
+    /// A reader met a version it does not read; the message names the reader that does.
+    #[error("fmiVersion is \"{0}\"; {hint}", hint = version_hint(.0))]
     UnsupportedVersion(String),
     #[error("ModelStructure refers to variable index {index}, but there are {count} variables")]
     BadIndex { index: u32, count: usize },
@@ -48,6 +49,18 @@ pub enum Error {
     },
     #[error("XSD validation failed: {0}")]
     Schema(String),
+}
+
+/// What [`Error::UnsupportedVersion`] adds to the version it found: each reader refuses the
+/// other's versions, so the version alone says which reader to use.
+fn version_hint(found: &str) -> &'static str {
+    if fmi3::is_fmi3(found) {
+        "this is an FMI 3 description: read it with model_description::fmi3::ModelDescription"
+    } else if is_fmi2(found) {
+        "this is an FMI 2.0 description: read it with model_description::ModelDescription"
+    } else {
+        "only FMI 2.0 and FMI 3 are supported"
+    }
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -232,6 +232,11 @@ fn refuses_other_versions_and_says_which_reader_reads_them() {
         matches!(&err, Error::UnsupportedVersion(v) if v == "2.0"),
         "{err}"
     );
+    assert!(
+        err.to_string()
+            .contains("an FMI 2.0 description: read it with model_description::ModelDescription"),
+        "{err}"
+    );
     let err = read_edited(replaced("fmiVersion=\"3.0\"", "fmiVersion=\"4.0\""));
     assert!(matches!(err, Error::UnsupportedVersion(_)), "{err}");
     // A 3.x minor version is read, if of the schema's form.
@@ -261,6 +266,16 @@ fn refuses_other_versions_and_says_which_reader_reads_them() {
         ModelDescription::from_xml(v2),
         Err(Error::UnsupportedVersion(_))
     ));
+    // And the 2.0 reader names the 3.0 one.
+    let err = model_description::ModelDescription::from_xml(&sample().to_xml().unwrap())
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains(
+            "an FMI 3 description: read it with model_description::fmi3::ModelDescription"
+        ),
+        "{err}"
+    );
     assert!(matches!(
         ModelDescription::from_xml("<fmiModelDescriptio fmiVersion=\"3.0\"/>"),
         Err(Error::WrongRoot(_))
