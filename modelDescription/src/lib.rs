@@ -1,4 +1,5 @@
-//! The FMI 2.0 `modelDescription.xml` as a serde data model.
+//! The FMI 2.0 `modelDescription.xml` as a serde data model, and in [`fmi3`] the FMI 3.0 one;
+//! [`fmi_version`] tells from a description's root which of the two readers it wants.
 //!
 //! Written with quick-xml's serde serializer ([`ModelDescription::to_xml`]) and read back with its
 //! deserializer ([`ModelDescription::from_xml`]). The model covers what a Co-Simulation unit
@@ -60,6 +61,30 @@ fn version_hint(found: &str) -> &'static str {
         "this is an FMI 2.0 description: read it with model_description::ModelDescription"
     } else {
         "only FMI 2.0 and FMI 3 are supported"
+    }
+}
+
+/// Which reader a description wants, by its root's `fmiVersion` ([`fmi_version`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum FmiVersion {
+    /// `2.0` and its patch releases: [`ModelDescription`].
+    Fmi2,
+    /// `3.x`: [`fmi3::ModelDescription`].
+    Fmi3,
+}
+
+/// The FMI version of a description, from its root's `fmiVersion` alone (the rest is not
+/// read), so that a master can dispatch to the 2.0 or the 3.0 reader. Refused: a root other
+/// than `<fmiModelDescription>`, a root without `fmiVersion`, a version neither reader reads
+/// ([`Error::UnsupportedVersion`]).
+pub fn fmi_version(xml: &str) -> Result<FmiVersion, Error> {
+    match root_version(xml)? {
+        Some(v) if is_fmi2(&v) => Ok(FmiVersion::Fmi2),
+        Some(v) if fmi3::is_fmi3(&v) => Ok(FmiVersion::Fmi3),
+        Some(v) => Err(Error::UnsupportedVersion(v)),
+        None => Err(Error::Invalid(
+            "the root <fmiModelDescription> has no fmiVersion".into(),
+        )),
     }
 }
 

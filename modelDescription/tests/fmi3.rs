@@ -226,6 +226,40 @@ fn replaced(from: &'static str, to: &'static str) -> impl Fn(String) -> String {
 }
 
 #[test]
+fn the_version_picks_the_reader() {
+    use model_description::{FmiVersion, fmi_version};
+    let v3 = sample().to_xml().unwrap();
+    assert_eq!(fmi_version(&v3).unwrap(), FmiVersion::Fmi3);
+    let v2 = "<?xml version=\"1.0\"?>\n<!-- a comment -->\n<fmiModelDescription guid=\"g\" fmiVersion=\"2.0\">";
+    assert_eq!(
+        fmi_version(v2).unwrap(),
+        FmiVersion::Fmi2,
+        "only the root is read"
+    );
+    for (version, fmi) in [("2.0.4", FmiVersion::Fmi2), ("3.1", FmiVersion::Fmi3)] {
+        let xml = format!("<fmiModelDescription fmiVersion=\"{version}\"/>");
+        assert_eq!(fmi_version(&xml).unwrap(), fmi, "{version}");
+    }
+    let err = fmi_version("<fmiModelDescription fmiVersion=\"1.0\"/>").unwrap_err();
+    assert!(
+        matches!(&err, Error::UnsupportedVersion(v) if v == "1.0"),
+        "{err}"
+    );
+    assert!(
+        err.to_string()
+            .contains("only FMI 2.0 and FMI 3 are supported"),
+        "{err}"
+    );
+    let err = fmi_version("<fmiModelDescription modelName=\"m\"/>").unwrap_err();
+    assert!(err.to_string().contains("has no fmiVersion"), "{err}");
+    assert!(matches!(
+        fmi_version("<other fmiVersion=\"3.0\"/>"),
+        Err(Error::WrongRoot(_))
+    ));
+    assert!(matches!(fmi_version(""), Err(Error::NoRoot)));
+}
+
+#[test]
 fn refuses_other_versions_and_says_which_reader_reads_them() {
     let err = read_edited(replaced("fmiVersion=\"3.0\"", "fmiVersion=\"2.0\""));
     assert!(
