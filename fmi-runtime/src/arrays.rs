@@ -70,8 +70,9 @@ pub(crate) enum Expansion {
     Special,
 }
 
-/// `q[2]` -> (`q`, `[2]`); `der(q[2])` -> (`der(q)`, `[2]`); `g` -> (`g`, none).
-fn split(name: &str) -> (String, Option<Vec<usize>>) {
+/// The array an element name belongs to, and its indices: `q[2]` -> (`q`, `[2]`);
+/// `der(q[2])` -> (`der(q)`, `[2]`); `g` -> (`g`, none).
+pub fn split(name: &str) -> (String, Option<Vec<usize>>) {
     if let Some(inner) = name.strip_prefix("der(").and_then(|n| n.strip_suffix(')')) {
         let (base, index) = split(inner);
         return (format!("der({base})"), index);
@@ -100,11 +101,22 @@ fn indices(dims: &[usize], mut k: usize) -> Vec<usize> {
     out
 }
 
-/// The description of an array from its elements' templates: the one they share, else each
+/// The description of an array from its elements' templates: the one they share (elements
+/// described one by one, `x[1]`, `x[2]`, ..., share it with the index written `i`), else each
 /// once, in order; `{i}` and `{j}` stand for the indices.
-fn array_description<'a>(templates: impl Iterator<Item = &'a str>) -> String {
+fn array_description(templates: &[&str]) -> String {
+    let by_index: Vec<String> = templates
+        .iter()
+        .enumerate()
+        .map(|(k, t)| t.replace(&format!("[{}]", k + 1), "[i]"))
+        .collect();
+    let pool: Vec<&str> = if by_index.iter().all(|t| *t == by_index[0]) {
+        vec![by_index[0].as_str()]
+    } else {
+        templates.to_vec()
+    };
     let mut distinct: Vec<&str> = Vec::new();
-    for t in templates {
+    for t in pool {
         if !distinct.contains(&t) {
             distinct.push(t);
         }
@@ -149,17 +161,20 @@ fn group(names: &[String]) -> Result<Vec<(String, usize, Vec<usize>)>, String> {
 
 impl Layout {
     /// The variables of `rows` (the table, derivative rows included) and of the event
-    /// indicators `indicators` (name, description).
-    pub fn new<M>(rows: &[Variable<M>], indicators: &[(String, String)]) -> Result<Self, String> {
+    /// indicators `indicators` (name, description, template).
+    pub fn new<M>(
+        rows: &[Variable<M>],
+        indicators: &[(String, String, String)],
+    ) -> Result<Self, String> {
         let names: Vec<String> = rows.iter().map(|r| r.name.clone()).collect();
         let mut vars = Vec::new();
         for (name, first, dims) in group(&names)? {
             let count: usize = dims.iter().product();
-            let description = array_description(
-                rows[first..first + count]
-                    .iter()
-                    .map(|r| r.template.as_str()),
-            );
+            let templates: Vec<&str> = rows[first..first + count]
+                .iter()
+                .map(|r| r.template.as_str())
+                .collect();
+            let description = array_description(&templates);
             let description = if dims.is_empty() {
                 rows[first].description.clone()
             } else {
@@ -181,13 +196,17 @@ impl Layout {
             source: Source::Time,
             description: "Simulation time".to_owned(),
         });
-        let names: Vec<String> = indicators.iter().map(|(n, _)| n.clone()).collect();
+        let names: Vec<String> = indicators.iter().map(|(n, _, _)| n.clone()).collect();
         for (k, (name, first, dims)) in group(&names)?.into_iter().enumerate() {
             let count: usize = dims.iter().product();
             let description = if dims.is_empty() {
                 indicators[first].1.clone()
             } else {
-                format!("{} (elements {}..{})", indicators[first].1, 1, count)
+                let templates: Vec<&str> = indicators[first..first + count]
+                    .iter()
+                    .map(|(_, _, t)| t.as_str())
+                    .collect();
+                array_description(&templates)
             };
             vars.push(Variable3 {
                 name,

@@ -158,11 +158,13 @@ impl Part {
     }
 }
 
-/// The (name, description) of each row a family statement `name` declares, as the table
-/// would name them: for declarations outside the table (a unit's event indicators).
-pub(crate) fn expand(name: &str, description: &str) -> Vec<(String, String)> {
+/// The (name, description, template) of each row a family statement `name` declares, as the
+/// table would name them: for declarations outside the table (a unit's event indicators).
+pub(crate) fn expand(name: &str, description: &str) -> Vec<(String, String, String)> {
     let part = Part::new(name, description, VarType::real());
-    part.rows(0, 0).map(|(n, d, _, _)| (n, d)).collect()
+    part.rows(0, 0)
+        .map(|(n, d, _, _)| (n, d, description.to_owned()))
+        .collect()
 }
 
 impl<M> Family<'_, M> {

@@ -44,6 +44,7 @@ mod access;
 pub mod arrays;
 mod derivative;
 pub mod describe;
+pub use describe::TIME;
 pub mod documentation;
 pub mod envelope;
 pub mod fmi2;

@@ -400,8 +400,9 @@ pub struct ModelExchangeHooks<M> {
     pub derivatives: fn(&M, &mut [f64]) -> Result<(), String>,
     /// The number of event indicators (`numberOfEventIndicators`).
     pub event_indicators: usize,
-    /// Each event indicator's (name, description), in the order of the vector.
-    pub event_indicator_names: fn() -> Vec<(String, String)>,
+    /// Each event indicator's (name, description, declared description), in the order of the
+    /// vector.
+    pub event_indicator_names: fn() -> Vec<(String, String, String)>,
     /// The event indicators at the current time, states and inputs.
     pub get_event_indicators: fn(&M, &mut [f64]) -> Result<(), String>,
     /// The event update of fmi2NewDiscreteStates.

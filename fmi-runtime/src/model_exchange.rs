@@ -153,8 +153,9 @@ pub fn hooks<M: ModelExchange>() -> ModelExchangeHooks<M> {
     }
 }
 
-/// The event indicators' (name, description), one per indicator, in the order of `z`.
-fn event_indicator_names<M: ModelExchange>() -> Vec<(String, String)> {
+/// The event indicators' (name, description, declared description), one per indicator, in
+/// the order of `z`.
+fn event_indicator_names<M: ModelExchange>() -> Vec<(String, String, String)> {
     M::EVENT_INDICATORS
         .iter()
         .flat_map(|(name, description)| crate::declaration::expand(name, description))

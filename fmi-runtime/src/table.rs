@@ -25,6 +25,7 @@ pub struct Table<M: CoSimModel> {
     /// The FMI 3.0 variables over the rows, or why the rows do not form them.
     pub layout: Result<crate::arrays::Layout, String>,
     guid: OnceLock<String>,
+    token: OnceLock<String>,
 }
 
 impl<M: CoSimModel> Table<M> {
@@ -42,6 +43,13 @@ impl<M: CoSimModel> Table<M> {
     /// generator may itself read [`table`]).
     pub fn guid(&self) -> &str {
         self.guid.get_or_init(crate::describe::guid::<M>)
+    }
+
+    /// The instantiationToken the FMI 3.0 description carries (computed on first use, as the
+    /// GUID).
+    pub fn instantiation_token(&self) -> &str {
+        self.token
+            .get_or_init(crate::describe::instantiation_token::<M>)
     }
 
     /// The items of an enumeration variable's declared type, if it has one the table declares.
@@ -251,6 +259,7 @@ pub fn table<M: CoSimModel>() -> &'static Table<M> {
                 states,
                 enum_types,
                 guid: OnceLock::new(),
+                token: OnceLock::new(),
             });
             with_registry(|map| &**map.entry(id).or_insert(built) as *const (dyn Any + Send + Sync))
         }

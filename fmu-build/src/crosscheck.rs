@@ -89,6 +89,62 @@ pub fn write_all(dir: &Path) -> Result<Vec<PathBuf>> {
     Ok(written)
 }
 
+/// The cross-check files of the FMI 3.0 units in `dir3`, from those of the FMI 2.0 units in
+/// `dir` (the same binaries, so the same values): each array's elements `q[1]`, `q[2]`, ...
+/// become one column `q` of space-separated values, the form fmusim's `--input-file` and
+/// fmpy's cross-check read and write for an array.
+pub fn write_arrays(dir: &Path, dir3: &Path) -> Result<Vec<PathBuf>> {
+    let mut written = Vec::new();
+    for id in crate::units::ids() {
+        for suffix in ["_in.csv", "_ref.csv", "_ref.opt"] {
+            let from = dir.join(format!("{id}{suffix}"));
+            if !from.is_file() {
+                continue;
+            }
+            let to = dir3.join(format!("{id}{suffix}"));
+            if suffix.ends_with(".csv") {
+                write_table_as_arrays(&from, &to)?;
+            } else {
+                std::fs::copy(&from, &to)
+                    .with_context(|| format!("cannot write {}", to.display()))?;
+            }
+            written.push(to);
+        }
+    }
+    Ok(written)
+}
+
+/// Rewrites a cross-check table with its array elements joined into one column per array.
+fn write_table_as_arrays(from: &Path, to: &Path) -> Result<()> {
+    let mut reader =
+        csv::Reader::from_path(from).with_context(|| format!("cannot read {}", from.display()))?;
+    let header: Vec<String> = reader.headers()?.iter().map(str::to_owned).collect();
+    // Consecutive columns of one array form one group.
+    let mut groups: Vec<(String, Vec<usize>)> = Vec::new();
+    for (k, name) in header.iter().enumerate() {
+        let (base, index) = fmi_runtime::arrays::split(name);
+        match groups.last_mut() {
+            Some((last, columns)) if index.is_some() && *last == base => columns.push(k),
+            _ => groups.push((if index.is_some() { base } else { name.clone() }, vec![k])),
+        }
+    }
+    let mut w =
+        csv::Writer::from_path(to).with_context(|| format!("cannot write {}", to.display()))?;
+    w.write_record(groups.iter().map(|(name, _)| name.as_str()))?;
+    for row in reader.records() {
+        let row = row?;
+        w.write_record(groups.iter().map(|(_, columns)| {
+            columns
+                .iter()
+                .map(|&k| &row[k])
+                .collect::<Vec<&str>>()
+                .join(" ")
+        }))?;
+    }
+    w.flush()?;
+    Ok(())
+}
+
 /// `base[1..3]` of each base name.
 fn per_joint_names(bases: &[&str]) -> Vec<String> {
     bases

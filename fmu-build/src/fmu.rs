@@ -7,31 +7,54 @@ use crate::units::{self, Unit};
 use anyhow::{Context, Result};
 use std::path::{Path, PathBuf};
 
-/// Builds every unit into `out/<id>.fmu` and returns the paths written.
-pub fn build_all(out: &Path, profile: &str) -> Result<Vec<PathBuf>> {
+/// The FMI version of an archive: its description and its platform folder.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Version {
+    Fmi2,
+    Fmi3,
+}
+
+impl Version {
+    /// The folder of the binary (FMI 2.0's platform name, FMI 3.0's platform tuple).
+    fn platform(self) -> &'static str {
+        match self {
+            Version::Fmi2 => "linux64",
+            Version::Fmi3 => "x86_64-linux",
+        }
+    }
+}
+
+/// Builds every unit once and packs it into `out/<id>.fmu` (FMI 2.0) and `out3/<id>.fmu`
+/// (FMI 3.0, the same binary); returns the paths written.
+pub fn build_all(out: &Path, out3: &Path, profile: &str) -> Result<Vec<PathBuf>> {
     let units = units::all();
     let packages: Vec<&str> = units.iter().map(|u| u.package).collect();
     let lib_dir = build_cdylibs(&packages, profile)?;
-    std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
     let date = generation_date_and_time();
-    units
-        .iter()
-        .map(|unit| {
-            let path = out.join(format!("{}.fmu", unit.id));
-            archive(unit, &lib_dir, &date)?.write(&path)?;
-            Ok(path)
-        })
-        .collect()
+    let mut written = Vec::new();
+    for (dir, version) in [(out, Version::Fmi2), (out3, Version::Fmi3)] {
+        std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+        for unit in &units {
+            let path = dir.join(format!("{}.fmu", unit.id));
+            archive(unit, &lib_dir, &date, version)?.write(&path)?;
+            written.push(path);
+        }
+    }
+    Ok(written)
 }
 
-fn archive(unit: &Unit, lib_dir: &Path, date: &str) -> Result<Archive> {
+fn archive(unit: &Unit, lib_dir: &Path, date: &str, version: Version) -> Result<Archive> {
     let mut archive = Archive::default();
-    let xml = (unit.model_description)(date)
-        .with_context(|| format!("model description of {}", unit.id))?;
+    let describe = match version {
+        Version::Fmi2 => unit.model_description,
+        Version::Fmi3 => unit.model_description3,
+    };
+    let xml = describe(date).with_context(|| format!("model description of {}", unit.id))?;
     archive.add("modelDescription.xml", xml.into_bytes());
     let so = lib_dir.join(format!("lib{}.so", unit.lib_name));
     let binary = std::fs::read(&so).with_context(|| format!("cannot read {}", so.display()))?;
-    archive.add_executable(format!("binaries/linux64/{}.so", unit.id), binary);
+    let platform = version.platform();
+    archive.add_executable(format!("binaries/{platform}/{}.so", unit.id), binary);
     archive.add(
         "documentation/index.html",
         (unit.documentation)().into_bytes(),

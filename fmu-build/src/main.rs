@@ -48,6 +48,9 @@ struct BuildArgs {
     /// Where the .fmu files go [default: <target>/fmu].
     #[arg(long)]
     out: Option<PathBuf>,
+    /// Where the FMI 3.0 .fmu files go [default: <target>/fmu3, or `<out>3` with --out].
+    #[arg(long)]
+    out3: Option<PathBuf>,
     /// Cargo profile for the units' binaries [default: this command's own profile].
     #[arg(long)]
     profile: Option<String>,
@@ -134,17 +137,25 @@ fn build(args: &BuildArgs) -> Result<PathBuf> {
         .out
         .clone()
         .unwrap_or_else(|| cargo_build::target_dir().join("fmu"));
+    let out3 = args.out3.clone().unwrap_or_else(|| match &args.out {
+        Some(out) => PathBuf::from(format!("{}3", out.display())),
+        None => cargo_build::target_dir().join("fmu3"),
+    });
     let profile = args
         .profile
         .as_deref()
         .unwrap_or(cargo_build::own_profile());
-    for path in fmu::build_all(&out, profile)? {
+    for path in fmu::build_all(&out, &out3, profile)? {
         println!("wrote {}", path.display());
     }
     let checks = crosscheck::write_all(&out)?;
     for path in &checks {
         println!("wrote {}", path.display());
     }
+    for path in crosscheck::write_arrays(&out, &out3)? {
+        println!("wrote {}", path.display());
+    }
+    println!("wrote {}", units::write_manifest(&out3, &[])?.display());
     let systems: Vec<PathBuf> = checks
         .into_iter()
         .filter(|p| p.extension().is_some_and(|e| e == "ssp"))

@@ -17,12 +17,18 @@ pub struct Unit {
     pub lib_name: &'static str,
     /// modelDescription.xml for a generationDateAndTime.
     pub model_description: fn(&str) -> anyhow::Result<String>,
+    /// The FMI 3.0 modelDescription.xml for a generationDateAndTime.
+    pub model_description3: fn(&str) -> anyhow::Result<String>,
     /// documentation/index.html.
     pub documentation: fn() -> String,
 }
 
 fn model_description<M: CoSimModel>(date: &str) -> anyhow::Result<String> {
     Ok(describe::model_description::<M>(date).to_xml()?)
+}
+
+fn model_description3<M: CoSimModel>(date: &str) -> anyhow::Result<String> {
+    Ok(describe::try_model_description3::<M>(date)?.to_xml()?)
 }
 
 /// Every unit, in the order they are built.
@@ -33,6 +39,7 @@ pub fn all() -> Vec<Unit> {
             package: "robotarm3-fmu",
             lib_name: "robotarm3",
             model_description: model_description::<RobotArm3>,
+            model_description3: model_description3::<RobotArm3>,
             documentation: documentation::documentation_html::<RobotArm3>,
         },
         Unit {
@@ -40,6 +47,7 @@ pub fn all() -> Vec<Unit> {
             package: "rbfsmc-fmu",
             lib_name: "rbfsmc",
             model_description: model_description::<RbfSmc>,
+            model_description3: model_description3::<RbfSmc>,
             documentation: documentation::documentation_html::<RbfSmc>,
         },
         Unit {
@@ -47,6 +55,7 @@ pub fn all() -> Vec<Unit> {
             package: "fuzzysmc-fmu",
             lib_name: "fuzzysmc",
             model_description: model_description::<FuzzySmc>,
+            model_description3: model_description3::<FuzzySmc>,
             documentation: documentation::documentation_html::<FuzzySmc>,
         },
         Unit {
@@ -54,6 +63,7 @@ pub fn all() -> Vec<Unit> {
             package: "vanderpol-fmu",
             lib_name: "vanderpol",
             model_description: model_description::<VanDerPol>,
+            model_description3: model_description3::<VanDerPol>,
             documentation: documentation::documentation_html::<VanDerPol>,
         },
     ]

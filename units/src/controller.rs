@@ -14,7 +14,7 @@
 //! `Kv`, `Lambda` ([`declare_io`]); then the law's own parameters; it ends with the reference
 //! `A`, `omega` and `reference` ([`declare_reference`]).
 
-use fmi_runtime::{Declaration, Enumeration, StepOutcome};
+use fmi_runtime::{Declaration, Enumeration, StepOutcome, TIME};
 use robotarm::control::{ControlInputs, ControlOutput, JointSensitivity, ReferenceSource};
 
 /// The families of the inputs: the model's own column indices, so that the directional
@@ -73,7 +73,8 @@ static REFERENCE: Enumeration<ReferenceSource, 2> = Enumeration::new(
 
 /// The inputs, the outputs tau, e, r and (`with_fhat`) fhat, and the gains. `tau_on`: the
 /// inputs `tau[i]` depends on directly; `tau_initially`: the law's own terms of tau at
-/// initialization (where W = 0, so fhat depends on nothing then).
+/// initialization (where W = 0, so fhat depends on nothing then). Every output also depends
+/// on `time`, through the internal reference.
 pub fn declare_io<M: ControllerUnit>(
     d: &mut Declaration<M>,
     with_fhat: bool,
@@ -121,14 +122,15 @@ pub fn declare_io<M: ControllerUnit>(
         .chain(tau_initially)
         .copied()
         .collect();
+    let tau_on: Vec<&str> = tau_on.iter().copied().chain([TIME]).collect();
     d.output("tau[3]", "Control torque of joint {i}")
         .of("Torque")
-        .on(tau_on)
+        .on(&tau_on)
         .initially(&tau_init)
         .view(|s| s.outputs().tau.as_slice());
     d.output("e[3]", "Tracking error e = q_d - q of joint {i}")
         .of("Angle")
-        .on(&["q[i]", "qd[i]"])
+        .on(&["q[i]", "qd[i]", TIME])
         .initially(&e_init)
         .view(|s| s.outputs().e.as_slice());
     d.output(
@@ -136,7 +138,7 @@ pub fn declare_io<M: ControllerUnit>(
         "Sliding variable r = (dq_d - dq) + Lambda e of joint {i}",
     )
     .of("AngularVelocity")
-    .on(&["q[i]", "dq[i]", "qd[i]", "dqd[i]"])
+    .on(&["q[i]", "dq[i]", "qd[i]", "dqd[i]", TIME])
     .initially(&r_init)
     .view(|s| s.outputs().r.as_slice());
     if with_fhat {
@@ -145,7 +147,7 @@ pub fn declare_io<M: ControllerUnit>(
             "Network estimate of the unknown dynamics f of joint {i}",
         )
         .of("Torque")
-        .on(&ALL_INPUTS)
+        .on(&[&ALL_INPUTS[..], &[TIME]].concat())
         .initially(&[])
         .view(|s| s.outputs().fhat.as_slice());
     }

@@ -148,9 +148,9 @@ mod tests {
         want.extend(["A[1]", "A[2]", "A[3]", "omega", "reference"].map(String::from));
         assert_eq!(names(&t), want);
         for (name, deps) in [
-            ("tau[1]", vec!["q[1]", "dq[1]", "qd[1]", "dqd[1]"]),
-            ("e[3]", vec!["q[3]", "qd[3]"]),
-            ("r[2]", vec!["q[2]", "dq[2]", "qd[2]", "dqd[2]"]),
+            ("tau[1]", vec!["q[1]", "dq[1]", "qd[1]", "dqd[1]", "time"]),
+            ("e[3]", vec!["q[3]", "qd[3]", "time"]),
+            ("r[2]", vec!["q[2]", "dq[2]", "qd[2]", "dqd[2]", "time"]),
         ] {
             assert_eq!(t[vr(name)].depends_on, deps, "{name}");
         }

@@ -261,14 +261,14 @@ mod tests {
         for (name, deps) in [
             (
                 "tau[2]",
-                vec!["q[2]", "dq[2]", "qd[2]", "dqd[2]", "ddqd[2]"],
+                vec!["q[2]", "dq[2]", "qd[2]", "dqd[2]", "ddqd[2]", "time"],
             ),
             (
                 "fhat[3]",
-                vec!["q[3]", "dq[3]", "qd[3]", "dqd[3]", "ddqd[3]"],
+                vec!["q[3]", "dq[3]", "qd[3]", "dqd[3]", "ddqd[3]", "time"],
             ),
-            ("e[1]", vec!["q[1]", "qd[1]"]),
-            ("r[1]", vec!["q[1]", "dq[1]", "qd[1]", "dqd[1]"]),
+            ("e[1]", vec!["q[1]", "qd[1]", "time"]),
+            ("r[1]", vec!["q[1]", "dq[1]", "qd[1]", "dqd[1]", "time"]),
         ] {
             assert_eq!(t[vr(name)].depends_on, deps, "{name}");
         }

@@ -293,9 +293,11 @@ impl fmi_runtime::ModelExchange for RobotArm3 {
 
     fn state_derivatives() -> Vec<fmi_runtime::StateDerivative> {
         let joints = |family: &'static str| (1..=3).map(move |i| format!("{family}[{i}]"));
+        // The disturbance tau_d(t) brings in time.
         let all: Vec<String> = ["q", "dq", "tau", "tau_ext"]
             .iter()
             .flat_map(|f| joints(f))
+            .chain([fmi_runtime::TIME.to_owned()])
             .collect();
         // At initialization ddq is computed from the start state and every parameter of the
         // equations (the presets set alpha and beta, `substeps` plays no part).

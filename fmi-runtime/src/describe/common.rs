@@ -27,6 +27,18 @@ pub const LOG_CATEGORIES: &[(&str, &str)] = &[
     ),
 ];
 
+/// The name a dependency gives the independent variable. FMI 3.0 describes it (`time`); FMI
+/// 2.0's tables have no row for it, so its ModelStructure cannot list it.
+pub const TIME: &str = "time";
+
+/// A name-based UUID of a description's text, in braces: the GUID and the token.
+pub(crate) fn name_based_uuid(xml: &str) -> String {
+    let namespace = uuid::Uuid::new_v5(&uuid::Uuid::NAMESPACE_URL, b"urn:fmi-runtime:guid");
+    uuid::Uuid::new_v5(&namespace, xml.as_bytes())
+        .braced()
+        .to_string()
+}
+
 /// The `generationTool` attribute.
 pub const GENERATION_TOOL: &str = concat!("fmi-runtime ", env!("CARGO_PKG_VERSION"), " (Rust)");
 
@@ -85,6 +97,8 @@ pub enum DescribeError {
     DependenciesOnNonOutput { name: String },
     #[error("variable `{name}` is not computed at initialization but lists initial dependencies")]
     InitialDependenciesOnKnown { name: String },
+    #[error("the rows do not form FMI 3.0 variables: {0}")]
+    NoArray(String),
     #[error(transparent)]
     Xml(#[from] md::Error),
 }
@@ -429,6 +443,7 @@ pub(crate) fn dependency_indices(
 ) -> Result<Vec<u32>, DescribeError> {
     let mut indices = deps
         .iter()
+        .filter(|dep| dep.as_str() != TIME)
         .map(|dep| {
             let bad = |reason| DescribeError::BadDependency {
                 output: rows[of].scalar.name.clone(),

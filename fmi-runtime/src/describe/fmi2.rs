@@ -72,7 +72,7 @@ fn model_structure<M: CoSimModel>(rows: &[Row]) -> Result<md::ModelStructure, De
 }
 
 /// The description with an empty GUID and no generation date: the input of the GUID hash.
-fn content<M: CoSimModel>() -> Result<md::ModelDescription, DescribeError> {
+pub(crate) fn content<M: CoSimModel>() -> Result<md::ModelDescription, DescribeError> {
     let mut rows = describe_rows::<M>()?;
     super::me::link_derivatives::<M>(&mut rows)?;
     let real_types = M::real_types();
@@ -127,11 +127,7 @@ fn content<M: CoSimModel>() -> Result<md::ModelDescription, DescribeError> {
 }
 
 fn guid_of(content: &md::ModelDescription) -> Result<String, DescribeError> {
-    let xml = content.to_xml()?;
-    let namespace = uuid::Uuid::new_v5(&uuid::Uuid::NAMESPACE_URL, b"urn:fmi-runtime:guid");
-    Ok(uuid::Uuid::new_v5(&namespace, xml.as_bytes())
-        .braced()
-        .to_string())
+    Ok(name_based_uuid(&content.to_xml()?))
 }
 
 /// The model description of `M`, or why the table cannot be described.

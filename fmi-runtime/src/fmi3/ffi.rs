@@ -14,6 +14,9 @@
 //! The caller upholds the FMI 3.0 contract of the function of the same name (as
 //! [`crate::abi`] states it).
 
+// FMI 3.0's C signatures take up to twelve arguments; the bodies take them as they come.
+#![allow(clippy::too_many_arguments)]
+
 use super::c_types::*;
 use crate::abi::{self, c_str, check_transfer, ok, parts, slice, slice_mut, write_out};
 use crate::instance::{Instance, Res};
@@ -109,11 +112,11 @@ unsafe fn begin<T: CoSimModel>(
     // SAFETY: NULL or a C string (FMI contract).
     match unsafe { c_str(token) }.map(|s| s.to_string_lossy().into_owned()) {
         None => return refuse("instantiationToken is NULL".into()),
-        Some(t) if t != table.guid() => {
+        Some(t) if t != table.instantiation_token() => {
             return refuse(format!(
                 "instantiationToken {t:?} does not match this binary's {:?} \
                  (modelDescription.xml and binary of different builds?)",
-                table.guid()
+                table.instantiation_token()
             ));
         }
         Some(_) => {}
@@ -132,7 +135,6 @@ unsafe fn begin<T: CoSimModel>(
 
 /// # Safety
 /// See the module documentation.
-#[allow(clippy::too_many_arguments)]
 pub unsafe fn instantiate_co_simulation<T: CoSimModel>(
     instance_name: fmi3String,
     instantiation_token: fmi3String,
@@ -241,7 +243,6 @@ pub unsafe fn instantiate_model_exchange<T: CoSimModel>(
 ///
 /// # Safety
 /// See the module documentation.
-#[allow(clippy::too_many_arguments)]
 pub unsafe fn instantiate_scheduled_execution<T: CoSimModel>(
     instance_name: fmi3String,
     _instantiation_token: fmi3String,
@@ -656,7 +657,6 @@ type DerivativeArgs<'a> = (&'a [u32], &'a [u32], &'a [f64], &'a mut [f64]);
 
 /// # Safety
 /// See the module documentation.
-#[allow(clippy::too_many_arguments)]
 unsafe fn derivative<T: CoSimModel>(
     c: fmi3Instance,
     func: Func,
@@ -701,8 +701,7 @@ macro_rules! derivatives {
     ($($name:ident = $func:ident, $logic:ident;)*) => {$(
         /// # Safety
         /// See the module documentation.
-        #[allow(clippy::too_many_arguments)]
-        pub unsafe fn $name<T: CoSimModel>(
+                pub unsafe fn $name<T: CoSimModel>(
             c: fmi3Instance,
             unknowns: *const fmi3ValueReference,
             n_unknowns: usize,
@@ -793,8 +792,7 @@ macro_rules! unsupported {
         ///
         /// # Safety
         /// See the module documentation.
-        #[allow(clippy::too_many_arguments)]
-        pub unsafe fn $name<T: CoSimModel>(c: fmi3Instance, $($arg: $ty),*) -> fmi3Status {
+                pub unsafe fn $name<T: CoSimModel>(c: fmi3Instance, $($arg: $ty),*) -> fmi3Status {
             $(let _ = $arg;)*
             // SAFETY: forwarded from the caller.
             unsafe { with::<T>(c, Func::$func, String::new, |_| Err($why.into())) }
