@@ -13,7 +13,11 @@
 //!   the master's, not those of the units' cdylibs, which have their own Rust allocator) and the
 //!   resident memory of 1000 live instances of each unit;
 //! - instructions per step under callgrind (`--callgrind`): the plant's RK4 step, the in-process
-//!   loop step and the master's step, as (total(N2) - total(N1)) / (N2 - N1).
+//!   loop step and the master's step, as (total(N2) - total(N1)) / (N2 - N1);
+//! - `--calls`, on its own: instructions per step of single FMI call sequences against the
+//!   Modelica Reference FMUs ([`calls`]).
+
+mod calls;
 
 use crate::cargo_build::target_dir;
 use crate::scenario::{ControllerKind, Disturbance, FmuSet, Scenario};
@@ -102,6 +106,13 @@ pub struct BenchArgs {
     /// and print the growth of the resident set.
     #[arg(long, hide = true)]
     pub memory_child: Option<usize>,
+    /// Measure only the instructions per step of single FMI call sequences under callgrind:
+    /// our units against the Modelica Reference FMUs (docs/PERFORMANCE.md, "Instructions per
+    /// call").
+    #[arg(long)]
+    pub calls: bool,
+    #[command(flatten)]
+    pub calls_args: calls::CallsArgs,
 }
 
 /// The paper's run: 20 s at 1 ms.
@@ -327,6 +338,9 @@ pub fn run(args: &BenchArgs) -> Result<()> {
         .unwrap_or_else(|| target_dir().join("fmu"));
     if let Some(spec) = &args.count_steps {
         return count_steps(spec, &fmu_dir);
+    }
+    if args.calls {
+        return calls::run(&args.calls_args, &fmu_dir);
     }
     if let Some(count) = args.memory_child {
         let fmus = FmuSet::load(&fmu_dir)?;

@@ -1,0 +1,300 @@
+//! `fmu-build bench --calls`: instructions per step of FMI call sequences under callgrind
+//! (issue 27). A C harness (`fmu-build/bench-calls/harness.c`) loads a unit binary through the
+//! C ABI and repeats one call sequence; callgrind counts its measured loop only. Our VanDerPol
+//! is compared with the Modelica Reference FMU's (C, -O2: the same model, calls and checks of
+//! the call sequence), FMI 2.0 and 3.0.
+//! Each row also counts the harness's own loop on stub functions. Instruction counts do not
+//! depend on the machine's load: the same binaries give the same counts run after run.
+
+mod harness;
+
+use anyhow::{Context, Result, bail};
+use harness::{Binary, Calls, Count, Fmi, Harness};
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+
+#[derive(clap::Args, Default)]
+pub struct CallsArgs {
+    /// The third-party tools folder holding reference-fmus/ and reference-fmus-fmi3/
+    /// [default: FMI_CHECKERS, else <workspace>/../shared/tools/fmi-checkers].
+    #[arg(long)]
+    pub checkers: Option<PathBuf>,
+    /// Folder of our FMI 3.0 units; a row of a unit not there is measured on the Reference FMU
+    /// only [default: <target>/fmu3].
+    #[arg(long)]
+    pub fmu3_dir: Option<PathBuf>,
+    /// Where the harness is compiled and callgrind's profiles are kept
+    /// [default: <target>/bench-calls].
+    #[arg(long)]
+    pub calls_out: Option<PathBuf>,
+}
+
+/// What a row's count is compared with.
+#[derive(Clone, Copy)]
+enum Baseline {
+    /// The Modelica Reference FMU of the same unit and FMI version.
+    Reference,
+}
+
+/// One row of the table: a call sequence on one of our units and its baseline.
+struct Row {
+    id: String,
+    what: String,
+    unit: &'static str,
+    fmi: Fmi,
+    calls: Calls,
+    baseline: Baseline,
+}
+
+/// VanDerPol's outputs (and states).
+const X: &[&str] = &["x0", "x1"];
+
+/// The VanDerPol rows of one FMI version: the co-simulation step (h = 0.01, one Euler step of
+/// the unit) and fmpy's Euler step of Model Exchange, whole and in parts.
+fn van_der_pol_rows(fmi: Fmi) -> Vec<Row> {
+    let (v, get, states, derivatives) = match fmi {
+        Fmi::V2 => ("fmi2", "GetReal", "SetContinuousStates", "GetDerivatives"),
+        Fmi::V3 => (
+            "fmi3",
+            "GetFloat64",
+            "SetContinuousStates",
+            "GetContinuousStateDerivatives",
+        ),
+    };
+    let calls = |sequence, states| Calls {
+        sequence,
+        h: 0.01,
+        states,
+        indicators: 0,
+        inputs: &[],
+        du: 0.0,
+        outputs: if states == 0 { X } else { &[] },
+        warm_up: 100,
+        steps: 10_000,
+    };
+    let first3 = format!("{v}SetTime + {v}{states}(2) + {v}{derivatives}");
+    [
+        (
+            "cs-step-get",
+            format!("CS: {v}DoStep(h = 0.01) + {v}{get}(x0, x1)"),
+            calls("cs-step-get", 0),
+        ),
+        (
+            "cs-step",
+            format!("CS: {v}DoStep alone"),
+            calls("cs-step", 0),
+        ),
+        (
+            "cs-get",
+            format!("CS: {v}{get}(x0, x1) alone"),
+            calls("cs-get", 0),
+        ),
+        (
+            "me-euler",
+            format!(
+                "ME, fmpy's Euler step: {first3} + {v}GetEventIndicators(0) + {v}CompletedIntegratorStep"
+            ),
+            calls("me-euler", 2),
+        ),
+        (
+            "me-first3",
+            format!("ME: {first3}"),
+            calls("me-first3", 2),
+        ),
+    ]
+    .into_iter()
+    .map(|(id, what, calls)| Row {
+        id: format!("{v}-{id}"),
+        what: format!("VanDerPol {what}"),
+        unit: "VanDerPol",
+        fmi,
+        calls,
+        baseline: Baseline::Reference,
+    })
+    .collect()
+}
+
+/// Every row, FMI 2.0 first; the FMI 3.0 rows count our unit once `<fmu3-dir>/VanDerPol.fmu`
+/// exists.
+fn rows() -> Vec<Row> {
+    let mut rows = van_der_pol_rows(Fmi::V2);
+    rows.extend(van_der_pol_rows(Fmi::V3));
+    rows
+}
+
+/// Where the units of each side are.
+struct Places {
+    fmu_dir: PathBuf,
+    fmu3_dir: PathBuf,
+    checkers: PathBuf,
+}
+
+impl Places {
+    fn ours(&self, row: &Row) -> PathBuf {
+        let dir = match row.fmi {
+            Fmi::V2 => &self.fmu_dir,
+            Fmi::V3 => &self.fmu3_dir,
+        };
+        dir.join(format!("{}.fmu", row.unit))
+    }
+
+    fn reference(&self, row: &Row) -> PathBuf {
+        let dir = match row.fmi {
+            Fmi::V2 => "reference-fmus",
+            Fmi::V3 => "reference-fmus-fmi3",
+        };
+        self.checkers.join(dir).join(format!("{}.fmu", row.unit))
+    }
+}
+
+/// The third-party tools folder: `FMI_CHECKERS`, else `<workspace>/../shared/tools/fmi-checkers`
+/// (testkit's rule).
+fn default_checkers() -> PathBuf {
+    std::env::var_os("FMI_CHECKERS")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| {
+            crate::cargo_build::workspace_root().join("../shared/tools/fmi-checkers")
+        })
+}
+
+/// The counts of one row; `None` where the side's unit does not exist.
+struct Measured {
+    ours: Option<Count>,
+    baseline: Option<Count>,
+    harness: Count,
+}
+
+/// The units opened so far, by path (each is unpacked once per run).
+#[derive(Default)]
+struct Opened(HashMap<PathBuf, Binary>);
+
+impl Opened {
+    /// The unit at `path`, or `None` if there is no such file.
+    fn get(&mut self, path: &Path, fmi: Fmi) -> Result<Option<&Binary>> {
+        if !path.is_file() {
+            return Ok(None);
+        }
+        if !self.0.contains_key(path) {
+            self.0.insert(path.to_owned(), Binary::open(path, fmi)?);
+        }
+        Ok(self.0.get(path))
+    }
+}
+
+pub fn run(args: &CallsArgs, fmu_dir: &Path) -> Result<()> {
+    let target = crate::cargo_build::target_dir();
+    let out = args
+        .calls_out
+        .clone()
+        .unwrap_or_else(|| target.join("bench-calls"));
+    let places = Places {
+        fmu_dir: fmu_dir.to_owned(),
+        fmu3_dir: args.fmu3_dir.clone().unwrap_or_else(|| target.join("fmu3")),
+        checkers: args.checkers.clone().unwrap_or_else(default_checkers),
+    };
+    let profiles = out.join("profiles");
+    std::fs::create_dir_all(&profiles)
+        .with_context(|| format!("cannot create {}", profiles.display()))?;
+    let harness = Harness::compile(&out)?;
+    let rows = rows();
+    println!("fmu-build bench --calls: instructions per step under callgrind");
+    let mut opened = Opened::default();
+    let mut measured = Vec::new();
+    for row in &rows {
+        measured.push(measure(row, &places, &mut opened, &harness, &profiles)?);
+    }
+    println!("\n{}", table(&rows, &measured));
+    println!("callgrind's profiles: {}", profiles.display());
+    Ok(())
+}
+
+/// Counts one row: our unit, its baseline and the harness alone, and checks that our unit and
+/// its baseline end with the same values.
+fn measure(
+    row: &Row,
+    places: &Places,
+    opened: &mut Opened,
+    harness: &Harness,
+    profiles: &Path,
+) -> Result<Measured> {
+    let profile = |side: &str| profiles.join(format!("{}.{side}.out", row.id));
+    let ours = opened
+        .get(&places.ours(row), row.fmi)?
+        .map(|unit| harness.count(row.fmi, Some(unit), &row.calls, &profile("ours")))
+        .transpose()?;
+    let baseline = match row.baseline {
+        Baseline::Reference => opened
+            .get(&places.reference(row), row.fmi)?
+            .map(|unit| harness.count(row.fmi, Some(unit), &row.calls, &profile("reference")))
+            .transpose()?,
+    };
+    let alone = harness.count(row.fmi, None, &row.calls, &profile("harness"))?;
+    let mut same = String::new();
+    if let (Some(a), Some(b)) = (&ours, &baseline) {
+        let d = super::max_abs_difference(&a.values, &b.values);
+        if d > super::SAME_END_STATE {
+            bail!(
+                "{}: our unit ends at {:?}, its baseline at {:?}: not the same work",
+                row.id,
+                a.values,
+                b.values
+            );
+        }
+        same = format!(" (end values {d:e} apart)");
+    }
+    let show = |c: &Option<Count>| {
+        c.as_ref()
+            .map_or("-".into(), |c| format!("{:.1}", c.per_step))
+    };
+    println!(
+        "  {}: ours {}, baseline {}, harness alone {:.1} instructions per step{same}",
+        row.id,
+        show(&ours),
+        show(&baseline),
+        alone.per_step
+    );
+    Ok(Measured {
+        ours,
+        baseline,
+        harness: alone,
+    })
+}
+
+/// The table, as Markdown.
+fn table(rows: &[Row], measured: &[Measured]) -> String {
+    use std::fmt::Write as _;
+    let mut s = String::from(
+        "| row | calls per step | ours | against | ratio | ours - against | harness alone |\n\
+         |---|---|---|---|---|---|---|\n",
+    );
+    for (row, m) in rows.iter().zip(measured) {
+        let count = |c: &Option<Count>| {
+            c.as_ref()
+                .map_or("-".into(), |c| format!("{:.0}", c.per_step))
+        };
+        let against = match (&m.baseline, row.baseline) {
+            (None, _) => "-".into(),
+            (Some(_), Baseline::Reference) => format!("{} (Reference FMU)", count(&m.baseline)),
+        };
+        let (ratio, difference) = match (&m.ours, &m.baseline) {
+            (Some(a), Some(b)) => (
+                format!("{:.3}", a.per_step / b.per_step),
+                format!("{:+.0}", a.per_step - b.per_step),
+            ),
+            _ => ("-".into(), "-".into()),
+        };
+        let ours = match &m.ours {
+            Some(_) => count(&m.ours),
+            None => format!("- (no {} {}.fmu yet)", row.fmi.label(), row.unit),
+        };
+        let _ = writeln!(
+            s,
+            "| {} | {} {} | {ours} | {against} | {ratio} | {difference} | {:.0} |",
+            row.id,
+            row.fmi.label(),
+            row.what,
+            m.harness.per_step
+        );
+    }
+    s
+}
