@@ -15,7 +15,7 @@
 //! - instructions per step under callgrind (`--callgrind`): the plant's RK4 step, the in-process
 //!   loop step and the master's step, as (total(N2) - total(N1)) / (N2 - N1);
 //! - `--calls`, on its own: instructions per step of single FMI call sequences against the
-//!   Modelica Reference FMUs ([`calls`]).
+//!   Modelica Reference FMUs and the in-process step ([`calls`]).
 
 mod calls;
 
@@ -107,8 +107,8 @@ pub struct BenchArgs {
     #[arg(long, hide = true)]
     pub memory_child: Option<usize>,
     /// Measure only the instructions per step of single FMI call sequences under callgrind:
-    /// our units against the Modelica Reference FMUs (docs/PERFORMANCE.md, "Instructions per
-    /// call").
+    /// our units against the Modelica Reference FMUs and against their in-process step
+    /// (docs/PERFORMANCE.md, "Instructions per call").
     #[arg(long)]
     pub calls: bool,
     #[command(flatten)]
@@ -338,6 +338,9 @@ pub fn run(args: &BenchArgs) -> Result<()> {
         .unwrap_or_else(|| target_dir().join("fmu"));
     if let Some(spec) = &args.count_steps {
         return count_steps(spec, &fmu_dir);
+    }
+    if let Some(spec) = &args.calls_args.calls_child {
+        return calls::child(spec);
     }
     if args.calls {
         return calls::run(&args.calls_args, &fmu_dir);

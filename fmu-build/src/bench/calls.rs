@@ -2,16 +2,22 @@
 //! (issue 27). A C harness (`fmu-build/bench-calls/harness.c`) loads a unit binary through the
 //! C ABI and repeats one call sequence; callgrind counts its measured loop only. Our VanDerPol
 //! is compared with the Modelica Reference FMU's (C, -O2: the same model, calls and checks of
-//! the call sequence), FMI 2.0 and 3.0.
+//! the call sequence), FMI 2.0 and 3.0; the paper loop's units with their `robotarm` step
+//! called in-process ([`in_process`]), so that the difference is the FMI layer's cost per step.
 //! Each row also counts the harness's own loop on stub functions. Instruction counts do not
 //! depend on the machine's load: the same binaries give the same counts run after run.
 
 mod harness;
+mod in_process;
 
 use anyhow::{Context, Result, bail};
 use harness::{Binary, Calls, Count, Fmi, Harness};
+use in_process::Kind;
 use std::collections::HashMap;
+use std::ffi::OsString;
 use std::path::{Path, PathBuf};
+
+pub use in_process::child;
 
 #[derive(clap::Args, Default)]
 pub struct CallsArgs {
@@ -27,6 +33,9 @@ pub struct CallsArgs {
     /// [default: <target>/bench-calls].
     #[arg(long)]
     pub calls_out: Option<PathBuf>,
+    /// Internal (the in-process callgrind child): `KIND:H:WARM:STEPS:DU`.
+    #[arg(long, hide = true)]
+    pub calls_child: Option<String>,
 }
 
 /// What a row's count is compared with.
@@ -34,6 +43,8 @@ pub struct CallsArgs {
 enum Baseline {
     /// The Modelica Reference FMU of the same unit and FMI version.
     Reference,
+    /// The same step of the `robotarm` model, called in-process.
+    InProcess(Kind),
 }
 
 /// One row of the table: a call sequence on one of our units and its baseline.
@@ -48,6 +59,8 @@ struct Row {
 
 /// VanDerPol's outputs (and states).
 const X: &[&str] = &["x0", "x1"];
+const Q_DQ: &[&str] = &["q[1]", "q[2]", "q[3]", "dq[1]", "dq[2]", "dq[3]"];
+const TAU: &[&str] = &["tau[1]", "tau[2]", "tau[3]"];
 
 /// The VanDerPol rows of one FMI version: the co-simulation step (h = 0.01, one Euler step of
 /// the unit) and fmpy's Euler step of Model Exchange, whole and in parts.
@@ -114,10 +127,64 @@ fn van_der_pol_rows(fmi: Fmi) -> Vec<Row> {
     .collect()
 }
 
+/// The paper loop's units (1 ms steps) against their in-process step.
+fn paper_rows() -> Vec<Row> {
+    let calls = |sequence, inputs, du, outputs| Calls {
+        sequence,
+        h: 1e-3,
+        states: 0,
+        indicators: 0,
+        inputs,
+        du,
+        outputs,
+        warm_up: 100,
+        steps: 2_000,
+    };
+    let row = |id: &str, what: &str, unit, calls, kind| Row {
+        id: id.into(),
+        what: what.into(),
+        unit,
+        fmi: Fmi::V2,
+        calls,
+        baseline: Baseline::InProcess(kind),
+    };
+    vec![
+        row(
+            "arm-step-get",
+            "RobotArm3 CS: fmi2DoStep(1 ms) + fmi2GetReal(q, dq), tau held at 0; in-process Arm::step",
+            "RobotArm3",
+            calls("cs-step-get", &[], 0.0, Q_DQ),
+            Kind::Plant,
+        ),
+        row(
+            "arm-set-step-get",
+            "RobotArm3 CS: fmi2SetReal(tau) + fmi2DoStep + fmi2GetReal(q, dq); in-process Arm::step",
+            "RobotArm3",
+            calls("cs-set-step-get", TAU, 1e-3, Q_DQ),
+            Kind::PlantTorque,
+        ),
+        row(
+            "rbf-set-get-step",
+            "RbfSmc: fmi2SetReal(q, dq) + fmi2GetReal(tau) + fmi2DoStep (the master's order); in-process Controller::step",
+            "RbfSmc",
+            calls("cs-set-get-step", Q_DQ, 1e-5, TAU),
+            Kind::Rbf,
+        ),
+        row(
+            "rbf-set-step-get",
+            "RbfSmc: fmi2SetReal(q, dq) + fmi2DoStep + fmi2GetReal(tau) (the get after the step evaluates the network again); in-process Controller::step",
+            "RbfSmc",
+            calls("cs-set-step-get", Q_DQ, 1e-5, TAU),
+            Kind::Rbf,
+        ),
+    ]
+}
+
 /// Every row, FMI 2.0 first; the FMI 3.0 rows count our unit once `<fmu3-dir>/VanDerPol.fmu`
 /// exists.
 fn rows() -> Vec<Row> {
     let mut rows = van_der_pol_rows(Fmi::V2);
+    rows.extend(paper_rows());
     rows.extend(van_der_pol_rows(Fmi::V3));
     rows
 }
@@ -227,6 +294,9 @@ fn measure(
             .get(&places.reference(row), row.fmi)?
             .map(|unit| harness.count(row.fmi, Some(unit), &row.calls, &profile("reference")))
             .transpose()?,
+        Baseline::InProcess(kind) => {
+            Some(in_process_count(kind, &row.calls, &profile("in-process"))?)
+        }
     };
     let alone = harness.count(row.fmi, None, &row.calls, &profile("harness"))?;
     let mut same = String::new();
@@ -260,6 +330,23 @@ fn measure(
     })
 }
 
+/// This binary's `--calls-child` under callgrind.
+fn in_process_count(kind: Kind, calls: &Calls, profile: &Path) -> Result<Count> {
+    let args: Vec<OsString> = vec![
+        "bench".into(),
+        "--calls-child".into(),
+        kind.spec(calls.h, calls.warm_up, calls.steps, calls.du)
+            .into(),
+    ];
+    harness::callgrind(
+        &std::env::current_exe()?,
+        &args,
+        in_process::MEASURED,
+        calls.steps,
+        profile,
+    )
+}
+
 /// The table, as Markdown.
 fn table(rows: &[Row], measured: &[Measured]) -> String {
     use std::fmt::Write as _;
@@ -275,6 +362,7 @@ fn table(rows: &[Row], measured: &[Measured]) -> String {
         let against = match (&m.baseline, row.baseline) {
             (None, _) => "-".into(),
             (Some(_), Baseline::Reference) => format!("{} (Reference FMU)", count(&m.baseline)),
+            (Some(_), Baseline::InProcess(_)) => format!("{} (in-process)", count(&m.baseline)),
         };
         let (ratio, difference) = match (&m.ours, &m.baseline) {
             (Some(a), Some(b)) => (
