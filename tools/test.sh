@@ -12,7 +12,8 @@ step "system packages"
 missing=()
 command -v xmllint >/dev/null || missing+=(libxml2-utils)     # XSD validation of our XML
 ls /usr/lib/llvm-*/lib/libclang.so >/dev/null 2>&1 || missing+=(libclang-dev)  # bindgen in the `fmi` crate
-command -v valgrind >/dev/null || missing+=(valgrind)
+command -v valgrind >/dev/null || missing+=(valgrind)  # memcheck; callgrind counts call costs (bench --calls)
+command -v cc >/dev/null || missing+=(gcc)              # compiles the call-cost harness, fmu-build/bench-calls/
 if [ ${#missing[@]} -gt 0 ]; then
   apt-get update -qq
   DEBIAN_FRONTEND=noninteractive apt-get install -y -qq "${missing[@]}" >/dev/null

@@ -19,8 +19,19 @@ use std::path::{Path, PathBuf};
 
 pub use in_process::child;
 
+/// The rows whose ratio has reached [`GUARD`]: `--check` (which the test command runs, through
+/// `fmu-build/tests/call_costs.rs`) fails when one of them rises above it again. Add a row's
+/// id here once its ratio is met.
+pub const GUARDED: &[&str] = &["fmi2-cs-get"];
+
+/// The ratio a guarded row may not exceed.
+pub const GUARD: f64 = 1.00;
+
 #[derive(clap::Args, Default)]
 pub struct CallsArgs {
+    /// With --calls: measure only the guarded rows and fail if a ratio is above 1.00.
+    #[arg(long, requires = "calls")]
+    pub check: bool,
     /// The third-party tools folder holding reference-fmus/ and reference-fmus-fmi3/
     /// [default: FMI_CHECKERS, else <workspace>/../shared/tools/fmi-checkers].
     #[arg(long)]
@@ -231,6 +242,12 @@ struct Measured {
     harness: Count,
 }
 
+impl Measured {
+    fn ratio(&self) -> Option<f64> {
+        Some(self.ours.as_ref()?.per_step / self.baseline.as_ref()?.per_step)
+    }
+}
+
 /// The units opened so far, by path (each is unpacked once per run).
 #[derive(Default)]
 struct Opened(HashMap<PathBuf, Binary>);
@@ -263,15 +280,57 @@ pub fn run(args: &CallsArgs, fmu_dir: &Path) -> Result<()> {
     std::fs::create_dir_all(&profiles)
         .with_context(|| format!("cannot create {}", profiles.display()))?;
     let harness = Harness::compile(&out)?;
-    let rows = rows();
-    println!("fmu-build bench --calls: instructions per step under callgrind");
+    let rows: Vec<Row> = rows()
+        .into_iter()
+        .filter(|r| !args.check || GUARDED.contains(&r.id.as_str()))
+        .collect();
+    if let Some(id) = GUARDED.iter().find(|id| !rows.iter().any(|r| r.id == **id)) {
+        bail!("the guarded row {id} is not a row of the table");
+    }
+    println!(
+        "fmu-build bench --calls: instructions per step under callgrind, {}",
+        if args.check {
+            "the guarded rows"
+        } else {
+            "every row"
+        }
+    );
     let mut opened = Opened::default();
     let mut measured = Vec::new();
     for row in &rows {
-        measured.push(measure(row, &places, &mut opened, &harness, &profiles)?);
+        let m = measure(row, &places, &mut opened, &harness, &profiles)?;
+        if args.check {
+            // A guarded row needs both sides.
+            if m.ours.is_none() {
+                bail!("guarded row {}: no {}", row.id, places.ours(row).display());
+            }
+            if m.baseline.is_none() {
+                bail!(
+                    "guarded row {}: no {}",
+                    row.id,
+                    places.reference(row).display()
+                );
+            }
+        }
+        measured.push(m);
     }
     println!("\n{}", table(&rows, &measured));
     println!("callgrind's profiles: {}", profiles.display());
+    let over: Vec<String> = rows
+        .iter()
+        .zip(&measured)
+        .filter(|(row, _)| GUARDED.contains(&row.id.as_str()))
+        .filter_map(|(row, m)| {
+            let ratio = m.ratio()?;
+            (ratio > GUARD).then(|| format!("{} ({ratio:.3})", row.id))
+        })
+        .collect();
+    if !over.is_empty() {
+        bail!(
+            "guarded rows above {GUARD:.2}: {} (see fmu-build/src/bench/calls.rs, GUARDED)",
+            over.join(", ")
+        );
+    }
     Ok(())
 }
 
@@ -371,13 +430,18 @@ fn table(rows: &[Row], measured: &[Measured]) -> String {
             ),
             _ => ("-".into(), "-".into()),
         };
+        let guard = if GUARDED.contains(&row.id.as_str()) {
+            format!(" (guarded: <= {GUARD:.2})")
+        } else {
+            String::new()
+        };
         let ours = match &m.ours {
             Some(_) => count(&m.ours),
             None => format!("- (no {} {}.fmu yet)", row.fmi.label(), row.unit),
         };
         let _ = writeln!(
             s,
-            "| {} | {} {} | {ours} | {against} | {ratio} | {difference} | {:.0} |",
+            "| {} | {} {} | {ours} | {against} | {ratio}{guard} | {difference} | {:.0} |",
             row.id,
             row.fmi.label(),
             row.what,
