@@ -1,0 +1,452 @@
+//! `fmu-build bench --calls`: instructions per step of FMI call sequences under callgrind
+//! (issue 27). A C harness (`fmu-build/bench-calls/harness.c`) loads a unit binary through the
+//! C ABI and repeats one call sequence; callgrind counts its measured loop only. Our VanDerPol
+//! is compared with the Modelica Reference FMU's (C, -O2: the same model, calls and checks of
+//! the call sequence), FMI 2.0 and 3.0; the paper loop's units with their `robotarm` step
+//! called in-process ([`in_process`]), so that the difference is the FMI layer's cost per step.
+//! Each row also counts the harness's own loop on stub functions. Instruction counts do not
+//! depend on the machine's load: the same binaries give the same counts run after run.
+
+mod harness;
+mod in_process;
+
+use anyhow::{Context, Result, bail};
+use harness::{Binary, Calls, Count, Fmi, Harness};
+use in_process::Kind;
+use std::collections::HashMap;
+use std::ffi::OsString;
+use std::path::{Path, PathBuf};
+
+pub use in_process::child;
+
+/// The rows whose ratio has reached [`GUARD`]: `--check` (which the test command runs, through
+/// `fmu-build/tests/call_costs.rs`) fails when one of them rises above it again. Add a row's
+/// id here once its ratio is met.
+pub const GUARDED: &[&str] = &["fmi2-cs-get"];
+
+/// The ratio a guarded row may not exceed.
+pub const GUARD: f64 = 1.00;
+
+#[derive(clap::Args, Default)]
+pub struct CallsArgs {
+    /// With --calls: measure only the guarded rows and fail if a ratio is above 1.00.
+    #[arg(long, requires = "calls")]
+    pub check: bool,
+    /// The third-party tools folder holding reference-fmus/ and reference-fmus-fmi3/
+    /// [default: FMI_CHECKERS, else <workspace>/../shared/tools/fmi-checkers].
+    #[arg(long)]
+    pub checkers: Option<PathBuf>,
+    /// Folder of our FMI 3.0 units; a row of a unit not there is measured on the Reference FMU
+    /// only [default: <target>/fmu3].
+    #[arg(long)]
+    pub fmu3_dir: Option<PathBuf>,
+    /// Where the harness is compiled and callgrind's profiles are kept
+    /// [default: <target>/bench-calls].
+    #[arg(long)]
+    pub calls_out: Option<PathBuf>,
+    /// Internal (the in-process callgrind child): `KIND:H:WARM:STEPS:DU`.
+    #[arg(long, hide = true)]
+    pub calls_child: Option<String>,
+}
+
+/// What a row's count is compared with.
+#[derive(Clone, Copy)]
+enum Baseline {
+    /// The Modelica Reference FMU of the same unit and FMI version.
+    Reference,
+    /// The same step of the `robotarm` model, called in-process.
+    InProcess(Kind),
+}
+
+/// One row of the table: a call sequence on one of our units and its baseline.
+struct Row {
+    id: String,
+    what: String,
+    unit: &'static str,
+    fmi: Fmi,
+    calls: Calls,
+    baseline: Baseline,
+}
+
+/// VanDerPol's outputs (and states).
+const X: &[&str] = &["x0", "x1"];
+const Q_DQ: &[&str] = &["q[1]", "q[2]", "q[3]", "dq[1]", "dq[2]", "dq[3]"];
+const TAU: &[&str] = &["tau[1]", "tau[2]", "tau[3]"];
+
+/// The VanDerPol rows of one FMI version: the co-simulation step (h = 0.01, one Euler step of
+/// the unit) and fmpy's Euler step of Model Exchange, whole and in parts.
+fn van_der_pol_rows(fmi: Fmi) -> Vec<Row> {
+    let (v, get, states, derivatives) = match fmi {
+        Fmi::V2 => ("fmi2", "GetReal", "SetContinuousStates", "GetDerivatives"),
+        Fmi::V3 => (
+            "fmi3",
+            "GetFloat64",
+            "SetContinuousStates",
+            "GetContinuousStateDerivatives",
+        ),
+    };
+    let calls = |sequence, states| Calls {
+        sequence,
+        h: 0.01,
+        states,
+        indicators: 0,
+        inputs: &[],
+        du: 0.0,
+        outputs: if states == 0 { X } else { &[] },
+        warm_up: 100,
+        steps: 10_000,
+    };
+    let first3 = format!("{v}SetTime + {v}{states}(2) + {v}{derivatives}");
+    [
+        (
+            "cs-step-get",
+            format!("CS: {v}DoStep(h = 0.01) + {v}{get}(x0, x1)"),
+            calls("cs-step-get", 0),
+        ),
+        (
+            "cs-step",
+            format!("CS: {v}DoStep alone"),
+            calls("cs-step", 0),
+        ),
+        (
+            "cs-get",
+            format!("CS: {v}{get}(x0, x1) alone"),
+            calls("cs-get", 0),
+        ),
+        (
+            "me-euler",
+            format!(
+                "ME, fmpy's Euler step: {first3} + {v}GetEventIndicators(0) + {v}CompletedIntegratorStep"
+            ),
+            calls("me-euler", 2),
+        ),
+        (
+            "me-first3",
+            format!("ME: {first3}"),
+            calls("me-first3", 2),
+        ),
+    ]
+    .into_iter()
+    .map(|(id, what, calls)| Row {
+        id: format!("{v}-{id}"),
+        what: format!("VanDerPol {what}"),
+        unit: "VanDerPol",
+        fmi,
+        calls,
+        baseline: Baseline::Reference,
+    })
+    .collect()
+}
+
+/// The paper loop's units (1 ms steps) against their in-process step.
+fn paper_rows() -> Vec<Row> {
+    let calls = |sequence, inputs, du, outputs| Calls {
+        sequence,
+        h: 1e-3,
+        states: 0,
+        indicators: 0,
+        inputs,
+        du,
+        outputs,
+        warm_up: 100,
+        steps: 2_000,
+    };
+    let row = |id: &str, what: &str, unit, calls, kind| Row {
+        id: id.into(),
+        what: what.into(),
+        unit,
+        fmi: Fmi::V2,
+        calls,
+        baseline: Baseline::InProcess(kind),
+    };
+    vec![
+        row(
+            "arm-step-get",
+            "RobotArm3 CS: fmi2DoStep(1 ms) + fmi2GetReal(q, dq), tau held at 0; in-process Arm::step",
+            "RobotArm3",
+            calls("cs-step-get", &[], 0.0, Q_DQ),
+            Kind::Plant,
+        ),
+        row(
+            "arm-set-step-get",
+            "RobotArm3 CS: fmi2SetReal(tau) + fmi2DoStep + fmi2GetReal(q, dq); in-process Arm::step",
+            "RobotArm3",
+            calls("cs-set-step-get", TAU, 1e-3, Q_DQ),
+            Kind::PlantTorque,
+        ),
+        row(
+            "rbf-set-get-step",
+            "RbfSmc: fmi2SetReal(q, dq) + fmi2GetReal(tau) + fmi2DoStep (the master's order); in-process Controller::step",
+            "RbfSmc",
+            calls("cs-set-get-step", Q_DQ, 1e-5, TAU),
+            Kind::Rbf,
+        ),
+        row(
+            "rbf-set-step-get",
+            "RbfSmc: fmi2SetReal(q, dq) + fmi2DoStep + fmi2GetReal(tau) (the get after the step evaluates the network again); in-process Controller::step",
+            "RbfSmc",
+            calls("cs-set-step-get", Q_DQ, 1e-5, TAU),
+            Kind::Rbf,
+        ),
+    ]
+}
+
+/// Every row, FMI 2.0 first; the FMI 3.0 rows count our unit once `<fmu3-dir>/VanDerPol.fmu`
+/// exists.
+fn rows() -> Vec<Row> {
+    let mut rows = van_der_pol_rows(Fmi::V2);
+    rows.extend(paper_rows());
+    rows.extend(van_der_pol_rows(Fmi::V3));
+    rows
+}
+
+/// Where the units of each side are.
+struct Places {
+    fmu_dir: PathBuf,
+    fmu3_dir: PathBuf,
+    checkers: PathBuf,
+}
+
+impl Places {
+    fn ours(&self, row: &Row) -> PathBuf {
+        let dir = match row.fmi {
+            Fmi::V2 => &self.fmu_dir,
+            Fmi::V3 => &self.fmu3_dir,
+        };
+        dir.join(format!("{}.fmu", row.unit))
+    }
+
+    fn reference(&self, row: &Row) -> PathBuf {
+        let dir = match row.fmi {
+            Fmi::V2 => "reference-fmus",
+            Fmi::V3 => "reference-fmus-fmi3",
+        };
+        self.checkers.join(dir).join(format!("{}.fmu", row.unit))
+    }
+}
+
+/// The third-party tools folder: `FMI_CHECKERS`, else `<workspace>/../shared/tools/fmi-checkers`
+/// (testkit's rule).
+fn default_checkers() -> PathBuf {
+    std::env::var_os("FMI_CHECKERS")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| {
+            crate::cargo_build::workspace_root().join("../shared/tools/fmi-checkers")
+        })
+}
+
+/// The counts of one row; `None` where the side's unit does not exist.
+struct Measured {
+    ours: Option<Count>,
+    baseline: Option<Count>,
+    harness: Count,
+}
+
+impl Measured {
+    fn ratio(&self) -> Option<f64> {
+        Some(self.ours.as_ref()?.per_step / self.baseline.as_ref()?.per_step)
+    }
+}
+
+/// The units opened so far, by path (each is unpacked once per run).
+#[derive(Default)]
+struct Opened(HashMap<PathBuf, Binary>);
+
+impl Opened {
+    /// The unit at `path`, or `None` if there is no such file.
+    fn get(&mut self, path: &Path, fmi: Fmi) -> Result<Option<&Binary>> {
+        if !path.is_file() {
+            return Ok(None);
+        }
+        if !self.0.contains_key(path) {
+            self.0.insert(path.to_owned(), Binary::open(path, fmi)?);
+        }
+        Ok(self.0.get(path))
+    }
+}
+
+pub fn run(args: &CallsArgs, fmu_dir: &Path) -> Result<()> {
+    let target = crate::cargo_build::target_dir();
+    let out = args
+        .calls_out
+        .clone()
+        .unwrap_or_else(|| target.join("bench-calls"));
+    let places = Places {
+        fmu_dir: fmu_dir.to_owned(),
+        fmu3_dir: args.fmu3_dir.clone().unwrap_or_else(|| target.join("fmu3")),
+        checkers: args.checkers.clone().unwrap_or_else(default_checkers),
+    };
+    let profiles = out.join("profiles");
+    std::fs::create_dir_all(&profiles)
+        .with_context(|| format!("cannot create {}", profiles.display()))?;
+    let harness = Harness::compile(&out)?;
+    let rows: Vec<Row> = rows()
+        .into_iter()
+        .filter(|r| !args.check || GUARDED.contains(&r.id.as_str()))
+        .collect();
+    if let Some(id) = GUARDED.iter().find(|id| !rows.iter().any(|r| r.id == **id)) {
+        bail!("the guarded row {id} is not a row of the table");
+    }
+    println!(
+        "fmu-build bench --calls: instructions per step under callgrind, {}",
+        if args.check {
+            "the guarded rows"
+        } else {
+            "every row"
+        }
+    );
+    let mut opened = Opened::default();
+    let mut measured = Vec::new();
+    for row in &rows {
+        let m = measure(row, &places, &mut opened, &harness, &profiles)?;
+        if args.check {
+            // A guarded row needs both sides.
+            if m.ours.is_none() {
+                bail!("guarded row {}: no {}", row.id, places.ours(row).display());
+            }
+            if m.baseline.is_none() {
+                bail!(
+                    "guarded row {}: no {}",
+                    row.id,
+                    places.reference(row).display()
+                );
+            }
+        }
+        measured.push(m);
+    }
+    println!("\n{}", table(&rows, &measured));
+    println!("callgrind's profiles: {}", profiles.display());
+    let over: Vec<String> = rows
+        .iter()
+        .zip(&measured)
+        .filter(|(row, _)| GUARDED.contains(&row.id.as_str()))
+        .filter_map(|(row, m)| {
+            let ratio = m.ratio()?;
+            (ratio > GUARD).then(|| format!("{} ({ratio:.3})", row.id))
+        })
+        .collect();
+    if !over.is_empty() {
+        bail!(
+            "guarded rows above {GUARD:.2}: {} (see fmu-build/src/bench/calls.rs, GUARDED)",
+            over.join(", ")
+        );
+    }
+    Ok(())
+}
+
+/// Counts one row: our unit, its baseline and the harness alone, and checks that our unit and
+/// its baseline end with the same values.
+fn measure(
+    row: &Row,
+    places: &Places,
+    opened: &mut Opened,
+    harness: &Harness,
+    profiles: &Path,
+) -> Result<Measured> {
+    let profile = |side: &str| profiles.join(format!("{}.{side}.out", row.id));
+    let ours = opened
+        .get(&places.ours(row), row.fmi)?
+        .map(|unit| harness.count(row.fmi, Some(unit), &row.calls, &profile("ours")))
+        .transpose()?;
+    let baseline = match row.baseline {
+        Baseline::Reference => opened
+            .get(&places.reference(row), row.fmi)?
+            .map(|unit| harness.count(row.fmi, Some(unit), &row.calls, &profile("reference")))
+            .transpose()?,
+        Baseline::InProcess(kind) => {
+            Some(in_process_count(kind, &row.calls, &profile("in-process"))?)
+        }
+    };
+    let alone = harness.count(row.fmi, None, &row.calls, &profile("harness"))?;
+    let mut same = String::new();
+    if let (Some(a), Some(b)) = (&ours, &baseline) {
+        let d = super::max_abs_difference(&a.values, &b.values);
+        if d > super::SAME_END_STATE {
+            bail!(
+                "{}: our unit ends at {:?}, its baseline at {:?}: not the same work",
+                row.id,
+                a.values,
+                b.values
+            );
+        }
+        same = format!(" (end values {d:e} apart)");
+    }
+    let show = |c: &Option<Count>| {
+        c.as_ref()
+            .map_or("-".into(), |c| format!("{:.1}", c.per_step))
+    };
+    println!(
+        "  {}: ours {}, baseline {}, harness alone {:.1} instructions per step{same}",
+        row.id,
+        show(&ours),
+        show(&baseline),
+        alone.per_step
+    );
+    Ok(Measured {
+        ours,
+        baseline,
+        harness: alone,
+    })
+}
+
+/// This binary's `--calls-child` under callgrind.
+fn in_process_count(kind: Kind, calls: &Calls, profile: &Path) -> Result<Count> {
+    let args: Vec<OsString> = vec![
+        "bench".into(),
+        "--calls-child".into(),
+        kind.spec(calls.h, calls.warm_up, calls.steps, calls.du)
+            .into(),
+    ];
+    harness::callgrind(
+        &std::env::current_exe()?,
+        &args,
+        in_process::MEASURED,
+        calls.steps,
+        profile,
+    )
+}
+
+/// The table, as Markdown.
+fn table(rows: &[Row], measured: &[Measured]) -> String {
+    use std::fmt::Write as _;
+    let mut s = String::from(
+        "| row | calls per step | ours | against | ratio | ours - against | harness alone |\n\
+         |---|---|---|---|---|---|---|\n",
+    );
+    for (row, m) in rows.iter().zip(measured) {
+        let count = |c: &Option<Count>| {
+            c.as_ref()
+                .map_or("-".into(), |c| format!("{:.0}", c.per_step))
+        };
+        let against = match (&m.baseline, row.baseline) {
+            (None, _) => "-".into(),
+            (Some(_), Baseline::Reference) => format!("{} (Reference FMU)", count(&m.baseline)),
+            (Some(_), Baseline::InProcess(_)) => format!("{} (in-process)", count(&m.baseline)),
+        };
+        let (ratio, difference) = match (&m.ours, &m.baseline) {
+            (Some(a), Some(b)) => (
+                format!("{:.3}", a.per_step / b.per_step),
+                format!("{:+.0}", a.per_step - b.per_step),
+            ),
+            _ => ("-".into(), "-".into()),
+        };
+        let guard = if GUARDED.contains(&row.id.as_str()) {
+            format!(" (guarded: <= {GUARD:.2})")
+        } else {
+            String::new()
+        };
+        let ours = match &m.ours {
+            Some(_) => count(&m.ours),
+            None => format!("- (no {} {}.fmu yet)", row.fmi.label(), row.unit),
+        };
+        let _ = writeln!(
+            s,
+            "| {} | {} {} | {ours} | {against} | {ratio}{guard} | {difference} | {:.0} |",
+            row.id,
+            row.fmi.label(),
+            row.what,
+            m.harness.per_step
+        );
+    }
+    s
+}
