@@ -51,7 +51,7 @@ cargo clippy --release --workspace --all-targets -- -D warnings
 
 step "build the FMUs (release)"
 cargo run --release -p fmu-build -- build
-export FMU_DIR=$root/target/fmu
+export FMU_DIR=$root/target/fmu FMU3_DIR=$root/target/fmu3
 # A second packaging of the same binaries into another folder: the fmpy tests check that both
 # give the same bytes (deterministic packaging; the compiled binaries are not rebuilt).
 cargo run --release -p fmu-build -- build --out target/fmu-again >/dev/null

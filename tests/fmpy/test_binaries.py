@@ -1,8 +1,12 @@
-"""The shared libraries inside the FMUs export only fmi2 symbols (all of them) and depend on
-nothing beyond the C runtime, and two builds of the same sources give the same bytes."""
+"""The shared libraries inside the FMUs export only fmi2 and fmi3 symbols (all of them) and depend
+on nothing beyond the C runtime, and two builds of the same sources give the same bytes."""
 import os
+import re
 import subprocess
 import zipfile
+from pathlib import Path
+
+import fmpy
 
 import pytest
 from fmpy import read_model_description
@@ -29,6 +33,11 @@ FMI2_ME_FUNCTIONS = {
     "fmi2GetContinuousStates", "fmi2GetNominalsOfContinuousStates", "fmi2EnterEventMode",
     "fmi2NewDiscreteStates", "fmi2EnterContinuousTimeMode", "fmi2CompletedIntegratorStep",
 }
+# Every function of FMI 3.0, as the standard's header (fmpy's copy) lists them: one binary serves
+# both versions, and importers load every fmi3 symbol.
+FMI3_HEADER = Path(fmpy.__file__).parent / "c-code" / "fmi3Functions.h"
+FMI3_FUNCTIONS = set(re.findall(r"^#define (fmi3[A-Za-z0-9]+)\s+fmi3FullName",
+                                FMI3_HEADER.read_text(), re.M))
 # The C runtime, and libgcc_s (Rust's unwinder, which glibc itself needs): see the README.
 ALLOWED_LIBRARIES = {"libc.so.6", "libm.so.6", "libpthread.so.0", "libdl.so.2", "libgcc_s.so.1",
                      "ld-linux-x86-64.so.2", "linux-vdso.so.1"}
@@ -43,12 +52,14 @@ def binary(unit, tmp_path):
 
 
 @pytest.mark.parametrize("unit", UNITS)
-def test_only_and_all_fmi2_functions_are_exported(unit, tmp_path):
+def test_only_and_all_fmi2_and_fmi3_functions_are_exported(unit, tmp_path):
     out = subprocess.run(["nm", "-D", "--defined-only", binary(unit, tmp_path)],
                          check=True, capture_output=True, text=True).stdout
     symbols = {line.split()[-1] for line in out.splitlines() if line.strip()}
     model_exchange = read_model_description(os.path.join(FMU_DIR, f"{unit}.fmu")).modelExchange
-    assert symbols == FMI2_FUNCTIONS | (FMI2_ME_FUNCTIONS if model_exchange else set())
+    assert len(FMI3_FUNCTIONS) == 75, sorted(FMI3_FUNCTIONS)
+    assert symbols == (FMI2_FUNCTIONS | FMI3_FUNCTIONS
+                       | (FMI2_ME_FUNCTIONS if model_exchange else set()))
 
 
 @pytest.mark.parametrize("unit", UNITS)
