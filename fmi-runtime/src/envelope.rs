@@ -7,7 +7,7 @@
 //! | 8 | magic `FMI2RTST` |
 //! | 4 | format version ([`FORMAT_VERSION`]) |
 //! | 2 + n | model identifier (length, UTF-8) |
-//! | 2 + n | GUID (length, UTF-8) |
+//! | 2 + n | build identity: the GUID and the state layout's fingerprint (length, UTF-8) |
 //! | 8 | payload length |
 //! | payload | the state, serialized with postcard |
 //! | 4 | CRC-32 (IEEE) of every byte before it |
@@ -16,11 +16,10 @@
 //! before looking at the payload, and the identifier and GUID against the receiving model.
 
 pub const MAGIC: [u8; 8] = *b"FMI2RTST";
-/// The layout of the envelope and of the payload: raised whenever either changes, a unit's
-/// state type included (the GUID follows modelDescription.xml only, so it cannot tell two
-/// builds with different state types apart). 2: the controllers' `reference` and the plant's
-/// `disturbance` became enumerations.
-pub const FORMAT_VERSION: u32 = 2;
+/// The layout of the envelope: raised when it changes. A unit's state type needs no raise: the
+/// build identity carries a fingerprint of the state's layout (`Table::state_identity`). 3: the
+/// identity gained that fingerprint.
+pub const FORMAT_VERSION: u32 = 3;
 /// Largest serialized state accepted (and produced): 1 GiB.
 pub const MAX_SIZE: usize = 1 << 30;
 
@@ -42,7 +41,10 @@ pub enum EnvelopeError {
     Checksum { stored: u32, computed: u32 },
     #[error("serialized state belongs to model {identifier:?}, not to this FMU")]
     ForeignModel { identifier: String },
-    #[error("serialized state was made by a different build of this FMU (GUID {guid})")]
+    #[error(
+        "serialized state was made by a different build of this FMU ({guid}: its description \
+         or its state layout differs)"
+    )]
     ForeignGuid { guid: String },
     #[error("serialized state header is not valid UTF-8")]
     BadText,

@@ -949,7 +949,7 @@ impl<T: CoSimModel> Instance<T> {
 
     /// The envelope of a state (made once per state).
     pub(crate) fn serialized(&mut self, p: usize) -> Result<&[u8], String> {
-        let guid = self.table.guid().to_string();
+        let guid = self.table.state_identity().to_string();
         let snap = self.snapshot(p)?;
         if snap.serialized.is_none() {
             let payload = postcard::to_allocvec(&snap.data)
@@ -965,7 +965,7 @@ impl<T: CoSimModel> Instance<T> {
     }
 
     pub(crate) fn deserialize(&mut self, bytes: &[u8]) -> Result<usize, String> {
-        let payload = envelope::open(bytes, T::MODEL_IDENTIFIER, self.table.guid())
+        let payload = envelope::open(bytes, T::MODEL_IDENTIFIER, self.table.state_identity())
             .map_err(|e| e.to_string())?;
         let (data, rest): (SnapshotData<T>, &[u8]) = postcard::take_from_bytes(payload)
             .map_err(|e| format!("serialized state payload cannot be read: {e}"))?;

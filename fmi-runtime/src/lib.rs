@@ -47,6 +47,7 @@ pub mod describe;
 pub use describe::TIME;
 pub mod documentation;
 pub mod envelope;
+mod fingerprint;
 pub mod fmi2;
 pub use fmi2::{c_types, ffi, ffi_me};
 pub mod fmi3;

@@ -26,6 +26,7 @@ pub struct Table<M: CoSimModel> {
     pub layout: Result<crate::arrays::Layout, String>,
     guid: OnceLock<String>,
     token: OnceLock<String>,
+    identity: OnceLock<String>,
 }
 
 impl<M: CoSimModel> Table<M> {
@@ -43,6 +44,16 @@ impl<M: CoSimModel> Table<M> {
     /// generator may itself read [`table`]).
     pub fn guid(&self) -> &str {
         self.guid.get_or_init(crate::describe::guid::<M>)
+    }
+
+    /// What a serialized FMU state of this build carries to be recognised: the GUID and the
+    /// fingerprint of the state's layout (a build with another state type, same description,
+    /// has another one).
+    pub fn state_identity(&self) -> &str {
+        self.identity.get_or_init(|| {
+            let layout = crate::fingerprint::layout(&M::new(None));
+            format!("{} layout {layout:08x}", self.guid())
+        })
     }
 
     /// The instantiationToken the FMI 3.0 description carries (computed on first use, as the
@@ -260,6 +271,7 @@ pub fn table<M: CoSimModel>() -> &'static Table<M> {
                 enum_types,
                 guid: OnceLock::new(),
                 token: OnceLock::new(),
+                identity: OnceLock::new(),
             });
             with_registry(|map| &**map.entry(id).or_insert(built) as *const (dyn Any + Send + Sync))
         }
