@@ -450,9 +450,11 @@ fn fmu_states_restore_the_model_exchange_time_and_states() {
 /// with g = 0 set after initialization has the derivatives of one initialized with g = 0.
 #[test]
 fn a_tunable_set_in_event_mode_reaches_the_derivatives() {
-    let Some(u) = me_units().into_iter().find(|u| u.model == "RobotArm3") else {
-        return; // the skip is said by models()
-    };
+    if units_missing() {
+        return;
+    }
+    let u = Unit::load("RobotArm3");
+    assert!(u.model_exchange, "RobotArm3 declares ME");
     let f = me(&u);
     let derivatives = |inst: &Inst| {
         let mut dx = vec![0.0; nx(&u)];
@@ -564,9 +566,11 @@ fn continuous_time(u: &Unit, inst: &Inst) {
 /// serialized state with impossible modes is refused.
 #[test]
 fn friction_modes_stick_break_away_and_survive_fmu_states() {
-    let Some(u) = me_units().into_iter().find(|u| u.model == "RobotArm3") else {
-        return; // the skip is said by models()
-    };
+    if units_missing() {
+        return;
+    }
+    let u = Unit::load("RobotArm3");
+    assert!(u.model_exchange, "RobotArm3 declares ME");
     let u = &u;
     let tau3 = u.vr("tau[3]");
     let inst = instance(u, Mode::Event);
