@@ -214,7 +214,7 @@ fn declared(model: &str) -> BTreeMap<String, BTreeSet<String>> {
         .collect()
 }
 
-fn check(model: &str) {
+fn check(model: &'static str) {
     if testkit::skip_without_fmus(&[model]) {
         return;
     }

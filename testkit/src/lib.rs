@@ -11,6 +11,7 @@
 //! [`mutate`]: the seeded mutations the reader fuzz tests share.
 
 use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
 
 pub mod mutate;
 
@@ -50,41 +51,126 @@ pub fn skip_tool(what: &str) -> bool {
     true
 }
 
-/// The folder of the built FMUs: `FMU_DIR`, else `<workspace>/target/fmu`.
-pub fn fmu_dir() -> PathBuf {
-    std::env::var_os("FMU_DIR")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| workspace().join("target/fmu"))
+/// The built FMUs of one folder, as a test may use them. The only way to one is through the
+/// skip-or-fail rule ([`built_units`], [`built_fmus`]): without the files it names a test
+/// skips (fails under the test command), so no test reaches a built unit without that rule.
+/// The folder is a field, not a global: each build (FMI 2.0 in `target/fmu`) has its own
+/// constructor.
+#[derive(Debug, Clone)]
+pub struct Built {
+    dir: PathBuf,
+    units: Vec<&'static str>,
+    systems: Vec<&'static str>,
 }
 
-/// What `fmu-build build` wrote into [`fmu_dir`]: the units (model identifiers) and the SSP
-/// files, from its `manifest.json`, the one registry of units outside the build itself.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Manifest {
-    pub units: Vec<&'static str>,
-    pub systems: Vec<&'static str>,
+impl Built {
+    /// The folder, for a reader that takes one (the project's `FmuSet`, a tool's command line)
+    /// and for the files the build writes beside the units (the cross-check files).
+    pub fn dir(&self) -> &Path {
+        &self.dir
+    }
+
+    /// The units (model identifiers) this token was checked for, in build order.
+    pub fn units(&self) -> &[&'static str] {
+        &self.units
+    }
+
+    /// The SSP files this token was checked for (file names in [`Built::dir`]).
+    pub fn systems(&self) -> &[&'static str] {
+        &self.systems
+    }
+
+    /// `<dir>/<id>.fmu`; panics, naming `id`, when this token was not checked for it.
+    pub fn fmu(&self, id: &str) -> PathBuf {
+        self.listed("units", &self.units, id, format!("{id}.fmu"))
+    }
+
+    /// `<dir>/<name>` of an SSP file; panics, naming it, when this token was not checked for it.
+    pub fn system(&self, name: &str) -> PathBuf {
+        self.listed("systems", &self.systems, name, name.to_owned())
+    }
+
+    /// `<dir>/<file>`, after checking that `name` is in `list` (the token's `what`).
+    fn listed(&self, what: &str, list: &[&str], name: &str, file: String) -> PathBuf {
+        assert!(
+            list.contains(&name),
+            "{name} is not among the built {what} of {} checked for this test: {list:?}",
+            self.dir.display()
+        );
+        self.dir.join(file)
+    }
 }
 
-/// The manifest of [`fmu_dir`], or why there is none. Read once per test process (the names
-/// then live in a static, as long as the tests that iterate them).
-pub fn manifest() -> Result<Manifest, String> {
-    static READ: std::sync::OnceLock<Result<Lists, String>> = std::sync::OnceLock::new();
-    let (units, systems) = READ
-        .get_or_init(read_manifest)
-        .as_ref()
-        .map_err(Clone::clone)?;
-    let names = |list: &'static [String]| list.iter().map(String::as_str).collect();
-    Ok(Manifest {
-        units: names(units),
-        systems: names(systems),
-    })
+/// A folder of built units: where it is (an environment variable, else a path in the
+/// workspace) and its manifest, read once per test process (the names then live here, as long
+/// as the tests that iterate them).
+struct Folder {
+    env: &'static str,
+    default: &'static str,
+    manifest: OnceLock<Result<Lists, String>>,
 }
 
 /// The manifest's (units, systems).
 type Lists = (Vec<String>, Vec<String>);
 
-fn read_manifest() -> Result<Lists, String> {
-    let path = fmu_dir().join("manifest.json");
+/// The FMI 2.0 units `fmu-build build` writes: `FMU_DIR`, else `<workspace>/target/fmu`.
+static FMI2: Folder = Folder {
+    env: "FMU_DIR",
+    default: "target/fmu",
+    manifest: OnceLock::new(),
+};
+
+impl Folder {
+    fn dir(&self) -> PathBuf {
+        std::env::var_os(self.env)
+            .map(PathBuf::from)
+            .unwrap_or_else(|| workspace().join(self.default))
+    }
+
+    /// The units and SSP files of the folder's `manifest.json` (the one registry of units
+    /// outside the build itself), or why there is none.
+    fn manifest(&'static self) -> Result<(Vec<&'static str>, Vec<&'static str>), String> {
+        let (units, systems) = self
+            .manifest
+            .get_or_init(|| read_manifest(&self.dir()))
+            .as_ref()
+            .map_err(Clone::clone)?;
+        let names = |list: &'static [String]| list.iter().map(String::as_str).collect();
+        Ok((names(units), names(systems)))
+    }
+
+    /// Every unit and SSP file of the manifest, as a [`Built`], or `None` after the skip.
+    fn built_units(&'static self) -> Option<Built> {
+        match self.manifest() {
+            Ok((units, systems)) => self.checked(units, systems),
+            Err(why) => skip_built(&why),
+        }
+    }
+
+    /// A [`Built`] of `units` and `systems` if every one of their files is in the folder.
+    fn checked(&self, units: Vec<&'static str>, systems: Vec<&'static str>) -> Option<Built> {
+        let dir = self.dir();
+        let missing: Vec<String> = units
+            .iter()
+            .map(|u| format!("{u}.fmu"))
+            .chain(systems.iter().map(|s| s.to_string()))
+            .map(|f| dir.join(f))
+            .filter(|p| !p.is_file())
+            .map(|p| p.display().to_string())
+            .collect();
+        if !missing.is_empty() {
+            return skip_built(&missing.join(", "));
+        }
+        Some(Built {
+            dir,
+            units,
+            systems,
+        })
+    }
+}
+
+fn read_manifest(dir: &Path) -> Result<Lists, String> {
+    let path = dir.join("manifest.json");
     let text = std::fs::read_to_string(&path).map_err(|e| format!("{}: {e}", path.display()))?;
     let json: serde_json::Value =
         serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?;
@@ -103,50 +189,55 @@ fn read_manifest() -> Result<Lists, String> {
     Ok((names("units")?, names("systems")?))
 }
 
-/// The built units, by model identifier (panics without a manifest: test
-/// [`skip_without_built_units`] first).
-pub fn built_units() -> Vec<&'static str> {
-    manifest().unwrap_or_else(|e| panic!("{e}")).units
+/// Reports the skip for want of built units (`why`: what is missing) and returns `None`.
+fn skip_built(why: &str) -> Option<Built> {
+    skip(&format!(
+        "the built units ({why}; `cargo run --release -p fmu-build -- build` writes them)"
+    ));
+    None
 }
 
-/// `true` (after reporting the skip) when [`fmu_dir`] has no manifest or misses a unit or an
-/// SSP file it lists.
+/// Every unit and SSP file `fmu-build build` wrote (`FMU_DIR`, else `<workspace>/target/fmu`,
+/// as its `manifest.json` lists them); `None` after reporting the skip (a failure under the
+/// test command) when the manifest or one of its files is missing. A test that loads built
+/// units opens with `let Some(built) = testkit::built_units() else { return };`.
+pub fn built_units() -> Option<Built> {
+    FMI2.built_units()
+}
+
+/// The built units `ids` only (`<id>.fmu` in the same folder as [`built_units`]; the manifest
+/// is not needed), with the same skip-or-fail rule.
+pub fn built_fmus(ids: &[&'static str]) -> Option<Built> {
+    FMI2.checked(ids.to_vec(), Vec::new())
+}
+
+/// The folder of the built FMUs: `FMU_DIR`, else `<workspace>/target/fmu`.
+pub fn fmu_dir() -> PathBuf {
+    FMI2.dir()
+}
+
+/// What `fmu-build build` wrote into [`fmu_dir`]: the units (model identifiers) and the SSP
+/// files, from its `manifest.json`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Manifest {
+    pub units: Vec<&'static str>,
+    pub systems: Vec<&'static str>,
+}
+
+/// The manifest of [`fmu_dir`], or why there is none.
+pub fn manifest() -> Result<Manifest, String> {
+    let (units, systems) = FMI2.manifest()?;
+    Ok(Manifest { units, systems })
+}
+
+/// `true` (after reporting the skip) when [`built_units`] is `None`.
 pub fn skip_without_built_units() -> bool {
-    match manifest() {
-        Ok(m) => {
-            let files: Vec<String> = m.units.iter().map(|u| format!("{u}.fmu")).collect();
-            let files: Vec<&str> = files
-                .iter()
-                .map(String::as_str)
-                .chain(m.systems.iter().copied())
-                .collect();
-            skip_without_files(&files)
-        }
-        Err(why) => skip(&format!(
-            "the built units ({why}; `cargo run --release -p fmu-build -- build` writes them)"
-        )),
-    }
+    built_units().is_none()
 }
 
-/// `true` (after reporting the skip) when one of the built `models` is not in [`fmu_dir`].
-pub fn skip_without_fmus(models: &[&str]) -> bool {
-    let files: Vec<String> = models.iter().map(|m| format!("{m}.fmu")).collect();
-    skip_without_files(&files.iter().map(String::as_str).collect::<Vec<_>>())
-}
-
-fn skip_without_files(files: &[&str]) -> bool {
-    let dir = fmu_dir();
-    let missing: Vec<String> = files
-        .iter()
-        .map(|f| dir.join(f))
-        .filter(|p| !p.is_file())
-        .map(|p| p.display().to_string())
-        .collect();
-    !missing.is_empty()
-        && skip(&format!(
-            "the built units ({}; `cargo run --release -p fmu-build -- build` writes them)",
-            missing.join(", ")
-        ))
+/// `true` (after reporting the skip) when [`built_fmus`] of `models` is `None`.
+pub fn skip_without_fmus(models: &[&'static str]) -> bool {
+    built_fmus(models).is_none()
 }
 
 /// The Python with fmpy: `FMPY_PYTHON`, else `<workspace>/target/venv/bin/python`, if it

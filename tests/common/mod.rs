@@ -14,7 +14,7 @@ use robotarm::plant::{Arm, ArmParams};
 
 /// The built units, by modelIdentifier, as the build's manifest lists them.
 pub fn models() -> Vec<&'static str> {
-    testkit::built_units()
+    testkit::manifest().unwrap_or_else(|e| panic!("{e}")).units
 }
 
 /// Communication step of the comparisons [s].
