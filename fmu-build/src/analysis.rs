@@ -251,19 +251,20 @@ mod tests {
     use crate::scenario::{ControllerKind, Disturbance};
     use robotarm::control::SineReference;
     use robotarm::plant::DisturbancePreset;
+    use testkit::Built;
 
-    /// The built units (`bash tools/test.sh` builds them before the tests).
     fn settings_of(scenario: &Scenario, fmus: &FmuSet) -> Result<LoopSettings> {
         LoopSettings::of_bindings(scenario.controller.unit(), &scenario.bindings(), fmus)
     }
 
-    fn fmus() -> FmuSet {
-        FmuSet::load(&testkit::fmu_dir()).unwrap()
+    /// The built units (`bash tools/test.sh` builds them before the tests), or `None` after
+    /// the skip.
+    fn built() -> Option<Built> {
+        testkit::built_fmus(&crate::units::ids())
     }
 
-    /// Whether the built units are missing (reported as a skip).
-    fn units_missing() -> bool {
-        testkit::skip_without_fmus(&crate::units::ids())
+    fn fmus(built: &Built) -> FmuSet {
+        FmuSet::load(built.dir()).unwrap()
     }
 
     fn scenario(kind: ControllerKind, extra: &[(&str, &str)]) -> Scenario {
@@ -277,15 +278,16 @@ mod tests {
 
     #[test]
     fn paper_run_settings_are_the_model_defaults() {
-        if units_missing() {
+        let Some(built) = built() else {
             return;
-        }
+        };
         for kind in [
             ControllerKind::Rbf,
             ControllerKind::RbfPlain,
             ControllerKind::Fuzzy,
         ] {
-            let s = settings_of(&Scenario::paper(kind, Disturbance::General), &fmus()).unwrap();
+            let s =
+                settings_of(&Scenario::paper(kind, Disturbance::General), &fmus(&built)).unwrap();
             assert_eq!(
                 s.plant,
                 ArmParams::default().with_disturbance(DisturbancePreset::General)
@@ -301,12 +303,12 @@ mod tests {
     /// the analysis reads its settings in-process.
     #[test]
     fn a_unit_of_another_build_is_refused() {
-        if units_missing() {
+        let Some(built) = built() else {
             return;
-        }
+        };
         let dir = tempfile::tempdir().unwrap();
         for id in crate::units::ids() {
-            let from = testkit::fmu_dir().join(format!("{id}.fmu"));
+            let from = built.fmu(id);
             let to = dir.path().join(format!("{id}.fmu"));
             if id != "RobotArm3" {
                 std::fs::copy(&from, &to).unwrap();
@@ -345,9 +347,9 @@ mod tests {
 
     #[test]
     fn bindings_reach_the_analysis() {
-        if units_missing() {
+        let Some(built) = built() else {
             return;
-        }
+        };
         let s = settings_of(
             &scenario(
                 ControllerKind::Rbf,
@@ -359,7 +361,7 @@ mod tests {
                     ("RobotArm3.tau_ext[3]", "-2"),
                 ],
             ),
-            &fmus(),
+            &fmus(&built),
         )
         .unwrap();
         let mut plant = ArmParams::default().with_disturbance(DisturbancePreset::Large);
@@ -387,7 +389,7 @@ mod tests {
                     ("FuzzySmc.qd[2]", "0.1"),
                 ],
             ),
-            &fmus(),
+            &fmus(&built),
         )
         .unwrap();
         assert_eq!(ext.io.ref_point_at(3.0).qd, Vector3::new(0.0, 0.1, 0.0));
@@ -395,9 +397,9 @@ mod tests {
 
     #[test]
     fn bad_bindings_are_refused_by_name_and_reason() {
-        if units_missing() {
+        let Some(built) = built() else {
             return;
-        }
+        };
         for (target, value, says) in [
             ("RbfSmc.nosuch", "1", "RbfSmc has no variable nosuch"),
             // Refused by the unit's own rules, in its own words (the analysis meets them through a
@@ -440,7 +442,7 @@ mod tests {
                 "variable substeps (vr 14): value 0 is out of range: must be an integer in 1..=1000",
             ),
         ] {
-            let fmus = fmus();
+            let fmus = fmus(&built);
             let err = settings_of(&scenario(ControllerKind::Rbf, &[(target, value)]), &fmus)
                 .unwrap_err()
                 .to_string();

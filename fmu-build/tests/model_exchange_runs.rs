@@ -6,14 +6,14 @@
 use std::path::Path;
 use std::process::Command;
 
-use testkit::{Table, max_difference};
+use testkit::{Built, Table, max_difference};
 
-/// The CSV of `fmu-build run ARGS` over 2 s with the large disturbance.
-fn run(dir: &Path, name: &str, args: &[&str]) -> Table {
+/// The CSV of `fmu-build run ARGS` over 2 s with the large disturbance, the units of `built`.
+fn run(built: &Built, dir: &Path, name: &str, args: &[&str]) -> Table {
     let csv = dir.join(format!("{name}.csv"));
     let out = Command::new(env!("CARGO_BIN_EXE_fmu-build"))
         .args(["run", "--disturbance", "large", "--duration=2", "--fmu-dir"])
-        .arg(testkit::fmu_dir())
+        .arg(built.dir())
         .args(args)
         .arg("--out")
         .arg(&csv)
@@ -30,18 +30,19 @@ fn run(dir: &Path, name: &str, args: &[&str]) -> Table {
 
 #[test]
 fn the_model_exchange_plant_interface_gives_the_co_simulation_states() {
-    if testkit::skip_without_fmus(&["RobotArm3", "RbfSmc"]) {
+    let Some(built) = testkit::built_fmus(&["RobotArm3", "RbfSmc"]) else {
         return;
-    }
+    };
     let dir = tempfile::tempdir().unwrap();
-    let cs = run(dir.path(), "cs", &[]);
-    let me = run(dir.path(), "me", &["--plant-interface", "me"]);
+    let cs = run(&built, dir.path(), "cs", &[]);
+    let me = run(&built, dir.path(), "me", &["--plant-interface", "me"]);
     let d = max_difference(&me, &cs, &testkit::arm_states());
     println!("run --plant-interface me vs cs: {d}");
     assert!(d.value <= 1e-12, "ME and CS runs differ by {d}");
     // Friction by events through our fixed-step master: a different (event) model, so the run
     // differs, by about the co-simulation RK4's own friction error.
     let events = run(
+        &built,
         dir.path(),
         "events",
         &[

@@ -4,7 +4,7 @@
 use std::path::Path;
 use std::process::Command;
 
-use testkit::{Table, max_difference};
+use testkit::{Built, Table, max_difference};
 
 const CONFIGURED: [&str; 7] = [
     "--controller",
@@ -16,13 +16,13 @@ const CONFIGURED: [&str; 7] = [
     "--duration=3",
 ];
 
-fn fmu_build(args: &[&str]) -> String {
-    let fmu_dir = testkit::fmu_dir();
+/// `fmu-build run ARGS`, the units from `built` unless the run is from an SSP file.
+fn fmu_build(built: &Built, args: &[&str]) -> String {
     let mut command = Command::new(env!("CARGO_BIN_EXE_fmu-build"));
     command.arg("run").args(args);
     // A run from an SSP takes its units from the file; the others from the built folder.
     if !args.contains(&"--ssp") {
-        command.arg("--fmu-dir").arg(&fmu_dir);
+        command.arg("--fmu-dir").arg(built.dir());
     }
     let out = command.output().expect("fmu-build runs");
     let text =
@@ -37,9 +37,9 @@ fn path(dir: &Path, name: &str) -> String {
 
 #[test]
 fn a_written_ssp_runs_again_to_the_same_bytes_and_states_every_binding() {
-    if testkit::skip_without_fmus(&["RobotArm3", "RbfSmc"]) {
+    let Some(built) = testkit::built_fmus(&["RobotArm3", "RbfSmc"]) else {
         return;
-    }
+    };
     let dir = tempfile::tempdir().unwrap();
     let (ssp, a, b) = (
         path(dir.path(), "x.ssp"),
@@ -49,9 +49,12 @@ fn a_written_ssp_runs_again_to_the_same_bytes_and_states_every_binding() {
     let mut first: Vec<&str> = CONFIGURED.to_vec();
     let (a_csv, a_json) = (format!("{a}.csv"), format!("{a}.json"));
     first.extend(["--write-ssp", &ssp, "--out", &a_csv, "--metrics", &a_json]);
-    fmu_build(&first);
+    fmu_build(&built, &first);
     let (b_csv, b_json) = (format!("{b}.csv"), format!("{b}.json"));
-    fmu_build(&["--ssp", &ssp, "--out", &b_csv, "--metrics", &b_json]);
+    fmu_build(
+        &built,
+        &["--ssp", &ssp, "--out", &b_csv, "--metrics", &b_json],
+    );
     for (x, y) in [(&a_csv, &b_csv), (&a_json, &b_json)] {
         assert!(
             std::fs::read(x).unwrap() == std::fs::read(y).unwrap(),
@@ -67,15 +70,18 @@ fn a_written_ssp_runs_again_to_the_same_bytes_and_states_every_binding() {
     assert!(ssd.contains("stepSize=\"0.001\""), "{ssd}");
     // --set overrides the file; --duration its stop time.
     let c_csv = path(dir.path(), "c.csv");
-    fmu_build(&[
-        "--ssp",
-        &ssp,
-        "--set",
-        "RbfSmc.Gamma=100",
-        "--duration=1",
-        "--out",
-        &c_csv,
-    ]);
+    fmu_build(
+        &built,
+        &[
+            "--ssp",
+            &ssp,
+            "--set",
+            "RbfSmc.Gamma=100",
+            "--duration=1",
+            "--out",
+            &c_csv,
+        ],
+    );
     let c = Table::read(Path::new(&c_csv));
     assert_eq!(c.rows.len(), 1001);
     let a = Table::read(Path::new(&a_csv));
@@ -98,9 +104,9 @@ fn fmi_master_ssd(ssp: &str) -> String {
 
 #[test]
 fn omsimulator_runs_a_written_ssp_like_our_master_and_unlike_the_default() {
-    if testkit::skip_without_fmus(&["RobotArm3", "RbfSmc"]) {
+    let Some(built) = testkit::built_fmus(&["RobotArm3", "RbfSmc"]) else {
         return;
-    }
+    };
     let Some(oms) = testkit::omsimulator() else {
         testkit::skip_tool("OMSimulator");
         return;
@@ -113,8 +119,8 @@ fn omsimulator_runs_a_written_ssp_like_our_master_and_unlike_the_default() {
     );
     let mut args: Vec<&str> = CONFIGURED.to_vec();
     args.extend(["--write-ssp", &ssp, "--out", &ours]);
-    fmu_build(&args);
-    fmu_build(&["--duration=3", "--out", &default]);
+    fmu_build(&built, &args);
+    fmu_build(&built, &["--duration=3", "--out", &default]);
     testkit::omsimulator_clean(
         &oms,
         &["--stopTime=3", "--resultFile=theirs.csv", &ssp],

@@ -262,16 +262,15 @@ mod tests {
     /// E5 in quick mode through the built FMUs: every file is written and holds finite numbers.
     #[test]
     fn e5_quick_writes_finite_results() {
-        if testkit::skip_without_fmus(&crate::units::ids()) {
+        let Some(built) = testkit::built_fmus(&crate::units::ids()) else {
             return;
-        }
-        let fmu_dir = testkit::fmu_dir();
+        };
         let out = std::env::temp_dir().join(format!("fmu-build-e5-quick-{}", std::process::id()));
         let _ = std::fs::remove_dir_all(&out);
         let args = ExperimentArgs {
             which: Which::E5,
             out: out.clone(),
-            fmu_dir: Some(fmu_dir),
+            fmu_dir: Some(built.dir().to_path_buf()),
             quick: true,
         };
         let outcomes = run(&args).expect("e5 --quick runs");

@@ -4,13 +4,15 @@
 use super::*;
 use crate::run::bindings_of;
 use crate::scenario::{ControllerKind, Disturbance};
+use testkit::Built;
 
-fn units_missing() -> bool {
-    testkit::skip_without_fmus(&crate::units::ids())
+/// The built units, or `None` after the skip.
+fn built() -> Option<Built> {
+    testkit::built_fmus(&crate::units::ids())
 }
 
-fn fmus() -> FmuSet {
-    FmuSet::load(&testkit::fmu_dir()).unwrap()
+fn fmus(built: &Built) -> FmuSet {
+    FmuSet::load(built.dir()).unwrap()
 }
 
 /// A short paper loop (2 s: the metrics' window is then the whole run).
@@ -41,10 +43,10 @@ fn options(threads: usize) -> Options {
 
 #[test]
 fn results_do_not_depend_on_threads_or_row_order() {
-    if units_missing() {
+    let Some(built) = built() else {
         return;
-    }
-    let base = Base::paper(&paper(ControllerKind::Rbf), fmus()).unwrap();
+    };
+    let base = Base::paper(&paper(ControllerKind::Rbf), fmus(&built)).unwrap();
     let design = Table::latin_hypercube(
         &[
             "RobotArm3.m[2]=2.1:3.9".to_string(),
@@ -74,10 +76,10 @@ fn results_do_not_depend_on_threads_or_row_order() {
 /// analysis buffers the earlier rows left), equals `fmu-build run` of its binding bitwise.
 #[test]
 fn a_study_row_equals_the_run_command_bitwise() {
-    if units_missing() {
+    let Some(built) = built() else {
         return;
-    }
-    let fmus = fmus();
+    };
+    let fmus = fmus(&built);
     for (controller, column, values) in [
         (ControllerKind::Rbf, "RobotArm3.m[1]", ["2.6", "1.9"]),
         (ControllerKind::Fuzzy, "FuzzySmc.Kv[2]", ["35", "20"]),
@@ -115,15 +117,16 @@ fn a_study_row_equals_the_run_command_bitwise() {
 
 #[test]
 fn an_ssp_base_gives_the_paper_loops_results() {
-    if units_missing() {
+    // The SSP file too: every unit and system of the build.
+    let Some(built) = testkit::built_units() else {
         return;
-    }
-    let ssp = testkit::fmu_dir().join("RobotArm3_RbfSmc.ssp");
+    };
+    let ssp = built.system("RobotArm3_RbfSmc.ssp");
     let base = Base::ssp(&ssp, &[], Some(2.0), Some(1e-3)).unwrap();
     assert_eq!(base.controller.as_deref(), Some("RbfSmc"));
     let t = table(&["RobotArm3.m[3]"], &[&["3.5"], &["4.5"]]);
     let from_ssp = run_study(&base, &t, &options(2)).unwrap();
-    let paper = Base::paper(&paper(ControllerKind::Rbf), fmus()).unwrap();
+    let paper = Base::paper(&paper(ControllerKind::Rbf), fmus(&built)).unwrap();
     let from_flags = run_study(&paper, &t, &options(2)).unwrap();
     assert_eq!(from_ssp.runs, from_flags.runs);
     assert!(!bindings_of(&base.system).is_empty());
@@ -131,10 +134,10 @@ fn an_ssp_base_gives_the_paper_loops_results() {
 
 #[test]
 fn refused_runs_are_recorded_and_the_study_goes_on() {
-    if units_missing() {
+    let Some(built) = built() else {
         return;
-    }
-    let base = Base::paper(&paper(ControllerKind::Rbf), fmus()).unwrap();
+    };
+    let base = Base::paper(&paper(ControllerKind::Rbf), fmus(&built)).unwrap();
     let t = table(
         &["RobotArm3.m[1]", "RobotArm3.q0[1]", "RobotArm3.dq0[1]"],
         &[
@@ -170,10 +173,10 @@ fn refused_runs_are_recorded_and_the_study_goes_on() {
 
 #[test]
 fn a_bad_table_is_refused_before_any_run_by_name() {
-    if units_missing() {
+    let Some(built) = built() else {
         return;
-    }
-    let base = Base::paper(&paper(ControllerKind::Rbf), fmus()).unwrap();
+    };
+    let base = Base::paper(&paper(ControllerKind::Rbf), fmus(&built)).unwrap();
     for (t, says) in [
         (
             table(&["RobotArm3.mass"], &[&["1"]]),
@@ -199,10 +202,10 @@ fn a_bad_table_is_refused_before_any_run_by_name() {
 
 #[test]
 fn another_system_gets_its_final_outputs() {
-    if units_missing() {
+    let Some(built) = built() else {
         return;
-    }
-    let fmus = fmus();
+    };
+    let fmus = fmus(&built);
     let mut system = System::new("oscillator");
     system
         .add_instance("vdp", fmus.get("VanDerPol").unwrap())
@@ -233,10 +236,10 @@ fn another_system_gets_its_final_outputs() {
 
 #[test]
 fn the_figure_draws_a_curve_per_value_and_names_a_bad_column() {
-    if units_missing() {
+    let Some(built) = built() else {
         return;
-    }
-    let base = Base::paper(&paper(ControllerKind::Rbf), fmus()).unwrap();
+    };
+    let base = Base::paper(&paper(ControllerKind::Rbf), fmus(&built)).unwrap();
     let t = table(
         &["RobotArm3.m[1]", "RobotArm3.disturbance"],
         &[
