@@ -3,12 +3,12 @@
 //! the same result as the explicit FMU list; the plant run through its Model Exchange interface
 //! (integrated by the master) gives the co-simulation q, dq to 1e-12.
 //!
-//! Needs the built units: the README's test command builds them into `FMU_DIR` (default
-//! `target/fmu`) before running the tests.
+//! Needs the built units (`testkit::built_units`): the README's test command builds them before
+//! running the tests; without them a test skips (fails under the test command).
 
 mod common;
 
-use common::{closed_loop, fmu_dir};
+use common::closed_loop;
 use fmi_master::{Experiment, Recording, RunOptions, ssp};
 use nalgebra::Vector3;
 use robotarm::closed_loop::{LoopConfig, Trace, simulate};
@@ -92,10 +92,10 @@ fn max_difference(rec: &Recording, unit: &str, trace: &Trace) -> f64 {
 
 #[test]
 fn improved_rbf_loop_through_fmus_equals_in_process_to_1e_12() {
-    if common::units_missing() {
+    let Some(built) = testkit::built_units() else {
         return;
-    }
-    let rec = closed_loop("RbfSmc", &[])
+    };
+    let rec = closed_loop(&built, "RbfSmc", &[])
         .run(&experiment(), &quiet())
         .unwrap();
     assert!(!rec.partial);
@@ -113,9 +113,9 @@ fn improved_rbf_loop_through_fmus_equals_in_process_to_1e_12() {
 
 #[test]
 fn plain_baseline_set_through_fmu_variables_equals_in_process_baseline() {
-    if common::units_missing() {
+    let Some(built) = testkit::built_units() else {
         return;
-    }
+    };
     let set = CentreSet::plain_baseline();
     let mut bindings = vec![
         ("RbfSmc.nodes".to_string(), set.nodes.to_string()),
@@ -131,7 +131,7 @@ fn plain_baseline_set_through_fmu_variables_equals_in_process_baseline() {
         }
         bindings.push((format!("RbfSmc.b[{}]", j + 1), set.widths[j].to_string()));
     }
-    let rec = closed_loop("RbfSmc", &bindings)
+    let rec = closed_loop(&built, "RbfSmc", &bindings)
         .run(&experiment(), &quiet())
         .unwrap();
     let controller = AnyController::Rbf(RbfSmc::new(RbfParams::plain_baseline()).unwrap());
@@ -145,10 +145,10 @@ fn plain_baseline_set_through_fmu_variables_equals_in_process_baseline() {
 
 #[test]
 fn fuzzy_loop_through_fmus_equals_in_process_to_1e_12() {
-    if common::units_missing() {
+    let Some(built) = testkit::built_units() else {
         return;
-    }
-    let rec = closed_loop("FuzzySmc", &[])
+    };
+    let rec = closed_loop(&built, "FuzzySmc", &[])
         .run(&experiment(), &quiet())
         .unwrap();
     let controller = AnyController::Fuzzy(FuzzySmc::new(FuzzyParams::default()).unwrap());
@@ -162,18 +162,13 @@ fn fuzzy_loop_through_fmus_equals_in_process_to_1e_12() {
 
 #[test]
 fn generated_ssp_runs_to_the_same_result_as_the_fmu_list() {
-    if common::units_missing() {
+    let Some(built) = testkit::built_units() else {
         return;
-    }
-    let path = fmu_dir().join("RobotArm3_RbfSmc.ssp");
-    assert!(
-        path.exists(),
-        "{} is missing: the build writes it",
-        path.display()
-    );
+    };
+    let path = built.system("RobotArm3_RbfSmc.ssp");
     let from_ssp = ssp::read(&path).unwrap();
     let bindings = [("RobotArm3.disturbance".to_string(), "general".to_string())];
-    let listed = closed_loop("RbfSmc", &bindings)
+    let listed = closed_loop(&built, "RbfSmc", &bindings)
         .run(&experiment(), &quiet())
         .unwrap();
     let via_ssp = from_ssp.system.run(&experiment(), &quiet()).unwrap();
@@ -204,9 +199,9 @@ fn max_state_difference(a: &Recording, b: &Recording) -> f64 {
 /// large disturbance and 4 substeps per step.
 #[test]
 fn plant_through_model_exchange_equals_the_co_simulation_loop_to_1e_12() {
-    if common::units_missing() {
+    let Some(built) = testkit::built_units() else {
         return;
-    }
+    };
     let cases: [(f64, &[(&str, &str)]); 2] = [
         (
             20.0,
@@ -237,10 +232,10 @@ fn plant_through_model_exchange_equals_the_co_simulation_loop_to_1e_12() {
             stop_time: duration,
             ..experiment()
         };
-        let cs = closed_loop("RbfSmc", &bindings)
+        let cs = closed_loop(&built, "RbfSmc", &bindings)
             .run(&experiment, &quiet())
             .unwrap();
-        let mut system = closed_loop("RbfSmc", &bindings);
+        let mut system = closed_loop(&built, "RbfSmc", &bindings);
         system.use_model_exchange("RobotArm3", substeps).unwrap();
         let me = system.run(&experiment, &quiet()).unwrap();
         assert!(!me.partial && me.len() == cs.len());
@@ -259,18 +254,18 @@ fn plant_through_model_exchange_equals_the_co_simulation_loop_to_1e_12() {
 /// 6.5e-4 rad/s in dq; the bounds are about 2x that.
 #[test]
 fn plant_through_model_exchange_with_friction_events_stays_near_the_co_simulation_loop() {
-    if common::units_missing() {
+    let Some(built) = testkit::built_units() else {
         return;
-    }
+    };
     let bindings = vec![("RobotArm3.disturbance".to_string(), "general".to_string())];
     let experiment = Experiment {
         stop_time: 20.0,
         ..experiment()
     };
-    let cs = closed_loop("RbfSmc", &bindings)
+    let cs = closed_loop(&built, "RbfSmc", &bindings)
         .run(&experiment, &quiet())
         .unwrap();
-    let mut system = closed_loop("RbfSmc", &bindings);
+    let mut system = closed_loop(&built, "RbfSmc", &bindings);
     system.use_model_exchange("RobotArm3", 1).unwrap();
     let me = system.run(&experiment, &quiet()).unwrap();
     assert!(!me.partial && me.len() == cs.len());

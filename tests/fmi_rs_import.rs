@@ -2,14 +2,15 @@
 //! Rust fmusim: its model-description parser and validator, its loader (which requires every
 //! fmi2 symbol), its CS instance API, and its fmusim-like `simulate`.
 //!
-//! Needs the FMUs in FMU_DIR (default `target/fmu`); a missing one fails the test.
+//! Needs the built units (`testkit::built_units`): without them it skips, under the test command
+//! it fails.
 
 mod common;
 
 use std::io::Cursor;
 use std::sync::{Arc, Mutex};
 
-use common::{H, PlantCase, STEPS, TOL, assert_close, fmu_path, models, names3};
+use common::{H, PlantCase, STEPS, TOL, assert_close, names3};
 use fmi_rs::fmi2::builder::FMU2Builder;
 use fmi_rs::fmi2::log::Logger;
 use fmi_rs::fmi2::types::{fmi2Status, fmi2True};
@@ -20,6 +21,7 @@ use fmi_rs::sim::fmi2::csv::read_csv;
 use fmi_rs::sim::fmi2::input::StaticInput;
 use fmi_rs::sim::fmi2::recorder::Recorder;
 use fmi_rs::sim::fmi2::{SimulationSettings, Trajectories};
+use testkit::Built;
 
 /// Keeps every message an FMU sends to the logger callback.
 #[derive(Default)]
@@ -48,9 +50,9 @@ impl Collect {
     }
 }
 
-/// An unpacked FMU with its parsed description.
-fn load(model: &str) -> FMU2Builder {
-    let path = fmu_path(model);
+/// The built unit `model`, unpacked, with its parsed description.
+fn load(built: &Built, model: &str) -> FMU2Builder {
+    let path = built.fmu(model);
     FMU2Builder::new(&path).unwrap_or_else(|e| panic!("fmi-rs cannot load {}: {e}", path.display()))
 }
 
@@ -90,11 +92,11 @@ fn ok(status: fmi2Status, what: &str) {
 
 #[test]
 fn model_descriptions_pass_fmi_rs_validation() {
-    if common::units_missing() {
+    let Some(built) = testkit::built_units() else {
         return;
-    }
-    for model in models() {
-        let md = load(model).model_description;
+    };
+    for &model in built.units() {
+        let md = load(&built, model).model_description;
         let problems: Vec<String> = md.validate().into_iter().map(|p| p.message).collect();
         assert!(problems.is_empty(), "{model}: {problems:#?}");
         assert_eq!(md.modelName, model);
@@ -119,11 +121,11 @@ fn model_descriptions_pass_fmi_rs_validation() {
 
 #[test]
 fn every_unit_loads_every_symbol_and_steps_without_a_warning() {
-    if common::units_missing() {
+    let Some(built) = testkit::built_units() else {
         return;
-    }
-    for model in models() {
-        let b = load(model);
+    };
+    for &model in built.units() {
+        let b = load(&built, model);
         let (fmu, log) = instantiate(&b, model);
         assert_eq!(fmu.getVersion(), "2.0");
         assert_eq!(fmu.getTypesPlatform(), "default");
@@ -141,11 +143,11 @@ fn every_unit_loads_every_symbol_and_steps_without_a_warning() {
 
 #[test]
 fn an_illegal_call_is_refused_and_logged_as_an_error() {
-    if common::units_missing() {
+    let Some(built) = testkit::built_units() else {
         return;
-    }
-    for model in models() {
-        let b = load(model);
+    };
+    for &model in built.units() {
+        let b = load(&built, model);
         let (fmu, log) = instantiate(&b, model);
         ok(fmu.setupExperiment(None, 0.0, None), "setupExperiment");
         let status = fmu.exitInitializationMode();
@@ -165,8 +167,8 @@ fn an_illegal_call_is_refused_and_logged_as_an_error() {
 }
 
 /// Runs `case` through fmi-rs's instance API; returns `[q, dq]` after each step.
-fn plant_through_fmi_rs(case: &PlantCase) -> Vec<[f64; 6]> {
-    let b = load("RobotArm3");
+fn plant_through_fmi_rs(built: &Built, case: &PlantCase) -> Vec<[f64; 6]> {
+    let b = load(built, "RobotArm3");
     let md = &b.model_description;
     let (fmu, log) = instantiate(&b, "arm");
     for &(name, value) in &case.reals {
@@ -201,11 +203,11 @@ fn plant_through_fmi_rs(case: &PlantCase) -> Vec<[f64; 6]> {
 
 #[test]
 fn plant_matches_the_in_process_arm_to_1e_12() {
-    if common::units_missing() {
+    let Some(built) = testkit::built_units() else {
         return;
-    }
+    };
     for case in [PlantCase::paper(), PlantCase::planar()] {
-        let got = plant_through_fmi_rs(&case);
+        let got = plant_through_fmi_rs(&built, &case);
         let want = case.reference(STEPS, H);
         for (k, (g, w)) in got.iter().zip(&want).enumerate() {
             assert_close(
@@ -225,10 +227,10 @@ fn plant_matches_the_in_process_arm_to_1e_12() {
 
 #[test]
 fn rbf_smc_check_value_through_fmi_rs() {
-    if common::units_missing() {
+    let Some(built) = testkit::built_units() else {
         return;
-    }
-    let b = load("RbfSmc");
+    };
+    let b = load(&built, "RbfSmc");
     let md = &b.model_description;
     let (fmu, log) = instantiate(&b, "rbf");
     ok(fmu.setupExperiment(None, 0.0, None), "setupExperiment");
@@ -248,8 +250,14 @@ fn rbf_smc_check_value_through_fmi_rs() {
 /// fmi-rs's fmusim-like `simulate` with a CSV input; returns the recorded trajectories.
 // `simulate` takes its (single-threaded, RefCell-based) recorder as an Arc.
 #[allow(clippy::arc_with_non_send_sync)]
-fn fmusim(model: &str, input_csv: &str, start: &[(&str, &str)], stop: f64) -> Trajectories {
-    let b = load(model);
+fn fmusim(
+    built: &Built,
+    model: &str,
+    input_csv: &str,
+    start: &[(&str, &str)],
+    stop: f64,
+) -> Trajectories {
+    let b = load(built, model);
     let md = Arc::new(b.model_description);
     let settings = SimulationSettings {
         unzipdir: b.unzipdir.path().to_path_buf(),
@@ -310,9 +318,9 @@ fn column(traj: &Trajectories, name: &str) -> Vec<f64> {
 
 #[test]
 fn fmi_rs_simulate_reproduces_the_in_process_plant() {
-    if common::units_missing() {
+    let Some(built) = testkit::built_units() else {
         return;
-    }
+    };
     let case = PlantCase::paper();
     let [a, b, c] = case.tau;
     let [d, e, f] = case.tau_ext;
@@ -320,7 +328,7 @@ fn fmi_rs_simulate_reproduces_the_in_process_plant() {
         "time,tau[1],tau[2],tau[3],tau_ext[1],tau_ext[2],tau_ext[3]\n\
          0,{a},{b},{c},{d},{e},{f}\n1,{a},{b},{c},{d},{e},{f}\n"
     );
-    let traj = fmusim("RobotArm3", &csv, &[("m[2]", "3.5")], 1.0);
+    let traj = fmusim(&built, "RobotArm3", &csv, &[("m[2]", "3.5")], 1.0);
     assert_eq!(traj.time.len(), STEPS + 1);
     let want = case.reference(STEPS, H);
     for (i, name) in names3("q").iter().chain(&names3("dq")).enumerate() {
@@ -333,12 +341,12 @@ fn fmi_rs_simulate_reproduces_the_in_process_plant() {
 
 #[test]
 fn fmi_rs_simulate_runs_each_controller_alone() {
-    if common::units_missing() {
+    let Some(built) = testkit::built_units() else {
         return;
-    }
+    };
     let csv = "time,q[1],q[2],q[3],dq[1],dq[2],dq[3]\n0,0,0,0,0,0,0\n0.5,0,0,0,0,0,0\n";
     for model in ["RbfSmc", "FuzzySmc"] {
-        let traj = fmusim(model, csv, &[], 0.5);
+        let traj = fmusim(&built, model, csv, &[], 0.5);
         assert_eq!(traj.time.len(), 501, "{model}");
         for name in names3("tau").iter().chain(&names3("e")).chain(&names3("r")) {
             let y = column(&traj, name);

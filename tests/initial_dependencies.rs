@@ -16,6 +16,7 @@ use std::collections::{BTreeMap, BTreeSet};
 
 use fmi_master::describe::{Causality, VariableType};
 use fmi_master::fmu::{Instance, InstanceOptions, Value};
+use testkit::Built;
 
 /// One base point: a start time, an input magnitude, parameter overrides, and whether the Real
 /// parameters that start at 0 are moved off it (a start at rest, `dq0 = 0`, hides friction).
@@ -73,8 +74,8 @@ fn read_all(instance: &mut Instance, names: &[String]) -> Vec<Value> {
 }
 
 /// For each initial unknown, the knowns whose change moved it at some base point.
-fn observed(model: &str) -> BTreeMap<String, BTreeSet<String>> {
-    let fmu = common::load(model);
+fn observed(built: &Built, model: &str) -> BTreeMap<String, BTreeSet<String>> {
+    let fmu = common::load(built, model);
     let info = fmu.info().clone();
     let md = fmu.model_description().clone();
     let name_at = |index: u32| md.model_variables[index as usize - 1].name.clone();
@@ -195,8 +196,8 @@ fn observed(model: &str) -> BTreeMap<String, BTreeSet<String>> {
 }
 
 /// The declared dependencies of each initial unknown, by name.
-fn declared(model: &str) -> BTreeMap<String, BTreeSet<String>> {
-    let fmu = common::load(model);
+fn declared(built: &Built, model: &str) -> BTreeMap<String, BTreeSet<String>> {
+    let fmu = common::load(built, model);
     let md = fmu.model_description();
     let name_at = |index: u32| md.model_variables[index as usize - 1].name.clone();
     md.model_structure
@@ -215,11 +216,11 @@ fn declared(model: &str) -> BTreeMap<String, BTreeSet<String>> {
 }
 
 fn check(model: &'static str) {
-    if testkit::skip_without_fmus(&[model]) {
+    let Some(built) = testkit::built_fmus(&[model]) else {
         return;
-    }
-    let observed = observed(model);
-    let declared = declared(model);
+    };
+    let observed = observed(&built, model);
+    let declared = declared(&built, model);
     assert!(!declared.is_empty(), "{model} lists no InitialUnknowns");
     for (unknown, deps) in &declared {
         let seen = &observed[unknown];

@@ -31,9 +31,9 @@ fn refusal(fmu: &Fmu, name: &str, value: &str) -> (Status, String) {
 
 #[test]
 fn bad_values_are_refused_with_fmi2error_and_a_message_naming_the_variable() {
-    if common::units_missing() {
+    let Some(built) = testkit::built_units() else {
         return;
-    }
+    };
     let cases: &[(&str, &[(&str, &str)])] = &[
         (
             "RobotArm3",
@@ -69,7 +69,7 @@ fn bad_values_are_refused_with_fmi2error_and_a_message_naming_the_variable() {
         ),
     ];
     for (unit, bad) in cases {
-        let fmu = load(unit);
+        let fmu = load(&built, unit);
         for (name, value) in *bad {
             let (status, text) = refusal(&fmu, name, value);
             assert_eq!(status, Status::Error, "{unit}.{name} = {value}: {text}");
@@ -83,10 +83,10 @@ fn bad_values_are_refused_with_fmi2error_and_a_message_naming_the_variable() {
 
 #[test]
 fn a_good_value_is_accepted_and_read_back() {
-    if common::units_missing() {
+    let Some(built) = testkit::built_units() else {
         return;
-    }
-    let fmu = load("RbfSmc");
+    };
+    let fmu = load(&built, "RbfSmc");
     let options = InstanceOptions {
         echo_log: false,
         ..InstanceOptions::default()

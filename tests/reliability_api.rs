@@ -290,15 +290,21 @@ fn op() -> impl Strategy<Value = Op> {
 static SEQUENCES: AtomicUsize = AtomicUsize::new(0);
 static CALLS: AtomicUsize = AtomicUsize::new(0);
 
-fn units() -> &'static [Unit] {
+/// The units of `built`, loaded once per test process.
+fn units(built: &Built) -> &'static [Unit] {
     static U: OnceLock<Vec<Unit>> = OnceLock::new();
-    U.get_or_init(|| models().iter().map(|m| Unit::load(m)).collect())
+    U.get_or_init(|| built.units().iter().map(|m| Unit::load(built, m)).collect())
 }
 
 /// The reference of each unit, taken before any misuse.
-fn references() -> &'static [Vec<u64>] {
+fn references(built: &Built) -> &'static [Vec<u64>] {
     static R: OnceLock<Vec<Vec<u64>>> = OnceLock::new();
-    R.get_or_init(|| units().iter().map(|u| reference_run(u, &[], 50)).collect())
+    R.get_or_init(|| {
+        units(built)
+            .iter()
+            .map(|u| reference_run(u, &[], 50))
+            .collect()
+    })
 }
 
 struct Slot<'u> {
@@ -1041,9 +1047,9 @@ fn sequence(u: &Unit, ops: &[(usize, Op)]) -> Result<(), TestCaseError> {
     Ok(())
 }
 
-fn run(cases: u32, seed_name: &str) {
-    let refs = references();
-    for (k, u) in units().iter().enumerate() {
+fn run(built: &Built, cases: u32, seed_name: &str) {
+    let refs = references(built);
+    for (k, u) in units(built).iter().enumerate() {
         let mut config = Config::with_cases(cases);
         config.failure_persistence = None;
         let mut runner = TestRunner::new_with_rng(
@@ -1089,27 +1095,27 @@ fn cases(default: u32) -> u32 {
 
 #[test]
 fn generated_misuse_never_crashes_and_every_answer_is_allowed() {
-    if reliability_common::units_missing() {
+    let Some(built) = testkit::built_units() else {
         return;
-    }
-    run(cases(150), "short");
+    };
+    run(&built, cases(150), "short");
 }
 
 #[test]
 #[ignore = "long: about 20000 sequences per unit"]
 fn generated_misuse_long() {
-    if reliability_common::units_missing() {
+    let Some(built) = testkit::built_units() else {
         return;
-    }
-    run(cases(20_000), "long");
+    };
+    run(&built, cases(20_000), "long");
 }
 
 #[test]
 fn rbfsmc_reference_torque_at_t0() {
-    if reliability_common::units_missing() {
+    let Some(built) = testkit::built_units() else {
         return;
-    }
-    let u = Unit::load("RbfSmc");
+    };
+    let u = Unit::load(&built, "RbfSmc");
     let inst = u.instance("t0", false);
     inst.init();
     let tau = inst.reals(&[u.vr("tau[1]"), u.vr("tau[2]"), u.vr("tau[3]")]);

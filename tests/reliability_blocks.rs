@@ -43,11 +43,11 @@ fn runs_read_as_their_rows(u: &Unit, inst: &Inst<'_>, when: &str) {
 
 #[test]
 fn every_run_of_reals_reads_what_its_rows_read() {
-    if reliability_common::units_missing() {
+    let Some(built) = testkit::built_units() else {
         return;
-    }
-    for model in models() {
-        let u = Unit::load(model);
+    };
+    for &model in built.units() {
+        let u = Unit::load(&built, model);
         let inst = u.instance("runs", false);
         assert_eq!(inst.setup(0.0), OK);
         assert_eq!(inst.enter(), OK);
@@ -72,11 +72,11 @@ fn every_run_of_reals_reads_what_its_rows_read() {
 /// outputs, and after a step the same state, bit for bit.
 #[test]
 fn a_run_set_at_once_acts_as_its_values_set_one_by_one() {
-    if reliability_common::units_missing() {
+    let Some(built) = testkit::built_units() else {
         return;
-    }
-    for model in models() {
-        let u = Unit::load(model);
+    };
+    for &model in built.units() {
+        let u = Unit::load(&built, model);
         let inputs = u.with_causality(model_description::Causality::Input);
         let values: Vec<f64> = (0..inputs.len()).map(|k| 0.3 - 0.05 * k as f64).collect();
         let (together, alone) = (u.instance("together", false), u.instance("alone", false));
@@ -114,11 +114,11 @@ fn holding<'u>(u: &'u Unit, run: &[Vr], values: &[f64]) -> Inst<'u> {
 /// names the row, and not one of the run's values written (read back in the Error state).
 #[test]
 fn a_refused_value_anywhere_in_a_run_writes_nothing() {
-    if reliability_common::units_missing() {
+    let Some(built) = testkit::built_units() else {
         return;
-    }
+    };
     for model in ["RbfSmc", "FuzzySmc", "RobotArm3"] {
-        let u = Unit::load(model);
+        let u = Unit::load(&built, model);
         // Every input of the unit, one run (the controllers' 15, the plant's tau and tau_ext).
         let run = u.with_causality(model_description::Causality::Input);
         assert!(
@@ -149,10 +149,10 @@ fn a_refused_value_anywhere_in_a_run_writes_nothing() {
 /// initialization), or whose rows have a range a value leaves, is refused and writes nothing.
 #[test]
 fn a_run_into_rows_that_refuse_writes_nothing() {
-    if reliability_common::units_missing() {
+    let Some(built) = testkit::built_units() else {
         return;
-    }
-    let u = Unit::load("RbfSmc");
+    };
+    let u = Unit::load(&built, "RbfSmc");
     // ddqd[1..3] (inputs, 12..15) then tau[1], tau[2] (outputs).
     let ddqd: Vec<Vr> = (12..15).collect();
     let inst = holding(&u, &ddqd, &[0.5, 0.6, 0.7]);
@@ -183,10 +183,10 @@ fn a_run_into_rows_that_refuse_writes_nothing() {
 /// the count, so the order must be checked on every call.
 #[test]
 fn a_run_out_of_order_goes_value_by_value() {
-    if reliability_common::units_missing() {
+    let Some(built) = testkit::built_units() else {
         return;
-    }
-    let u = Unit::load("RbfSmc");
+    };
+    let u = Unit::load(&built, "RbfSmc");
     let inst = u.instance("order", false);
     inst.init();
     let sorted: Vec<Vr> = (0..6).collect();
@@ -210,10 +210,10 @@ fn a_run_out_of_order_goes_value_by_value() {
 /// naming the first such output.
 #[test]
 fn a_block_with_a_non_finite_output_is_refused_naming_it() {
-    if reliability_common::units_missing() {
+    let Some(built) = testkit::built_units() else {
         return;
-    }
-    let u = Unit::load("RbfSmc");
+    };
+    let u = Unit::load(&built, "RbfSmc");
     let inst = u.instance("overflow", true);
     inst.init();
     // tau[2] = Kv[2] r[2] + ...: a huge gain and a huge rate overflow it; tau[1], tau[3] stay finite.

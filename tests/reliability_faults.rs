@@ -80,10 +80,10 @@ fn step_until_discard(inst: &Inst<'_>, outs: &[Vr], h: f64, max: usize) -> f64 {
 /// Gamma = 1e12 gives, is not refused: the controllers have no physical torque bound.)
 #[test]
 fn rbfsmc_with_an_absurd_gamma_discards_and_keeps_the_last_good_state() {
-    if reliability_common::units_missing() {
+    let Some(built) = testkit::built_units() else {
         return;
-    }
-    let u = Unit::load("RbfSmc");
+    };
+    let u = Unit::load(&built, "RbfSmc");
     let inst = u.instance("gamma", true);
     assert_eq!(inst.set_reals(&[u.vr("Gamma")], &[f64::MAX]), OK);
     inst.init();
@@ -96,10 +96,10 @@ fn rbfsmc_with_an_absurd_gamma_discards_and_keeps_the_last_good_state() {
 
 #[test]
 fn rbfsmc_with_gamma_1e12_never_gives_non_finite_outputs() {
-    if reliability_common::units_missing() {
+    let Some(built) = testkit::built_units() else {
         return;
-    }
-    let u = Unit::load("RbfSmc");
+    };
+    let u = Unit::load(&built, "RbfSmc");
     let inst = u.instance("gamma12", true);
     assert_eq!(inst.set_reals(&[u.vr("Gamma")], &[1e12]), OK);
     inst.init();
@@ -125,10 +125,10 @@ fn rbfsmc_with_gamma_1e12_never_gives_non_finite_outputs() {
 
 #[test]
 fn robotarm3_with_a_huge_torque_discards_and_keeps_the_last_good_state() {
-    if reliability_common::units_missing() {
+    let Some(built) = testkit::built_units() else {
         return;
-    }
-    let u = Unit::load("RobotArm3");
+    };
+    let u = Unit::load(&built, "RobotArm3");
     let inst = u.instance("tau", true);
     inst.init();
     let outs = outputs(&u);
@@ -155,11 +155,11 @@ fn robotarm3_with_a_huge_torque_discards_and_keeps_the_last_good_state() {
 
 #[test]
 fn robotarm3_diverging_parameters_discard() {
-    if reliability_common::units_missing() {
+    let Some(built) = testkit::built_units() else {
         return;
-    }
+    };
     // A featherweight arm with a large disturbance: the state leaves |x| <= 1000.
-    let u = Unit::load("RobotArm3");
+    let u = Unit::load(&built, "RobotArm3");
     let inst = u.instance("light", true);
     for name in ["m[1]", "m[2]", "m[3]", "J[1]", "J[2]", "J[3]"] {
         assert_eq!(inst.set_reals(&[u.vr(name)], &[1e-9]), OK, "{name}");
@@ -174,13 +174,13 @@ fn robotarm3_diverging_parameters_discard() {
 /// finite, each step is OK or Discard (never Error or Fatal, never NaN with OK).
 #[test]
 fn huge_finite_inputs_never_give_non_finite_outputs_with_ok() {
-    if reliability_common::units_missing() {
+    let Some(built) = testkit::built_units() else {
         return;
-    }
+    };
     let mut rng = Rng(0x5eed);
     let mut faults = 0;
-    for model in models() {
-        let u = Unit::load(model);
+    for &model in built.units() {
+        let u = Unit::load(&built, model);
         let inputs = u.with_causality(model_description::Causality::Input);
         let outs = outputs(&u);
         for case in 0..40 {
@@ -228,11 +228,11 @@ fn huge_finite_inputs_never_give_non_finite_outputs_with_ok() {
 
 #[test]
 fn overflowing_exact_directional_derivatives_are_errors() {
-    if reliability_common::units_missing() {
+    let Some(built) = testkit::built_units() else {
         return;
-    }
+    };
     for model in ["RbfSmc", "FuzzySmc"] {
-        let u = Unit::load(model);
+        let u = Unit::load(&built, model);
         let inst = u.instance("dd", false);
         inst.init();
         let (unknown, known, seed) = (u.vr("tau[1]"), u.vr("q[1]"), 1e308);
@@ -287,10 +287,14 @@ fn refused(u: &Unit, bytes: &[u8], what: &str) {
 
 #[test]
 fn truncated_flipped_foreign_and_oversized_states_are_refused() {
-    if reliability_common::units_missing() {
+    let Some(built) = testkit::built_units() else {
         return;
-    }
-    let units: Vec<Unit> = models().iter().map(|m| Unit::load(m)).collect();
+    };
+    let units: Vec<Unit> = built
+        .units()
+        .iter()
+        .map(|m| Unit::load(&built, m))
+        .collect();
     for (k, u) in units.iter().enumerate() {
         let (inst, bytes) = state_bytes(u);
         // The intact bytes restore.
@@ -461,11 +465,11 @@ fn exercise(u: &Unit, bytes: &[u8], outs: &[Vr]) -> (bool, bool) {
     (true, s == OK)
 }
 
-fn mutation_loop(iterations: usize, seed: u64) {
+fn mutation_loop(built: &Built, iterations: usize, seed: u64) {
     let mut accepted = 0;
     let mut stepped = 0;
-    for (k, model) in models().iter().enumerate() {
-        let u = Unit::load(model);
+    for (k, model) in built.units().iter().enumerate() {
+        let u = Unit::load(built, model);
         let outs = outputs(&u);
         let (_inst, bytes) = state_bytes(&u);
         let mut rng = Rng(seed ^ k as u64);
@@ -485,17 +489,17 @@ fn mutation_loop(iterations: usize, seed: u64) {
 
 #[test]
 fn resealed_payload_mutations_never_crash_or_give_nan_with_ok() {
-    if reliability_common::units_missing() {
+    let Some(built) = testkit::built_units() else {
         return;
-    }
-    mutation_loop(3000, 0xfeed);
+    };
+    mutation_loop(&built, 3000, 0xfeed);
 }
 
 #[test]
 #[ignore = "long: 100000 mutations per unit"]
 fn resealed_payload_mutations_long() {
-    if reliability_common::units_missing() {
+    let Some(built) = testkit::built_units() else {
         return;
-    }
-    mutation_loop(100_000, 0xbeef);
+    };
+    mutation_loop(&built, 100_000, 0xbeef);
 }

@@ -11,7 +11,7 @@
 mod reliability_common;
 
 use fmi_master::{Error, Experiment, Fmu, InstanceOptions, RunOptions, System};
-use reliability_common::fmu_path;
+use reliability_common::Built;
 
 /// The tests of this file run one at a time: one of them counts the master's temporary folders
 /// in the system's temp dir, which the others create and remove while they run.
@@ -31,13 +31,13 @@ const QUIET: InstanceOptions = InstanceOptions {
 
 #[test]
 fn a_discarding_plant_stops_the_run_keeping_partial_rows() {
-    if reliability_common::units_missing() {
+    let Some(built) = testkit::built_units() else {
         return;
-    }
+    };
     let _serial = serial();
     let mut system = System::new("diverging");
     system
-        .add_instance("plant", Fmu::load(fmu_path("RobotArm3")).unwrap())
+        .add_instance("plant", Fmu::load(built.fmu("RobotArm3")).unwrap())
         .unwrap();
     for p in ["m[1]", "m[2]", "m[3]", "J[1]", "J[2]", "J[3]"] {
         system.set_parameter(&format!("plant.{p}"), "1e-3").unwrap();
@@ -91,12 +91,13 @@ fn a_discarding_plant_stops_the_run_keeping_partial_rows() {
 /// Rewrites a real `.fmu` into `out` with `edit` applied to (name, bytes) of each entry and
 /// `extra` entries added.
 fn rewrite(
+    built: &Built,
     model: &str,
     out: &std::path::Path,
     edit: impl Fn(&str, Vec<u8>) -> Vec<u8>,
     extra: &[(&str, &[u8], bool)],
 ) {
-    let mut zin = zip::ZipArchive::new(std::fs::File::open(fmu_path(model)).unwrap()).unwrap();
+    let mut zin = zip::ZipArchive::new(std::fs::File::open(built.fmu(model)).unwrap()).unwrap();
     let mut zout = zip::ZipWriter::new(std::fs::File::create(out).unwrap());
     let options = zip::write::SimpleFileOptions::default();
     for i in 0..zin.len() {
@@ -124,13 +125,14 @@ fn rewrite(
 
 #[test]
 fn a_guid_mismatch_in_a_real_fmu_is_refused_at_instantiation() {
-    if reliability_common::units_missing() {
+    let Some(built) = testkit::built_units() else {
         return;
-    }
+    };
     let _serial = serial();
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("RbfSmc.fmu");
     rewrite(
+        &built,
         "RbfSmc",
         &path,
         |name, bytes| {
@@ -152,9 +154,9 @@ fn a_guid_mismatch_in_a_real_fmu_is_refused_at_instantiation() {
 
 #[test]
 fn hostile_entries_in_a_real_fmu_refuse_it_and_write_nothing_outside() {
-    if reliability_common::units_missing() {
+    let Some(built) = testkit::built_units() else {
         return;
-    }
+    };
     let _serial = serial();
     let dir = tempfile::tempdir().unwrap();
     let canary = dir.path().join("escaped.txt");
@@ -179,7 +181,13 @@ fn hostile_entries_in_a_real_fmu_refuse_it_and_write_nothing_outside() {
         let sub = dir.path().join(format!("case{k}"));
         std::fs::create_dir(&sub).unwrap();
         let path = sub.join("RobotArm3.fmu");
-        rewrite("RobotArm3", &path, |_, b| b, &[(name, bytes, *symlink)]);
+        rewrite(
+            &built,
+            "RobotArm3",
+            &path,
+            |_, b| b,
+            &[(name, bytes, *symlink)],
+        );
         let error = Fmu::load(&path).unwrap_err();
         assert!(
             matches!(error, Error::UnsafeEntry { .. }),
@@ -191,6 +199,7 @@ fn hostile_entries_in_a_real_fmu_refuse_it_and_write_nothing_outside() {
     // An oversized modelDescription.xml (64 MiB of padding in a comment, deflated to little).
     let path = dir.path().join("big.fmu");
     rewrite(
+        &built,
         "RobotArm3",
         &path,
         |name, b| {
@@ -238,9 +247,9 @@ fn temp_entries() -> usize {
 /// Instantiates, initialises, steps and frees each unit `REPEAT` times (default 1000) through
 /// the master: the run `valgrind --tool=memcheck --leak-check=full --error-exitcode=1` checks
 /// (see the report of issue 5 for the command). In the normal suite with 50 rounds.
-fn many_instances(rounds: usize) {
-    for model in reliability_common::models() {
-        let fmu = Fmu::load(fmu_path(model)).unwrap();
+fn many_instances(built: &Built, rounds: usize) {
+    for &model in built.units() {
+        let fmu = Fmu::load(built.fmu(model)).unwrap();
         for k in 0..rounds {
             let mut inst = fmu.instantiate(&format!("i{k}"), &QUIET).unwrap();
             inst.setup_experiment(None, 0.0, None).unwrap();
@@ -257,23 +266,23 @@ fn many_instances(rounds: usize) {
 
 #[test]
 fn instantiate_step_free_many_times() {
-    if reliability_common::units_missing() {
+    let Some(built) = testkit::built_units() else {
         return;
-    }
+    };
     let _serial = serial();
-    many_instances(50);
+    many_instances(&built, 50);
 }
 
 #[test]
 #[ignore = "for valgrind: 1000 rounds per unit (REPEAT overrides)"]
 fn instantiate_step_free_1000_times() {
-    if reliability_common::units_missing() {
+    let Some(built) = testkit::built_units() else {
         return;
-    }
+    };
     let _serial = serial();
     let rounds = std::env::var("REPEAT")
         .ok()
         .and_then(|v| v.parse().ok())
         .unwrap_or(1000);
-    many_instances(rounds);
+    many_instances(&built, rounds);
 }

@@ -78,10 +78,12 @@ fn allowed(call: Call, mode: Mode) -> bool {
     }
 }
 
-fn me_units() -> Vec<Unit> {
-    models()
-        .into_iter()
-        .map(Unit::load)
+/// The units of `built` that declare Model Exchange.
+fn me_units(built: &Built) -> Vec<Unit> {
+    built
+        .units()
+        .iter()
+        .map(|m| Unit::load(built, m))
         .filter(|u| u.model_exchange)
         .collect()
 }
@@ -159,10 +161,10 @@ fn logged(inst: &Inst, needle: &str) -> bool {
 
 #[test]
 fn every_model_exchange_call_is_allowed_exactly_where_fmi_says() {
-    if units_missing() {
+    let Some(built) = testkit::built_units() else {
         return;
-    }
-    let units = me_units();
+    };
+    let units = me_units(&built);
     assert_eq!(units.len(), 2, "RobotArm3 and VanDerPol declare ME");
     for u in &units {
         for mode in MODES {
@@ -201,10 +203,10 @@ fn every_model_exchange_call_is_allowed_exactly_where_fmi_says() {
 
 #[test]
 fn model_exchange_calls_on_a_co_simulation_instance_are_refused() {
-    if units_missing() {
+    let Some(built) = testkit::built_units() else {
         return;
-    }
-    for u in &me_units() {
+    };
+    for u in &me_units(&built) {
         // In a state both interfaces share, the interface is what refuses.
         let inst = u.instance("cs", false);
         assert_eq!(inst.setup(0.0), OK);
@@ -225,10 +227,10 @@ fn model_exchange_calls_on_a_co_simulation_instance_are_refused() {
 
 #[test]
 fn null_wrongly_counted_and_non_finite_arguments_are_refused() {
-    if units_missing() {
+    let Some(built) = testkit::built_units() else {
         return;
-    }
-    for u in &me_units() {
+    };
+    for u in &me_units(&built) {
         let f = me(u);
         let n = nx(u);
         let good = vec![0.1; n];
@@ -386,10 +388,10 @@ fn set(u: &Unit, inst: &Inst, t: f64, x: &[f64]) {
 
 #[test]
 fn states_outside_the_domain_are_discarded_and_the_states_kept() {
-    if units_missing() {
+    let Some(built) = testkit::built_units() else {
         return;
-    }
-    let arm = Unit::load("RobotArm3");
+    };
+    let arm = Unit::load(&built, "RobotArm3");
     let inst = instance(&arm, Mode::ContinuousTime);
     let before = states(&arm, &inst);
     let far = vec![2000.0; nx(&arm)];
@@ -404,10 +406,10 @@ fn states_outside_the_domain_are_discarded_and_the_states_kept() {
 
 #[test]
 fn fmu_states_restore_the_model_exchange_time_and_states() {
-    if units_missing() {
+    let Some(built) = testkit::built_units() else {
         return;
-    }
-    for u in &me_units() {
+    };
+    for u in &me_units(&built) {
         let inst = instance(u, Mode::ContinuousTime);
         let x1: Vec<f64> = (0..nx(u)).map(|k| 0.1 + 0.05 * k as f64).collect();
         set(u, &inst, 0.37, &x1);
@@ -450,10 +452,10 @@ fn fmu_states_restore_the_model_exchange_time_and_states() {
 /// with g = 0 set after initialization has the derivatives of one initialized with g = 0.
 #[test]
 fn a_tunable_set_in_event_mode_reaches_the_derivatives() {
-    if units_missing() {
+    let Some(built) = testkit::built_units() else {
         return;
-    }
-    let u = Unit::load("RobotArm3");
+    };
+    let u = Unit::load(&built, "RobotArm3");
     assert!(u.model_exchange, "RobotArm3 declares ME");
     let f = me(&u);
     let derivatives = |inst: &Inst| {
@@ -495,10 +497,10 @@ fn event_indicators(u: &Unit, inst: &Inst) -> Vec<f64> {
 /// stuck and raises no flag.
 #[test]
 fn event_indicators_are_declared_and_an_event_update_at_rest_changes_nothing() {
-    if units_missing() {
+    let Some(built) = testkit::built_units() else {
         return;
-    }
-    for u in &me_units() {
+    };
+    for u in &me_units(&built) {
         let expected = if u.model == "RobotArm3" { 3 } else { 0 };
         assert_eq!(u.event_indicators, expected, "{}", u.model);
         let inst = instance(u, Mode::Initialization);
@@ -566,10 +568,10 @@ fn continuous_time(u: &Unit, inst: &Inst) {
 /// serialized state with impossible modes is refused.
 #[test]
 fn friction_modes_stick_break_away_and_survive_fmu_states() {
-    if units_missing() {
+    let Some(built) = testkit::built_units() else {
         return;
-    }
-    let u = Unit::load("RobotArm3");
+    };
+    let u = Unit::load(&built, "RobotArm3");
     assert!(u.model_exchange, "RobotArm3 declares ME");
     let u = &u;
     let tau3 = u.vr("tau[3]");

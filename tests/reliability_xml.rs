@@ -6,12 +6,12 @@
 mod reliability_common;
 
 use model_description::ModelDescription;
-use reliability_common::{fmu_path, models};
+use reliability_common::Built;
 use std::io::Read;
 use testkit::mutate::{Rng, mutate_xml};
 
-fn description(model: &str) -> Vec<u8> {
-    let mut zip = zip::ZipArchive::new(std::fs::File::open(fmu_path(model)).unwrap()).unwrap();
+fn description(built: &Built, model: &str) -> Vec<u8> {
+    let mut zip = zip::ZipArchive::new(std::fs::File::open(built.fmu(model)).unwrap()).unwrap();
     let mut xml = Vec::new();
     zip.by_name("modelDescription.xml")
         .unwrap()
@@ -46,11 +46,11 @@ fn read(bytes: &[u8]) -> bool {
         .unwrap_or_else(|_| panic!("from_xml panicked on:\n{}", &text[..text.len().min(2000)]))
 }
 
-fn mutation_loop(iterations: usize, seed: u64) -> (usize, usize) {
+fn mutation_loop(built: &Built, iterations: usize, seed: u64) -> (usize, usize) {
     let mut tried = 0;
     let mut parsed = 0;
-    for (k, model) in models().iter().enumerate() {
-        let xml = description(model);
+    for (k, model) in built.units().iter().enumerate() {
+        let xml = description(built, model);
         assert!(read(&xml), "{model}: the real description must parse");
         let mut rng = Rng(seed ^ (k as u64) << 32);
         for _ in 0..iterations {
@@ -63,19 +63,19 @@ fn mutation_loop(iterations: usize, seed: u64) -> (usize, usize) {
 
 #[test]
 fn mutated_descriptions_never_panic_the_reader() {
-    if reliability_common::units_missing() {
+    let Some(built) = testkit::built_units() else {
         return;
-    }
-    let (tried, parsed) = mutation_loop(700, 0x0123);
+    };
+    let (tried, parsed) = mutation_loop(&built, 700, 0x0123);
     eprintln!("modelDescription mutations: {tried} tried, {parsed} still parsed");
 }
 
 #[test]
 fn deep_nesting_and_huge_attributes_do_not_crash_the_reader() {
-    if reliability_common::units_missing() {
+    let Some(built) = testkit::built_units() else {
         return;
-    }
-    let xml = String::from_utf8(description("RobotArm3")).unwrap();
+    };
+    let xml = String::from_utf8(description(&built, "RobotArm3")).unwrap();
     let at = xml.find("<ModelVariables>").unwrap() + "<ModelVariables>".len();
     for depth in [1_000, 100_000] {
         let deep = format!(
@@ -98,9 +98,9 @@ fn deep_nesting_and_huge_attributes_do_not_crash_the_reader() {
 #[test]
 #[ignore = "long: 50000 mutations per description"]
 fn mutated_descriptions_long() {
-    if reliability_common::units_missing() {
+    let Some(built) = testkit::built_units() else {
         return;
-    }
-    let (tried, parsed) = mutation_loop(50_000, 0x4567);
+    };
+    let (tried, parsed) = mutation_loop(&built, 50_000, 0x4567);
     eprintln!("modelDescription mutations: {tried} tried, {parsed} still parsed");
 }

@@ -2,8 +2,6 @@
 //! unit's resources/, and the built RbfSmc.fmu carries both: the set as start values of its
 //! `c[d,j]`, `b[j]` and `nodes`, and the record itself.
 
-mod common;
-
 use model_description::{ModelDescription, VariableKind};
 use robotarm::control::{CentreSet, improved_centre_set};
 use std::io::Read;
@@ -27,10 +25,10 @@ fn default_centre_set_is_the_recorded_tuner_best() {
 
 #[test]
 fn built_rbf_smc_fmu_ships_the_record_and_the_tuned_start_values() {
-    if common::units_missing() {
+    let Some(built) = testkit::built_units() else {
         return;
-    }
-    let path = common::fmu_path("RbfSmc");
+    };
+    let path = built.fmu("RbfSmc");
     let file = std::fs::File::open(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
     let mut zip = zip::ZipArchive::new(file).unwrap();
     let mut shipped = String::new();

@@ -14,18 +14,18 @@ mod common;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-use common::models;
 use fmi_master::ssp;
 use fmi_master::{Experiment, RunOptions};
-use testkit::{Table, max_difference};
+use testkit::{Built, Table, max_difference};
 
-fn built(name: &str) -> PathBuf {
-    common::fmu_dir().join(name)
+/// A file the build writes beside the units (the cross-check files).
+fn beside(built: &Built, name: &str) -> PathBuf {
+    built.dir().join(name)
 }
 
 /// The cross-check run's stop time and step, from `<Id>_ref.opt`.
-fn options(model: &str) -> (f64, f64) {
-    let text = std::fs::read_to_string(built(&format!("{model}_ref.opt"))).unwrap();
+fn options(built: &Built, model: &str) -> (f64, f64) {
+    let text = std::fs::read_to_string(beside(built, &format!("{model}_ref.opt"))).unwrap();
     let value = |key: &str| -> f64 {
         text.lines()
             .find_map(|l| l.strip_prefix(key))
@@ -36,14 +36,14 @@ fn options(model: &str) -> (f64, f64) {
 }
 
 /// `<Id>_in.csv`, written for every unit with inputs.
-fn input_file(model: &str) -> Option<String> {
-    let path = built(&format!("{model}_in.csv"));
+fn input_file(built: &Built, model: &str) -> Option<String> {
+    let path = beside(built, &format!("{model}_in.csv"));
     path.is_file().then(|| path.to_str().unwrap().to_owned())
 }
 
 /// The output columns of `<Id>_ref.csv`.
-fn reference(model: &str) -> Table {
-    Table::read(&built(&format!("{model}_ref.csv")))
+fn reference(built: &Built, model: &str) -> Table {
+    Table::read(&beside(built, &format!("{model}_ref.csv")))
 }
 
 fn run(tool: &Path, args: &[&str]) -> String {
@@ -70,9 +70,16 @@ fn ours(system: &fmi_master::System, stop: f64, step: f64, dir: &Path, name: &st
 /// fmusim's `simulate` of `model` through `interface` (`cs`, `me`) from 0 to `stop`, output
 /// every `step`, with the cross-check input where the unit has inputs: its output, and what it
 /// printed and logged (the log file holds the unit's messages: no call log is asked for).
-fn fmusim_simulate(fmusim: &Path, model: &str, interface: &str, stop: f64, step: f64) -> Run {
+fn fmusim_simulate(
+    built: &Built,
+    fmusim: &Path,
+    model: &str,
+    interface: &str,
+    stop: f64,
+    step: f64,
+) -> Run {
     let dir = tempfile::tempdir().unwrap();
-    let fmu = built(&format!("{model}.fmu"));
+    let fmu = built.fmu(model);
     let out = dir.path().join(format!("{model}.csv"));
     let log = dir.path().join(format!("{model}.log"));
     let (stop, step) = (stop.to_string(), step.to_string());
@@ -86,7 +93,7 @@ fn fmusim_simulate(fmusim: &Path, model: &str, interface: &str, stop: f64, step:
         &step,
     ];
     // A unit with no inputs has no input file.
-    let input = input_file(model);
+    let input = input_file(built, model);
     if let Some(input) = &input {
         args.extend(["--input-file", input.as_str()]);
     }
@@ -114,19 +121,19 @@ struct Run {
 
 #[test]
 fn fmusim_validates_each_unit_and_reproduces_the_cross_check_reference() {
-    if common::units_missing() {
+    let Some(built) = testkit::built_units() else {
         return;
-    }
+    };
     let Some(fmusim) = testkit::fmusim() else {
         testkit::skip_tool("fmusim");
         return;
     };
-    for model in models() {
-        let fmu = built(&format!("{model}.fmu"));
+    for &model in built.units() {
+        let fmu = built.fmu(model);
         run(&fmusim, &["validate", fmu.to_str().unwrap()]);
-        let (stop, step) = options(model);
-        let out = fmusim_simulate(&fmusim, model, "cs", stop, step).table;
-        let reference = reference(model);
+        let (stop, step) = options(&built, model);
+        let out = fmusim_simulate(&built, &fmusim, model, "cs", stop, step).table;
+        let reference = reference(&built, model);
         let outputs = reference.names[1..].to_vec();
         let d = max_difference(&out, &reference, &outputs);
         assert!(d.value <= 1e-12, "{model} under fmusim differs by {d}");
@@ -136,11 +143,18 @@ fn fmusim_validates_each_unit_and_reproduces_the_cross_check_reference() {
 /// The FMI Compliance Checker on `model` with `-k kind` from 0 to `stop` by `step` (every step
 /// in the output, the cross-check input where the unit has inputs): its log must count 0
 /// errors and 0 warnings and hold no fatal error. Returns its output.
-fn compliance_check(checker: &Path, model: &str, kind: &str, stop: f64, step: f64) -> Table {
+fn compliance_check(
+    built: &Built,
+    checker: &Path,
+    model: &str,
+    kind: &str,
+    stop: f64,
+    step: f64,
+) -> Table {
     let dir = tempfile::tempdir().unwrap();
     let log = dir.path().join(format!("{model}.log"));
     let out = dir.path().join(format!("{model}.csv"));
-    let fmu = built(&format!("{model}.fmu"));
+    let fmu = built.fmu(model);
     let (stop, step) = (stop.to_string(), step.to_string());
     // Every step in the output (its default keeps 500 points), unpacked in our temporary
     // folder.
@@ -158,7 +172,7 @@ fn compliance_check(checker: &Path, model: &str, kind: &str, stop: f64, step: f6
         "-h",
         &step,
     ];
-    let input = input_file(model);
+    let input = input_file(built, model);
     if let Some(input) = &input {
         args.extend(["-i", input.as_str()]);
     }
@@ -183,28 +197,35 @@ fn compliance_check(checker: &Path, model: &str, kind: &str, stop: f64, step: f6
 
 #[test]
 fn the_compliance_checker_reports_no_error_and_no_warning_for_each_unit() {
-    if common::units_missing() {
+    let Some(built) = testkit::built_units() else {
         return;
-    }
+    };
     let Some(checker) = testkit::fmu_check() else {
         testkit::skip_tool("the FMI Compliance Checker");
         return;
     };
-    for model in models() {
-        let (stop, step) = options(model);
-        let out = compliance_check(&checker, model, "cs", stop, step);
+    for &model in built.units() {
+        let (stop, step) = options(&built, model);
+        let out = compliance_check(&built, &checker, model, "cs", stop, step);
         // Its own simulation with the cross-check input follows our reference.
-        let reference = reference(model);
+        let reference = reference(&built, model);
         let d = max_difference(&out, &reference, &reference.names[1..]);
         assert!(d.value <= 1e-9, "{model} under the checker differs by {d}");
     }
 }
 
 /// The units whose description has `<ModelExchange>` (RobotArm3, VanDerPol).
-fn model_exchange_units() -> Vec<&'static str> {
-    let units: Vec<&'static str> = models()
-        .into_iter()
-        .filter(|m| common::load(m).model_description().model_exchange.is_some())
+fn model_exchange_units(built: &Built) -> Vec<&'static str> {
+    let units: Vec<&'static str> = built
+        .units()
+        .iter()
+        .copied()
+        .filter(|m| {
+            common::load(built, m)
+                .model_description()
+                .model_exchange
+                .is_some()
+        })
         .collect();
     assert_eq!(units, ["RobotArm3", "VanDerPol"], "the units with ME");
     units
@@ -212,16 +233,16 @@ fn model_exchange_units() -> Vec<&'static str> {
 
 #[test]
 fn the_compliance_checker_reports_no_error_and_no_warning_for_model_exchange() {
-    if common::units_missing() {
+    let Some(built) = testkit::built_units() else {
         return;
-    }
+    };
     let Some(checker) = testkit::fmu_check() else {
         testkit::skip_tool("the FMI Compliance Checker");
         return;
     };
-    for model in model_exchange_units() {
+    for model in model_exchange_units(&built) {
         // Its own forward Euler at 1 ms, 2 s (with the cross-check input for the arm).
-        let out = compliance_check(&checker, model, "me", 2.0, 1e-3);
+        let out = compliance_check(&built, &checker, model, "me", 2.0, 1e-3);
         // Every step (it may write the last point twice), all finite.
         assert!(out.rows.len() >= 2001, "{model}: {} rows", out.rows.len());
         assert!(out.rows.iter().flatten().all(|v| v.is_finite()), "{model}");
@@ -230,15 +251,15 @@ fn the_compliance_checker_reports_no_error_and_no_warning_for_model_exchange() {
 
 #[test]
 fn fmusim_runs_each_model_exchange_unit_with_nothing_logged() {
-    if common::units_missing() {
+    let Some(built) = testkit::built_units() else {
         return;
-    }
+    };
     let Some(fmusim) = testkit::fmusim() else {
         testkit::skip_tool("fmusim");
         return;
     };
-    for model in model_exchange_units() {
-        let run = fmusim_simulate(&fmusim, model, "me", 2.0, 1e-3);
+    for model in model_exchange_units(&built) {
+        let run = fmusim_simulate(&built, &fmusim, model, "me", 2.0, 1e-3);
         let noisy = |l: &str| {
             let l = l.to_ascii_lowercase();
             l.contains("error") || l.contains("warning") || l.contains("discard")
@@ -266,19 +287,19 @@ fn fmusim_runs_each_model_exchange_unit_with_nothing_logged() {
 
 #[test]
 fn omsimulator_runs_each_unit_alone_with_nothing_logged_like_our_master() {
-    if common::units_missing() {
+    let Some(built) = testkit::built_units() else {
         return;
-    }
+    };
     let Some(oms) = testkit::omsimulator() else {
         testkit::skip_tool("OMSimulator");
         return;
     };
     let dir = tempfile::tempdir().unwrap();
-    for model in models() {
-        let fmu = built(&format!("{model}.fmu"));
+    for &model in built.units() {
+        let fmu = built.fmu(model);
         let result = format!("--resultFile={model}.csv");
         // 2 s at the unit's own step (OMSimulator writes its results at it).
-        let step = common::load(model)
+        let step = common::load(&built, model)
             .info()
             .default_experiment
             .step_size
@@ -302,7 +323,9 @@ fn omsimulator_runs_each_unit_alone_with_nothing_logged_like_our_master() {
         );
         // Our master runs the unit alone the same way (inputs at their start values).
         let mut system = fmi_master::System::new(model);
-        system.add_instance(model, common::load(model)).unwrap();
+        system
+            .add_instance(model, common::load(&built, model))
+            .unwrap();
         let ours = ours(&system, 2.0, step, dir.path(), model).strip_prefix(&format!("{model}."));
         let outputs = ours.names[1..].to_vec();
         let d = max_difference(&ours, &theirs, &outputs);
@@ -315,17 +338,17 @@ fn omsimulator_runs_each_unit_alone_with_nothing_logged_like_our_master() {
 
 #[test]
 fn omsimulator_runs_each_model_exchange_unit_cleanly_close_to_our_co_simulation() {
-    if common::units_missing() {
+    let Some(built) = testkit::built_units() else {
         return;
-    }
+    };
     let Some(oms) = testkit::omsimulator() else {
         testkit::skip_tool("OMSimulator");
         return;
     };
     let dir = tempfile::tempdir().unwrap();
-    for model in model_exchange_units() {
-        let fmu = built(&format!("{model}.fmu"));
-        let step = common::load(model)
+    for model in model_exchange_units(&built) {
+        let fmu = built.fmu(model);
+        let step = common::load(&built, model)
             .info()
             .default_experiment
             .step_size
@@ -345,7 +368,9 @@ fn omsimulator_runs_each_model_exchange_unit_cleanly_close_to_our_co_simulation(
         let theirs = Table::read(&dir.path().join(format!("{model}.me.csv"))).first_per_time();
         // Our master's co-simulation of the unit alone (inputs at their start values).
         let mut system = fmi_master::System::new(model);
-        system.add_instance(model, common::load(model)).unwrap();
+        system
+            .add_instance(model, common::load(&built, model))
+            .unwrap();
         let ours = ours(&system, 2.0, step, dir.path(), model).strip_prefix(&format!("{model}."));
         let d = max_difference(&ours, &theirs, &ours.names[1..]);
         // OMSimulator's CVODE at its default tolerance against the unit's own solver: RK4 at
@@ -362,16 +387,16 @@ fn omsimulator_runs_each_model_exchange_unit_cleanly_close_to_our_co_simulation(
 
 #[test]
 fn omsimulator_runs_each_ssp_cleanly_and_equals_our_master() {
-    if common::units_missing() {
+    let Some(built) = testkit::built_units() else {
         return;
-    }
+    };
     let Some(oms) = testkit::omsimulator() else {
         testkit::skip_tool("OMSimulator");
         return;
     };
     let dir = tempfile::tempdir().unwrap();
-    for name in testkit::manifest().unwrap().systems {
-        let path = built(name);
+    for &name in built.systems() {
+        let path = built.system(name);
         let read = ssp::read(&path).unwrap();
         let (stop, step) = (
             read.experiment.stop_time.unwrap(),
@@ -405,9 +430,9 @@ fn omsimulator_runs_each_ssp_cleanly_and_equals_our_master() {
 
 #[test]
 fn the_omsimulator_lua_example_wires_the_paper_loop_like_our_master() {
-    if common::units_missing() {
+    let Some(built) = testkit::built_units() else {
         return;
-    }
+    };
     let Some(oms) = testkit::omsimulator() else {
         testkit::skip_tool("OMSimulator");
         return;
@@ -417,7 +442,7 @@ fn the_omsimulator_lua_example_wires_the_paper_loop_like_our_master() {
     testkit::omsimulator_clean_run(
         Command::new(&oms)
             .arg(&script)
-            .env("FMU_DIR", common::fmu_dir())
+            .env("FMU_DIR", built.dir())
             .env("RESULT_FILE", "lua.csv")
             .env("OMS_TEMP", "oms-temp")
             .current_dir(dir.path()),
@@ -426,6 +451,7 @@ fn the_omsimulator_lua_example_wires_the_paper_loop_like_our_master() {
         .last_per_time()
         .strip_prefix("paper.loop.");
     let system = common::closed_loop(
+        &built,
         "RbfSmc",
         &[("RobotArm3.disturbance".into(), "general".into())],
     );

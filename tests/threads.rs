@@ -5,16 +5,18 @@ mod common;
 
 use common::closed_loop;
 use fmi_master::{Experiment, Recording, RunOptions};
+use testkit::Built;
 
 /// Run `k`: RobotArm3 + RbfSmc or FuzzySmc (alternating), with gains and disturbance that differ
 /// from one run to the next.
-fn run(k: usize) -> Recording {
+fn run(built: &Built, k: usize) -> Recording {
     let unit = if k.is_multiple_of(2) {
         "RbfSmc"
     } else {
         "FuzzySmc"
     };
     let system = closed_loop(
+        built,
         unit,
         &[
             (format!("{unit}.Kv[1]"), (30.0 + 5.0 * k as f64).to_string()),
@@ -35,10 +37,10 @@ fn run(k: usize) -> Recording {
 
 #[test]
 fn eight_threads_with_their_own_instances_reproduce_their_single_threaded_results() {
-    if common::units_missing() {
+    let Some(built) = testkit::built_units() else {
         return;
-    }
-    let alone: Vec<Recording> = (0..8).map(run).collect();
+    };
+    let alone: Vec<Recording> = (0..8).map(|k| run(&built, k)).collect();
     for (k, a) in alone.iter().enumerate().skip(1) {
         assert_ne!(
             a.values,
@@ -47,8 +49,9 @@ fn eight_threads_with_their_own_instances_reproduce_their_single_threaded_result
             k - 1
         );
     }
+    let built = &built;
     let together: Vec<Recording> = std::thread::scope(|s| {
-        let handles: Vec<_> = (0..8).map(|k| s.spawn(move || run(k))).collect();
+        let handles: Vec<_> = (0..8).map(|k| s.spawn(move || run(built, k))).collect();
         handles.into_iter().map(|h| h.join().unwrap()).collect()
     });
     for (k, (a, b)) in alone.iter().zip(&together).enumerate() {

@@ -2,7 +2,7 @@
 //! schema (hard-xml, unknown attributes and elements refused), its bindgen loader and its typed
 //! CS instance, with the FMU's log messages captured through the `log` crate it forwards them to.
 //!
-//! Needs the FMUs in FMU_DIR (default `target/fmu`): without them it skips, under the test
+//! Needs the built units (`testkit::built_units`): without them it skips, under the test
 //! command it fails.
 
 #[path = "../../tests/common/mod.rs"]
@@ -10,10 +10,11 @@ mod common;
 
 use std::sync::{Mutex, OnceLock};
 
-use common::{H, PlantCase, STEPS, TOL, assert_close, fmu_path, models, names3};
+use common::{H, PlantCase, STEPS, TOL, assert_close, names3};
 use fmi::fmi2::import::Fmi2Import;
 use fmi::fmi2::instance::{CoSimulation, Common, InstanceCS};
 use fmi::traits::{FmiImport, FmiStatus};
+use testkit::Built;
 
 /// Every record the FMUs log, as (level, instance name, message). fmi-sys forwards the FMU's
 /// logger callback to `log` with the instance name as the target.
@@ -67,9 +68,10 @@ fn problems_of(name: &str) -> Vec<String> {
         .collect()
 }
 
-fn import(model: &str) -> Fmi2Import {
+/// The built unit `model`, imported by the `fmi` crate.
+fn import(built: &Built, model: &str) -> Fmi2Import {
     capture_logs();
-    let path = fmu_path(model);
+    let path = built.fmu(model);
     fmi::import::from_path(&path)
         .unwrap_or_else(|e| panic!("the fmi crate cannot import {}: {e}", path.display()))
 }
@@ -102,11 +104,11 @@ fn init(inst: &mut InstanceCS, set: impl FnOnce(&mut InstanceCS)) {
 
 #[test]
 fn strict_schema_reads_every_model_description() {
-    if common::units_missing() {
+    let Some(built) = testkit::built_units() else {
         return;
-    }
-    for model in models() {
-        let imp = import(model);
+    };
+    for &model in built.units() {
+        let imp = import(&built, model);
         let md = imp.model_description();
         assert_eq!(md.fmi_version, "2.0");
         assert_eq!(md.model_name, model);
@@ -140,11 +142,11 @@ fn strict_schema_reads_every_model_description() {
 
 #[test]
 fn every_unit_instantiates_steps_and_logs_no_warning() {
-    if common::units_missing() {
+    let Some(built) = testkit::built_units() else {
         return;
-    }
-    for model in models() {
-        let imp = import(model);
+    };
+    for &model in built.units() {
+        let imp = import(&built, model);
         let name = format!("{model}-steps");
         let mut inst = instantiate(&imp, &name);
         assert_eq!(Common::get_version(&inst), "2.0");
@@ -172,11 +174,11 @@ fn every_unit_instantiates_steps_and_logs_no_warning() {
 
 #[test]
 fn an_illegal_call_is_refused_and_logged_as_an_error() {
-    if common::units_missing() {
+    let Some(built) = testkit::built_units() else {
         return;
-    }
-    for model in models() {
-        let imp = import(model);
+    };
+    for &model in built.units() {
+        let imp = import(&built, model);
         let name = format!("{model}-illegal");
         // Logging off: errors must be logged all the same.
         let inst = imp
@@ -199,8 +201,8 @@ fn an_illegal_call_is_refused_and_logged_as_an_error() {
     }
 }
 
-fn plant_through_fmi_crate(case: &PlantCase, name: &str) -> Vec<[f64; 6]> {
-    let imp = import("RobotArm3");
+fn plant_through_fmi_crate(built: &Built, case: &PlantCase, name: &str) -> Vec<[f64; 6]> {
+    let imp = import(built, "RobotArm3");
     let mut inst = instantiate(&imp, name);
     for &(n, v) in &case.reals {
         inst.set_real(&[vr(&imp, n)], &[v])
@@ -232,14 +234,14 @@ fn plant_through_fmi_crate(case: &PlantCase, name: &str) -> Vec<[f64; 6]> {
 
 #[test]
 fn plant_matches_the_in_process_arm_to_1e_12() {
-    if common::units_missing() {
+    let Some(built) = testkit::built_units() else {
         return;
-    }
+    };
     for (case, name) in [
         (PlantCase::paper(), "arm-paper"),
         (PlantCase::planar(), "arm-planar"),
     ] {
-        let got = plant_through_fmi_crate(&case, name);
+        let got = plant_through_fmi_crate(&built, &case, name);
         let want = case.reference(STEPS, H);
         for (k, (g, w)) in got.iter().zip(&want).enumerate() {
             assert_close(&format!("{name} step {k} [q, dq]"), g, w, TOL);
@@ -250,10 +252,10 @@ fn plant_matches_the_in_process_arm_to_1e_12() {
 
 #[test]
 fn rbf_smc_check_value_and_fmu_state_round_trip() {
-    if common::units_missing() {
+    let Some(built) = testkit::built_units() else {
         return;
-    }
-    let imp = import("RbfSmc");
+    };
+    let imp = import(&built, "RbfSmc");
     let mut inst = instantiate(&imp, "rbf-state");
     let (q, dq, tau) = (vr3(&imp, "q"), vr3(&imp, "dq"), vr3(&imp, "tau"));
     init(&mut inst, |inst| {

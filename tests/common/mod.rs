@@ -1,21 +1,17 @@
-//! Helpers shared by the third-party importer tests (`fmi_rs_import`, `fmi_crate_import`): where
-//! the built FMUs are, the in-process plant reference they are compared with, and the comparison.
+//! Helpers shared by the tests of the built units (the third-party importer tests `fmi_rs_import`,
+//! `fmi_crate_import`, and the tests through our master): loading a unit, the paper loop, the
+//! in-process plant reference they are compared with, and the comparison.
 //!
-//! Without the built units a test skips and says so (a plain `cargo test` on a fresh clone);
-//! under the test command, which builds them, it fails instead (`testkit`).
+//! The built units come only from `testkit::built_units()` (or `built_fmus`), which skips and
+//! says so without them (a plain `cargo test` on a fresh clone) and fails instead under the test
+//! command, which builds them: each helper here takes the `Built` it handed out.
 
 // Each test crate uses a different subset of these helpers.
 #![allow(dead_code)]
 
-use std::path::PathBuf;
-
 use nalgebra::Vector3;
 use robotarm::plant::{Arm, ArmParams};
-
-/// The built units, by modelIdentifier, as the build's manifest lists them.
-pub fn models() -> Vec<&'static str> {
-    testkit::manifest().unwrap_or_else(|e| panic!("{e}")).units
-}
+use testkit::Built;
 
 /// Communication step of the comparisons [s].
 pub const H: f64 = 1e-3;
@@ -26,42 +22,20 @@ pub const STEPS: usize = 1000;
 /// The agreement required between an imported FMU and the in-process model.
 pub const TOL: f64 = 1e-12;
 
-/// The folder with the built FMUs: `FMU_DIR`, else `<repo>/target/fmu`.
-pub fn fmu_dir() -> PathBuf {
-    testkit::fmu_dir()
-}
-
-/// Whether the built units are missing, reported as a skip (a failure under the test
-/// command): `if common::units_missing() { return; }` opens every test that loads them.
-pub fn units_missing() -> bool {
-    testkit::skip_without_built_units()
-}
-
-/// `<FMU_DIR>/<model>.fmu`; panics, naming FMU_DIR, when it is not there.
-pub fn fmu_path(model: &str) -> PathBuf {
-    let path = fmu_dir().join(format!("{model}.fmu"));
-    assert!(
-        path.is_file(),
-        "{} does not exist: FMU_DIR={} must hold {model}.fmu \
-         (build it with `cargo run --release -p fmu-build -- build --out $FMU_DIR`)",
-        path.display(),
-        fmu_dir().display(),
-    );
-    path
-}
-
-/// `<FMU_DIR>/<model>.fmu`, loaded by the project's master.
-pub fn load(model: &str) -> fmi_master::Fmu {
-    let path = fmu_path(model);
+/// `<id>.fmu` of `built`, loaded by the project's master.
+pub fn load(built: &Built, id: &str) -> fmi_master::Fmu {
+    let path = built.fmu(id);
     fmi_master::Fmu::load(&path).unwrap_or_else(|e| panic!("cannot load {}: {e}", path.display()))
 }
 
-/// RobotArm3 and the controller `unit`, wired as in the paper (q, dq to the controller, tau
-/// back), with `bindings` (`Instance.variable`, value) set.
-pub fn closed_loop(unit: &str, bindings: &[(String, String)]) -> fmi_master::System {
+/// RobotArm3 and the controller `unit` of `built`, wired as in the paper (q, dq to the
+/// controller, tau back), with `bindings` (`Instance.variable`, value) set.
+pub fn closed_loop(built: &Built, unit: &str, bindings: &[(String, String)]) -> fmi_master::System {
     let mut system = fmi_master::System::new("closed_loop");
-    system.add_instance("RobotArm3", load("RobotArm3")).unwrap();
-    system.add_instance(unit, load(unit)).unwrap();
+    system
+        .add_instance("RobotArm3", load(built, "RobotArm3"))
+        .unwrap();
+    system.add_instance(unit, load(built, unit)).unwrap();
     for i in 1..=3 {
         for (from, to) in [
             (format!("RobotArm3.q[{i}]"), format!("{unit}.q[{i}]")),

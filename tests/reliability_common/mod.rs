@@ -1,7 +1,8 @@
-//! Raw C-ABI access to the built units for the reliability tests: each `.fmu` of `target/fmu` is
-//! unpacked (by the master's archive layer), its binary dlopened, and every `fmi2*` function
-//! resolved with the signature of the FMI 2.0 headers, so a test can pass what no safe wrapper
-//! would: NULL pointers, counts with NULL arrays, foreign FMU states, bytes of any kind.
+//! Raw C-ABI access to the built units for the reliability tests: each `.fmu` of a
+//! `testkit::Built` (the skip-or-fail rule's token for the built units) is unpacked (by the
+//! master's archive layer), its binary dlopened, and every `fmi2*` function resolved with the
+//! signature of the FMI 2.0 headers, so a test can pass what no safe wrapper would: NULL
+//! pointers, counts with NULL arrays, foreign FMU states, bytes of any kind.
 //!
 //! The logger: Rust cannot define a C-variadic function, so the test logger is a plain
 //! `extern "C" fn(env, name, status, category, fmt, arg)` used as the variadic
@@ -25,9 +26,7 @@ pub const FATAL: c_int = 4;
 
 pub const CO_SIMULATION: c_int = 1;
 
-#[path = "../common/mod.rs"]
-mod common;
-pub use common::{fmu_path, models, units_missing};
+pub use testkit::Built;
 
 type LoggerFn =
     unsafe extern "C" fn(*mut c_void, *const c_char, c_int, *const c_char, *const c_char, ...);
@@ -274,8 +273,9 @@ unsafe impl Sync for Unit {}
 unsafe impl Send for Unit {}
 
 impl Unit {
-    pub fn load(model: &'static str) -> Unit {
-        let unpacked = fmi_master::Unpacked::open(&fmu_path(model)).expect("unpack");
+    /// The unit `model` of `built`.
+    pub fn load(built: &Built, model: &'static str) -> Unit {
+        let unpacked = fmi_master::Unpacked::open(&built.fmu(model)).expect("unpack");
         let xml = std::fs::read_to_string(unpacked.root().join("modelDescription.xml")).unwrap();
         let md = model_description::ModelDescription::from_xml(&xml).unwrap();
         let so = unpacked.root().join(format!("binaries/linux64/{model}.so"));
