@@ -8,6 +8,9 @@
 //! paths in `FMUSIM`, `FMU_CHECK`, `OMSIMULATOR`), and where a machine has none of them the
 //! test command itself says so and the tests that use them skip.
 //!
+//! The built units are reachable only through a [`Built`], which [`built_units`] and
+//! [`built_fmus`] hand out after that rule: there is no other way to their folder.
+//!
 //! [`mutate`]: the seeded mutations the reader fuzz tests share.
 
 use std::path::{Path, PathBuf};
@@ -209,35 +212,6 @@ pub fn built_units() -> Option<Built> {
 /// is not needed), with the same skip-or-fail rule.
 pub fn built_fmus(ids: &[&'static str]) -> Option<Built> {
     FMI2.checked(ids.to_vec(), Vec::new())
-}
-
-/// The folder of the built FMUs: `FMU_DIR`, else `<workspace>/target/fmu`.
-pub fn fmu_dir() -> PathBuf {
-    FMI2.dir()
-}
-
-/// What `fmu-build build` wrote into [`fmu_dir`]: the units (model identifiers) and the SSP
-/// files, from its `manifest.json`.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Manifest {
-    pub units: Vec<&'static str>,
-    pub systems: Vec<&'static str>,
-}
-
-/// The manifest of [`fmu_dir`], or why there is none.
-pub fn manifest() -> Result<Manifest, String> {
-    let (units, systems) = FMI2.manifest()?;
-    Ok(Manifest { units, systems })
-}
-
-/// `true` (after reporting the skip) when [`built_units`] is `None`.
-pub fn skip_without_built_units() -> bool {
-    built_units().is_none()
-}
-
-/// `true` (after reporting the skip) when [`built_fmus`] of `models` is `None`.
-pub fn skip_without_fmus(models: &[&'static str]) -> bool {
-    built_fmus(models).is_none()
 }
 
 /// The Python with fmpy: `FMPY_PYTHON`, else `<workspace>/target/venv/bin/python`, if it
