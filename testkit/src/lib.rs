@@ -104,22 +104,22 @@ impl Built {
     }
 }
 
-/// A folder of built units: where it is (an environment variable, else a path in the
-/// workspace) and its manifest, read once per test process (the names then live here, as long
+/// A folder of built units: where it is (an environment variable, else a folder in the cargo
+/// target folder, where `fmu-build build` writes it) and its manifest, read once per test process (the names then live here, as long
 /// as the tests that iterate them).
 struct Folder {
     env: &'static str,
-    default: &'static str,
+    in_target: &'static str,
     manifest: OnceLock<Result<Lists, String>>,
 }
 
 /// The manifest's (units, systems).
 type Lists = (Vec<String>, Vec<String>);
 
-/// The FMI 2.0 units `fmu-build build` writes: `FMU_DIR`, else `<workspace>/target/fmu`.
+/// The FMI 2.0 units `fmu-build build` writes: `FMU_DIR`, else `<target>/fmu`.
 static FMI2: Folder = Folder {
     env: "FMU_DIR",
-    default: "target/fmu",
+    in_target: "fmu",
     manifest: OnceLock::new(),
 };
 
@@ -127,7 +127,7 @@ impl Folder {
     fn dir(&self) -> PathBuf {
         std::env::var_os(self.env)
             .map(PathBuf::from)
-            .unwrap_or_else(|| workspace().join(self.default))
+            .unwrap_or_else(|| target_dir().join(self.in_target))
     }
 
     /// The units and SSP files of the folder's `manifest.json` (the one registry of units
@@ -172,6 +172,12 @@ impl Folder {
     }
 }
 
+/// The cargo target folder, as `fmu-build` takes it: `CARGO_TARGET_DIR` (a relative one in the
+/// workspace), else `<workspace>/target`.
+fn target_dir() -> PathBuf {
+    workspace().join(std::env::var_os("CARGO_TARGET_DIR").unwrap_or_else(|| "target".into()))
+}
+
 fn read_manifest(dir: &Path) -> Result<Lists, String> {
     let path = dir.join("manifest.json");
     let text = std::fs::read_to_string(&path).map_err(|e| format!("{}: {e}", path.display()))?;
@@ -200,10 +206,11 @@ fn skip_built(why: &str) -> Option<Built> {
     None
 }
 
-/// Every unit and SSP file `fmu-build build` wrote (`FMU_DIR`, else `<workspace>/target/fmu`,
-/// as its `manifest.json` lists them); `None` after reporting the skip (a failure under the
-/// test command) when the manifest or one of its files is missing. A test that loads built
-/// units opens with `let Some(built) = testkit::built_units() else { return };`.
+/// Every unit and SSP file `fmu-build build` wrote (`FMU_DIR`, else `<target>/fmu`, as its
+/// `manifest.json` lists them; `<target>` is `CARGO_TARGET_DIR`, else `<workspace>/target`);
+/// `None` after reporting the skip (a failure under the test command) when the manifest or one
+/// of its files is missing. A test that loads built units opens with
+/// `let Some(built) = testkit::built_units() else { return };`.
 pub fn built_units() -> Option<Built> {
     FMI2.built_units()
 }
