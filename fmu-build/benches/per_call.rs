@@ -2,51 +2,25 @@
 //! path: the C ABI, the status check, the unit's runtime): fmi2DoStep of each unit at the
 //! paper's 1 ms step, and fmi2GetReal / fmi2SetReal of 6 values.
 //!
-//! Needs the built units (`cargo run --release -p fmu-build`), in `FMU_DIR` or `<target>/fmu`.
+//! Needs the built units (`cargo run --release -p fmu-build`), in `FMU_DIR` or `<target>/fmu`,
+//! taken as the tests take them (`testkit::built_units`).
 //! Run: `cargo bench -p fmu-build --bench per_call`.
 
 use criterion::{Criterion, black_box, criterion_group, criterion_main};
 use fmi_master::{Fmu, Instance, InstanceOptions};
-use std::path::PathBuf;
+use testkit::Built;
 
 const H: f64 = 1e-3;
 
-fn fmu_dir() -> PathBuf {
-    if let Some(dir) = std::env::var_os("FMU_DIR") {
-        return PathBuf::from(dir);
-    }
-    let target = std::env::var_os("CARGO_TARGET_DIR")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../target"));
-    target.join("fmu")
+/// The built units, by testkit's rule (a bench without them has nothing to measure: it stops).
+fn built() -> Built {
+    testkit::built_units()
+        .expect("the bench needs the built units: cargo run --release -p fmu-build -- build")
 }
 
-/// The units the build's manifest lists.
-fn built_units() -> Vec<String> {
-    let path = fmu_dir().join("manifest.json");
-    let text = std::fs::read_to_string(&path).unwrap_or_else(|e| {
-        panic!(
-            "{}: {e} (build the units first: cargo run --release -p fmu-build)",
-            path.display()
-        )
-    });
-    let json: serde_json::Value = serde_json::from_str(&text).unwrap();
-    json["units"]
-        .as_array()
-        .expect("a units list")
-        .iter()
-        .map(|u| u.as_str().expect("a name").to_owned())
-        .collect()
-}
-
-fn load(id: &str) -> Fmu {
-    let path = fmu_dir().join(format!("{id}.fmu"));
-    Fmu::load(&path).unwrap_or_else(|e| {
-        panic!(
-            "cannot load {}: {e} (build the units first: cargo run --release -p fmu-build)",
-            path.display()
-        )
-    })
+fn load(built: &Built, id: &str) -> Fmu {
+    let path = built.fmu(id);
+    Fmu::load(&path).unwrap_or_else(|e| panic!("cannot load {}: {e}", path.display()))
 }
 
 /// An initialised instance with no stop time, so it can step for as long as criterion wants.
@@ -78,13 +52,14 @@ const Q_DQ: [&str; 6] = ["q[1]", "q[2]", "q[3]", "dq[1]", "dq[2]", "dq[3]"];
 
 fn do_step(c: &mut Criterion) {
     let mut group = c.benchmark_group("fmi2DoStep");
-    for id in built_units() {
-        let fmu = load(&id);
+    let built = built();
+    for &id in built.units() {
+        let fmu = load(&built, id);
         // One instance steps on for the whole measurement (no stop time): the arm swings
         // under gravity with friction, the controllers see constant inputs; all stay finite.
         let mut inst = instance(&fmu, "bench");
         let mut t = 0.0f64;
-        group.bench_function(&id, |b| {
+        group.bench_function(id, |b| {
             b.iter(|| {
                 inst.do_step(t, H).unwrap();
                 t += H;
@@ -95,8 +70,9 @@ fn do_step(c: &mut Criterion) {
 }
 
 fn get_set(c: &mut Criterion) {
-    let plant = load("RobotArm3");
-    let ctrl = load("RbfSmc");
+    let built = built();
+    let plant = load(&built, "RobotArm3");
+    let ctrl = load(&built, "RbfSmc");
     let mut group = c.benchmark_group("6 values");
     {
         let mut inst = instance(&plant, "get");
