@@ -2,7 +2,9 @@
 
 The FMUs come from `cargo run --release -p fmu-build -- build`; `FMU_DIR` names the folder that
 holds them (default: <repo>/target/fmu). A missing FMU is a test failure, never a skip: these tests
-exist to prove that the built units work in a third-party importer.
+exist to prove that the built units work in a third-party importer. The tests reach the built
+files only through this module: `fmu_dir()` (the folder, for a reader that takes one), `fmu_path`,
+`built_file` and `again_path`, which fail the test, naming the folder, when a file is missing.
 """
 
 import json
@@ -40,16 +42,33 @@ SYSTEMS = manifest()["systems"]
 
 
 
-def fmu_path(model: str) -> str:
-    """Path of <model>.fmu in FMU_DIR; fails the test (with the folder named) when it is missing."""
-    path = fmu_dir() / f"{model}.fmu"
+def built_file(name: str, folder: Path = None, env: str = "FMU_DIR") -> str:
+    """Path of the built file `name` (a unit, an SSP file, a cross-check file) in `folder`
+    (default: FMU_DIR); fails the test (with the folder named) when it is missing."""
+    folder = fmu_dir() if folder is None else folder
+    path = folder / name
     if not path.is_file():
         pytest.fail(
-            f"{path} does not exist: FMU_DIR={fmu_dir()} must hold {model}.fmu "
-            f"(build it with `cargo run --release -p fmu-build -- build --out $FMU_DIR`)",
+            f"{path} does not exist: {env}={folder} must hold {name} "
+            f"(build it with `cargo run --release -p fmu-build -- build --out ${env}`)",
             pytrace=False,
         )
     return str(path)
+
+
+def fmu_path(model: str) -> str:
+    """Path of <model>.fmu in FMU_DIR; fails the test (with the folder named) when it is missing."""
+    return built_file(f"{model}.fmu")
+
+
+def again_path(model: str) -> str:
+    """Path of <model>.fmu in FMU_DIR_AGAIN, the second packaging of the same binaries that
+    tools/test.sh writes; fails the test when it is not set or misses the unit."""
+    again = os.environ.get("FMU_DIR_AGAIN")
+    if not again:
+        pytest.fail("FMU_DIR_AGAIN is not set: tools/test.sh builds the units twice and sets it",
+                    pytrace=False)
+    return built_file(f"{model}.fmu", Path(again), "FMU_DIR_AGAIN")
 
 
 def _variable_names(model: str) -> set:

@@ -7,9 +7,8 @@ import zipfile
 import pytest
 from fmpy import read_model_description
 
-from conftest import MODELS as UNITS, fmu_dir
+from conftest import MODELS as UNITS, again_path, fmu_path
 
-FMU_DIR = str(fmu_dir())
 # Every function of the FMI 2.0 common and co-simulation API.
 FMI2_FUNCTIONS = {
     "fmi2GetTypesPlatform", "fmi2GetVersion", "fmi2SetDebugLogging", "fmi2Instantiate",
@@ -35,10 +34,7 @@ ALLOWED_LIBRARIES = {"libc.so.6", "libm.so.6", "libpthread.so.0", "libdl.so.2", 
 
 
 def binary(unit, tmp_path):
-    fmu = os.path.join(FMU_DIR, f"{unit}.fmu")
-    if not os.path.exists(fmu):
-        pytest.fail(f"{fmu} is missing: build the units first; FMU_DIR={FMU_DIR}")
-    with zipfile.ZipFile(fmu) as z:
+    with zipfile.ZipFile(fmu_path(unit)) as z:
         return z.extract(f"binaries/linux64/{unit}.so", tmp_path)
 
 
@@ -47,7 +43,7 @@ def test_only_and_all_fmi2_functions_are_exported(unit, tmp_path):
     out = subprocess.run(["nm", "-D", "--defined-only", binary(unit, tmp_path)],
                          check=True, capture_output=True, text=True).stdout
     symbols = {line.split()[-1] for line in out.splitlines() if line.strip()}
-    model_exchange = read_model_description(os.path.join(FMU_DIR, f"{unit}.fmu")).modelExchange
+    model_exchange = read_model_description(fmu_path(unit)).modelExchange
     assert symbols == FMI2_FUNCTIONS | (FMI2_ME_FUNCTIONS if model_exchange else set())
 
 
@@ -59,9 +55,6 @@ def test_depends_only_on_the_c_runtime(unit, tmp_path):
 
 
 def test_a_second_build_gives_identical_bytes():
-    again = os.environ.get("FMU_DIR_AGAIN")
-    if not again:
-        pytest.fail("FMU_DIR_AGAIN is not set: tools/test.sh builds the units twice and sets it")
     for unit in UNITS:
-        with open(os.path.join(FMU_DIR, f"{unit}.fmu"), "rb") as a, open(os.path.join(again, f"{unit}.fmu"), "rb") as b:
+        with open(fmu_path(unit), "rb") as a, open(again_path(unit), "rb") as b:
             assert a.read() == b.read(), f"{unit}.fmu differs between two builds"

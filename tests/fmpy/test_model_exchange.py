@@ -19,7 +19,7 @@ from fmpy import read_model_description, simulate_fmu
 from fmpy.util import read_csv
 from fmpy.validation import validate_fmu
 
-from conftest import CHECKERS, fmu_dir, fmu_path
+from conftest import CHECKERS, built_file, fmu_path
 
 ME_UNITS = ["RobotArm3", "VanDerPol"]
 REFERENCE_VDP = CHECKERS / "reference-fmus" / "VanDerPol.fmu"
@@ -58,9 +58,8 @@ def held(inputs):
 
 
 def test_robot_arm3_without_coulomb_friction_under_cvode_follows_the_co_simulation_unit():
-    base = fmu_dir() / "RobotArm3"
-    inputs = read_csv(f"{base}_in.csv")
-    outputs = list(read_csv(f"{base}_ref.csv").dtype.names[1:])
+    inputs = read_csv(built_file("RobotArm3_in.csv"))
+    outputs = list(read_csv(built_file("RobotArm3_ref.csv")).dtype.names[1:])
     no_coulomb = {f"fc[{i}]": 0.0 for i in (1, 2, 3)}
     common = dict(output=outputs, stop_time=2.0, output_interval=1e-3, start_values=no_coulomb)
     cs = simulate_fmu(fmu_path("RobotArm3"), fmi_type="CoSimulation", input=inputs, **common)
@@ -84,9 +83,8 @@ def test_shipped_robot_arm3_under_cvode_follows_the_converged_co_simulation():
     1e-5 rad bound. `RobotArm3_ref.csv` (RK4 at 1 substep) carries an integration error of
     about 3.5e-4 rad itself (docs/MODEL.md section 1): the distance to it is printed, not
     bounded."""
-    base = fmu_dir() / "RobotArm3"
-    inputs = read_csv(f"{base}_in.csv")
-    ref = read_csv(f"{base}_ref.csv")
+    inputs = read_csv(built_file("RobotArm3_in.csv"))
+    ref = read_csv(built_file("RobotArm3_ref.csv"))
     outputs = list(ref.dtype.names[1:])
     common = dict(output=outputs, stop_time=2.0, output_interval=1e-3)
     cs = {n: simulate_fmu(fmu_path("RobotArm3"), fmi_type="CoSimulation", input=inputs,

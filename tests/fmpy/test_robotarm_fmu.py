@@ -11,7 +11,7 @@ import subprocess
 import numpy as np
 import pytest
 
-from conftest import CHECKERS, JOINTS, REPO, close, fmu_dir
+from conftest import CHECKERS, JOINTS, REPO, built_file, close, fmu_dir, fmu_path
 from test_closed_loop import DURATION, H, closed_loop, fmu_build_run, read_columns
 
 if os.environ.get("ROBOTARM_TEST_COMMAND") == "1":
@@ -194,13 +194,13 @@ def test_a_unit_rewritten_in_place_is_loaded_again(tmp_path):
     """Units are loaded once per process, keyed by path, size and modification time: a file
     rewritten at the same path (a rebuilt unit) is loaded anew, never run from the old copy."""
     path = tmp_path / "u.fmu"
-    shutil.copy(fmu_dir() / "VanDerPol.fmu", path)
+    shutil.copy(fmu_path("VanDerPol"), path)
     first = vdp({"u": path})
     assert "u.x0" in first and "u.q[1]" not in first
-    shutil.copy(fmu_dir() / "RobotArm3.fmu", path)
+    shutil.copy(fmu_path("RobotArm3"), path)
     other = vdp({"u": path})
     assert "u.q[1]" in other and "u.x0" not in other
-    shutil.copy(fmu_dir() / "VanDerPol.fmu", path)
+    shutil.copy(fmu_path("VanDerPol"), path)
     again = vdp({"u": path})
     assert list(again) == list(first)
     for c in first:
@@ -212,22 +212,22 @@ def test_an_ssp_file_is_read_once_and_again_when_rewritten(tmp_path):
     keyed by path, size and modification time, as units are: the same file gives the same run,
     a file rewritten at the same path is read anew."""
     path = tmp_path / "loop.ssp"
-    shutil.copy(fmu_dir() / "RobotArm3_RbfSmc.ssp", path)
+    shutil.copy(built_file("RobotArm3_RbfSmc.ssp"), path)
     first = robotarm_fmu.simulate(ssp=path, duration=0.2)
     again = robotarm_fmu.simulate(ssp=path, duration=0.2)
     assert "RbfSmc.tau[1]" in first and list(again) == list(first)
     for c in first:
         assert first[c].tobytes() == again[c].tobytes(), c
-    shutil.copy(fmu_dir() / "RobotArm3_FuzzySmc.ssp", path)
+    shutil.copy(built_file("RobotArm3_FuzzySmc.ssp"), path)
     other = robotarm_fmu.simulate(ssp=path, duration=0.2)
     assert "FuzzySmc.tau[1]" in other and "RbfSmc.tau[1]" not in other
     # An unpacked SSP folder is stamped by the files in it: a description rewritten inside
     # (the folder's own time unchanged) is read anew too.
     import zipfile
     folder = tmp_path / "unpacked"
-    zipfile.ZipFile(fmu_dir() / "RobotArm3_RbfSmc.ssp").extractall(folder)
+    zipfile.ZipFile(built_file("RobotArm3_RbfSmc.ssp")).extractall(folder)
     assert "RbfSmc.tau[1]" in robotarm_fmu.simulate(ssp=folder, duration=0.2)
-    zipfile.ZipFile(fmu_dir() / "RobotArm3_FuzzySmc.ssp").extractall(folder)
+    zipfile.ZipFile(built_file("RobotArm3_FuzzySmc.ssp")).extractall(folder)
     assert "FuzzySmc.tau[1]" in robotarm_fmu.simulate(ssp=folder, duration=0.2)
 
 
@@ -235,7 +235,7 @@ def test_one_loaded_unit_runs_several_instances_at_once():
     """Two instances of one cached unit in one system, and systems run from several threads at
     once (the runs release the GIL), each give what the unit gives alone."""
     from concurrent.futures import ThreadPoolExecutor
-    path = fmu_dir() / "VanDerPol.fmu"
+    path = fmu_path("VanDerPol")
     alone = {mu: vdp({"u": path}, {"u.mu": mu}) for mu in (0.5, 2.0)}
     assert alone[0.5]["u.x0"].tobytes() != alone[2.0]["u.x0"].tobytes()
     both = vdp({"a": path, "b": path}, {"a.mu": 0.5, "b.mu": 2.0})

@@ -2,7 +2,6 @@
 alone, the FMI cross-check files beside the FMUs, and a run with every log channel on."""
 
 import math
-import os
 
 import numpy as np
 import pytest
@@ -13,10 +12,10 @@ from conftest import (
     CONTROLLERS,
     JOINTS,
     MODELS,
+    built_file,
     close,
     constant_input,
     enum_value,
-    fmu_dir,
     fmu_path,
     read_md,
     variables,
@@ -103,14 +102,12 @@ def read_opt(path):
 
 @pytest.mark.parametrize("model", MODELS)
 def test_cross_check_input_reproduces_the_reference(model):
-    base = fmu_dir() / model
-    ref_csv, in_csv, opt = (f"{base}_ref.csv", f"{base}_in.csv", f"{base}_ref.opt")
     fmu = fmu_path(model)
     # The build writes the reference of every unit, and the input file of every unit with
     # inputs: a missing one is a failure.
     has_inputs = any(v.causality == "input" for v in read_md(model).modelVariables)
-    for f in (ref_csv, opt) + ((in_csv,) if has_inputs else ()):
-        assert os.path.isfile(f), f"{f} is missing: `fmu-build build` writes it"
+    ref_csv, opt = built_file(f"{model}_ref.csv"), built_file(f"{model}_ref.opt")
+    in_csv = built_file(f"{model}_in.csv") if has_inputs else None
     ref = read_csv(ref_csv)
     opts = read_opt(opt)
     stop = opts["StopTime"]

@@ -7,23 +7,13 @@ runs and that q stays close to our master's (the cross-check reference RobotArm3
 same closed loop run by our master), not equality.
 """
 import csv
-import os
 
 import numpy as np
 import pytest
 from fmpy.ssp.ssd import read_ssd
 from fmpy.ssp.simulation import simulate_ssp
 
-from conftest import SYSTEMS, fmu_dir
-
-FMU_DIR = str(fmu_dir())
-
-
-def path(name):
-    p = os.path.join(FMU_DIR, name)
-    if not os.path.exists(p):
-        pytest.fail(f"{p} is missing: build the units first (cargo run --release -p fmu-build); FMU_DIR={FMU_DIR}")
-    return p
+from conftest import SYSTEMS, built_file as path
 
 
 @pytest.mark.parametrize("name", SYSTEMS)
