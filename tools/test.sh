@@ -68,11 +68,13 @@ CARGO_TARGET_DIR=$root/target "$venv/bin/maturin" build --release -q -m python/C
 step "Rust tests (release)"
 cargo test --release --workspace --no-fail-fast
 
-step "valgrind memcheck: each unit instantiated, stepped and freed 1000 times through the master"
+step "valgrind memcheck: each unit instantiated, stepped and freed 1000 times (FMI 2.0 through the master, FMI 3.0 through its C ABI)"
 # The runner only wraps the already-built test binary; libtest's own main-thread handle shows as
 # "possibly lost", so only definite and indirect leaks count.
 REPEAT=1000 CARGO_TARGET_X86_64_UNKNOWN_LINUX_GNU_RUNNER="valgrind --quiet --tool=memcheck --leak-check=full --show-leak-kinds=definite,indirect --errors-for-leak-kinds=definite,indirect --error-exitcode=1" \
   cargo test --release --test reliability_master -- instantiate_step_free_1000_times --ignored --test-threads 1
+REPEAT=1000 CARGO_TARGET_X86_64_UNKNOWN_LINUX_GNU_RUNNER="valgrind --quiet --tool=memcheck --leak-check=full --show-leak-kinds=definite,indirect --errors-for-leak-kinds=definite,indirect --error-exitcode=1" \
+  cargo test --release --test reliability_fmi3 -- instantiate_step_free_many_times_fmi3 --ignored --test-threads 1
 
 step "fmpy tests (and robotarm_fmu's, tests/fmpy/test_robotarm_fmu.py)"
 "$venv/bin/python" -m pytest -q tests/fmpy

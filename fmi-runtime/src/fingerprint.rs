@@ -69,7 +69,14 @@ mod tests {
     fn a_field_added_or_renamed_changes_the_fingerprint_values_do_not() {
         let a = layout(&A { x: [1.0; 3], n: 2 });
         assert_eq!(a, layout(&A { x: [-3.5; 3], n: 7 }));
-        assert_ne!(a, layout(&B { x: [1.0; 3], n: 2, extra: true }));
+        assert_ne!(
+            a,
+            layout(&B {
+                x: [1.0; 3],
+                n: 2,
+                extra: true
+            })
+        );
         assert_ne!(a, layout(&C { y: [1.0; 3], n: 2 }));
         assert_ne!(a, 0);
     }

@@ -1118,7 +1118,9 @@ fn corrupted_serialized_states_are_refused() {
     run(&f, 0.0, 0.1, 3);
     let s = f.get_state();
     let good = f.serialize(s);
-    let guid = fmi_runtime::table::table::<Toy>().state_identity().to_owned();
+    let guid = fmi_runtime::table::table::<Toy>()
+        .state_identity()
+        .to_owned();
     let payload = fmi_runtime::envelope::open(&good, "Toy", &guid)
         .unwrap()
         .to_vec();

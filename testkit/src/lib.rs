@@ -57,8 +57,8 @@ pub fn skip_tool(what: &str) -> bool {
 /// The built FMUs of one folder, as a test may use them. The only way to one is through the
 /// skip-or-fail rule ([`built_units`], [`built_fmus`]): without the files it names a test
 /// skips (fails under the test command), so no test reaches a built unit without that rule.
-/// The folder is a field, not a global: each build (FMI 2.0 in `target/fmu`) has its own
-/// constructor.
+/// The folder is a field, not a global: each build (FMI 2.0 in `target/fmu`, FMI 3.0 in
+/// `target/fmu3`) has its own constructor.
 #[derive(Debug, Clone)]
 pub struct Built {
     dir: PathBuf,
@@ -120,6 +120,14 @@ type Lists = (Vec<String>, Vec<String>);
 static FMI2: Folder = Folder {
     env: "FMU_DIR",
     in_target: "fmu",
+    manifest: OnceLock::new(),
+};
+
+/// The FMI 3.0 units (the same binaries) `fmu-build build` writes: `FMU3_DIR`, else
+/// `<target>/fmu3`.
+static FMI3: Folder = Folder {
+    env: "FMU3_DIR",
+    in_target: "fmu3",
     manifest: OnceLock::new(),
 };
 
@@ -219,6 +227,16 @@ pub fn built_units() -> Option<Built> {
 /// is not needed), with the same skip-or-fail rule.
 pub fn built_fmus(ids: &[&'static str]) -> Option<Built> {
     FMI2.checked(ids.to_vec(), Vec::new())
+}
+
+/// As [`built_units`], for the FMI 3.0 units (`FMU3_DIR`, else `<target>/fmu3`).
+pub fn built_units3() -> Option<Built> {
+    FMI3.built_units()
+}
+
+/// As [`built_fmus`], for the FMI 3.0 units.
+pub fn built_fmus3(ids: &[&'static str]) -> Option<Built> {
+    FMI3.checked(ids.to_vec(), Vec::new())
 }
 
 /// The Python with fmpy: `FMPY_PYTHON`, else `<workspace>/target/venv/bin/python`, if it

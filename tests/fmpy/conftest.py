@@ -28,17 +28,24 @@ def fmu_dir() -> Path:
     return Path(os.environ.get("FMU_DIR", REPO / "target" / "fmu"))
 
 
-def manifest() -> dict:
+def fmu3_dir() -> Path:
+    """The FMI 3.0 units (the same binaries): FMU3_DIR, else <repo>/target/fmu3."""
+    return Path(os.environ.get("FMU3_DIR", REPO / "target" / "fmu3"))
+
+
+def manifest(folder: Path = None) -> dict:
     """The registry `fmu-build build` writes beside the units: `units` and `systems` (SSP files)."""
-    path = fmu_dir() / "manifest.json"
+    folder = fmu_dir() if folder is None else folder
+    path = folder / "manifest.json"
     if not path.is_file():
         raise pytest.UsageError(f"{path} does not exist: build the units first "
-                                f"(cargo run --release -p fmu-build -- build); FMU_DIR={fmu_dir()}")
+                                f"(cargo run --release -p fmu-build -- build)")
     return json.loads(path.read_text())
 
 
 MODELS = manifest()["units"]
 SYSTEMS = manifest()["systems"]
+MODELS3 = manifest(fmu3_dir())["units"]
 
 
 
@@ -61,6 +68,12 @@ def fmu_path(model: str) -> str:
     return built_file(f"{model}.fmu")
 
 
+def fmu3_path(name: str) -> str:
+    """Path of the built FMI 3.0 file `name` (`<model>.fmu`, a cross-check file) in FMU3_DIR;
+    fails the test when it is missing."""
+    return built_file(name, fmu3_dir(), "FMU3_DIR")
+
+
 def again_path(model: str) -> str:
     """Path of <model>.fmu in FMU_DIR_AGAIN, the second packaging of the same binaries that
     tools/test.sh writes; fails the test when it is not set or misses the unit."""
@@ -69,6 +82,16 @@ def again_path(model: str) -> str:
         pytest.fail("FMU_DIR_AGAIN is not set: tools/test.sh builds the units twice and sets it",
                     pytrace=False)
     return built_file(f"{model}.fmu", Path(again), "FMU_DIR_AGAIN")
+
+
+def again3_path(model: str) -> str:
+    """Path of <model>.fmu in the second packaging's FMI 3.0 folder, `<FMU_DIR_AGAIN>3` (where
+    `fmu-build build --out DIR` puts them)."""
+    again = os.environ.get("FMU_DIR_AGAIN")
+    if not again:
+        pytest.fail("FMU_DIR_AGAIN is not set: tools/test.sh builds the units twice and sets it",
+                    pytrace=False)
+    return built_file(f"{model}.fmu", Path(f"{again}3"), "FMU_DIR_AGAIN")
 
 
 def _variable_names(model: str) -> set:

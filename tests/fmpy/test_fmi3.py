@@ -2,7 +2,6 @@
 CS and ME, FMU3Slave against FMU2Slave), xmllint against the FMI 3.0 schema, fmusim 0.8 (CS), and
 VanDerPol against the Modelica Reference FMU's FMI 3.0 build."""
 
-import json
 import os
 import shutil
 import subprocess
@@ -16,29 +15,15 @@ from fmpy.fmi2 import FMU2Slave
 from fmpy.fmi3 import FMU3Slave
 from fmpy.validation import validate_fmu
 
-from conftest import CHECKERS, JOINTS, REPO, fmu_path
+from conftest import CHECKERS, JOINTS, MODELS3, again3_path, fmu3_dir, fmu3_path, fmu_path
 
-FMU3_DIR = Path(os.environ.get("FMU3_DIR", REPO / "target" / "fmu3"))
 REFERENCE3 = CHECKERS / "reference-fmus-fmi3"
 
 
 def fmu3(name: str) -> str:
-    """Path of `name` in FMU3_DIR; fails the test, naming the folder, when it is missing."""
-    path = FMU3_DIR / name
-    if not path.is_file():
-        pytest.fail(f"{path} does not exist: FMU3_DIR={FMU3_DIR} must hold {name} "
-                    "(`cargo run --release -p fmu-build -- build` writes it)", pytrace=False)
-    return str(path)
+    return fmu3_path(name)
 
 
-def units3() -> list:
-    path = FMU3_DIR / "manifest.json"
-    if not path.is_file():
-        raise pytest.UsageError(f"{path} does not exist: build the units first")
-    return json.loads(path.read_text())["units"]
-
-
-MODELS3 = units3()
 ME3 = [m for m in MODELS3 if read_model_description(fmu3(f"{m}.fmu")).modelExchange]
 
 
@@ -86,9 +71,9 @@ def test_every_family_is_one_array_variable(model):
 def test_cross_check_input_reproduces_the_reference(model):
     """fmpy's simulate_fmu (FMI 3.0 CS) on the array-form cross-check files: the reference to
     1e-12."""
-    base = FMU3_DIR / model
     ref = read_csv(fmu3(f"{model}_ref.csv"))
-    inputs = read_csv(str(base) + "_in.csv") if (FMU3_DIR / f"{model}_in.csv").is_file() else None
+    has_inputs = (fmu3_dir() / f"{model}_in.csv").is_file()
+    inputs = read_csv(fmu3(f"{model}_in.csv")) if has_inputs else None
     names = list(ref.dtype.names[1:])
     result = simulate_fmu(fmu3(f"{model}.fmu"), fmi_type="CoSimulation", input=inputs,
                           output=names, stop_time=ref["time"][-1],
@@ -107,7 +92,7 @@ def test_fmusim_runs_the_cross_check_input_to_the_reference(model, tmp_path):
     args = [str(fmusim), "simulate", "--interface-type", "cs", "--stop-time",
             repr(float(ref["time"][-1])), "--output-interval",
             repr(float(ref["time"][1] - ref["time"][0])), "--output-file", str(out)]
-    if (FMU3_DIR / f"{model}_in.csv").is_file():
+    if (fmu3_dir() / f"{model}_in.csv").is_file():
         args += ["--input-file", fmu3(f"{model}_in.csv")]
     run = subprocess.run(args + [fmu3(f"{model}.fmu")], capture_output=True, text=True,
                          timeout=600)
@@ -237,12 +222,6 @@ def test_the_paper_loop_on_fmu3slave_equals_it_on_fmu2slave():
 
 
 def test_a_second_build_gives_identical_bytes():
-    """tools/test.sh packs the same binaries twice: `FMU_DIR_AGAIN` and, for FMI 3.0, beside it
-    `<FMU_DIR_AGAIN>3` (where `fmu-build build --out DIR` puts them)."""
-    again = os.environ.get("FMU_DIR_AGAIN")
-    if not again:
-        pytest.fail("FMU_DIR_AGAIN is not set: tools/test.sh builds the units twice and sets it")
+    """tools/test.sh packs the same binaries twice (FMU_DIR_AGAIN, and its FMI 3.0 sibling)."""
     for model in MODELS3:
-        second = Path(f"{again}3") / f"{model}.fmu"
-        assert second.is_file(), f"{second} is missing"
-        assert Path(fmu3(f"{model}.fmu")).read_bytes() == second.read_bytes(), model
+        assert Path(fmu3(f"{model}.fmu")).read_bytes() == Path(again3_path(model)).read_bytes(), model
