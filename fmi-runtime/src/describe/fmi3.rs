@@ -175,7 +175,14 @@ fn variable(d: &Described, v: &Variable3) -> Result<md3::Variable, DescribeError
             ..Default::default()
         }),
     };
-    let declared_type = common(rows.iter().map(|r| declared_type(&r.scalar.kind))).flatten();
+    let mut declared_type = common(rows.iter().map(|r| declared_type(&r.scalar.kind))).flatten();
+    let mut kind = kind;
+    // A bare unit travels as a type named after it (see `unit_types`).
+    if let md3::VariableKind::Float64(f) = &mut kind
+        && declared_type.is_none()
+    {
+        declared_type = f.unit.take();
+    }
     let mut out = md3::Variable::new(v.name.clone(), v.vr, kind);
     out.description = Some(v.description.clone());
     out.causality = causality(first.causality);
@@ -352,6 +359,33 @@ fn type3(t: md::SimpleType) -> md3::TypeDefinition {
     }
 }
 
+/// A type per unit that a variable gives without a declared type, named after the unit: FMI 3.0
+/// allows a `unit` on the variable too, but strict importers (the `fmi` crate's) refuse it
+/// there, and a type says the same.
+fn unit_types(
+    variables: &[md3::Variable],
+    known: &[md3::TypeDefinition],
+) -> Vec<md3::TypeDefinition> {
+    let mut out: Vec<md3::TypeDefinition> = Vec::new();
+    for v in variables {
+        let Some(name) = &v.declared_type else {
+            continue;
+        };
+        let taken = known.iter().chain(&out).any(|t| &t.name == name);
+        if !taken {
+            out.push(md3::TypeDefinition {
+                name: name.clone(),
+                description: None,
+                kind: md3::TypeKind::Float64(md3::FloatType {
+                    unit: Some(name.clone()),
+                    ..Default::default()
+                }),
+            });
+        }
+    }
+    out
+}
+
 /// The FMI 3.0 description with an empty token and no generation date: the token's input.
 fn content<M: CoSimModel>() -> Result<md3::ModelDescription, DescribeError> {
     let d = Described::of::<M>()?;
@@ -388,7 +422,12 @@ fn content<M: CoSimModel>() -> Result<md3::ModelDescription, DescribeError> {
         }),
         co_simulation: v2.co_simulation.as_ref().map(flags),
         unit_definitions: v2.unit_definitions.into_iter().map(unit3).collect(),
-        type_definitions: v2.type_definitions.into_iter().map(type3).collect(),
+        type_definitions: {
+            let mut types: Vec<md3::TypeDefinition> =
+                v2.type_definitions.into_iter().map(type3).collect();
+            types.extend(unit_types(&variables, &types));
+            types
+        },
         log_categories: v2
             .log_categories
             .into_iter()
