@@ -1,34 +1,16 @@
-//! The one generic FMI 2.0 Co-Simulation runtime.
+//! The one generic FMI runtime, FMI 2.0 and FMI 3.0, co-simulation and Model Exchange.
 //!
-//! A unit implements [`CoSimModel`] (module [`model`], no C and no `unsafe`); its cdylib is a
-//! single line, `fmi_runtime::export_fmu!(TheModel);`, which emits every `fmi2*` function as a
-//! forward to the generic implementation in [`ffi`].
+//! A unit implements [`CoSimModel`] (module [`model`], no C and no `unsafe`; with
+//! [`ModelExchange`] for Model Exchange); its cdylib is a single line,
+//! `fmi_runtime::export_fmu!(TheModel);`, which emits every `fmi2*` and `fmi3*` function as a
+//! forward to the generic bodies of [`fmi2`] and [`fmi3`].
 //!
-//! | module | what |
-//! |---|---|
-//! | [`model`] | the contract a unit implements (variable table, life cycle, stepping) |
-//! | [`declaration`](Declaration) | how a unit declares its variables, a family per statement |
-//! | [`model_exchange`] | the Model Exchange contract of a unit (states, derivative function) |
-//! | [`ffi_me`] | the Model Exchange functions: their state machine, checks and bodies |
-//! | [`fixed_step`](forward_euler) | a co-simulation step derived from the Model Exchange equations |
-//! | `describe_me` | the Model Exchange part of modelDescription.xml |
-//! | [`c_types`] | the FMI 2.0 C types, as the headers spell them |
-//! | [`export`] | `export_fmu!` |
-//! | [`ffi`] | the generic bodies of the exported functions: pointers, panics, state checks |
-//! | `instance` | one instance and the logic of every call, safe Rust |
-//! | [`session`](Session) | the same logic for in-process callers, by variable name |
-//! | [`state`] | the state machine: states and where each function is allowed |
-//! | [`logging`] | logging through the master's callback, by category |
-//! | `resources` | fmuResourceLocation to a path |
-//! | [`envelope`] | the versioned, checked serialized FMU state |
-//! | [`table`] | the per-model table cache |
-//! | `access` | the per-row facts the hot get/set checks read, packed when the table is built |
-//! | `derivative` | finite-difference directional derivatives |
-//! | [`describe`] | the table -> modelDescription.xml generator, GUID, log categories |
-//! | [`documentation`] | the table -> documentation/index.html |
-//!
-//! The modules without a link are internal: a unit and its tools see the contract, the
-//! generators, the session and what `export_fmu!` needs.
+//! The core knows no C type and no FMI version: the declaration ([`Declaration`]), the table
+//! ([`table`]), FMI 3.0's variables over its rows ([`arrays`]), the one state table ([`state`]),
+//! the status ([`status`]), every call's logic (`instance`, `instance_me`, `instance_arrays`),
+//! logging ([`logging`]), the serialized state ([`envelope`]), the in-process [`Session`], and
+//! the description writers ([`describe`], [`documentation`]). The C boundary is `abi` (what both
+//! versions share) and the two sibling layers [`fmi2`] and [`fmi3`], where all `unsafe` lives.
 pub mod model;
 pub use model::*;
 mod declaration;
