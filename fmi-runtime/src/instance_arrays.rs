@@ -196,6 +196,26 @@ impl<T: CoSimModel> Instance<T> {
         Ok(())
     }
 
+    /// Runs `f` on the rows of `vrs` once they are checked to be of `typed` (nothing is read
+    /// or written before).
+    fn on_typed_rows<R>(
+        &mut self,
+        vrs: &[Vr],
+        n_values: usize,
+        typed: Typed,
+        f: impl FnOnce(&mut Self, &[Vr]) -> Result<R, String>,
+    ) -> Result<R, String> {
+        let rows = self.rows_of(vrs, n_values, &not_of(typed))?;
+        let result = {
+            let list = rows.as_deref().unwrap_or(vrs);
+            self.check_typed(list, typed).and_then(|()| f(self, list))
+        };
+        if let Some(rows) = rows {
+            self.scratch.rows = rows;
+        }
+        result
+    }
+
     /// fmi3Get{Int32, Int64, Boolean, String}: each element's value to `put(position, value)`.
     pub(crate) fn get_typed(
         &mut self,
@@ -204,16 +224,9 @@ impl<T: CoSimModel> Instance<T> {
         typed: Typed,
         put: impl FnMut(usize, Value),
     ) -> Result<(), String> {
-        let rows = self.rows_of(vrs, n_values, &not_of(typed))?;
-        let result = {
-            let list = rows.as_deref().unwrap_or(vrs);
-            self.check_typed(list, typed)
-                .and_then(|()| self.get_values(list, typed.kind(), put))
-        };
-        if let Some(rows) = rows {
-            self.scratch.rows = rows;
-        }
-        result
+        self.on_typed_rows(vrs, n_values, typed, |i, rows| {
+            i.get_values(rows, typed.kind(), put)
+        })
     }
 
     /// fmi3Set{Int32, Int64, Boolean, String}: `values` (already of the call's kind), one
@@ -224,16 +237,10 @@ impl<T: CoSimModel> Instance<T> {
         typed: Typed,
         values: Vec<Value>,
     ) -> Result<(), String> {
-        let rows = self.rows_of(vrs, values.len(), &not_of(typed))?;
-        let result = {
-            let list = rows.as_deref().unwrap_or(vrs);
-            self.check_typed(list, typed)
-                .and_then(|()| self.set_values(list, typed.kind(), values))
-        };
-        if let Some(rows) = rows {
-            self.scratch.rows = rows;
-        }
-        result
+        let n = values.len();
+        self.on_typed_rows(vrs, n, typed, |i, rows| {
+            i.set_values(rows, typed.kind(), values)
+        })
     }
 
     /// fmi3GetDirectionalDerivative: `sensitivity = J seed`, J the derivative of the unknowns'
