@@ -9,8 +9,9 @@
 //! ([`table`]), FMI 3.0's variables over its rows ([`arrays`]), the one state table ([`state`]),
 //! the status ([`status`]), every call's logic (`instance`, `instance_me`, `instance_arrays`),
 //! logging ([`logging`]), the serialized state ([`envelope`]), the in-process [`Session`], and
-//! the description writers ([`describe`], [`documentation`]). The C boundary is `abi` (what both
-//! versions share) and the two sibling layers [`fmi2`] and [`fmi3`], where all `unsafe` lives.
+//! the description writers ([`describe`], [`documentation`]) with their parser of unit strings
+//! ([`units_of_measure`]). The C boundary is `abi` (what both versions share) and the two
+//! sibling layers [`fmi2`] and [`fmi3`], where all `unsafe` lives.
 pub mod model;
 pub use model::*;
 mod declaration;
@@ -42,3 +43,4 @@ mod rows;
 pub mod state;
 pub mod status;
 pub mod table;
+pub mod units_of_measure;
