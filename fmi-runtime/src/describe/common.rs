@@ -7,6 +7,7 @@ use std::collections::{BTreeMap, HashMap};
 use model_description as md;
 
 use crate::model::{Causality, CoSimModel, EnumType, RealType, Value, VarType, Variability};
+use crate::units_of_measure;
 
 /// The log categories every unit declares, with their descriptions. The runtime logs under
 /// exactly these names.
@@ -75,8 +76,13 @@ pub enum DescribeError {
         declared: String,
         start: i32,
     },
-    #[error("unit `{0}` has no SI definition here; add it to describe::si_unit")]
-    UnknownUnit(String),
+    #[error("{owner}: `{unit}` is not a unit of measure: {reason} (docs/UNITS.md, section 7)")]
+    NotAUnit {
+        /// Who uses it: "variable `k`", "type `Angle`".
+        owner: String,
+        unit: String,
+        reason: String,
+    },
     #[error(
         "display unit `{display}` is not known for unit `{unit}`; add it to describe::display_unit"
     )]
@@ -101,44 +107,6 @@ pub enum DescribeError {
     NoArray(String),
     #[error(transparent)]
     Xml(#[from] md::Error),
-}
-
-/// SI decomposition of the units the units use: `value_SI = factor * value + offset`.
-pub(crate) fn si_unit(name: &str) -> Option<md::BaseUnit> {
-    let b = |kg, m, s, rad| md::BaseUnit {
-        kg,
-        m,
-        s,
-        rad,
-        ..md::BaseUnit::default()
-    };
-    Some(match name {
-        "1" => md::BaseUnit::default(),
-        "rad" => b(0, 0, 0, 1),
-        "rad/s" => b(0, 0, -1, 1),
-        "rad/s2" => b(0, 0, -2, 1),
-        "deg" => md::BaseUnit {
-            factor: std::f64::consts::PI / 180.0,
-            ..b(0, 0, 0, 1)
-        },
-        "N" => b(1, 1, -2, 0),
-        "N.m" => b(1, 2, -2, 0),
-        "N.m/rad" => b(1, 2, -2, -1),
-        "N.m.s/rad" => b(1, 2, -1, -1),
-        "N.m.s2/rad" => b(1, 2, 0, -1),
-        "N.s/m" => b(1, 0, -1, 0),
-        "kg" => b(1, 0, 0, 0),
-        "m" => b(0, 1, 0, 0),
-        "m/s" => b(0, 1, -1, 0),
-        "m/s2" => b(0, 1, -2, 0),
-        "kg.m2" => b(1, 2, 0, 0),
-        "s" => b(0, 0, 1, 0),
-        "1/s" | "Hz" => b(0, 0, -1, 0),
-        "1/s2" => b(0, 0, -2, 0),
-        "W" => b(1, 2, -3, 0),
-        "J" => b(1, 2, -2, 0),
-        _ => return None,
-    })
 }
 
 /// Display units: (name, unit it displays, factor, offset), `display = factor * value + offset`.
@@ -333,14 +301,17 @@ pub(crate) fn describe_rows<M: CoSimModel>() -> Result<Vec<Row>, DescribeError> 
 }
 
 /// Every unit used by a declared type or a variable, with its SI decomposition and the display
-/// units the declared types ask for; sorted by name for stable output.
+/// units the declared types ask for; sorted by name for stable output. A unit string that is
+/// none is refused naming its first user (a type before the variables).
 pub(crate) fn unit_definitions(
     real_types: &[RealType],
     rows: &[Row],
 ) -> Result<Vec<md::Unit>, DescribeError> {
-    let mut units: BTreeMap<String, Vec<md::DisplayUnit>> = BTreeMap::new();
+    let mut units: BTreeMap<String, (String, Vec<md::DisplayUnit>)> = BTreeMap::new();
     for t in real_types {
-        let displays = units.entry(t.unit.to_owned()).or_default();
+        let (_, displays) = units
+            .entry(t.unit.to_owned())
+            .or_insert_with(|| (format!("type `{}`", t.name), Vec::new()));
         if let Some(d) = t.display_unit {
             let display =
                 display_unit(d, t.unit).ok_or_else(|| DescribeError::UnknownDisplayUnit {
@@ -357,16 +328,22 @@ pub(crate) fn unit_definitions(
             unit: Some(unit), ..
         }) = &row.scalar.kind
         {
-            units.entry(unit.clone()).or_default();
+            units
+                .entry(unit.clone())
+                .or_insert_with(|| (format!("variable `{}`", row.scalar.name), Vec::new()));
         }
     }
     units
         .into_iter()
-        .map(|(name, display_units)| {
-            let base = si_unit(&name).ok_or_else(|| DescribeError::UnknownUnit(name.clone()))?;
+        .map(|(name, (owner, display_units))| {
+            let unit = units_of_measure::parse(&name).map_err(|e| DescribeError::NotAUnit {
+                owner,
+                reason: e.reason(&name),
+                unit: name.clone(),
+            })?;
             Ok(md::Unit {
                 name,
-                base_unit: Some(base),
+                base_unit: Some(unit.base_unit()),
                 display_units,
             })
         })

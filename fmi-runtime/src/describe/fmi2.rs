@@ -178,7 +178,8 @@ mod tests {
     use serde::{Deserialize, Serialize};
 
     /// A gain block `y = k * u`, with one of each kind of variable. `V` selects a variant of the
-    /// table: 0 is the reference; 1..=3 change one thing; 10.. are illegal tables.
+    /// table: 0 is the reference; 1..=3 change one thing; 4..=9 are other legal tables; 10.. are
+    /// illegal tables.
     #[derive(Clone, Serialize, Deserialize)]
     struct Gain<const V: u8> {
         k: f64,
@@ -336,6 +337,10 @@ mod tests {
             match V {
                 1 => rows[1].description.push('!'),
                 3 => rows[2].name = "y_out".to_owned(),
+                4 => {
+                    rows[0].var_type = r(None, Some("J/(kg.K)"), None);
+                    rows[3].var_type = r(None, Some("kN.m"), None);
+                }
                 10 => rows[0].variability = Va::Continuous,
                 11 => rows[2].depends_on = vec!["k".to_owned()],
                 12 => rows[0].var_type = r(None, Some("furlong/fortnight"), None),
@@ -367,7 +372,7 @@ mod tests {
                 RealType {
                     name: "Time",
                     quantity: "Time",
-                    unit: "s",
+                    unit: if V == 19 { "sec" } else { "s" },
                     display_unit: None,
                 },
             ]
@@ -648,29 +653,20 @@ mod tests {
         assert_eq!(d.unit_of(d.variable("u").unwrap()), Some("rad"));
     }
 
+    /// Any unit string of the grammar (docs/UNITS.md section 7) is described; the thermal one
+    /// here has exponents the robot units never use.
     #[test]
-    fn every_used_unit_has_an_si_definition() {
-        for unit in [
-            "rad",
-            "rad/s",
-            "rad/s2",
-            "N.m",
-            "kg",
-            "m",
-            "kg.m2",
-            "s",
-            "m/s2",
-            "N.m.s/rad",
-        ] {
-            assert!(si_unit(unit).is_some(), "{unit}");
-        }
-        let damping = si_unit("N.m.s/rad").unwrap();
-        assert_eq!(
-            (damping.kg, damping.m, damping.s, damping.rad),
-            (1, 2, -1, -1)
+    fn any_unit_string_gets_its_base_unit() {
+        let d = model_description::<Gain<4>>("");
+        let base = d.unit("J/(kg.K)").unwrap().base_unit.clone().unwrap();
+        assert_eq!((base.kg, base.m, base.s, base.k), (0, 2, -2, -1));
+        let base = d.unit("kN.m").unwrap().base_unit.clone().unwrap();
+        assert_eq!((base.kg, base.m, base.s, base.factor), (1, 2, -2, 1e3));
+        let xml = d.to_xml().unwrap();
+        assert!(
+            xml.contains("<BaseUnit kg=\"1\" m=\"2\" s=\"-2\" factor=\"1000\"/>"),
+            "{xml}"
         );
-        let inertia = si_unit("kg.m2").unwrap();
-        assert_eq!((inertia.kg, inertia.m, inertia.s), (1, 2, 0));
     }
 
     #[test]
@@ -681,7 +677,13 @@ mod tests {
         let e = err(try_model_description::<Gain<11>>("").unwrap_err());
         assert!(e.contains("only on inputs"), "{e}");
         let e = err(try_model_description::<Gain<12>>("").unwrap_err());
-        assert!(e.contains("furlong/fortnight"), "{e}");
+        assert_eq!(
+            e,
+            "variable `k`: `furlong/fortnight` is not a unit of measure: `furlong` is not a \
+             unit symbol, prefixed or not (docs/UNITS.md, section 7)"
+        );
+        let e = err(try_model_description::<Gain<19>>("").unwrap_err());
+        assert!(e.starts_with("type `Time`: `sec` is not a unit"), "{e}");
         let e = err(try_model_description::<Gain<13>>("").unwrap_err());
         assert!(e.contains("`n`") && e.contains("Boolean"), "{e}");
         let e = err(try_model_description::<Gain<14>>("").unwrap_err());
