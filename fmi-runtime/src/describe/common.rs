@@ -83,10 +83,12 @@ pub enum DescribeError {
         unit: String,
         reason: String,
     },
-    #[error(
-        "display unit `{display}` is not known for unit `{unit}`; add it to describe::display_unit"
-    )]
-    UnknownDisplayUnit { display: String, unit: String },
+    #[error("{owner}: display unit `{display}` is not a unit of the same dimension as `{unit}`")]
+    OtherDimension {
+        owner: String,
+        display: String,
+        unit: String,
+    },
     #[error("variable `{name}`: its element lies past the end of the slice it is declared in")]
     OutsideItsSlice { name: String },
     #[error("two variables are called `{0}`")]
@@ -109,24 +111,29 @@ pub enum DescribeError {
     Xml(#[from] md::Error),
 }
 
-/// Display units: (name, unit it displays, factor, offset), `display = factor * value + offset`.
-fn display_unit(name: &str, unit: &str) -> Option<md::DisplayUnit> {
-    let deg_per_rad = 180.0 / std::f64::consts::PI;
-    let factor = match (name, unit) {
-        ("deg", "rad") => deg_per_rad,
-        ("deg/s", "rad/s") => deg_per_rad,
-        ("deg/s2", "rad/s2") => deg_per_rad,
-        ("rpm", "rad/s") => 60.0 / (2.0 * std::f64::consts::PI),
-        ("mm", "m") => 1000.0,
-        ("g", "kg") => 1000.0,
-        ("ms", "s") => 1000.0,
-        ("kN.m", "N.m") => 1e-3,
-        _ => return None,
-    };
-    Some(md::DisplayUnit {
+/// What `unit` is, or the refusal naming `owner`.
+fn parse_unit(owner: &str, unit: &str) -> Result<units_of_measure::SiUnit, DescribeError> {
+    units_of_measure::parse(unit).map_err(|e| DescribeError::NotAUnit {
+        owner: owner.to_owned(),
+        unit: unit.to_owned(),
+        reason: e.reason(unit),
+    })
+}
+
+/// The display unit `name` of `unit` (`display = factor * value + offset`), a unit of the same
+/// exponents: `deg` of `rad`, `mm` of `m`, `degC` of `K`. `owner` is the type that asks for it.
+fn display_unit(owner: &str, name: &str, unit: &str) -> Result<md::DisplayUnit, DescribeError> {
+    let (factor, offset) = parse_unit(owner, unit)?
+        .display(&parse_unit(owner, name)?)
+        .ok_or_else(|| DescribeError::OtherDimension {
+            owner: owner.to_owned(),
+            display: name.to_owned(),
+            unit: unit.to_owned(),
+        })?;
+    Ok(md::DisplayUnit {
         name: name.to_owned(),
         factor,
-        offset: 0.0,
+        offset,
     })
 }
 
@@ -309,18 +316,15 @@ pub(crate) fn unit_definitions(
 ) -> Result<Vec<md::Unit>, DescribeError> {
     let mut units: BTreeMap<String, (String, Vec<md::DisplayUnit>)> = BTreeMap::new();
     for t in real_types {
+        let owner = format!("type `{}`", t.name);
+        let display = t.display_unit.map(|d| display_unit(&owner, d, t.unit));
         let (_, displays) = units
             .entry(t.unit.to_owned())
-            .or_insert_with(|| (format!("type `{}`", t.name), Vec::new()));
-        if let Some(d) = t.display_unit {
-            let display =
-                display_unit(d, t.unit).ok_or_else(|| DescribeError::UnknownDisplayUnit {
-                    display: d.to_owned(),
-                    unit: t.unit.to_owned(),
-                })?;
-            if !displays.iter().any(|x| x.name == display.name) {
-                displays.push(display);
-            }
+            .or_insert((owner, Vec::new()));
+        if let Some(display) = display.transpose()?
+            && !displays.iter().any(|x| x.name == display.name)
+        {
+            displays.push(display);
         }
     }
     for row in rows {
@@ -336,14 +340,9 @@ pub(crate) fn unit_definitions(
     units
         .into_iter()
         .map(|(name, (owner, display_units))| {
-            let unit = units_of_measure::parse(&name).map_err(|e| DescribeError::NotAUnit {
-                owner,
-                reason: e.reason(&name),
-                unit: name.clone(),
-            })?;
             Ok(md::Unit {
+                base_unit: Some(parse_unit(&owner, &name)?.base_unit()),
                 name,
-                base_unit: Some(unit.base_unit()),
                 display_units,
             })
         })

@@ -361,7 +361,7 @@ mod tests {
                     name: "Angle",
                     quantity: "Angle",
                     unit: "rad",
-                    display_unit: Some("deg"),
+                    display_unit: Some(if V == 20 { "mm" } else { "deg" }),
                 },
                 RealType {
                     name: "Torque",
@@ -373,7 +373,7 @@ mod tests {
                     name: "Time",
                     quantity: "Time",
                     unit: if V == 19 { "sec" } else { "s" },
-                    display_unit: None,
+                    display_unit: (V == 4).then_some("min"),
                 },
             ]
         }
@@ -667,6 +667,10 @@ mod tests {
             xml.contains("<BaseUnit kg=\"1\" m=\"2\" s=\"-2\" factor=\"1000\"/>"),
             "{xml}"
         );
+        // A display unit is any unit of the same dimension, its factor from the two units.
+        let s = d.unit("s").unwrap();
+        assert_eq!(s.display_units[0].name, "min");
+        assert_eq!(s.display_units[0].factor, 1.0 / 60.0);
     }
 
     #[test]
@@ -684,6 +688,11 @@ mod tests {
         );
         let e = err(try_model_description::<Gain<19>>("").unwrap_err());
         assert!(e.starts_with("type `Time`: `sec` is not a unit"), "{e}");
+        let e = err(try_model_description::<Gain<20>>("").unwrap_err());
+        assert_eq!(
+            e,
+            "type `Angle`: display unit `mm` is not a unit of the same dimension as `rad`"
+        );
         let e = err(try_model_description::<Gain<13>>("").unwrap_err());
         assert!(e.contains("`n`") && e.contains("Boolean"), "{e}");
         let e = err(try_model_description::<Gain<14>>("").unwrap_err());
