@@ -30,7 +30,8 @@ pub const NOT_MODEL_EXCHANGE: &str =
 pub struct StateDerivative {
     /// The description of the row `der(<state>)`.
     pub description: String,
-    /// Its type (declared type, unit).
+    /// Its type (declared type, unit). With neither, the description gives it the unit of its
+    /// state divided by s (`m` -> `m/s`, `degC` -> `K/s`).
     pub var_type: VarType,
     /// The states and inputs it depends on (ModelStructure/Derivatives), by name.
     pub depends_on: Vec<String>,
@@ -40,8 +41,9 @@ pub struct StateDerivative {
 }
 
 impl StateDerivative {
-    /// A derivative with no declared type or unit of its own, depending on `depends_on` (states
-    /// and inputs) and, in Initialization Mode, on `initially`.
+    /// A derivative with no declared type or unit of its own (so in its state's unit per
+    /// second), depending on `depends_on` (states and inputs) and, in Initialization Mode, on
+    /// `initially`.
     pub fn new(description: &str, depends_on: &[&str], initially: &[&str]) -> Self {
         let names = |v: &[&str]| v.iter().map(|s| (*s).to_owned()).collect();
         Self {

@@ -5,6 +5,7 @@
 
 use super::common::{DescribeError, Row, dependency_indices, is_input};
 use crate::model::CoSimModel;
+use crate::units_of_measure;
 use model_description as md;
 use std::collections::HashMap;
 
@@ -34,11 +35,13 @@ fn is_continuous_real(v: &md::ScalarVariable) -> bool {
 }
 
 /// Sets `derivative=` on the last rows (the derivative rows) to the 1-based index of their
-/// state; each state must be a continuous Real output or local.
+/// state; each state must be a continuous Real output or local. A derivative declared with
+/// neither a type nor a unit gets the unit of its state divided by s (`m` -> `m/s`).
 pub(crate) fn link_derivatives<M: CoSimModel>(rows: &mut [Row]) -> Result<(), DescribeError> {
     let Some(me) = M::model_exchange() else {
         return Ok(());
     };
+    let real_types = M::real_types();
     let first = rows.len() - me.states.len();
     for (k, state) in me.states.iter().enumerate() {
         let bad = |reason| DescribeError::BadDependency {
@@ -57,8 +60,21 @@ pub(crate) fn link_derivatives<M: CoSimModel>(rows: &mut [Row]) -> Result<(), De
             return Err(bad("a state must be a continuous Real output or local"));
         }
         let index = u32::try_from(j + 1).expect("fewer than 2^32 variables");
+        let state_unit = match &s.kind {
+            md::VariableKind::Real(r) => r.unit.as_deref().or_else(|| {
+                let t = real_types
+                    .iter()
+                    .find(|t| Some(t.name) == r.declared_type.as_deref());
+                t.map(|t| t.unit)
+            }),
+            _ => None,
+        };
+        let unit = state_unit.and_then(units_of_measure::per_second);
         if let md::VariableKind::Real(r) = &mut rows[first + k].scalar.kind {
             r.derivative = Some(index);
+            if r.declared_type.is_none() && r.unit.is_none() {
+                r.unit = unit;
+            }
         }
     }
     Ok(())
@@ -93,4 +109,146 @@ pub(crate) fn derivatives<M: CoSimModel>(
         });
     }
     Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::model::{RealType, StepOutcome, VarType, Variable};
+    use crate::{CoSimModel, Declaration, ModelExchange, StateDerivative};
+    use model_description as md;
+    use serde::{Deserialize, Serialize};
+
+    /// The mass-spring-damper of docs/UNITS.md section 7, with the damper's temperature and the
+    /// angle of a wheel the mass turns as two more states. `V` 1 declares der(v)'s type.
+    #[derive(Clone, Serialize, Deserialize)]
+    struct Spring<const V: u8> {
+        x: [f64; 3],
+        phi: f64,
+        f: f64,
+        p: [f64; 3],
+    }
+
+    impl<const V: u8> CoSimModel for Spring<V> {
+        const MODEL_IDENTIFIER: &'static str = "Spring";
+        const DESCRIPTION: &'static str = "m x'' = F - k x - c x'";
+
+        fn variables() -> Vec<Variable<Self>> {
+            let mut d = Declaration::<Self>::new();
+            d.output("x", "position")
+                .unit("m")
+                .initially(&[])
+                .and("v", "velocity")
+                .unit("m/s")
+                .and("T", "damper temperature")
+                .unit("degC")
+                .slice(|s| &s.x, |s| &mut s.x);
+            d.output("phi", "wheel angle")
+                .of("Angle")
+                .initially(&[])
+                .scalar(|s| &s.phi, |s| &mut s.phi);
+            d.input("F", "force")
+                .unit("N")
+                .scalar(|s| &s.f, |s| &mut s.f);
+            d.fixed("m", "mass")
+                .unit("kg")
+                .and("k", "stiffness")
+                .unit("N/m")
+                .and("c", "damping")
+                .unit("N.s/m")
+                .slice(|s| &s.p, |s| &mut s.p);
+            d.rows()
+        }
+
+        fn real_types() -> Vec<RealType> {
+            let real = |name, unit| RealType {
+                name,
+                quantity: name,
+                unit,
+                display_unit: None,
+            };
+            vec![real("Angle", "rad"), real("Acceleration", "m/s2")]
+        }
+
+        fn new(_resources: Option<&std::path::Path>) -> Self {
+            Self {
+                x: [0.1, 0.0, 20.0],
+                phi: 0.0,
+                f: 0.0,
+                p: [1.0, 100.0, 0.5],
+            }
+        }
+
+        fn exit_initialization(&mut self, _start_time: f64) -> Result<(), String> {
+            Ok(())
+        }
+
+        fn do_step(&mut self, _t: f64, _h: f64) -> Result<StepOutcome, String> {
+            Ok(StepOutcome::Ok)
+        }
+
+        fn model_exchange() -> Option<crate::ModelExchangeHooks<Self>> {
+            Some(crate::model_exchange::hooks::<Self>())
+        }
+    }
+
+    impl<const V: u8> ModelExchange for Spring<V> {
+        const STATES: &'static [&'static str] = &["x", "v", "T", "phi"];
+
+        fn state_derivatives() -> Vec<StateDerivative> {
+            let mut dv = StateDerivative::new("acceleration", &["x", "v", "F"], &[]);
+            if V == 1 {
+                dv.var_type = VarType::declared("Acceleration");
+            }
+            vec![
+                StateDerivative::new("velocity", &["v"], &[]),
+                dv,
+                StateDerivative::new("heating", &["v"], &[]),
+                StateDerivative::new("wheel speed", &["v"], &[]),
+            ]
+        }
+
+        fn derivatives(&self, dx: &mut [f64]) -> Result<(), String> {
+            let ([x, v, _], [m, k, c]) = (self.x, self.p);
+            dx.copy_from_slice(&[v, (self.f - k * x - c * v) / m, c * v * v, v / 0.2]);
+            Ok(())
+        }
+    }
+
+    fn unit_of(d: &md::ModelDescription, name: &str) -> Option<String> {
+        d.unit_of(d.variable(name).unwrap()).map(str::to_owned)
+    }
+
+    /// A derivative declared without type or unit is in its state's unit per second, in FMI's
+    /// syntax; one with a declared type keeps the type's.
+    #[test]
+    fn a_derivative_is_in_its_states_unit_per_second() {
+        let d = crate::describe::model_description::<Spring<0>>("");
+        let units: Vec<_> = ["der(x)", "der(v)", "der(T)", "der(phi)"]
+            .iter()
+            .map(|n| unit_of(&d, n))
+            .collect();
+        let want = ["m/s", "m/s2", "K/s", "rad/s"].map(|u| Some(u.to_owned()));
+        assert_eq!(units, want);
+        let per_kelvin = d.unit("K/s").unwrap().base_unit.clone().unwrap();
+        assert_eq!(
+            (per_kelvin.k, per_kelvin.s, per_kelvin.offset),
+            (1, -1, 0.0)
+        );
+        let d = crate::describe::model_description::<Spring<1>>("");
+        let dv = d.variable("der(v)").unwrap();
+        match &dv.kind {
+            md::VariableKind::Real(r) => {
+                assert_eq!(
+                    (r.declared_type.as_deref(), r.unit.as_deref()),
+                    (Some("Acceleration"), None)
+                );
+            }
+            other => panic!("{other:?}"),
+        }
+        assert_eq!(unit_of(&d, "der(v)").as_deref(), Some("m/s2"));
+        assert!(d.unit("m/s2").is_some());
+        let d3 = crate::describe::try_model_description3::<Spring<0>>("").unwrap();
+        let unit3 = |name| d3.unit_of(d3.variable(name).unwrap());
+        assert_eq!(["der(x)", "der(T)"].map(unit3), [Some("m/s"), Some("K/s")]);
+    }
 }
