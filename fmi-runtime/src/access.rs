@@ -232,6 +232,7 @@ mod tests {
                 min,
                 max,
                 min_exclusive: false,
+                nominal: None,
             },
             index: 0,
             place: Place::Real {
@@ -298,6 +299,7 @@ mod tests {
             min: Some(0.0),
             max: None,
             min_exclusive: true,
+            nominal: None,
         };
         let a = Access::of(&var);
         assert!(!a.accepts(0.0) && !a.accepts(-0.0) && !a.accepts(-1.0));
@@ -313,6 +315,7 @@ mod tests {
             min: Some(0.0),
             max: None,
             min_exclusive: false,
+            nominal: None,
         };
         rows[5].causality = Causality::Output;
         rows[6].family = 1;

@@ -205,6 +205,16 @@ impl<M> Family<'_, M> {
         self
     }
 
+    /// A Real whose values are of the magnitude `x` (`nominal=`, > 0; 1 by default). For a
+    /// continuous state of a Model Exchange unit, also what fmi2GetNominalsOfContinuousStates
+    /// returns: an importer scales its absolute tolerance by it (docs/UNITS.md section 8).
+    pub fn nominal(mut self, x: f64) -> Self {
+        if let VarType::Real { nominal, .. } = self.last() {
+            *nominal = Some(x);
+        }
+        self
+    }
+
     /// Values below `x` are refused.
     pub fn min(self, x: f64) -> Self {
         self.bounds(Some(x), None, false)

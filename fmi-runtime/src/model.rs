@@ -118,6 +118,10 @@ pub enum VarType {
         /// `min` itself is refused (a value must be above it); FMI's `min` is inclusive, so the
         /// description still states `min` and the runtime refuses it.
         min_exclusive: bool,
+        /// The magnitude of the values (`nominal=`; 1 when absent): for a continuous state,
+        /// what fmi2GetNominalsOfContinuousStates returns, and so an importer's absolute
+        /// tolerance (docs/UNITS.md section 8).
+        nominal: Option<f64>,
     },
     Integer {
         min: Option<i32>,
@@ -140,6 +144,7 @@ impl VarType {
             min: None,
             max: None,
             min_exclusive: false,
+            nominal: None,
         }
     }
 
@@ -151,6 +156,7 @@ impl VarType {
             min: None,
             max: None,
             min_exclusive: false,
+            nominal: None,
         }
     }
 

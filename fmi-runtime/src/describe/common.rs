@@ -89,6 +89,8 @@ pub enum DescribeError {
         display: String,
         unit: String,
     },
+    #[error("variable `{name}`: nominal {nominal} is not a positive finite number")]
+    BadNominal { name: String, nominal: f64 },
     #[error("variable `{name}`: its element lies past the end of the slice it is declared in")]
     OutsideItsSlice { name: String },
     #[error("two variables are called `{0}`")]
@@ -226,10 +228,16 @@ pub(crate) fn describe_rows<M: CoSimModel>() -> Result<Vec<Row>, DescribeError> 
                     unit,
                     min,
                     max,
+                    nominal,
                     ..
                 },
                 Value::Real(x),
             ) => {
+                if let Some(n) = *nominal
+                    && !(n.is_finite() && n > 0.0)
+                {
+                    return Err(DescribeError::BadNominal { name, nominal: n });
+                }
                 if let Some(t) = declared_type
                     && !real_types.iter().any(|r| r.name == *t)
                 {
@@ -244,6 +252,8 @@ pub(crate) fn describe_rows<M: CoSimModel>() -> Result<Vec<Row>, DescribeError> 
                     unit: unit.map(str::to_owned),
                     min: *min,
                     max: *max,
+                    // 1 is what an absent attribute means.
+                    nominal: nominal.filter(|&n| n != 1.0),
                     start: with_start.then_some(*x),
                     ..md::RealVariable::default()
                 })

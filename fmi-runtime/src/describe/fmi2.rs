@@ -244,6 +244,7 @@ mod tests {
                 min: None,
                 max,
                 min_exclusive: false,
+                nominal: None,
             };
             let int = |read: fn(&Self, usize) -> i32| Place::Integer { read, write: None };
             let real = real::<Self>;

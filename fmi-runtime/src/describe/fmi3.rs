@@ -3,8 +3,8 @@
 //! `<String>`, `<Enumeration>`) element with its `<Dimension>`s, `time` is the independent
 //! variable, the event indicators are local variables, and ModelStructure names whole
 //! variables by value reference. Where the elements of one array disagree on a declared type,
-//! unit or bound (RbfSmc's centres `c[d,j]`, one unit per network input d), the array carries
-//! none of them: the FMU still refuses out-of-range elements one by one.
+//! unit, bound or nominal (RbfSmc's centres `c[d,j]`, one unit per network input d), the array
+//! carries none of them: the FMU still refuses out-of-range elements one by one.
 
 use std::collections::BTreeSet;
 
@@ -129,6 +129,7 @@ fn variable(d: &Described, v: &Variable3) -> Result<md3::Variable, DescribeError
                 unit: common(reals.iter().map(|r| r.unit.clone())).flatten(),
                 min: common(reals.iter().map(|r| r.min)).flatten(),
                 max: common(reals.iter().map(|r| r.max)).flatten(),
+                nominal: common(reals.iter().map(|r| r.nominal)).flatten(),
                 start: starts(rows, |k| match k {
                     md::VariableKind::Real(x) => x.start,
                     _ => None,

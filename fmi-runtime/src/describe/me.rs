@@ -119,7 +119,8 @@ mod tests {
     use serde::{Deserialize, Serialize};
 
     /// The mass-spring-damper of docs/UNITS.md section 7, with the damper's temperature and the
-    /// angle of a wheel the mass turns as two more states. `V` 1 declares der(v)'s type.
+    /// angle of a wheel the mass turns as two more states. `V` 1 declares der(v)'s type, 2 gives
+    /// T a nominal of 0.
     #[derive(Clone, Serialize, Deserialize)]
     struct Spring<const V: u8> {
         x: [f64; 3],
@@ -136,11 +137,14 @@ mod tests {
             let mut d = Declaration::<Self>::new();
             d.output("x", "position")
                 .unit("m")
+                .nominal(0.1)
                 .initially(&[])
                 .and("v", "velocity")
                 .unit("m/s")
+                .nominal(2.0)
                 .and("T", "damper temperature")
                 .unit("degC")
+                .nominal(if V == 2 { 0.0 } else { 1.0 })
                 .slice(|s| &s.x, |s| &mut s.x);
             d.output("phi", "wheel angle")
                 .of("Angle")
@@ -250,5 +254,32 @@ mod tests {
         let d3 = crate::describe::try_model_description3::<Spring<0>>("").unwrap();
         let unit3 = |name| d3.unit_of(d3.variable(name).unwrap());
         assert_eq!(["der(x)", "der(T)"].map(unit3), [Some("m/s"), Some("K/s")]);
+    }
+
+    /// A declared nominal other than 1 is the row's `nominal=` in both descriptions; 1 is left
+    /// out (it is what an absent attribute means); one that is not positive is refused.
+    #[test]
+    fn a_declared_nominal_is_described() {
+        let d = crate::describe::model_description::<Spring<0>>("");
+        let nominal = |name: &str| match &d.variable(name).unwrap().kind {
+            md::VariableKind::Real(r) => r.nominal,
+            other => panic!("{other:?}"),
+        };
+        let got = ["x", "v", "T", "phi", "der(x)"].map(nominal);
+        assert_eq!(got, [Some(0.1), Some(2.0), None, None, None]);
+        let xml = d.to_xml().unwrap();
+        assert!(xml.contains("<Real unit=\"m\" nominal=\"0.1\"/>"), "{xml}");
+        let d3 = crate::describe::try_model_description3::<Spring<0>>("").unwrap();
+        let nominal3 = |name| match &d3.variable(name).unwrap().kind {
+            md::fmi3::VariableKind::Float64(f) => f.nominal,
+            other => panic!("{other:?}"),
+        };
+        let got = ["x", "v", "T", "phi", "der(x)"].map(nominal3);
+        assert_eq!(got, [Some(0.1), Some(2.0), None, None, None]);
+        let e = crate::describe::try_model_description::<Spring<2>>("").unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "variable `T`: nominal 0 is not a positive finite number"
+        );
     }
 }
