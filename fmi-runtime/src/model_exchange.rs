@@ -65,9 +65,19 @@ pub trait ModelExchange: CoSimModel {
     /// One entry per state of [`Self::STATES`], in that order.
     fn state_derivatives() -> Vec<StateDerivative>;
 
-    /// The nominal value of each state (fmi2GetNominalsOfContinuousStates); 1 by default.
+    /// The nominal value of each state (fmi2GetNominalsOfContinuousStates): by default the
+    /// nominal its row declares ([`crate::Family::nominal`]), else 1.
     fn nominals(nominals: &mut [f64]) {
+        let table = crate::table::table::<Self>();
         nominals.fill(1.0);
+        for (n, &row) in nominals.iter_mut().zip(&table.states) {
+            if let Some(VarType::Real {
+                nominal: Some(x), ..
+            }) = table.variables.get(row).map(|v| &v.var_type)
+            {
+                *n = *x;
+            }
+        }
     }
 
     /// The time the next derivative is evaluated at (fmi2SetTime, and the start time).

@@ -282,4 +282,14 @@ mod tests {
             "variable `T`: nominal 0 is not a positive finite number"
         );
     }
+
+    /// fmi2GetNominalsOfContinuousStates answers by default what the states' rows declare, the
+    /// description's `nominal=`, 1 where they declare none.
+    #[test]
+    fn the_states_nominals_are_their_rows() {
+        let me = Spring::<0>::model_exchange().unwrap();
+        let mut nominals = [0.0; 4];
+        (me.nominals)(&mut nominals);
+        assert_eq!(nominals, [0.1, 2.0, 1.0, 1.0]);
+    }
 }
