@@ -118,7 +118,7 @@ mod tests {
     use model_description as md;
     use serde::{Deserialize, Serialize};
 
-    /// The mass-spring-damper of docs/UNITS.md section 7, with the damper's temperature and the
+    /// The mass-spring-damper of docs/UNITS.md section 8, with the damper's temperature and the
     /// angle of a wheel the mass turns as two more states. `V` 1 declares der(v)'s type, 2 gives
     /// T a nominal of 0.
     #[derive(Clone, Serialize, Deserialize)]
