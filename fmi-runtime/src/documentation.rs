@@ -101,7 +101,9 @@ pub fn documentation_html<M: CoSimModel>() -> String {
         "\n<h2>Variables</h2>\n<table>\n<tr><th>name</th><th>causality</th><th>variability</th>\
          <th>type</th><th>unit</th><th>start</th><th>range</th><th>description</th></tr>\n",
     );
-    // With the derivative rows `der(...)` of a Model Exchange unit, as the description has them.
+    // With the derivative rows `der(...)` of a Model Exchange unit, as the description has them,
+    // and the units it gives (a derivative's from its state's, docs/UNITS.md section 7).
+    let described = crate::describe::try_model_description::<M>("").ok();
     for var in &table.variables {
         let (ty, unit) = match &var.var_type {
             VarType::Real {
@@ -112,9 +114,16 @@ pub fn documentation_html<M: CoSimModel>() -> String {
                 let declared_unit = declared_type
                     .and_then(|t| real_types.iter().find(|r| r.name == t))
                     .map(|r| r.unit);
+                let described_unit = described
+                    .as_ref()
+                    .and_then(|d| d.unit_of(d.variable(&var.name)?));
                 (
                     declared_type.map_or_else(|| "Real".to_owned(), |t| format!("Real ({t})")),
-                    unit.or(declared_unit).unwrap_or("").to_owned(),
+                    described_unit
+                        .or(*unit)
+                        .or(declared_unit)
+                        .unwrap_or("")
+                        .to_owned(),
                 )
             }
             VarType::Enumeration { declared_type } => {

@@ -251,6 +251,12 @@ mod tests {
         }
         assert_eq!(unit_of(&d, "der(v)").as_deref(), Some("m/s2"));
         assert!(d.unit("m/s2").is_some());
+        let html = crate::documentation::documentation_html::<Spring<0>>();
+        let row = html
+            .lines()
+            .find(|l| l.contains("<code>der(T)</code>"))
+            .unwrap();
+        assert!(row.contains("<td>Real</td><td>K/s</td>"), "{row}");
         let d3 = crate::describe::try_model_description3::<Spring<0>>("").unwrap();
         let unit3 = |name| d3.unit_of(d3.variable(name).unwrap());
         assert_eq!(["der(x)", "der(T)"].map(unit3), [Some("m/s"), Some("K/s")]);
