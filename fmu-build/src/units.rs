@@ -24,7 +24,7 @@ pub struct Unit {
 }
 
 fn model_description<M: CoSimModel>(date: &str) -> anyhow::Result<String> {
-    Ok(describe::model_description::<M>(date).to_xml()?)
+    Ok(describe::try_model_description::<M>(date)?.to_xml()?)
 }
 
 fn model_description3<M: CoSimModel>(date: &str) -> anyhow::Result<String> {
