@@ -1,12 +1,39 @@
 #!/usr/bin/env bash
-# Runs every test of the project. Works on a fresh machine of this image: it installs what the
-# tests need itself (Debian packages, a Python venv with fmpy under target/venv), builds the FMUs
-# once in release, and runs every Rust test in the same release profile so nothing is built twice.
+# Runs every test of the project. Works on a fresh machine of this image: it first runs what a
+# newcomer runs (a plain `cargo test`, dev profile, nothing set up), then installs what the tests
+# need itself (Debian packages, a Python venv with fmpy under target/venv), builds the FMUs once
+# in release, and runs every Rust test in the same release profile so nothing is built twice.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 root=$PWD
 
 step() { printf '\n== %s\n' "$*"; }
+
+step "plain cargo test, as on a fresh clone (dev profile, default members, nothing set up)"
+# What a newcomer runs first, and the README promises works: no built units, no venv, schemas or
+# third-party tools (empty or absent paths hide any this machine has; an installed xmllint then
+# finds no schema), not under this command. Every test that needs the setup must say it skipped
+# and pass (testkit). The dev build stays in the target folder for the next run; it shares no
+# compiled crate with the release build, only the downloaded ones.
+nothing=$(mktemp -d)
+plain_log=$root/target/plain-cargo-test.log
+mkdir -p "$root/target"
+if ! env -u ROBOTARM_TEST_COMMAND -u SSP_SCHEMA_DIR -u FMU_DIR_AGAIN \
+  FMU_DIR="$nothing" FMU3_DIR="$nothing" FMI_CHECKERS="$nothing" FMUSIM="$nothing/none" \
+  FMU_CHECK="$nothing/none" OMSIMULATOR="$nothing/none" FMPY_PYTHON="$nothing/none" \
+  FMI2_XSD="$nothing/none" cargo test >"$plain_log" 2>&1; then
+  cat "$plain_log"
+  echo "FAILED: a plain cargo test without the setup (log: $plain_log)"
+  exit 1
+fi
+rm -rf "$nothing"
+# It passed because the tests of the built units skipped, not because none ran.
+skipped=$(grep -o 'skipped: ' "$plain_log" | wc -l)
+if ! grep -q '^skipped: the built units ' "$plain_log"; then
+  echo "FAILED: the plain cargo test reported no skip for want of the built units (log: $plain_log)"
+  exit 1
+fi
+echo "passed; $skipped tests said they skipped (log: $plain_log)"
 
 step "system packages"
 missing=()
