@@ -16,8 +16,9 @@
  *   H          the step: communication step (CS), Euler step (ME)
  *   NX NZ      states and event indicators (ME; 0 0 for CS)
  *   DU         what each step adds to every input before setting them (cs-set-*)
- *   IN_VRS     comma-separated value references of the inputs set ("-": none)
- *   OUT_VRS    comma-separated value references of the values read ("-": none)
+ *   IN_VRS     comma-separated value references of the inputs set ("-": none); FMI 3.0: an
+ *              array variable as VR*N, N its number of elements (nValues counts them all)
+ *   OUT_VRS    comma-separated value references of the values read ("-": none), as IN_VRS
  * On success it prints one line "values: v1 v2 ..." (%.17g): the values read after the last
  * step (CS, one read after the measured loop) or the states (ME), for the same-work check. */
 
@@ -121,6 +122,7 @@ typedef struct {
     long steps; /* steps taken so far */
     fmi3ValueReference in_vr[MAX_VALUES], out_vr[MAX_VALUES];
     size_t n_in, n_out, nx, nz;
+    size_t n_in_values, n_out_values; /* FMI 3.0's nValues (an array counts its elements) */
     double in[MAX_VALUES], out[MAX_VALUES], x[MAX_VALUES], dx[MAX_VALUES], z[MAX_VALUES];
     int flags; /* an event or a termination a CompletedIntegratorStep asked for */
 } Run;
@@ -143,10 +145,10 @@ static void die(const char *what) {
     }
 #define BY_VERSION(call2, call3) (v == 2 ? (call2) : (call3))
 #define DO_STEP BY_VERSION(step2(c, t, h, 1), step3(c, t, h, true, &event3, &end3, &early, &last))
-#define GET BY_VERSION(get2(c, out_vr, n_out, out), get3(c, out_vr, n_out, out, n_out))
-#define SET BY_VERSION(set2(c, in_vr, n_in, in), set3(c, in_vr, n_in, in, n_in))
+#define GET BY_VERSION(get2(c, out_vr, n_out, out), get3(c, out_vr, n_out, out, n_out_values))
+#define SET BY_VERSION(set2(c, in_vr, n_in, in), set3(c, in_vr, n_in, in, n_in_values))
 #define COMPLETED BY_VERSION(completed2(c, 1, &event2, &end2), completed3(c, true, &event3, &end3))
-#define ADVANCE_INPUTS for (size_t j = 0; j < n_in; j++) in[j] += du;
+#define ADVANCE_INPUTS for (size_t j = 0; j < BY_VERSION(n_in, n_in_values); j++) in[j] += du;
 #define EULER_STATES                                                                          \
     for (size_t i = 0; i < nx; i++) x[i] += h * dx[i];                                        \
     st |= set_time(c, t + h);                                                                 \
@@ -160,6 +162,7 @@ static inline __attribute__((always_inline)) int run_steps(Run *r, Sequence seq,
     const double t0 = r->t0, h = r->h, du = r->du;
     const long first = r->steps;
     const size_t n_in = r->n_in, n_out = r->n_out, nx = r->nx, nz = r->nz;
+    const size_t n_in_values = r->n_in_values, n_out_values = r->n_out_values;
     const fmi3ValueReference *const in_vr = r->in_vr, *const out_vr = r->out_vr;
     double *const in = r->in, *const out = r->out, *const x = r->x, *const dx = r->dx,
                   *const z = r->z;
@@ -445,14 +448,24 @@ __attribute__((noinline)) static void measure(Run *r, Sequence seq, long warm, l
     check(bench_loop(r, seq, k), "a measured step");
 }
 
-static size_t parse_vrs(const char *text, fmi3ValueReference *vr) {
+/* The references of `text` into `vr` (their number returned), and the number of values they
+ * hold into `values` (VR*N: an FMI 3.0 array of N elements). */
+static size_t parse_vrs(const char *text, fmi3ValueReference *vr, size_t *values) {
     size_t n = 0;
+    *values = 0;
     if (strcmp(text, "-") == 0) return 0;
     for (const char *p = text; *p;) {
         char *end;
-        unsigned long v = strtoul(p, &end, 10);
+        unsigned long v = strtoul(p, &end, 10), count = 1;
         if (end == p || n == MAX_VALUES) die("bad value reference list");
+        if (*end == '*') {
+            const char *c = end + 1;
+            count = strtoul(c, &end, 10);
+            if (end == c || count == 0 || version != 3) die("bad value reference list");
+        }
+        if (count > MAX_VALUES - *values) die("too many values");
         vr[n++] = (fmi3ValueReference)v;
+        *values += count;
         p = *end == ',' ? end + 1 : end;
         if (*end && *end != ',') die("bad value reference list");
     }
@@ -482,8 +495,8 @@ int main(int argc, char **argv) {
     r.nx = (size_t)parse_count(argv[9], "bad NX");
     r.nz = (size_t)parse_count(argv[10], "bad NZ");
     r.du = strtod(argv[11], NULL);
-    r.n_in = parse_vrs(argv[12], r.in_vr);
-    r.n_out = parse_vrs(argv[13], r.out_vr);
+    r.n_in = parse_vrs(argv[12], r.in_vr, &r.n_in_values);
+    r.n_out = parse_vrs(argv[13], r.out_vr, &r.n_out_values);
     if (r.nx > MAX_VALUES || r.nz > MAX_VALUES) die("too many states or event indicators");
     const bool me = seq == ME_EULER || seq == ME_FIRST3;
 
@@ -511,13 +524,13 @@ int main(int argc, char **argv) {
         if (!me) {
             int st = version == 2 ? r.api.get_real2(r.instance, r.out_vr, r.n_out, r.out)
                                   : r.api.get_float64_3(r.instance, r.out_vr, r.n_out, r.out,
-                                                        r.n_out);
+                                                        r.n_out_values);
             check(st, "the final read");
         }
         tear_down(&r);
     }
     const double *values = me ? r.x : r.out;
-    size_t n = me ? r.nx : r.n_out;
+    size_t n = me ? r.nx : r.n_out_values;
     printf("values:");
     for (size_t i = 0; i < n; i++) printf(" %.17g", values[i]);
     printf("\n");

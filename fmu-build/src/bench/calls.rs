@@ -3,7 +3,9 @@
 //! C ABI and repeats one call sequence; callgrind counts its measured loop only. Our VanDerPol
 //! is compared with the Modelica Reference FMU's (C, -O2: the same model, calls and checks of
 //! the call sequence), FMI 2.0 and 3.0; the paper loop's units with their `robotarm` step
-//! called in-process ([`in_process`]), so that the difference is the FMI layer's cost per step.
+//! called in-process ([`in_process`]), so that the difference is the FMI layer's cost per step;
+//! and our units through FMI 3.0 with the same binary through FMI 2.0, so that what the newer
+//! interface adds (whole arrays per reference, its own arguments) shows.
 //! Each row also counts the harness's own loop on stub functions. Instruction counts do not
 //! depend on the machine's load: the same binaries give the same counts run after run.
 
@@ -56,6 +58,8 @@ enum Baseline {
     Reference,
     /// The same step of the `robotarm` model, called in-process.
     InProcess(Kind),
+    /// The same unit through FMI 2.0, with these calls (its references are the elements').
+    Fmi2(Calls),
 }
 
 /// One row of the table: a call sequence on one of our units and its baseline.
@@ -72,6 +76,9 @@ struct Row {
 const X: &[&str] = &["x0", "x1"];
 const Q_DQ: &[&str] = &["q[1]", "q[2]", "q[3]", "dq[1]", "dq[2]", "dq[3]"];
 const TAU: &[&str] = &["tau[1]", "tau[2]", "tau[3]"];
+/// The same variables in FMI 3.0, as the arrays they are.
+const Q_DQ_3: &[&str] = &["q*3", "dq*3"];
+const TAU_3: &[&str] = &["tau*3"];
 
 /// The VanDerPol rows of one FMI version: the co-simulation step (h = 0.01, one Euler step of
 /// the unit) and fmpy's Euler step of Model Exchange, whole and in parts.
@@ -138,9 +145,14 @@ fn van_der_pol_rows(fmi: Fmi) -> Vec<Row> {
     .collect()
 }
 
-/// The paper loop's units (1 ms steps) against their in-process step.
-fn paper_rows() -> Vec<Row> {
-    let calls = |sequence, inputs, du, outputs| Calls {
+/// A call sequence of the paper loop's units: 1 ms steps, the inputs set advanced by `du`.
+fn paper_calls(
+    sequence: &'static str,
+    inputs: &'static [&'static str],
+    du: f64,
+    outputs: &'static [&'static str],
+) -> Calls {
+    Calls {
         sequence,
         h: 1e-3,
         states: 0,
@@ -150,7 +162,12 @@ fn paper_rows() -> Vec<Row> {
         outputs,
         warm_up: 100,
         steps: 2_000,
-    };
+    }
+}
+
+/// The paper loop's units (1 ms steps) against their in-process step.
+fn paper_rows() -> Vec<Row> {
+    let calls = paper_calls;
     let row = |id: &str, what: &str, unit, calls, kind| Row {
         id: id.into(),
         what: what.into(),
@@ -191,12 +208,72 @@ fn paper_rows() -> Vec<Row> {
     ]
 }
 
-/// Every row, FMI 2.0 first; the FMI 3.0 rows count our unit once `<fmu3-dir>/VanDerPol.fmu`
+/// Our units through FMI 3.0 against the same binaries through FMI 2.0: VanDerPol's rows of
+/// both versions side by side, and the paper loop's units, whose FMI 3.0 references name whole
+/// arrays (`q`, `dq`, `tau`) where FMI 2.0 names each element.
+fn version_rows() -> Vec<Row> {
+    let v2 = van_der_pol_rows(Fmi::V2);
+    let mut rows: Vec<Row> = van_der_pol_rows(Fmi::V3)
+        .into_iter()
+        .zip(v2)
+        .filter(|(row, _)| row.id != "fmi3-me-first3")
+        .map(|(row, two)| Row {
+            id: row.id.replacen("fmi3-", "fmi3-vs-fmi2-vdp-", 1),
+            baseline: Baseline::Fmi2(two.calls),
+            ..row
+        })
+        .collect();
+    // (id, what, unit, sequence, du, inputs and outputs through FMI 3.0, then FMI 2.0)
+    type Pair = [&'static [&'static str]; 2];
+    let paper: [(&str, &str, &'static str, &'static str, f64, Pair, Pair); 3] = [
+        (
+            "arm-step-get",
+            "RobotArm3 CS: fmi3DoStep(1 ms) + fmi3GetFloat64(q, dq: 2 arrays, 6 values)",
+            "RobotArm3",
+            "cs-step-get",
+            0.0,
+            [&[], &[]],
+            [Q_DQ_3, Q_DQ],
+        ),
+        (
+            "arm-set-step-get",
+            "RobotArm3 CS: fmi3SetFloat64(tau: 1 array) + fmi3DoStep + fmi3GetFloat64(q, dq)",
+            "RobotArm3",
+            "cs-set-step-get",
+            1e-3,
+            [TAU_3, TAU],
+            [Q_DQ_3, Q_DQ],
+        ),
+        (
+            "rbf-set-get-step",
+            "RbfSmc: fmi3SetFloat64(q, dq: 2 arrays) + fmi3GetFloat64(tau) + fmi3DoStep",
+            "RbfSmc",
+            "cs-set-get-step",
+            1e-5,
+            [Q_DQ_3, Q_DQ],
+            [TAU_3, TAU],
+        ),
+    ];
+    for (id, what, unit, sequence, du, [in3, in2], [out3, out2]) in paper {
+        rows.push(Row {
+            id: format!("fmi3-vs-fmi2-{id}"),
+            what: format!("{what}; the same through FMI 2.0"),
+            unit,
+            fmi: Fmi::V3,
+            calls: paper_calls(sequence, in3, du, out3),
+            baseline: Baseline::Fmi2(paper_calls(sequence, in2, du, out2)),
+        });
+    }
+    rows
+}
+
+/// Every row, FMI 2.0 first; the FMI 3.0 rows count our units once `<fmu3-dir>/<unit>.fmu`
 /// exists.
 fn rows() -> Vec<Row> {
     let mut rows = van_der_pol_rows(Fmi::V2);
     rows.extend(paper_rows());
     rows.extend(van_der_pol_rows(Fmi::V3));
+    rows.extend(version_rows());
     rows
 }
 
@@ -209,11 +286,16 @@ struct Places {
 
 impl Places {
     fn ours(&self, row: &Row) -> PathBuf {
-        let dir = match row.fmi {
+        self.unit(row.unit, row.fmi)
+    }
+
+    /// Our `unit` as an FMU of version `fmi`.
+    fn unit(&self, unit: &str, fmi: Fmi) -> PathBuf {
+        let dir = match fmi {
             Fmi::V2 => &self.fmu_dir,
             Fmi::V3 => &self.fmu3_dir,
         };
-        dir.join(format!("{}.fmu", row.unit))
+        dir.join(format!("{unit}.fmu"))
     }
 
     fn reference(&self, row: &Row) -> PathBuf {
@@ -305,11 +387,11 @@ pub fn run(args: &CallsArgs, fmu_dir: &Path) -> Result<()> {
                 bail!("guarded row {}: no {}", row.id, places.ours(row).display());
             }
             if m.baseline.is_none() {
-                bail!(
-                    "guarded row {}: no {}",
-                    row.id,
-                    places.reference(row).display()
-                );
+                let missing = match row.baseline {
+                    Baseline::Fmi2(_) => places.unit(row.unit, Fmi::V2),
+                    _ => places.reference(row),
+                };
+                bail!("guarded row {}: no {}", row.id, missing.display());
             }
         }
         measured.push(m);
@@ -356,6 +438,10 @@ fn measure(
         Baseline::InProcess(kind) => {
             Some(in_process_count(kind, &row.calls, &profile("in-process"))?)
         }
+        Baseline::Fmi2(calls) => opened
+            .get(&places.unit(row.unit, Fmi::V2), Fmi::V2)?
+            .map(|unit| harness.count(Fmi::V2, Some(unit), &calls, &profile("fmi2")))
+            .transpose()?,
     };
     let alone = harness.count(row.fmi, None, &row.calls, &profile("harness"))?;
     let mut same = String::new();
@@ -422,6 +508,7 @@ fn table(rows: &[Row], measured: &[Measured]) -> String {
             (None, _) => "-".into(),
             (Some(_), Baseline::Reference) => format!("{} (Reference FMU)", count(&m.baseline)),
             (Some(_), Baseline::InProcess(_)) => format!("{} (in-process)", count(&m.baseline)),
+            (Some(_), Baseline::Fmi2(_)) => format!("{} (ours, FMI 2.0)", count(&m.baseline)),
         };
         let (ratio, difference) = match (&m.ours, &m.baseline) {
             (Some(a), Some(b)) => (

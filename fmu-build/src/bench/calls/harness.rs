@@ -119,7 +119,8 @@ impl Binary {
         }
     }
 
-    /// The value references of `names`, as the harness takes them: `1,3`, or `-` for none.
+    /// The value references of `names`, as the harness takes them: `1,3`, or `-` for none. An
+    /// FMI 3.0 array is named with its number of elements, `q*3`, and passed on as `VR*3`.
     fn references(&self, names: &[&str]) -> Result<String> {
         if names.is_empty() {
             return Ok("-".into());
@@ -127,13 +128,23 @@ impl Binary {
         let list: Vec<String> = names
             .iter()
             .map(|name| {
+                let (variable, elements) = split_elements(name);
                 self.references
-                    .get(*name)
-                    .map(u32::to_string)
-                    .with_context(|| format!("{}: no variable {name}", self.library.display()))
+                    .get(variable)
+                    .map(|vr| format!("{vr}{elements}"))
+                    .with_context(|| format!("{}: no variable {variable}", self.library.display()))
             })
             .collect::<Result<_>>()?;
         Ok(list.join(","))
+    }
+}
+
+/// `q*3` -> (`q`, `*3`): a variable and the element count the harness is told; `x0` -> (`x0`,
+/// ``).
+fn split_elements(name: &str) -> (&str, &str) {
+    match name.find('*') {
+        Some(i) => name.split_at(i),
+        None => (name, ""),
     }
 }
 
@@ -226,8 +237,10 @@ impl Harness {
             ),
             None => {
                 let stub = |names: &[&str]| {
-                    // Any references: the stubs read none.
-                    let list: Vec<String> = (0..names.len()).map(|i| i.to_string()).collect();
+                    // Any references (with the element counts named): the stubs read none.
+                    let list: Vec<String> = (0..names.len())
+                        .map(|i| format!("{i}{}", split_elements(names[i]).1))
+                        .collect();
                     if list.is_empty() {
                         "-".into()
                     } else {
