@@ -28,6 +28,7 @@ impl SolverGrid {
         self.taken
     }
 
+    #[inline]
     fn time(&self, step: f64, steps: u64) -> f64 {
         self.start + steps as f64 * step
     }

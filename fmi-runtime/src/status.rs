@@ -13,7 +13,8 @@ pub enum Status {
 }
 
 impl Status {
-    /// The status of an integer a C caller passed back (the logger's own messages only).
+    /// The status as the C code of both versions numbers it.
+    #[inline]
     pub fn code(self) -> i32 {
         self as i32
     }
