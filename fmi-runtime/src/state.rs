@@ -316,9 +316,24 @@ impl Func {
         )
     }
 
-    /// The states in which the function may be called, as a bitmask of [`State::bit`].
+    /// The states in which the function may be called, as a bitmask of [`State::bit`]: one
+    /// load from a table computed at compile time (a known function folds to a constant).
     #[inline]
     pub const fn allowed(self) -> u16 {
+        const ALLOWED: [u16; Func::ALL.len()] = {
+            let mut table = [0; Func::ALL.len()];
+            let mut i = 0;
+            while i < table.len() {
+                table[i] = Func::ALL[i].rule();
+                i += 1;
+            }
+            table
+        };
+        ALLOWED[self as usize]
+    }
+
+    /// The rule [`Self::allowed`] tabulates.
+    const fn rule(self) -> u16 {
         match self {
             Func::GetTypesPlatform | Func::GetVersion => EVERY,
             Func::SetDebugLogging => EVERY & !StartAndEnd.bit() & !Fatal.bit(),
