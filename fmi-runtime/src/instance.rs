@@ -363,7 +363,7 @@ impl<T: CoSimModel> Instance<T> {
     /// Model Exchange: the time the model's equations are evaluated at (a co-simulation
     /// instance's model sees it too, so its derivative rows read at the start time).
     fn me_set_model_time(&mut self, t: f64) {
-        if let Some(me) = T::model_exchange() {
+        if let Some(me) = &self.table.me {
             (me.set_time)(&mut self.model, t);
             self.dirty = true;
         }

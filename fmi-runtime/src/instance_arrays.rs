@@ -139,7 +139,10 @@ impl<T: CoSimModel> Instance<T> {
                 }
                 Source::Time => chunk[0] = self.time,
                 Source::EventIndicators { first } => {
-                    let me = T::model_exchange()
+                    let me = self
+                        .table
+                        .me
+                        .as_ref()
                         .ok_or("internal error: event indicators without Model Exchange")?;
                     let mut z = vec![0.0; me.event_indicators];
                     self.calculate_if_dirty();

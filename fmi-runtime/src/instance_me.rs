@@ -7,6 +7,7 @@ use crate::model::{CoSimModel, ModelExchangeHooks};
 use crate::model_exchange::{EventUpdate, NOT_MODEL_EXCHANGE, derivative_name};
 use crate::state::{Func, State};
 use crate::status::Status;
+use crate::table::Table;
 
 /// What an event update answers: the unit's own flags, and whether the continuous states
 /// changed (the runtime compares them bit for bit before and after).
@@ -17,16 +18,34 @@ pub(crate) struct EventInfo {
 }
 
 impl<T: CoSimModel> Instance<T> {
-    /// The Model Exchange side of the model, when this instance was made for it.
-    pub(crate) fn me(&self) -> Result<ModelExchangeHooks<T>, Fail> {
-        if !self.model_exchange {
-            return Err(NOT_MODEL_EXCHANGE.into());
+    /// The Model Exchange side of the model (the table's, asked once), when this instance was
+    /// made for it.
+    #[inline]
+    pub(crate) fn me(&self) -> Result<&'static ModelExchangeHooks<T>, Fail> {
+        let table: &'static Table<T> = self.table;
+        match &table.me {
+            Some(me) if self.model_exchange => Ok(me),
+            _ => Err(self.not_model_exchange()),
         }
-        T::model_exchange().ok_or_else(|| "internal error: the model has no Model Exchange".into())
+    }
+
+    /// Why [`Self::me`] has no hooks (the error path only).
+    #[cold]
+    #[inline(never)]
+    fn not_model_exchange(&self) -> Fail {
+        if !self.model_exchange {
+            return NOT_MODEL_EXCHANGE.into();
+        }
+        "internal error: the model has no Model Exchange".into()
     }
 
     /// `n` must be the number of continuous states.
-    pub(crate) fn me_count(&self, what: &str, n: usize) -> Result<ModelExchangeHooks<T>, Fail> {
+    #[inline]
+    pub(crate) fn me_count(
+        &self,
+        what: &str,
+        n: usize,
+    ) -> Result<&'static ModelExchangeHooks<T>, Fail> {
         let me = self.me()?;
         if n != me.states.len() {
             return Err(format!(

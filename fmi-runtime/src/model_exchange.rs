@@ -165,7 +165,7 @@ fn event_indicator_names<M: ModelExchange>() -> Vec<(String, String, String)> {
 /// The derivative of state `k` as its row reads it (NaN when the model cannot evaluate it:
 /// fmi2GetReal then refuses the value with its message).
 fn derivative_value<M: CoSimModel>(model: &M, k: usize) -> f64 {
-    let Some(me) = M::model_exchange() else {
+    let Some(me) = &crate::table::table::<M>().me else {
         return f64::NAN;
     };
     let mut dx = vec![0.0; me.states.len()];

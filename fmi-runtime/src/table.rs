@@ -7,7 +7,9 @@
 //! library is unloaded, when the tables are freed.
 
 use crate::access::{Access, pack};
-use crate::model::{Causality, CoSimModel, EnumType, Place, Value, VarType, Variable};
+use crate::model::{
+    Causality, CoSimModel, EnumType, ModelExchangeHooks, Place, Value, VarType, Variable,
+};
 use std::any::{Any, TypeId};
 use std::collections::HashMap;
 use std::sync::{Mutex, OnceLock};
@@ -20,6 +22,8 @@ pub struct Table<M: CoSimModel> {
     pub enum_types: Vec<EnumType>,
     /// One entry per row of `variables`: what the hot get/set checks read.
     pub(crate) access: Vec<Access<M>>,
+    /// [`CoSimModel::model_exchange`], asked once: the hooks every Model Exchange call uses.
+    pub(crate) me: Option<ModelExchangeHooks<M>>,
     /// For a Model Exchange unit, the row of each continuous state, in state-vector order.
     pub(crate) states: Vec<usize>,
     /// The FMI 3.0 variables over the rows, or why the rows do not form them.
@@ -239,7 +243,8 @@ pub fn table<M: CoSimModel>() -> &'static Table<M> {
             let variables = crate::rows::all_rows::<M>();
             let access = pack(&variables);
             let enum_types = crate::rows::bound_enum_types(M::enum_types(), &variables);
-            let states = M::model_exchange()
+            let me = M::model_exchange();
+            let states: Vec<usize> = me
                 .map(|me| {
                     let row = |name: &&str| variables.iter().position(|v| v.name == *name);
                     me.states
@@ -248,7 +253,7 @@ pub fn table<M: CoSimModel>() -> &'static Table<M> {
                         .collect()
                 })
                 .unwrap_or_default();
-            let indicators = M::model_exchange()
+            let indicators = me
                 .map(|me| (me.event_indicator_names)())
                 .unwrap_or_default();
             let layout = crate::arrays::Layout::new(&variables, &indicators);
@@ -256,6 +261,7 @@ pub fn table<M: CoSimModel>() -> &'static Table<M> {
                 layout,
                 variables,
                 access,
+                me,
                 states,
                 enum_types,
                 guid: OnceLock::new(),

@@ -105,8 +105,8 @@ macro_rules! counts {
         /// # Safety
         /// See the module documentation; `n` is writable.
         pub unsafe fn $name<T: CoSimModel>(c: fmi3Instance, n: *mut usize) -> fmi3Status {
-            let body = |_: &mut Instance<T>| -> Res {
-                let count = T::model_exchange().map_or(0, |$me| $count);
+            let body = |inst: &mut Instance<T>| -> Res {
+                let count = inst.table.me.as_ref().map_or(0, |$me| $count);
                 // SAFETY: NULL (refused) or writable (FMI contract).
                 unsafe { put_count(n, count, stringify!($name)) }
             };
