@@ -2,17 +2,18 @@
 //! run-time checks need from them.
 //!
 //! A `static` inside a generic function is shared by every instantiation of it, so the cache is
-//! one process-wide map from `TypeId` to an immutable, boxed `Table<M>`. It is written once per
-//! model type and only read afterwards; instances hold a `&'static Table<M>`, valid until the
-//! library is unloaded, when the tables are freed.
+//! one process-wide list of (`TypeId`, immutable boxed `Table<M>`), extended once per model type
+//! and only read afterwards, without a lock (the default state functions of a Model Exchange
+//! unit look their table up on every call); instances hold a `&'static Table<M>`, valid until
+//! the library is unloaded, when the tables are freed.
 
 use crate::access::{Access, pack};
 use crate::model::{
     Causality, CoSimModel, EnumType, ModelExchangeHooks, Place, Value, VarType, Variable,
 };
 use std::any::{Any, TypeId};
-use std::collections::HashMap;
-use std::sync::{Mutex, OnceLock};
+use std::sync::atomic::{AtomicPtr, Ordering};
+use std::sync::{Mutex, MutexGuard, OnceLock};
 
 /// What the runtime knows about a model type.
 pub struct Table<M: CoSimModel> {
@@ -202,16 +203,40 @@ fn short(x: f64) -> String {
     }
 }
 
-/// Every table built in this process (one per model type), owned here until the library is
-/// unloaded. Nothing in it allocates until the first table is built.
-static REGISTRY: Mutex<Option<HashMap<TypeId, Box<dyn Any + Send + Sync>>>> = Mutex::new(None);
+/// One table of the registry: a node of a list that only grows while the library is loaded.
+struct Entry {
+    id: TypeId,
+    table: Box<dyn Any + Send + Sync>,
+    next: *const Entry,
+}
 
-fn with_registry<R>(f: impl FnOnce(&mut HashMap<TypeId, Box<dyn Any + Send + Sync>>) -> R) -> R {
-    let mut guard = match REGISTRY.lock() {
+/// The list of every table built in this process (one per model type), newest first, owned
+/// here until the library is unloaded: read without a lock (an entry is complete before it is
+/// published, and never changes), extended under [`EXTENDING`].
+static HEAD: AtomicPtr<Entry> = AtomicPtr::new(std::ptr::null_mut());
+static EXTENDING: Mutex<()> = Mutex::new(());
+
+fn extending() -> MutexGuard<'static, ()> {
+    match EXTENDING.lock() {
         Ok(g) => g,
         Err(poisoned) => poisoned.into_inner(),
-    };
-    f(guard.get_or_insert_with(HashMap::new))
+    }
+}
+
+/// The table registered for `id`, as the address of its box: a walk of the list (a unit's
+/// library holds one or two tables), no lock.
+#[inline]
+fn find(id: TypeId) -> Option<*const ()> {
+    let mut p = HEAD.load(Ordering::Acquire);
+    // SAFETY: every pointer in the list came from Box::into_raw and is freed only by
+    // `release_tables`, when no code of the library runs any more.
+    while let Some(entry) = unsafe { p.as_ref() } {
+        if entry.id == id {
+            return Some((&*entry.table as *const (dyn Any + Send + Sync)).cast::<()>());
+        }
+        p = entry.next.cast_mut();
+    }
+    None
 }
 
 /// Frees every table when the library is unloaded (dlclose) or the process ends, so a master
@@ -224,58 +249,72 @@ static RELEASE_TABLES: extern "C" fn() = release_tables;
 
 #[cfg(target_os = "linux")]
 extern "C" fn release_tables() {
-    let taken = match REGISTRY.lock() {
-        Ok(mut g) => g.take(),
-        Err(poisoned) => poisoned.into_inner().take(),
-    };
-    drop(taken);
+    let _guard = extending();
+    let mut p = HEAD.swap(std::ptr::null_mut(), Ordering::AcqRel);
+    while !p.is_null() {
+        // SAFETY: from Box::into_raw in `build`, unlinked above, freed once.
+        let entry = unsafe { Box::from_raw(p) };
+        p = entry.next.cast_mut();
+    }
 }
 
-/// The table of `M`, built on first use.
+/// The table of `M`, built on first use: after that, a walk of a list of one or two entries.
+#[inline]
 pub fn table<M: CoSimModel>() -> &'static Table<M> {
-    let id = TypeId::of::<M>();
-    let found = with_registry(|map| map.get(&id).map(|e| &**e as *const (dyn Any + Send + Sync)));
-    let entry = match found {
-        Some(e) => e,
-        None => {
-            // Built without the lock held: `M::variables()` is the unit's code. Two threads may
-            // race to build; the first insert wins and the other copy is dropped.
-            let variables = crate::rows::all_rows::<M>();
-            let access = pack(&variables);
-            let enum_types = crate::rows::bound_enum_types(M::enum_types(), &variables);
-            let me = M::model_exchange();
-            let states: Vec<usize> = me
-                .map(|me| {
-                    let row = |name: &&str| variables.iter().position(|v| v.name == *name);
-                    me.states
-                        .iter()
-                        .map(|s| row(s).unwrap_or(usize::MAX))
-                        .collect()
-                })
-                .unwrap_or_default();
-            let indicators = me
-                .map(|me| (me.event_indicator_names)())
-                .unwrap_or_default();
-            let layout = crate::arrays::Layout::new(&variables, &indicators);
-            let built: Box<dyn Any + Send + Sync> = Box::new(Table::<M> {
-                layout,
-                variables,
-                access,
-                me,
-                states,
-                enum_types,
-                guid: OnceLock::new(),
-                token: OnceLock::new(),
-            });
-            with_registry(|map| &**map.entry(id).or_insert(built) as *const (dyn Any + Send + Sync))
-        }
-    };
-    // SAFETY: the entry is boxed, never replaced or removed while the library is loaded (entries
-    // are only inserted), so its address stays valid until `release_tables` runs at unload, after
-    // which no code of this library, and so no holder of this reference, runs any more.
-    let entry: &'static (dyn Any + Send + Sync) = unsafe { &*entry };
-    match entry.downcast_ref::<Table<M>>() {
-        Some(t) => t,
-        None => unreachable!("the registry entry of a TypeId holds that type"),
+    match find(TypeId::of::<M>()) {
+        // SAFETY: the entry of `M`'s TypeId holds a Table<M>, boxed and kept until the library
+        // is unloaded (see `find`), after which no holder of this reference runs any more.
+        Some(table) => unsafe { &*table.cast::<Table<M>>() },
+        None => build::<M>(),
     }
+}
+
+/// Builds the table of `M` and registers it (the first of two racing builds wins).
+#[cold]
+#[inline(never)]
+fn build<M: CoSimModel>() -> &'static Table<M> {
+    // Built without the lock held: `M::variables()` is the unit's code.
+    let variables = crate::rows::all_rows::<M>();
+    let access = pack(&variables);
+    let enum_types = crate::rows::bound_enum_types(M::enum_types(), &variables);
+    let me = M::model_exchange();
+    let states: Vec<usize> = me
+        .map(|me| {
+            let row = |name: &&str| variables.iter().position(|v| v.name == *name);
+            me.states
+                .iter()
+                .map(|s| row(s).unwrap_or(usize::MAX))
+                .collect()
+        })
+        .unwrap_or_default();
+    let indicators = me
+        .map(|me| (me.event_indicator_names)())
+        .unwrap_or_default();
+    let layout = crate::arrays::Layout::new(&variables, &indicators);
+    let built: Box<dyn Any + Send + Sync> = Box::new(Table::<M> {
+        layout,
+        variables,
+        access,
+        me,
+        states,
+        enum_types,
+        guid: OnceLock::new(),
+        token: OnceLock::new(),
+    });
+    let id = TypeId::of::<M>();
+    let guard = extending();
+    if find(id).is_none() {
+        let entry = Box::into_raw(Box::new(Entry {
+            id,
+            table: built,
+            next: HEAD.load(Ordering::Relaxed),
+        }));
+        HEAD.store(entry, Ordering::Release);
+        drop(guard);
+        return table::<M>();
+    }
+    drop(guard);
+    // Another thread registered its copy first: this one is dropped.
+    drop(built);
+    table::<M>()
 }
