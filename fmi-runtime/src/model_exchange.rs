@@ -76,10 +76,7 @@ pub trait ModelExchange: CoSimModel {
     /// The current states (`x.len()` is the number of states): by default the values of the
     /// rows [`Self::STATES`] names.
     fn continuous_states(&self, x: &mut [f64]) {
-        let table = crate::table::table::<Self>();
-        for (x, &row) in x.iter_mut().zip(&table.states) {
-            *x = table.variables.get(row).map_or(f64::NAN, |v| v.real(self));
-        }
+        crate::table::table::<Self>().continuous_states(self, x);
     }
 
     /// Takes new states; the runtime has checked the count and that every value is finite. An
@@ -88,19 +85,7 @@ pub trait ModelExchange: CoSimModel {
     /// declaration gives the row of its state (an output declared with `.slice(read, write)`:
     /// the master still cannot set it, only the integrator through this function).
     fn set_continuous_states(&mut self, x: &[f64]) -> Result<(), String> {
-        let table = crate::table::table::<Self>();
-        let rows = || table.states.iter().map(|&row| &table.variables[row]);
-        if let Some(fixed) = rows().find(|v| !v.writable()) {
-            return Err(format!(
-                "the state {} is declared without a writer, so the unit must implement \
-                 set_continuous_states",
-                fixed.name
-            ));
-        }
-        for (&x, var) in x.iter().zip(rows()) {
-            var.store(self, &crate::model::Value::Real(x));
-        }
-        Ok(())
+        crate::table::table::<Self>().set_continuous_states(self, x)
     }
 
     /// The derivatives of the states at the current time, states and held inputs. An `Err` (the

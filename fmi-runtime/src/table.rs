@@ -27,10 +27,44 @@ pub struct Table<M: CoSimModel> {
     pub(crate) me: Option<ModelExchangeHooks<M>>,
     /// For a Model Exchange unit, the row of each continuous state, in state-vector order.
     pub(crate) states: Vec<usize>,
+    /// The continuous states as consecutive elements of one declared slice, when they are: the
+    /// default state functions of [`crate::ModelExchange`] then copy them as one block.
+    pub(crate) state_block: Option<StateBlock<M>>,
     /// The FMI 3.0 variables over the rows, or why the rows do not form them.
     pub layout: Result<crate::arrays::Layout, String>,
     guid: OnceLock<String>,
     token: OnceLock<String>,
+}
+
+/// Where the continuous states are when they are consecutive elements of one declared slice:
+/// the slice's reader and writer (`None`: the states have none) and the first state's element.
+pub(crate) struct StateBlock<M> {
+    read: fn(&M) -> &[f64],
+    write: Option<fn(&mut M) -> &mut [f64]>,
+    start: usize,
+}
+
+impl<M> StateBlock<M> {
+    /// The block of the state rows `states`, if they are consecutive elements of one slice:
+    /// rows of one declaration (so of one place) with consecutive indices.
+    fn of(variables: &[Variable<M>], states: &[usize]) -> Option<Self> {
+        let first = variables.get(*states.first()?)?;
+        let Place::Reals { read, write } = first.place else {
+            return None;
+        };
+        let consecutive = states.iter().enumerate().all(|(k, &row)| {
+            variables.get(row).is_some_and(|v| {
+                v.family == first.family
+                    && v.index == first.index + k
+                    && matches!(v.place, Place::Reals { .. })
+            })
+        });
+        consecutive.then_some(Self {
+            read,
+            write,
+            start: first.index,
+        })
+    }
 }
 
 impl<M: CoSimModel> Table<M> {
@@ -69,6 +103,59 @@ impl<M: CoSimModel> Table<M> {
 }
 
 impl<M: CoSimModel> Table<M> {
+    /// The current continuous states into `x` (as many as both have): the default of
+    /// [`crate::ModelExchange::continuous_states`], the values of the state rows.
+    #[inline]
+    pub(crate) fn continuous_states(&self, model: &M, x: &mut [f64]) {
+        let n = x.len().min(self.states.len());
+        if let Some(b) = &self.state_block
+            && let Some(block) = (b.read)(model).get(b.start..b.start + n)
+        {
+            x[..n].copy_from_slice(block);
+            return;
+        }
+        for (x, &row) in x.iter_mut().zip(&self.states) {
+            *x = self.variables.get(row).map_or(f64::NAN, |v| v.real(model));
+        }
+    }
+
+    /// Stores new continuous states (as many as both have) through the writers of the state
+    /// rows: the default of [`crate::ModelExchange::set_continuous_states`]. `Err` when a state
+    /// row has no writer.
+    #[inline]
+    pub(crate) fn set_continuous_states(&self, model: &mut M, x: &[f64]) -> Result<(), String> {
+        let n = x.len().min(self.states.len());
+        if let Some(StateBlock {
+            write: Some(write),
+            start,
+            ..
+        }) = self.state_block
+            && let Some(block) = write(model).get_mut(start..start + n)
+        {
+            block.copy_from_slice(&x[..n]);
+            return Ok(());
+        }
+        self.store_states(model, x)
+    }
+
+    /// [`Self::set_continuous_states`] row by row (out of line: states that are not one block,
+    /// or a refusal).
+    #[inline(never)]
+    fn store_states(&self, model: &mut M, x: &[f64]) -> Result<(), String> {
+        let rows = || self.states.iter().map(|&row| &self.variables[row]);
+        if let Some(fixed) = rows().find(|v| !v.writable()) {
+            return Err(format!(
+                "the state {} is declared without a writer, so the unit must implement \
+                 set_continuous_states",
+                fixed.name
+            ));
+        }
+        for (&x, var) in x.iter().zip(rows()) {
+            var.store(model, &Value::Real(x));
+        }
+        Ok(())
+    }
+
     /// Whether `v` is a value the row `var` (value reference `vr`) accepts: of its type,
     /// finite, within its range, an item of its enumeration. The one check of every value set,
     /// whoever sets it; the refusal names the variable and what it allows.
@@ -291,12 +378,14 @@ fn build<M: CoSimModel>() -> &'static Table<M> {
         .map(|me| (me.event_indicator_names)())
         .unwrap_or_default();
     let layout = crate::arrays::Layout::new(&variables, &indicators);
+    let state_block = StateBlock::of(&variables, &states);
     let built: Box<dyn Any + Send + Sync> = Box::new(Table::<M> {
         layout,
         variables,
         access,
         me,
         states,
+        state_block,
         enum_types,
         guid: OnceLock::new(),
         token: OnceLock::new(),
