@@ -57,6 +57,7 @@ impl<T: CoSimModel> Instance<T> {
         Ok(me)
     }
 
+    #[inline]
     pub(crate) fn me_set_time(&mut self, t: f64) -> Res {
         let me = self.me()?;
         if !t.is_finite() {
@@ -68,10 +69,11 @@ impl<T: CoSimModel> Instance<T> {
         Ok(Status::Ok)
     }
 
+    #[inline]
     pub(crate) fn me_set_continuous_states(&mut self, x: &[f64]) -> Res {
         let me = self.me()?;
-        if let Some((i, v)) = x.iter().enumerate().find(|(_, v)| !v.is_finite()) {
-            return Err(format!("x[{i}] ({}) = {v} is not finite", me.states[i]).into());
+        if !all_finite(x) {
+            return Err(non_finite_state(me, x));
         }
         match (me.set_states)(&mut self.model, x) {
             Ok(()) => {
@@ -85,10 +87,27 @@ impl<T: CoSimModel> Instance<T> {
         }
     }
 
+    #[inline]
     pub(crate) fn me_get_derivatives(&mut self, dx: &mut [f64]) -> Res {
         let me = self.me()?;
         self.calculate_if_dirty();
-        if let Err(msg) = (me.derivatives)(&self.model, dx) {
+        match (me.derivatives)(&self.model, dx) {
+            Ok(()) if all_finite(dx) => Ok(Status::Ok),
+            evaluated => self.derivatives_discarded(me, evaluated, dx),
+        }
+    }
+
+    /// The discard of derivatives the model could not evaluate, or that are not finite (the
+    /// error path only).
+    #[cold]
+    #[inline(never)]
+    fn derivatives_discarded(
+        &self,
+        me: &ModelExchangeHooks<T>,
+        evaluated: Result<(), String>,
+        dx: &[f64],
+    ) -> Res {
+        if let Err(msg) = evaluated {
             return self.discard(
                 Func::GetDerivatives,
                 &format!(
@@ -97,24 +116,34 @@ impl<T: CoSimModel> Instance<T> {
                 ),
             );
         }
-        if let Some((k, v)) = dx.iter().enumerate().find(|(_, v)| !v.is_finite()) {
-            return self.discard(
-                Func::GetDerivatives,
-                &format!(
-                    "{} evaluates to {v} at t = {}",
-                    derivative_name(me.states[k]),
-                    self.time
-                ),
-            );
-        }
-        Ok(Status::Ok)
+        let (k, v) = first_non_finite(dx);
+        self.discard(
+            Func::GetDerivatives,
+            &format!(
+                "{} evaluates to {v} at t = {}",
+                derivative_name(me.states[k]),
+                self.time
+            ),
+        )
     }
 
     /// `z` has the declared number of event indicators (checked by the caller).
+    #[inline]
     pub(crate) fn me_get_event_indicators(&mut self, z: &mut [f64]) -> Res {
         let me = self.me()?;
         self.calculate_if_dirty();
-        if let Err(msg) = (me.get_event_indicators)(&self.model, z) {
+        match (me.get_event_indicators)(&self.model, z) {
+            Ok(()) if all_finite(z) => Ok(Status::Ok),
+            evaluated => self.indicators_discarded(evaluated, z),
+        }
+    }
+
+    /// The discard of event indicators the model could not evaluate, or that are not finite
+    /// (the error path only).
+    #[cold]
+    #[inline(never)]
+    fn indicators_discarded(&self, evaluated: Result<(), String>, z: &[f64]) -> Res {
+        if let Err(msg) = evaluated {
             return self.discard(
                 Func::GetEventIndicators,
                 &format!(
@@ -123,13 +152,11 @@ impl<T: CoSimModel> Instance<T> {
                 ),
             );
         }
-        if let Some((k, v)) = z.iter().enumerate().find(|(_, v)| !v.is_finite()) {
-            return self.discard(
-                Func::GetEventIndicators,
-                &format!("event indicator {k} evaluates to {v} at t = {}", self.time),
-            );
-        }
-        Ok(Status::Ok)
+        let (k, v) = first_non_finite(z);
+        self.discard(
+            Func::GetEventIndicators,
+            &format!("event indicator {k} evaluates to {v} at t = {}", self.time),
+        )
     }
 
     /// The event update of fmi2NewDiscreteStates: the unit's, and whether it changed the
@@ -154,6 +181,7 @@ impl<T: CoSimModel> Instance<T> {
         })
     }
 
+    #[inline]
     pub(crate) fn me_get_continuous_states(&mut self, x: &mut [f64]) -> Res {
         let me = self.me()?;
         (me.get_states)(&self.model, x);
@@ -171,4 +199,28 @@ impl<T: CoSimModel> Instance<T> {
         self.state = to;
         Ok(Status::Ok)
     }
+}
+
+/// Whether every value is finite: a loop that stops at the first that is not.
+#[inline]
+fn all_finite(values: &[f64]) -> bool {
+    values.iter().all(|v| v.is_finite())
+}
+
+/// The first value that is not finite, with its index (one exists: the caller found it).
+fn first_non_finite(values: &[f64]) -> (usize, f64) {
+    values
+        .iter()
+        .copied()
+        .enumerate()
+        .find(|(_, v)| !v.is_finite())
+        .unwrap_or((0, f64::NAN))
+}
+
+/// The refusal of states that are not all finite (the error path only).
+#[cold]
+#[inline(never)]
+fn non_finite_state<T>(me: &ModelExchangeHooks<T>, x: &[f64]) -> Fail {
+    let (i, v) = first_non_finite(x);
+    format!("x[{i}] ({}) = {v} is not finite", me.states[i]).into()
 }

@@ -305,10 +305,12 @@ pub unsafe fn set_continuous_states<T: CoSimModel>(
     unsafe { with::<T>(c, v, Func::SetContinuousStates, || format!("nx={nx}"), body) }
 }
 
-/// The body of a function that fills an array of `nx` values.
+/// The body of a function that fills an array of `nx` values (inlined into each, so that its
+/// function, names and logic are constants there).
 ///
 /// # Safety
 /// See the module documentation; `out` has room for `n` values.
+#[inline(always)]
 unsafe fn fill<T: CoSimModel>(
     c: *mut c_void,
     v: Version,
@@ -316,7 +318,7 @@ unsafe fn fill<T: CoSimModel>(
     what: &'static str,
     out: *mut f64,
     n: usize,
-    logic: fn(&mut Instance<T>, &mut [f64]) -> Res,
+    logic: impl FnOnce(&mut Instance<T>, &mut [f64]) -> Res,
 ) -> Status {
     let body = |inst: &mut Instance<T>| -> Res {
         inst.me_count(if what == "x" { "nx" } else { "n" }, n)?;
