@@ -34,6 +34,31 @@ impl SolverGrid {
     }
 }
 
+/// `q.ceil() as u64` (saturating, NaN to 0) without the call to libm's `ceil`: the truncated
+/// count, plus one where that lies below `q`.
+#[inline]
+fn ceil_count(q: f64) -> u64 {
+    let t = q as u64;
+    if (t as f64) < q {
+        t.saturating_add(1)
+    } else {
+        t
+    }
+}
+
+/// Whether the solver time `s` passes the end `end` of the communication step by more than
+/// the tolerance (1e-5, absolute or relative): `s > end && |s - end| > 1e-5 max(|s|, |end|,
+/// 1)`. Once `s > end` neither is NaN, so the maxima are plain compares.
+#[inline]
+fn passes(s: f64, end: f64) -> bool {
+    s > end && {
+        let (a, b) = (s.abs(), end.abs());
+        let m = if a > b { a } else { b };
+        let m = if m > 1.0 { m } else { 1.0 };
+        (s - end).abs() > 1e-5 * m
+    }
+}
+
 /// One communication step from `t` by `h`: forward Euler steps of `step` seconds (a positive
 /// constant of the unit) while the next
 /// solver time does not pass `t + h` (within the Reference FMUs' tolerance of 1e-5, absolute or
@@ -44,6 +69,7 @@ impl SolverGrid {
 /// A state that would not be finite, or derivatives the model cannot evaluate, discard the step
 /// and keep the state. At most a few steps more than `h` holds are taken: a grid far behind `t`
 /// (a restored state of another run) is refused, not caught up.
+#[inline]
 pub fn forward_euler<M: ModelExchange, const N: usize>(
     model: &mut M,
     step: f64,
@@ -52,13 +78,12 @@ pub fn forward_euler<M: ModelExchange, const N: usize>(
     h: f64,
 ) -> Result<StepOutcome, String> {
     let end = t + h;
-    let passes = |s: f64| s > end && (s - end).abs() > 1e-5 * s.abs().max(end.abs()).max(1.0);
     let (x, grid) = parts(model);
     let (before, grid) = (*x, grid.clone());
     let mut dx = [0.0; N];
-    for extra in 0..=((h / step).ceil() as u64).saturating_add(2) {
+    for extra in 0..=ceil_count(h / step).saturating_add(2) {
         let steps = grid.taken + extra;
-        if passes(grid.time(step, steps) + step) {
+        if passes(grid.time(step, steps) + step, end) {
             let (x, kept) = parts(model);
             if !x.iter().all(|v| v.is_finite()) {
                 *x = before;
@@ -78,4 +103,50 @@ pub fn forward_euler<M: ModelExchange, const N: usize>(
     }
     *parts(model).0 = before;
     Err(format!("the solver time is far behind t = {t}"))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_cap_and_the_tolerance_are_those_of_the_libm_and_std_functions() {
+        let probes = [
+            0.0,
+            -0.0,
+            0.5,
+            1.0,
+            1.0000000000000002,
+            2.5,
+            99.99999999999999,
+            100.0,
+            -0.5,
+            -3.0,
+            4503599627370495.5,
+            9007199254740993.0,
+            9.223372036854776e18,
+            1.8446744073709552e19,
+            1e30,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::NAN,
+        ];
+        for q in probes {
+            assert_eq!(ceil_count(q), q.ceil() as u64, "{q}");
+        }
+        let ends = [0.0, 1.0, -1.0, 0.01, 1e6, -1e6, f64::NAN, f64::INFINITY];
+        for end in ends {
+            for s in [
+                end,
+                end + 1e-6,
+                end + 1e-4,
+                end * 1.000001,
+                end - 1.0,
+                f64::NAN,
+            ] {
+                let want = s > end && (s - end).abs() > 1e-5 * s.abs().max(end.abs()).max(1.0);
+                assert_eq!(passes(s, end), want, "{s} {end}");
+            }
+        }
+    }
 }
