@@ -757,7 +757,8 @@ impl<T: CoSimModel> Instance<T> {
         if !t.is_finite() {
             return Err(BadStep::Time);
         }
-        if !(h.is_finite() && h > 0.0) {
+        // Two compares: NaN fails the first, infinity the second.
+        if !(h > 0.0 && h <= f64::MAX) {
             return Err(BadStep::Size);
         }
         if (t - self.time).abs() > TIME_TOLERANCE * self.time.abs().max(1.0) {
