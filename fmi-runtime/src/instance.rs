@@ -487,35 +487,42 @@ impl<T: CoSimModel> Instance<T> {
     /// anything): value by value then, which also finds and reports a non-finite value.
     #[inline]
     fn read_block(&self, vrs: &[Vr], out: &mut [f64]) -> bool {
+        match vrs.first() {
+            Some(&first) => self.read_run(first, out, Some(vrs)),
+            None => false,
+        }
+    }
+
+    /// [`Self::read_block`] of the rows `first, first + 1, ...` (as many as `out` holds).
+    /// `order`: the references of an FMI 2.0 call, which must count up from `first` (checked
+    /// with the values, in the copy); `None` for rows that do by construction (an FMI 3.0
+    /// call's elements).
+    #[inline]
+    pub(crate) fn read_run(&self, first: Vr, out: &mut [f64], order: Option<&[Vr]>) -> bool {
         let table: &'static Table<T> = self.table;
-        let Some(&first) = vrs.first() else {
-            return false;
-        };
         let Some(access) = table.access(first as usize) else {
             return false;
         };
         let Some(read) = access.read else {
             return false;
         };
-        if !access.covers(first as usize, vrs.len()) {
-            return self.read_runs(vrs, out);
+        if !access.covers(first as usize, out.len()) {
+            return self.read_runs(first, out, order);
         }
         let start = access.index as usize;
-        match read(&self.model).get(start..start + vrs.len()) {
-            Some(block) => copy_counted_finite(first, vrs, block, out),
-            None => false,
+        match (read(&self.model).get(start..start + out.len()), order) {
+            (Some(block), Some(vrs)) => copy_counted_finite(first, vrs, block, out),
+            (Some(block), None) => copy_finite(block, out),
+            (None, _) => false,
         }
     }
 
-    /// [`Self::read_block`] over several runs (out of line: the one-run case stays small). The
-    /// references are checked to count up once, first; each run then starts at the row after
-    /// the last one read (a reference past `u32::MAX` is no row).
+    /// [`Self::read_run`] over several runs (out of line: the one-run case stays small). The
+    /// references, if any, are checked to count up once, first; each run then starts at the
+    /// row after the last one read (a reference past `u32::MAX` is no row).
     #[inline(never)]
-    fn read_runs(&self, vrs: &[Vr], out: &mut [f64]) -> bool {
-        let Some(&first) = vrs.first() else {
-            return false;
-        };
-        if vrs.len() != out.len() || !counts_up(vrs, first) {
+    fn read_runs(&self, first: Vr, out: &mut [f64], order: Option<&[Vr]>) -> bool {
+        if order.is_some_and(|vrs| !counts_up(vrs, first)) {
             return false;
         }
         let (mut row, mut out) = (first as usize, out);
@@ -634,19 +641,29 @@ impl<T: CoSimModel> Instance<T> {
     /// in this state, and every value is accepted: `true`; else `false`, nothing written.
     #[inline]
     fn write_block(&mut self, vrs: &[Vr], values: &[f64]) -> bool {
+        match vrs.first() {
+            Some(&first) => self.write_run(first, values, Some(vrs)),
+            None => false,
+        }
+    }
+
+    /// [`Self::write_block`] of the rows `first, first + 1, ...` (as many as `values` holds);
+    /// `order` as for [`Self::read_run`].
+    #[inline]
+    pub(crate) fn write_run(&mut self, first: Vr, values: &[f64], order: Option<&[Vr]>) -> bool {
         let table: &'static Table<T> = self.table;
-        let Some(&first) = vrs.first() else {
-            return false;
-        };
         let Some(access) = table.access(first as usize) else {
             return false;
         };
         if let Some(write) = access.write
-            && access.covers(first as usize, vrs.len())
+            && access.covers(first as usize, values.len())
             && access.block_settable(self.state)
-            && consecutive_and_accepted(vrs, values, access)
+            && match order {
+                Some(vrs) => consecutive_and_accepted(vrs, values, access),
+                None => values.iter().all(|&x| access.accepts(x)),
+            }
             && let start = access.index as usize
-            && let Some(block) = write(&mut self.model).get_mut(start..start + vrs.len())
+            && let Some(block) = write(&mut self.model).get_mut(start..start + values.len())
         {
             block.copy_from_slice(values);
             self.dirty = true;

@@ -102,6 +102,14 @@ impl<T: CoSimModel> Instance<T> {
         out: &mut [f64],
     ) -> Result<Option<(Vr, f64)>, String> {
         let layout = self.layout()?;
+        // Variables whose elements are consecutive rows (a scalar, an array, several one after
+        // another): one block read of those rows, the references checked once.
+        if let Some(first) = layout.run(vrs, out.len()) {
+            self.calculate_if_dirty();
+            if self.read_run(first, out, None) {
+                return Ok(None);
+            }
+        }
         let mut rows = std::mem::take(&mut self.scratch.rows);
         let read = match layout.expand(vrs, out.len(), &mut rows) {
             Ok(Expansion::Same) => self.get_reals(vrs, out),
@@ -160,6 +168,12 @@ impl<T: CoSimModel> Instance<T> {
     /// fmi3SetFloat64: `values` has `nValues` elements.
     #[inline]
     pub(crate) fn set_float64(&mut self, vrs: &[Vr], values: &[f64]) -> Result<(), String> {
+        // As for a get: consecutive rows are one block write.
+        if let Some(first) = self.layout()?.run(vrs, values.len())
+            && self.write_run(first, values, None)
+        {
+            return Ok(());
+        }
         let rows = self.rows_of(
             vrs,
             values.len(),
