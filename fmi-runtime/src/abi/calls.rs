@@ -274,6 +274,7 @@ pub unsafe fn de_serialize_fmu_state<T: CoSimModel>(
 
 /// # Safety
 /// See the module documentation.
+#[inline]
 pub unsafe fn set_time<T: CoSimModel>(c: *mut c_void, v: Version, time: f64) -> Status {
     // SAFETY: forwarded from the caller.
     unsafe {
@@ -289,6 +290,7 @@ pub unsafe fn set_time<T: CoSimModel>(c: *mut c_void, v: Version, time: f64) -> 
 
 /// # Safety
 /// See the module documentation; `x` holds `nx` values.
+#[inline]
 pub unsafe fn set_continuous_states<T: CoSimModel>(
     c: *mut c_void,
     v: Version,
@@ -335,6 +337,7 @@ macro_rules! fills {
     ($($name:ident($out:ident) = $func:ident, $logic:ident;)*) => {$(
         /// # Safety
         /// See the module documentation; the array has room for `nx` values.
+        #[inline]
         pub unsafe fn $name<T: CoSimModel>(
             c: *mut c_void,
             v: Version,
@@ -355,6 +358,7 @@ fills! {
 
 /// # Safety
 /// See the module documentation; `event_indicators` has room for `ni` values.
+#[inline]
 pub unsafe fn get_event_indicators<T: CoSimModel>(
     c: *mut c_void,
     v: Version,

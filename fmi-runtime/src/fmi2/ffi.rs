@@ -218,6 +218,7 @@ macro_rules! shared {
     ($($name:ident($($arg:ident: $ty:ty),*);)*) => {$(
         /// # Safety
         /// See the module documentation.
+        #[inline]
         pub unsafe fn $name<T: $crate::CoSimModel>(c: fmi2Component, $($arg: $ty),*) -> fmi2Status {
             // SAFETY: forwarded from the caller; the shared types are the same C types.
             unsafe { crate::abi::calls::$name::<T>(c, $crate::state::Version::Fmi2, $($arg as _),*) }.into()
@@ -366,6 +367,7 @@ unsafe fn get_any<T: CoSimModel, X>(
 ///
 /// # Safety
 /// See the module documentation.
+#[inline]
 pub unsafe fn get_real<T: CoSimModel>(
     c: fmi2Component,
     vr: *const fmi2ValueReference,
@@ -504,6 +506,7 @@ unsafe fn set_any<T: CoSimModel, X: Copy>(
 ///
 /// # Safety
 /// See the module documentation.
+#[inline]
 pub unsafe fn set_real<T: CoSimModel>(
     c: fmi2Component,
     vr: *const fmi2ValueReference,
@@ -617,6 +620,7 @@ unsupported! {
 
 /// # Safety
 /// See the module documentation.
+#[inline]
 pub unsafe fn do_step<T: CoSimModel>(
     c: fmi2Component,
     current_communication_point: fmi2Real,

@@ -70,6 +70,7 @@ pub unsafe fn new_discrete_states<T: CoSimModel>(
 ///
 /// # Safety
 /// See the module documentation; both outputs are writable.
+#[inline]
 pub unsafe fn completed_integrator_step<T: CoSimModel>(
     c: fmi2Component,
     no_set_fmu_state_prior_to_current_point: fmi2Boolean,

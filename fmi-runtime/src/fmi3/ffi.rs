@@ -278,6 +278,7 @@ macro_rules! shared {
     ($($name:ident($($arg:ident: $ty:ty),*);)*) => {$(
         /// # Safety
         /// See the module documentation.
+        #[inline]
         pub unsafe fn $name<T: $crate::CoSimModel>(c: fmi3Instance, $($arg: $ty),*) -> fmi3Status {
             // SAFETY: forwarded from the caller; the shared types are the same C types.
             unsafe { crate::abi::calls::$name::<T>(c, $crate::state::Version::Fmi3, $($arg as _),*) }.into()
@@ -409,6 +410,7 @@ unsafe fn args_of(vr: *const fmi3ValueReference, nvr: usize, n_values: usize) ->
 ///
 /// # Safety
 /// See the module documentation.
+#[inline]
 pub unsafe fn get_float64<T: CoSimModel>(
     c: fmi3Instance,
     vr: *const fmi3ValueReference,
@@ -448,6 +450,7 @@ fn non_finite<T: CoSimModel>(inst: &Instance<T>, row: u32, x: f64) -> String {
 
 /// # Safety
 /// See the module documentation.
+#[inline]
 pub unsafe fn set_float64<T: CoSimModel>(
     c: fmi3Instance,
     vr: *const fmi3ValueReference,
@@ -729,6 +732,7 @@ derivatives! {
 
 /// # Safety
 /// See the module documentation.
+#[inline]
 pub unsafe fn do_step<T: CoSimModel>(
     c: fmi3Instance,
     current_communication_point: fmi3Float64,
