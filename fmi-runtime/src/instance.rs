@@ -13,8 +13,16 @@ use std::collections::HashMap;
 use std::ffi::CString;
 use std::path::PathBuf;
 
-/// Marks a live instance (first field of the `repr(C)` struct).
-pub(crate) const MAGIC: u64 = 0x464d_4932_5253_5431;
+/// Marks a live instance (first field of the `repr(C)` struct), one mark per FMI version the
+/// instance was made through ("FMI2RST1", "FMI3RST1"): the test of a live handle also tells
+/// whether the call came through the instance's own version.
+#[inline]
+pub(crate) const fn magic(version: Version) -> u64 {
+    match version {
+        Version::Fmi2 => 0x464d_4932_5253_5431,
+        Version::Fmi3 => 0x464d_4933_5253_5431,
+    }
+}
 
 /// Relative tolerance on the communication point: `|t - t_prev| <= TIME_TOLERANCE *
 /// max(1, |t_prev|)`.
@@ -129,7 +137,7 @@ impl<T: CoSimModel> Instance<T> {
         version: Version,
     ) -> Self {
         Self {
-            magic: MAGIC,
+            magic: magic(version),
             table: table::table::<T>(),
             model,
             state: State::Instantiated,

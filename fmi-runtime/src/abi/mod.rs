@@ -12,7 +12,7 @@
 
 pub(crate) mod calls;
 
-use crate::instance::{Fail, Instance, MAGIC, Res};
+use crate::instance::{Fail, Instance, Res, magic};
 use crate::model::CoSimModel;
 use crate::state::{Func, Version};
 use crate::status::Status;
@@ -133,11 +133,31 @@ pub(crate) unsafe fn instance<'a, T: CoSimModel>(c: *mut c_void) -> Option<&'a m
     if c.is_null() {
         return None;
     }
+    // SAFETY: forwarded from the caller.
+    match unsafe { instance_of::<T>(c, Version::Fmi2) } {
+        Some(inst) => Some(inst),
+        // SAFETY: as above.
+        None => unsafe { instance_of::<T>(c, Version::Fmi3) },
+    }
+}
+
+/// The instance behind `c`, if `c` is a live instance made through `version`.
+///
+/// # Safety
+/// See [`instance`].
+#[inline]
+unsafe fn instance_of<'a, T: CoSimModel>(
+    c: *mut c_void,
+    version: Version,
+) -> Option<&'a mut Instance<T>> {
+    if c.is_null() {
+        return None;
+    }
     let p = c as *mut Instance<T>;
     // SAFETY: `Instance` is repr(C) with the u64 magic first; the pointer came from a
     // Box<Instance<T>>, so it is aligned and the field readable.
-    let magic = unsafe { std::ptr::addr_of!((*p).magic).read() };
-    if magic != MAGIC {
+    let mark = unsafe { std::ptr::addr_of!((*p).magic).read() };
+    if mark != magic(version) {
         return None;
     }
     // SAFETY: a live instance (magic intact), exclusively ours for the duration of the call.
@@ -169,12 +189,10 @@ pub(crate) unsafe fn with<T: CoSimModel>(
     body: impl FnOnce(&mut Instance<T>) -> Res,
 ) -> Status {
     // SAFETY: forwarded from the caller.
-    let Some(inst) = (unsafe { instance::<T>(c) }) else {
-        return Status::Error;
+    let Some(inst) = (unsafe { instance_of::<T>(c, version) }) else {
+        // SAFETY: as above.
+        return unsafe { not_of_version::<T>(c, func, version) };
     };
-    if inst.version != version {
-        return other_version(inst, func, version);
-    }
     // The outcome leaves the closure as a status (a refusal is reported inside): no wider
     // result crosses the unwinding boundary on the hot path.
     let outcome = catch_unwind(AssertUnwindSafe(|| {
@@ -187,9 +205,23 @@ pub(crate) unsafe fn with<T: CoSimModel>(
     outcome.unwrap_or_else(|payload| panicked(inst, func, payload))
 }
 
-/// A call through the other version's functions: refused, the instance unchanged.
+/// A call on a handle that is not an instance made through `version`: NULL or no instance at
+/// all (fmiError, nothing to report it to), or an instance of the other version, which is
+/// told.
+///
+/// # Safety
+/// See [`instance`].
 #[cold]
 #[inline(never)]
+unsafe fn not_of_version<T: CoSimModel>(c: *mut c_void, func: Func, version: Version) -> Status {
+    // SAFETY: forwarded from the caller.
+    match unsafe { instance::<T>(c) } {
+        Some(inst) => other_version(inst, func, version),
+        None => Status::Error,
+    }
+}
+
+/// A call through the other version's functions: refused, the instance unchanged.
 fn other_version<T: CoSimModel>(inst: &Instance<T>, func: Func, version: Version) -> Status {
     let msg = format!(
         "{}: the instance was made through the other FMI version's functions ({})",
