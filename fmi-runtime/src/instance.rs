@@ -121,6 +121,9 @@ pub struct Instance<T: CoSimModel> {
     pub(crate) last_error: Option<String>,
     /// Instantiated for Model Exchange (the logic is in `instance_me`).
     pub(crate) model_exchange: bool,
+    /// The table's Model Exchange hooks when instantiated for Model Exchange, else `None`: what
+    /// every Model Exchange call tests first.
+    pub(crate) me_hooks: Option<&'static crate::model::ModelExchangeHooks<T>>,
     /// The FMI version the instance was made through (its functions' names, its rules).
     pub(crate) version: Version,
     /// FMI 3.0: the element values an array get or set expands to, kept so that a call
@@ -152,6 +155,7 @@ impl<T: CoSimModel> Instance<T> {
             snapshots: HashMap::new(),
             last_error: None,
             model_exchange: false,
+            me_hooks: None,
             version,
             scratch: Default::default(),
         }

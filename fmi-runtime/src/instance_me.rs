@@ -7,7 +7,6 @@ use crate::model::{CoSimModel, ModelExchangeHooks};
 use crate::model_exchange::{EventUpdate, NOT_MODEL_EXCHANGE, derivative_name};
 use crate::state::{Func, State};
 use crate::status::Status;
-use crate::table::Table;
 
 /// What an event update answers: the unit's own flags, and whether the continuous states
 /// changed (the runtime compares them bit for bit before and after).
@@ -22,10 +21,9 @@ impl<T: CoSimModel> Instance<T> {
     /// made for it.
     #[inline]
     pub(crate) fn me(&self) -> Result<&'static ModelExchangeHooks<T>, Fail> {
-        let table: &'static Table<T> = self.table;
-        match &table.me {
-            Some(me) if self.model_exchange => Ok(me),
-            _ => Err(self.not_model_exchange()),
+        match self.me_hooks {
+            Some(me) => Ok(me),
+            None => Err(self.not_model_exchange()),
         }
     }
 
@@ -39,20 +37,16 @@ impl<T: CoSimModel> Instance<T> {
         "internal error: the model has no Model Exchange".into()
     }
 
-    /// `n` must be the number of continuous states.
+    /// `n` must be the number of continuous states; the hooks, for the call's body.
     #[inline]
     pub(crate) fn me_count(
         &self,
-        what: &str,
+        what: &'static str,
         n: usize,
     ) -> Result<&'static ModelExchangeHooks<T>, Fail> {
         let me = self.me()?;
         if n != me.states.len() {
-            return Err(format!(
-                "{what} = {n}, but this FMU has {} continuous states",
-                me.states.len()
-            )
-            .into());
+            return Err(state_count_refusal(what, n, me.states.len()));
         }
         Ok(me)
     }
@@ -69,9 +63,13 @@ impl<T: CoSimModel> Instance<T> {
         Ok(Status::Ok)
     }
 
+    /// `x` has the number of states (checked by [`Self::me_count`], which gave `me`).
     #[inline]
-    pub(crate) fn me_set_continuous_states(&mut self, x: &[f64]) -> Res {
-        let me = self.me()?;
+    pub(crate) fn me_set_continuous_states(
+        &mut self,
+        me: &'static ModelExchangeHooks<T>,
+        x: &[f64],
+    ) -> Res {
         if !all_finite(x) {
             return Err(non_finite_state(me, x));
         }
@@ -87,9 +85,13 @@ impl<T: CoSimModel> Instance<T> {
         }
     }
 
+    /// `dx` has the number of states (checked by [`Self::me_count`], which gave `me`).
     #[inline]
-    pub(crate) fn me_get_derivatives(&mut self, dx: &mut [f64]) -> Res {
-        let me = self.me()?;
+    pub(crate) fn me_get_derivatives(
+        &mut self,
+        me: &'static ModelExchangeHooks<T>,
+        dx: &mut [f64],
+    ) -> Res {
         self.calculate_if_dirty();
         match (me.derivatives)(&self.model, dx) {
             Ok(()) if all_finite(dx) => Ok(Status::Ok),
@@ -127,10 +129,14 @@ impl<T: CoSimModel> Instance<T> {
         )
     }
 
-    /// `z` has the declared number of event indicators (checked by the caller).
+    /// `z` has the declared number of event indicators (checked by the caller, which gave
+    /// `me`).
     #[inline]
-    pub(crate) fn me_get_event_indicators(&mut self, z: &mut [f64]) -> Res {
-        let me = self.me()?;
+    pub(crate) fn me_get_event_indicators(
+        &mut self,
+        me: &'static ModelExchangeHooks<T>,
+        z: &mut [f64],
+    ) -> Res {
         self.calculate_if_dirty();
         match (me.get_event_indicators)(&self.model, z) {
             Ok(()) if all_finite(z) => Ok(Status::Ok),
@@ -181,15 +187,23 @@ impl<T: CoSimModel> Instance<T> {
         })
     }
 
+    /// `x` has the number of states (checked by [`Self::me_count`], which gave `me`).
     #[inline]
-    pub(crate) fn me_get_continuous_states(&mut self, x: &mut [f64]) -> Res {
-        let me = self.me()?;
+    pub(crate) fn me_get_continuous_states(
+        &mut self,
+        me: &'static ModelExchangeHooks<T>,
+        x: &mut [f64],
+    ) -> Res {
         (me.get_states)(&self.model, x);
         Ok(Status::Ok)
     }
 
-    pub(crate) fn me_get_nominals(&mut self, x: &mut [f64]) -> Res {
-        let me = self.me()?;
+    /// As [`Self::me_get_continuous_states`].
+    pub(crate) fn me_get_nominals(
+        &mut self,
+        me: &'static ModelExchangeHooks<T>,
+        x: &mut [f64],
+    ) -> Res {
         (me.nominals)(x);
         Ok(Status::Ok)
     }
@@ -223,4 +237,11 @@ fn first_non_finite(values: &[f64]) -> (usize, f64) {
 fn non_finite_state<T>(me: &ModelExchangeHooks<T>, x: &[f64]) -> Fail {
     let (i, v) = first_non_finite(x);
     format!("x[{i}] ({}) = {v} is not finite", me.states[i]).into()
+}
+
+/// The refusal of `n` values for `states` continuous states (the error path only).
+#[cold]
+#[inline(never)]
+fn state_count_refusal(what: &str, n: usize, states: usize) -> Fail {
+    format!("{what} = {n}, but this FMU has {states} continuous states").into()
 }

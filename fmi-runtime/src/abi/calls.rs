@@ -7,9 +7,9 @@
 //! As [`crate::abi`].
 
 use crate::abi::{c_str, instance, panic_text, slice, slice_mut, with, write_out};
-use crate::instance::{Instance, Res};
+use crate::instance::{Fail, Instance, Res};
 use crate::logging::{self, Logger};
-use crate::model::CoSimModel;
+use crate::model::{CoSimModel, ModelExchangeHooks};
 use crate::state::{Func, State, Version};
 use crate::status::Status;
 use std::ffi::{c_char, c_void};
@@ -45,6 +45,11 @@ pub(crate) fn create<T: CoSimModel>(
     };
     let mut inst = Instance::new(name, logger, resources, model, version);
     inst.model_exchange = model_exchange;
+    inst.me_hooks = if model_exchange {
+        inst.table.me.as_ref()
+    } else {
+        None
+    };
     inst.trace(func, args);
     Box::into_raw(Box::new(inst)).cast()
 }
@@ -298,10 +303,10 @@ pub unsafe fn set_continuous_states<T: CoSimModel>(
     nx: usize,
 ) -> Status {
     let body = |inst: &mut Instance<T>| -> Res {
-        inst.me_count("nx", nx)?;
+        let me = inst.me_count("nx", nx)?;
         // SAFETY: the master passes nx values (FMI contract).
         let x = unsafe { slice(x, nx, "x") }?;
-        inst.me_set_continuous_states(x)
+        inst.me_set_continuous_states(me, x)
     };
     // SAFETY: forwarded from the caller.
     unsafe { with::<T>(c, v, Func::SetContinuousStates, || format!("nx={nx}"), body) }
@@ -320,13 +325,13 @@ unsafe fn fill<T: CoSimModel>(
     what: &'static str,
     out: *mut f64,
     n: usize,
-    logic: impl FnOnce(&mut Instance<T>, &mut [f64]) -> Res,
+    logic: impl FnOnce(&mut Instance<T>, &'static ModelExchangeHooks<T>, &mut [f64]) -> Res,
 ) -> Status {
     let body = |inst: &mut Instance<T>| -> Res {
-        inst.me_count(if what == "x" { "nx" } else { "n" }, n)?;
+        let me = inst.me_count(if what == "x" { "nx" } else { "n" }, n)?;
         // SAFETY: the master passes room for n values (FMI contract).
         let out = unsafe { slice_mut(out, n, what) }?;
-        logic(inst, out)
+        logic(inst, me, out)
     };
     // SAFETY: forwarded from the caller.
     unsafe { with::<T>(c, v, func, || format!("n={n}"), body) }
@@ -368,18 +373,21 @@ pub unsafe fn get_event_indicators<T: CoSimModel>(
     let body = |inst: &mut Instance<T>| -> Res {
         let me = inst.me()?;
         if ni != me.event_indicators {
-            return Err(format!(
-                "ni = {ni}, but this FMU has {} event indicators",
-                me.event_indicators
-            )
-            .into());
+            return Err(indicator_count_refusal(ni, me.event_indicators));
         }
         // SAFETY: the master passes room for ni values (FMI contract).
         let z = unsafe { slice_mut(event_indicators, ni, "eventIndicators") }?;
-        inst.me_get_event_indicators(z)
+        inst.me_get_event_indicators(me, z)
     };
     // SAFETY: forwarded from the caller.
     unsafe { with::<T>(c, v, Func::GetEventIndicators, || format!("ni={ni}"), body) }
+}
+
+/// The refusal of `ni` values for `n` event indicators (the error path only).
+#[cold]
+#[inline(never)]
+fn indicator_count_refusal(ni: usize, n: usize) -> Fail {
+    format!("ni = {ni}, but this FMU has {n} event indicators").into()
 }
 
 /// Enters Event Mode (Model Exchange).
