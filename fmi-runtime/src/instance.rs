@@ -29,22 +29,27 @@ pub(crate) const fn magic(version: Version) -> u64 {
 pub const TIME_TOLERANCE: f64 = 1e-9;
 
 /// Why a call failed: an Status::Error with its message, or the instance is already Fatal (the
-/// message was logged already).
+/// message was logged already). The message is boxed, so that a call's result ([`Res`]) is
+/// two words the hot paths keep in registers (a refusal pays for the box).
 #[derive(Debug)]
 pub(crate) enum Fail {
-    Error(String),
+    // A thin pointer (a `Box<str>` is two words): `Res` stays two words.
+    #[allow(clippy::box_collection)]
+    Error(Box<String>),
     Fatal,
 }
 
 impl From<String> for Fail {
+    #[cold]
     fn from(s: String) -> Self {
-        Fail::Error(s)
+        Fail::Error(Box::new(s))
     }
 }
 
 impl From<&str> for Fail {
+    #[cold]
     fn from(s: &str) -> Self {
-        Fail::Error(s.to_string())
+        Fail::Error(Box::new(s.to_string()))
     }
 }
 
@@ -241,10 +246,7 @@ impl<T: CoSimModel> Instance<T> {
             return Err(Fail::Fatal);
         }
         if !func.is_allowed_in(self.state) {
-            return Err(Fail::Error(format!(
-                "illegal call sequence (state {})",
-                self.state
-            )));
+            return Err(format!("illegal call sequence (state {})", self.state).into());
         }
         Ok(())
     }

@@ -78,7 +78,7 @@ impl<M: CoSimModel> Session<M> {
         self.call(func, |i| {
             i.set_values(&[vr], kind, vec![value])
                 .map(|()| Status::Ok)
-                .map_err(Fail::Error)
+                .map_err(Fail::from)
         })
     }
 
@@ -91,7 +91,7 @@ impl<M: CoSimModel> Session<M> {
         self.call(func, |i| {
             i.get_values(&[vr], kind, |_, v| read = Some(v))
                 .map(|()| Status::Ok)
-                .map_err(Fail::Error)
+                .map_err(Fail::from)
         })?;
         read.ok_or_else(|| format!("{name}: nothing was read"))
     }
@@ -110,7 +110,7 @@ impl<M: CoSimModel> Session<M> {
         self.call(Func::GetDirectionalDerivative, |i| {
             i.directional_derivative(unknowns, knowns, dv_known, dv_unknown)
                 .map(|()| Status::Ok)
-                .map_err(Fail::Error)
+                .map_err(Fail::from)
         })
     }
 

@@ -271,5 +271,5 @@ fn panicked<T: CoSimModel>(
 
 #[inline]
 pub(crate) fn ok(r: Result<(), String>) -> Res {
-    r.map(|()| Status::Ok).map_err(Fail::Error)
+    r.map(|()| Status::Ok).map_err(Fail::from)
 }
