@@ -42,6 +42,35 @@ pub(crate) fn check_transfer<Y>(vr: *const u32, values: *const Y, n: usize) -> R
     check_array(values, n, "value")
 }
 
+/// [`check_transfer`] for FMI 3.0's get and set: `nvr` references, `n_values` values (an array
+/// counts its elements). Both pointers set and both counts possible is four compares; anything
+/// else is decided, and worded, by the checks one by one.
+#[inline]
+pub(crate) fn check_transfer3<Y>(
+    vr: *const u32,
+    values: *const Y,
+    nvr: usize,
+    n_values: usize,
+) -> Result<(), String> {
+    let limit = isize::MAX as usize / size_of::<u32>().max(size_of::<Y>());
+    if !vr.is_null() && !values.is_null() && nvr <= limit && n_values <= limit {
+        return Ok(());
+    }
+    check_transfer3_slow(vr, values, nvr, n_values)
+}
+
+#[cold]
+#[inline(never)]
+fn check_transfer3_slow<Y>(
+    vr: *const u32,
+    values: *const Y,
+    nvr: usize,
+    n_values: usize,
+) -> Result<(), String> {
+    check_transfer(vr, values, nvr)?;
+    check_array(values, n_values, "values")
+}
+
 /// `n` elements at `p`, checked by [`check_array`].
 ///
 /// # Safety

@@ -18,7 +18,7 @@
 #![allow(clippy::too_many_arguments)]
 
 use super::c_types::*;
-use crate::abi::{self, c_str, check_transfer, ok, parts, slice, slice_mut, write_out};
+use crate::abi::{self, c_str, check_transfer3, ok, parts, parts_mut, slice, slice_mut, write_out};
 use crate::instance::{Instance, Res};
 use crate::instance_arrays::Typed;
 use crate::logging::{self, Logger};
@@ -421,10 +421,9 @@ pub unsafe fn get_float64<T: CoSimModel>(
     // SAFETY: the importer passes nvr references and room for nValues values (FMI contract).
     let args = || unsafe { args_of(vr, nvr, n_values) };
     let body = |inst: &mut Instance<T>| -> Res {
-        check_transfer(vr, values, nvr)?;
-        let out = unsafe { slice_mut(values, n_values, "values") }?;
-        // SAFETY: checked; the importer passes nvr references.
-        let vrs = unsafe { parts(vr, nvr) };
+        check_transfer3(vr, values, nvr, n_values)?;
+        // SAFETY: checked; the importer passes nvr references and room for nValues values.
+        let (vrs, out) = unsafe { (parts(vr, nvr), parts_mut(values, n_values)) };
         match inst.get_float64(vrs, out)? {
             None => Ok(Status::Ok),
             Some((row, x)) => Err(non_finite(inst, row, x).into()),
@@ -461,10 +460,9 @@ pub unsafe fn set_float64<T: CoSimModel>(
     // SAFETY: the importer passes nvr references and nValues values (FMI contract).
     let args = || unsafe { args_of(vr, nvr, n_values) };
     let body = |inst: &mut Instance<T>| -> Res {
-        check_transfer(vr, values, nvr)?;
-        let values = unsafe { slice(values, n_values, "values") }?;
-        // SAFETY: checked; the importer passes nvr references.
-        let vrs = unsafe { parts(vr, nvr) };
+        check_transfer3(vr, values, nvr, n_values)?;
+        // SAFETY: checked; the importer passes nvr references and nValues values.
+        let (vrs, values) = unsafe { (parts(vr, nvr), parts(values, n_values)) };
         ok(inst.set_float64(vrs, values))
     };
     // SAFETY: forwarded from the caller.
