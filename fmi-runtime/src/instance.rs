@@ -107,7 +107,13 @@ pub struct Instance<T: CoSimModel> {
     pub(crate) magic: u64,
     pub(crate) table: &'static Table<T>,
     pub(crate) model: T,
-    pub(crate) state: State,
+    /// The state-machine state: read with [`Self::state`], written only by [`Self::set_state`],
+    /// which keeps `gate` with it.
+    current: State,
+    /// The bit of the current state ([`State::bit`]) while logCalls is off and the state is
+    /// not Fatal, else 0: a call allowed in a state on that bit needs neither the trace nor the
+    /// state check ([`Self::opens`]); any other goes through both.
+    gate: u16,
     pub(crate) name: String,
     pub(crate) logger: Logger,
     pub(crate) resources: Option<PathBuf>,
@@ -144,11 +150,12 @@ impl<T: CoSimModel> Instance<T> {
         model: T,
         version: Version,
     ) -> Self {
-        Self {
+        let mut inst = Self {
             magic: magic(version),
             table: table::table::<T>(),
             model,
-            state: State::Instantiated,
+            current: State::Instantiated,
+            gate: 0,
             name: name.to_string(),
             logger,
             resources,
@@ -163,11 +170,39 @@ impl<T: CoSimModel> Instance<T> {
             me_hooks: None,
             version,
             scratch: Default::default(),
-        }
+        };
+        inst.refresh_gate();
+        inst
     }
 
+    #[inline]
     pub fn state(&self) -> State {
-        self.state
+        self.current
+    }
+
+    /// Moves to `state`, and keeps [`Self::opens`] in step with it.
+    #[inline]
+    pub(crate) fn set_state(&mut self, state: State) {
+        self.current = state;
+        self.refresh_gate();
+    }
+
+    /// The gate of the current state and call logging (see the field).
+    #[inline]
+    fn refresh_gate(&mut self) {
+        self.gate = if self.logger.calls_enabled() || self.current == State::Fatal {
+            0
+        } else {
+            self.current.bit()
+        };
+    }
+
+    /// Whether a call of `func` may go straight to its body: allowed in the current state,
+    /// with logCalls off (one bit test). `false` says nothing: the call then takes
+    /// [`Self::trace`] and [`Self::check_state`].
+    #[inline]
+    pub(crate) fn opens(&self, func: Func) -> bool {
+        func.allowed() & self.gate != 0
     }
 
     pub fn last_error(&self) -> Option<&str> {
@@ -225,14 +260,14 @@ impl<T: CoSimModel> Instance<T> {
     fn allows(&self, func: Func) -> bool {
         // A function whose states leave Fatal out (most) needs no compare with it: for a known
         // `func` the second test folds away.
-        func.is_allowed_in(self.state)
-            && (func.allowed() & State::Fatal.bit() == 0 || self.state != State::Fatal)
+        func.is_allowed_in(self.state())
+            && (func.allowed() & State::Fatal.bit() == 0 || self.state() != State::Fatal)
     }
 
     #[cold]
     #[inline(never)]
     fn state_refusal(&self, func: Func) -> Result<(), Fail> {
-        if self.state == State::Fatal {
+        if self.state() == State::Fatal {
             self.logger.emit(
                 Status::Fatal,
                 logging::LOG_STATUS_FATAL,
@@ -245,8 +280,8 @@ impl<T: CoSimModel> Instance<T> {
             );
             return Err(Fail::Fatal);
         }
-        if !func.is_allowed_in(self.state) {
-            return Err(format!("illegal call sequence (state {})", self.state).into());
+        if !func.is_allowed_in(self.state()) {
+            return Err(format!("illegal call sequence (state {})", self.state()).into());
         }
         Ok(())
     }
@@ -257,8 +292,8 @@ impl<T: CoSimModel> Instance<T> {
         self.logger
             .emit(Status::Error, logging::LOG_STATUS_ERROR, &full);
         self.last_error = Some(full);
-        if self.state != State::Fatal {
-            self.state = State::Error;
+        if self.state() != State::Fatal {
+            self.set_state(State::Error);
         }
     }
 
@@ -272,7 +307,7 @@ impl<T: CoSimModel> Instance<T> {
         self.logger
             .emit(Status::Fatal, logging::LOG_STATUS_FATAL, &full);
         self.last_error = Some(full);
-        self.state = State::Fatal;
+        self.set_state(State::Fatal);
     }
 
     pub(crate) fn discard(&self, func: Func, msg: &str) -> Res {
@@ -293,7 +328,10 @@ impl<T: CoSimModel> Instance<T> {
     // ---- life cycle ----
 
     pub(crate) fn set_debug_logging(&mut self, on: bool, categories: &[&str]) -> Res {
-        self.logger.set_debug_logging(on, categories)?;
+        let set = self.logger.set_debug_logging(on, categories);
+        // logCalls may have changed, even on a refusal.
+        self.refresh_gate();
+        set?;
         Ok(Status::Ok)
     }
 
@@ -327,7 +365,7 @@ impl<T: CoSimModel> Instance<T> {
     }
 
     pub(crate) fn enter_initialization_mode(&mut self) -> Res {
-        self.state = State::InitializationMode;
+        self.set_state(State::InitializationMode);
         self.event(|| "entered initialization mode".into());
         Ok(Status::Ok)
     }
@@ -339,18 +377,19 @@ impl<T: CoSimModel> Instance<T> {
         self.dirty = true;
         self.calculate_if_dirty();
         self.last_step_discarded = false;
-        self.state = if self.model_exchange {
+        let state = if self.model_exchange {
             self.me_set_model_time(start);
             State::EventMode
         } else {
             State::StepComplete
         };
+        self.set_state(state);
         self.event(|| format!("initialized at t = {start}"));
         Ok(Status::Ok)
     }
 
     pub(crate) fn terminate(&mut self) -> Res {
-        self.state = State::Terminated;
+        self.set_state(State::Terminated);
         self.event(|| format!("terminated at t = {}", self.time));
         Ok(Status::Ok)
     }
@@ -362,7 +401,7 @@ impl<T: CoSimModel> Instance<T> {
         self.dirty = true;
         self.last_step_discarded = false;
         self.strings.clear();
-        self.state = State::Instantiated;
+        self.set_state(State::Instantiated);
         self.event(|| "reset to the start values".into());
         Ok(Status::Ok)
     }
@@ -579,7 +618,7 @@ impl<T: CoSimModel> Instance<T> {
             return Ok(());
         }
         let table: &'static Table<T> = self.table;
-        let state = self.state;
+        let state = self.state();
         // Value by value, every refusal found and worded here.
         for (&vr, &x) in vrs.iter().zip(values) {
             let accepted = table
@@ -612,7 +651,7 @@ impl<T: CoSimModel> Instance<T> {
     /// Whether setting `vrs` now changes a parameter of a prepared run (which
     /// [`CoSimModel::tuned`] must accept).
     fn tunes(&self, vrs: &[Vr]) -> bool {
-        self.state.is_running()
+        self.state().is_running()
             && vrs.iter().any(|vr| {
                 self.table
                     .variable(*vr as usize)
@@ -671,7 +710,7 @@ impl<T: CoSimModel> Instance<T> {
         };
         if let Some(write) = access.write
             && access.covers(first as usize, values.len())
-            && access.block_settable(self.state)
+            && access.block_settable(self.state())
             && match order {
                 Some(vrs) => consecutive_and_accepted(vrs, values, access),
                 None => values.iter().all(|&x| access.accepts(x)),
@@ -708,7 +747,7 @@ impl<T: CoSimModel> Instance<T> {
     /// [`may_set_in`] decides; [`Self::may_set_slow`] only words the refusal.
     #[inline]
     fn may_set(&self, vr: Vr, var: &Variable<T>) -> Result<(), String> {
-        if may_set_in(var.causality, var.variability, var.writable(), self.state) {
+        if may_set_in(var.causality, var.variability, var.writable(), self.state()) {
             Ok(())
         } else {
             self.may_set_slow(vr, var)
@@ -736,7 +775,7 @@ impl<T: CoSimModel> Instance<T> {
         if !var.writable() {
             return Err(format!("{} cannot be set", who()));
         }
-        match self.state {
+        match self.state() {
             State::StepComplete
                 if var.causality != Causality::Input && var.variability != Variability::Tunable =>
             {
@@ -745,7 +784,7 @@ impl<T: CoSimModel> Instance<T> {
                      (state {}); only inputs and tunable parameters can",
                     who(),
                     var.variability,
-                    self.state
+                    self.state()
                 ))
             }
             s => Err(format!("{} cannot be set in state {s}", who())),
@@ -837,7 +876,7 @@ impl<T: CoSimModel> Instance<T> {
                 Ok(Status::Ok)
             }
             StepOutcome::Discard(msg) => {
-                self.state = State::StepFailed;
+                self.set_state(State::StepFailed);
                 self.last_step_discarded = true;
                 self.discard(
                     Func::DoStep,
@@ -918,7 +957,7 @@ impl<T: CoSimModel> Instance<T> {
             model: self.model.clone(),
             time: self.time,
             experiment: self.experiment,
-            state: self.state as u8,
+            state: self.state() as u8,
             dirty: self.dirty,
             last_step_discarded: self.last_step_discarded,
         }
@@ -962,7 +1001,7 @@ impl<T: CoSimModel> Instance<T> {
         self.model = data.model;
         self.time = data.time;
         self.experiment = data.experiment;
-        self.state = state;
+        self.set_state(state);
         // Recalculated before the next read or step, whatever the state says: what a model
         // skips when serialized (a cache of its last calculation) is rebuilt.
         self.dirty = true;

@@ -210,7 +210,7 @@ impl<T: CoSimModel> Instance<T> {
 
     pub(crate) fn me_mode(&mut self, to: State) -> Res {
         self.me()?;
-        self.state = to;
+        self.set_state(to);
         Ok(Status::Ok)
     }
 }

@@ -225,13 +225,32 @@ pub(crate) unsafe fn with<T: CoSimModel>(
     // The outcome leaves the closure as a status (a refusal is reported inside): no wider
     // result crosses the unwinding boundary on the hot path.
     let outcome = catch_unwind(AssertUnwindSafe(|| {
-        inst.trace(func, args);
-        match inst.check_state(func).and_then(|()| body(inst)) {
+        // The usual call (allowed, logCalls off) tests one bit; any other is traced and its
+        // state checked (and refused there) out of line.
+        let entered = if inst.opens(func) {
+            Ok(())
+        } else {
+            enter(inst, func, args)
+        };
+        match entered.and_then(|()| body(inst)) {
             Ok(status) => status,
             Err(fail) => refused(inst, func, fail),
         }
     }));
     outcome.unwrap_or_else(|payload| panicked(inst, func, payload))
+}
+
+/// The entry of a call [`Instance::opens`] does not let straight through: traced when logCalls
+/// is on, then its state checked.
+#[cold]
+#[inline(never)]
+fn enter<T: CoSimModel>(
+    inst: &mut Instance<T>,
+    func: Func,
+    args: impl FnOnce() -> String,
+) -> Result<(), Fail> {
+    inst.trace(func, args);
+    inst.check_state(func)
 }
 
 /// A call on a handle that is not an instance made through `version`: NULL or no instance at

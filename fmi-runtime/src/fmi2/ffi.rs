@@ -719,7 +719,7 @@ status_queries! {
     /// fmi2Terminated: true after fmi2Terminate only (the slave never asks to end the
     /// simulation by itself: a discarded step can be retried with a smaller step).
     get_boolean_status: fmi2Boolean = GetBooleanStatus, |i, s| (s == fmi2Terminated)
-        .then_some(if i.state == State::Terminated { fmi2True } else { fmi2False });
+        .then_some(if i.state() == State::Terminated { fmi2True } else { fmi2False });
     /// Only fmi2PendingStatus has a String status, and no step is ever pending: fmi2Discard.
     get_string_status: fmi2String = GetStringStatus, |_i, _s| None;
 }
