@@ -101,6 +101,10 @@ pub(crate) struct Access<M> {
     /// The row's element of the slice `read`/`write` give (`Variable::index`; a row whose
     /// index does not fit in a `u32` has neither).
     pub index: u32,
+    /// FMI 3.0: the number of elements of the variable whose first row this is (its value
+    /// reference is this row's); 0 for the other rows of an array, and for every row when
+    /// the rows form no FMI 3.0 variables.
+    pub elements: u32,
     /// A Real value is accepted when `lo <= x && x <= hi`: the row's `min`/`max` clamped to the
     /// finite doubles, so that NaN and both infinities fail the same two comparisons, exactly
     /// as "finite and not below min and not above max" does. Unused for other types.
@@ -173,6 +177,7 @@ impl<M> Access<M> {
             },
             alike_until: 0,
             index: index.unwrap_or(0),
+            elements: 0,
             lo,
             hi,
             read,

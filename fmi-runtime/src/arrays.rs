@@ -253,24 +253,6 @@ impl Layout {
         })
     }
 
-    /// The first row of the variables `vrs` when their elements are consecutive rows,
-    /// `n_values` in all (a scalar, an array, or several variables one after another): the call
-    /// is then one on the rows `first..first + n_values`. `None` for every other call, and for
-    /// every call [`Self::expand`] refuses, which that then words.
-    #[inline]
-    pub(crate) fn run(&self, vrs: &[Vr], n_values: usize) -> Option<Vr> {
-        let &first = vrs.first()?;
-        let mut next = first as usize;
-        for &vr in vrs {
-            let n = *self.counts.get(vr as usize)? as usize;
-            if n == 0 || vr as usize != next {
-                return None;
-            }
-            next += n;
-        }
-        (next <= self.first_extra && next - first as usize == n_values).then_some(first)
-    }
-
     /// Maps the references `vrs` of a call with `n_values` values onto rows (into `rows` when
     /// they differ from the references). `Err` for an unknown reference or a count that is not
     /// the total number of elements.

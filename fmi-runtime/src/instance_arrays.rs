@@ -101,15 +101,15 @@ impl<T: CoSimModel> Instance<T> {
         vrs: &[Vr],
         out: &mut [f64],
     ) -> Result<Option<(Vr, f64)>, String> {
-        let layout = self.layout()?;
         // Variables whose elements are consecutive rows (a scalar, an array, several one after
         // another): one block read of those rows, the references checked once.
-        if let Some(first) = layout.run(vrs, out.len()) {
+        if let Some(first) = self.table.run3(vrs, out.len()) {
             self.calculate_if_dirty();
             if self.read_run(first, out, None) {
                 return Ok(None);
             }
         }
+        let layout = self.layout()?;
         let mut rows = std::mem::take(&mut self.scratch.rows);
         let read = match layout.expand(vrs, out.len(), &mut rows) {
             Ok(Expansion::Same) => self.get_reals(vrs, out),
@@ -169,7 +169,7 @@ impl<T: CoSimModel> Instance<T> {
     #[inline]
     pub(crate) fn set_float64(&mut self, vrs: &[Vr], values: &[f64]) -> Result<(), String> {
         // As for a get: consecutive rows are one block write.
-        if let Some(first) = self.layout()?.run(vrs, values.len())
+        if let Some(first) = self.table.run3(vrs, values.len())
             && self.write_run(first, values, None)
         {
             return Ok(());

@@ -78,6 +78,25 @@ impl<M: CoSimModel> Table<M> {
         self.access.get(vr)
     }
 
+    /// FMI 3.0: the first row of the variables `vrs` when their elements are consecutive rows,
+    /// `n_values` in all (a scalar, an array, or several variables one after another): the
+    /// call is then one on the rows `first..first + n_values`. `None` for every other call (an
+    /// unknown reference, an element of an array, `time`, an event indicator, a wrong count),
+    /// which [`crate::arrays::Layout::expand`] then takes and words.
+    #[inline]
+    pub(crate) fn run3(&self, vrs: &[u32], n_values: usize) -> Option<u32> {
+        let &first = vrs.first()?;
+        let mut next = first as usize;
+        for &vr in vrs {
+            let n = self.access.get(vr as usize)?.elements as usize;
+            if n == 0 || vr as usize != next {
+                return None;
+            }
+            next += n;
+        }
+        (next - first as usize == n_values).then_some(first)
+    }
+
     /// The GUID the model description carries (computed on first use, outside any lock, so the
     /// generator may itself read [`table`]).
     pub fn guid(&self) -> &str {
@@ -362,7 +381,7 @@ pub fn table<M: CoSimModel>() -> &'static Table<M> {
 fn build<M: CoSimModel>() -> &'static Table<M> {
     // Built without the lock held: `M::variables()` is the unit's code.
     let variables = crate::rows::all_rows::<M>();
-    let access = pack(&variables);
+    let mut access = pack(&variables);
     let enum_types = crate::rows::bound_enum_types(M::enum_types(), &variables);
     let me = M::model_exchange();
     let states: Vec<usize> = me
@@ -378,6 +397,13 @@ fn build<M: CoSimModel>() -> &'static Table<M> {
         .map(|me| (me.event_indicator_names)())
         .unwrap_or_default();
     let layout = crate::arrays::Layout::new(&variables, &indicators);
+    if let Ok(layout) = &layout {
+        for v in &layout.vars {
+            if let crate::arrays::Source::Rows { first } = v.source {
+                access[first].elements = u32::try_from(v.count()).unwrap_or(0);
+            }
+        }
+    }
     let state_block = StateBlock::of(&variables, &states);
     let built: Box<dyn Any + Send + Sync> = Box::new(Table::<M> {
         layout,
