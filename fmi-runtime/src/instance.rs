@@ -13,30 +13,43 @@ use std::collections::HashMap;
 use std::ffi::CString;
 use std::path::PathBuf;
 
-/// Marks a live instance (first field of the `repr(C)` struct).
-pub(crate) const MAGIC: u64 = 0x464d_4932_5253_5431;
+/// Marks a live instance (first field of the `repr(C)` struct), one mark per FMI version the
+/// instance was made through ("FMI2RST1", "FMI3RST1"): the test of a live handle also tells
+/// whether the call came through the instance's own version.
+#[inline]
+pub(crate) const fn magic(version: Version) -> u64 {
+    match version {
+        Version::Fmi2 => 0x464d_4932_5253_5431,
+        Version::Fmi3 => 0x464d_4933_5253_5431,
+    }
+}
 
 /// Relative tolerance on the communication point: `|t - t_prev| <= TIME_TOLERANCE *
 /// max(1, |t_prev|)`.
 pub const TIME_TOLERANCE: f64 = 1e-9;
 
 /// Why a call failed: an Status::Error with its message, or the instance is already Fatal (the
-/// message was logged already).
+/// message was logged already). The message is boxed, so that a call's result ([`Res`]) is
+/// two words the hot paths keep in registers (a refusal pays for the box).
 #[derive(Debug)]
 pub(crate) enum Fail {
-    Error(String),
+    // A thin pointer (a `Box<str>` is two words): `Res` stays two words.
+    #[allow(clippy::box_collection)]
+    Error(Box<String>),
     Fatal,
 }
 
 impl From<String> for Fail {
+    #[cold]
     fn from(s: String) -> Self {
-        Fail::Error(s)
+        Fail::Error(Box::new(s))
     }
 }
 
 impl From<&str> for Fail {
+    #[cold]
     fn from(s: &str) -> Self {
-        Fail::Error(s.to_string())
+        Fail::Error(Box::new(s.to_string()))
     }
 }
 
@@ -94,7 +107,13 @@ pub struct Instance<T: CoSimModel> {
     pub(crate) magic: u64,
     pub(crate) table: &'static Table<T>,
     pub(crate) model: T,
-    pub(crate) state: State,
+    /// The state-machine state: read with [`Self::state`], written only by [`Self::set_state`],
+    /// which keeps `gate` with it.
+    current: State,
+    /// The bit of the current state ([`State::bit`]) while logCalls is off and the state is
+    /// not Fatal, else 0: a call allowed in a state on that bit needs neither the trace nor the
+    /// state check ([`Self::opens`]); any other goes through both.
+    gate: u16,
     pub(crate) name: String,
     pub(crate) logger: Logger,
     pub(crate) resources: Option<PathBuf>,
@@ -113,6 +132,9 @@ pub struct Instance<T: CoSimModel> {
     pub(crate) last_error: Option<String>,
     /// Instantiated for Model Exchange (the logic is in `instance_me`).
     pub(crate) model_exchange: bool,
+    /// The table's Model Exchange hooks when instantiated for Model Exchange, else `None`: what
+    /// every Model Exchange call tests first.
+    pub(crate) me_hooks: Option<&'static crate::model::ModelExchangeHooks<T>>,
     /// The FMI version the instance was made through (its functions' names, its rules).
     pub(crate) version: Version,
     /// FMI 3.0: the element values an array get or set expands to, kept so that a call
@@ -128,11 +150,12 @@ impl<T: CoSimModel> Instance<T> {
         model: T,
         version: Version,
     ) -> Self {
-        Self {
-            magic: MAGIC,
+        let mut inst = Self {
+            magic: magic(version),
             table: table::table::<T>(),
             model,
-            state: State::Instantiated,
+            current: State::Instantiated,
+            gate: 0,
             name: name.to_string(),
             logger,
             resources,
@@ -144,13 +167,42 @@ impl<T: CoSimModel> Instance<T> {
             snapshots: HashMap::new(),
             last_error: None,
             model_exchange: false,
+            me_hooks: None,
             version,
             scratch: Default::default(),
-        }
+        };
+        inst.refresh_gate();
+        inst
     }
 
+    #[inline]
     pub fn state(&self) -> State {
-        self.state
+        self.current
+    }
+
+    /// Moves to `state`, and keeps [`Self::opens`] in step with it.
+    #[inline]
+    pub(crate) fn set_state(&mut self, state: State) {
+        self.current = state;
+        self.refresh_gate();
+    }
+
+    /// The gate of the current state and call logging (see the field).
+    #[inline]
+    fn refresh_gate(&mut self) {
+        self.gate = if self.logger.calls_enabled() || self.current == State::Fatal {
+            0
+        } else {
+            self.current.bit()
+        };
+    }
+
+    /// Whether a call of `func` may go straight to its body: allowed in the current state,
+    /// with logCalls off (one bit test). `false` says nothing: the call then takes
+    /// [`Self::trace`] and [`Self::check_state`].
+    #[inline]
+    pub(crate) fn opens(&self, func: Func) -> bool {
+        func.allowed() & self.gate != 0
     }
 
     pub fn last_error(&self) -> Option<&str> {
@@ -208,14 +260,14 @@ impl<T: CoSimModel> Instance<T> {
     fn allows(&self, func: Func) -> bool {
         // A function whose states leave Fatal out (most) needs no compare with it: for a known
         // `func` the second test folds away.
-        func.is_allowed_in(self.state)
-            && (func.allowed() & State::Fatal.bit() == 0 || self.state != State::Fatal)
+        func.is_allowed_in(self.state())
+            && (func.allowed() & State::Fatal.bit() == 0 || self.state() != State::Fatal)
     }
 
     #[cold]
     #[inline(never)]
     fn state_refusal(&self, func: Func) -> Result<(), Fail> {
-        if self.state == State::Fatal {
+        if self.state() == State::Fatal {
             self.logger.emit(
                 Status::Fatal,
                 logging::LOG_STATUS_FATAL,
@@ -228,11 +280,8 @@ impl<T: CoSimModel> Instance<T> {
             );
             return Err(Fail::Fatal);
         }
-        if !func.is_allowed_in(self.state) {
-            return Err(Fail::Error(format!(
-                "illegal call sequence (state {})",
-                self.state
-            )));
+        if !func.is_allowed_in(self.state()) {
+            return Err(format!("illegal call sequence (state {})", self.state()).into());
         }
         Ok(())
     }
@@ -243,8 +292,8 @@ impl<T: CoSimModel> Instance<T> {
         self.logger
             .emit(Status::Error, logging::LOG_STATUS_ERROR, &full);
         self.last_error = Some(full);
-        if self.state != State::Fatal {
-            self.state = State::Error;
+        if self.state() != State::Fatal {
+            self.set_state(State::Error);
         }
     }
 
@@ -258,7 +307,7 @@ impl<T: CoSimModel> Instance<T> {
         self.logger
             .emit(Status::Fatal, logging::LOG_STATUS_FATAL, &full);
         self.last_error = Some(full);
-        self.state = State::Fatal;
+        self.set_state(State::Fatal);
     }
 
     pub(crate) fn discard(&self, func: Func, msg: &str) -> Res {
@@ -279,7 +328,10 @@ impl<T: CoSimModel> Instance<T> {
     // ---- life cycle ----
 
     pub(crate) fn set_debug_logging(&mut self, on: bool, categories: &[&str]) -> Res {
-        self.logger.set_debug_logging(on, categories)?;
+        let set = self.logger.set_debug_logging(on, categories);
+        // logCalls may have changed, even on a refusal.
+        self.refresh_gate();
+        set?;
         Ok(Status::Ok)
     }
 
@@ -313,7 +365,7 @@ impl<T: CoSimModel> Instance<T> {
     }
 
     pub(crate) fn enter_initialization_mode(&mut self) -> Res {
-        self.state = State::InitializationMode;
+        self.set_state(State::InitializationMode);
         self.event(|| "entered initialization mode".into());
         Ok(Status::Ok)
     }
@@ -325,18 +377,19 @@ impl<T: CoSimModel> Instance<T> {
         self.dirty = true;
         self.calculate_if_dirty();
         self.last_step_discarded = false;
-        self.state = if self.model_exchange {
+        let state = if self.model_exchange {
             self.me_set_model_time(start);
             State::EventMode
         } else {
             State::StepComplete
         };
+        self.set_state(state);
         self.event(|| format!("initialized at t = {start}"));
         Ok(Status::Ok)
     }
 
     pub(crate) fn terminate(&mut self) -> Res {
-        self.state = State::Terminated;
+        self.set_state(State::Terminated);
         self.event(|| format!("terminated at t = {}", self.time));
         Ok(Status::Ok)
     }
@@ -348,7 +401,7 @@ impl<T: CoSimModel> Instance<T> {
         self.dirty = true;
         self.last_step_discarded = false;
         self.strings.clear();
-        self.state = State::Instantiated;
+        self.set_state(State::Instantiated);
         self.event(|| "reset to the start values".into());
         Ok(Status::Ok)
     }
@@ -363,7 +416,7 @@ impl<T: CoSimModel> Instance<T> {
     /// Model Exchange: the time the model's equations are evaluated at (a co-simulation
     /// instance's model sees it too, so its derivative rows read at the start time).
     fn me_set_model_time(&mut self, t: f64) {
-        if let Some(me) = T::model_exchange() {
+        if let Some(me) = &self.table.me {
             (me.set_time)(&mut self.model, t);
             self.dirty = true;
         }
@@ -487,35 +540,42 @@ impl<T: CoSimModel> Instance<T> {
     /// anything): value by value then, which also finds and reports a non-finite value.
     #[inline]
     fn read_block(&self, vrs: &[Vr], out: &mut [f64]) -> bool {
+        match vrs.first() {
+            Some(&first) => self.read_run(first, out, Some(vrs)),
+            None => false,
+        }
+    }
+
+    /// [`Self::read_block`] of the rows `first, first + 1, ...` (as many as `out` holds).
+    /// `order`: the references of an FMI 2.0 call, which must count up from `first` (checked
+    /// with the values, in the copy); `None` for rows that do by construction (an FMI 3.0
+    /// call's elements).
+    #[inline]
+    pub(crate) fn read_run(&self, first: Vr, out: &mut [f64], order: Option<&[Vr]>) -> bool {
         let table: &'static Table<T> = self.table;
-        let Some(&first) = vrs.first() else {
-            return false;
-        };
         let Some(access) = table.access(first as usize) else {
             return false;
         };
         let Some(read) = access.read else {
             return false;
         };
-        if !access.covers(first as usize, vrs.len()) {
-            return self.read_runs(vrs, out);
+        if !access.covers(first as usize, out.len()) {
+            return self.read_runs(first, out, order);
         }
         let start = access.index as usize;
-        match read(&self.model).get(start..start + vrs.len()) {
-            Some(block) => copy_counted_finite(first, vrs, block, out),
-            None => false,
+        match (read(&self.model).get(start..start + out.len()), order) {
+            (Some(block), Some(vrs)) => copy_counted_finite(first, vrs, block, out),
+            (Some(block), None) => copy_finite(block, out),
+            (None, _) => false,
         }
     }
 
-    /// [`Self::read_block`] over several runs (out of line: the one-run case stays small). The
-    /// references are checked to count up once, first; each run then starts at the row after
-    /// the last one read (a reference past `u32::MAX` is no row).
+    /// [`Self::read_run`] over several runs (out of line: the one-run case stays small). The
+    /// references, if any, are checked to count up once, first; each run then starts at the
+    /// row after the last one read (a reference past `u32::MAX` is no row).
     #[inline(never)]
-    fn read_runs(&self, vrs: &[Vr], out: &mut [f64]) -> bool {
-        let Some(&first) = vrs.first() else {
-            return false;
-        };
-        if vrs.len() != out.len() || !counts_up(vrs, first) {
+    fn read_runs(&self, first: Vr, out: &mut [f64], order: Option<&[Vr]>) -> bool {
+        if order.is_some_and(|vrs| !counts_up(vrs, first)) {
             return false;
         }
         let (mut row, mut out) = (first as usize, out);
@@ -558,7 +618,7 @@ impl<T: CoSimModel> Instance<T> {
             return Ok(());
         }
         let table: &'static Table<T> = self.table;
-        let state = self.state;
+        let state = self.state();
         // Value by value, every refusal found and worded here.
         for (&vr, &x) in vrs.iter().zip(values) {
             let accepted = table
@@ -591,7 +651,7 @@ impl<T: CoSimModel> Instance<T> {
     /// Whether setting `vrs` now changes a parameter of a prepared run (which
     /// [`CoSimModel::tuned`] must accept).
     fn tunes(&self, vrs: &[Vr]) -> bool {
-        self.state.is_running()
+        self.state().is_running()
             && vrs.iter().any(|vr| {
                 self.table
                     .variable(*vr as usize)
@@ -634,19 +694,29 @@ impl<T: CoSimModel> Instance<T> {
     /// in this state, and every value is accepted: `true`; else `false`, nothing written.
     #[inline]
     fn write_block(&mut self, vrs: &[Vr], values: &[f64]) -> bool {
+        match vrs.first() {
+            Some(&first) => self.write_run(first, values, Some(vrs)),
+            None => false,
+        }
+    }
+
+    /// [`Self::write_block`] of the rows `first, first + 1, ...` (as many as `values` holds);
+    /// `order` as for [`Self::read_run`].
+    #[inline]
+    pub(crate) fn write_run(&mut self, first: Vr, values: &[f64], order: Option<&[Vr]>) -> bool {
         let table: &'static Table<T> = self.table;
-        let Some(&first) = vrs.first() else {
-            return false;
-        };
         let Some(access) = table.access(first as usize) else {
             return false;
         };
         if let Some(write) = access.write
-            && access.covers(first as usize, vrs.len())
-            && access.block_settable(self.state)
-            && consecutive_and_accepted(vrs, values, access)
+            && access.covers(first as usize, values.len())
+            && access.block_settable(self.state())
+            && match order {
+                Some(vrs) => consecutive_and_accepted(vrs, values, access),
+                None => values.iter().all(|&x| access.accepts(x)),
+            }
             && let start = access.index as usize
-            && let Some(block) = write(&mut self.model).get_mut(start..start + vrs.len())
+            && let Some(block) = write(&mut self.model).get_mut(start..start + values.len())
         {
             block.copy_from_slice(values);
             self.dirty = true;
@@ -677,7 +747,7 @@ impl<T: CoSimModel> Instance<T> {
     /// [`may_set_in`] decides; [`Self::may_set_slow`] only words the refusal.
     #[inline]
     fn may_set(&self, vr: Vr, var: &Variable<T>) -> Result<(), String> {
-        if may_set_in(var.causality, var.variability, var.writable(), self.state) {
+        if may_set_in(var.causality, var.variability, var.writable(), self.state()) {
             Ok(())
         } else {
             self.may_set_slow(vr, var)
@@ -705,7 +775,7 @@ impl<T: CoSimModel> Instance<T> {
         if !var.writable() {
             return Err(format!("{} cannot be set", who()));
         }
-        match self.state {
+        match self.state() {
             State::StepComplete
                 if var.causality != Causality::Input && var.variability != Variability::Tunable =>
             {
@@ -714,7 +784,7 @@ impl<T: CoSimModel> Instance<T> {
                      (state {}); only inputs and tunable parameters can",
                     who(),
                     var.variability,
-                    self.state
+                    self.state()
                 ))
             }
             s => Err(format!("{} cannot be set in state {s}", who())),
@@ -757,7 +827,8 @@ impl<T: CoSimModel> Instance<T> {
         if !t.is_finite() {
             return Err(BadStep::Time);
         }
-        if !(h.is_finite() && h > 0.0) {
+        // Two compares: NaN fails the first, infinity the second.
+        if !(h > 0.0 && h <= f64::MAX) {
             return Err(BadStep::Size);
         }
         if (t - self.time).abs() > TIME_TOLERANCE * self.time.abs().max(1.0) {
@@ -805,7 +876,7 @@ impl<T: CoSimModel> Instance<T> {
                 Ok(Status::Ok)
             }
             StepOutcome::Discard(msg) => {
-                self.state = State::StepFailed;
+                self.set_state(State::StepFailed);
                 self.last_step_discarded = true;
                 self.discard(
                     Func::DoStep,
@@ -886,7 +957,7 @@ impl<T: CoSimModel> Instance<T> {
             model: self.model.clone(),
             time: self.time,
             experiment: self.experiment,
-            state: self.state as u8,
+            state: self.state() as u8,
             dirty: self.dirty,
             last_step_discarded: self.last_step_discarded,
         }
@@ -930,7 +1001,7 @@ impl<T: CoSimModel> Instance<T> {
         self.model = data.model;
         self.time = data.time;
         self.experiment = data.experiment;
-        self.state = state;
+        self.set_state(state);
         // Recalculated before the next read or step, whatever the state says: what a model
         // skips when serialized (a cache of its last calculation) is rebuilt.
         self.dirty = true;

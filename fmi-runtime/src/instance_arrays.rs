@@ -101,6 +101,14 @@ impl<T: CoSimModel> Instance<T> {
         vrs: &[Vr],
         out: &mut [f64],
     ) -> Result<Option<(Vr, f64)>, String> {
+        // Variables whose elements are consecutive rows (a scalar, an array, several one after
+        // another): one block read of those rows, the references checked once.
+        if let Some(first) = self.table.run3(vrs, out.len()) {
+            self.calculate_if_dirty();
+            if self.read_run(first, out, None) {
+                return Ok(None);
+            }
+        }
         let layout = self.layout()?;
         let mut rows = std::mem::take(&mut self.scratch.rows);
         let read = match layout.expand(vrs, out.len(), &mut rows) {
@@ -139,7 +147,10 @@ impl<T: CoSimModel> Instance<T> {
                 }
                 Source::Time => chunk[0] = self.time,
                 Source::EventIndicators { first } => {
-                    let me = T::model_exchange()
+                    let me = self
+                        .table
+                        .me
+                        .as_ref()
                         .ok_or("internal error: event indicators without Model Exchange")?;
                     let mut z = vec![0.0; me.event_indicators];
                     self.calculate_if_dirty();
@@ -157,6 +168,12 @@ impl<T: CoSimModel> Instance<T> {
     /// fmi3SetFloat64: `values` has `nValues` elements.
     #[inline]
     pub(crate) fn set_float64(&mut self, vrs: &[Vr], values: &[f64]) -> Result<(), String> {
+        // As for a get: consecutive rows are one block write.
+        if let Some(first) = self.table.run3(vrs, values.len())
+            && self.write_run(first, values, None)
+        {
+            return Ok(());
+        }
         let rows = self.rows_of(
             vrs,
             values.len(),

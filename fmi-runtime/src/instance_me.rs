@@ -17,27 +17,41 @@ pub(crate) struct EventInfo {
 }
 
 impl<T: CoSimModel> Instance<T> {
-    /// The Model Exchange side of the model, when this instance was made for it.
-    pub(crate) fn me(&self) -> Result<ModelExchangeHooks<T>, Fail> {
-        if !self.model_exchange {
-            return Err(NOT_MODEL_EXCHANGE.into());
+    /// The Model Exchange side of the model (the table's, asked once), when this instance was
+    /// made for it.
+    #[inline]
+    pub(crate) fn me(&self) -> Result<&'static ModelExchangeHooks<T>, Fail> {
+        match self.me_hooks {
+            Some(me) => Ok(me),
+            None => Err(self.not_model_exchange()),
         }
-        T::model_exchange().ok_or_else(|| "internal error: the model has no Model Exchange".into())
     }
 
-    /// `n` must be the number of continuous states.
-    pub(crate) fn me_count(&self, what: &str, n: usize) -> Result<ModelExchangeHooks<T>, Fail> {
+    /// Why [`Self::me`] has no hooks (the error path only).
+    #[cold]
+    #[inline(never)]
+    fn not_model_exchange(&self) -> Fail {
+        if !self.model_exchange {
+            return NOT_MODEL_EXCHANGE.into();
+        }
+        "internal error: the model has no Model Exchange".into()
+    }
+
+    /// `n` must be the number of continuous states; the hooks, for the call's body.
+    #[inline]
+    pub(crate) fn me_count(
+        &self,
+        what: &'static str,
+        n: usize,
+    ) -> Result<&'static ModelExchangeHooks<T>, Fail> {
         let me = self.me()?;
         if n != me.states.len() {
-            return Err(format!(
-                "{what} = {n}, but this FMU has {} continuous states",
-                me.states.len()
-            )
-            .into());
+            return Err(state_count_refusal(what, n, me.states.len()));
         }
         Ok(me)
     }
 
+    #[inline]
     pub(crate) fn me_set_time(&mut self, t: f64) -> Res {
         let me = self.me()?;
         if !t.is_finite() {
@@ -49,10 +63,15 @@ impl<T: CoSimModel> Instance<T> {
         Ok(Status::Ok)
     }
 
-    pub(crate) fn me_set_continuous_states(&mut self, x: &[f64]) -> Res {
-        let me = self.me()?;
-        if let Some((i, v)) = x.iter().enumerate().find(|(_, v)| !v.is_finite()) {
-            return Err(format!("x[{i}] ({}) = {v} is not finite", me.states[i]).into());
+    /// `x` has the number of states (checked by [`Self::me_count`], which gave `me`).
+    #[inline]
+    pub(crate) fn me_set_continuous_states(
+        &mut self,
+        me: &'static ModelExchangeHooks<T>,
+        x: &[f64],
+    ) -> Res {
+        if !all_finite(x) {
+            return Err(non_finite_state(me, x));
         }
         match (me.set_states)(&mut self.model, x) {
             Ok(()) => {
@@ -66,10 +85,31 @@ impl<T: CoSimModel> Instance<T> {
         }
     }
 
-    pub(crate) fn me_get_derivatives(&mut self, dx: &mut [f64]) -> Res {
-        let me = self.me()?;
+    /// `dx` has the number of states (checked by [`Self::me_count`], which gave `me`).
+    #[inline]
+    pub(crate) fn me_get_derivatives(
+        &mut self,
+        me: &'static ModelExchangeHooks<T>,
+        dx: &mut [f64],
+    ) -> Res {
         self.calculate_if_dirty();
-        if let Err(msg) = (me.derivatives)(&self.model, dx) {
+        match (me.derivatives)(&self.model, dx) {
+            Ok(()) if all_finite(dx) => Ok(Status::Ok),
+            evaluated => self.derivatives_discarded(me, evaluated, dx),
+        }
+    }
+
+    /// The discard of derivatives the model could not evaluate, or that are not finite (the
+    /// error path only).
+    #[cold]
+    #[inline(never)]
+    fn derivatives_discarded(
+        &self,
+        me: &ModelExchangeHooks<T>,
+        evaluated: Result<(), String>,
+        dx: &[f64],
+    ) -> Res {
+        if let Err(msg) = evaluated {
             return self.discard(
                 Func::GetDerivatives,
                 &format!(
@@ -78,24 +118,38 @@ impl<T: CoSimModel> Instance<T> {
                 ),
             );
         }
-        if let Some((k, v)) = dx.iter().enumerate().find(|(_, v)| !v.is_finite()) {
-            return self.discard(
-                Func::GetDerivatives,
-                &format!(
-                    "{} evaluates to {v} at t = {}",
-                    derivative_name(me.states[k]),
-                    self.time
-                ),
-            );
-        }
-        Ok(Status::Ok)
+        let (k, v) = first_non_finite(dx);
+        self.discard(
+            Func::GetDerivatives,
+            &format!(
+                "{} evaluates to {v} at t = {}",
+                derivative_name(me.states[k]),
+                self.time
+            ),
+        )
     }
 
-    /// `z` has the declared number of event indicators (checked by the caller).
-    pub(crate) fn me_get_event_indicators(&mut self, z: &mut [f64]) -> Res {
-        let me = self.me()?;
+    /// `z` has the declared number of event indicators (checked by the caller, which gave
+    /// `me`).
+    #[inline]
+    pub(crate) fn me_get_event_indicators(
+        &mut self,
+        me: &'static ModelExchangeHooks<T>,
+        z: &mut [f64],
+    ) -> Res {
         self.calculate_if_dirty();
-        if let Err(msg) = (me.get_event_indicators)(&self.model, z) {
+        match (me.get_event_indicators)(&self.model, z) {
+            Ok(()) if all_finite(z) => Ok(Status::Ok),
+            evaluated => self.indicators_discarded(evaluated, z),
+        }
+    }
+
+    /// The discard of event indicators the model could not evaluate, or that are not finite
+    /// (the error path only).
+    #[cold]
+    #[inline(never)]
+    fn indicators_discarded(&self, evaluated: Result<(), String>, z: &[f64]) -> Res {
+        if let Err(msg) = evaluated {
             return self.discard(
                 Func::GetEventIndicators,
                 &format!(
@@ -104,13 +158,11 @@ impl<T: CoSimModel> Instance<T> {
                 ),
             );
         }
-        if let Some((k, v)) = z.iter().enumerate().find(|(_, v)| !v.is_finite()) {
-            return self.discard(
-                Func::GetEventIndicators,
-                &format!("event indicator {k} evaluates to {v} at t = {}", self.time),
-            );
-        }
-        Ok(Status::Ok)
+        let (k, v) = first_non_finite(z);
+        self.discard(
+            Func::GetEventIndicators,
+            &format!("event indicator {k} evaluates to {v} at t = {}", self.time),
+        )
     }
 
     /// The event update of fmi2NewDiscreteStates: the unit's, and whether it changed the
@@ -135,21 +187,61 @@ impl<T: CoSimModel> Instance<T> {
         })
     }
 
-    pub(crate) fn me_get_continuous_states(&mut self, x: &mut [f64]) -> Res {
-        let me = self.me()?;
+    /// `x` has the number of states (checked by [`Self::me_count`], which gave `me`).
+    #[inline]
+    pub(crate) fn me_get_continuous_states(
+        &mut self,
+        me: &'static ModelExchangeHooks<T>,
+        x: &mut [f64],
+    ) -> Res {
         (me.get_states)(&self.model, x);
         Ok(Status::Ok)
     }
 
-    pub(crate) fn me_get_nominals(&mut self, x: &mut [f64]) -> Res {
-        let me = self.me()?;
+    /// As [`Self::me_get_continuous_states`].
+    pub(crate) fn me_get_nominals(
+        &mut self,
+        me: &'static ModelExchangeHooks<T>,
+        x: &mut [f64],
+    ) -> Res {
         (me.nominals)(x);
         Ok(Status::Ok)
     }
 
     pub(crate) fn me_mode(&mut self, to: State) -> Res {
         self.me()?;
-        self.state = to;
+        self.set_state(to);
         Ok(Status::Ok)
     }
+}
+
+/// Whether every value is finite: a loop that stops at the first that is not.
+#[inline]
+fn all_finite(values: &[f64]) -> bool {
+    values.iter().all(|v| v.is_finite())
+}
+
+/// The first value that is not finite, with its index (one exists: the caller found it).
+fn first_non_finite(values: &[f64]) -> (usize, f64) {
+    values
+        .iter()
+        .copied()
+        .enumerate()
+        .find(|(_, v)| !v.is_finite())
+        .unwrap_or((0, f64::NAN))
+}
+
+/// The refusal of states that are not all finite (the error path only).
+#[cold]
+#[inline(never)]
+fn non_finite_state<T>(me: &ModelExchangeHooks<T>, x: &[f64]) -> Fail {
+    let (i, v) = first_non_finite(x);
+    format!("x[{i}] ({}) = {v} is not finite", me.states[i]).into()
+}
+
+/// The refusal of `n` values for `states` continuous states (the error path only).
+#[cold]
+#[inline(never)]
+fn state_count_refusal(what: &str, n: usize, states: usize) -> Fail {
+    format!("{what} = {n}, but this FMU has {states} continuous states").into()
 }

@@ -2,15 +2,18 @@
 //! run-time checks need from them.
 //!
 //! A `static` inside a generic function is shared by every instantiation of it, so the cache is
-//! one process-wide map from `TypeId` to an immutable, boxed `Table<M>`. It is written once per
-//! model type and only read afterwards; instances hold a `&'static Table<M>`, valid until the
-//! library is unloaded, when the tables are freed.
+//! one process-wide list of (`TypeId`, immutable boxed `Table<M>`), extended once per model type
+//! and only read afterwards, without a lock (the default state functions of a Model Exchange
+//! unit look their table up on every call); instances hold a `&'static Table<M>`, valid until
+//! the library is unloaded, when the tables are freed.
 
 use crate::access::{Access, pack};
-use crate::model::{Causality, CoSimModel, EnumType, Place, Value, VarType, Variable};
+use crate::model::{
+    Causality, CoSimModel, EnumType, ModelExchangeHooks, Place, Value, VarType, Variable,
+};
 use std::any::{Any, TypeId};
-use std::collections::HashMap;
-use std::sync::{Mutex, OnceLock};
+use std::sync::atomic::{AtomicPtr, Ordering};
+use std::sync::{Mutex, MutexGuard, OnceLock};
 
 /// What the runtime knows about a model type.
 pub struct Table<M: CoSimModel> {
@@ -20,13 +23,49 @@ pub struct Table<M: CoSimModel> {
     pub enum_types: Vec<EnumType>,
     /// One entry per row of `variables`: what the hot get/set checks read.
     pub(crate) access: Vec<Access<M>>,
+    /// [`CoSimModel::model_exchange`], asked once: the hooks every Model Exchange call uses.
+    pub(crate) me: Option<ModelExchangeHooks<M>>,
     /// For a Model Exchange unit, the row of each continuous state, in state-vector order.
     pub(crate) states: Vec<usize>,
+    /// The continuous states as consecutive elements of one declared slice, when they are: the
+    /// default state functions of [`crate::ModelExchange`] then copy them as one block.
+    pub(crate) state_block: Option<StateBlock<M>>,
     /// The FMI 3.0 variables over the rows, or why the rows do not form them.
     pub layout: Result<crate::arrays::Layout, String>,
     guid: OnceLock<String>,
     token: OnceLock<String>,
     identity: OnceLock<String>,
+}
+
+/// Where the continuous states are when they are consecutive elements of one declared slice:
+/// the slice's reader and writer (`None`: the states have none) and the first state's element.
+pub(crate) struct StateBlock<M> {
+    read: fn(&M) -> &[f64],
+    write: Option<fn(&mut M) -> &mut [f64]>,
+    start: usize,
+}
+
+impl<M> StateBlock<M> {
+    /// The block of the state rows `states`, if they are consecutive elements of one slice:
+    /// rows of one declaration (so of one place) with consecutive indices.
+    fn of(variables: &[Variable<M>], states: &[usize]) -> Option<Self> {
+        let first = variables.get(*states.first()?)?;
+        let Place::Reals { read, write } = first.place else {
+            return None;
+        };
+        let consecutive = states.iter().enumerate().all(|(k, &row)| {
+            variables.get(row).is_some_and(|v| {
+                v.family == first.family
+                    && v.index == first.index + k
+                    && matches!(v.place, Place::Reals { .. })
+            })
+        });
+        consecutive.then_some(Self {
+            read,
+            write,
+            start: first.index,
+        })
+    }
 }
 
 impl<M: CoSimModel> Table<M> {
@@ -38,6 +77,25 @@ impl<M: CoSimModel> Table<M> {
     #[inline]
     pub(crate) fn access(&self, vr: usize) -> Option<&Access<M>> {
         self.access.get(vr)
+    }
+
+    /// FMI 3.0: the first row of the variables `vrs` when their elements are consecutive rows,
+    /// `n_values` in all (a scalar, an array, or several variables one after another): the
+    /// call is then one on the rows `first..first + n_values`. `None` for every other call (an
+    /// unknown reference, an element of an array, `time`, an event indicator, a wrong count),
+    /// which [`crate::arrays::Layout::expand`] then takes and words.
+    #[inline]
+    pub(crate) fn run3(&self, vrs: &[u32], n_values: usize) -> Option<u32> {
+        let &first = vrs.first()?;
+        let mut next = first as usize;
+        for &vr in vrs {
+            let n = self.access.get(vr as usize)?.elements as usize;
+            if n == 0 || vr as usize != next {
+                return None;
+            }
+            next += n;
+        }
+        (next - first as usize == n_values).then_some(first)
     }
 
     /// The GUID the model description carries (computed on first use, outside any lock, so the
@@ -75,6 +133,59 @@ impl<M: CoSimModel> Table<M> {
 }
 
 impl<M: CoSimModel> Table<M> {
+    /// The current continuous states into `x` (as many as both have): the default of
+    /// [`crate::ModelExchange::continuous_states`], the values of the state rows.
+    #[inline]
+    pub(crate) fn continuous_states(&self, model: &M, x: &mut [f64]) {
+        let n = x.len().min(self.states.len());
+        if let Some(b) = &self.state_block
+            && let Some(block) = (b.read)(model).get(b.start..b.start + n)
+        {
+            x[..n].copy_from_slice(block);
+            return;
+        }
+        for (x, &row) in x.iter_mut().zip(&self.states) {
+            *x = self.variables.get(row).map_or(f64::NAN, |v| v.real(model));
+        }
+    }
+
+    /// Stores new continuous states (as many as both have) through the writers of the state
+    /// rows: the default of [`crate::ModelExchange::set_continuous_states`]. `Err` when a state
+    /// row has no writer.
+    #[inline]
+    pub(crate) fn set_continuous_states(&self, model: &mut M, x: &[f64]) -> Result<(), String> {
+        let n = x.len().min(self.states.len());
+        if let Some(StateBlock {
+            write: Some(write),
+            start,
+            ..
+        }) = self.state_block
+            && let Some(block) = write(model).get_mut(start..start + n)
+        {
+            block.copy_from_slice(&x[..n]);
+            return Ok(());
+        }
+        self.store_states(model, x)
+    }
+
+    /// [`Self::set_continuous_states`] row by row (out of line: states that are not one block,
+    /// or a refusal).
+    #[inline(never)]
+    fn store_states(&self, model: &mut M, x: &[f64]) -> Result<(), String> {
+        let rows = || self.states.iter().map(|&row| &self.variables[row]);
+        if let Some(fixed) = rows().find(|v| !v.writable()) {
+            return Err(format!(
+                "the state {} is declared without a writer, so the unit must implement \
+                 set_continuous_states",
+                fixed.name
+            ));
+        }
+        for (&x, var) in x.iter().zip(rows()) {
+            var.store(model, &Value::Real(x));
+        }
+        Ok(())
+    }
+
     /// Whether `v` is a value the row `var` (value reference `vr`) accepts: of its type,
     /// finite, within its range, an item of its enumeration. The one check of every value set,
     /// whoever sets it; the refusal names the variable and what it allows.
@@ -209,16 +320,40 @@ fn short(x: f64) -> String {
     }
 }
 
-/// Every table built in this process (one per model type), owned here until the library is
-/// unloaded. Nothing in it allocates until the first table is built.
-static REGISTRY: Mutex<Option<HashMap<TypeId, Box<dyn Any + Send + Sync>>>> = Mutex::new(None);
+/// One table of the registry: a node of a list that only grows while the library is loaded.
+struct Entry {
+    id: TypeId,
+    table: Box<dyn Any + Send + Sync>,
+    next: *const Entry,
+}
 
-fn with_registry<R>(f: impl FnOnce(&mut HashMap<TypeId, Box<dyn Any + Send + Sync>>) -> R) -> R {
-    let mut guard = match REGISTRY.lock() {
+/// The list of every table built in this process (one per model type), newest first, owned
+/// here until the library is unloaded: read without a lock (an entry is complete before it is
+/// published, and never changes), extended under [`EXTENDING`].
+static HEAD: AtomicPtr<Entry> = AtomicPtr::new(std::ptr::null_mut());
+static EXTENDING: Mutex<()> = Mutex::new(());
+
+fn extending() -> MutexGuard<'static, ()> {
+    match EXTENDING.lock() {
         Ok(g) => g,
         Err(poisoned) => poisoned.into_inner(),
-    };
-    f(guard.get_or_insert_with(HashMap::new))
+    }
+}
+
+/// The table registered for `id`, as the address of its box: a walk of the list (a unit's
+/// library holds one or two tables), no lock.
+#[inline]
+fn find(id: TypeId) -> Option<*const ()> {
+    let mut p = HEAD.load(Ordering::Acquire);
+    // SAFETY: every pointer in the list came from Box::into_raw and is freed only by
+    // `release_tables`, when no code of the library runs any more.
+    while let Some(entry) = unsafe { p.as_ref() } {
+        if entry.id == id {
+            return Some((&*entry.table as *const (dyn Any + Send + Sync)).cast::<()>());
+        }
+        p = entry.next.cast_mut();
+    }
+    None
 }
 
 /// Frees every table when the library is unloaded (dlclose) or the process ends, so a master
@@ -231,57 +366,82 @@ static RELEASE_TABLES: extern "C" fn() = release_tables;
 
 #[cfg(target_os = "linux")]
 extern "C" fn release_tables() {
-    let taken = match REGISTRY.lock() {
-        Ok(mut g) => g.take(),
-        Err(poisoned) => poisoned.into_inner().take(),
-    };
-    drop(taken);
+    let _guard = extending();
+    let mut p = HEAD.swap(std::ptr::null_mut(), Ordering::AcqRel);
+    while !p.is_null() {
+        // SAFETY: from Box::into_raw in `build`, unlinked above, freed once.
+        let entry = unsafe { Box::from_raw(p) };
+        p = entry.next.cast_mut();
+    }
 }
 
-/// The table of `M`, built on first use.
+/// The table of `M`, built on first use: after that, a walk of a list of one or two entries.
+#[inline]
 pub fn table<M: CoSimModel>() -> &'static Table<M> {
-    let id = TypeId::of::<M>();
-    let found = with_registry(|map| map.get(&id).map(|e| &**e as *const (dyn Any + Send + Sync)));
-    let entry = match found {
-        Some(e) => e,
-        None => {
-            // Built without the lock held: `M::variables()` is the unit's code. Two threads may
-            // race to build; the first insert wins and the other copy is dropped.
-            let variables = crate::rows::all_rows::<M>();
-            let access = pack(&variables);
-            let enum_types = crate::rows::bound_enum_types(M::enum_types(), &variables);
-            let states = M::model_exchange()
-                .map(|me| {
-                    let row = |name: &&str| variables.iter().position(|v| v.name == *name);
-                    me.states
-                        .iter()
-                        .map(|s| row(s).unwrap_or(usize::MAX))
-                        .collect()
-                })
-                .unwrap_or_default();
-            let indicators = M::model_exchange()
-                .map(|me| (me.event_indicator_names)())
-                .unwrap_or_default();
-            let layout = crate::arrays::Layout::new(&variables, &indicators);
-            let built: Box<dyn Any + Send + Sync> = Box::new(Table::<M> {
-                layout,
-                variables,
-                access,
-                states,
-                enum_types,
-                guid: OnceLock::new(),
-                token: OnceLock::new(),
-                identity: OnceLock::new(),
-            });
-            with_registry(|map| &**map.entry(id).or_insert(built) as *const (dyn Any + Send + Sync))
-        }
-    };
-    // SAFETY: the entry is boxed, never replaced or removed while the library is loaded (entries
-    // are only inserted), so its address stays valid until `release_tables` runs at unload, after
-    // which no code of this library, and so no holder of this reference, runs any more.
-    let entry: &'static (dyn Any + Send + Sync) = unsafe { &*entry };
-    match entry.downcast_ref::<Table<M>>() {
-        Some(t) => t,
-        None => unreachable!("the registry entry of a TypeId holds that type"),
+    match find(TypeId::of::<M>()) {
+        // SAFETY: the entry of `M`'s TypeId holds a Table<M>, boxed and kept until the library
+        // is unloaded (see `find`), after which no holder of this reference runs any more.
+        Some(table) => unsafe { &*table.cast::<Table<M>>() },
+        None => build::<M>(),
     }
+}
+
+/// Builds the table of `M` and registers it (the first of two racing builds wins).
+#[cold]
+#[inline(never)]
+fn build<M: CoSimModel>() -> &'static Table<M> {
+    // Built without the lock held: `M::variables()` is the unit's code.
+    let variables = crate::rows::all_rows::<M>();
+    let mut access = pack(&variables);
+    let enum_types = crate::rows::bound_enum_types(M::enum_types(), &variables);
+    let me = M::model_exchange();
+    let states: Vec<usize> = me
+        .map(|me| {
+            let row = |name: &&str| variables.iter().position(|v| v.name == *name);
+            me.states
+                .iter()
+                .map(|s| row(s).unwrap_or(usize::MAX))
+                .collect()
+        })
+        .unwrap_or_default();
+    let indicators = me
+        .map(|me| (me.event_indicator_names)())
+        .unwrap_or_default();
+    let layout = crate::arrays::Layout::new(&variables, &indicators);
+    if let Ok(layout) = &layout {
+        for v in &layout.vars {
+            if let crate::arrays::Source::Rows { first } = v.source {
+                access[first].elements = u32::try_from(v.count()).unwrap_or(0);
+            }
+        }
+    }
+    let state_block = StateBlock::of(&variables, &states);
+    let built: Box<dyn Any + Send + Sync> = Box::new(Table::<M> {
+        layout,
+        variables,
+        access,
+        me,
+        states,
+        state_block,
+        enum_types,
+        guid: OnceLock::new(),
+        token: OnceLock::new(),
+        identity: OnceLock::new(),
+    });
+    let id = TypeId::of::<M>();
+    let guard = extending();
+    if find(id).is_none() {
+        let entry = Box::into_raw(Box::new(Entry {
+            id,
+            table: built,
+            next: HEAD.load(Ordering::Relaxed),
+        }));
+        HEAD.store(entry, Ordering::Release);
+        drop(guard);
+        return table::<M>();
+    }
+    drop(guard);
+    // Another thread registered its copy first: this one is dropped.
+    drop(built);
+    table::<M>()
 }

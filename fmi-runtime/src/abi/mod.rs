@@ -12,7 +12,7 @@
 
 pub(crate) mod calls;
 
-use crate::instance::{Fail, Instance, MAGIC, Res};
+use crate::instance::{Fail, Instance, Res, magic};
 use crate::model::CoSimModel;
 use crate::state::{Func, Version};
 use crate::status::Status;
@@ -40,6 +40,35 @@ pub(crate) fn check_transfer<Y>(vr: *const u32, values: *const Y, n: usize) -> R
     }
     check_array(vr, n, "vr")?;
     check_array(values, n, "value")
+}
+
+/// [`check_transfer`] for FMI 3.0's get and set: `nvr` references, `n_values` values (an array
+/// counts its elements). Both pointers set and both counts possible is four compares; anything
+/// else is decided, and worded, by the checks one by one.
+#[inline]
+pub(crate) fn check_transfer3<Y>(
+    vr: *const u32,
+    values: *const Y,
+    nvr: usize,
+    n_values: usize,
+) -> Result<(), String> {
+    let limit = isize::MAX as usize / size_of::<u32>().max(size_of::<Y>());
+    if !vr.is_null() && !values.is_null() && nvr <= limit && n_values <= limit {
+        return Ok(());
+    }
+    check_transfer3_slow(vr, values, nvr, n_values)
+}
+
+#[cold]
+#[inline(never)]
+fn check_transfer3_slow<Y>(
+    vr: *const u32,
+    values: *const Y,
+    nvr: usize,
+    n_values: usize,
+) -> Result<(), String> {
+    check_transfer(vr, values, nvr)?;
+    check_array(values, n_values, "values")
 }
 
 /// `n` elements at `p`, checked by [`check_array`].
@@ -133,11 +162,31 @@ pub(crate) unsafe fn instance<'a, T: CoSimModel>(c: *mut c_void) -> Option<&'a m
     if c.is_null() {
         return None;
     }
+    // SAFETY: forwarded from the caller.
+    match unsafe { instance_of::<T>(c, Version::Fmi2) } {
+        Some(inst) => Some(inst),
+        // SAFETY: as above.
+        None => unsafe { instance_of::<T>(c, Version::Fmi3) },
+    }
+}
+
+/// The instance behind `c`, if `c` is a live instance made through `version`.
+///
+/// # Safety
+/// See [`instance`].
+#[inline]
+unsafe fn instance_of<'a, T: CoSimModel>(
+    c: *mut c_void,
+    version: Version,
+) -> Option<&'a mut Instance<T>> {
+    if c.is_null() {
+        return None;
+    }
     let p = c as *mut Instance<T>;
     // SAFETY: `Instance` is repr(C) with the u64 magic first; the pointer came from a
     // Box<Instance<T>>, so it is aligned and the field readable.
-    let magic = unsafe { std::ptr::addr_of!((*p).magic).read() };
-    if magic != MAGIC {
+    let mark = unsafe { std::ptr::addr_of!((*p).magic).read() };
+    if mark != magic(version) {
         return None;
     }
     // SAFETY: a live instance (magic intact), exclusively ours for the duration of the call.
@@ -169,17 +218,21 @@ pub(crate) unsafe fn with<T: CoSimModel>(
     body: impl FnOnce(&mut Instance<T>) -> Res,
 ) -> Status {
     // SAFETY: forwarded from the caller.
-    let Some(inst) = (unsafe { instance::<T>(c) }) else {
-        return Status::Error;
+    let Some(inst) = (unsafe { instance_of::<T>(c, version) }) else {
+        // SAFETY: as above.
+        return unsafe { not_of_version::<T>(c, func, version) };
     };
-    if inst.version != version {
-        return other_version(inst, func, version);
-    }
     // The outcome leaves the closure as a status (a refusal is reported inside): no wider
     // result crosses the unwinding boundary on the hot path.
     let outcome = catch_unwind(AssertUnwindSafe(|| {
-        inst.trace(func, args);
-        match inst.check_state(func).and_then(|()| body(inst)) {
+        // The usual call (allowed, logCalls off) tests one bit; any other is traced and its
+        // state checked (and refused there) out of line.
+        let entered = if inst.opens(func) {
+            Ok(())
+        } else {
+            enter(inst, func, args)
+        };
+        match entered.and_then(|()| body(inst)) {
             Ok(status) => status,
             Err(fail) => refused(inst, func, fail),
         }
@@ -187,9 +240,36 @@ pub(crate) unsafe fn with<T: CoSimModel>(
     outcome.unwrap_or_else(|payload| panicked(inst, func, payload))
 }
 
-/// A call through the other version's functions: refused, the instance unchanged.
+/// The entry of a call [`Instance::opens`] does not let straight through: traced when logCalls
+/// is on, then its state checked.
 #[cold]
 #[inline(never)]
+fn enter<T: CoSimModel>(
+    inst: &mut Instance<T>,
+    func: Func,
+    args: impl FnOnce() -> String,
+) -> Result<(), Fail> {
+    inst.trace(func, args);
+    inst.check_state(func)
+}
+
+/// A call on a handle that is not an instance made through `version`: NULL or no instance at
+/// all (fmiError, nothing to report it to), or an instance of the other version, which is
+/// told.
+///
+/// # Safety
+/// See [`instance`].
+#[cold]
+#[inline(never)]
+unsafe fn not_of_version<T: CoSimModel>(c: *mut c_void, func: Func, version: Version) -> Status {
+    // SAFETY: forwarded from the caller.
+    match unsafe { instance::<T>(c) } {
+        Some(inst) => other_version(inst, func, version),
+        None => Status::Error,
+    }
+}
+
+/// A call through the other version's functions: refused, the instance unchanged.
 fn other_version<T: CoSimModel>(inst: &Instance<T>, func: Func, version: Version) -> Status {
     let msg = format!(
         "{}: the instance was made through the other FMI version's functions ({})",
@@ -239,5 +319,5 @@ fn panicked<T: CoSimModel>(
 
 #[inline]
 pub(crate) fn ok(r: Result<(), String>) -> Res {
-    r.map(|()| Status::Ok).map_err(Fail::Error)
+    r.map(|()| Status::Ok).map_err(Fail::from)
 }
