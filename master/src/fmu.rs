@@ -173,13 +173,32 @@ impl Fmu {
         options: &InstanceOptions,
         substeps: u32,
     ) -> Result<Instance> {
-        let nx = crate::me::state_count(self)?;
-        let nz = crate::me::event_indicator_count(self);
+        let nx = self.continuous_state_count()?;
+        let nz = self.event_indicator_count();
         self.instantiate_as(
             instance_name,
             options,
             Some(crate::me::Integrator::new(nx, nz, substeps)),
         )
+    }
+
+    /// The number of continuous states (its `ModelStructure/Derivatives`), or why the unit
+    /// cannot be integrated here.
+    pub(crate) fn continuous_state_count(&self) -> Result<usize> {
+        let md = self.model_description();
+        if md.model_exchange.is_none() {
+            return Err(Error::NotModelExchange {
+                path: self.source().to_owned(),
+                unit: self.model_identifier().to_owned(),
+            });
+        }
+        Ok(md.model_structure.derivatives.len())
+    }
+
+    /// The number of event indicators (`numberOfEventIndicators`, 0 when absent).
+    fn event_indicator_count(&self) -> usize {
+        let n = self.model_description().number_of_event_indicators;
+        n.map_or(0, |n| n as usize)
     }
 
     fn instantiate_as(
@@ -356,9 +375,9 @@ pub struct Instance {
     /// before each call, without locking the sink.
     logged: Arc<AtomicU64>,
     /// A Model Exchange instance's integrator (taken out while it steps).
-    pub(crate) me: Option<Box<crate::me::Integrator>>,
+    me: Option<Box<crate::me::Integrator>>,
     /// The unit asked to end the simulation: where, and whether its last step completed.
-    pub(crate) ended: Option<(f64, bool)>,
+    ended: Option<(f64, bool)>,
 }
 
 impl std::fmt::Debug for Instance {
@@ -402,7 +421,7 @@ impl Instance {
     /// messages. Inlined into each wrapper: the call itself is a few instructions; refusing it
     /// and wording an error are out of line.
     #[inline]
-    pub(crate) fn call<T>(
+    fn call<T>(
         &mut self,
         function: &'static str,
         run: impl FnOnce(&mut Component) -> (Status, T),
@@ -464,7 +483,7 @@ impl Instance {
     }
 
     #[inline]
-    pub(crate) fn status_only(
+    fn status_only(
         &mut self,
         function: &'static str,
         run: impl FnOnce(&mut Component) -> Status,
@@ -509,8 +528,10 @@ impl Instance {
             c.exit_initialization_mode()
         })?;
         self.phase = Phase::StepComplete;
-        if self.me.is_some() {
-            crate::me::enter_continuous_time_mode(self)?;
+        if let Some(mut rk) = self.me.take() {
+            let result = rk.after_initialization(self);
+            self.me = Some(rk);
+            result?;
         }
         Ok(())
     }
@@ -519,8 +540,10 @@ impl Instance {
     /// may be ending the simulation (FMI 2.0 section 4.2.3): [`Instance::step_refused`] tells.
     #[inline]
     pub fn do_step(&mut self, current_time: f64, step: f64) -> Result<()> {
-        if self.me.is_some() {
-            return crate::me::step(self, current_time, step);
+        if let Some(mut rk) = self.me.take() {
+            let result = rk.step(self, current_time, step);
+            self.me = Some(rk);
+            return result;
         }
         self.status_only("fmi2DoStep", |c| c.do_step(current_time, step, true))
     }
@@ -848,6 +871,71 @@ impl Drop for Instance {
                 component.free();
             }
             _ => component.free(),
+        }
+    }
+}
+
+/// The Model Exchange calls of [`crate::me`]'s integrator, through the FMI 2.0 functions.
+impl crate::me::Unit for Instance {
+    #[inline]
+    fn set_time(&mut self, time: f64) -> Result<()> {
+        self.status_only("fmi2SetTime", |c| c.set_time(time))
+    }
+
+    #[inline]
+    fn set_continuous_states(&mut self, x: &[f64]) -> Result<()> {
+        self.status_only("fmi2SetContinuousStates", |c| c.set_continuous_states(x))
+    }
+
+    #[inline]
+    fn get_derivatives(&mut self, dx: &mut [f64]) -> Result<()> {
+        self.status_only("fmi2GetDerivatives", |c| c.get_derivatives(dx))
+    }
+
+    fn get_event_indicators(&mut self, z: &mut [f64]) -> Result<()> {
+        self.status_only("fmi2GetEventIndicators", |c| c.get_event_indicators(z))
+    }
+
+    fn get_continuous_states(&mut self, x: &mut [f64]) -> Result<()> {
+        self.status_only("fmi2GetContinuousStates", |c| c.get_continuous_states(x))
+    }
+
+    fn enter_event_mode(&mut self) -> Result<()> {
+        self.status_only("fmi2EnterEventMode", |c| c.enter_event_mode())
+    }
+
+    fn update_discrete_states(&mut self) -> Result<crate::me::EventUpdate> {
+        let info = self.call("fmi2NewDiscreteStates", |c| c.new_discrete_states())?;
+        Ok(crate::me::EventUpdate {
+            new_discrete_states_needed: info.new_discrete_states_needed != 0,
+            terminate_simulation: info.terminate_simulation != 0,
+            next_event_time: (info.next_event_time_defined != 0).then_some(info.next_event_time),
+        })
+    }
+
+    fn enter_continuous_time_mode(&mut self) -> Result<()> {
+        self.status_only("fmi2EnterContinuousTimeMode", |c| {
+            c.enter_continuous_time_mode()
+        })
+    }
+
+    fn completed_integrator_step(&mut self) -> Result<(bool, bool)> {
+        self.call("fmi2CompletedIntegratorStep", |c| {
+            let (status, enter, stop) = c.completed_integrator_step(true);
+            (status, (enter, stop))
+        })
+    }
+
+    fn ended_at(&mut self, time: f64) {
+        self.ended = Some((time, true));
+    }
+
+    fn unsettled(&self, when: String, iterations: u32) -> Error {
+        Error::EventIterationUnsettled {
+            unit: self.fmu.model_identifier().to_owned(),
+            instance: self.name.clone(),
+            when,
+            iterations,
         }
     }
 }

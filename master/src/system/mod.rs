@@ -174,7 +174,7 @@ impl System {
     /// ([`crate::me`]). The unit must declare `<ModelExchange>`.
     pub fn use_model_exchange(&mut self, name: &str, substeps: u32) -> Result<()> {
         let index = self.instance_index(name)?;
-        crate::me::state_count(&self.elements[index].1)?;
+        self.elements[index].1.continuous_state_count()?;
         self.model_exchange.retain(|(n, _)| n != name);
         self.model_exchange.push((name.to_owned(), substeps));
         Ok(())
