@@ -92,7 +92,12 @@ fn configured<M: CoSimModel>(fmus: &FmuSet, bindings: &[(String, String)]) -> Re
     let prefix = format!("{instance}.");
     let fmu = fmus.get(instance)?;
     let info = fmu.info();
-    if info.guid != fmi_runtime::table::table::<M>().guid() {
+    let table = fmi_runtime::table::table::<M>();
+    let this_build = match info.version {
+        fmi_master::FmiVersion::Fmi2 => table.guid(),
+        fmi_master::FmiVersion::Fmi3 => table.instantiation_token(),
+    };
+    if info.guid != this_build {
         return Err(anyhow!(
             "{}: the loaded {instance} is not this build's (its GUID differs)",
             fmu.source().display()
@@ -114,6 +119,11 @@ fn configured<M: CoSimModel>(fmus: &FmuSet, bindings: &[(String, String)]) -> Re
             Ok(Text::Integer(n)) => Value::Integer(n),
             Ok(Text::Boolean(b)) => Value::Boolean(b),
             Ok(Text::String(s)) => Value::String(s),
+            Ok(other) => {
+                return Err(anyhow!(
+                    "{target} = {text}: {other} is of an FMI 3.0 type no unit of this project has"
+                ));
+            }
             Err(why) => return Err(anyhow!("{target} = {text}: {why}")),
         };
         session

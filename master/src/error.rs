@@ -90,14 +90,27 @@ pub enum Error {
         path: PathBuf,
         source: libloading::Error,
     },
-    #[error("{unit}: {path} does not export `{symbol}`, required by FMI 2.0 co-simulation")]
+    #[error(
+        "{unit}: {path} does not export `{symbol}`, required by {}",
+        if symbol.starts_with("fmi3") { "FMI 3.0 (this master calls it)" } else { "FMI 2.0 co-simulation" }
+    )]
     MissingSymbol {
         unit: String,
         path: PathBuf,
         symbol: &'static str,
     },
-    #[error("{unit}: fmi2GetVersion answered `{version}`, not 2.0")]
-    WrongVersion { unit: String, version: String },
+    #[error("{unit}: {function} answered `{version}`, not {expected}")]
+    WrongVersion {
+        unit: String,
+        function: &'static str,
+        version: String,
+        expected: &'static str,
+    },
+    #[error("{unit}: {function} does not exist in the unit's FMI version")]
+    NotInVersion {
+        unit: String,
+        function: &'static str,
+    },
     #[error(
         "{unit}: fmi2Instantiate of `{instance}` returned NULL{}",
         Messages(messages)
@@ -108,7 +121,8 @@ pub enum Error {
         messages: Vec<LogMessage>,
     },
     #[error(
-        "{unit} ({instance}): {function} returned {status}{}",
+        "{unit} ({instance}): {function} returned {}{}",
+        status.named(if function.starts_with("fmi3") { 3 } else { 2 }),
         Messages(messages)
     )]
     Call {

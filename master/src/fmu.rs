@@ -1,27 +1,31 @@
-//! A loaded unit ([`Fmu`]: its files, description and library) and a safe instance of it
-//! ([`Instance`]): every status worse than fmi2Warning becomes an [`Error::Call`] naming the
-//! function, the status and what the unit logged; a warning is logged and the call counts as done.
+//! A loaded unit ([`Fmu`]: its files, description and library, FMI 2.0 or FMI 3.0) and a safe
+//! instance of it ([`Instance`]): every status worse than a warning becomes an [`Error::Call`]
+//! naming the function (as the unit's version names it), the status and what the unit logged;
+//! a warning is logged and the call counts as done.
 
+use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{Arc, Mutex};
 
 use crate::archive::{Limits, Unpacked};
-use crate::binding::{Component, InstantiateArgs, Library, RawState};
-use crate::describe::{UnitInfo, VariableType};
+use crate::binding::{self, Component, InstantiateArgs, Library, RawState};
+use crate::describe::{FmiVersion, IntType, UnitInfo, VariableType};
 use crate::error::{Error, Result};
+use crate::function::{self as f, Function};
 use crate::log::{LogMessage, LogSink};
+use crate::read::Description;
 use crate::record::EndRequest;
 use crate::status::{Status, StatusKind, ValueReference};
+pub use crate::value::{Value, parse_value};
 
 /// How many earlier messages an error carries when the unit logged nothing during the failing
 /// call itself (an earlier warning often explains a later error).
 const CONTEXT_MESSAGES: usize = 10;
 
 struct Loaded {
-    info: UnitInfo,
-    description: model_description::ModelDescription,
-    library: Arc<Library>,
+    description: Description,
+    library: Library,
     // Declared last: the files (resources) outlive the library and every instance.
     files: Unpacked,
     /// The unpacked archive `files` lie in, when the unit came out of one (an `.ssp`): it lives
@@ -30,18 +34,30 @@ struct Loaded {
 }
 
 /// A unit loaded from an `.fmu` file (or an unpacked folder): description read, binary loaded
-/// with every FMI 2.0 co-simulation function resolved. Cheap to clone.
+/// with every function the master calls resolved (FMI 2.0: every co-simulation function;
+/// FMI 3.0: those of its declared interfaces). Cheap to clone.
 #[derive(Clone)]
 pub struct Fmu {
     loaded: Arc<Loaded>,
+    /// The view of the description, with the array sizes of the structural parameters it is
+    /// configured with ([`Fmu::configured`]).
+    info: Arc<UnitInfo>,
 }
 
 impl std::fmt::Debug for Fmu {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("Fmu")
-            .field("model_identifier", &self.loaded.info.model_identifier)
+            .field("model_identifier", &self.info.model_identifier)
             .field("source", &self.loaded.files.source())
             .finish()
+    }
+}
+
+/// The folder of the binaries of `version` for this platform.
+fn platform(version: FmiVersion) -> &'static str {
+    match version {
+        FmiVersion::Fmi2 => "linux64",
+        FmiVersion::Fmi3 => "x86_64-linux",
     }
 }
 
@@ -92,11 +108,11 @@ impl Fmu {
                 });
             }
         };
-        let (info, description) = crate::describe::from_bytes(&xml, path)?;
+        let (info, description) = crate::read::from_bytes(&xml, path)?;
         let binary = files
             .root()
             .join("binaries")
-            .join("linux64")
+            .join(platform(info.version))
             .join(format!("{}.so", info.model_identifier));
         if !binary.is_file() {
             return Err(Error::MissingBinary {
@@ -104,38 +120,121 @@ impl Fmu {
                 path: binary,
             });
         }
-        let library = Library::load(&binary, &info.model_identifier)?;
+        let unit = info.model_identifier.as_str();
+        let (library, function, expected) = match info.version {
+            FmiVersion::Fmi2 => (
+                Library::Fmi2(Arc::new(binding::fmi2::Library::load(&binary, unit)?)),
+                "fmi2GetVersion",
+                "2.0",
+            ),
+            FmiVersion::Fmi3 => (
+                Library::Fmi3(Arc::new(binding::fmi3::Library::load(
+                    &binary,
+                    unit,
+                    info.co_simulation,
+                    info.model_exchange,
+                )?)),
+                "fmi3GetVersion",
+                "3.x",
+            ),
+        };
         let version = library.version();
-        if version != "2.0" {
+        let fits = match info.version {
+            FmiVersion::Fmi2 => version == "2.0",
+            FmiVersion::Fmi3 => version.starts_with("3."),
+        };
+        if !fits {
             return Err(Error::WrongVersion {
-                unit: info.model_identifier.clone(),
+                unit: unit.to_owned(),
+                function,
                 version,
+                expected,
             });
         }
         Ok(Self {
             loaded: Arc::new(Loaded {
-                info,
                 description,
-                library: Arc::new(library),
+                library,
                 files,
                 _container: container,
             }),
+            info: Arc::new(info),
+        })
+    }
+
+    /// The unit with its structural parameters of `values` (`(name, value)`) set: the same
+    /// files and binary, its arrays sized as those values give (FMI 3.0; the run sets them in
+    /// Configuration Mode, [`Instance::configure`]). An error names a variable that is not a
+    /// UInt64 structural parameter or a description the values make invalid.
+    pub fn configured(&self, values: &[(String, u64)]) -> Result<Fmu> {
+        let Description::Fmi3(md) = &self.loaded.description else {
+            return Err(Error::BadValue {
+                unit: self.model_identifier().to_owned(),
+                name: values.first().map(|(n, _)| n.clone()).unwrap_or_default(),
+                value: values
+                    .first()
+                    .map(|(_, v)| v.to_string())
+                    .unwrap_or_default(),
+                reason: "FMI 2.0 has no structural parameters".into(),
+            });
+        };
+        let mut by_reference = Vec::new();
+        for (name, value) in values {
+            let variable = md
+                .model_variables
+                .iter()
+                .find(|v| v.name == *name)
+                .filter(|v| v.causality == model_description::fmi3::Causality::StructuralParameter)
+                .ok_or_else(|| Error::BadValue {
+                    unit: self.model_identifier().to_owned(),
+                    name: name.clone(),
+                    value: value.to_string(),
+                    reason: "not a structural parameter".into(),
+                })?;
+            by_reference.push((variable.value_reference, *value));
+        }
+        let info = crate::describe3::unit_info(md, self.source(), &by_reference)?;
+        Ok(Fmu {
+            loaded: self.loaded.clone(),
+            info: Arc::new(info),
         })
     }
 
     /// What the description declares.
     pub fn info(&self) -> &UnitInfo {
-        &self.loaded.info
+        &self.info
     }
 
-    /// The full model description.
+    /// The FMI version of the unit.
+    pub fn version(&self) -> FmiVersion {
+        self.info.version
+    }
+
+    /// The full FMI 2.0 model description.
+    ///
+    /// # Panics
+    /// For an FMI 3.0 unit, whose description is [`Fmu::model_description3`].
     pub fn model_description(&self) -> &model_description::ModelDescription {
-        &self.loaded.description
+        match &self.loaded.description {
+            Description::Fmi2(md) => md,
+            Description::Fmi3(_) => panic!(
+                "{} is an FMI 3.0 unit: its description is Fmu::model_description3",
+                self.model_identifier()
+            ),
+        }
     }
 
-    /// The co-simulation model identifier.
+    /// The full FMI 3.0 model description; `None` for an FMI 2.0 unit.
+    pub fn model_description3(&self) -> Option<&model_description::fmi3::ModelDescription> {
+        match &self.loaded.description {
+            Description::Fmi2(_) => None,
+            Description::Fmi3(md) => Some(md),
+        }
+    }
+
+    /// The model identifier (the binary's name).
     pub fn model_identifier(&self) -> &str {
-        &self.loaded.info.model_identifier
+        &self.info.model_identifier
     }
 
     /// The `.fmu` file (or folder) this was loaded from.
@@ -148,9 +247,13 @@ impl Fmu {
         self.loaded.files.root()
     }
 
-    /// `fmi2GetTypesPlatform` of the binary.
+    /// `fmi2GetTypesPlatform` of the binary ("default"); FMI 3.0, which has no such
+    /// function, names its platform by the binary's folder: `x86_64-linux`.
     pub fn types_platform(&self) -> String {
-        self.loaded.library.types_platform()
+        self.loaded
+            .library
+            .types_platform()
+            .unwrap_or_else(|| platform(FmiVersion::Fmi3).to_owned())
     }
 
     /// The `file:///...` URI of the unit's resources folder, percent-encoded.
@@ -158,15 +261,32 @@ impl Fmu {
         file_uri(&self.loaded.files.resources())
     }
 
-    /// Instantiates the unit as `instance_name` (`fmi2Instantiate`, co-simulation, not visible).
+    /// FMI 3.0's `resourcePath`: the resources folder with a trailing `/`, `None` when the
+    /// unit has none.
+    pub fn resource_path(&self) -> Option<String> {
+        let folder = self.loaded.files.resources();
+        folder
+            .is_dir()
+            .then(|| format!("{}/", folder.display().to_string().trim_end_matches('/')))
+    }
+
+    /// Instantiates the unit as `instance_name` for co-simulation (`fmi2Instantiate` with
+    /// fmi2CoSimulation, `fmi3InstantiateCoSimulation`; not visible).
     pub fn instantiate(&self, instance_name: &str, options: &InstanceOptions) -> Result<Instance> {
+        if !self.info.co_simulation {
+            return Err(Error::NotCoSimulation {
+                path: self.source().to_owned(),
+                unit: self.model_identifier().to_owned(),
+            });
+        }
         self.instantiate_as(instance_name, options, None)
     }
 
-    /// Instantiates the unit for Model Exchange (`fmi2ModelExchange`): the instance steps by
-    /// integrating the unit's states with `substeps` classic RK4 steps per [`Instance::do_step`],
-    /// its inputs held over the step ([`crate::me`]). An error when the unit has no
-    /// `<ModelExchange>` or its binary lacks the functions.
+    /// Instantiates the unit for Model Exchange (`fmi2ModelExchange`,
+    /// `fmi3InstantiateModelExchange`): the instance steps by integrating the unit's states
+    /// with `substeps` classic RK4 steps per [`Instance::do_step`], its inputs held over the
+    /// step ([`crate::me`]). An error when the unit has no `<ModelExchange>` or its binary
+    /// lacks the functions.
     pub fn instantiate_model_exchange(
         &self,
         instance_name: &str,
@@ -182,23 +302,21 @@ impl Fmu {
         )
     }
 
-    /// The number of continuous states (its `ModelStructure/Derivatives`), or why the unit
-    /// cannot be integrated here.
+    /// The number of continuous states (its `ModelStructure/Derivatives`, elements counted),
+    /// or why the unit cannot be integrated here.
     pub(crate) fn continuous_state_count(&self) -> Result<usize> {
-        let md = self.model_description();
-        if md.model_exchange.is_none() {
+        if !self.info.model_exchange {
             return Err(Error::NotModelExchange {
                 path: self.source().to_owned(),
                 unit: self.model_identifier().to_owned(),
             });
         }
-        Ok(md.model_structure.derivatives.len())
+        Ok(self.info.continuous_states)
     }
 
-    /// The number of event indicators (`numberOfEventIndicators`, 0 when absent).
+    /// The number of event indicators (FMI 2.0's `numberOfEventIndicators`, 0 when absent).
     fn event_indicator_count(&self) -> usize {
-        let n = self.model_description().number_of_event_indicators;
-        n.map_or(0, |n| n as usize)
+        self.info.event_indicators
     }
 
     fn instantiate_as(
@@ -209,18 +327,20 @@ impl Fmu {
     ) -> Result<Instance> {
         let unit = self.model_identifier().to_owned();
         let sink = Arc::new(Mutex::new(LogSink::new(&unit, options.echo_log)));
-        let resources = self.resource_uri();
+        let resource_uri = self.resource_uri();
+        let resource_path = self.resource_path();
         let args = InstantiateArgs {
             instance_name,
-            guid: &self.loaded.info.guid,
-            resource_location: &resources,
-            visible: false,
+            token: &self.info.guid,
+            resource_uri: &resource_uri,
+            resource_path: resource_path.as_deref(),
             logging_on: options.debug_logging,
             model_exchange: me.is_some(),
         };
         let logged = lock(&sink).counter();
-        match Component::instantiate(self.loaded.library.clone(), &args, sink.clone()) {
+        match Component::instantiate(&self.loaded.library, &args, sink.clone()) {
             Some(component) => Ok(Instance {
+                version: self.version(),
                 fmu: self.clone(),
                 name: instance_name.to_owned(),
                 component: Some(component),
@@ -228,6 +348,7 @@ impl Fmu {
                 logged,
                 me: me.map(Box::new),
                 ended: None,
+                held: HashMap::new(),
             }),
             None => Err(Error::Instantiate {
                 unit,
@@ -279,7 +400,7 @@ fn lock(sink: &Mutex<LogSink>) -> std::sync::MutexGuard<'_, LogSink> {
     sink.lock().unwrap_or_else(|poisoned| poisoned.into_inner())
 }
 
-/// Where an instance is in the FMI 2.0 co-simulation life cycle, as far as the master knows.
+/// Where an instance is in its life cycle, as far as the master knows.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Phase {
     Instantiated,
@@ -294,69 +415,6 @@ pub enum Phase {
     Fatal,
 }
 
-/// A value of any FMI 2.0 base type.
-#[derive(Debug, Clone, PartialEq)]
-pub enum Value {
-    Real(f64),
-    Integer(i32),
-    Boolean(bool),
-    String(String),
-}
-
-impl std::fmt::Display for Value {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match self {
-            Self::Real(v) => write!(f, "{v}"),
-            Self::Integer(v) => write!(f, "{v}"),
-            Self::Boolean(v) => write!(f, "{v}"),
-            Self::String(v) => f.write_str(v),
-        }
-    }
-}
-
-/// Parses `text` as a value of type `ty`: reals as decimal or `INF`/`NaN`, booleans as
-/// `true`/`false`/`1`/`0`, enumerations by item name or by item value.
-pub fn parse_value(ty: &VariableType, text: &str) -> std::result::Result<Value, String> {
-    let trimmed = text.trim();
-    match ty {
-        VariableType::Real => match trimmed {
-            "INF" | "+INF" => Ok(Value::Real(f64::INFINITY)),
-            "-INF" => Ok(Value::Real(f64::NEG_INFINITY)),
-            _ => trimmed
-                .parse::<f64>()
-                .map(Value::Real)
-                .map_err(|_| "not a real number".to_owned()),
-        },
-        VariableType::Integer => trimmed
-            .parse::<i32>()
-            .map(Value::Integer)
-            .map_err(|_| "not a 32-bit integer".to_owned()),
-        VariableType::Boolean => match trimmed {
-            "true" | "1" => Ok(Value::Boolean(true)),
-            "false" | "0" => Ok(Value::Boolean(false)),
-            _ => Err("not a boolean (true, false, 1 or 0)".to_owned()),
-        },
-        VariableType::String => Ok(Value::String(text.to_owned())),
-        VariableType::Enumeration(enumeration) => {
-            if let Some(value) = enumeration.value_of(trimmed) {
-                return Ok(Value::Integer(value));
-            }
-            let items = &enumeration.items;
-            match trimmed.parse::<i32>() {
-                Ok(number) if items.iter().any(|(_, v)| *v == number) => Ok(Value::Integer(number)),
-                _ => {
-                    let allowed: Vec<String> =
-                        items.iter().map(|(n, v)| format!("{n} ({v})")).collect();
-                    Err(format!(
-                        "not an item of the enumeration: {}",
-                        allowed.join(", ")
-                    ))
-                }
-            }
-        }
-    }
-}
-
 /// An FMU state taken with [`Instance::get_state`]; it can only be used with (and is freed by)
 /// the instance that produced it.
 #[derive(Debug)]
@@ -364,8 +422,10 @@ pub struct FmuState {
     raw: RawState,
 }
 
-/// One instance of a unit. Freed (after fmi2Terminate when it was stepping) on drop.
+/// One instance of a unit. Freed (after fmi2Terminate / fmi3Terminate when it was stepping)
+/// on drop.
 pub struct Instance {
+    version: FmiVersion,
     fmu: Fmu,
     name: String,
     // `Option` only so that Drop can hand it to `abandon` after fmi2Fatal.
@@ -378,6 +438,10 @@ pub struct Instance {
     me: Option<Box<crate::me::Integrator>>,
     /// The unit asked to end the simulation: where, and whether its last step completed.
     ended: Option<(f64, bool)>,
+    /// The values the master last set of each FMI 3.0 array it set by element (by the
+    /// variable index of the first element): a set moves the whole array, so the other
+    /// elements keep what they were given.
+    held: HashMap<usize, Vec<Value>>,
 }
 
 impl std::fmt::Debug for Instance {
@@ -401,6 +465,11 @@ impl Instance {
         &self.fmu
     }
 
+    /// The FMI version of the unit.
+    pub fn version(&self) -> FmiVersion {
+        self.version
+    }
+
     /// Where the instance is in its life cycle.
     pub fn phase(&self) -> Phase {
         self.phase
@@ -417,13 +486,13 @@ impl Instance {
             .expect("the component lives until drop")
     }
 
-    /// Runs one FMI call, turning a status worse than fmi2Warning into an error with the unit's
+    /// Runs one FMI call, turning a status worse than a warning into an error with the unit's
     /// messages. Inlined into each wrapper: the call itself is a few instructions; refusing it
     /// and wording an error are out of line.
     #[inline]
     fn call<T>(
         &mut self,
-        function: &'static str,
+        function: Function,
         run: impl FnOnce(&mut Component) -> (Status, T),
     ) -> Result<T> {
         if self.phase == Phase::Fatal {
@@ -435,27 +504,47 @@ impl Instance {
             .expect("the component lives until drop");
         let mark = self.logged.load(Ordering::Acquire);
         let (status, value) = run(component);
-        // fmi2Warning means the call did its work: the unit's message has reached the log sink
+        // A warning means the call did its work: the unit's message has reached the log sink
         // (and stderr when echoing); the run goes on.
         if status.is_success() {
             return Ok(value);
         }
-        Err(self.failed(function, status, mark))
+        Err(self.failed(function.name(self.version), status, mark))
     }
 
-    /// The refusal of any call after fmi2Fatal.
+    /// [`Instance::call`] of a function only FMI 3.0 has (`None` from the component: an
+    /// FMI 2.0 instance).
+    fn call3<T>(
+        &mut self,
+        function: Function,
+        run: impl FnOnce(&mut Component) -> Option<(Status, T)>,
+    ) -> Result<T> {
+        let result = self.call(function, |c| match run(c) {
+            Some((status, value)) => (status, Some(value)),
+            None => (Status::Ok, None),
+        })?;
+        result.ok_or_else(|| Error::NotInVersion {
+            unit: self.fmu.model_identifier().to_owned(),
+            function: function.name(FmiVersion::Fmi3),
+        })
+    }
+
+    /// The refusal of any call after a fatal status.
     #[cold]
     #[inline(never)]
-    fn after_fatal(&self, function: &'static str) -> Error {
+    fn after_fatal(&self, function: Function) -> Error {
         Error::IllegalCall {
             unit: self.fmu.model_identifier().to_owned(),
             instance: self.name.clone(),
-            function,
-            after: "fmi2Fatal",
+            function: function.name(self.version),
+            after: match self.version {
+                FmiVersion::Fmi2 => "fmi2Fatal",
+                FmiVersion::Fmi3 => "fmi3Fatal",
+            },
         }
     }
 
-    /// The error of call `function` that answered `status` (worse than fmi2Warning), with the
+    /// The error of call `function` that answered `status` (worse than a warning), with the
     /// messages logged since `mark` (or the latest ones when it logged none); moves the phase to
     /// Error or Fatal as the status says.
     #[cold]
@@ -485,20 +574,21 @@ impl Instance {
     #[inline]
     fn status_only(
         &mut self,
-        function: &'static str,
+        function: Function,
         run: impl FnOnce(&mut Component) -> Status,
     ) -> Result<()> {
         self.call(function, |c| (run(c), ()))
     }
 
-    /// `fmi2SetDebugLogging`; empty `categories` means every category.
+    /// `fmi2SetDebugLogging` / `fmi3SetDebugLogging`; empty `categories` means every category.
     pub fn set_debug_logging(&mut self, on: bool, categories: &[&str]) -> Result<()> {
-        self.status_only("fmi2SetDebugLogging", |c| {
+        self.status_only(f::SET_DEBUG_LOGGING, |c| {
             c.set_debug_logging(on, categories)
         })
     }
 
-    /// `fmi2SetupExperiment`: times in seconds.
+    /// `fmi2SetupExperiment`: times in seconds (FMI 3.0 passes them to
+    /// fmi3EnterInitializationMode).
     pub fn setup_experiment(
         &mut self,
         tolerance: Option<f64>,
@@ -508,23 +598,37 @@ impl Instance {
         if let Some(rk) = self.me.as_mut() {
             rk.start_time = start_time;
         }
-        self.status_only("fmi2SetupExperiment", |c| {
+        self.status_only(f::SETUP_EXPERIMENT, |c| {
             c.setup_experiment(tolerance, start_time, stop_time)
         })
     }
 
-    /// `fmi2EnterInitializationMode`.
+    /// `fmi3EnterConfigurationMode`, the structural parameters `values` (name, text) set, and
+    /// `fmi3ExitConfigurationMode` (FMI 3.0, in Instantiated).
+    pub fn configure(&mut self, values: &[(String, String)]) -> Result<()> {
+        self.call3(f::ENTER_CONFIGURATION_MODE, |c| {
+            c.enter_configuration_mode().map(|s| (s, ()))
+        })?;
+        for (name, text) in values {
+            self.set_from_str(name, text)?;
+        }
+        self.call3(f::EXIT_CONFIGURATION_MODE, |c| {
+            c.exit_configuration_mode().map(|s| (s, ()))
+        })
+    }
+
+    /// `fmi2EnterInitializationMode` / `fmi3EnterInitializationMode`.
     pub fn enter_initialization_mode(&mut self) -> Result<()> {
-        self.status_only("fmi2EnterInitializationMode", |c| {
+        self.status_only(f::ENTER_INITIALIZATION_MODE, |c| {
             c.enter_initialization_mode()
         })?;
         self.phase = Phase::InitializationMode;
         Ok(())
     }
 
-    /// `fmi2ExitInitializationMode`.
+    /// `fmi2ExitInitializationMode` / `fmi3ExitInitializationMode`.
     pub fn exit_initialization_mode(&mut self) -> Result<()> {
-        self.status_only("fmi2ExitInitializationMode", |c| {
+        self.status_only(f::EXIT_INITIALIZATION_MODE, |c| {
             c.exit_initialization_mode()
         })?;
         self.phase = Phase::StepComplete;
@@ -536,8 +640,10 @@ impl Instance {
         Ok(())
     }
 
-    /// `fmi2DoStep` from `current_time` over `step` seconds. A unit that discards the step
-    /// may be ending the simulation (FMI 2.0 section 4.2.3): [`Instance::step_refused`] tells.
+    /// `fmi2DoStep` / `fmi3DoStep` from `current_time` over `step` seconds. A unit that
+    /// discards the step may be ending the simulation (FMI 2.0 section 4.2.3):
+    /// [`Instance::step_refused`] tells; an FMI 3.0 unit says so in fmi3DoStep itself (then
+    /// [`Instance::has_ended`]).
     #[inline]
     pub fn do_step(&mut self, current_time: f64, step: f64) -> Result<()> {
         if let Some(mut rk) = self.me.take() {
@@ -545,7 +651,11 @@ impl Instance {
             self.me = Some(rk);
             return result;
         }
-        self.status_only("fmi2DoStep", |c| c.do_step(current_time, step, true))
+        let end = self.call(f::DO_STEP, |c| c.do_step(current_time, step, true))?;
+        if end.terminate_simulation {
+            self.ended = Some((end.last_successful_time, true));
+        }
+        Ok(())
     }
 
     /// A refused [`Instance::do_step`]: `Ok` when the unit discarded the step to end the
@@ -560,8 +670,12 @@ impl Instance {
                 ..
             }
         );
-        // Asked in the state the discard left (fmi2Discard made the phase Error).
-        if discarded && self.terminated_status().unwrap_or(false) {
+        // Asked in the state the discard left (fmi2Discard made the phase Error); FMI 3.0
+        // ends a simulation through fmi3DoStep's terminateSimulation instead.
+        if discarded
+            && self.version == FmiVersion::Fmi2
+            && self.terminated_status().unwrap_or(false)
+        {
             let time = self.last_successful_time()?;
             self.ended = Some((time, false));
             self.phase = Phase::Ended;
@@ -591,85 +705,154 @@ impl Instance {
         })
     }
 
-    /// `fmi2Terminate`.
+    /// `fmi2Terminate` / `fmi3Terminate`.
     pub fn terminate(&mut self) -> Result<()> {
-        self.status_only("fmi2Terminate", |c| c.terminate())?;
+        self.status_only(f::TERMINATE, |c| c.terminate())?;
         self.phase = Phase::Terminated;
         Ok(())
     }
 
-    /// `fmi2Reset`: back to Instantiated with the start values.
+    /// `fmi2Reset` / `fmi3Reset`: back to Instantiated with the start values.
     pub fn reset(&mut self) -> Result<()> {
-        self.status_only("fmi2Reset", |c| c.reset())?;
+        self.status_only(f::RESET, |c| c.reset())?;
         self.phase = Phase::Instantiated;
+        self.held.clear();
         Ok(())
     }
 
-    /// `fmi2GetReal`.
+    /// How many values a get or set of `vrs` moves: one per reference in FMI 2.0, every
+    /// element of each in FMI 3.0.
+    fn values_of(&self, vrs: &[ValueReference]) -> usize {
+        match self.version {
+            FmiVersion::Fmi2 => vrs.len(),
+            FmiVersion::Fmi3 => vrs.iter().map(|&vr| self.fmu.info.values_of(vr)).sum(),
+        }
+    }
+
+    /// `fmi2GetReal` / `fmi3GetFloat64`: one value per reference, or per element of an array.
     pub fn get_real(&mut self, vrs: &[ValueReference]) -> Result<Vec<f64>> {
-        let mut values = vec![0.0; vrs.len()];
+        let mut values = vec![0.0; self.values_of(vrs)];
         self.get_real_into(vrs, &mut values)?;
         Ok(values)
     }
 
-    /// `fmi2GetReal` into `values` (one per reference): allocates nothing.
+    /// `fmi2GetReal` / `fmi3GetFloat64` into `values` (every element): allocates nothing.
     #[inline]
     pub fn get_real_into(&mut self, vrs: &[ValueReference], values: &mut [f64]) -> Result<()> {
-        self.status_only("fmi2GetReal", |c| c.get_real(vrs, values))
+        self.status_only(f::GET_REAL, |c| c.get_real(vrs, values))
     }
 
-    /// `fmi2GetInteger`.
+    /// `fmi3GetFloat32` into `values`, widened.
+    pub fn get_float32_into(&mut self, vrs: &[ValueReference], values: &mut [f64]) -> Result<()> {
+        self.call3(f::GET_FLOAT32, |c| {
+            c.get_float32(vrs, values).map(|s| (s, ()))
+        })
+    }
+
+    /// `fmi2GetInteger` / `fmi3GetInt32`.
     pub fn get_integer(&mut self, vrs: &[ValueReference]) -> Result<Vec<i32>> {
-        let mut values = vec![0; vrs.len()];
+        let mut values = vec![0; self.values_of(vrs)];
         self.get_integer_into(vrs, &mut values)?;
         Ok(values)
     }
 
-    /// `fmi2GetInteger` into `values` (one per reference): allocates nothing.
+    /// `fmi2GetInteger` / `fmi3GetInt32` into `values`: allocates nothing.
     #[inline]
     pub fn get_integer_into(&mut self, vrs: &[ValueReference], values: &mut [i32]) -> Result<()> {
-        self.status_only("fmi2GetInteger", |c| c.get_integer(vrs, values))
+        self.status_only(f::GET_INTEGER, |c| c.get_integer(vrs, values))
     }
 
-    /// `fmi2GetBoolean`.
+    /// The get of integer type `ty` (FMI 2.0: Int32 only) into `values`, as i64.
+    pub fn get_ints_into(
+        &mut self,
+        ty: IntType,
+        vrs: &[ValueReference],
+        values: &mut [i64],
+    ) -> Result<()> {
+        if ty == IntType::Int32 {
+            // fmi2GetInteger or fmi3GetInt32, named as such.
+            return self.call(f::GET_INTEGER, |c| {
+                (
+                    c.get_ints(ty, vrs, values)
+                        .expect("both versions have Int32"),
+                    (),
+                )
+            });
+        }
+        self.call3(int_function(ty, true), |c| {
+            c.get_ints(ty, vrs, values).map(|s| (s, ()))
+        })
+    }
+
+    /// `fmi2GetBoolean` / `fmi3GetBoolean`.
     pub fn get_boolean(&mut self, vrs: &[ValueReference]) -> Result<Vec<bool>> {
-        let mut values = vec![false; vrs.len()];
+        let mut values = vec![false; self.values_of(vrs)];
         self.get_boolean_into(vrs, &mut values)?;
         Ok(values)
     }
 
-    /// `fmi2GetBoolean` into `values` (one per reference).
+    /// `fmi2GetBoolean` / `fmi3GetBoolean` into `values`.
     pub fn get_boolean_into(&mut self, vrs: &[ValueReference], values: &mut [bool]) -> Result<()> {
-        self.status_only("fmi2GetBoolean", |c| c.get_boolean(vrs, values))
+        self.status_only(f::GET_BOOLEAN, |c| c.get_boolean(vrs, values))
     }
 
-    /// `fmi2GetString`.
+    /// `fmi2GetString` / `fmi3GetString`.
     pub fn get_string(&mut self, vrs: &[ValueReference]) -> Result<Vec<String>> {
-        self.call("fmi2GetString", |c| c.get_string(vrs))
+        let n = self.values_of(vrs);
+        self.call(f::GET_STRING, |c| c.get_string(vrs, n))
     }
 
-    /// `fmi2SetReal`.
+    /// `fmi3GetBinary`.
+    pub fn get_binary(&mut self, vrs: &[ValueReference]) -> Result<Vec<Vec<u8>>> {
+        let n = self.values_of(vrs);
+        self.call3(f::GET_BINARY, |c| c.get_binary(vrs, n))
+    }
+
+    /// `fmi2SetReal` / `fmi3SetFloat64`.
     #[inline]
     pub fn set_real(&mut self, vrs: &[ValueReference], values: &[f64]) -> Result<()> {
-        self.status_only("fmi2SetReal", |c| c.set_real(vrs, values))
+        self.status_only(f::SET_REAL, |c| c.set_real(vrs, values))
     }
 
-    /// `fmi2SetInteger`.
+    /// `fmi3SetFloat32`, the values narrowed.
+    pub fn set_float32(&mut self, vrs: &[ValueReference], values: &[f64]) -> Result<()> {
+        self.call3(f::SET_FLOAT32, |c| {
+            c.set_float32(vrs, values).map(|s| (s, ()))
+        })
+    }
+
+    /// `fmi2SetInteger` / `fmi3SetInt32`.
     #[inline]
     pub fn set_integer(&mut self, vrs: &[ValueReference], values: &[i32]) -> Result<()> {
-        self.status_only("fmi2SetInteger", |c| c.set_integer(vrs, values))
+        self.status_only(f::SET_INTEGER, |c| c.set_integer(vrs, values))
     }
 
-    /// `fmi2SetBoolean`.
+    /// The set of integer type `ty` (FMI 2.0: Int32 only) from i64 values.
+    pub fn set_ints(&mut self, ty: IntType, vrs: &[ValueReference], values: &[i64]) -> Result<()> {
+        if ty == IntType::Int32 {
+            return self.call(f::SET_INTEGER, |c| {
+                (
+                    c.set_ints(ty, vrs, values)
+                        .expect("both versions have Int32"),
+                    (),
+                )
+            });
+        }
+        self.call3(int_function(ty, false), |c| {
+            c.set_ints(ty, vrs, values).map(|s| (s, ()))
+        })
+    }
+
+    /// `fmi2SetBoolean` / `fmi3SetBoolean`.
     pub fn set_boolean(&mut self, vrs: &[ValueReference], values: &[bool]) -> Result<()> {
-        self.status_only("fmi2SetBoolean", |c| c.set_boolean(vrs, values))
+        self.status_only(f::SET_BOOLEAN, |c| c.set_boolean(vrs, values))
     }
 
-    /// `fmi2SetString`.
+    /// `fmi2SetString` / `fmi3SetString`.
     pub fn set_string(&mut self, vrs: &[ValueReference], values: &[&str]) -> Result<()> {
         let unit = self.fmu.model_identifier().to_owned();
         let mut nul = false;
-        let result = self.status_only("fmi2SetString", |c| {
+        let result = self.status_only(f::SET_STRING, |c| {
             c.set_string(vrs, values).unwrap_or_else(|| {
                 nul = true;
                 Status::Ok
@@ -684,21 +867,64 @@ impl Instance {
         result
     }
 
-    fn lookup(&self, name: &str) -> Result<(ValueReference, VariableType)> {
+    /// `fmi3SetBinary`.
+    pub fn set_binary(&mut self, vrs: &[ValueReference], values: &[&[u8]]) -> Result<()> {
+        self.call3(f::SET_BINARY, |c| {
+            c.set_binary(vrs, values).map(|s| (s, ()))
+        })
+    }
+
+    /// The index of the variable named `name`.
+    fn lookup(&self, name: &str) -> Result<usize> {
         let info = self.fmu.info();
-        let variable = info.variable(name).ok_or_else(|| Error::UnknownVariable {
+        info.index_of(name).ok_or_else(|| Error::UnknownVariable {
             unit: info.model_identifier.clone(),
             name: name.to_owned(),
-        })?;
-        Ok((variable.value_reference, variable.ty.clone()))
+        })
     }
 
     /// Sets the variable named `name` from text, parsed per its declared type (enumerations by
-    /// item name or number).
+    /// item name or number). An FMI 3.0 array is set whole by its own name, from its elements
+    /// separated by blanks (`A = "1 0 0 1"`), or element by element (`A[1,2]`).
     pub fn set_from_str(&mut self, name: &str, text: &str) -> Result<()> {
-        let (_, ty) = self.lookup(name)?;
-        let value = parse_value(&ty, text).map_err(|reason| Error::BadValue {
-            unit: self.fmu.model_identifier().to_owned(),
+        let info = self.fmu.info.clone();
+        if info.index_of(name).is_none()
+            && let Some(array) = info.array(name)
+        {
+            let ty = &info.variables[array.first].ty;
+            let texts: Vec<&str> = text.split_whitespace().collect();
+            if texts.len() != array.count || ty.is_text() && ty != &VariableType::Binary {
+                return Err(Error::BadValue {
+                    unit: info.model_identifier.clone(),
+                    name: name.to_owned(),
+                    value: text.to_owned(),
+                    reason: format!(
+                        "an array of {} elements takes as many values separated by blanks{}",
+                        array.count,
+                        if ty.is_text() {
+                            " (a String array: set each element)"
+                        } else {
+                            ""
+                        }
+                    ),
+                });
+            }
+            let values = texts
+                .iter()
+                .map(|t| parse_value(ty, t))
+                .collect::<std::result::Result<Vec<_>, _>>()
+                .map_err(|reason| Error::BadValue {
+                    unit: info.model_identifier.clone(),
+                    name: name.to_owned(),
+                    value: text.to_owned(),
+                    reason,
+                })?;
+            return self.set_whole(array.first, values);
+        }
+        let index = self.lookup(name)?;
+        let ty = &info.variables[index].ty;
+        let value = parse_value(ty, text).map_err(|reason| Error::BadValue {
+            unit: info.model_identifier.clone(),
             name: name.to_owned(),
             value: text.to_owned(),
             reason,
@@ -707,66 +933,246 @@ impl Instance {
     }
 
     /// Sets the variable named `name`; the value's type must match the variable's (an integer
-    /// for an enumeration).
+    /// for an enumeration, a Real for a Float32 too). An element of an FMI 3.0 array is set
+    /// with the others as the master last set them, or at their start values.
     pub fn set_value(&mut self, name: &str, value: &Value) -> Result<()> {
-        let (vr, ty) = self.lookup(name)?;
-        let wrong = |expected| Error::WrongType {
-            unit: self.fmu.model_identifier().to_owned(),
+        let info = self.fmu.info.clone();
+        let index = self.lookup(name)?;
+        let variable = &info.variables[index];
+        let value = fit(&variable.ty, value).ok_or_else(|| Error::WrongType {
+            unit: info.model_identifier.clone(),
             name: name.to_owned(),
-            actual: ty.name(),
-            expected,
+            actual: variable.ty.name(),
+            expected: value_type(value),
+        })?;
+        let Some(element) = variable.element else {
+            return self.set_values(variable.value_reference, &variable.ty, &[value]);
         };
-        match (&ty, value) {
-            (VariableType::Real, Value::Real(v)) => self.set_real(&[vr], &[*v]),
-            (VariableType::Integer | VariableType::Enumeration(_), Value::Integer(v)) => {
-                self.set_integer(&[vr], &[*v])
+        let first = index - element.index;
+        let mut values = match self.held.get(&first) {
+            Some(values) => values.clone(),
+            None => (first..first + element.count)
+                .map(|k| {
+                    let sibling = &info.variables[k];
+                    let start = (k != index)
+                        .then_some(())
+                        .map(|()| sibling.start.as_deref());
+                    match start {
+                        // The element being set: any placeholder, replaced below.
+                        None => Ok(value.clone()),
+                        Some(Some(text)) => parse_value(&sibling.ty, text).map_err(|reason| {
+                            (
+                                sibling.name.clone(),
+                                format!("its start `{text}`: {reason}"),
+                            )
+                        }),
+                        Some(None) => Err((sibling.name.clone(), "it has no start value".into())),
+                    }
+                })
+                .collect::<std::result::Result<Vec<_>, _>>()
+                .map_err(|(other, why)| Error::BadValue {
+                    unit: info.model_identifier.clone(),
+                    name: name.to_owned(),
+                    value: value.to_string(),
+                    reason: format!(
+                        "an FMI 3.0 array is set whole, and the value of `{other}` to keep is \
+                         not known ({why}): set the whole array `{}`",
+                        info.arrays
+                            .iter()
+                            .find(|a| a.first == first)
+                            .map_or("", |a| a.name.as_str())
+                    ),
+                })?,
+        };
+        values[element.index] = value;
+        self.set_whole(first, values)
+    }
+
+    /// Sets the whole variable whose (first) element is variable `first` to `values`, and
+    /// keeps them for later element sets.
+    fn set_whole(&mut self, first: usize, values: Vec<Value>) -> Result<()> {
+        let info = self.fmu.info.clone();
+        let variable = &info.variables[first];
+        self.set_values(variable.value_reference, &variable.ty, &values)?;
+        if variable.element.is_some() {
+            self.held.insert(first, values);
+        }
+        Ok(())
+    }
+
+    /// Sets `values` (of type `ty`, already fitted) of the variable `vr`.
+    fn set_values(
+        &mut self,
+        vr: ValueReference,
+        ty: &VariableType,
+        values: &[Value],
+    ) -> Result<()> {
+        let vrs = [vr];
+        let reals = || values.iter().filter_map(Value::as_f64).collect::<Vec<_>>();
+        match ty {
+            VariableType::Real => self.set_real(&vrs, &reals()),
+            VariableType::Float32 => self.set_float32(&vrs, &reals()),
+            VariableType::Boolean => {
+                let v: Vec<bool> = values.iter().map(|v| v == &Value::Boolean(true)).collect();
+                self.set_boolean(&vrs, &v)
             }
-            (VariableType::Boolean, Value::Boolean(v)) => self.set_boolean(&[vr], &[*v]),
-            (VariableType::String, Value::String(v)) => self.set_string(&[vr], &[v]),
-            (_, Value::Real(_)) => Err(wrong("Real")),
-            (_, Value::Integer(_)) => Err(wrong("Integer")),
-            (_, Value::Boolean(_)) => Err(wrong("Boolean")),
-            (_, Value::String(_)) => Err(wrong("String")),
+            VariableType::String => {
+                let v: Vec<&str> = values
+                    .iter()
+                    .map(|v| match v {
+                        Value::String(s) => s.as_str(),
+                        _ => "",
+                    })
+                    .collect();
+                self.set_string(&vrs, &v)
+            }
+            VariableType::Binary => {
+                let v: Vec<&[u8]> = values
+                    .iter()
+                    .map(|v| match v {
+                        Value::Binary(b) => b.as_slice(),
+                        _ => &[],
+                    })
+                    .collect();
+                self.set_binary(&vrs, &v)
+            }
+            VariableType::Clock => Err(Error::WrongType {
+                unit: self.fmu.model_identifier().to_owned(),
+                name: format!("value reference {vr}"),
+                actual: "Clock",
+                expected: "a variable with a value",
+            }),
+            VariableType::Integer | VariableType::Enumeration(_) | VariableType::Int(_) => {
+                let int = ty.int_type(self.version).expect("an integer type");
+                let v: Vec<i64> = values
+                    .iter()
+                    .map(|v| match v {
+                        Value::Integer(i) => i64::from(*i),
+                        Value::Int(_, i) => *i,
+                        _ => 0,
+                    })
+                    .collect();
+                self.set_ints(int, &vrs, &v)
+            }
         }
     }
 
-    /// Reads the variable named `name`.
+    /// Reads the variable named `name` (an element of an FMI 3.0 array: the whole array is
+    /// read and the element taken).
     pub fn get_value(&mut self, name: &str) -> Result<Value> {
-        let (vr, ty) = self.lookup(name)?;
+        let info = self.fmu.info.clone();
+        let variable = &info.variables[self.lookup(name)?];
+        let mut values = self.get_values(variable.value_reference, &variable.ty)?;
+        let k = variable.element_index();
+        if k >= values.len() {
+            return Err(Error::WrongType {
+                unit: info.model_identifier.clone(),
+                name: name.to_owned(),
+                actual: variable.ty.name(),
+                expected: "a variable with a value",
+            });
+        }
+        Ok(values.swap_remove(k))
+    }
+
+    /// Every value (element) of the variable `vr` of type `ty`.
+    pub fn get_values(&mut self, vr: ValueReference, ty: &VariableType) -> Result<Vec<Value>> {
+        let vrs = [vr];
+        let n = self.values_of(&vrs);
         Ok(match ty {
-            VariableType::Real => Value::Real(self.get_real(&[vr])?[0]),
-            VariableType::Integer | VariableType::Enumeration(_) => {
-                Value::Integer(self.get_integer(&[vr])?[0])
+            VariableType::Real => {
+                let mut v = vec![0.0; n];
+                self.get_real_into(&vrs, &mut v)?;
+                v.into_iter().map(Value::Real).collect()
             }
-            VariableType::Boolean => Value::Boolean(self.get_boolean(&[vr])?[0]),
-            VariableType::String => Value::String(self.get_string(&[vr])?.remove(0)),
+            VariableType::Float32 => {
+                let mut v = vec![0.0; n];
+                self.get_float32_into(&vrs, &mut v)?;
+                v.into_iter().map(|x| Value::Float32(x as f32)).collect()
+            }
+            VariableType::Boolean => self
+                .get_boolean(&vrs)?
+                .into_iter()
+                .map(Value::Boolean)
+                .collect(),
+            VariableType::String => self
+                .get_string(&vrs)?
+                .into_iter()
+                .map(Value::String)
+                .collect(),
+            VariableType::Binary => self
+                .get_binary(&vrs)?
+                .into_iter()
+                .map(Value::Binary)
+                .collect(),
+            VariableType::Clock => Vec::new(),
+            VariableType::Integer | VariableType::Enumeration(_) | VariableType::Int(_) => {
+                let int = ty.int_type(self.version).expect("an integer type");
+                let mut v = vec![0i64; n];
+                self.get_ints_into(int, &vrs, &mut v)?;
+                v.into_iter()
+                    .map(|i| match ty {
+                        VariableType::Int(t) => Value::Int(*t, i),
+                        _ => Value::Integer(i as i32),
+                    })
+                    .collect()
+            }
         })
     }
 
-    /// `fmi2GetBooleanStatus(fmi2Terminated)`: whether the unit wants the simulation to end.
+    /// The value the master holds for variable `index` of an FMI 3.0 array it set by element,
+    /// else its start value; `None` when neither is known.
+    pub(crate) fn held_value(&self, index: usize) -> Option<Value> {
+        let info = &self.fmu.info;
+        let variable = &info.variables[index];
+        let first = index - variable.element_index();
+        if let Some(values) = self.held.get(&first) {
+            return values.get(variable.element_index()).cloned();
+        }
+        parse_value(&variable.ty, variable.start.as_deref()?).ok()
+    }
+
+    /// `fmi2GetBooleanStatus(fmi2Terminated)`: whether the unit wants the simulation to end
+    /// (FMI 2.0 only).
     pub fn terminated_status(&mut self) -> Result<bool> {
-        self.call("fmi2GetBooleanStatus", |c| {
+        self.fmi2_status(f::GET_BOOLEAN_STATUS, |c| {
             c.get_boolean_status(StatusKind::Terminated)
         })
     }
 
-    /// `fmi2GetRealStatus(fmi2LastSuccessfulTime)`, seconds.
+    /// `fmi2GetRealStatus(fmi2LastSuccessfulTime)`, seconds (FMI 2.0 only).
     pub fn last_successful_time(&mut self) -> Result<f64> {
-        self.call("fmi2GetRealStatus", |c| {
+        self.fmi2_status(f::GET_REAL_STATUS, |c| {
             c.get_real_status(StatusKind::LastSuccessfulTime)
         })
     }
 
-    /// `fmi2GetDirectionalDerivative`: the change of `unknowns` for a change `d_known` of
-    /// `knowns`.
+    /// A status function of FMI 2.0 co-simulation, which FMI 3.0 does not have.
+    fn fmi2_status<T>(
+        &mut self,
+        function: Function,
+        run: impl FnOnce(&mut binding::fmi2::Component) -> (Status, T),
+    ) -> Result<T> {
+        if self.version != FmiVersion::Fmi2 {
+            return Err(Error::NotInVersion {
+                unit: self.fmu.model_identifier().to_owned(),
+                function: function.name(FmiVersion::Fmi2),
+            });
+        }
+        self.call(function, |c| run(c.fmi2().expect("an FMI 2.0 component")))
+    }
+
+    /// `fmi2GetDirectionalDerivative` / `fmi3GetDirectionalDerivative`: the change of
+    /// `unknowns` (every element) for a change `d_known` of `knowns`.
     pub fn directional_derivative(
         &mut self,
         unknowns: &[ValueReference],
         knowns: &[ValueReference],
         d_known: &[f64],
     ) -> Result<Vec<f64>> {
-        self.call("fmi2GetDirectionalDerivative", |c| {
-            let mut out = vec![0.0; unknowns.len()];
+        let n = self.values_of(unknowns);
+        self.call(f::GET_DIRECTIONAL_DERIVATIVE, |c| {
+            let mut out = vec![0.0; n];
             (
                 c.get_directional_derivative(unknowns, knowns, d_known, &mut out),
                 out,
@@ -774,25 +1180,24 @@ impl Instance {
         })
     }
 
-    /// `fmi2GetFMUstate` into a new state.
+    /// `fmi2GetFMUstate` / `fmi3GetFMUState` into a new state.
     pub fn get_state(&mut self) -> Result<FmuState> {
-        let raw = self.call("fmi2GetFMUstate", |c| c.get_fmu_state())?;
+        let raw = self.call(f::GET_FMU_STATE, |c| c.get_fmu_state())?;
         raw.map(|raw| FmuState { raw })
-            .ok_or_else(|| self.null_state("fmi2GetFMUstate"))
+            .ok_or_else(|| self.null_state(f::GET_FMU_STATE))
     }
 
-    fn null_state(&self, function: &'static str) -> Error {
+    fn null_state(&self, function: Function) -> Error {
         Error::Call {
             unit: self.fmu.model_identifier().to_owned(),
             instance: self.name.clone(),
-            function,
+            function: function.name(self.version),
             status: Status::Ok,
             messages: vec![LogMessage {
                 instance: self.name.clone(),
                 status: Status::Error,
                 category: "master".into(),
-                text: "answered success (fmi2OK or fmi2Warning) but returned a NULL FMU state"
-                    .into(),
+                text: "answered success (OK or Warning) but returned a NULL FMU state".into(),
             }],
         }
     }
@@ -808,29 +1213,29 @@ impl Instance {
         }
     }
 
-    /// `fmi2GetFMUstate` into an existing state.
+    /// `fmi2GetFMUstate` / `fmi3GetFMUState` into an existing state.
     pub fn update_state(&mut self, state: &mut FmuState) -> Result<()> {
         self.check_owner(state)?;
-        self.status_only("fmi2GetFMUstate", |c| c.update_fmu_state(&mut state.raw))
+        self.status_only(f::GET_FMU_STATE, |c| c.update_fmu_state(&mut state.raw))
     }
 
-    /// `fmi2SetFMUstate`: restores the instance to `state`.
+    /// `fmi2SetFMUstate` / `fmi3SetFMUState`: restores the instance to `state`.
     pub fn set_state(&mut self, state: &FmuState) -> Result<()> {
         self.check_owner(state)?;
-        self.status_only("fmi2SetFMUstate", |c| c.set_fmu_state(&state.raw))
+        self.status_only(f::SET_FMU_STATE, |c| c.set_fmu_state(&state.raw))
     }
 
-    /// `fmi2FreeFMUstate`.
+    /// `fmi2FreeFMUstate` / `fmi3FreeFMUState`.
     pub fn free_state(&mut self, state: FmuState) -> Result<()> {
         self.check_owner(&state)?;
-        self.status_only("fmi2FreeFMUstate", |c| c.free_fmu_state(state.raw))
+        self.status_only(f::FREE_FMU_STATE, |c| c.free_fmu_state(state.raw))
     }
 
-    /// `fmi2SerializedFMUstateSize` + `fmi2SerializeFMUstate`.
+    /// The size, then the serialization of `state`.
     pub fn serialize_state(&mut self, state: &FmuState) -> Result<Vec<u8>> {
         self.check_owner(state)?;
-        let mut failed_in = "fmi2SerializeFMUstate";
-        let result = self.call("fmi2SerializeFMUstate", |c| {
+        let mut failed_in = f::SERIALIZE_FMU_STATE.name(self.version);
+        let result = self.call(f::SERIALIZE_FMU_STATE, |c| {
             let (status, function, bytes) = c.serialize_fmu_state(&state.raw);
             failed_in = function;
             (status, bytes)
@@ -843,18 +1248,73 @@ impl Instance {
         })
     }
 
-    /// `fmi2DeSerializeFMUstate` into a new state.
+    /// `fmi2DeSerializeFMUstate` / `fmi3DeserializeFMUState` into a new state.
     pub fn deserialize_state(&mut self, bytes: &[u8]) -> Result<FmuState> {
-        let raw = self.call("fmi2DeSerializeFMUstate", |c| {
-            c.deserialize_fmu_state(bytes)
-        })?;
+        let raw = self.call(f::DESERIALIZE_FMU_STATE, |c| c.deserialize_fmu_state(bytes))?;
         raw.map(|raw| FmuState { raw })
-            .ok_or_else(|| self.null_state("fmi2DeSerializeFMUstate"))
+            .ok_or_else(|| self.null_state(f::DESERIALIZE_FMU_STATE))
     }
 
     /// The path of the unit's file, for messages.
     pub fn source(&self) -> PathBuf {
         self.fmu.source().to_owned()
+    }
+}
+
+/// The function of an FMI 3.0 integer type's get or set.
+fn int_function(ty: IntType, get: bool) -> Function {
+    macro_rules! pick {
+        ($($t:ident => $g:literal, $s:literal;)*) => {
+            match (ty, get) {
+                $( (IntType::$t, true) => Function::fmi3_only($g), (IntType::$t, false) => Function::fmi3_only($s), )*
+            }
+        };
+    }
+    pick! {
+        Int8 => "fmi3GetInt8", "fmi3SetInt8";
+        UInt8 => "fmi3GetUInt8", "fmi3SetUInt8";
+        Int16 => "fmi3GetInt16", "fmi3SetInt16";
+        UInt16 => "fmi3GetUInt16", "fmi3SetUInt16";
+        Int32 => "fmi3GetInt32", "fmi3SetInt32";
+        UInt32 => "fmi3GetUInt32", "fmi3SetUInt32";
+        Int64 => "fmi3GetInt64", "fmi3SetInt64";
+        UInt64 => "fmi3GetUInt64", "fmi3SetUInt64";
+    }
+}
+
+/// `value` as a value of type `ty`, where it is one (an integer of any kind for an integer
+/// type within its range, a Real for a Float32 and back); `None` otherwise.
+fn fit(ty: &VariableType, value: &Value) -> Option<Value> {
+    Some(match (ty, value) {
+        (VariableType::Real, Value::Real(v)) => Value::Real(*v),
+        (VariableType::Real, Value::Float32(v)) => Value::Real(f64::from(*v)),
+        (VariableType::Float32, Value::Float32(v)) => Value::Float32(*v),
+        (VariableType::Float32, Value::Real(v)) => Value::Float32(*v as f32),
+        (VariableType::Integer | VariableType::Enumeration(_), Value::Integer(v)) => {
+            Value::Integer(*v)
+        }
+        (VariableType::Integer | VariableType::Enumeration(_), Value::Int(_, v)) => {
+            Value::Integer(i32::try_from(*v).ok()?)
+        }
+        (VariableType::Int(t), Value::Int(u, v)) => Value::Int(*t, t.parse(&u.format(*v))?),
+        (VariableType::Int(t), Value::Integer(v)) => Value::Int(*t, t.parse(&v.to_string())?),
+        (VariableType::Boolean, Value::Boolean(v)) => Value::Boolean(*v),
+        (VariableType::String, Value::String(v)) => Value::String(v.clone()),
+        (VariableType::Binary, Value::Binary(v)) => Value::Binary(v.clone()),
+        _ => return None,
+    })
+}
+
+/// The name of a value's type, for messages.
+fn value_type(value: &Value) -> &'static str {
+    match value {
+        Value::Real(_) => "Real",
+        Value::Integer(_) => "Integer",
+        Value::Boolean(_) => "Boolean",
+        Value::String(_) => "String",
+        Value::Float32(_) => "Float32",
+        Value::Int(t, _) => t.name(),
+        Value::Binary(_) => "Binary",
     }
 }
 
@@ -875,52 +1335,53 @@ impl Drop for Instance {
     }
 }
 
-/// The Model Exchange calls of [`crate::me`]'s integrator, through the FMI 2.0 functions.
+/// The Model Exchange calls of [`crate::me`]'s integrator, through the unit's version's
+/// functions.
 impl crate::me::Unit for Instance {
     #[inline]
     fn set_time(&mut self, time: f64) -> Result<()> {
-        self.status_only("fmi2SetTime", |c| c.set_time(time))
+        self.status_only(f::SET_TIME, |c| c.set_time(time))
     }
 
     #[inline]
     fn set_continuous_states(&mut self, x: &[f64]) -> Result<()> {
-        self.status_only("fmi2SetContinuousStates", |c| c.set_continuous_states(x))
+        self.status_only(f::SET_CONTINUOUS_STATES, |c| c.set_continuous_states(x))
     }
 
     #[inline]
     fn get_derivatives(&mut self, dx: &mut [f64]) -> Result<()> {
-        self.status_only("fmi2GetDerivatives", |c| c.get_derivatives(dx))
+        self.status_only(f::GET_DERIVATIVES, |c| c.get_derivatives(dx))
     }
 
     fn get_event_indicators(&mut self, z: &mut [f64]) -> Result<()> {
-        self.status_only("fmi2GetEventIndicators", |c| c.get_event_indicators(z))
+        self.status_only(f::GET_EVENT_INDICATORS, |c| c.get_event_indicators(z))
     }
 
     fn get_continuous_states(&mut self, x: &mut [f64]) -> Result<()> {
-        self.status_only("fmi2GetContinuousStates", |c| c.get_continuous_states(x))
+        self.status_only(f::GET_CONTINUOUS_STATES, |c| c.get_continuous_states(x))
     }
 
     fn enter_event_mode(&mut self) -> Result<()> {
-        self.status_only("fmi2EnterEventMode", |c| c.enter_event_mode())
+        self.status_only(f::ENTER_EVENT_MODE, |c| c.enter_event_mode())
     }
 
     fn update_discrete_states(&mut self) -> Result<crate::me::EventUpdate> {
-        let info = self.call("fmi2NewDiscreteStates", |c| c.new_discrete_states())?;
+        let info = self.call(f::NEW_DISCRETE_STATES, |c| c.new_discrete_states())?;
         Ok(crate::me::EventUpdate {
-            new_discrete_states_needed: info.new_discrete_states_needed != 0,
-            terminate_simulation: info.terminate_simulation != 0,
-            next_event_time: (info.next_event_time_defined != 0).then_some(info.next_event_time),
+            new_discrete_states_needed: info.new_discrete_states_needed,
+            terminate_simulation: info.terminate_simulation,
+            next_event_time: info.next_event_time,
         })
     }
 
     fn enter_continuous_time_mode(&mut self) -> Result<()> {
-        self.status_only("fmi2EnterContinuousTimeMode", |c| {
+        self.status_only(f::ENTER_CONTINUOUS_TIME_MODE, |c| {
             c.enter_continuous_time_mode()
         })
     }
 
     fn completed_integrator_step(&mut self) -> Result<(bool, bool)> {
-        self.call("fmi2CompletedIntegratorStep", |c| {
+        self.call(f::COMPLETED_INTEGRATOR_STEP, |c| {
             let (status, enter, stop) = c.completed_integrator_step(true);
             (status, (enter, stop))
         })

@@ -20,6 +20,11 @@ pub struct Recording {
     pub partial: bool,
     /// A unit ended the run before its stop time, as FMI lets a unit do; the rows end there.
     pub ended_by: Option<EndRequest>,
+    /// The columns whose values are text (String, or Binary as hexadecimal): NaN in `values`,
+    /// their text in `texts`.
+    pub text_columns: Vec<usize>,
+    /// Row-major, `text_columns.len()` per row: the text of each text column.
+    pub texts: Vec<String>,
 }
 
 /// A unit's request to end the simulation: fmi2Discard with fmi2GetBooleanStatus(fmi2Terminated)
@@ -79,6 +84,24 @@ impl Recording {
         assert_eq!(row.len(), self.width(), "one value per column");
         self.time.push(time);
         self.values.extend_from_slice(row);
+    }
+
+    /// Appends the texts of the text columns to the last row pushed (one per text column).
+    pub fn push_texts(&mut self, texts: &[String]) {
+        assert_eq!(
+            texts.len(),
+            self.text_columns.len(),
+            "one text per text column"
+        );
+        self.texts.extend_from_slice(texts);
+    }
+
+    /// The text of column `column` in row `k`, for a text column.
+    pub fn text(&self, k: usize, column: usize) -> Option<&str> {
+        let place = self.text_columns.iter().position(|&c| c == column)?;
+        self.texts
+            .get(k * self.text_columns.len() + place)
+            .map(String::as_str)
     }
 
     /// Number of rows.

@@ -18,9 +18,16 @@ impl Recording {
         writer
             .write_record(std::iter::once("time").chain(self.columns.iter().map(String::as_str)))
             .map_err(csv_error)?;
-        for (time, row) in self.time.iter().zip(self.rows()) {
+        for (k, (time, row)) in self.time.iter().zip(self.rows()).enumerate() {
+            let cells = row
+                .iter()
+                .enumerate()
+                .map(|(column, v)| match self.text(k, column) {
+                    Some(text) => text.to_owned(),
+                    None => v.to_string(),
+                });
             writer
-                .write_record(std::iter::once(time).chain(row).map(|v| v.to_string()))
+                .write_record(std::iter::once(time.to_string()).chain(cells))
                 .map_err(csv_error)?;
         }
         writer.flush().map_err(|source| Error::Io {

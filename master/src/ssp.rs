@@ -503,10 +503,11 @@ fn enumeration_name(unit: &str, enumeration: &Enumeration) -> String {
 /// without); an enumeration names its entry in `ssd:Enumerations`.
 fn connector_type(unit: &str, ty: &VariableType) -> ConnectorType {
     match ty {
-        VariableType::Real => ConnectorType::Real,
-        VariableType::Integer => ConnectorType::Integer,
+        VariableType::Real | VariableType::Float32 => ConnectorType::Real,
+        VariableType::Integer | VariableType::Int(_) => ConnectorType::Integer,
         VariableType::Boolean => ConnectorType::Boolean,
-        VariableType::String => ConnectorType::String,
+        // SSP 1.0 has neither FMI 3.0's Binary nor its Clock: they are written as text.
+        VariableType::String | VariableType::Binary | VariableType::Clock => ConnectorType::String,
         VariableType::Enumeration(e) => ConnectorType::Enumeration {
             name: enumeration_name(unit, e),
         },
@@ -549,6 +550,15 @@ fn parameter_value(value: &Value) -> SsvValue {
     match value {
         Value::Real(v) => SsvValue::Real {
             value: Some(model_description::format_double(*v)),
+        },
+        Value::Float32(v) => SsvValue::Real {
+            value: Some(model_description::format_float(*v)),
+        },
+        Value::Int(..) => SsvValue::Integer {
+            value: Some(value.to_string()),
+        },
+        Value::Binary(_) => SsvValue::String {
+            value: Some(value.to_string()),
         },
         Value::Integer(v) => SsvValue::Integer {
             value: Some(v.to_string()),

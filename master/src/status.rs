@@ -40,6 +40,17 @@ impl Status {
     }
 }
 
+impl Status {
+    /// The status named as FMI `major` (2 or 3) names it: `fmi3Error` for 3.
+    pub fn named(self, major: u8) -> String {
+        let text = self.to_string();
+        match (major, text.strip_prefix("fmi2")) {
+            (3, Some(rest)) => format!("fmi3{rest}"),
+            _ => text,
+        }
+    }
+}
+
 impl std::fmt::Display for Status {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {

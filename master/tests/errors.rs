@@ -104,7 +104,13 @@ fn master_samples() -> Vec<Error> {
         },
         Error::WrongVersion {
             unit: unit(),
+            function: "fmi2GetVersion",
             version: "3.0".into(),
+            expected: "2.0",
+        },
+        Error::NotInVersion {
+            unit: unit(),
+            function: "fmi3GetInt8",
         },
         Error::Instantiate {
             unit: unit(),
@@ -229,7 +235,8 @@ fn master_concerns(error: &Error) -> Vec<String> {
         Error::MissingBinary { unit, path }
         | Error::Load { unit, path, .. }
         | Error::MissingSymbol { unit, path, .. } => vec![unit.clone(), shown(path)],
-        Error::WrongVersion { unit, .. } => vec![unit.clone()],
+        Error::WrongVersion { unit, function, .. } => vec![unit.clone(), function.to_string()],
+        Error::NotInVersion { unit, function } => vec![unit.clone(), function.to_string()],
         Error::Instantiate { unit, instance, .. }
         | Error::Call { unit, instance, .. }
         | Error::IllegalCall { unit, instance, .. }

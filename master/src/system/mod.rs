@@ -146,6 +146,8 @@ pub struct System {
     parameters: Vec<ParameterBinding>,
     /// Instances run through their Model Exchange interface, with their RK4 substeps.
     model_exchange: Vec<(String, u32)>,
+    /// Record text outputs too ([`System::record_text`]).
+    record_text: bool,
 }
 
 impl System {
@@ -178,6 +180,13 @@ impl System {
         self.model_exchange.retain(|(n, _)| n != name);
         self.model_exchange.push((name.to_owned(), substeps));
         Ok(())
+    }
+
+    /// Records text outputs too (String, FMI 3.0 Binary as hexadecimal) when the run records
+    /// every output, and lets a record list name them: their values are in
+    /// [`Recording::texts`]. Off by default (a numeric recording).
+    pub fn record_text(&mut self, on: bool) {
+        self.record_text = on;
     }
 
     /// The instances, in the order they were added.
@@ -273,39 +282,112 @@ impl System {
     }
 
     /// Binds parameter (or any settable start value) `target` (`instance.variable`) to `value`,
-    /// text parsed per the variable's type.
+    /// text parsed per the variable's type. An FMI 3.0 array is bound whole by its name, its
+    /// elements separated by blanks, or by element (`instance.A[1,2]`); a structural parameter
+    /// is set in Configuration Mode and sizes the unit's arrays (the instance's unit is
+    /// configured with it: [`Fmu::configured`]).
     pub fn set_parameter(&mut self, target: &str, value: &str) -> Result<()> {
         let target: Endpoint = target.parse()?;
-        let (instance, variable) = self.resolve(&target)?;
+        let instance = self.instance_index(&target.instance)?;
         let info = self.info(instance);
-        let var = &info.variables[variable];
-        if matches!(
-            var.causality,
-            Causality::CalculatedParameter | Causality::Output | Causality::Independent
-        ) || var.variability == "constant"
-        {
-            return Err(Error::BadValue {
-                unit: info.model_identifier.clone(),
-                name: var.name.clone(),
-                value: value.to_owned(),
-                reason: format!(
-                    "a {} {} variable cannot be set",
-                    var.variability, var.causality
-                ),
-            });
-        }
-        parse_value(&var.ty, value).map_err(|reason| Error::BadValue {
+        let bad = |name: &str, reason: String| Error::BadValue {
             unit: info.model_identifier.clone(),
-            name: var.name.clone(),
+            name: name.to_owned(),
             value: value.to_owned(),
             reason,
-        })?;
+        };
+        let settable = |var: &crate::describe::Variable| {
+            if matches!(
+                var.causality,
+                Causality::CalculatedParameter | Causality::Output | Causality::Independent
+            ) || var.variability == "constant"
+            {
+                return Err(bad(
+                    &var.name,
+                    format!(
+                        "a {} {} variable cannot be set",
+                        var.variability, var.causality
+                    ),
+                ));
+            }
+            Ok(())
+        };
+        let structural = match info.array(&target.variable) {
+            Some(array) if info.index_of(&target.variable).is_none() => {
+                let first = &info.variables[array.first];
+                settable(first)?;
+                let texts: Vec<&str> = value.split_whitespace().collect();
+                if texts.len() != array.count {
+                    return Err(bad(
+                        &array.name,
+                        format!(
+                            "an array of {} elements takes as many values separated by blanks",
+                            array.count
+                        ),
+                    ));
+                }
+                for text in texts {
+                    parse_value(&first.ty, text).map_err(|reason| bad(&array.name, reason))?;
+                }
+                false
+            }
+            _ => {
+                let (_, variable) = self.resolve(&target)?;
+                let var = &info.variables[variable];
+                settable(var)?;
+                parse_value(&var.ty, value).map_err(|reason| bad(&var.name, reason))?;
+                var.causality == Causality::StructuralParameter
+            }
+        };
         self.parameters.retain(|p| p.target != target);
         self.parameters.push(ParameterBinding {
-            target,
+            target: target.clone(),
             value: value.to_owned(),
         });
+        if structural {
+            // The unit's arrays take the sizes every structural binding of the instance gives.
+            let values = self
+                .structural_bindings(&target.instance)
+                .iter()
+                .map(|(name, text)| {
+                    text.trim()
+                        .parse::<u64>()
+                        .map(|v| (name.clone(), v))
+                        .map_err(|_| Error::BadValue {
+                            unit: self.info(instance).model_identifier.clone(),
+                            name: name.clone(),
+                            value: text.clone(),
+                            reason: "a structural parameter that sizes arrays is a UInt64".into(),
+                        })
+                })
+                .collect::<Result<Vec<_>>>()?;
+            let configured = self.elements[instance].1.configured(&values);
+            match configured {
+                Ok(fmu) => self.elements[instance].1 = fmu,
+                Err(e) => {
+                    self.parameters.retain(|p| p.target != target);
+                    return Err(e);
+                }
+            }
+        }
         Ok(())
+    }
+
+    /// The bindings of instance `name` to its structural parameters, as (variable, value).
+    fn structural_bindings(&self, name: &str) -> Vec<(String, String)> {
+        let Ok(index) = self.instance_index(name) else {
+            return Vec::new();
+        };
+        let info = self.info(index);
+        self.parameters
+            .iter()
+            .filter(|p| p.target.instance == name)
+            .filter(|p| {
+                info.variable(&p.target.variable)
+                    .is_some_and(|v| v.causality == Causality::StructuralParameter)
+            })
+            .map(|p| (p.target.variable.clone(), p.value.clone()))
+            .collect()
     }
 
     fn links(&self) -> Result<Vec<Link>> {
@@ -355,17 +437,20 @@ impl System {
     }
 
     fn recorded(&self, options: &RunOptions) -> Result<Vec<(usize, usize)>> {
+        // Clocks have no value to record; text only when asked for.
+        let recordable =
+            |ty: &VariableType| *ty != VariableType::Clock && (self.record_text || !ty.is_text());
         match &options.record {
             Some(list) => list
                 .iter()
                 .map(|endpoint| {
                     let (instance, variable) = self.resolve(endpoint)?;
                     let var = &self.info(instance).variables[variable];
-                    if var.ty == VariableType::String {
+                    if !recordable(&var.ty) {
                         return Err(Error::WrongType {
                             unit: self.info(instance).model_identifier.clone(),
                             name: var.name.clone(),
-                            actual: "String",
+                            actual: var.ty.name(),
                             expected: "a number to record",
                         });
                     }
@@ -377,7 +462,7 @@ impl System {
                     let info = self.info(i);
                     info.output_indices()
                         .into_iter()
-                        .filter(|&v| info.variables[v].ty != VariableType::String)
+                        .filter(|&v| recordable(&info.variables[v].ty))
                         .map(move |v| (i, v))
                 })
                 .collect()),
@@ -427,6 +512,13 @@ impl System {
         recording.values.clear();
         recording.partial = false;
         recording.ended_by = None;
+        recording.texts.clear();
+        recording.text_columns = recorded
+            .iter()
+            .enumerate()
+            .filter(|&(_, &(i, v))| self.info(i).variables[v].ty.is_text())
+            .map(|(column, _)| column)
+            .collect();
         recording.time.reserve(rows);
         recording
             .values
@@ -495,8 +587,22 @@ impl System {
                 Some(experiment.stop_time),
             )?;
         }
+        // FMI 3.0 structural parameters first, in Configuration Mode; then the others.
+        for (index, (name, _)) in self.elements.iter().enumerate() {
+            let structural = self.structural_bindings(name);
+            if !structural.is_empty() {
+                instances[index].configure(&structural)?;
+            }
+        }
         for binding in &self.parameters {
             let index = self.instance_index(&binding.target.instance)?;
+            let info = self.info(index);
+            if info
+                .variable(&binding.target.variable)
+                .is_some_and(|v| v.causality == Causality::StructuralParameter)
+            {
+                continue;
+            }
             instances[index].set_from_str(&binding.target.variable, &binding.value)?;
         }
         for instance in &mut instances {
@@ -505,6 +611,7 @@ impl System {
         for instance in &mut instances {
             instance.exit_initialization_mode()?;
         }
+        program.prime(&mut instances)?;
 
         // Communication point `k` (each computed once: a step ends where the next begins).
         let at = |k: usize| {

@@ -1,37 +1,62 @@
 //! The compiled per-step program of a run: each unit's reads and writes of a macro step batched
 //! into block calls on consecutive value references, through one value store.
+//!
+//! FMI 3.0 moves whole arrays: a call that names some elements of an array moves all of them,
+//! the others read into slots nobody uses, or, for a write, set from slots that hold what the
+//! master set before (its bindings, else the start values: [`Program::prime`]).
 
 use std::collections::HashMap;
 
 use super::plan::{Action, Link, schedule};
-use crate::describe::{Causality, UnitInfo, VariableType};
+use crate::describe::{Causality, FmiVersion, IntType, UnitInfo, VariableType};
 use crate::error::Result;
 use crate::fmu::Instance;
 use crate::record::Recording;
 use crate::status::ValueReference;
+use crate::value::{Value, hex};
 
-/// The FMI base type a batched call moves (enumerations travel as integers).
+/// The FMI base type a batched call moves (enumerations travel as integers of their
+/// version's type).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum Kind {
+pub(super) enum Kind {
     Real,
-    Integer,
+    Float32,
+    Int(IntType),
     Boolean,
     String,
+    Binary,
 }
 
 impl Kind {
-    fn of(ty: &VariableType) -> Self {
-        match ty {
+    /// The kind of a variable of type `ty` in a unit of `version`; `None` for a Clock, which
+    /// is not exchanged.
+    pub(super) fn of(ty: &VariableType, version: FmiVersion) -> Option<Self> {
+        Some(match ty {
             VariableType::Real => Self::Real,
-            VariableType::Integer | VariableType::Enumeration(_) => Self::Integer,
+            VariableType::Float32 => Self::Float32,
             VariableType::Boolean => Self::Boolean,
             VariableType::String => Self::String,
-        }
+            VariableType::Binary => Self::Binary,
+            VariableType::Clock => return None,
+            VariableType::Integer | VariableType::Enumeration(_) | VariableType::Int(_) => {
+                Self::Int(ty.int_type(version)?)
+            }
+        })
+    }
+
+    /// Whether the store keeps values of this kind as Reals.
+    fn is_real(self) -> bool {
+        matches!(self, Self::Real | Self::Float32)
     }
 }
 
-/// One fmi2Get* or fmi2Set* call of the macro step: `vrs` of `instance`, and where the values
-/// come from or go (`slots`: indices into the [`Store`] vector of the kind).
+/// The kind of variable `index` of `unit` (a Clock never reaches a call: not exchanged).
+fn kind_of(unit: &UnitInfo, index: usize) -> Kind {
+    Kind::of(&unit.variables[index].ty, unit.version).unwrap_or(Kind::Real)
+}
+
+/// One get or set call of the macro step: `vrs` of `instance`, and where the values come from
+/// or go (`slots`: one per value moved, indices into the [`Store`] vector of the kind).
 #[derive(Debug, Clone)]
 struct Call {
     instance: usize,
@@ -39,6 +64,8 @@ struct Call {
     get: bool,
     vrs: Vec<ValueReference>,
     slots: Vec<usize>,
+    /// The variable of each entry, while compiling.
+    vars: Vec<usize>,
     /// What the loop does, decided once from `kind`, `get` and whether `slots` are `first,
     /// first + 1, ...` (then the values move straight between the instance and the store,
     /// without the bounce buffer).
@@ -48,18 +75,22 @@ struct Call {
 /// The work of one [`Call`], so that the loop makes one dispatch per call.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum Op {
-    /// fmi2GetReal straight into the store's Reals `first..`.
+    /// fmi2GetReal / fmi3GetFloat64 straight into the store's Reals `first..`.
     GetRealRun(usize),
-    /// fmi2SetReal straight from the store's Reals `first..`.
+    /// fmi2SetReal / fmi3SetFloat64 straight from the store's Reals `first..`.
     SetRealRun(usize),
     GetReal,
     SetReal,
-    GetInteger,
-    SetInteger,
+    GetFloat32,
+    SetFloat32,
+    GetInt(IntType),
+    SetInt(IntType),
     GetBoolean,
     SetBoolean,
     GetString,
     SetString,
+    GetBinary,
+    SetBinary,
 }
 
 impl Op {
@@ -69,12 +100,16 @@ impl Op {
             (Kind::Real, false, Some(first)) => Self::SetRealRun(first),
             (Kind::Real, true, None) => Self::GetReal,
             (Kind::Real, false, None) => Self::SetReal,
-            (Kind::Integer, true, _) => Self::GetInteger,
-            (Kind::Integer, false, _) => Self::SetInteger,
+            (Kind::Float32, true, _) => Self::GetFloat32,
+            (Kind::Float32, false, _) => Self::SetFloat32,
+            (Kind::Int(t), true, _) => Self::GetInt(t),
+            (Kind::Int(t), false, _) => Self::SetInt(t),
             (Kind::Boolean, true, _) => Self::GetBoolean,
             (Kind::Boolean, false, _) => Self::SetBoolean,
             (Kind::String, true, _) => Self::GetString,
             (Kind::String, false, _) => Self::SetString,
+            (Kind::Binary, true, _) => Self::GetBinary,
+            (Kind::Binary, false, _) => Self::SetBinary,
         }
     }
 }
@@ -83,18 +118,36 @@ impl Op {
 #[derive(Debug, Default)]
 struct Store {
     real: Vec<f64>,
-    integer: Vec<i32>,
+    int: Vec<i64>,
     boolean: Vec<bool>,
     string: Vec<String>,
+    binary: Vec<Vec<u8>>,
 }
 
 impl Store {
     fn allocate(&mut self, kind: Kind) -> usize {
         match kind {
-            Kind::Real => push_index(&mut self.real, 0.0),
-            Kind::Integer => push_index(&mut self.integer, 0),
+            Kind::Real | Kind::Float32 => push_index(&mut self.real, 0.0),
+            Kind::Int(_) => push_index(&mut self.int, 0),
             Kind::Boolean => push_index(&mut self.boolean, false),
             Kind::String => push_index(&mut self.string, String::new()),
+            Kind::Binary => push_index(&mut self.binary, Vec::new()),
+        }
+    }
+
+    /// Puts `value` (of a variable of kind `kind`) into `slot`.
+    fn put(&mut self, kind: Kind, slot: usize, value: &Value) {
+        match (kind, value) {
+            (Kind::String, Value::String(s)) => self.string[slot] = s.clone(),
+            (Kind::Binary, Value::Binary(b)) => self.binary[slot] = b.clone(),
+            (Kind::Boolean, Value::Boolean(b)) => self.boolean[slot] = *b,
+            (Kind::Int(_), Value::Integer(v)) => self.int[slot] = i64::from(*v),
+            (Kind::Int(_), Value::Int(_, v)) => self.int[slot] = *v,
+            (_, value) => {
+                if let Some(v) = value.as_f64() {
+                    self.real[slot] = v;
+                }
+            }
         }
     }
 }
@@ -105,15 +158,28 @@ fn push_index<T>(values: &mut Vec<T>, value: T) -> usize {
 }
 
 /// One read of the recorded variables of an instance: `vrs` of one kind, into `columns` of the
-/// row.
+/// row (one per value; an element the recording does not want goes to a scratch column past
+/// the recorded ones).
 #[derive(Debug, Clone)]
 struct RecordCall {
     instance: usize,
     kind: Kind,
     vrs: Vec<ValueReference>,
     columns: Vec<usize>,
+    /// The variable of each entry, while compiling.
+    vars: Vec<usize>,
     /// `Some(first)` when `columns` are `first, first + 1, ...`: read straight into the row.
     run: Option<usize>,
+}
+
+/// A store slot a write moves without a connection driving it: an element of an FMI 3.0 array
+/// whose other elements are connected. It holds what the master set (or the start value).
+#[derive(Debug, Clone, Copy)]
+struct Held {
+    instance: usize,
+    variable: usize,
+    kind: Kind,
+    slot: usize,
 }
 
 /// `values[k]` into `store[slots[k]]`, for every value.
@@ -155,6 +221,45 @@ fn consecutive(indices: &[usize]) -> Option<usize> {
         .then_some(first)
 }
 
+/// The entries (`vars`, and where each value goes, `places`) of one call on `unit` made whole
+/// for FMI 3.0: every array it names once, with all its elements in order. An element no entry
+/// names gets a place from `spare(variable)`. Returns the value references of the call and a
+/// place per value. A call on scalars only (every FMI 2.0 call) is returned as it is.
+fn whole_arrays(
+    unit: &UnitInfo,
+    vars: &[usize],
+    places: &[usize],
+    mut spare: impl FnMut(usize) -> usize,
+) -> (Vec<ValueReference>, Vec<usize>) {
+    let vr_of = |v: usize| unit.variables[v].value_reference;
+    if vars.iter().all(|&v| unit.variables[v].element.is_none()) {
+        return (vars.iter().map(|&v| vr_of(v)).collect(), places.to_vec());
+    }
+    // The arrays in the order the call first names them, each with its elements' places.
+    let mut arrays: Vec<(usize, Vec<Option<usize>>)> = Vec::new();
+    for (&v, &place) in vars.iter().zip(places) {
+        let range = unit.siblings(v);
+        let k = v - range.start;
+        match arrays.iter_mut().find(|(first, _)| *first == range.start) {
+            Some((_, elements)) => elements[k] = Some(place),
+            None => {
+                let mut elements = vec![None; range.len()];
+                elements[k] = Some(place);
+                arrays.push((range.start, elements));
+            }
+        }
+    }
+    let mut vrs = Vec::with_capacity(arrays.len());
+    let mut all = Vec::new();
+    for (first, elements) in arrays {
+        vrs.push(vr_of(first));
+        for (k, place) in elements.into_iter().enumerate() {
+            all.push(place.unwrap_or_else(|| spare(first + k)));
+        }
+    }
+    (vrs, all)
+}
+
 /// The plan of one macro step compiled to batched calls with preallocated buffers: the actions
 /// taken in [`schedule`]'s level order, each run of consecutive reads grouped into one call per
 /// (instance, type), and so each run of writes. Reads never change a unit and a write changes
@@ -165,17 +270,24 @@ pub(super) struct Program {
     calls: Vec<Call>,
     store: Store,
     records: Vec<RecordCall>,
+    /// The slots the writes move for elements no connection drives.
+    held: Vec<Held>,
     /// Recorded Reals the exchange has read already, copied from the store: (first column,
     /// first store slot, count), consecutive columns from consecutive slots merged.
     copy_runs: Vec<(usize, usize, usize)>,
-    /// The recorded row of the current communication point.
+    /// The recorded row of the current communication point, then scratch columns.
     row: Vec<f64>,
+    /// How many of `row`'s columns are recorded.
+    width: usize,
+    /// The recorded text columns (String, Binary) and their texts at this point.
+    text_columns: Vec<usize>,
+    texts: Vec<String>,
     /// `Some(first)` when the whole row is the store's Reals `first..` (one copy run, no record
     /// call): it is recorded from there.
     whole_row: Option<usize>,
     /// Scratch buffers, as long as the longest call of their kind.
     real: Vec<f64>,
-    integer: Vec<i32>,
+    int: Vec<i64>,
     boolean: Vec<bool>,
 }
 
@@ -187,6 +299,7 @@ impl Program {
         recorded: &[(usize, usize)],
     ) -> Self {
         let variable = |(instance, index): (usize, usize)| &units[instance].variables[index];
+        let kind = |(instance, index): (usize, usize)| kind_of(units[instance], index);
         let mut store = Store::default();
         let mut slot_of: HashMap<(usize, usize), usize> = HashMap::new();
         let mut calls: Vec<Call> = Vec::new();
@@ -207,8 +320,7 @@ impl Program {
                 run_start = calls.len();
                 run_is_get = Some(get);
             }
-            let var = variable(target);
-            let kind = Kind::of(&var.ty);
+            let kind = kind(target);
             // The plan reads every output before any write that uses it.
             let slot = match source {
                 None => *slot_of
@@ -229,6 +341,7 @@ impl Program {
                         get,
                         vrs: Vec::new(),
                         slots: Vec::new(),
+                        vars: Vec::new(),
                         // Decided once the slots are known.
                         op: Op::GetReal,
                     });
@@ -241,8 +354,9 @@ impl Program {
                 written.push((index, target));
             }
             let call = &mut calls[index];
-            call.vrs.push(var.value_reference);
+            call.vrs.push(variable(target).value_reference);
             call.slots.push(slot);
+            call.vars.push(target.1);
         }
 
         // Whether variable `index` of `instance`, read by call `read`, still has the value it
@@ -262,7 +376,7 @@ impl Program {
         for &(instance, index) in recorded {
             let var = variable((instance, index));
             if var.causality != Causality::Output
-                || Kind::of(&var.ty) != Kind::Real
+                || kind((instance, index)) != Kind::Real
                 || read_by.contains_key(&(instance, index))
             {
                 continue;
@@ -282,13 +396,14 @@ impl Program {
             let call = &mut calls[last];
             call.vrs.push(var.value_reference);
             call.slots.push(slot);
+            call.vars.push(index);
         }
 
         // A recorded Real output the exchange has read already, with no write after that read
         // to an input it depends on (its declared dependencies), has that same value at this
         // communication point: it is copied from the store instead of being read again.
         let from_store = |(instance, index): (usize, usize)| -> Option<usize> {
-            if Kind::of(&variable((instance, index)).ty) != Kind::Real {
+            if !kind((instance, index)).is_real() {
                 return None;
             }
             let read = *read_by.get(&(instance, index))?;
@@ -303,7 +418,7 @@ impl Program {
                 continue;
             }
             let var = variable((instance, index));
-            let kind = Kind::of(&var.ty);
+            let kind = kind((instance, index));
             let call = match records
                 .iter()
                 .position(|r| r.instance == instance && r.kind == kind)
@@ -315,6 +430,7 @@ impl Program {
                         kind,
                         vrs: Vec::new(),
                         columns: Vec::new(),
+                        vars: Vec::new(),
                         run: None,
                     });
                     records.last_mut().expect("just pushed")
@@ -322,23 +438,45 @@ impl Program {
             };
             call.vrs.push(var.value_reference);
             call.columns.push(column);
+            call.vars.push(index);
         }
 
+        let mut held = Vec::new();
         for call in &mut calls {
             if !call.get {
-                // A write's order within one fmi2Set* call has no meaning (each input takes
-                // its own value), so it goes in value-reference order: the references are
-                // then often consecutive, which lets a unit take them as one block, and the
+                // A write's order within one call has no meaning (each input takes its own
+                // value), so it goes in value-reference (then element) order: the references
+                // are then often consecutive, which lets a unit take them as one block, and the
                 // slots follow (the plan lists a unit's inputs by joint, q1 dq1 q2 ...).
-                let mut pairs: Vec<(ValueReference, usize)> = call
-                    .vrs
+                let unit = units[call.instance];
+                let mut entries: Vec<(ValueReference, usize, usize, usize)> = call
+                    .vars
                     .iter()
-                    .copied()
-                    .zip(call.slots.iter().copied())
+                    .zip(&call.slots)
+                    .map(|(&v, &slot)| {
+                        let var = &unit.variables[v];
+                        (var.value_reference, var.element_index(), slot, v)
+                    })
                     .collect();
-                pairs.sort_by_key(|&(vr, _)| vr);
-                (call.vrs, call.slots) = pairs.into_iter().unzip();
+                entries.sort_by_key(|&(vr, element, _, _)| (vr, element));
+                call.slots = entries.iter().map(|e| e.2).collect();
+                call.vars = entries.iter().map(|e| e.3).collect();
             }
+            let (instance, kind, get) = (call.instance, call.kind, call.get);
+            let (vrs, slots) = whole_arrays(units[instance], &call.vars, &call.slots, |variable| {
+                let slot = store.allocate(kind);
+                if !get {
+                    held.push(Held {
+                        instance,
+                        variable,
+                        kind,
+                        slot,
+                    });
+                }
+                slot
+            });
+            (call.vrs, call.slots) = (vrs, slots);
+            call.vars = Vec::new();
             call.op = Op::of(call.kind, call.get, consecutive(&call.slots));
         }
         let copy_runs = runs(&copies);
@@ -346,36 +484,78 @@ impl Program {
             [(0, first, n)] if n == recorded.len() && records.is_empty() => Some(first),
             _ => None,
         };
+        let mut scratch = recorded.len();
         for record in &mut records {
+            let (vrs, columns) = whole_arrays(
+                units[record.instance],
+                &record.vars,
+                &record.columns,
+                |_| {
+                    scratch += 1;
+                    scratch - 1
+                },
+            );
+            (record.vrs, record.columns) = (vrs, columns);
+            record.vars = Vec::new();
             record.run = consecutive(&record.columns);
         }
+        let text_columns: Vec<usize> = recorded
+            .iter()
+            .enumerate()
+            .filter(|&(_, &(i, v))| matches!(kind((i, v)), Kind::String | Kind::Binary))
+            .map(|(column, _)| column)
+            .collect();
 
-        let longest = |kind: Kind| {
-            let calls = calls.iter().filter(|c| c.kind == kind).map(|c| c.vrs.len());
+        let longest = |is: &dyn Fn(Kind) -> bool| {
+            let calls = calls.iter().filter(|c| is(c.kind)).map(|c| c.slots.len());
             let records = records
                 .iter()
-                .filter(|r| r.kind == kind)
-                .map(|r| r.vrs.len());
+                .filter(|r| is(r.kind))
+                .map(|r| r.columns.len());
             calls.chain(records).max().unwrap_or(0)
         };
         Self {
-            real: vec![0.0; longest(Kind::Real)],
-            integer: vec![0; longest(Kind::Integer)],
-            boolean: vec![false; longest(Kind::Boolean)],
-            row: vec![0.0; recorded.len()],
+            real: vec![0.0; longest(&Kind::is_real)],
+            int: vec![0; longest(&|k| matches!(k, Kind::Int(_)))],
+            boolean: vec![false; longest(&|k| k == Kind::Boolean)],
+            row: vec![0.0; scratch],
+            width: recorded.len(),
+            texts: vec![String::new(); text_columns.len()],
+            text_columns,
             whole_row,
             calls,
             store,
             records,
+            held,
             copy_runs,
         }
+    }
+
+    /// Fills the slots of the elements the writes move without a connection: with what the
+    /// master set for them (the bindings), else their start values, else what the unit
+    /// answers for them now.
+    pub(super) fn prime(&mut self, instances: &mut [Instance]) -> Result<()> {
+        for held in &self.held {
+            let instance = &mut instances[held.instance];
+            let value = match instance.held_value(held.variable) {
+                Some(value) => value,
+                None => {
+                    let info = instance.fmu().info().clone();
+                    let variable = &info.variables[held.variable];
+                    let values = instance.get_values(variable.value_reference, &variable.ty)?;
+                    values[variable.element_index()].clone()
+                }
+            };
+            self.store.put(held.kind, held.slot, &value);
+        }
+        Ok(())
     }
 
     /// Reads the connected outputs and sets the connected inputs, in plan order.
     pub(super) fn exchange(&mut self, instances: &mut [Instance]) -> Result<()> {
         for call in &self.calls {
             let instance = &mut instances[call.instance];
-            let n = call.vrs.len();
+            let n = call.slots.len();
             match call.op {
                 Op::GetRealRun(first) => {
                     instance.get_real_into(&call.vrs, &mut self.store.real[first..first + n])?;
@@ -393,15 +573,25 @@ impl Program {
                     gather(values, &call.slots, &self.store.real);
                     instance.set_real(&call.vrs, values)?;
                 }
-                Op::GetInteger => {
-                    let values = &mut self.integer[..n];
-                    instance.get_integer_into(&call.vrs, values)?;
-                    scatter(values, &call.slots, &mut self.store.integer);
+                Op::GetFloat32 => {
+                    let values = &mut self.real[..n];
+                    instance.get_float32_into(&call.vrs, values)?;
+                    scatter(values, &call.slots, &mut self.store.real);
                 }
-                Op::SetInteger => {
-                    let values = &mut self.integer[..n];
-                    gather(values, &call.slots, &self.store.integer);
-                    instance.set_integer(&call.vrs, values)?;
+                Op::SetFloat32 => {
+                    let values = &mut self.real[..n];
+                    gather(values, &call.slots, &self.store.real);
+                    instance.set_float32(&call.vrs, values)?;
+                }
+                Op::GetInt(ty) => {
+                    let values = &mut self.int[..n];
+                    instance.get_ints_into(ty, &call.vrs, values)?;
+                    scatter(values, &call.slots, &mut self.store.int);
+                }
+                Op::SetInt(ty) => {
+                    let values = &mut self.int[..n];
+                    gather(values, &call.slots, &self.store.int);
+                    instance.set_ints(ty, &call.vrs, values)?;
                 }
                 Op::GetBoolean => {
                     let values = &mut self.boolean[..n];
@@ -413,7 +603,8 @@ impl Program {
                     gather(values, &call.slots, &self.store.boolean);
                     instance.set_boolean(&call.vrs, values)?;
                 }
-                // Strings are rare on connections; they allocate, as C strings must be copied.
+                // Strings and binaries are rare on connections; they allocate, as C strings
+                // must be copied.
                 Op::GetString => {
                     for (&slot, value) in call.slots.iter().zip(instance.get_string(&call.vrs)?) {
                         self.store.string[slot] = value;
@@ -426,6 +617,19 @@ impl Program {
                         .map(|&slot| self.store.string[slot].as_str())
                         .collect();
                     instance.set_string(&call.vrs, &values)?;
+                }
+                Op::GetBinary => {
+                    for (&slot, value) in call.slots.iter().zip(instance.get_binary(&call.vrs)?) {
+                        self.store.binary[slot] = value;
+                    }
+                }
+                Op::SetBinary => {
+                    let values: Vec<&[u8]> = call
+                        .slots
+                        .iter()
+                        .map(|&slot| self.store.binary[slot].as_slice())
+                        .collect();
+                    instance.set_binary(&call.vrs, &values)?;
                 }
             }
         }
@@ -440,22 +644,31 @@ impl Program {
         time: f64,
     ) -> Result<()> {
         if let Some(first) = self.whole_row {
-            recording.push(time, &self.store.real[first..first + self.row.len()]);
+            recording.push(time, &self.store.real[first..first + self.width]);
             return Ok(());
         }
         self.read_row(instances)?;
-        recording.push(time, &self.row);
+        recording.push(time, &self.row[..self.width]);
+        if !self.text_columns.is_empty() {
+            recording.push_texts(&self.texts);
+        }
         Ok(())
     }
 
-    /// Reads the recorded variables into `row`.
+    /// The place of recorded text column `column` among the row's texts; `None` for a scratch
+    /// column.
+    fn text_place(&self, column: usize) -> Option<usize> {
+        self.text_columns.iter().position(|&c| c == column)
+    }
+
+    /// Reads the recorded variables into `row` (and `texts`).
     pub(super) fn read_row(&mut self, instances: &mut [Instance]) -> Result<()> {
         for &(column, slot, n) in &self.copy_runs {
             self.row[column..column + n].copy_from_slice(&self.store.real[slot..slot + n]);
         }
         for call in &self.records {
             let instance = &mut instances[call.instance];
-            let n = call.vrs.len();
+            let n = call.columns.len();
             match call.kind {
                 Kind::Real if let Some(first) = call.run => {
                     instance.get_real_into(&call.vrs, &mut self.row[first..first + n])?;
@@ -465,11 +678,16 @@ impl Program {
                     instance.get_real_into(&call.vrs, values)?;
                     scatter(values, &call.columns, &mut self.row);
                 }
-                Kind::Integer => {
-                    let values = &mut self.integer[..n];
-                    instance.get_integer_into(&call.vrs, values)?;
+                Kind::Float32 => {
+                    let values = &mut self.real[..n];
+                    instance.get_float32_into(&call.vrs, values)?;
+                    scatter(values, &call.columns, &mut self.row);
+                }
+                Kind::Int(ty) => {
+                    let values = &mut self.int[..n];
+                    instance.get_ints_into(ty, &call.vrs, values)?;
                     for (&column, &v) in call.columns.iter().zip(values.iter()) {
-                        self.row[column] = f64::from(v);
+                        self.row[column] = ty.to_f64(v);
                     }
                 }
                 Kind::Boolean => {
@@ -479,10 +697,21 @@ impl Program {
                         self.row[column] = f64::from(u8::from(v));
                     }
                 }
-                // Refused when the run is set up (System::recorded).
-                Kind::String => {
-                    for &column in &call.columns {
-                        self.row[column] = f64::NAN;
+                Kind::String | Kind::Binary => {
+                    let texts = if call.kind == Kind::String {
+                        instance.get_string(&call.vrs)?
+                    } else {
+                        instance
+                            .get_binary(&call.vrs)?
+                            .iter()
+                            .map(|b| hex(b))
+                            .collect()
+                    };
+                    for (&column, text) in call.columns.iter().zip(texts) {
+                        if let Some(place) = self.text_place(column) {
+                            self.row[column] = f64::NAN;
+                            self.texts[place] = text;
+                        }
                     }
                 }
             }

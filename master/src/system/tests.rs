@@ -12,6 +12,7 @@ fn var(name: &str, causality: Causality) -> Variable {
         variability: "continuous".into(),
         start: None,
         description: None,
+        element: None,
     }
 }
 

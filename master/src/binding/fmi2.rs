@@ -1,4 +1,4 @@
-//! The C binding to an FMU's shared library: the only module with `unsafe`.
+//! The FMI 2.0 C binding to an FMU's shared library.
 //!
 //! It loads `binaries/linux64/<modelIdentifier>.so`, resolves every FMI 2.0 co-simulation function
 //! with the signature of the 2.0 headers, and offers a safe surface ([`Library`], [`Component`],
@@ -8,10 +8,11 @@
 //! lengths that API documents (arrays of `nvr` elements that outlive the call, a component the
 //! library itself returned and that has not been freed).
 
-use std::ffi::{CStr, CString, c_char, c_int, c_void};
+use std::ffi::{CString, c_char, c_int, c_void};
 use std::path::Path;
 use std::sync::{Arc, Mutex};
 
+use super::{RawState, StatePtr, c_string, lossy, next_component_id};
 use crate::error::Error;
 use crate::log::{LogMessage, LogSink};
 use crate::status::{Status, StatusKind};
@@ -25,7 +26,6 @@ pub type Boolean = c_int;
 use crate::status::ValueReference;
 
 type Component_ = *mut c_void;
-type StatePtr = *mut c_void;
 type RawStatus = c_int;
 
 /// fmi2Boolean values of a call are converted in a buffer on the stack up to this many (a
@@ -79,18 +79,6 @@ unsafe extern "C" {
     fn fmi_master_free_memory(pointer: *mut c_void);
 }
 
-/// Copies a C string the FMU owns; NULL becomes the empty string, invalid UTF-8 is replaced.
-fn lossy(text: *const c_char) -> String {
-    if text.is_null() {
-        return String::new();
-    }
-    // SAFETY: a non-NULL string handed over by the FMU (logger argument or fmi2Get* result) is
-    // NUL-terminated and valid until the callback / next call returns; we copy it at once.
-    unsafe { CStr::from_ptr(text) }
-        .to_string_lossy()
-        .into_owned()
-}
-
 /// Called by the C shim with the formatted message. Never unwinds into C.
 extern "C" fn forward_log(
     sink: *mut c_void,
@@ -109,49 +97,14 @@ extern "C" fn forward_log(
         text: lossy(message),
     };
     let sink = sink as *const Mutex<LogSink>;
-    let _ = std::panic::catch_unwind(|| {
-        // SAFETY: `sink` is the pointer stored in the `LogEnvironment` of a live `Component`,
-        // which keeps the `Arc<Mutex<LogSink>>` alive until after fmi2FreeInstance returns.
-        let sink = unsafe { &*sink };
-        match sink.lock() {
-            Ok(mut guard) => guard.record(message),
-            Err(poisoned) => poisoned.into_inner().record(message),
-        }
-    });
+    // SAFETY: `sink` is the pointer stored in the `LogEnvironment` of a live `Component`, which
+    // keeps the `Arc<Mutex<LogSink>>` alive until after fmi2FreeInstance returns.
+    super::record(unsafe { &*sink }, message);
 }
 
-macro_rules! fmi2_functions {
-    ($( $field:ident : $symbol:literal => $ty:ty ),* $(,)?) => {
-        /// Every function of the FMI 2.0 co-simulation API, resolved from one library.
-        struct Functions {
-            $( $field: $ty, )*
-        }
-
-        /// The symbol names in the order they are resolved.
-        pub const FMI2_CS_FUNCTIONS: &[&str] = &[$( $symbol ),*];
-
-        impl Functions {
-            fn resolve(library: &libloading::Library, unit: &str, path: &Path) -> Result<Self, Error> {
-                Ok(Self {
-                    $( $field: {
-                        // SAFETY: the symbol is declared by the FMI 2.0 headers with exactly the
-                        // function-pointer type `$ty`; the copied pointer is only used while the
-                        // owning `Library` (kept in the same `Library` struct) is loaded.
-                        let symbol = unsafe { library.get::<$ty>(concat!($symbol, "\0").as_bytes()) }
-                            .map_err(|_| Error::MissingSymbol {
-                                unit: unit.to_owned(),
-                                path: path.to_owned(),
-                                symbol: $symbol,
-                            })?;
-                        *symbol
-                    }, )*
-                })
-            }
-        }
-    };
-}
-
-fmi2_functions! {
+function_table! {
+    /// Every function of the FMI 2.0 co-simulation API, resolved from one library.
+    Functions, FMI2_CS_FUNCTIONS {
     get_types_platform: "fmi2GetTypesPlatform" => unsafe extern "C" fn() -> *const c_char,
     get_version: "fmi2GetVersion" => unsafe extern "C" fn() -> *const c_char,
     set_debug_logging: "fmi2SetDebugLogging" =>
@@ -210,6 +163,7 @@ fmi2_functions! {
         unsafe extern "C" fn(Component_, c_int, *mut Boolean) -> RawStatus,
     get_string_status: "fmi2GetStringStatus" =>
         unsafe extern "C" fn(Component_, c_int, *mut *const c_char) -> RawStatus,
+    }
 }
 
 /// The FMI 2.0 Model Exchange functions this master calls (the nominals are not: it integrates
@@ -336,17 +290,10 @@ pub struct Component {
     id: u64,
 }
 
-static NEXT_COMPONENT_ID: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(1);
-
 // SAFETY: FMI 2.0 allows a component to be used from any thread as long as calls on it are not
 // concurrent; `Component` is not `Sync` and every call takes `&mut self` or `&self` of a non-Sync
 // value, so calls on one component are serialized. The log sink is behind a Mutex.
 unsafe impl Send for Component {}
-
-/// Converts a Rust string for the C side; an interior NUL is refused by the caller's error.
-fn c_string(text: &str) -> Option<CString> {
-    CString::new(text).ok()
-}
 
 impl Component {
     /// `fmi2Instantiate` with `fmi2CoSimulation`. `None` when the FMU answered NULL (its
@@ -403,7 +350,7 @@ impl Component {
             _environment: environment,
             sink,
             freed: false,
-            id: NEXT_COMPONENT_ID.fetch_add(1, std::sync::atomic::Ordering::Relaxed),
+            id: next_component_id(),
         })
     }
 
@@ -417,21 +364,7 @@ impl Component {
         &self.library.functions
     }
 
-    /// `fmi2SetDebugLogging`; empty `categories` means "all categories".
-    pub fn set_debug_logging(&mut self, on: bool, categories: &[&str]) -> Status {
-        let owned: Vec<CString> = categories.iter().filter_map(|c| c_string(c)).collect();
-        let pointers: Vec<*const c_char> = owned.iter().map(|c| c.as_ptr()).collect();
-        // SAFETY: live component; `pointers` holds `pointers.len()` NUL-terminated strings that
-        // outlive the call.
-        Status::from_raw(unsafe {
-            (self.f().set_debug_logging)(
-                self.raw,
-                Boolean::from(on),
-                pointers.len(),
-                pointers.as_ptr(),
-            )
-        })
-    }
+    set_debug_logging_method!();
 
     /// `fmi2SetupExperiment`.
     pub fn setup_experiment(
@@ -453,29 +386,12 @@ impl Component {
         })
     }
 
-    /// `fmi2EnterInitializationMode`.
-    pub fn enter_initialization_mode(&mut self) -> Status {
-        // SAFETY: live component.
-        Status::from_raw(unsafe { (self.f().enter_initialization_mode)(self.raw) })
-    }
-
-    /// `fmi2ExitInitializationMode`.
-    pub fn exit_initialization_mode(&mut self) -> Status {
-        // SAFETY: live component.
-        Status::from_raw(unsafe { (self.f().exit_initialization_mode)(self.raw) })
-    }
-
-    /// `fmi2Terminate`.
-    pub fn terminate(&mut self) -> Status {
-        // SAFETY: live component.
-        Status::from_raw(unsafe { (self.f().terminate)(self.raw) })
-    }
-
-    /// `fmi2Reset`.
-    pub fn reset(&mut self) -> Status {
-        // SAFETY: live component.
-        Status::from_raw(unsafe { (self.f().reset)(self.raw) })
-    }
+    no_argument_calls!(
+        enter_initialization_mode,
+        exit_initialization_mode,
+        terminate,
+        reset
+    );
 
     /// `fmi2GetReal`; `values` receives one value per reference.
     #[inline]
@@ -589,52 +505,7 @@ impl Component {
             .expect("a Model Exchange component has the ME functions")
     }
 
-    /// `fmi2SetTime` (Model Exchange).
-    #[inline]
-    pub fn set_time(&mut self, time: f64) -> Status {
-        // SAFETY: live component, plain-value argument.
-        Status::from_raw(unsafe { (self.me().set_time)(self.raw, time) })
-    }
-
-    /// `fmi2SetContinuousStates` (Model Exchange).
-    #[inline]
-    pub fn set_continuous_states(&mut self, x: &[Real]) -> Status {
-        // SAFETY: live component; `x` holds `x.len()` values.
-        Status::from_raw(unsafe {
-            (self.me().set_continuous_states)(self.raw, x.as_ptr(), x.len())
-        })
-    }
-
-    /// `fmi2GetDerivatives` (Model Exchange).
-    #[inline]
-    pub fn get_derivatives(&mut self, dx: &mut [Real]) -> Status {
-        // SAFETY: live component; `dx` has room for `dx.len()` values.
-        Status::from_raw(unsafe {
-            (self.me().get_derivatives)(self.raw, dx.as_mut_ptr(), dx.len())
-        })
-    }
-
-    /// `fmi2GetEventIndicators` (Model Exchange).
-    pub fn get_event_indicators(&mut self, z: &mut [Real]) -> Status {
-        // SAFETY: live component; `z` has room for `z.len()` values.
-        Status::from_raw(unsafe {
-            (self.me().get_event_indicators)(self.raw, z.as_mut_ptr(), z.len())
-        })
-    }
-
-    /// `fmi2GetContinuousStates` (Model Exchange).
-    pub fn get_continuous_states(&mut self, x: &mut [Real]) -> Status {
-        // SAFETY: live component; `x` has room for `x.len()` values.
-        Status::from_raw(unsafe {
-            (self.me().get_continuous_states)(self.raw, x.as_mut_ptr(), x.len())
-        })
-    }
-
-    /// `fmi2EnterEventMode` (Model Exchange).
-    pub fn enter_event_mode(&mut self) -> Status {
-        // SAFETY: live component.
-        Status::from_raw(unsafe { (self.me().enter_event_mode)(self.raw) })
-    }
+    model_exchange_methods!();
 
     /// `fmi2NewDiscreteStates` (Model Exchange).
     pub fn new_discrete_states(&mut self) -> (Status, EventInfo) {
@@ -642,28 +513,6 @@ impl Component {
         // SAFETY: live component; `info` is a valid out pointer.
         let status = unsafe { (self.me().new_discrete_states)(self.raw, &mut info) };
         (Status::from_raw(status), info)
-    }
-
-    /// `fmi2EnterContinuousTimeMode` (Model Exchange).
-    pub fn enter_continuous_time_mode(&mut self) -> Status {
-        // SAFETY: live component.
-        Status::from_raw(unsafe { (self.me().enter_continuous_time_mode)(self.raw) })
-    }
-
-    /// `fmi2CompletedIntegratorStep` (Model Exchange): the status and whether the unit asks
-    /// for event mode and to terminate.
-    pub fn completed_integrator_step(&mut self, no_set_prior: bool) -> (Status, bool, bool) {
-        let (mut enter, mut stop): (Boolean, Boolean) = (0, 0);
-        // SAFETY: live component; both out pointers are valid.
-        let status = unsafe {
-            (self.me().completed_integrator_step)(
-                self.raw,
-                Boolean::from(no_set_prior),
-                &mut enter,
-                &mut stop,
-            )
-        };
-        (Status::from_raw(status), enter != 0, stop != 0)
     }
 
     /// `fmi2CancelStep`.
@@ -775,108 +624,13 @@ impl Component {
         })
     }
 
-    /// `fmi2GetFMUstate` into a fresh state.
-    pub fn get_fmu_state(&mut self) -> (Status, Option<RawState>) {
-        let mut state: StatePtr = std::ptr::null_mut();
-        // SAFETY: live component; a NULL `state` asks the FMU to allocate a new one.
-        let status = Status::from_raw(unsafe { (self.f().get_fmu_state)(self.raw, &mut state) });
-        let state = (!state.is_null()).then_some(RawState {
-            ptr: state,
-            owner: self.id,
-        });
-        (status, state)
-    }
+    fmu_state_methods!("fmi2SerializedFMUstateSize", "fmi2SerializeFMUstate");
 
-    /// `fmi2GetFMUstate` into an existing state (overwriting it).
-    pub fn update_fmu_state(&mut self, state: &mut RawState) -> Status {
-        // SAFETY: live component; `state` was produced by this component (checked by the caller
-        // through `owns`).
-        Status::from_raw(unsafe { (self.f().get_fmu_state)(self.raw, &mut state.ptr) })
-    }
-
-    /// Whether `state` was produced by this component.
-    pub fn owns(&self, state: &RawState) -> bool {
-        state.owner == self.id
-    }
-
-    /// `fmi2SetFMUstate`.
-    pub fn set_fmu_state(&mut self, state: &RawState) -> Status {
-        // SAFETY: live component; `state` was produced by this component and not freed (the
-        // `RawState` is consumed by `free_fmu_state`).
-        Status::from_raw(unsafe { (self.f().set_fmu_state)(self.raw, state.ptr) })
-    }
-
-    /// `fmi2FreeFMUstate`.
-    pub fn free_fmu_state(&mut self, mut state: RawState) -> Status {
-        // SAFETY: live component; `state` was produced by it and is consumed here.
-        Status::from_raw(unsafe { (self.f().free_fmu_state)(self.raw, &mut state.ptr) })
-    }
-
-    /// `fmi2SerializedFMUstateSize` then `fmi2SerializeFMUstate`.
-    pub fn serialize_fmu_state(&mut self, state: &RawState) -> (Status, &'static str, Vec<u8>) {
-        let mut size = 0usize;
-        // SAFETY: live component; `state` is its own; `size` is a valid out pointer.
-        let status = Status::from_raw(unsafe {
-            (self.f().serialized_fmu_state_size)(self.raw, state.ptr, &mut size)
-        });
-        if !status.is_success() {
-            return (status, "fmi2SerializedFMUstateSize", Vec::new());
-        }
-        let mut bytes = vec![0u8; size];
-        // SAFETY: live component; `bytes` has exactly the `size` the FMU asked for.
-        let status = Status::from_raw(unsafe {
-            (self.f().serialize_fmu_state)(self.raw, state.ptr, bytes.as_mut_ptr().cast(), size)
-        });
-        (status, "fmi2SerializeFMUstate", bytes)
-    }
-
-    /// `fmi2DeSerializeFMUstate` into a fresh state.
-    pub fn deserialize_fmu_state(&mut self, bytes: &[u8]) -> (Status, Option<RawState>) {
-        let mut state: StatePtr = std::ptr::null_mut();
-        // SAFETY: live component; `bytes` has `bytes.len()` readable bytes; NULL `state` asks for
-        // a new one.
-        let status = Status::from_raw(unsafe {
-            (self.f().de_serialize_fmu_state)(
-                self.raw,
-                bytes.as_ptr().cast(),
-                bytes.len(),
-                &mut state,
-            )
-        });
-        let state = (!state.is_null()).then_some(RawState {
-            ptr: state,
-            owner: self.id,
-        });
-        (status, state)
-    }
-
-    /// `fmi2FreeInstance`; later calls do nothing.
-    pub fn free(&mut self) {
-        if !self.freed {
-            self.freed = true;
-            // SAFETY: the component is live (not yet freed) and never used again afterwards
-            // (every other method is only reachable through `Instance`, which drops us).
-            unsafe { (self.f().free_instance)(self.raw) };
-        }
-    }
-
-    /// Forgets the component without `fmi2FreeInstance` (after fmi2Fatal, when the standard
-    /// allows no further call). The callbacks stay allocated with the component.
-    pub fn abandon(self) {
-        // Leaking keeps the library mapped and the callbacks valid should the FMU still call back.
-        std::mem::forget(self);
-    }
+    free_methods!();
 }
 
 impl Drop for Component {
     fn drop(&mut self) {
         self.free();
     }
-}
-
-/// An FMU state (`fmi2FMUstate`) owned by the component that produced it.
-#[derive(Debug)]
-pub struct RawState {
-    ptr: StatePtr,
-    owner: u64,
 }
