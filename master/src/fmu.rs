@@ -191,7 +191,13 @@ impl Fmu {
                     value: value.to_string(),
                     reason: "not a structural parameter".into(),
                 })?;
-            by_reference.push((variable.value_reference, *value));
+            // Only a UInt64 gives an array's size.
+            if matches!(
+                variable.kind,
+                model_description::fmi3::VariableKind::UInt64(_)
+            ) {
+                by_reference.push((variable.value_reference, *value));
+            }
         }
         let info = crate::describe3::unit_info(md, self.source(), &by_reference)?;
         Ok(Fmu {
@@ -604,7 +610,8 @@ impl Instance {
     }
 
     /// `fmi3EnterConfigurationMode`, the structural parameters `values` (name, text) set, and
-    /// `fmi3ExitConfigurationMode` (FMI 3.0, in Instantiated).
+    /// `fmi3ExitConfigurationMode` (FMI 3.0, in Instantiated). The instance's view of the unit
+    /// then has the array sizes the values give ([`Fmu::configured`]).
     pub fn configure(&mut self, values: &[(String, String)]) -> Result<()> {
         self.call3(f::ENTER_CONFIGURATION_MODE, |c| {
             c.enter_configuration_mode().map(|s| (s, ()))
@@ -614,7 +621,19 @@ impl Instance {
         }
         self.call3(f::EXIT_CONFIGURATION_MODE, |c| {
             c.exit_configuration_mode().map(|s| (s, ()))
-        })
+        })?;
+        let sizes: Vec<(String, u64)> = values
+            .iter()
+            .filter_map(|(name, text)| Some((name.clone(), text.trim().parse().ok()?)))
+            .collect();
+        self.fmu = self.fmu.configured(&sizes)?;
+        if let Some(rk) = self.me.as_mut() {
+            rk.resize(
+                self.fmu.info.continuous_states,
+                self.fmu.info.event_indicators,
+            );
+        }
+        Ok(())
     }
 
     /// `fmi2EnterInitializationMode` / `fmi3EnterInitializationMode`.

@@ -99,6 +99,15 @@ impl Integrator {
         }
     }
 
+    /// Sizes the buffers for `nx` states and `nz` event indicators (after a structural
+    /// parameter changed them).
+    pub(crate) fn resize(&mut self, nx: usize, nz: usize) {
+        let substeps = self.substeps;
+        let start_time = self.start_time;
+        *self = Self::new(nx, nz, substeps);
+        self.start_time = start_time;
+    }
+
     /// After fmi2ExitInitializationMode: the event iteration, then Continuous-Time Mode.
     pub(crate) fn after_initialization(&mut self, unit: &mut impl Unit) -> Result<()> {
         self.event(unit, None)

@@ -347,7 +347,7 @@ impl System {
         if structural {
             // The unit's arrays take the sizes every structural binding of the instance gives.
             let values = self
-                .structural_bindings(&target.instance)
+                .sizing_bindings(&target.instance)
                 .iter()
                 .map(|(name, text)| {
                     text.trim()
@@ -371,6 +371,22 @@ impl System {
             }
         }
         Ok(())
+    }
+
+    /// The bindings of instance `name` to its structural parameters that size arrays (the
+    /// UInt64 ones), as (variable, value).
+    fn sizing_bindings(&self, name: &str) -> Vec<(String, String)> {
+        let Ok(index) = self.instance_index(name) else {
+            return Vec::new();
+        };
+        let info = self.info(index);
+        self.structural_bindings(name)
+            .into_iter()
+            .filter(|(variable, _)| {
+                info.variable(variable)
+                    .is_some_and(|v| v.ty == VariableType::Int(crate::describe::IntType::UInt64))
+            })
+            .collect()
     }
 
     /// The bindings of instance `name` to its structural parameters, as (variable, value).
