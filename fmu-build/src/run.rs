@@ -1,8 +1,8 @@
 //! `fmu-build run`: one closed loop through the FMUs with our master, configured by flags or
 //! read from an SSP file, and optionally written to one.
 
-use crate::scenario::{ControllerKind, Disturbance, FmuSet, PlantInterface, Scenario};
-use crate::{analysis, cargo_build, closed_loop_report, write_json};
+use crate::scenario::{ControllerKind, Disturbance, FmuSet, PlantInterface, Scenario, UnitVersion};
+use crate::{analysis, closed_loop_report, write_json};
 use anyhow::{Context, Result, anyhow, bail};
 use fmi_master::ssp::{self, SspExperiment};
 use fmi_master::{Experiment, Recording, RunOptions, System};
@@ -33,7 +33,11 @@ pub struct SystemArgs {
     /// integrated by the master with the same fixed-step RK4, inputs held over the step).
     #[arg(long, value_enum, default_value = "cs", conflicts_with = "ssp")]
     pub plant_interface: PlantInterface,
-    /// Folder of the .fmu files [default: <target>/fmu].
+    /// The FMI version of the units: 2 (the FMUs of <target>/fmu) or 3 (those of
+    /// <target>/fmu3, the same binaries); --fmu-dir must hold units of that version.
+    #[arg(long, value_enum, default_value = "2", conflicts_with = "ssp")]
+    pub fmi_version: UnitVersion,
+    /// Folder of the .fmu files [default: <target>/fmu, or <target>/fmu3 with --fmi-version 3].
     #[arg(long)]
     pub fmu_dir: Option<PathBuf>,
 }
@@ -53,6 +57,7 @@ impl SystemArgs {
             ssp: None,
             set: Vec::new(),
             plant_interface: PlantInterface::default(),
+            fmi_version: UnitVersion::default(),
             fmu_dir,
         }
     }
@@ -69,13 +74,14 @@ impl SystemArgs {
         })
     }
 
-    /// The units of `--fmu-dir` (default: <target>/fmu), each loaded once.
+    /// The units of `--fmu-dir` (default: the folder of `--fmi-version`), each loaded once.
     pub fn fmus(&self) -> Result<FmuSet> {
-        FmuSet::load(
+        FmuSet::load_version(
             &self
                 .fmu_dir
                 .clone()
-                .unwrap_or_else(|| cargo_build::target_dir().join("fmu")),
+                .unwrap_or_else(|| self.fmi_version.folder()),
+            self.fmi_version,
         )
     }
 }

@@ -75,6 +75,37 @@ impl Disturbance {
     }
 }
 
+/// Which FMI version of the units a run loads: the FMI 2.0 files of `<target>/fmu` or the
+/// FMI 3.0 files of `<target>/fmu3` (the same binaries).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum)]
+pub enum UnitVersion {
+    /// FMI 2.0 (`<target>/fmu`).
+    #[default]
+    #[value(name = "2")]
+    Fmi2,
+    /// FMI 3.0 (`<target>/fmu3`).
+    #[value(name = "3")]
+    Fmi3,
+}
+
+impl UnitVersion {
+    /// The folder `fmu-build build` writes these units to.
+    pub fn folder(self) -> std::path::PathBuf {
+        crate::cargo_build::target_dir().join(match self {
+            Self::Fmi2 => "fmu",
+            Self::Fmi3 => "fmu3",
+        })
+    }
+
+    /// The master's name of the version.
+    pub fn fmi(self) -> fmi_master::FmiVersion {
+        match self {
+            Self::Fmi2 => fmi_master::FmiVersion::Fmi2,
+            Self::Fmi3 => fmi_master::FmiVersion::Fmi3,
+        }
+    }
+}
+
 /// Which interface of RobotArm3 the master runs.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum)]
 pub enum PlantInterface {
@@ -233,6 +264,30 @@ impl FmuSet {
                 .collect(),
             load_seconds: 0.0,
         }
+    }
+
+    /// Loads the units of `folder`, which must all be of `version` (a folder of the other
+    /// version is an error saying so).
+    pub fn load_version(folder: &Path, version: UnitVersion) -> Result<Self> {
+        let set = Self::load(folder)?;
+        if let Some((id, fmu)) = set.units.iter().find(|(_, f)| f.version() != version.fmi()) {
+            bail!(
+                "{}: {id} is an FMI {} unit, not FMI {}: pass its folder's version \
+                 (--fmi-version) or another --fmu-dir",
+                fmu.source().display(),
+                if fmu.version() == fmi_master::FmiVersion::Fmi3 {
+                    "3.0"
+                } else {
+                    "2.0"
+                },
+                if version == UnitVersion::Fmi3 {
+                    "3.0"
+                } else {
+                    "2.0"
+                },
+            );
+        }
+        Ok(set)
     }
 
     /// The unit whose model identifier is `id`.
