@@ -270,24 +270,33 @@ impl FmuSet {
     /// version is an error saying so).
     pub fn load_version(folder: &Path, version: UnitVersion) -> Result<Self> {
         let set = Self::load(folder)?;
-        if let Some((id, fmu)) = set.units.iter().find(|(_, f)| f.version() != version.fmi()) {
+        set.check_version(version)?;
+        Ok(set)
+    }
+
+    /// Checks that every unit is of `version`.
+    pub fn check_version(&self, version: UnitVersion) -> Result<()> {
+        let name = |v| {
+            if v == fmi_master::FmiVersion::Fmi3 {
+                "3.0"
+            } else {
+                "2.0"
+            }
+        };
+        if let Some((id, fmu)) = self
+            .units
+            .iter()
+            .find(|(_, f)| f.version() != version.fmi())
+        {
             bail!(
                 "{}: {id} is an FMI {} unit, not FMI {}: pass its folder's version \
                  (--fmi-version) or another --fmu-dir",
                 fmu.source().display(),
-                if fmu.version() == fmi_master::FmiVersion::Fmi3 {
-                    "3.0"
-                } else {
-                    "2.0"
-                },
-                if version == UnitVersion::Fmi3 {
-                    "3.0"
-                } else {
-                    "2.0"
-                },
+                name(fmu.version()),
+                name(version.fmi()),
             );
         }
-        Ok(set)
+        Ok(())
     }
 
     /// The unit whose model identifier is `id`.

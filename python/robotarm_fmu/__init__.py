@@ -1,4 +1,4 @@
-"""robotarm_fmu: the robot-arm project's FMI 2.0 master and parameter study, from Python.
+"""robotarm_fmu: the robot-arm project's FMI 2.0 / FMI 3.0 master and parameter study, from Python.
 
 `simulate(...)` runs a system of FMUs (a list of .fmu files and their wiring, or an SSP file) with
 the project's Rust master and returns NumPy arrays by variable name; `study(...)` runs a
@@ -35,10 +35,12 @@ def _pairs(bindings) -> list:
     return [(str(k), _text(v)) for k, v in items]
 
 
-def paper_loop(fmu_dir, controller: str = "RbfSmc"):
+def paper_loop(fmu_dir=None, controller: str = "RbfSmc", fmi_version: int = 2):
     """The paper's loop as `simulate` arguments: ({"RobotArm3": path, controller: path},
-    connections q, dq -> controller -> tau)."""
-    fmu_dir = Path(fmu_dir)
+    connections q, dq -> controller -> tau). `fmu_dir` defaults to the build's folder of the
+    FMI `fmi_version` (2 or 3) units: target/fmu or target/fmu3. The FMI 3.0 units name an
+    array element as the FMI 2.0 units name their scalar (`RobotArm3.q[1]`)."""
+    fmu_dir = Path(_native.fmu_dir(int(fmi_version)) if fmu_dir is None else fmu_dir)
     fmus = {"RobotArm3": str(fmu_dir / "RobotArm3.fmu"), controller: str(fmu_dir / f"{controller}.fmu")}
     connections = []
     for i in (1, 2, 3):
@@ -49,13 +51,15 @@ def paper_loop(fmu_dir, controller: str = "RbfSmc"):
 
 
 def simulate(fmus=None, *, ssp=None, connections=(), bindings=None, duration=None, step=None,
-             start=0.0) -> dict:
+             start=0.0, fmi_version=None) -> dict:
     """Runs a system with the project's master and records every output at every communication
     point. The system is `ssp` (an SSP file: its units, wiring, bindings and default
     experiment; `duration`, `step` and `bindings` override it) or `fmus`, a list of .fmu paths
     (each instance named after its file) or a dict instance name -> path, wired by
     `connections` ((from, to) pairs of "instance.variable"). `bindings` maps "instance.variable"
-    to a value (a number, a bool, or text such as an enumeration item).
+    to a value (a number, a bool, or text such as an enumeration item). The units may be FMI 2.0
+    or FMI 3.0, mixed; with `fmi_version` (2 or 3) each must be of that version. An FMI 3.0
+    array is wired, bound and returned by element (`q[2]`).
 
     Returns {"time": array, "instance.variable": array, ...} (float64). A unit may end the
     simulation before the stop time (FMI 2.0 lets it): the arrays end there, with a
@@ -70,7 +74,8 @@ def simulate(fmus=None, *, ssp=None, connections=(), bindings=None, duration=Non
     columns, data, ended = _native.simulate(
         units, [(str(a), str(b)) for a, b in connections], _pairs(bindings),
         None if ssp is None else os.fspath(ssp), float(start),
-        None if duration is None else float(duration), None if step is None else float(step))
+        None if duration is None else float(duration), None if step is None else float(step),
+        None if fmi_version is None else int(fmi_version))
     if ended is not None:
         warnings.warn(f"{ended}: the arrays end there, before the stop time", RuntimeWarning,
                       stacklevel=2)
@@ -149,14 +154,15 @@ def _warn_about_trimming(client):
 
 def study(table, *, controller="rbf", disturbance="general", duration=None, step=None, ssp=None,
           set=None, fmu_dir=None, threads=None, trajectories=None, progress=False, client=None,
-          chunks=None) -> dict:
+          chunks=None, fmi_version=2) -> dict:
     """Runs the base system once per row of `table` with the Rust code of `fmu-build study`.
 
     The base is the paper loop (`controller` rbf, rbf-plain or fuzzy; `disturbance` none,
     general or large; 20 s at 1 ms unless `duration`, `step`), or the SSP file `ssp`; `set`
     binds values in every run. `table` is a dict "Instance.variable" -> values, a CSV path, or
     (columns, rows). `threads` per process (default: all cores); `fmu_dir` the built units
-    (default: the build's target/fmu).
+    (default: the build's target/fmu, or target/fmu3 with `fmi_version` 3: the same runs
+    through the FMI 3.0 units, with the same results bit for bit).
 
     With `client` (a dask.distributed.Client) the rows are split into `chunks` pieces (default:
     16 per worker thread, the first largest, the last a run or two) that the workers run (one thread each unless `threads`), reading the
@@ -171,6 +177,7 @@ def study(table, *, controller="rbf", disturbance="general", duration=None, step
                 step=None if step is None else float(step),
                 ssp=None if ssp is None else os.path.abspath(os.fspath(ssp)), set=_pairs(set),
                 fmu_dir=None if fmu_dir is None else os.path.abspath(os.fspath(fmu_dir)),
+                fmi_version=int(fmi_version),
                 trajectories=None if trajectories is None else os.path.abspath(os.fspath(trajectories)))
     if client is None:
         parts = [_native.study(columns, rows, threads=threads, progress=progress, **base)]

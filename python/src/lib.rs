@@ -13,7 +13,7 @@ use clap::ValueEnum;
 use fmi_master::ssp::SspSystem;
 use fmi_master::{Experiment, Fmu, InstanceOptions, Recording, RunOptions, System};
 use fmu_build::run::{SystemArgs, bind_ssp};
-use fmu_build::scenario::{ControllerKind, Disturbance, FmuSet};
+use fmu_build::scenario::{ControllerKind, Disturbance, FmuSet, UnitVersion};
 use fmu_build::study::{Base, Options, Table, run_study};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
@@ -151,11 +151,28 @@ fn f64_array<'py>(
 /// unit ended the run before its stop time, if one did.
 type Recorded<'py> = (Vec<String>, Bound<'py, PyByteArray>, Option<String>);
 
+/// The FMI version 2 or 3 as the command line's `--fmi-version` takes it.
+fn unit_version(version: u8) -> Result<UnitVersion> {
+    match version {
+        2 => Ok(UnitVersion::Fmi2),
+        3 => Ok(UnitVersion::Fmi3),
+        other => Err(anyhow::anyhow!("fmi_version {other}: must be 2 or 3")),
+    }
+}
+
+/// The folder `fmu-build build` writes the units of FMI `version` (2 or 3) to.
+#[pyfunction]
+fn fmu_dir(version: u8) -> PyResult<PathBuf> {
+    Ok(unit_version(version).map_err(py_error)?.folder())
+}
+
 /// Runs a system with the master: the system of `ssp`, or the instances `fmus` ((name, path
 /// of the .fmu)) wired by `connections` ((from, to) as `instance.variable`); `bindings`
-/// ((`instance.variable`, text)) over it. Every output of every instance is recorded.
+/// ((`instance.variable`, text)) over it; with `fmi_version` (2 or 3) every unit must be of
+/// that version. Every output of every instance is recorded.
 #[pyfunction]
-#[pyo3(signature = (fmus, connections, bindings, ssp=None, start=0.0, duration=None, step=None))]
+#[pyo3(signature = (fmus, connections, bindings, ssp=None, start=0.0, duration=None, step=None,
+    fmi_version=None))]
 #[allow(clippy::too_many_arguments)]
 fn simulate<'py>(
     py: Python<'py>,
@@ -166,6 +183,7 @@ fn simulate<'py>(
     start: f64,
     duration: Option<f64>,
     step: Option<f64>,
+    fmi_version: Option<u8>,
 ) -> PyResult<Recorded<'py>> {
     let (system, experiment) = match ssp {
         Some(path) => bind_ssp(
@@ -179,8 +197,23 @@ fn simulate<'py>(
         None => {
             let system = (|| -> Result<System> {
                 let mut system = System::new("simulate");
+                let version = fmi_version.map(unit_version).transpose()?;
                 for (name, path) in &fmus {
-                    system.add_instance(name, fmu(path)?)?;
+                    let fmu = fmu(path)?;
+                    if let Some(version) = version
+                        && fmu.version() != version.fmi()
+                    {
+                        return Err(anyhow::anyhow!(
+                            "{path}: {} is not an FMI {} unit",
+                            fmu.model_identifier(),
+                            if version == UnitVersion::Fmi3 {
+                                "3.0"
+                            } else {
+                                "2.0"
+                            }
+                        ));
+                    }
+                    system.add_instance(name, fmu)?;
                 }
                 for (from, to) in &connections {
                     system.connect(from, to)?;
@@ -269,6 +302,7 @@ fn column_major<'py>(py: Python<'py>, rec: &Recording) -> PyResult<Bound<'py, Py
 }
 
 /// The base system of a study, as `fmu-build study` takes it from its flags.
+#[allow(clippy::too_many_arguments)]
 fn base(
     controller: &str,
     disturbance: &str,
@@ -277,6 +311,7 @@ fn base(
     ssp: Option<PathBuf>,
     set: &[(String, String)],
     fmu_dir: Option<PathBuf>,
+    fmi_version: u8,
 ) -> Result<Base> {
     let args = SystemArgs {
         controller: ControllerKind::from_str(controller, true)
@@ -288,6 +323,7 @@ fn base(
         ssp,
         set: set.iter().map(|(k, v)| format!("{k}={v}")).collect(),
         plant_interface: Default::default(),
+        fmi_version: unit_version(fmi_version)?,
         fmu_dir,
     };
     if args.ssp.is_some() {
@@ -296,8 +332,10 @@ fn base(
     let dir = args
         .fmu_dir
         .clone()
-        .unwrap_or_else(|| fmu_build::cargo_build::target_dir().join("fmu"));
-    Base::paper(&args.scenario()?, fmu_set(&dir)?)
+        .unwrap_or_else(|| args.fmi_version.folder());
+    let fmus = fmu_set(&dir)?;
+    fmus.check_version(args.fmi_version)?;
+    Base::paper(&args.scenario()?, fmus)
 }
 
 /// What one study returns: the value columns, then per run its number, whether it completed,
@@ -315,7 +353,7 @@ type StudyRows<'py> = (
 #[pyfunction]
 #[pyo3(signature = (columns, rows, controller="rbf", disturbance="general", duration=None,
     step=None, ssp=None, set=Vec::new(), fmu_dir=None, threads=None, first_run=1,
-    trajectories=None, progress=false, check_only=false, source="table"))]
+    trajectories=None, progress=false, check_only=false, source="table", fmi_version=2))]
 #[allow(clippy::too_many_arguments)]
 fn study<'py>(
     py: Python<'py>,
@@ -334,9 +372,19 @@ fn study<'py>(
     progress: bool,
     check_only: bool,
     source: &str,
+    fmi_version: u8,
 ) -> PyResult<StudyRows<'py>> {
-    let base =
-        base(controller, disturbance, duration, step, ssp, &set, fmu_dir).map_err(py_error)?;
+    let base = base(
+        controller,
+        disturbance,
+        duration,
+        step,
+        ssp,
+        &set,
+        fmu_dir,
+        fmi_version,
+    )
+    .map_err(py_error)?;
     let table = Table::new(source, columns, rows).map_err(py_error)?;
     let value_columns = base.value_columns().map_err(py_error)?;
     if check_only {
@@ -392,5 +440,6 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
     m.add_function(wrap_pyfunction!(study, m)?)?;
     m.add_function(wrap_pyfunction!(read_table, m)?)?;
+    m.add_function(wrap_pyfunction!(fmu_dir, m)?)?;
     Ok(())
 }
