@@ -299,12 +299,26 @@ impl Fmu {
         options: &InstanceOptions,
         substeps: u32,
     ) -> Result<Instance> {
+        self.instantiate_integrated(instance_name, options, crate::me::Solver::rk4(substeps))
+    }
+
+    /// As [`Fmu::instantiate_model_exchange`], integrated by `solver`.
+    pub fn instantiate_integrated(
+        &self,
+        instance_name: &str,
+        options: &InstanceOptions,
+        solver: crate::me::Solver,
+    ) -> Result<Instance> {
         let nx = self.continuous_state_count()?;
         let nz = self.event_indicator_count();
+        let crossing = match self.version() {
+            FmiVersion::Fmi2 => crate::me::Crossing::Fmi2,
+            FmiVersion::Fmi3 => crate::me::Crossing::Fmi3,
+        };
         self.instantiate_as(
             instance_name,
             options,
-            Some(crate::me::Integrator::new(nx, nz, substeps)),
+            Some(crate::me::Integrator::new(nx, nz, solver, crossing)),
         )
     }
 

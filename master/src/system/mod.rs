@@ -16,6 +16,7 @@ use std::str::FromStr;
 use crate::describe::{Causality, UnitInfo, VariableType};
 use crate::error::{Error, Result};
 use crate::fmu::{Fmu, Instance, InstanceOptions, parse_value};
+use crate::me::Solver;
 use crate::record::Recording;
 
 mod plan;
@@ -144,8 +145,8 @@ pub struct System {
     elements: Vec<(String, Fmu)>,
     connections: Vec<Connection>,
     parameters: Vec<ParameterBinding>,
-    /// Instances run through their Model Exchange interface, with their RK4 substeps.
-    model_exchange: Vec<(String, u32)>,
+    /// Instances run through their Model Exchange interface, with their solvers.
+    model_exchange: Vec<(String, Solver)>,
     /// Record text outputs too ([`System::record_text`]).
     record_text: bool,
 }
@@ -175,10 +176,16 @@ impl System {
     /// states with `substeps` classic RK4 steps per communication step, inputs held
     /// ([`crate::me`]). The unit must declare `<ModelExchange>`.
     pub fn use_model_exchange(&mut self, name: &str, substeps: u32) -> Result<()> {
+        self.integrate(name, Solver::rk4(substeps))
+    }
+
+    /// Runs instance `name` through its Model Exchange interface, integrated by `solver`
+    /// ([`crate::me`]).
+    pub fn integrate(&mut self, name: &str, solver: Solver) -> Result<()> {
         let index = self.instance_index(name)?;
         self.elements[index].1.continuous_state_count()?;
         self.model_exchange.retain(|(n, _)| n != name);
-        self.model_exchange.push((name.to_owned(), substeps));
+        self.model_exchange.push((name.to_owned(), solver));
         Ok(())
     }
 
@@ -590,8 +597,8 @@ impl System {
         let mut instances: Vec<Instance> = Vec::with_capacity(self.elements.len());
         for (name, fmu) in &self.elements {
             instances.push(match self.model_exchange.iter().find(|(n, _)| n == name) {
-                Some((_, substeps)) => {
-                    fmu.instantiate_model_exchange(name, &options.instance, *substeps)?
+                Some((_, solver)) => {
+                    fmu.instantiate_integrated(name, &options.instance, *solver)?
                 }
                 None => fmu.instantiate(name, &options.instance)?,
             });
