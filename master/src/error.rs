@@ -198,6 +198,8 @@ pub enum Error {
     },
     #[error("{path}: cannot write CSV: {source}")]
     Csv { path: PathBuf, source: csv::Error },
+    #[error("{path}: input signals: {message}")]
+    Input { path: PathBuf, message: String },
     #[error("{path}: invalid SSP: {message}")]
     Ssp { path: PathBuf, message: String },
     /// An error about one element of an SSP file (a component, connector, connection or

@@ -1021,6 +1021,57 @@ impl Instance {
         self.set_whole(first, values)
     }
 
+    /// Sets each variable (by index) to its value (fitted to its type): the elements of one
+    /// FMI 3.0 array in one call, the others of that array kept as the master last set them
+    /// (or at their starts).
+    pub fn set_variables(&mut self, values: &[(usize, Value)]) -> Result<()> {
+        let info = self.fmu.info.clone();
+        let mut done = vec![false; values.len()];
+        for k in 0..values.len() {
+            if done[k] {
+                continue;
+            }
+            let (index, value) = &values[k];
+            let variable = &info.variables[*index];
+            let Some(element) = variable.element else {
+                done[k] = true;
+                self.set_value(&variable.name, value)?;
+                continue;
+            };
+            let siblings = info.siblings(*index);
+            let mut whole: Option<Vec<Value>> = self.held.get(&siblings.start).cloned();
+            let mut given = vec![None; element.count];
+            for (j, (other, v)) in values.iter().enumerate().skip(k) {
+                if siblings.contains(other) {
+                    given[other - siblings.start] = Some(v.clone());
+                    done[j] = true;
+                }
+            }
+            if whole.is_none() && given.iter().all(Option::is_some) {
+                whole = Some(given.iter().flatten().cloned().collect());
+            }
+            match whole {
+                Some(mut all) => {
+                    for (slot, v) in all.iter_mut().zip(given) {
+                        if let Some(v) = v {
+                            *slot = fit(&variable.ty, &v).unwrap_or(v);
+                        }
+                    }
+                    self.set_whole(siblings.start, all)?;
+                }
+                // Element by element: each takes the others' starts.
+                None => {
+                    for (j, v) in given.into_iter().enumerate() {
+                        if let Some(v) = v {
+                            self.set_value(&info.variables[siblings.start + j].name, &v)?;
+                        }
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+
     /// Sets the whole variable whose (first) element is variable `first` to `values`, and
     /// keeps them for later element sets.
     fn set_whole(&mut self, first: usize, values: Vec<Value>) -> Result<()> {

@@ -190,6 +190,10 @@ fn master_samples() -> Vec<Error> {
             path: PathBuf::from("/data/RobotArm3_RbfSmc.ssp"),
             message: "no SystemStructure.ssd".into(),
         },
+        Error::Input {
+            path: PathBuf::from("/data/in.csv"),
+            message: "row 3, column `u`: `x` for `u[1]`: not a real number".into(),
+        },
         Error::SspElement {
             path: PathBuf::from("/data/RobotArm3_RbfSmc.ssp"),
             element: "connection `RbfSmc.tau1 -> RobotArm3.gripper`".into(),
@@ -209,7 +213,8 @@ fn master_concerns(error: &Error) -> Vec<String> {
         | Error::Zip { path, .. }
         | Error::MissingModelDescription { path }
         | Error::Csv { path, .. }
-        | Error::Ssp { path, .. } => vec![shown(path)],
+        | Error::Ssp { path, .. }
+        | Error::Input { path, .. } => vec![shown(path)],
         Error::UnsafeEntry { archive, entry, .. }
         | Error::OversizedEntry { archive, entry, .. } => {
             vec![shown(archive), format!("`{entry}`")]

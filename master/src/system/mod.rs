@@ -16,7 +16,8 @@ use std::str::FromStr;
 use crate::describe::{Causality, UnitInfo, VariableType};
 use crate::error::{Error, Result};
 use crate::fmu::{Fmu, Instance, InstanceOptions, parse_value};
-use crate::me::Solver;
+use crate::inputs::InputSignals;
+use crate::me::{Solver, close};
 use crate::record::Recording;
 
 mod plan;
@@ -149,6 +150,8 @@ pub struct System {
     model_exchange: Vec<(String, Solver)>,
     /// Record text outputs too ([`System::record_text`]).
     record_text: bool,
+    /// Input signals from files ([`System::set_inputs`]).
+    inputs: Vec<InputSignals>,
 }
 
 impl System {
@@ -194,6 +197,38 @@ impl System {
     /// [`Recording::texts`]. Off by default (a numeric recording).
     pub fn record_text(&mut self, on: bool) {
         self.record_text = on;
+    }
+
+    /// Drives the inputs of `signals.instance` from `signals` (replacing earlier signals of
+    /// that instance): their values at the start are set in Initialization Mode, and at each
+    /// communication point after it is recorded, before the step, as fmusim sets them (so a
+    /// row shows the inputs of the point before). Where a unit takes a variable communication
+    /// step (or is integrated by the master), the signals' events are communication points
+    /// too, recorded like the others.
+    pub fn set_inputs(&mut self, signals: InputSignals) -> Result<()> {
+        let index = self.instance_index(&signals.instance)?;
+        let info = self.info(index);
+        if let Some(&bad) = signals.variables.iter().find(|&&v| {
+            info.variables
+                .get(v)
+                .is_none_or(|v| v.causality != Causality::Input)
+        }) {
+            return Err(Error::Input {
+                path: signals.source.clone(),
+                message: format!("variable {bad} of `{}` is not an input", signals.instance),
+            });
+        }
+        if let Some(c) = self.connections.iter().find(|c| {
+            c.to.instance == signals.instance
+                && info
+                    .index_of(&c.to.variable)
+                    .is_some_and(|v| signals.variables.contains(&v))
+        }) {
+            return Err(Error::InputConnectedTwice(c.to.to_string()));
+        }
+        self.inputs.retain(|s| s.instance != signals.instance);
+        self.inputs.push(signals);
+        Ok(())
     }
 
     /// The instances, in the order they were added.
@@ -568,6 +603,44 @@ impl System {
         Ok(())
     }
 
+    /// Sets the inputs the signals give at `time`.
+    fn apply_inputs(&self, instances: &mut [Instance], time: f64) -> Result<()> {
+        for signals in &self.inputs {
+            let index = self.instance_index(&signals.instance)?;
+            instances[index].set_variables(&signals.at(time))?;
+        }
+        Ok(())
+    }
+
+    /// The events of the input signals strictly inside the experiment, in time order, where
+    /// every unit the signals drive takes a variable communication step (or is integrated by
+    /// the master); none otherwise.
+    fn input_events(&self, experiment: &Experiment) -> Vec<f64> {
+        let variable = self.inputs.iter().all(|s| {
+            self.model_exchange.iter().any(|(n, _)| *n == s.instance)
+                || self
+                    .instance_index(&s.instance)
+                    .is_ok_and(|i| self.info(i).variable_step_size)
+        });
+        if !variable {
+            return Vec::new();
+        }
+        let mut events: Vec<f64> = self
+            .inputs
+            .iter()
+            .flat_map(InputSignals::events)
+            .filter(|&t| {
+                t > experiment.start_time
+                    && t < experiment.stop_time
+                    && !close(t, experiment.start_time)
+                    && !close(t, experiment.stop_time)
+            })
+            .collect();
+        events.sort_by(f64::total_cmp);
+        events.dedup();
+        events
+    }
+
     #[allow(clippy::too_many_arguments)]
     fn simulate(
         &self,
@@ -631,10 +704,14 @@ impl System {
         for instance in &mut instances {
             instance.enter_initialization_mode()?;
         }
+        self.apply_inputs(&mut instances, experiment.start_time)?;
         for instance in &mut instances {
             instance.exit_initialization_mode()?;
         }
         program.prime(&mut instances)?;
+        // The inputs' events, as communication points between the regular ones.
+        let events = self.input_events(experiment);
+        let mut event = 0;
 
         // Communication point `k` (each computed once: a step ends where the next begins).
         let at = |k: usize| {
@@ -650,32 +727,52 @@ impl System {
         let mut now = at(0);
         // A unit may end the simulation early (Model Exchange: already at its initial event).
         let mut ending = instances.iter().any(Instance::has_ended);
-        for k in 0..=steps {
+        // Regular point `k`, or (not `regular`) an event point after it.
+        let (mut k, mut regular) = (0, true);
+        loop {
             *time = now;
             program.exchange(&mut instances)?;
-            if until_recorded == 0 || k == steps || ending {
+            if !regular || until_recorded == 0 || k == steps || ending {
                 program.record(&mut instances, recording, now)?;
-                until_recorded = every;
+                if regular {
+                    until_recorded = every;
+                }
             }
-            until_recorded -= 1;
+            if regular {
+                until_recorded -= 1;
+            }
             // A unit ended the simulation: this point, where it ended, is the last.
-            if ending {
+            if ending || regular && k == steps {
                 break;
             }
-            if k < steps {
-                let next = at(k + 1);
-                for instance in &mut instances {
-                    if let Err(e) = instance.do_step(now, next - now) {
-                        instance.step_refused(e)?;
-                    }
-                    ending |= instance.has_ended();
-                }
-                // A discarded step leaves nothing to exchange or record at its end.
-                if ending && instances.iter().any(Instance::discarded_to_end) {
-                    break;
-                }
-                now = next;
+            self.apply_inputs(&mut instances, now)?;
+            let mut next = at(k + 1);
+            while events
+                .get(event)
+                .is_some_and(|&e| e <= now || close(e, now))
+            {
+                event += 1;
             }
+            regular = !events
+                .get(event)
+                .is_some_and(|&e| e < next && !close(e, next));
+            if regular {
+                k += 1;
+            } else {
+                next = events[event];
+                event += 1;
+            }
+            for instance in &mut instances {
+                if let Err(e) = instance.do_step(now, next - now) {
+                    instance.step_refused(e)?;
+                }
+                ending |= instance.has_ended();
+            }
+            // A discarded step leaves nothing to exchange or record at its end.
+            if ending && instances.iter().any(Instance::discarded_to_end) {
+                break;
+            }
+            now = next;
         }
         recording.ended_by = instances.iter().find_map(Instance::end_request);
         for instance in &mut instances {
