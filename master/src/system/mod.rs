@@ -571,10 +571,23 @@ impl System {
         recording.partial = false;
         recording.ended_by = None;
         recording.texts.clear();
+        // Text, and (a run recording text) the 64-bit integers, exact.
+        let exact = |ty: &VariableType| {
+            self.record_text
+                && matches!(
+                    ty,
+                    VariableType::Int(
+                        crate::describe::IntType::Int64 | crate::describe::IntType::UInt64
+                    )
+                )
+        };
         recording.text_columns = recorded
             .iter()
             .enumerate()
-            .filter(|&(_, &(i, v))| self.info(i).variables[v].ty.is_text())
+            .filter(|&(_, &(i, v))| {
+                let ty = &self.info(i).variables[v].ty;
+                ty.is_text() || exact(ty)
+            })
             .map(|(column, _)| column)
             .collect();
         recording.time.reserve(rows);
@@ -664,7 +677,8 @@ impl System {
             links,
             actions,
             recorded,
-        );
+        )
+        .with_text_columns(&recording.text_columns);
 
         // Dropped on every path out of here: each instance is terminated (if stepping) and freed.
         let mut instances: Vec<Instance> = Vec::with_capacity(self.elements.len());

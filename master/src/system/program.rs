@@ -531,6 +531,14 @@ impl Program {
         }
     }
 
+    /// Records the columns `columns` (String, Binary, and the 64-bit integers a run wants
+    /// exact) as text too.
+    pub(super) fn with_text_columns(mut self, columns: &[usize]) -> Self {
+        self.texts = vec![String::new(); columns.len()];
+        self.text_columns = columns.to_vec();
+        self
+    }
+
     /// Fills the slots of the elements the writes move without a connection: with what the
     /// master set for them (the bindings), else their start values, else what the unit
     /// answers for them now.
@@ -688,6 +696,9 @@ impl Program {
                     instance.get_ints_into(ty, &call.vrs, values)?;
                     for (&column, &v) in call.columns.iter().zip(values.iter()) {
                         self.row[column] = ty.to_f64(v);
+                        if let Some(place) = self.text_columns.iter().position(|&c| c == column) {
+                            self.texts[place] = ty.format(v);
+                        }
                     }
                 }
                 Kind::Boolean => {
