@@ -331,65 +331,10 @@ fn every_fmi3_type_is_set_and_read_right_through_feedthrough() {
     );
 }
 
-/// The fixture unit `Structural3` (`fixtures/structural3.c`): `n` sizes the output `y`.
-fn structural3(dir: &std::path::Path) -> PathBuf {
-    use fmi_master::binding::{FMI3_COMMON_FUNCTIONS, FMI3_CS_FUNCTIONS};
-    const DEFINED: &[&str] = &[
-        "fmi3GetVersion",
-        "fmi3InstantiateCoSimulation",
-        "fmi3FreeInstance",
-        "fmi3EnterConfigurationMode",
-        "fmi3ExitConfigurationMode",
-        "fmi3SetUInt64",
-        "fmi3GetUInt64",
-        "fmi3SetFloat64",
-        "fmi3GetFloat64",
-        "fmi3EnterInitializationMode",
-        "fmi3ExitInitializationMode",
-        "fmi3Terminate",
-        "fmi3DoStep",
-    ];
-    let stubs: Vec<&str> = [FMI3_COMMON_FUNCTIONS, FMI3_CS_FUNCTIONS]
-        .concat()
-        .into_iter()
-        .filter(|s| !DEFINED.contains(s))
-        .collect();
-    let stub_source: String = stubs
-        .iter()
-        .map(|s| format!("int {s}(void) {{ return 0; }}\n"))
-        .collect();
-    let stub_c = dir.join("stubs.c");
-    std::fs::write(&stub_c, stub_source).unwrap();
-    let so = dir.join("Structural3.so");
-    let status = std::process::Command::new(std::env::var("CC").unwrap_or_else(|_| "cc".into()))
-        .args(["-shared", "-fPIC", "-O1", "-Wall", "-Werror", "-o"])
-        .arg(&so)
-        .arg(format!("{}/structural3.c", common::FIXTURES))
-        .arg(&stub_c)
-        .status()
-        .expect("a C compiler (cc) is needed for the fixture unit");
-    assert!(status.success(), "compiling the Structural3 fixture failed");
-    let fmu = dir.join("Structural3.fmu");
-    common::write_zip(
-        &fmu,
-        &[
-            common::Entry::File(
-                "modelDescription.xml",
-                &std::fs::read(format!("{}/Structural3.xml", common::FIXTURES)).unwrap(),
-            ),
-            common::Entry::File(
-                "binaries/x86_64-linux/Structural3.so",
-                &std::fs::read(so).unwrap(),
-            ),
-        ],
-    );
-    fmu
-}
-
 #[test]
 fn a_structural_parameter_sizes_the_arrays_through_configuration_mode() {
     let dir = tempfile::tempdir().unwrap();
-    let fmu = Fmu::load(structural3(dir.path())).unwrap();
+    let fmu = Fmu::load(common::fixture3::structural3(dir.path())).unwrap();
     assert_eq!(fmu.info().array("y").unwrap().count, 2);
     let mut system = System::new("sized");
     system.add_instance("s", fmu.clone()).unwrap();
