@@ -5,6 +5,7 @@ mod crosscheck;
 mod experiments;
 mod fmu;
 mod package;
+mod simulate;
 mod timestamp;
 mod tune;
 
@@ -41,6 +42,8 @@ enum Command {
     Bench(bench::BenchArgs),
     /// Run a base system once per row of a parameter table, in parallel (docs/STUDIES.md).
     Study(fmu_build::study::StudyArgs),
+    /// Run any FMI 2.0 or 3.0 FMU alone (fmusim's defaults), its outputs as a cross-check CSV.
+    Simulate(simulate::SimulateArgs),
 }
 
 #[derive(clap::Args, Default)]
@@ -128,6 +131,7 @@ fn run_command(cli: Cli) -> Result<()> {
         }
         Command::Bench(args) => bench::run(&args)?,
         Command::Study(args) => fmu_build::study::run(&args)?,
+        Command::Simulate(args) => simulate::run(&args)?,
     }
     Ok(())
 }
