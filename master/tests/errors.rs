@@ -104,7 +104,13 @@ fn master_samples() -> Vec<Error> {
         },
         Error::WrongVersion {
             unit: unit(),
+            function: "fmi2GetVersion",
             version: "3.0".into(),
+            expected: "2.0",
+        },
+        Error::NotInVersion {
+            unit: unit(),
+            function: "fmi3GetInt8",
         },
         Error::Instantiate {
             unit: unit(),
@@ -184,6 +190,10 @@ fn master_samples() -> Vec<Error> {
             path: PathBuf::from("/data/RobotArm3_RbfSmc.ssp"),
             message: "no SystemStructure.ssd".into(),
         },
+        Error::Input {
+            path: PathBuf::from("/data/in.csv"),
+            message: "row 3, column `u`: `x` for `u[1]`: not a real number".into(),
+        },
         Error::SspElement {
             path: PathBuf::from("/data/RobotArm3_RbfSmc.ssp"),
             element: "connection `RbfSmc.tau1 -> RobotArm3.gripper`".into(),
@@ -203,7 +213,8 @@ fn master_concerns(error: &Error) -> Vec<String> {
         | Error::Zip { path, .. }
         | Error::MissingModelDescription { path }
         | Error::Csv { path, .. }
-        | Error::Ssp { path, .. } => vec![shown(path)],
+        | Error::Ssp { path, .. }
+        | Error::Input { path, .. } => vec![shown(path)],
         Error::UnsafeEntry { archive, entry, .. }
         | Error::OversizedEntry { archive, entry, .. } => {
             vec![shown(archive), format!("`{entry}`")]
@@ -229,7 +240,8 @@ fn master_concerns(error: &Error) -> Vec<String> {
         Error::MissingBinary { unit, path }
         | Error::Load { unit, path, .. }
         | Error::MissingSymbol { unit, path, .. } => vec![unit.clone(), shown(path)],
-        Error::WrongVersion { unit, .. } => vec![unit.clone()],
+        Error::WrongVersion { unit, function, .. } => vec![unit.clone(), function.to_string()],
+        Error::NotInVersion { unit, function } => vec![unit.clone(), function.to_string()],
         Error::Instantiate { unit, instance, .. }
         | Error::Call { unit, instance, .. }
         | Error::IllegalCall { unit, instance, .. }

@@ -16,6 +16,8 @@ use std::str::FromStr;
 use crate::describe::{Causality, UnitInfo, VariableType};
 use crate::error::{Error, Result};
 use crate::fmu::{Fmu, Instance, InstanceOptions, parse_value};
+use crate::inputs::InputSignals;
+use crate::me::{Solver, close};
 use crate::record::Recording;
 
 mod plan;
@@ -144,8 +146,12 @@ pub struct System {
     elements: Vec<(String, Fmu)>,
     connections: Vec<Connection>,
     parameters: Vec<ParameterBinding>,
-    /// Instances run through their Model Exchange interface, with their RK4 substeps.
-    model_exchange: Vec<(String, u32)>,
+    /// Instances run through their Model Exchange interface, with their solvers.
+    model_exchange: Vec<(String, Solver)>,
+    /// Record text outputs too ([`System::record_text`]).
+    record_text: bool,
+    /// Input signals from files ([`System::set_inputs`]).
+    inputs: Vec<InputSignals>,
 }
 
 impl System {
@@ -173,10 +179,55 @@ impl System {
     /// states with `substeps` classic RK4 steps per communication step, inputs held
     /// ([`crate::me`]). The unit must declare `<ModelExchange>`.
     pub fn use_model_exchange(&mut self, name: &str, substeps: u32) -> Result<()> {
+        self.integrate(name, Solver::rk4(substeps))
+    }
+
+    /// Runs instance `name` through its Model Exchange interface, integrated by `solver`
+    /// ([`crate::me`]).
+    pub fn integrate(&mut self, name: &str, solver: Solver) -> Result<()> {
         let index = self.instance_index(name)?;
-        crate::me::state_count(&self.elements[index].1)?;
+        self.elements[index].1.continuous_state_count()?;
         self.model_exchange.retain(|(n, _)| n != name);
-        self.model_exchange.push((name.to_owned(), substeps));
+        self.model_exchange.push((name.to_owned(), solver));
+        Ok(())
+    }
+
+    /// Records text outputs too (String, FMI 3.0 Binary as hexadecimal) when the run records
+    /// every output, and lets a record list name them: their values are in
+    /// [`Recording::texts`]. Off by default (a numeric recording).
+    pub fn record_text(&mut self, on: bool) {
+        self.record_text = on;
+    }
+
+    /// Drives the inputs of `signals.instance` from `signals` (replacing earlier signals of
+    /// that instance): their values at the start are set in Initialization Mode, and at each
+    /// communication point after it is recorded, before the step, as fmusim sets them (so a
+    /// row shows the inputs of the point before). Where a unit takes a variable communication
+    /// step (or is integrated by the master), the signals' events are communication points
+    /// too, recorded like the others.
+    pub fn set_inputs(&mut self, signals: InputSignals) -> Result<()> {
+        let index = self.instance_index(&signals.instance)?;
+        let info = self.info(index);
+        if let Some(&bad) = signals.variables.iter().find(|&&v| {
+            info.variables
+                .get(v)
+                .is_none_or(|v| v.causality != Causality::Input)
+        }) {
+            return Err(Error::Input {
+                path: signals.source.clone(),
+                message: format!("variable {bad} of `{}` is not an input", signals.instance),
+            });
+        }
+        if let Some(c) = self.connections.iter().find(|c| {
+            c.to.instance == signals.instance
+                && info
+                    .index_of(&c.to.variable)
+                    .is_some_and(|v| signals.variables.contains(&v))
+        }) {
+            return Err(Error::InputConnectedTwice(c.to.to_string()));
+        }
+        self.inputs.retain(|s| s.instance != signals.instance);
+        self.inputs.push(signals);
         Ok(())
     }
 
@@ -273,39 +324,128 @@ impl System {
     }
 
     /// Binds parameter (or any settable start value) `target` (`instance.variable`) to `value`,
-    /// text parsed per the variable's type.
+    /// text parsed per the variable's type. An FMI 3.0 array is bound whole by its name, its
+    /// elements separated by blanks, or by element (`instance.A[1,2]`); a structural parameter
+    /// is set in Configuration Mode and sizes the unit's arrays (the instance's unit is
+    /// configured with it: [`Fmu::configured`]).
     pub fn set_parameter(&mut self, target: &str, value: &str) -> Result<()> {
         let target: Endpoint = target.parse()?;
-        let (instance, variable) = self.resolve(&target)?;
+        let instance = self.instance_index(&target.instance)?;
         let info = self.info(instance);
-        let var = &info.variables[variable];
-        if matches!(
-            var.causality,
-            Causality::CalculatedParameter | Causality::Output | Causality::Independent
-        ) || var.variability == "constant"
-        {
-            return Err(Error::BadValue {
-                unit: info.model_identifier.clone(),
-                name: var.name.clone(),
-                value: value.to_owned(),
-                reason: format!(
-                    "a {} {} variable cannot be set",
-                    var.variability, var.causality
-                ),
-            });
-        }
-        parse_value(&var.ty, value).map_err(|reason| Error::BadValue {
+        let bad = |name: &str, reason: String| Error::BadValue {
             unit: info.model_identifier.clone(),
-            name: var.name.clone(),
+            name: name.to_owned(),
             value: value.to_owned(),
             reason,
-        })?;
+        };
+        let settable = |var: &crate::describe::Variable| {
+            if matches!(
+                var.causality,
+                Causality::CalculatedParameter | Causality::Output | Causality::Independent
+            ) || var.variability == "constant"
+            {
+                return Err(bad(
+                    &var.name,
+                    format!(
+                        "a {} {} variable cannot be set",
+                        var.variability, var.causality
+                    ),
+                ));
+            }
+            Ok(())
+        };
+        let structural = match info.array(&target.variable) {
+            Some(array) if info.index_of(&target.variable).is_none() => {
+                let first = &info.variables[array.first];
+                settable(first)?;
+                let texts: Vec<&str> = value.split_whitespace().collect();
+                if texts.len() != array.count {
+                    return Err(bad(
+                        &array.name,
+                        format!(
+                            "an array of {} elements takes as many values separated by blanks",
+                            array.count
+                        ),
+                    ));
+                }
+                for text in texts {
+                    parse_value(&first.ty, text).map_err(|reason| bad(&array.name, reason))?;
+                }
+                false
+            }
+            _ => {
+                let (_, variable) = self.resolve(&target)?;
+                let var = &info.variables[variable];
+                settable(var)?;
+                parse_value(&var.ty, value).map_err(|reason| bad(&var.name, reason))?;
+                var.causality == Causality::StructuralParameter
+            }
+        };
         self.parameters.retain(|p| p.target != target);
         self.parameters.push(ParameterBinding {
-            target,
+            target: target.clone(),
             value: value.to_owned(),
         });
+        if structural {
+            // The unit's arrays take the sizes every structural binding of the instance gives.
+            let values = self
+                .sizing_bindings(&target.instance)
+                .iter()
+                .map(|(name, text)| {
+                    text.trim()
+                        .parse::<u64>()
+                        .map(|v| (name.clone(), v))
+                        .map_err(|_| Error::BadValue {
+                            unit: self.info(instance).model_identifier.clone(),
+                            name: name.clone(),
+                            value: text.clone(),
+                            reason: "a structural parameter that sizes arrays is a UInt64".into(),
+                        })
+                })
+                .collect::<Result<Vec<_>>>()?;
+            let configured = self.elements[instance].1.configured(&values);
+            match configured {
+                Ok(fmu) => self.elements[instance].1 = fmu,
+                Err(e) => {
+                    self.parameters.retain(|p| p.target != target);
+                    return Err(e);
+                }
+            }
+        }
         Ok(())
+    }
+
+    /// The bindings of instance `name` to its structural parameters that size arrays (the
+    /// UInt64 ones), as (variable, value).
+    fn sizing_bindings(&self, name: &str) -> Vec<(String, String)> {
+        let Ok(index) = self.instance_index(name) else {
+            return Vec::new();
+        };
+        let info = self.info(index);
+        self.structural_bindings(name)
+            .into_iter()
+            .filter(|(variable, _)| {
+                info.variable(variable)
+                    .is_some_and(|v| v.ty == VariableType::Int(crate::describe::IntType::UInt64))
+            })
+            .collect()
+    }
+
+    /// The bindings of instance `name` to its structural parameters, as (variable, value).
+    fn structural_bindings(&self, name: &str) -> Vec<(String, String)> {
+        let Ok(index) = self.instance_index(name) else {
+            return Vec::new();
+        };
+        let info = self.info(index);
+        self.parameters
+            .iter()
+            .filter(|p| p.target.instance == name)
+            .filter(|p| {
+                info.variable(&p.target.variable)
+                    .is_some_and(|v| v.causality == Causality::StructuralParameter)
+            })
+            .map(|p| (p.target.variable.clone(), p.value.clone()))
+            .collect()
     }
 
     fn links(&self) -> Result<Vec<Link>> {
@@ -355,17 +495,20 @@ impl System {
     }
 
     fn recorded(&self, options: &RunOptions) -> Result<Vec<(usize, usize)>> {
+        // Clocks have no value to record; text only when asked for.
+        let recordable =
+            |ty: &VariableType| *ty != VariableType::Clock && (self.record_text || !ty.is_text());
         match &options.record {
             Some(list) => list
                 .iter()
                 .map(|endpoint| {
                     let (instance, variable) = self.resolve(endpoint)?;
                     let var = &self.info(instance).variables[variable];
-                    if var.ty == VariableType::String {
+                    if !recordable(&var.ty) {
                         return Err(Error::WrongType {
                             unit: self.info(instance).model_identifier.clone(),
                             name: var.name.clone(),
-                            actual: "String",
+                            actual: var.ty.name(),
                             expected: "a number to record",
                         });
                     }
@@ -377,7 +520,7 @@ impl System {
                     let info = self.info(i);
                     info.output_indices()
                         .into_iter()
-                        .filter(|&v| info.variables[v].ty != VariableType::String)
+                        .filter(|&v| recordable(&info.variables[v].ty))
                         .map(move |v| (i, v))
                 })
                 .collect()),
@@ -427,6 +570,26 @@ impl System {
         recording.values.clear();
         recording.partial = false;
         recording.ended_by = None;
+        recording.texts.clear();
+        // Text, and (a run recording text) the 64-bit integers, exact.
+        let exact = |ty: &VariableType| {
+            self.record_text
+                && matches!(
+                    ty,
+                    VariableType::Int(
+                        crate::describe::IntType::Int64 | crate::describe::IntType::UInt64
+                    )
+                )
+        };
+        recording.text_columns = recorded
+            .iter()
+            .enumerate()
+            .filter(|&(_, &(i, v))| {
+                let ty = &self.info(i).variables[v].ty;
+                ty.is_text() || exact(ty)
+            })
+            .map(|(column, _)| column)
+            .collect();
         recording.time.reserve(rows);
         recording
             .values
@@ -453,6 +616,44 @@ impl System {
         Ok(())
     }
 
+    /// Sets the inputs the signals give at `time`.
+    fn apply_inputs(&self, instances: &mut [Instance], time: f64) -> Result<()> {
+        for signals in &self.inputs {
+            let index = self.instance_index(&signals.instance)?;
+            instances[index].set_variables(&signals.at(time))?;
+        }
+        Ok(())
+    }
+
+    /// The events of the input signals strictly inside the experiment, in time order, where
+    /// every unit the signals drive takes a variable communication step (or is integrated by
+    /// the master); none otherwise.
+    fn input_events(&self, experiment: &Experiment) -> Vec<f64> {
+        let variable = self.inputs.iter().all(|s| {
+            self.model_exchange.iter().any(|(n, _)| *n == s.instance)
+                || self
+                    .instance_index(&s.instance)
+                    .is_ok_and(|i| self.info(i).variable_step_size)
+        });
+        if !variable {
+            return Vec::new();
+        }
+        let mut events: Vec<f64> = self
+            .inputs
+            .iter()
+            .flat_map(InputSignals::events)
+            .filter(|&t| {
+                t > experiment.start_time
+                    && t < experiment.stop_time
+                    && !close(t, experiment.start_time)
+                    && !close(t, experiment.stop_time)
+            })
+            .collect();
+        events.sort_by(f64::total_cmp);
+        events.dedup();
+        events
+    }
+
     #[allow(clippy::too_many_arguments)]
     fn simulate(
         &self,
@@ -476,14 +677,15 @@ impl System {
             links,
             actions,
             recorded,
-        );
+        )
+        .with_text_columns(&recording.text_columns);
 
         // Dropped on every path out of here: each instance is terminated (if stepping) and freed.
         let mut instances: Vec<Instance> = Vec::with_capacity(self.elements.len());
         for (name, fmu) in &self.elements {
             instances.push(match self.model_exchange.iter().find(|(n, _)| n == name) {
-                Some((_, substeps)) => {
-                    fmu.instantiate_model_exchange(name, &options.instance, *substeps)?
+                Some((_, solver)) => {
+                    fmu.instantiate_integrated(name, &options.instance, *solver)?
                 }
                 None => fmu.instantiate(name, &options.instance)?,
             });
@@ -495,16 +697,35 @@ impl System {
                 Some(experiment.stop_time),
             )?;
         }
+        // FMI 3.0 structural parameters first, in Configuration Mode; then the others.
+        for (index, (name, _)) in self.elements.iter().enumerate() {
+            let structural = self.structural_bindings(name);
+            if !structural.is_empty() {
+                instances[index].configure(&structural)?;
+            }
+        }
         for binding in &self.parameters {
             let index = self.instance_index(&binding.target.instance)?;
+            let info = self.info(index);
+            if info
+                .variable(&binding.target.variable)
+                .is_some_and(|v| v.causality == Causality::StructuralParameter)
+            {
+                continue;
+            }
             instances[index].set_from_str(&binding.target.variable, &binding.value)?;
         }
         for instance in &mut instances {
             instance.enter_initialization_mode()?;
         }
+        self.apply_inputs(&mut instances, experiment.start_time)?;
         for instance in &mut instances {
             instance.exit_initialization_mode()?;
         }
+        program.prime(&mut instances)?;
+        // The inputs' events, as communication points between the regular ones.
+        let events = self.input_events(experiment);
+        let mut event = 0;
 
         // Communication point `k` (each computed once: a step ends where the next begins).
         let at = |k: usize| {
@@ -520,32 +741,52 @@ impl System {
         let mut now = at(0);
         // A unit may end the simulation early (Model Exchange: already at its initial event).
         let mut ending = instances.iter().any(Instance::has_ended);
-        for k in 0..=steps {
+        // Regular point `k`, or (not `regular`) an event point after it.
+        let (mut k, mut regular) = (0, true);
+        loop {
             *time = now;
             program.exchange(&mut instances)?;
-            if until_recorded == 0 || k == steps || ending {
+            if !regular || until_recorded == 0 || k == steps || ending {
                 program.record(&mut instances, recording, now)?;
-                until_recorded = every;
+                if regular {
+                    until_recorded = every;
+                }
             }
-            until_recorded -= 1;
+            if regular {
+                until_recorded -= 1;
+            }
             // A unit ended the simulation: this point, where it ended, is the last.
-            if ending {
+            if ending || regular && k == steps {
                 break;
             }
-            if k < steps {
-                let next = at(k + 1);
-                for instance in &mut instances {
-                    if let Err(e) = instance.do_step(now, next - now) {
-                        instance.step_refused(e)?;
-                    }
-                    ending |= instance.has_ended();
-                }
-                // A discarded step leaves nothing to exchange or record at its end.
-                if ending && instances.iter().any(Instance::discarded_to_end) {
-                    break;
-                }
-                now = next;
+            self.apply_inputs(&mut instances, now)?;
+            let mut next = at(k + 1);
+            while events
+                .get(event)
+                .is_some_and(|&e| e <= now || close(e, now))
+            {
+                event += 1;
             }
+            regular = !events
+                .get(event)
+                .is_some_and(|&e| e < next && !close(e, next));
+            if regular {
+                k += 1;
+            } else {
+                next = events[event];
+                event += 1;
+            }
+            for instance in &mut instances {
+                if let Err(e) = instance.do_step(now, next - now) {
+                    instance.step_refused(e)?;
+                }
+                ending |= instance.has_ended();
+            }
+            // A discarded step leaves nothing to exchange or record at its end.
+            if ending && instances.iter().any(Instance::discarded_to_end) {
+                break;
+            }
+            now = next;
         }
         recording.ended_by = instances.iter().find_map(Instance::end_request);
         for instance in &mut instances {
