@@ -749,13 +749,13 @@ pub unsafe fn do_step<T: CoSimModel>(
         )
     };
     let body = |inst: &mut Instance<T>| -> Res {
-        let null = [
-            event_handling_needed.is_null(),
-            terminate_simulation.is_null(),
-            early_return.is_null(),
-            last_successful_time.is_null(),
-        ];
-        if null.contains(&true) {
+        // One of the four is NULL when the least address is 0: three compares (the four tests
+        // become vector code, three times as long).
+        let least = (event_handling_needed as usize)
+            .min(terminate_simulation as usize)
+            .min(early_return as usize)
+            .min(last_successful_time as usize);
+        if least == 0 {
             return Err("eventHandlingNeeded, terminateSimulation, earlyReturn and \
                         lastSuccessfulTime must not be NULL"
                 .into());
