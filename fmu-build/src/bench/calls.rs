@@ -322,11 +322,23 @@ struct Measured {
     ours: Option<Count>,
     baseline: Option<Count>,
     harness: Count,
+    /// A row against our FMI 2.0 unit: the harness alone with the FMI 2.0 calls.
+    baseline_harness: Option<Count>,
 }
 
 impl Measured {
+    /// Ours over the baseline. Against our FMI 2.0 unit, each side net of its own harness
+    /// loop: FMI 3.0's calls take more arguments (nValues, doStep's four outputs), which the
+    /// caller pays, not the unit.
     fn ratio(&self) -> Option<f64> {
-        Some(self.ours.as_ref()?.per_step / self.baseline.as_ref()?.per_step)
+        let (ours, baseline) = (
+            self.ours.as_ref()?.per_step,
+            self.baseline.as_ref()?.per_step,
+        );
+        Some(match &self.baseline_harness {
+            Some(two) => (ours - self.harness.per_step) / (baseline - two.per_step),
+            None => ours / baseline,
+        })
     }
 }
 
@@ -444,6 +456,12 @@ fn measure(
             .transpose()?,
     };
     let alone = harness.count(row.fmi, None, &row.calls, &profile("harness"))?;
+    let baseline_harness = match row.baseline {
+        Baseline::Fmi2(calls) => {
+            Some(harness.count(Fmi::V2, None, &calls, &profile("fmi2-harness"))?)
+        }
+        _ => None,
+    };
     let mut same = String::new();
     if let (Some(a), Some(b)) = (&ours, &baseline) {
         let d = super::max_abs_difference(&a.values, &b.values);
@@ -472,6 +490,7 @@ fn measure(
         ours,
         baseline,
         harness: alone,
+        baseline_harness,
     })
 }
 
@@ -510,12 +529,21 @@ fn table(rows: &[Row], measured: &[Measured]) -> String {
             (Some(_), Baseline::InProcess(_)) => format!("{} (in-process)", count(&m.baseline)),
             (Some(_), Baseline::Fmi2(_)) => format!("{} (ours, FMI 2.0)", count(&m.baseline)),
         };
-        let (ratio, difference) = match (&m.ours, &m.baseline) {
-            (Some(a), Some(b)) => (
-                format!("{:.3}", a.per_step / b.per_step),
+        let net = if m.baseline_harness.is_some() {
+            " (net of the harness)"
+        } else {
+            ""
+        };
+        let (ratio, difference) = match (&m.ours, &m.baseline, m.ratio()) {
+            (Some(a), Some(b), Some(ratio)) => (
+                format!("{ratio:.3}{net}"),
                 format!("{:+.0}", a.per_step - b.per_step),
             ),
             _ => ("-".into(), "-".into()),
+        };
+        let alone = match &m.baseline_harness {
+            Some(two) => format!("{:.0} / {:.0}", m.harness.per_step, two.per_step),
+            None => format!("{:.0}", m.harness.per_step),
         };
         let guard = if GUARDED.contains(&row.id.as_str()) {
             format!(" (guarded: <= {GUARD:.2})")
@@ -528,11 +556,10 @@ fn table(rows: &[Row], measured: &[Measured]) -> String {
         };
         let _ = writeln!(
             s,
-            "| {} | {} {} | {ours} | {against} | {ratio}{guard} | {difference} | {:.0} |",
+            "| {} | {} {} | {ours} | {against} | {ratio}{guard} | {difference} | {alone} |",
             row.id,
             row.fmi.label(),
             row.what,
-            m.harness.per_step
         );
     }
     s
