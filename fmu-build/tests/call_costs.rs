@@ -17,11 +17,20 @@ fn guarded_call_sequences_cost_at_most_the_reference_fmus() {
     if testkit::skip_without_fmus(&["VanDerPol"]) {
         return;
     }
-    let checkers = testkit::checkers_dir();
-    let reference = checkers.join("reference-fmus/VanDerPol.fmu");
-    if !reference.is_file() {
-        testkit::skip_tool(&format!("the Reference FMUs ({})", reference.display()));
+    // `fmu-build build` writes the FMI 3.0 units beside the FMI 2.0 ones.
+    let fmu3 = testkit::fmu_dir().with_file_name("fmu3");
+    let ours3 = fmu3.join("VanDerPol.fmu");
+    if !ours3.is_file() && testkit::skip(&format!("the built FMI 3.0 units ({})", ours3.display()))
+    {
         return;
+    }
+    let checkers = testkit::checkers_dir();
+    for reference in ["reference-fmus", "reference-fmus-fmi3"] {
+        let reference = checkers.join(reference).join("VanDerPol.fmu");
+        if !reference.is_file() {
+            testkit::skip_tool(&format!("the Reference FMUs ({})", reference.display()));
+            return;
+        }
     }
     for (tool, package) in [("valgrind", "valgrind"), ("cc", "gcc")] {
         if !runs(tool) && testkit::skip(&format!("{tool} (Debian {package})")) {
@@ -32,6 +41,8 @@ fn guarded_call_sequences_cost_at_most_the_reference_fmus() {
     let out = Command::new(env!("CARGO_BIN_EXE_fmu-build"))
         .args(["bench", "--calls", "--check", "--fmu-dir"])
         .arg(testkit::fmu_dir())
+        .arg("--fmu3-dir")
+        .arg(&fmu3)
         .arg("--checkers")
         .arg(&checkers)
         .arg("--calls-out")

@@ -24,7 +24,15 @@ pub use in_process::child;
 /// The rows whose ratio has reached [`GUARD`]: `--check` (which the test command runs, through
 /// `fmu-build/tests/call_costs.rs`) fails when one of them rises above it again. Add a row's
 /// id here once its ratio is met.
-pub const GUARDED: &[&str] = &["fmi2-cs-get"];
+pub const GUARDED: &[&str] = &[
+    "fmi2-cs-step-get",
+    "fmi2-cs-step",
+    "fmi2-cs-get",
+    "fmi3-cs-step-get",
+    "fmi3-cs-step",
+    "fmi3-cs-get",
+    "fmi3-vs-fmi2-vdp-me-euler",
+];
 
 /// The ratio a guarded row may not exceed.
 pub const GUARD: f64 = 1.00;
