@@ -17,11 +17,16 @@ fn guarded_call_sequences_cost_at_most_the_reference_fmus() {
     let Some(built) = testkit::built_fmus(&["VanDerPol"]) else {
         return;
     };
-    let checkers = testkit::checkers_dir();
-    let reference = checkers.join("reference-fmus/VanDerPol.fmu");
-    if !reference.is_file() {
-        testkit::skip_tool(&format!("the Reference FMUs ({})", reference.display()));
+    let Some(built3) = testkit::built_fmus3(&["VanDerPol"]) else {
         return;
+    };
+    let checkers = testkit::checkers_dir();
+    for reference in ["reference-fmus", "reference-fmus-fmi3"] {
+        let reference = checkers.join(reference).join("VanDerPol.fmu");
+        if !reference.is_file() {
+            testkit::skip_tool(&format!("the Reference FMUs ({})", reference.display()));
+            return;
+        }
     }
     for (tool, package) in [("valgrind", "valgrind"), ("cc", "gcc")] {
         if !runs(tool) && testkit::skip(&format!("{tool} (Debian {package})")) {
@@ -32,6 +37,8 @@ fn guarded_call_sequences_cost_at_most_the_reference_fmus() {
     let out = Command::new(env!("CARGO_BIN_EXE_fmu-build"))
         .args(["bench", "--calls", "--check", "--fmu-dir"])
         .arg(built.dir())
+        .arg("--fmu3-dir")
+        .arg(built3.dir())
         .arg("--checkers")
         .arg(&checkers)
         .arg("--calls-out")
