@@ -20,7 +20,7 @@
 mod calls;
 
 use crate::cargo_build::target_dir;
-use crate::scenario::{ControllerKind, Disturbance, FmuSet, Scenario};
+use crate::scenario::{ControllerKind, Disturbance, FmuSet, Scenario, UnitVersion};
 use anyhow::{Context, Result, bail};
 use fmi_master::{Endpoint, Experiment, Fmu, Instance, InstanceOptions, RunOptions, System};
 use nalgebra::Vector3;
@@ -97,6 +97,10 @@ pub struct BenchArgs {
     /// Folder of the .fmu files [default: <target>/fmu].
     #[arg(long)]
     pub fmu_dir: Option<PathBuf>,
+    /// Folder of the FMI 3.0 .fmu files, for the FMI 3.0 / FMI 2.0 row [default:
+    /// <target>/fmu3]; without them the row is skipped.
+    #[arg(long)]
+    pub fmu3_dir: Option<PathBuf>,
     /// Internal (the callgrind child): run `KIND:N` steps and exit; KIND is plant, loop (end
     /// state), loop-kept (the 18 signals), master (recording every output) or master-state
     /// (the end state: q, dq at the start and the stop).
@@ -305,6 +309,53 @@ fn max_abs_difference(a: &[f64], b: &[f64]) -> f64 {
 /// The compared runs must end in the same state, or their times are not comparable.
 const SAME_END_STATE: f64 = 1e-9;
 
+/// The paper loop through the FMI 3.0 units (`system3`) against the FMI 2.0 ones (`system2`),
+/// the same run: both recording every output, and both keeping the end state; the recordings
+/// must be equal (they are: byte for byte in the CSV), or the times would not compare.
+fn fmi3_section(
+    args: &BenchArgs,
+    system2: &System,
+    system3: &System,
+    report: &mut Report,
+) -> Result<()> {
+    let experiment = experiment(DURATION);
+    for keep in [Keep::EveryOutput, Keep::EndState] {
+        let options = run_options(keep)?;
+        if system2.run(&experiment, &options)? != system3.run(&experiment, &options)? {
+            bail!("the FMI 3.0 and FMI 2.0 runs differ: they do not do the same work");
+        }
+        let (two, three) = interleave(
+            args.rounds,
+            || Ok(timed(|| through_fmus(system2, DURATION, &options).map(black_box))?.0),
+            || Ok(timed(|| through_fmus(system3, DURATION, &options).map(black_box))?.0),
+        )?;
+        let what = match keep {
+            Keep::EveryOutput => "recording every output",
+            Keep::EndState => "keeping the end state",
+        };
+        println!(
+            "  {what}: FMI 2.0 best {:.2} ms, median {:.2} ms; FMI 3.0 best {:.2} ms, median \
+             {:.2} ms; the recordings are equal",
+            ms(two.best),
+            ms(two.median),
+            ms(three.best),
+            ms(three.median)
+        );
+        report.row(
+            &format!(
+                "FMI 3.0 units / FMI 2.0 units (the same binaries), 20 s paper loop, same run, \
+                 master {what} ({:.2} ms against {:.2} ms)",
+                ms(three.best),
+                ms(two.best)
+            ),
+            format!("{:.3}", three.best.as_secs_f64() / two.best.as_secs_f64()),
+            "(reported)",
+            "",
+        );
+    }
+    Ok(())
+}
+
 /// The table, filled as the sections run, printed at the end.
 #[derive(Default)]
 struct Report {
@@ -469,6 +520,17 @@ pub fn run(args: &BenchArgs) -> Result<()> {
             "<= 13 ms",
             verdict(ms(d) <= 13.0),
         );
+    }
+
+    // (a') The same run through the FMI 3.0 units (the same binaries) and the FMI 2.0 ones.
+    println!("\n(a') the paper loop, 20 s at 1 ms: FMI 3.0 units vs FMI 2.0 units, same run");
+    let fmu3_dir = args
+        .fmu3_dir
+        .clone()
+        .unwrap_or_else(|| target_dir().join("fmu3"));
+    match FmuSet::load_version(&fmu3_dir, UnitVersion::Fmi3) {
+        Err(why) => println!("  skipped: {why:#}"),
+        Ok(fmus3) => fmi3_section(args, &system, &paper_system(&fmus3)?, &mut report)?,
     }
 
     // (b) fmpy.
