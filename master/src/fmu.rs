@@ -1278,6 +1278,7 @@ impl Instance {
             function: function.name(self.version),
             status: Status::Ok,
             messages: vec![LogMessage {
+                version: self.version,
                 instance: self.name.clone(),
                 status: Status::Error,
                 category: "master".into(),

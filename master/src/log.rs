@@ -5,6 +5,8 @@ use std::fmt;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicU64, Ordering};
 
+use model_description::FmiVersion;
+
 use crate::status::Status;
 
 /// One message logged by a unit through the FMI logger callback.
@@ -18,14 +20,23 @@ pub struct LogMessage {
     pub category: String,
     /// The formatted text.
     pub text: String,
+    /// The FMI version of the unit (its statuses are named after it: `fmi3Error`).
+    pub version: FmiVersion,
 }
 
 impl fmt::Display for LogMessage {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let major = match self.version {
+            FmiVersion::Fmi2 => 2,
+            FmiVersion::Fmi3 => 3,
+        };
         write!(
             f,
             "[{}] {} {}: {}",
-            self.instance, self.status, self.category, self.text
+            self.instance,
+            self.status.named(major),
+            self.category,
+            self.text
         )
     }
 }
@@ -103,6 +114,7 @@ mod tests {
 
     fn message(text: &str) -> LogMessage {
         LogMessage {
+            version: FmiVersion::Fmi2,
             instance: "i".into(),
             status: Status::Error,
             category: "logStatusError".into(),

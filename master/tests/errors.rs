@@ -34,6 +34,7 @@ fn master_samples() -> Vec<Error> {
     let csv = csv::Reader::from_path("/nonexistent/run.csv").unwrap_err();
     let description = md::ModelDescription::from_xml("").unwrap_err();
     let logged = LogMessage {
+        version: md::FmiVersion::Fmi2,
         instance: instance(),
         status: Status::Error,
         category: "logStatusError".into(),

@@ -91,6 +91,7 @@ extern "C" fn forward_log(
         return;
     }
     let message = LogMessage {
+        version: model_description::FmiVersion::Fmi2,
         instance: lossy(instance_name),
         status: Status::from_raw(status),
         category: lossy(category),

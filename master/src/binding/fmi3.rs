@@ -55,6 +55,7 @@ unsafe extern "C" fn log_message(
         // it and the sink it points to alive until after fmi3FreeInstance returns.
         let environment = unsafe { &*(environment as *const LogEnvironment) };
         let message = LogMessage {
+            version: model_description::FmiVersion::Fmi3,
             instance: environment.instance.clone(),
             status: Status::from_raw(status),
             category: lossy(category),
