@@ -760,14 +760,19 @@ pub unsafe fn do_step<T: CoSimModel>(
                         lastSuccessfulTime must not be NULL"
                 .into());
         }
-        let status = inst.do_step(current_communication_point, communication_step_size)?;
-        // A discarded step leaves the unit where it was, unable to go on: it ends the run.
-        let ends = status == Status::Discard;
+        // What no step of these units changes is answered first (then only two of the
+        // pointers live through the step).
         // SAFETY: all four are non-NULL and writable (FMI contract).
         unsafe {
             event_handling_needed.write(fmi3False);
-            terminate_simulation.write(if ends { fmi3True } else { fmi3False });
             early_return.write(fmi3False);
+        }
+        let status = inst.do_step(current_communication_point, communication_step_size)?;
+        // A discarded step leaves the unit where it was, unable to go on: it ends the run.
+        let ends = status == Status::Discard;
+        // SAFETY: as above.
+        unsafe {
+            terminate_simulation.write(if ends { fmi3True } else { fmi3False });
             last_successful_time.write(inst.time);
         }
         Ok(status)
