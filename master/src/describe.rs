@@ -440,19 +440,23 @@ pub(crate) fn from_fmi2(
     description
         .validate()
         .map_err(|e| malformed(e.to_string()))?;
-    let Some(co_simulation) = &description.co_simulation else {
-        return Err(Error::NotCoSimulation {
-            path: path.to_owned(),
-            unit: description.model_name.clone(),
-        });
+    // The binary: co-simulation's, else (a Model Exchange unit only) Model Exchange's.
+    let (interface, identifier) = match (&description.co_simulation, &description.model_exchange) {
+        (Some(cs), _) => ("CoSimulation", cs.model_identifier.as_str()),
+        (None, Some(me)) => ("ModelExchange", me.model_identifier.as_str()),
+        (None, None) => {
+            return Err(Error::NotCoSimulation {
+                path: path.to_owned(),
+                unit: description.model_name.clone(),
+            });
+        }
     };
     // The identifier names the binary, binaries/linux64/<modelIdentifier>.so: it must be a plain
     // file name, or the messages would name no unit and a hostile one could load a library
     // outside the FMU.
-    let identifier = co_simulation.model_identifier.as_str();
     if identifier.is_empty() || identifier.contains(['/', '\\', '\0']) {
         return Err(malformed(format!(
-            "CoSimulation modelIdentifier `{identifier}` is not a plain file name"
+            "{interface} modelIdentifier `{identifier}` is not a plain file name"
         )));
     }
 
@@ -545,7 +549,7 @@ pub(crate) fn from_fmi2(
     let default_experiment = DefaultExperiment::of(description.default_experiment.as_ref());
     let mut info = UnitInfo::new(
         description.model_name.clone(),
-        co_simulation.model_identifier.clone(),
+        identifier.to_owned(),
         description.guid.clone(),
         variables,
         outputs,
@@ -556,6 +560,10 @@ pub(crate) fn from_fmi2(
     info.event_indicators = description
         .number_of_event_indicators
         .map_or(0, |n| n as usize);
-    info.variable_step_size = co_simulation.can_handle_variable_communication_step_size;
+    info.co_simulation = description.co_simulation.is_some();
+    info.variable_step_size = description
+        .co_simulation
+        .as_ref()
+        .is_some_and(|cs| cs.can_handle_variable_communication_step_size);
     Ok((info, description))
 }

@@ -23,6 +23,17 @@ impl fmt::Display for Messages<'_> {
     }
 }
 
+/// What a function the master calls belongs to, for [`Error::MissingSymbol`].
+fn required_by(symbol: &str) -> &'static str {
+    if symbol.starts_with("fmi3") {
+        "FMI 3.0 (this master calls it)"
+    } else if crate::function::FMI2_ME_FUNCTIONS.contains(&symbol) {
+        "FMI 2.0 Model Exchange"
+    } else {
+        "FMI 2.0 co-simulation"
+    }
+}
+
 /// Errors of the master.
 #[derive(Debug, thiserror::Error)]
 pub enum Error {
@@ -92,7 +103,7 @@ pub enum Error {
     },
     #[error(
         "{unit}: {path} does not export `{symbol}`, required by {}",
-        if symbol.starts_with("fmi3") { "FMI 3.0 (this master calls it)" } else { "FMI 2.0 co-simulation" }
+        required_by(symbol)
     )]
     MissingSymbol {
         unit: String,

@@ -123,7 +123,11 @@ impl Fmu {
         let unit = info.model_identifier.as_str();
         let (library, function, expected) = match info.version {
             FmiVersion::Fmi2 => (
-                Library::Fmi2(Arc::new(binding::fmi2::Library::load(&binary, unit)?)),
+                Library::Fmi2(Arc::new(binding::fmi2::Library::load(
+                    &binary,
+                    unit,
+                    info.co_simulation,
+                )?)),
                 "fmi2GetVersion",
                 "2.0",
             ),

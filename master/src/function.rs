@@ -77,3 +77,16 @@ functions! {
     ENTER_CONTINUOUS_TIME_MODE = "fmi2EnterContinuousTimeMode", "fmi3EnterContinuousTimeMode";
     COMPLETED_INTEGRATOR_STEP = "fmi2CompletedIntegratorStep", "fmi3CompletedIntegratorStep";
 }
+
+/// The FMI 2.0 Model Exchange functions the master calls (`binding::fmi2` resolves them).
+pub const FMI2_ME_FUNCTIONS: &[&str] = &[
+    "fmi2SetTime",
+    "fmi2SetContinuousStates",
+    "fmi2GetDerivatives",
+    "fmi2GetEventIndicators",
+    "fmi2GetContinuousStates",
+    "fmi2EnterEventMode",
+    "fmi2NewDiscreteStates",
+    "fmi2EnterContinuousTimeMode",
+    "fmi2CompletedIntegratorStep",
+];

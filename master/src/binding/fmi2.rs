@@ -104,8 +104,8 @@ extern "C" fn forward_log(
 }
 
 function_table! {
-    /// Every function of the FMI 2.0 co-simulation API, resolved from one library.
-    Functions, FMI2_CS_FUNCTIONS {
+    /// Every function of the FMI 2.0 API that both interfaces have, resolved from one library.
+    Functions, FMI2_COMMON_FUNCTIONS {
     get_types_platform: "fmi2GetTypesPlatform" => unsafe extern "C" fn() -> *const c_char,
     get_version: "fmi2GetVersion" => unsafe extern "C" fn() -> *const c_char,
     set_debug_logging: "fmi2SetDebugLogging" =>
@@ -148,6 +148,12 @@ function_table! {
     get_directional_derivative: "fmi2GetDirectionalDerivative" => unsafe extern "C" fn(
         Component_, *const ValueReference, usize, *const ValueReference, usize, *const Real, *mut Real,
     ) -> RawStatus,
+    }
+}
+
+function_table! {
+    /// The functions of FMI 2.0 co-simulation.
+    CsFunctions, FMI2_CS_FUNCTIONS {
     set_real_input_derivatives: "fmi2SetRealInputDerivatives" => unsafe extern "C" fn(
         Component_, *const ValueReference, usize, *const Integer, *const Real,
     ) -> RawStatus,
@@ -181,6 +187,8 @@ struct MeFunctions {
     completed_integrator_step:
         unsafe extern "C" fn(Component_, Boolean, *mut Boolean, *mut Boolean) -> RawStatus,
 }
+
+pub use crate::function::FMI2_ME_FUNCTIONS;
 
 /// `fmi2EventInfo`.
 #[repr(C)]
@@ -218,9 +226,11 @@ impl MeFunctions {
     }
 }
 
-/// A loaded FMU binary with every FMI 2.0 co-simulation function resolved.
+/// A loaded FMU binary with every FMI 2.0 function of its interfaces resolved.
 pub struct Library {
     functions: Functions,
+    /// The co-simulation functions, when the unit declares co-simulation.
+    cs: Option<CsFunctions>,
     /// The Model Exchange functions, when the binary exports them all.
     me: Option<MeFunctions>,
     // Declared after `functions` so the pointers never outlive the mapping.
@@ -235,8 +245,9 @@ impl std::fmt::Debug for Library {
 
 impl Library {
     /// Loads the shared library at `path` (the binary of unit `unit`) and resolves every
-    /// FMI 2.0 co-simulation function; a missing one is an error naming it.
-    pub fn load(path: &Path, unit: &str) -> Result<Self, Error> {
+    /// FMI 2.0 function both interfaces have, and the co-simulation ones when `co_simulation`;
+    /// a missing one is an error naming it.
+    pub fn load(path: &Path, unit: &str, co_simulation: bool) -> Result<Self, Error> {
         // SAFETY: loading runs the library's initialisers. The master treats an FMU binary as
         // trusted code, exactly as every FMI importer must; that is the contract of the format.
         let library = unsafe { libloading::Library::new(path) }.map_err(|source| Error::Load {
@@ -245,9 +256,26 @@ impl Library {
             source,
         })?;
         let functions = Functions::resolve(&library, unit, path)?;
+        let cs = co_simulation
+            .then(|| CsFunctions::resolve(&library, unit, path))
+            .transpose()?;
         let me = MeFunctions::resolve(&library);
+        if !co_simulation && me.is_none() {
+            // A Model Exchange unit only: its functions are required, the missing one named.
+            let missing = FMI2_ME_FUNCTIONS.iter().find(|symbol| {
+                let name = format!("{symbol}\0");
+                // SAFETY: the symbol is only looked up, never called.
+                unsafe { library.get::<unsafe extern "C" fn()>(name.as_bytes()) }.is_err()
+            });
+            return Err(Error::MissingSymbol {
+                unit: unit.to_owned(),
+                path: path.to_owned(),
+                symbol: missing.copied().unwrap_or("fmi2SetTime"),
+            });
+        }
         Ok(Self {
             functions,
+            cs,
             me,
             _library: library,
         })
@@ -320,7 +348,9 @@ impl Component {
         });
         const CO_SIMULATION: c_int = 1;
         const MODEL_EXCHANGE: c_int = 0;
-        if args.model_exchange && library.me.is_none() {
+        if args.model_exchange && library.me.is_none()
+            || !args.model_exchange && library.cs.is_none()
+        {
             return None;
         }
         // SAFETY: every string is NUL-terminated and outlives the call; `callbacks` and the
@@ -363,6 +393,16 @@ impl Component {
     #[inline]
     fn f(&self) -> &Functions {
         &self.library.functions
+    }
+
+    /// The co-simulation functions (instantiate refuses a co-simulation instance without
+    /// them).
+    #[inline]
+    fn cs(&self) -> &CsFunctions {
+        self.library
+            .cs
+            .as_ref()
+            .expect("a co-simulation component has the co-simulation functions")
     }
 
     set_debug_logging_method!();
@@ -494,7 +534,7 @@ impl Component {
     pub fn do_step(&mut self, current: f64, step: f64, no_set_prior: bool) -> Status {
         // SAFETY: live component, plain-value arguments.
         Status::from_raw(unsafe {
-            (self.f().do_step)(self.raw, current, step, Boolean::from(no_set_prior))
+            (self.cs().do_step)(self.raw, current, step, Boolean::from(no_set_prior))
         })
     }
 
@@ -519,14 +559,14 @@ impl Component {
     /// `fmi2CancelStep`.
     pub fn cancel_step(&mut self) -> Status {
         // SAFETY: live component.
-        Status::from_raw(unsafe { (self.f().cancel_step)(self.raw) })
+        Status::from_raw(unsafe { (self.cs().cancel_step)(self.raw) })
     }
 
     /// `fmi2GetStatus`.
     pub fn get_status(&mut self, kind: StatusKind) -> (Status, Status) {
         let mut value: RawStatus = 0;
         // SAFETY: live component; `value` is a valid out pointer.
-        let status = unsafe { (self.f().get_status)(self.raw, kind as c_int, &mut value) };
+        let status = unsafe { (self.cs().get_status)(self.raw, kind as c_int, &mut value) };
         (Status::from_raw(status), Status::from_raw(value))
     }
 
@@ -534,7 +574,7 @@ impl Component {
     pub fn get_real_status(&mut self, kind: StatusKind) -> (Status, Real) {
         let mut value: Real = 0.0;
         // SAFETY: live component; `value` is a valid out pointer.
-        let status = unsafe { (self.f().get_real_status)(self.raw, kind as c_int, &mut value) };
+        let status = unsafe { (self.cs().get_real_status)(self.raw, kind as c_int, &mut value) };
         (Status::from_raw(status), value)
     }
 
@@ -542,7 +582,7 @@ impl Component {
     pub fn get_integer_status(&mut self, kind: StatusKind) -> (Status, Integer) {
         let mut value: Integer = 0;
         // SAFETY: live component; `value` is a valid out pointer.
-        let status = unsafe { (self.f().get_integer_status)(self.raw, kind as c_int, &mut value) };
+        let status = unsafe { (self.cs().get_integer_status)(self.raw, kind as c_int, &mut value) };
         (Status::from_raw(status), value)
     }
 
@@ -550,7 +590,7 @@ impl Component {
     pub fn get_boolean_status(&mut self, kind: StatusKind) -> (Status, bool) {
         let mut value: Boolean = 0;
         // SAFETY: live component; `value` is a valid out pointer.
-        let status = unsafe { (self.f().get_boolean_status)(self.raw, kind as c_int, &mut value) };
+        let status = unsafe { (self.cs().get_boolean_status)(self.raw, kind as c_int, &mut value) };
         (Status::from_raw(status), value != 0)
     }
 
@@ -558,7 +598,7 @@ impl Component {
     pub fn get_string_status(&mut self, kind: StatusKind) -> (Status, String) {
         let mut value: *const c_char = std::ptr::null();
         // SAFETY: live component; `value` is a valid out pointer; the string is copied at once.
-        let status = unsafe { (self.f().get_string_status)(self.raw, kind as c_int, &mut value) };
+        let status = unsafe { (self.cs().get_string_status)(self.raw, kind as c_int, &mut value) };
         (Status::from_raw(status), lossy(value))
     }
 
@@ -572,7 +612,7 @@ impl Component {
         assert!(vrs.len() == orders.len() && vrs.len() == values.len());
         // SAFETY: live component; the three arrays have `vrs.len()` elements.
         Status::from_raw(unsafe {
-            (self.f().set_real_input_derivatives)(
+            (self.cs().set_real_input_derivatives)(
                 self.raw,
                 vrs.as_ptr(),
                 vrs.len(),
@@ -592,7 +632,7 @@ impl Component {
         assert!(vrs.len() == orders.len() && vrs.len() == values.len());
         // SAFETY: live component; the three arrays have `vrs.len()` elements.
         Status::from_raw(unsafe {
-            (self.f().get_real_output_derivatives)(
+            (self.cs().get_real_output_derivatives)(
                 self.raw,
                 vrs.as_ptr(),
                 vrs.len(),

@@ -261,7 +261,7 @@ macro_rules! function_table {
 pub mod fmi2;
 pub mod fmi3;
 
-pub use fmi2::FMI2_CS_FUNCTIONS;
+pub use fmi2::{FMI2_COMMON_FUNCTIONS, FMI2_CS_FUNCTIONS};
 pub use fmi3::{FMI3_COMMON_FUNCTIONS, FMI3_CS_FUNCTIONS, FMI3_ME_FUNCTIONS};
 
 type StatePtr = *mut c_void;
