@@ -455,3 +455,61 @@ fn bad_requests_are_refused_saying_why() {
         assert!(stderr.contains(says), "{args:?}: {stderr}");
     }
 }
+
+/// `fmu` rewritten into `to` without its `<CoSimulation>` element: a Model Exchange unit only.
+fn model_exchange_only(fmu: &Path, to: &Path) {
+    use std::io::{Read, Write};
+    let mut zip = zip::ZipArchive::new(std::fs::File::open(fmu).unwrap()).unwrap();
+    let mut out = zip::ZipWriter::new(std::fs::File::create(to).unwrap());
+    for k in 0..zip.len() {
+        let mut entry = zip.by_index(k).unwrap();
+        if entry.is_dir() {
+            continue;
+        }
+        let mut bytes = Vec::new();
+        entry.read_to_end(&mut bytes).unwrap();
+        if entry.name() == "modelDescription.xml" {
+            let xml = String::from_utf8(bytes).unwrap();
+            let (a, rest) = xml.split_once("<CoSimulation").unwrap();
+            let open = rest.find('>').unwrap();
+            let b = if rest[..open].ends_with('/') {
+                &rest[open + 1..]
+            } else {
+                let close = "</CoSimulation>";
+                &rest[rest.find(close).unwrap() + close.len()..]
+            };
+            bytes = format!("{a}{b}").into_bytes();
+        }
+        out.start_file(entry.name(), zip::write::SimpleFileOptions::default())
+            .unwrap();
+        out.write_all(&bytes).unwrap();
+    }
+    out.finish().unwrap();
+}
+
+#[test]
+fn a_model_exchange_unit_alone_runs_through_it_by_default() {
+    let dir = tempfile::tempdir().unwrap();
+    for folder in ["reference-fmus", "reference-fmus-fmi3"] {
+        let fmu = testkit::checkers_dir().join(folder).join("VanDerPol.fmu");
+        if !fmu.is_file() {
+            testkit::skip_tool("the Reference FMU VanDerPol.fmu");
+            return;
+        }
+        let only = dir.path().join(format!("{folder}.fmu"));
+        model_exchange_only(&fmu, &only);
+        let (a, b) = (dir.path().join("a.csv"), dir.path().join("b.csv"));
+        success(ours(&only, &["--output-file", a.to_str().unwrap()]), folder);
+        success(
+            ours(
+                &fmu,
+                &["--interface", "me", "--output-file", b.to_str().unwrap()],
+            ),
+            folder,
+        );
+        assert_eq!(cells(&a), cells(&b), "{folder}");
+        let out = ours(&only, &["--interface", "cs"]);
+        assert!(!out.status.success());
+        assert!(String::from_utf8_lossy(&out.stderr).contains("no co-simulation interface"));
+    }
+}
