@@ -96,3 +96,35 @@ fn a_folder_of_the_other_version_is_refused() {
     let out = fmu_build(&["--duration", "0.01"], &three);
     assert!(String::from_utf8_lossy(&out.stderr).contains("is an FMI 3.0 unit"));
 }
+
+#[test]
+fn a_study_through_fmi3_units_writes_the_fmi2_studys_bytes() {
+    let Some((two, three)) = folders() else {
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let mut tables = Vec::new();
+    for (version, folder) in [("2", &two), ("3", &three)] {
+        let out = dir.path().join(format!("study{version}.csv"));
+        let status = Command::new(env!("CARGO_BIN_EXE_fmu-build"))
+            .args(["study", "--fmi-version", version, "--fmu-dir"])
+            .arg(folder)
+            .args(["--grid", "RobotArm3.m[2]=0:4:3", "--duration", "1", "--out"])
+            .arg(&out)
+            .status()
+            .expect("fmu-build runs");
+        assert!(status.success(), "study --fmi-version {version}");
+        tables.push(std::fs::read_to_string(out).unwrap());
+    }
+    // The refused row (a mass of 0) is refused alike, the unit's message naming the function
+    // and status as its version does; every number is the same.
+    assert!(
+        tables[1].contains("fmi3SetFloat64 returned fmi3Error"),
+        "{}",
+        tables[1]
+    );
+    let as_fmi2 = tables[1]
+        .replace("fmi3SetFloat64", "fmi2SetReal")
+        .replace("fmi3Error", "fmi2Error");
+    assert_eq!(tables[0], as_fmi2);
+}
