@@ -14,9 +14,9 @@ fn runs(tool: &str) -> bool {
 
 #[test]
 fn guarded_call_sequences_cost_at_most_the_reference_fmus() {
-    if testkit::skip_without_fmus(&["VanDerPol"]) {
+    let Some(built) = testkit::built_fmus(&["VanDerPol"]) else {
         return;
-    }
+    };
     let checkers = testkit::checkers_dir();
     let reference = checkers.join("reference-fmus/VanDerPol.fmu");
     if !reference.is_file() {
@@ -31,7 +31,7 @@ fn guarded_call_sequences_cost_at_most_the_reference_fmus() {
     let out_dir = tempfile::tempdir().unwrap();
     let out = Command::new(env!("CARGO_BIN_EXE_fmu-build"))
         .args(["bench", "--calls", "--check", "--fmu-dir"])
-        .arg(testkit::fmu_dir())
+        .arg(built.dir())
         .arg("--checkers")
         .arg(&checkers)
         .arg("--calls-out")
