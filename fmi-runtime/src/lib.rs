@@ -26,6 +26,7 @@ mod access;
 pub mod arrays;
 mod derivative;
 pub mod describe;
+pub mod describer;
 pub use describe::TIME;
 pub mod documentation;
 pub mod envelope;

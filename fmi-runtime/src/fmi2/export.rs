@@ -6,7 +6,8 @@
 /// co-simulation-only unit refuses its Model Exchange instantiation), as importers load every
 /// `fmi3*` symbol of the standard.
 ///
-/// Use once per cdylib (the symbols are unmangled):
+/// Use once per cdylib, at the crate root (the symbols are unmangled), with a `pub` model
+/// type:
 ///
 /// ```ignore
 /// fmi_runtime::export_fmu!(fmu_units::robot_arm3::RobotArm3);
@@ -18,15 +19,41 @@
 /// ```ignore
 /// fmi_runtime::export_fmu!(fmu_units::robot_arm3::RobotArm3, model_exchange);
 /// ```
+///
+/// Besides the symbols it names the model for a packager (`fmu-build package`) in two
+/// Rust-only items with no code, `__FmuUnit` (implementing [`crate::describer::Exported`])
+/// and `__fmu_describer` (this runtime's [`crate::describer`]).
 #[macro_export]
 macro_rules! export_fmu {
     ($model:ty, model_exchange) => {
-        $crate::export_fmu!($model);
+        $crate::__export_fmi2!($model);
+        $crate::__export_fmi3!($model);
         $crate::__export_fmi2_model_exchange!($model);
+        $crate::__export_unit!($model, true);
     };
     ($model:ty) => {
         $crate::__export_fmi2!($model);
         $crate::__export_fmi3!($model);
+        $crate::__export_unit!($model, false);
+    };
+}
+
+/// Internal to [`export_fmu!`]: the unit as a packager reads it (no symbol, no code).
+#[doc(hidden)]
+#[macro_export]
+macro_rules! __export_unit {
+    ($model:ty, $model_exchange:literal) => {
+        /// The exported unit, for `fmu-build package` (see `fmi_runtime::describer`).
+        #[doc(hidden)]
+        pub struct __FmuUnit;
+
+        impl $crate::describer::Exported for __FmuUnit {
+            type Model = $model;
+            const MODEL_EXCHANGE: bool = $model_exchange;
+        }
+
+        #[doc(hidden)]
+        pub use $crate::describer as __fmu_describer;
     };
 }
 
