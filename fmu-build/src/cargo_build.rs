@@ -1,7 +1,8 @@
-//! Builds the units' cdylibs with the same cargo and profile that built this command, so the
-//! FMUs and the tools that test them share one set of build artefacts.
+//! Cargo as this command runs it: the same cargo (and so toolchain) that built the command or
+//! that builds the crate at hand, what its JSON messages report, and where this workspace and
+//! its target folder are.
 
-use anyhow::{Context, Result, bail};
+use anyhow::{Context, Result};
 use std::path::PathBuf;
 use std::process::Command;
 
@@ -36,28 +37,92 @@ pub fn own_profile() -> &'static str {
     }
 }
 
-/// Builds the given cdylib packages and returns the folder holding their `lib*.so`.
-pub fn build_cdylibs(packages: &[&str], profile: &str) -> Result<PathBuf> {
-    let cargo = std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into());
-    let mut cmd = Command::new(cargo);
-    cmd.current_dir(workspace_root())
-        .args(["build", "--profile", profile]);
-    for p in packages {
-        cmd.args(["-p", p]);
+/// `cargo`: the one that runs this command (`CARGO`), else the one on `PATH`, which picks the
+/// toolchain of the folder it runs in (rustup's `rust-toolchain.toml`).
+pub fn cargo() -> Command {
+    Command::new(std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into()))
+}
+
+/// What one compiled target of a `cargo build` left (its `compiler-artifact` message).
+#[derive(Debug, Clone)]
+pub struct Artifact {
+    /// The package id (`cargo metadata`'s `id`).
+    pub package_id: String,
+    /// The crate types of the target (`cdylib`, `rlib`, `bin`, ...).
+    pub crate_types: Vec<String>,
+    /// Every file written for it.
+    pub filenames: Vec<PathBuf>,
+    /// The executable of a binary target.
+    pub executable: Option<PathBuf>,
+}
+
+/// What a `cargo build --message-format=json...` reported.
+#[derive(Debug, Default)]
+pub struct Built {
+    /// Whether cargo succeeded.
+    pub success: bool,
+    /// The targets built (or found fresh).
+    pub artifacts: Vec<Artifact>,
+    /// The compiler's errors (only with `--message-format=json`, which renders none itself).
+    pub errors: Vec<CompilerError>,
+}
+
+/// One error of the compiler, as `--message-format=json` gives it.
+#[derive(Debug, Clone)]
+pub struct CompilerError {
+    /// The message, one line.
+    pub message: String,
+    /// The message as the compiler prints it.
+    pub rendered: String,
+}
+
+/// Runs `command` (a `cargo build` given `--message-format=json` or
+/// `--message-format=json-render-diagnostics`), its stderr passed through, and collects its
+/// artifacts and compiler errors from its stdout.
+pub fn run_build(command: &mut Command) -> Result<Built> {
+    let output = command
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::inherit())
+        .output()
+        .context("cannot run cargo")?;
+    let mut built = Built {
+        success: output.status.success(),
+        ..Built::default()
+    };
+    for line in output.stdout.split(|&b| b == b'\n') {
+        let Ok(message) = serde_json::from_slice::<serde_json::Value>(line) else {
+            continue;
+        };
+        let text = |v: &serde_json::Value| v.as_str().unwrap_or_default().to_owned();
+        match message["reason"].as_str() {
+            Some("compiler-artifact") => built.artifacts.push(Artifact {
+                package_id: text(&message["package_id"]),
+                crate_types: strings(&message["target"]["crate_types"]),
+                filenames: strings(&message["filenames"])
+                    .into_iter()
+                    .map(PathBuf::from)
+                    .collect(),
+                executable: message["executable"].as_str().map(PathBuf::from),
+            }),
+            Some("compiler-message") if message["message"]["level"] == "error" => {
+                let m = &message["message"];
+                built.errors.push(CompilerError {
+                    message: text(&m["message"]),
+                    rendered: text(&m["rendered"]),
+                });
+            }
+            _ => {}
+        }
     }
-    // Built on their own, the cdylibs resolve their shared dependencies (serde, nalgebra, the
-    // runtime, the models) with fewer features than this command did, and cargo compiles all of
-    // them a second time. Built beside this command's own package, they resolve to the features
-    // already compiled: nothing is rebuilt but the cdylibs themselves (this binary is fresh).
-    if profile == own_profile() {
-        cmd.args(["-p", env!("CARGO_PKG_NAME")]);
-    }
-    let status = cmd
-        .status()
-        .context("cannot run cargo to build the units")?;
-    if !status.success() {
-        bail!("cargo build of the units failed ({status})");
-    }
-    let folder = if profile == "dev" { "debug" } else { profile };
-    Ok(target_dir().join(folder))
+    Ok(built)
+}
+
+/// The strings of a JSON array (none for anything else).
+fn strings(value: &serde_json::Value) -> Vec<String> {
+    value
+        .as_array()
+        .into_iter()
+        .flatten()
+        .filter_map(|v| v.as_str().map(str::to_owned))
+        .collect()
 }

@@ -1,11 +1,10 @@
-//! Builds the `.fmu` of every unit: binary, model description, documentation, resources.
+//! The `.fmu` of one unit: binary, model description, documentation, resources.
 
-use crate::cargo_build::{build_cdylibs, workspace_root};
+use crate::export::platform::Platform;
 use crate::package::Archive;
-use crate::timestamp::generation_date_and_time;
-use crate::units::{self, Unit};
 use anyhow::{Context, Result};
-use std::path::{Path, PathBuf};
+use fmi_runtime::describer::Files;
+use std::path::Path;
 
 /// The FMI version of an archive: its description and its platform folder.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -14,57 +13,30 @@ pub enum Version {
     Fmi3,
 }
 
-impl Version {
-    /// The folder of the binary (FMI 2.0's platform name, FMI 3.0's platform tuple).
-    fn platform(self) -> &'static str {
-        match self {
-            Version::Fmi2 => "linux64",
-            Version::Fmi3 => "x86_64-linux",
-        }
-    }
-}
-
-/// Builds every unit once and packs it into `out/<id>.fmu` (FMI 2.0) and `out3/<id>.fmu`
-/// (FMI 3.0, the same binary); returns the paths written.
-pub fn build_all(out: &Path, out3: &Path, profile: &str) -> Result<Vec<PathBuf>> {
-    let units = units::all();
-    let packages: Vec<&str> = units.iter().map(|u| u.package).collect();
-    let lib_dir = build_cdylibs(&packages, profile)?;
-    let date = generation_date_and_time();
-    let mut written = Vec::new();
-    for (dir, version) in [(out, Version::Fmi2), (out3, Version::Fmi3)] {
-        std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
-        for unit in &units {
-            let path = dir.join(format!("{}.fmu", unit.id));
-            archive(unit, &lib_dir, &date, version)?.write(&path)?;
-            written.push(path);
-        }
-    }
-    Ok(written)
-}
-
-fn archive(unit: &Unit, lib_dir: &Path, date: &str, version: Version) -> Result<Archive> {
+/// The archive of the unit `id` for `version`: its description and documentation (`files`),
+/// its `binary` for `platform`, the files under `resources` (none if it does not exist).
+pub fn archive(
+    id: &str,
+    files: &Files,
+    version: Version,
+    platform: &Platform,
+    binary: &[u8],
+    resources: &Path,
+) -> Result<Archive> {
     let mut archive = Archive::default();
-    let describe = match version {
-        Version::Fmi2 => unit.model_description,
-        Version::Fmi3 => unit.model_description3,
+    let (xml, folder) = match version {
+        Version::Fmi2 => (&files.model_description, &platform.fmi2),
+        Version::Fmi3 => (&files.model_description3, &platform.fmi3),
     };
-    let xml = describe(date).with_context(|| format!("model description of {}", unit.id))?;
-    archive.add("modelDescription.xml", xml.into_bytes());
-    let so = lib_dir.join(format!("lib{}.so", unit.lib_name));
-    let binary = std::fs::read(&so).with_context(|| format!("cannot read {}", so.display()))?;
-    let platform = version.platform();
-    archive.add_executable(format!("binaries/{platform}/{}.so", unit.id), binary);
+    archive.add("modelDescription.xml", xml.clone().into_bytes());
+    let name = format!("binaries/{folder}/{id}.{}", platform.extension);
+    archive.add_executable(name, binary.to_vec());
     archive.add(
         "documentation/index.html",
-        (unit.documentation)().into_bytes(),
+        files.documentation.clone().into_bytes(),
     );
     archive.add_folder("resources");
-    let resources = workspace_root()
-        .join("units")
-        .join(unit.id)
-        .join("resources");
-    for (name, bytes) in read_folder(&resources)? {
+    for (name, bytes) in read_folder(resources)? {
         archive.add(format!("resources/{name}"), bytes);
     }
     Ok(archive)

@@ -3,6 +3,7 @@
 mod bench;
 mod crosscheck;
 mod experiments;
+mod export;
 mod fmu;
 mod package;
 mod timestamp;
@@ -28,6 +29,8 @@ struct Cli {
 enum Command {
     /// Build every unit's cdylib and write <target>/fmu/<id>.fmu (the default).
     Build(BuildArgs),
+    /// Build a unit crate (or every unit crate of a workspace) and write its FMUs.
+    Package(PackageArgs),
     /// The main job: build the FMUs, then run the paper's closed loop through them with the
     /// master (improved RBF-NN SMC, general disturbance, 20 s at 1 ms): CSV, plot, summary.
     Main(MainArgs),
@@ -54,6 +57,22 @@ struct BuildArgs {
     /// Cargo profile for the units' binaries [default: this command's own profile].
     #[arg(long)]
     profile: Option<String>,
+}
+
+#[derive(clap::Args)]
+struct PackageArgs {
+    /// The Cargo.toml of the unit crate, or of a workspace of unit crates.
+    #[arg(long, default_value = "Cargo.toml")]
+    manifest_path: PathBuf,
+    /// Package only this crate of the workspace.
+    #[arg(long)]
+    package: Option<String>,
+    /// Where the FMUs go: <OUT_DIR>/fmu/<Id>.fmu (FMI 2.0) and <OUT_DIR>/fmu3/<Id>.fmu (FMI 3.0).
+    #[arg(long, default_value = "target")]
+    out_dir: PathBuf,
+    /// Build for this target triple (passed to cargo; it picks the platform folders).
+    #[arg(long)]
+    target: Option<String>,
 }
 
 #[derive(clap::Args)]
@@ -119,6 +138,20 @@ fn run_command(cli: Cli) -> Result<()> {
                 metrics: Some(args.out.join("metrics.json")),
             })?;
         }
+        Command::Package(args) => {
+            let packaged = export::package(&export::Options {
+                manifest: args.manifest_path.clone(),
+                package: args.package.clone(),
+                out: args.out_dir.join("fmu"),
+                out3: args.out_dir.join("fmu3"),
+                target: args.target.clone(),
+                profile: "release".to_owned(),
+                alongside: Vec::new(),
+            })?;
+            for path in packaged.written {
+                println!("wrote {}", path.display());
+            }
+        }
         Command::Run(args) => run::run(&args)?,
         Command::Tune(args) => {
             tune::run(&args)?;
@@ -145,7 +178,26 @@ fn build(args: &BuildArgs) -> Result<PathBuf> {
         .profile
         .as_deref()
         .unwrap_or(cargo_build::own_profile());
-    for path in fmu::build_all(&out, &out3, profile)? {
+    // The project's own units, by the path of `package`: the unit crates of this workspace.
+    // Built on their own, the cdylibs would resolve their shared dependencies (serde, nalgebra,
+    // the runtime, the models) with fewer features than this command did, and cargo would
+    // compile all of them a second time. Built beside this command's own package, they resolve
+    // to the features already compiled: nothing is rebuilt but the cdylibs (this binary is
+    // fresh).
+    let packaged = export::package(&export::Options {
+        manifest: cargo_build::workspace_root().join("Cargo.toml"),
+        package: None,
+        out: out.clone(),
+        out3: out3.clone(),
+        target: None,
+        profile: profile.to_owned(),
+        alongside: if profile == cargo_build::own_profile() {
+            vec![env!("CARGO_PKG_NAME").to_owned()]
+        } else {
+            Vec::new()
+        },
+    })?;
+    for path in &packaged.written {
         println!("wrote {}", path.display());
     }
     let checks = crosscheck::write_all(&out)?;
