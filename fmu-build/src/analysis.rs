@@ -260,7 +260,7 @@ mod tests {
     /// The built units (`bash tools/test.sh` builds them before the tests), or `None` after
     /// the skip.
     fn built() -> Option<Built> {
-        testkit::built_fmus(&crate::units::ids())
+        testkit::built_units()
     }
 
     fn fmus(built: &Built) -> FmuSet {
@@ -307,7 +307,7 @@ mod tests {
             return;
         };
         let dir = tempfile::tempdir().unwrap();
-        for id in crate::units::ids() {
+        for &id in built.units() {
             let from = built.fmu(id);
             let to = dir.path().join(format!("{id}.fmu"));
             if id != "RobotArm3" {

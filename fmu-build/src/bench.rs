@@ -546,7 +546,7 @@ pub fn run(args: &BenchArgs) -> Result<()> {
     report.row(
         &format!(
             "resident memory of 1000 live instances of each of the {} units",
-            crate::units::ids().len()
+            crate::units::in_folder(&fmu_dir)?.len()
         ),
         format!("{rss_mb:.1} MB ({per_instance:.1} kB per instance)"),
         "< 100 MB",
@@ -819,8 +819,9 @@ fn memory_in_fresh_process(fmu_dir: &Path, count: usize) -> Result<(f64, f64)> {
 /// Instantiates and initialises `count` instances of each unit, keeps them alive, and returns
 /// the growth of the resident set (MB) and per instance (kB).
 fn memory_of_instances(fmus: &FmuSet, count: usize) -> Result<(f64, f64)> {
-    let units: Vec<Fmu> = crate::units::ids()
-        .iter()
+    let units: Vec<Fmu> = fmus
+        .ids()
+        .into_iter()
         .map(|id| fmus.get(id))
         .collect::<Result<_>>()?;
     let options = InstanceOptions {

@@ -75,7 +75,7 @@ pub fn write_all(dir: &Path) -> Result<Vec<PathBuf>> {
         written.push(path);
     }
     // The units outside the paper loop, which have no inputs, run on their own.
-    for id in crate::units::ids() {
+    for id in fmus.ids() {
         let fmu = fmus.get(id)?;
         let free = !fmu
             .info()
@@ -95,7 +95,7 @@ pub fn write_all(dir: &Path) -> Result<Vec<PathBuf>> {
 /// fmpy's cross-check read and write for an array.
 pub fn write_arrays(dir: &Path, dir3: &Path) -> Result<Vec<PathBuf>> {
     let mut written = Vec::new();
-    for id in crate::units::ids() {
+    for id in crate::units::in_folder(dir)? {
         for suffix in ["_in.csv", "_ref.csv", "_ref.opt"] {
             let from = dir.join(format!("{id}{suffix}"));
             if !from.is_file() {

@@ -200,6 +200,8 @@ fn build(args: &BuildArgs) -> Result<PathBuf> {
     for path in &packaged.written {
         println!("wrote {}", path.display());
     }
+    let ids = &packaged.ids;
+    units::write_manifest(&out, ids, &[])?;
     let checks = crosscheck::write_all(&out)?;
     for path in &checks {
         println!("wrote {}", path.display());
@@ -207,12 +209,18 @@ fn build(args: &BuildArgs) -> Result<PathBuf> {
     for path in crosscheck::write_arrays(&out, &out3)? {
         println!("wrote {}", path.display());
     }
-    println!("wrote {}", units::write_manifest(&out3, &[])?.display());
+    println!(
+        "wrote {}",
+        units::write_manifest(&out3, ids, &[])?.display()
+    );
     let systems: Vec<PathBuf> = checks
         .into_iter()
         .filter(|p| p.extension().is_some_and(|e| e == "ssp"))
         .collect();
-    println!("wrote {}", units::write_manifest(&out, &systems)?.display());
+    println!(
+        "wrote {}",
+        units::write_manifest(&out, ids, &systems)?.display()
+    );
     Ok(out)
 }
 

@@ -199,10 +199,10 @@ pub struct FmuSet {
 }
 
 impl FmuSet {
-    /// Loads every unit of the registry ([`crate::units::all`]) from `folder`.
+    /// Loads every unit of `folder` ([`crate::units::in_folder`]: its manifest's).
     pub fn load(folder: &Path) -> Result<Self> {
         let started = Instant::now();
-        let units = crate::units::ids()
+        let units = crate::units::in_folder(folder)?
             .into_iter()
             .map(|id| {
                 let path = folder.join(format!("{id}.fmu"));
@@ -214,7 +214,7 @@ impl FmuSet {
                 }
                 let fmu =
                     Fmu::load(&path).with_context(|| format!("cannot load {}", path.display()))?;
-                Ok((id.to_owned(), fmu))
+                Ok((id, fmu))
             })
             .collect::<Result<_>>()?;
         Ok(Self {
@@ -235,12 +235,21 @@ impl FmuSet {
         }
     }
 
+    /// The model identifiers of the units, in the order loaded.
+    pub fn ids(&self) -> Vec<&str> {
+        self.units.iter().map(|(id, _)| id.as_str()).collect()
+    }
+
     /// The unit whose model identifier is `id`.
     pub fn get(&self, id: &str) -> Result<Fmu> {
         self.units
             .iter()
             .find(|(name, _)| *name == id)
             .map(|(_, fmu)| fmu.clone())
-            .ok_or_else(|| anyhow!("no unit {id} in this project"))
+            .ok_or_else(|| {
+                anyhow!(
+                    "no unit {id} among the FMUs loaded: build the units first (cargo run --release -p fmu-build -- build)"
+                )
+            })
     }
 }

@@ -1,94 +1,27 @@
-//! The registry of units this project ships: where each one's binary comes from and how its
-//! model description, documentation and resources are produced (all from its declaration).
+//! The units of a folder of built FMUs: `manifest.json`, which `build` writes beside them and
+//! everything else that iterates over the units reads (the Rust tests, the bench, the pytest
+//! suite, [`crate::scenario::FmuSet`]). No list of units is kept by hand: `build` packages the
+//! unit crates it finds in the workspace (`fmu-build package`'s path).
 
-use fmi_runtime::CoSimModel;
-use fmi_runtime::{describe, documentation};
-use fmu_units::{
-    fuzzy_smc::FuzzySmc, rbf_smc::RbfSmc, robot_arm3::RobotArm3, van_der_pol::VanDerPol,
-};
-
-/// One FMU of the project. Its resources/ are the files under `units/<id>/resources/`.
-pub struct Unit {
-    /// The modelIdentifier, also the file stem of `<id>.fmu` and `<id>.so`.
-    pub id: &'static str,
-    /// The cargo package of its cdylib.
-    pub package: &'static str,
-    /// The cdylib's crate name: cargo writes `lib<lib_name>.so`.
-    pub lib_name: &'static str,
-    /// modelDescription.xml for a generationDateAndTime.
-    pub model_description: fn(&str) -> anyhow::Result<String>,
-    /// The FMI 3.0 modelDescription.xml for a generationDateAndTime.
-    pub model_description3: fn(&str) -> anyhow::Result<String>,
-    /// documentation/index.html.
-    pub documentation: fn() -> String,
-}
-
-fn model_description<M: CoSimModel>(date: &str) -> anyhow::Result<String> {
-    Ok(describe::model_description::<M>(date).to_xml()?)
-}
-
-fn model_description3<M: CoSimModel>(date: &str) -> anyhow::Result<String> {
-    Ok(describe::try_model_description3::<M>(date)?.to_xml()?)
-}
-
-/// Every unit, in the order they are built.
-pub fn all() -> Vec<Unit> {
-    vec![
-        Unit {
-            id: RobotArm3::MODEL_IDENTIFIER,
-            package: "robotarm3-fmu",
-            lib_name: "robotarm3",
-            model_description: model_description::<RobotArm3>,
-            model_description3: model_description3::<RobotArm3>,
-            documentation: documentation::documentation_html::<RobotArm3>,
-        },
-        Unit {
-            id: RbfSmc::MODEL_IDENTIFIER,
-            package: "rbfsmc-fmu",
-            lib_name: "rbfsmc",
-            model_description: model_description::<RbfSmc>,
-            model_description3: model_description3::<RbfSmc>,
-            documentation: documentation::documentation_html::<RbfSmc>,
-        },
-        Unit {
-            id: FuzzySmc::MODEL_IDENTIFIER,
-            package: "fuzzysmc-fmu",
-            lib_name: "fuzzysmc",
-            model_description: model_description::<FuzzySmc>,
-            model_description3: model_description3::<FuzzySmc>,
-            documentation: documentation::documentation_html::<FuzzySmc>,
-        },
-        Unit {
-            id: VanDerPol::MODEL_IDENTIFIER,
-            package: "vanderpol-fmu",
-            lib_name: "vanderpol",
-            model_description: model_description::<VanDerPol>,
-            model_description3: model_description3::<VanDerPol>,
-            documentation: documentation::documentation_html::<VanDerPol>,
-        },
-    ]
-}
+use anyhow::{Context, Result};
+use std::path::{Path, PathBuf};
 
 /// The name of the registry `build` writes beside the FMUs.
 pub const MANIFEST: &str = "manifest.json";
 
-/// What a folder of built units holds, for everything outside this command that iterates over
-/// the units (the Rust tests, the bench's per-call benchmark, the pytest suite): `units` by
-/// model identifier (`<id>.fmu`), in build order, and the SSP files beside them.
-#[derive(serde::Serialize)]
-struct Manifest<'a> {
-    units: Vec<&'a str>,
+/// What a folder of built units holds: `units` by model identifier (`<id>.fmu`), in build
+/// order, and the SSP files beside them.
+#[derive(serde::Serialize, serde::Deserialize)]
+struct Manifest {
+    units: Vec<String>,
     systems: Vec<String>,
 }
 
-/// Writes `<dir>/manifest.json`: every unit of [`all`] and the `systems` (SSP files in `dir`).
-pub fn write_manifest(
-    dir: &std::path::Path,
-    systems: &[std::path::PathBuf],
-) -> anyhow::Result<std::path::PathBuf> {
-    let units = all();
+/// Writes `<dir>/manifest.json`: the `units` (model identifiers) and the `systems` (SSP files
+/// in `dir`).
+pub fn write_manifest(dir: &Path, units: &[String], systems: &[PathBuf]) -> Result<PathBuf> {
     let manifest = Manifest {
-        units: units.iter().map(|u| u.id).collect(),
+        units: units.to_vec(),
         systems: systems
             .iter()
             .filter_map(|p| p.file_name())
@@ -102,7 +35,27 @@ pub fn write_manifest(
     Ok(path)
 }
 
-/// The model identifiers of every unit, in build order.
-pub fn ids() -> Vec<&'static str> {
-    all().iter().map(|u| u.id).collect()
+/// The model identifiers of the units in `dir`: those of its `manifest.json`, in build order;
+/// without one, every `<id>.fmu` of the folder, by name.
+pub fn in_folder(dir: &Path) -> Result<Vec<String>> {
+    let path = dir.join(MANIFEST);
+    if path.is_file() {
+        let text = std::fs::read_to_string(&path)
+            .with_context(|| format!("cannot read {}", path.display()))?;
+        let manifest: Manifest = serde_json::from_str(&text)
+            .with_context(|| format!("cannot read {}", path.display()))?;
+        return Ok(manifest.units);
+    }
+    let mut ids: Vec<String> = std::fs::read_dir(dir)
+        .with_context(|| {
+            format!(
+                "cannot list {}: build the units first (cargo run --release -p fmu-build -- build)",
+                dir.display()
+            )
+        })?
+        .filter_map(|entry| entry.ok()?.path().file_name()?.to_str().map(str::to_owned))
+        .filter_map(|name| name.strip_suffix(".fmu").map(str::to_owned))
+        .collect();
+    ids.sort();
+    Ok(ids)
 }

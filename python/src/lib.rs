@@ -126,7 +126,7 @@ fn ssp_file(path: &Path) -> Result<SspSystem> {
 /// of their files changes.
 fn fmu_set(dir: &Path) -> Result<FmuSet> {
     static SETS: Mutex<Vec<(Stamp, FmuSet)>> = Mutex::new(Vec::new());
-    let files = fmu_build::units::ids()
+    let files = fmu_build::units::in_folder(dir)?
         .into_iter()
         .map(|id| dir.join(format!("{id}.fmu")));
     cached(&SETS, Stamp::of(dir, files), FmuSet::load)

@@ -262,7 +262,7 @@ mod tests {
     /// E5 in quick mode through the built FMUs: every file is written and holds finite numbers.
     #[test]
     fn e5_quick_writes_finite_results() {
-        let Some(built) = testkit::built_fmus(&crate::units::ids()) else {
+        let Some(built) = testkit::built_units() else {
             return;
         };
         let out = std::env::temp_dir().join(format!("fmu-build-e5-quick-{}", std::process::id()));

@@ -42,6 +42,8 @@ pub struct Options {
 /// What [`package`] wrote.
 #[derive(Debug)]
 pub struct Packaged {
+    /// The model identifiers, in the order of the workspace's members.
+    pub ids: Vec<String>,
     /// Every archive written.
     pub written: Vec<PathBuf>,
 }
@@ -87,7 +89,10 @@ pub fn package(options: &Options) -> Result<Packaged> {
         }
     }
     let written = crate::package::write_all(archives)?;
-    Ok(Packaged { written })
+    Ok(Packaged {
+        ids: files.into_iter().map(|(id, _)| id).collect(),
+        written,
+    })
 }
 
 /// Refuses an output folder that is, or lies below, something other than a folder, before

@@ -8,7 +8,7 @@ use testkit::Built;
 
 /// The built units, or `None` after the skip.
 fn built() -> Option<Built> {
-    testkit::built_fmus(&crate::units::ids())
+    testkit::built_units()
 }
 
 fn fmus(built: &Built) -> FmuSet {
