@@ -29,6 +29,8 @@ struct Cli {
 enum Command {
     /// Build every unit's cdylib and write <target>/fmu/<id>.fmu (the default).
     Build(BuildArgs),
+    /// Write a new unit crate: a small model of its own, ready to test and to package.
+    New(export::template::NewArgs),
     /// Build a unit crate (or every unit crate of a workspace) and write its FMUs.
     Package(PackageArgs),
     /// The main job: build the FMUs, then run the paper's closed loop through them with the
@@ -138,6 +140,7 @@ fn run_command(cli: Cli) -> Result<()> {
                 metrics: Some(args.out.join("metrics.json")),
             })?;
         }
+        Command::New(args) => export::template::write(&args)?,
         Command::Package(args) => {
             let packaged = export::package(&export::Options {
                 manifest: args.manifest_path.clone(),

@@ -8,6 +8,7 @@
 
 pub mod describer;
 pub mod platform;
+pub mod template;
 pub mod workspace;
 
 use crate::cargo_build::run_build;
