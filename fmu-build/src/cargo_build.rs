@@ -65,6 +65,8 @@ pub struct Built {
     pub artifacts: Vec<Artifact>,
     /// The compiler's errors (only with `--message-format=json`, which renders none itself).
     pub errors: Vec<CompilerError>,
+    /// What cargo printed on stderr, when [`run_build`] was told to keep it.
+    pub stderr: String,
 }
 
 /// One error of the compiler, as `--message-format=json` gives it.
@@ -77,16 +79,23 @@ pub struct CompilerError {
 }
 
 /// Runs `command` (a `cargo build` given `--message-format=json` or
-/// `--message-format=json-render-diagnostics`), its stderr passed through, and collects its
-/// artifacts and compiler errors from its stdout.
-pub fn run_build(command: &mut Command) -> Result<Built> {
+/// `--message-format=json-render-diagnostics`) and collects its artifacts and compiler errors
+/// from its stdout; its stderr (progress, rendered diagnostics) is passed through, or kept in
+/// [`Built::stderr`] when `quiet`.
+pub fn run_build(command: &mut Command, quiet: bool) -> Result<Built> {
+    let stderr = if quiet {
+        std::process::Stdio::piped()
+    } else {
+        std::process::Stdio::inherit()
+    };
     let output = command
         .stdout(std::process::Stdio::piped())
-        .stderr(std::process::Stdio::inherit())
+        .stderr(stderr)
         .output()
         .context("cannot run cargo")?;
     let mut built = Built {
         success: output.status.success(),
+        stderr: String::from_utf8_lossy(&output.stderr).into_owned(),
         ..Built::default()
     };
     for line in output.stdout.split(|&b| b == b'\n') {

@@ -8,7 +8,7 @@
 //! binaries are never loaded, and nothing is called across a dynamic-library boundary.
 
 use super::workspace::{UnitCrate, Workspace};
-use crate::cargo_build::{CompilerError, cargo, run_build};
+use crate::cargo_build::{Built, CompilerError, cargo, run_build};
 use anyhow::{Context, Result, bail};
 use fmi_runtime::describer::{Description, FORMAT, RUNTIME_VERSION};
 use std::path::{Path, PathBuf};
@@ -68,9 +68,9 @@ fn build_describer(
     // Its code is the runtime's description writers, run once: not worth optimizing.
     command.args(["--", "-C", "opt-level=0", "--extern"]);
     command.arg(format!("unit={}", library.display()));
-    let built = run_build(&mut command)?;
+    let built = run_build(&mut command, true)?;
     if !built.success {
-        return Err(build_failure(&built.errors, unit));
+        return Err(build_failure(&built, unit));
     }
     built
         .artifacts
@@ -111,7 +111,7 @@ fn rust_library(
     // Only the describer links it, to read a few constants and call the runtime's generic
     // writers (compiled there): not worth optimizing.
     command.args(["--", "-C", "opt-level=0"]);
-    let built = run_build(&mut command)?;
+    let built = run_build(&mut command, false)?;
     if !built.success {
         for error in &built.errors {
             eprint!("{}", error.rendered);
@@ -131,19 +131,20 @@ fn rust_library(
         .with_context(|| format!("cargo built no rlib of {}", unit.package))
 }
 
-/// Why the describer did not build: a crate that names no exported unit, else the compiler's
-/// errors (printed) with our line.
-fn build_failure(errors: &[CompilerError], unit: &UnitCrate) -> anyhow::Error {
+/// Why the describer did not build: a crate that names no exported unit, else cargo's output
+/// and the compiler's errors (printed) with our line.
+fn build_failure(built: &Built, unit: &UnitCrate) -> anyhow::Error {
     let missing = |e: &CompilerError| {
         e.message.contains("__FmuUnit") || e.message.contains("__fmu_describer")
     };
-    if errors.iter().any(missing) {
+    if built.errors.iter().any(missing) {
         return anyhow::anyhow!(
             "{} exports no unit: its lib.rs has no fmi_runtime::export_fmu! line at the crate root",
             unit.package
         );
     }
-    for error in errors {
+    eprint!("{}", built.stderr);
+    for error in &built.errors {
         eprint!("{}", error.rendered);
     }
     anyhow::anyhow!(

@@ -143,7 +143,7 @@ fn build(
     if let Some(triple) = &options.target {
         command.args(["--target", triple]);
     }
-    let built = run_build(&mut command)?;
+    let built = run_build(&mut command, false)?;
     let names = || {
         units
             .iter()
