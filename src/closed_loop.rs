@@ -20,9 +20,9 @@ pub const MAX_STEPS: usize = 100_000_000;
 /// Settings of one closed-loop run.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct LoopConfig {
-    /// Communication step = controller sample [s], > 0.
+    /// Communication step = controller sample \[s\], > 0.
     pub h: f64,
-    /// Length of the run [s]; the run has `round(duration / h)` steps.
+    /// Length of the run \[s\]; the run has `round(duration / h)` steps.
     pub duration: f64,
     pub reference: Reference,
     /// Extra torque added to the plant input on every step [N m].

@@ -1,6 +1,6 @@
 //! Sampled controllers of docs/MODEL.md section 2 and their reference trajectory.
 //!
-//! * [`reference`]: the internal sine reference `q_d,i = A_i sin(w t)` or external values.
+//! * [`reference`](mod@reference): the internal sine reference `q_d,i = A_i sin(w t)` or external values.
 //! * [`rbf`]: the RBF neural-network adaptive sliding-mode controller ([`RbfSmc`], 2a).
 //! * [`fuzzy`]: the fuzzy sliding-mode controller ([`FuzzySmc`], 2b).
 //!
@@ -28,7 +28,7 @@ use serde::{Deserialize, Serialize};
 pub struct ControlOutput {
     /// Control torque [N m], held by the plant over the sample.
     pub tau: Vector3<f64>,
-    /// Tracking error `e = q_d - q` [rad].
+    /// Tracking error `e = q_d - q` \[rad\].
     pub e: Vector3<f64>,
     /// Sliding variable `r = de + Lam e` [rad/s].
     pub r: Vector3<f64>,

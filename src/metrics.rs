@@ -184,9 +184,9 @@ pub fn pearson(x: &[f64], y: &[f64]) -> Option<f64> {
 /// Settings of [`RunMetrics::compute`].
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct MetricSettings {
-    /// Start of the window for RMS/max e, RMS tau, TV, HF, flips and R [s].
+    /// Start of the window for RMS/max e, RMS tau, TV, HF, flips and R \[s\].
     pub window_start: f64,
-    /// HF cutoff [Hz].
+    /// HF cutoff \[Hz\].
     pub hf_cutoff: f64,
 }
 
@@ -203,9 +203,9 @@ impl Default for MetricSettings {
 /// The metrics of one joint.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct JointMetrics {
-    /// RMS e on the window [rad].
+    /// RMS e on the window \[rad\].
     pub rms_e: f64,
-    /// max |e| on the window [rad].
+    /// max |e| on the window \[rad\].
     pub max_abs_e: f64,
     /// h sum |e| over the whole run [rad s].
     pub iae: f64,

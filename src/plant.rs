@@ -151,7 +151,7 @@ impl DisturbancePreset {
         }
     }
 
-    /// Frequency factors beta [1] (tau_d = alpha sin(beta pi t)).
+    /// Frequency factors beta \[1\] (tau_d = alpha sin(beta pi t)).
     pub fn beta(self) -> [f64; 3] {
         [1.0; 3]
     }
@@ -187,9 +187,9 @@ impl FromStr for DisturbancePreset {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct ArmParams {
     pub model: ArmModel,
-    /// Link masses [kg], > 0.
+    /// Link masses \[kg\], > 0.
     pub m: [f64; 3],
-    /// Link lengths [m], > 0.
+    /// Link lengths \[m\], > 0.
     pub l: [f64; 3],
     /// Rotor / link inertias added to M_ii [kg m^2], > 0.
     pub j: [f64; 3],
@@ -201,9 +201,9 @@ pub struct ArmParams {
     pub fc: [f64; 3],
     /// Disturbance amplitudes [N m].
     pub alpha: [f64; 3],
-    /// Disturbance frequency factors [1]: tau_d,i = alpha_i sin(beta_i pi t).
+    /// Disturbance frequency factors \[1\]: tau_d,i = alpha_i sin(beta_i pi t).
     pub beta: [f64; 3],
-    /// Initial angles [rad].
+    /// Initial angles \[rad\].
     pub q0: [f64; 3],
     /// Initial angular velocities [rad/s].
     pub dq0: [f64; 3],
@@ -668,12 +668,12 @@ impl ArmParams {
     }
 }
 
-/// Kinetic energy 1/2 dq^T M(q) dq [J] (every model).
+/// Kinetic energy 1/2 dq^T M(q) dq \[J\] (every model).
 pub fn kinetic_energy(params: &ArmParams, q: &Vector3<f64>, dq: &Vector3<f64>) -> f64 {
     0.5 * dq.dot(&(params.mass_matrix(q) * dq))
 }
 
-/// Potential energy V(q) with G = dV/dq [J], zero at q = 0 for the elbow model and at the
+/// Potential energy V(q) with G = dV/dq \[J\], zero at q = 0 for the elbow model and at the
 /// horizontal for the planar one. `None` for the paper model, whose G is not a gradient.
 pub fn potential_energy(params: &ArmParams, q: &Vector3<f64>) -> Option<f64> {
     let [m1, m2, m3] = params.m;
@@ -784,7 +784,7 @@ impl Arm {
         Ok(())
     }
 
-    /// Joint angles [rad].
+    /// Joint angles \[rad\].
     pub fn q(&self) -> Vector3<f64> {
         Vector3::new(self.x[0], self.x[1], self.x[2])
     }

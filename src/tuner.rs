@@ -45,22 +45,22 @@ pub struct TunerSettings {
     pub c2: f64,
     /// |v_d| <= vmax_fraction * span_d.
     pub vmax_fraction: f64,
-    /// |c_{d,j}| <= centre_bounds[d].
+    /// |c_{d,j}| <= centre_bounds\[d\].
     pub centre_bounds: [f64; INPUTS],
-    /// b_j in [width_bounds[0], width_bounds[1]] (searched in log10).
+    /// b_j in [width_bounds\[0\], width_bounds\[1\]] (searched in log10).
     pub width_bounds: [f64; 2],
-    /// Length of each closed-loop run [s].
+    /// Length of each closed-loop run \[s\].
     pub horizon: f64,
-    /// Communication step = controller sample [s].
+    /// Communication step = controller sample \[s\].
     pub h: f64,
-    /// Start of the window for RMS e and TV [s].
+    /// Start of the window for RMS e and TV \[s\].
     pub window_start: f64,
     /// One run per preset, paper plant otherwise at its defaults.
     pub disturbances: Vec<DisturbancePreset>,
     /// The controller gains (Gamma, Kv, Lam, epsN, bd, robust term); its network is replaced by
     /// each candidate.
     pub controller: RbfParams,
-    /// RMS e is divided by this [rad].
+    /// RMS e is divided by this \[rad\].
     pub error_scale: f64,
     /// TV is multiplied by this.
     pub tv_weight: f64,

@@ -1,6 +1,11 @@
 //! The library half of `fmu-build`: what the command and the Python package (`python/`) share.
-//! The units' registry, the paper loop and its analysis, `run` and `study`, and the plots; the
-//! command (`main.rs`) adds building, packaging, tuning, the experiments and the bench.
+//! The units of a folder of built FMUs, the paper loop and its analysis, `run` and `study`, and
+//! the plots; the command (`main.rs`) adds building, packaging, tuning, the experiments and the
+//! bench.
+
+// The doc comments of the command-line structs are clap's help text (`[default: ...]`,
+// `<target>`), not links or HTML.
+#![allow(rustdoc::broken_intra_doc_links, rustdoc::invalid_html_tags)]
 
 pub mod analysis;
 pub mod cargo_build;

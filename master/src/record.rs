@@ -1,5 +1,5 @@
 //! Results of a run: one row per communication point, one column per recorded variable, kept in
-//! memory (written and read as CSV by [`crate::record_csv`]).
+//! memory (written and read as CSV by `crate::record_csv`).
 
 /// Recorded trajectories. Integers, enumerations and booleans are stored as numbers (booleans
 /// as 0 / 1).

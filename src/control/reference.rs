@@ -15,7 +15,7 @@ pub struct RefPoint {
 /// `q_d,i = A_i sin(w t)`, `dq_d,i = A_i w cos(w t)`, `ddq_d,i = -A_i w^2 sin(w t)`.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct SineReference {
-    /// A_i [rad].
+    /// A_i \[rad\].
     pub amplitude: [f64; 3],
     /// w [rad/s].
     pub omega: f64,
@@ -82,11 +82,11 @@ pub enum ReferenceSource {
 /// joint values and the settings of the internal reference (the time comes with each call).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct ControlInputs {
-    /// The inputs q, dq, qd, dqd, ddqd (index with [`Q`] ... [`DDQD`]), the columns of the
+    /// The inputs q, dq, qd, dqd, ddqd (index with `Q` ... [`DDQD`]), the columns of the
     /// controllers' sensitivities, in one array: a caller holding them in that order moves them
     /// with one copy.
     pub inputs: [[f64; 3]; 5],
-    /// A[i] of the internal reference [rad].
+    /// A\[i\] of the internal reference \[rad\].
     pub amplitude: [f64; 3],
     /// omega of the internal reference [rad/s].
     pub omega: f64,

@@ -4,7 +4,7 @@
 //! A *controller unit* wraps one sliding-mode control law of [`robotarm::control`] for the
 //! 3-joint arm: a struct with the fields `ctrl` (the law's controller, whose `params` carry `kv`
 //! and `lambda`), `io` ([`ControlInputs`]) and `out` (the [`ControlOutput`] of the last `calculate`).
-//! [`impl_controller_unit!`] implements [`ControllerUnit`] for it; [`controller_model_items!`]
+//! `impl_controller_unit!` implements [`ControllerUnit`] for it; `controller_model_items!`
 //! adds the [`fmi_runtime::CoSimModel`] items every controller implements alike. The outputs
 //! are a pure function of the law's state and the current inputs; the state changes only in
 //! doStep.

@@ -2,7 +2,7 @@
 //! an FMI 2.0 co-simulation unit.
 //!
 //! Inputs `tau[i]`, `tau_ext[i]` [N.m] are held over each communication step; outputs `q[i]`
-//! [rad], `dq[i]` [rad/s] are the state at the communication point (no direct feedthrough).
+//! \[rad\], `dq[i]` [rad/s] are the state at the communication point (no direct feedthrough).
 //!
 //! Variability: `model`, `substeps`, `disturbance`, `m`, `l`, `J`, `q0`, `dq0` are fixed (set
 //! before exitInitializationMode); `g`, `fv`, `fc`, `alpha`, `beta` are tunable and may change
