@@ -12,11 +12,17 @@ use crate::status::Vr;
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Source {
     /// The rows `first..first + count` of the table.
-    Rows { first: usize },
+    Rows {
+        /// The first.
+        first: usize,
+    },
     /// The independent variable.
     Time,
     /// The event indicators `first..first + count` of the unit's vector.
-    EventIndicators { first: usize },
+    EventIndicators {
+        /// The first.
+        first: usize,
+    },
 }
 
 /// One FMI 3.0 variable.
@@ -24,9 +30,11 @@ pub enum Source {
 pub struct Variable3 {
     /// `q`, `der(q)`, `x0`, `time`.
     pub name: String,
+    /// Its value reference (that of its first row).
     pub vr: Vr,
     /// The fixed sizes, outermost first; empty for a scalar.
     pub dims: Vec<usize>,
+    /// Where its values come from.
     pub source: Source,
     /// The description of the whole variable.
     pub description: String,
@@ -42,6 +50,7 @@ impl Variable3 {
 /// Every FMI 3.0 variable of a unit, and the lookup from value reference to variable.
 #[derive(Debug, Default)]
 pub struct Layout {
+    /// Every variable, in value-reference order.
     pub vars: Vec<Variable3>,
     /// Per value reference: the element count of the variable it names (0: none). Rows that
     /// are not the first of their variable have 0.

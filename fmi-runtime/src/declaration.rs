@@ -32,6 +32,7 @@ impl<M> Default for Declaration<M> {
 }
 
 impl<M> Declaration<M> {
+    /// An empty table.
     pub fn new() -> Self {
         Self::default()
     }
@@ -66,6 +67,7 @@ impl<M> Declaration<M> {
         )
     }
 
+    /// A family of any causality and variability (the shorthands above name the usual ones).
     pub fn family(
         &mut self,
         name: &str,

@@ -15,6 +15,7 @@
 //! [`open`] checks every length against the bytes actually there before using it, the checksum
 //! before looking at the payload, and the identifier and GUID against the receiving model.
 
+/// The first bytes of every serialized state.
 pub const MAGIC: [u8; 8] = *b"FMI2RTST";
 /// The layout of the envelope: raised when it changes. A unit's state type needs no raise: the
 /// build identity carries a fingerprint of the state's layout (`Table::state_identity`). 3: the
@@ -25,27 +26,58 @@ pub const MAX_SIZE: usize = 1 << 30;
 
 const FIXED: usize = 8 + 4 + 2 + 2 + 8 + 4;
 
+/// Why bytes are not a serialized state of this unit.
 #[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
 pub enum EnvelopeError {
+    /// The state is too large to serialize (its size).
     #[error("serialized state of {0} bytes exceeds the limit of {MAX_SIZE} bytes")]
     TooLarge(usize),
+    /// Fewer bytes than the header needs.
     #[error("serialized state truncated: at least {needed} bytes needed, {got} given")]
-    Truncated { needed: usize, got: usize },
+    Truncated {
+        /// Bytes needed.
+        needed: usize,
+        /// Bytes given.
+        got: usize,
+    },
+    /// The bytes do not start with [`MAGIC`].
     #[error("bytes are not a serialized FMU state of this runtime (bad magic)")]
     NotAState,
+    /// An envelope version this runtime does not read.
     #[error("serialized state has format version {0}; this FMU reads version {FORMAT_VERSION}")]
     Version(u32),
+    /// The payload is not as long as the header says.
     #[error("serialized state declares a payload of {declared} bytes but {present} are present")]
-    LengthMismatch { declared: u64, present: usize },
+    LengthMismatch {
+        /// Payload bytes the header declares.
+        declared: u64,
+        /// Payload bytes present.
+        present: usize,
+    },
+    /// The payload's checksum differs from the stored one.
     #[error("serialized state is corrupted: checksum {stored:08x} stored, {computed:08x} computed")]
-    Checksum { stored: u32, computed: u32 },
+    Checksum {
+        /// The stored checksum.
+        stored: u32,
+        /// The checksum of the payload.
+        computed: u32,
+    },
+    /// A state of another model (its identifier).
     #[error("serialized state belongs to model {identifier:?}, not to this FMU")]
-    ForeignModel { identifier: String },
+    ForeignModel {
+        /// Its model identifier.
+        identifier: String,
+    },
+    /// A state of another build of this model (its GUID).
     #[error(
         "serialized state was made by a different build of this FMU ({guid}: its description \
          or its state layout differs)"
     )]
-    ForeignGuid { guid: String },
+    ForeignGuid {
+        /// Its GUID.
+        guid: String,
+    },
+    /// A text field of the header is not UTF-8.
     #[error("serialized state header is not valid UTF-8")]
     BadText,
 }

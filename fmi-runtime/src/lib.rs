@@ -11,6 +11,8 @@
 //! logging ([`logging`]), the serialized state ([`envelope`]), the in-process [`Session`], and
 //! the description writers ([`describe`], [`documentation`]). The C boundary is `abi` (what both
 //! versions share) and the two sibling layers [`fmi2`] and [`fmi3`], where all `unsafe` lives.
+#![warn(missing_docs)]
+
 pub mod model;
 pub use model::*;
 mod declaration;

@@ -10,10 +10,15 @@ use std::ffi::{CStr, CString};
 /// Log categories the runtime itself writes to. Every one of them is declared in the model
 /// description (`LogCategories`), see [`categories`].
 pub const LOG_CALLS: &str = "logCalls";
+/// Events: initialization, mode changes, rejected steps.
 pub const LOG_EVENTS: &str = "logEvents";
+/// Messages with status Warning.
 pub const LOG_STATUS_WARNING: &str = "logStatusWarning";
+/// Messages with status Discard.
 pub const LOG_STATUS_DISCARD: &str = "logStatusDiscard";
+/// Messages with status Error.
 pub const LOG_STATUS_ERROR: &str = "logStatusError";
+/// Messages with status Fatal.
 pub const LOG_STATUS_FATAL: &str = "logStatusFatal";
 /// The reserved FMI category that stands for every category.
 pub const LOG_ALL: &str = "logAll";
@@ -67,6 +72,7 @@ pub struct Logger {
 }
 
 impl Logger {
+    /// A logger writing to `sink` for `instance_name`, every category on when `logging_on`.
     pub fn new(sink: Box<dyn Sink>, instance_name: &str, logging_on: bool) -> Self {
         let mut logger = Self {
             sink,
@@ -111,6 +117,7 @@ impl Logger {
         Ok(())
     }
 
+    /// Whether messages of `category` are passed on.
     pub fn is_enabled(&self, category: &str) -> bool {
         self.search_enabled(category)
     }
@@ -135,6 +142,7 @@ impl Logger {
             || self.is_enabled(category)
     }
 
+    /// Passes `message` on to the sink when its category is enabled.
     pub fn log(&self, status: Status, category: &str, message: &str) {
         if self.passes(status, category) {
             self.emit(status, category, message);

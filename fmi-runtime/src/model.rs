@@ -15,12 +15,16 @@ pub use model_description::{Causality, Variability};
 /// One item of an enumeration type: its FMI value and its name.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct EnumItem {
+    /// The item's value, as the importer sets and gets it.
     pub value: i32,
+    /// The item's name.
     pub name: &'static str,
+    /// What the item means.
     pub description: &'static str,
 }
 
 impl EnumItem {
+    /// The item `value`, `name`, `description`.
     pub const fn new(value: i32, name: &'static str, description: &'static str) -> Self {
         Self {
             value,
@@ -36,7 +40,9 @@ impl EnumItem {
 /// runtime then reads and writes the field as the item's value, and the type definition comes
 /// with the table ([`crate::table::Table::enum_types`]).
 pub struct Enumeration<E: 'static, const N: usize> {
+    /// The type's name.
     pub name: &'static str,
+    /// What it is.
     pub description: &'static str,
     items: [EnumItem; N],
     values: [E; N],
@@ -111,22 +117,32 @@ pub enum VarType {
     /// `declared_type` names one of [`CoSimModel::real_types`] (e.g. "Angle"); `unit` is the
     /// variable's own unit when it has no declared type (e.g. "kg").
     Real {
+        /// A type of [`CoSimModel::real_types`].
         declared_type: Option<&'static str>,
+        /// A unit of its own (else the declared type's).
         unit: Option<&'static str>,
+        /// The least value a set may bring.
         min: Option<f64>,
+        /// The greatest value a set may bring.
         max: Option<f64>,
         /// `min` itself is refused (a value must be above it); FMI's `min` is inclusive, so the
         /// description still states `min` and the runtime refuses it.
         min_exclusive: bool,
     },
+    /// An Integer.
     Integer {
+        /// The least value a set may bring.
         min: Option<i32>,
+        /// The greatest value a set may bring.
         max: Option<i32>,
     },
+    /// A Boolean.
     Boolean,
+    /// A String.
     String,
     /// Stored and exchanged as an Integer (fmi2Get/SetInteger).
     Enumeration {
+        /// The enumeration type.
         declared_type: &'static str,
     },
 }
@@ -169,9 +185,13 @@ impl VarType {
 /// A value crossing the boundary, typed as FMI types it.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Value {
+    /// A Real.
     Real(f64),
+    /// An Integer (or an enumeration item's value).
     Integer(i32),
+    /// A Boolean.
     Boolean(bool),
+    /// A String.
     String(String),
 }
 
@@ -183,35 +203,53 @@ pub enum Value {
 pub enum Place<M> {
     /// Element `index` of a slice of Reals; `write` is absent for values the master only reads.
     Reals {
+        /// The slice.
         read: fn(&M) -> &[f64],
+        /// The slice, to write (none: read only).
         write: Option<fn(&mut M) -> &mut [f64]>,
     },
     /// One Real.
     Real {
+        /// The value.
         read: fn(&M) -> &f64,
+        /// The value, to write (none: read only).
         write: Option<fn(&mut M) -> &mut f64>,
     },
     /// An Integer or Enumeration (stored however the model likes; `index` is passed on).
     Integer {
+        /// The value at an index.
         read: fn(&M, usize) -> i32,
+        /// Writes the value at an index (none: read only).
         write: Option<fn(&mut M, usize, i32)>,
     },
+    /// Booleans, read and written by index.
     Boolean {
+        /// The value at an index.
         read: fn(&M, usize) -> bool,
+        /// Writes the value at an index (none: read only).
         write: Option<fn(&mut M, usize, bool)>,
     },
+    /// A String field.
     String {
+        /// The text.
         read: fn(&M) -> &str,
+        /// The text, to write (none: read only).
         write: Option<fn(&mut M) -> &mut String>,
     },
     /// A Real the model computes when read (element `index` of what `read` computes), e.g. a
     /// derivative of a Model Exchange unit; never set.
-    Computed { read: fn(&M, usize) -> f64 },
+    Computed {
+        /// The value at an index, computed from the model.
+        read: fn(&M, usize) -> f64,
+    },
     /// An Enumeration held in a field of the Rust type `binding` lists the items of (an
     /// [`Enumeration`]): `read`/`write` give the field.
     Bound {
+        /// The Rust field holding the item.
         read: fn(&M) -> &dyn Any,
+        /// The field, to write (none: read only).
         write: Option<fn(&mut M) -> &mut dyn Any>,
+        /// The enumeration: its items and their Rust values.
         binding: &'static dyn EnumBinding,
     },
 }
@@ -230,15 +268,20 @@ impl<M> Copy for Place<M> {}
 pub struct Variable<M> {
     /// Structured name, e.g. `q[1]`, `c[2,5]`, `Gamma`.
     pub name: String,
+    /// Its description.
     pub description: String,
     /// The description as its family declares it, before `{i}` and `{j}` are filled in: what
     /// FMI 3.0 says of the whole array.
     pub template: String,
+    /// Its causality.
     pub causality: Causality,
+    /// Its variability.
     pub variability: Variability,
+    /// Its type, declared type, unit and range.
     pub var_type: VarType,
     /// The element of the [`Place`] this row is (0 for scalars).
     pub index: usize,
+    /// Where its value lives in the model.
     pub place: Place<M>,
     /// The declaration this row came from: rows of one family with consecutive indices are
     /// consecutive elements of one slice.
@@ -317,26 +360,37 @@ impl<M> Variable<M> {
 /// A declared type of Real variables (a TypeDefinitions entry), e.g. Angle in rad shown in deg.
 #[derive(Clone, Debug, PartialEq)]
 pub struct RealType {
+    /// The type's name, as variables refer to it.
     pub name: &'static str,
+    /// Its quantity, e.g. `Angle`.
     pub quantity: &'static str,
+    /// Its unit, e.g. `rad`.
     pub unit: &'static str,
+    /// The unit importers show it in, e.g. `deg`.
     pub display_unit: Option<&'static str>,
 }
 
 /// A declared enumeration type (a TypeDefinitions entry).
 #[derive(Clone, Debug, PartialEq)]
 pub struct EnumType {
+    /// The type's name.
     pub name: &'static str,
+    /// What it is.
     pub description: &'static str,
+    /// Its items.
     pub items: &'static [EnumItem],
 }
 
 /// The DefaultExperiment of the model description.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct DefaultExperiment {
+    /// `startTime` \[s\].
     pub start_time: f64,
+    /// `stopTime` \[s\].
     pub stop_time: f64,
+    /// `tolerance`, if any.
     pub tolerance: Option<f64>,
+    /// `stepSize` \[s\].
     pub step_size: f64,
 }
 
@@ -388,15 +442,21 @@ pub struct EventUpdate {
 /// handed out by [`CoSimModel::model_exchange`]. `states` names the rows of the continuous
 /// states, in the order of the state vector.
 pub struct ModelExchangeHooks<M> {
+    /// The rows of the continuous states, in the order of the state vector.
     pub states: &'static [&'static str],
     /// The rows `der(<state>)` the runtime appends to the table (value references after it).
     pub derivative_rows: fn() -> Vec<Variable<M>>,
     /// Per state, the states and inputs its derivative depends on (ModelStructure/Derivatives).
     pub derivative_dependencies: fn() -> Vec<Vec<String>>,
+    /// The nominal values of the states.
     pub nominals: fn(&mut [f64]),
+    /// Takes the time the next evaluation is at.
     pub set_time: fn(&mut M, f64),
+    /// The current states.
     pub get_states: fn(&M, &mut [f64]),
+    /// Takes new states, or refuses them.
     pub set_states: fn(&mut M, &[f64]) -> Result<(), String>,
+    /// The derivatives of the states.
     pub derivatives: fn(&M, &mut [f64]) -> Result<(), String>,
     /// The number of event indicators (`numberOfEventIndicators`).
     pub event_indicators: usize,
@@ -450,6 +510,7 @@ pub trait CoSimModel: Clone + Send + Serialize + DeserializeOwned + 'static {
         Vec::new()
     }
 
+    /// The `DefaultExperiment` (by default 0 to 20 s at 1 ms).
     fn default_experiment() -> DefaultExperiment {
         DefaultExperiment::default()
     }

@@ -69,7 +69,7 @@ impl<M: CoSimModel> Session<M> {
         self.call(Func::DoStep, |i| i.do_step(t, h))
     }
 
-    /// fmi2Set<Type> of the variable `name`; the value's type picks the call (an enumeration
+    /// fmi2Set`<Type>` of the variable `name`; the value's type picks the call (an enumeration
     /// is set as an Integer).
     pub fn set(&mut self, name: &str, value: Value) -> Result<(), String> {
         let kind = Kind::of_value(&value);
@@ -82,7 +82,7 @@ impl<M: CoSimModel> Session<M> {
         })
     }
 
-    /// fmi2Get<Type> of the variable `name`, as the type of its declaration reads it.
+    /// fmi2Get`<Type>` of the variable `name`, as the type of its declaration reads it.
     pub fn get(&mut self, name: &str) -> Result<Value, String> {
         let vr = self.reference(name)?;
         let kind = Kind::of(&self.instance.table.variables[vr as usize].var_type);

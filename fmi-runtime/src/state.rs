@@ -66,8 +66,10 @@ macro_rules! functions {
 /// the rules that differ (none of the state table's).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]
 pub enum Version {
+    /// FMI 2.0.
     #[default]
     Fmi2,
+    /// FMI 3.0.
     Fmi3,
 }
 
@@ -77,17 +79,25 @@ listed_enum! {
     #[repr(u8)]
     pub enum State, prefix "" {
         // In the order of their discriminants (0, 1, ...): `from_u8` reads `ALL`.
+        /// Before instantiation and after freeing: no instance.
         StartAndEnd,
+        /// After instantiation, before initialization.
         Instantiated,
+        /// Between entering and exiting Initialization Mode.
         InitializationMode,
+        /// Co-simulation: after initialization and after each completed step.
         StepComplete,
         /// Asynchronous steps only: these units never enter it.
         StepInProgress,
         /// After fmi2DoStep answered fmi2Discard.
         StepFailed,
+        /// After fmi2CancelStep (asynchronous steps only).
         StepCanceled,
+        /// After fmi2Terminate.
         Terminated,
+        /// After a call answered Error: only get, free and reset remain.
         Error,
+        /// After a call answered Fatal: only free remains.
         Fatal,
         /// Model Exchange: after fmi2ExitInitializationMode and fmi2EnterEventMode.
         EventMode,
@@ -119,11 +129,13 @@ impl State {
         )
     }
 
+    /// The state's bit in a set of states (`1 << index`).
     #[inline]
     pub const fn bit(self) -> u16 {
         1 << (self as u8)
     }
 
+    /// The state of index `v`, if there is one.
     pub fn from_u8(v: u8) -> Option<State> {
         State::ALL.get(v as usize).copied()
     }
@@ -192,92 +204,175 @@ functions! {
     /// the same thing in the same states.
     #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
     pub enum Func {
+        /// `fmi2GetTypesPlatform` (FMI 2.0 only).
         GetTypesPlatform = "fmi2GetTypesPlatform", "",
+        /// `fmi2GetVersion` and `fmi3GetVersion`.
         GetVersion,
+        /// `fmi2SetDebugLogging` and `fmi3SetDebugLogging`.
         SetDebugLogging,
+        /// `fmi2Instantiate` and `fmi3InstantiateCoSimulation`.
         Instantiate = "fmi2Instantiate", "fmi3InstantiateCoSimulation",
+        /// `fmi2FreeInstance` and `fmi3FreeInstance`.
         FreeInstance,
+        /// `fmi2SetupExperiment` (FMI 2.0 only).
         SetupExperiment = "fmi2SetupExperiment", "",
+        /// `fmi2EnterInitializationMode` and `fmi3EnterInitializationMode`.
         EnterInitializationMode,
+        /// `fmi2ExitInitializationMode` and `fmi3ExitInitializationMode`.
         ExitInitializationMode,
+        /// `fmi2Terminate` and `fmi3Terminate`.
         Terminate,
+        /// `fmi2Reset` and `fmi3Reset`.
         Reset,
+        /// `fmi2GetReal` and `fmi3GetFloat64`.
         GetReal = "fmi2GetReal", "fmi3GetFloat64",
+        /// `fmi2GetInteger` and `fmi3GetInt32`.
         GetInteger = "fmi2GetInteger", "fmi3GetInt32",
+        /// `fmi2GetBoolean` and `fmi3GetBoolean`.
         GetBoolean,
+        /// `fmi2GetString` and `fmi3GetString`.
         GetString,
+        /// `fmi2SetReal` and `fmi3SetFloat64`.
         SetReal = "fmi2SetReal", "fmi3SetFloat64",
+        /// `fmi2SetInteger` and `fmi3SetInt32`.
         SetInteger = "fmi2SetInteger", "fmi3SetInt32",
+        /// `fmi2SetBoolean` and `fmi3SetBoolean`.
         SetBoolean,
+        /// `fmi2SetString` and `fmi3SetString`.
         SetString,
+        /// `fmi2GetFMUstate` and `fmi3GetFMUState`.
         GetFMUstate = "fmi2GetFMUstate", "fmi3GetFMUState",
+        /// `fmi2SetFMUstate` and `fmi3SetFMUState`.
         SetFMUstate = "fmi2SetFMUstate", "fmi3SetFMUState",
+        /// `fmi2FreeFMUstate` and `fmi3FreeFMUState`.
         FreeFMUstate = "fmi2FreeFMUstate", "fmi3FreeFMUState",
+        /// `fmi2SerializedFMUstateSize` and `fmi3SerializedFMUStateSize`.
         SerializedFMUstateSize = "fmi2SerializedFMUstateSize", "fmi3SerializedFMUStateSize",
+        /// `fmi2SerializeFMUstate` and `fmi3SerializeFMUState`.
         SerializeFMUstate = "fmi2SerializeFMUstate", "fmi3SerializeFMUState",
+        /// `fmi2DeSerializeFMUstate` and `fmi3DeserializeFMUState`.
         DeSerializeFMUstate = "fmi2DeSerializeFMUstate", "fmi3DeserializeFMUState",
+        /// `fmi2GetDirectionalDerivative` and `fmi3GetDirectionalDerivative`.
         GetDirectionalDerivative,
+        /// `fmi2SetRealInputDerivatives` (FMI 2.0 only).
         SetRealInputDerivatives = "fmi2SetRealInputDerivatives", "",
+        /// `fmi2GetRealOutputDerivatives` and `fmi3GetOutputDerivatives`.
         GetRealOutputDerivatives = "fmi2GetRealOutputDerivatives", "fmi3GetOutputDerivatives",
+        /// `fmi2DoStep` and `fmi3DoStep`.
         DoStep,
+        /// `fmi2CancelStep` (FMI 2.0 only).
         CancelStep = "fmi2CancelStep", "",
+        /// `fmi2GetStatus` (FMI 2.0 only).
         GetStatus = "fmi2GetStatus", "",
+        /// `fmi2GetRealStatus` (FMI 2.0 only).
         GetRealStatus = "fmi2GetRealStatus", "",
+        /// `fmi2GetIntegerStatus` (FMI 2.0 only).
         GetIntegerStatus = "fmi2GetIntegerStatus", "",
+        /// `fmi2GetBooleanStatus` (FMI 2.0 only).
         GetBooleanStatus = "fmi2GetBooleanStatus", "",
+        /// `fmi2GetStringStatus` (FMI 2.0 only).
         GetStringStatus = "fmi2GetStringStatus", "",
         // Model Exchange
+        /// `fmi2SetTime` and `fmi3SetTime`.
         SetTime,
+        /// `fmi2SetContinuousStates` and `fmi3SetContinuousStates`.
         SetContinuousStates,
+        /// `fmi2GetDerivatives` and `fmi3GetContinuousStateDerivatives`.
         GetDerivatives = "fmi2GetDerivatives", "fmi3GetContinuousStateDerivatives",
+        /// `fmi2GetEventIndicators` and `fmi3GetEventIndicators`.
         GetEventIndicators,
+        /// `fmi2GetContinuousStates` and `fmi3GetContinuousStates`.
         GetContinuousStates,
+        /// `fmi2GetNominalsOfContinuousStates` and `fmi3GetNominalsOfContinuousStates`.
         GetNominalsOfContinuousStates,
+        /// `fmi2EnterEventMode` and `fmi3EnterEventMode`.
         EnterEventMode,
+        /// `fmi2NewDiscreteStates` and `fmi3UpdateDiscreteStates`.
         NewDiscreteStates = "fmi2NewDiscreteStates", "fmi3UpdateDiscreteStates",
+        /// `fmi2EnterContinuousTimeMode` and `fmi3EnterContinuousTimeMode`.
         EnterContinuousTimeMode,
+        /// `fmi2CompletedIntegratorStep` and `fmi3CompletedIntegratorStep`.
         CompletedIntegratorStep,
         // FMI 3.0 only
+        /// `fmi3InstantiateModelExchange` (FMI 3.0 only).
         InstantiateModelExchange = "", "fmi3InstantiateModelExchange",
+        /// `fmi3InstantiateScheduledExecution` (FMI 3.0 only).
         InstantiateScheduledExecution = "", "fmi3InstantiateScheduledExecution",
         /// Enumerations travel as Int64 in FMI 3.0.
         GetInt64 = "", "fmi3GetInt64",
+        /// `fmi3SetInt64` (FMI 3.0 only).
         SetInt64 = "", "fmi3SetInt64",
+        /// `fmi3GetFloat32` (FMI 3.0 only).
         GetFloat32 = "", "fmi3GetFloat32",
+        /// `fmi3SetFloat32` (FMI 3.0 only).
         SetFloat32 = "", "fmi3SetFloat32",
+        /// `fmi3GetInt8` (FMI 3.0 only).
         GetInt8 = "", "fmi3GetInt8",
+        /// `fmi3SetInt8` (FMI 3.0 only).
         SetInt8 = "", "fmi3SetInt8",
+        /// `fmi3GetUInt8` (FMI 3.0 only).
         GetUInt8 = "", "fmi3GetUInt8",
+        /// `fmi3SetUInt8` (FMI 3.0 only).
         SetUInt8 = "", "fmi3SetUInt8",
+        /// `fmi3GetInt16` (FMI 3.0 only).
         GetInt16 = "", "fmi3GetInt16",
+        /// `fmi3SetInt16` (FMI 3.0 only).
         SetInt16 = "", "fmi3SetInt16",
+        /// `fmi3GetUInt16` (FMI 3.0 only).
         GetUInt16 = "", "fmi3GetUInt16",
+        /// `fmi3SetUInt16` (FMI 3.0 only).
         SetUInt16 = "", "fmi3SetUInt16",
+        /// `fmi3GetUInt32` (FMI 3.0 only).
         GetUInt32 = "", "fmi3GetUInt32",
+        /// `fmi3SetUInt32` (FMI 3.0 only).
         SetUInt32 = "", "fmi3SetUInt32",
+        /// `fmi3GetUInt64` (FMI 3.0 only).
         GetUInt64 = "", "fmi3GetUInt64",
+        /// `fmi3SetUInt64` (FMI 3.0 only).
         SetUInt64 = "", "fmi3SetUInt64",
+        /// `fmi3GetBinary` (FMI 3.0 only).
         GetBinary = "", "fmi3GetBinary",
+        /// `fmi3SetBinary` (FMI 3.0 only).
         SetBinary = "", "fmi3SetBinary",
+        /// `fmi3GetClock` (FMI 3.0 only).
         GetClock = "", "fmi3GetClock",
+        /// `fmi3SetClock` (FMI 3.0 only).
         SetClock = "", "fmi3SetClock",
+        /// `fmi3GetIntervalDecimal` (FMI 3.0 only).
         GetIntervalDecimal = "", "fmi3GetIntervalDecimal",
+        /// `fmi3GetIntervalFraction` (FMI 3.0 only).
         GetIntervalFraction = "", "fmi3GetIntervalFraction",
+        /// `fmi3GetShiftDecimal` (FMI 3.0 only).
         GetShiftDecimal = "", "fmi3GetShiftDecimal",
+        /// `fmi3GetShiftFraction` (FMI 3.0 only).
         GetShiftFraction = "", "fmi3GetShiftFraction",
+        /// `fmi3SetIntervalDecimal` (FMI 3.0 only).
         SetIntervalDecimal = "", "fmi3SetIntervalDecimal",
+        /// `fmi3SetIntervalFraction` (FMI 3.0 only).
         SetIntervalFraction = "", "fmi3SetIntervalFraction",
+        /// `fmi3SetShiftDecimal` (FMI 3.0 only).
         SetShiftDecimal = "", "fmi3SetShiftDecimal",
+        /// `fmi3SetShiftFraction` (FMI 3.0 only).
         SetShiftFraction = "", "fmi3SetShiftFraction",
+        /// `fmi3ActivateModelPartition` (FMI 3.0 only).
         ActivateModelPartition = "", "fmi3ActivateModelPartition",
+        /// `fmi3GetNumberOfVariableDependencies` (FMI 3.0 only).
         GetNumberOfVariableDependencies = "", "fmi3GetNumberOfVariableDependencies",
+        /// `fmi3GetVariableDependencies` (FMI 3.0 only).
         GetVariableDependencies = "", "fmi3GetVariableDependencies",
+        /// `fmi3GetAdjointDerivative` (FMI 3.0 only).
         GetAdjointDerivative = "", "fmi3GetAdjointDerivative",
+        /// `fmi3EnterConfigurationMode` (FMI 3.0 only).
         EnterConfigurationMode = "", "fmi3EnterConfigurationMode",
+        /// `fmi3ExitConfigurationMode` (FMI 3.0 only).
         ExitConfigurationMode = "", "fmi3ExitConfigurationMode",
+        /// `fmi3EvaluateDiscreteStates` (FMI 3.0 only).
         EvaluateDiscreteStates = "", "fmi3EvaluateDiscreteStates",
+        /// `fmi3GetNumberOfEventIndicators` (FMI 3.0 only).
         GetNumberOfEventIndicators = "", "fmi3GetNumberOfEventIndicators",
+        /// `fmi3GetNumberOfContinuousStates` (FMI 3.0 only).
         GetNumberOfContinuousStates = "", "fmi3GetNumberOfContinuousStates",
+        /// `fmi3EnterStepMode` (FMI 3.0 only).
         EnterStepMode = "", "fmi3EnterStepMode",
     }
 }
@@ -407,6 +502,7 @@ impl Func {
         }
     }
 
+    /// Whether the function may be called in `state`.
     #[inline]
     pub const fn is_allowed_in(self, state: State) -> bool {
         self.allowed() & state.bit() != 0

@@ -5,10 +5,15 @@
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 #[repr(i32)]
 pub enum Status {
+    /// `fmi2OK` / `fmi3OK`.
     Ok = 0,
+    /// `fmi2Warning` / `fmi3Warning`.
     Warning = 1,
+    /// `fmi2Discard` / `fmi3Discard`.
     Discard = 2,
+    /// `fmi2Error` / `fmi3Error`.
     Error = 3,
+    /// `fmi2Fatal` / `fmi3Fatal`.
     Fatal = 4,
 }
 

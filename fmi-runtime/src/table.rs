@@ -14,6 +14,7 @@ use std::sync::{Mutex, OnceLock};
 
 /// What the runtime knows about a model type.
 pub struct Table<M: CoSimModel> {
+    /// Every row, in value-reference order (the unit's, then the derivatives').
     pub variables: Vec<Variable<M>>,
     /// [`CoSimModel::enum_types`], then the types of the rows bound with
     /// [`crate::Family::enumerated`], each once, in the order of their first rows.
@@ -30,6 +31,7 @@ pub struct Table<M: CoSimModel> {
 }
 
 impl<M: CoSimModel> Table<M> {
+    /// The row of value reference `vr`.
     #[inline]
     pub fn variable(&self, vr: usize) -> Option<&Variable<M>> {
         self.variables.get(vr)

@@ -12,6 +12,7 @@
 //! them (`INF`, `-INF`, `NaN`) and round-trip exactly.
 
 #![forbid(unsafe_code)]
+#![warn(missing_docs)]
 
 use serde::{Deserialize, Serialize};
 
@@ -24,30 +25,52 @@ pub use xsd_types::{format_double, format_float, parse_double, parse_float};
 /// Everything that can go wrong writing or reading a model description.
 #[derive(Debug, thiserror::Error)]
 pub enum Error {
+    /// The serializer failed.
     #[error("cannot write modelDescription.xml: {0}")]
     Serialize(#[from] quick_xml::SeError),
+    /// The text is XML but not a description this model reads.
     #[error("cannot read modelDescription.xml: {0}")]
     Deserialize(#[from] quick_xml::DeError),
+    /// The text is not well-formed XML.
     #[error("modelDescription.xml is not well-formed XML: {0}")]
     Xml(#[from] quick_xml::Error),
+    /// The root element has another name (the one given).
     #[error("the root element is <{0}>, not <fmiModelDescription>")]
     WrongRoot(String),
+    /// The text holds no element.
     #[error("modelDescription.xml holds no element: it must have the root <fmiModelDescription>")]
     NoRoot,
+    /// The bytes are not UTF-8.
     #[error("modelDescription.xml is not UTF-8 (at byte {offset}): {reason}; FMI requires UTF-8")]
-    NotUtf8 { offset: usize, reason: &'static str },
+    NotUtf8 {
+        /// The first byte that is not UTF-8.
+        offset: usize,
+        /// What is wrong there.
+        reason: &'static str,
+    },
     /// A reader met a version it does not read; the message names the reader that does.
     #[error("fmiVersion is \"{0}\"; {hint}", hint = version_hint(.0))]
     UnsupportedVersion(String),
+    /// `ModelStructure` names a variable index past the last variable.
     #[error("ModelStructure refers to variable index {index}, but there are {count} variables")]
-    BadIndex { index: u32, count: usize },
+    BadIndex {
+        /// The index.
+        index: u32,
+        /// The number of variables.
+        count: usize,
+    },
+    /// The description breaks a rule of the standard (the message says which).
     #[error("invalid model description: {0}")]
     Invalid(String),
+    /// A file could not be read or written.
     #[error("{path}: {source}")]
     Io {
+        /// The file.
         path: std::path::PathBuf,
+        /// Why.
         source: std::io::Error,
     },
+    /// The XML Schema check failed or could not run (xmllint's message).
     #[error("XSD validation failed: {0}")]
     Schema(String),
 }
@@ -96,48 +119,60 @@ pub fn fmi_version(xml: &str) -> Result<FmiVersion, Error> {
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 #[serde(rename = "fmiModelDescription")]
 pub struct ModelDescription {
+    /// The `fmiVersion` attribute.
     #[serde(rename = "@fmiVersion")]
     pub fmi_version: String,
+    /// The `modelName` attribute.
     #[serde(rename = "@modelName")]
     pub model_name: String,
+    /// The `guid` attribute.
     #[serde(rename = "@guid")]
     pub guid: String,
+    /// The `description` attribute.
     #[serde(
         rename = "@description",
         default,
         skip_serializing_if = "Option::is_none"
     )]
     pub description: Option<String>,
+    /// The `author` attribute.
     #[serde(rename = "@author", default, skip_serializing_if = "Option::is_none")]
     pub author: Option<String>,
+    /// The `version` attribute.
     #[serde(rename = "@version", default, skip_serializing_if = "Option::is_none")]
     pub version: Option<String>,
+    /// The `copyright` attribute.
     #[serde(
         rename = "@copyright",
         default,
         skip_serializing_if = "Option::is_none"
     )]
     pub copyright: Option<String>,
+    /// The `license` attribute.
     #[serde(rename = "@license", default, skip_serializing_if = "Option::is_none")]
     pub license: Option<String>,
+    /// The `generationTool` attribute.
     #[serde(
         rename = "@generationTool",
         default,
         skip_serializing_if = "Option::is_none"
     )]
     pub generation_tool: Option<String>,
+    /// The `generationDateAndTime` attribute.
     #[serde(
         rename = "@generationDateAndTime",
         default,
         skip_serializing_if = "Option::is_none"
     )]
     pub generation_date_and_time: Option<String>,
+    /// The `variableNamingConvention` attribute.
     #[serde(
         rename = "@variableNamingConvention",
         default,
         skip_serializing_if = "Option::is_none"
     )]
     pub variable_naming_convention: Option<VariableNamingConvention>,
+    /// The `numberOfEventIndicators` attribute.
     #[serde(
         rename = "@numberOfEventIndicators",
         default,
@@ -145,12 +180,14 @@ pub struct ModelDescription {
     )]
     pub number_of_event_indicators: Option<u32>,
 
+    /// The `<ModelExchange>` element.
     #[serde(
         rename = "ModelExchange",
         default,
         skip_serializing_if = "Option::is_none"
     )]
     pub model_exchange: Option<ModelExchange>,
+    /// The `<CoSimulation>` element.
     #[serde(
         rename = "CoSimulation",
         default,
@@ -165,6 +202,7 @@ pub struct ModelDescription {
         skip_serializing_if = "Vec::is_empty"
     )]
     pub unit_definitions: Vec<Unit>,
+    /// The `<TypeDefinitions>` elements.
     #[serde(
         rename = "TypeDefinitions",
         with = "type_definitions",
@@ -172,6 +210,7 @@ pub struct ModelDescription {
         skip_serializing_if = "Vec::is_empty"
     )]
     pub type_definitions: Vec<SimpleType>,
+    /// The `<LogCategories>` elements.
     #[serde(
         rename = "LogCategories",
         with = "log_categories",
@@ -179,23 +218,29 @@ pub struct ModelDescription {
         skip_serializing_if = "Vec::is_empty"
     )]
     pub log_categories: Vec<Category>,
+    /// The `<DefaultExperiment>` element.
     #[serde(
         rename = "DefaultExperiment",
         default,
         skip_serializing_if = "Option::is_none"
     )]
     pub default_experiment: Option<DefaultExperiment>,
+    /// The `<ModelVariables>` elements.
     #[serde(rename = "ModelVariables", with = "model_variables", default)]
     pub model_variables: Vec<ScalarVariable>,
+    /// The `<ModelStructure>` element.
     #[serde(rename = "ModelStructure", default)]
     pub model_structure: ModelStructure,
 }
 
+/// `variableNamingConvention`: how variable names are to be read.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "camelCase")]
 pub enum VariableNamingConvention {
+    /// `flat`.
     #[default]
     Flat,
+    /// `structured`.
     Structured,
 }
 
@@ -270,29 +315,40 @@ fn one() -> f64 {
 /// `<CoSimulation>`: every capability flag is written, so a reader never depends on defaults.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct CoSimulation {
+    /// The `modelIdentifier` attribute.
     #[serde(rename = "@modelIdentifier")]
     pub model_identifier: String,
+    /// The `needsExecutionTool` attribute.
     #[serde(rename = "@needsExecutionTool", default)]
     pub needs_execution_tool: bool,
+    /// The `canHandleVariableCommunicationStepSize` attribute.
     #[serde(rename = "@canHandleVariableCommunicationStepSize", default)]
     pub can_handle_variable_communication_step_size: bool,
+    /// The `canInterpolateInputs` attribute.
     #[serde(rename = "@canInterpolateInputs", default)]
     pub can_interpolate_inputs: bool,
+    /// The `maxOutputDerivativeOrder` attribute.
     #[serde(rename = "@maxOutputDerivativeOrder", default)]
     pub max_output_derivative_order: u32,
     /// Spelled as in the FMI 2.0 schema (sic).
     #[serde(rename = "@canRunAsynchronuously", default)]
     pub can_run_asynchronuously: bool,
+    /// The `canBeInstantiatedOnlyOncePerProcess` attribute.
     #[serde(rename = "@canBeInstantiatedOnlyOncePerProcess", default)]
     pub can_be_instantiated_only_once_per_process: bool,
+    /// The `canNotUseMemoryManagementFunctions` attribute.
     #[serde(rename = "@canNotUseMemoryManagementFunctions", default)]
     pub can_not_use_memory_management_functions: bool,
+    /// The `canGetAndSetFMUstate` attribute.
     #[serde(rename = "@canGetAndSetFMUstate", default)]
     pub can_get_and_set_fmu_state: bool,
+    /// The `canSerializeFMUstate` attribute.
     #[serde(rename = "@canSerializeFMUstate", default)]
     pub can_serialize_fmu_state: bool,
+    /// The `providesDirectionalDerivative` attribute.
     #[serde(rename = "@providesDirectionalDerivative", default)]
     pub provides_directional_derivative: bool,
+    /// The `<SourceFiles>` elements.
     #[serde(
         rename = "SourceFiles",
         with = "source_files",
@@ -305,22 +361,31 @@ pub struct CoSimulation {
 /// `<ModelExchange>` (read from third-party descriptions; our units do not write it).
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct ModelExchange {
+    /// The `modelIdentifier` attribute.
     #[serde(rename = "@modelIdentifier")]
     pub model_identifier: String,
+    /// The `needsExecutionTool` attribute.
     #[serde(rename = "@needsExecutionTool", default)]
     pub needs_execution_tool: bool,
+    /// The `completedIntegratorStepNotNeeded` attribute.
     #[serde(rename = "@completedIntegratorStepNotNeeded", default)]
     pub completed_integrator_step_not_needed: bool,
+    /// The `canBeInstantiatedOnlyOncePerProcess` attribute.
     #[serde(rename = "@canBeInstantiatedOnlyOncePerProcess", default)]
     pub can_be_instantiated_only_once_per_process: bool,
+    /// The `canNotUseMemoryManagementFunctions` attribute.
     #[serde(rename = "@canNotUseMemoryManagementFunctions", default)]
     pub can_not_use_memory_management_functions: bool,
+    /// The `canGetAndSetFMUstate` attribute.
     #[serde(rename = "@canGetAndSetFMUstate", default)]
     pub can_get_and_set_fmu_state: bool,
+    /// The `canSerializeFMUstate` attribute.
     #[serde(rename = "@canSerializeFMUstate", default)]
     pub can_serialize_fmu_state: bool,
+    /// The `providesDirectionalDerivative` attribute.
     #[serde(rename = "@providesDirectionalDerivative", default)]
     pub provides_directional_derivative: bool,
+    /// The `<SourceFiles>` elements.
     #[serde(
         rename = "SourceFiles",
         with = "source_files",
@@ -333,6 +398,7 @@ pub struct ModelExchange {
 /// `<File name="..."/>` inside `<SourceFiles>`.
 #[derive(Clone, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 pub struct SourceFile {
+    /// The `name` attribute.
     #[serde(rename = "@name")]
     pub name: String,
 }
@@ -344,10 +410,13 @@ pub struct SourceFile {
 /// `<Unit>` of `<UnitDefinitions>`.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct Unit {
+    /// The `name` attribute.
     #[serde(rename = "@name")]
     pub name: String,
+    /// The `<BaseUnit>` element.
     #[serde(rename = "BaseUnit", default, skip_serializing_if = "Option::is_none")]
     pub base_unit: Option<BaseUnit>,
+    /// The `<DisplayUnit>` elements.
     #[serde(rename = "DisplayUnit", default, skip_serializing_if = "Vec::is_empty")]
     pub display_units: Vec<DisplayUnit>,
 }
@@ -356,22 +425,31 @@ pub struct Unit {
 /// Zero exponents, `factor = 1` and `offset = 0` are the schema defaults and are not written.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct BaseUnit {
+    /// The `kg` attribute.
     #[serde(rename = "@kg", default, skip_serializing_if = "is_zero_i32")]
     pub kg: i32,
+    /// The `m` attribute.
     #[serde(rename = "@m", default, skip_serializing_if = "is_zero_i32")]
     pub m: i32,
+    /// The `s` attribute.
     #[serde(rename = "@s", default, skip_serializing_if = "is_zero_i32")]
     pub s: i32,
+    /// The `A` attribute.
     #[serde(rename = "@A", default, skip_serializing_if = "is_zero_i32")]
     pub a: i32,
+    /// The `K` attribute.
     #[serde(rename = "@K", default, skip_serializing_if = "is_zero_i32")]
     pub k: i32,
+    /// The `mol` attribute.
     #[serde(rename = "@mol", default, skip_serializing_if = "is_zero_i32")]
     pub mol: i32,
+    /// The `cd` attribute.
     #[serde(rename = "@cd", default, skip_serializing_if = "is_zero_i32")]
     pub cd: i32,
+    /// The `rad` attribute.
     #[serde(rename = "@rad", default, skip_serializing_if = "is_zero_i32")]
     pub rad: i32,
+    /// The `factor` attribute.
     #[serde(
         rename = "@factor",
         with = "xsd_types::double",
@@ -379,6 +457,7 @@ pub struct BaseUnit {
         skip_serializing_if = "is_one_f64"
     )]
     pub factor: f64,
+    /// The `offset` attribute.
     #[serde(
         rename = "@offset",
         with = "xsd_types::double",
@@ -408,8 +487,10 @@ impl Default for BaseUnit {
 /// `<DisplayUnit>`: value in display unit = factor * value in unit + offset.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct DisplayUnit {
+    /// The `name` attribute.
     #[serde(rename = "@name")]
     pub name: String,
+    /// The `factor` attribute.
     #[serde(
         rename = "@factor",
         with = "xsd_types::double",
@@ -417,6 +498,7 @@ pub struct DisplayUnit {
         skip_serializing_if = "is_one_f64"
     )]
     pub factor: f64,
+    /// The `offset` attribute.
     #[serde(
         rename = "@offset",
         with = "xsd_types::double",
@@ -430,40 +512,53 @@ pub struct DisplayUnit {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(try_from = "RawSimpleType", into = "RawSimpleType")]
 pub struct SimpleType {
+    /// The `name` attribute.
     pub name: String,
+    /// The `description` attribute.
     pub description: Option<String>,
+    /// Its child element, with the attributes of that type.
     pub kind: SimpleTypeKind,
 }
 
 /// The one child element of a `<SimpleType>`.
 #[derive(Clone, Debug, PartialEq)]
 pub enum SimpleTypeKind {
+    /// `Real`.
     Real(RealTypeDef),
+    /// `Integer`.
     Integer(IntegerTypeDef),
+    /// `Boolean`.
     Boolean,
+    /// `String`.
     String,
+    /// `Enumeration`.
     Enumeration(EnumerationTypeDef),
 }
 
 /// `<Real>` inside a `<SimpleType>`.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct RealTypeDef {
+    /// The `quantity` attribute.
     #[serde(rename = "@quantity", default, skip_serializing_if = "Option::is_none")]
     pub quantity: Option<String>,
+    /// The `unit` attribute.
     #[serde(rename = "@unit", default, skip_serializing_if = "Option::is_none")]
     pub unit: Option<String>,
+    /// The `displayUnit` attribute.
     #[serde(
         rename = "@displayUnit",
         default,
         skip_serializing_if = "Option::is_none"
     )]
     pub display_unit: Option<String>,
+    /// The `relativeQuantity` attribute.
     #[serde(
         rename = "@relativeQuantity",
         default,
         skip_serializing_if = "is_false"
     )]
     pub relative_quantity: bool,
+    /// The `min` attribute.
     #[serde(
         rename = "@min",
         with = "xsd_types::opt_double",
@@ -471,6 +566,7 @@ pub struct RealTypeDef {
         skip_serializing_if = "Option::is_none"
     )]
     pub min: Option<f64>,
+    /// The `max` attribute.
     #[serde(
         rename = "@max",
         with = "xsd_types::opt_double",
@@ -478,6 +574,7 @@ pub struct RealTypeDef {
         skip_serializing_if = "Option::is_none"
     )]
     pub max: Option<f64>,
+    /// The `nominal` attribute.
     #[serde(
         rename = "@nominal",
         with = "xsd_types::opt_double",
@@ -485,6 +582,7 @@ pub struct RealTypeDef {
         skip_serializing_if = "Option::is_none"
     )]
     pub nominal: Option<f64>,
+    /// The `unbounded` attribute.
     #[serde(rename = "@unbounded", default, skip_serializing_if = "is_false")]
     pub unbounded: bool,
 }
@@ -492,10 +590,13 @@ pub struct RealTypeDef {
 /// `<Integer>` inside a `<SimpleType>`.
 #[derive(Clone, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 pub struct IntegerTypeDef {
+    /// The `quantity` attribute.
     #[serde(rename = "@quantity", default, skip_serializing_if = "Option::is_none")]
     pub quantity: Option<String>,
+    /// The `min` attribute.
     #[serde(rename = "@min", default, skip_serializing_if = "Option::is_none")]
     pub min: Option<i32>,
+    /// The `max` attribute.
     #[serde(rename = "@max", default, skip_serializing_if = "Option::is_none")]
     pub max: Option<i32>,
 }
@@ -503,8 +604,10 @@ pub struct IntegerTypeDef {
 /// `<Enumeration>` inside a `<SimpleType>`.
 #[derive(Clone, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 pub struct EnumerationTypeDef {
+    /// The `quantity` attribute.
     #[serde(rename = "@quantity", default, skip_serializing_if = "Option::is_none")]
     pub quantity: Option<String>,
+    /// The `<Item>` elements.
     #[serde(rename = "Item", default)]
     pub items: Vec<Item>,
 }
@@ -512,10 +615,13 @@ pub struct EnumerationTypeDef {
 /// `<Item>` of an enumeration type.
 #[derive(Clone, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 pub struct Item {
+    /// The `name` attribute.
     #[serde(rename = "@name")]
     pub name: String,
+    /// The `value` attribute.
     #[serde(rename = "@value")]
     pub value: i32,
+    /// The `description` attribute.
     #[serde(
         rename = "@description",
         default,
@@ -621,8 +727,10 @@ fn exactly_one<T>(mut kinds: Vec<T>, element: &str, name: &str) -> Result<T, Str
 /// `<Category>` of `<LogCategories>`.
 #[derive(Clone, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 pub struct Category {
+    /// The `name` attribute.
     #[serde(rename = "@name")]
     pub name: String,
+    /// The `description` attribute.
     #[serde(
         rename = "@description",
         default,
@@ -634,6 +742,7 @@ pub struct Category {
 /// `<DefaultExperiment>`.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct DefaultExperiment {
+    /// The `startTime` attribute.
     #[serde(
         rename = "@startTime",
         with = "xsd_types::opt_double",
@@ -641,6 +750,7 @@ pub struct DefaultExperiment {
         skip_serializing_if = "Option::is_none"
     )]
     pub start_time: Option<f64>,
+    /// The `stopTime` attribute.
     #[serde(
         rename = "@stopTime",
         with = "xsd_types::opt_double",
@@ -648,6 +758,7 @@ pub struct DefaultExperiment {
         skip_serializing_if = "Option::is_none"
     )]
     pub stop_time: Option<f64>,
+    /// The `tolerance` attribute.
     #[serde(
         rename = "@tolerance",
         with = "xsd_types::opt_double",
@@ -655,6 +766,7 @@ pub struct DefaultExperiment {
         skip_serializing_if = "Option::is_none"
     )]
     pub tolerance: Option<f64>,
+    /// The `stepSize` attribute.
     #[serde(
         rename = "@stepSize",
         with = "xsd_types::opt_double",
@@ -668,34 +780,51 @@ pub struct DefaultExperiment {
 // Variables
 // ---------------------------------------------------------------------------------------------
 
+/// `causality` of a `ScalarVariable`.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "camelCase")]
 pub enum Causality {
+    /// `parameter`.
     Parameter,
+    /// `calculatedParameter`.
     CalculatedParameter,
+    /// `input`.
     Input,
+    /// `output`.
     Output,
+    /// `local`.
     #[default]
     Local,
+    /// `independent`.
     Independent,
 }
 
+/// `variability` of a `ScalarVariable`.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "camelCase")]
 pub enum Variability {
+    /// `constant`.
     Constant,
+    /// `fixed`.
     Fixed,
+    /// `tunable`.
     Tunable,
+    /// `discrete`.
     Discrete,
+    /// `continuous`.
     #[default]
     Continuous,
 }
 
+/// `initial` of a `ScalarVariable`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "camelCase")]
 pub enum Initial {
+    /// `exact`.
     Exact,
+    /// `approx`.
     Approx,
+    /// `calculated`.
     Calculated,
 }
 
@@ -703,9 +832,13 @@ pub enum Initial {
 /// Enumerations are exchanged as Integers and share the Integer value references.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum BaseType {
+    /// `fmi2GetReal`, `fmi2SetReal`.
     Real,
+    /// `fmi2GetInteger`, `fmi2SetInteger` (also enumerations).
     Integer,
+    /// `fmi2GetBoolean`, `fmi2SetBoolean`.
     Boolean,
+    /// `fmi2GetString`, `fmi2SetString`.
     String,
 }
 
@@ -713,52 +846,70 @@ pub enum BaseType {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(try_from = "RawScalarVariable", into = "RawScalarVariable")]
 pub struct ScalarVariable {
+    /// The `name` attribute.
     pub name: String,
+    /// The `valueReference` attribute.
     pub value_reference: u32,
+    /// The `description` attribute.
     pub description: Option<String>,
+    /// The `causality` attribute.
     pub causality: Causality,
+    /// The `variability` attribute.
     pub variability: Variability,
+    /// The `initial` attribute.
     pub initial: Option<Initial>,
     /// Read from Model-Exchange descriptions, never written (some importers reject it).
     pub can_handle_multiple_set_per_time_instant: Option<bool>,
+    /// The `kind` attribute.
     pub kind: VariableKind,
 }
 
 /// The one type element of a `<ScalarVariable>`.
 #[derive(Clone, Debug, PartialEq)]
 pub enum VariableKind {
+    /// `<Real>`.
     Real(RealVariable),
+    /// `<Integer>`.
     Integer(IntegerVariable),
+    /// `<Boolean>`.
     Boolean(BooleanVariable),
+    /// `<String>`.
     String(StringVariable),
+    /// `<Enumeration>`.
     Enumeration(EnumerationVariable),
 }
 
 /// `<Real>` inside a `<ScalarVariable>`.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct RealVariable {
+    /// The `declaredType` attribute.
     #[serde(
         rename = "@declaredType",
         default,
         skip_serializing_if = "Option::is_none"
     )]
     pub declared_type: Option<String>,
+    /// The `quantity` attribute.
     #[serde(rename = "@quantity", default, skip_serializing_if = "Option::is_none")]
     pub quantity: Option<String>,
+    /// The `unit` attribute.
     #[serde(rename = "@unit", default, skip_serializing_if = "Option::is_none")]
     pub unit: Option<String>,
+    /// The `displayUnit` attribute.
     #[serde(
         rename = "@displayUnit",
         default,
         skip_serializing_if = "Option::is_none"
     )]
     pub display_unit: Option<String>,
+    /// The `relativeQuantity` attribute.
     #[serde(
         rename = "@relativeQuantity",
         default,
         skip_serializing_if = "Option::is_none"
     )]
     pub relative_quantity: Option<bool>,
+    /// The `min` attribute.
     #[serde(
         rename = "@min",
         with = "xsd_types::opt_double",
@@ -766,6 +917,7 @@ pub struct RealVariable {
         skip_serializing_if = "Option::is_none"
     )]
     pub min: Option<f64>,
+    /// The `max` attribute.
     #[serde(
         rename = "@max",
         with = "xsd_types::opt_double",
@@ -773,6 +925,7 @@ pub struct RealVariable {
         skip_serializing_if = "Option::is_none"
     )]
     pub max: Option<f64>,
+    /// The `nominal` attribute.
     #[serde(
         rename = "@nominal",
         with = "xsd_types::opt_double",
@@ -780,12 +933,14 @@ pub struct RealVariable {
         skip_serializing_if = "Option::is_none"
     )]
     pub nominal: Option<f64>,
+    /// The `unbounded` attribute.
     #[serde(
         rename = "@unbounded",
         default,
         skip_serializing_if = "Option::is_none"
     )]
     pub unbounded: Option<bool>,
+    /// The `start` attribute.
     #[serde(
         rename = "@start",
         with = "xsd_types::opt_double",
@@ -800,6 +955,7 @@ pub struct RealVariable {
         skip_serializing_if = "Option::is_none"
     )]
     pub derivative: Option<u32>,
+    /// The `reinit` attribute.
     #[serde(rename = "@reinit", default, skip_serializing_if = "Option::is_none")]
     pub reinit: Option<bool>,
 }
@@ -807,18 +963,23 @@ pub struct RealVariable {
 /// `<Integer>` inside a `<ScalarVariable>`.
 #[derive(Clone, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 pub struct IntegerVariable {
+    /// The `declaredType` attribute.
     #[serde(
         rename = "@declaredType",
         default,
         skip_serializing_if = "Option::is_none"
     )]
     pub declared_type: Option<String>,
+    /// The `quantity` attribute.
     #[serde(rename = "@quantity", default, skip_serializing_if = "Option::is_none")]
     pub quantity: Option<String>,
+    /// The `min` attribute.
     #[serde(rename = "@min", default, skip_serializing_if = "Option::is_none")]
     pub min: Option<i32>,
+    /// The `max` attribute.
     #[serde(rename = "@max", default, skip_serializing_if = "Option::is_none")]
     pub max: Option<i32>,
+    /// The `start` attribute.
     #[serde(rename = "@start", default, skip_serializing_if = "Option::is_none")]
     pub start: Option<i32>,
 }
@@ -826,12 +987,14 @@ pub struct IntegerVariable {
 /// `<Boolean>` inside a `<ScalarVariable>`.
 #[derive(Clone, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 pub struct BooleanVariable {
+    /// The `declaredType` attribute.
     #[serde(
         rename = "@declaredType",
         default,
         skip_serializing_if = "Option::is_none"
     )]
     pub declared_type: Option<String>,
+    /// The `start` attribute.
     #[serde(rename = "@start", default, skip_serializing_if = "Option::is_none")]
     pub start: Option<bool>,
 }
@@ -839,12 +1002,14 @@ pub struct BooleanVariable {
 /// `<String>` inside a `<ScalarVariable>`.
 #[derive(Clone, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 pub struct StringVariable {
+    /// The `declaredType` attribute.
     #[serde(
         rename = "@declaredType",
         default,
         skip_serializing_if = "Option::is_none"
     )]
     pub declared_type: Option<String>,
+    /// The `start` attribute.
     #[serde(rename = "@start", default, skip_serializing_if = "Option::is_none")]
     pub start: Option<String>,
 }
@@ -852,14 +1017,19 @@ pub struct StringVariable {
 /// `<Enumeration>` inside a `<ScalarVariable>`.
 #[derive(Clone, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 pub struct EnumerationVariable {
+    /// The `declaredType` attribute.
     #[serde(rename = "@declaredType")]
     pub declared_type: String,
+    /// The `quantity` attribute.
     #[serde(rename = "@quantity", default, skip_serializing_if = "Option::is_none")]
     pub quantity: Option<String>,
+    /// The `min` attribute.
     #[serde(rename = "@min", default, skip_serializing_if = "Option::is_none")]
     pub min: Option<i32>,
+    /// The `max` attribute.
     #[serde(rename = "@max", default, skip_serializing_if = "Option::is_none")]
     pub max: Option<i32>,
+    /// The `start` attribute.
     #[serde(rename = "@start", default, skip_serializing_if = "Option::is_none")]
     pub start: Option<i32>,
 }
@@ -1007,6 +1177,7 @@ impl ScalarVariable {
 /// `<ModelStructure>`; each list is written only when not empty.
 #[derive(Clone, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 pub struct ModelStructure {
+    /// The `<Outputs>` elements.
     #[serde(
         rename = "Outputs",
         with = "unknowns",
@@ -1014,6 +1185,7 @@ pub struct ModelStructure {
         skip_serializing_if = "Vec::is_empty"
     )]
     pub outputs: Vec<Unknown>,
+    /// The `<Derivatives>` elements.
     #[serde(
         rename = "Derivatives",
         with = "unknowns",
@@ -1021,6 +1193,7 @@ pub struct ModelStructure {
         skip_serializing_if = "Vec::is_empty"
     )]
     pub derivatives: Vec<Unknown>,
+    /// The `<InitialUnknowns>` elements.
     #[serde(
         rename = "InitialUnknowns",
         with = "unknowns",
@@ -1036,8 +1209,10 @@ pub struct ModelStructure {
 /// `Some(vec![])` (`dependencies=""`) means "depends on none".
 #[derive(Clone, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 pub struct Unknown {
+    /// The `index` attribute.
     #[serde(rename = "@index")]
     pub index: u32,
+    /// The `dependencies` attribute.
     #[serde(
         rename = "@dependencies",
         with = "xsd_types::opt_list",
@@ -1045,6 +1220,7 @@ pub struct Unknown {
         skip_serializing_if = "Option::is_none"
     )]
     pub dependencies: Option<Vec<u32>>,
+    /// The `dependenciesKind` attribute.
     #[serde(
         rename = "@dependenciesKind",
         with = "xsd_types::opt_list",
@@ -1054,16 +1230,23 @@ pub struct Unknown {
     pub dependencies_kind: Option<Vec<DependencyKind>>,
 }
 
+/// One entry of `dependenciesKind`: how an unknown depends on a known.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum DependencyKind {
+    /// `dependent`.
     Dependent,
+    /// `constant`.
     Constant,
+    /// `fixed`.
     Fixed,
+    /// `tunable`.
     Tunable,
+    /// `discrete`.
     Discrete,
 }
 
 impl DependencyKind {
+    /// The keyword as the XML spells it.
     pub fn as_str(self) -> &'static str {
         match self {
             DependencyKind::Dependent => "dependent",
@@ -1103,6 +1286,7 @@ impl std::str::FromStr for DependencyKind {
 /// An output with the variables it depends on directly, resolved from `ModelStructure`.
 #[derive(Clone, Debug, PartialEq)]
 pub struct OutputDependencies<'a> {
+    /// The output.
     pub variable: &'a ScalarVariable,
     /// `None`: the description does not say (may depend on every input); `Some(empty)`: depends
     /// on no input.

@@ -45,60 +45,109 @@ pub const GENERATION_TOOL: &str = concat!("fmi-runtime ", env!("CARGO_PKG_VERSIO
 /// A variable table that cannot be described as a legal FMI 2.0 model description.
 #[derive(Debug, thiserror::Error)]
 pub enum DescribeError {
+    /// A causality and variability the standard does not combine.
     #[error(
         "variable `{name}`: causality {causality:?} with variability {variability:?} is not allowed by FMI 2.0"
     )]
     IllegalCombination {
+        /// The row.
         name: String,
+        /// Its causality.
         causality: Causality,
+        /// Its variability.
         variability: Variability,
     },
+    /// A continuous variable that is not a Real.
     #[error("variable `{name}`: a {ty} variable cannot have variability continuous")]
-    ContinuousNonReal { name: String, ty: &'static str },
+    ContinuousNonReal {
+        /// The row.
+        name: String,
+        /// Its type.
+        ty: &'static str,
+    },
+    /// A start value of another type than its variable's.
     #[error(
         "variable `{name}`: the getter returned {got:?}, but the variable is declared {expected}"
     )]
     StartTypeMismatch {
+        /// The row.
         name: String,
+        /// The type of the variable.
         expected: &'static str,
+        /// The start value.
         got: Value,
     },
+    /// A declared type the unit does not define (or of another kind).
     #[error("variable `{name}`: declared type `{declared}` is not among the unit's {kind} types")]
     UnknownDeclaredType {
+        /// The row.
         name: String,
+        /// The declared type.
         declared: String,
+        /// The kind of type the row needs.
         kind: &'static str,
     },
+    /// An enumeration's start value that is none of its items.
     #[error("variable `{name}`: start value {start} is not an item of enumeration `{declared}`")]
     StartNotAnItem {
+        /// The row.
         name: String,
+        /// The declared type.
         declared: String,
+        /// The start value.
         start: i32,
     },
+    /// A unit the description cannot define.
     #[error("unit `{0}` has no SI definition here; add it to describe::si_unit")]
     UnknownUnit(String),
+    /// A display unit not defined for its unit.
     #[error(
         "display unit `{display}` is not known for unit `{unit}`; add it to describe::display_unit"
     )]
-    UnknownDisplayUnit { display: String, unit: String },
+    UnknownDisplayUnit {
+        /// The display unit.
+        display: String,
+        /// Its unit.
+        unit: String,
+    },
+    /// A row whose index lies outside the slice its family reads.
     #[error("variable `{name}`: its element lies past the end of the slice it is declared in")]
-    OutsideItsSlice { name: String },
+    OutsideItsSlice {
+        /// The row.
+        name: String,
+    },
+    /// Two rows with one name.
     #[error("two variables are called `{0}`")]
     DuplicateName(String),
+    /// Two declared types with one name.
     #[error("two types are called `{0}`")]
     DuplicateType(String),
+    /// A dependency the standard does not allow (the reason says why).
     #[error("output `{output}` depends on `{dependency}`: {reason}")]
     BadDependency {
+        /// The row declaring the dependency.
         output: String,
+        /// The name it depends on.
         dependency: String,
+        /// Why that is not allowed.
         reason: &'static str,
     },
+    /// Dependencies declared on a row that is no output.
     #[error("variable `{name}` is not an output but lists dependencies")]
-    DependenciesOnNonOutput { name: String },
+    DependenciesOnNonOutput {
+        /// The row.
+        name: String,
+    },
+    /// Initial dependencies declared on a row that is no initial unknown.
     #[error("variable `{name}` is not computed at initialization but lists initial dependencies")]
-    InitialDependenciesOnKnown { name: String },
+    InitialDependenciesOnKnown {
+        /// The row.
+        name: String,
+    },
+    /// A row that FMI 3.0 cannot group into an array.
     #[error("the rows do not form FMI 3.0 variables: {0}")]
     NoArray(String),
+    /// The description could not be written.
     #[error(transparent)]
     Xml(#[from] md::Error),
 }

@@ -163,7 +163,7 @@ pub fn model_description<M: CoSimModel>(generation_date_and_time: &str) -> md::M
 /// tables give identical GUIDs; any change of a variable, type, start value or flag changes it.
 ///
 /// # Panics
-/// As [`model_description`].
+/// As [`model_description()`].
 pub fn guid<M: CoSimModel>() -> String {
     content::<M>()
         .and_then(|c| guid_of(&c))

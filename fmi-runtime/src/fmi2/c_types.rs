@@ -30,7 +30,9 @@ pub type fmi2String = *const fmi2Char;
 /// `char`, the unit of a serialized FMU state.
 pub type fmi2Byte = c_char;
 
+/// `fmi2True` of the FMI 2.0 C headers.
 pub const fmi2True: fmi2Boolean = 1;
+/// `fmi2False` of the FMI 2.0 C headers.
 pub const fmi2False: fmi2Boolean = 0;
 
 /// Status returned by the functions (`typedef enum {...} fmi2Status`).
@@ -38,11 +40,17 @@ pub const fmi2False: fmi2Boolean = 0;
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub struct fmi2Status(pub c_int);
 
+/// `fmi2OK` of the FMI 2.0 C headers.
 pub const fmi2OK: fmi2Status = fmi2Status(0);
+/// `fmi2Warning` of the FMI 2.0 C headers.
 pub const fmi2Warning: fmi2Status = fmi2Status(1);
+/// `fmi2Discard` of the FMI 2.0 C headers.
 pub const fmi2Discard: fmi2Status = fmi2Status(2);
+/// `fmi2Error` of the FMI 2.0 C headers.
 pub const fmi2Error: fmi2Status = fmi2Status(3);
+/// `fmi2Fatal` of the FMI 2.0 C headers.
 pub const fmi2Fatal: fmi2Status = fmi2Status(4);
+/// `fmi2Pending` of the FMI 2.0 C headers.
 pub const fmi2Pending: fmi2Status = fmi2Status(5);
 
 impl fmi2Status {
@@ -72,7 +80,9 @@ impl From<crate::status::Status> for fmi2Status {
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub struct fmi2Type(pub c_int);
 
+/// `fmi2ModelExchange` of the FMI 2.0 C headers.
 pub const fmi2ModelExchange: fmi2Type = fmi2Type(0);
+/// `fmi2CoSimulation` of the FMI 2.0 C headers.
 pub const fmi2CoSimulation: fmi2Type = fmi2Type(1);
 
 /// `typedef enum {...} fmi2StatusKind`, the argument of the status queries.
@@ -80,12 +90,17 @@ pub const fmi2CoSimulation: fmi2Type = fmi2Type(1);
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub struct fmi2StatusKind(pub c_int);
 
+/// `fmi2DoStepStatus` of the FMI 2.0 C headers.
 pub const fmi2DoStepStatus: fmi2StatusKind = fmi2StatusKind(0);
+/// `fmi2PendingStatus` of the FMI 2.0 C headers.
 pub const fmi2PendingStatus: fmi2StatusKind = fmi2StatusKind(1);
+/// `fmi2LastSuccessfulTime` of the FMI 2.0 C headers.
 pub const fmi2LastSuccessfulTime: fmi2StatusKind = fmi2StatusKind(2);
+/// `fmi2Terminated` of the FMI 2.0 C headers.
 pub const fmi2Terminated: fmi2StatusKind = fmi2StatusKind(3);
 
 impl fmi2StatusKind {
+    /// `name` of the FMI 2.0 C headers.
     pub fn name(self) -> &'static str {
         match self.0 {
             0 => "fmi2DoStepStatus",
@@ -121,10 +136,15 @@ pub type fmi2StepFinished = Option<unsafe extern "C" fn(fmi2ComponentEnvironment
 #[repr(C)]
 #[derive(Clone, Copy, Debug)]
 pub struct fmi2CallbackFunctions {
+    /// `logger` of the FMI 2.0 C struct.
     pub logger: fmi2CallbackLogger,
+    /// `allocateMemory` of the FMI 2.0 C struct.
     pub allocateMemory: fmi2CallbackAllocateMemory,
+    /// `freeMemory` of the FMI 2.0 C struct.
     pub freeMemory: fmi2CallbackFreeMemory,
+    /// `stepFinished` of the FMI 2.0 C struct.
     pub stepFinished: fmi2StepFinished,
+    /// `componentEnvironment` of the FMI 2.0 C struct.
     pub componentEnvironment: fmi2ComponentEnvironment,
 }
 
@@ -132,11 +152,17 @@ pub struct fmi2CallbackFunctions {
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default)]
 pub struct fmi2EventInfo {
+    /// `newDiscreteStatesNeeded` of the FMI 2.0 C struct.
     pub newDiscreteStatesNeeded: fmi2Boolean,
+    /// `terminateSimulation` of the FMI 2.0 C struct.
     pub terminateSimulation: fmi2Boolean,
+    /// `nominalsOfContinuousStatesChanged` of the FMI 2.0 C struct.
     pub nominalsOfContinuousStatesChanged: fmi2Boolean,
+    /// `valuesOfContinuousStatesChanged` of the FMI 2.0 C struct.
     pub valuesOfContinuousStatesChanged: fmi2Boolean,
+    /// `nextEventTimeDefined` of the FMI 2.0 C struct.
     pub nextEventTimeDefined: fmi2Boolean,
+    /// `nextEventTime` of the FMI 2.0 C struct.
     pub nextEventTime: fmi2Real,
 }
 

@@ -1,4 +1,4 @@
-//! [`export_fmu!`]: the only per-unit code.
+//! `export_fmu!`: the only per-unit code.
 
 /// Emits every FMI 2.0 common and co-simulation function and every FMI 3.0 function as an
 /// exported `extern "C"` symbol, each a one-line forward to its generic body in

@@ -3,7 +3,7 @@
 //!
 //! Every function: turns the C pointers into references and slices (NULL with a non-zero count
 //! is an fmi2Error, a zero count needs no pointer), checks the state machine, runs the logic of
-//! [`Instance`] inside `catch_unwind` (a panic is logged under logStatusFatal and the instance
+//! `Instance` inside `catch_unwind` (a panic is logged under logStatusFatal and the instance
 //! answers fmi2Fatal from then on), and turns any fmi2Error into the Error state.
 //!
 //! # Safety (all functions)
@@ -91,10 +91,12 @@ pub unsafe fn state<T: CoSimModel>(c: fmi2Component) -> Option<State> {
 
 // ---- the FMI functions ----
 
+/// `fmi2GetTypesPlatform`: `"default"`.
 pub fn get_types_platform() -> *const c_char {
     fmi2TypesPlatform.as_ptr()
 }
 
+/// `fmi2GetVersion`: `"2.0"`.
 pub fn get_version() -> *const c_char {
     fmi2Version.as_ptr()
 }
@@ -361,7 +363,7 @@ unsafe fn get_any<T: CoSimModel, X>(
     unsafe { with::<T>(c, kind.functions().0, args, body) }
 }
 
-/// fmi2GetReal: straight into the caller's array through [`Instance::get_reals`] (no
+/// fmi2GetReal: straight into the caller's array through `Instance::get_reals` (no
 /// allocation; a block of one declared slice is one check pass and one copy).
 ///
 /// # Safety
@@ -499,7 +501,7 @@ unsafe fn set_any<T: CoSimModel, X: Copy>(
     unsafe { with::<T>(c, kind.functions().1, args, body) }
 }
 
-/// fmi2SetReal: straight from the caller's array through [`Instance::set_reals`] (no
+/// fmi2SetReal: straight from the caller's array through `Instance::set_reals` (no
 /// allocation; a block of one declared slice is one check pass and one copy).
 ///
 /// # Safety

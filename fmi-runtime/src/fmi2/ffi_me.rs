@@ -1,5 +1,5 @@
 //! The Model Exchange functions (docs/FMI.md section 4a): the logic of each call on an
-//! [`Instance`] in safe Rust, and the generic bodies the exported `fmi2*` functions of
+//! `Instance` in safe Rust, and the generic bodies the exported `fmi2*` functions of
 //! [`crate::export_fmu!`]`(Model, model_exchange)` forward to, with the pointer handling,
 //! state checks and panic catching every function of [`crate::ffi`] has.
 //!

@@ -16,28 +16,42 @@ pub type fmi3InstanceEnvironment = *mut c_void;
 pub type fmi3FMUState = *mut c_void;
 /// Value reference (`uint32_t`).
 pub type fmi3ValueReference = u32;
+/// `fmi3Float32` of the FMI 3.0 C headers.
 pub type fmi3Float32 = f32;
+/// `fmi3Float64` of the FMI 3.0 C headers.
 pub type fmi3Float64 = f64;
+/// `fmi3Int8` of the FMI 3.0 C headers.
 pub type fmi3Int8 = i8;
+/// `fmi3UInt8` of the FMI 3.0 C headers.
 pub type fmi3UInt8 = u8;
+/// `fmi3Int16` of the FMI 3.0 C headers.
 pub type fmi3Int16 = i16;
+/// `fmi3UInt16` of the FMI 3.0 C headers.
 pub type fmi3UInt16 = u16;
+/// `fmi3Int32` of the FMI 3.0 C headers.
 pub type fmi3Int32 = i32;
+/// `fmi3UInt32` of the FMI 3.0 C headers.
 pub type fmi3UInt32 = u32;
+/// `fmi3Int64` of the FMI 3.0 C headers.
 pub type fmi3Int64 = i64;
+/// `fmi3UInt64` of the FMI 3.0 C headers.
 pub type fmi3UInt64 = u64;
 /// C `bool`, one byte: read as `u8`, any value other than 0 is true.
 pub type fmi3Boolean = u8;
+/// `fmi3Char` of the FMI 3.0 C headers.
 pub type fmi3Char = c_char;
 /// `const char*`, NUL-terminated.
 pub type fmi3String = *const fmi3Char;
+/// `fmi3Byte` of the FMI 3.0 C headers.
 pub type fmi3Byte = u8;
 /// `const fmi3Byte*`.
 pub type fmi3Binary = *const fmi3Byte;
 /// C `bool`, one byte.
 pub type fmi3Clock = u8;
 
+/// `fmi3True` of the FMI 3.0 C headers.
 pub const fmi3True: fmi3Boolean = 1;
+/// `fmi3False` of the FMI 3.0 C headers.
 pub const fmi3False: fmi3Boolean = 0;
 
 /// `typedef enum {...} fmi3Status`.
@@ -45,10 +59,15 @@ pub const fmi3False: fmi3Boolean = 0;
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub struct fmi3Status(pub c_int);
 
+/// `fmi3OK` of the FMI 3.0 C headers.
 pub const fmi3OK: fmi3Status = fmi3Status(0);
+/// `fmi3Warning` of the FMI 3.0 C headers.
 pub const fmi3Warning: fmi3Status = fmi3Status(1);
+/// `fmi3Discard` of the FMI 3.0 C headers.
 pub const fmi3Discard: fmi3Status = fmi3Status(2);
+/// `fmi3Error` of the FMI 3.0 C headers.
 pub const fmi3Error: fmi3Status = fmi3Status(3);
+/// `fmi3Fatal` of the FMI 3.0 C headers.
 pub const fmi3Fatal: fmi3Status = fmi3Status(4);
 
 impl From<crate::status::Status> for fmi3Status {

@@ -2,7 +2,7 @@
 //! Exchange is [`super::ffi_me`]). [`crate::export_fmu!`] emits one `extern "C"` function per
 //! FMI 3.0 function that forwards here with the model type filled in.
 //!
-//! Every function runs through [`crate::abi::with`] as FMI 2.0's do (NULL handle, state check,
+//! Every function runs through `crate::abi::with` as FMI 2.0's do (NULL handle, state check,
 //! tracing, panics). What FMI 3.0 adds: a get or set names whole variables and `nValues` is
 //! their total number of elements ([`crate::arrays`]); Booleans are one byte; enumerations
 //! travel as Int64; what a unit does not offer (clocks, Binary, the integer types it has no
@@ -12,7 +12,7 @@
 //! # Safety (all functions)
 //!
 //! The caller upholds the FMI 3.0 contract of the function of the same name (as
-//! [`crate::abi`] states it).
+//! `crate::abi` states it).
 
 // FMI 3.0's C signatures take up to twelve arguments; the bodies take them as they come.
 #![allow(clippy::too_many_arguments)]
@@ -69,6 +69,7 @@ impl logging::Sink for Fmi3Sink {
     }
 }
 
+/// `fmi3GetVersion`: the version of the standard.
 pub fn get_version() -> *const c_char {
     fmi3Version.as_ptr()
 }

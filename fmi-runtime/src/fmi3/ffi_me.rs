@@ -1,5 +1,5 @@
 //! The generic bodies of FMI 3.0's Model Exchange functions: the same logic as FMI 2.0's
-//! (`crate::instance_me`, the shared bodies of [`crate::abi::calls`]), with FMI 3.0's update
+//! (`crate::instance_me`, the shared bodies of `crate::abi::calls`), with FMI 3.0's update
 //! of discrete states, integrator step and number queries. A Model Exchange function on an
 //! instance made for co-simulation is an fmi3Error, as in FMI 2.0.
 //!

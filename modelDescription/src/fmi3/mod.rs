@@ -52,28 +52,36 @@ pub struct ModelDescription {
     /// "3.0" for what this crate writes; any "3.x" is read.
     #[serde(rename = "@fmiVersion")]
     pub fmi_version: String,
+    /// The `modelName` attribute.
     #[serde(rename = "@modelName")]
     pub model_name: String,
+    /// The `instantiationToken` attribute.
     #[serde(rename = "@instantiationToken")]
     pub instantiation_token: String,
+    /// The `description` attribute.
     #[serde(
         rename = "@description",
         default,
         skip_serializing_if = "Option::is_none"
     )]
     pub description: Option<String>,
+    /// The `author` attribute.
     #[serde(rename = "@author", default, skip_serializing_if = "Option::is_none")]
     pub author: Option<String>,
+    /// The `version` attribute.
     #[serde(rename = "@version", default, skip_serializing_if = "Option::is_none")]
     pub version: Option<String>,
+    /// The `copyright` attribute.
     #[serde(
         rename = "@copyright",
         default,
         skip_serializing_if = "Option::is_none"
     )]
     pub copyright: Option<String>,
+    /// The `license` attribute.
     #[serde(rename = "@license", default, skip_serializing_if = "Option::is_none")]
     pub license: Option<String>,
+    /// The `generationTool` attribute.
     #[serde(
         rename = "@generationTool",
         default,
@@ -87,6 +95,7 @@ pub struct ModelDescription {
         skip_serializing_if = "Option::is_none"
     )]
     pub generation_date_and_time: Option<String>,
+    /// The `variableNamingConvention` attribute.
     #[serde(
         rename = "@variableNamingConvention",
         default,
@@ -94,18 +103,21 @@ pub struct ModelDescription {
     )]
     pub variable_naming_convention: Option<VariableNamingConvention>,
 
+    /// The `<ModelExchange>` element.
     #[serde(
         rename = "ModelExchange",
         default,
         skip_serializing_if = "Option::is_none"
     )]
     pub model_exchange: Option<ModelExchange>,
+    /// The `<CoSimulation>` element.
     #[serde(
         rename = "CoSimulation",
         default,
         skip_serializing_if = "Option::is_none"
     )]
     pub co_simulation: Option<CoSimulation>,
+    /// The `<ScheduledExecution>` element.
     #[serde(
         rename = "ScheduledExecution",
         default,
@@ -136,6 +148,7 @@ pub struct ModelDescription {
         skip_serializing_if = "Vec::is_empty"
     )]
     pub log_categories: Vec<Category>,
+    /// The `<DefaultExperiment>` element.
     #[serde(
         rename = "DefaultExperiment",
         default,
@@ -145,6 +158,7 @@ pub struct ModelDescription {
     /// In document order; at least one.
     #[serde(rename = "ModelVariables", with = "raw::element_list", default)]
     pub model_variables: Vec<Variable>,
+    /// The `<ModelStructure>` element.
     #[serde(rename = "ModelStructure", default)]
     pub model_structure: ModelStructure,
 }
@@ -167,18 +181,25 @@ macro_rules! interface {
             /// as empty when absent, which validation refuses).
             #[serde(rename = "@modelIdentifier", default)]
             pub model_identifier: String,
+            /// The `needsExecutionTool` attribute.
             #[serde(rename = "@needsExecutionTool", default)]
             pub needs_execution_tool: bool,
+            /// The `canBeInstantiatedOnlyOncePerProcess` attribute.
             #[serde(rename = "@canBeInstantiatedOnlyOncePerProcess", default)]
             pub can_be_instantiated_only_once_per_process: bool,
+            /// The `canGetAndSetFMUState` attribute.
             #[serde(rename = "@canGetAndSetFMUState", default)]
             pub can_get_and_set_fmu_state: bool,
+            /// The `canSerializeFMUState` attribute.
             #[serde(rename = "@canSerializeFMUState", default)]
             pub can_serialize_fmu_state: bool,
+            /// The `providesDirectionalDerivatives` attribute.
             #[serde(rename = "@providesDirectionalDerivatives", default)]
             pub provides_directional_derivatives: bool,
+            /// The `providesAdjointDerivatives` attribute.
             #[serde(rename = "@providesAdjointDerivatives", default)]
             pub provides_adjoint_derivatives: bool,
+            /// The `providesPerElementDependencies` attribute.
             #[serde(rename = "@providesPerElementDependencies", default)]
             pub provides_per_element_dependencies: bool,
             $($(#[$field_doc])* pub $field: $ty,)*
@@ -189,8 +210,10 @@ macro_rules! interface {
 interface!(
     /// `<ModelExchange>`.
     ModelExchange {
+        /// The `needsCompletedIntegratorStep` attribute.
         #[serde(rename = "@needsCompletedIntegratorStep", default)]
         needs_completed_integrator_step: bool,
+        /// The `providesEvaluateDiscreteStates` attribute.
         #[serde(rename = "@providesEvaluateDiscreteStates", default)]
         provides_evaluate_discrete_states: bool,
     }
@@ -199,8 +222,10 @@ interface!(
 interface!(
     /// `<CoSimulation>`.
     CoSimulation {
+        /// The `canHandleVariableCommunicationStepSize` attribute.
         #[serde(rename = "@canHandleVariableCommunicationStepSize", default)]
         can_handle_variable_communication_step_size: bool,
+        /// The `fixedInternalStepSize` attribute.
         #[serde(
             rename = "@fixedInternalStepSize",
             with = "xsd_types::opt_double",
@@ -208,18 +233,25 @@ interface!(
             skip_serializing_if = "Option::is_none"
         )]
         fixed_internal_step_size: Option<f64>,
+        /// The `maxOutputDerivativeOrder` attribute.
         #[serde(rename = "@maxOutputDerivativeOrder", default)]
         max_output_derivative_order: u32,
+        /// The `recommendedIntermediateInputSmoothness` attribute.
         #[serde(rename = "@recommendedIntermediateInputSmoothness", default)]
         recommended_intermediate_input_smoothness: i32,
+        /// The `providesIntermediateUpdate` attribute.
         #[serde(rename = "@providesIntermediateUpdate", default)]
         provides_intermediate_update: bool,
+        /// The `mightReturnEarlyFromDoStep` attribute.
         #[serde(rename = "@mightReturnEarlyFromDoStep", default)]
         might_return_early_from_do_step: bool,
+        /// The `canReturnEarlyAfterIntermediateUpdate` attribute.
         #[serde(rename = "@canReturnEarlyAfterIntermediateUpdate", default)]
         can_return_early_after_intermediate_update: bool,
+        /// The `hasEventMode` attribute.
         #[serde(rename = "@hasEventMode", default)]
         has_event_mode: bool,
+        /// The `providesEvaluateDiscreteStates` attribute.
         #[serde(rename = "@providesEvaluateDiscreteStates", default)]
         provides_evaluate_discrete_states: bool,
     }
@@ -237,10 +269,13 @@ interface!(
 /// `<Unit>` of `<UnitDefinitions>`.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct Unit {
+    /// The `name` attribute.
     #[serde(rename = "@name")]
     pub name: String,
+    /// The `<BaseUnit>` element.
     #[serde(rename = "BaseUnit", default, skip_serializing_if = "Option::is_none")]
     pub base_unit: Option<BaseUnit>,
+    /// The `<DisplayUnit>` elements.
     #[serde(rename = "DisplayUnit", default, skip_serializing_if = "Vec::is_empty")]
     pub display_units: Vec<DisplayUnit>,
 }
@@ -250,8 +285,10 @@ pub struct Unit {
 /// are not written.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct DisplayUnit {
+    /// The `name` attribute.
     #[serde(rename = "@name")]
     pub name: String,
+    /// The `factor` attribute.
     #[serde(
         rename = "@factor",
         with = "xsd_types::double",
@@ -259,6 +296,7 @@ pub struct DisplayUnit {
         skip_serializing_if = "crate::is_one_f64"
     )]
     pub factor: f64,
+    /// The `offset` attribute.
     #[serde(
         rename = "@offset",
         with = "xsd_types::double",
@@ -266,6 +304,7 @@ pub struct DisplayUnit {
         skip_serializing_if = "crate::is_zero_f64"
     )]
     pub offset: f64,
+    /// The `inverse` attribute.
     #[serde(rename = "@inverse", default, skip_serializing_if = "crate::is_false")]
     pub inverse: bool,
 }
@@ -288,26 +327,31 @@ impl Default for DisplayUnit {
 /// `<ModelStructure>`: each list in the order the schema wants, each in document order.
 #[derive(Clone, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 pub struct ModelStructure {
+    /// The `<Output>` elements.
     #[serde(rename = "Output", default, skip_serializing_if = "Vec::is_empty")]
     pub outputs: Vec<Unknown>,
+    /// The `<ContinuousStateDerivative>` elements.
     #[serde(
         rename = "ContinuousStateDerivative",
         default,
         skip_serializing_if = "Vec::is_empty"
     )]
     pub continuous_state_derivatives: Vec<Unknown>,
+    /// The `<ClockedState>` elements.
     #[serde(
         rename = "ClockedState",
         default,
         skip_serializing_if = "Vec::is_empty"
     )]
     pub clocked_states: Vec<Unknown>,
+    /// The `<InitialUnknown>` elements.
     #[serde(
         rename = "InitialUnknown",
         default,
         skip_serializing_if = "Vec::is_empty"
     )]
     pub initial_unknowns: Vec<Unknown>,
+    /// The `<EventIndicator>` elements.
     #[serde(
         rename = "EventIndicator",
         default,
@@ -323,8 +367,11 @@ pub struct ModelStructure {
 #[derive(Clone, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(try_from = "raw::RawUnknown", into = "raw::RawUnknown")]
 pub struct Unknown {
+    /// The unknown's value reference (`valueReference`).
     pub value_reference: u32,
+    /// The value references it depends on (`dependencies`).
     pub dependencies: Option<Vec<u32>>,
+    /// How it depends on each of them (`dependenciesKind`).
     pub dependencies_kind: Option<Vec<DependencyKind>>,
 }
 
@@ -335,6 +382,7 @@ pub struct Unknown {
 /// An unknown of `ModelStructure` with the variables it depends on, resolved.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Dependencies<'a> {
+    /// The unknown.
     pub variable: &'a Variable,
     /// `None`: the description does not say (may depend on every known); `Some(empty)`:
     /// depends on none.

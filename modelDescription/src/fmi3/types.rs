@@ -10,8 +10,11 @@ use crate::xsd_types::Literal;
 /// A type definition (`<Float64Type name=...>`, ...), in document order.
 #[derive(Clone, Debug, PartialEq)]
 pub struct TypeDefinition {
+    /// The `name` attribute.
     pub name: String,
+    /// The `description` attribute.
     pub description: Option<String>,
+    /// Its element type, with that type's attributes.
     pub kind: TypeKind,
 }
 
@@ -19,20 +22,35 @@ pub struct TypeDefinition {
 /// be of the same element type.
 #[derive(Clone, Debug, PartialEq)]
 pub enum TypeKind {
+    /// `<Float32Type>`.
     Float32(FloatType<f32>),
+    /// `<Float64Type>`.
     Float64(FloatType<f64>),
+    /// `<Int8Type>`.
     Int8(IntegerType<i8>),
+    /// `<UInt8Type>`.
     UInt8(IntegerType<u8>),
+    /// `<Int16Type>`.
     Int16(IntegerType<i16>),
+    /// `<UInt16Type>`.
     UInt16(IntegerType<u16>),
+    /// `<Int32Type>`.
     Int32(IntegerType<i32>),
+    /// `<UInt32Type>`.
     UInt32(IntegerType<u32>),
+    /// `<Int64Type>`.
     Int64(IntegerType<i64>),
+    /// `<UInt64Type>`.
     UInt64(IntegerType<u64>),
+    /// `<BooleanType>`.
     Boolean,
+    /// `<StringType>`.
     String,
+    /// `<BinaryType>`.
     Binary(BinaryType),
+    /// `<EnumerationType>`.
     Enumeration(EnumerationType),
+    /// `<ClockType>`.
     Clock(ClockAttributes),
 }
 
@@ -40,47 +58,67 @@ pub enum TypeKind {
 /// are written only when true.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct FloatType<T> {
+    /// The `quantity` attribute.
     pub quantity: Option<String>,
+    /// The `unit` attribute.
     pub unit: Option<String>,
+    /// The `displayUnit` attribute.
     pub display_unit: Option<String>,
+    /// The `relativeQuantity` attribute.
     pub relative_quantity: bool,
+    /// The `unbounded` attribute.
     pub unbounded: bool,
+    /// The `min` attribute.
     pub min: Option<T>,
+    /// The `max` attribute.
     pub max: Option<T>,
+    /// The `nominal` attribute.
     pub nominal: Option<T>,
 }
 
 /// `<Int8Type>` ... `<UInt64Type>`.
 #[derive(Clone, Debug, Default, PartialEq, Eq)]
 pub struct IntegerType<T> {
+    /// The `quantity` attribute.
     pub quantity: Option<String>,
+    /// The `min` attribute.
     pub min: Option<T>,
+    /// The `max` attribute.
     pub max: Option<T>,
 }
 
 /// `<BinaryType>`.
 #[derive(Clone, Debug, Default, PartialEq, Eq)]
 pub struct BinaryType {
+    /// The `mimeType` attribute.
     pub mime_type: Option<String>,
+    /// The `maxSize` attribute.
     pub max_size: Option<u64>,
 }
 
 /// `<EnumerationType>`: at least one item, names and values unique.
 #[derive(Clone, Debug, Default, PartialEq, Eq)]
 pub struct EnumerationType {
+    /// The `quantity` attribute.
     pub quantity: Option<String>,
+    /// The `min` attribute.
     pub min: Option<i64>,
+    /// The `max` attribute.
     pub max: Option<i64>,
+    /// The `<Item>` children, in document order.
     pub items: Vec<Item>,
 }
 
 /// `<Item>` of an enumeration type.
 #[derive(Clone, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 pub struct Item {
+    /// The `name` attribute.
     #[serde(rename = "@name")]
     pub name: String,
+    /// The `value` attribute.
     #[serde(rename = "@value")]
     pub value: i64,
+    /// The `description` attribute.
     #[serde(
         rename = "@description",
         default,

@@ -14,20 +14,35 @@ use crate::xsd_types::Literal;
 /// (`<Float64Type>`, ...).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum VariableType {
+    /// `Float32`.
     Float32,
+    /// `Float64`.
     Float64,
+    /// `Int8`.
     Int8,
+    /// `UInt8`.
     UInt8,
+    /// `Int16`.
     Int16,
+    /// `UInt16`.
     UInt16,
+    /// `Int32`.
     Int32,
+    /// `UInt32`.
     UInt32,
+    /// `Int64`.
     Int64,
+    /// `UInt64`.
     UInt64,
+    /// `Boolean`.
     Boolean,
+    /// `String`.
     String,
+    /// `Binary`.
     Binary,
+    /// `Enumeration`.
     Enumeration,
+    /// `Clock`.
     Clock,
 }
 
@@ -78,13 +93,20 @@ impl std::fmt::Display for VariableType {
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "camelCase")]
 pub enum Causality {
+    /// `parameter`.
     Parameter,
+    /// `calculatedParameter`.
     CalculatedParameter,
+    /// `input`.
     Input,
+    /// `output`.
     Output,
+    /// `local`.
     #[default]
     Local,
+    /// `independent`.
     Independent,
+    /// `structuralParameter`.
     StructuralParameter,
 }
 
@@ -126,8 +148,10 @@ impl Dimension {
 /// `<Alias>`: another name (and, for a Float, display unit) of the same variable.
 #[derive(Clone, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 pub struct Alias {
+    /// The `name` attribute.
     #[serde(rename = "@name")]
     pub name: String,
+    /// The `description` attribute.
     #[serde(
         rename = "@description",
         default,
@@ -149,14 +173,18 @@ pub struct Alias {
 /// or one value for them all.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Variable {
+    /// The `name` attribute.
     pub name: String,
     /// Unique across all the variables of an FMI 3.0 description, whatever their types.
     pub value_reference: u32,
+    /// The `description` attribute.
     pub description: Option<String>,
+    /// The `causality` attribute.
     pub causality: Causality,
     /// `None`: the schema default, continuous for Float32/Float64 and discrete otherwise (see
     /// [`Variable::effective_variability`]).
     pub variability: Option<Variability>,
+    /// The `canHandleMultipleSetPerTimeInstant` attribute.
     pub can_handle_multiple_set_per_time_instant: Option<bool>,
     /// The value references of the Clock variables this variable belongs to.
     pub clocks: Option<Vec<u32>>,
@@ -171,66 +199,98 @@ pub struct Variable {
     pub previous: Option<u32>,
     /// Not for a Clock.
     pub dimensions: Vec<Dimension>,
+    /// The `<Alias>` children.
     pub aliases: Vec<Alias>,
+    /// Its element type, with that type's attributes.
     pub kind: VariableKind,
 }
 
 /// The type of a variable, with what belongs to that type.
 #[derive(Clone, Debug, PartialEq)]
 pub enum VariableKind {
+    /// `<Float32>`.
     Float32(FloatVariable<f32>),
+    /// `<Float64>`.
     Float64(FloatVariable<f64>),
+    /// `<Int8>`.
     Int8(IntegerVariable<i8>),
+    /// `<UInt8>`.
     UInt8(IntegerVariable<u8>),
+    /// `<Int16>`.
     Int16(IntegerVariable<i16>),
+    /// `<UInt16>`.
     UInt16(IntegerVariable<u16>),
+    /// `<Int32>`.
     Int32(IntegerVariable<i32>),
+    /// `<UInt32>`.
     UInt32(IntegerVariable<u32>),
+    /// `<Int64>`.
     Int64(IntegerVariable<i64>),
+    /// `<UInt64>`.
     UInt64(IntegerVariable<u64>),
+    /// `<Boolean>`.
     Boolean(BooleanVariable),
+    /// `<String>`.
     String(StringVariable),
+    /// `<Binary>`.
     Binary(BinaryVariable),
     /// An Enumeration's values are Int64 (its items are in its declared type).
     Enumeration(IntegerVariable<i64>),
+    /// `<Clock>`.
     Clock(ClockAttributes),
 }
 
 /// What `<Float32>` and `<Float64>` add: bounds and start of the element type `T`.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct FloatVariable<T> {
+    /// The `quantity` attribute.
     pub quantity: Option<String>,
+    /// The `unit` attribute.
     pub unit: Option<String>,
+    /// The `displayUnit` attribute.
     pub display_unit: Option<String>,
+    /// The `relativeQuantity` attribute.
     pub relative_quantity: Option<bool>,
+    /// The `unbounded` attribute.
     pub unbounded: Option<bool>,
+    /// The `min` attribute.
     pub min: Option<T>,
+    /// The `max` attribute.
     pub max: Option<T>,
+    /// The `nominal` attribute.
     pub nominal: Option<T>,
+    /// The `start` attribute.
     pub start: Option<Vec<T>>,
     /// The value reference of the variable this one is the derivative of.
     pub derivative: Option<u32>,
+    /// The `reinit` attribute.
     pub reinit: Option<bool>,
 }
 
 /// What the eight integer elements and `<Enumeration>` add.
 #[derive(Clone, Debug, Default, PartialEq, Eq)]
 pub struct IntegerVariable<T> {
+    /// The `quantity` attribute.
     pub quantity: Option<String>,
+    /// The `min` attribute.
     pub min: Option<T>,
+    /// The `max` attribute.
     pub max: Option<T>,
+    /// The `start` attribute.
     pub start: Option<Vec<T>>,
 }
 
 /// What `<Boolean>` adds.
 #[derive(Clone, Debug, Default, PartialEq, Eq)]
 pub struct BooleanVariable {
+    /// The `start` attribute.
     pub start: Option<Vec<bool>>,
 }
 
 /// What `<String>` adds: its `<Start value=.../>` children (empty: no start).
 #[derive(Clone, Debug, Default, PartialEq, Eq)]
 pub struct StringVariable {
+    /// The `value` of each `<Start>` child.
     pub start: Vec<String>,
 }
 
@@ -238,8 +298,11 @@ pub struct StringVariable {
 /// here (empty: no start).
 #[derive(Clone, Debug, Default, PartialEq, Eq)]
 pub struct BinaryVariable {
+    /// The `mimeType` attribute.
     pub mime_type: Option<String>,
+    /// The `maxSize` attribute.
     pub max_size: Option<u64>,
+    /// The `value` of each `<Start>` child, decoded.
     pub start: Vec<Vec<u8>>,
 }
 
@@ -247,27 +310,41 @@ pub struct BinaryVariable {
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "camelCase")]
 pub enum IntervalVariability {
+    /// `constant`.
     #[default]
     Constant,
+    /// `fixed`.
     Fixed,
+    /// `tunable`.
     Tunable,
+    /// `changing`.
     Changing,
+    /// `countdown`.
     Countdown,
+    /// `triggered`.
     Triggered,
 }
 
 /// The attributes of a `<Clock>` variable and of a `<ClockType>`.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct ClockAttributes {
+    /// The `canBeDeactivated` attribute.
     pub can_be_deactivated: Option<bool>,
+    /// The `priority` attribute.
     pub priority: Option<u32>,
     /// Required.
     pub interval_variability: IntervalVariability,
+    /// The `intervalDecimal` attribute.
     pub interval_decimal: Option<f64>,
+    /// The `shiftDecimal` attribute.
     pub shift_decimal: Option<f64>,
+    /// The `supportsFraction` attribute.
     pub supports_fraction: Option<bool>,
+    /// The `resolution` attribute.
     pub resolution: Option<u64>,
+    /// The `intervalCounter` attribute.
     pub interval_counter: Option<u64>,
+    /// The `shiftCounter` attribute.
     pub shift_counter: Option<u64>,
 }
 
