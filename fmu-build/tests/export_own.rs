@@ -285,23 +285,12 @@ fn a_new_crate_tests_packages_and_passes_every_judge_outside_the_repository() {
     }
     testkit::run(&mut cargo(&krate, &["test", "--release"]));
     // SOURCE_DATE_EPOCH reaches the description (the build inherits this process's variables).
-    let package = |out: &str| {
-        let mut command = Command::new(env!("CARGO_BIN_EXE_fmu-build"));
-        let manifest = krate.join("Cargo.toml");
-        command
-            .args([
-                "package",
-                "--manifest-path",
-                manifest.to_str().unwrap(),
-                "--out-dir",
-                out,
-            ])
-            .current_dir(root)
-            .env("CARGO_TARGET_DIR", shared_target())
-            .env("SOURCE_DATE_EPOCH", "1700000000");
-        testkit::run(&mut command)
+    let manifest = krate.join("Cargo.toml");
+    let package = |out: &str, more: &[&str]| {
+        let mut command = package(root, &manifest, out, more);
+        testkit::run(command.env("SOURCE_DATE_EPOCH", "1700000000"))
     };
-    let printed = package("out");
+    let printed = package("out", &[]);
     let fmu2 = root.join("out/fmu/MyLag.fmu");
     let fmu3 = root.join("out/fmu3/MyLag.fmu");
     assert!(
@@ -315,7 +304,7 @@ fn a_new_crate_tests_packages_and_passes_every_judge_outside_the_repository() {
     );
     assert!(entry(&fmu2, "documentation/index.html").starts_with(b"<!DOCTYPE html>"));
     // A rebuild gives the same bytes.
-    package("again");
+    package("again", &[]);
     for version in ["fmu", "fmu3"] {
         let file = format!("{version}/MyLag.fmu");
         assert!(
@@ -325,6 +314,21 @@ fn a_new_crate_tests_packages_and_passes_every_judge_outside_the_repository() {
         );
     }
     judge(&fmu2, &fmu3, "MyLag", None);
+    // --target goes to cargo (another target folder, the describer for the host): the host's
+    // own triple, the one target this machine can run, gives the same descriptions.
+    let rustc = std::env::var_os("RUSTC").unwrap_or_else(|| "rustc".into());
+    let host = testkit::run(Command::new(rustc).arg("-vV"));
+    let host = host.lines().find_map(|l| l.strip_prefix("host: ")).unwrap();
+    package("cross", &["--target", host]);
+    for version in ["fmu", "fmu3"] {
+        let description = |out: &str| {
+            entry(
+                &root.join(format!("{out}/{version}/MyLag.fmu")),
+                "modelDescription.xml",
+            )
+        };
+        assert!(description("cross") == description("again"), "{version}");
+    }
 }
 
 #[test]
@@ -400,6 +404,16 @@ fn each_bad_input_is_refused_in_one_line_of_ours_and_nothing_is_written() {
         "out-absent",
         "does not exist",
     );
+    // A triple FMI names no platform for: refused before anything is built.
+    let wasm = new_crate(root, "bad-wasm", &[]).join("Cargo.toml");
+    let target = ["--target", "wasm32-unknown-unknown"];
+    let output = package(root, &wasm, "out-wasm", &target).output().unwrap();
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(
+        !output.status.success() && stderr.contains("FMI names no platform"),
+        "{stderr}"
+    );
+    assert!(!root.join("out-wasm").exists());
 
     let broken = variant("bad-broken", &|k| {
         edit(
