@@ -3,7 +3,7 @@
 //! layer checks its C arguments and counts, then calls these.
 
 use crate::instance::{Fail, Instance, Res};
-use crate::model::{CoSimModel, ModelExchangeHooks};
+use crate::model::{CoSimModel, ModelExchangeHooks, StateVector};
 use crate::model_exchange::{EventUpdate, NOT_MODEL_EXCHANGE, derivative_name};
 use crate::state::{Func, State};
 use crate::status::Status;
@@ -63,7 +63,11 @@ impl<T: CoSimModel> Instance<T> {
         if !all_finite(x) {
             return Err(non_finite_state(me, x));
         }
-        match (me.set_states)(&mut self.model, x) {
+        let stored = match me.state_vector {
+            StateVector::Rows => self.table.set_continuous_states(&mut self.model, x),
+            StateVector::Own { set, .. } => set(&mut self.model, x),
+        };
+        match stored {
             Ok(()) => {
                 self.dirty = true;
                 Ok(Status::Ok)
@@ -165,11 +169,11 @@ impl<T: CoSimModel> Instance<T> {
         let me = self.me()?;
         let n = me.states.len();
         let mut before = vec![0.0; n];
-        (me.get_states)(&self.model, &mut before);
+        self.read_states(me, &mut before);
         let update: EventUpdate = (me.event_update)(&mut self.model)
             .map_err(|msg| Fail::from(format!("the event update failed: {msg}")))?;
         let mut after = vec![0.0; n];
-        (me.get_states)(&self.model, &mut after);
+        self.read_states(me, &mut after);
         let states_changed = before
             .iter()
             .zip(&after)
@@ -188,8 +192,17 @@ impl<T: CoSimModel> Instance<T> {
         me: &'static ModelExchangeHooks<T>,
         x: &mut [f64],
     ) -> Res {
-        (me.get_states)(&self.model, x);
+        self.read_states(me, x);
         Ok(Status::Ok)
+    }
+
+    /// The current states into `x` (as many as both have).
+    #[inline]
+    fn read_states(&self, me: &ModelExchangeHooks<T>, x: &mut [f64]) {
+        match me.state_vector {
+            StateVector::Rows => self.table.continuous_states(&self.model, x),
+            StateVector::Own { get, .. } => get(&self.model, x),
+        }
     }
 
     /// As [`Self::me_get_continuous_states`].

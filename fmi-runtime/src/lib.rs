@@ -19,7 +19,7 @@ pub use model::*;
 mod declaration;
 pub use declaration::{Declaration, Family};
 pub mod model_exchange;
-pub use model_exchange::{EventUpdate, ModelExchange, StateDerivative};
+pub use model_exchange::{EventUpdate, ModelExchange, StateDerivative, StateVector};
 mod fixed_step;
 pub use fixed_step::{SolverGrid, forward_euler};
 mod session;

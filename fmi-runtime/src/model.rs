@@ -472,10 +472,8 @@ pub struct ModelExchangeHooks<M> {
     pub nominals: fn(&mut [f64]),
     /// Takes the time the next evaluation is at.
     pub set_time: fn(&mut M, f64),
-    /// The current states.
-    pub get_states: fn(&M, &mut [f64]),
-    /// Takes new states, or refuses them.
-    pub set_states: fn(&mut M, &[f64]) -> Result<(), String>,
+    /// Where the state vector is read and written.
+    pub state_vector: StateVector<M>,
     /// The derivatives of the states.
     pub derivatives: fn(&M, &mut [f64]) -> Result<(), String>,
     /// The number of event indicators (`numberOfEventIndicators`).
@@ -488,6 +486,31 @@ pub struct ModelExchangeHooks<M> {
     /// The event update of fmi2NewDiscreteStates.
     pub event_update: fn(&mut M) -> Result<EventUpdate, String>,
 }
+
+/// Where the runtime reads and writes a Model Exchange unit's state vector
+/// ([`crate::ModelExchange::STATE_VECTOR`]).
+pub enum StateVector<M> {
+    /// The rows the unit names as its states, through their declared places: a writer on each
+    /// (`.slice(read, write)`, say), or fmi2SetContinuousStates refuses the states. The runtime
+    /// copies them itself, as one block when they are consecutive elements of one slice.
+    Rows,
+    /// The unit's own functions, for states kept elsewhere or checked when set.
+    Own {
+        /// Fills `x` with the current states (`x.len()` is the number of states).
+        get: fn(&M, &mut [f64]),
+        /// Takes new states, which the runtime has counted and found finite, or refuses them
+        /// with `Err` (fmi2Discard, the old states kept).
+        set: fn(&mut M, &[f64]) -> Result<(), String>,
+    },
+}
+
+impl<M> Clone for StateVector<M> {
+    fn clone(&self) -> Self {
+        *self
+    }
+}
+
+impl<M> Copy for StateVector<M> {}
 
 impl<M> Clone for ModelExchangeHooks<M> {
     fn clone(&self) -> Self {

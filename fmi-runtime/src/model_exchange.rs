@@ -12,10 +12,10 @@
 //! [`ModelExchange::event_update`]; by default a unit has none (`nz = 0`) and no discrete
 //! states. Like [`crate::model`], this module holds no C and no `unsafe`.
 
-pub use crate::model::EventUpdate;
 use crate::model::{
     Causality, CoSimModel, ModelExchangeHooks, Place, VarType, Variability, Variable,
 };
+pub use crate::model::{EventUpdate, StateVector};
 pub use crate::rows::{all_rows, derivative_name};
 
 /// The message of a co-simulation call on a Model Exchange instance.
@@ -85,20 +85,13 @@ pub trait ModelExchange: CoSimModel {
         let _ = t;
     }
 
-    /// The current states (`x.len()` is the number of states): by default the values of the
-    /// rows [`Self::STATES`] names.
-    fn continuous_states(&self, x: &mut [f64]) {
-        crate::table::table::<Self>().continuous_states(self, x);
-    }
-
-    /// Takes new states; the runtime has checked the count and that every value is finite. An
-    /// `Err` (a state outside the model's domain) keeps the old states and is answered
-    /// fmi2Discard with the message. By default each value goes through the writer the
-    /// declaration gives the row of its state (an output declared with `.slice(read, write)`:
-    /// the master still cannot set it, only the integrator through this function).
-    fn set_continuous_states(&mut self, x: &[f64]) -> Result<(), String> {
-        crate::table::table::<Self>().set_continuous_states(self, x)
-    }
+    /// Where the state vector is read and written (fmi2GetContinuousStates,
+    /// fmi2SetContinuousStates). By default the rows [`Self::STATES`] names, each value through
+    /// its row's declared reader and writer (an output declared with `.slice(read, write)`: the
+    /// master still cannot set it, only the integrator); [`StateVector::Own`] for states kept
+    /// elsewhere or checked when set (a state outside the model's domain refused with `Err`,
+    /// which keeps the old states and is answered fmi2Discard with the message).
+    const STATE_VECTOR: StateVector<Self> = StateVector::Rows;
 
     /// The derivatives of the states at the current time, states and held inputs. An `Err` (the
     /// model cannot be evaluated there) is answered fmi2Discard with the message.
@@ -140,8 +133,7 @@ pub fn hooks<M: ModelExchange>() -> ModelExchangeHooks<M> {
         },
         nominals: M::nominals,
         set_time: M::set_time,
-        get_states: M::continuous_states,
-        set_states: M::set_continuous_states,
+        state_vector: M::STATE_VECTOR,
         derivatives: M::derivatives,
         event_indicators: event_indicator_names::<M>().len(),
         event_indicator_names: event_indicator_names::<M>,

@@ -132,15 +132,14 @@ impl<M: CoSimModel> Table<M> {
 }
 
 impl<M: CoSimModel> Table<M> {
-    /// The current continuous states into `x` (as many as both have): the default of
-    /// [`crate::ModelExchange::continuous_states`], the values of the state rows.
+    /// The current continuous states into `x` (one value per state) from the state rows:
+    /// [`crate::StateVector::Rows`].
     #[inline]
     pub(crate) fn continuous_states(&self, model: &M, x: &mut [f64]) {
-        let n = x.len().min(self.states.len());
         if let Some(b) = &self.state_block
-            && let Some(block) = (b.read)(model).get(b.start..b.start + n)
+            && let Some(block) = (b.read)(model).get(b.start..b.start + x.len())
         {
-            x[..n].copy_from_slice(block);
+            copy_states(x, block);
             return;
         }
         for (x, &row) in x.iter_mut().zip(&self.states) {
@@ -148,20 +147,18 @@ impl<M: CoSimModel> Table<M> {
         }
     }
 
-    /// Stores new continuous states (as many as both have) through the writers of the state
-    /// rows: the default of [`crate::ModelExchange::set_continuous_states`]. `Err` when a state
-    /// row has no writer.
+    /// Stores new continuous states (one value per state) through the writers of the state
+    /// rows: [`crate::StateVector::Rows`]. `Err` when a state row has no writer.
     #[inline]
     pub(crate) fn set_continuous_states(&self, model: &mut M, x: &[f64]) -> Result<(), String> {
-        let n = x.len().min(self.states.len());
         if let Some(StateBlock {
             write: Some(write),
             start,
             ..
         }) = self.state_block
-            && let Some(block) = write(model).get_mut(start..start + n)
+            && let Some(block) = write(model).get_mut(start..start + x.len())
         {
-            block.copy_from_slice(&x[..n]);
+            copy_states(block, x);
             return Ok(());
         }
         self.store_states(model, x)
@@ -372,4 +369,18 @@ fn build<M: CoSimModel>() -> &'static Table<M> {
         token: OnceLock::new(),
         identity: OnceLock::new(),
     })
+}
+
+/// `from` into `to` (of the same length): a state vector of a few values element by element,
+/// which costs less than the call to memcpy a slice copy makes; a long one by that copy.
+#[inline]
+fn copy_states(to: &mut [f64], from: &[f64]) {
+    const FEW: usize = 8;
+    if to.len() <= FEW {
+        for (t, f) in to.iter_mut().zip(from) {
+            *t = *f;
+        }
+    } else {
+        to.copy_from_slice(from);
+    }
 }

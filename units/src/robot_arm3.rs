@@ -10,7 +10,9 @@
 //! exitInitializationMode: 0 (custom) keeps `alpha`/`beta` as set, 1-3 overwrite them with the
 //! preset none/general/large. The start of `alpha`/`beta` is the general preset.
 
-use fmi_runtime::{CoSimModel, Declaration, Enumeration, RealType, StepOutcome, VarType, Variable};
+use fmi_runtime::{
+    CoSimModel, Declaration, Enumeration, RealType, StateVector, StepOutcome, VarType, Variable,
+};
 use robotarm::plant::{
     Arm, ArmModel, ArmParams, DisturbancePreset, FrictionModes, MAX_SUBSTEPS, PlantError,
     STATE_LIMIT,
@@ -328,17 +330,17 @@ impl fmi_runtime::ModelExchange for RobotArm3 {
         self.arm.set_time(t);
     }
 
-    fn continuous_states(&self, x: &mut [f64]) {
-        x.copy_from_slice(self.state());
-    }
-
-    fn set_continuous_states(&mut self, x: &[f64]) -> Result<(), String> {
-        let x: [f64; 6] = x
-            .try_into()
-            .map_err(|_| format!("{} states given, the arm has 6", x.len()))?;
-        let t = self.arm.time();
-        self.arm.set_state(x, t).map_err(|e| e.to_string())
-    }
+    /// The arm's own state slice; a state outside its domain is refused.
+    const STATE_VECTOR: StateVector<Self> = StateVector::Own {
+        get: |m, x| x.copy_from_slice(m.state()),
+        set: |m, x| {
+            let x: [f64; 6] = x
+                .try_into()
+                .map_err(|_| format!("{} states given, the arm has 6", x.len()))?;
+            let t = m.arm.time();
+            m.arm.set_state(x, t).map_err(|e| e.to_string())
+        },
+    };
 
     /// One per joint. With `friction_events`: where its friction mode stops holding
     /// ([`Arm::mode_switching_functions`]), before the first event update where its Coulomb
