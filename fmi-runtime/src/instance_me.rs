@@ -196,7 +196,7 @@ impl<T: CoSimModel> Instance<T> {
         Ok(Status::Ok)
     }
 
-    /// The current states into `x` (as many as both have).
+    /// The current states into `x` (one value per state).
     #[inline]
     fn read_states(&self, me: &ModelExchangeHooks<T>, x: &mut [f64]) {
         match me.state_vector {

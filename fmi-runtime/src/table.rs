@@ -171,8 +171,9 @@ impl<M: CoSimModel> Table<M> {
         let rows = || self.states.iter().map(|&row| &self.variables[row]);
         if let Some(fixed) = rows().find(|v| !v.writable()) {
             return Err(format!(
-                "the state {} is declared without a writer, so the unit must implement \
-                 set_continuous_states",
+                "the state {} is declared without a writer: a unit whose states are not \
+                 written through their rows declares ModelExchange::STATE_VECTOR as \
+                 StateVector::Own",
                 fixed.name
             ));
         }

@@ -120,7 +120,7 @@ mod tests {
 
     /// The mass-spring-damper of docs/UNITS.md section 11, with the damper's temperature and the
     /// angle of a wheel the mass turns as two more states. `V` 1 declares der(v)'s type, 2 gives
-    /// T a nominal of 0.
+    /// T a nominal of 0, 3 declares x, v and T without a writer.
     #[derive(Clone, Serialize, Deserialize)]
     struct Spring<const V: u8> {
         x: [f64; 3],
@@ -135,7 +135,8 @@ mod tests {
 
         fn variables() -> Vec<Variable<Self>> {
             let mut d = Declaration::<Self>::new();
-            d.output("x", "position")
+            let x = d
+                .output("x", "position")
                 .unit("m")
                 .nominal(0.1)
                 .initially(&[])
@@ -144,8 +145,12 @@ mod tests {
                 .nominal(2.0)
                 .and("T", "damper temperature")
                 .unit("degC")
-                .nominal(if V == 2 { 0.0 } else { 1.0 })
-                .slice(|s| &s.x, |s| &mut s.x);
+                .nominal(if V == 2 { 0.0 } else { 1.0 });
+            if V == 3 {
+                x.view(|s| &s.x);
+            } else {
+                x.slice(|s| &s.x, |s| &mut s.x);
+            }
             d.output("phi", "wheel angle")
                 .of("Angle")
                 .initially(&[])
@@ -213,6 +218,32 @@ mod tests {
             dx.copy_from_slice(&[v, (self.f - k * x - c * v) / m, c * v * v, v / 0.2]);
             Ok(())
         }
+    }
+
+    #[test]
+    fn state_rows_not_one_block_are_copied_row_by_row_and_need_writers() {
+        // x, v, T are one slice and phi a scalar of its own: not one block.
+        let table = crate::table::table::<Spring<0>>();
+        let mut m = Spring::<0>::new(None);
+        table
+            .set_continuous_states(&mut m, &[1.0, 2.0, 3.0, 4.0])
+            .unwrap();
+        assert_eq!((m.x, m.phi), ([1.0, 2.0, 3.0], 4.0));
+        let mut x = [0.0; 4];
+        table.continuous_states(&m, &mut x);
+        assert_eq!(x, [1.0, 2.0, 3.0, 4.0]);
+        // Rows without a writer: refused by name, the states kept.
+        let table = crate::table::table::<Spring<3>>();
+        let mut m = Spring::<3>::new(None);
+        let err = table
+            .set_continuous_states(&mut m, &[1.0, 2.0, 3.0, 4.0])
+            .unwrap_err();
+        assert!(
+            err.contains("the state x is declared without a writer"),
+            "{err}"
+        );
+        assert!(err.contains("StateVector::Own"), "{err}");
+        assert_eq!((m.x, m.phi), ([0.1, 0.0, 20.0], 0.0));
     }
 
     fn unit_of(d: &md::ModelDescription, name: &str) -> Option<String> {
