@@ -45,7 +45,7 @@ impl<T: CoSimModel> Instance<T> {
     pub(crate) fn me_set_time(&mut self, t: f64) -> Res {
         let me = self.me()?;
         if !t.is_finite() {
-            return Err(format!("time {t} is not finite").into());
+            return Err(non_finite_time(t));
         }
         self.time = t;
         (me.set_time)(&mut self.model, t);
@@ -244,6 +244,13 @@ fn first_non_finite(values: &[f64]) -> (usize, f64) {
 fn non_finite_state<T>(me: &ModelExchangeHooks<T>, x: &[f64]) -> Fail {
     let (i, v) = first_non_finite(x);
     format!("x[{i}] ({}) = {v} is not finite", me.states[i]).into()
+}
+
+/// The refusal of a time that is not finite (the error path only).
+#[cold]
+#[inline(never)]
+fn non_finite_time(t: f64) -> Fail {
+    format!("time {t} is not finite").into()
 }
 
 /// The refusal of `n` values for `states` continuous states (the error path only).
