@@ -200,17 +200,13 @@ impl InputSignals {
     /// The value of every input at `time` (see the module documentation), with its variable.
     pub fn at(&self, time: f64) -> Vec<(usize, Value)> {
         let n = self.times.len();
-        // Discrete inputs: the last row at or before `time`.
-        let held = self.times.iter().rposition(|&t| t <= time).unwrap_or(0);
-        // Continuous inputs: the last row at or before `time`, rounding included, after a jump.
-        let mut row = 0;
-        while row + 1 < n {
-            let next = self.times[row + 1];
-            if next > time && !close(next, time) {
-                break;
-            }
-            row += 1;
-        }
+        // The times are in order (checked when read), so both rows are found by bisection: a
+        // run of many steps over a long file stays linear. Discrete inputs: the last row at or
+        // before `time`.
+        let held = self.times.partition_point(|&t| t <= time).saturating_sub(1);
+        // Continuous inputs: the last row at or before `time`, rounding included, after a
+        // jump (the test holds for a first run of the rows after the first, then for none).
+        let row = self.times[1..].partition_point(|&t| t <= time || close(t, time));
         let (first, last) = (self.times[0], self.times[n - 1]);
         let inside = time > first && !close(time, first) && time < last && !close(time, last);
         self.variables
@@ -293,5 +289,66 @@ mod tests {
         assert_eq!(at(9.0), [2.0, 2.0, 1.0]);
         // The jump, and the discrete change at 2.
         assert_eq!(s.events(), [1.0, 2.0]);
+    }
+
+    /// The rows `at` takes, found by scanning every row as the definition reads.
+    fn rows_by_scan(times: &[f64], time: f64) -> (usize, usize) {
+        let held = times.iter().rposition(|&t| t <= time).unwrap_or(0);
+        let mut row = 0;
+        while row + 1 < times.len() && (times[row + 1] <= time || close(times[row + 1], time)) {
+            row += 1;
+        }
+        (held, row)
+    }
+
+    #[test]
+    fn the_bisection_takes_the_rows_a_scan_takes() {
+        // Steps of 0.1 (not exact in binary), jumps, a repeated time at the start and the end.
+        let mut csv = String::from("time,c,d,b\n0,0,0,false\n0,1,1,true\n");
+        let mut times = vec![0.0, 0.0];
+        for k in 1..=300 {
+            let t = f64::from(k) * 0.1;
+            let rows = if k % 7 == 0 { 2 } else { 1 };
+            for r in 0..rows {
+                csv.push_str(&format!("{t},{k}.{r},{k},{}\n", k % 2 == 0));
+                times.push(t);
+            }
+        }
+        let s = signals(&csv);
+        assert_eq!(s.times, times);
+        // Every row time, rounding either side of it, between rows and outside them.
+        let mut probes = vec![-1.0, 31.0, 1e300];
+        for &t in &times {
+            probes.extend([
+                t,
+                t + 0.05,
+                f64::from_bits(t.to_bits() + 1),
+                t * (1.0 - f64::EPSILON),
+            ]);
+        }
+        for t in probes {
+            let (held, row) = rows_by_scan(&s.times, t);
+            let want: Vec<f64> = [
+                if t > 0.0 && t < 30.0 && !close(t, 0.0) && !close(t, 30.0) {
+                    let (t0, t1) = (s.times[row], s.times[row + 1]);
+                    let (a, b) = (
+                        s.rows[row][0].as_f64().unwrap(),
+                        s.rows[row + 1][0].as_f64().unwrap(),
+                    );
+                    a + (t - t0) / (t1 - t0) * (b - a)
+                } else {
+                    s.rows[row][0].as_f64().unwrap()
+                },
+                s.rows[held][1].as_f64().unwrap(),
+                s.rows[held][2].as_f64().unwrap(),
+            ]
+            .to_vec();
+            let got: Vec<f64> = s
+                .at(t)
+                .into_iter()
+                .map(|(_, v)| v.as_f64().unwrap())
+                .collect();
+            assert_eq!(got, want, "at {t:e}");
+        }
     }
 }
