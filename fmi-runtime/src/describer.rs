@@ -41,7 +41,7 @@ pub struct Description {
     pub model_identifier: String,
     /// Whether the binary exports FMI 2.0's Model Exchange functions ([`Exported::MODEL_EXCHANGE`]).
     pub exports_model_exchange: bool,
-    /// Whether the model declares Model Exchange ([`CoSimModel::model_exchange`] is `Some`).
+    /// Whether the model declares Model Exchange ([`CoSimModel::MODEL_EXCHANGE`] is `Some`).
     pub declares_model_exchange: bool,
     /// The files, or why the declaration cannot be described.
     pub files: Result<Files, String>,
@@ -77,7 +77,7 @@ pub fn describe<U: Exported>(generation_date_and_time: &str) -> Description {
         runtime_version: RUNTIME_VERSION.to_owned(),
         model_identifier: U::Model::MODEL_IDENTIFIER.to_owned(),
         exports_model_exchange: U::MODEL_EXCHANGE,
-        declares_model_exchange: U::Model::model_exchange().is_some(),
+        declares_model_exchange: U::Model::MODEL_EXCHANGE.is_some(),
         files: files(),
     }
 }

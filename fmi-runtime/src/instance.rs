@@ -130,10 +130,9 @@ pub struct Instance<T: CoSimModel> {
     /// Live FMU states, by the address handed out.
     pub(crate) snapshots: HashMap<usize, Box<Snapshot<T>>>,
     pub(crate) last_error: Option<String>,
-    /// The table's Model Exchange hooks when instantiated for Model Exchange (the logic is in
-    /// `instance_me`), else `None`: what every Model Exchange call tests first, and what
-    /// [`Self::model_exchange`] says.
-    pub(crate) me_hooks: Option<&'static crate::model::ModelExchangeHooks<T>>,
+    /// Whether the instance was made for Model Exchange (the logic is in `instance_me`): what
+    /// every Model Exchange call tests first, and what [`Self::model_exchange`] says.
+    pub(crate) for_model_exchange: bool,
     /// The FMI version the instance was made through (its functions' names, its rules).
     pub(crate) version: Version,
     /// FMI 3.0: the element values an array get or set expands to, kept so that a call
@@ -165,7 +164,7 @@ impl<T: CoSimModel> Instance<T> {
             strings: Vec::new(),
             snapshots: HashMap::new(),
             last_error: None,
-            me_hooks: None,
+            for_model_exchange: false,
             version,
             scratch: Default::default(),
         };
@@ -206,7 +205,7 @@ impl<T: CoSimModel> Instance<T> {
     /// Whether the instance was made for Model Exchange.
     #[inline]
     pub(crate) fn model_exchange(&self) -> bool {
-        self.me_hooks.is_some()
+        self.for_model_exchange
     }
 
     pub fn last_error(&self) -> Option<&str> {
@@ -421,7 +420,7 @@ impl<T: CoSimModel> Instance<T> {
     /// Model Exchange: the time the model's equations are evaluated at (a co-simulation
     /// instance's model sees it too, so its derivative rows read at the start time).
     fn me_set_model_time(&mut self, t: f64) {
-        if let Some(me) = &self.table.me {
+        if let Some(me) = T::MODEL_EXCHANGE {
             (me.set_time)(&mut self.model, t);
             self.dirty = true;
         }

@@ -154,12 +154,9 @@ impl<T: CoSimModel> Instance<T> {
                 }
                 Source::Time => chunk[0] = self.time,
                 Source::EventIndicators { first } => {
-                    let me = self
-                        .table
-                        .me
-                        .as_ref()
+                    let me = T::MODEL_EXCHANGE
                         .ok_or("internal error: event indicators without Model Exchange")?;
-                    let mut z = vec![0.0; me.event_indicators];
+                    let mut z = vec![0.0; self.table.event_indicators];
                     self.calculate_if_dirty();
                     (me.get_event_indicators)(&self.model, &mut z).map_err(|msg| {
                         format!("{} cannot be evaluated at t = {}: {msg}", v.name, self.time)

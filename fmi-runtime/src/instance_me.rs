@@ -17,13 +17,13 @@ pub(crate) struct EventInfo {
 }
 
 impl<T: CoSimModel> Instance<T> {
-    /// The Model Exchange side of the model (the table's, asked once), when this instance was
-    /// made for it.
+    /// The Model Exchange side of the model ([`CoSimModel::MODEL_EXCHANGE`], a constant: its
+    /// functions are called directly), when this instance was made for it.
     #[inline]
-    pub(crate) fn me(&self) -> Result<&'static ModelExchangeHooks<T>, Fail> {
-        match self.me_hooks {
-            Some(me) => Ok(me),
-            None => Err(not_model_exchange()),
+    pub(crate) fn me(&self) -> Result<ModelExchangeHooks<T>, Fail> {
+        match T::MODEL_EXCHANGE {
+            Some(me) if self.for_model_exchange => Ok(me),
+            _ => Err(not_model_exchange()),
         }
     }
 
@@ -33,7 +33,7 @@ impl<T: CoSimModel> Instance<T> {
         &self,
         what: &'static str,
         n: usize,
-    ) -> Result<&'static ModelExchangeHooks<T>, Fail> {
+    ) -> Result<ModelExchangeHooks<T>, Fail> {
         let me = self.me()?;
         if n != me.states.len() {
             return Err(state_count_refusal(what, n, me.states.len()));
@@ -57,7 +57,7 @@ impl<T: CoSimModel> Instance<T> {
     #[inline]
     pub(crate) fn me_set_continuous_states(
         &mut self,
-        me: &'static ModelExchangeHooks<T>,
+        me: &ModelExchangeHooks<T>,
         x: &[f64],
     ) -> Res {
         if !all_finite(x) {
@@ -81,11 +81,7 @@ impl<T: CoSimModel> Instance<T> {
 
     /// `dx` has the number of states (checked by [`Self::me_count`], which gave `me`).
     #[inline]
-    pub(crate) fn me_get_derivatives(
-        &mut self,
-        me: &'static ModelExchangeHooks<T>,
-        dx: &mut [f64],
-    ) -> Res {
+    pub(crate) fn me_get_derivatives(&mut self, me: &ModelExchangeHooks<T>, dx: &mut [f64]) -> Res {
         self.calculate_if_dirty();
         match (me.derivatives)(&self.model, dx) {
             Ok(()) if all_finite(dx) => Ok(Status::Ok),
@@ -128,7 +124,7 @@ impl<T: CoSimModel> Instance<T> {
     #[inline]
     pub(crate) fn me_get_event_indicators(
         &mut self,
-        me: &'static ModelExchangeHooks<T>,
+        me: &ModelExchangeHooks<T>,
         z: &mut [f64],
     ) -> Res {
         // A unit without event indicators has nothing to evaluate (its hook fills nothing).
@@ -169,11 +165,11 @@ impl<T: CoSimModel> Instance<T> {
         let me = self.me()?;
         let n = me.states.len();
         let mut before = vec![0.0; n];
-        self.read_states(me, &mut before);
+        self.read_states(&me, &mut before);
         let update: EventUpdate = (me.event_update)(&mut self.model)
             .map_err(|msg| Fail::from(format!("the event update failed: {msg}")))?;
         let mut after = vec![0.0; n];
-        self.read_states(me, &mut after);
+        self.read_states(&me, &mut after);
         let states_changed = before
             .iter()
             .zip(&after)
@@ -189,7 +185,7 @@ impl<T: CoSimModel> Instance<T> {
     #[inline]
     pub(crate) fn me_get_continuous_states(
         &mut self,
-        me: &'static ModelExchangeHooks<T>,
+        me: &ModelExchangeHooks<T>,
         x: &mut [f64],
     ) -> Res {
         self.read_states(me, x);
@@ -206,11 +202,7 @@ impl<T: CoSimModel> Instance<T> {
     }
 
     /// As [`Self::me_get_continuous_states`].
-    pub(crate) fn me_get_nominals(
-        &mut self,
-        me: &'static ModelExchangeHooks<T>,
-        x: &mut [f64],
-    ) -> Res {
+    pub(crate) fn me_get_nominals(&mut self, me: &ModelExchangeHooks<T>, x: &mut [f64]) -> Res {
         (me.nominals)(x);
         Ok(Status::Ok)
     }

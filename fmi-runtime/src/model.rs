@@ -459,8 +459,8 @@ pub struct EventUpdate {
 
 /// The Model Exchange side of a unit, as the runtime calls it: plain function pointers, made
 /// by [`crate::model_exchange::hooks`] from a unit's [`crate::ModelExchange`] declaration and
-/// handed out by [`CoSimModel::model_exchange`]. `states` names the rows of the continuous
-/// states, in the order of the state vector.
+/// held in [`CoSimModel::MODEL_EXCHANGE`]. `states` names the rows of the continuous states,
+/// in the order of the state vector.
 pub struct ModelExchangeHooks<M> {
     /// The rows of the continuous states, in the order of the state vector.
     pub states: &'static [&'static str],
@@ -476,8 +476,6 @@ pub struct ModelExchangeHooks<M> {
     pub state_vector: StateVector<M>,
     /// The derivatives of the states.
     pub derivatives: fn(&M, &mut [f64]) -> Result<(), String>,
-    /// The number of event indicators (`numberOfEventIndicators`).
-    pub event_indicators: usize,
     /// Each event indicator's (name, description, declared description), in the order of the
     /// vector.
     pub event_indicator_names: fn() -> Vec<(String, String, String)>,
@@ -601,11 +599,11 @@ pub trait CoSimModel: Clone + Send + Serialize + DeserializeOwned + 'static {
     fn do_step(&mut self, t: f64, h: f64) -> Result<StepOutcome, String>;
 
     /// The Model Exchange side of the unit: `None` (the default) for a co-simulation-only
-    /// unit. A unit that implements [`crate::ModelExchange`] answers
-    /// `Some(fmi_runtime::model_exchange::hooks::<Self>())`.
-    fn model_exchange() -> Option<ModelExchangeHooks<Self>> {
-        None
-    }
+    /// unit. A unit that implements [`crate::ModelExchange`] declares
+    /// `Some(fmi_runtime::model_exchange::hooks::<Self>())`. A constant, so that the runtime's
+    /// Model Exchange functions call the unit's equations directly (and inline those marked
+    /// `#[inline]`) rather than through pointers read from memory.
+    const MODEL_EXCHANGE: Option<ModelExchangeHooks<Self>> = None;
 
     /// d(output)/d(input) for the value references given, at the current point (state, inputs
     /// and the instance's current time `t`, as [`Self::calculate`] takes it):

@@ -120,26 +120,29 @@ pub trait ModelExchange: CoSimModel {
     }
 }
 
-/// The function pointers the runtime drives a [`ModelExchange`] unit through.
-pub fn hooks<M: ModelExchange>() -> ModelExchangeHooks<M> {
+/// The function pointers the runtime drives a [`ModelExchange`] unit through, for
+/// [`CoSimModel::MODEL_EXCHANGE`].
+pub const fn hooks<M: ModelExchange>() -> ModelExchangeHooks<M> {
     ModelExchangeHooks {
         states: M::STATES,
         derivative_rows: derivative_rows::<M>,
-        derivative_dependencies: || {
-            M::state_derivatives()
-                .into_iter()
-                .map(|d| d.depends_on)
-                .collect()
-        },
+        derivative_dependencies: derivative_dependencies::<M>,
         nominals: M::nominals,
         set_time: M::set_time,
         state_vector: M::STATE_VECTOR,
         derivatives: M::derivatives,
-        event_indicators: event_indicator_names::<M>().len(),
         event_indicator_names: event_indicator_names::<M>,
         get_event_indicators: M::event_indicators,
         event_update: M::event_update,
     }
+}
+
+/// Per state, what its derivative depends on (ModelStructure/Derivatives).
+fn derivative_dependencies<M: ModelExchange>() -> Vec<Vec<String>> {
+    M::state_derivatives()
+        .into_iter()
+        .map(|d| d.depends_on)
+        .collect()
 }
 
 /// The event indicators' (name, description, declared description), one per indicator, in
@@ -154,7 +157,7 @@ fn event_indicator_names<M: ModelExchange>() -> Vec<(String, String, String)> {
 /// The derivative of state `k` as its row reads it (NaN when the model cannot evaluate it:
 /// fmi2GetReal then refuses the value with its message).
 fn derivative_value<M: CoSimModel>(model: &M, k: usize) -> f64 {
-    let Some(me) = &crate::table::table::<M>().me else {
+    let Some(me) = M::MODEL_EXCHANGE else {
         return f64::NAN;
     };
     let mut dx = vec![0.0; me.states.len()];

@@ -8,7 +8,7 @@ use crate::model::{CoSimModel, EnumType, Place, Variable};
 /// unit, the derivative rows. The table and the description are built from this list.
 pub fn all_rows<M: CoSimModel>() -> Vec<Variable<M>> {
     let mut rows = M::variables();
-    if let Some(me) = M::model_exchange() {
+    if let Some(me) = M::MODEL_EXCHANGE {
         rows.extend((me.derivative_rows)());
     }
     rows

@@ -7,9 +7,7 @@
 //! valid until the library is unloaded, when the tables are freed.
 
 use crate::access::{Access, pack};
-use crate::model::{
-    Causality, CoSimModel, EnumType, ModelExchangeHooks, Place, Value, VarType, Variable,
-};
+use crate::model::{Causality, CoSimModel, EnumType, Place, Value, VarType, Variable};
 use std::sync::OnceLock;
 
 /// What the runtime knows about a model type.
@@ -21,8 +19,9 @@ pub struct Table<M: CoSimModel> {
     pub enum_types: Vec<EnumType>,
     /// One entry per row of `variables`: what the hot get/set checks read.
     pub(crate) access: Vec<Access<M>>,
-    /// [`CoSimModel::model_exchange`], asked once: the hooks every Model Exchange call uses.
-    pub(crate) me: Option<ModelExchangeHooks<M>>,
+    /// The number of event indicators a Model Exchange unit declares
+    /// ([`crate::ModelExchange::EVENT_INDICATORS`], expanded once).
+    pub(crate) event_indicators: usize,
     /// For a Model Exchange unit, the row of each continuous state, in state-vector order.
     pub(crate) states: Vec<usize>,
     /// The continuous states as consecutive elements of one declared slice, when they are: the
@@ -335,7 +334,7 @@ fn build<M: CoSimModel>() -> &'static Table<M> {
     let variables = crate::rows::all_rows::<M>();
     let mut access = pack(&variables);
     let enum_types = crate::rows::bound_enum_types(M::enum_types(), &variables);
-    let me = M::model_exchange();
+    let me = M::MODEL_EXCHANGE;
     let states: Vec<usize> = me
         .map(|me| {
             let row = |name: &&str| variables.iter().position(|v| v.name == *name);
@@ -362,7 +361,7 @@ fn build<M: CoSimModel>() -> &'static Table<M> {
         layout,
         variables,
         access,
-        me,
+        event_indicators: indicators.len(),
         states,
         state_block,
         enum_types,

@@ -282,9 +282,8 @@ impl CoSimModel for RobotArm3 {
         }
     }
 
-    fn model_exchange() -> Option<fmi_runtime::ModelExchangeHooks<Self>> {
-        Some(fmi_runtime::model_exchange::hooks::<Self>())
-    }
+    const MODEL_EXCHANGE: Option<fmi_runtime::ModelExchangeHooks<Self>> =
+        Some(fmi_runtime::model_exchange::hooks::<Self>());
 }
 
 /// Model Exchange (docs/FMI.md section 4a): the states are `q`, `dq`; their derivatives are

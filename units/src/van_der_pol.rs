@@ -56,9 +56,8 @@ impl CoSimModel for VanDerPol {
         fmi_runtime::forward_euler(self, SOLVER_STEP, |m| (&mut m.x, &mut m.grid), t, h)
     }
 
-    fn model_exchange() -> Option<fmi_runtime::ModelExchangeHooks<Self>> {
-        Some(fmi_runtime::model_exchange::hooks::<Self>())
-    }
+    const MODEL_EXCHANGE: Option<fmi_runtime::ModelExchangeHooks<Self>> =
+        Some(fmi_runtime::model_exchange::hooks::<Self>());
 }
 
 /// Model Exchange (docs/FMI.md section 4a, docs/UNITS.md section 9): the states `x0`, `x1`
@@ -75,6 +74,9 @@ impl ModelExchange for VanDerPol {
         ]
     }
 
+    // Inlined into the runtime's fmi2GetDerivatives (MODEL_EXCHANGE is a constant, so the call
+    // is direct; across crates a function is inlined only when marked).
+    #[inline]
     fn derivatives(&self, dx: &mut [f64]) -> Result<(), String> {
         let (mu, [x0, x1]) = (self.mu, self.x);
         dx.copy_from_slice(&[x1, mu * ((1.0 - x0 * x0) * x1) - x0]);

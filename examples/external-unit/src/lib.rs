@@ -171,9 +171,8 @@ impl CoSimModel for BouncingBall {
         }
     }
 
-    fn model_exchange() -> Option<fmi_runtime::ModelExchangeHooks<Self>> {
-        Some(fmi_runtime::model_exchange::hooks::<Self>())
-    }
+    const MODEL_EXCHANGE: Option<fmi_runtime::ModelExchangeHooks<Self>> =
+        Some(fmi_runtime::model_exchange::hooks::<Self>());
 }
 
 impl ModelExchange for BouncingBall {

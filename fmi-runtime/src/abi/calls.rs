@@ -44,12 +44,8 @@ pub(crate) fn create<T: CoSimModel>(
         }
     };
     let mut inst = Instance::new(name, logger, resources, model, version);
-    // The instantiations refuse Model Exchange to a model whose table has none.
-    inst.me_hooks = if model_exchange {
-        inst.table.me.as_ref()
-    } else {
-        None
-    };
+    // The instantiations refuse Model Exchange to a model that has none.
+    inst.for_model_exchange = model_exchange && T::MODEL_EXCHANGE.is_some();
     inst.trace(func, args);
     Box::into_raw(Box::new(inst)).cast()
 }
@@ -306,7 +302,7 @@ pub unsafe fn set_continuous_states<T: CoSimModel>(
         let me = inst.me_count("nx", nx)?;
         // SAFETY: the master passes nx values (FMI contract).
         let x = unsafe { slice(x, nx, "x") }?;
-        inst.me_set_continuous_states(me, x)
+        inst.me_set_continuous_states(&me, x)
     };
     // SAFETY: forwarded from the caller.
     unsafe {
@@ -333,13 +329,13 @@ unsafe fn fill<T: CoSimModel>(
     what: &'static str,
     out: *mut f64,
     n: usize,
-    logic: impl FnOnce(&mut Instance<T>, &'static ModelExchangeHooks<T>, &mut [f64]) -> Res,
+    logic: impl FnOnce(&mut Instance<T>, &ModelExchangeHooks<T>, &mut [f64]) -> Res,
 ) -> Status {
     let body = |inst: &mut Instance<T>| -> Res {
         let me = inst.me_count(if what == "x" { "nx" } else { "n" }, n)?;
         // SAFETY: the master passes room for n values (FMI contract).
         let out = unsafe { slice_mut(out, n, what) }?;
-        logic(inst, me, out)
+        logic(inst, &me, out)
     };
     // SAFETY: forwarded from the caller.
     unsafe { with::<T>(c, v, func, move || format!("n={n}"), body) }
@@ -380,12 +376,12 @@ pub unsafe fn get_event_indicators<T: CoSimModel>(
 ) -> Status {
     let body = |inst: &mut Instance<T>| -> Res {
         let me = inst.me()?;
-        if ni != me.event_indicators {
-            return Err(indicator_count_refusal(ni, me.event_indicators));
+        if ni != inst.table.event_indicators {
+            return Err(indicator_count_refusal(ni, inst.table.event_indicators));
         }
         // SAFETY: the master passes room for ni values (FMI contract).
         let z = unsafe { slice_mut(event_indicators, ni, "eventIndicators") }?;
-        inst.me_get_event_indicators(me, z)
+        inst.me_get_event_indicators(&me, z)
     };
     // SAFETY: forwarded from the caller.
     unsafe {

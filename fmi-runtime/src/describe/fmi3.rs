@@ -26,13 +26,13 @@ impl Described {
         let mut rows = describe_rows::<M>()?;
         super::me::link_derivatives::<M>(&mut rows)?;
         let all = crate::rows::all_rows::<M>();
-        let indicators = M::model_exchange()
+        let indicators = M::MODEL_EXCHANGE
             .map(|me| (me.event_indicator_names)())
             .unwrap_or_default();
         let layout = Layout::new(&all, &indicators).map_err(DescribeError::NoArray)?;
         // The derivative rows (the last ones) state their dependencies on the unit's
         // Model Exchange declaration, not on the rows.
-        if let Some(me) = M::model_exchange() {
+        if let Some(me) = M::MODEL_EXCHANGE {
             let first = rows.len() - me.states.len();
             for (row, deps) in rows[first..].iter_mut().zip((me.derivative_dependencies)()) {
                 row.depends_on = deps;

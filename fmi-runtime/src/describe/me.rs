@@ -11,7 +11,7 @@ use std::collections::HashMap;
 
 /// `<ModelExchange>` beside `<CoSimulation>`, same modelIdentifier (one binary).
 pub(crate) fn model_exchange<M: CoSimModel>() -> Option<md::ModelExchange> {
-    M::model_exchange()?;
+    M::MODEL_EXCHANGE?;
     Some(md::ModelExchange {
         model_identifier: M::MODEL_IDENTIFIER.to_owned(),
         needs_execution_tool: false,
@@ -27,7 +27,8 @@ pub(crate) fn model_exchange<M: CoSimModel>() -> Option<md::ModelExchange> {
 
 /// The number of event indicators a Model Exchange unit declares, absent otherwise.
 pub(crate) fn number_of_event_indicators<M: CoSimModel>() -> Option<u32> {
-    M::model_exchange().map(|me| u32::try_from(me.event_indicators).expect("fewer than 2^32"))
+    M::MODEL_EXCHANGE
+        .map(|me| u32::try_from((me.event_indicator_names)().len()).expect("fewer than 2^32"))
 }
 
 fn is_continuous_real(v: &md::ScalarVariable) -> bool {
@@ -38,7 +39,7 @@ fn is_continuous_real(v: &md::ScalarVariable) -> bool {
 /// state; each state must be a continuous Real output or local. A derivative declared with
 /// neither a type nor a unit gets the unit of its state divided by s (`m` -> `m/s`).
 pub(crate) fn link_derivatives<M: CoSimModel>(rows: &mut [Row]) -> Result<(), DescribeError> {
-    let Some(me) = M::model_exchange() else {
+    let Some(me) = M::MODEL_EXCHANGE else {
         return Ok(());
     };
     let real_types = M::real_types();
@@ -85,7 +86,7 @@ pub(crate) fn derivatives<M: CoSimModel>(
     rows: &[Row],
     index_of: &HashMap<&str, usize>,
 ) -> Result<Vec<md::Unknown>, DescribeError> {
-    let Some(me) = M::model_exchange() else {
+    let Some(me) = M::MODEL_EXCHANGE else {
         return Ok(Vec::new());
     };
     let first = rows.len() - me.states.len();
@@ -192,9 +193,8 @@ mod tests {
             Ok(StepOutcome::Ok)
         }
 
-        fn model_exchange() -> Option<crate::ModelExchangeHooks<Self>> {
-            Some(crate::model_exchange::hooks::<Self>())
-        }
+        const MODEL_EXCHANGE: Option<crate::ModelExchangeHooks<Self>> =
+            Some(crate::model_exchange::hooks::<Self>());
     }
 
     impl<const V: u8> ModelExchange for Spring<V> {
@@ -321,7 +321,7 @@ mod tests {
     /// description's `nominal=`, 1 where they declare none.
     #[test]
     fn the_states_nominals_are_their_rows() {
-        let me = Spring::<0>::model_exchange().unwrap();
+        let me = Spring::<0>::MODEL_EXCHANGE.unwrap();
         let mut nominals = [0.0; 4];
         (me.nominals)(&mut nominals);
         assert_eq!(nominals, [0.1, 2.0, 1.0, 1.0]);

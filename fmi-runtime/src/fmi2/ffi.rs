@@ -141,7 +141,7 @@ pub unsafe fn instantiate<T: CoSimModel>(
             Some(n) if n.is_empty() => return refuse("instanceName is empty".into()),
             Some(n) => n,
         };
-        let model_exchange = table::table::<T>().me.is_some();
+        let model_exchange = T::MODEL_EXCHANGE.is_some();
         if fmu_type == fmi2ModelExchange && !model_exchange {
             return refuse(format!(
                 "fmuType {} requested, but {} supports Co-Simulation (fmi2CoSimulation = 1) only",

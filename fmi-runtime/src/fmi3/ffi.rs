@@ -225,7 +225,7 @@ pub unsafe fn instantiate_model_exchange<T: CoSimModel>(
         let Some((logger, name, resources)) = begun else {
             return std::ptr::null_mut();
         };
-        if crate::table::table::<T>().me.is_none() {
+        if T::MODEL_EXCHANGE.is_none() {
             let line = format!(
                 "{}: {} is a co-simulation FMU only (no <ModelExchange> in its description)",
                 func.name(Version::Fmi3),

@@ -101,14 +101,14 @@ pub unsafe fn completed_integrator_step<T: CoSimModel>(
     unsafe { with::<T>(c, Func::CompletedIntegratorStep, args, body) }
 }
 
-/// The number queries: `name = Func, |hooks| count;` (0 for a co-simulation-only unit).
+/// The number queries: `name = Func, |instance| count;` (0 for a co-simulation-only unit).
 macro_rules! counts {
-    ($($name:ident = $func:ident, |$me:ident| $count:expr;)*) => {$(
+    ($($name:ident = $func:ident, |$inst:ident| $count:expr;)*) => {$(
         /// # Safety
         /// See the module documentation; `n` is writable.
         pub unsafe fn $name<T: CoSimModel>(c: fmi3Instance, n: *mut usize) -> fmi3Status {
-            let body = |inst: &mut Instance<T>| -> Res {
-                let count = inst.table.me.as_ref().map_or(0, |$me| $count);
+            let body = |$inst: &mut Instance<T>| -> Res {
+                let count = $count;
                 // SAFETY: NULL (refused) or writable (FMI contract).
                 unsafe { put_count(n, count, stringify!($name)) }
             };
@@ -119,6 +119,6 @@ macro_rules! counts {
 }
 
 counts! {
-    get_number_of_event_indicators = GetNumberOfEventIndicators, |me| me.event_indicators;
-    get_number_of_continuous_states = GetNumberOfContinuousStates, |me| me.states.len();
+    get_number_of_event_indicators = GetNumberOfEventIndicators, |inst| inst.table.event_indicators;
+    get_number_of_continuous_states = GetNumberOfContinuousStates, |inst| inst.table.states.len();
 }
