@@ -20,8 +20,9 @@ impl<T: CoSimModel> Instance<T> {
     /// The Model Exchange side of the model ([`CoSimModel::MODEL_EXCHANGE`], a constant: its
     /// functions are called directly), when this instance was made for it.
     #[inline]
-    pub(crate) fn me(&self) -> Result<ModelExchangeHooks<T>, Fail> {
-        match T::MODEL_EXCHANGE {
+    pub(crate) fn me(&self) -> Result<&'static ModelExchangeHooks<T>, Fail> {
+        // A reference into the constant, so that no call copies the hooks.
+        match const { &T::MODEL_EXCHANGE } {
             Some(me) if self.for_model_exchange => Ok(me),
             _ => Err(not_model_exchange()),
         }
@@ -33,7 +34,7 @@ impl<T: CoSimModel> Instance<T> {
         &self,
         what: &'static str,
         n: usize,
-    ) -> Result<ModelExchangeHooks<T>, Fail> {
+    ) -> Result<&'static ModelExchangeHooks<T>, Fail> {
         let me = self.me()?;
         if n != me.states.len() {
             return Err(state_count_refusal(what, n, me.states.len()));
@@ -165,11 +166,11 @@ impl<T: CoSimModel> Instance<T> {
         let me = self.me()?;
         let n = me.states.len();
         let mut before = vec![0.0; n];
-        self.read_states(&me, &mut before);
+        self.read_states(me, &mut before);
         let update: EventUpdate = (me.event_update)(&mut self.model)
             .map_err(|msg| Fail::from(format!("the event update failed: {msg}")))?;
         let mut after = vec![0.0; n];
-        self.read_states(&me, &mut after);
+        self.read_states(me, &mut after);
         let states_changed = before
             .iter()
             .zip(&after)

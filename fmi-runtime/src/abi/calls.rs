@@ -302,7 +302,7 @@ pub unsafe fn set_continuous_states<T: CoSimModel>(
         let me = inst.me_count("nx", nx)?;
         // SAFETY: the master passes nx values (FMI contract).
         let x = unsafe { slice(x, nx, "x") }?;
-        inst.me_set_continuous_states(&me, x)
+        inst.me_set_continuous_states(me, x)
     };
     // SAFETY: forwarded from the caller.
     unsafe {
@@ -335,7 +335,7 @@ unsafe fn fill<T: CoSimModel>(
         let me = inst.me_count(if what == "x" { "nx" } else { "n" }, n)?;
         // SAFETY: the master passes room for n values (FMI contract).
         let out = unsafe { slice_mut(out, n, what) }?;
-        logic(inst, &me, out)
+        logic(inst, me, out)
     };
     // SAFETY: forwarded from the caller.
     unsafe { with::<T>(c, v, func, move || format!("n={n}"), body) }
@@ -381,7 +381,7 @@ pub unsafe fn get_event_indicators<T: CoSimModel>(
         }
         // SAFETY: the master passes room for ni values (FMI contract).
         let z = unsafe { slice_mut(event_indicators, ni, "eventIndicators") }?;
-        inst.me_get_event_indicators(&me, z)
+        inst.me_get_event_indicators(me, z)
     };
     // SAFETY: forwarded from the caller.
     unsafe {
