@@ -270,6 +270,10 @@ impl CoSimModel for RobotArm3 {
         Ok(())
     }
 
+    // Compiled into fmi2DoStep and fmi3DoStep (a function of this crate is inlined into the
+    // unit's cdylib only when marked): 23 instructions a step. RbfSmc's step and calculate
+    // measured no better marked.
+    #[inline]
     fn do_step(&mut self, t: f64, h: f64) -> Result<StepOutcome, String> {
         let tau = self.tau.into();
         let tau_ext = self.tau_ext.into();
