@@ -2,9 +2,9 @@
 //! run-time checks need from them.
 //!
 //! The tables are kept in the process-wide registry of `abi::registry`, extended once per
-//! model type and only read afterwards, without a lock (the default state functions of a Model
-//! Exchange unit look their table up on every call); instances hold a `&'static Table<M>`,
-//! valid until the library is unloaded, when the tables are freed.
+//! model type and only read afterwards, without a lock (code that holds no instance, such as the
+//! default nominals, looks its table up there); instances hold a
+//! `&'static Table<M>`, valid until the library is unloaded, when the tables are freed.
 
 use crate::access::{Access, pack};
 use crate::model::{Causality, CoSimModel, EnumType, Place, Value, VarType, Variable};
@@ -25,7 +25,7 @@ pub struct Table<M: CoSimModel> {
     /// For a Model Exchange unit, the row of each continuous state, in state-vector order.
     pub(crate) states: Vec<usize>,
     /// The continuous states as consecutive elements of one declared slice, when they are: the
-    /// default state functions of [`crate::ModelExchange`] then copy them as one block.
+    /// runtime then copies the states of [`crate::StateVector::Rows`] as one block.
     pub(crate) state_block: Option<StateBlock<M>>,
     /// The FMI 3.0 variables over the rows, or why the rows do not form them.
     pub layout: Result<crate::arrays::Layout, String>,
