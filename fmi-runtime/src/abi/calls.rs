@@ -59,7 +59,7 @@ pub unsafe fn set_debug_logging<T: CoSimModel>(
     n_categories: usize,
     categories: *const *const c_char,
 ) -> Status {
-    let body = |inst: &mut Instance<T>| -> Res {
+    let body = move |inst: &mut Instance<T>| -> Res {
         // SAFETY: the master passes n_categories strings (FMI contract).
         let ptrs = unsafe { slice(categories, n_categories, "categories") }?;
         let mut names = Vec::with_capacity(ptrs.len());
@@ -104,7 +104,7 @@ pub unsafe fn get_fmu_state<T: CoSimModel>(
     v: Version,
     fmu_state: *mut *mut c_void,
 ) -> Status {
-    let body = |inst: &mut Instance<T>| -> Res {
+    let body = move |inst: &mut Instance<T>| -> Res {
         if fmu_state.is_null() {
             return Err("FMUstate is NULL".into());
         }
@@ -128,7 +128,7 @@ pub unsafe fn set_fmu_state<T: CoSimModel>(
     v: Version,
     fmu_state: *mut c_void,
 ) -> Status {
-    let body = |inst: &mut Instance<T>| -> Res {
+    let body = move |inst: &mut Instance<T>| -> Res {
         if fmu_state.is_null() {
             return Err("FMUstate is NULL".into());
         }
@@ -145,7 +145,7 @@ pub unsafe fn free_fmu_state<T: CoSimModel>(
     v: Version,
     fmu_state: *mut *mut c_void,
 ) -> Status {
-    let body = |inst: &mut Instance<T>| -> Res {
+    let body = move |inst: &mut Instance<T>| -> Res {
         if fmu_state.is_null() {
             return Err("FMUstate is NULL".into());
         }
@@ -171,7 +171,7 @@ pub unsafe fn serialized_fmu_state_size<T: CoSimModel>(
     fmu_state: *mut c_void,
     size: *mut usize,
 ) -> Status {
-    let body = |inst: &mut Instance<T>| -> Res {
+    let body = move |inst: &mut Instance<T>| -> Res {
         let n = inst.serialized(fmu_state as usize)?.len();
         // SAFETY: NULL (refused) or writable (FMI contract).
         unsafe { write_out(size, n, "size") }?;
@@ -190,7 +190,7 @@ pub unsafe fn serialize_fmu_state<T: CoSimModel>(
     serialized_state: *mut u8,
     size: usize,
 ) -> Status {
-    let body = |inst: &mut Instance<T>| -> Res {
+    let body = move |inst: &mut Instance<T>| -> Res {
         let bytes = inst.serialized(fmu_state as usize)?;
         if size < bytes.len() {
             return Err(format!(
@@ -232,7 +232,7 @@ pub unsafe fn de_serialize_fmu_state<T: CoSimModel>(
     size: usize,
     fmu_state: *mut *mut c_void,
 ) -> Status {
-    let body = |inst: &mut Instance<T>| -> Res {
+    let body = move |inst: &mut Instance<T>| -> Res {
         if fmu_state.is_null() {
             return Err("FMUstate is NULL".into());
         }
@@ -284,7 +284,7 @@ pub unsafe fn set_time<T: CoSimModel>(c: *mut c_void, v: Version, time: f64) -> 
             v,
             Func::SetTime,
             move || format!("time={time}"),
-            |i| i.me_set_time(time),
+            move |i| i.me_set_time(time),
         )
     }
 }
@@ -298,7 +298,7 @@ pub unsafe fn set_continuous_states<T: CoSimModel>(
     x: *const f64,
     nx: usize,
 ) -> Status {
-    let body = |inst: &mut Instance<T>| -> Res {
+    let body = move |inst: &mut Instance<T>| -> Res {
         let me = inst.me_count("nx", nx)?;
         // SAFETY: the master passes nx values (FMI contract).
         let x = unsafe { slice(x, nx, "x") }?;
@@ -331,7 +331,7 @@ unsafe fn fill<T: CoSimModel>(
     n: usize,
     logic: impl FnOnce(&mut Instance<T>, &ModelExchangeHooks<T>, &mut [f64]) -> Res,
 ) -> Status {
-    let body = |inst: &mut Instance<T>| -> Res {
+    let body = move |inst: &mut Instance<T>| -> Res {
         let me = inst.me_count(if what == "x" { "nx" } else { "n" }, n)?;
         // SAFETY: the master passes room for n values (FMI contract).
         let out = unsafe { slice_mut(out, n, what) }?;
@@ -374,7 +374,7 @@ pub unsafe fn get_event_indicators<T: CoSimModel>(
     event_indicators: *mut f64,
     ni: usize,
 ) -> Status {
-    let body = |inst: &mut Instance<T>| -> Res {
+    let body = move |inst: &mut Instance<T>| -> Res {
         let me = inst.me()?;
         if ni != inst.table.event_indicators {
             return Err(indicator_count_refusal(ni, inst.table.event_indicators));

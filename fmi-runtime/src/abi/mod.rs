@@ -251,7 +251,9 @@ pub(crate) fn panic_text(payload: &(dyn std::any::Any + Send)) -> String {
 
 /// Runs `body` on the instance behind `c` with the state check, tracing, error and panic
 /// handling every function of both versions shares. `version` is the interface the call came
-/// through: an instance answers only calls of the version it was made through.
+/// through: an instance answers only calls of the version it was made through. The callers'
+/// closures take their arguments by value (`move`): one that borrowed them would put the C
+/// arguments on the stack of every call, for the slow path's sake.
 ///
 /// # Safety
 /// See [`instance`].
@@ -268,20 +270,41 @@ pub(crate) unsafe fn with<T: CoSimModel>(
         // SAFETY: as above.
         return unsafe { not_of_version::<T>(c, func, version) };
     };
-    // The outcome leaves the closure as a status (a refusal is reported inside): no wider
-    // result crosses the unwinding boundary on the hot path.
-    let outcome = catch_unwind(AssertUnwindSafe(|| {
-        // The usual call (allowed, logCalls off) tests one bit; any other is traced and its
-        // state checked (and refused there) out of line.
-        let entered = if inst.opens(func) {
-            Ok(())
-        } else {
-            enter(inst, func, args)
-        };
-        match entered.and_then(|()| body(inst)) {
-            Ok(status) => status,
-            Err(fail) => refused(inst, func, fail),
-        }
+    // The usual call (allowed, logCalls off) tests one bit; any other is traced and its state
+    // checked out of line, where the rest of the call runs too, so that the usual call keeps
+    // nothing live across a call of its own.
+    if !inst.opens(func) {
+        return entered_slowly(inst, func, args, body);
+    }
+    run(inst, func, body)
+}
+
+/// The rest of [`with`] for a call [`Instance::opens`] does not let straight through.
+#[cold]
+#[inline(never)]
+fn entered_slowly<T: CoSimModel>(
+    inst: &mut Instance<T>,
+    func: Func,
+    args: impl FnOnce() -> String,
+    body: impl FnOnce(&mut Instance<T>) -> Res,
+) -> Status {
+    run(inst, func, move |inst| {
+        enter(inst, func, args)?;
+        body(inst)
+    })
+}
+
+/// `body` with its refusal reported and a panic caught. The outcome leaves the closure as a
+/// status (a refusal is reported inside): no wider result crosses the unwinding boundary.
+#[inline(always)]
+fn run<T: CoSimModel>(
+    inst: &mut Instance<T>,
+    func: Func,
+    body: impl FnOnce(&mut Instance<T>) -> Res,
+) -> Status {
+    let outcome = catch_unwind(AssertUnwindSafe(|| match body(inst) {
+        Ok(status) => status,
+        Err(fail) => refused(inst, func, fail),
     }));
     outcome.unwrap_or_else(|payload| panicked(inst, func, payload))
 }

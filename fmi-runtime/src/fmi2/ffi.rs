@@ -345,7 +345,7 @@ unsafe fn get_any<T: CoSimModel, X>(
     // SAFETY (both slices): the master passes nvr value references and room for nvr values
     // (FMI contract). The references are read again for the call log only when it is on.
     let args = || vr_list(unsafe { slice(vr, nvr, "vr") }.as_deref().unwrap_or(&[]));
-    let body = |inst: &mut Instance<T>| -> Res {
+    let body = move |inst: &mut Instance<T>| -> Res {
         let vrs = unsafe { slice(vr, nvr, "vr") }?;
         let out = unsafe { slice_mut(value, nvr, "value") }?;
         // Values go straight into the caller's array: no allocation per call (fmi2GetString's
@@ -379,7 +379,7 @@ pub unsafe fn get_real<T: CoSimModel>(
     // SAFETY (both slices): the master passes nvr value references and room for nvr values
     // (FMI contract). The references are read again for the call log only when it is on.
     let args = || vr_list(unsafe { slice(vr, nvr, "vr") }.as_deref().unwrap_or(&[]));
-    let body = |inst: &mut Instance<T>| -> Res {
+    let body = move |inst: &mut Instance<T>| -> Res {
         check_transfer(vr, value, nvr)?;
         // SAFETY: checked; the master passes nvr references and room for nvr values.
         let (vrs, out) = unsafe { (parts(vr, nvr), parts_mut(value, nvr)) };
@@ -518,7 +518,7 @@ pub unsafe fn set_real<T: CoSimModel>(
     // SAFETY (both slices): the master passes nvr value references and nvr values (FMI
     // contract). The references are read again for the call log only when it is on.
     let args = || vr_list(unsafe { slice(vr, nvr, "vr") }.as_deref().unwrap_or(&[]));
-    let body = |inst: &mut Instance<T>| -> Res {
+    let body = move |inst: &mut Instance<T>| -> Res {
         check_transfer(vr, value, nvr)?;
         // SAFETY: checked; the master passes nvr references and nvr values.
         let (vrs, values) = unsafe { (parts(vr, nvr), parts(value, nvr)) };
@@ -561,7 +561,7 @@ pub unsafe fn get_directional_derivative<T: CoSimModel>(
     dv_known: *const fmi2Real,
     dv_unknown: *mut fmi2Real,
 ) -> fmi2Status {
-    let body = |inst: &mut Instance<T>| -> Res {
+    let body = move |inst: &mut Instance<T>| -> Res {
         // SAFETY (all four): the master passes arrays of n_unknown / n_known elements, the
         // result array writable and distinct from the others (FMI contract).
         let unknowns = unsafe { slice(v_unknown_ref, n_unknown, "vUnknown_ref") }?;
@@ -641,7 +641,7 @@ pub unsafe fn do_step<T: CoSimModel>(
                      noSetFMUStatePriorToCurrentPoint={no_set_fmu_state_prior_to_current_point}"
                 )
             },
-            |inst| inst.do_step(current_communication_point, communication_step_size),
+            move |inst| inst.do_step(current_communication_point, communication_step_size),
         )
     }
 }
@@ -658,7 +658,7 @@ unsafe fn status_query<T: CoSimModel, X>(
     value: *mut X,
     value_of: impl FnOnce(&Instance<T>) -> Option<X>,
 ) -> fmi2Status {
-    let body = |inst: &mut Instance<T>| -> Res {
+    let body = move |inst: &mut Instance<T>| -> Res {
         if inst.model_exchange() {
             return Err(crate::model_exchange::NOT_CO_SIMULATION.into());
         }

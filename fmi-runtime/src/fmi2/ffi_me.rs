@@ -42,7 +42,7 @@ pub unsafe fn new_discrete_states<T: CoSimModel>(
     c: fmi2Component,
     event_info: *mut fmi2EventInfo,
 ) -> fmi2Status {
-    let body = |inst: &mut Instance<T>| -> Res {
+    let body = move |inst: &mut Instance<T>| -> Res {
         inst.me()?;
         if event_info.is_null() {
             return Err("fmi2EventInfo is NULL".into());
@@ -77,7 +77,7 @@ pub unsafe fn completed_integrator_step<T: CoSimModel>(
     enter_event_mode: *mut fmi2Boolean,
     terminate_simulation: *mut fmi2Boolean,
 ) -> fmi2Status {
-    let body = |inst: &mut Instance<T>| -> Res {
+    let body = move |inst: &mut Instance<T>| -> Res {
         inst.me()?;
         if enter_event_mode.is_null() || terminate_simulation.is_null() {
             return Err("enterEventMode or terminateSimulation is NULL".into());

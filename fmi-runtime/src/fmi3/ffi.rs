@@ -344,7 +344,7 @@ pub unsafe fn enter_initialization_mode<T: CoSimModel>(
              startTime={start_time}, stopTimeDefined={stop_time_defined}, stopTime={stop_time}"
         )
     };
-    let body = |inst: &mut Instance<T>| -> Res {
+    let body = move |inst: &mut Instance<T>| -> Res {
         inst.setup_experiment(
             (tolerance_defined != 0).then_some(tolerance),
             start_time,
@@ -422,7 +422,7 @@ pub unsafe fn get_float64<T: CoSimModel>(
     // SAFETY: the importer passes nvr references and room for nValues values (FMI contract).
     // `move`: the arguments stay in registers; the call log copies them only when it is on.
     let args = move || unsafe { args_of(vr, nvr, n_values) };
-    let body = |inst: &mut Instance<T>| -> Res {
+    let body = move |inst: &mut Instance<T>| -> Res {
         // SAFETY: as above.
         let (vrs, out) = unsafe { transfer3_out(vr, values, nvr, n_values) }?;
         match inst.get_float64(vrs, out)? {
@@ -460,7 +460,7 @@ pub unsafe fn set_float64<T: CoSimModel>(
 ) -> fmi3Status {
     // SAFETY: the importer passes nvr references and nValues values (FMI contract).
     let args = move || unsafe { args_of(vr, nvr, n_values) };
-    let body = |inst: &mut Instance<T>| -> Res {
+    let body = move |inst: &mut Instance<T>| -> Res {
         // SAFETY: as above.
         let (vrs, values) = unsafe { transfer3_in(vr, values, nvr, n_values) }?;
         ok(inst.set_float64(vrs, values))
@@ -485,7 +485,7 @@ unsafe fn get_typed<T: CoSimModel, X>(
 ) -> fmi3Status {
     // SAFETY: the importer passes nvr references and room for nValues values (FMI contract).
     let args = || unsafe { args_of(vr, nvr, n_values) };
-    let body = |inst: &mut Instance<T>| -> Res {
+    let body = move |inst: &mut Instance<T>| -> Res {
         let vrs = unsafe { slice(vr, nvr, "valueReferences") }?;
         let out = unsafe { slice_mut(values, n_values, "values") }?;
         let mut strings = std::mem::take(&mut inst.strings);
@@ -519,7 +519,7 @@ unsafe fn set_typed<T: CoSimModel, X: Copy>(
 ) -> fmi3Status {
     // SAFETY: the importer passes nvr references and nValues values (FMI contract).
     let args = || unsafe { args_of(vr, nvr, n_values) };
-    let body = |inst: &mut Instance<T>| -> Res {
+    let body = move |inst: &mut Instance<T>| -> Res {
         let vrs = unsafe { slice(vr, nvr, "valueReferences") }?;
         let raw = unsafe { slice(values, n_values, "values") }?;
         let converted = raw
@@ -671,7 +671,7 @@ unsafe fn derivative<T: CoSimModel>(
     n_sensitivity: usize,
     logic: fn(&mut Instance<T>, DerivativeArgs<'_>) -> Result<(), String>,
 ) -> fmi3Status {
-    let body = |inst: &mut Instance<T>| -> Res {
+    let body = move |inst: &mut Instance<T>| -> Res {
         // SAFETY (all four): the importer passes arrays of the counts given, the result
         // writable and distinct from the others (FMI contract).
         let u = unsafe { slice(unknowns, n_unknowns, "unknowns") }?;
@@ -748,7 +748,7 @@ pub unsafe fn do_step<T: CoSimModel>(
              noSetFMUStatePriorToCurrentPoint={no_set_fmu_state_prior_to_current_point}"
         )
     };
-    let body = |inst: &mut Instance<T>| -> Res {
+    let body = move |inst: &mut Instance<T>| -> Res {
         // One of the four is NULL when the least address is 0: three compares (the four tests
         // become vector code, three times as long).
         let least = (event_handling_needed as usize)

@@ -38,7 +38,7 @@ pub unsafe fn update_discrete_states<T: CoSimModel>(
     next_event_time_defined: *mut fmi3Boolean,
     next_event_time: *mut fmi3Float64,
 ) -> fmi3Status {
-    let body = |inst: &mut Instance<T>| -> Res {
+    let body = move |inst: &mut Instance<T>| -> Res {
         inst.me()?;
         let flags = [
             discrete_states_need_update,
@@ -82,7 +82,7 @@ pub unsafe fn completed_integrator_step<T: CoSimModel>(
     enter_event_mode: *mut fmi3Boolean,
     terminate_simulation: *mut fmi3Boolean,
 ) -> fmi3Status {
-    let body = |inst: &mut Instance<T>| -> Res {
+    let body = move |inst: &mut Instance<T>| -> Res {
         inst.me()?;
         if enter_event_mode.is_null() || terminate_simulation.is_null() {
             return Err("enterEventMode or terminateSimulation is NULL".into());
@@ -107,7 +107,7 @@ macro_rules! counts {
         /// # Safety
         /// See the module documentation; `n` is writable.
         pub unsafe fn $name<T: CoSimModel>(c: fmi3Instance, n: *mut usize) -> fmi3Status {
-            let body = |$inst: &mut Instance<T>| -> Res {
+            let body = move |$inst: &mut Instance<T>| -> Res {
                 let count = $count;
                 // SAFETY: NULL (refused) or writable (FMI contract).
                 unsafe { put_count(n, count, stringify!($name)) }
