@@ -110,10 +110,11 @@ pub struct Instance<T: CoSimModel> {
     /// The state-machine state: read with [`Self::state`], written only by [`Self::set_state`],
     /// which keeps `gate` with it.
     current: State,
-    /// The bit of the current state ([`State::bit`]) while logCalls is off and the state is
-    /// not Fatal, else 0: a call allowed in a state on that bit needs neither the trace nor the
-    /// state check ([`Self::opens`]); any other goes through both.
-    gate: u16,
+    /// The bit of the current state in the instance's interface ([`State::gate_bit`]) while
+    /// logCalls is off and the state is not Fatal, else 0: a call allowed there needs neither
+    /// the trace nor the state and interface checks ([`Self::opens`]); any other goes through
+    /// them.
+    gate: u32,
     pub(crate) name: String,
     pub(crate) logger: Logger,
     pub(crate) resources: Option<PathBuf>,
@@ -130,9 +131,9 @@ pub struct Instance<T: CoSimModel> {
     /// Live FMU states, by the address handed out.
     pub(crate) snapshots: HashMap<usize, Box<Snapshot<T>>>,
     pub(crate) last_error: Option<String>,
-    /// Whether the instance was made for Model Exchange (the logic is in `instance_me`): what
-    /// every Model Exchange call tests first, and what [`Self::model_exchange`] says.
-    pub(crate) for_model_exchange: bool,
+    /// Whether the instance was made for Model Exchange (the logic is in `instance_me`):
+    /// written only by [`Self::set_model_exchange`], which keeps `gate` with it.
+    for_model_exchange: bool,
     /// The FMI version the instance was made through (its functions' names, its rules).
     pub(crate) version: Version,
     /// FMI 3.0: the element values an array get or set expands to, kept so that a call
@@ -190,16 +191,22 @@ impl<T: CoSimModel> Instance<T> {
         self.gate = if self.logger.calls_enabled() || self.current == State::Fatal {
             0
         } else {
-            self.current.bit()
+            self.current.gate_bit(self.for_model_exchange)
         };
     }
 
-    /// Whether a call of `func` may go straight to its body: allowed in the current state,
-    /// with logCalls off (one bit test). `false` says nothing: the call then takes
-    /// [`Self::trace`] and [`Self::check_state`].
+    /// Makes the instance one for Model Exchange (when its model has it) or for co-simulation.
+    pub(crate) fn set_model_exchange(&mut self, model_exchange: bool) {
+        self.for_model_exchange = model_exchange && T::MODEL_EXCHANGE.is_some();
+        self.refresh_gate();
+    }
+
+    /// Whether a call of `func` may go straight to its body: allowed in the current state and
+    /// the instance's interface, with logCalls off (one bit test). `false` says nothing: the
+    /// call then takes [`Self::trace`], [`Self::check_state`] and [`Self::check_interface`].
     #[inline]
     pub(crate) fn opens(&self, func: Func) -> bool {
-        func.allowed() & self.gate != 0
+        func.allowed_by_interface() & self.gate != 0
     }
 
     /// Whether the instance was made for Model Exchange.

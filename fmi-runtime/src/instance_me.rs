@@ -18,14 +18,31 @@ pub(crate) struct EventInfo {
 
 impl<T: CoSimModel> Instance<T> {
     /// The Model Exchange side of the model ([`CoSimModel::MODEL_EXCHANGE`], a constant: its
-    /// functions are called directly), when this instance was made for it.
+    /// functions are called directly). Only the bodies of Model Exchange functions ask, and
+    /// those run only on an instance made for it: the entry checked the interface
+    /// ([`Instance::opens`], [`Instance::check_interface`]).
     #[inline]
     pub(crate) fn me(&self) -> Result<&'static ModelExchangeHooks<T>, Fail> {
+        debug_assert!(
+            self.model_exchange(),
+            "an ME body on a co-simulation instance"
+        );
         // A reference into the constant, so that no call copies the hooks.
         match const { &T::MODEL_EXCHANGE } {
-            Some(me) if self.for_model_exchange => Ok(me),
-            _ => Err(not_model_exchange()),
+            Some(me) => Ok(me),
+            None => Err(not_model_exchange()),
         }
+    }
+
+    /// A Model Exchange function on an instance made for co-simulation is refused (after the
+    /// state check, as its body would); the bodies of those functions can then take the hooks
+    /// without testing the interface again ([`Self::me`]).
+    #[inline]
+    pub(crate) fn check_interface(&self, func: Func) -> Result<(), Fail> {
+        if func.is_model_exchange_only() && !self.model_exchange() {
+            return Err(not_model_exchange());
+        }
+        Ok(())
     }
 
     /// `n` must be the number of continuous states; the hooks, for the call's body.
@@ -253,10 +270,10 @@ fn state_count_refusal(what: &str, n: usize, states: usize) -> Fail {
     format!("{what} = {n}, but this FMU has {states} continuous states").into()
 }
 
-/// Why [`Instance::me`] has no hooks: the instance was made for co-simulation (the error path
-/// only).
+/// The refusal of a Model Exchange function on an instance made for co-simulation (the error
+/// path only).
 #[cold]
 #[inline(never)]
-fn not_model_exchange() -> Fail {
+pub(crate) fn not_model_exchange() -> Fail {
     NOT_MODEL_EXCHANGE.into()
 }

@@ -135,6 +135,13 @@ impl State {
         1 << (self as u8)
     }
 
+    /// The state's bit in the gate of an instance of the interface given
+    /// ([`Func::allowed_by_interface`]).
+    #[inline]
+    pub const fn gate_bit(self, model_exchange: bool) -> u32 {
+        (self.bit() as u32) << if model_exchange { 16 } else { 0 }
+    }
+
     /// The state of index `v`, if there is one.
     pub fn from_u8(v: u8) -> Option<State> {
         State::ALL.get(v as usize).copied()
@@ -415,19 +422,11 @@ impl Func {
     /// load from a table computed at compile time (a known function folds to a constant).
     #[inline]
     pub const fn allowed(self) -> u16 {
-        const ALLOWED: [u16; Func::ALL.len()] = {
-            let mut table = [0; Func::ALL.len()];
-            let mut i = 0;
-            while i < table.len() {
-                table[i] = Func::ALL[i].rule();
-                i += 1;
-            }
-            table
-        };
-        ALLOWED[self as usize]
+        let by_interface = self.allowed_by_interface();
+        (by_interface | by_interface >> 16) as u16
     }
 
-    /// The rule [`Self::allowed`] tabulates.
+    /// The rule [`Self::allowed_by_interface`] tabulates.
     const fn rule(self) -> u16 {
         match self {
             Func::GetTypesPlatform | Func::GetVersion => EVERY,
@@ -517,6 +516,32 @@ impl Func {
         }
     }
 
+    /// [`Self::allowed`] per interface, for the gate of an instance ([`State::gate_bit`]): the
+    /// states for a co-simulation instance in the low 16 bits, for a Model Exchange one in the
+    /// high 16, a function of one interface only having none in the other's half. One test of
+    /// the gate so proves the interface too.
+    #[inline]
+    pub const fn allowed_by_interface(self) -> u32 {
+        const ALLOWED: [u32; Func::ALL.len()] = {
+            let mut table = [0; Func::ALL.len()];
+            let mut i = 0;
+            while i < table.len() {
+                let f = Func::ALL[i];
+                let states = f.rule() as u32;
+                let cs = if f.is_model_exchange_only() {
+                    0
+                } else {
+                    states
+                };
+                let me = if f.is_co_simulation_only() { 0 } else { states };
+                table[i] = cs | me << 16;
+                i += 1;
+            }
+            table
+        };
+        ALLOWED[self as usize]
+    }
+
     /// Whether the function may be called in `state`.
     #[inline]
     pub const fn is_allowed_in(self, state: State) -> bool {
@@ -570,6 +595,24 @@ mod tests {
                     assert!(
                         !s.is_model_exchange_only(),
                         "{} in {s}",
+                        f.name(Version::Fmi2)
+                    );
+                }
+            }
+        }
+        // The gate's table: a state of the table, in an interface the function belongs to.
+        for f in Func::ALL {
+            for s in State::ALL {
+                for me in [false, true] {
+                    let other = if me {
+                        f.is_co_simulation_only()
+                    } else {
+                        f.is_model_exchange_only()
+                    };
+                    assert_eq!(
+                        f.allowed_by_interface() & s.gate_bit(me) != 0,
+                        f.is_allowed_in(s) && !other,
+                        "{} in {s}, Model Exchange {me}",
                         f.name(Version::Fmi2)
                     );
                 }

@@ -45,7 +45,7 @@ pub(crate) fn create<T: CoSimModel>(
     };
     let mut inst = Instance::new(name, logger, resources, model, version);
     // The instantiations refuse Model Exchange to a model that has none.
-    inst.for_model_exchange = model_exchange && T::MODEL_EXCHANGE.is_some();
+    inst.set_model_exchange(model_exchange);
     inst.trace(func, args);
     Box::into_raw(Box::new(inst)).cast()
 }

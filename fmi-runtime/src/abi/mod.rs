@@ -310,7 +310,7 @@ fn run<T: CoSimModel>(
 }
 
 /// The entry of a call [`Instance::opens`] does not let straight through: traced when logCalls
-/// is on, then its state checked.
+/// is on, then its state and interface checked.
 #[cold]
 #[inline(never)]
 fn enter<T: CoSimModel>(
@@ -319,7 +319,8 @@ fn enter<T: CoSimModel>(
     args: impl FnOnce() -> String,
 ) -> Result<(), Fail> {
     inst.trace(func, args);
-    inst.check_state(func)
+    inst.check_state(func)?;
+    inst.check_interface(func)
 }
 
 /// A call on a handle that is not an instance made through `version`: NULL or no instance at
