@@ -132,6 +132,7 @@ pub const fn hooks<M: ModelExchange>() -> ModelExchangeHooks<M> {
         state_vector: M::STATE_VECTOR,
         derivatives: M::derivatives,
         event_indicator_names: event_indicator_names::<M>,
+        declares_event_indicators: !M::EVENT_INDICATORS.is_empty(),
         get_event_indicators: M::event_indicators,
         event_update: M::event_update,
     }

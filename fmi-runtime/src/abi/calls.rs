@@ -376,8 +376,13 @@ pub unsafe fn get_event_indicators<T: CoSimModel>(
 ) -> Status {
     let body = move |inst: &mut Instance<T>| -> Res {
         let me = inst.me()?;
-        if ni != inst.table.event_indicators {
-            return Err(indicator_count_refusal(ni, inst.table.event_indicators));
+        let declared = if me.declares_event_indicators {
+            inst.table.event_indicators
+        } else {
+            0
+        };
+        if ni != declared {
+            return Err(indicator_count_refusal(ni, declared));
         }
         // SAFETY: the master passes room for ni values (FMI contract).
         let z = unsafe { slice_mut(event_indicators, ni, "eventIndicators") }?;
