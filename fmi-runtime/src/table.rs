@@ -164,7 +164,10 @@ impl<M: CoSimModel> Table<M> {
     }
 
     /// [`Self::set_continuous_states`] row by row (out of line: states that are not one block,
-    /// or a refusal).
+    /// or a refusal). Cold: a unit whose states are one block, the usual declaration, never
+    /// comes here, and one whose states are not pays for the rows' writers far more than for
+    /// the branch.
+    #[cold]
     #[inline(never)]
     fn store_states(&self, model: &mut M, x: &[f64]) -> Result<(), String> {
         let rows = || self.states.iter().map(|&row| &self.variables[row]);
