@@ -479,8 +479,9 @@ pub struct ModelExchangeHooks<M> {
     /// Each event indicator's (name, description, declared description), in the order of the
     /// vector.
     pub event_indicator_names: fn() -> Vec<(String, String, String)>,
-    /// Whether the unit declares event indicators at all: a constant, so that for a unit
-    /// without any fmi2GetEventIndicators knows the count (0) without reading the table.
+    /// Whether the unit declares event indicators at all: a constant, so that the
+    /// GetEventIndicators of a unit that declares none knows the count (0) without reading the
+    /// table.
     pub declares_event_indicators: bool,
     /// The event indicators at the current time, states and inputs.
     pub get_event_indicators: fn(&M, &mut [f64]) -> Result<(), String>,

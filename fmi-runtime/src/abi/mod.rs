@@ -252,8 +252,9 @@ pub(crate) fn panic_text(payload: &(dyn std::any::Any + Send)) -> String {
 /// Runs `body` on the instance behind `c` with the state check, tracing, error and panic
 /// handling every function of both versions shares. `version` is the interface the call came
 /// through: an instance answers only calls of the version it was made through. The callers'
-/// closures take their arguments by value (`move`): one that borrowed them would put the C
-/// arguments on the stack of every call, for the slow path's sake.
+/// bodies take their arguments by value (`move`): one that borrowed them would put the C
+/// arguments on the stack of every call, for the slow path's sake. (The call log's `args`
+/// closures of the get and set functions borrow: by value they measured dearer.)
 ///
 /// # Safety
 /// See [`instance`].
